@@ -1,0 +1,50 @@
+"""The package's one exception root and its subclasses.
+
+Every error raised on purpose by ``reference``, ``robots`` or ``controller`` derives from
+:class:`SaddlewalkError`. Subclasses carry the offending value and say what would be valid, so a
+user never has to read a traceback from deep inside a solver to learn what was wrong.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "GeometryError",
+    "InvalidParameterError",
+    "RobotModelError",
+    "SaddlewalkError",
+    "SolverError",
+]
+
+
+class SaddlewalkError(Exception):
+    """Root of every error raised on purpose by saddlewalk."""
+
+
+class InvalidParameterError(SaddlewalkError, ValueError):
+    """A user-supplied value is out of its valid range.
+
+    Attributes:
+        name: name of the parameter, as the user spelled it.
+        value: the value that was given.
+        expected: what would have been valid, in words.
+    """
+
+    def __init__(self, name: str, value: Any, expected: str) -> None:
+        self.name = name
+        self.value = value
+        self.expected = expected
+        super().__init__(f"invalid {name}={value!r}: expected {expected}")
+
+
+class GeometryError(SaddlewalkError, ValueError):
+    """A geometrically impossible configuration (legs too short for the stance, singular slope, ...)."""
+
+
+class RobotModelError(SaddlewalkError, LookupError):
+    """A robot, frame or model file that does not exist or does not load."""
+
+
+class SolverError(SaddlewalkError, RuntimeError):
+    """A numerical solver failed in a way that has no reported fallback."""

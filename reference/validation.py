@@ -1,0 +1,39 @@
+"""Input checks shared by every package: raise :class:`InvalidParameterError`, never ``assert``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reference.errors import InvalidParameterError
+
+__all__ = ["check_finite", "check_in_range", "check_positive"]
+
+
+def check_finite(name: str, value: float | np.ndarray) -> None:
+    """Raise if ``value`` holds NaN or inf."""
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(name, value, "a finite number (no NaN or inf)")
+
+
+def check_positive(name: str, value: float, *, allow_zero: bool = False) -> None:
+    """Raise unless ``value`` is a finite number > 0 (>= 0 with ``allow_zero``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidParameterError(name, value, "a real number")
+    if not math.isfinite(float(value)):
+        raise InvalidParameterError(name, value, "a finite number (no NaN or inf)")
+    if allow_zero and value < 0:
+        raise InvalidParameterError(name, value, "a number >= 0")
+    if not allow_zero and value <= 0:
+        raise InvalidParameterError(name, value, "a number > 0")
+
+
+def check_in_range(name: str, value: float, lo: float, hi: float, *, closed: bool = True) -> None:
+    """Raise unless ``lo <= value <= hi`` (strict bounds with ``closed=False``)."""
+    check_finite(name, value)
+    ok = lo <= value <= hi if closed else lo < value < hi
+    if not ok:
+        brackets = "[]" if closed else "()"
+        raise InvalidParameterError(name, value, f"a number in {brackets[0]}{lo}, {hi}{brackets[1]}")

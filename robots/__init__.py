@@ -1,0 +1,3 @@
+"""Robot models (Pinocchio, example-robot-data) and the MuJoCo physics test bed."""
+
+__all__: list[str] = []
