@@ -1,3 +1,33 @@
 """Robot models (Pinocchio, example-robot-data) and the MuJoCo physics test bed."""
 
-__all__: list[str] = []
+from robots.config import ROBOT_CONFIGS, RobotConfig
+from robots.contacts import measure_contacts
+from robots.fall import FallStatus, detect_fall
+from robots.mapping import StateMapping, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz, rotation_from_quat_xyzw
+from robots.model import RobotModel, SoleBox, load_robot
+from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
+from robots.sim import Push, Sim, SimConfig
+from robots.state import ContactWrench, RobotState
+
+__all__ = [
+    "ROBOT_CONFIGS",
+    "ContactWrench",
+    "FallStatus",
+    "MjBuildConfig",
+    "MjRobot",
+    "Push",
+    "RobotConfig",
+    "RobotModel",
+    "RobotState",
+    "Sim",
+    "SimConfig",
+    "SoleBox",
+    "StateMapping",
+    "build_mujoco",
+    "detect_fall",
+    "load_robot",
+    "measure_contacts",
+    "quat_wxyz_to_xyzw",
+    "quat_xyzw_to_wxyz",
+    "rotation_from_quat_xyzw",
+]
