@@ -7,6 +7,7 @@ from robots.mapping import StateMapping, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz, r
 from robots.model import RobotModel, SoleBox, load_robot
 from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
 from robots.sim import Push, Sim, SimConfig
+from robots.standing import StandingPd, build_standing_pd
 from robots.state import ContactWrench, RobotState
 
 __all__ = [
@@ -22,8 +23,10 @@ __all__ = [
     "Sim",
     "SimConfig",
     "SoleBox",
+    "StandingPd",
     "StateMapping",
     "build_mujoco",
+    "build_standing_pd",
     "detect_fall",
     "load_robot",
     "measure_contacts",
