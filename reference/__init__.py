@@ -1,5 +1,7 @@
 """Saddle-space reference planner (pure numpy): Tiseo, Veluvolu, Ang (2019)."""
 
+from reference.bos import BosParams, bos_halfplanes_from_cops, bos_polygon_vertices, mos, xcom
+from reference.com_trajectory import ComTrajectory, WalkingPath
 from reference.errors import (
     GeometryError,
     InvalidParameterError,
@@ -7,11 +9,60 @@ from reference.errors import (
     SaddlewalkError,
     SolverError,
 )
+from reference.gait_laws import (
+    AMPLITUDE_LAWS,
+    amplitude_m,
+    cadence_sps,
+    heel_strike_extension_m,
+    lip_omega0_rps,
+    oscillation_frequency_rps,
+)
+from reference.plan import ContactPhase, Footstep, Plan, PlanSample
+from reference.planner import plan
+from reference.potential import pendulum_height, potential, potential_gradient
+from reference.request import GaitRequest, WalkerGeometry
+from reference.saddle import SaddleFrame, saddle_frame, saddle_point_appendix_a, ss_to_ts, ts_to_ss
+from reference.support import convex_hull, hull_halfplanes, sole_corners
+from reference.swing import clearance_profile, swing_ap_position, swing_ap_position_jet
 
 __all__ = [
+    "AMPLITUDE_LAWS",
+    "BosParams",
+    "ComTrajectory",
+    "ContactPhase",
+    "Footstep",
+    "GaitRequest",
     "GeometryError",
     "InvalidParameterError",
+    "Plan",
+    "PlanSample",
     "RobotModelError",
+    "SaddleFrame",
     "SaddlewalkError",
     "SolverError",
+    "WalkerGeometry",
+    "WalkingPath",
+    "amplitude_m",
+    "bos_halfplanes_from_cops",
+    "bos_polygon_vertices",
+    "cadence_sps",
+    "clearance_profile",
+    "convex_hull",
+    "heel_strike_extension_m",
+    "hull_halfplanes",
+    "lip_omega0_rps",
+    "mos",
+    "oscillation_frequency_rps",
+    "pendulum_height",
+    "plan",
+    "potential",
+    "potential_gradient",
+    "saddle_frame",
+    "saddle_point_appendix_a",
+    "sole_corners",
+    "ss_to_ts",
+    "swing_ap_position",
+    "swing_ap_position_jet",
+    "ts_to_ss",
+    "xcom",
 ]

@@ -8,7 +8,7 @@ import numpy as np
 
 from reference.errors import InvalidParameterError
 
-__all__ = ["check_finite", "check_in_range", "check_positive"]
+__all__ = ["as_points", "check_finite", "check_in_range", "check_positive"]
 
 
 def check_finite(name: str, value: float | np.ndarray) -> None:
@@ -37,3 +37,17 @@ def check_in_range(name: str, value: float, lo: float, hi: float, *, closed: boo
     if not ok:
         brackets = "[]" if closed else "()"
         raise InvalidParameterError(name, value, f"a number in {brackets[0]}{lo}, {hi}{brackets[1]}")
+
+
+def as_points(name: str, value: object, *, dim: int = 2) -> np.ndarray:
+    """Return ``value`` as a finite float array of shape (N, dim); a single point (dim,) gives N = 1."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(name, value, f"an array of shape (N, {dim}) or ({dim},)") from exc
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != dim:
+        raise InvalidParameterError(name, value, f"an array of shape (N, {dim}) or ({dim},)")
+    check_finite(name, arr)
+    return arr

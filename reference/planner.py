@@ -1,0 +1,320 @@
+"""plan(request, geometry) -> Plan: footsteps, contact phases and the eq. (5)/(7)/(8) references.
+
+Timeline (T = d_SL / v, T_ds = share T, T_ss = T - T_ds): an initial double support (weight shift,
+default one period), then steps j = 1..n each with a single support of T_ss followed by a double support
+of T_ds, the last one replaced by the final double support (default one period) that brings the CoM back
+to the midpoint of the closed stance at rest. Footsteps along the path at arc length j d_SL
+(j = 1..n-1); the n-th footstep closes the stance beside footstep n-1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reference.bos import BosParams
+from reference.com_trajectory import ComTrajectory, WalkingPath
+from reference.errors import GeometryError, InvalidParameterError
+from reference.gait_laws import amplitude_m, lip_omega0_rps
+from reference.plan import ContactPhase, Footstep, FootTrack, PhaseTable, Plan
+from reference.potential import pendulum_height
+from reference.request import GaitRequest, WalkerGeometry
+from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
+from reference.validation import check_finite
+
+__all__ = ["plan"]
+
+_EQ7_GRID = 65
+_EQ7_MAX_OVERSHOOT = 0.1
+_VALIDATION_DT_S = 0.005
+_SIDE_SIGN = {"left": 1.0, "right": -1.0}
+
+
+def _pose(name: str, value, default) -> np.ndarray:
+    if value is None:
+        return np.asarray(default, dtype=float)
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.shape != (3,):
+        raise InvalidParameterError(name, value, "(x [m], y [m], yaw [rad])")
+    check_finite(name, arr)
+    return arr
+
+
+def _onehot(side: str) -> np.ndarray:
+    return np.array([1.0, 0.0]) if side == "left" else np.array([0.0, 1.0])
+
+
+def plan(
+    request: GaitRequest,
+    geometry: WalkerGeometry,
+    *,
+    left_foot_w: np.ndarray | None = None,
+    right_foot_w: np.ndarray | None = None,
+    com_w: np.ndarray | None = None,
+    t0_s: float = 0.0,
+) -> Plan:
+    """Plan a walk from the given stance to standing.
+
+    Args:
+        request: the gait.
+        geometry: the walker.
+        left_foot_w, right_foot_w: initial feet (x [m], y [m], yaw [rad]) in TS, e.g. the robot's measured
+            soles; default side by side at y = +-d_SW/2 around the origin, yaw 0.
+        com_w: initial CoM (3,) in TS [m]; its offset from the nominal start is blended out over the
+            initial double support. Default: the nominal start (midpoint, eq. (3) height).
+        t0_s: start time [s].
+
+    Raises:
+        InvalidParameterError: bad inputs, naming the value.
+        GeometryError: legs too short for the stance, crossed or coincident feet, eq. (7) singular
+            (A_y >= d_SW / 2).
+    """
+    if not isinstance(request, GaitRequest):
+        raise InvalidParameterError("request", request, "a GaitRequest")
+    if not isinstance(geometry, WalkerGeometry):
+        raise InvalidParameterError("geometry", geometry, "a WalkerGeometry")
+    check_finite("t0_s", t0_s)
+    r, geo = request, geometry
+    half_w = 0.5 * r.step_width_m
+    left0 = _pose("left_foot_w", left_foot_w, (0.0, half_w, 0.0))
+    right0 = _pose("right_foot_w", right_foot_w, (0.0, -half_w, 0.0))
+    yaw0 = math.atan2(math.sin(left0[2]) + math.sin(right0[2]), math.cos(left0[2]) + math.cos(right0[2]))
+    mid0 = 0.5 * (left0[:2] + right0[:2])
+    lateral_gap = float(np.dot(left0[:2] - right0[:2], [-math.sin(yaw0), math.cos(yaw0)]))
+    if lateral_gap < 0.5 * geo.sole_width_m:
+        raise GeometryError(
+            f"initial feet crossed or overlapping: left foot {lateral_gap:.3g} m left of the right foot "
+            f"(need >= sole_width/2 = {0.5 * geo.sole_width_m} m)"
+        )
+
+    period = r.step_period_s
+    t_ds = r.double_support_share * period
+    t_ss = period - t_ds
+    t_init = r.start_duration_s if r.start_duration_s is not None else period
+    t_fin = r.stop_duration_s if r.stop_duration_s is not None else period
+    for name, value in (("start_duration_s", t_init), ("stop_duration_s", t_fin)):
+        if value < 0.5 * t_ds:
+            raise InvalidParameterError(name, value, f">= half a double support ({0.5 * t_ds:.3g} s)")
+
+    omega0 = lip_omega0_rps(float(geo.com_height_m), geo.gravity_mps2)
+    amp = amplitude_m(
+        r.amplitude_law,
+        step_width_m=r.step_width_m,
+        speed_mps=r.speed_mps,
+        step_length_m=r.step_length_m,
+        omega0_rps=omega0,
+    )
+    if amp >= half_w - SINGULAR_ML_DISTANCE_M:
+        raise GeometryError(
+            f"A_y = {amp:.4g} m ({r.amplitude_law}) reaches half the step width {half_w} m: the CoM would "
+            f"cross the stance CoP and eq. (7) is singular"
+        )
+
+    n = r.n_steps
+    first = r.first_swing_side
+    other = "right" if first == "left" else "left"
+
+    def side_of(j: int) -> str:
+        return first if j % 2 == 1 else other
+
+    path = WalkingPath(
+        origin_w=mid0,
+        yaw0_rad=yaw0,
+        curvature_pm=r.turn_rate_rps / r.speed_mps,
+        lateral_per_m=r.lateral_speed_mps / r.speed_mps,
+    )
+    poses: dict[int, np.ndarray] = {
+        -1: left0 if first == "left" else right0,
+        0: right0 if first == "left" else left0,
+    }
+    for j in range(1, n + 1):
+        arc = r.step_length_m * min(j, n - 1)
+        pos, _, _ = path.point(np.array([arc]))
+        _, nor = path.frames(np.array([arc]))
+        xy = pos[0] + _SIDE_SIGN[side_of(j)] * half_w * nor[0]
+        poses[j] = np.array([xy[0], xy[1], float(path.heading(arc))])
+
+    lo = {j: t_init + (j - 1) * period for j in range(1, n + 1)}
+    td = {j: lo[j] + t_ss for j in range(1, n + 1)}
+    end = td[n] + t_fin
+
+    legs = np.array([geo.leg_length_left_m, geo.leg_length_right_m])
+    z_start = float(
+        np.mean([pendulum_height(mid0, p[:2], legs[k])[0] for k, p in enumerate((left0, right0))])
+    )
+    if com_w is None:
+        offset_xy, offset_z = np.zeros(2), 0.0
+    else:
+        com0 = np.asarray(com_w, dtype=float).reshape(-1)
+        if com0.shape != (3,):
+            raise InvalidParameterError("com_w", com_w, "(x, y, z) [m]")
+        check_finite("com_w", com0)
+        offset_xy, offset_z = com0[:2] - mid0, float(com0[2] - z_start)
+
+    com_traj = ComTrajectory.build(
+        path=path,
+        speed_mps=r.speed_mps,
+        step_period_s=period,
+        first_apex_s=t_init + 0.5 * t_ss,
+        n_steps=n,
+        end_s=end,
+        apex_m=_SIDE_SIGN[side_of(0)] * amp,
+        offset_w=offset_xy,
+        offset_duration_s=t_init,
+    )
+
+    phases, table = _phase_table(r, geo, poses, side_of, lo, td, end, legs)
+    tracks = tuple(_foot_track(side, r, com_traj, poses, side_of, lo, td, end) for side in ("left", "right"))
+    footsteps = tuple(
+        Footstep(
+            side=side_of(j),
+            position_w=np.array([poses[j][0], poses[j][1], 0.0]),
+            yaw_rad=float(poses[j][2]),
+            t_liftoff_s=t0_s + lo[j],
+            t_touchdown_s=t0_s + td[j],
+            swing_law=_swing_law(tracks[0 if side_of(j) == "left" else 1], lo[j]),
+        )
+        for j in range(1, n + 1)
+    )
+    initial = tuple(
+        Footstep(side=s, position_w=np.array([p[0], p[1], 0.0]), yaw_rad=float(p[2]),
+                 t_liftoff_s=t0_s, t_touchdown_s=t0_s, swing_law="")
+        for s, p in (("left", left0), ("right", right0))
+    )
+    result = Plan(
+        request=r,
+        geometry=geo,
+        footsteps=footsteps,
+        initial_stance=initial,
+        phases=tuple(ContactPhase(t0_s + a, t0_s + b, s) for a, b, s in phases),
+        t0_s=float(t0_s),
+        duration_s=float(end),
+        cadence_sps=r.cadence_sps,
+        step_period_s=period,
+        amplitude_m=amp,
+        omega_rps=math.pi * r.cadence_sps,
+        bos_params=BosParams.from_d_h(float(geo.d_h_m)),
+        com_trajectory=com_traj,
+        phase_table=table,
+        tracks=tracks,
+        com_z_offset_m=offset_z,
+    )
+    # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
+    result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    return result
+
+
+def _phase_table(r, geo, poses, side_of, lo, td, end, legs):
+    n = r.n_steps
+    rows = []  # (t_a, t_b, support, blend, feet {side: pose}, w_a, w_b, zmp_a, zmp_b, cops, hs_side)
+    start_feet = {side_of(-1): poses[-1], side_of(0): poses[0]}
+    mid = 0.5 * (poses[-1][:2] + poses[0][:2])
+    st0 = poses[0][:2]
+    rows.append((0.0, lo[1], "double", True, start_feet, np.array([0.5, 0.5]), _onehot(side_of(0)),
+                 mid, st0, start_feet, None))
+    for j in range(1, n + 1):
+        stance_side = side_of(j - 1)
+        stance = poses[j - 1]
+        feet = {"left": stance, "right": stance}
+        cops = {stance_side: stance, side_of(j): poses[j]}
+        w = _onehot(stance_side)
+        rows.append((lo[j], td[j], stance_side, False, feet, w, w, stance[:2], stance[:2], cops, None))
+        both = {stance_side: stance, side_of(j): poses[j]}
+        if j < n:
+            rows.append((td[j], lo[j + 1], "double", True, both, w, _onehot(side_of(j)), stance[:2],
+                         poses[j][:2], both, side_of(j)))
+        else:
+            final_mid = 0.5 * (stance[:2] + poses[j][:2])
+            rows.append((td[j], end, "double", True, both, w, np.array([0.5, 0.5]), stance[:2], final_mid,
+                         both, side_of(j)))
+    sides = ("left", "right")
+    table = PhaseTable(
+        bounds_s=np.array([row[0] for row in rows] + [end]),
+        blend=np.array([row[3] for row in rows]),
+        foot_xy=np.array([[row[4][s][:2] for s in sides] for row in rows]),
+        foot_yaw=np.array([[row[4][s][2] for s in sides] for row in rows]),
+        legs_m=np.tile(legs, (len(rows), 1)),
+        hs_pitch_rad=np.array([[r.heel_strike_pitch_rad if row[10] == s else 0.0 for s in sides]
+                               for row in rows]),
+        w_a=np.array([row[5] for row in rows]),
+        w_b=np.array([row[6] for row in rows]),
+        zmp_a=np.array([row[7] for row in rows]),
+        zmp_b=np.array([row[8] for row in rows]),
+        cop_left=np.array([row[9]["left"][:2] for row in rows]),
+        cop_right=np.array([row[9]["right"][:2] for row in rows]),
+        contact=np.array([[row[2] in ("double", s) for s in sides] for row in rows]),
+    )
+    # In single support the swing side's pendulum is unused (weight 0); give it the stance leg's length
+    # so that its (ignored) height stays real.
+    for p, row in enumerate(rows):
+        if row[2] != "double":
+            table.legs_m[p, :] = legs[0 if row[2] == "left" else 1]
+    phases = [(row[0], row[1], row[2]) for row in rows]
+    return phases, table
+
+
+def _foot_track(side, r, com_traj, poses, side_of, lo, td, end) -> FootTrack:
+    n = r.n_steps
+    steps = [j for j in range(1, n + 1) if side_of(j) == side]
+    current = -1 if side_of(-1) == side else 0
+    bounds, frm, to, swing, eq7, stance, g_lo, g_td = [0.0], [], [], [], [], [], [], []
+    for j in steps:
+        bounds += [lo[j], td[j]]
+        frm += [poses[current], poses[current]]
+        to += [poses[current], poses[j]]
+        swing += [False, True]
+        ok, g0, g1 = _eq7_profile(r, com_traj, poses[j - 1], poses[current], poses[j], lo[j], td[j])
+        eq7 += [False, ok]
+        stance += [poses[j - 1], poses[j - 1]]
+        g_lo += [0.0, g0]
+        g_td += [1.0, g1]
+        current = j
+    bounds.append(end)
+    frm.append(poses[current])
+    to.append(poses[current])
+    swing.append(False)
+    eq7.append(False)
+    stance.append(poses[current])
+    g_lo.append(0.0)
+    g_td.append(1.0)
+    # Zero-length first segment (a foot that swings at t = 0) is harmless: searchsorted skips it.
+    return FootTrack(
+        bounds_s=np.array(bounds),
+        from_pose=np.array(frm),
+        to_pose=np.array(to),
+        swing=np.array(swing),
+        eq7=np.array(eq7),
+        stance_pose=np.array(stance),
+        g_lo=np.array(g_lo),
+        g_td=np.array(g_td),
+    )
+
+
+def _eq7_profile(r, com_traj, stance, start, target, t_lo, t_td) -> tuple[bool, float, float]:
+    """Eq. (7) over one swing in the stance foot's frame; use it if its progress is monotone enough.
+
+    Returns (use_eq7, g at lift-off, g at touchdown). Eq. (7) alone gives the swing foot a non-zero speed
+    at lift-off and touchdown and, with a double-support share, does not start at the lift-off position;
+    the plan therefore uses its normalised progress (g - g_lo)/(g_td - g_lo), time-warped by a quintic
+    smoothstep (zero speed and acceleration at both ends), along the segment from lift-off to touchdown.
+    """
+    t = np.linspace(t_lo, t_td, _EQ7_GRID)
+    com, _, _ = com_traj.evaluate(t)
+    c, s = math.cos(stance[2]), math.sin(stance[2])
+    rel = com - stance[:2]
+    local = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]])
+    g = swing_ap_position(local, np.zeros(2), r.step_width_m)  # raises GeometryError at the singularity
+    span = g[-1] - g[0]
+    along = abs(float(np.dot(target[:2] - start[:2], [c, s])))
+    if span <= 0.25 * along or span <= 1e-9:
+        return False, 0.0, 1.0
+    prog = (g - g[0]) / span
+    if prog.min() < -_EQ7_MAX_OVERSHOOT or prog.max() > 1.0 + _EQ7_MAX_OVERSHOOT:
+        return False, 0.0, 1.0
+    return True, float(g[0]), float(g[-1])
+
+
+def _swing_law(track: FootTrack, t_lo: float) -> str:
+    k = int(np.searchsorted(track.bounds_s, t_lo, side="right") - 1)
+    return "eq7" if track.eq7[k] else "minimum_jerk"

@@ -1,0 +1,139 @@
+"""User-facing configuration: what gait to plan (GaitRequest) and for which walker (WalkerGeometry)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from reference.errors import InvalidParameterError
+from reference.gait_laws import AMPLITUDE_LAWS
+from reference.validation import check_finite, check_in_range, check_positive
+
+__all__ = ["SIDES", "GaitRequest", "WalkerGeometry"]
+
+SIDES = ("left", "right")
+_MAX_YAW_PER_STEP_RAD = 0.5
+
+
+@dataclass(frozen=True)
+class GaitRequest:
+    """What to walk, SI units. Validated on construction; errors name the field.
+
+    Attributes:
+        speed_mps: v_des, forward speed in steady walking [m/s], > 0.
+        step_length_m: d_SL, forward distance between consecutive footsteps [m], > 0. The default 0.25 m
+            gives a cadence of 1.6 steps/s (96 steps/min, 0.625 s per step) at 0.4 m/s.
+        step_width_m: d_SW, lateral distance between the feet [m], > 0.
+        n_steps: number of footsteps, >= 2; the last one closes the stance (feet side by side).
+        double_support_share: double-support share of each step period, in (0, 1).
+        turn_rate_rps: yaw rate in steady walking [rad/s]; footstep yaw grows by turn_rate / cadence.
+        lateral_speed_mps: side-stepping speed [m/s] (positive to the left).
+        swing_height_m: swing-foot clearance [m], >= 0.
+        amplitude_law: ML amplitude law (see :mod:`reference.gait_laws`); default ``"lip_periodic"``.
+        first_swing_side: ``"left"`` or ``"right"``.
+        heel_strike_pitch_rad: foot pitch theta at touchdown for eq. (8) [rad]; 0 for a flat-foot robot.
+        start_duration_s: initial double support (weight shift) [s]; None = one step period.
+        stop_duration_s: final double support (back to the midpoint) [s]; None = one step period.
+    """
+
+    speed_mps: float = 0.4
+    step_length_m: float = 0.25
+    step_width_m: float = 0.17
+    n_steps: int = 10
+    double_support_share: float = 0.2
+    turn_rate_rps: float = 0.0
+    lateral_speed_mps: float = 0.0
+    swing_height_m: float = 0.05
+    amplitude_law: str = "lip_periodic"
+    first_swing_side: str = "left"
+    heel_strike_pitch_rad: float = 0.0
+    start_duration_s: float | None = None
+    stop_duration_s: float | None = None
+
+    def __post_init__(self) -> None:
+        check_positive("speed_mps", self.speed_mps)
+        check_positive("step_length_m", self.step_length_m)
+        check_positive("step_width_m", self.step_width_m)
+        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 2:
+            raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 2")
+        check_in_range("double_support_share", self.double_support_share, 0.0, 1.0, closed=False)
+        check_finite("turn_rate_rps", self.turn_rate_rps)
+        check_finite("lateral_speed_mps", self.lateral_speed_mps)
+        check_positive("swing_height_m", self.swing_height_m, allow_zero=True)
+        if self.amplitude_law not in AMPLITUDE_LAWS:
+            raise InvalidParameterError("amplitude_law", self.amplitude_law, f"one of {AMPLITUDE_LAWS}")
+        if self.first_swing_side not in SIDES:
+            raise InvalidParameterError("first_swing_side", self.first_swing_side, f"one of {SIDES}")
+        check_in_range("heel_strike_pitch_rad", self.heel_strike_pitch_rad, -math.pi / 2, math.pi / 2)
+        for name in ("start_duration_s", "stop_duration_s"):
+            value = getattr(self, name)
+            if value is not None:
+                check_positive(name, value)
+        yaw_per_step = abs(self.turn_rate_rps) * self.step_period_s
+        if yaw_per_step > _MAX_YAW_PER_STEP_RAD:
+            raise InvalidParameterError(
+                "turn_rate_rps",
+                self.turn_rate_rps,
+                f"|turn_rate| * step period <= {_MAX_YAW_PER_STEP_RAD} rad per step "
+                f"(step period {self.step_period_s:.3g} s)",
+            )
+        if abs(self.lateral_speed_mps) * self.step_period_s >= 0.5 * self.step_width_m:
+            raise InvalidParameterError(
+                "lateral_speed_mps",
+                self.lateral_speed_mps,
+                f"|lateral speed| * step period < step_width/2 = {0.5 * self.step_width_m} m "
+                "(feet would cross)",
+            )
+
+    @property
+    def cadence_sps(self) -> float:
+        """omega_step = v / d_SL [steps/s]."""
+        return self.speed_mps / self.step_length_m
+
+    @property
+    def step_period_s(self) -> float:
+        """T = 1 / omega_step = d_SL / v [s]."""
+        return self.step_length_m / self.speed_mps
+
+
+@dataclass(frozen=True)
+class WalkerGeometry:
+    """The walker as the planner sees it; defaults are Talos-like.
+
+    Attributes:
+        leg_length_left_m, leg_length_right_m: pendulum lengths h_LF, h_RF [m]; for a robot the nominal
+            CoM height above the soles.
+        sole_length_m, sole_width_m: sole rectangle [m], centred on the foot position.
+        d_h_m: heel to extrapolated CoP [m] (eq. 8, BoS size); None = sole_length / 2 (CoP at the sole
+            centre).
+        mass_kg: total mass M [kg].
+        gravity_mps2: g [m/s^2].
+        com_height_m: nominal CoM height above the soles [m] (omega0 of the LIP amplitude law);
+            None = mean pendulum length.
+    """
+
+    leg_length_left_m: float = 0.87
+    leg_length_right_m: float = 0.87
+    sole_length_m: float = 0.20
+    sole_width_m: float = 0.10
+    d_h_m: float | None = None
+    mass_kg: float = 93.0
+    gravity_mps2: float = 9.81
+    com_height_m: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("leg_length_left_m", "leg_length_right_m", "sole_length_m", "sole_width_m",
+                     "mass_kg", "gravity_mps2"):
+            check_positive(name, getattr(self, name))
+        if self.d_h_m is None:
+            object.__setattr__(self, "d_h_m", 0.5 * self.sole_length_m)
+        check_positive("d_h_m", self.d_h_m)
+        if self.com_height_m is None:
+            object.__setattr__(self, "com_height_m", 0.5 * (self.leg_length_left_m + self.leg_length_right_m))
+        check_positive("com_height_m", self.com_height_m)
+
+    def leg_length_m(self, side: str) -> float:
+        """Pendulum length of ``side`` ("left" or "right") [m]."""
+        if side not in SIDES:
+            raise InvalidParameterError("side", side, f"one of {SIDES}")
+        return self.leg_length_left_m if side == "left" else self.leg_length_right_m
