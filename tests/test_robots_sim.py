@@ -221,3 +221,42 @@ def test_fall_detector_sees_a_robot_lying_on_the_floor(sim, talos) -> None:
     status = detect_fall(state, talos)
     assert status.fell and "base height" in status.reason
     assert state.other_contacts > 0
+
+
+def test_contact_wrench_matches_mj_contact_force_reference(sim, talos) -> None:
+    """The vectorised reader equals a plain loop over ``mj_contactForce`` (rotated to world, summed)."""
+    sim.reset(talos.q_nominal)
+    state = _run(sim, talos, 0.2)
+    model, data, mj = sim.model, sim.data, sim.mj
+    for wrench, geom, body in (
+        (state.left_wrench, mj.left_sole_geom_id, mj.left_sole_body_id),
+        (state.right_wrench, mj.right_sole_geom_id, mj.right_sole_body_id),
+    ):
+        force, torque, f6, count = np.zeros(3), np.zeros(3), np.zeros(6), 0
+        for i in range(data.ncon):
+            con = data.contact[i]
+            if geom not in (con.geom1, con.geom2) or mj.floor_geom_id not in (con.geom1, con.geom2):
+                continue
+            mujoco.mj_contactForce(model, data, i, f6)
+            f_w = con.frame.reshape(3, 3).T @ f6[:3] * (1.0 if con.geom2 == geom else -1.0)
+            force += f_w
+            torque += np.cross(con.pos - data.xpos[body], f_w)
+            count += 1
+        assert count >= 3  # a flat box on a plane: several corner contacts
+        np.testing.assert_allclose(wrench.force_w, force, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(wrench.torque_w, torque, rtol=1e-12, atol=1e-9)
+        assert wrench.normal_force_n == pytest.approx(force[2], rel=1e-9)
+
+
+def test_no_contact_in_the_air(sim, talos) -> None:
+    q = talos.q_nominal.copy()
+    q[2] += 0.5
+    state = sim.reset(q)
+    for wrench in (state.left_wrench, state.right_wrench):
+        assert not wrench.in_contact and wrench.normal_force_n == 0.0
+        assert np.all(np.isnan(wrench.cop_w)) and np.all(wrench.force_w == 0.0)
+    assert state.other_contacts == 0
+    sim.step(np.zeros(talos.nu))
+    after = sim.true_state()
+    # free fall for one step: base velocity -g dt in world z (base frame is level), no contact forces
+    assert after.v[2] == pytest.approx(-GRAVITY_MPS2 * sim.timestep_s, rel=1e-3)
