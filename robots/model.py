@@ -113,6 +113,11 @@ class RobotModel:
         """Number of actuated joints (``nv - 6``)."""
         return int(self.model.nv) - 6
 
+    @property
+    def sole_contact_z_m(self) -> float:
+        """Height of the contact plane (sole-box bottom) in the sole frame [m] (-0.003 for Talos)."""
+        return float(self.sole_center_offset_m[2] - self.sole_half_height_m)
+
     def sole_frame_id(self, side: str) -> int:
         """Frame id of the ``"left"`` or ``"right"`` sole."""
         if side == "left":
@@ -217,7 +222,9 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
     sole_l = data.oMf[left_id].translation
     sole_r = data.oMf[right_id].translation
 
-    mesh_dirs = tuple(dict.fromkeys([str(base), str(base.parent), str(urdf_path.parent)]))
+    mesh_dirs = tuple(
+        dict.fromkeys([str(base), str(base.parent), str(base.parent.parent), str(urdf_path.parent)])
+    )
     return RobotModel(
         name=config.name,
         config=config,

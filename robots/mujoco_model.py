@@ -156,6 +156,11 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
             jm = full.joints[full.getJointId(name)]
             _weld_joint(spec, name, float(q_full[jm.idx_q]))
 
+    # URDF <mimic> joints become MuJoCo equality constraints; Pinocchio treats them as independent
+    # actuated joints, so they are dropped for the two models to agree (only Talos' grippers use them).
+    for equality in list(spec.equalities):
+        spec.delete(equality)
+
     spec.option.timestep = config.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC

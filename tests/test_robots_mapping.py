@@ -21,7 +21,7 @@ TOL = 1e-6
 N_SAMPLES = 5
 
 
-@pytest.fixture(scope="module", params=["talos", "talos_legs"])
+@pytest.fixture(scope="module", params=["talos", "talos_legs", "talos_full"])
 def pair(request):
     robot = load_robot(request.param)
     mj = build_mujoco(robot)

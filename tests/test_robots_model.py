@@ -39,12 +39,13 @@ def test_sole_box_from_box_urdf(talos) -> None:
     assert talos.sole_half_length_m == pytest.approx(0.105)
     assert talos.sole_half_width_m == pytest.approx(0.065)
     np.testing.assert_allclose(talos.sole_center_offset_m, [0.0, 0.0, 0.007], atol=1e-12)
+    assert talos.sole_contact_z_m == pytest.approx(-0.003, abs=1e-12)
 
 
 def test_nominal_posture_puts_sole_boxes_on_the_floor(talos) -> None:
     data = talos.new_data()
     pin.framesForwardKinematics(talos.model, data, talos.q_nominal)
-    bottom = talos.sole_center_offset_m[2] - talos.sole_half_height_m
+    bottom = talos.sole_contact_z_m
     for fid in (talos.left_sole_frame_id, talos.right_sole_frame_id):
         placement = data.oMf[fid]
         corners = [
@@ -126,3 +127,29 @@ def test_urdf_that_does_not_load(tmp_path) -> None:
     )
     with pytest.raises(RobotModelError, match=r"bad\.urdf"):
         load_robot(cfg)
+
+
+def test_public_api_is_exported() -> None:
+    import robots
+
+    assert sorted(robots.__all__) == sorted(set(robots.__all__))
+    for name in robots.__all__:
+        assert getattr(robots, name) is not None
+    for name in (
+        "load_robot",
+        "RobotModel",
+        "RobotConfig",
+        "ROBOT_CONFIGS",
+        "Sim",
+        "SimConfig",
+        "RobotState",
+    ):
+        assert name in robots.__all__
+    assert "ContactWrench" in robots.__all__ and "detect_fall" in robots.__all__
+
+
+def test_mesh_dirs_resolve_visual_meshes(talos) -> None:
+    geoms = pin.buildGeomFromUrdf(
+        talos.model, str(talos.urdf_path), pin.GeometryType.VISUAL, package_dirs=list(talos.mesh_dirs)
+    )
+    assert geoms.ngeoms > 30

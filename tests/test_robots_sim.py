@@ -260,3 +260,14 @@ def test_no_contact_in_the_air(sim, talos) -> None:
     after = sim.true_state()
     # free fall for one step: base velocity -g dt in world z (base frame is level), no contact forces
     assert after.v[2] == pytest.approx(-GRAVITY_MPS2 * sim.timestep_s, rel=1e-3)
+
+
+def test_legs_only_variant_stands() -> None:
+    """The welded upper body of talos_legs behaves as one rigid load: standing 2 s, weight on the feet."""
+    robot = load_robot("talos_legs")
+    sim = Sim(robot)
+    final = _run(sim, robot, 2.0)
+    assert not detect_fall(final, robot).fell
+    total = final.left_wrench.force_w + final.right_wrench.force_w
+    assert total[2] == pytest.approx(robot.mass_kg * GRAVITY_MPS2, rel=0.02)
+    assert np.abs(final.q[7:] - robot.q_nominal[7:]).max() < 0.03
