@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from reference.errors import InvalidParameterError
+from reference.errors import InvalidParameterError, SolverError
 from reference.validation import check_finite, check_positive
 from robots.contacts import measure_contacts
 from robots.mapping import StateMapping
@@ -22,6 +22,12 @@ from robots.mujoco_model import MjBuildConfig, build_mujoco
 from robots.state import RobotState
 
 __all__ = ["Push", "Sim", "SimConfig"]
+
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 @dataclass(frozen=True)
@@ -199,7 +205,18 @@ class Sim:
             raise InvalidParameterError("tau", tau, "finite torques (no NaN or inf)")
         self._apply_pushes()
         self.data.ctrl[:] = tau
+        t_s = self.time_s
+        before = self._divergence_count()
         mujoco.mj_step(self.model, self.data)
+        if self._divergence_count() != before:
+            # MuJoCo silently resets the state after NaN/huge qpos, qvel or qacc: never hand that on.
+            raise SolverError(
+                f"MuJoCo simulation diverged in the step from t = {t_s:.4f} s (NaN, inf or huge "
+                f"qpos/qvel/qacc; MuJoCo reset the state); call reset() before stepping again"
+            )
+
+    def _divergence_count(self) -> int:
+        return sum(int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS)
 
     def true_state(self) -> RobotState:
         """The exact state (no sensor noise)."""

@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from reference.errors import InvalidParameterError
+from reference.errors import InvalidParameterError, SolverError
 from robots import RobotState, Sim, SimConfig, detect_fall, load_robot
 from robots.standing import build_standing_pd
 
@@ -271,3 +271,15 @@ def test_legs_only_variant_stands() -> None:
     total = final.left_wrench.force_w + final.right_wrench.force_w
     assert total[2] == pytest.approx(robot.mass_kg * GRAVITY_MPS2, rel=0.02)
     assert np.abs(final.q[7:] - robot.q_nominal[7:]).max() < 0.03
+
+
+def test_divergence_is_reported_not_silently_reset(talos) -> None:
+    sim = Sim(talos)
+    v = np.zeros(talos.nv)
+    v[6:] = 1e12  # beyond MuJoCo's "huge value" threshold: it would reset the state on its own
+    sim.reset(talos.q_nominal, v)
+    with pytest.raises(SolverError, match="diverged"):
+        sim.step(np.zeros(talos.nu))
+    state = sim.reset(talos.q_nominal)  # usable again after a reset
+    sim.step(np.zeros(talos.nu))
+    assert sim.time_s == pytest.approx(sim.timestep_s) and state.t_s == 0.0
