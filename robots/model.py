@@ -65,6 +65,7 @@ class RobotModel:
         com_height_m: CoM height above the sole contact plane at ``q_nominal`` [m] (pendulum length).
         foot_separation_m: lateral distance between the sole frame origins at ``q_nominal`` [m].
         actuated_joint_names: joint names in Pinocchio order (= ``v[6:]`` order).
+        locked_positions_rad: ``(joint, angle [rad])`` of every locked joint, at the SRDF posture.
     """
 
     name: str
@@ -93,6 +94,7 @@ class RobotModel:
     com_height_m: float
     foot_separation_m: float
     actuated_joint_names: tuple[str, ...]
+    locked_positions_rad: tuple[tuple[str, float], ...] = ()
 
     def new_data(self) -> pin.Data:
         """A fresh ``pin.Data`` for :attr:`model` (one per thread / consumer)."""
@@ -210,7 +212,7 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
         float(
             (
                 data.oMf[fid].act(box.center_in_sole_m)
-                - np.abs(data.oMf[fid].rotation @ box.rotation_in_sole) @ box.half_size_m
+                - np.abs(data.oMf[fid].rotation) @ box.half_size_m  # half sizes are in sole axes
             )[2]
         )
         for fid, box in ((left_id, left_box), (right_id, right_box))
@@ -252,6 +254,9 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
         com_height_m=float(com[2] - contact_z),
         foot_separation_m=float(abs(sole_l[1] - sole_r[1])),
         actuated_joint_names=tuple(model.names[j] for j in range(2, model.njoints)),
+        locked_positions_rad=tuple(
+            (j, float(q_full[full.joints[full.getJointId(j)].idx_q])) for j in config.locked_joints
+        ),
     )
 
 

@@ -145,16 +145,8 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
     for name in robot.config.locked_joints:
         if name not in full_names:
             raise RobotModelError(f"locked joint {name!r} not in the MuJoCo model; joints: {full_names}")
-    # Locked values: the SRDF posture, as Pinocchio's buildReducedModel used.
-    import pinocchio as pin
-
-    full = pin.buildModelFromUrdf(str(robot.urdf_path), pin.JointModelFreeFlyer())
-    if robot.config.locked_joints:
-        pin.loadReferenceConfigurations(full, str(robot.srdf_path), False)
-        q_full = full.referenceConfigurations[robot.config.posture_name]
-        for name in robot.config.locked_joints:
-            jm = full.joints[full.getJointId(name)]
-            _weld_joint(spec, name, float(q_full[jm.idx_q]))
+    for name, angle_rad in robot.locked_positions_rad:
+        _weld_joint(spec, name, angle_rad)
 
     # URDF <mimic> joints become MuJoCo equality constraints; Pinocchio treats them as independent
     # actuated joints, so they are dropped for the two models to agree (only Talos' grippers use them).

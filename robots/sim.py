@@ -7,7 +7,7 @@ seeded sensor noise on the measured ``q``, ``v``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -93,7 +93,7 @@ class Push:
     point_body_m: np.ndarray
     start_s: float
     duration_s: float
-    body_id: int = field(default=1)
+    body_id: int
 
     def active(self, t_s: float) -> bool:
         """True while ``start_s <= t_s < start_s + duration_s``."""
@@ -118,7 +118,6 @@ class Sim:
         self.mapping = StateMapping(self.mj.qpos_adr, self.mj.dof_adr, robot.nq, robot.nv)
         self._pushes: list[Push] = []
         self._rng = np.random.default_rng(self.config.noise_seed)
-        self._tau_max = np.asarray(robot.tau_max, dtype=float)
         self.reset(robot.q_nominal)
 
     def _apply_mismatch(self) -> None:
