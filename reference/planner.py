@@ -140,17 +140,19 @@ def plan(
     end = td[n] + t_fin
 
     legs = np.array([geo.leg_length_left_m, geo.leg_length_right_m])
-    z_start = float(
-        np.mean([pendulum_height(mid0, p[:2], legs[k])[0] for k, p in enumerate((left0, right0))])
-    )
     if com_w is None:
-        offset_xy, offset_z = np.zeros(2), 0.0
+        com0 = np.array([mid0[0], mid0[1], np.nan])
     else:
         com0 = np.asarray(com_w, dtype=float).reshape(-1)
         if com0.shape != (3,):
             raise InvalidParameterError("com_w", com_w, "(x, y, z) [m]")
         check_finite("com_w", com0)
-        offset_xy, offset_z = com0[:2] - mid0, float(com0[2] - z_start)
+    # eq. (3) height at the start, mean of the two pendula (the initial double support starts from it)
+    z_start = float(
+        np.mean([pendulum_height(com0[:2], p[:2], legs[k])[0] for k, p in enumerate((left0, right0))])
+    )
+    offset_xy = com0[:2] - mid0
+    offset_z = 0.0 if com_w is None else float(com0[2] - z_start)
 
     com_traj = ComTrajectory.build(
         path=path,
