@@ -157,20 +157,23 @@ class Sim:
         self,
         force_w: np.ndarray,
         point_body_m: np.ndarray = (0.0, 0.0, 0.0),
-        *,
-        start_s: float,
-        duration_s: float,
+        start_s: float | None = None,
+        duration_s: float | None = None,
         body: str = "base_link",
     ) -> Push:
         """Schedule a force ``force_w`` [N] (world axes) at ``point_body_m`` [m] (body frame) on ``body``
-        during ``[start_s, start_s + duration_s)`` [s]."""
+        during ``[start_s, start_s + duration_s)`` [s]; ``start_s=None`` means now. ``duration_s`` is
+        required (it has no sensible default)."""
         force = np.asarray(force_w, dtype=float)
         point = np.asarray(point_body_m, dtype=float)
         if force.shape != (3,) or not np.all(np.isfinite(force)):
             raise InvalidParameterError("force_w", force_w, "three finite numbers [N]")
         if point.shape != (3,) or not np.all(np.isfinite(point)):
             raise InvalidParameterError("point_body_m", point_body_m, "three finite numbers [m]")
+        start_s = self.time_s if start_s is None else start_s
         check_finite("start_s", start_s)
+        if duration_s is None:
+            raise InvalidParameterError("duration_s", duration_s, "a duration > 0 [s]")
         check_positive("duration_s", duration_s)
         body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
         if body_id < 0:

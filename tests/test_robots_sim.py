@@ -198,6 +198,10 @@ def test_bad_input_raises_our_errors(sim, talos) -> None:
         sim.push([np.nan, 0.0, 0.0], start_s=0.0, duration_s=0.1)
     with pytest.raises(InvalidParameterError, match="duration_s"):
         sim.push([1.0, 0.0, 0.0], start_s=0.0, duration_s=0.0)
+    with pytest.raises(InvalidParameterError, match="duration_s"):
+        sim.push([1.0, 0.0, 0.0])
+    now = sim.push([1.0, 0.0, 0.0], (0.0, 0.0, 0.0), None, 0.01)  # positional, starting now
+    assert now.start_s == sim.time_s and now.duration_s == 0.01
     with pytest.raises(InvalidParameterError, match="q"):
         sim.reset(np.full(talos.nq, np.nan))
     for kwargs, name in (
