@@ -2,7 +2,8 @@
 
 Usage: ``python bench/sim.py [--robot talos] [--duration 2.0] [--json]``. Prints the median and p99
 of one physics step (``Sim.step``) and of one full loop tick (``Sim.state`` + PD torque + step), the
-raw real-time factor (simulated time / wall time of the loop) and the CPU model. With ``--json`` the
+raw real-time factor (simulated time / wall time of the loop; also for the median step alone) and
+the CPU model. With ``--json`` the
 last stdout line is one JSON object.
 """
 
@@ -59,6 +60,7 @@ def main(argv: list[str] | None = None) -> dict[str, float | str]:
         "robot": robot.name,
         "sim_time_s": n * sim.timestep_s,
         "real_time_factor": n * sim.timestep_s / wall_s,
+        "step_only_real_time_factor": sim.timestep_s / (float(np.median(step_ns)) * 1e-9),
         "step_median_us": float(np.median(step_ns) * 1e-3),
         "step_p99_us": float(np.percentile(step_ns, 99) * 1e-3),
         "tick_median_us": float(np.median(tick_ns) * 1e-3),
@@ -69,7 +71,10 @@ def main(argv: list[str] | None = None) -> dict[str, float | str]:
     print(f"robot {robot.name}, {n} steps of {sim.timestep_s * 1e3:.2f} ms, standing PD (fell: {fell.fell})")
     print(f"Sim.step     median {result['step_median_us']:8.1f} us   p99 {result['step_p99_us']:8.1f} us")
     print(f"loop tick    median {result['tick_median_us']:8.1f} us   p99 {result['tick_p99_us']:8.1f} us")
-    print(f"real-time factor  {result['real_time_factor']:.1f}x   cpu: {result['cpu']}")
+    print(
+        f"real-time factor  {result['real_time_factor']:.1f}x for the whole loop, "
+        f"{result['step_only_real_time_factor']:.1f}x for Sim.step alone   cpu: {result['cpu']}"
+    )
     if args.json:
         print(json.dumps(result))
     return result

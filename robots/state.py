@@ -42,7 +42,9 @@ class RobotState:
         t_s: simulation time [s].
         q: (nq,) configuration, ``[p_w [m], quat_xyzw, joints [rad]]``.
         v: (nv,) velocity, ``[v_b [m/s], ω_b [rad/s], joint rates [rad/s]]``; base twist in the base frame.
-        left_wrench / right_wrench: floor wrench on each sole during the last physics step.
+        left_wrench / right_wrench: floor wrench on each sole during the last physics step (contacts
+            and sole poses of the start of that step, as MuJoCo integrates them; after ``reset``, of
+            the reset state).
         other_contacts: number of robot geoms other than the soles touching the floor.
     """
 
