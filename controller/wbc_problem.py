@@ -1,0 +1,251 @@
+"""The whole-body QP with a fixed sparsity pattern: layout, assembly into preallocated buffers, matrices.
+
+Decision variable ``x = [v_dot (nv), w_left (6), w_right (6)]``; wrenches ``[f, t]`` in each sole frame,
+torque about the sole origin. Torques are eliminated: ``tau = M_a v_dot + h_a - J_a^T w`` (actuated rows
+of ``M v_dot + h = S^T tau + J_c^T w``), so the QP keeps only the 6 floating-base rows as equalities.
+
+    minimise    1/2 x^T P x + q^T x         (sum of weighted task residuals, see controller.wbc_tasks)
+    subject to  l <= A x <= u, rows:
+        dynamics   (6)   M_u v_dot - J_u^T w = -h_u                       (floating-base rows)
+        contact    (12)  J_local v_dot = a_des - Jdot v   per foot; (-inf, inf) when the foot is in swing
+        torque     (na)  -tau_max - h_a <= M_a v_dot - J_a^T w <= tau_max - h_a
+        cone       (32)  U w <= 0 per foot (controller.wbc_cone)
+        normal     (2)   load * f_min <= fz <= load * f_max per foot (0 <= fz <= 0 in swing)
+        joints     (na)  velocity damper on v_dot of the actuated joints
+
+Both feet's wrenches are always variables and every structurally non-zero entry is always stored, so the
+pattern never changes: each tick only rewrites numbers in place.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+import scipy.sparse as sp
+
+__all__ = ["QpLayout", "QpMatrices", "WbcProblemBuilder"]
+
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class QpLayout:
+    """Row and column ranges of the QP (all ``slice``s into x or into the rows of A)."""
+
+    n_variables: int
+    n_constraints: int
+    v_dot: slice
+    wrench_left: slice
+    wrench_right: slice
+    dynamics: slice
+    contact_left: slice
+    contact_right: slice
+    torque: slice
+    cone_left: slice
+    cone_right: slice
+    normal_left: slice
+    normal_right: slice
+    joints: slice
+
+
+@dataclass(frozen=True)
+class QpMatrices:
+    """``min 1/2 x^T P x + q^T x  s.t.  l <= A x <= u``; ``P`` is the upper triangle (CSC), ``A`` CSC."""
+
+    P: sp.csc_matrix
+    q: np.ndarray
+    A: sp.csc_matrix
+    l: np.ndarray
+    u: np.ndarray
+    layout: QpLayout
+
+
+def _make_layout(nv: int, n_cone: int) -> QpLayout:
+    na = nv - 6
+    n = nv + 12
+    bounds = np.cumsum([0, 6, 6, 6, na, n_cone, n_cone, 1, 1, na])
+    s = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
+    return QpLayout(
+        n_variables=n,
+        n_constraints=int(bounds[-1]),
+        v_dot=slice(0, nv),
+        wrench_left=slice(nv, nv + 6),
+        wrench_right=slice(nv + 6, nv + 12),
+        dynamics=s[0],
+        contact_left=s[1],
+        contact_right=s[2],
+        torque=s[3],
+        cone_left=s[4],
+        cone_right=s[5],
+        normal_left=s[6],
+        normal_right=s[7],
+        joints=s[8],
+    )
+
+
+def _dof_joint(model: pin.Model) -> np.ndarray:
+    """Joint id of each velocity dof."""
+    out = np.zeros(model.nv, dtype=int)
+    for j in range(1, model.njoints):
+        out[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] = j
+    return out
+
+
+def structural_patterns(model: pin.Model, frame_ids: tuple[int, ...]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Structural non-zeros of M (nv, nv) and of each frame's Jacobian columns (nv,), from the kinematic tree.
+
+    ``M_ij`` can be non-zero only if joint(i) supports joint(j) or the reverse; a frame Jacobian's column j
+    only if joint(j) supports the frame's parent joint.
+    """
+    dof_joint = _dof_joint(model)
+    supports = [set(model.supports[j]) for j in range(model.njoints)]
+    related = np.zeros((model.njoints, model.njoints), dtype=bool)
+    for i in range(model.njoints):
+        for j in supports[i]:
+            related[i, j] = related[j, i] = True
+    m_pattern = related[np.ix_(dof_joint, dof_joint)]
+    jac_patterns = []
+    for fid in frame_ids:
+        parent = model.frames[fid].parentJoint
+        jac_patterns.append(np.array([dof_joint[c] in supports[parent] for c in range(model.nv)]))
+    return m_pattern, jac_patterns
+
+
+class WbcProblemBuilder:
+    """Preallocated dense buffers of the QP plus the fixed CSC pattern they are gathered into."""
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        left_sole_id: int,
+        right_sole_id: int,
+        cone_face_matrix: np.ndarray,
+        tau_max: np.ndarray,
+        wrench_regularization: np.ndarray,
+    ) -> None:
+        """Args:
+        model: Pinocchio model with a free-flyer root (nv - 6 actuated 1-dof joints).
+        left_sole_id, right_sole_id: Pinocchio frame ids of the soles.
+        cone_face_matrix: (k, 6) contact wrench cone ``U`` in the sole frame.
+        tau_max: (nv - 6,) torque limits [N m].
+        wrench_regularization: (6,) weights on each wrench component squared [N^-2, (N m)^-2].
+        """
+        nv = model.nv
+        self.nv = nv
+        self.na = nv - 6
+        self.layout = lay = _make_layout(nv, cone_face_matrix.shape[0])
+        n, m = lay.n_variables, lay.n_constraints
+        self.tau_max = np.asarray(tau_max, dtype=float).copy()
+        self.A = np.zeros((m, n))
+        self.l = np.zeros(m)
+        self.u = np.zeros(m)
+        self.P = np.zeros((n, n))
+        self.q = np.zeros(n)
+        # Constant rows.
+        self.A[lay.cone_left, lay.wrench_left] = cone_face_matrix
+        self.A[lay.cone_right, lay.wrench_right] = cone_face_matrix
+        self.l[lay.cone_left] = -INF
+        self.l[lay.cone_right] = -INF
+        self.A[lay.normal_left, lay.wrench_left.start + 2] = 1.0
+        self.A[lay.normal_right, lay.wrench_right.start + 2] = 1.0
+        self.A[lay.joints, 6:nv] = np.eye(self.na)
+        self._wrench_diag = np.concatenate((wrench_regularization, wrench_regularization))
+
+        # Structural pattern of A.
+        m_pat, (jl_pat, jr_pat) = structural_patterns(model, (left_sole_id, right_sole_id))
+        pat = np.zeros((m, n), dtype=bool)
+        pat[lay.dynamics, lay.v_dot] = m_pat[:6]
+        pat[lay.dynamics, lay.wrench_left] = True
+        pat[lay.dynamics, lay.wrench_right] = True
+        pat[lay.contact_left, lay.v_dot] = jl_pat[None, :]
+        pat[lay.contact_right, lay.v_dot] = jr_pat[None, :]
+        pat[lay.torque, lay.v_dot] = m_pat[6:]
+        pat[lay.torque, lay.wrench_left] = jl_pat[6:, None]
+        pat[lay.torque, lay.wrench_right] = jr_pat[6:, None]
+        pat |= self.A != 0.0
+        self._a_rows, self._a_cols, self._a_indptr, self._a_flat = self._csc_pattern(pat)
+        # P: dense upper triangle of the v_dot block, diagonal on the wrenches.
+        p_pat = np.zeros((n, n), dtype=bool)
+        p_pat[:nv, :nv] = np.triu(np.ones((nv, nv), dtype=bool))
+        p_pat[np.arange(nv, n), np.arange(nv, n)] = True
+        self._p_rows, self._p_cols, self._p_indptr, self._p_flat = self._csc_pattern(p_pat)
+        self.Ax = np.zeros(self._a_flat.size)
+        self.Px = np.zeros(self._p_flat.size)
+        self._jl_cols = np.flatnonzero(jl_pat)
+        self._jr_cols = np.flatnonzero(jr_pat)
+
+    @staticmethod
+    def _csc_pattern(pattern: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n_cols = pattern.shape[1]
+        cols, rows = np.nonzero(pattern.T)  # column-major order, rows sorted within a column
+        indptr = np.searchsorted(cols, np.arange(n_cols + 1))
+        flat = rows * pattern.shape[1] + cols
+        return rows, cols, indptr.astype(np.int64), flat
+
+    # ------------------------------------------------------------------ assembly
+    def set_dynamics(
+        self, mass_matrix: np.ndarray, nonlinear: np.ndarray, j_left: np.ndarray, j_right: np.ndarray
+    ) -> None:
+        """Floating-base equality and torque-limit rows from M, h and the LOCAL sole Jacobians (6, nv)."""
+        lay, nv = self.layout, self.nv
+        self.A[lay.dynamics, :nv] = mass_matrix[:6]
+        self.A[lay.torque, :nv] = mass_matrix[6:]
+        self.A[lay.dynamics, lay.wrench_left] = -j_left[:, :6].T
+        self.A[lay.dynamics, lay.wrench_right] = -j_right[:, :6].T
+        self.A[lay.torque, lay.wrench_left] = -j_left[:, 6:].T
+        self.A[lay.torque, lay.wrench_right] = -j_right[:, 6:].T
+        self.l[lay.dynamics] = -nonlinear[:6]
+        self.u[lay.dynamics] = -nonlinear[:6]
+        self.l[lay.torque] = -self.tau_max - nonlinear[6:]
+        self.u[lay.torque] = self.tau_max - nonlinear[6:]
+
+    def set_contact(self, side: str, jacobian_local: np.ndarray, target: np.ndarray | None) -> None:
+        """Stance-foot rows ``J v_dot = target``; ``target=None`` relaxes them to ``(-inf, inf)`` (swing)."""
+        rows = self.layout.contact_left if side == "left" else self.layout.contact_right
+        self.A[rows, : self.nv] = jacobian_local
+        if target is None:
+            self.l[rows] = -INF
+            self.u[rows] = INF
+        else:
+            self.l[rows] = target
+            self.u[rows] = target
+
+    def set_normal_force_bounds(self, side: str, lower_n: float, upper_n: float) -> None:
+        """Bounds on the foot's normal force fz [N]."""
+        rows = self.layout.normal_left if side == "left" else self.layout.normal_right
+        self.l[rows] = lower_n
+        self.u[rows] = upper_n
+
+    def set_joint_bounds(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        """Bounds on the actuated joints' accelerations [rad/s^2]."""
+        self.l[self.layout.joints] = lower
+        self.u[self.layout.joints] = upper
+
+    def set_cost(
+        self, task_jacobian: np.ndarray, task_target: np.ndarray, diag_v: np.ndarray, lin_v: np.ndarray
+    ) -> None:
+        """``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v``; ``T``, ``b`` are sqrt-weighted."""
+        nv = self.nv
+        pvv = task_jacobian.T @ task_jacobian
+        pvv[np.diag_indices(nv)] += diag_v
+        self.P[:nv, :nv] = pvv
+        self.P[np.arange(nv, nv + 12), np.arange(nv, nv + 12)] = self._wrench_diag
+        self.q[:nv] = lin_v - task_jacobian.T @ task_target
+        self.q[nv:] = 0.0
+
+    def gather(self) -> None:
+        """Copy the dense buffers' pattern entries into ``Px`` and ``Ax`` (CSC order)."""
+        np.take(self.P.ravel(), self._p_flat, out=self.Px)
+        np.take(self.A.ravel(), self._a_flat, out=self.Ax)
+
+    def matrices(self) -> QpMatrices:
+        """Copies of the current QP as sparse matrices with the fixed pattern (explicit zeros kept)."""
+        n, m = self.layout.n_variables, self.layout.n_constraints
+        self.gather()
+        P = sp.csc_matrix((self.Px.copy(), self._p_rows.copy(), self._p_indptr.copy()), shape=(n, n))
+        A = sp.csc_matrix((self.Ax.copy(), self._a_rows.copy(), self._a_indptr.copy()), shape=(m, n))
+        return QpMatrices(P=P, q=self.q.copy(), A=A, l=self.l.copy(), u=self.u.copy(), layout=self.layout)

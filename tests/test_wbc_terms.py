@@ -1,0 +1,83 @@
+"""Pinocchio terms of the whole-body QP against finite differences and the inverse dynamics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from controller.wbc_terms import compute_terms
+from robots import load_robot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("talos")
+
+
+def _terms(robot, data, q, v):
+    model = robot.model
+    return compute_terms(
+        model,
+        data,
+        q,
+        v,
+        left_sole_id=robot.left_sole_frame_id,
+        right_sole_id=robot.right_sole_frame_id,
+        torso_id=model.getFrameId("torso_2_link"),
+        base_id=model.getFrameId("root_joint"),
+        total_mass_kg=robot.mass_kg,
+    )
+
+
+def _random_state(robot, seed):
+    rng = np.random.default_rng(seed)
+    model = robot.model
+    q = robot.q_nominal.copy()
+    q = pin.integrate(model, q, rng.normal(scale=0.3, size=model.nv))
+    return q, rng.normal(size=model.nv), rng.normal(size=model.nv)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_drifts_match_finite_differences(robot, seed):
+    """d/dt (J v) along (q_dot = v, v_dot = a) equals J a + Jdot v for every task quantity."""
+    model, data = robot.model, robot.new_data()
+    q, v, a = _random_state(robot, seed)
+    t0 = _terms(robot, data, q, v)
+    eps = 1e-6
+
+    def quantities(sign):
+        qs = pin.integrate(model, q, sign * eps * v + 0.5 * eps**2 * a)
+        ts = _terms(robot, robot.new_data(), qs, v + sign * eps * a)
+        out = {"com": ts.com_vel_w, "am": ts.angular_momentum_w}
+        for name in ("left_sole", "right_sole", "torso", "base"):
+            fr = getattr(ts, name)
+            out[name + "_local"] = fr.velocity_local
+            out[name + "_lwa"] = fr.velocity_lwa
+        return out
+
+    plus, minus = quantities(1.0), quantities(-1.0)
+    predicted = {
+        "com": t0.com_jacobian_w @ a + t0.com_drift_w,
+        "am": t0.angular_momentum_jacobian @ a + t0.angular_momentum_drift,
+    }
+    for name in ("left_sole", "right_sole", "torso", "base"):
+        fr = getattr(t0, name)
+        predicted[name + "_local"] = fr.jacobian_local @ a + fr.drift_local
+        predicted[name + "_lwa"] = fr.jacobian_lwa @ a + fr.drift_classical_lwa
+    for key, pred in predicted.items():
+        fd = (plus[key] - minus[key]) / (2 * eps)
+        np.testing.assert_allclose(fd, pred, atol=1e-4 * (1 + np.abs(pred).max()), err_msg=key)
+
+
+def test_dynamics_terms_match_rnea_and_jacobians_match_velocities(robot):
+    model, data = robot.model, robot.new_data()
+    q, v, a = _random_state(robot, 3)
+    t = _terms(robot, data, q, v)
+    tau = pin.rnea(model, robot.new_data(), q, v, a)
+    np.testing.assert_allclose(t.mass_matrix @ a + t.nonlinear, tau, atol=1e-8 * (1 + np.abs(tau).max()))
+    np.testing.assert_allclose(t.mass_matrix, t.mass_matrix.T, atol=1e-12)
+    np.testing.assert_allclose(t.com_jacobian_w @ v, t.com_vel_w, atol=1e-10)
+    for fr in (t.left_sole, t.right_sole, t.torso, t.base):
+        np.testing.assert_allclose(fr.jacobian_local @ v, fr.velocity_local, atol=1e-10)
+        np.testing.assert_allclose(fr.jacobian_lwa @ v, fr.velocity_lwa, atol=1e-10)
