@@ -1,0 +1,82 @@
+"""Per-tick log of a closed-loop walk: preallocated arrays, written to ``log.npz``.
+
+Every array has the tick axis first. Measured quantities come from :class:`robots.RobotState` (what
+MuJoCo reports); references come from the plan, the MPC or the whole-body QP, and their names say which.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["LOG_FIELDS", "WalkLog"]
+
+# name -> (trailing shape key, description). Shape keys: scalar, 2, 3, 6, nq, nv, nu.
+LOG_FIELDS: dict[str, tuple[str, str]] = {
+    "t_s": ("scalar", "simulation time [s]"),
+    "q": ("nq", "measured configuration, Pinocchio order (base quaternion xyzw)"),
+    "v": ("nv", "measured velocity, Pinocchio order (base twist in the base frame)"),
+    "com_w": ("3", "measured CoM in world [m]"),
+    "com_vel_w": ("3", "measured CoM velocity in world [m/s]"),
+    "com_plan_w": ("3", "planner CoM reference (eq. 5) [m]"),
+    "com_ref_w": ("3", "CoM reference sent to the whole-body QP (MPC first knot) [m]"),
+    "zmp_w": ("2", "measured ZMP from the contact wrenches, on the sole plane [m]"),
+    "zmp_mpc_w": ("2", "ZMP of the MPC's first knot [m]"),
+    "zmp_plan_w": ("2", "planner ZMP reference [m]"),
+    "xcom_w": ("2", "measured extrapolated CoM c + c_dot/omega0 [m]"),
+    "mos_m": ("scalar", "measured XCoM's signed distance to the eq. 9 BoS border (positive inside) [m]"),
+    "mpc_mos_m": ("scalar", "MPC's predicted minimum MoS over its horizon at the last solve [m]"),
+    "wrench_left_w": ("6", "measured left sole wrench: force [N], torque about the sole origin [N m], world"),
+    "wrench_right_w": ("6", "measured right sole wrench, world [N, N m]"),
+    "contact_measured": ("2", "measured contact (left, right) as 0/1"),
+    "contact_planned": ("2", "planned contact (left, right) as 0/1"),
+    "left_foot_w": ("3", "measured left sole position [m]"),
+    "right_foot_w": ("3", "measured right sole position [m]"),
+    "left_foot_plan_w": ("3", "planned left sole position [m]"),
+    "right_foot_plan_w": ("3", "planned right sole position [m]"),
+    "tau": ("nu", "commanded actuated torques [N m]"),
+    "wbc_solve_us": ("scalar", "whole-body QP time for this tick, Pinocchio + assembly + solve [us]"),
+    "wbc_ok": ("scalar", "1 if the whole-body QP solved, 0 if the last good command was held"),
+    "mpc_solve_us": ("scalar", "MPC solve time, NaN on ticks without a solve [us]"),
+    "mpc_ok": ("scalar", "1 if the MPC solved at this tick, 0 on fallback, NaN without a solve"),
+}
+
+
+@dataclass
+class WalkLog:
+    """Preallocated per-tick arrays; ``record`` fills row ``n`` and ``finish`` trims to the ticks run."""
+
+    n_max: int
+    nq: int
+    nv: int
+    nu: int
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    n: int = 0
+
+    def __post_init__(self) -> None:
+        sizes = {"scalar": (), "2": (2,), "3": (3,), "6": (6,), "nq": (self.nq,), "nv": (self.nv,),
+                 "nu": (self.nu,)}
+        for name, (key, _) in LOG_FIELDS.items():
+            self.arrays[name] = np.full((self.n_max, *sizes[key]), np.nan)
+
+    def record(self, **values: object) -> None:
+        """Write one tick; unknown names raise ``KeyError`` so a typo cannot silently drop data."""
+        if self.n >= self.n_max:
+            raise IndexError(f"log full ({self.n_max} ticks)")
+        row = self.n
+        for name, value in values.items():
+            self.arrays[name][row] = value
+        self.n += 1
+
+    def view(self) -> dict[str, np.ndarray]:
+        """Arrays trimmed to the ticks recorded so far (views, no copy)."""
+        return {k: a[: self.n] for k, a in self.arrays.items()}
+
+    def save(self, path: Path, **extra: np.ndarray) -> Path:
+        """Write ``log.npz`` with every field, the field descriptions and ``extra`` arrays."""
+        path = Path(path)
+        descriptions = np.array([f"{k}: {d}" for k, (_, d) in LOG_FIELDS.items()])
+        np.savez_compressed(path, **self.view(), field_descriptions=descriptions, **extra)
+        return path

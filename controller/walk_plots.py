@@ -1,0 +1,119 @@
+"""``walk.png``: the walk from above (footsteps, CoM, ZMP, XCoM, BoS) and CoM and MoS against time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon
+
+__all__ = ["halfplanes_to_polygon", "plot_walk"]
+
+SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
+
+
+def halfplanes_to_polygon(A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Vertices (M, 2), counter-clockwise, of the bounded convex polygon ``{x : A x <= b}``.
+
+    Rows with ``A = 0`` (padding) are ignored. Vertices are the pairwise line intersections that satisfy
+    every half-plane to ``tol``.
+    """
+    keep = np.linalg.norm(A, axis=1) > 1e-12
+    A, b = A[keep], b[keep]
+    pts = []
+    for i in range(len(A)):
+        for j in range(i + 1, len(A)):
+            M = np.array([A[i], A[j]])
+            if abs(np.linalg.det(M)) < 1e-12:
+                continue
+            x = np.linalg.solve(M, np.array([b[i], b[j]]))
+            if np.all(A @ x <= b + tol * (1.0 + np.abs(b))):
+                pts.append(x)
+    if len(pts) < 3:
+        return np.zeros((0, 2))
+    pts = np.unique(np.round(np.array(pts), 12), axis=0)
+    centre = pts.mean(axis=0)
+    order = np.argsort(np.arctan2(pts[:, 1] - centre[1], pts[:, 0] - centre[0]))
+    return pts[order]
+
+
+def _sole_corners(position_w: np.ndarray, yaw: float, half_length: float, half_width: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s], [s, c]])
+    local = np.array([[half_length, half_width], [-half_length, half_width],
+                      [-half_length, -half_width], [half_length, -half_width]])
+    return position_w[:2] + local @ R.T
+
+
+def plot_walk(result, path: Path) -> Path:
+    """Write ``walk.png``: top view plus CoM (x, y, z) and MoS against time, all in SI units."""
+    log = result.log
+    t = log["t_s"]
+    robot = result.robot
+    the_plan = result.plan
+    fig = plt.figure(figsize=(13, 9), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2, width_ratios=[1.25, 1.0])
+    ax_top = fig.add_subplot(grid[:, 0])
+    ax_x = fig.add_subplot(grid[0, 1])
+    ax_y = fig.add_subplot(grid[1, 1], sharex=ax_x)
+    ax_m = fig.add_subplot(grid[2, 1], sharex=ax_x)
+
+    hl, hw = robot.sole_half_length_m, robot.sole_half_width_m
+    for i, fs in enumerate(the_plan.footsteps):
+        corners = _sole_corners(np.asarray(fs.position_w), fs.yaw_rad, hl, hw)
+        ax_top.add_patch(Polygon(corners, closed=True, fill=False, ec=SIDE_COLOURS[fs.side], lw=1.2,
+                                 label=f"{fs.side} footstep" if i < 2 else None))
+    # BoS of the CoP pair at the middle of each single-support phase (eq. 9, reconstructed).
+    mids = [0.5 * (ph.t_start_s + ph.t_end_s) for ph in the_plan.phases if ph.support != "double"]
+    if mids:
+        A, b = the_plan.bos_halfplanes(np.asarray(mids), result.bos)
+        for k in range(len(mids)):
+            poly = halfplanes_to_polygon(A[k], b[k])
+            if len(poly):
+                ax_top.add_patch(Polygon(poly, closed=True, fill=True, fc="tab:green", alpha=0.08,
+                                         ec="tab:green", lw=0.6, label="BoS (eq. 9)" if k == 0 else None))
+    ax_top.plot(log["com_plan_w"][:, 0], log["com_plan_w"][:, 1], "k--", lw=1,
+                label="CoM plan (eq. 5)")
+    ax_top.plot(log["com_w"][:, 0], log["com_w"][:, 1], "k-", lw=1.5, label="CoM measured")
+    ax_top.plot(log["xcom_w"][:, 0], log["xcom_w"][:, 1], "-", color="tab:green", lw=0.8,
+                label="XCoM measured")
+    ax_top.plot(log["zmp_w"][:, 0], log["zmp_w"][:, 1], ".", color="tab:orange", ms=1, label="ZMP measured")
+    ax_top.set_aspect("equal", adjustable="datalim")
+    ax_top.set_xlabel("x world [m]")
+    ax_top.set_ylabel("y world [m]")
+    title = "Walk from above" + (f" (FELL at {result.fall_time_s:.2f} s)" if result.fell else "")
+    ax_top.set_title(title)
+    ax_top.legend(loc="best", fontsize=8)
+    ax_top.grid(True, alpha=0.3)
+
+    ax_x.plot(t, log["com_plan_w"][:, 0], "k--", lw=1, label="plan")
+    ax_x.plot(t, log["com_ref_w"][:, 0], color="tab:purple", lw=1, label="MPC ref")
+    ax_x.plot(t, log["com_w"][:, 0], "k-", lw=1.2, label="measured")
+    ax_x.set_ylabel("CoM x [m]")
+    ax_x.legend(fontsize=8)
+    ax_y.plot(t, log["com_plan_w"][:, 1], "k--", lw=1)
+    ax_y.plot(t, log["com_ref_w"][:, 1], color="tab:purple", lw=1)
+    ax_y.plot(t, log["com_w"][:, 1], "k-", lw=1.2)
+    ax_y.plot(t, log["zmp_w"][:, 1], ".", color="tab:orange", ms=0.8, label="ZMP measured")
+    ax_y.set_ylabel("CoM / ZMP y [m]")
+    ax_y.legend(fontsize=8)
+    ax_z = ax_y.twinx()
+    ax_z.plot(t, log["com_w"][:, 2], color="tab:gray", lw=0.8)
+    ax_z.set_ylabel("CoM z [m] (grey)")
+    ax_m.plot(t, 100 * log["mos_m"], color="tab:green", lw=1.2, label="measured XCoM MoS")
+    ax_m.plot(t, 100 * log["mpc_mos_m"], color="tab:olive", lw=0.8, label="MPC min predicted MoS")
+    ax_m.axhline(0.0, color="k", lw=0.6)
+    ax_m.axhline(100 * result.config.mpc.mos_margin_m, color="tab:green", lw=0.6, ls=":", label="MoS margin")
+    ax_m.set_ylabel("MoS [cm]")
+    ax_m.set_xlabel("time [s]")
+    ax_m.legend(fontsize=8)
+    for ax in (ax_x, ax_y, ax_m):
+        ax.grid(True, alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,101 @@
+"""End to end: ``saddlewalk walk --steps 4`` in MuJoCo, and the CLI's error paths (exit code 2)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from controller.cli import EXIT_BAD_ARGS, EXIT_OK, main, push_force_from_args
+from controller.walk_log import LOG_FIELDS
+from reference import InvalidParameterError
+
+SUMMARY_KEYS = ("fell", "steps_completed", "distance_m", "planned_distance_m", "final_position_error_m",
+                "com_rms_error_m", "min_mos_m", "max_foot_slip_m", "mpc_median_us", "mpc_p99_us",
+                "wbc_median_us", "wbc_p99_us", "real_time_factor")
+
+
+@pytest.fixture(scope="module")
+def walk4(tmp_path_factory):
+    out = tmp_path_factory.mktemp("walk4")
+    code = main(["walk", "--steps", "4", "--out", str(out), "--quiet"])
+    return code, out
+
+
+def test_walk_four_steps_does_not_fall(walk4):
+    code, out = walk4
+    assert code == EXIT_OK
+    summary = json.loads((out / "summary.json").read_text())
+    for key in SUMMARY_KEYS:
+        assert key in summary
+    assert summary["fell"] is False
+    assert summary["steps_completed"] == 4
+    # The plan's final CoM is reached within 5 cm (the walking issue's full-run bound is 10 cm).
+    assert summary["final_position_error_m"] < 0.05
+    assert abs(summary["distance_m"] - summary["planned_distance_m"]) < 0.05
+    # Feet do not slide: < 1 cm per stance (Coulomb friction 1.0 in MuJoCo vs 0.5 assumed by the WBC).
+    assert summary["max_foot_slip_m"] < 0.01
+    assert summary["wbc_median_us"] > 0 and summary["mpc_median_us"] > 0
+
+
+def test_walk_log_is_well_formed(walk4):
+    _, out = walk4
+    log = np.load(out / "log.npz")
+    n = log["t_s"].shape[0]
+    assert n > 1000
+    for name in LOG_FIELDS:
+        assert log[name].shape[0] == n
+    # Measured arrays are finite every tick; time advances by the physics step.
+    for name in ("q", "v", "com_w", "tau", "wrench_left_w", "wrench_right_w", "mos_m"):
+        assert np.all(np.isfinite(log[name])), name
+    np.testing.assert_allclose(np.diff(log["t_s"]), 1e-3, atol=1e-12)
+    # Unit base quaternion (Pinocchio xyzw) in every logged configuration.
+    np.testing.assert_allclose(np.linalg.norm(log["q"][:, 3:7], axis=1), 1.0, atol=1e-6)
+    # The soles carry the weight: the mean total normal force over the walk is m g within 5 %.
+    fz = log["wrench_left_w"][:, 2] + log["wrench_right_w"][:, 2]
+    from robots import load_robot
+
+    mg = load_robot("talos").mass_kg * 9.81
+    assert abs(fz.mean() - mg) < 0.05 * mg
+    assert log["footsteps"].shape == (4, 7)
+
+
+def test_walk_plot_and_replay_exist(walk4):
+    _, out = walk4
+    png = (out / "walk.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    html = (out / "replay.html").read_text()
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:2000].lower()
+    assert "animation" in html.lower()
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["walk", "--speed", "-0.4"], "speed"),
+        (["walk", "--speed", "nan"], "speed"),
+        (["walk", "--step-width", "0"], "step_width"),
+        (["walk", "--robot", "nao_v9"], "nao_v9"),
+        (["walk", "--constraints", "bogus"], "bogus"),
+        (["walk", "--push-force", "1,2"], "push-force"),
+    ],
+)
+def test_bad_arguments_exit_2_naming_the_value(argv, needle, capsys, tmp_path):
+    code = main([*argv, "--out", str(tmp_path)])
+    assert code == EXIT_BAD_ARGS
+    assert needle in capsys.readouterr().err
+
+
+def test_argparse_errors_exit_2():
+    with pytest.raises(SystemExit) as err:
+        main(["walk", "--steps", "four"])
+    assert err.value.code == 2
+
+
+def test_push_force_parsing():
+    assert push_force_from_args(None, "0,1,0") == (0.0, 0.0, 0.0)
+    assert push_force_from_args("10,0,-5", "0,1,0") == (10.0, 0.0, -5.0)
+    np.testing.assert_allclose(push_force_from_args("50", "0,3,4"), (0.0, 30.0, 40.0))
+    with pytest.raises(InvalidParameterError, match="push-direction"):
+        push_force_from_args("50", "0,0,0")
