@@ -82,7 +82,11 @@ def plot_walk(result, path: Path) -> Path:
     ax_top.plot(log["xcom_w"][:, 0], log["xcom_w"][:, 1], "-", color="tab:green", lw=0.8,
                 label="XCoM measured")
     ax_top.plot(log["zmp_w"][:, 0], log["zmp_w"][:, 1], ".", color="tab:orange", ms=1, label="ZMP measured")
-    ax_top.set_aspect("equal", adjustable="datalim")
+    pts = np.vstack([log["com_w"][:, :2], [np.asarray(fs.position_w)[:2] for fs in the_plan.footsteps]])
+    lo, hi = pts.min(axis=0) - 0.25, pts.max(axis=0) + 0.25
+    ax_top.set_xlim(lo[0], hi[0])
+    ax_top.set_ylim(lo[1], hi[1])
+    ax_top.set_aspect("equal", adjustable="box")
     ax_top.set_xlabel("x world [m]")
     ax_top.set_ylabel("y world [m]")
     title = "Walk from above" + (f" (FELL at {result.fall_time_s:.2f} s)" if result.fell else "")
@@ -108,7 +112,11 @@ def plot_walk(result, path: Path) -> Path:
     ax_m.plot(t, 100 * log["mpc_mos_m"], color="tab:olive", lw=0.8, label="MPC min predicted MoS")
     ax_m.axhline(0.0, color="k", lw=0.6)
     ax_m.axhline(100 * result.config.mpc.mos_margin_m, color="tab:green", lw=0.6, ls=":", label="MoS margin")
-    ax_m.set_ylabel("MoS [cm]")
+    finite = np.concatenate([100 * log["mos_m"], 100 * log["mpc_mos_m"]])
+    finite = finite[np.isfinite(finite)]
+    if finite.size:  # a fall sends the MoS to -metres; keep the walking range readable
+        ax_m.set_ylim(max(finite.min() - 1.0, -20.0), min(finite.max() + 1.0, 20.0))
+    ax_m.set_ylabel("MoS [cm] (clipped to +-20)")
     ax_m.set_xlabel("time [s]")
     ax_m.legend(fontsize=8)
     for ax in (ax_x, ax_y, ax_m):

@@ -1,0 +1,81 @@
+"""Unit facts of the walk's post-processing: measured ZMP, polygon recovery, slip, log."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from controller.walk import _measured_zmp
+from controller.walk_log import LOG_FIELDS, WalkLog
+from controller.walk_plots import halfplanes_to_polygon
+from controller.walk_summary import foot_slip_per_stance
+
+
+@given(
+    x=st.floats(-1, 1), y=st.floats(-1, 1), fz=st.floats(50, 1000), fx=st.floats(-50, 50),
+    split=st.floats(0.0, 1.0), h=st.floats(-0.01, 0.01),
+)
+@settings(max_examples=60, deadline=None)
+def test_measured_zmp_recovers_point_of_application(x, y, fz, fx, split, h):
+    """Forces applied at points on the plane z = h, no torque about those points: the ZMP is their
+    normal-force-weighted mean; a horizontal force applied in the plane does not move it."""
+    p_left = np.array([x, y + 0.1, h])
+    p_right = np.array([x + 0.2, y - 0.1, h])
+    f_left = np.array([fx, 0.0, split * fz])
+    f_right = np.array([0.0, -fx, (1 - split) * fz])
+    w_left = np.concatenate([f_left, np.zeros(3)])
+    w_right = np.concatenate([f_right, np.zeros(3)])
+    zmp = _measured_zmp(w_left, w_right, p_left, p_right, h)
+    expected = split * p_left[:2] + (1 - split) * p_right[:2]
+    np.testing.assert_allclose(zmp, expected, atol=1e-9)
+
+
+def test_measured_zmp_nan_without_support():
+    z = _measured_zmp(np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(3), 0.0)
+    assert np.all(np.isnan(z))
+
+
+@given(n=st.integers(3, 12), r=st.floats(0.05, 2.0), cx=st.floats(-3, 3), cy=st.floats(-3, 3),
+       phase=st.floats(0, 2 * np.pi))
+@settings(max_examples=50, deadline=None)
+def test_halfplanes_to_polygon_recovers_regular_polygon(n, r, cx, cy, phase):
+    ang = phase + 2 * np.pi * np.arange(n) / n
+    verts = np.c_[cx + r * np.cos(ang), cy + r * np.sin(ang)]
+    nxt = np.roll(verts, -1, axis=0)
+    edge = nxt - verts
+    normal = np.c_[edge[:, 1], -edge[:, 0]]  # outward for counter-clockwise vertices
+    A = np.vstack([normal, np.zeros((2, 2))])  # two padding rows
+    b = np.concatenate([np.einsum("ij,ij->i", normal, verts), np.ones(2)])
+    poly = halfplanes_to_polygon(A, b)
+    assert poly.shape == (n, 2)
+    # Same vertex set (order may start elsewhere): every recovered vertex is one of the true ones.
+    d = np.linalg.norm(poly[:, None, :] - verts[None, :, :], axis=2).min(axis=1)
+    assert d.max() < 1e-7 * max(1.0, r)
+
+
+def test_foot_slip_measures_drift_after_landing():
+    t = np.arange(0, 1.0, 1e-3)
+    planned = (t >= 0.2) & (t < 0.8)
+    foot = np.zeros((t.size, 3))
+    # The foot slides 4 mm along x at constant speed during the stance, after the anchor delay.
+    slide = np.clip((t - 0.3) / 0.4, 0, 1) * 0.004
+    foot[:, 0] = np.where(planned, slide, 0.5)
+    slips = foot_slip_per_stance(t, foot, planned, planned)
+    assert slips.shape == (1,)
+    assert slips[0] == pytest.approx(0.004, abs=1e-9)
+
+
+def test_walk_log_rejects_unknown_field_and_overflow():
+    log = WalkLog(n_max=2, nq=3, nv=2, nu=1)
+    with pytest.raises(KeyError):
+        log.record(t_s=0.0, not_a_field=1.0)
+    log.n = 0
+    log.record(t_s=0.0)
+    log.record(t_s=0.001)
+    with pytest.raises(IndexError):
+        log.record(t_s=0.002)
+    view = log.view()
+    assert set(view) == set(LOG_FIELDS)
+    np.testing.assert_array_equal(view["t_s"], [0.0, 0.001])
