@@ -1,0 +1,53 @@
+"""Benchmark the closed loop: real-time factor of the default Talos walk, with the time split.
+
+Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--json]``. Runs the walk in MuJoCo (simulation
+included), prints the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, logging),
+the MPC and WBC solve medians and p99, and the CPU. With ``--json`` the last stdout line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from controller.walk import WalkConfig, run_walk
+from controller.walk_summary import cpu_model, summarize
+from reference import GaitRequest
+
+
+def main(argv: list[str] | None = None) -> dict[str, object]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--speed", type=float, default=0.4)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+
+    result = run_walk(WalkConfig(gait=GaitRequest(speed_mps=args.speed, n_steps=args.steps)))
+    s = summarize(result)
+    n_ticks = len(result.log["t_s"])
+    per_tick_us = {k: 1e6 * v / n_ticks for k, v in result.time_split_s.items()}
+    out: dict[str, object] = {
+        "real_time_factor": s.real_time_factor,
+        "fell": s.fell,
+        "ticks": n_ticks,
+        "tick_median_us": 1e6 * result.wall_time_s / n_ticks,
+        "mpc_median_us": s.mpc_median_us,
+        "mpc_p99_us": s.mpc_p99_us,
+        "wbc_median_us": s.wbc_median_us,
+        "wbc_p99_us": s.wbc_p99_us,
+        **{f"split_{k}_per_tick_us": v for k, v in per_tick_us.items()},
+        "cpu": cpu_model(),
+    }
+    print(f"default walk: {args.steps} steps at {args.speed} m/s on {out['cpu']}")
+    print(f"  real-time factor {s.real_time_factor:.2f}x ({s.sim_time_s:.2f} s simulated in "
+          f"{s.wall_time_s:.2f} s), fell: {s.fell}")
+    print(f"  MPC solve median {s.mpc_median_us:.0f} us, p99 {s.mpc_p99_us:.0f} us (every 10 ms)")
+    print(f"  WBC tick  median {s.wbc_median_us:.0f} us, p99 {s.wbc_p99_us:.0f} us (every 1 ms)")
+    print("  mean cost per 1 ms tick: " + ", ".join(f"{k} {v:.0f} us" for k, v in per_tick_us.items()))
+    if args.json:
+        print(json.dumps(out))
+    return out
+
+
+if __name__ == "__main__":
+    main()
