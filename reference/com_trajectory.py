@@ -44,22 +44,32 @@ class WalkingPath:
 
     def frames(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Unit tangent and left normal (N, 2) at s."""
-        psi = self.heading(s)
-        tan = np.stack([np.cos(psi), np.sin(psi)], axis=-1)
-        nor = np.stack([-np.sin(psi), np.cos(psi)], axis=-1)
+        psi = self.heading(np.atleast_1d(s))
+        c, sn = np.cos(psi), np.sin(psi)
+        tan = np.empty((len(psi), 2))
+        tan[:, 0], tan[:, 1] = c, sn
+        nor = np.empty((len(psi), 2))
+        nor[:, 0], nor[:, 1] = -sn, c
         return tan, nor
 
     def point(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """P(s), dP/ds, d2P/ds2, each (N, 2) [m, -, 1/m]."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         k, lam = self.curvature_pm, self.lateral_per_m
+        tan, nor = self.frames(s)
+        if k == 0.0:
+            t0, n0 = tan[0], nor[0]
+            pos = self.origin_w + s[:, None] * (t0 + lam * n0)
+            d1 = np.broadcast_to(t0 + lam * n0, pos.shape)
+            return pos, d1, np.zeros_like(pos)
         along = s * np.sinc(k * s / np.pi)  # sin(k s)/k
         across = s * np.sin(0.5 * k * s) * np.sinc(0.5 * k * s / np.pi)  # (1 - cos(k s))/k
         c0, s0 = np.cos(self.yaw0_rad), np.sin(self.yaw0_rad)
-        base = self.origin_w + np.stack([c0 * along - s0 * across, s0 * along + c0 * across], axis=-1)
-        tan, nor = self.frames(s)
         ell = lam * s
-        pos = base + ell[:, None] * nor
+        pos = np.empty((len(s), 2))
+        pos[:, 0] = self.origin_w[0] + c0 * along - s0 * across
+        pos[:, 1] = self.origin_w[1] + s0 * along + c0 * across
+        pos += ell[:, None] * nor
         d1 = (1.0 - k * ell)[:, None] * tan + lam * nor
         d2 = -2.0 * k * lam * tan + (k * (1.0 - k * ell))[:, None] * nor
         return pos, d1, d2
@@ -142,61 +152,97 @@ class ComTrajectory:
         return self.speed_mps * (self.ramp_down_start_s - self.ramp_up_start_s)
 
     def progress(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Arc length s(t) [m] and its first two derivatives."""
-        t = np.asarray(t, dtype=float)
+        """Arc length s(t) [m] and its first two derivatives; t (N,) relative to t0 [s]."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
         v, tr = self.speed_mps, self.ramp_duration_s
-        tau_up = (t - self.ramp_up_start_s) / tr
-        tau_dn = (t - self.ramp_down_start_s) / tr
-        su, dsu, _ = smoothstep5(tau_up)
-        sd, dsd, _ = smoothstep5(tau_dn)
-        cruise = np.clip(t, self.ramp_up_start_s + tr, self.ramp_down_start_s) - (self.ramp_up_start_s + tr)
-        s = v * tr * smoothstep5_integral(tau_up) + v * cruise
-        s = s + v * tr * (np.clip(tau_dn, 0.0, 1.0) - smoothstep5_integral(tau_dn))
-        ds = v * (su - sd)
-        dds = v * (dsu - dsd) / tr
+        up, dn = self.ramp_up_start_s, self.ramp_down_start_s
+        tmin, tmax = float(t.min()), float(t.max())
+        cruise_lo = up + tr
+        s = v * (np.minimum(np.maximum(t, cruise_lo), dn) - cruise_lo)
+        ds = np.zeros_like(t)
+        dds = np.zeros_like(t)
+        if tmin < cruise_lo and tmax > up:  # inside the ramp up: v tr I(tau), v S(tau), v S'(tau)/tr
+            tau = (t - up) / tr
+            sv, dsv, _ = smoothstep5(tau)
+            s += v * tr * smoothstep5_integral(tau)
+            ds += v * sv
+            dds += v * dsv / tr
+        elif tmin >= cruise_lo:
+            s += 0.5 * v * tr
+            ds += v
+        if tmax > dn:  # ramp down: v tr (tau - I(tau)), v (1 - S(tau)), -v S'(tau)/tr
+            tau = (t - dn) / tr
+            sv, dsv, _ = smoothstep5(tau)
+            s += v * tr * (np.minimum(np.maximum(tau, 0.0), 1.0) - smoothstep5_integral(tau))
+            ds -= v * sv
+            dds -= v * dsv / tr
         return s, ds, dds
 
     def lateral(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """y(t) along the path normal [m] (eq. 5 between the first and last apexes) and derivatives."""
-        t = np.asarray(t, dtype=float)
+        t = np.atleast_1d(np.asarray(t, dtype=float))
         w = self.omega_rps
         ph = w * (t - self.first_apex_s)
         y = self.apex_m * np.cos(ph)
         dy = -w * self.apex_m * np.sin(ph)
         ddy = -(w**2) * y
-        before = t < self.first_apex_s
-        after = t > self.last_apex_s
-        if np.any(before):
-            yb = quintic_eval(self.y_start_coeffs, np.clip(t[before], 0.0, None))
-            y[before], dy[before], ddy[before] = yb
-        if np.any(after):
-            tl = np.clip(t[after], None, self.end_s) - self.last_apex_s
-            ya = quintic_eval(self.y_end_coeffs, tl)
-            y[after], dy[after], ddy[after] = ya
+        if float(t.min()) < self.first_apex_s:
+            before = t < self.first_apex_s
+            y[before], dy[before], ddy[before] = quintic_eval(self.y_start_coeffs, np.maximum(t[before], 0.0))
+        if float(t.max()) > self.last_apex_s:
+            after = t > self.last_apex_s
+            tl = np.minimum(t[after], self.end_s) - self.last_apex_s
+            y[after], dy[after], ddy[after] = quintic_eval(self.y_end_coeffs, tl)
         return y, dy, ddy
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """CoM (x, y) in TS, velocity and acceleration, each (N, 2), at times t (N,) relative to t0 [s]."""
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.end_s)
+        """CoM (x, y) in TS, velocity and acceleration, each (N, 2), at times t (N,) relative to t0 [s].
+
+        With the path tangent T and normal N at s(t), l = lateral_per_m s and y the eq. (5) lateral term:
+        c = B(s) + (l + y) N, c_dot = [(1 - k l) s_dot - k y s_dot] T + [lam s_dot + y_dot] N, and
+        c_ddot = [-2 k lam s_dot^2 + (1 - k l) s_ddot - k (2 y_dot s_dot + y s_ddot)] T
+                 + [k (1 - k l) s_dot^2 + lam s_ddot + y_ddot - k^2 y s_dot^2] N,
+        using dT/ds = k N and dN/ds = -k T.
+        """
+        t = np.minimum(np.maximum(np.atleast_1d(np.asarray(t, dtype=float)), 0.0), self.end_s)
         s, ds, dds = self.progress(t)
         y, dy, ddy = self.lateral(t)
-        pos, d1, d2 = self.path.point(s)
-        tan, nor = self.frames_at(s)
-        k = self.path.curvature_pm
-        com = pos + y[:, None] * nor
-        vel = d1 * ds[:, None] + dy[:, None] * nor - (k * y * ds)[:, None] * tan
-        acc = (
-            d2 * (ds**2)[:, None]
-            + d1 * dds[:, None]
-            + (ddy - k**2 * y * ds**2)[:, None] * nor
-            - (k * (2.0 * dy * ds + y * dds))[:, None] * tan
-        )
-        w, dw, ddw = smoothstep5(t / self.offset_duration_s)
-        com = com + (1.0 - w)[:, None] * self.offset_w
-        vel = vel - (dw / self.offset_duration_s)[:, None] * self.offset_w
-        acc = acc - (ddw / self.offset_duration_s**2)[:, None] * self.offset_w
+        path = self.path
+        k, lam = path.curvature_pm, path.lateral_per_m
+        ell = lam * s
+        ox, oy = float(path.origin_w[0]), float(path.origin_w[1])
+        c0, s0 = np.cos(path.yaw0_rad), np.sin(path.yaw0_rad)
+        if k == 0.0:
+            c, sn = c0, s0
+            bx, by = ox + c0 * s, oy + s0 * s
+            vel_t, vel_n = ds, lam * ds + dy
+            acc_t, acc_n = dds, lam * dds + ddy
+        else:
+            psi = path.yaw0_rad + k * s
+            c, sn = np.cos(psi), np.sin(psi)
+            along = np.sin(k * s) / k
+            across = (1.0 - np.cos(k * s)) / k
+            bx = ox + c0 * along - s0 * across
+            by = oy + s0 * along + c0 * across
+            one_kl = 1.0 - k * ell
+            ds2 = ds * ds
+            vel_t = (one_kl - k * y) * ds
+            vel_n = lam * ds + dy
+            acc_t = -2.0 * k * lam * ds2 + one_kl * dds - k * (2.0 * dy * ds + y * dds)
+            acc_n = k * one_kl * ds2 + lam * dds + ddy - k * k * y * ds2
+        off_n = ell + y
+        n = len(t)
+        com, vel, acc = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+        com[:, 0] = bx - sn * off_n
+        com[:, 1] = by + c * off_n
+        vel[:, 0] = c * vel_t - sn * vel_n
+        vel[:, 1] = sn * vel_t + c * vel_n
+        acc[:, 0] = c * acc_t - sn * acc_n
+        acc[:, 1] = sn * acc_t + c * acc_n
+        if float(t[0]) < self.offset_duration_s or float(t.min()) < self.offset_duration_s:
+            if np.any(self.offset_w != 0.0):
+                w, dw, ddw = smoothstep5(t / self.offset_duration_s)
+                com += (1.0 - w)[:, None] * self.offset_w
+                vel -= (dw / self.offset_duration_s)[:, None] * self.offset_w
+                acc -= (ddw / self.offset_duration_s**2)[:, None] * self.offset_w
         return com, vel, acc
-
-    def frames_at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Path tangent and normal (N, 2) at arc length s."""
-        return self.path.frames(s)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -128,9 +129,28 @@ class FootTrack:
     g_lo: np.ndarray  # (S,) eq. (7) value at lift-off [m]
     g_td: np.ndarray  # (S,) eq. (7) value at touchdown [m]
 
+    @cached_property
+    def delta_pose(self) -> np.ndarray:
+        """to - from (S, 3), yaw wrapped to [-pi, pi)."""
+        d = self.to_pose - self.from_pose
+        d[:, 2] = (d[:, 2] + np.pi) % (2.0 * np.pi) - np.pi
+        return d
+
+    @cached_property
+    def stance_cos(self) -> np.ndarray:
+        """cos(stance yaw) (S,)."""
+        return np.cos(self.stance_pose[:, 2])
+
+    @cached_property
+    def stance_sin(self) -> np.ndarray:
+        """sin(stance yaw) (S,)."""
+        return np.sin(self.stance_pose[:, 2])
+
 
 def _leg_jet(legs, pitch, beta_tau, duration, d_h):
     """Eq. (8) pendulum length l(t) = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau)), derivatives."""
+    if pitch == 0.0:
+        return legs, 0.0, 0.0
     s, ds, dds = beta_tau
     theta = pitch * (1.0 - s)
     dtheta = -pitch * ds / duration
@@ -143,16 +163,18 @@ def _leg_jet(legs, pitch, beta_tau, duration, d_h):
 
 def _height_jet(com, vel, acc, foot_xy, leg, dleg, ddleg):
     """Eq. (3) height h = sqrt(l^2 - |c - p|^2) with dh/dt, d2h/dt2 for a fixed CoP and varying l."""
-    r = com - foot_xy
-    h2 = leg**2 - np.sum(r * r, axis=1)
-    if np.any(h2 <= 0.0):
+    rx, ry = com[:, 0] - foot_xy[..., 0], com[:, 1] - foot_xy[..., 1]
+    vx, vy = vel[:, 0], vel[:, 1]
+    r2 = rx * rx + ry * ry
+    h2 = leg * leg - r2
+    if not h2.min() > 0.0:
         raise GeometryError(
-            f"legs too short to reach the stance: CoM {np.sum(r * r, axis=1).max() ** 0.5:.3g} m from a "
-            f"CoP with a {leg.min():.3g} m pendulum"
+            f"legs too short to reach the stance: CoM {np.sqrt(r2.max()):.3g} m from a CoP with a "
+            f"{np.min(leg):.3g} m pendulum"
         )
     h = np.sqrt(h2)
-    dh = (leg * dleg - np.sum(r * vel, axis=1)) / h
-    ddh = (dleg**2 + leg * ddleg - np.sum(vel * vel, axis=1) - np.sum(r * acc, axis=1) - dh**2) / h
+    dh = (leg * dleg - rx * vx - ry * vy) / h
+    ddh = (dleg * dleg + leg * ddleg - vx * vx - vy * vy - rx * acc[:, 0] - ry * acc[:, 1] - dh * dh) / h
     return h, dh, ddh
 
 
@@ -187,146 +209,195 @@ class Plan:
     phase_table: PhaseTable = field(repr=False)
     tracks: tuple[FootTrack, FootTrack] = field(repr=False)  # (left, right)
     com_z_offset_m: float = field(default=0.0, repr=False)
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def t_end_s(self) -> float:
         """End of the plan [s]."""
         return self.t0_s + self.duration_s
 
-    def _relative(self, t_s) -> tuple[np.ndarray, np.ndarray]:
+    def _relative(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Clamped absolute and relative times, and the sorting order if they are not ascending."""
         t = np.atleast_1d(np.asarray(t_s, dtype=float))
         if t.ndim != 1 or not np.all(np.isfinite(t)):
             raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
-        t = np.clip(t, self.t0_s, self.t_end_s)
-        return t, t - self.t0_s
+        t = np.minimum(np.maximum(t, self.t0_s), self.t_end_s)
+        order = None
+        if len(t) > 1 and np.any(t[1:] < t[:-1]):
+            order = np.argsort(t, kind="stable")
+        tr = t - self.t0_s
+        return t, (tr if order is None else tr[order]), order
 
-    def sample(self, t_s: float | np.ndarray) -> PlanSample:
-        """All references at t_s [s] (vectorised); times outside the plan are clamped (standing)."""
-        t, tr = self._relative(t_s)
+    @staticmethod
+    def _unsort(order: np.ndarray | None, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+        if order is None:
+            return arrays
+        out = []
+        for arr in arrays:
+            back = np.empty_like(arr)
+            back[order] = arr
+            out.append(back)
+        return tuple(out)
+
+    @staticmethod
+    def _runs(bounds: np.ndarray, tr: np.ndarray) -> list[tuple[int, int, int]]:
+        """(interval index, lo, hi) of the runs of ascending times tr in [bounds[i], bounds[i+1])."""
+        cuts = np.searchsorted(tr, bounds[1:-1], side="left").tolist()
+        edges = [0, *cuts, len(tr)]
+        return [(i, edges[i], edges[i + 1]) for i in range(len(edges) - 1) if edges[i + 1] > edges[i]]
+
+    def _com(self, tr: np.ndarray, runs) -> tuple[np.ndarray, ...]:
+        """CoM jet (N, 3) and the blend weight beta (N,) with its rate.
+
+        In the plane: eq. (5) (ComTrajectory). Height: eq. (3) of the stance pendulum in single support;
+        in double support z = (1 - beta) H_a + beta H_b, beta a quintic smoothstep over the phase, H_a, H_b
+        the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
+        leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
+        """
         ct = self.com_trajectory
         pt = self.phase_table
         com_xy, vel_xy, acc_xy = ct.evaluate(tr)
-        ph = pt.index(tr)
-        start = pt.bounds_s[ph]
-        dur = pt.bounds_s[ph + 1] - start
-        tau = (tr - start) / dur
-        s_tau = smoothstep5(tau)
-        blend = pt.blend[ph]
-        beta = np.where(blend, s_tau[0], 0.0)
-        dbeta = np.where(blend, s_tau[1] / dur, 0.0)
-        ddbeta = np.where(blend, s_tau[2] / dur**2, 0.0)
+        n = len(tr)
+        com, com_vel, com_acc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        com[:, :2], com_vel[:, :2], com_acc[:, :2] = com_xy, vel_xy, acc_xy
+        beta, dbeta = np.zeros(n), np.zeros(n)
         d_h = float(self.geometry.d_h_m)
-        h = []
-        for k in range(2):
-            leg = _leg_jet(pt.legs_m[ph, k], pt.hs_pitch_rad[ph, k], s_tau, dur, d_h)
-            h.append(_height_jet(com_xy, vel_xy, acc_xy, pt.foot_xy[ph, k], *leg))
-        hs = [np.stack([h[0][i], h[1][i]], axis=1) for i in range(3)]  # value, rate, acc, (N, 2)
-        w_a, w_b = pt.w_a[ph], pt.w_b[ph]
-        ha = [np.sum(w_a * x, axis=1) for x in hs]
-        hb = [np.sum(w_b * x, axis=1) for x in hs]
-        diff = [hb[i] - ha[i] for i in range(3)]
-        z = ha[0] + beta * diff[0]
-        dz = ha[1] + dbeta * diff[0] + beta * diff[1]
-        ddz = ha[2] + ddbeta * diff[0] + 2.0 * dbeta * diff[1] + beta * diff[2]
-        w, dw, ddw = smoothstep5(tr / ct.offset_duration_s)
+        for p, lo, hi in runs:
+            c, v, a = com_xy[lo:hi], vel_xy[lo:hi], acc_xy[lo:hi]
+            if not pt.blend[p]:
+                k = 0 if pt.w_a[p, 0] > 0.5 else 1
+                leg = float(pt.legs_m[p, k])
+                z = _height_jet(c, v, a, pt.foot_xy[p, k], leg, 0.0, 0.0)
+            else:
+                t_a, t_b = pt.bounds_s[p], pt.bounds_s[p + 1]
+                dur = t_b - t_a
+                s_tau = smoothstep5((tr[lo:hi] - t_a) / dur)
+                legs = [
+                    _leg_jet(float(pt.legs_m[p, k]), float(pt.hs_pitch_rad[p, k]), s_tau, dur, d_h)
+                    for k in range(2)
+                ]
+                h = [_height_jet(c, v, a, pt.foot_xy[p, k], *legs[k]) for k in range(2)]
+                w_a, w_b = pt.w_a[p], pt.w_b[p]
+                ha = [w_a[0] * h[0][i] + w_a[1] * h[1][i] for i in range(3)]
+                diff = [(w_b[0] - w_a[0]) * h[0][i] + (w_b[1] - w_a[1]) * h[1][i] for i in range(3)]
+                bt, dbt, ddbt = s_tau[0], s_tau[1] / dur, s_tau[2] / (dur * dur)
+                z = (
+                    ha[0] + bt * diff[0],
+                    ha[1] + dbt * diff[0] + bt * diff[1],
+                    ha[2] + ddbt * diff[0] + 2.0 * dbt * diff[1] + bt * diff[2],
+                )
+                beta[lo:hi], dbeta[lo:hi] = bt, dbt
+            com[lo:hi, 2], com_vel[lo:hi, 2], com_acc[lo:hi, 2] = z
         off = self.com_z_offset_m
-        z = z + (1.0 - w) * off
-        dz = dz - dw / ct.offset_duration_s * off
-        ddz = ddz - ddw / ct.offset_duration_s**2 * off
-        com = np.column_stack([com_xy, z])
-        com_vel = np.column_stack([vel_xy, dz])
-        com_acc = np.column_stack([acc_xy, ddz])
-        zmp = pt.zmp_a[ph] + beta[:, None] * (pt.zmp_b[ph] - pt.zmp_a[ph])
-        zmp_vel = dbeta[:, None] * (pt.zmp_b[ph] - pt.zmp_a[ph])
-        omega0 = np.sqrt(self.geometry.gravity_mps2 / z)
+        if off != 0.0 and float(tr[0]) < ct.offset_duration_s:
+            w, dw, ddw = smoothstep5(tr / ct.offset_duration_s)
+            com[:, 2] += (1.0 - w) * off
+            com_vel[:, 2] -= dw / ct.offset_duration_s * off
+            com_acc[:, 2] -= ddw / ct.offset_duration_s**2 * off
+        return com, com_vel, com_acc, beta, dbeta
+
+    def sample_com(self, t_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CoM position, velocity, acceleration (N, 3) in TS at t_s [s] (clamped to the plan)."""
+        _, tr, order = self._relative(t_s)
+        com, vel, acc, _, _ = self._com(tr, self._runs(self.phase_table.bounds_s, tr))
+        return self._unsort(order, com, vel, acc)
+
+    def sample_foot(self, side: str, t_s: float | np.ndarray) -> tuple[np.ndarray, ...]:
+        """One foot at t_s [s]: position, velocity, acceleration (N, 3) of the sole centre in TS, and
+        yaw [rad], yaw rate [rad/s], yaw acceleration [rad/s^2] (N,)."""
+        if side not in ("left", "right"):
+            raise InvalidParameterError("side", side, "'left' or 'right'")
+        _, tr, order = self._relative(t_s)
+        return self._unsort(order, *self._foot(0 if side == "left" else 1, tr))
+
+    def sample(self, t_s: float | np.ndarray) -> PlanSample:
+        """All references at t_s [s] (vectorised); times outside the plan are clamped (standing)."""
+        t, tr, order = self._relative(t_s)
+        pt = self.phase_table
+        runs = self._runs(pt.bounds_s, tr)
+        com, com_vel, com_acc, beta, dbeta = self._com(tr, runs)
+        n = len(tr)
+        ph = np.empty(n, dtype=int)
+        for p, lo, hi in runs:
+            ph[lo:hi] = p
+        za, zb = pt.zmp_a[ph], pt.zmp_b[ph]
+        zmp = za + beta[:, None] * (zb - za)
+        zmp_vel = dbeta[:, None] * (zb - za)
+        omega0 = np.sqrt(self.geometry.gravity_mps2 / com[:, 2])
         feet = [self._foot(k, tr) for k in range(2)]
         contact = pt.contact[ph]
-        return PlanSample(
-            t_s=t,
-            com_w=com,
-            com_vel_w=com_vel,
-            com_acc_w=com_acc,
-            left_foot_pos_w=feet[0][0],
-            left_foot_vel_w=feet[0][1],
-            left_foot_acc_w=feet[0][2],
-            left_foot_yaw_rad=feet[0][3],
-            left_foot_yaw_rate_rps=feet[0][4],
-            left_foot_yaw_acc_rps2=feet[0][5],
-            right_foot_pos_w=feet[1][0],
-            right_foot_vel_w=feet[1][1],
-            right_foot_acc_w=feet[1][2],
-            right_foot_yaw_rad=feet[1][3],
-            right_foot_yaw_rate_rps=feet[1][4],
-            right_foot_yaw_acc_rps2=feet[1][5],
-            left_in_contact=contact[:, 0].copy(),
-            right_in_contact=contact[:, 1].copy(),
-            cop_left_w=pt.cop_left[ph],
-            cop_right_w=pt.cop_right[ph],
-            zmp_ref_w=zmp,
-            zmp_ref_vel_w=zmp_vel,
-            omega0_rps=omega0,
-            xcom_w=xcom(com_xy, vel_xy, omega0),
-            phase_index=ph,
+        fields = self._unsort(
+            order, com, com_vel, com_acc, *feet[0], *feet[1], contact[:, 0], contact[:, 1],
+            pt.cop_left[ph], pt.cop_right[ph], zmp, zmp_vel, omega0,
+            xcom(com[:, :2], com_vel[:, :2], omega0), ph,
         )
+        return PlanSample(t, *fields)
 
     def _foot(self, k: int, tr: np.ndarray):
         track = self.tracks[k]
         n = len(tr)
-        seg = np.clip(np.searchsorted(track.bounds_s, tr, side="right") - 1, 0, len(track.swing) - 1)
-        pose = track.from_pose[seg].copy()
-        pos = np.column_stack([pose[:, :2], np.zeros(n)])
-        vel = np.zeros((n, 3))
-        acc = np.zeros((n, 3))
-        yaw = pose[:, 2]
-        dyaw = np.zeros(n)
-        ddyaw = np.zeros(n)
-        sw = track.swing[seg]
-        if np.any(sw):
-            i = seg[sw]
-            t_lo, t_td = track.bounds_s[i], track.bounds_s[i + 1]
-            dur = t_td - t_lo
-            tau = (tr[sw] - t_lo) / dur
+        pos, vel, acc = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+        yaw, dyaw, ddyaw = np.empty(n), np.zeros(n), np.zeros(n)
+        delta_all = track.delta_pose
+        for i, lo, hi in self._runs(track.bounds_s, tr):
+            frm = track.from_pose[i]
+            if not track.swing[i]:
+                pos[lo:hi, 0], pos[lo:hi, 1], yaw[lo:hi] = frm
+                continue
+            t_lo = track.bounds_s[i]
+            dur = track.bounds_s[i + 1] - t_lo
+            tau = (tr[lo:hi] - t_lo) / dur
             q, dq, ddq = smoothstep5(tau)
-            prog, dprog, ddprog = q, dq / dur, ddq / dur**2
-            eq7 = track.eq7[i]
-            if np.any(eq7):
-                j = i[eq7]
-                t_warp = t_lo[eq7] + q[eq7] * dur[eq7]
-                g, dg, ddg = self._eq7_jet(track.stance_pose[j], t_warp)
-                span = track.g_td[j] - track.g_lo[j]
-                prog = prog.copy()
-                dprog = dprog.copy()
-                ddprog = ddprog.copy()
-                prog[eq7] = (g - track.g_lo[j]) / span
-                dprog[eq7] = dg * dq[eq7] / span
-                ddprog[eq7] = (ddg * dq[eq7] ** 2 + dg * ddq[eq7] / dur[eq7]) / span
-            delta = track.to_pose[i] - track.from_pose[i]
-            delta[:, 2] = np.angle(np.exp(1j * delta[:, 2]))
-            pos[sw, :2] = track.from_pose[i, :2] + prog[:, None] * delta[:, :2]
-            vel[sw, :2] = dprog[:, None] * delta[:, :2]
-            acc[sw, :2] = ddprog[:, None] * delta[:, :2]
+            if track.eq7[i]:
+                g, dg, ddg = self._eq7_jet(track, i, t_lo + q * dur)
+                inv_span = 1.0 / (track.g_td[i] - track.g_lo[i])
+                prog = (g - track.g_lo[i]) * inv_span
+                dprog = dg * dq * inv_span
+                ddprog = (ddg * dq * dq + dg * ddq / dur) * inv_span
+            else:
+                prog, dprog, ddprog = q, dq / dur, ddq / (dur * dur)
+            dx, dy, dpsi = delta_all[i]
+            pos[lo:hi, 0], pos[lo:hi, 1] = frm[0] + prog * dx, frm[1] + prog * dy
+            vel[lo:hi, 0], vel[lo:hi, 1] = dprog * dx, dprog * dy
+            acc[lo:hi, 0], acc[lo:hi, 1] = ddprog * dx, ddprog * dy
             z, dz, ddz = clearance_profile(tau, self.request.swing_height_m)
-            pos[sw, 2], vel[sw, 2], acc[sw, 2] = z, dz / dur, ddz / dur**2
-            yaw = yaw.copy()
-            yaw[sw] = track.from_pose[i, 2] + q * delta[:, 2]
-            dyaw[sw] = dq / dur * delta[:, 2]
-            ddyaw[sw] = ddq / dur**2 * delta[:, 2]
+            pos[lo:hi, 2], vel[lo:hi, 2], acc[lo:hi, 2] = z, dz / dur, ddz / (dur * dur)
+            yaw[lo:hi] = frm[2] + q * dpsi
+            dyaw[lo:hi] = dq * (dpsi / dur)
+            ddyaw[lo:hi] = ddq * (dpsi / (dur * dur))
         return pos, vel, acc, yaw, dyaw, ddyaw
 
-    def _eq7_jet(self, stance_pose: np.ndarray, t_rel: np.ndarray):
-        """Eq. (7) g(t) = d_SW X/|Y| in each stance foot's frame, with time derivatives."""
+    def _eq7_jet(self, track: FootTrack, seg: int, t_rel: np.ndarray):
+        """Eq. (7) g(t) = d_SW X/|Y| in the segment's stance foot frame, with time derivatives."""
         com, vel, acc = self.com_trajectory.evaluate(t_rel)
-        c, s = np.cos(stance_pose[:, 2]), np.sin(stance_pose[:, 2])
+        c, s = float(track.stance_cos[seg]), float(track.stance_sin[seg])
+        st = track.stance_pose[seg]
 
-        def local(v):
-            return np.column_stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]])
+        def local(vx, vy):
+            out = np.empty((len(vx), 2))
+            out[:, 0] = c * vx + s * vy
+            out[:, 1] = c * vy - s * vx
+            return out
 
-        g, dg, ddg = swing_ap_position_jet(
-            local(com - stance_pose[:, :2]), local(vel), local(acc), np.zeros(2), self.request.step_width_m
+        return swing_ap_position_jet(
+            local(com[:, 0] - st[0], com[:, 1] - st[1]),
+            local(vel[:, 0], vel[:, 1]),
+            local(acc[:, 0], acc[:, 1]),
+            np.zeros(2),
+            self.request.step_width_m,
         )
-        return g, dg, ddg
+
+    def _phase_index(self, t_s) -> np.ndarray:
+        t, _, _ = self._relative(t_s)
+        return self.phase_table.index(t - self.t0_s)
 
     def _phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
+        key = ("support", int(n_rows))
+        if key not in self._cache:
+            self._cache[key] = self._build_phase_polygons(int(n_rows))
+        return self._cache[key]
+
+    def _build_phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         pt = self.phase_table
         geo = self.geometry
         a_all, b_all = [], []
@@ -349,8 +420,7 @@ class Plan:
         """
         if isinstance(n_rows, bool) or not isinstance(n_rows, (int, np.integer)) or n_rows < 4:
             raise InvalidParameterError("n_rows", n_rows, "an integer >= 4")
-        _, tr = self._relative(t_s)
-        ph = self.phase_table.index(tr)
+        ph = self._phase_index(t_s)
         a, b = self._phase_polygons(n_rows)
         return a[ph], b[ph]
 
@@ -359,10 +429,13 @@ class Plan:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (9) BoS (reconstruction) of the CoP pair at t_s as ``A x <= b`` in TS (see
         :func:`reference.bos.bos_halfplanes_from_cops`); A (N, n_rows, 2), b (N, n_rows)."""
-        _, tr = self._relative(t_s)
-        ph = self.phase_table.index(tr)
+        ph = self._phase_index(t_s)
         pt = self.phase_table
-        a, b = bos_halfplanes_from_cops(pt.cop_left, pt.cop_right, params or self.bos_params, n_rows)
+        params = params or self.bos_params
+        key = ("bos", params, int(n_rows))
+        if key not in self._cache:
+            self._cache[key] = bos_halfplanes_from_cops(pt.cop_left, pt.cop_right, params, n_rows)
+        a, b = self._cache[key]
         return a[ph], b[ph]
 
     def summary(self) -> str:

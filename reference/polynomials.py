@@ -12,17 +12,21 @@ def smoothstep5(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
     S(0) = 0, S(1) = 1 with zero first and second derivatives at both ends.
     """
-    t = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-    s = t**3 * (10.0 - 15.0 * t + 6.0 * t**2)
-    ds = 30.0 * t**2 * (1.0 - t) ** 2
-    dds = 60.0 * t * (1.0 - t) * (1.0 - 2.0 * t)
+    t = np.minimum(np.maximum(tau, 0.0), 1.0)
+    t2 = t * t
+    u = 1.0 - t
+    s = t2 * t * (10.0 - 15.0 * t + 6.0 * t2)
+    tu = t * u
+    ds = 30.0 * tu * tu
+    dds = 60.0 * tu * (u - t)
     return s, ds, dds
 
 
 def smoothstep5_integral(tau: np.ndarray) -> np.ndarray:
     """I(tau) = integral_0^tau S = 2.5 tau^4 - 3 tau^5 + tau^6 for tau in [0, 1]; I(1) = 1/2."""
-    t = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
-    return t**4 * (2.5 - 3.0 * t + t**2)
+    t = np.minimum(np.maximum(tau, 0.0), 1.0)
+    t2 = t * t
+    return t2 * t2 * (2.5 - 3.0 * t + t2)
 
 
 def quintic_coefficients(

@@ -61,16 +61,18 @@ def swing_ap_position_jet(
     com = np.asarray(com_xy, dtype=float)
     vel = np.asarray(com_vel_xy, dtype=float)
     acc = np.asarray(com_acc_xy, dtype=float)
-    sign = np.sign(com[:, 1] - st[1])
+    rel_y = com[:, 1] - st[1]
     y = _ml_distance(com[:, 1], st[1])
+    sign = rel_y / y
     x = com[:, 0] - st[0]
     dx, ddx = vel[:, 0], acc[:, 0]
     dy, ddy = sign * vel[:, 1], sign * acc[:, 1]
     d = step_width_m
-    g = d * x / y
-    dg = d * (dx * y - x * dy) / y**2
-    ddg = d * (ddx / y - 2 * dx * dy / y**2 - x * ddy / y**2 + 2 * x * dy**2 / y**3)
-    return st[0] + g, dg, ddg
+    inv_y = 1.0 / y
+    g = d * x * inv_y
+    dg_y = (dx - x * dy * inv_y) * inv_y  # (X'Y - XY')/Y^2
+    ddg = d * (ddx - 2.0 * dy * dg_y - x * ddy * inv_y) * inv_y
+    return st[0] + g, d * dg_y, ddg
 
 
 def clearance_profile(tau: np.ndarray, swing_height_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -79,9 +81,12 @@ def clearance_profile(tau: np.ndarray, swing_height_m: float) -> tuple[np.ndarra
     Peaks at h for tau = 1/2; position, velocity and acceleration are zero at lift-off and touchdown, so
     the foot lands with zero vertical velocity.
     """
-    t = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
+    t = np.minimum(np.maximum(tau, 0.0), 1.0)
     u = 1.0 - t
-    z = 64.0 * swing_height_m * t**3 * u**3
-    dz = 64.0 * swing_height_m * 3.0 * t**2 * u**2 * (u - t)
-    ddz = 64.0 * swing_height_m * 6.0 * t * u * (u**2 - 3.0 * t * u + t**2)
+    k = 64.0 * swing_height_m
+    tu = t * u
+    tu2 = tu * tu
+    z = k * tu2 * tu
+    dz = 3.0 * k * tu2 * (u - t)
+    ddz = 6.0 * k * tu * (u * u - 3.0 * tu + t * t)
     return z, dz, ddz

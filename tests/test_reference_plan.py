@@ -259,3 +259,23 @@ def test_bad_inputs_name_the_value():
         DEFAULT.sample(float("nan"))
     with pytest.raises(InvalidParameterError, match="n_rows"):
         DEFAULT.support_halfplanes(1.0, n_rows=5)
+
+
+def test_unsorted_times_and_partial_samplers_agree_with_sample():
+    rng = np.random.default_rng(5)
+    t = rng.uniform(TURNING.t0_s - 1.0, TURNING.t_end_s + 1.0, 300)
+    s = TURNING.sample(t)
+    order = np.argsort(t)
+    s_sorted = TURNING.sample(t[order])
+    np.testing.assert_array_equal(s.com_w[order], s_sorted.com_w)
+    np.testing.assert_array_equal(s.left_foot_pos_w[order], s_sorted.left_foot_pos_w)
+    np.testing.assert_array_equal(s.phase_index[order], s_sorted.phase_index)
+    com, vel, acc = TURNING.sample_com(t)
+    np.testing.assert_array_equal(com, s.com_w)
+    np.testing.assert_array_equal(vel, s.com_vel_w)
+    np.testing.assert_array_equal(acc, s.com_acc_w)
+    foot = TURNING.sample_foot("right", t)
+    np.testing.assert_array_equal(foot[0], s.right_foot_pos_w)
+    np.testing.assert_array_equal(foot[4], s.right_foot_yaw_rate_rps)
+    with pytest.raises(InvalidParameterError, match="side"):
+        TURNING.sample_foot("middle", 1.0)

@@ -1,0 +1,95 @@
+"""Speed of the reference planner: one MoS call, batched MoS, one step's CoM + swing trajectory at 1 kHz.
+
+Usage: python bench/reference.py [--json] [--repeats N]
+Prints median and p99 per measurement and the CPU model; with --json the last stdout line is one JSON
+object (keys <what>_median_us, <what>_p99_us, cpu). Targets: batched MoS <= 1 us per point, one step
+trajectory <= 100 us.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Callable
+
+# This file is named like the package it measures: drop its own folder from the import path first.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path = [entry for entry in sys.path if os.path.abspath(entry or os.curdir) != _HERE]
+
+import numpy as np  # noqa: E402
+
+from reference import GaitRequest, WalkerGeometry, mos, plan  # noqa: E402
+
+
+def cpu_model() -> str:
+    """CPU model name from /proc/cpuinfo."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+def timings_us(fn: Callable[[], object], repeats: int) -> np.ndarray:
+    """Wall time of each of ``repeats`` calls [us], after a few warm-up calls."""
+    for _ in range(3):
+        fn()
+    out = np.empty(repeats)
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        out[i] = (time.perf_counter() - t0) * 1e6
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    parser.add_argument("--repeats", type=int, default=300)
+    args = parser.parse_args()
+
+    rng = np.random.default_rng(0)
+    cop_l, cop_r = np.array([0.25, 0.085]), np.array([0.0, -0.085])
+    point = np.array([0.1, 0.0])
+    points = rng.uniform(-0.3, 0.5, (100_000, 2))
+    p = plan(GaitRequest(), WalkerGeometry())
+    step = p.footsteps[4]
+    t_step = np.arange(step.t_liftoff_s, step.t_liftoff_s + p.step_period_s, 1e-3)  # one period at 1 kHz
+
+    def one_step() -> None:
+        p.sample_com(t_step)
+        p.sample_foot(step.side, t_step)
+
+    results = {
+        "mos_single": timings_us(lambda: mos(point, cop_l, cop_r), args.repeats),
+        "mos_batched_100k": timings_us(lambda: mos(points, cop_l, cop_r), max(20, args.repeats // 10)),
+        "step_trajectory": timings_us(one_step, args.repeats),
+        "plan_sample_scalar": timings_us(lambda: p.sample(2.0), args.repeats),
+        "plan_build": timings_us(lambda: plan(GaitRequest(), WalkerGeometry()), max(10, args.repeats // 30)),
+    }
+    cpu = cpu_model()
+    print(f"cpu: {cpu}")
+    summary: dict[str, float | str] = {}
+    for name, us in results.items():
+        med, p99 = float(np.median(us)), float(np.percentile(us, 99))
+        summary[f"{name}_median_us"] = med
+        summary[f"{name}_p99_us"] = p99
+        print(f"{name:>20}: median {med:10.1f} us   p99 {p99:10.1f} us   ({len(us)} runs)")
+    per_point = summary["mos_batched_100k_median_us"] / len(points)
+    summary["mos_batched_per_point_us"] = per_point
+    summary["mos_batched_per_point_p99_us"] = summary["mos_batched_100k_p99_us"] / len(points)
+    print(f"{'mos per point':>20}: {per_point:.4f} us (target <= 1 us)")
+    print(f"{'step trajectory':>20}: {len(t_step)} samples of CoM + swing foot (target <= 100 us)")
+    summary["cpu"] = cpu
+    if args.json:
+        print(json.dumps(summary))
+
+
+if __name__ == "__main__":
+    main()
