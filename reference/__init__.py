@@ -17,6 +17,7 @@ from reference.gait_laws import (
     lip_omega0_rps,
     oscillation_frequency_rps,
 )
+from reference.human_gait import compare_with_orendurff, comparison_table
 from reference.plan import ContactPhase, Footstep, Plan, PlanSample
 from reference.planner import plan
 from reference.potential import pendulum_height, potential, potential_gradient
@@ -47,6 +48,8 @@ __all__ = [
     "bos_polygon_vertices",
     "cadence_sps",
     "clearance_profile",
+    "compare_with_orendurff",
+    "comparison_table",
     "convex_hull",
     "heel_strike_extension_m",
     "hull_halfplanes",

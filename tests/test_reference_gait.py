@@ -130,3 +130,26 @@ def test_clearance_profile():
     assert z[0] == z[-1] == 0.0 and dz[0] == dz[-1] == 0.0 and ddz[0] == ddz[-1] == 0.0
     np.testing.assert_allclose(np.gradient(z, tau)[5:-5], dz[5:-5], atol=1e-5)
     np.testing.assert_allclose(np.gradient(dz, tau)[5:-5], ddz[5:-5], atol=1e-4)
+
+
+def test_human_data_trends():
+    """Against Orendurff et al. 2004 (step length/width assumed, see reference.human_gait):
+    lip_periodic ML p-p falls with speed by a ratio close to the measured 7.0/3.9 = 1.8 (tangency: 1.0);
+    eq. (3) vertical p-p rises with speed, near the data at 0.7 m/s and overestimated at 1.6 m/s as the
+    paper reports; the eq. (8) heel-strike extension lowers it."""
+    from reference import compare_with_orendurff
+
+    rows = {(r.law, r.speed_mps): r for r in compare_with_orendurff()}
+    lip_ratio = rows["lip_periodic", 0.7].ml_pp_m / rows["lip_periodic", 1.6].ml_pp_m
+    assert 1.4 < lip_ratio < 2.2
+    assert rows["tangency", 0.7].ml_pp_m == pytest.approx(rows["tangency", 1.6].ml_pp_m, rel=1e-6)
+    for law in AMPLITUDE_LAWS:
+        r07, r16 = rows[law, 0.7], rows[law, 1.6]
+        assert r16.vertical_pp_m > r07.vertical_pp_m
+        assert abs(r07.vertical_pp_m - r07.vertical_pp_measured_m) < 0.005
+        assert r16.vertical_pp_m > r16.vertical_pp_measured_m
+        amp = amplitude_m(law, step_width_m=0.10, speed_mps=0.7, step_length_m=0.47,
+                          omega0_rps=lip_omega0_rps(1.0))
+        assert r07.ml_pp_m == pytest.approx(2 * amp, rel=1e-3)  # steady state: ML p-p = 2 A_y
+    heel = {(r.law, r.speed_mps): r for r in compare_with_orendurff(0.35)}
+    assert heel["lip_periodic", 1.6].vertical_pp_m < rows["lip_periodic", 1.6].vertical_pp_m
