@@ -118,7 +118,8 @@ def mos(
 
     Exact for the diamond (p = 1). For other p the border is a polyline of 128 chords per quadrant with its
     vertices on the curve; the distance error is below the largest chord sagitta (about 1e-5 m for the
-    default sizes).
+    default sizes). The value is invariant under rigid motions, so the same call gives the MoS in SS:
+    pass SS points with ``frame.cop_left_ss`` and ``frame.cop_right_ss`` of :func:`saddle_frame`.
 
     Args:
         points_w: test points (N, 2) in TS [m], usually the XCoM (:func:`xcom`).

@@ -26,7 +26,6 @@ from reference.validation import check_finite
 __all__ = ["plan"]
 
 _EQ7_GRID = 65
-_EQ7_MAX_OVERSHOOT = 0.1
 _VALIDATION_DT_S = 0.005
 _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 
@@ -294,7 +293,7 @@ def _foot_track(side, r, com_traj, poses, side_of, lo, td, end) -> FootTrack:
 
 
 def _eq7_profile(r, com_traj, stance, start, target, t_lo, t_td) -> tuple[bool, float, float]:
-    """Eq. (7) over one swing in the stance foot's frame; use it if its progress is monotone enough.
+    """Eq. (7) over one swing in the stance foot's frame; use it if its progress is monotone.
 
     Returns (use_eq7, g at lift-off, g at touchdown). Eq. (7) alone gives the swing foot a non-zero speed
     at lift-off and touchdown and, with a double-support share, does not start at the lift-off position;
@@ -311,8 +310,7 @@ def _eq7_profile(r, com_traj, stance, start, target, t_lo, t_td) -> tuple[bool, 
     along = abs(float(np.dot(target[:2] - start[:2], [c, s])))
     if span <= 0.25 * along or span <= 1e-9:
         return False, 0.0, 1.0
-    prog = (g - g[0]) / span
-    if prog.min() < -_EQ7_MAX_OVERSHOOT or prog.max() > 1.0 + _EQ7_MAX_OVERSHOOT:
+    if np.any(np.diff(g) < 0.0):  # the foot would move backwards (A_y close to d_SW/2): report a fallback
         return False, 0.0, 1.0
     return True, float(g[0]), float(g[-1])
 

@@ -178,3 +178,16 @@ def test_bad_bos_inputs():
         bos_halfplanes_from_cops(LEFT, RIGHT, n_rows=3)
     with pytest.raises(InvalidParameterError, match="omega0_rps"):
         xcom([0, 0], [0, 0], 0.0)
+
+
+@pytest.mark.parametrize("legs", [(0.87, 0.87), (0.86, 0.88)])
+def test_mos_same_in_ss_and_ts(legs):
+    """Eq. (9) is written in SS; evaluating it on SS points with the SS CoPs gives the TS MoS (eq. 1)."""
+    from reference import saddle_frame, ts_to_ss
+
+    frame = saddle_frame(LEFT, RIGHT, *legs)
+    pts = np.random.default_rng(6).uniform(-0.2, 0.4, (500, 2))
+    for p in (1.0, 2.0):
+        m_ts = mos(pts, LEFT, RIGHT, BosParams(p=p))
+        m_ss = mos(ts_to_ss(pts, frame), frame.cop_left_ss, frame.cop_right_ss, BosParams(p=p))
+        np.testing.assert_allclose(m_ss, m_ts, atol=1e-12)

@@ -279,3 +279,24 @@ def test_unsorted_times_and_partial_samplers_agree_with_sample():
     np.testing.assert_array_equal(foot[4], s.right_foot_yaw_rate_rps)
     with pytest.raises(InvalidParameterError, match="side"):
         TURNING.sample_foot("middle", 1.0)
+
+
+def test_swing_follows_eq7_synchrony():
+    """Eq. (7) in steady walking: the swing foot passes the stance foot (same AP position) at mid-swing,
+    when the CoM is over the stance foot, and never moves backwards; where eq. (7) would move it backwards
+    (literal law, A_y = 6.8 cm close to d_SW/2) the plan reports the minimum-jerk fallback."""
+    p = DEFAULT
+    for j, f in enumerate(p.footsteps[1:-1], start=1):
+        assert f.swing_law == "eq7"
+        stance = p.footsteps[j - 1]
+        mid = 0.5 * (f.t_liftoff_s + f.t_touchdown_s)
+        foot = p.sample_foot(f.side, mid)[0][0]
+        assert foot[0] == pytest.approx(stance.position_w[0], abs=1e-9)
+        t = np.linspace(f.t_liftoff_s, f.t_touchdown_s, 201)
+        assert np.all(p.sample_foot(f.side, t)[1][:, 0] >= -1e-12)
+    literal = plan(GaitRequest(amplitude_law="literal_unit_speed"), GEO)
+    laws = {f.swing_law for f in literal.footsteps}
+    assert "minimum_jerk" in laws
+    for f in literal.footsteps:
+        t = np.linspace(f.t_liftoff_s, f.t_touchdown_s, 201)
+        assert np.all(literal.sample_foot(f.side, t)[1][:, 0] >= -1e-12)
