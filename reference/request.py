@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from reference.errors import InvalidParameterError
 from reference.gait_laws import AMPLITUDE_LAWS
 from reference.validation import check_finite, check_in_range, check_positive
@@ -54,7 +56,8 @@ class GaitRequest:
         check_positive("speed_mps", self.speed_mps)
         check_positive("step_length_m", self.step_length_m)
         check_positive("step_width_m", self.step_width_m)
-        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 2:
+        integer = isinstance(self.n_steps, (int, np.integer)) and not isinstance(self.n_steps, bool)
+        if not integer or self.n_steps < 2:
             raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 2")
         check_in_range("double_support_share", self.double_support_share, 0.0, 1.0, closed=False)
         check_finite("turn_rate_rps", self.turn_rate_rps)
