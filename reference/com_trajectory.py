@@ -25,7 +25,7 @@ from reference.polynomials import quintic_coefficients, quintic_eval, smoothstep
 __all__ = ["ComTrajectory", "WalkingPath"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class WalkingPath:
     """Constant-curvature path with a linear lateral offset, parameterised by arc length s [m].
 
@@ -75,7 +75,7 @@ class WalkingPath:
         return pos, d1, d2
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ComTrajectory:
     """Horizontal CoM reference c(t) in TS with exact velocity and acceleration; times relative to t0.
 

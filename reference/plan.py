@@ -18,7 +18,7 @@ from reference.swing import clearance_profile, swing_ap_position_jet
 __all__ = ["ContactPhase", "Footstep", "Plan", "PlanSample"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Footstep:
     """One footstep (foot frame at the sole centre, on the ground).
 
@@ -38,6 +38,11 @@ class Footstep:
     t_touchdown_s: float
     swing_law: str = "eq7"
 
+    def __post_init__(self) -> None:
+        pos = np.array(self.position_w, dtype=float)
+        pos.flags.writeable = False
+        object.__setattr__(self, "position_w", pos)
+
 
 @dataclass(frozen=True)
 class ContactPhase:
@@ -48,7 +53,7 @@ class ContactPhase:
     support: str
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanSample:
     """References at N times (leading axis N; a scalar time gives N = 1). TS frame, SI units.
 
@@ -87,7 +92,7 @@ class PlanSample:
     phase_index: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PhaseTable:
     """Per-phase data (one row per contact phase); "left"/"right" columns are the two pendula.
 
@@ -116,7 +121,7 @@ class PhaseTable:
         return np.clip(idx, 0, len(self.blend) - 1)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FootTrack:
     """One foot's segments: stationary (from = to) or swing (eq. 7 progress + clearance), relative times."""
 
@@ -178,7 +183,7 @@ def _height_jet(com, vel, acc, foot_xy, leg, dleg, ddleg):
     return h, dh, ddh
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """A planned walk from standing to standing. Build with :func:`reference.plan`.
 

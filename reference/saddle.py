@@ -19,7 +19,7 @@ __all__ = ["SaddleFrame", "saddle_frame", "saddle_point_appendix_a", "ss_to_ts",
 _MIN_COP_DISTANCE_M = 1e-6
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SaddleFrame:
     """Pose of the saddle space in the task space, eq. (1): ``x_w = R(lambda) x_ss + origin_w``.
 
