@@ -17,7 +17,8 @@ from reference.bos import BosParams
 from reference.com_trajectory import ComTrajectory, WalkingPath
 from reference.errors import GeometryError, InvalidParameterError
 from reference.gait_laws import amplitude_m, lip_omega0_rps
-from reference.plan import ContactPhase, Footstep, FootTrack, PhaseTable, Plan
+from reference.plan import Plan
+from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable
 from reference.potential import pendulum_height
 from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
