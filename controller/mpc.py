@@ -1,0 +1,329 @@
+"""Receding-horizon LIP MPC with ZMP and eq. 9 margin-of-stability (XCoM-in-BoS) soft constraints.
+
+``Mpc(config).solve(com_pos_w, com_vel_w, reference)`` packs the parameters of the QP built once by
+:func:`controller.mpc_problem.build_problem`, updates the numbers of a fixed sparsity pattern, warm-starts
+from the previous solution shifted in time, solves, checks the status and reports margins and slacks.
+On a solver failure it returns the shifted previous solution with ``fallback=True`` (never raises from the
+solver, never returns silently).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import casadi as ca
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
+from controller.mpc_knots import knot_times
+from controller.mpc_model import lip_rollout, project_into_polygons, xcom
+from controller.mpc_plan import mpc_reference_from_plan
+from controller.mpc_problem import MpcProblem, build_problem
+from controller.mpc_reference import MpcReference
+from controller.mpc_solution import ComReference, MpcSolution
+from reference.errors import InvalidParameterError
+from reference.validation import check_finite, check_positive
+
+__all__ = [
+    "BACKENDS",
+    "CONSTRAINT_SETS",
+    "ComReference",
+    "Mpc",
+    "MpcConfig",
+    "MpcProblem",
+    "MpcReference",
+    "MpcSolution",
+    "build_problem",
+    "knot_times",
+    "mpc_reference_from_plan",
+]
+
+_LOG = logging.getLogger(__name__)
+_Warm = tuple[np.ndarray, np.ndarray] | None  # primal, dual
+_Result = tuple[str, bool, np.ndarray, np.ndarray, int]  # status, usable, z, y, iterations
+
+
+def _vec2(name: str, value: np.ndarray) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (2,):
+        raise InvalidParameterError(name, value, "an array of shape (2,)")
+    check_finite(name, arr)
+    return arr
+
+
+def _halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """min_i (b_i - a_i . p) per point: (N, R, 2), (N, R), (N, 2) -> (N,) [m] (unit normals)."""
+    return np.min(b - np.einsum("nrj,nj->nr", a, pts), axis=1)
+
+
+class Mpc:
+    """LIP MPC (see module docstring). Build once, call :meth:`solve` every control period.
+
+    Args:
+        config: :class:`MpcConfig`; the constraint set and horizon are fixed at build time.
+    """
+
+    def __init__(self, config: MpcConfig | None = None) -> None:
+        self.config = MpcConfig() if config is None else config
+        if not isinstance(self.config, MpcConfig):
+            raise InvalidParameterError("config", config, "an MpcConfig")
+        self.problem: MpcProblem = build_problem(self.config)
+        self._p = np.zeros(self.problem.params.size)
+        f = self.problem.numbers
+        self._outs = [np.zeros(f.numel_out(i)) for i in range(f.n_out())]
+        self._buf, self._eval = f.buffer()
+        self._buf.set_arg(0, memoryview(self._p))
+        for i, out in enumerate(self._outs):
+            self._buf.set_res(i, memoryview(out))
+        self._solver: osqp.OSQP | ca.Function | None = None
+        self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, y
+        self._prev_solution: MpcSolution | None = None
+
+    def reset(self) -> None:
+        """Forget the warm start (the next solve is cold; the QP is not rebuilt)."""
+        self._prev = None
+        self._prev_solution = None
+
+    # ------------------------------------------------------------------ parameters
+    def _pack(self, pos: np.ndarray, vel: np.ndarray, ref: MpcReference, omega: np.ndarray,
+              margin: float, zmp_prev: np.ndarray) -> None:
+        cfg, lay, p = self.config, self.problem.params, self._p
+        k = cfg.horizon_knots
+        sl = lay.slices
+        p[sl["x0"]] = (pos[0], pos[1], vel[0], vel[1])
+        p[sl["t_s"]] = ref.t_s
+        p[sl["omega"]] = omega
+        p[sl["com_ref"]] = ref.com_pos_w.ravel()
+        p[sl["vel_ref"]] = ref.com_vel_w.ravel()
+        p[sl["zmp_ref"]] = ref.zmp_w[:k].ravel()
+        p[sl["zmp_prev"]] = zmp_prev
+        p[sl["margin"]] = margin
+        if cfg.has_zmp:
+            p[sl["support_a"]] = ref.support_a[:k].ravel()
+            p[sl["support_b"]] = ref.support_b[:k].ravel()
+        if cfg.has_mos:
+            p[sl["bos_a"]] = ref.bos_a.ravel()
+            p[sl["bos_b"]] = ref.bos_b.ravel()
+        if cfg.has_terminal:
+            p[sl["term_a"]] = ref.support_a[k].ravel()
+            p[sl["term_b"]] = ref.support_b[k].ravel()
+
+    def _check_reference(self, reference: MpcReference) -> None:
+        cfg = self.config
+        if not isinstance(reference, MpcReference):
+            raise InvalidParameterError("reference", type(reference).__name__, "an MpcReference")
+        if reference.n_knots != cfg.horizon_knots:
+            raise InvalidParameterError("reference.t_s", reference.t_s,
+                                        f"{cfg.horizon_knots + 1} knot times (config.horizon_knots)")
+        if reference.support_a.shape[1] != cfg.n_support_rows:
+            raise InvalidParameterError("reference.support_a", reference.support_a.shape,
+                                        f"{cfg.n_support_rows} rows per knot (config.n_support_rows)")
+        if reference.bos_a.shape[1] != cfg.n_bos_rows:
+            raise InvalidParameterError("reference.bos_a", reference.bos_a.shape,
+                                        f"{cfg.n_bos_rows} rows per knot (config.n_bos_rows)")
+
+    # ------------------------------------------------------------------ solving
+    def _warm_start(self, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """Previous primal solution resampled at the new knot times (duals kept as they were)."""
+        if self._prev is None:
+            return None
+        t_old, z_old, y_old = self._prev
+        var, k = self.problem.var, self.config.horizon_knots
+        z = z_old.copy()
+        idx = np.clip(np.searchsorted(t_old, t_new[:k], side="right") - 1, 0, k - 1)
+        if "X" in var:
+            x_old = z_old[var["X"]].reshape(k + 1, 4)
+            z[var["X"]] = np.stack([np.interp(t_new, t_old, x_old[:, j]) for j in range(4)], axis=1).ravel()
+        z[var["U"]] = z_old[var["U"]].reshape(k, 2)[idx].ravel()
+        for name in ("s_zmp", "s_mos"):
+            if name in var:
+                z[var[name]] = z_old[var[name]][idx]
+        return z, y_old
+
+    def _solve_osqp(self, warm: _Warm) -> _Result:
+        cfg, prob = self.config, self.problem
+        q, a_nz, lo, up, pu_nz, _ = self._outs
+        if self._solver is None:
+            a = sp.csc_matrix((a_nz.copy(), prob.a_indices, prob.a_indptr), shape=(prob.n_con, prob.n_var))
+            p_up = sp.csc_matrix((pu_nz.copy(), prob.p_upper_indices, prob.p_upper_indptr),
+                                 shape=(prob.n_var, prob.n_var))
+            solver = osqp.OSQP()
+            solver.setup(p_up, q, a, lo, up, verbose=False, eps_abs=cfg.eps_abs, eps_rel=cfg.eps_rel,
+                         max_iter=cfg.max_iter, polishing=cfg.polish, warm_starting=True,
+                         check_termination=cfg.check_termination)
+            self._solver = solver
+        elif prob.condensed:
+            self._solver.update(q=q, l=lo, u=up, Ax=a_nz, Px=pu_nz)
+        else:
+            self._solver.update(q=q, l=lo, u=up, Ax=a_nz)
+        if warm is not None:
+            self._solver.warm_start(x=warm[0], y=warm[1])
+        res = self._solver.solve(raise_error=False)
+        usable = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+        ok = res.info.status_val in usable and res.x is not None and bool(np.all(np.isfinite(res.x)))
+        return res.info.status, ok, res.x, res.y, int(res.info.iter)
+
+    def _casadi_solver(self) -> None:
+        """casadi.conic on the fixed patterns, called through a zero-copy buffer (set up once)."""
+        cfg, prob = self.config, self.problem
+        plugin = cfg.backend.split(":", 1)[1]
+        a_sp = ca.Sparsity(prob.n_con, prob.n_var, prob.a_indptr.tolist(), prob.a_indices.tolist())
+        h_sp = ca.Sparsity(prob.n_var, prob.n_var, prob.p_full_indptr.tolist(), prob.p_full_indices.tolist())
+        opts: dict = {"error_on_fail": False}
+        if plugin == "osqp":
+            opts.update(osqp={"verbose": False, "eps_abs": cfg.eps_abs, "eps_rel": cfg.eps_rel,
+                              "max_iter": cfg.max_iter, "polish": cfg.polish,
+                              "check_termination": cfg.check_termination},
+                        warm_start_primal=True, warm_start_dual=True)
+        elif plugin == "qpoases":
+            opts.update(printLevel="none", sparse=False, nWSR=cfg.max_iter)
+        elif plugin == "highs":
+            opts.update(highs={"output_flag": False})
+        solver = ca.conic("mpc_qp", plugin, {"h": h_sp, "a": a_sp}, opts)
+        buf, run = solver.buffer()
+        q, a_nz, lo, up, _, pf_nz = self._outs
+        n = prob.n_var
+        self._cas = {
+            "lbx": np.full(n, -np.inf), "ubx": np.full(n, np.inf), "x0": np.zeros(n),
+            "lam_x0": np.zeros(n), "lam_a0": np.zeros(prob.n_con), "q": np.zeros(0), "p": np.zeros(0),
+            "x": np.zeros(n), "cost": np.zeros(1), "lam_a": np.zeros(prob.n_con), "lam_x": np.zeros(n),
+        }
+        inputs = {"h": pf_nz, "g": q, "a": a_nz, "lba": lo, "uba": up}
+        for i, name in enumerate(ca.conic_in()):
+            buf.set_arg(i, memoryview(inputs[name] if name in inputs else self._cas[name]))
+        for i, name in enumerate(ca.conic_out()):
+            buf.set_res(i, memoryview(self._cas[name]))
+        self._solver = solver
+        self._cas_buf, self._cas_run = buf, run
+
+    def _solve_casadi(self, warm: _Warm) -> _Result:
+        if self._solver is None:
+            self._casadi_solver()
+        cas = self._cas
+        if warm is not None:
+            cas["x0"][:] = warm[0]
+            cas["lam_a0"][:] = warm[1]
+        self._cas_run()
+        stats = self._cas_buf.stats()
+        status = str(stats.get("return_status", "unknown"))
+        x = cas["x"].copy()
+        ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
+        return status, ok, x, cas["lam_a"].copy(), int(stats.get("iter_count", -1))
+
+    def solve(self, com_pos_w: np.ndarray, com_vel_w: np.ndarray, reference: MpcReference, *,
+              mos_margin_m: float | None = None, zmp_prev_w: np.ndarray | None = None) -> MpcSolution:
+        """Solve one MPC problem from the measured CoM state.
+
+        Args:
+            com_pos_w: measured horizontal CoM position (x, y) [m].
+            com_vel_w: measured horizontal CoM velocity [m/s].
+            reference: the horizon's references; ``reference.t_s[0]`` is the time of the measurement.
+            mos_margin_m: BoS shrink [m] for this solve (default ``config.mos_margin_m``).
+            zmp_prev_w: the ZMP applied until now [m], for the rate penalty (default: the first ZMP of
+                the previous solution, else the ZMP reference).
+
+        Returns:
+            :class:`MpcSolution` (check ``ok`` / ``status``; ``fallback`` on solver failure).
+        """
+        t_start = time.perf_counter()
+        cfg = self.config
+        pos = _vec2("com_pos_w", com_pos_w)
+        vel = _vec2("com_vel_w", com_vel_w)
+        self._check_reference(reference)
+        margin = cfg.mos_margin_m if mos_margin_m is None else mos_margin_m
+        check_positive("mos_margin_m", margin, allow_zero=True)
+        if zmp_prev_w is None:
+            zmp_prev = self._prev_solution.zmp[0] if self._prev_solution is not None else reference.zmp_w[0]
+        else:
+            zmp_prev = _vec2("zmp_prev_w", zmp_prev_w)
+        omega = reference.omega_rps(cfg.gravity_mps2)
+        self._pack(pos, vel, reference, omega, margin, zmp_prev)
+        self._eval()
+        warm = self._warm_start(reference.t_s)
+        solve = self._solve_osqp if cfg.backend == "osqp" else self._solve_casadi
+        try:
+            status, ok, z, y, iters = solve(warm)
+        except (RuntimeError, ValueError) as err:  # a solver that raises instead of reporting
+            status, ok, z, y, iters = f"exception: {err}", False, None, None, 0
+        var, k = self.problem.var, cfg.horizon_knots
+        if ok:
+            self._prev = (reference.t_s.copy(), z.copy(), y.copy())
+            zmp = z[var["U"]].reshape(k, 2).copy()
+            slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
+        else:
+            _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
+                         reference.t_s[0], status)
+            zmp, slacks = self._fallback_zmp(reference, warm), {}
+        sol = self._solution(zmp, slacks, reference, omega, pos, vel, margin, status, not ok, iters, t_start)
+        self._prev_solution = sol
+        return sol
+
+    def _fallback_zmp(self, ref: MpcReference, warm: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+        """ZMPs of the fallback: the previous solution shifted in time, or the ZMP reference (K, 2)."""
+        var, k = self.problem.var, self.config.horizon_knots
+        return warm[0][var["U"]].reshape(k, 2).copy() if warm is not None else ref.zmp_w[:k].copy()
+
+    def _solution(self, zmp: np.ndarray, slacks: dict[str, np.ndarray], ref: MpcReference, omega: np.ndarray,
+                  pos: np.ndarray, vel: np.ndarray, margin: float, solver_status: str, fallback: bool,
+                  iters: int, t_start: float) -> MpcSolution:
+        """Diagnose a ZMP plan: pull it into the support polygons, roll the exact LIP out, measure margins."""
+        cfg, k = self.config, self.config.horizon_knots
+        if cfg.has_zmp:
+            zmp = project_into_polygons(zmp, ref.support_a[:k], ref.support_b[:k], ref.zmp_w[:k])
+        com_pos, com_vel = lip_rollout(pos, vel, zmp, omega[:k], np.diff(ref.t_s))
+        xi = xcom(com_pos, com_vel, omega)
+        mos = _halfplane_margin(ref.bos_a, ref.bos_b, xi)
+        # XCoM segment of interval k (xi_k -> xi_{k+1}, straight) against the BoS of knot k
+        mos_end = _halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
+        mos_interval = np.minimum(mos[:k], mos_end)
+        zmp_margin = _halfplane_margin(ref.support_a[:k], ref.support_b[:k], zmp)
+
+        s_zmp = slacks.get("s_zmp", np.zeros(k))
+        s_mos = slacks.get("s_mos", np.zeros(k))
+        s_term = slacks.get("s_term", np.zeros(1))
+        viol: dict[str, float] = {}
+        if cfg.has_zmp:  # the ZMP itself is inside after the projection; report what the optimiser wanted
+            viol["zmp"] = float(max(0.0, -zmp_margin.min(), s_zmp.max()))
+        if cfg.has_mos:
+            worst = min(mos[1:].min(), mos_end.min()) if cfg.mos_intersample else mos[1:].min()
+            viol["mos"] = float(max(0.0, margin - worst))
+        if cfg.has_terminal:
+            term = _halfplane_margin(ref.support_a[k:], ref.support_b[k:], xi[k:])
+            viol["terminal"] = float(max(0.0, -term[0]))
+        violated = tuple(name for name, v in viol.items() if v > cfg.violation_tol_m)
+        if fallback:
+            status = f"failed:{solver_status}"
+        elif violated:
+            status = "violated:" + ",".join(violated)
+        elif "inaccurate" in str(solver_status).lower():
+            status = "solved_inaccurate"
+        else:
+            status = "solved"
+        return MpcSolution(
+            t_s=ref.t_s.copy(),
+            omega_rps=omega.copy(),
+            com_pos=com_pos,
+            com_vel=com_vel,
+            com_acc=omega[:k, None] ** 2 * (com_pos[:k] - zmp),
+            zmp=zmp,
+            xcom=xi,
+            mos_m=mos,
+            mos_interval_m=mos_interval,
+            zmp_margin_m=zmp_margin,
+            slack_zmp=s_zmp,
+            slack_mos=s_mos,
+            slack_terminal=float(s_term[0]),
+            max_violation_m=max(viol.values(), default=0.0),
+            violated=violated,
+            status=status,
+            solver_status=str(solver_status),
+            ok=not fallback and not violated,
+            fallback=fallback,
+            solve_time_us=(time.perf_counter() - t_start) * 1e6,
+            iterations=iters,
+            constraint_set=cfg.constraint_set,
+            mos_margin_m=float(margin),
+        )

@@ -1,0 +1,139 @@
+"""Configuration of the LIP MPC: horizon, weights, constraint set, solver settings (all SI)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from reference.errors import InvalidParameterError
+from reference.validation import check_positive
+
+__all__ = ["BACKENDS", "CONSTRAINT_SETS", "FORMULATIONS", "KNOT_ALIGNMENTS", "MpcConfig"]
+
+#: QP formulations (see ``MpcConfig.formulation``).
+FORMULATIONS: tuple[str, ...] = ("sparse", "condensed")
+
+#: Constraint sets for constraint studies; each adds to the previous one.
+CONSTRAINT_SETS: tuple[str, ...] = ("none", "zmp", "zmp+mos", "zmp+mos+terminal")
+
+#: ``"grid"``: knots on the global grid k*dt (first interval shorter, knots stay on the plan's contact
+#: switches when step times are multiples of dt); ``"relative"``: knots at t0 + k*dt.
+KNOT_ALIGNMENTS: tuple[str, ...] = ("grid", "relative")
+
+#: ``"osqp"``: OSQP called directly on the CasADi-generated sparse matrices (fixed pattern, update + warm
+#: start); ``"casadi:<plugin>"``: the same matrices through ``casadi.conic`` (e.g. ``casadi:osqp``).
+BACKENDS: tuple[str, ...] = ("osqp", "casadi:osqp", "casadi:qpoases", "casadi:daqp", "casadi:highs")
+
+
+@dataclass(frozen=True)
+class MpcConfig:
+    """Tuning of :class:`controller.mpc.Mpc`. Every field is validated on construction.
+
+    Attributes:
+        horizon_knots: number K of ZMP intervals in the horizon (K+1 state knots).
+        dt_s: nominal knot spacing [s]; the horizon is K*dt_s (default 1.6 s).
+        knot_alignment: one of :data:`KNOT_ALIGNMENTS` (used by ``mpc_reference_from_plan``).
+        min_first_interval_s: with grid alignment, the first knot after t0 is at least this far [s].
+        constraint_set: one of :data:`CONSTRAINT_SETS`.
+        mos_margin_m: the eq. 9 BoS is shrunk by this margin for the XCoM constraint [m]; may be changed
+            per solve (it is a QP parameter).
+        mos_intersample: also keep the XCoM of knot k inside the BoS of knot k-1, which makes the XCoM
+            stay inside over the whole interval when the BoS only changes at knots (see mpc_problem).
+        gravity_mps2: g in omega^2 = (g + z_ddot) / z [m/s^2].
+        w_com_pos: weight on CoM position error [1/m^2]; w_com_vel on velocity error [s^2/m^2];
+            w_zmp on ZMP-reference error [1/m^2]; w_zmp_rate on ZMP changes between intervals [1/m^2];
+            w_terminal_scale multiplies the position/velocity weights at the last knot.
+        slack_weight_zmp, slack_weight_mos, slack_weight_terminal: exact L1 penalties on the slacks
+            [1/m]; large so that a feasible problem keeps its constraints hard; the ZMP one is the largest
+            because a ZMP outside the support is physically impossible.
+        n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity).
+        formulation: one of :data:`FORMULATIONS`: "sparse" keeps the states as variables with the exact
+            LIP as equality rows (constant Hessian); "condensed" eliminates them (c_k = Phi_k x0 + Gamma_k U;
+            a smaller, dense QP whose Hessian depends on omega and the knot times).
+        slack_quadratic_weight: small quadratic term on the slacks [1/m^2] so the Hessian is positive
+            definite (dense active-set solvers such as daqp reject a semidefinite one); it keeps the L1
+            penalty exact.
+        backend: one of :data:`BACKENDS`.
+        eps_abs, eps_rel, max_iter, polish, check_termination: OSQP settings (ADMM tolerances; the
+            returned ZMP is afterwards pulled into its support polygon and the states re-simulated
+            exactly, so solver residuals never reach the output).
+        violation_tol_m: a constraint violated by more than this is reported as violated [m]; it covers
+            the solver tolerance.
+    """
+
+    horizon_knots: int = 16
+    dt_s: float = 0.1
+    knot_alignment: str = "grid"
+    min_first_interval_s: float = 0.005
+    constraint_set: str = "zmp+mos"
+    mos_margin_m: float = 0.01
+    mos_intersample: bool = True
+    gravity_mps2: float = 9.81
+    w_com_pos: float = 10.0
+    w_com_vel: float = 1.0
+    w_zmp: float = 1.0
+    w_zmp_rate: float = 1.0
+    w_terminal_scale: float = 10.0
+    slack_weight_zmp: float = 1.0e5
+    slack_weight_mos: float = 1.0e3
+    slack_weight_terminal: float = 1.0e3
+    n_support_rows: int = 8
+    n_bos_rows: int = 8
+    formulation: str = "condensed"
+    slack_quadratic_weight: float = 1.0
+    backend: str = "casadi:qpoases"
+    eps_abs: float = 1.0e-4
+    eps_rel: float = 1.0e-4
+    max_iter: int = 1000
+    polish: bool = False
+    check_termination: int = 5
+    violation_tol_m: float = 2.0e-4
+
+    def __post_init__(self) -> None:
+        for name in ("horizon_knots", "n_support_rows", "n_bos_rows", "max_iter", "check_termination"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise InvalidParameterError(name, value, "an integer >= 1")
+        for name in ("dt_s", "gravity_mps2", "eps_abs", "eps_rel", "violation_tol_m", "min_first_interval_s"):
+            check_positive(name, getattr(self, name))
+        for name in ("mos_margin_m", "w_com_pos", "w_com_vel", "w_zmp", "w_zmp_rate", "w_terminal_scale",
+                     "slack_weight_zmp", "slack_weight_mos", "slack_weight_terminal",
+                     "slack_quadratic_weight"):
+            value = getattr(self, name)
+            check_positive(name, value, allow_zero=True)
+        if self.w_zmp + self.w_zmp_rate <= 0.0:
+            raise InvalidParameterError("w_zmp", self.w_zmp,
+                                        "w_zmp + w_zmp_rate > 0 (the ZMP must be regularised)")
+        if self.min_first_interval_s >= self.dt_s:
+            raise InvalidParameterError("min_first_interval_s", self.min_first_interval_s,
+                                        f"a duration < dt_s={self.dt_s}")
+        if self.constraint_set not in CONSTRAINT_SETS:
+            raise InvalidParameterError("constraint_set", self.constraint_set, f"one of {CONSTRAINT_SETS}")
+        if self.knot_alignment not in KNOT_ALIGNMENTS:
+            raise InvalidParameterError("knot_alignment", self.knot_alignment, f"one of {KNOT_ALIGNMENTS}")
+        if self.formulation not in FORMULATIONS:
+            raise InvalidParameterError("formulation", self.formulation, f"one of {FORMULATIONS}")
+        if self.backend not in BACKENDS:
+            raise InvalidParameterError("backend", self.backend, f"one of {BACKENDS}")
+        for name in ("polish", "mos_intersample"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidParameterError(name, getattr(self, name), "a bool")
+
+    @property
+    def horizon_s(self) -> float:
+        """Nominal horizon length K*dt [s]."""
+        return self.horizon_knots * self.dt_s
+
+    @property
+    def has_zmp(self) -> bool:
+        """The ZMP-in-support-polygon constraint is active."""
+        return self.constraint_set != "none"
+
+    @property
+    def has_mos(self) -> bool:
+        """The XCoM-in-shrunk-BoS (eq. 9) constraint is active."""
+        return "mos" in self.constraint_set
+
+    @property
+    def has_terminal(self) -> bool:
+        """The terminal DCM constraint (XCoM at the last knot inside the last support polygon) is active."""
+        return "terminal" in self.constraint_set

@@ -1,0 +1,187 @@
+"""A planner-independent test/benchmark reference: a straight LIP walk with a fixed ZMP per step.
+
+Footsteps p_0..p_N alternate left (+y) / right (-y); during step i (t in [iT, (i+1)T]) the ZMP is at
+p_i, then at the midpoint of the last two feet for good. The CoM is the exact LIP solution for that ZMP,
+with the DCM from the backward recursion xi(t) = p_i + (xi(t_{i+1}) - p_i) e^{omega (t - t_{i+1})},
+xi(t_N) = final ZMP, and c_dot = omega (xi - c) integrated in closed form:
+
+    c(tau) = p + (c_i - p) e^{-omega tau} + (xi(t_{i+1}) - p) e^{-omega T} sinh(omega tau).
+
+The initial CoM is the periodic orbit's (between the feet, half a step behind p_0). Support polygons are
+the stance sole (the hull of both soles at the end); the BoS is the eq. 9 reconstruction with p = 1 (a
+diamond in saddle-space coordinates, ``shared/paper/NOTES.md``) for the pair (stance CoP, next CoP), with
+equal legs so the saddle point is the midpoint: |x_S|/a + |y_S|/b <= 1, b = |l - r|/2 + e.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from controller.mpc_config import MpcConfig
+from controller.mpc_knots import knot_times
+from controller.mpc_reference import MpcReference
+from reference.errors import InvalidParameterError
+from reference.validation import check_positive
+
+__all__ = ["LipGait", "diamond_bos_halfplanes", "polygon_halfplanes"]
+
+
+def polygon_halfplanes(points_w: np.ndarray, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
+    """Convex hull of ``points_w`` (M, 2) as unit-normal half-planes A p <= b, padded to ``n_rows`` rows."""
+    hull = ConvexHull(np.asarray(points_w, dtype=float))
+    eq = hull.equations  # n.x + c <= 0 with unit n
+    if eq.shape[0] > n_rows:
+        raise InvalidParameterError("n_rows", n_rows, f">= {eq.shape[0]} (hull edges)")
+    idx = np.arange(n_rows) % eq.shape[0]
+    return eq[idx, :2].copy(), -eq[idx, 2].copy()
+
+
+def diamond_bos_halfplanes(
+    cop_right_w: np.ndarray, cop_left_w: np.ndarray, a_m: float, e_m: float, n_rows: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 9 BoS, reconstructed with p = 1 and equal legs, as 4 half-planes padded to ``n_rows``.
+
+    SS axes: y_S from the right to the left CoP, x_S perpendicular (forward), origin at the midpoint.
+    Diamond |x_S|/a + |y_S|/b <= 1, b = |l - r|/2 + e; a, e [m] (5 cm each from d_h = 10 cm).
+    """
+    r, l_ = np.asarray(cop_right_w, float), np.asarray(cop_left_w, float)
+    d = l_ - r
+    dist = float(np.hypot(*d))
+    if dist <= 1e-9:
+        raise InvalidParameterError("cop_left_w", cop_left_w, "a CoP distinct from cop_right_w")
+    u_y = d / dist
+    u_x = np.array([u_y[1], -u_y[0]])
+    mid = 0.5 * (r + l_)
+    b_half = 0.5 * dist + e_m
+    rows = []
+    for sx in (1.0, -1.0):
+        for sy in (1.0, -1.0):
+            rows.append(sx * u_x / a_m + sy * u_y / b_half)
+    a = np.array(rows)
+    b = a @ mid + 1.0
+    norm = np.linalg.norm(a, axis=1)
+    a, b = a / norm[:, None], b / norm
+    if n_rows < 4:
+        raise InvalidParameterError("n_rows", n_rows, ">= 4 (diamond)")
+    idx = np.arange(n_rows) % 4
+    return a[idx], b[idx]
+
+
+@dataclass(frozen=True)
+class LipGait:
+    """Straight LIP walk (see module docstring). Lengths [m], durations [s].
+
+    Attributes:
+        n_steps: single-support steps N; step_length_m, step_width_m (CoP to CoP), step_duration_s;
+        com_height_m: constant CoM height (omega = sqrt(g / z)); gravity_mps2;
+        sole_length_m, sole_width_m: sole rectangle centred on the CoP;
+        bos_a_m, bos_e_m: eq. 9 diamond half-width across and extension beyond the CoPs.
+    """
+
+    n_steps: int = 10
+    step_length_m: float = 0.2
+    step_width_m: float = 0.2
+    step_duration_s: float = 0.5
+    com_height_m: float = 0.87
+    gravity_mps2: float = 9.81
+    sole_length_m: float = 0.2
+    sole_width_m: float = 0.1
+    bos_a_m: float = 0.05
+    bos_e_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
+            raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 1")
+        for name in ("step_length_m", "bos_e_m"):
+            check_positive(name, getattr(self, name), allow_zero=True)
+        for name in ("step_width_m", "step_duration_s", "com_height_m", "gravity_mps2", "sole_length_m",
+                     "sole_width_m", "bos_a_m"):
+            check_positive(name, getattr(self, name))
+
+    @property
+    def omega_rps(self) -> float:
+        """LIP natural frequency sqrt(g / z) [rad/s]."""
+        return float(np.sqrt(self.gravity_mps2 / self.com_height_m))
+
+    @property
+    def duration_s(self) -> float:
+        """Time of the last touchdown N T [s] (after it the walker stands on both feet)."""
+        return self.n_steps * self.step_duration_s
+
+    @property
+    def footsteps_w(self) -> np.ndarray:
+        """CoPs p_0..p_N (N+1, 2) [m]; even indices are left feet."""
+        i = np.arange(self.n_steps + 1)
+        return np.stack([i * self.step_length_m, np.where(i % 2 == 0, 0.5, -0.5) * self.step_width_m], axis=1)
+
+    def _zmp_segments(self) -> tuple[np.ndarray, np.ndarray]:
+        feet = self.footsteps_w
+        final = 0.5 * (feet[-1] + feet[-2])
+        return np.vstack([feet[:-1], final]), final
+
+    def _segment_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """DCM at each step boundary (N+1, 2) and CoM at each step start (N+1, 2)."""
+        w, t_step = self.omega_rps, self.step_duration_s
+        zmp, final = self._zmp_segments()
+        n = self.n_steps
+        xi = np.zeros((n + 1, 2))
+        xi[n] = final
+        decay = np.exp(-w * t_step)
+        for i in range(n - 1, -1, -1):
+            xi[i] = zmp[i] + (xi[i + 1] - zmp[i]) * decay
+        c = np.zeros((n + 1, 2))
+        p0 = self.footsteps_w[0]
+        c[0] = (p0[0] - 0.5 * self.step_length_m, 0.0)
+        for i in range(n):
+            c[i + 1] = zmp[i] + (c[i] - zmp[i]) * decay + (xi[i + 1] - zmp[i]) * decay * np.sinh(w * t_step)
+        return xi, c
+
+    def sample(self, t_s: np.ndarray) -> dict[str, np.ndarray]:
+        """CoM pos/vel (N, 2), ZMP (N, 2), stance index (N,) at times ``t_s`` (t < 0 clamps to 0)."""
+        t = np.clip(np.atleast_1d(np.asarray(t_s, dtype=float)), 0.0, None)
+        w, t_step, n = self.omega_rps, self.step_duration_s, self.n_steps
+        zmp_seg, _ = self._zmp_segments()
+        xi_b, c_b = self._segment_states()
+        seg = np.minimum((t // t_step).astype(int), n)
+        tau = t - seg * t_step
+        p = zmp_seg[seg]
+        c_i = c_b[seg]
+        # after the last step: xi = final ZMP, so the "next boundary" term uses xi itself with T -> tau
+        xi_next = np.where((seg < n)[:, None], xi_b[np.minimum(seg + 1, n)], p)
+        decay_t = np.where(seg < n, np.exp(-w * t_step), 0.0)[:, None]
+        e_m = np.exp(-w * tau)[:, None]
+        sh, ch = np.sinh(w * tau)[:, None], np.cosh(w * tau)[:, None]
+        pos = p + (c_i - p) * e_m + (xi_next - p) * decay_t * sh
+        vel = -w * (c_i - p) * e_m + w * (xi_next - p) * decay_t * ch
+        return {"com_pos_w": pos, "com_vel_w": vel, "zmp_w": p, "segment": seg}
+
+    def _sole_corners(self, cop: np.ndarray) -> np.ndarray:
+        hl, hw = 0.5 * self.sole_length_m, 0.5 * self.sole_width_m
+        return cop + np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
+
+    def mpc_reference(self, t0_s: float, config: MpcConfig) -> MpcReference:
+        """The MPC horizon reference starting at ``t0_s`` with ``config``'s knots and row counts."""
+        t = knot_times(t0_s, config)
+        s = self.sample(t)
+        feet = self.footsteps_w
+        n = self.n_steps
+        ns, nb = config.n_support_rows, config.n_bos_rows
+        sup_a, sup_b = np.zeros((t.size, ns, 2)), np.zeros((t.size, ns))
+        bos_a, bos_b = np.zeros((t.size, nb, 2)), np.zeros((t.size, nb))
+        for j, seg in enumerate(s["segment"]):
+            if seg < n:
+                corners, pair = self._sole_corners(feet[seg]), (feet[seg], feet[seg + 1])
+            else:
+                corners = np.vstack([self._sole_corners(feet[n - 1]), self._sole_corners(feet[n])])
+                pair = (feet[n - 1], feet[n])
+            sup_a[j], sup_b[j] = polygon_halfplanes(corners, ns)
+            right, left = sorted(pair, key=lambda f: f[1])
+            bos_a[j], bos_b[j] = diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb)
+        return MpcReference(
+            t_s=t, com_pos_w=s["com_pos_w"], com_vel_w=s["com_vel_w"], zmp_w=s["zmp_w"],
+            com_z_m=np.full(t.size, self.com_height_m), com_z_ddot_mps2=np.zeros(t.size),
+            support_a=sup_a, support_b=sup_b, bos_a=bos_a, bos_b=bos_b,
+        )

@@ -1,0 +1,95 @@
+"""Bad configuration and bad input raise InvalidParameterError naming the value; exports are complete."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import controller.mpc as mpc_module
+from controller.mpc import Mpc, MpcConfig, MpcReference, knot_times
+from controller.mpc_lip_gait import LipGait
+from reference.errors import InvalidParameterError
+
+GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("dt_s", math.nan),
+        ("dt_s", 0.0),
+        ("dt_s", -0.1),
+        ("horizon_knots", 0),
+        ("horizon_knots", 2.5),
+        ("constraint_set", "zmp+banana"),
+        ("knot_alignment", "sideways"),
+        ("backend", "cplex"),
+        ("mos_margin_m", -0.01),
+        ("mos_margin_m", math.inf),
+        ("w_com_pos", math.nan),
+        ("slack_weight_mos", -1.0),
+        ("min_first_interval_s", 0.2),
+        ("polish", 1),
+    ],
+)
+def test_bad_config_names_the_value(field: str, value: object) -> None:
+    with pytest.raises(InvalidParameterError) as err:
+        MpcConfig(**{field: value})
+    assert err.value.name == field
+    assert err.value.value is value or (isinstance(value, float) and math.isnan(value))
+
+
+def test_bad_solve_input_is_rejected_before_the_solver() -> None:
+    cfg = MpcConfig(horizon_knots=8)
+    mpc = Mpc(cfg)
+    ref = GAIT.mpc_reference(0.3, cfg)
+    with pytest.raises(InvalidParameterError, match="com_pos_w"):
+        mpc.solve(np.array([np.nan, 0.0]), np.zeros(2), ref)
+    with pytest.raises(InvalidParameterError, match="com_vel_w"):
+        mpc.solve(np.zeros(2), np.zeros(3), ref)
+    with pytest.raises(InvalidParameterError, match="mos_margin_m"):
+        mpc.solve(np.zeros(2), np.zeros(2), ref, mos_margin_m=-0.1)
+    with pytest.raises(InvalidParameterError, match="t_s"):
+        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, MpcConfig()))
+    with pytest.raises(InvalidParameterError, match="bos_a"):
+        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, dataclasses.replace(cfg, n_bos_rows=4)))
+
+
+def test_bad_reference_is_rejected() -> None:
+    ref = GAIT.mpc_reference(0.0, MpcConfig(horizon_knots=4))
+    fields = {f.name: getattr(ref, f.name) for f in dataclasses.fields(ref)}
+    bad = {
+        "t_s": fields["t_s"][::-1],
+        "com_z_m": -fields["com_z_m"],
+        "com_pos_w": fields["com_pos_w"][:, :1],
+        "zmp_w": np.where(np.eye(5, 2) > 0, np.nan, fields["zmp_w"]),
+        "support_a": 0.0 * fields["support_a"],
+    }
+    for name, value in bad.items():
+        with pytest.raises(InvalidParameterError) as err:
+            MpcReference(**{**fields, name: value})
+        assert err.value.name == name
+    with pytest.raises(InvalidParameterError, match="com_z_ddot_mps2"):
+        MpcReference(**{**fields, "com_z_ddot_mps2": np.full(5, -20.0)}).omega_rps(9.81)
+
+
+def test_knot_times() -> None:
+    grid = knot_times(0.234, MpcConfig())
+    assert grid[0] == 0.234 and grid[1] == pytest.approx(0.3) and np.allclose(np.diff(grid[1:]), 0.1)
+    near = knot_times(0.298, MpcConfig())  # closer than min_first_interval_s to 0.3
+    assert near[1] == pytest.approx(0.4)
+    rel = knot_times(0.234, MpcConfig(knot_alignment="relative"))
+    np.testing.assert_allclose(rel, 0.234 + 0.1 * np.arange(17))
+    with pytest.raises(InvalidParameterError, match="t0_s"):
+        knot_times(math.nan, MpcConfig())
+
+
+def test_public_api_is_exported() -> None:
+    for name in mpc_module.__all__:
+        assert hasattr(mpc_module, name), name
+    assert {"Mpc", "MpcConfig", "MpcReference", "MpcSolution", "mpc_reference_from_plan"} <= set(
+        mpc_module.__all__
+    )
