@@ -61,8 +61,9 @@ def plan(
         geometry: the walker.
         left_foot_w, right_foot_w: initial feet (x [m], y [m], yaw [rad]) in TS, e.g. the robot's measured
             soles; default side by side at y = +-d_SW/2 around the origin, yaw 0.
-        com_w: initial CoM (3,) in TS [m]; its offset from the nominal start is blended out over the
-            initial double support. Default: the nominal start (midpoint, eq. (3) height).
+        com_w: initial CoM (3,) in TS [m], with the soles on the plane z = 0 (subtract the ground height
+            of a robot's world frame first); its offset from the nominal start (midpoint, eq. (3) height)
+            is blended out over the initial double support. Default: the nominal start.
         t0_s: start time [s].
 
     Raises:
