@@ -27,6 +27,7 @@ from reference.validation import check_finite
 __all__ = ["plan"]
 
 _EQ7_GRID = 65
+_EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
 _VALIDATION_DT_S = 0.005
 _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 
@@ -307,7 +308,9 @@ def _eq7_profile(r, com_traj, stance, start, target, t_lo, t_td) -> tuple[bool, 
     c, s = math.cos(stance[2]), math.sin(stance[2])
     rel = com - stance[:2]
     local = np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]])
-    g = swing_ap_position(local, np.zeros(2), r.step_width_m)  # raises GeometryError at the singularity
+    if np.min(np.abs(local[:, 1])) < _EQ7_MIN_ML_DISTANCE_M:
+        return False, 0.0, 1.0  # near eq. (7)'s singularity (e.g. a measured CoM over the stance foot)
+    g = swing_ap_position(local, np.zeros(2), r.step_width_m)
     span = g[-1] - g[0]
     along = abs(float(np.dot(target[:2] - start[:2], [c, s])))
     if span <= 0.25 * along or span <= 1e-9:

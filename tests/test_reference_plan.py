@@ -300,3 +300,14 @@ def test_swing_follows_eq7_synchrony():
     for f in literal.footsteps:
         t = np.linspace(f.t_liftoff_s, f.t_touchdown_s, 201)
         assert np.all(literal.sample_foot(f.side, t)[1][:, 0] >= -1e-12)
+
+
+def test_measured_com_offset_is_gone_by_first_liftoff():
+    """A measured CoM over the first stance foot is blended out over the initial double support, so the CoM
+    is on the nominal reference at the first lift-off and eq. (7) applies to the first swing."""
+    offset = plan(GaitRequest(n_steps=4), GEO, com_w=(0.0, -0.085, 0.87))
+    nominal = plan(GaitRequest(n_steps=4), GEO)
+    np.testing.assert_allclose(offset.sample(offset.t0_s).com_w[0], [0.0, -0.085, 0.87], atol=1e-12)
+    t = np.linspace(offset.footsteps[0].t_liftoff_s, offset.t_end_s, 200)
+    np.testing.assert_allclose(offset.sample(t).com_w, nominal.sample(t).com_w, atol=1e-12)
+    assert offset.footsteps[0].swing_law == "eq7"
