@@ -12,6 +12,7 @@ and the mass matrices are related by ``M_pin = Tᵀ M_mj T``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +62,13 @@ class StateMapping:
     nq: int
     nv: int
 
+    def __post_init__(self) -> None:
+        # gather indices: q = qpos[_q_from_qpos], v = qvel[_v_from_qvel] (base linear part rotated after)
+        q_index = np.r_[0, 1, 2, 4, 5, 6, 3, np.asarray(self.qpos_adr, dtype=np.intp)]
+        v_index = np.r_[0:6, np.asarray(self.dof_adr, dtype=np.intp)]
+        object.__setattr__(self, "_q_from_qpos", q_index)
+        object.__setattr__(self, "_v_from_qvel", v_index)
+
     def _check(self, name: str, x: np.ndarray, n: int) -> np.ndarray:
         arr = np.asarray(x, dtype=float)
         if arr.shape != (n,):
@@ -83,12 +91,7 @@ class StateMapping:
 
     def q_from_qpos(self, qpos: np.ndarray) -> np.ndarray:
         """Pinocchio q (quaternion x-first) from MuJoCo qpos (w-first)."""
-        qpos = np.asarray(qpos, dtype=float)
-        q = np.empty(self.nq)
-        q[:3] = qpos[:3]
-        q[3:7] = quat_wxyz_to_xyzw(qpos[3:7])
-        q[7:] = qpos[self.qpos_adr]
-        return q
+        return np.asarray(qpos, dtype=float)[self._q_from_qpos]
 
     def velocity_map(self, q: np.ndarray) -> np.ndarray:
         """T (nv, nv) with ``qvel = T v``: base linear velocity rotated to world, joints permuted."""
@@ -110,9 +113,16 @@ class StateMapping:
 
     def v_from_qvel(self, q: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """Pinocchio v (base twist in base frame) from MuJoCo qvel; ``q`` is the Pinocchio q."""
-        qvel = np.asarray(qvel, dtype=float)
-        v = np.empty(self.nv)
-        v[:3] = rotation_from_quat_xyzw(np.asarray(q, dtype=float)[3:7]).T @ qvel[:3]
-        v[3:6] = qvel[3:6]
-        v[6:] = qvel[self.dof_adr]
+        v = np.asarray(qvel, dtype=float)[self._v_from_qvel]
+        x, y, z, w = np.asarray(q, dtype=float)[3:7].tolist()
+        n2 = x * x + y * y + z * z + w * w
+        if n2 != 1.0:  # normalise, as rotation_from_quat_xyzw does
+            n = math.sqrt(n2) or math.nan  # a zero quaternion gives NaN, as before
+            x, y, z, w = x / n, y / n, z / n, w / n
+        a, b, c = v[0:3].tolist()
+        v[0:3] = (  # R_wbᵀ qvel[:3], R_wb of rotation_from_quat_xyzw
+            (1 - 2 * (y * y + z * z)) * a + 2 * (x * y + z * w) * b + 2 * (x * z - y * w) * c,
+            2 * (x * y - z * w) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z + x * w) * c,
+            2 * (x * z + y * w) * a + 2 * (y * z - x * w) * b + (1 - 2 * (x * x + y * y)) * c,
+        )
         return v

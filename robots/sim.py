@@ -7,6 +7,7 @@ seeded sensor noise on the measured ``q``, ``v``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -15,7 +16,7 @@ import pinocchio as pin
 
 from reference.errors import InvalidParameterError, SolverError
 from reference.validation import check_finite, check_positive
-from robots.contacts import measure_contacts
+from robots.contacts import ContactReader
 from robots.mapping import StateMapping
 from robots.model import RobotModel
 from robots.mujoco_model import MjBuildConfig, build_mujoco
@@ -116,7 +117,12 @@ class Sim:
         self._apply_mismatch()
         self.data = mujoco.MjData(self.model)
         self.mapping = StateMapping(self.mj.qpos_adr, self.mj.dof_adr, robot.nq, robot.nv)
+        self._read_contacts = ContactReader(self.mj)
+        self._warning_number = self.data.warning.number  # live view of MuJoCo's warning counters
+        self._warning_ids = tuple(int(w) for w in _DIVERGENCE_WARNINGS)
         self._pushes: list[Push] = []
+        self._revision = 0  # bumped by step() and reset(): the key of the cached true state
+        self._cached: tuple[int, float, RobotState] | None = None
         self._rng = np.random.default_rng(self.config.noise_seed)
         self.reset(robot.q_nominal)
 
@@ -151,6 +157,7 @@ class Sim:
         self._pushes.clear()
         self._rng = np.random.default_rng(self.config.noise_seed)
         mujoco.mj_forward(self.model, self.data)
+        self._revision += 1
         return self.state()
 
     def push(
@@ -185,7 +192,11 @@ class Sim:
 
     def _apply_pushes(self) -> None:
         self.data.xfrc_applied[:] = 0.0
+        if not self._pushes:
+            return
         t = self.time_s
+        # time only moves forward until reset() (which clears the list): ended pushes can go
+        self._pushes = [p for p in self._pushes if t < p.start_s + p.duration_s]
         for push in self._pushes:
             if not push.active(t):
                 continue
@@ -203,13 +214,16 @@ class Sim:
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (self.robot.nu,):
             raise InvalidParameterError("tau", tau.shape, f"shape ({self.robot.nu},)")
-        if not np.all(np.isfinite(tau)):
+        # a finite sum means every entry is finite; only an infinite/NaN sum needs the full check
+        if not math.isfinite(tau.sum()) and not np.all(np.isfinite(tau)):
             raise InvalidParameterError("tau", tau, "finite torques (no NaN or inf)")
+        data = self.data
         self._apply_pushes()
-        self.data.ctrl[:] = tau
-        t_s = self.time_s
+        data.ctrl[:] = tau
+        t_s = data.time
         before = self._divergence_count()
-        mujoco.mj_step(self.model, self.data)
+        self._revision += 1
+        mujoco.mj_step(self.model, data)
         if self._divergence_count() != before:
             # MuJoCo silently resets the state after NaN/huge qpos, qvel or qacc: never hand that on.
             raise SolverError(
@@ -218,14 +232,26 @@ class Sim:
             )
 
     def _divergence_count(self) -> int:
-        return sum(int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS)
+        number = self._warning_number
+        a, b, c = self._warning_ids
+        return int(number[a]) + int(number[b]) + int(number[c])
 
     def true_state(self) -> RobotState:
-        """The exact state (no sensor noise)."""
-        q = self.mapping.q_from_qpos(self.data.qpos)
-        v = self.mapping.v_from_qvel(q, self.data.qvel)
-        left, right, other = measure_contacts(self.mj, self.data)
-        return RobotState(self.time_s, q, v, left, right, other)
+        """The exact state (no sensor noise).
+
+        Computed once per physics step: until the next :meth:`step` or :meth:`reset` (or a change of
+        ``data.time``) the same object is returned, so treat its arrays as read-only.
+        """
+        data = self.data
+        cached = self._cached
+        if cached is not None and cached[0] == self._revision and cached[1] == data.time:
+            return cached[2]
+        q = self.mapping.q_from_qpos(data.qpos)
+        v = self.mapping.v_from_qvel(q, data.qvel)
+        left, right, other = self._read_contacts(data)
+        state = RobotState(float(data.time), q, v, left, right, other)
+        self._cached = (self._revision, data.time, state)
+        return state
 
     def state(self) -> RobotState:
         """The measured state: :meth:`true_state` plus the configured Gaussian noise on q and v."""

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from reference.errors import InvalidParameterError, SolverError
-from robots import RobotState, Sim, SimConfig, detect_fall, load_robot
+from robots import RobotState, Sim, SimConfig, detect_fall, load_robot, measure_contacts
+from robots.contacts import ContactReader
 from robots.standing import build_standing_pd
 
 GRAVITY_MPS2 = 9.81  # MuJoCo's default |g|, also Pinocchio's
@@ -287,3 +290,72 @@ def test_divergence_is_reported_not_silently_reset(talos) -> None:
     state = sim.reset(talos.q_nominal)  # usable again after a reset
     sim.step(np.zeros(talos.nu))
     assert sim.time_s == pytest.approx(sim.timestep_s) and state.t_s == 0.0
+
+
+def _assert_same_wrench(fast, reference, tol: float = 1e-9) -> None:
+    assert fast.in_contact == reference.in_contact
+    assert fast.normal_force_n == pytest.approx(reference.normal_force_n, rel=0.0, abs=tol)
+    np.testing.assert_allclose(fast.force_w, reference.force_w, rtol=0.0, atol=tol)
+    np.testing.assert_allclose(fast.torque_w, reference.torque_w, rtol=0.0, atol=tol)
+    np.testing.assert_allclose(fast.cop_w, reference.cop_w, rtol=0.0, atol=tol)  # NaN where NaN
+
+
+def test_fast_contact_reader_equals_the_general_reader_with_one_foot_in_the_air(talos) -> None:
+    """Sim's ContactReader equals measure_contacts to 1e-9 at every step of a walking-like sequence:
+    double support, the left foot lifted (the PD holds a flexed left hip and knee), set down again."""
+    sim = Sim(talos)
+    reader = ContactReader(sim.mj)
+    assert reader.fast
+    stand = build_standing_pd(talos, timestep_s=sim.timestep_s)
+    lifted = stand.q_ref.copy()
+    names = talos.actuated_joint_names
+    lifted[7 + names.index("leg_left_3_joint")] -= 0.3  # hip pitch
+    lifted[7 + names.index("leg_left_4_joint")] += 0.6  # knee
+    lift = dataclasses.replace(stand, q_ref=lifted)
+    data = talos.new_data()
+    sim.reset(talos.q_nominal)
+    seen = {"both": 0, "right only": 0}
+    for k in range(400):
+        pd = lift if 50 <= k < 200 else stand
+        tau = pd.torque(talos, data, sim.state())
+        sim.step(tau)
+        fast = reader(sim.data)
+        reference = measure_contacts(sim.mj, sim.data)
+        _assert_same_wrench(fast[0], reference[0])
+        _assert_same_wrench(fast[1], reference[1])
+        assert fast[2] == reference[2]
+        state = sim.true_state()
+        assert state.left_wrench.in_contact == reference[0].in_contact
+        np.testing.assert_allclose(state.left_wrench.force_w, reference[0].force_w, rtol=0.0, atol=1e-9)
+        np.testing.assert_allclose(state.right_wrench.torque_w, reference[1].torque_w, rtol=0.0, atol=1e-9)
+        if reference[0].in_contact and reference[1].in_contact:
+            seen["both"] += 1
+        elif reference[1].in_contact and not reference[0].in_contact:
+            seen["right only"] += 1
+    assert seen["both"] > 20 and seen["right only"] > 20, seen  # both phases were exercised
+
+
+def test_fast_contact_reader_counts_other_geoms_like_the_general_reader(sim, talos) -> None:
+    q = talos.q_nominal.copy()
+    q[2] = 0.15  # lying on the floor: many non-sole geoms touch it
+    q[3:7] = [0.0, np.sin(np.pi / 4), 0.0, np.cos(np.pi / 4)]
+    sim.reset(q)
+    sim.step(np.zeros(talos.nu))
+    fast = ContactReader(sim.mj)(sim.data)
+    reference = measure_contacts(sim.mj, sim.data)
+    assert fast[2] == reference[2] > 0
+    for a, b in zip(fast[:2], reference[:2], strict=True):
+        _assert_same_wrench(a, b)
+
+
+def test_state_is_computed_once_per_step(sim, talos) -> None:
+    sim.reset(talos.q_nominal)
+    sim.step(np.zeros(talos.nu))
+    first = sim.state()
+    assert sim.state() is first and sim.true_state() is first  # no noise: the cached state
+    sim.step(np.zeros(talos.nu))
+    second = sim.state()
+    assert second is not first and second.t_s == pytest.approx(2 * sim.timestep_s)
+    assert not np.array_equal(second.q, first.q)  # it fell freely a little: a fresh state
+    again = sim.reset(talos.q_nominal)
+    assert again.t_s == 0.0 and again is not second
