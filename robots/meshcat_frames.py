@@ -169,7 +169,7 @@ class ReplayFrames:
 
 
 def subsample_indices(t_s: np.ndarray, fps: float) -> np.ndarray:
-    """Indices of the samples nearest to ``t_s[0] + k / fps`` for ``k = 0, 1, ...`` up to ``t_s[-1]``.
+    """Indices of the samples nearest to ``t_s[0] + k / fps``, k = 0, 1, ..., up to t_s[-1] + half a frame.
 
     Args:
         t_s: (N,) increasing sample times [s].
@@ -179,8 +179,14 @@ def subsample_indices(t_s: np.ndarray, fps: float) -> np.ndarray:
         (M,) indices into ``t_s``, one per replay frame (repeats where the log is sparser than fps).
     """
     check_positive("fps", fps)
-    t = np.asarray(t_s, dtype=float)
-    n_frames = int(np.floor((t[-1] - t[0]) * fps + 1e-9)) + 1
+    t = _array("t_s", t_s, (None,))
+    if t.size == 0 or np.any(np.diff(t) < 0):
+        raise InvalidParameterError(
+            "t_s", t_s if t.size == 0 else "decreasing", "non-empty increasing times [s]"
+        )
+    # a last target up to half a frame past t[-1] still has t[-1] as its nearest sample: a log that was
+    # already sampled at fps (with times rounded to its tick) keeps its last frame
+    n_frames = int(np.floor((t[-1] - t[0]) * fps + 0.5)) + 1
     targets = t[0] + np.arange(n_frames) / fps
     right = np.clip(np.searchsorted(t, targets), 1, max(len(t) - 1, 1))
     left = right - 1

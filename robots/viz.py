@@ -153,14 +153,17 @@ class WalkViewer:
     """Draws a walking robot and its walk overlays in meshcat.
 
     Args:
-        robot: ``robots.RobotModel`` (``model``, ``urdf_path``, ``mesh_dirs``) or a Pinocchio
-            ``RobotWrapper`` (``model``, ``visual_model``).
+        robot: a robot name for :func:`robots.load_robot` (``"talos"``), a ``robots.RobotModel``
+            (``model``, ``urdf_path``, ``mesh_dirs``) or a Pinocchio ``RobotWrapper`` (``model``,
+            ``visual_model``).
         zmq_url: live mode: ``None`` starts a meshcat server (shut down by :meth:`close`), a URL
             connects to a running one. Ignored with ``offline``.
         offline: record into an in-process :class:`StaticSceneWindow` (no server, no ports), for
             :meth:`static_html` and :func:`write_replay`.
         show_robot: draw the robot meshes (False: overlays only).
         style: colours, sizes and camera.
+
+    :meth:`live` and :meth:`offline` are the two ways to build one.
     """
 
     def __init__(
@@ -172,18 +175,22 @@ class WalkViewer:
         show_robot: bool = True,
         style: ViewerStyle | None = None,
     ) -> None:
+        if isinstance(robot, str):
+            from robots.model import load_robot
+
+            robot = load_robot(robot)
         self.style = style if style is not None else ViewerStyle()
         self._model: pin.Model = robot.model
         self._data = self._model.createData()
+        # load the meshes before starting a server, so a bad robot leaves no process behind
+        self._visual_model: pin.GeometryModel | None = load_visual_model(robot) if show_robot else None
         self._server_proc = None
         if offline:
             self.vis = meshcat.Visualizer(window=StaticSceneWindow(float_precision="single"))
         else:
             self.vis = meshcat.Visualizer(zmq_url=zmq_url)
             self._server_proc = getattr(self.vis.window, "server_proc", None)
-        self._visual_model: pin.GeometryModel | None = None
-        if show_robot:
-            self._visual_model = load_visual_model(robot)
+        if self._visual_model is not None:
             self._visual_data = self._visual_model.createData()
             pin_viz = MeshcatVisualizer(self._model, None, self._visual_model)
             pin_viz.initViewer(viewer=self.vis[SCENE_NODE])
@@ -202,6 +209,25 @@ class WalkViewer:
         self._n_bos_edges = 0
         self._n_forces = 0
         self._overlays_created = False
+
+    @classmethod
+    def live(
+        cls,
+        robot: Any = "talos",
+        *,
+        zmq_url: str | None = None,
+        show_robot: bool = True,
+        style: ViewerStyle | None = None,
+    ) -> WalkViewer:
+        """A live viewer; ``zmq_url=None`` starts a meshcat server (its URL is printed and in :attr:`url`)."""
+        return cls(robot, zmq_url=zmq_url, show_robot=show_robot, style=style)
+
+    @classmethod
+    def offline(
+        cls, robot: Any = "talos", *, show_robot: bool = True, style: ViewerStyle | None = None
+    ) -> WalkViewer:
+        """A viewer that records in process, for :meth:`static_html` and :func:`write_replay`."""
+        return cls(robot, offline=True, show_robot=show_robot, style=style)
 
     # -- lifecycle -------------------------------------------------------------------------------
     @property

@@ -208,7 +208,7 @@ def test_static_window_html_equals_a_live_servers() -> None:
 
 def test_live_viewer_starts_and_stops_its_server(robot) -> None:  # type: ignore[no-untyped-def]
     frame = _walk(robot, n=1, dt_s=0.1).frame(0)
-    with WalkViewer(robot, zmq_url=None, show_robot=False) as viewer:
+    with WalkViewer.live(robot, zmq_url=None, show_robot=False) as viewer:
         proc = viewer._server_proc
         assert proc is not None and proc.poll() is None
         assert viewer.url is not None and viewer.url.startswith("http://127.0.0.1:")
@@ -241,3 +241,6 @@ def test_bad_input_raises_our_errors(robot) -> None:  # type: ignore[no-untyped-
         StaticSceneWindow(float_precision="half")  # type: ignore[arg-type]
     with pytest.raises(RobotModelError):
         load_visual_model(types.SimpleNamespace(model=robot.model))
+    with pytest.raises(RobotModelError):  # raised before any server is started
+        WalkViewer.live("no_such_robot")
+    assert WalkViewer.offline("talos", show_robot=False).url is None

@@ -107,10 +107,16 @@ def test_subsample_indices_pick_the_nearest_sample(dts: list[float], fps: float)
     t = np.concatenate([[0.0], np.cumsum(dts)])
     idx = subsample_indices(t, fps)
     targets = t[0] + np.arange(len(idx)) / fps
-    assert targets[-1] <= t[-1] + 1e-9 and targets[-1] + 1.0 / fps > t[-1] - 1e-9
+    assert targets[-1] <= t[-1] + 0.5 / fps + 1e-9 and targets[-1] + 0.5 / fps > t[-1] - 1e-9
     best = np.min(np.abs(t[None, :] - targets[:, None]), axis=1)
     np.testing.assert_allclose(np.abs(t[idx] - targets), best, atol=1e-12)
     assert np.all(np.diff(idx) >= 0)
+
+
+def test_subsampling_an_already_subsampled_log_is_the_identity() -> None:
+    fps = 30.0
+    t_ms = np.round(np.arange(301) / fps, 3)  # a 1 kHz log subsampled to 30 fps: times rounded to ticks
+    np.testing.assert_array_equal(subsample_indices(t_ms, fps), np.arange(301))
 
 
 def test_bad_frames_name_the_bad_value() -> None:
@@ -141,6 +147,10 @@ def test_bad_frames_name_the_bad_value() -> None:
         Footprint(np.zeros(3), 0.0, "left", 0.1, 0.0)
     with pytest.raises(InvalidParameterError, match="fps"):
         subsample_indices(np.arange(3.0), 0.0)
+    with pytest.raises(InvalidParameterError, match="t_s"):
+        subsample_indices(np.zeros(0), 30.0)
+    with pytest.raises(InvalidParameterError, match="t_s"):
+        subsample_indices(np.array([0.0, 0.2, 0.1]), 30.0)
 
 
 def test_frames_are_read_only_copies() -> None:
