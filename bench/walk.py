@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 import json
 
+import _bench  # noqa: F401  (must come first: fixes sys.path)
+
 from controller.walk import WalkConfig, run_walk
 from controller.walk_summary import cpu_model, summarize
 from reference import GaitRequest

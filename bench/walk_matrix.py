@@ -12,6 +12,7 @@ import argparse
 import json
 from dataclasses import replace
 
+import _bench  # noqa: F401  (must come first: fixes sys.path)
 import numpy as np
 
 from controller.mpc import MpcConfig

@@ -1,0 +1,35 @@
+"""Shared by the bench scripts; import it first (``import _bench``).
+
+``python bench/<script>.py`` puts bench/ first on ``sys.path``, where ``bench/reference.py`` would shadow the
+``reference`` package: importing this module drops bench/ from the path. It also holds the helpers every
+script prints with: the CPU model and median / p99 of a sample of timings.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+
+import numpy as np  # noqa: E402
+
+__all__ = ["cpu_model", "median_p99_us"]
+
+
+def cpu_model() -> str:
+    """CPU model name from /proc/cpuinfo ('unknown' elsewhere)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+def median_p99_us(samples_s: np.ndarray) -> tuple[float, float]:
+    """Median and 99th percentile of timings given in seconds, in microseconds."""
+    x = 1e6 * np.asarray(samples_s, float)
+    return float(np.median(x)), float(np.percentile(x, 99))
