@@ -19,7 +19,7 @@ import scipy.sparse as sp
 
 from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
 from controller.mpc_knots import knot_times
-from controller.mpc_model import lip_rollout, project_into_polygons, xcom
+from controller.mpc_model import project_into_polygons, xcom
 from controller.mpc_plan import mpc_reference_from_plan
 from controller.mpc_problem import MpcProblem, build_problem
 from controller.mpc_reference import MpcReference
@@ -78,6 +78,12 @@ class Mpc:
         self._buf.set_arg(0, memoryview(self._p))
         for i, out in enumerate(self._outs):
             self._buf.set_res(i, memoryview(out))
+        self._z_roll = np.zeros(self.problem.n_var)
+        self._x_roll = np.zeros(4 * (self.config.horizon_knots + 1))
+        self._roll_buf, self._roll = self.problem.states.buffer()
+        self._roll_buf.set_arg(0, memoryview(self._p))
+        self._roll_buf.set_arg(1, memoryview(self._z_roll))
+        self._roll_buf.set_res(0, memoryview(self._x_roll))
         self._solver: osqp.OSQP | ca.Function | None = None
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, y
         self._prev_solution: MpcSolution | None = None
@@ -187,7 +193,7 @@ class Mpc:
         q, a_nz, lo, up, _, pf_nz = self._outs
         n = prob.n_var
         self._cas = {
-            "lbx": np.full(n, -np.inf), "ubx": np.full(n, np.inf), "x0": np.zeros(n),
+            "lbx": prob.lbx.copy(), "ubx": np.full(n, np.inf), "x0": np.zeros(n),
             "lam_x0": np.zeros(n), "lam_a0": np.zeros(prob.n_con), "q": np.zeros(0), "p": np.zeros(0),
             "x": np.zeros(n), "cost": np.zeros(1), "lam_a": np.zeros(prob.n_con), "lam_x": np.zeros(n),
         }
@@ -273,7 +279,10 @@ class Mpc:
         cfg, k = self.config, self.config.horizon_knots
         if cfg.has_zmp:
             zmp = project_into_polygons(zmp, ref.support_a[:k], ref.support_b[:k], ref.zmp_w[:k])
-        com_pos, com_vel = lip_rollout(pos, vel, zmp, omega[:k], np.diff(ref.t_s))
+        self._z_roll[self.problem.var["U"]] = zmp.ravel()
+        self._roll()  # exact LIP rollout from the measured state (the QP's own map, compiled)
+        x = self._x_roll.reshape(k + 1, 4)
+        com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()
         xi = xcom(com_pos, com_vel, omega)
         mos = _halfplane_margin(ref.bos_a, ref.bos_b, xi)
         # XCoM segment of interval k (xi_k -> xi_{k+1}, straight) against the BoS of knot k

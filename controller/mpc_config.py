@@ -45,10 +45,13 @@ class MpcConfig:
         slack_weight_zmp, slack_weight_mos, slack_weight_terminal: exact L1 penalties on the slacks
             [1/m]; large so that a feasible problem keeps its constraints hard; the ZMP one is the largest
             because a ZMP outside the support is physically impossible.
-        n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity).
+        n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity); 4
+            BoS rows are exact for the p = 1 diamond (more for p > 1, an inscribed polygon).
         formulation: one of :data:`FORMULATIONS`: "sparse" keeps the states as variables with the exact
             LIP as equality rows (constant Hessian); "condensed" eliminates them (c_k = Phi_k x0 + Gamma_k U;
             a smaller, dense QP whose Hessian depends on omega and the knot times).
+        slack_bounds_as_rows: s >= 0 as constraint rows (needed by OSQP, which has no variable bounds)
+            or as variable bounds; None = rows for ``backend="osqp"`` only.
         slack_quadratic_weight: small quadratic term on the slacks [1/m^2] so the Hessian is positive
             definite (dense active-set solvers such as daqp reject a semidefinite one); it keeps the L1
             penalty exact.
@@ -77,8 +80,9 @@ class MpcConfig:
     slack_weight_mos: float = 1.0e3
     slack_weight_terminal: float = 1.0e3
     n_support_rows: int = 8
-    n_bos_rows: int = 8
+    n_bos_rows: int = 4
     formulation: str = "condensed"
+    slack_bounds_as_rows: bool | None = None
     slack_quadratic_weight: float = 1.0
     backend: str = "casadi:qpoases"
     eps_abs: float = 1.0e-4
@@ -114,6 +118,10 @@ class MpcConfig:
             raise InvalidParameterError("formulation", self.formulation, f"one of {FORMULATIONS}")
         if self.backend not in BACKENDS:
             raise InvalidParameterError("backend", self.backend, f"one of {BACKENDS}")
+        if self.backend == "osqp" and self.slack_bounds_as_rows is False:
+            raise InvalidParameterError("slack_bounds_as_rows", False, "True or None with backend='osqp'")
+        if self.slack_bounds_as_rows not in (None, True, False):
+            raise InvalidParameterError("slack_bounds_as_rows", self.slack_bounds_as_rows, "None or a bool")
         for name in ("polish", "mos_intersample"):
             if not isinstance(getattr(self, name), bool):
                 raise InvalidParameterError(name, getattr(self, name), "a bool")
@@ -122,6 +130,13 @@ class MpcConfig:
     def horizon_s(self) -> float:
         """Nominal horizon length K*dt [s]."""
         return self.horizon_knots * self.dt_s
+
+    @property
+    def slack_rows(self) -> bool:
+        """Slack bounds s >= 0 are constraint rows (resolves ``slack_bounds_as_rows=None``)."""
+        if self.slack_bounds_as_rows is None:
+            return self.backend == "osqp"
+        return self.slack_bounds_as_rows
 
     @property
     def has_zmp(self) -> bool:

@@ -96,11 +96,17 @@ class MpcProblem:
         p_upper_indptr, ..., p_full_indices: fixed CSC patterns of the Hessian's upper triangle / full.
         a_indptr, a_indices: fixed CSC pattern of A(p).
         numbers: CasADi function p -> (q, A nonzeros in CSC order, l, u, P upper nonzeros, P nonzeros).
-        var: slices of z: "X", "U", "s_zmp", "s_mos", "s_term".
-        rows: slices of the rows of A: "init", "dyn", "zmp", "mos", "term", "slack".
+        var: slices of z: "X" (sparse form only), "U", "s_zmp", "s_mos", "s_term".
+        lbx: lower bounds of z (0 for the slacks unless they are rows, else -inf).
+        states: CasADi function (p, z) -> LIP states (c_x, c_y, v_x, v_y) of knots 0..K, (4(K+1),);
+            in the condensed form the exact rollout of z's ZMPs from x0.
+        rows: slices of the rows of A: "init", "dyn", "zmp", "mos", "term", "slack" (empty when the
+            slack bounds are variable bounds).
     """
 
     config: MpcConfig
+    lbx: np.ndarray
+    states: ca.Function
     p_upper_indptr: np.ndarray
     p_upper_indices: np.ndarray
     p_full_indptr: np.ndarray
@@ -176,10 +182,11 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         u = zmp(k)
         return ch * c + sh_w * v + one_m_ch * u, w_sh * c + ch * v - w_sh * u
 
-    if condensed:  # states are expressions of (x0, U): c_k = Phi_k x0 + Gamma_k U
-        rollout = [(par["x0"][0:2], par["x0"][2:4])]
-        for k in range(k_n):
-            rollout.append(step(k, *rollout[-1]))
+    # exact rollout: states as expressions of (x0, U), c_k = Phi_k x0 + Gamma_k U (the condensed form's
+    # states; in the sparse form only used to evaluate a ZMP plan)
+    rollout = [(par["x0"][0:2], par["x0"][2:4])]
+    for k in range(k_n):
+        rollout.append(step(k, *rollout[-1]))
 
     def state(k: int) -> tuple[ca.SX, ca.SX]:
         if condensed:
@@ -231,11 +238,13 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         xi = c + v / par["omega"][k_n]
         blocks["term"] = [(a @ xi - z[var["s_term"].start], ca.SX.ones(ns) * minus_inf, par["term_b"])]
     n_slack = start - var["U"].stop
-    if n_slack:
+    lbx = np.full(start, -np.inf)
+    if n_slack and config.slack_rows:
         s_all = z[var["U"].stop : start]
         blocks["slack"] = [(s_all, ca.SX.zeros(n_slack), ca.SX.ones(n_slack) * ca.inf)]
-    else:
+    else:  # s >= 0 as simple bounds on the variables (solvers with bounds: casadi.conic)
         blocks["slack"] = []
+        lbx[var["U"].stop :] = 0.0
 
     exprs, lows, ups, row_slices, r = [], [], [], {}, 0
     for name, items in blocks.items():
@@ -289,8 +298,12 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         ["p"], ["q", "a_nz", "l", "u", "p_upper_nz", "p_full_nz"],
     )
     hu_sp, hf_sp = hess_upper.sparsity(), hess.sparsity()
+    x_all = ca.vertcat(*[ca.vertcat(*rollout[k]) for k in range(k_n + 1)])
+    states = ca.Function("mpc_states", [p, z], [x_all], ["p", "z"], ["x"])
     return MpcProblem(
         config=config,
+        lbx=lbx,
+        states=states,
         p_upper_indptr=np.array(hu_sp.colind(), dtype=np.int64),
         p_upper_indices=np.array(hu_sp.row(), dtype=np.int64),
         p_full_indptr=np.array(hf_sp.colind(), dtype=np.int64),

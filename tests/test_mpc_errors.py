@@ -55,7 +55,7 @@ def test_bad_solve_input_is_rejected_before_the_solver() -> None:
     with pytest.raises(InvalidParameterError, match="t_s"):
         mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, MpcConfig()))
     with pytest.raises(InvalidParameterError, match="bos_a"):
-        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, dataclasses.replace(cfg, n_bos_rows=4)))
+        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, dataclasses.replace(cfg, n_bos_rows=6)))
 
 
 def test_bad_reference_is_rejected() -> None:

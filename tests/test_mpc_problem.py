@@ -118,8 +118,8 @@ def test_cost_matches_an_independent_numpy_evaluation(cfg: MpcConfig) -> None:
 
 @pytest.mark.parametrize("constraint_set", CONSTRAINT_SETS)
 def test_row_blocks_follow_the_constraint_set(constraint_set: str) -> None:
-    problem = build_problem(MpcConfig(constraint_set=constraint_set, formulation="sparse"))
-    k, ns, nb = 16, 8, 8
+    problem = build_problem(MpcConfig(constraint_set=constraint_set, formulation="sparse", backend="osqp"))
+    k, ns, nb = 16, 8, 4
     assert set(problem.rows) >= {"init", "dyn", "slack"}
     assert ("zmp" in problem.rows) == (constraint_set != "none")
     assert ("mos" in problem.rows) == ("mos" in constraint_set)
@@ -129,6 +129,11 @@ def test_row_blocks_follow_the_constraint_set(constraint_set: str) -> None:
     n_rows = 4 + 4 * k + ns * k * (constraint_set != "none") + 2 * nb * k * ("mos" in constraint_set)
     n_rows += ns * ("terminal" in constraint_set) + n_slack
     assert problem.n_con == n_rows
+    assert np.all(np.isneginf(problem.lbx))
+    # with a solver that takes variable bounds the slacks' s >= 0 are bounds, not rows
+    bounded = build_problem(MpcConfig(constraint_set=constraint_set, formulation="condensed"))
+    assert bounded.n_con == n_rows - n_slack - 4 - 4 * k
+    np.testing.assert_array_equal(bounded.lbx, np.r_[np.full(2 * k, -np.inf), np.zeros(n_slack)])
 
 
 def test_pattern_is_fixed_across_parameters() -> None:
