@@ -8,6 +8,7 @@ failed solve holds the last good command and is counted (``WbcCommand.ok``, ``.s
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -19,20 +20,27 @@ from controller.wbc_cone import rectangle_wrench_cone
 from controller.wbc_contact import ContactStatus, FootContactScheduler
 from controller.wbc_problem import QpMatrices, WbcProblemBuilder
 from controller.wbc_tasks import (
+    TaskRows,
     angular_momentum_task,
     com_task,
     contact_acceleration,
     foot_task,
     orientation_task,
     posture_target,
+    yaw_rotation,
 )
 from controller.wbc_terms import WbcTerms, compute_terms
 from controller.wbc_types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
+_SOLVED = osqp.SolverStatus.OSQP_SOLVED
+
 __all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
 
 _SIDES = ("left", "right")
+# Rows of the stacked task residual (sqrt-weighted): CoM, left foot, right foot, torso, base, momentum.
+_ROWS_COM, _ROWS_LEFT, _ROWS_RIGHT = slice(0, 3), slice(3, 9), slice(9, 15)
+_ROWS_TORSO, _ROWS_BASE, _ROWS_AM = slice(15, 18), slice(18, 21), slice(21, 24)
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -91,6 +99,7 @@ class Wbc:
             center_offset_m=contact_point,
             cop_margin_m=cfg.cop_margin_m,
         )
+        self._inv_face_fz = 1.0 / -self.cone_face_matrix[:, 2]  # > 0: fz enters every face negatively
         fr, tr = cfg.force_regularization, cfg.torque_regularization
         self.builder = WbcProblemBuilder(
             model,
@@ -102,9 +111,21 @@ class Wbc:
         )
         self.layout = self.builder.layout
         self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in _SIDES}
+        self._rows_zero = dict.fromkeys(_SIDES, False)
+        self._sqrt_w = {
+            "com": math.sqrt(cfg.com_weight),
+            "foot": math.sqrt(cfg.foot_weight),
+            "torso": math.sqrt(cfg.torso_weight),
+            "base": math.sqrt(cfg.base_weight),
+            "am": math.sqrt(cfg.angular_momentum_weight),
+        }
+        h, hv = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s
+        self._q_limits = np.vstack((self._q_min, self._q_max))
+        self._v_limits = np.vstack((-self._v_max, self._v_max))
+        self._pos_gain, self._pos_vel_gain, self._vel_gain = 2.0 / h**2, 2.0 / h, 1.0 / hv
         self._anchors: dict[str, pin.SE3 | None] = {s: None for s in _SIDES}
         self._statuses: dict[str, ContactStatus] = {}
-        self._n_task_rows = 3 + 6 + 6 + 3 + 3 + 3
+        self._n_task_rows = _ROWS_AM.stop
         self._task_j = np.zeros((self._n_task_rows, nv))
         self._task_b = np.zeros(self._n_task_rows)
         self._diag_v = np.full(nv, cfg.acceleration_regularization)
@@ -121,25 +142,43 @@ class Wbc:
     def _check_state(self, state: Any) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(state.q, dtype=float)
         v = np.asarray(state.v, dtype=float)
-        if q.shape != (self.model.nq,) or not np.all(np.isfinite(q)):
+        if q.shape != (self.model.nq,) or not math.isfinite(float(q @ q)):
             raise InvalidParameterError(
                 "state.q", state.q, f"{self.model.nq} finite numbers (quaternion xyzw)"
             )
-        if v.shape != (self.nv,) or not np.all(np.isfinite(v)):
+        if v.shape != (self.nv,) or not math.isfinite(float(v @ v)):
             raise InvalidParameterError("state.v", state.v, f"{self.nv} finite numbers")
-        quat_norm = float(np.linalg.norm(q[3:7]))
-        if abs(quat_norm - 1.0) > 1e-3:
-            raise InvalidParameterError("state.q[3:7]", q[3:7], "a unit quaternion (xyzw)")
-        if not np.isfinite(state.t_s):
+        quat = q[3:7]
+        if abs(float(quat @ quat) - 1.0) > 2e-3:
+            raise InvalidParameterError("state.q[3:7]", quat, "a unit quaternion (xyzw)")
+        if not math.isfinite(state.t_s):
             raise InvalidParameterError("state.t_s", state.t_s, "a finite time [s]")
         return q, v
+
+    def _write_rows(self, rows: slice, task: TaskRows, sqrt_weight: float) -> None:
+        np.multiply(task.jacobian, sqrt_weight, out=self._task_j[rows])
+        np.multiply(task.target, sqrt_weight, out=self._task_b[rows])
 
     def _prepare(self, state: Any, ref: WbcReference) -> WbcTerms:
         """Advance the contact schedule to ``state.t_s`` and write the QP's numbers into the buffers."""
         if not isinstance(ref, WbcReference):
             raise InvalidParameterError("ref", type(ref).__name__, "a WbcReference")
         q, v = self._check_state(state)
-        cfg, b = self.config, self.builder
+        cfg, b, sw = self.config, self.builder, self._sqrt_w
+        t_s = float(state.t_s)
+        left = self._schedulers["left"].update(
+            t_s,
+            planned_contact=bool(ref.left_contact),
+            measured_contact=bool(state.left_wrench.in_contact),
+            liftoff_in_s=ref.left_liftoff_in_s,
+        )
+        right = self._schedulers["right"].update(
+            t_s,
+            planned_contact=bool(ref.right_contact),
+            measured_contact=bool(state.right_wrench.in_contact),
+            liftoff_in_s=ref.right_liftoff_in_s,
+        )
+        self._statuses = {"left": left, "right": right}
         t0 = time.perf_counter_ns()
         terms = compute_terms(
             self.model,
@@ -151,107 +190,83 @@ class Wbc:
             torso_id=self._torso_id,
             base_id=self._base_id,
             total_mass_kg=self._mass_kg,
+            sole_lwa=(not left.is_contact, not right.is_contact),
         )
-        t1 = time.perf_counter_ns()
-        planned = {"left": bool(ref.left_contact), "right": bool(ref.right_contact)}
-        measured = {"left": bool(state.left_wrench.in_contact), "right": bool(state.right_wrench.in_contact)}
-        liftoff = {"left": ref.left_liftoff_in_s, "right": ref.right_liftoff_in_s}
-        feet = {"left": terms.left_sole, "right": terms.right_sole}
-        foot_refs = {
-            "left": (
-                ref.left_foot_pos_w,
-                ref.left_foot_vel_w,
-                ref.left_foot_acc_w,
-                ref.left_foot_yaw_rad,
-                ref.left_foot_yaw_rate_rps,
-            ),
-            "right": (
-                ref.right_foot_pos_w,
-                ref.right_foot_vel_w,
-                ref.right_foot_acc_w,
-                ref.right_foot_yaw_rad,
-                ref.right_foot_yaw_rate_rps,
-            ),
-        }
+        self._pin_us = (time.perf_counter_ns() - t0) * 1e-3
         b.set_dynamics(
             terms.mass_matrix,
             terms.nonlinear,
             terms.left_sole.jacobian_local,
             terms.right_sole.jacobian_local,
         )
-        tj, tb = self._task_j, self._task_b
-        rows = 0
-
-        def put(task_rows: Any, weight: float) -> None:
-            nonlocal rows
-            k = task_rows.target.shape[0]
-            sw = np.sqrt(weight)
-            tj[rows : rows + k] = sw * task_rows.jacobian
-            tb[rows : rows + k] = sw * task_rows.target
-            rows += k
-
-        put(
-            com_task(terms, ref.com_pos_w, ref.com_vel_w, ref.com_acc_w, cfg.com_kp, cfg.com_kd),
-            cfg.com_weight,
-        )
-        for side in _SIDES:
-            status = self._schedulers[side].update(
-                float(state.t_s),
-                planned_contact=planned[side],
-                measured_contact=measured[side],
-                liftoff_in_s=liftoff[side],
-            )
-            self._statuses[side] = status
-            frame = feet[side]
-            if status.touched_down or (status.is_contact and self._anchors[side] is None):
-                self._anchors[side] = frame.placement_w.copy()
+        com = com_task(terms, ref.com_pos_w, ref.com_vel_w, ref.com_acc_w, cfg.com_kp, cfg.com_kd)
+        self._write_rows(_ROWS_COM, com, sw["com"])
+        for side, status, frame, rows in (
+            ("left", left, terms.left_sole, _ROWS_LEFT),
+            ("right", right, terms.right_sole, _ROWS_RIGHT),
+        ):
             if status.is_contact:
-                anchor = self._anchors[side]
-                contact = contact_acceleration(frame, anchor, cfg.contact_kp, cfg.contact_kd)
+                if status.touched_down or self._anchors[side] is None:
+                    self._anchors[side] = frame.placement_w
+                contact = contact_acceleration(frame, self._anchors[side], cfg.contact_kp, cfg.contact_kd)
                 b.set_contact(side, frame.jacobian_local, contact.target)
                 b.set_normal_force_bounds(
                     side, status.load * cfg.min_normal_force_n, status.load * cfg.max_normal_force_n
                 )
-                put(foot_task(frame, *foot_refs[side], cfg.foot_kp, cfg.foot_kd), 0.0)
-            else:
-                self._anchors[side] = None
-                b.set_contact(side, frame.jacobian_local, None)
-                b.set_normal_force_bounds(side, 0.0, 0.0)
-                descend = cfg.late_touchdown_descent_mps if status.descending else None
-                put(
-                    foot_task(frame, *foot_refs[side], cfg.foot_kp, cfg.foot_kd, descend_mps=descend),
-                    cfg.foot_weight,
-                )
-        yaw = ref.torso_yaw
-        put(orientation_task(terms.torso, yaw, cfg.orientation_kp, cfg.orientation_kd), cfg.torso_weight)
-        put(orientation_task(terms.base, yaw, cfg.orientation_kp, cfg.orientation_kd), cfg.base_weight)
-        put(angular_momentum_task(terms, cfg.angular_momentum_kd), cfg.angular_momentum_weight)
-        self._lin_v[6:] = -cfg.posture_weight * posture_target(
-            q[7:], v[6:], self._q_nominal, cfg.posture_kp, cfg.posture_kd
+                if not self._rows_zero[side]:  # the swing task is off: its rows are zero
+                    self._task_j[rows] = 0.0
+                    self._task_b[rows] = 0.0
+                    self._rows_zero[side] = True
+                continue
+            self._anchors[side] = None
+            b.set_contact(side, frame.jacobian_local, None)
+            b.set_normal_force_bounds(side, 0.0, 0.0)
+            is_left = side == "left"
+            foot = foot_task(
+                frame,
+                ref.left_foot_pos_w if is_left else ref.right_foot_pos_w,
+                ref.left_foot_vel_w if is_left else ref.right_foot_vel_w,
+                ref.left_foot_acc_w if is_left else ref.right_foot_acc_w,
+                ref.left_foot_yaw_rad if is_left else ref.right_foot_yaw_rad,
+                ref.left_foot_yaw_rate_rps if is_left else ref.right_foot_yaw_rate_rps,
+                cfg.foot_kp,
+                cfg.foot_kd,
+                descend_mps=cfg.late_touchdown_descent_mps if status.descending else None,
+            )
+            self._write_rows(rows, foot, sw["foot"])
+            self._rows_zero[side] = False
+        rotation_ref = yaw_rotation(ref.torso_yaw)
+        kp_o, kd_o = cfg.orientation_kp, cfg.orientation_kd
+        self._write_rows(_ROWS_TORSO, orientation_task(terms.torso, rotation_ref, kp_o, kd_o), sw["torso"])
+        self._write_rows(_ROWS_BASE, orientation_task(terms.base, rotation_ref, kp_o, kd_o), sw["base"])
+        self._write_rows(_ROWS_AM, angular_momentum_task(terms, cfg.angular_momentum_kd), sw["am"])
+        np.multiply(
+            posture_target(q[7:], v[6:], self._q_nominal, cfg.posture_kp, cfg.posture_kd),
+            -cfg.posture_weight,
+            out=self._lin_v[6:],
         )
-        b.set_cost(tj, tb, self._diag_v, self._lin_v)
-        b.set_joint_bounds(*self._joint_acceleration_bounds(q[7:], v[6:]))
+        b.set_cost(self._task_j, self._task_b, self._diag_v, self._lin_v)
+        self._joint_acceleration_bounds(q[7:], v[6:], *b.joint_bound_views())
         b.gather()
-        t2 = time.perf_counter_ns()
-        self._pin_us = (t1 - t0) * 1e-3
-        self._assembly_us = (t2 - t1) * 1e-3
-        self._terms = terms
         return terms
 
-    def _joint_acceleration_bounds(self, q_j: np.ndarray, v_j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity-damper bounds on actuated ``v_dot`` [rad/s^2].
+    def _joint_acceleration_bounds(
+        self, q_j: np.ndarray, v_j: np.ndarray, lower_out: np.ndarray, upper_out: np.ndarray
+    ) -> None:
+        """Velocity-damper bounds on actuated ``v_dot`` [rad/s^2], written into ``lower_out``/``upper_out``.
 
         Position: ``q + v T + a T^2 / 2`` stays in ``[q_min, q_max]`` over the horizon ``T``; velocity:
         ``v + a T_v`` stays in ``[-v_max, v_max]``; both clipped to ``+-max_joint_acceleration``. If the state
         already violates a limit the lower bound is lowered to the upper one (never an empty interval).
+        Row 0 of the (2, na) work arrays is the lower bound, row 1 the upper.
         """
-        cfg = self.config
-        h, hv, a_max = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s, cfg.max_joint_acceleration
-        upper = np.minimum(2.0 * (self._q_max - q_j - v_j * h) / h**2, (self._v_max - v_j) / hv)
-        lower = np.maximum(2.0 * (self._q_min - q_j - v_j * h) / h**2, (-self._v_max - v_j) / hv)
-        upper = np.clip(upper, -a_max, a_max)
-        lower = np.clip(lower, -a_max, a_max)
-        return np.minimum(lower, upper), upper
+        pos = (self._q_limits - q_j) * self._pos_gain - v_j * self._pos_vel_gain
+        vel = (self._v_limits - v_j) * self._vel_gain
+        np.minimum(pos[1], vel[1], out=upper_out)
+        np.maximum(pos[0], vel[0], out=lower_out)
+        np.minimum(upper_out, self.config.max_joint_acceleration, out=upper_out)
+        np.maximum(lower_out, -self.config.max_joint_acceleration, out=lower_out)
+        np.minimum(lower_out, upper_out, out=lower_out)
 
     def build_problem(self, state: Any, ref: WbcReference) -> QpMatrices:
         """The QP ``(P, q, A, l, u)`` of this tick, without solving it.
@@ -264,8 +279,12 @@ class Wbc:
 
     # ------------------------------------------------------------------ solve
     def _setup_solver(self) -> None:
+        """Equilibrate once from the first tick's numbers, then set OSQP up on the scaled QP (its own
+        scaling off: it would re-run Ruiz inside every matrix update)."""
         cfg = self.config
-        mats = self.builder.matrices()
+        self.builder.set_scaling(self.builder.current_scaling())
+        self.builder.gather()
+        mats = self.builder.scaled_matrices()
         self._solver = osqp.OSQP()
         self._solver.setup(
             mats.P,
@@ -273,11 +292,15 @@ class Wbc:
             mats.A,
             mats.l,
             mats.u,
+            scaling=0,
             eps_abs=cfg.osqp_eps_abs,
             eps_rel=cfg.osqp_eps_rel,
             max_iter=int(cfg.osqp_first_max_iter),
             polishing=cfg.osqp_polish,
             adaptive_rho=cfg.osqp_adaptive_rho,
+            rho=cfg.osqp_rho,
+            adaptive_rho_interval=int(cfg.osqp_adaptive_rho_interval),
+            check_termination=int(cfg.osqp_check_termination),
             warm_starting=True,
             verbose=False,
         )
@@ -296,90 +319,90 @@ class Wbc:
         """Solve one tick: ``state`` is a ``robots.RobotState`` (Pinocchio q with quaternion xyzw, v with the
         base twist in the base frame, measured contacts), ``ref`` the references at ``state.t_s``.
 
+        Timing: ``pinocchio_time_us`` is :func:`compute_terms`, ``solve_time_us`` OSQP's update and solve,
+        ``assembly_time_us`` everything else (checks, tasks, matrices, torques, command).
+
         Raises:
             InvalidParameterError: NaN/inf or wrongly shaped state or reference.
             SolverError: the very first solve fails (there is no last good command to hold).
         """
+        t_start = time.perf_counter_ns()
         terms = self._prepare(state, ref)
         b = self.builder
         t0 = time.perf_counter_ns()
         if self._solver is None:
             self._setup_solver()
         else:
-            self._solver.update(Px=b.Px, q=b.q, Ax=b.Ax, l=b.l, u=b.u)
+            self._solver.update(Px=b.scaled_Px, q=b.scaled_q, Ax=b.scaled_Ax, l=b.scaled_l, u=b.scaled_u)
         res = self._solver.solve(raise_error=False)
+        t1 = time.perf_counter_ns()
+        solve_us = (t1 - t0) * 1e-3
         if self._last_good is None:
             self._solver.update_settings(max_iter=int(self.config.osqp_max_iter))
-        solve_us = (time.perf_counter_ns() - t0) * 1e-3
-        solved = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED and bool(np.all(np.isfinite(res.x)))
-        if not solved:
+        info = res.info
+        solved = info.status_val == _SOLVED and math.isfinite(float(res.x @ res.x))
+        if solved:
+            self._last_x, self._last_y = res.x, res.y
+            tau, v_dot, w_left, w_right, residual = self._torques_from_solution(terms, b.unscale_x(res.x))
+            status = "solved"
+        else:
             self._n_failures += 1
-            status = str(res.info.status)
             if self._last_good is None:
-                raise SolverError(f"whole-body QP failed on its first tick: OSQP status {status!r}")
-            if self._last_x is not None:
-                self._solver.warm_start(x=self._last_x, y=self._last_y)
+                raise SolverError(f"whole-body QP failed on its first tick: OSQP status {info.status!r}")
+            self._solver.warm_start(x=self._last_x, y=self._last_y)
             held = self._last_good
-            return WbcCommand(
-                tau=held.tau,
-                v_dot=held.v_dot,
-                wrench_left=held.wrench_left,
-                wrench_right=held.wrench_right,
-                status=f"held last good command: {status}",
-                ok=False,
-                solve_time_us=solve_us,
-                pinocchio_time_us=self._pin_us,
-                assembly_time_us=self._assembly_us,
-                dynamics_residual=held.dynamics_residual,
-                n_failures=self._n_failures,
-                left_load=self._statuses["left"].load,
-                right_load=self._statuses["right"].load,
-                iterations=int(res.info.iter),
-            )
-        self._last_x, self._last_y = res.x.copy(), res.y.copy()
-        cmd = self._command_from_solution(terms, res.x, solve_us, str(res.info.status), int(res.info.iter))
-        self._last_good = cmd
-        return cmd
-
-    def _command_from_solution(
-        self, terms: WbcTerms, x: np.ndarray, solve_us: float, status: str, iterations: int
-    ) -> WbcCommand:
-        """Torques from the actuated dynamics rows; the base acceleration is re-solved from the 6
-        floating-base rows so that ``(v_dot, tau, w)`` satisfies ``M v_dot + h = S^T tau + J_c^T w``
-        exactly."""
-        lay = self.layout
-        v_dot = x[lay.v_dot].copy()
-        w_left = x[lay.wrench_left].copy()
-        w_right = x[lay.wrench_right].copy()
-        if not self._statuses["left"].is_contact:
-            w_left[:] = 0.0
-        if not self._statuses["right"].is_contact:
-            w_right[:] = 0.0
-        m, h = terms.mass_matrix, terms.nonlinear
-        jl, jr = terms.left_sole.jacobian_local, terms.right_sole.jacobian_local
-        contact_force = jl.T @ w_left + jr.T @ w_right
-        rhs = contact_force[:6] - h[:6] - m[:6, 6:] @ v_dot[6:]
-        v_dot[:6] = np.linalg.solve(m[:6, :6], rhs)
-        tau = m[6:] @ v_dot + h[6:] - contact_force[6:]
-        residual = m @ v_dot + h - contact_force
-        residual[6:] -= tau
-        rl = terms.left_sole.placement_w.rotation
-        rr = terms.right_sole.placement_w.rotation
-        wl_w = np.concatenate((rl @ w_left[:3], rl @ w_left[3:]))
-        wr_w = np.concatenate((rr @ w_right[:3], rr @ w_right[3:]))
-        return WbcCommand(
+            tau, v_dot, w_left, w_right = held.tau, held.v_dot, held.wrench_left, held.wrench_right
+            residual = held.dynamics_residual
+            status = f"held last good command: {info.status}"
+        assembly_us = (time.perf_counter_ns() - t_start) * 1e-3 - solve_us - self._pin_us
+        cmd = WbcCommand(
             tau=tau,
             v_dot=v_dot,
-            wrench_left=wl_w,
-            wrench_right=wr_w,
+            wrench_left=w_left,
+            wrench_right=w_right,
             status=status,
-            ok=True,
+            ok=solved,
             solve_time_us=solve_us,
             pinocchio_time_us=self._pin_us,
-            assembly_time_us=self._assembly_us,
-            dynamics_residual=float(np.max(np.abs(residual))),
+            assembly_time_us=assembly_us,
+            dynamics_residual=residual,
             n_failures=self._n_failures,
             left_load=self._statuses["left"].load,
             right_load=self._statuses["right"].load,
-            iterations=iterations,
+            iterations=int(info.iter),
         )
+        if solved:
+            self._last_good = cmd
+        return cmd
+
+    def _torques_from_solution(
+        self, terms: WbcTerms, x: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+        """``(tau, v_dot, wrench_left_w, wrench_right_w, dynamics_residual)`` from the QP's solution.
+
+        Before anything else, a stance wrench that misses its cone by OSQP's tolerance gets the least extra
+        normal force that puts it inside (every face's fz coefficient is negative); a swing foot's wrench is
+        exactly zero. The first nv rows of A are ``[M | -J_c^T]``, so ``g = A[:nv] x + h`` is
+        ``M v_dot + h - J_c^T w``: the base acceleration is corrected by ``M_uu^-1 g_u`` so that the
+        floating-base rows hold to rounding error whatever OSQP's tolerance, and ``tau = g_a - M_au delta``
+        (the actuated rows). Wrenches are returned in world axes, torque about the sole origin.
+        """
+        nv = self.nv
+        wrenches = x[nv:].reshape(2, 6)
+        push = np.max((wrenches @ self.cone_face_matrix.T) * self._inv_face_fz, axis=1)
+        np.maximum(push, 0.0, out=push)
+        wrenches[:, 2] += push
+        for i, side in enumerate(_SIDES):
+            if not self._statuses[side].is_contact:
+                wrenches[i] = 0.0
+        a_dyn = self.builder.A[:nv]
+        m, h = terms.mass_matrix, terms.nonlinear
+        generalized = a_dyn @ x + h  # M v_dot + h - J_c^T w
+        delta = np.linalg.solve(m[:6, :6], generalized[:6])
+        v_dot = x[:nv]
+        v_dot[:6] -= delta
+        tau = generalized[6:] - m[6:, :6] @ delta
+        residual = float(np.max(np.abs(a_dyn[:6] @ x + h[:6])))
+        w_left = (wrenches[0].reshape(2, 3) @ terms.left_sole.placement_w.rotation.T).ravel()
+        w_right = (wrenches[1].reshape(2, 3) @ terms.right_sole.placement_w.rotation.T).ravel()
+        return tau, v_dot, w_left, w_right, residual

@@ -20,7 +20,8 @@ import enum
 import math
 from dataclasses import dataclass
 
-from reference.validation import check_finite, check_positive
+from reference.errors import InvalidParameterError
+from reference.validation import check_positive
 
 __all__ = ["ContactPhase", "ContactStatus", "FootContactScheduler"]
 
@@ -83,7 +84,8 @@ class FootContactScheduler:
             measured_contact: the simulator's (or sensor's) contact flag.
             liftoff_in_s: time to the planned lift-off [s]; ``inf`` if unknown.
         """
-        check_finite("t_s", t_s)
+        if not math.isfinite(t_s):
+            raise InvalidParameterError("t_s", t_s, "a finite time [s]")
         dt_s = 0.0 if self._last_t_s is None else max(0.0, t_s - self._last_t_s)
         self._last_t_s = float(t_s)
         rate = dt_s / self._ramp_s

@@ -7,8 +7,8 @@ of ``M v_dot + h = S^T tau + J_c^T w``), so the QP keeps only the 6 floating-bas
     minimise    1/2 x^T P x + q^T x         (sum of weighted task residuals, see controller.wbc_tasks)
     subject to  l <= A x <= u, rows:
         dynamics   (6)   M_u v_dot - J_u^T w = -h_u                       (floating-base rows)
-        contact    (12)  J_local v_dot = a_des - Jdot v   per foot; (-inf, inf) when the foot is in swing
         torque     (na)  -tau_max - h_a <= M_a v_dot - J_a^T w <= tau_max - h_a
+        contact    (12)  J_local v_dot = a_des - Jdot v   per foot; (-inf, inf) when the foot is in swing
         cone       (32)  U w <= 0 per foot (controller.wbc_cone)
         normal     (2)   load * f_min <= fz <= load * f_max per foot (0 <= fz <= 0 in swing)
         joints     (na)  velocity damper on v_dot of the actuated joints
@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 import scipy.sparse as sp
+
+from controller.wbc_scaling import QpScaling, ruiz_scaling
 
 __all__ = ["QpLayout", "QpMatrices", "WbcProblemBuilder"]
 
@@ -66,7 +68,7 @@ class QpMatrices:
 def _make_layout(nv: int, n_cone: int) -> QpLayout:
     na = nv - 6
     n = nv + 12
-    bounds = np.cumsum([0, 6, 6, 6, na, n_cone, n_cone, 1, 1, na])
+    bounds = np.cumsum([0, 6, na, 6, 6, n_cone, n_cone, 1, 1, na])
     s = [slice(int(a), int(b)) for a, b in itertools.pairwise(bounds)]
     return QpLayout(
         n_variables=n,
@@ -75,9 +77,9 @@ def _make_layout(nv: int, n_cone: int) -> QpLayout:
         wrench_left=slice(nv, nv + 6),
         wrench_right=slice(nv + 6, nv + 12),
         dynamics=s[0],
-        contact_left=s[1],
-        contact_right=s[2],
-        torque=s[3],
+        torque=s[1],
+        contact_left=s[2],
+        contact_right=s[3],
         cone_left=s[4],
         cone_right=s[5],
         normal_left=s[6],
@@ -140,6 +142,9 @@ class WbcProblemBuilder:
         self.layout = lay = _make_layout(nv, cone_face_matrix.shape[0])
         n, m = lay.n_variables, lay.n_constraints
         self.tau_max = np.asarray(tau_max, dtype=float).copy()
+        # l, u of the first nv rows are these minus h: equality for the base, +-tau_max for the joints.
+        self._dyn_lower = np.concatenate((np.zeros(6), -self.tau_max))
+        self._dyn_upper = np.concatenate((np.zeros(6), self.tau_max))
         self.A = np.zeros((m, n))
         self.l = np.zeros(m)
         self.u = np.zeros(m)
@@ -154,6 +159,8 @@ class WbcProblemBuilder:
         self.A[lay.normal_right, lay.wrench_right.start + 2] = 1.0
         self.A[lay.joints, 6:nv] = np.eye(self.na)
         self._wrench_diag = np.concatenate((wrench_regularization, wrench_regularization))
+        self.P[np.arange(nv, n), np.arange(nv, n)] = self._wrench_diag
+        self._pvv_diag = np.einsum("ii->i", self.P[:nv, :nv])  # writable view of P_vv's diagonal
 
         # Structural pattern of A.
         m_pat, (jl_pat, jr_pat) = structural_patterns(model, (left_sole_id, right_sole_id))
@@ -175,8 +182,17 @@ class WbcProblemBuilder:
         self._p_rows, self._p_cols, self._p_indptr, self._p_flat = self._csc_pattern(p_pat)
         self.Ax = np.zeros(self._a_flat.size)
         self.Px = np.zeros(self._p_flat.size)
-        self._jl_cols = np.flatnonzero(jl_pat)
-        self._jr_cols = np.flatnonzero(jr_pat)
+        self.scaled_Ax = np.zeros(self._a_flat.size)
+        self.scaled_Px = np.zeros(self._p_flat.size)
+        self._p_factor = np.ones(self._p_flat.size)
+        self._a_factor = np.ones(self._a_flat.size)
+        self._d = np.ones(n)
+        self._e = np.ones(m)
+        self._c = 1.0
+        self._dc = np.ones(n)
+        self.scaled_q = np.zeros(n)
+        self.scaled_l = np.zeros(m)
+        self.scaled_u = np.zeros(m)
 
     @staticmethod
     def _csc_pattern(pattern: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -190,18 +206,15 @@ class WbcProblemBuilder:
     def set_dynamics(
         self, mass_matrix: np.ndarray, nonlinear: np.ndarray, j_left: np.ndarray, j_right: np.ndarray
     ) -> None:
-        """Floating-base equality and torque-limit rows from M, h and the LOCAL sole Jacobians (6, nv)."""
-        lay, nv = self.layout, self.nv
-        self.A[lay.dynamics, :nv] = mass_matrix[:6]
-        self.A[lay.torque, :nv] = mass_matrix[6:]
-        self.A[lay.dynamics, lay.wrench_left] = -j_left[:, :6].T
-        self.A[lay.dynamics, lay.wrench_right] = -j_right[:, :6].T
-        self.A[lay.torque, lay.wrench_left] = -j_left[:, 6:].T
-        self.A[lay.torque, lay.wrench_right] = -j_right[:, 6:].T
-        self.l[lay.dynamics] = -nonlinear[:6]
-        self.u[lay.dynamics] = -nonlinear[:6]
-        self.l[lay.torque] = -self.tau_max - nonlinear[6:]
-        self.u[lay.torque] = self.tau_max - nonlinear[6:]
+        """Rows ``[M | -J_left^T | -J_right^T]`` (the floating-base equality, then the torque limits) from
+        M, h and the LOCAL sole Jacobians (6, nv): the first nv rows of A."""
+        nv, lay = self.nv, self.layout
+        a = self.A
+        a[:nv, :nv] = mass_matrix
+        np.negative(j_left.T, out=a[:nv, lay.wrench_left])
+        np.negative(j_right.T, out=a[:nv, lay.wrench_right])
+        np.subtract(self._dyn_lower, nonlinear, out=self.l[:nv])
+        np.subtract(self._dyn_upper, nonlinear, out=self.u[:nv])
 
     def set_contact(self, side: str, jacobian_local: np.ndarray, target: np.ndarray | None) -> None:
         """Stance-foot rows ``J v_dot = target``; ``target=None`` relaxes them to ``(-inf, inf)`` (swing)."""
@@ -213,6 +226,10 @@ class WbcProblemBuilder:
         else:
             self.l[rows] = target
             self.u[rows] = target
+
+    def joint_bound_views(self) -> tuple[np.ndarray, np.ndarray]:
+        """Writable views of ``l`` and ``u`` on the joint-acceleration rows."""
+        return self.l[self.layout.joints], self.u[self.layout.joints]
 
     def set_normal_force_bounds(self, side: str, lower_n: float, upper_n: float) -> None:
         """Bounds on the foot's normal force fz [N]."""
@@ -228,19 +245,56 @@ class WbcProblemBuilder:
     def set_cost(
         self, task_jacobian: np.ndarray, task_target: np.ndarray, diag_v: np.ndarray, lin_v: np.ndarray
     ) -> None:
-        """``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v``; ``T``, ``b`` are sqrt-weighted."""
+        """``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v``; ``T``, ``b`` are sqrt-weighted.
+
+        The wrench block of P (its regularisation) is constant and written once.
+        """
         nv = self.nv
-        pvv = task_jacobian.T @ task_jacobian
-        pvv[np.diag_indices(nv)] += diag_v
-        self.P[:nv, :nv] = pvv
-        self.P[np.arange(nv, nv + 12), np.arange(nv, nv + 12)] = self._wrench_diag
-        self.q[:nv] = lin_v - task_jacobian.T @ task_target
-        self.q[nv:] = 0.0
+        pvv = self.P[:nv, :nv]
+        np.matmul(task_jacobian.T, task_jacobian, out=pvv)
+        self._pvv_diag += diag_v
+        np.subtract(lin_v, task_jacobian.T @ task_target, out=self.q[:nv])
+
+    def set_scaling(self, scaling: QpScaling) -> None:
+        """Use a fixed equilibration (controller.wbc_scaling) for :meth:`gather`'s scaled arrays."""
+        self._p_factor, self._a_factor = scaling.entry_factors(
+            self._p_rows, self._p_cols, self._a_rows, self._a_cols
+        )
+        self._d, self._e, self._c = scaling.d.copy(), scaling.e.copy(), scaling.c
+        self._dc = self._c * self._d
+
+    def current_scaling(self) -> QpScaling:
+        """Ruiz equilibration of the buffers' current numbers."""
+        return ruiz_scaling(self.P, self.q, self.A)
 
     def gather(self) -> None:
-        """Copy the dense buffers' pattern entries into ``Px`` and ``Ax`` (CSC order)."""
+        """Copy the dense buffers' pattern entries into ``Px``/``Ax`` (CSC order) and scale every part:
+        ``scaled_Px = c D P D``, ``scaled_Ax = E A D``, ``scaled_q = c D q``, ``scaled_l/u = E l/u``."""
         np.take(self.P.ravel(), self._p_flat, out=self.Px)
         np.take(self.A.ravel(), self._a_flat, out=self.Ax)
+        np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
+        np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
+        np.multiply(self.q, self._dc, out=self.scaled_q)
+        np.multiply(self.l, self._e, out=self.scaled_l)
+        np.multiply(self.u, self._e, out=self.scaled_u)
+
+    def unscale_x(self, x_scaled: np.ndarray) -> np.ndarray:
+        """Solution of the original QP from the scaled one's: ``x = D x~``."""
+        return self._d * x_scaled
+
+    def scaled_matrices(self) -> QpMatrices:
+        """The scaled QP that OSQP is given (same pattern)."""
+        n, m = self.layout.n_variables, self.layout.n_constraints
+        P = sp.csc_matrix((self.scaled_Px.copy(), self._p_rows.copy(), self._p_indptr.copy()), shape=(n, n))
+        A = sp.csc_matrix((self.scaled_Ax.copy(), self._a_rows.copy(), self._a_indptr.copy()), shape=(m, n))
+        return QpMatrices(
+            P=P,
+            q=self.scaled_q.copy(),
+            A=A,
+            l=self.scaled_l.copy(),
+            u=self.scaled_u.copy(),
+            layout=self.layout,
+        )
 
     def matrices(self) -> QpMatrices:
         """Copies of the current QP as sparse matrices with the fixed pattern (explicit zeros kept)."""

@@ -7,6 +7,7 @@ All vectors are in the world frame unless named otherwise.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,8 +37,8 @@ class TaskRows:
 
 def yaw_rotation(yaw_rad: float) -> np.ndarray:
     """Rotation about world z by ``yaw_rad`` [rad] (roll = pitch = 0)."""
-    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
 
 
 def com_task(
@@ -53,9 +54,9 @@ def _rotation_error_w(rotation_ref: np.ndarray, rotation: np.ndarray) -> np.ndar
     return pin.log3(rotation_ref @ rotation.T)
 
 
-def orientation_task(frame: FrameTerms, yaw_rad: float, kp: float, kd: float) -> TaskRows:
-    """Frame orientation toward ``Rz(yaw)``: ``J_ang v_dot = kp log3(R_ref R^T) - kd omega - Jdot_ang v``."""
-    err = _rotation_error_w(yaw_rotation(yaw_rad), frame.placement_w.rotation)
+def orientation_task(frame: FrameTerms, rotation_ref_w: np.ndarray, kp: float, kd: float) -> TaskRows:
+    """Orientation toward ``R_ref`` (world): ``J_ang v_dot = kp log3(R_ref R^T) - kd omega - Jdot_ang v``."""
+    err = _rotation_error_w(rotation_ref_w, frame.placement_w.rotation)
     a_des = kp * err - kd * frame.velocity_lwa[3:]
     return TaskRows(frame.jacobian_lwa[3:], a_des - frame.drift_classical_lwa[3:])
 

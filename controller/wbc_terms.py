@@ -23,7 +23,9 @@ class FrameTerms:
 
     Attributes:
         placement_w: pose of the frame in the world (``oMf``).
-        jacobian_local: (6, nv) twist Jacobian in the frame itself, [linear; angular].
+        jacobian_local: (6, nv) twist Jacobian in the frame itself, [linear; angular] (``None`` for the
+            orientation-only torso and base frames, like the other ``*_local`` fields; the ``*_lwa``
+            fields are ``None`` for a stance sole, whose task is off).
         jacobian_lwa: (6, nv) Jacobian in the frame's origin with world-aligned axes (LOCAL_WORLD_ALIGNED).
         drift_local: spatial acceleration at ``v_dot = 0`` in the frame (``Jdot_local v``) [m/s^2, rad/s^2].
         drift_classical_lwa: classical acceleration at ``v_dot = 0``, world axes [m/s^2, rad/s^2].
@@ -32,12 +34,12 @@ class FrameTerms:
     """
 
     placement_w: pin.SE3
-    jacobian_local: np.ndarray
-    jacobian_lwa: np.ndarray
-    drift_local: np.ndarray
-    drift_classical_lwa: np.ndarray
-    velocity_local: np.ndarray
-    velocity_lwa: np.ndarray
+    jacobian_local: np.ndarray | None
+    jacobian_lwa: np.ndarray | None
+    drift_local: np.ndarray | None
+    drift_classical_lwa: np.ndarray | None
+    velocity_local: np.ndarray | None
+    velocity_lwa: np.ndarray | None
 
 
 @dataclass(frozen=True)
@@ -74,16 +76,21 @@ _LOCAL = pin.ReferenceFrame.LOCAL
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def _frame_terms(model: pin.Model, data: pin.Data, frame_id: int) -> FrameTerms:
-    """One frame's terms; every quantity comes straight from Pinocchio (numpy on 3-vectors costs more)."""
+def _frame_terms(model: pin.Model, data: pin.Data, frame_id: int, *, local: bool, lwa: bool) -> FrameTerms:
+    """One frame's terms, straight from Pinocchio (numpy on 3-vectors costs more than these calls).
+
+    ``local=False`` leaves the LOCAL-frame fields ``None``, ``lwa=False`` the world-aligned ones.
+    """
     return FrameTerms(
         placement_w=data.oMf[frame_id].copy(),
-        jacobian_local=pin.getFrameJacobian(model, data, frame_id, _LOCAL),
-        jacobian_lwa=pin.getFrameJacobian(model, data, frame_id, _LWA),
-        drift_local=pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector,
-        drift_classical_lwa=pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector,
-        velocity_local=pin.getFrameVelocity(model, data, frame_id, _LOCAL).vector,
-        velocity_lwa=pin.getFrameVelocity(model, data, frame_id, _LWA).vector,
+        jacobian_local=pin.getFrameJacobian(model, data, frame_id, _LOCAL) if local else None,
+        jacobian_lwa=pin.getFrameJacobian(model, data, frame_id, _LWA) if lwa else None,
+        drift_local=pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector if local else None,
+        drift_classical_lwa=pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector
+        if lwa
+        else None,
+        velocity_local=pin.getFrameVelocity(model, data, frame_id, _LOCAL).vector if local else None,
+        velocity_lwa=pin.getFrameVelocity(model, data, frame_id, _LWA).vector if lwa else None,
     )
 
 
@@ -98,30 +105,30 @@ def compute_terms(
     torso_id: int,
     base_id: int,
     total_mass_kg: float,
+    sole_lwa: tuple[bool, bool] = (True, True),
 ) -> WbcTerms:
-    """Run Pinocchio's two passes at ``(q, v)`` and collect the terms (frame ids are Pinocchio frame ids)."""
+    """Run Pinocchio's two passes at ``(q, v)`` and collect the terms (frame ids are Pinocchio frame ids).
+
+    The arrays are views into ``data`` (no copies): they hold until the next call with the same ``data``.
+    ``sole_lwa`` says for which sole (left, right) the world-aligned fields are needed (a swing foot's task);
+    a stance foot only needs the LOCAL ones (its contact rows).
+    """
     pin.computeAllTerms(model, data, q, v)
-    mass_matrix = data.M.copy()
-    nonlinear = data.nle.copy()
-    com_w = data.com[0].copy()
-    com_vel_w = data.vcom[0].copy()
-    com_jacobian = data.Jcom.copy()
-    ang_jacobian = data.Ag[3:].copy()
     pin.computeCentroidalMomentumTimeVariation(model, data, q, v, np.zeros(model.nv))
     pin.updateFramePlacements(model, data)
     dhg = data.dhg.vector
     return WbcTerms(
-        mass_matrix=mass_matrix,
-        nonlinear=nonlinear,
-        com_w=com_w,
-        com_vel_w=com_vel_w,
-        com_jacobian_w=com_jacobian,
+        mass_matrix=data.M,
+        nonlinear=data.nle,
+        com_w=data.com[0],
+        com_vel_w=data.vcom[0],
+        com_jacobian_w=data.Jcom,
         com_drift_w=dhg[:3] / total_mass_kg,
-        angular_momentum_w=data.hg.angular.copy(),
-        angular_momentum_jacobian=ang_jacobian,
-        angular_momentum_drift=dhg[3:].copy(),
-        left_sole=_frame_terms(model, data, left_sole_id),
-        right_sole=_frame_terms(model, data, right_sole_id),
-        torso=_frame_terms(model, data, torso_id),
-        base=_frame_terms(model, data, base_id),
+        angular_momentum_w=data.hg.angular,
+        angular_momentum_jacobian=data.Ag[3:],
+        angular_momentum_drift=dhg[3:],
+        left_sole=_frame_terms(model, data, left_sole_id, local=True, lwa=sole_lwa[0]),
+        right_sole=_frame_terms(model, data, right_sole_id, local=True, lwa=sole_lwa[1]),
+        torso=_frame_terms(model, data, torso_id, local=False, lwa=True),
+        base=_frame_terms(model, data, base_id, local=False, lwa=True),
     )

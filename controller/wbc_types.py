@@ -63,6 +63,9 @@ class WbcConfig:
         osqp_first_max_iter: iteration cap of the first (cold) solve [-].
         osqp_polish: run OSQP's polishing step.
         osqp_adaptive_rho: let OSQP adapt its step size rho.
+        osqp_rho: OSQP's initial step size rho (of the equilibrated problem) [-].
+        osqp_adaptive_rho_interval: iterations between rho adaptations (0: OSQP's automatic choice) [-].
+        osqp_check_termination: iterations between OSQP's convergence checks [-].
     """
 
     com_weight: float = 10.0
@@ -81,7 +84,7 @@ class WbcConfig:
     posture_kp: float = 25.0
     posture_kd: float = 10.0
     acceleration_regularization: float = 1e-5
-    force_regularization: float = 1e-7
+    force_regularization: float = 1e-5
     torque_regularization: float = 1e-5
     contact_kp: float = 10.0
     contact_kd: float = 6.0
@@ -100,6 +103,9 @@ class WbcConfig:
     osqp_first_max_iter: int = 20000
     osqp_polish: bool = False
     osqp_adaptive_rho: bool = True
+    osqp_rho: float = 0.1
+    osqp_adaptive_rho_interval: int = 0
+    osqp_check_termination: int = 25
 
     def __post_init__(self) -> None:
         zero_ok = {
@@ -118,13 +124,19 @@ class WbcConfig:
             "min_normal_force_n",
             "cop_margin_m",
             "late_touchdown_descent_mps",
+            "osqp_adaptive_rho_interval",
         }
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool):
                 continue
             check_positive(f.name, value, allow_zero=f.name in zero_ok)
-        for name in ("osqp_max_iter", "osqp_first_max_iter"):
+        for name in (
+            "osqp_max_iter",
+            "osqp_first_max_iter",
+            "osqp_adaptive_rho_interval",
+            "osqp_check_termination",
+        ):
             if getattr(self, name) != int(getattr(self, name)):
                 raise InvalidParameterError(name, getattr(self, name), "an integer >= 1")
         if self.min_normal_force_n >= self.max_normal_force_n:

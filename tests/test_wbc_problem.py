@@ -103,7 +103,7 @@ def test_step_command_is_dynamically_consistent_and_in_the_cones(robot, pose):
     ):
         rot = data.oMf[fid].rotation
         w_local = np.concatenate((rot.T @ wrench_w[:3], rot.T @ wrench_w[3:]))
-        assert cone_violation(wbc.cone_face_matrix, w_local) < 1e-3 * np.linalg.norm(w_local)
+        assert cone_violation(wbc.cone_face_matrix, w_local) < 1e-9 * np.linalg.norm(w_local)
         contact += (
             pin.computeFrameJacobian(robot.model, robot.new_data(), state.q, fid, pin.LOCAL).T @ w_local
         )

@@ -52,7 +52,8 @@ def test_drifts_match_finite_differences(robot, seed):
         out = {"com": ts.com_vel_w, "am": ts.angular_momentum_w}
         for name in ("left_sole", "right_sole", "torso", "base"):
             fr = getattr(ts, name)
-            out[name + "_local"] = fr.velocity_local
+            if fr.velocity_local is not None:
+                out[name + "_local"] = fr.velocity_local
             out[name + "_lwa"] = fr.velocity_lwa
         return out
 
@@ -63,7 +64,8 @@ def test_drifts_match_finite_differences(robot, seed):
     }
     for name in ("left_sole", "right_sole", "torso", "base"):
         fr = getattr(t0, name)
-        predicted[name + "_local"] = fr.jacobian_local @ a + fr.drift_local
+        if fr.jacobian_local is not None:
+            predicted[name + "_local"] = fr.jacobian_local @ a + fr.drift_local
         predicted[name + "_lwa"] = fr.jacobian_lwa @ a + fr.drift_classical_lwa
     for key, pred in predicted.items():
         fd = (plus[key] - minus[key]) / (2 * eps)
@@ -78,6 +80,7 @@ def test_dynamics_terms_match_rnea_and_jacobians_match_velocities(robot):
     np.testing.assert_allclose(t.mass_matrix @ a + t.nonlinear, tau, atol=1e-8 * (1 + np.abs(tau).max()))
     np.testing.assert_allclose(t.mass_matrix, t.mass_matrix.T, atol=1e-12)
     np.testing.assert_allclose(t.com_jacobian_w @ v, t.com_vel_w, atol=1e-10)
-    for fr in (t.left_sole, t.right_sole, t.torso, t.base):
+    for fr in (t.left_sole, t.right_sole):
         np.testing.assert_allclose(fr.jacobian_local @ v, fr.velocity_local, atol=1e-10)
+    for fr in (t.left_sole, t.right_sole, t.torso, t.base):
         np.testing.assert_allclose(fr.jacobian_lwa @ v, fr.velocity_lwa, atol=1e-10)

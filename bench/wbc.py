@@ -1,0 +1,148 @@
+"""Whole-body QP tick time in the MuJoCo test bed: Talos standing and swaying, split into Pinocchio terms,
+numpy assembly and OSQP (update + solve); plus the accuracy of the default OSQP settings against a tightly
+solved reference of the very same QPs.
+
+    .venv/bin/python bench/wbc.py [--seconds 3] [--json] [--eps 1e-4] [--max-iter 400]
+
+Timing is wall-clock per tick (``time.perf_counter_ns``) on a machine that may be shared: the median is the
+number to compare, the p99 shows the jitter. ``--json`` makes the last stdout line one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import sys
+
+# bench/ holds scripts named like the packages (bench/reference.py): keep this folder off the import path.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path = [entry for entry in sys.path if os.path.abspath(entry or os.curdir) != _HERE]
+
+import numpy as np  # noqa: E402
+import osqp  # noqa: E402
+
+from controller.wbc import Wbc, WbcConfig  # noqa: E402
+from controller.wbc_cone import cone_violation  # noqa: E402
+from controller.wbc_scenarios import ComSinusoid, standing_pose, standing_reference  # noqa: E402
+from robots import Sim, SimConfig, load_robot  # noqa: E402
+
+
+def cpu_model() -> str:
+    """CPU model name from /proc/cpuinfo (falls back to ``platform.processor()``)."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _tight_solution(wbc: Wbc) -> np.ndarray | None:
+    """The current tick's QP solved to 1e-9 (same scaled problem), unscaled; None if OSQP fails."""
+    mats = wbc.builder.scaled_matrices()
+    solver = osqp.OSQP()
+    solver.setup(
+        mats.P, mats.q, mats.A, mats.l, mats.u,
+        scaling=0, eps_abs=1e-9, eps_rel=1e-9, max_iter=200000, polishing=True, verbose=False,
+    )  # fmt: skip
+    res = solver.solve(raise_error=False)
+    if res.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
+        return None
+    return wbc.builder.unscale_x(res.x)
+
+
+def run(
+    scenario: str, seconds: float, config: WbcConfig, *, accuracy_every: int = 0
+) -> dict[str, np.ndarray]:
+    """Closed loop of ``scenario`` ("stand" or "sway") for ``seconds``; per-tick times [us] and accuracy."""
+    robot = load_robot("talos")
+    pose = standing_pose(robot)
+    sway = ComSinusoid(0.05, 0.5, axis=1, ramp_s=0.5)
+    sim = Sim(robot, SimConfig(timestep_s=1e-3))
+    state = sim.reset(robot.q_nominal)
+    wbc = Wbc(robot, config)
+    n = round(seconds / sim.timestep_s)
+    times = np.zeros((n, 3))
+    residual = np.zeros(n)
+    iters = np.zeros(n)
+    wrench_err, vdot_err, cone_err = [], [], []
+    for k in range(n):
+        offset = sway.sample(state.t_s) if scenario == "sway" else None
+        cmd = wbc.step(state, standing_reference(pose, com_offset=offset))
+        times[k] = (cmd.pinocchio_time_us, cmd.assembly_time_us, cmd.solve_time_us)
+        residual[k] = cmd.dynamics_residual
+        iters[k] = cmd.iterations
+        if accuracy_every and k % accuracy_every == accuracy_every - 1 and cmd.ok:
+            x_ref = _tight_solution(wbc)
+            if x_ref is not None:
+                x = wbc.builder.unscale_x(wbc._last_x)
+                nv = robot.nv
+                wrench_err.append(np.max(np.abs(x[nv:] - x_ref[nv:])))
+                vdot_err.append(np.max(np.abs(x[:nv] - x_ref[:nv])))
+                cone_err.append(max(cone_violation(wbc.cone_face_matrix, x[nv : nv + 6]),
+                                    cone_violation(wbc.cone_face_matrix, x[nv + 6 :])))  # fmt: skip
+        sim.step(cmd.tau)
+        state = sim.state()
+    return {
+        "times": times,
+        "residual": residual,
+        "iterations": iters,
+        "wrench_err": np.array(wrench_err),
+        "vdot_err": np.array(vdot_err),
+        "cone_err": np.array(cone_err),
+        "failures": np.array([wbc.n_failures]),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=3.0, help="simulated time per scenario [s]")
+    parser.add_argument("--eps", type=float, default=None, help="OSQP eps_abs = eps_rel (default: WbcConfig)")
+    parser.add_argument("--max-iter", type=int, default=None, help="OSQP max_iter (default: WbcConfig)")
+    parser.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    args = parser.parse_args(argv)
+    config = WbcConfig()
+    if args.eps is not None:
+        config = dataclasses.replace(config, osqp_eps_abs=args.eps, osqp_eps_rel=args.eps)
+    if args.max_iter is not None:
+        config = dataclasses.replace(config, osqp_max_iter=args.max_iter)
+    cpu = cpu_model()
+    print(f"cpu: {cpu}")
+    print(f"OSQP eps_abs={config.osqp_eps_abs:g} eps_rel={config.osqp_eps_rel:g}", end=" ")
+    print(f"max_iter={config.osqp_max_iter}")
+    out: dict[str, object] = {"cpu": cpu}
+    for scenario in ("stand", "sway"):
+        r = run(scenario, args.seconds, config)
+        t = r["times"]
+        total = t.sum(axis=1)
+        its = r["iterations"]
+        print(f"{scenario}: {len(total)} ticks, {int(r['failures'][0])} failed solves, "
+              f"iterations median {np.median(its):.0f} max {its.max():.0f}")  # fmt: skip
+        for name, col in (("pinocchio", t[:, 0]), ("assembly", t[:, 1]), ("osqp", t[:, 2]), ("tick", total)):
+            med, p99 = float(np.median(col)), float(np.percentile(col, 99))
+            print(f"  {name:10s} median {med:7.1f} us   p99 {p99:7.1f} us")
+            out[f"{name}_{scenario}_median_us"] = round(med, 1)
+            out[f"{name}_{scenario}_p99_us"] = round(p99, 1)
+        out[f"tick_{scenario}_median_us"] = round(float(np.median(total)), 1)
+        out[f"tick_{scenario}_p99_us"] = round(float(np.percentile(total, 99)), 1)
+        out[f"dynamics_residual_{scenario}_max"] = float(r["residual"].max())
+    acc = run("sway", min(args.seconds, 2.0), config, accuracy_every=20)
+    print(f"accuracy vs a 1e-9 solve of the same QPs (sway, {len(acc['wrench_err'])} samples): "
+          f"wrench max {acc['wrench_err'].max():.3g} N, v_dot max {acc['vdot_err'].max():.3g} (m|rad)/s^2, "
+          f"raw cone violation max {acc['cone_err'].max():.3g} (removed in the command), "
+          f"dynamics residual max {acc['residual'].max():.2e}")  # fmt: skip
+    out["wrench_error_max_n"] = float(acc["wrench_err"].max())
+    out["vdot_error_max"] = float(acc["vdot_err"].max())
+    out["cone_violation_raw_max"] = float(acc["cone_err"].max())
+    if args.json:
+        print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
