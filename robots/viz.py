@@ -262,6 +262,7 @@ class WalkViewer:
     def draw_grid(self, lo_w: np.ndarray, hi_w: np.ndarray) -> None:
         """Floor grid covering the box ``lo_w``-``hi_w`` (2,) [m] plus ``style.grid_margin_m``."""
         st = self.style
+        self._grid_box_w = (np.asarray(lo_w, float).copy(), np.asarray(hi_w, float).copy())
         lo = np.floor((np.asarray(lo_w, float) - st.grid_margin_m) / st.grid_spacing_m) * st.grid_spacing_m
         hi = np.ceil((np.asarray(hi_w, float) + st.grid_margin_m) / st.grid_spacing_m) * st.grid_spacing_m
         xs = np.arange(lo[0], hi[0] + 0.5 * st.grid_spacing_m, st.grid_spacing_m)
@@ -371,8 +372,15 @@ class WalkViewer:
         return n_bos, n_forces
 
     def show(self, frame: VizFrame) -> None:
-        """Live update: place the robot and overlays at ``frame``."""
+        """Live update: place the robot and overlays at ``frame``; the grid grows to stay under the CoM."""
         self._create_overlays(*self._overlay_counts(frame))
+        lo, hi = self._grid_box_w
+        com_xy = frame.com_w[:2]
+        if np.any(com_xy < lo) or np.any(com_xy > hi):
+            self.draw_grid(
+                np.minimum(lo, com_xy - self.style.grid_margin_m),
+                np.maximum(hi, com_xy + self.style.grid_margin_m),
+            )
         self._place_frame(_LiveSink(self.vis), frame)
 
     def record(self, frames: ReplayFrames, *, fps: float = 30.0) -> int:

@@ -222,6 +222,26 @@ def test_live_viewer_starts_and_stops_its_server(robot) -> None:  # type: ignore
     assert proc.poll() is not None
 
 
+def _grid_extent(viewer: WalkViewer) -> tuple[np.ndarray, np.ndarray]:
+    geom = viewer.vis.window.recorded(f"{ROOT}/scene/grid")["object"]["object"]["geometries"][0]
+    arr = geom["data"]["attributes"]["position"]["array"]
+    pts = np.frombuffer(arr.data if hasattr(arr, "data") else arr, dtype=np.float32).reshape(-1, 3)
+    return pts[:, :2].min(axis=0), pts[:, :2].max(axis=0)
+
+
+def test_grid_covers_the_walk_and_grows_under_the_com(robot) -> None:  # type: ignore[no-untyped-def]
+    viewer = WalkViewer.offline(robot, show_robot=False)
+    margin = viewer.style.grid_margin_m
+    lo, hi = _grid_extent(viewer)
+    assert np.all(lo <= -margin) and np.all(hi >= margin)
+    frame = _walk(robot, n=1, dt_s=0.1).frame(0)
+    far = VizFrame(0.0, frame.q, np.array([7.3, -1.2, 0.87]), np.array([7.35, -1.2]))
+    viewer.show(far)
+    lo, hi = _grid_extent(viewer)
+    assert np.all(lo <= far.com_w[:2] - margin) and np.all(hi >= far.com_w[:2] + margin)
+    assert np.all(lo <= -margin)  # still covers where the walk started
+
+
 def test_bad_input_raises_our_errors(robot) -> None:  # type: ignore[no-untyped-def]
     viewer = WalkViewer(robot, offline=True)
     good = _walk(robot, n=1, dt_s=0.1).frame(0)
