@@ -4,7 +4,7 @@ The viewer draws the robot's visual meshes (loaded by Pinocchio's ``MeshcatVisua
 footsteps (thin sole boxes, left blue, right red), the CoM path (a line), the CoM and the XCoM
 (spheres; the XCoM ``ξ = c + ċ/ω₀`` is eq. (9)'s extrapolated CoM), the BoS polygon of the current
 CoP pair (a loop of thin cylinders on the floor), contact forces as cylinders of length
-``|f| · force_scale_m_per_n`` and meshcat's floor grid.
+``|f| · force_scale_m_per_n`` and a floor grid that covers the walk.
 
 Every moving node is placed through one code path (:meth:`WalkViewer._place_frame`) whether the
 target is a live viewer (``set_transform``) or an animation keyframe (position, quaternion and
@@ -31,7 +31,19 @@ from robots.meshcat_frames import Footprint, ReplayFrames, VizFrame, subsample_i
 from robots.meshcat_shapes import Pose, quat_xyzw_from_rotation, segment_pose
 from robots.meshcat_window import StaticSceneWindow
 
-__all__ = ["ViewerStyle", "WalkViewer", "load_visual_model", "write_replay"]
+__all__ = [
+    "SCENE_NODE",
+    "WALK_NODE",
+    "Footprint",
+    "ReplayFrames",
+    "StaticSceneWindow",
+    "ViewerStyle",
+    "VizFrame",
+    "WalkViewer",
+    "load_visual_model",
+    "subsample_indices",
+    "write_replay",
+]
 
 SCENE_NODE = "scene"
 """Root of everything drawn. meshcat's orbit camera always looks at the world origin, so "following"
@@ -90,12 +102,6 @@ class ViewerStyle:
             "grid_margin_m",
         ):
             check_positive(name, getattr(self, name))
-
-
-class _VisualRobot(Protocol):
-    """What the viewer needs: a Pinocchio model plus a visual model or a URDF with mesh dirs."""
-
-    model: pin.Model
 
 
 def load_visual_model(robot: Any) -> pin.GeometryModel:

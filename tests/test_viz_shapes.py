@@ -160,3 +160,14 @@ def test_frames_are_read_only_copies() -> None:
     assert frames.q[0, 0] == 0.0
     with pytest.raises(ValueError):
         frames.q[0, 0] = 2.0
+
+
+def test_public_exports_exist() -> None:
+    import robots.meshcat_frames
+    import robots.meshcat_shapes
+    import robots.meshcat_window
+    import robots.viz
+
+    for mod in (robots.viz, robots.meshcat_frames, robots.meshcat_shapes, robots.meshcat_window):
+        missing = [name for name in mod.__all__ if not hasattr(mod, name)]
+        assert not missing, f"{mod.__name__}: {missing}"
