@@ -27,7 +27,7 @@ def _rotation_from_quat_xyzw(q: np.ndarray) -> np.ndarray:
     )
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(point)
 def test_rotation_y_to_is_a_rotation_taking_y_to_direction(d: np.ndarray) -> None:
     if np.linalg.norm(d) < 1e-6:
@@ -48,7 +48,7 @@ def test_rotation_y_to_antiparallel_and_bad_input() -> None:
         rotation_y_to(np.array([np.nan, 1.0, 0.0]))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(point, point)
 def test_segment_pose_maps_unit_cylinder_ends_to_the_endpoints(p0: np.ndarray, p1: np.ndarray) -> None:
     T = segment_pose(p0, p1).matrix()
@@ -68,7 +68,7 @@ def test_segment_pose_degenerate_is_a_tiny_stub() -> None:
     assert pose.scale[1] == MIN_SEGMENT_LENGTH_M
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False)] * 4))
 def test_quaternion_round_trip(raw: tuple[float, float, float, float]) -> None:
     q = np.array(raw)
@@ -82,7 +82,7 @@ def test_quaternion_round_trip(raw: tuple[float, float, float, float]) -> None:
     np.testing.assert_allclose(_rotation_from_quat_xyzw(q_back), R, atol=1e-9)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(coord, coord, st.floats(-np.pi, np.pi), st.floats(0.01, 0.3), st.floats(0.01, 0.3))
 def test_footprint_corners_form_the_rectangle(x: float, y: float, yaw: float, hl: float, hw: float) -> None:
     fp = Footprint(np.array([x, y, 0.0]), yaw, "left", hl, hw)
@@ -98,7 +98,7 @@ def test_footprint_corners_form_the_rectangle(x: float, y: float, yaw: float, hl
     np.testing.assert_allclose(front, hl * np.array([np.cos(yaw), np.sin(yaw)]), atol=1e-9)
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=100, deadline=None, derandomize=True)
 @given(
     st.lists(st.floats(1e-3, 0.2), min_size=1, max_size=60),
     st.floats(1.0, 120.0),
