@@ -78,12 +78,17 @@ class Mpc:
         self._buf.set_arg(0, memoryview(self._p))
         for i, out in enumerate(self._outs):
             self._buf.set_res(i, memoryview(out))
-        self._z_roll = np.zeros(self.problem.n_var)
-        self._x_roll = np.zeros(4 * (self.config.horizon_knots + 1))
+        k = self.config.horizon_knots
+        self._u_roll, self._x_roll = np.zeros(2 * k), np.zeros(4 * (k + 1))
         self._roll_buf, self._roll = self.problem.states.buffer()
         self._roll_buf.set_arg(0, memoryview(self._p))
-        self._roll_buf.set_arg(1, memoryview(self._z_roll))
+        self._roll_buf.set_arg(1, memoryview(self._u_roll))
         self._roll_buf.set_res(0, memoryview(self._x_roll))
+        self._z_sol, self._u_sol = np.zeros(self.problem.n_var), np.zeros(2 * k)
+        self._zmp_buf, self._zmp_of = self.problem.zmps.buffer()
+        self._zmp_buf.set_arg(0, memoryview(self._p))
+        self._zmp_buf.set_arg(1, memoryview(self._z_sol))
+        self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self._solver: osqp.OSQP | ca.Function | None = None
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, y
         self._prev_solution: MpcSolution | None = None
@@ -257,20 +262,26 @@ class Mpc:
         var, k = self.problem.var, cfg.horizon_knots
         if ok:
             self._prev = (reference.t_s.copy(), z.copy(), y.copy())
-            zmp = z[var["U"]].reshape(k, 2).copy()
+            self._z_sol[:] = z
+            self._zmp_of()
+            zmp = self._u_sol.reshape(k, 2).copy()
             slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
         else:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], status)
-            zmp, slacks = self._fallback_zmp(reference, warm), {}
+            zmp, slacks = self._fallback_zmp(reference), {}
         sol = self._solution(zmp, slacks, reference, omega, pos, vel, margin, status, not ok, iters, t_start)
         self._prev_solution = sol
         return sol
 
-    def _fallback_zmp(self, ref: MpcReference, warm: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
-        """ZMPs of the fallback: the previous solution shifted in time, or the ZMP reference (K, 2)."""
-        var, k = self.problem.var, self.config.horizon_knots
-        return warm[0][var["U"]].reshape(k, 2).copy() if warm is not None else ref.zmp_w[:k].copy()
+    def _fallback_zmp(self, ref: MpcReference) -> np.ndarray:
+        """ZMPs of the fallback: the previous solution's, shifted in time (the last one held), or the ZMP
+        reference if there is none (K, 2)."""
+        k, prev = self.config.horizon_knots, self._prev_solution
+        if prev is None:
+            return ref.zmp_w[:k].copy()
+        idx = np.clip(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0, k - 1)
+        return prev.zmp[idx].copy()
 
     def _solution(self, zmp: np.ndarray, slacks: dict[str, np.ndarray], ref: MpcReference, omega: np.ndarray,
                   pos: np.ndarray, vel: np.ndarray, margin: float, solver_status: str, fallback: bool,
@@ -279,7 +290,7 @@ class Mpc:
         cfg, k = self.config, self.config.horizon_knots
         if cfg.has_zmp:
             zmp = project_into_polygons(zmp, ref.support_a[:k], ref.support_b[:k], ref.zmp_w[:k])
-        self._z_roll[self.problem.var["U"]] = zmp.ravel()
+        self._u_roll[:] = zmp.ravel()
         self._roll()  # exact LIP rollout from the measured state (the QP's own map, compiled)
         x = self._x_roll.reshape(k + 1, 4)
         com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()

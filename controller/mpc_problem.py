@@ -1,7 +1,8 @@
 """Build the MPC's parametric QP once with CasADi; evaluate its numbers per solve in a fixed pattern.
 
 Decision vector z = [X (K+1 knots x (c_x, c_y, v_x, v_y)), U (K x (p_x, p_y)), s_zmp (K), s_mos (K), s_T (1)]
-(slack blocks only for the active constraint set). The QP, in OSQP form, is
+(slack blocks only for the active constraint set). In the condensed form X is eliminated and U holds the
+ZMP offsets from the XCoM (p_k = xi_k + v_k, a prestabilised parametrisation). The QP, in OSQP form, is
 
     min 1/2 z'Pz + q(p)'z   s.t.   l(p) <= A(p) z <= u(p)
 
@@ -96,10 +97,12 @@ class MpcProblem:
         p_upper_indptr, ..., p_full_indices: fixed CSC patterns of the Hessian's upper triangle / full.
         a_indptr, a_indices: fixed CSC pattern of A(p).
         numbers: CasADi function p -> (q, A nonzeros in CSC order, l, u, P upper nonzeros, P nonzeros).
-        var: slices of z: "X" (sparse form only), "U", "s_zmp", "s_mos", "s_term".
+        var: slices of z: "X" (sparse form only), "U" (the ZMPs; in the condensed form their offsets
+            from the XCoM, p_k = xi_k + v_k), "s_zmp", "s_mos", "s_term".
         lbx: lower bounds of z (0 for the slacks unless they are rows, else -inf).
-        states: CasADi function (p, z) -> LIP states (c_x, c_y, v_x, v_y) of knots 0..K, (4(K+1),);
-            in the condensed form the exact rollout of z's ZMPs from x0.
+        states: CasADi function (p, ZMPs (2K,)) -> exact LIP states (c_x, c_y, v_x, v_y) of knots 0..K
+            from x0, (4(K+1),).
+        zmps: CasADi function (p, z) -> the ZMPs (2K,) of a decision vector.
         rows: slices of the rows of A: "init", "dyn", "zmp", "mos", "term", "slack" (empty when the
             slack bounds are variable bounds).
     """
@@ -107,6 +110,7 @@ class MpcProblem:
     config: MpcConfig
     lbx: np.ndarray
     states: ca.Function
+    zmps: ca.Function
     p_upper_indptr: np.ndarray
     p_upper_indices: np.ndarray
     p_full_indptr: np.ndarray
@@ -172,25 +176,35 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         start += size
     z = ca.SX.sym("z", start)
 
-    def zmp(k: int) -> ca.SX:
-        base = var["U"].start + 2 * k
-        return z[base : base + 2]
-
-    def step(k: int, c: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:  # exact LIP map over interval k
+    def step(k: int, c: ca.SX, v: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:  # exact LIP map, interval k
         h = par["t_s"][k + 1] - par["t_s"][k]
         ch, sh_w, w_sh, one_m_ch = lip_coefficients(par["omega"][k], h, symbolic=True)
-        u = zmp(k)
         return ch * c + sh_w * v + one_m_ch * u, w_sh * c + ch * v - w_sh * u
 
-    # exact rollout: states as expressions of (x0, U), c_k = Phi_k x0 + Gamma_k U (the condensed form's
-    # states; in the sparse form only used to evaluate a ZMP plan)
-    rollout = [(par["x0"][0:2], par["x0"][2:4])]
-    for k in range(k_n):
-        rollout.append(step(k, *rollout[-1]))
+    def rollout_of(zmps: list[ca.SX] | None, offsets: ca.SX | None = None) -> tuple[list, list]:
+        """States from x0 under the given ZMPs, or under ZMP = XCoM + offset (prestabilised)."""
+        states, out = [(par["x0"][0:2], par["x0"][2:4])], []
+        for k in range(k_n):
+            c, v = states[-1]
+            u = zmps[k] if zmps is not None else c + v / par["omega"][k] + offsets[2 * k : 2 * k + 2]
+            out.append(u)
+            states.append(step(k, c, v, u))
+        return states, out
+
+    if condensed:
+        # p_k = xi_k + v_k with the offsets v as variables: the DCM then moves by (1 - e^{omega h}) v_k
+        # instead of growing with e^{omega h}, so the condensed matrices stay well conditioned for long
+        # horizons (plain condensing multiplies by e^{omega T}, ~1e9 for 6.4 s).
+        qp_states, qp_zmps = rollout_of(None, z[var["U"]])
+    else:
+        qp_zmps = [z[var["U"].start + 2 * k : var["U"].start + 2 * k + 2] for k in range(k_n)]
+
+    def zmp(k: int) -> ca.SX:
+        return qp_zmps[k]
 
     def state(k: int) -> tuple[ca.SX, ca.SX]:
         if condensed:
-            return rollout[k]
+            return qp_states[k]
         base = var["X"].start + 4 * k
         return z[base : base + 2], z[base + 2 : base + 4]
 
@@ -213,7 +227,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         dyn = []
         for k in range(k_n):
             c1, v1 = state(k + 1)
-            c_next, v_next = step(k, *state(k))
+            c_next, v_next = step(k, *state(k), zmp(k))
             dyn.append((ca.vertcat(c1 - c_next, v1 - v_next), ca.SX.zeros(4), ca.SX.zeros(4)))
         blocks["dyn"] = dyn
     minus_inf = -ca.inf
@@ -298,12 +312,16 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         ["p"], ["q", "a_nz", "l", "u", "p_upper_nz", "p_full_nz"],
     )
     hu_sp, hf_sp = hess_upper.sparsity(), hess.sparsity()
-    x_all = ca.vertcat(*[ca.vertcat(*rollout[k]) for k in range(k_n + 1)])
-    states = ca.Function("mpc_states", [p, z], [x_all], ["p", "z"], ["x"])
+    u_sym = ca.SX.sym("u", 2 * k_n)
+    plain_states, _ = rollout_of([u_sym[2 * k : 2 * k + 2] for k in range(k_n)])
+    x_all = ca.vertcat(*[ca.vertcat(*plain_states[k]) for k in range(k_n + 1)])
+    states = ca.Function("mpc_states", [p, u_sym], [x_all], ["p", "zmp"], ["x"])
+    zmps = ca.Function("mpc_zmps", [p, z], [ca.vertcat(*qp_zmps)], ["p", "z"], ["zmp"])
     return MpcProblem(
         config=config,
         lbx=lbx,
         states=states,
+        zmps=zmps,
         p_upper_indptr=np.array(hu_sp.colind(), dtype=np.int64),
         p_upper_indices=np.array(hu_sp.row(), dtype=np.int64),
         p_full_indptr=np.array(hf_sp.colind(), dtype=np.int64),

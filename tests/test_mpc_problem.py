@@ -7,7 +7,7 @@ import pytest
 
 from controller.mpc import CONSTRAINT_SETS, Mpc, MpcConfig, build_problem
 from controller.mpc_lip_gait import LipGait
-from controller.mpc_model import lip_rollout, xcom
+from controller.mpc_model import lip_flow, lip_rollout, xcom
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 SPARSE = MpcConfig(formulation="sparse", backend="osqp")
@@ -29,7 +29,9 @@ def _z_from(problem, pos, vel, zmp, omega, ref, slack=0.0):
     z = np.zeros(problem.n_var)
     if "X" in problem.var:
         z[problem.var["X"]] = np.hstack([c, cd]).ravel()
-    z[problem.var["U"]] = zmp.ravel()
+        z[problem.var["U"]] = zmp.ravel()
+    else:  # condensed: offsets of the ZMPs from the XCoM
+        z[problem.var["U"]] = (zmp - xcom(c[:-1], cd[:-1], omega[:k])).ravel()
     for name in ("s_zmp", "s_mos", "s_term"):
         if name in problem.var:
             z[problem.var[name]] = slack
@@ -91,11 +93,16 @@ def test_cost_matches_an_independent_numpy_evaluation(cfg: MpcConfig) -> None:
     assert np.linalg.eigvalsh(p_full.toarray()).min() > -1e-9
 
     def numpy_cost(z: np.ndarray) -> float:
-        u = z[problem.var["U"]].reshape(16, 2)
+        u = z[problem.var["U"]].reshape(16, 2).copy()
         if "X" in problem.var:
             x = z[problem.var["X"]].reshape(17, 4)
-        else:
-            x = np.hstack(lip_rollout(pos, vel, u, omega[:16], np.diff(ref.t_s)))
+        else:  # ZMP = XCoM + offset, rolled out knot by knot
+            x = np.zeros((17, 4))
+            x[0] = np.r_[pos, vel]
+            for k in range(16):
+                u[k] += xcom(x[k, :2], x[k, 2:], omega[k])
+                c1, v1, _ = lip_flow(x[k, :2], x[k, 2:], u[k], omega[k], ref.t_s[k + 1] - ref.t_s[k])
+                x[k + 1] = np.r_[c1, v1]
         f = 0.0
         for k in range(1, 17):
             s = cfg.w_terminal_scale if k == 16 else 1.0
@@ -157,3 +164,12 @@ def test_condensed_and_sparse_problems_have_the_same_optimum() -> None:
         sols.append(mpc.solve(ref.com_pos_w[0] + [0.0, 0.02], ref.com_vel_w[0], ref))
     assert all(s.ok for s in sols), [s.status for s in sols]
     np.testing.assert_allclose(sols[0].zmp, sols[1].zmp, atol=1e-4)
+
+
+def test_condensed_zmps_and_states_functions_invert_the_parametrisation() -> None:
+    problem, p, ref, pos, vel, omega = _packed(CONDENSED, 2.02)
+    zmp = ref.zmp_w[:-1] + 0.01
+    z, c, cd = _z_from(problem, pos, vel, zmp, omega, ref)
+    np.testing.assert_allclose(np.asarray(problem.zmps(p, z)).ravel(), zmp.ravel(), atol=1e-12)
+    x = np.asarray(problem.states(p, zmp.ravel())).reshape(17, 4)
+    np.testing.assert_allclose(x, np.hstack([c, cd]), atol=1e-12)

@@ -1,0 +1,120 @@
+"""Benchmark of the LIP MPC solve (``controller.mpc.Mpc.solve``): median and p99, warm and cold.
+
+Warm: a closed loop on the exact LIP following a 10-step LIP walk (``controller.mpc_lip_gait.LipGait``),
+replanned every 10 ms, each solve warm-started from the previous one. Cold: a fresh ``Mpc`` per sample
+(built outside the timing), so the solver starts without any previous solution. The timed quantity is
+``MpcSolution.solve_time_us``: the whole ``solve`` call (packing, CasADi evaluation, QP solve, status
+check, rollout and margins), not only the QP solver.
+
+Usage: ``python bench/mpc.py [--json] [--warm N] [--cold N]``; with ``--json`` the last stdout line is
+one JSON object (keys ``solve_warm_median_us``, ``solve_warm_p99_us``, ``solve_cold_median_us`` for the
+default horizon, ``solve_warm_median_us_by_knots``, ``cpu``, plus the same for the alternative QP forms).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import sys
+from pathlib import Path
+
+# bench/reference.py would shadow the ``reference`` package when run as ``python bench/mpc.py``
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+
+import numpy as np  # noqa: E402
+
+from controller.mpc import Mpc, MpcConfig  # noqa: E402
+from controller.mpc_lip_gait import LipGait  # noqa: E402
+from controller.mpc_model import lip_flow  # noqa: E402
+
+GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+PERIOD_S = 0.01
+KNOTS = (8, 16, 32, 64)
+VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
+    "default": {},
+    "sparse_osqp": {"formulation": "sparse", "backend": "osqp"},
+    "condensed_daqp": {"formulation": "condensed", "backend": "casadi:daqp"},
+}
+
+
+def cpu_model() -> str:
+    """CPU model name from /proc/cpuinfo."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int]]:
+    mpc = Mpc(cfg)
+    s0 = GAIT.sample(0.0)
+    pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
+    refs = [GAIT.mpc_reference(j * PERIOD_S, cfg) for j in range(n + 1)]
+    mpc.solve(pos, vel, refs[0])  # first solve sets the solver up
+    times, status = [], {}
+    for ref in refs[1:]:
+        sol = mpc.solve(pos, vel, ref)
+        times.append(sol.solve_time_us)
+        status[sol.status] = status.get(sol.status, 0) + 1
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+    return np.array(times), status
+
+
+def cold_times(cfg: MpcConfig, n: int) -> np.ndarray:
+    times = []
+    for t in np.linspace(0.0, GAIT.duration_s - 0.5, n):
+        ref = GAIT.mpc_reference(float(t), cfg)
+        s = GAIT.sample(float(t))
+        mpc = Mpc(cfg)
+        times.append(mpc.solve(s["com_pos_w"][0], s["com_vel_w"][0], ref).solve_time_us)
+    return np.array(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    parser.add_argument("--warm", type=int, default=200, help="warm solves per horizon")
+    parser.add_argument("--cold", type=int, default=12, help="cold solves per horizon")
+    args = parser.parse_args()
+    logging.disable(logging.WARNING)  # fallbacks are counted in the status table instead
+
+    cpu = cpu_model()
+    print(f"CPU: {cpu}")
+    result: dict[str, object] = {"cpu": cpu}
+    default_k = MpcConfig().horizon_knots
+    for name, overrides in VARIANTS.items():
+        by_knots: dict[str, float] = {}
+        print(f"\n== {name} {overrides or '(MpcConfig defaults: condensed QP, qpOASES hot start)'}")
+        print(f"{'knots':>5} {'vars':>5} {'rows':>5} {'warm med':>9} {'warm p99':>9} {'cold med':>9} "
+              f"{'cold p99':>9}  statuses (warm)")
+        for k in KNOTS:
+            cfg = dataclasses.replace(MpcConfig(), horizon_knots=k, **overrides)
+            warm, status = warm_times(cfg, args.warm)
+            cold = cold_times(cfg, args.cold)
+            problem = Mpc(cfg).problem
+            print(f"{k:>5} {problem.n_var:>5} {problem.n_con:>5} {np.median(warm):>9.0f} "
+                  f"{np.percentile(warm, 99):>9.0f} {np.median(cold):>9.0f} {np.percentile(cold, 99):>9.0f}  "
+                  f"{status}")
+            by_knots[str(k)] = float(np.median(warm))
+            if k == default_k:
+                prefix = "solve" if name == "default" else f"{name}_solve"
+                result[f"{prefix}_warm_median_us"] = float(np.median(warm))
+                result[f"{prefix}_warm_p99_us"] = float(np.percentile(warm, 99))
+                result[f"{prefix}_cold_median_us"] = float(np.median(cold))
+                result[f"{prefix}_cold_p99_us"] = float(np.percentile(cold, 99))
+        prefix = "solve" if name == "default" else f"{name}_solve"
+        result[f"{prefix}_warm_median_us_by_knots"] = by_knots
+    print("\n(us per MpcSolution.solve_time_us; the machine is shared, so expect noise)")
+    if args.json:
+        print(json.dumps(result))
+
+
+if __name__ == "__main__":
+    main()
