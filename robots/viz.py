@@ -196,6 +196,13 @@ class WalkViewer:
         else:
             self.vis = meshcat.Visualizer(zmq_url=zmq_url)
             self._server_proc = getattr(self.vis.window, "server_proc", None)
+        # camera and grid first: a browser that connects to a live server gets the scene in this order
+        self.vis["/Grid"].set_property("visible", False)
+        self.vis["/Axes"].set_property("visible", False)
+        dx, dy, dz = self.style.camera_offset_w
+        # the camera object lives in meshcat's y-up "rotated" frame: world (x, y, z) -> (x, z, -y)
+        self.vis[CAMERA_OBJECT_NODE].set_property("position", [dx, dz, -dy])
+        self.draw_grid(np.zeros(2), np.zeros(2))
         if self._visual_model is not None:
             self._visual_data = self._visual_model.createData()
             pin_viz = MeshcatVisualizer(self._model, None, self._visual_model)
@@ -206,12 +213,6 @@ class WalkViewer:
                 for g in self._visual_model.geometryObjects
             ]
             self._mirrored = [bool(np.any(g.meshScale != 1.0)) for g in self._visual_model.geometryObjects]
-        self.vis["/Grid"].set_property("visible", False)
-        self.vis["/Axes"].set_property("visible", False)
-        dx, dy, dz = self.style.camera_offset_w
-        # the camera object lives in meshcat's y-up "rotated" frame: world (x, y, z) -> (x, z, -y)
-        self.vis[CAMERA_OBJECT_NODE].set_property("position", [dx, dz, -dy])
-        self.draw_grid(np.zeros(2), np.zeros(2))
         self._n_bos_edges = 0
         self._n_forces = 0
         self._overlays_created = False
