@@ -71,9 +71,12 @@ def run(
     residual = np.zeros(n)
     iters = np.zeros(n)
     wrench_err, vdot_err, cone_err = [], [], []
+    inputs = []
     for k in range(n):
         offset = sway.sample(state.t_s) if scenario == "sway" else None
-        cmd = wbc.step(state, standing_reference(pose, com_offset=offset))
+        ref = standing_reference(pose, com_offset=offset)
+        inputs.append((state, ref))
+        cmd = wbc.step(state, ref)
         times[k] = (cmd.pinocchio_time_us, cmd.assembly_time_us, cmd.solve_time_us)
         residual[k] = cmd.dynamics_residual
         iters[k] = cmd.iterations
@@ -88,7 +91,15 @@ def run(
                                     cone_violation(wbc.cone_face_matrix, x[nv + 6 :])))  # fmt: skip
         sim.step(cmd.tau)
         state = sim.state()
+    # The same ticks again, back to back, without MuJoCo stepping in between (its cache traffic roughly
+    # doubles the cost of every small numpy call): the controller's own cost.
+    replay = Wbc(robot, config)
+    replay_times = np.zeros((n, 3))
+    for k, (state_k, ref_k) in enumerate(inputs):
+        cmd = replay.step(state_k, ref_k)
+        replay_times[k] = (cmd.pinocchio_time_us, cmd.assembly_time_us, cmd.solve_time_us)
     return {
+        "replay_times": replay_times,
         "times": times,
         "residual": residual,
         "iterations": iters,
@@ -118,18 +129,26 @@ def main(argv: list[str] | None = None) -> int:
     out: dict[str, object] = {"cpu": cpu}
     for scenario in ("stand", "sway"):
         r = run(scenario, args.seconds, config)
-        t = r["times"]
-        total = t.sum(axis=1)
         its = r["iterations"]
-        print(f"{scenario}: {len(total)} ticks, {int(r['failures'][0])} failed solves, "
-              f"iterations median {np.median(its):.0f} max {its.max():.0f}")  # fmt: skip
-        for name, col in (("pinocchio", t[:, 0]), ("assembly", t[:, 1]), ("osqp", t[:, 2]), ("tick", total)):
-            med, p99 = float(np.median(col)), float(np.percentile(col, 99))
-            print(f"  {name:10s} median {med:7.1f} us   p99 {p99:7.1f} us")
-            out[f"{name}_{scenario}_median_us"] = round(med, 1)
-            out[f"{name}_{scenario}_p99_us"] = round(p99, 1)
-        out[f"tick_{scenario}_median_us"] = round(float(np.median(total)), 1)
-        out[f"tick_{scenario}_p99_us"] = round(float(np.percentile(total, 99)), 1)
+        print(f"{scenario}: {len(its)} ticks, {int(r['failures'][0])} failed solves, "
+              f"OSQP iterations median {np.median(its):.0f} max {its.max():.0f}")  # fmt: skip
+        for label, key, suffix in (
+            ("in the loop, MuJoCo stepping between ticks", "times", ""),
+            ("controller only: the same ticks replayed back to back", "replay_times", "_replay"),
+        ):
+            t = r[key]
+            total = t.sum(axis=1)
+            print(f"  {label}")
+            for name, col in (
+                ("pinocchio", t[:, 0]),
+                ("assembly", t[:, 1]),
+                ("osqp", t[:, 2]),
+                ("tick", total),
+            ):
+                med, p99 = float(np.median(col)), float(np.percentile(col, 99))
+                print(f"    {name:10s} median {med:7.1f} us   p99 {p99:7.1f} us")
+                out[f"{name}_{scenario}{suffix}_median_us"] = round(med, 1)
+                out[f"{name}_{scenario}{suffix}_p99_us"] = round(p99, 1)
         out[f"dynamics_residual_{scenario}_max"] = float(r["residual"].max())
     acc = run("sway", min(args.seconds, 2.0), config, accuracy_every=20)
     print(f"accuracy vs a 1e-9 solve of the same QPs (sway, {len(acc['wrench_err'])} samples): "

@@ -13,34 +13,31 @@ import time
 from typing import Any
 
 import numpy as np
-import osqp
 import pinocchio as pin
 
 from controller.wbc_cone import rectangle_wrench_cone
 from controller.wbc_contact import ContactStatus, FootContactScheduler
+from controller.wbc_osqp import PatternOsqp
 from controller.wbc_problem import QpMatrices, WbcProblemBuilder
 from controller.wbc_tasks import (
-    TaskRows,
+    PdRows,
+    TaskStack,
     angular_momentum_task,
     com_task,
-    contact_acceleration,
+    contact_task,
     foot_task,
     orientation_task,
     posture_target,
     yaw_rotation,
+    zero_rows,
 )
 from controller.wbc_terms import WbcTerms, compute_terms
 from controller.wbc_types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
-_SOLVED = osqp.SolverStatus.OSQP_SOLVED
-
 __all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
 
 _SIDES = ("left", "right")
-# Rows of the stacked task residual (sqrt-weighted): CoM, left foot, right foot, torso, base, momentum.
-_ROWS_COM, _ROWS_LEFT, _ROWS_RIGHT = slice(0, 3), slice(3, 9), slice(9, 15)
-_ROWS_TORSO, _ROWS_BASE, _ROWS_AM = slice(15, 18), slice(18, 21), slice(21, 24)
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -99,6 +96,9 @@ class Wbc:
             center_offset_m=contact_point,
             cop_margin_m=cfg.cop_margin_m,
         )
+        self._m_uu_inv = np.eye(6)  # cached inverse of the locked inertia M[:6, :6]; refreshed on demand
+        # floating-base residual accepted as rounding error [N, N m]: 1e-10 of the robot's weight
+        self._residual_tol = 1e-10 * (1.0 + self._mass_kg * float(np.linalg.norm(model.gravity.linear)))
         self._inv_face_fz = 1.0 / -self.cone_face_matrix[:, 2]  # > 0: fz enters every face negatively
         fr, tr = cfg.force_regularization, cfg.torque_regularization
         self.builder = WbcProblemBuilder(
@@ -111,27 +111,35 @@ class Wbc:
         )
         self.layout = self.builder.layout
         self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in _SIDES}
-        self._rows_zero = dict.fromkeys(_SIDES, False)
-        self._sqrt_w = {
-            "com": math.sqrt(cfg.com_weight),
-            "foot": math.sqrt(cfg.foot_weight),
-            "torso": math.sqrt(cfg.torso_weight),
-            "base": math.sqrt(cfg.base_weight),
-            "am": math.sqrt(cfg.angular_momentum_weight),
-        }
+        # Stacked PD rows: CoM 3, torso 3, pelvis 3, angular momentum 3, swing feet 6 + 6 (the cost), then
+        # the two stance-foot equalities 6 + 6 (rows of A).
+        sizes = (3, 3, 3, 3, 6, 6, 6, 6)
+        self._stack = TaskStack(
+            sizes,
+            kp=(cfg.com_kp, cfg.orientation_kp, cfg.orientation_kp, 0.0, cfg.foot_kp, cfg.foot_kp,
+                cfg.contact_kp, cfg.contact_kp),
+            kd=(cfg.com_kd, cfg.orientation_kd, cfg.orientation_kd, cfg.angular_momentum_kd, cfg.foot_kd,
+                cfg.foot_kd, cfg.contact_kd, cfg.contact_kd),
+            nv=nv,
+        )  # fmt: skip
+        weights = (cfg.com_weight, cfg.torso_weight, cfg.base_weight, cfg.angular_momentum_weight,
+                   cfg.foot_weight, cfg.foot_weight)  # fmt: skip
+        self._sqrt_w_rows = np.repeat(np.sqrt(weights), sizes[:6])
+        self._n_task_rows = int(sum(sizes[:6]))
+        self._zero_foot = zero_rows(6, nv)
+        self._zero6 = np.zeros(6)
         h, hv = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s
         self._q_limits = np.vstack((self._q_min, self._q_max))
         self._v_limits = np.vstack((-self._v_max, self._v_max))
         self._pos_gain, self._pos_vel_gain, self._vel_gain = 2.0 / h**2, 2.0 / h, 1.0 / hv
         self._anchors: dict[str, pin.SE3 | None] = {s: None for s in _SIDES}
         self._statuses: dict[str, ContactStatus] = {}
-        self._n_task_rows = _ROWS_AM.stop
         self._task_j = np.zeros((self._n_task_rows, nv))
         self._task_b = np.zeros(self._n_task_rows)
         self._diag_v = np.full(nv, cfg.acceleration_regularization)
         self._diag_v[6:] += cfg.posture_weight
         self._lin_v = np.zeros(nv)
-        self._solver: osqp.OSQP | None = None
+        self._solver: PatternOsqp | None = None
         self._last_good: WbcCommand | None = None
         self._last_x: np.ndarray | None = None
         self._last_y: np.ndarray | None = None
@@ -155,16 +163,12 @@ class Wbc:
             raise InvalidParameterError("state.t_s", state.t_s, "a finite time [s]")
         return q, v
 
-    def _write_rows(self, rows: slice, task: TaskRows, sqrt_weight: float) -> None:
-        np.multiply(task.jacobian, sqrt_weight, out=self._task_j[rows])
-        np.multiply(task.target, sqrt_weight, out=self._task_b[rows])
-
     def _prepare(self, state: Any, ref: WbcReference) -> WbcTerms:
         """Advance the contact schedule to ``state.t_s`` and write the QP's numbers into the buffers."""
         if not isinstance(ref, WbcReference):
             raise InvalidParameterError("ref", type(ref).__name__, "a WbcReference")
         q, v = self._check_state(state)
-        cfg, b, sw = self.config, self.builder, self._sqrt_w
+        cfg, b = self.config, self.builder
         t_s = float(state.t_s)
         left = self._schedulers["left"].update(
             t_s,
@@ -199,47 +203,50 @@ class Wbc:
             terms.left_sole.jacobian_local,
             terms.right_sole.jacobian_local,
         )
-        com = com_task(terms, ref.com_pos_w, ref.com_vel_w, ref.com_acc_w, cfg.com_kp, cfg.com_kd)
-        self._write_rows(_ROWS_COM, com, sw["com"])
-        for side, status, frame, rows in (
-            ("left", left, terms.left_sole, _ROWS_LEFT),
-            ("right", right, terms.right_sole, _ROWS_RIGHT),
-        ):
+        rotation_ref = yaw_rotation(ref.torso_yaw)
+        blocks = [
+            com_task(terms, ref.com_pos_w, ref.com_vel_w, ref.com_acc_w),
+            orientation_task(terms.torso, rotation_ref),
+            orientation_task(terms.base, rotation_ref),
+            angular_momentum_task(terms),
+        ]
+        contacts = []
+        for side, status, frame in (("left", left, terms.left_sole), ("right", right, terms.right_sole)):
             if status.is_contact:
                 if status.touched_down or self._anchors[side] is None:
                     self._anchors[side] = frame.placement_w
-                contact = contact_acceleration(frame, self._anchors[side], cfg.contact_kp, cfg.contact_kd)
-                b.set_contact(side, frame.jacobian_local, contact.target)
+                blocks.append(self._zero_foot)
+                contacts.append(contact_task(frame, self._anchors[side]))
                 b.set_normal_force_bounds(
                     side, status.load * cfg.min_normal_force_n, status.load * cfg.max_normal_force_n
                 )
-                if not self._rows_zero[side]:  # the swing task is off: its rows are zero
-                    self._task_j[rows] = 0.0
-                    self._task_b[rows] = 0.0
-                    self._rows_zero[side] = True
                 continue
             self._anchors[side] = None
-            b.set_contact(side, frame.jacobian_local, None)
-            b.set_normal_force_bounds(side, 0.0, 0.0)
             is_left = side == "left"
-            foot = foot_task(
-                frame,
-                ref.left_foot_pos_w if is_left else ref.right_foot_pos_w,
-                ref.left_foot_vel_w if is_left else ref.right_foot_vel_w,
-                ref.left_foot_acc_w if is_left else ref.right_foot_acc_w,
-                ref.left_foot_yaw_rad if is_left else ref.right_foot_yaw_rad,
-                ref.left_foot_yaw_rate_rps if is_left else ref.right_foot_yaw_rate_rps,
-                cfg.foot_kp,
-                cfg.foot_kd,
-                descend_mps=cfg.late_touchdown_descent_mps if status.descending else None,
+            blocks.append(
+                foot_task(
+                    frame,
+                    ref.left_foot_pos_w if is_left else ref.right_foot_pos_w,
+                    ref.left_foot_vel_w if is_left else ref.right_foot_vel_w,
+                    ref.left_foot_acc_w if is_left else ref.right_foot_acc_w,
+                    ref.left_foot_yaw_rad if is_left else ref.right_foot_yaw_rad,
+                    ref.left_foot_yaw_rate_rps if is_left else ref.right_foot_yaw_rate_rps,
+                    descend_mps=cfg.late_touchdown_descent_mps if status.descending else None,
+                )
             )
-            self._write_rows(rows, foot, sw["foot"])
-            self._rows_zero[side] = False
-        rotation_ref = yaw_rotation(ref.torso_yaw)
-        kp_o, kd_o = cfg.orientation_kp, cfg.orientation_kd
-        self._write_rows(_ROWS_TORSO, orientation_task(terms.torso, rotation_ref, kp_o, kd_o), sw["torso"])
-        self._write_rows(_ROWS_BASE, orientation_task(terms.base, rotation_ref, kp_o, kd_o), sw["base"])
-        self._write_rows(_ROWS_AM, angular_momentum_task(terms, cfg.angular_momentum_kd), sw["am"])
+            contacts.append(PdRows(frame.jacobian_local, self._zero6, self._zero6, None, self._zero6))
+            b.set_normal_force_bounds(side, 0.0, 0.0)
+        stack = self._stack
+        stack.evaluate(blocks + contacts)
+        n_task = self._n_task_rows
+        np.multiply(stack.jacobian[:n_task], self._sqrt_w_rows[:, None], out=self._task_j)
+        np.multiply(stack.target[:n_task], self._sqrt_w_rows, out=self._task_b)
+        b.set_contacts(
+            stack.jacobian[n_task:],
+            stack.target[n_task:],
+            left_active=left.is_contact,
+            right_active=right.is_contact,
+        )
         np.multiply(
             posture_target(q[7:], v[6:], self._q_nominal, cfg.posture_kp, cfg.posture_kd),
             -cfg.posture_weight,
@@ -284,14 +291,8 @@ class Wbc:
         cfg = self.config
         self.builder.set_scaling(self.builder.current_scaling())
         self.builder.gather()
-        mats = self.builder.scaled_matrices()
-        self._solver = osqp.OSQP()
-        self._solver.setup(
-            mats.P,
-            mats.q,
-            mats.A,
-            mats.l,
-            mats.u,
+        self._solver = PatternOsqp(
+            self.builder.scaled_matrices(),
             scaling=0,
             eps_abs=cfg.osqp_eps_abs,
             eps_rel=cfg.osqp_eps_rel,
@@ -304,6 +305,8 @@ class Wbc:
             warm_starting=True,
             verbose=False,
         )
+        self.builder.bound_clip = self._solver.infinity
+        self.builder.gather()
 
     @property
     def contact_statuses(self) -> dict[str, ContactStatus]:
@@ -333,14 +336,13 @@ class Wbc:
         if self._solver is None:
             self._setup_solver()
         else:
-            self._solver.update(Px=b.scaled_Px, q=b.scaled_q, Ax=b.scaled_Ax, l=b.scaled_l, u=b.scaled_u)
-        res = self._solver.solve(raise_error=False)
+            self._solver.update(b.scaled_Px, b.scaled_q, b.scaled_Ax, b.scaled_l, b.scaled_u)
+        res = self._solver.solve()
         t1 = time.perf_counter_ns()
         solve_us = (t1 - t0) * 1e-3
         if self._last_good is None:
             self._solver.update_settings(max_iter=int(self.config.osqp_max_iter))
-        info = res.info
-        solved = info.status_val == _SOLVED and math.isfinite(float(res.x @ res.x))
+        solved = res.solved
         if solved:
             self._last_x, self._last_y = res.x, res.y
             tau, v_dot, w_left, w_right, residual = self._torques_from_solution(terms, b.unscale_x(res.x))
@@ -348,12 +350,12 @@ class Wbc:
         else:
             self._n_failures += 1
             if self._last_good is None:
-                raise SolverError(f"whole-body QP failed on its first tick: OSQP status {info.status!r}")
+                raise SolverError(f"whole-body QP failed on its first tick: OSQP status {res.status!r}")
             self._solver.warm_start(x=self._last_x, y=self._last_y)
             held = self._last_good
             tau, v_dot, w_left, w_right = held.tau, held.v_dot, held.wrench_left, held.wrench_right
             residual = held.dynamics_residual
-            status = f"held last good command: {info.status}"
+            status = f"held last good command: {res.status}"
         assembly_us = (time.perf_counter_ns() - t_start) * 1e-3 - solve_us - self._pin_us
         cmd = WbcCommand(
             tau=tau,
@@ -369,7 +371,7 @@ class Wbc:
             n_failures=self._n_failures,
             left_load=self._statuses["left"].load,
             right_load=self._statuses["right"].load,
-            iterations=int(info.iter),
+            iterations=res.iterations,
         )
         if solved:
             self._last_good = cmd
@@ -384,25 +386,34 @@ class Wbc:
         normal force that puts it inside (every face's fz coefficient is negative); a swing foot's wrench is
         exactly zero. The first nv rows of A are ``[M | -J_c^T]``, so ``g = A[:nv] x + h`` is
         ``M v_dot + h - J_c^T w``: the base acceleration is corrected by ``M_uu^-1 g_u`` so that the
-        floating-base rows hold to rounding error whatever OSQP's tolerance, and ``tau = g_a - M_au delta``
-        (the actuated rows). Wrenches are returned in world axes, torque about the sole origin.
+        floating-base rows hold to rounding error whatever OSQP's tolerance, and ``tau = g_a`` with the
+        corrected v_dot (the actuated rows). Wrenches are returned in world axes, torque about the sole
+        origin.
         """
         nv = self.nv
         wrenches = x[nv:].reshape(2, 6)
-        push = np.max((wrenches @ self.cone_face_matrix.T) * self._inv_face_fz, axis=1)
+        push = ((wrenches @ self.cone_face_matrix.T) * self._inv_face_fz).max(axis=1)
         np.maximum(push, 0.0, out=push)
         wrenches[:, 2] += push
         for i, side in enumerate(_SIDES):
             if not self._statuses[side].is_contact:
                 wrenches[i] = 0.0
-        a_dyn = self.builder.A[:nv]
-        m, h = terms.mass_matrix, terms.nonlinear
-        generalized = a_dyn @ x + h  # M v_dot + h - J_c^T w
-        delta = np.linalg.solve(m[:6, :6], generalized[:6])
+        a_base = self.builder.A[:6]
+        h = terms.nonlinear
+        m_uu = terms.mass_matrix[:6, :6]
         v_dot = x[:nv]
-        v_dot[:6] -= delta
-        tau = generalized[6:] - m[6:, :6] @ delta
-        residual = float(np.max(np.abs(a_dyn[:6] @ x + h[:6])))
+        # M_uu^-1 from a cached inverse refined once (M_uu, the locked inertia, changes slowly); the
+        # residual decides: if it is not at rounding level, invert afresh.
+        for _ in range(2):
+            g_base = a_base @ x + h[:6]  # floating-base rows of M v_dot + h - J_c^T w
+            delta = self._m_uu_inv @ g_base
+            delta += self._m_uu_inv @ (g_base - m_uu @ delta)
+            v_dot[:6] -= delta
+            residual = float(np.abs(a_base @ x + h[:6]).max())
+            if residual <= self._residual_tol:
+                break
+            self._m_uu_inv = np.linalg.inv(m_uu)
+        tau = h[6:] + self.builder.A[6:nv] @ x  # actuated rows: M_a v_dot + h_a - J_a^T w
         w_left = (wrenches[0].reshape(2, 3) @ terms.left_sole.placement_w.rotation.T).ravel()
         w_right = (wrenches[1].reshape(2, 3) @ terms.right_sole.placement_w.rotation.T).ravel()
         return tau, v_dot, w_left, w_right, residual

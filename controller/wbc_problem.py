@@ -190,6 +190,7 @@ class WbcProblemBuilder:
         self._e = np.ones(m)
         self._c = 1.0
         self._dc = np.ones(n)
+        self.bound_clip = INF
         self.scaled_q = np.zeros(n)
         self.scaled_l = np.zeros(m)
         self.scaled_u = np.zeros(m)
@@ -216,16 +217,22 @@ class WbcProblemBuilder:
         np.subtract(self._dyn_lower, nonlinear, out=self.l[:nv])
         np.subtract(self._dyn_upper, nonlinear, out=self.u[:nv])
 
-    def set_contact(self, side: str, jacobian_local: np.ndarray, target: np.ndarray | None) -> None:
-        """Stance-foot rows ``J v_dot = target``; ``target=None`` relaxes them to ``(-inf, inf)`` (swing)."""
-        rows = self.layout.contact_left if side == "left" else self.layout.contact_right
+    def set_contacts(
+        self, jacobian_local: np.ndarray, target: np.ndarray, *, left_active: bool, right_active: bool
+    ) -> None:
+        """Stance-foot rows ``J v_dot = target`` for both feet, (12, nv) and (12,) stacked left then right;
+        an inactive (swing) foot's rows are relaxed to ``(-inf, inf)``."""
+        lay = self.layout
+        rows = slice(lay.contact_left.start, lay.contact_right.stop)
         self.A[rows, : self.nv] = jacobian_local
-        if target is None:
-            self.l[rows] = -INF
-            self.u[rows] = INF
-        else:
-            self.l[rows] = target
-            self.u[rows] = target
+        self.l[rows] = target
+        self.u[rows] = target
+        if not left_active:
+            self.l[lay.contact_left] = -INF
+            self.u[lay.contact_left] = INF
+        if not right_active:
+            self.l[lay.contact_right] = -INF
+            self.u[lay.contact_right] = INF
 
     def joint_bound_views(self) -> tuple[np.ndarray, np.ndarray]:
         """Writable views of ``l`` and ``u`` on the joint-acceleration rows."""
@@ -269,7 +276,8 @@ class WbcProblemBuilder:
 
     def gather(self) -> None:
         """Copy the dense buffers' pattern entries into ``Px``/``Ax`` (CSC order) and scale every part:
-        ``scaled_Px = c D P D``, ``scaled_Ax = E A D``, ``scaled_q = c D q``, ``scaled_l/u = E l/u``."""
+        ``scaled_Px = c D P D``, ``scaled_Ax = E A D``, ``scaled_q = c D q``, ``scaled_l/u = E l/u``,
+        the bounds clipped to ``+-bound_clip`` (the solver's infinity)."""
         np.take(self.P.ravel(), self._p_flat, out=self.Px)
         np.take(self.A.ravel(), self._a_flat, out=self.Ax)
         np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
@@ -277,6 +285,8 @@ class WbcProblemBuilder:
         np.multiply(self.q, self._dc, out=self.scaled_q)
         np.multiply(self.l, self._e, out=self.scaled_l)
         np.multiply(self.u, self._e, out=self.scaled_u)
+        np.maximum(self.scaled_l, -self.bound_clip, out=self.scaled_l)
+        np.minimum(self.scaled_u, self.bound_clip, out=self.scaled_u)
 
     def unscale_x(self, x_scaled: np.ndarray) -> np.ndarray:
         """Solution of the original QP from the scaled one's: ``x = D x~``."""

@@ -1,8 +1,13 @@
-"""Acceleration-level tasks of the whole-body QP, each a least-squares residual ``|J v_dot - b|^2``.
+"""Acceleration-level tasks of the whole-body QP as PD laws on stacked rows.
 
-Every task turns a reference into a desired acceleration with a PD law and subtracts the drift ``Jdot v``:
-``b = a_des - Jdot v``. The QP sums ``w (J^T J, -J^T b)`` over tasks; see :mod:`controller.wbc_problem`.
-All vectors are in the world frame unless named otherwise.
+Every task (and the stance-foot equality) is the same law on its rows:
+
+    J v_dot = a_des - Jdot v,   a_des = a_ff + kp * e + kd * e_dot,
+
+so a task only returns its pieces (:class:`PdRows`: J, e, e_dot, a_ff, Jdot v) and :class:`TaskStack`
+evaluates all rows at once (a handful of vectorised numpy calls instead of a dozen per task). The cost
+then sums ``w |J v_dot - b|^2`` with ``b = a_des - Jdot v``; see controller.wbc_problem. All vectors are
+in the world frame unless named otherwise.
 """
 
 from __future__ import annotations
@@ -16,23 +21,44 @@ import pinocchio as pin
 from controller.wbc_terms import FrameTerms, WbcTerms
 
 __all__ = [
-    "TaskRows",
+    "PdRows",
+    "TaskStack",
     "angular_momentum_task",
     "com_task",
-    "contact_acceleration",
+    "contact_task",
     "foot_task",
     "orientation_task",
     "posture_target",
     "yaw_rotation",
+    "zero_rows",
 ]
 
 
 @dataclass(frozen=True)
-class TaskRows:
-    """One task's residual ``J v_dot - b``: ``jacobian`` (k, nv) and ``target`` b (k,)."""
+class PdRows:
+    """Pieces of ``J v_dot = a_ff + kp e + kd e_dot - Jdot v`` for k rows.
+
+    Attributes:
+        jacobian: (k, nv). error: e (k,). error_rate: e_dot (k,). feedforward: a_ff (k,) or None (zero).
+        drift: ``Jdot v`` (k,).
+    """
 
     jacobian: np.ndarray
-    target: np.ndarray
+    error: np.ndarray
+    error_rate: np.ndarray
+    feedforward: np.ndarray | None
+    drift: np.ndarray
+
+    def target(self, kp: float, kd: float) -> np.ndarray:
+        """``b = a_ff + kp e + kd e_dot - Jdot v`` for this block alone (reference form of the stack)."""
+        ff = 0.0 if self.feedforward is None else self.feedforward
+        return ff + kp * self.error + kd * self.error_rate - self.drift
+
+
+def zero_rows(k: int, nv: int) -> PdRows:
+    """k inactive rows (zero Jacobian and target)."""
+    z = np.zeros(k)
+    return PdRows(np.zeros((k, nv)), z, z, None, z)
 
 
 def yaw_rotation(yaw_rad: float) -> np.ndarray:
@@ -41,24 +67,27 @@ def yaw_rotation(yaw_rad: float) -> np.ndarray:
     return np.array(((c, -s, 0.0), (s, c, 0.0), (0.0, 0.0, 1.0)))
 
 
-def com_task(
-    terms: WbcTerms, pos_w: np.ndarray, vel_w: np.ndarray, acc_w: np.ndarray, kp: float, kd: float
-) -> TaskRows:
-    """CoM: ``Jcom v_dot = acc_ref + kp (c_ref - c) + kd (cdot_ref - cdot) - Jcom_dot v`` [m/s^2]."""
-    a_des = acc_w + kp * (pos_w - terms.com_w) + kd * (vel_w - terms.com_vel_w)
-    return TaskRows(terms.com_jacobian_w, a_des - terms.com_drift_w)
-
-
 def _rotation_error_w(rotation_ref: np.ndarray, rotation: np.ndarray) -> np.ndarray:
     """World-frame rotation vector taking ``rotation`` to ``rotation_ref``: ``log3(R_ref R^T)`` [rad]."""
     return pin.log3(rotation_ref @ rotation.T)
 
 
-def orientation_task(frame: FrameTerms, rotation_ref_w: np.ndarray, kp: float, kd: float) -> TaskRows:
+def com_task(terms: WbcTerms, pos_w: np.ndarray, vel_w: np.ndarray, acc_w: np.ndarray) -> PdRows:
+    """CoM: ``Jcom v_dot = acc_ref + kp (c_ref - c) + kd (cdot_ref - cdot) - Jcom_dot v`` [m/s^2]."""
+    return PdRows(
+        terms.com_jacobian_w, pos_w - terms.com_w, vel_w - terms.com_vel_w, acc_w, terms.com_drift_w
+    )
+
+
+def orientation_task(frame: FrameTerms, rotation_ref_w: np.ndarray) -> PdRows:
     """Orientation toward ``R_ref`` (world): ``J_ang v_dot = kp log3(R_ref R^T) - kd omega - Jdot_ang v``."""
-    err = _rotation_error_w(rotation_ref_w, frame.placement_w.rotation)
-    a_des = kp * err - kd * frame.velocity_lwa[3:]
-    return TaskRows(frame.jacobian_lwa[3:], a_des - frame.drift_classical_lwa[3:])
+    return PdRows(
+        frame.jacobian_lwa[3:],
+        _rotation_error_w(rotation_ref_w, frame.placement_w.rotation),
+        -frame.velocity_lwa[3:],
+        None,
+        frame.drift_classical_lwa[3:],
+    )
 
 
 def foot_task(
@@ -68,44 +97,50 @@ def foot_task(
     acc_w: np.ndarray,
     yaw_rad: float,
     yaw_rate_rps: float,
-    kp: float,
-    kd: float,
     *,
     descend_mps: float | None = None,
-) -> TaskRows:
+) -> PdRows:
     """Swing-foot SE3 task on the sole frame, world-aligned axes (classical acceleration).
 
-    Linear: ``a = acc_ref + kp (p_ref - p) + kd (v_ref - v)``; angular: toward ``Rz(yaw)`` with yaw rate
-    feed-forward. With ``descend_mps`` (late touchdown) the vertical row only tracks a downward speed [m/s].
+    Linear: ``a = acc_ref + kp (p_ref - p) + kd (v_ref - v)``; angular: toward ``Rz(yaw)`` with the yaw rate
+    as velocity reference. With ``descend_mps`` (late touchdown) the vertical row only tracks a downward
+    speed [m/s] (no position error).
     """
-    lin = acc_w + kp * (pos_w - frame.placement_w.translation) + kd * (vel_w - frame.velocity_lwa[:3])
-    if descend_mps is not None:
-        lin = lin.copy()
-        lin[2] = kd * (-descend_mps - frame.velocity_lwa[2])
-    omega_ref = np.array([0.0, 0.0, yaw_rate_rps])
-    ang = kp * _rotation_error_w(yaw_rotation(yaw_rad), frame.placement_w.rotation) + kd * (
-        omega_ref - frame.velocity_lwa[3:]
+    error = np.concatenate(
+        (
+            pos_w - frame.placement_w.translation,
+            _rotation_error_w(yaw_rotation(yaw_rad), frame.placement_w.rotation),
+        )
     )
-    a_des = np.concatenate((lin, ang))
-    return TaskRows(frame.jacobian_lwa, a_des - frame.drift_classical_lwa)
+    rate_ref = np.array((vel_w[0], vel_w[1], vel_w[2], 0.0, 0.0, yaw_rate_rps))
+    if descend_mps is not None:
+        error[2] = 0.0
+        rate_ref[2] = -descend_mps
+    feedforward = np.concatenate((acc_w, np.zeros(3)))
+    return PdRows(
+        frame.jacobian_lwa, error, rate_ref - frame.velocity_lwa, feedforward, frame.drift_classical_lwa
+    )
 
 
-def contact_acceleration(frame: FrameTerms, anchor_w: pin.SE3, kp: float, kd: float) -> TaskRows:
-    """Stance foot (equality): ``J_local v_dot = -kp log6(anchor^-1 oMf) - kd v_local - Jdot_local v``.
+def contact_task(frame: FrameTerms, anchor_w: pin.SE3) -> PdRows:
+    """Stance foot (an equality): ``J_local v_dot = -kp log6(anchor^-1 oMf) - kd v_local - Jdot_local v``.
 
     Spatial acceleration in the sole frame; the small Baumgarte term only removes drift from the anchor
     pose stored at touchdown.
     """
-    err = pin.log6(anchor_w.actInv(frame.placement_w)).vector
-    a_des = -kp * err - kd * frame.velocity_local
-    return TaskRows(frame.jacobian_local, a_des - frame.drift_local)
-
-
-def angular_momentum_task(terms: WbcTerms, kd: float) -> TaskRows:
-    """Centroidal angular momentum damping: ``Ag_ang v_dot = -kd L - dAg_ang v`` [N m]."""
-    return TaskRows(
-        terms.angular_momentum_jacobian, -kd * terms.angular_momentum_w - terms.angular_momentum_drift
+    return PdRows(
+        frame.jacobian_local,
+        -pin.log6(anchor_w.actInv(frame.placement_w)).vector,
+        -frame.velocity_local,
+        None,
+        frame.drift_local,
     )
+
+
+def angular_momentum_task(terms: WbcTerms) -> PdRows:
+    """Centroidal angular momentum damping: ``Ag_ang v_dot = -kd L - dAg_ang v`` [N m] (kp unused)."""
+    l_ang = terms.angular_momentum_w
+    return PdRows(terms.angular_momentum_jacobian, l_ang * 0.0, -l_ang, None, terms.angular_momentum_drift)
 
 
 def posture_target(
@@ -113,3 +148,36 @@ def posture_target(
 ) -> np.ndarray:
     """Posture (identity Jacobian on the actuated joints): ``v_dot_j = kp (q_nom - q) - kd v`` [rad/s^2]."""
     return kp * (q_nominal_joints - q_joints) - kd * v_joints
+
+
+class TaskStack:
+    """Rows of several :class:`PdRows` blocks evaluated together: ``b = a_ff + kp e + kd e_dot - Jdot v``.
+
+    Args:
+        sizes: rows of each block, in stacking order.
+        kp, kd: gain of each block [1/s^2], [1/s].
+        nv: number of velocity variables.
+    """
+
+    def __init__(self, sizes: tuple[int, ...], kp: tuple[float, ...], kd: tuple[float, ...], nv: int) -> None:
+        self.sizes = sizes
+        self.n_rows = int(sum(sizes))
+        self._kp = np.repeat(np.asarray(kp, dtype=float), sizes)
+        self._kd = np.repeat(np.asarray(kd, dtype=float), sizes)
+        self._offsets = np.concatenate(([0], np.cumsum(sizes)))
+        self.jacobian = np.zeros((self.n_rows, nv))
+        self.target = np.zeros(self.n_rows)
+        self._ff = np.zeros(self.n_rows)
+
+    def evaluate(self, blocks: list[PdRows]) -> None:
+        """Fill :attr:`jacobian` (n_rows, nv) and :attr:`target` (n_rows,) from one block per size."""
+        np.concatenate([blk.jacobian for blk in blocks], out=self.jacobian)
+        error = np.concatenate([blk.error for blk in blocks])
+        rate = np.concatenate([blk.error_rate for blk in blocks])
+        drift = np.concatenate([blk.drift for blk in blocks])
+        np.multiply(self._kp, error, out=self.target)
+        self.target += self._kd * rate
+        self.target -= drift
+        for i, blk in enumerate(blocks):
+            if blk.feedforward is not None:
+                self.target[self._offsets[i] : self._offsets[i + 1]] += blk.feedforward

@@ -64,7 +64,9 @@ class WbcConfig:
         osqp_polish: run OSQP's polishing step.
         osqp_adaptive_rho: let OSQP adapt its step size rho.
         osqp_rho: OSQP's initial step size rho (of the equilibrated problem) [-].
-        osqp_adaptive_rho_interval: iterations between rho adaptations (0: OSQP's automatic choice) [-].
+        osqp_adaptive_rho_interval: iterations between rho adaptations [-]. 0 is OSQP's automatic choice,
+            which depends on measured setup time and so makes runs non-reproducible; 24 (one adaptation
+            just before each convergence check) is deterministic and measured as fast (bench/wbc.py).
         osqp_check_termination: iterations between OSQP's convergence checks [-].
     """
 
@@ -104,7 +106,7 @@ class WbcConfig:
     osqp_polish: bool = False
     osqp_adaptive_rho: bool = True
     osqp_rho: float = 0.1
-    osqp_adaptive_rho_interval: int = 0
+    osqp_adaptive_rho_interval: int = 24
     osqp_check_termination: int = 25
 
     def __post_init__(self) -> None:
