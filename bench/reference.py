@@ -3,7 +3,8 @@
 Usage: python bench/reference.py [--json] [--repeats N]
 Prints median and p99 per measurement and the CPU model; with --json the last stdout line is one JSON
 object (keys <what>_median_us, <what>_p99_us, cpu). Targets: batched MoS <= 1 us per point, one step
-trajectory <= 100 us.
+trajectory <= 100 us, a 17-knot MPC sample + support/BoS half-planes <= 60 us. The pre-optimisation
+evaluation (bench/_reference_v0.py) is timed in the same run (keys old_*).
 """
 
 from __future__ import annotations
@@ -19,9 +20,18 @@ from collections.abc import Callable
 _HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path = [entry for entry in sys.path if os.path.abspath(entry or os.curdir) != _HERE]
 
+import importlib.util  # noqa: E402
+
 import numpy as np  # noqa: E402
 
+from controller.mpc_config import MpcConfig  # noqa: E402
+from controller.mpc_knots import knot_times  # noqa: E402
 from reference import GaitRequest, WalkerGeometry, mos, plan  # noqa: E402
+
+_spec = importlib.util.spec_from_file_location("_reference_v0", os.path.join(_HERE, "_reference_v0.py"))
+v0 = importlib.util.module_from_spec(_spec)
+sys.modules["_reference_v0"] = v0
+_spec.loader.exec_module(v0)
 
 
 def cpu_model() -> str:
@@ -59,20 +69,40 @@ def main() -> None:
     point = np.array([0.1, 0.0])
     points = rng.uniform(-0.3, 0.5, (100_000, 2))
     p = plan(GaitRequest(), WalkerGeometry())
+    old = v0.from_plan(p)  # the pre-optimisation evaluation over the same plan data
     step = p.footsteps[4]
     t_step = np.arange(step.t_liftoff_s, step.t_liftoff_s + p.step_period_s, 1e-3)  # one period at 1 kHz
+    cfg = MpcConfig()
+    # the MPC's 17 knot times from measurement times spread over the whole walk (start, steady, stop)
+    knots = [knot_times(t, cfg) for t in np.linspace(p.t0_s, p.t_end_s - 0.5, 37)]
 
-    def one_step() -> None:
-        p.sample_com(t_step)
-        p.sample_foot(step.side, t_step)
+    def one_step(pl) -> Callable[[], None]:
+        def run() -> None:
+            pl.sample_com(t_step)
+            pl.sample_foot(step.side, t_step)
+        return run
 
-    results = {
-        "mos_single": timings_us(lambda: mos(point, cop_l, cop_r), args.repeats),
-        "mos_batched_100k": timings_us(lambda: mos(points, cop_l, cop_r), max(20, args.repeats // 10)),
-        "step_trajectory": timings_us(one_step, args.repeats),
-        "plan_sample_scalar": timings_us(lambda: p.sample(2.0), args.repeats),
-        "plan_build": timings_us(lambda: plan(GaitRequest(), WalkerGeometry()), max(10, args.repeats // 30)),
-    }
+    def mpc_knots(pl) -> Callable[[], None]:
+        state = {"i": 0}
+
+        def run() -> None:  # what controller.mpc_plan.mpc_reference_from_plan asks for every 10 ms
+            t = knots[state["i"] % len(knots)]
+            state["i"] += 1
+            pl.sample(t)
+            pl.support_halfplanes(t, n_rows=cfg.n_support_rows)
+            pl.bos_halfplanes(t, None, n_rows=cfg.n_bos_rows)
+        return run
+
+    results = {}
+    results["mos_single"] = timings_us(lambda: mos(point, cop_l, cop_r), args.repeats)
+    results["mos_batched_100k"] = timings_us(lambda: mos(points, cop_l, cop_r), max(20, args.repeats // 10))
+    for tag, pl in (("old_", old), ("", p)):  # same run, interleaved order old then new
+        results[f"{tag}step_trajectory"] = timings_us(one_step(pl), args.repeats)
+        results[f"{tag}plan_sample_17"] = timings_us(mpc_knots(pl), args.repeats)
+        results[f"{tag}plan_sample_scalar"] = timings_us(lambda pl=pl: pl.sample(2.0), args.repeats)
+    results["plan_build"] = timings_us(
+        lambda: plan(GaitRequest(), WalkerGeometry()), max(10, args.repeats // 30)
+    )
     cpu = cpu_model()
     print(f"cpu: {cpu}")
     summary: dict[str, float | str] = {}
@@ -80,12 +110,15 @@ def main() -> None:
         med, p99 = float(np.median(us)), float(np.percentile(us, 99))
         summary[f"{name}_median_us"] = med
         summary[f"{name}_p99_us"] = p99
-        print(f"{name:>20}: median {med:10.1f} us   p99 {p99:10.1f} us   ({len(us)} runs)")
+        print(f"{name:>24}: median {med:10.1f} us   p99 {p99:10.1f} us   ({len(us)} runs)")
     per_point = summary["mos_batched_100k_median_us"] / len(points)
     summary["mos_batched_per_point_us"] = per_point
     summary["mos_batched_per_point_p99_us"] = summary["mos_batched_100k_p99_us"] / len(points)
-    print(f"{'mos per point':>20}: {per_point:.4f} us (target <= 1 us)")
-    print(f"{'step trajectory':>20}: {len(t_step)} samples of CoM + swing foot (target <= 100 us)")
+    print(f"{'mos per point':>24}: {per_point:.4f} us (target <= 1 us)")
+    print(f"{'step trajectory':>24}: {len(t_step)} samples of CoM + swing foot (target <= 100 us); "
+          f"speed-up {summary['old_step_trajectory_median_us'] / summary['step_trajectory_median_us']:.2f}x")
+    print(f"{'plan sample 17':>24}: sample + support + BoS at 17 MPC knots (target <= 60 us); speed-up "
+          f"{summary['old_plan_sample_17_median_us'] / summary['plan_sample_17_median_us']:.2f}x")
     summary["cpu"] = cpu
     if args.json:
         print(json.dumps(summary))

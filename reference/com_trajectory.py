@@ -17,6 +17,7 @@ support and the saddle crossing (y = 0) at mid double support. The generalisatio
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -195,6 +196,15 @@ class ComTrajectory:
             y[after], dy[after], ddy[after] = quintic_eval(self.y_end_coeffs, tl)
         return y, dy, ddy
 
+    @cached_property
+    def _consts(self) -> tuple[float, ...]:
+        """Per-trajectory constants of :meth:`evaluate`, computed once."""
+        path = self.path
+        return (
+            float(path.origin_w[0]), float(path.origin_w[1]), float(np.cos(path.yaw0_rad)),
+            float(np.sin(path.yaw0_rad)), bool(np.any(self.offset_w != 0.0)),
+        )
+
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM (x, y) in TS, velocity and acceleration, each (N, 2), at times t (N,) relative to t0 [s].
 
@@ -205,44 +215,53 @@ class ComTrajectory:
         using dT/ds = k N and dN/ds = -k T.
         """
         t = np.minimum(np.maximum(np.atleast_1d(np.asarray(t, dtype=float)), 0.0), self.end_s)
+        jet = self.jet(t).transpose(0, 2, 1).copy()
+        return jet[0], jet[1], jet[2]
+
+    def jet(self, t: np.ndarray) -> np.ndarray:
+        """:meth:`evaluate` as one (3, 2, N) array [position, velocity, acceleration] x [x, y] x time, for a
+        1-D float array t already clamped to [0, end_s] (internal fast path: no conversion, no checks)."""
         s, ds, dds = self.progress(t)
         y, dy, ddy = self.lateral(t)
         path = self.path
         k, lam = path.curvature_pm, path.lateral_per_m
+        ox, oy, c0, s0, has_offset = self._consts
         ell = lam * s
-        ox, oy = float(path.origin_w[0]), float(path.origin_w[1])
-        c0, s0 = np.cos(path.yaw0_rad), np.sin(path.yaw0_rad)
+        off_n = ell + y
+        out = np.empty((3, 2, len(t)))
         if k == 0.0:
             c, sn = c0, s0
-            bx, by = ox + c0 * s, oy + s0 * s
-            vel_t, vel_n = ds, lam * ds + dy
-            acc_t, acc_n = dds, lam * dds + ddy
+            vel_n = lam * ds + dy
+            acc_n = lam * dds + ddy
+            out[0, 0] = ox + c0 * s - sn * off_n
+            out[0, 1] = oy + s0 * s + c * off_n
+            out[1, 0] = c * ds - sn * vel_n
+            out[1, 1] = sn * ds + c * vel_n
+            out[2, 0] = c * dds - sn * acc_n
+            out[2, 1] = sn * dds + c * acc_n
         else:
             psi = path.yaw0_rad + k * s
             c, sn = np.cos(psi), np.sin(psi)
             along = np.sin(k * s) / k
             across = (1.0 - np.cos(k * s)) / k
-            bx = ox + c0 * along - s0 * across
-            by = oy + s0 * along + c0 * across
             one_kl = 1.0 - k * ell
             ds2 = ds * ds
             vel_t = (one_kl - k * y) * ds
             vel_n = lam * ds + dy
             acc_t = -2.0 * k * lam * ds2 + one_kl * dds - k * (2.0 * dy * ds + y * dds)
             acc_n = k * one_kl * ds2 + lam * dds + ddy - k * k * y * ds2
-        off_n = ell + y
-        n = len(t)
-        com, vel, acc = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
-        com[:, 0] = bx - sn * off_n
-        com[:, 1] = by + c * off_n
-        vel[:, 0] = c * vel_t - sn * vel_n
-        vel[:, 1] = sn * vel_t + c * vel_n
-        acc[:, 0] = c * acc_t - sn * acc_n
-        acc[:, 1] = sn * acc_t + c * acc_n
-        if float(t[0]) < self.offset_duration_s or float(t.min()) < self.offset_duration_s:
-            if np.any(self.offset_w != 0.0):
-                w, dw, ddw = smoothstep5(t / self.offset_duration_s)
-                com += (1.0 - w)[:, None] * self.offset_w
-                vel -= (dw / self.offset_duration_s)[:, None] * self.offset_w
-                acc -= (ddw / self.offset_duration_s**2)[:, None] * self.offset_w
-        return com, vel, acc
+            out[0, 0] = ox + c0 * along - s0 * across - sn * off_n
+            out[0, 1] = oy + s0 * along + c0 * across + c * off_n
+            out[1, 0] = c * vel_t - sn * vel_n
+            out[1, 1] = sn * vel_t + c * vel_n
+            out[2, 0] = c * acc_t - sn * acc_n
+            out[2, 1] = sn * acc_t + c * acc_n
+        if has_offset and float(t.min()) < self.offset_duration_s:
+            w, dw, ddw = smoothstep5(t / self.offset_duration_s)
+            od = self.offset_duration_s
+            for i in range(2):
+                off = float(self.offset_w[i])
+                out[0, i] += (1.0 - w) * off
+                out[1, i] -= (dw / od) * off
+                out[2, i] -= (ddw / od**2) * off
+        return out

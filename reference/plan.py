@@ -2,51 +2,98 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from reference.bos import BosParams, bos_halfplanes_from_cops, xcom
+from reference.bos import BosParams, bos_halfplanes_from_cops
 from reference.com_trajectory import ComTrajectory
 from reference.errors import GeometryError, InvalidParameterError
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable, PlanSample
 from reference.polynomials import smoothstep5
 from reference.request import GaitRequest, WalkerGeometry
 from reference.support import hull_halfplanes, sole_corners
-from reference.swing import clearance_profile, swing_ap_position_jet
+from reference.swing import SINGULAR_ML_DISTANCE_M
 
 __all__ = ["ContactPhase", "Footstep", "Plan", "PlanSample"]
 
 
-def _leg_jet(legs, pitch, beta_tau, duration, d_h):
-    """Eq. (8) pendulum length l(t) = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau)), derivatives."""
-    if pitch == 0.0:
-        return legs, 0.0, 0.0
-    s, ds, dds = beta_tau
-    theta = pitch * (1.0 - s)
-    dtheta = -pitch * ds / duration
-    ddtheta = -pitch * dds / duration**2
-    l = legs + 2.0 * d_h * np.sin(0.5 * theta)
-    dl = d_h * np.cos(0.5 * theta) * dtheta
-    ddl = d_h * (np.cos(0.5 * theta) * ddtheta - 0.5 * np.sin(0.5 * theta) * dtheta**2)
-    return l, dl, ddl
+def _smoothstep_jet(tau: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Quintic smoothstep S, S', S'' of :func:`reference.polynomials.smoothstep5`, plus the clamped tau,
+    1 - tau and tau (1 - tau) that the clearance profile reuses."""
+    t = np.minimum(np.maximum(tau, 0.0), 1.0)
+    t2 = t * t
+    u = 1.0 - t
+    s = t2 * t * (10.0 - 15.0 * t + 6.0 * t2)
+    tu = t * u
+    ds = 30.0 * tu * tu
+    dds = 60.0 * tu * (u - t)
+    return s, ds, dds, t, u, tu
 
 
-def _height_jet(com, vel, acc, foot_xy, leg, dleg, ddleg):
-    """Eq. (3) height h = sqrt(l^2 - |c - p|^2) with dh/dt, d2h/dt2 for a fixed CoP and varying l."""
-    rx, ry = com[:, 0] - foot_xy[..., 0], com[:, 1] - foot_xy[..., 1]
-    vx, vy = vel[:, 0], vel[:, 1]
-    r2 = rx * rx + ry * ry
-    h2 = leg * leg - r2
-    if not h2.min() > 0.0:
-        raise GeometryError(
-            f"legs too short to reach the stance: CoM {np.sqrt(r2.max()):.3g} m from a CoP with a "
-            f"{np.min(leg):.3g} m pendulum"
+@dataclass(frozen=True, eq=False)
+class _Tables:
+    """Per-phase and per-segment constants gathered by Plan.sample, built once per plan.
+
+    phase (P, 16): t_a, duration, blend (0/1), foot x (2), foot y (2), legs (2), eq. (8) pitch (2),
+    w_a (2), w_b - w_a (2); zmp (P, 4): zmp_a, zmp_b - zmp_a. seg (S_l + S_r, 16): t_lo, duration, swing
+    (0/1), eq7 (0/1), from x, y, yaw, delta x, y, yaw, g_lo, 1/(g_td - g_lo), stance x, y, cos, sin yaw,
+    then yaw delta / duration and / duration^2.
+    """
+
+    bounds: np.ndarray
+    last_phase: int
+    phase: np.ndarray
+    zmp: np.ndarray
+    contact: np.ndarray
+    cops: np.ndarray  # (P, 4) left, right
+    heel_strike: bool
+    track_bounds: tuple[np.ndarray, np.ndarray]
+    track_last: tuple[int, int]
+    track_offset: tuple[int, int]
+    seg: np.ndarray
+    any_eq7: bool
+    phase_t: np.ndarray  # phase.T, rows gathered by phase index
+    seg_t: np.ndarray  # seg.T
+
+    @classmethod
+    def build(cls, pt: PhaseTable, tracks: tuple[FootTrack, FootTrack]) -> _Tables:
+        dur = np.diff(pt.bounds_s)
+        phase = np.column_stack([
+            pt.bounds_s[:-1], dur, pt.blend.astype(float), pt.foot_xy[:, :, 0], pt.foot_xy[:, :, 1],
+            pt.legs_m, pt.hs_pitch_rad, pt.w_a, pt.w_b - pt.w_a,
+        ])
+        segs = []
+        for tr in tracks:
+            d = tr.delta_pose
+            seg_dur = np.diff(tr.bounds_s)
+            with np.errstate(divide="ignore", invalid="ignore"):  # zero-length segments are never looked up
+                yaw_rate = np.where(seg_dur > 0.0, d[:, 2] / seg_dur, 0.0)
+                yaw_acc = np.where(seg_dur > 0.0, d[:, 2] / (seg_dur * seg_dur), 0.0)
+            segs.append(np.column_stack([
+                tr.bounds_s[:-1], seg_dur, tr.swing.astype(float), tr.eq7.astype(float), tr.from_pose, d,
+                tr.g_lo, 1.0 / (tr.g_td - tr.g_lo), tr.stance_pose[:, :2], tr.stance_cos, tr.stance_sin,
+                yaw_rate, yaw_acc,
+            ]))
+        n_left = len(segs[0])
+        return cls(
+            bounds=pt.bounds_s,
+            last_phase=len(pt.blend) - 1,
+            phase=phase,
+            zmp=np.hstack([pt.zmp_a, pt.zmp_b - pt.zmp_a]),
+            contact=pt.contact,
+            cops=np.hstack([pt.cop_left, pt.cop_right]),
+            heel_strike=bool(np.any(pt.hs_pitch_rad != 0.0)),
+            track_bounds=(tracks[0].bounds_s, tracks[1].bounds_s),
+            track_last=(n_left - 1, len(segs[1]) - 1),
+            track_offset=(0, n_left),
+            seg=np.vstack(segs),
+            phase_t=np.ascontiguousarray(phase.T),
+            seg_t=np.ascontiguousarray(np.vstack(segs).T),
+            any_eq7=bool(tracks[0].eq7.any() or tracks[1].eq7.any()),
         )
-    h = np.sqrt(h2)
-    dh = (leg * dleg - rx * vx - ry * vy) / h
-    ddh = (dleg * dleg + leg * ddleg - vx * vx - vy * vy - rx * acc[:, 0] - ry * acc[:, 1] - dh * dh) / h
-    return h, dh, ddh
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,180 +134,235 @@ class Plan:
         """End of the plan [s]."""
         return self.t0_s + self.duration_s
 
-    def _relative(self, t_s) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """Clamped absolute and relative times, and the sorting order if they are not ascending."""
-        t = np.atleast_1d(np.asarray(t_s, dtype=float))
-        if t.ndim != 1 or not np.all(np.isfinite(t)):
+    @cached_property
+    def _tables(self) -> _Tables:
+        """Gather tables of :meth:`sample`, built on first use (plan() samples the whole plan once)."""
+        return _Tables.build(self.phase_table, self.tracks)
+
+    def _times(self, t_s) -> tuple[np.ndarray, np.ndarray]:
+        """Validated times clamped to the plan (N,) [s], and the same relative to t0 [s]."""
+        t0, t1 = self.t0_s, self.t_end_s
+        if isinstance(t_s, (float, int)):
+            t = float(t_s)
+            if not math.isfinite(t):
+                raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
+            t = np.array([min(max(t, t0), t1)])
+            return t, t - t0
+        t = np.asarray(t_s, dtype=float)
+        if t.ndim == 0:
+            t = t.reshape(1)
+        if t.ndim != 1 or not np.isfinite(t).all():
             raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
-        t = np.minimum(np.maximum(t, self.t0_s), self.t_end_s)
-        order = None
-        if len(t) > 1 and np.any(t[1:] < t[:-1]):
-            order = np.argsort(t, kind="stable")
-        tr = t - self.t0_s
-        return t, (tr if order is None else tr[order]), order
+        t = np.minimum(np.maximum(t, t0), t1)
+        return t, t - t0
 
-    @staticmethod
-    def _unsort(order: np.ndarray | None, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
-        if order is None:
-            return arrays
-        out = []
-        for arr in arrays:
-            back = np.empty_like(arr)
-            back[order] = arr
-            out.append(back)
-        return tuple(out)
+    def _phases_at(self, tr: np.ndarray) -> np.ndarray:
+        """Contact phase index (N,) of relative times tr in [0, duration_s] (a phase is [start, end))."""
+        tb = self._tables
+        p = np.searchsorted(tb.bounds, tr, side="right") - 1
+        return np.minimum(p, tb.last_phase, out=p)
 
-    @staticmethod
-    def _runs(bounds: np.ndarray, tr: np.ndarray) -> list[tuple[int, int, int]]:
-        """(interval index, lo, hi) of the runs of ascending times tr in [bounds[i], bounds[i+1])."""
-        cuts = np.searchsorted(tr, bounds[1:-1], side="left").tolist()
-        edges = [0, *cuts, len(tr)]
-        return [(i, edges[i], edges[i + 1]) for i in range(len(edges) - 1) if edges[i + 1] > edges[i]]
-
-    def _com(self, tr: np.ndarray, runs) -> tuple[np.ndarray, ...]:
-        """CoM jet (N, 3) and the blend weight beta (N,) with its rate.
+    def _com_z(self, tr: np.ndarray, p: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, ...]:
+        """CoM height jet (3, N) and the blend weight beta (N,) with its rate, given the planar jet xy.
 
         In the plane: eq. (5) (ComTrajectory). Height: eq. (3) of the stance pendulum in single support;
         in double support z = (1 - beta) H_a + beta H_b, beta a quintic smoothstep over the phase, H_a, H_b
         the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
         leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
+        Both pendula are evaluated at every time (in single support both hold the stance one, weights 1, 0).
         """
-        ct = self.com_trajectory
-        pt = self.phase_table
-        com_xy, vel_xy, acc_xy = ct.evaluate(tr)
-        n = len(tr)
-        com, com_vel, com_acc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-        com[:, :2], com_vel[:, :2], com_acc[:, :2] = com_xy, vel_xy, acc_xy
-        beta, dbeta = np.zeros(n), np.zeros(n)
-        d_h = float(self.geometry.d_h_m)
-        for p, lo, hi in runs:
-            c, v, a = com_xy[lo:hi], vel_xy[lo:hi], acc_xy[lo:hi]
-            if not pt.blend[p]:
-                k = 0 if pt.w_a[p, 0] > 0.5 else 1
-                leg = float(pt.legs_m[p, k])
-                z = _height_jet(c, v, a, pt.foot_xy[p, k], leg, 0.0, 0.0)
-            else:
-                t_a, t_b = pt.bounds_s[p], pt.bounds_s[p + 1]
-                dur = t_b - t_a
-                s_tau = smoothstep5((tr[lo:hi] - t_a) / dur)
-                legs = [
-                    _leg_jet(float(pt.legs_m[p, k]), float(pt.hs_pitch_rad[p, k]), s_tau, dur, d_h)
-                    for k in range(2)
-                ]
-                h = [_height_jet(c, v, a, pt.foot_xy[p, k], *legs[k]) for k in range(2)]
-                w_a, w_b = pt.w_a[p], pt.w_b[p]
-                ha = [w_a[0] * h[0][i] + w_a[1] * h[1][i] for i in range(3)]
-                diff = [(w_b[0] - w_a[0]) * h[0][i] + (w_b[1] - w_a[1]) * h[1][i] for i in range(3)]
-                bt, dbt, ddbt = s_tau[0], s_tau[1] / dur, s_tau[2] / (dur * dur)
-                z = (
-                    ha[0] + bt * diff[0],
-                    ha[1] + dbt * diff[0] + bt * diff[1],
-                    ha[2] + ddbt * diff[0] + 2.0 * dbt * diff[1] + bt * diff[2],
-                )
-                beta[lo:hi], dbeta[lo:hi] = bt, dbt
-            com[lo:hi, 2], com_vel[lo:hi, 2], com_acc[lo:hi, 2] = z
-        off = self.com_z_offset_m
-        if off != 0.0 and float(tr[0]) < ct.offset_duration_s:
-            w, dw, ddw = smoothstep5(tr / ct.offset_duration_s)
-            com[:, 2] += (1.0 - w) * off
-            com_vel[:, 2] -= dw / ct.offset_duration_s * off
-            com_acc[:, 2] -= ddw / ct.offset_duration_s**2 * off
-        return com, com_vel, com_acc, beta, dbeta
+        tb = self._tables
+        g = tb.phase_t[:, p]
+        dur, blend = g[1], g[2]
+        s, ds, dds, _, _, _ = _smoothstep_jet((tr - g[0]) / dur)
+        beta = s * blend
+        dbeta = ds / dur * blend
+        ddbeta = dds / (dur * dur) * blend
+        x, y, vx, vy, ax, ay = xy[0, 0], xy[0, 1], xy[1, 0], xy[1, 1], xy[2, 0], xy[2, 1]
+        vxx, vyy = vx * vx, vy * vy
+        ha, diff = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        for k in range(2):
+            rx, ry, leg = x - g[3 + k], y - g[5 + k], g[7 + k]
+            r2 = rx * rx + ry * ry
+            if tb.heel_strike:  # eq. (8): l = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau))
+                d_h = float(self.geometry.d_h_m)
+                pitch = g[9 + k]
+                theta = pitch * (1.0 - s)
+                dtheta = -pitch * ds / dur
+                ddtheta = -pitch * dds / (dur * dur)
+                sin_h, cos_h = np.sin(0.5 * theta), np.cos(0.5 * theta)
+                leg = leg + 2.0 * d_h * sin_h
+                dleg = d_h * cos_h * dtheta
+                ddleg = d_h * (cos_h * ddtheta - 0.5 * sin_h * dtheta**2)
+                h2 = leg * leg - r2
+                self._check_reach(h2, r2, leg)
+                h = np.sqrt(h2)
+                dh = (leg * dleg - rx * vx - ry * vy) / h
+                ddh = (dleg * dleg + leg * ddleg - vxx - vyy - rx * ax - ry * ay - dh * dh) / h
+            else:  # eq. (3) with a constant leg
+                h2 = leg * leg - r2
+                self._check_reach(h2, r2, leg)
+                h = np.sqrt(h2)
+                dh = (-(rx * vx) - ry * vy) / h
+                ddh = (-vxx - vyy - rx * ax - ry * ay - dh * dh) / h
+            w_a, dw = g[11 + k], g[13 + k]
+            for i, hi in enumerate((h, dh, ddh)):
+                ha[i] = ha[i] + w_a * hi
+                diff[i] = diff[i] + dw * hi
+        z = np.empty((3, len(tr)))
+        z[0] = ha[0] + beta * diff[0]
+        z[1] = ha[1] + dbeta * diff[0] + beta * diff[1]
+        z[2] = ha[2] + ddbeta * diff[0] + 2.0 * dbeta * diff[1] + beta * diff[2]
+        off, dur_off = self.com_z_offset_m, self.com_trajectory.offset_duration_s
+        if off != 0.0 and float(tr.min()) < dur_off:
+            w, dw, ddw = smoothstep5(tr / dur_off)
+            z[0] += (1.0 - w) * off
+            z[1] -= dw / dur_off * off
+            z[2] -= ddw / dur_off**2 * off
+        return z, beta, dbeta
+
+    @staticmethod
+    def _check_reach(h2: np.ndarray, r2: np.ndarray, leg: np.ndarray) -> None:
+        if not h2.min() > 0.0:
+            raise GeometryError(
+                f"legs too short to reach the stance: CoM {np.sqrt(r2.max()):.3g} m from a CoP with a "
+                f"{np.min(leg):.3g} m pendulum"
+            )
+
+    def _com_jet(self, tr: np.ndarray, p: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, ...]:
+        """CoM jet (3, N, 3) [position, velocity, acceleration] from the planar jet xy (3, 2, N)."""
+        z, beta, dbeta = self._com_z(tr, p, xy)
+        jet = np.empty((3, len(tr), 3))
+        jet[:, :, :2] = xy.transpose(0, 2, 1)
+        jet[:, :, 2] = z
+        return jet, beta, dbeta
 
     def sample_com(self, t_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM position, velocity, acceleration (N, 3) in TS at t_s [s] (clamped to the plan)."""
-        _, tr, order = self._relative(t_s)
-        com, vel, acc, _, _ = self._com(tr, self._runs(self.phase_table.bounds_s, tr))
-        return self._unsort(order, com, vel, acc)
+        _, tr = self._times(t_s)
+        jet, _, _ = self._com_jet(tr, self._phases_at(tr), self.com_trajectory.jet(tr))
+        return jet[0], jet[1], jet[2]
 
     def sample_foot(self, side: str, t_s: float | np.ndarray) -> tuple[np.ndarray, ...]:
         """One foot at t_s [s]: position, velocity, acceleration (N, 3) of the sole centre in TS, and
         yaw [rad], yaw rate [rad/s], yaw acceleration [rad/s^2] (N,)."""
         if side not in ("left", "right"):
             raise InvalidParameterError("side", side, "'left' or 'right'")
-        _, tr, order = self._relative(t_s)
-        return self._unsort(order, *self._foot(0 if side == "left" else 1, tr))
+        _, tr = self._times(t_s)
+        swing = self._swing_timing(tr, (0 if side == "left" else 1,))
+        com_w = self.com_trajectory.jet(swing[-1]) if self._tables.any_eq7 else None
+        return self._feet(swing, com_w, len(tr))[0]
 
     def sample(self, t_s: float | np.ndarray) -> PlanSample:
         """All references at t_s [s] (vectorised); times outside the plan are clamped (standing)."""
-        t, tr, order = self._relative(t_s)
-        pt = self.phase_table
-        runs = self._runs(pt.bounds_s, tr)
-        com, com_vel, com_acc, beta, dbeta = self._com(tr, runs)
+        t, tr = self._times(t_s)
         n = len(tr)
-        ph = np.empty(n, dtype=int)
-        for p, lo, hi in runs:
-            ph[lo:hi] = p
-        za, zb = pt.zmp_a[ph], pt.zmp_b[ph]
-        zmp = za + beta[:, None] * (zb - za)
-        zmp_vel = dbeta[:, None] * (zb - za)
-        omega0 = np.sqrt(self.geometry.gravity_mps2 / com[:, 2])
-        feet = [self._foot(k, tr) for k in range(2)]
-        contact = pt.contact[ph]
-        fields = self._unsort(
-            order, com, com_vel, com_acc, *feet[0], *feet[1], contact[:, 0], contact[:, 1],
-            pt.cop_left[ph], pt.cop_right[ph], zmp, zmp_vel, omega0,
-            xcom(com[:, :2], com_vel[:, :2], omega0), ph,
+        tb = self._tables
+        p = self._phases_at(tr)
+        swing = self._swing_timing(tr, (0, 1))
+        if tb.any_eq7:  # one CoM evaluation for the sample times and both feet's eq. (7) times
+            xy = self.com_trajectory.jet(np.concatenate((tr, swing[-1])))
+            com_w = xy[:, :, n:]
+            xy = xy[:, :, :n]
+        else:
+            xy, com_w = self.com_trajectory.jet(tr), None
+        com, beta, dbeta = self._com_jet(tr, p, xy)
+        left, right = self._feet(swing, com_w, n)
+        zmp = tb.zmp[p]
+        zmp_ref = zmp[:, :2] + beta[:, None] * zmp[:, 2:]
+        zmp_vel = dbeta[:, None] * zmp[:, 2:]
+        omega0 = np.sqrt(self.geometry.gravity_mps2 / com[0, :, 2])
+        contact = tb.contact[p]
+        cops = tb.cops[p]
+        return PlanSample(
+            t, com[0], com[1], com[2], *left, *right,
+            contact[:, 0], contact[:, 1], cops[:, :2], cops[:, 2:], zmp_ref, zmp_vel, omega0,
+            com[0, :, :2] + com[1, :, :2] / omega0[:, None],  # XCoM, reference.bos.xcom
+            p,
         )
-        return PlanSample(t, *fields)
 
-    def _foot(self, k: int, tr: np.ndarray):
-        track = self.tracks[k]
-        n = len(tr)
-        pos, vel, acc = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
-        yaw, dyaw, ddyaw = np.empty(n), np.zeros(n), np.zeros(n)
-        delta_all = track.delta_pose
-        for i, lo, hi in self._runs(track.bounds_s, tr):
-            frm = track.from_pose[i]
-            if not track.swing[i]:
-                pos[lo:hi, 0], pos[lo:hi, 1], yaw[lo:hi] = frm
-                continue
-            t_lo = track.bounds_s[i]
-            dur = track.bounds_s[i + 1] - t_lo
-            tau = (tr[lo:hi] - t_lo) / dur
-            q, dq, ddq = smoothstep5(tau)
-            if track.eq7[i]:
-                g, dg, ddg = self._eq7_jet(track, i, t_lo + q * dur)
-                inv_span = 1.0 / (track.g_td[i] - track.g_lo[i])
-                prog = (g - track.g_lo[i]) * inv_span
-                dprog = dg * dq * inv_span
-                ddprog = (ddg * dq * dq + dg * ddq / dur) * inv_span
-            else:
-                prog, dprog, ddprog = q, dq / dur, ddq / (dur * dur)
-            dx, dy, dpsi = delta_all[i]
-            pos[lo:hi, 0], pos[lo:hi, 1] = frm[0] + prog * dx, frm[1] + prog * dy
-            vel[lo:hi, 0], vel[lo:hi, 1] = dprog * dx, dprog * dy
-            acc[lo:hi, 0], acc[lo:hi, 1] = ddprog * dx, ddprog * dy
-            z, dz, ddz = clearance_profile(tau, self.request.swing_height_m)
-            pos[lo:hi, 2], vel[lo:hi, 2], acc[lo:hi, 2] = z, dz / dur, ddz / (dur * dur)
-            yaw[lo:hi] = frm[2] + q * dpsi
-            dyaw[lo:hi] = dq * (dpsi / dur)
-            ddyaw[lo:hi] = ddq * (dpsi / (dur * dur))
-        return pos, vel, acc, yaw, dyaw, ddyaw
+    def _swing_timing(self, tr: np.ndarray, feet: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+        """Segment rows (18, F N) of each (foot, time), feet stacked along the last axis; the quintic
+        smoothstep q, q', q'' of the segment's tau (zero on stationary segments); the clamped tau, 1 - tau,
+        tau (1 - tau); and the eq. (7) evaluation times t_lo + q T [s] (F N,)."""
+        tb = self._tables
+        parts = []
+        for k in feet:
+            i = np.searchsorted(tb.track_bounds[k], tr, side="right")
+            np.minimum(i, tb.track_last[k] + 1, out=i)
+            i += tb.track_offset[k] - 1
+            parts.append(i)
+        idx = parts[0] if len(parts) == 1 else np.concatenate(parts)
+        g = tb.seg_t[:, idx]
+        t_lo, dur, sw = g[0], g[1], g[2]
+        trf = tr if len(feet) == 1 else np.concatenate((tr, tr))
+        q, dq, ddq, tc, u, tu = _smoothstep_jet((trf - t_lo) / dur)
+        q *= sw
+        dq *= sw
+        ddq *= sw
+        t_eq7 = np.minimum(t_lo + q * dur, self.com_trajectory.end_s)
+        return g, q, dq, ddq, tc, u, tu, t_eq7
 
-    def _eq7_jet(self, track: FootTrack, seg: int, t_rel: np.ndarray):
-        """Eq. (7) g(t) = d_SW X/|Y| in the segment's stance foot frame, with time derivatives."""
-        com, vel, acc = self.com_trajectory.evaluate(t_rel)
-        c, s = float(track.stance_cos[seg]), float(track.stance_sin[seg])
-        st = track.stance_pose[seg]
+    def _feet(self, swing: tuple[np.ndarray, ...], com_w: np.ndarray | None, n: int) -> list[tuple]:
+        """Per foot: position, velocity, acceleration (N, 3), yaw, yaw rate, yaw acceleration (N,).
 
-        def local(vx, vy):
-            out = np.empty((len(vx), 2))
-            out[:, 0] = c * vx + s * vy
-            out[:, 1] = c * vy - s * vx
-            return out
-
-        return swing_ap_position_jet(
-            local(com[:, 0] - st[0], com[:, 1] - st[1]),
-            local(vel[:, 0], vel[:, 1]),
-            local(acc[:, 0], acc[:, 1]),
-            np.zeros(2),
-            self.request.step_width_m,
-        )
+        Swing: xy = from + progress (to - from), progress the eq. (7) g(t) = d_SW X/|Y| (stance foot
+        frame, see :func:`reference.swing.swing_ap_position_jet`) at the smoothstep-warped time
+        t_lo + q(tau) T, normalised (g - g_lo)/(g_td - g_lo), or q itself (minimum-jerk fallback); z the
+        clearance profile; yaw from + q dyaw. com_w: CoM planar jet (3, 2, F N) at the warped times.
+        """
+        g, q, dq, ddq, tc, u, tu, _ = swing
+        dur = g[1]
+        prog, dprog, ddprog = q, dq / dur, ddq / (dur * dur)
+        if com_w is not None:
+            e7 = g[3] > 0.0
+            c, s = g[14], g[15]
+            rx, ry = com_w[0, 0] - g[12], com_w[0, 1] - g[13]
+            x, y_rel = c * rx + s * ry, c * ry - s * rx
+            dx, dyr = c * com_w[1, 0] + s * com_w[1, 1], c * com_w[1, 1] - s * com_w[1, 0]
+            ddx, ddyr = c * com_w[2, 0] + s * com_w[2, 1], c * com_w[2, 1] - s * com_w[2, 0]
+            y = np.where(e7, np.abs(y_rel), 1.0)
+            if y.min() < SINGULAR_ML_DISTANCE_M:
+                raise GeometryError(
+                    f"eq. (7) is singular: the CoM comes within {y.min():.2e} m of the stance CoP in ML "
+                    f"(guard {SINGULAR_ML_DISTANCE_M} m); the ML amplitude must stay below half the step "
+                    "width"
+                )
+            sign = y_rel / y
+            dy, ddy = sign * dyr, sign * ddyr
+            d = self.request.step_width_m
+            inv_y = 1.0 / y
+            gx = d * x * inv_y
+            dg_y = (dx - x * dy * inv_y) * inv_y
+            ddg = d * (ddx - 2.0 * dy * dg_y - x * ddy * inv_y) * inv_y
+            dg = d * dg_y
+            inv_span = g[11]
+            prog = np.where(e7, (gx - g[10]) * inv_span, prog)
+            dprog = np.where(e7, dg * dq * inv_span, dprog)
+            ddprog = np.where(e7, (ddg * dq * dq + dg * ddq / dur) * inv_span, ddprog)
+        m = len(q)
+        out = np.empty((3, m, 3))  # [pos, vel, acc] x (foot, time) x [x, y, z]
+        for i in range(2):
+            delta = g[7 + i]
+            out[0, :, i] = g[4 + i] + prog * delta
+            out[1, :, i] = dprog * delta
+            out[2, :, i] = ddprog * delta
+        k = 64.0 * self.request.swing_height_m * g[2]  # clearance_profile, zero when stationary
+        tu2 = tu * tu
+        out[0, :, 2] = k * tu2 * tu
+        out[1, :, 2] = 3.0 * k * tu2 * (u - tc) / dur
+        out[2, :, 2] = 6.0 * k * tu * (u * u - 3.0 * tu + tc * tc) / (dur * dur)
+        yaw = g[6] + q * g[9]
+        dyaw = dq * g[16]
+        ddyaw = ddq * g[17]
+        return [
+            (out[0, lo:lo + n], out[1, lo:lo + n], out[2, lo:lo + n], yaw[lo:lo + n], dyaw[lo:lo + n],
+             ddyaw[lo:lo + n])
+            for lo in range(0, m, n)
+        ]
 
     def _phase_index(self, t_s) -> np.ndarray:
-        t, _, _ = self._relative(t_s)
-        return self.phase_table.index(t - self.t0_s)
+        return self._phases_at(self._times(t_s)[1])
 
     def _phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         key = ("support", int(n_rows))
