@@ -13,33 +13,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
-import platform
-import sys
 
-# bench/ holds scripts named like the packages (bench/reference.py): keep this folder off the import path.
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path = [entry for entry in sys.path if os.path.abspath(entry or os.curdir) != _HERE]
+import numpy as np
+import osqp
+from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
 
-import numpy as np  # noqa: E402
-import osqp  # noqa: E402
-
-from controller.wbc import Wbc, WbcConfig  # noqa: E402
-from controller.wbc_cone import cone_violation  # noqa: E402
-from controller.wbc_scenarios import ComSinusoid, standing_pose, standing_reference  # noqa: E402
-from robots import Sim, SimConfig, load_robot  # noqa: E402
-
-
-def cpu_model() -> str:
-    """CPU model name from /proc/cpuinfo (falls back to ``platform.processor()``)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from controller.wbc import Wbc, WbcConfig
+from controller.wbc_cone import cone_violation
+from controller.wbc_scenarios import ComSinusoid, standing_pose, standing_reference
+from robots import Sim, SimConfig, load_robot
 
 
 def _tight_solution(wbc: Wbc) -> np.ndarray | None:
