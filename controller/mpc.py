@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 _LOG = logging.getLogger(__name__)
+_WARM_STARTED = ("osqp", "casadi:osqp")
 _Warm = tuple[np.ndarray, np.ndarray] | None  # primal, dual
 _Result = tuple[str, bool, np.ndarray, np.ndarray, int]  # status, usable, z, y, iterations
 
@@ -253,7 +254,8 @@ class Mpc:
         omega = reference.omega_rps(cfg.gravity_mps2)
         self._pack(pos, vel, reference, omega, margin, zmp_prev)
         self._eval()
-        warm = self._warm_start(reference.t_s)
+        # qpOASES hot-starts from its own last active set; the other solvers take a primal-dual guess
+        warm = self._warm_start(reference.t_s) if cfg.backend in _WARM_STARTED else None
         solve = self._solve_osqp if cfg.backend == "osqp" else self._solve_casadi
         try:
             status, ok, z, y, iters = solve(warm)
@@ -270,6 +272,9 @@ class Mpc:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], status)
             zmp, slacks = self._fallback_zmp(reference), {}
+            self._prev = None
+            if cfg.backend != "osqp":  # qpOASES cannot hot-start from an unsolved QP: start afresh
+                self._solver = None
         sol = self._solution(zmp, slacks, reference, omega, pos, vel, margin, status, not ok, iters, t_start)
         self._prev_solution = sol
         return sol

@@ -115,8 +115,10 @@ def project_into_polygons(
         points_w: (K, 2) [m]; a: (K, R, 2) unit normals; b: (K, R) [m]; interior_w: (K, 2) [m].
     """
     g_pt = np.einsum("krj,kj->kr", a, points_w) - b  # > 0: violated
-    g_in = np.einsum("krj,kj->kr", a, interior_w) - b
     out = points_w.copy()
+    if not np.any(g_pt > 0.0):
+        return out
+    g_in = np.einsum("krj,kj->kr", a, interior_w) - b
     need = np.any(g_pt > 0.0, axis=1) & np.all(g_in < 0.0, axis=1)
     for k in np.flatnonzero(need):
         viol = g_pt[k] > 0.0

@@ -150,6 +150,19 @@ def test_solver_failure_falls_back_to_the_shifted_previous_solution() -> None:
     np.testing.assert_allclose(sol.com_vel[1], v1, atol=1e-12)
 
 
+def test_default_solver_recovers_after_a_failure() -> None:
+    """qpOASES with 1 working-set recalculation fails its cold start; the next solve starts afresh."""
+    cfg = MpcConfig(max_iter=1)
+    mpc = Mpc(cfg)
+    ref = GAIT.mpc_reference(0.5, cfg)
+    sol = mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
+    assert sol.fallback and sol.status.startswith("failed:")
+    np.testing.assert_allclose(sol.zmp, ref.zmp_w[:-1])  # no previous solution: the ZMP reference
+    assert mpc._solver is None  # rebuilt (cold) on the next call
+    mpc.config = dataclasses.replace(cfg, max_iter=1000)
+    assert mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref).ok
+
+
 def test_warm_start_does_not_change_the_solution() -> None:
     cfg = MpcConfig()
     warm = Mpc(cfg)
