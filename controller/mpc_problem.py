@@ -305,11 +305,10 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     p_upper = sp.triu(p_full, format="csc")
 
     a_sp = a_sym.sparsity()
-    numbers = ca.Function(
-        "mpc_numbers", [p],
-        [q_sym, ca.vertcat(*a_sym.nonzeros()), lo_shift, up_shift, ca.vertcat(*hess_upper.nonzeros()),
-         ca.vertcat(*hess.nonzeros())],
-        ["p"], ["q", "a_nz", "l", "u", "p_upper_nz", "p_full_nz"],
+    outputs = [q_sym, ca.vertcat(*a_sym.nonzeros()), lo_shift, up_shift, ca.vertcat(*hess_upper.nonzeros()),
+               ca.vertcat(*hess.nonzeros())]
+    numbers = ca.Function(  # common subexpressions merged: the per-solve evaluation is the hot path
+        "mpc_numbers", [p], ca.cse(outputs), ["p"], ["q", "a_nz", "l", "u", "p_upper_nz", "p_full_nz"]
     )
     hu_sp, hf_sp = hess_upper.sparsity(), hess.sparsity()
     u_sym = ca.SX.sym("u", 2 * k_n)
