@@ -131,6 +131,7 @@ class ClosedLoopResult:
         base_w: (N, 3) base position [m]. left_foot_w, right_foot_w: (N, 3) sole-frame origins [m].
         left_in_contact, right_in_contact: (N,) measured contact flags.
         tick_us: (N, 3) Pinocchio, assembly and solve time per tick [us]. ok: (N,) solve succeeded.
+        tau: (N, nu) commanded torques [N m]. load: (N, 2) left and right force-bound ramp factors [-].
         dynamics_residual: (N,) per tick [N, N m]. fell: the fall detector fired; then the run stopped.
         n_failures: failed solves.
     """
@@ -145,6 +146,8 @@ class ClosedLoopResult:
     right_in_contact: np.ndarray
     tick_us: np.ndarray
     ok: np.ndarray
+    tau: np.ndarray
+    load: np.ndarray
     dynamics_residual: np.ndarray
     fell: bool
     n_failures: int
@@ -179,6 +182,8 @@ def run_closed_loop(
     flags = np.zeros((n, 3), dtype=bool)
     residual = np.zeros(n)
     t = np.zeros(n)
+    taus = np.zeros((n, robot.nv - 6))
+    loads = np.zeros((n, 2))
     state = sim.state()
     fell = False
     k = 0
@@ -195,6 +200,8 @@ def run_closed_loop(
         rec["tick"][k] = (cmd.pinocchio_time_us, cmd.assembly_time_us, cmd.solve_time_us)
         flags[k] = (state.left_wrench.in_contact, state.right_wrench.in_contact, cmd.ok)
         residual[k] = cmd.dynamics_residual
+        taus[k] = cmd.tau
+        loads[k] = (cmd.left_load, cmd.right_load)
         sim.step(cmd.tau)
         state = sim.state()
         if fall_check is not None and fall_check(state):
@@ -212,6 +219,8 @@ def run_closed_loop(
         right_in_contact=flags[:m, 1],
         tick_us=rec["tick"][:m],
         ok=flags[:m, 2],
+        tau=taus[:m],
+        load=loads[:m],
         dynamics_residual=residual[:m],
         fell=fell,
         n_failures=wbc.n_failures,

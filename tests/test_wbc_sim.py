@@ -106,3 +106,58 @@ def test_push_40n_for_100ms_does_not_topple(robot, pose, direction):
     # the push is felt (the CoM moves) and rejected (the CoM comes back)
     assert res.com_error_m.max() > 1e-4
     assert res.com_error_m[-1] < 2e-3
+
+
+def _lift_and_lower(pose, *, liftoff_s, touchdown_s, lift_m=0.03, move_s=0.3, shift_s=1.0):
+    """CoM over the right foot, left foot up by lift_m between liftoff and touchdown, then back down."""
+    dy = pose.right_foot_w[1] - pose.com_w[1]
+
+    def reference_at(t):
+        e = min(1.0, t / shift_s)
+        pos, vel = dy * e * e * (3 - 2 * e), dy * 6 * e * (1 - e) / shift_s
+        acc = dy * (6 - 12 * e) / shift_s**2 if t < shift_s else 0.0
+        up = min(1.0, max(0.0, t - liftoff_s) / move_s)
+        down = min(1.0, max(0.0, t - (touchdown_s - move_s)) / move_s)
+        offset = (np.array([0.0, pos, 0.0]), np.array([0.0, vel, 0.0]), np.array([0.0, acc, 0.0]))
+        in_contact = t < liftoff_s or t >= touchdown_s
+        return standing_reference(
+            pose, com_offset=offset, left_contact=in_contact, left_foot_lift_m=lift_m * (up - down)
+        )
+
+    return reference_at
+
+
+def _torque_jump_at_liftoff(robot, pose, ramp_s):
+    liftoff_s = 1.2
+    sim = Sim(robot, SimConfig(timestep_s=1e-3))
+    sim.reset(robot.q_nominal)
+    wbc = Wbc(robot, WbcConfig(contact_ramp_s=ramp_s))
+    res = run_closed_loop(robot, sim, wbc, _lift_and_lower(pose, liftoff_s=liftoff_s, touchdown_s=10.0), 1.5)
+    assert not res.fell and res.n_failures == 0
+    window = (res.t_s > liftoff_s - 0.01) & (res.t_s < liftoff_s + 0.1)
+    return float(np.max(np.abs(np.diff(res.tau[window], axis=0)))), res
+
+
+def test_liftoff_ramp_removes_the_torque_jump(robot, pose):
+    """Unloading over 30 ms instead of one tick: the largest per-tick torque change at lift-off shrinks."""
+    jump_ramped, res = _torque_jump_at_liftoff(robot, pose, 0.03)
+    jump_abrupt, _ = _torque_jump_at_liftoff(robot, pose, 1e-3)
+    # the left foot's load really went 1 -> 0 along the ramp, in about 30 steps of 1/30
+    load = res.load[:, 0]
+    assert load[0] == 1.0 and load[-1] == 0.0
+    assert np.max(np.abs(np.diff(load))) <= 1e-3 / 0.03 + 1e-9
+    assert jump_ramped < 0.5 * jump_abrupt
+
+
+def test_foot_put_back_down_becomes_a_contact_again(robot, pose):
+    """Touchdown from the measured contact: the lowered foot is captured, reloaded, and holds weight."""
+    liftoff_s, touchdown_s = 1.2, 2.2
+    res = _run(robot, _lift_and_lower(pose, liftoff_s=liftoff_s, touchdown_s=touchdown_s), 3.5)
+    assert not res.fell and res.n_failures == 0
+    airborne = (res.t_s > liftoff_s + 0.2) & (res.t_s < touchdown_s - 0.2)
+    assert not np.any(res.left_in_contact[airborne])
+    after = res.t_s > touchdown_s + 0.5
+    assert np.all(res.left_in_contact[after]) and np.all(res.load[after, 0] == 1.0)
+    # the foot landed where it took off (no slide on touchdown)
+    lifted_from = res.left_foot_w[res.t_s < liftoff_s][-1]
+    np.testing.assert_allclose(res.left_foot_w[after][-1, :2], lifted_from[:2], atol=3e-3)
