@@ -26,7 +26,8 @@ from reference.validation import check_positive
 from robots import RobotModel, Sim, SimConfig, detect_fall, load_robot
 from robots.meshcat_frames import VizFrame
 
-__all__ = ["PushConfig", "WalkConfig", "WalkResult", "geometry_from_robot", "run_walk"]
+__all__ = ["PushConfig", "WalkConfig", "WalkResult", "geometry_from_robot", "measured_zmp", "run_walk",
+           "save_outputs"]
 
 
 @dataclass(frozen=True)
@@ -106,16 +107,25 @@ def _foot_pose_xy_yaw(data: pin.Data, frame_id: int) -> tuple[float, float, floa
     return float(oMf.translation[0]), float(oMf.translation[1]), yaw
 
 
-def _measured_zmp(left: np.ndarray, right: np.ndarray, p_left: np.ndarray, p_right: np.ndarray,
-                  height_m: float) -> np.ndarray:
-    """ZMP on the plane z = height_m from two sole wrenches (force, torque about the sole origin; world)."""
-    force = left[:3] + right[:3]
-    moment = left[3:] + np.cross(p_left, left[:3]) + right[3:] + np.cross(p_right, right[:3])
-    if force[2] < 1.0:  # no meaningful support force (flight or fall)
-        return np.full(2, np.nan)
-    mx = moment[0] + height_m * force[1]
-    my = moment[1] - height_m * force[0]
-    return np.array([-my / force[2], mx / force[2]])
+def measured_zmp(wrench_left_w: np.ndarray, wrench_right_w: np.ndarray, sole_left_w: np.ndarray,
+                 sole_right_w: np.ndarray, height_m: float, min_normal_force_n: float = 1.0) -> np.ndarray:
+    """ZMP (N, 2) on the plane z = ``height_m`` from two sole wrenches, vectorised over N ticks.
+
+    Each wrench (N, 6) is [force [N], torque about the sole frame origin [N m]] in world axes; the sole
+    origins are (N, 3). With total force F and moment M about the world origin, the moment about a point
+    (0, 0, h) is M' = M - (0, 0, h) x F and the ZMP is (-M'_y / F_z, M'_x / F_z). NaN where F_z is below
+    ``min_normal_force_n`` (flight or fall).
+    """
+    wl, wr = np.atleast_2d(wrench_left_w), np.atleast_2d(wrench_right_w)
+    pl, pr = np.atleast_2d(sole_left_w), np.atleast_2d(sole_right_w)
+    force = wl[:, :3] + wr[:, :3]
+    moment = wl[:, 3:] + np.cross(pl, wl[:, :3]) + wr[:, 3:] + np.cross(pr, wr[:, :3])
+    mx = moment[:, 0] + height_m * force[:, 1]
+    my = moment[:, 1] - height_m * force[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        zmp = np.c_[-my / force[:, 2], mx / force[:, 2]]
+    zmp[force[:, 2] < min_normal_force_n] = np.nan
+    return zmp
 
 
 def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = None,
@@ -155,6 +165,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         sim.push(np.asarray(push.force_w, float), np.zeros(3), push.start_s, push.duration_s)
 
     log = WalkLog(n_max=n_ticks, nq=model.nq, nv=model.nv, nu=model.nv - 6)
+    L = log.arrays
     split = dict.fromkeys(("planner", "mpc", "wbc", "physics", "logging"), 0.0)
     fell, reason, t_fall = False, "", float("nan")
     sol = None
@@ -163,10 +174,13 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     wall0 = time.perf_counter()
     # The plan is an open-loop reference: sample it once on the tick grid (vectorised), index it per tick.
     c0 = time.perf_counter()
-    S = the_plan.sample(np.arange(n_ticks) * dt)
-    split["planner"] += time.perf_counter() - c0
+    t_grid = np.arange(n_ticks) * dt
+    S = the_plan.sample(t_grid)
     left_pos = S.left_foot_pos_w + foot_offset
     right_pos = S.right_foot_pos_w + foot_offset
+    left_liftoff_in = _time_to_next_liftoff(the_plan, "left", t_grid)
+    right_liftoff_in = _time_to_next_liftoff(the_plan, "right", t_grid)
+    split["planner"] += time.perf_counter() - c0
     for k in range(n_ticks):
         t = k * dt
         state = sim.state()
@@ -175,11 +189,11 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         c1 = time.perf_counter()
         pin.centerOfMass(model, data, q, v)
         com, com_vel = data.com[0].copy(), data.vcom[0].copy()
-        mpc_us, mpc_ok = np.nan, np.nan
         if k % mpc_every == 0:
             ref = mpc_reference_from_plan(the_plan, t, config.mpc, bos_params=bos, ground_z_m=ground_z)
             sol = mpc.solve(com[:2], com_vel[:2], ref)
-            mpc_us, mpc_ok = sol.solve_time_us, float(sol.ok)
+            L["mpc_solve_us"][k] = sol.solve_time_us
+            L["mpc_ok"][k] = sol.ok
         c2 = time.perf_counter()
         split["mpc"] += c2 - c1
 
@@ -196,6 +210,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             right_foot_acc_w=S.right_foot_acc_w[k], right_foot_yaw_rad=float(S.right_foot_yaw_rad[k]),
             right_foot_yaw_rate_rps=float(S.right_foot_yaw_rate_rps[k]),
             left_contact=bool(S.left_in_contact[k]), right_contact=bool(S.right_in_contact[k]),
+            left_liftoff_in_s=float(left_liftoff_in[k]), right_liftoff_in_s=float(right_liftoff_in[k]),
         )
         cmd = wbc.step(state, ref_w)
         c3 = time.perf_counter()
@@ -205,25 +220,24 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         c4 = time.perf_counter()
         split["physics"] += c4 - c3
 
-        # Logging: measured quantities only from `state`.
-        pin.framesForwardKinematics(model, data, q)
-        p_l = data.oMf[robot.left_sole_frame_id].translation.copy()
-        p_r = data.oMf[robot.right_sole_frame_id].translation.copy()
-        wl = np.concatenate([state.left_wrench.force_w, state.left_wrench.torque_w])
-        wr = np.concatenate([state.right_wrench.force_w, state.right_wrench.torque_w])
-        xcom = com[:2] + com_vel[:2] / S.omega0_rps[k]
-        log.record(
-            t_s=t, q=q, v=v, com_w=com, com_vel_w=com_vel, com_plan_w=S.com_w[k], com_ref_w=com_ref,
-            zmp_w=_measured_zmp(wl, wr, p_l, p_r, ground_z), zmp_mpc_w=sol.zmp[0], zmp_plan_w=S.zmp_ref_w[k],
-            xcom_w=xcom, mpc_mos_m=float(np.nanmin(sol.mos_m)),
-            wrench_left_w=wl, wrench_right_w=wr,
-            contact_measured=(state.left_wrench.in_contact, state.right_wrench.in_contact),
-            contact_planned=(S.left_in_contact[k], S.right_in_contact[k]),
-            left_foot_w=p_l, right_foot_w=p_r, left_foot_plan_w=S.left_foot_pos_w[k],
-            right_foot_plan_w=S.right_foot_pos_w[k], tau=cmd.tau,
-            wbc_solve_us=cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us,
-            wbc_ok=float(cmd.ok), mpc_solve_us=mpc_us, mpc_ok=mpc_ok,
-        )
+        # Per-tick log: measured quantities only from `state`; derived ones are computed after the loop.
+        L["q"][k] = q
+        L["v"][k] = v
+        L["com_w"][k] = com
+        L["com_vel_w"][k] = com_vel
+        L["com_ref_w"][k] = com_ref
+        L["zmp_mpc_w"][k] = sol.zmp[0]
+        L["mpc_mos_m"][k] = sol.mos_m.min()
+        lw, rw = state.left_wrench, state.right_wrench
+        L["wrench_left_w"][k, :3] = lw.force_w
+        L["wrench_left_w"][k, 3:] = lw.torque_w
+        L["wrench_right_w"][k, :3] = rw.force_w
+        L["wrench_right_w"][k, 3:] = rw.torque_w
+        L["contact_measured"][k] = (lw.in_contact, rw.in_contact)
+        L["tau"][k] = cmd.tau
+        L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
+        L["wbc_ok"][k] = cmd.ok
+        log.n = k + 1
         split["logging"] += time.perf_counter() - c4
 
         status = detect_fall(state, robot, min_base_height_m=config.min_base_height_m)
@@ -234,6 +248,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             break
         if progress and next_step_report < len(step_times) and t >= step_times[next_step_report]:
             next_step_report += 1
+            xcom = com[:2] + com_vel[:2] / S.omega0_rps[k]
             mos_now = float(mos(xcom[None, :], S.cop_left_w[k], S.cop_right_w[k], bos)[0])
             progress(
                 f"step {next_step_report:3d}/{len(step_times)}  t={t:6.2f} s  com_x={com[0]:+.3f} m  "
@@ -241,16 +256,49 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
                 f"wbc={cmd.solve_time_us:5.0f} us"
             )
         if viewer is not None and k % 20 == 0:
-            viewer.show(VizFrame(t_s=t, q=q, com_w=com, xcom_w=xcom))
-    # MoS of the measured XCoM against the planned CoP pair's eq. 9 BoS, batched over the ticks run.
-    c5 = time.perf_counter()
-    n = log.n
-    log.arrays["mos_m"][:n] = mos(log.arrays["xcom_w"][:n], S.cop_left_w[:n], S.cop_right_w[:n], bos)
-    split["logging"] += time.perf_counter() - c5
+            viewer.show(VizFrame(t_s=t, q=q, com_w=com, xcom_w=com[:2] + com_vel[:2] / S.omega0_rps[k]))
     wall = time.perf_counter() - wall0
+    c5 = time.perf_counter()
+    _derive_log(log, S, robot, model, data, bos, ground_z, t_grid)
+    split["logging"] += time.perf_counter() - c5
     return WalkResult(plan=the_plan, log=log.view(), fell=fell, fall_reason=reason, fall_time_s=t_fall,
                       wall_time_s=wall, time_split_s=split, robot=robot, config=config, bos=bos,
                       timestep_s=dt)
+
+
+def _time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:
+    """Time [s] from each ``t_s`` to the next planned lift-off of ``side`` (inf when none is left)."""
+    liftoffs = np.sort([fs.t_liftoff_s for fs in the_plan.footsteps if fs.side == side])
+    if liftoffs.size == 0:
+        return np.full(t_s.shape, np.inf)
+    idx = np.searchsorted(liftoffs, t_s, side="left")
+    out = np.full(t_s.shape, np.inf)
+    has = idx < liftoffs.size
+    out[has] = liftoffs[idx[has]] - t_s[has]
+    return out
+
+
+def _derive_log(log: WalkLog, S: object, robot: RobotModel, model: pin.Model, data: pin.Data,
+                bos: BosParams, ground_z: float, t_grid: np.ndarray) -> None:
+    """Fill the log's derived fields (plan references, sole positions, ZMP, XCoM, MoS) for the ticks run."""
+    n = log.n
+    L = log.arrays
+    L["t_s"][:n] = t_grid[:n]
+    L["com_plan_w"][:n] = S.com_w[:n]
+    L["zmp_plan_w"][:n] = S.zmp_ref_w[:n]
+    L["left_foot_plan_w"][:n] = S.left_foot_pos_w[:n]
+    L["right_foot_plan_w"][:n] = S.right_foot_pos_w[:n]
+    L["contact_planned"][:n, 0] = S.left_in_contact[:n]
+    L["contact_planned"][:n, 1] = S.right_in_contact[:n]
+    for k in range(n):
+        pin.framesForwardKinematics(model, data, L["q"][k])
+        L["left_foot_w"][k] = data.oMf[robot.left_sole_frame_id].translation
+        L["right_foot_w"][k] = data.oMf[robot.right_sole_frame_id].translation
+    L["zmp_w"][:n] = measured_zmp(L["wrench_left_w"][:n], L["wrench_right_w"][:n], L["left_foot_w"][:n],
+                                  L["right_foot_w"][:n], ground_z)
+    L["xcom_w"][:n] = L["com_w"][:n, :2] + L["com_vel_w"][:n, :2] / S.omega0_rps[:n, None]
+    # MoS of the measured XCoM against the planned CoP pair's eq. 9 BoS.
+    L["mos_m"][:n] = mos(L["xcom_w"][:n], S.cop_left_w[:n], S.cop_right_w[:n], bos)
 
 
 def save_outputs(result: WalkResult, out_dir: Path, *, summary: WalkSummary | None = None,

@@ -46,7 +46,7 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
 
 @dataclass
 class WalkLog:
-    """Preallocated per-tick arrays; ``record`` fills row ``n`` and ``finish`` trims to the ticks run."""
+    """Preallocated per-tick arrays: the loop writes row ``k`` of ``arrays`` and sets ``n`` to ticks run."""
 
     n_max: int
     nq: int
@@ -60,15 +60,6 @@ class WalkLog:
                  "nu": (self.nu,)}
         for name, (key, _) in LOG_FIELDS.items():
             self.arrays[name] = np.full((self.n_max, *sizes[key]), np.nan)
-
-    def record(self, **values: object) -> None:
-        """Write one tick; unknown names raise ``KeyError`` so a typo cannot silently drop data."""
-        if self.n >= self.n_max:
-            raise IndexError(f"log full ({self.n_max} ticks)")
-        row = self.n
-        for name, value in values.items():
-            self.arrays[name][row] = value
-        self.n += 1
 
     def view(self) -> dict[str, np.ndarray]:
         """Arrays trimmed to the ticks recorded so far (views, no copy)."""

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controller.walk import _measured_zmp
+from controller.walk import _time_to_next_liftoff, measured_zmp
 from controller.walk_log import LOG_FIELDS, WalkLog
 from controller.walk_plots import halfplanes_to_polygon
 from controller.walk_summary import foot_slip_per_stance
@@ -27,13 +27,13 @@ def test_measured_zmp_recovers_point_of_application(x, y, fz, fx, split, h):
     f_right = np.array([0.0, -fx, (1 - split) * fz])
     w_left = np.concatenate([f_left, np.zeros(3)])
     w_right = np.concatenate([f_right, np.zeros(3)])
-    zmp = _measured_zmp(w_left, w_right, p_left, p_right, h)
+    zmp = measured_zmp(w_left, w_right, p_left, p_right, h)[0]
     expected = split * p_left[:2] + (1 - split) * p_right[:2]
     np.testing.assert_allclose(zmp, expected, atol=1e-9)
 
 
 def test_measured_zmp_nan_without_support():
-    z = _measured_zmp(np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(3), 0.0)
+    z = measured_zmp(np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(3), 0.0)
     assert np.all(np.isnan(z))
 
 
@@ -67,15 +67,33 @@ def test_foot_slip_measures_drift_after_landing():
     assert slips[0] == pytest.approx(0.004, abs=1e-9)
 
 
-def test_walk_log_rejects_unknown_field_and_overflow():
-    log = WalkLog(n_max=2, nq=3, nv=2, nu=1)
-    with pytest.raises(KeyError):
-        log.record(t_s=0.0, not_a_field=1.0)
-    log.n = 0
-    log.record(t_s=0.0)
-    log.record(t_s=0.001)
-    with pytest.raises(IndexError):
-        log.record(t_s=0.002)
+def test_walk_log_preallocates_every_field_and_trims_to_ticks_run():
+    log = WalkLog(n_max=5, nq=3, nv=2, nu=1)
+    assert set(log.arrays) == set(LOG_FIELDS)
+    assert log.arrays["q"].shape == (5, 3) and log.arrays["tau"].shape == (5, 1)
+    assert np.all(np.isnan(log.arrays["v"]))  # never silently zero
+    log.arrays["t_s"][:2] = [0.0, 0.001]
+    log.n = 2
     view = log.view()
-    assert set(view) == set(LOG_FIELDS)
     np.testing.assert_array_equal(view["t_s"], [0.0, 0.001])
+    assert all(a.shape[0] == 2 for a in view.values())
+
+
+def test_time_to_next_liftoff_counts_down_to_each_planned_liftoff():
+    from reference import GaitRequest, plan
+
+    p = plan(GaitRequest(n_steps=4), _geometry())
+    t = np.linspace(0.0, p.t_end_s + 1.0, 2001)
+    left = _time_to_next_liftoff(p, "left", t)
+    liftoffs = sorted(fs.t_liftoff_s for fs in p.footsteps if fs.side == "left")
+    for tl in liftoffs:
+        before = (t < tl) & (t > tl - 0.05)
+        np.testing.assert_allclose(left[before], tl - t[before], atol=1e-12)
+    assert np.all(np.isinf(left[t > liftoffs[-1]]))
+    assert np.all(left[np.isfinite(left)] >= 0.0)
+
+
+def _geometry():
+    from reference import WalkerGeometry
+
+    return WalkerGeometry()
