@@ -13,6 +13,7 @@ scale tracks), so a replay shows exactly what the live viewer shows.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -67,6 +68,7 @@ class ViewerStyle:
         follow_camera: keep the camera target above the CoM (x, y) (else above the world origin).
         grid_spacing_m: floor grid cell size [m]; the grid covers the drawn walk plus
             ``grid_margin_m`` on each side.
+        max_show_rate_hz: most live updates sent per wall-clock second [1/s] (:meth:`WalkViewer.show`).
     """
 
     left_color: int = 0x1F5FD0
@@ -89,6 +91,7 @@ class ViewerStyle:
     grid_color: int = 0x8090A0
     grid_spacing_m: float = 0.5
     grid_margin_m: float = 3.0
+    max_show_rate_hz: float = 25.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -100,6 +103,7 @@ class ViewerStyle:
             "force_scale_m_per_n",
             "grid_spacing_m",
             "grid_margin_m",
+            "max_show_rate_hz",
         ):
             check_positive(name, getattr(self, name))
 
@@ -216,6 +220,7 @@ class WalkViewer:
         self._n_bos_edges = 0
         self._n_forces = 0
         self._overlays_created = False
+        self._last_show_s = -np.inf
 
     @classmethod
     def live(
@@ -344,8 +349,7 @@ class WalkViewer:
         """Place the robot meshes and every moving overlay for ``frame``."""
         st = self.style
         if self._visual_model is not None:
-            if frame.q.shape[0] != self._model.nq:
-                raise InvalidParameterError("q", frame.q.shape, f"a ({self._model.nq},) configuration")
+            self._check_q(frame.q)
             pin.forwardKinematics(self._model, self._data, frame.q)
             pin.updateGeometryPlacements(self._model, self._data, self._visual_model, self._visual_data)
             for gid, geom in enumerate(self._visual_model.geometryObjects):
@@ -371,6 +375,10 @@ class WalkViewer:
         xy = frame.com_w[:2] if st.follow_camera else np.zeros(2)
         sink.place(SCENE_NODE, Pose(-np.r_[xy, st.camera_target_height_m], eye, np.ones(3)), scaled=False)
 
+    def _check_q(self, q: np.ndarray) -> None:
+        if q.shape != (self._model.nq,):
+            raise InvalidParameterError("q", q.shape, f"a ({self._model.nq},) Pinocchio configuration")
+
     def _overlay_counts(self, frame: VizFrame) -> tuple[int, int]:
         n_bos = 0 if frame.bos_polygon_w is None else len(frame.bos_polygon_w)
         n_forces = 0 if frame.contact_points_w is None else len(frame.contact_points_w)
@@ -378,9 +386,19 @@ class WalkViewer:
             raise InvalidParameterError("bos_polygon_w", n_bos, "a polygon of >= 3 vertices (or None)")
         return n_bos, n_forces
 
-    def show(self, frame: VizFrame) -> None:
-        """Live update: place the robot and overlays at ``frame``; the grid grows to stay under the CoM."""
-        self._create_overlays(*self._overlay_counts(frame))
+    def show(self, frame: VizFrame, *, force: bool = False) -> bool:
+        """Live update: place the robot and overlays at ``frame``; the grid grows to stay under the CoM.
+
+        At most ``style.max_show_rate_hz`` updates per wall-clock second are sent (each costs one
+        meshcat round trip per node, ~7 ms for Talos); calls in between return False at once unless
+        ``force``. Returns whether the frame was sent.
+        """
+        counts = self._overlay_counts(frame)
+        self._check_q(frame.q)
+        now = time.monotonic()
+        if not force and now - self._last_show_s < 1.0 / self.style.max_show_rate_hz:
+            return False
+        self._create_overlays(*counts)
         lo, hi = self._grid_box_w
         com_xy = frame.com_w[:2]
         if np.any(com_xy < lo) or np.any(com_xy > hi):
@@ -389,6 +407,8 @@ class WalkViewer:
                 np.maximum(hi, com_xy + self.style.grid_margin_m),
             )
         self._place_frame(_LiveSink(self.vis), frame)
+        self._last_show_s = now
+        return True
 
     def record(self, frames: ReplayFrames, *, fps: float = 30.0) -> int:
         """Record ``frames`` subsampled to ``fps`` as a meshcat animation and load it (plays on open).

@@ -212,8 +212,9 @@ def test_live_viewer_starts_and_stops_its_server(robot) -> None:  # type: ignore
         proc = viewer._server_proc
         assert proc is not None and proc.poll() is None
         assert viewer.url is not None and viewer.url.startswith("http://127.0.0.1:")
-        viewer.show(frame)
-        viewer.show(frame)  # updates reuse the created nodes
+        assert viewer.show(frame)
+        assert not viewer.show(frame)  # rate-limited to style.max_show_rate_hz
+        assert viewer.show(frame, force=True)  # updates reuse the created nodes
         html = viewer.static_html()  # the server's own export of what it received
     blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
     paths = {umsgpack.unpackb(base64.b64decode(b))["path"] for b in blobs}
