@@ -4,8 +4,9 @@
 The commands are applied to a scene tree by meshcat's own server handler
 (``ZMQWebSocketBridge.handle_zmq``, called on a small state object instead of a socket-bound
 bridge), and :meth:`StaticSceneWindow.get_scene` runs that same handler's ``get_scene`` branch, so
-the HTML is byte-for-byte what ``vis.static_html()`` returns from a live server (a test checks
-this). The HTML inlines ``main.min.js`` and every mesh, so it opens offline.
+with the default ``float_precision="double"`` the HTML is byte-for-byte what
+``vis.static_html()`` returns from a live server for the same commands (a test checks this). The HTML
+inlines ``main.min.js`` and every mesh, so it opens offline.
 """
 
 from __future__ import annotations
