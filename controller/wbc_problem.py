@@ -183,6 +183,8 @@ class WbcProblemBuilder:
         self.Ax = np.zeros(self._a_flat.size)
         self.Px = np.zeros(self._p_flat.size)
         self.scaled_Ax = np.zeros(self._a_flat.size)
+        self._p_dense_flat = self.P.reshape(-1)  # views of the dense buffers (C-contiguous)
+        self._a_dense_flat = self.A.reshape(-1)
         self.scaled_Px = np.zeros(self._p_flat.size)
         self._p_factor = np.ones(self._p_flat.size)
         self._a_factor = np.ones(self._a_flat.size)
@@ -278,8 +280,8 @@ class WbcProblemBuilder:
         """Copy the dense buffers' pattern entries into ``Px``/``Ax`` (CSC order) and scale every part:
         ``scaled_Px = c D P D``, ``scaled_Ax = E A D``, ``scaled_q = c D q``, ``scaled_l/u = E l/u``,
         the bounds clipped to ``+-bound_clip`` (the solver's infinity)."""
-        np.take(self.P.ravel(), self._p_flat, out=self.Px)
-        np.take(self.A.ravel(), self._a_flat, out=self.Ax)
+        self._p_dense_flat.take(self._p_flat, out=self.Px)
+        self._a_dense_flat.take(self._a_flat, out=self.Ax)
         np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
         np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
         np.multiply(self.q, self._dc, out=self.scaled_q)
