@@ -17,6 +17,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from controller.mpc_active_set import ActiveSet, solve_on_active_set
 from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
 from controller.mpc_knots import knot_times
 from controller.mpc_model import project_into_polygons, xcom
@@ -91,13 +92,19 @@ class Mpc:
         self._zmp_buf.set_arg(1, memoryview(self._z_sol))
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self._solver: osqp.OSQP | ca.Function | None = None
+        self._active: ActiveSet | None = None
+        self._dense_idx: tuple | None = None
+        # the reuse needs rows with upper bounds only and variables with lower bounds only (condensed form)
+        self._reuse = (self.config.reuse_active_set and self.config.backend != "osqp"
+                       and self.problem.condensed)
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, y
         self._prev_solution: MpcSolution | None = None
 
     def reset(self) -> None:
-        """Forget the warm start (the next solve is cold; the QP is not rebuilt)."""
+        """Forget the warm start and the active set (the solver's own hot start stays)."""
         self._prev = None
         self._prev_solution = None
+        self._active = None
 
     # ------------------------------------------------------------------ parameters
     def _pack(self, pos: np.ndarray, vel: np.ndarray, ref: MpcReference, omega: np.ndarray,
@@ -211,9 +218,41 @@ class Mpc:
         self._solver = solver
         self._cas_buf, self._cas_run = buf, run
 
+    def _dense(self) -> tuple[np.ndarray, np.ndarray]:
+        """Dense H and A of the current numbers (for the active-set reuse)."""
+        prob = self.problem
+        a_nz, pf_nz = self._outs[1], self._outs[5]
+        if self._dense_idx is None:
+            def idx(indptr: np.ndarray, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return indices, np.repeat(np.arange(indptr.size - 1), np.diff(indptr))
+            self._dense_idx = (idx(prob.p_full_indptr, prob.p_full_indices),
+                               idx(prob.a_indptr, prob.a_indices))
+            self._h_dense = np.zeros((prob.n_var, prob.n_var))
+            self._a_dense = np.zeros((prob.n_con, prob.n_var))
+        (hr, hc), (ar, ac) = self._dense_idx
+        self._h_dense[hr, hc] = pf_nz
+        self._a_dense[ar, ac] = a_nz
+        return self._h_dense, self._a_dense
+
+    def _try_active_set(self) -> _Result | None:
+        """The previous active set, KKT-certified on the new numbers (None: run the solver)."""
+        if self._active is None:
+            return None
+        h, a = self._dense()
+        q, _, _, up, _, _ = self._outs
+        res = solve_on_active_set(h, q, a, up, self.problem.lbx, self._active)
+        if res is None:
+            return None
+        z, lam_a, _ = res
+        return "active set reused (KKT-certified)", True, z, lam_a, 0
+
     def _solve_casadi(self, warm: _Warm) -> _Result:
         if self._solver is None:
             self._casadi_solver()
+        if self._reuse:
+            reused = self._try_active_set()
+            if reused is not None:
+                return reused
         cas = self._cas
         if warm is not None:
             cas["x0"][:] = warm[0]
@@ -223,6 +262,7 @@ class Mpc:
         status = str(stats.get("return_status", "unknown"))
         x = cas["x"].copy()
         ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
+        self._active = ActiveSet.from_multipliers(cas["lam_a"], cas["lam_x"]) if ok else None
         return status, ok, x, cas["lam_a"].copy(), int(stats.get("iter_count", -1))
 
     def solve(self, com_pos_w: np.ndarray, com_vel_w: np.ndarray, reference: MpcReference, *,
@@ -272,7 +312,7 @@ class Mpc:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], status)
             zmp, slacks = self._fallback_zmp(reference), {}
-            self._prev = None
+            self._prev, self._active = None, None
             if cfg.backend != "osqp":  # qpOASES cannot hot-start from an unsolved QP: start afresh
                 self._solver = None
         sol = self._solution(zmp, slacks, reference, omega, pos, vel, margin, status, not ok, iters, t_start)

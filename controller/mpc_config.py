@@ -56,6 +56,9 @@ class MpcConfig:
             definite (dense active-set solvers such as daqp reject a semidefinite one); it keeps the L1
             penalty exact.
         backend: one of :data:`BACKENDS`.
+        reuse_active_set: first try the previous solve's active set, accepted only if the KKT conditions
+            of the new QP hold (``controller.mpc_active_set``); the solver runs otherwise (condensed form,
+            CasADi backends).
         eps_abs, eps_rel, max_iter, polish, check_termination: OSQP settings (ADMM tolerances; the
             returned ZMP is afterwards pulled into its support polygon and the states re-simulated
             exactly, so solver residuals never reach the output).
@@ -85,6 +88,7 @@ class MpcConfig:
     slack_bounds_as_rows: bool | None = None
     slack_quadratic_weight: float = 1.0
     backend: str = "casadi:qpoases"
+    reuse_active_set: bool = True
     eps_abs: float = 1.0e-4
     eps_rel: float = 1.0e-4
     max_iter: int = 1000
@@ -122,7 +126,7 @@ class MpcConfig:
             raise InvalidParameterError("slack_bounds_as_rows", False, "True or None with backend='osqp'")
         if self.slack_bounds_as_rows not in (None, True, False):
             raise InvalidParameterError("slack_bounds_as_rows", self.slack_bounds_as_rows, "None or a bool")
-        for name in ("polish", "mos_intersample"):
+        for name in ("polish", "mos_intersample", "reuse_active_set"):
             if not isinstance(getattr(self, name), bool):
                 raise InvalidParameterError(name, getattr(self, name), "a bool")
 
