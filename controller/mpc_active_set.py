@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
 
 __all__ = ["ActiveSet", "solve_on_active_set"]
 
@@ -33,6 +34,12 @@ class ActiveSet:
     def from_multipliers(cls, lam_a: np.ndarray, lam_x: np.ndarray, tol: float = 1e-12) -> ActiveSet:
         """From a solver's multipliers (CasADi sign convention: > 0 upper-active row, < 0 lower bound)."""
         return cls(rows=np.flatnonzero(lam_a > tol), bounds=np.flatnonzero(lam_x < -tol))
+
+    def free(self, n: int) -> np.ndarray:
+        """Indices of the variables not fixed at a bound."""
+        mask = np.ones(n, dtype=bool)
+        mask[self.bounds] = False
+        return np.flatnonzero(mask)
 
 
 def solve_on_active_set(
@@ -60,39 +67,41 @@ def solve_on_active_set(
     """
     n = g.size
     rows, fixed = active.rows, active.bounds
-    free = np.ones(n, dtype=bool)
-    free[fixed] = False
-    z = np.where(free, 0.0, lbx)
-    if rows.size > int(free.sum()):
+    free = active.free(n)
+    n_f, n_w = free.size, rows.size
+    if n_w > n_f:
         return None
-    a_w = a[rows]
-    n_f = int(free.sum())
-    kkt = np.zeros((n_f + rows.size, n_f + rows.size))
-    kkt[:n_f, :n_f] = h[np.ix_(free, free)]
-    kkt[n_f:, :n_f] = a_w[:, free]
-    kkt[:n_f, n_f:] = a_w[:, free].T
-    z_b = z[~free]
-    rhs = np.concatenate([-g[free] - h[np.ix_(free, ~free)] @ z_b, u[rows] - a_w[:, ~free] @ z_b])
-    try:
-        sol = np.linalg.solve(kkt, rhs)
-    except np.linalg.LinAlgError:
-        return None
-    if not np.all(np.isfinite(sol)):
+    z = lbx.copy()
+    z[free] = 0.0
+    a_wf = a[rows[:, None], free]
+    kkt = np.zeros((n_f + n_w, n_f + n_w))
+    kkt[:n_f, :n_f] = h[free[:, None], free]
+    kkt[n_f:, :n_f] = a_wf
+    kkt[:n_f, n_f:] = a_wf.T
+    rhs = np.empty(n_f + n_w)
+    rhs[:n_f] = -g[free]
+    rhs[n_f:] = u[rows]
+    z_b = z[fixed]
+    if np.any(z_b != 0.0):
+        rhs[:n_f] -= h[free[:, None], fixed] @ z_b
+        rhs[n_f:] -= a[rows[:, None], fixed] @ z_b
+    _, _, sol, info = lapack.dgesv(kkt, rhs)  # LU with partial pivoting (LAPACK, low call overhead)
+    if info != 0:  # singular: a dependent working set
         return None
     z[free] = sol[:n_f]
     lam_w = sol[n_f:]  # H z + g + A_W' lam = mu (bound multipliers, >= 0 at lower bounds)
-    if lam_w.size and lam_w.min() < -tol_dual:
+    if not np.isfinite(sol).all() or (n_w and lam_w.min() < -tol_dual):
         return None
-    grad = h @ z + g + a_w.T @ lam_w
-    mu = grad[~free]
-    if mu.size and mu.min() < -tol_dual:
+    grad = h @ z + g + a[rows].T @ lam_w
+    mu = grad[fixed]
+    if fixed.size and mu.min() < -tol_dual:
         return None
-    if np.max(np.abs(grad[free]), initial=0.0) > tol_dual * (1.0 + np.max(np.abs(g), initial=0.0)):
+    if n_f and np.abs(grad[free]).max() > tol_dual * (1.0 + np.abs(g).max()):
         return None  # stationarity lost to ill-conditioning
-    if np.max(a @ z - u, initial=-np.inf) > tol_primal or np.any(z[free] < lbx[free] - tol_primal):
+    if (a @ z - u).max() > tol_primal or (z[free] < lbx[free] - tol_primal).any():
         return None
     lam_a = np.zeros(a.shape[0])
     lam_a[rows] = lam_w
     lam_x = np.zeros(n)
-    lam_x[~free] = -mu
+    lam_x[fixed] = -mu
     return z, lam_a, lam_x
