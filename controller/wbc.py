@@ -38,6 +38,7 @@ from reference.errors import InvalidParameterError, RobotModelError, SolverError
 __all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
 
 _SIDES = ("left", "right")
+_DEFAULT_TORSO_FRAME = "torso_2_link"
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -57,13 +58,19 @@ class Wbc:
         robot: a ``robots.RobotModel`` (Pinocchio model with a free flyer, sole frames and sizes, nominal
             posture, limits, mass).
         config: weights, gains and limits.
-        torso_frame: name of the frame whose orientation the torso task controls (``torso_2_link`` for
-            Talos; falls back to the base when absent).
+        torso_frame: name of the frame whose orientation the torso task controls; ``None`` means
+            ``torso_2_link`` (Talos) when the model has it, else the base.
+
+    Raises:
+        RobotModelError: a model without a free flyer, or a ``torso_frame`` the model does not have.
+        InvalidParameterError: ``config`` is not a :class:`WbcConfig`.
     """
 
     def __init__(
-        self, robot: Any, config: WbcConfig | None = None, *, torso_frame: str = "torso_2_link"
+        self, robot: Any, config: WbcConfig | None = None, *, torso_frame: str | None = None
     ) -> None:
+        if config is not None and not isinstance(config, WbcConfig):
+            raise InvalidParameterError("config", type(config).__name__, "a WbcConfig")
         self.robot = robot
         self.config = cfg = config if config is not None else WbcConfig()
         model: pin.Model = robot.model
@@ -76,9 +83,11 @@ class Wbc:
         self._left_id = int(robot.left_sole_frame_id)
         self._right_id = int(robot.right_sole_frame_id)
         self._base_id = int(model.getFrameId("root_joint")) if model.existFrame("root_joint") else 1
-        self._torso_id = (
-            int(model.getFrameId(torso_frame)) if model.existFrame(torso_frame) else self._base_id
-        )
+        if torso_frame is None:
+            torso_frame = _DEFAULT_TORSO_FRAME if model.existFrame(_DEFAULT_TORSO_FRAME) else None
+        elif not model.existFrame(torso_frame):
+            raise RobotModelError(f"torso_frame {torso_frame!r} is not a frame of the model")
+        self._torso_id = int(model.getFrameId(torso_frame)) if torso_frame is not None else self._base_id
         self._mass_kg = float(pin.computeTotalMass(model))
         self._q_nominal = np.asarray(robot.q_nominal, dtype=float)[7:].copy()
         self._q_min = _joint_slice(robot.q_min, nq, self.na, "q_min")

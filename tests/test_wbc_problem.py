@@ -12,7 +12,7 @@ import pytest
 from controller.wbc import Wbc, WbcCommand, WbcConfig, WbcReference
 from controller.wbc_cone import cone_violation
 from controller.wbc_scenarios import standing_pose, standing_reference
-from reference.errors import InvalidParameterError, SolverError
+from reference.errors import InvalidParameterError, RobotModelError, SolverError
 from robots import ContactWrench, RobotState, load_robot
 
 
@@ -211,6 +211,14 @@ def test_bad_state_and_reference_are_rejected_by_name(robot, pose):
         )
     with pytest.raises(InvalidParameterError, match="ref"):
         wbc.step(good, {"com_pos_w": np.zeros(3)})
+
+
+def test_unknown_torso_frame_and_bad_config_are_rejected(robot):
+    with pytest.raises(RobotModelError, match="no_such_link"):
+        Wbc(robot, torso_frame="no_such_link")
+    with pytest.raises(InvalidParameterError) as err:
+        Wbc(robot, {"com_kp": 1.0})
+    assert err.value.name == "config"
 
 
 @pytest.mark.parametrize(
