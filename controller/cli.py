@@ -126,15 +126,18 @@ def _walk(args: argparse.Namespace) -> int:
     from controller.walk_summary import summarize
 
     cfg = _config_from_args(args)
-    viewer = None
-    if args.viz:
-        from robots.viz import WalkViewer
-
-        viewer = WalkViewer.live(cfg.robot)
     g = cfg.gait
     print(f"saddlewalk: {cfg.robot}, {g.n_steps} steps at {g.speed_mps} m/s (step {g.step_length_m} m, "
           f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.constraint_set}, margin {cfg.mpc.mos_margin_m} m")
-    result = run_walk(cfg, progress=None if args.quiet else print, viewer=viewer)
+    progress = None if args.quiet else print
+    if args.viz:
+        from robots import WalkViewer
+
+        with WalkViewer.live(cfg.robot) as viewer:
+            print(f"meshcat viewer: {viewer.url}")
+            result = run_walk(cfg, progress=progress, viewer=viewer)
+    else:
+        result = run_walk(cfg, progress=progress)
     summary = summarize(result)
     paths = save_outputs(result, args.out, summary=summary, replay=not args.no_replay)
     print("\nsummary")

@@ -19,12 +19,21 @@ from controller.walk_log import LOG_FIELDS, WalkLog
 from controller.walk_replay import write_walk_replay
 from controller.walk_summary import WalkSummary, summarize
 from controller.wbc import Wbc, WbcConfig, WbcReference
-from reference import GaitRequest, Plan, WalkerGeometry, plan
+from reference import GaitRequest, Plan, WalkerGeometry, halfplanes_to_polygon, plan
 from reference.bos import BosParams, mos
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
-from robots import RobotModel, Sim, SimConfig, detect_fall, load_robot
-from robots.meshcat_frames import VizFrame
+from robots import (
+    Footprint,
+    RobotModel,
+    RobotState,
+    Sim,
+    SimConfig,
+    VizFrame,
+    WalkViewer,
+    detect_fall,
+    load_robot,
+)
 
 __all__ = ["PushConfig", "WalkConfig", "WalkResult", "geometry_from_robot", "measured_zmp", "run_walk",
            "save_outputs"]
@@ -129,7 +138,7 @@ def measured_zmp(wrench_left_w: np.ndarray, wrench_right_w: np.ndarray, sole_lef
 
 
 def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = None,
-             viewer: object | None = None) -> WalkResult:
+             viewer: WalkViewer | None = None) -> WalkResult:
     """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here)."""
     robot = load_robot(config.robot)
     sim = Sim(robot, config.sim)
@@ -181,6 +190,9 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     left_liftoff_in = _time_to_next_liftoff(the_plan, "left", t_grid)
     right_liftoff_in = _time_to_next_liftoff(the_plan, "right", t_grid)
     split["planner"] += time.perf_counter() - c0
+    viewer_every = max(1, round(0.04 / dt))  # 25 Hz of simulated time; the viewer also rate-limits
+    if viewer is not None:
+        viewer.draw_footsteps(footprints(the_plan, robot))
     for k in range(n_ticks):
         t = k * dt
         state = sim.state()
@@ -255,8 +267,8 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
                 f"MoS={mos_now * 100:+5.1f} cm  mpc={sol.solve_time_us:5.0f} us  "
                 f"wbc={cmd.solve_time_us:5.0f} us"
             )
-        if viewer is not None and k % 20 == 0:
-            viewer.show(VizFrame(t_s=t, q=q, com_w=com, xcom_w=com[:2] + com_vel[:2] / S.omega0_rps[k]))
+        if viewer is not None and k % viewer_every == 0:
+            _show_live(viewer, the_plan, bos, t, q, com, com[:2] + com_vel[:2] / S.omega0_rps[k], state)
     wall = time.perf_counter() - wall0
     c5 = time.perf_counter()
     _derive_log(log, S, robot, model, data, bos, ground_z, t_grid)
@@ -264,6 +276,27 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     return WalkResult(plan=the_plan, log=log.view(), fell=fell, fall_reason=reason, fall_time_s=t_fall,
                       wall_time_s=wall, time_split_s=split, robot=robot, config=config, bos=bos,
                       timestep_s=dt)
+
+
+def footprints(the_plan: Plan, robot: RobotModel) -> list[Footprint]:
+    """The plan's footsteps as sole rectangles for the viewers (left blue, right red)."""
+    return [
+        Footprint(center_w=np.asarray(fs.position_w, float), yaw_rad=float(fs.yaw_rad), side=fs.side,
+                  half_length_m=robot.sole_half_length_m, half_width_m=robot.sole_half_width_m)
+        for fs in the_plan.footsteps
+    ]
+
+
+def _show_live(viewer: WalkViewer, the_plan: Plan, bos: BosParams, t: float, q: np.ndarray, com: np.ndarray,
+               xcom: np.ndarray, state: RobotState) -> None:
+    """One live frame: robot, CoM, XCoM, the eq. 9 BoS of the current CoP pair and the sole forces."""
+    A, b = the_plan.bos_halfplanes(t, bos)
+    polygon = halfplanes_to_polygon(A[0], b[0])
+    points = np.array([state.left_wrench.cop_w, state.right_wrench.cop_w])
+    forces = np.array([state.left_wrench.force_w, state.right_wrench.force_w])
+    points = np.where(np.isfinite(points), points, com)  # a foot in the air: a zero force at the CoM
+    viewer.show(VizFrame(t_s=t, q=q, com_w=com, xcom_w=xcom, bos_polygon_w=polygon if len(polygon) else None,
+                         contact_points_w=points, contact_forces_w=forces))
 
 
 def _time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:

@@ -11,42 +11,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-__all__ = ["halfplanes_to_polygon", "plot_walk"]
+from reference import halfplanes_to_polygon, sole_corners
+
+__all__ = ["plot_walk"]
 
 SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
-
-
-def halfplanes_to_polygon(A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Vertices (M, 2), counter-clockwise, of the bounded convex polygon ``{x : A x <= b}``.
-
-    Rows with ``A = 0`` (padding) are ignored. Vertices are the pairwise line intersections that satisfy
-    every half-plane to ``tol``.
-    """
-    keep = np.linalg.norm(A, axis=1) > 1e-12
-    A, b = A[keep], b[keep]
-    pts = []
-    for i in range(len(A)):
-        for j in range(i + 1, len(A)):
-            M = np.array([A[i], A[j]])
-            if abs(np.linalg.det(M)) < 1e-12:
-                continue
-            x = np.linalg.solve(M, np.array([b[i], b[j]]))
-            if np.all(A @ x <= b + tol * (1.0 + np.abs(b))):
-                pts.append(x)
-    if len(pts) < 3:
-        return np.zeros((0, 2))
-    pts = np.unique(np.round(np.array(pts), 12), axis=0)
-    centre = pts.mean(axis=0)
-    order = np.argsort(np.arctan2(pts[:, 1] - centre[1], pts[:, 0] - centre[0]))
-    return pts[order]
-
-
-def _sole_corners(position_w: np.ndarray, yaw: float, half_length: float, half_width: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.array([[c, -s], [s, c]])
-    local = np.array([[half_length, half_width], [-half_length, half_width],
-                      [-half_length, -half_width], [half_length, -half_width]])
-    return position_w[:2] + local @ R.T
 
 
 def plot_walk(result, path: Path) -> Path:
@@ -64,7 +33,7 @@ def plot_walk(result, path: Path) -> Path:
 
     hl, hw = robot.sole_half_length_m, robot.sole_half_width_m
     for i, fs in enumerate(the_plan.footsteps):
-        corners = _sole_corners(np.asarray(fs.position_w), fs.yaw_rad, hl, hw)
+        corners = sole_corners(np.asarray(fs.position_w), fs.yaw_rad, 2 * hl, 2 * hw)
         ax_top.add_patch(Polygon(corners, closed=True, fill=False, ec=SIDE_COLOURS[fs.side], lw=1.2,
                                  label=f"{fs.side} footstep" if i < 2 else None))
     # BoS of the CoP pair at the middle of each single-support phase (eq. 9, reconstructed).

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.walk_plots import halfplanes_to_polygon
-from robots.meshcat_frames import Footprint, ReplayFrames, subsample_indices
-from robots.viz import write_replay
+from reference import halfplanes_to_polygon
+from robots import ReplayFrames, write_replay
+from robots.meshcat_frames import subsample_indices
 
 __all__ = ["replay_frames_from_log", "write_walk_replay"]
 
@@ -37,10 +37,7 @@ def replay_frames_from_log(result, fps: float) -> ReplayFrames:
 
 def write_walk_replay(result, path: Path, fps: float = 30.0) -> Path:
     """Write the offline HTML replay of ``result`` to ``path``."""
-    robot = result.robot
-    footprints = [
-        Footprint(center_w=np.asarray(fs.position_w, float), yaw_rad=float(fs.yaw_rad), side=fs.side,
-                  half_length_m=robot.sole_half_length_m, half_width_m=robot.sole_half_width_m)
-        for fs in result.plan.footsteps
-    ]
-    return write_replay(path, robot, replay_frames_from_log(result, fps), footprints, fps=fps)
+    from controller.walk import footprints
+
+    return write_replay(path, result.robot, replay_frames_from_log(result, fps),
+                        footprints(result.plan, result.robot), fps=fps)

@@ -24,7 +24,7 @@ from reference.planner import plan
 from reference.potential import pendulum_height, potential, potential_gradient
 from reference.request import GaitRequest, WalkerGeometry
 from reference.saddle import SaddleFrame, saddle_frame, saddle_point_appendix_a, ss_to_ts, ts_to_ss
-from reference.support import convex_hull, hull_halfplanes, sole_corners
+from reference.support import convex_hull, halfplanes_to_polygon, hull_halfplanes, sole_corners
 from reference.swing import clearance_profile, swing_ap_position, swing_ap_position_jet
 
 __all__ = [
@@ -52,6 +52,7 @@ __all__ = [
     "compare_with_orendurff",
     "comparison_table",
     "convex_hull",
+    "halfplanes_to_polygon",
     "heel_strike_extension_m",
     "hull_halfplanes",
     "lip_omega0_rps",

@@ -6,7 +6,7 @@ import numpy as np
 
 from reference.errors import InvalidParameterError
 
-__all__ = ["convex_hull", "hull_halfplanes", "sole_corners"]
+__all__ = ["convex_hull", "halfplanes_to_polygon", "hull_halfplanes", "sole_corners"]
 
 
 def sole_corners(center_w: np.ndarray, yaw_rad: float, length_m: float, width_m: float) -> np.ndarray:
@@ -55,3 +55,28 @@ def hull_halfplanes(points: np.ndarray, n_rows: int) -> tuple[np.ndarray, np.nda
     offsets = np.sum(normals * hull, axis=1)
     idx = np.arange(n_rows) % len(hull)
     return normals[idx], offsets[idx]
+
+
+def halfplanes_to_polygon(A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Vertices (M, 2), counter-clockwise, of the bounded convex polygon ``{x : A x <= b}`` (for drawing).
+
+    The inverse of :func:`hull_halfplanes`: rows with ``A = 0`` (padding) are ignored; the vertices are the
+    pairwise line intersections that satisfy every half-plane to ``tol`` (relative), ordered by
+    :func:`convex_hull`. Returns an empty (0, 2) array when fewer than three such points exist.
+    """
+    A = np.asarray(A, dtype=float)
+    b = np.asarray(b, dtype=float)
+    keep = np.linalg.norm(A, axis=1) > 1e-12
+    A, b = A[keep], b[keep]
+    i, j = np.triu_indices(len(A), k=1)
+    M = np.stack([A[i], A[j]], axis=1)  # (P, 2, 2)
+    det = np.linalg.det(M)
+    ok = np.abs(det) > 1e-12
+    if not np.any(ok):
+        return np.zeros((0, 2))
+    x = np.linalg.solve(M[ok], np.stack([b[i[ok]], b[j[ok]]], axis=1)[..., None])[..., 0]
+    inside = np.all(x @ A.T <= b + tol * (1.0 + np.abs(b)), axis=1)
+    pts = x[inside]
+    if len(pts) < 3:
+        return np.zeros((0, 2))
+    return convex_hull(np.unique(np.round(pts, 12), axis=0))

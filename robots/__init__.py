@@ -9,14 +9,17 @@ from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
 from robots.sim import Push, Sim, SimConfig
 from robots.standing import StandingPd, build_standing_pd
 from robots.state import ContactWrench, RobotState
+from robots.viz import Footprint, ReplayFrames, ViewerStyle, VizFrame, WalkViewer, write_replay
 
 __all__ = [
     "ROBOT_CONFIGS",
     "ContactWrench",
     "FallStatus",
+    "Footprint",
     "MjBuildConfig",
     "MjRobot",
     "Push",
+    "ReplayFrames",
     "RobotConfig",
     "RobotModel",
     "RobotState",
@@ -25,6 +28,9 @@ __all__ = [
     "SoleBox",
     "StandingPd",
     "StateMapping",
+    "ViewerStyle",
+    "VizFrame",
+    "WalkViewer",
     "build_mujoco",
     "build_standing_pd",
     "detect_fall",
@@ -33,4 +39,5 @@ __all__ = [
     "quat_wxyz_to_xyzw",
     "quat_xyzw_to_wxyz",
     "rotation_from_quat_xyzw",
+    "write_replay",
 ]

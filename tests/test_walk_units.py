@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from controller.walk import _time_to_next_liftoff, measured_zmp
 from controller.walk_log import LOG_FIELDS, WalkLog
-from controller.walk_plots import halfplanes_to_polygon
 from controller.walk_summary import foot_slip_per_stance
+from reference import halfplanes_to_polygon
 
 
 @given(
@@ -97,3 +97,20 @@ def _geometry():
     from reference import WalkerGeometry
 
     return WalkerGeometry()
+
+
+def test_halfplanes_to_polygon_inverts_hull_halfplanes_of_the_plan_bos():
+    """The BoS half-planes the MPC uses, turned back into a polygon, contain the CoPs (their diamond tips
+    lie beyond them along y_SS by e)."""
+    from reference import BosParams, bos_halfplanes_from_cops
+
+    params = BosParams(p=1.0, a_m=0.05, e_m=0.05)
+    cl, cr = np.array([0.3, 0.1]), np.array([0.0, -0.1])
+    A, b = bos_halfplanes_from_cops(cl, cr, params, n_rows=8)
+    poly = halfplanes_to_polygon(A[0], b[0])
+    assert len(poly) == 4  # a diamond
+    for cop in (cl, cr):
+        assert np.all(A[0] @ cop <= b[0] + 1e-12)
+    # The tip beyond the left CoP is e away from it.
+    tip = poly[np.argmax(poly @ (cl - cr))]
+    assert np.linalg.norm(tip - cl) == pytest.approx(params.e_m, abs=1e-9)
