@@ -153,7 +153,6 @@ class Wbc:
         self._last_x: np.ndarray | None = None
         self._last_y: np.ndarray | None = None
         self._n_failures = 0
-        self._terms: WbcTerms | None = None
 
     # ------------------------------------------------------------------ problem
     def _check_state(self, state: Any) -> tuple[np.ndarray, np.ndarray]:
