@@ -222,7 +222,7 @@ class Wbc:
         for side, status, frame in (("left", left, terms.left_sole), ("right", right, terms.right_sole)):
             if status.is_contact:
                 if status.touched_down or self._anchors[side] is None:
-                    self._anchors[side] = frame.placement_w
+                    self._anchors[side] = frame.placement_w.copy()
                 blocks.append(self._zero_foot)
                 contacts.append(contact_task(frame, self._anchors[side]))
                 b.set_normal_force_bounds(

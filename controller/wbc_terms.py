@@ -82,7 +82,7 @@ def _frame_terms(model: pin.Model, data: pin.Data, frame_id: int, *, local: bool
     ``local=False`` leaves the LOCAL-frame fields ``None``, ``lwa=False`` the world-aligned ones.
     """
     return FrameTerms(
-        placement_w=data.oMf[frame_id].copy(),
+        placement_w=data.oMf[frame_id],  # a reference into data, like every array here
         jacobian_local=pin.getFrameJacobian(model, data, frame_id, _LOCAL) if local else None,
         jacobian_lwa=pin.getFrameJacobian(model, data, frame_id, _LWA) if lwa else None,
         drift_local=pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector if local else None,
