@@ -35,8 +35,9 @@ PERIOD_S = 0.01
 KNOTS = (8, 16, 32, 64)
 VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
     "default": {},
+    "daqp_no_reuse": {"reuse_active_set": False},
+    "qpoases": {"backend": "casadi:qpoases"},
     "sparse_osqp": {"formulation": "sparse", "backend": "osqp"},
-    "condensed_daqp": {"formulation": "condensed", "backend": "casadi:daqp"},
 }
 
 
@@ -91,7 +92,7 @@ def main() -> None:
     default_k = MpcConfig().horizon_knots
     for name, overrides in VARIANTS.items():
         by_knots: dict[str, float] = {}
-        print(f"\n== {name} {overrides or '(MpcConfig defaults: condensed QP, qpOASES hot start)'}")
+        print(f"\n== {name} {overrides or '(MpcConfig defaults: condensed QP, active-set reuse, daqp)'}")
         print(f"{'knots':>5} {'vars':>5} {'rows':>5} {'warm med':>9} {'warm p99':>9} {'cold med':>9} "
               f"{'cold p99':>9}  statuses (warm)")
         for k in KNOTS:

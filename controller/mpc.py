@@ -1,5 +1,8 @@
 """Receding-horizon LIP MPC with ZMP and eq. 9 margin-of-stability (XCoM-in-BoS) soft constraints.
 
+Defaults (measured, see ``bench/mpc.py``): the condensed QP (prestabilised, ZMP = XCoM + offset), first
+the previous active set certified by KKT (``controller.mpc_active_set``), else daqp through casadi.conic.
+
 ``Mpc(config).solve(com_pos_w, com_vel_w, reference)`` packs the parameters of the QP built once by
 :func:`controller.mpc_problem.build_problem`, updates the numbers of a fixed sparsity pattern, warm-starts
 from the previous solution shifted in time, solves, checks the status and reports margins and slacks.
@@ -44,6 +47,8 @@ __all__ = [
 
 _LOG = logging.getLogger(__name__)
 _WARM_STARTED = ("osqp", "casadi:osqp")
+_DAQP_FLAGS = {2: "soft optimal", 1: "optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+               -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial working set"}
 _Warm = tuple[np.ndarray, np.ndarray] | None  # primal, dual
 _Result = tuple[str, bool, np.ndarray, np.ndarray, int]  # status, usable, z, y, iterations
 
@@ -199,6 +204,8 @@ class Mpc:
                         warm_start_primal=True, warm_start_dual=True)
         elif plugin == "qpoases":
             opts.update(printLevel="none", sparse=False, nWSR=cfg.max_iter)
+        elif plugin == "daqp":
+            opts.update(daqp={"iter_limit": cfg.max_iter})
         elif plugin == "highs":
             opts.update(highs={"output_flag": False})
         solver = ca.conic("mpc_qp", plugin, {"h": h_sp, "a": a_sp}, opts)
@@ -259,7 +266,9 @@ class Mpc:
             cas["lam_a0"][:] = warm[1]
         self._cas_run()
         stats = self._cas_buf.stats()
-        status = str(stats.get("return_status", "unknown"))
+        status = stats.get("return_status", "unknown")
+        if isinstance(status, (int, float)):  # daqp reports an exit flag
+            status = f"daqp {int(status)}: {_DAQP_FLAGS.get(int(status), 'unknown')}"
         x = cas["x"].copy()
         ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
         self._active = ActiveSet.from_multipliers(cas["lam_a"], cas["lam_x"]) if ok else None
@@ -294,7 +303,7 @@ class Mpc:
         omega = reference.omega_rps(cfg.gravity_mps2)
         self._pack(pos, vel, reference, omega, margin, zmp_prev)
         self._eval()
-        # qpOASES hot-starts from its own last active set; the other solvers take a primal-dual guess
+        # daqp / qpOASES start from an active set (the reuse's, or qpOASES's own hot start); OSQP from a guess
         warm = self._warm_start(reference.t_s) if cfg.backend in _WARM_STARTED else None
         solve = self._solve_osqp if cfg.backend == "osqp" else self._solve_casadi
         try:

@@ -19,9 +19,11 @@ CONSTRAINT_SETS: tuple[str, ...] = ("none", "zmp", "zmp+mos", "zmp+mos+terminal"
 #: switches when step times are multiples of dt); ``"relative"``: knots at t0 + k*dt.
 KNOT_ALIGNMENTS: tuple[str, ...] = ("grid", "relative")
 
-#: ``"osqp"``: OSQP called directly on the CasADi-generated sparse matrices (fixed pattern, update + warm
-#: start); ``"casadi:<plugin>"``: the same matrices through ``casadi.conic`` (e.g. ``casadi:osqp``).
-BACKENDS: tuple[str, ...] = ("osqp", "casadi:osqp", "casadi:qpoases", "casadi:daqp", "casadi:highs")
+#: ``"casadi:<plugin>"``: the QP matrices through ``casadi.conic`` called on zero-copy buffers (daqp: dual
+#: active set, needs the positive definite Hessian that ``slack_quadratic_weight`` gives; qpOASES: hot
+#: start); ``"osqp"``: OSQP called directly on the CasADi-generated sparse matrices (fixed pattern,
+#: update + warm start; use it with ``formulation="sparse"``).
+BACKENDS: tuple[str, ...] = ("casadi:daqp", "casadi:qpoases", "osqp", "casadi:osqp", "casadi:highs")
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,9 @@ class MpcConfig:
         reuse_active_set: first try the previous solve's active set, accepted only if the KKT conditions
             of the new QP hold (``controller.mpc_active_set``); the solver runs otherwise (condensed form,
             CasADi backends).
-        eps_abs, eps_rel, max_iter, polish, check_termination: OSQP settings (ADMM tolerances; the
+        max_iter: iteration limit of the solver (daqp iterations, qpOASES working-set recalculations,
+            OSQP iterations).
+        eps_abs, eps_rel, polish, check_termination: OSQP settings (ADMM tolerances; the
             returned ZMP is afterwards pulled into its support polygon and the states re-simulated
             exactly, so solver residuals never reach the output).
         violation_tol_m: a constraint violated by more than this is reported as violated [m]; it covers
@@ -87,7 +91,7 @@ class MpcConfig:
     formulation: str = "condensed"
     slack_bounds_as_rows: bool | None = None
     slack_quadratic_weight: float = 1.0
-    backend: str = "casadi:qpoases"
+    backend: str = "casadi:daqp"
     reuse_active_set: bool = True
     eps_abs: float = 1.0e-4
     eps_rel: float = 1.0e-4

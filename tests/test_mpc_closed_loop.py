@@ -150,9 +150,11 @@ def test_solver_failure_falls_back_to_the_shifted_previous_solution() -> None:
     np.testing.assert_allclose(sol.com_vel[1], v1, atol=1e-12)
 
 
-def test_default_solver_recovers_after_a_failure() -> None:
-    """qpOASES with 1 working-set recalculation fails its cold start; the next solve starts afresh."""
-    cfg = MpcConfig(max_iter=1)
+@pytest.mark.parametrize("backend", ["casadi:daqp", "casadi:qpoases"])
+def test_solver_recovers_after_a_failure(backend: str) -> None:
+    """One iteration / working-set recalculation is too few: the solve fails, reports it, falls back; the
+    next solve starts the solver afresh (qpOASES cannot hot-start from an unsolved QP)."""
+    cfg = MpcConfig(max_iter=1, backend=backend)
     mpc = Mpc(cfg)
     ref = GAIT.mpc_reference(0.5, cfg)
     sol = mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
