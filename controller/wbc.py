@@ -109,14 +109,14 @@ class Wbc:
         # floating-base residual accepted as rounding error [N, N m]: 1e-10 of the robot's weight
         self._residual_tol = 1e-10 * (1.0 + self._mass_kg * float(np.linalg.norm(model.gravity.linear)))
         self._inv_face_fz = 1.0 / -self.cone_face_matrix[:, 2]  # > 0: fz enters every face negatively
-        fr, tr = cfg.force_regularization, cfg.torque_regularization
+        fr, ft, tr = cfg.force_regularization, cfg.tangential_force_regularization, cfg.torque_regularization
         self.builder = WbcProblemBuilder(
             model,
             left_sole_id=self._left_id,
             right_sole_id=self._right_id,
             cone_face_matrix=self.cone_face_matrix,
             tau_max=tau_max,
-            wrench_regularization=np.array([fr, fr, fr, tr, tr, tr]),
+            wrench_regularization=np.array([ft, ft, fr, tr, tr, tr]),
         )
         self.layout = self.builder.layout
         self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in _SIDES}

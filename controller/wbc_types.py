@@ -42,7 +42,9 @@ class WbcConfig:
         posture_kp: posture gain toward ``q_nominal`` [1/s^2].
         posture_kd: posture damping [1/s].
         acceleration_regularization: weight on ``|v_dot|^2`` [(rad/s^2)^-2].
-        force_regularization: weight on each contact force component squared [N^-2].
+        force_regularization: weight on the normal contact force squared [N^-2] (conditions the force
+            split between the feet, which the tasks barely determine).
+        tangential_force_regularization: weight on each tangential contact force squared [N^-2].
         torque_regularization: weight on each contact torque component squared (centres the CoP) [(N m)^-2].
         contact_kp: stance-foot Baumgarte position gain [1/s^2].
         contact_kd: stance-foot Baumgarte velocity gain [1/s].
@@ -87,6 +89,7 @@ class WbcConfig:
     posture_kd: float = 10.0
     acceleration_regularization: float = 1e-5
     force_regularization: float = 1e-5
+    tangential_force_regularization: float = 1e-5
     torque_regularization: float = 1e-5
     contact_kp: float = 10.0
     contact_kd: float = 6.0
@@ -120,6 +123,7 @@ class WbcConfig:
             "torso_weight",
             "acceleration_regularization",
             "force_regularization",
+            "tangential_force_regularization",
             "torque_regularization",
             "contact_kp",
             "contact_kd",
