@@ -164,6 +164,24 @@ def _vec3(name: str, value: object) -> np.ndarray:
 
 _ZERO3 = (0.0, 0.0, 0.0)
 
+_REFERENCE_VECTORS = (
+    "com_pos_w",
+    "com_vel_w",
+    "com_acc_w",
+    "left_foot_pos_w",
+    "left_foot_vel_w",
+    "left_foot_acc_w",
+    "right_foot_pos_w",
+    "right_foot_vel_w",
+    "right_foot_acc_w",
+)
+_REFERENCE_SCALARS = (
+    "left_foot_yaw_rad",
+    "left_foot_yaw_rate_rps",
+    "right_foot_yaw_rad",
+    "right_foot_yaw_rate_rps",
+)
+
 
 @dataclass(frozen=True, kw_only=True)
 class WbcReference:
@@ -204,25 +222,27 @@ class WbcReference:
     torso_yaw_rad: float | None = None
 
     def __post_init__(self) -> None:
-        for name in (
-            "com_pos_w",
-            "com_vel_w",
-            "com_acc_w",
-            "left_foot_pos_w",
-            "left_foot_vel_w",
-            "left_foot_acc_w",
-            "right_foot_pos_w",
-            "right_foot_vel_w",
-            "right_foot_acc_w",
+        # Hot path (every 1 ms tick): one stack and one finiteness check for the well-formed case; the
+        # per-field checks below run only when that fails, so that the error names the bad field.
+        try:
+            stacked = np.array([getattr(self, name) for name in _REFERENCE_VECTORS], dtype=float)
+        except (TypeError, ValueError):
+            stacked = None
+        scalars = [getattr(self, name) for name in _REFERENCE_SCALARS]
+        if (
+            stacked is not None
+            and stacked.shape == (len(_REFERENCE_VECTORS), 3)
+            and np.isfinite(stacked).all()
+            and all(isinstance(x, (int, float)) and math.isfinite(x) for x in scalars)
         ):
-            object.__setattr__(self, name, _vec3(name, getattr(self, name)))
-        for name in (
-            "left_foot_yaw_rad",
-            "left_foot_yaw_rate_rps",
-            "right_foot_yaw_rad",
-            "right_foot_yaw_rate_rps",
-        ):
-            check_finite(name, getattr(self, name))
+            stacked.setflags(write=False)
+            for i, name in enumerate(_REFERENCE_VECTORS):
+                object.__setattr__(self, name, stacked[i])
+        else:
+            for name in _REFERENCE_VECTORS:
+                object.__setattr__(self, name, _vec3(name, getattr(self, name)))
+            for name in _REFERENCE_SCALARS:
+                check_finite(name, getattr(self, name))
         for name in ("left_liftoff_in_s", "right_liftoff_in_s"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or math.isnan(value) or value < 0:
