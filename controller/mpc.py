@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from controller.mpc_active_set import ActiveSet, solve_on_active_set
 from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
 from controller.mpc_knots import knot_times
+from controller.mpc_lip_gait import LipGait
 from controller.mpc_model import project_into_polygons, xcom
 from controller.mpc_plan import mpc_reference_from_plan
 from controller.mpc_problem import MpcProblem, build_problem
@@ -35,6 +36,7 @@ __all__ = [
     "BACKENDS",
     "CONSTRAINT_SETS",
     "ComReference",
+    "LipGait",
     "Mpc",
     "MpcConfig",
     "MpcProblem",
