@@ -30,27 +30,45 @@ def _text(cell: nbformat.NotebookNode) -> str:
     return "".join(o.get("text", "") for o in cell.outputs if o.output_type == "stream")
 
 
+def _html(cell: nbformat.NotebookNode) -> str:
+    return "".join(o["data"].get("text/html", "") for o in cell.outputs if "data" in o)
+
+
+def _assert_ran_cleanly(nb: nbformat.NotebookNode) -> None:
+    """Every code cell ran, none left an error output."""
+    errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
+    assert not errors, [f"{e.ename}: {e.evalue}" for e in errors]
+    assert all(c.execution_count is not None for c in nb.cells if c.cell_type == "code")
+
+
+def _assert_one_figure(nb: nbformat.NotebookNode, tag: str) -> None:
+    """The cell tagged ``tag`` shows exactly one real plot (a PNG, not an empty canvas)."""
+    cell = _tagged(nb)[tag]
+    images = [o for o in cell.outputs if "image/png" in o.get("data", {})]
+    assert len(images) == 1, f"{tag}: expected one figure, got {len(images)}"
+    assert len(images[0]["data"]["image/png"]) > 10_000
+
+
+def _number(pattern: str, text: str) -> tuple[float, ...]:
+    match = re.search(pattern, text)
+    assert match is not None, f"{pattern!r} not in the output"
+    return tuple(float(g) for g in match.groups())
+
+
 @pytest.fixture(scope="module")
 def saddle_space() -> nbformat.NotebookNode:
     return _execute("01_saddle_space.ipynb")
 
 
 def test_saddle_space_runs_without_errors(saddle_space: nbformat.NotebookNode) -> None:
-    errors = [
-        o for c in saddle_space.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"
-    ]
-    assert not errors
-    assert all(c.execution_count is not None for c in saddle_space.cells if c.cell_type == "code")
+    _assert_ran_cleanly(saddle_space)
 
 
 @pytest.mark.parametrize(
     "tag", ["figure-potential", "figure-phase-portrait", "figure-bos", "figure-amplitude", "figure-eq9"]
 )
 def test_saddle_space_draws_each_figure(saddle_space: nbformat.NotebookNode, tag: str) -> None:
-    cell = _tagged(saddle_space)[tag]
-    images = [o for o in cell.outputs if "image/png" in o.get("data", {})]
-    assert len(images) == 1, f"{tag}: expected one figure, got {len(images)}"
-    assert len(images[0]["data"]["image/png"]) > 10_000  # a real plot, not an empty canvas
+    _assert_one_figure(saddle_space, tag)
 
 
 def test_saddle_space_numbers(saddle_space: nbformat.NotebookNode) -> None:
@@ -65,3 +83,64 @@ def test_saddle_space_numbers(saddle_space: nbformat.NotebookNode) -> None:
     assert extents == sorted(extents, reverse=True) and len(set(extents)) == 4
     # the BoS contains both CoPs (0.10 m apart laterally) and extends at most e + a = 10 cm beyond them
     assert all(0.10 <= e < 0.20 for e in extents)
+
+
+@pytest.fixture(scope="module")
+def mpc_study() -> nbformat.NotebookNode:
+    return _execute("02_mpc_constraint_study.ipynb")
+
+
+MPC_STUDY_FIGURES = ["figure-nominal", "figure-margin", "figure-kick", "figure-kick-trace"]
+
+
+def test_mpc_constraint_study_runs_and_draws_each_figure(mpc_study: nbformat.NotebookNode) -> None:
+    _assert_ran_cleanly(mpc_study)
+    for tag in MPC_STUDY_FIGURES:
+        _assert_one_figure(mpc_study, tag)
+    n_images = sum("image/png" in o.get("data", {}) for c in mpc_study.cells for o in c.get("outputs", []))
+    assert n_images >= len(MPC_STUDY_FIGURES)
+
+
+def test_mpc_constraint_study_numbers(mpc_study: nbformat.NotebookNode) -> None:
+    cells = _tagged(mpc_study)
+    nominal = _text(cells["check-nominal"])
+    for cs in ("zmp", "zmp+mos", "zmp+mos+terminal"):  # the constrained ZMP stays in its support polygon
+        (margin_cm,) = _number(rf"\s{re.escape(cs)}: min ZMP margin = ([-+\d.]+) cm", nominal)
+        assert margin_cm >= -1e-4
+    (outside_cm,) = _number(r"unconstrained ZMP leaves the support polygon by ([\d.]+) cm", nominal)
+    assert outside_cm > 0.5
+    sweep = _text(cells["figure-margin"])
+    p5_cm = [_number(rf"margin {m} cm: min MoS [-+\d.]+ cm, p5 ([-+\d.]+) cm", sweep)[0] for m in (0, 1, 2)]
+    assert p5_cm == sorted(p5_cm) and len(set(p5_cm)) == 3  # the margin lifts the MoS distribution
+    with_mos, zmp_only = _number(r"inward 0.2 m/s: zmp\+mos min MoS ([-+\d.]+) cm vs zmp ([-+\d.]+) cm",
+                                 _text(cells["check-kick"]))
+    assert with_mos > zmp_only + 1.0  # [cm]: the MoS constraint keeps a larger margin after the kick
+    assert _html(cells["table"]).count("<tr>") == 5  # header + one row per constraint set
+
+
+@pytest.fixture(scope="module")
+def talos_walk() -> nbformat.NotebookNode:
+    return _execute("03_walking_talos.ipynb")
+
+
+def test_walking_talos_runs_and_draws_each_figure(talos_walk: nbformat.NotebookNode) -> None:
+    _assert_ran_cleanly(talos_walk)
+    for tag in ("figure-feet", "figure-walk"):
+        _assert_one_figure(talos_walk, tag)
+    src = re.search(r'<iframe[^>]*src="([^"]+)"', _html(_tagged(talos_walk)["replay"]))
+    assert src is not None, "no embedded replay"
+    page = NOTEBOOKS / src.group(1)
+    assert page.stat().st_size > 1e6 and "meshcat" in page.read_text(encoding="utf-8")[:200_000].lower()
+
+
+def test_walking_talos_numbers(talos_walk: nbformat.NotebookNode) -> None:
+    check = _text(_tagged(talos_walk)["check-walk"])
+    assert "fell: False" in check
+    done, planned = _number(r"steps: (\d+) / (\d+)", check)
+    assert done == planned == 6
+    (final_cm,) = _number(r"final position error: ([\d.]+) cm", check)
+    assert final_cm < 10.0
+    (slip_mm,) = _number(r"max foot slip: ([\d.]+) mm", check)
+    assert slip_mm < 10.0
+    (load,) = _number(r"total F_z / \(m g\) = ([\d.]+)", _text(_tagged(talos_walk)["figure-feet"]))
+    assert abs(load - 1.0) < 0.02  # standing at the end: the soles carry the robot's weight
