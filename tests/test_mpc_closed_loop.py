@@ -84,8 +84,9 @@ def test_nominal_walk_keeps_zmp_in_support_and_xcom_in_shrunk_bos(nominal: Run) 
 def test_lateral_push_mos_constraint_keeps_xcom_inside_zmp_only_does_not(push_t_s: float) -> None:
     """0.2 m/s inward lateral push mid-stance (left stance of [2.0, 2.4] s).
 
-    Measured (push at 2.15 / 2.2 / 2.25 s): min MoS after the push, ZMP-only -0.023 / -0.021 / -0.028 m,
-    ZMP+MoS (margin 0.01 m) +0.0075 / +0.0082 / +0.0081 m; both recover to within 3 cm of the plan.
+    Measured (push at 2.2 s): min MoS after the push, ZMP-only -0.025 m, ZMP+MoS (margin 0.01 m) +0.008 m;
+    both recover to within 3 cm of the plan. (Outward, +0.2 m/s: ZMP-only falls, min MoS -1.10 m;
+    ZMP+MoS recovers with min MoS -0.008 m, reported as "violated:mos" while it lasts.)
     """
     res = {}
     for cs in ("zmp", "zmp+mos"):
