@@ -98,7 +98,7 @@ def solve_on_active_set(
         return None
     if n_f and np.abs(grad[free]).max() > tol_dual * (1.0 + np.abs(g).max()):
         return None  # stationarity lost to ill-conditioning
-    if (a @ z - u).max() > tol_primal or (z[free] < lbx[free] - tol_primal).any():
+    if np.max(a @ z - u, initial=-np.inf) > tol_primal or (z[free] < lbx[free] - tol_primal).any():
         return None
     lam_a = np.zeros(a.shape[0])
     lam_a[rows] = lam_w

@@ -72,18 +72,20 @@ def test_wrong_guesses_are_rejected_and_multipliers_follow_casadi_signs() -> Non
     assert solve_on_active_set(h, g, a, u, lbx, extra) is None
 
 
-def test_reuse_in_the_mpc_gives_the_solver_s_solution() -> None:
+@pytest.mark.parametrize("constraint_set", ["none", "zmp+mos"])
+def test_reuse_in_the_mpc_gives_the_solver_s_solution(constraint_set: str) -> None:
     """Closed loop: with and without the reuse the ZMP plans agree; the reuse carries most solves."""
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
     plans = {}
     for reuse in (True, False):
-        cfg = MpcConfig(reuse_active_set=reuse)
+        cfg = MpcConfig(reuse_active_set=reuse, constraint_set=constraint_set)
         mpc = Mpc(cfg)
         sols = []
         for t in np.arange(0.0, 1.5, 0.01):
             ref = gait.mpc_reference(t, cfg)
             sols.append(mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.05 * np.sin(7 * t)], ref))
         plans[reuse] = sols
+    assert not any(s.fallback for s in plans[True]), {s.status for s in plans[True]}
     np.testing.assert_allclose([s.zmp for s in plans[True]], [s.zmp for s in plans[False]], atol=1e-8)
     n_reused = sum("reused" in s.solver_status for s in plans[True])
     assert n_reused > 0.5 * len(plans[True])
