@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 
 from reference import halfplanes_to_polygon, sole_corners
@@ -19,16 +16,19 @@ SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
 
 
 def plot_walk(result, path: Path) -> Path:
-    """Write ``walk.png``: top view plus CoM (x, y, z) and MoS against time, all in SI units."""
+    """Write ``walk.png``: top view, CoM x / y (+ ZMP) / z and MoS against time (SI units; double supports
+    shaded grey)."""
     log = result.log
     t = log["t_s"]
     robot = result.robot
     the_plan = result.plan
-    fig = plt.figure(figsize=(13, 9), constrained_layout=True)
-    grid = fig.add_gridspec(3, 2, width_ratios=[1.25, 1.0])
-    ax_top = fig.add_subplot(grid[:, 0])
-    ax_x = fig.add_subplot(grid[0, 1])
+    # A Figure without pyplot: saving never changes the caller's matplotlib backend (notebooks).
+    fig = Figure(figsize=(14, 11), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2, height_ratios=[1.3, 1.0, 1.0])
+    ax_top = fig.add_subplot(grid[0, :])
+    ax_x = fig.add_subplot(grid[1, 0])
     ax_y = fig.add_subplot(grid[1, 1], sharex=ax_x)
+    ax_z = fig.add_subplot(grid[2, 0], sharex=ax_x)
     ax_m = fig.add_subplot(grid[2, 1], sharex=ax_x)
 
     hl, hw = robot.sole_half_length_m, robot.sole_half_width_m
@@ -74,9 +74,11 @@ def plot_walk(result, path: Path) -> Path:
     ax_y.plot(t, log["zmp_w"][:, 1], ".", color="tab:orange", ms=0.8, label="ZMP measured")
     ax_y.set_ylabel("CoM / ZMP y [m]")
     ax_y.legend(fontsize=8)
-    ax_z = ax_y.twinx()
-    ax_z.plot(t, log["com_w"][:, 2], color="tab:gray", lw=0.8)
-    ax_z.set_ylabel("CoM z [m] (grey)")
+    ax_z.plot(t, log["com_plan_w"][:, 2], "k--", lw=1, label="plan (eq. 3 + 8)")
+    ax_z.plot(t, log["com_w"][:, 2], "k-", lw=1.2, label="measured")
+    ax_z.set_ylabel("CoM z [m]")
+    ax_z.set_xlabel("time [s]")
+    ax_z.legend(fontsize=8)
     ax_m.plot(t, 100 * log["mos_m"], color="tab:green", lw=1.2, label="measured XCoM MoS")
     ax_m.plot(t, 100 * log["mpc_mos_m"], color="tab:olive", lw=0.8, label="MPC min predicted MoS")
     ax_m.axhline(0.0, color="k", lw=0.6)
@@ -88,9 +90,11 @@ def plot_walk(result, path: Path) -> Path:
     ax_m.set_ylabel("MoS [cm] (clipped to +-20)")
     ax_m.set_xlabel("time [s]")
     ax_m.legend(fontsize=8)
-    for ax in (ax_x, ax_y, ax_m):
+    for ax in (ax_x, ax_y, ax_z, ax_m):
+        for ph in the_plan.phases:  # double supports shaded
+            if ph.support == "double":
+                ax.axvspan(ph.t_start_s, ph.t_end_s, color="0.85", alpha=0.5, lw=0)
         ax.grid(True, alpha=0.3)
     path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    fig.savefig(path, dpi=100)
     return path
