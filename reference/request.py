@@ -14,6 +14,12 @@ from reference.validation import check_finite, check_in_range, check_positive
 __all__ = ["SIDES", "GaitRequest", "WalkerGeometry"]
 
 SIDES = ("left", "right")
+
+DEFAULT_CADENCE_SPS = 1.6
+"""Cadence [steps/s] behind the default step length (96 steps/min; Talos walks it at 0.2-0.5 m/s)."""
+MIN_DEFAULT_STEP_LENGTH_M = 0.10
+MAX_DEFAULT_STEP_LENGTH_M = 0.30
+"""Bounds of the default step length [m]; beyond 0.48 m/s the cadence rises instead (2 steps/s at 0.6 m/s)."""
 _MAX_YAW_PER_STEP_RAD = 0.5
 
 
@@ -23,8 +29,10 @@ class GaitRequest:
 
     Attributes:
         speed_mps: v_des, forward speed in steady walking [m/s], > 0.
-        step_length_m: d_SL, forward distance between consecutive footsteps [m], > 0. The default 0.25 m
-            gives a cadence of 1.6 steps/s (96 steps/min, 0.625 s per step) at 0.4 m/s.
+        step_length_m: d_SL, forward distance between consecutive footsteps [m], > 0. ``None`` (default)
+            picks speed / :data:`DEFAULT_CADENCE_SPS` clipped to [:data:`MIN_DEFAULT_STEP_LENGTH_M`,
+            :data:`MAX_DEFAULT_STEP_LENGTH_M`]: 0.25 m at 0.4 m/s (1.6 steps/s, 0.625 s per step), 0.125 m at
+            0.2 m/s, 0.30 m at 0.6 m/s (2 steps/s). Humans, too, raise step length and cadence together.
         step_width_m: d_SW, lateral distance between the feet [m], > 0.
         n_steps: number of footsteps, >= 2; the last one closes the stance (feet side by side).
         double_support_share: double-support share of each step period, in (0, 1).
@@ -39,7 +47,7 @@ class GaitRequest:
     """
 
     speed_mps: float = 0.4
-    step_length_m: float = 0.25
+    step_length_m: float | None = None
     step_width_m: float = 0.17
     n_steps: int = 10
     double_support_share: float = 0.2
@@ -54,6 +62,10 @@ class GaitRequest:
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps)
+        if self.step_length_m is None:
+            default = min(max(self.speed_mps / DEFAULT_CADENCE_SPS, MIN_DEFAULT_STEP_LENGTH_M),
+                          MAX_DEFAULT_STEP_LENGTH_M)
+            object.__setattr__(self, "step_length_m", default)
         check_positive("step_length_m", self.step_length_m)
         check_positive("step_width_m", self.step_width_m)
         integer = isinstance(self.n_steps, (int, np.integer)) and not isinstance(self.n_steps, bool)

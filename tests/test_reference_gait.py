@@ -8,6 +8,7 @@ from scipy.integrate import solve_ivp
 
 from reference import (
     AMPLITUDE_LAWS,
+    GaitRequest,
     GeometryError,
     InvalidParameterError,
     amplitude_m,
@@ -153,3 +154,15 @@ def test_human_data_trends():
         assert r07.ml_pp_m == pytest.approx(2 * amp, rel=1e-3)  # steady state: ML p-p = 2 A_y
     heel = {(r.law, r.speed_mps): r for r in compare_with_orendurff(0.35)}
     assert heel["lip_periodic", 1.6].vertical_pp_m < rows["lip_periodic", 1.6].vertical_pp_m
+
+
+def test_default_step_length_follows_speed_at_the_default_cadence():
+    from reference.request import DEFAULT_CADENCE_SPS, MAX_DEFAULT_STEP_LENGTH_M, MIN_DEFAULT_STEP_LENGTH_M
+
+    for v in (0.05, 0.2, 0.4, 0.48, 0.6, 1.0):
+        g = GaitRequest(speed_mps=v)
+        expected = min(max(v / DEFAULT_CADENCE_SPS, MIN_DEFAULT_STEP_LENGTH_M), MAX_DEFAULT_STEP_LENGTH_M)
+        assert g.step_length_m == pytest.approx(expected, rel=1e-12)
+        assert g.cadence_sps == pytest.approx(v / expected, rel=1e-12)
+    assert GaitRequest(speed_mps=0.4).cadence_sps == pytest.approx(1.6)
+    assert GaitRequest(speed_mps=0.4, step_length_m=0.2).step_length_m == 0.2  # explicit wins
