@@ -17,18 +17,15 @@ import argparse
 import dataclasses
 import json
 import logging
-import sys
-from pathlib import Path
+
+import numpy as np
 
 # bench/reference.py would shadow the ``reference`` package when run as ``python bench/mpc.py``
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
 
-import numpy as np  # noqa: E402
-
-from controller.mpc import Mpc, MpcConfig  # noqa: E402
-from controller.mpc_lip_gait import LipGait  # noqa: E402
-from controller.mpc_model import lip_flow  # noqa: E402
+from controller.mpc import Mpc, MpcConfig
+from controller.mpc_lip_gait import LipGait
+from controller.mpc_model import lip_flow
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 PERIOD_S = 0.01
@@ -40,17 +37,6 @@ VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
     "sparse_osqp": {"formulation": "sparse", "backend": "osqp"},
 }
 
-
-def cpu_model() -> str:
-    """CPU model name from /proc/cpuinfo."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown"
 
 
 def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int]]:

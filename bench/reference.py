@@ -3,47 +3,22 @@
 Usage: python bench/reference.py [--json] [--repeats N]
 Prints median and p99 per measurement and the CPU model; with --json the last stdout line is one JSON
 object (keys <what>_median_us, <what>_p99_us, cpu). Targets: batched MoS <= 1 us per point, one step
-trajectory <= 100 us, a 17-knot MPC sample + support/BoS half-planes <= 60 us. The pre-optimisation
-evaluation (bench/_reference_v0.py) is timed in the same run (keys old_*).
+trajectory <= 100 us, a 17-knot MPC sample + support/BoS half-planes <= 60 us.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import sys
 import time
 from collections.abc import Callable
 
-# This file is named like the package it measures: drop its own folder from the import path first.
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path = [entry for entry in sys.path if os.path.abspath(entry or os.curdir) != _HERE]
+import _bench  # drops bench/ from sys.path: this file is named like the package it measures
+import numpy as np
 
-import importlib.util  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from controller.mpc_config import MpcConfig  # noqa: E402
-from controller.mpc_knots import knot_times  # noqa: E402
-from reference import GaitRequest, WalkerGeometry, mos, plan  # noqa: E402
-
-_spec = importlib.util.spec_from_file_location("_reference_v0", os.path.join(_HERE, "_reference_v0.py"))
-v0 = importlib.util.module_from_spec(_spec)
-sys.modules["_reference_v0"] = v0
-_spec.loader.exec_module(v0)
-
-
-def cpu_model() -> str:
-    """CPU model name from /proc/cpuinfo."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown"
+from controller.mpc_config import MpcConfig
+from controller.mpc_knots import knot_times
+from reference import GaitRequest, WalkerGeometry, mos, plan
 
 
 def timings_us(fn: Callable[[], object], repeats: int) -> np.ndarray:
@@ -69,7 +44,6 @@ def main() -> None:
     point = np.array([0.1, 0.0])
     points = rng.uniform(-0.3, 0.5, (100_000, 2))
     p = plan(GaitRequest(), WalkerGeometry())
-    old = v0.from_plan(p)  # the pre-optimisation evaluation over the same plan data
     step = p.footsteps[4]
     t_step = np.arange(step.t_liftoff_s, step.t_liftoff_s + p.step_period_s, 1e-3)  # one period at 1 kHz
     cfg = MpcConfig()
@@ -96,14 +70,13 @@ def main() -> None:
     results = {}
     results["mos_single"] = timings_us(lambda: mos(point, cop_l, cop_r), args.repeats)
     results["mos_batched_100k"] = timings_us(lambda: mos(points, cop_l, cop_r), max(20, args.repeats // 10))
-    for tag, pl in (("old_", old), ("", p)):  # same run, interleaved order old then new
-        results[f"{tag}step_trajectory"] = timings_us(one_step(pl), args.repeats)
-        results[f"{tag}plan_sample_17"] = timings_us(mpc_knots(pl), args.repeats)
-        results[f"{tag}plan_sample_scalar"] = timings_us(lambda pl=pl: pl.sample(2.0), args.repeats)
+    results["step_trajectory"] = timings_us(one_step(p), args.repeats)
+    results["plan_sample_17"] = timings_us(mpc_knots(p), args.repeats)
+    results["plan_sample_scalar"] = timings_us(lambda: p.sample(2.0), args.repeats)
     results["plan_build"] = timings_us(
         lambda: plan(GaitRequest(), WalkerGeometry()), max(10, args.repeats // 30)
     )
-    cpu = cpu_model()
+    cpu = _bench.cpu_model()
     print(f"cpu: {cpu}")
     summary: dict[str, float | str] = {}
     for name, us in results.items():
@@ -115,10 +88,8 @@ def main() -> None:
     summary["mos_batched_per_point_us"] = per_point
     summary["mos_batched_per_point_p99_us"] = summary["mos_batched_100k_p99_us"] / len(points)
     print(f"{'mos per point':>24}: {per_point:.4f} us (target <= 1 us)")
-    print(f"{'step trajectory':>24}: {len(t_step)} samples of CoM + swing foot (target <= 100 us); "
-          f"speed-up {summary['old_step_trajectory_median_us'] / summary['step_trajectory_median_us']:.2f}x")
-    print(f"{'plan sample 17':>24}: sample + support + BoS at 17 MPC knots (target <= 60 us); speed-up "
-          f"{summary['old_plan_sample_17_median_us'] / summary['plan_sample_17_median_us']:.2f}x")
+    print(f"{'step trajectory':>24}: {len(t_step)} samples of CoM + swing foot (target <= 100 us)")
+    print(f"{'plan sample 17':>24}: sample + support + BoS at 17 MPC knots (target <= 60 us)")
     summary["cpu"] = cpu
     if args.json:
         print(json.dumps(summary))

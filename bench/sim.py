@@ -12,22 +12,15 @@ the data). Also the full loop tick (``state`` + PD torque + ``step``), the raw r
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
+import argparse
+import json
+import time
 
-# ``python bench/sim.py`` puts bench/ first on sys.path, where bench/reference.py would shadow the
-# ``reference`` package: drop it.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+import mujoco
+import numpy as np
+from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import time  # noqa: E402
-
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from robots import (  # noqa: E402
+from robots import (
     RobotState,
     Sim,
     SimConfig,
@@ -37,18 +30,7 @@ from robots import (  # noqa: E402
     measure_contacts,
     rotation_from_quat_xyzw,
 )
-from robots.sim import _DIVERGENCE_WARNINGS  # noqa: E402
-
-
-def cpu_model() -> str:
-    """CPU model name from /proc/cpuinfo ('unknown' elsewhere)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown"
+from robots.sim import _DIVERGENCE_WARNINGS
 
 
 def reference_state(sim: Sim) -> RobotState:

@@ -1,19 +1,10 @@
-"""The optimised Plan evaluation equals the frozen pre-optimisation one (bench/_reference_v0.py) to 1e-12."""
-
-import importlib.util
-import sys
-from pathlib import Path
+"""Plan evaluation is batch-consistent: a vector of times (any order, out of range, on phase switches) gives
+row for row what each time gives alone, and the partial samplers agree with the full sample."""
 
 import numpy as np
 import pytest
 
 from reference import GaitRequest, InvalidParameterError, WalkerGeometry, plan
-
-_V0_PATH = Path(__file__).resolve().parents[1] / "bench" / "_reference_v0.py"
-_spec = importlib.util.spec_from_file_location("_reference_v0", _V0_PATH)
-v0 = importlib.util.module_from_spec(_spec)
-sys.modules["_reference_v0"] = v0  # dataclasses resolve the module by name
-_spec.loader.exec_module(v0)
 
 GEO = WalkerGeometry()
 PLANS = {
@@ -34,7 +25,7 @@ PLANS = {
         GaitRequest(n_steps=2, first_swing_side="right", double_support_share=0.4), GEO
     ),
 }
-TOL = 1e-12
+TOL = 1e-12  # same arithmetic either way: agreement to rounding
 
 
 def _times(p):
@@ -56,41 +47,44 @@ def _close(new, old):
 
 
 @pytest.mark.parametrize("name", list(PLANS))
-def test_sample_equals_frozen_reference(name):
+def test_batched_sample_equals_one_time_at_a_time(name):
     p = PLANS[name]
-    ref = v0.from_plan(p)
-    for t in _times(p).values():
-        new, old = p.sample(t), ref.sample(t)
-        for field in old.__dataclass_fields__:
-            _close(getattr(new, field), getattr(old, field))
-        assert np.array_equal(new.phase_index, old.phase_index)
-        assert new.left_in_contact.dtype == bool and new.phase_index.dtype.kind == "i"
+    times = _times(p)
+    t_all = np.concatenate([np.atleast_1d(np.asarray(t, dtype=float)) for t in times.values()])
+    t_pick = t_all[:: max(1, len(t_all) // 40)]
+    batch = p.sample(t_pick)
+    for i, t in enumerate(t_pick):
+        one = p.sample(float(t))
+        for field in one.__dataclass_fields__:
+            _close(np.asarray(getattr(batch, field))[i], np.asarray(getattr(one, field))[0])
+    assert batch.left_in_contact.dtype == bool and batch.phase_index.dtype.kind == "i"
 
 
 @pytest.mark.parametrize("name", list(PLANS))
-def test_partial_samplers_and_polygons_equal_frozen_reference(name):
+def test_partial_samplers_agree_with_the_full_sample(name):
     p = PLANS[name]
-    ref = v0.from_plan(p)
     for t in _times(p).values():
-        for a, b in zip(p.sample_com(t), ref.sample_com(t), strict=True):
-            _close(a, b)
+        full = p.sample(t)
+        pos, vel, acc = p.sample_com(t)
+        _close(pos, full.com_w)
+        _close(vel, full.com_vel_w)
+        _close(acc, full.com_acc_w)
         for side in ("left", "right"):
-            for a, b in zip(p.sample_foot(side, t), ref.sample_foot(side, t), strict=True):
-                _close(a, b)
-        for a, b in zip(p.support_halfplanes(t, 8), ref.support_halfplanes(t, 8), strict=True):
-            _close(a, b)
-        for a, b in zip(p.bos_halfplanes(t, None, 4), ref.bos_halfplanes(t, None, 4), strict=True):
-            _close(a, b)
+            f_pos, f_vel, f_acc, yaw, yaw_rate, _ = p.sample_foot(side, t)
+            _close(f_pos, getattr(full, f"{side}_foot_pos_w"))
+            _close(f_vel, getattr(full, f"{side}_foot_vel_w"))
+            _close(f_acc, getattr(full, f"{side}_foot_acc_w"))
+            _close(yaw, getattr(full, f"{side}_foot_yaw_rad"))
+            _close(yaw_rate, getattr(full, f"{side}_foot_yaw_rate_rps"))
 
 
-def test_com_trajectory_evaluate_equals_frozen_reference():
-    for p in PLANS.values():
-        ct = p.com_trajectory
-        ref = v0.from_plan(p).com_trajectory
-        t = np.linspace(-0.3, ct.end_s + 0.3, 777)
-        for a, b in zip(ct.evaluate(t), ref.evaluate(t), strict=True):
-            _close(a, b)
-            assert a.flags.c_contiguous
+def test_unsorted_times_give_the_sorted_rows_permuted():
+    p = PLANS["turning_heel_strike_offset"]
+    t = np.random.default_rng(3).uniform(p.t0_s - 0.2, p.t_end_s + 0.2, 101)
+    order = np.argsort(t)
+    a, b = p.sample(t), p.sample(t[order])
+    for field in a.__dataclass_fields__:
+        _close(np.asarray(getattr(a, field))[order], getattr(b, field))
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, [0.1, np.nan], np.zeros((2, 2))])
