@@ -45,6 +45,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--push-duration", type=float, default=0.1, help="push duration [s]")
     w.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
     w.add_argument("--noise", type=float, default=0.0, help="sensor noise std on q and v (rad, m, per s)")
+    w.add_argument("--mass-scale", type=float, default=1.0,
+                   help="model mismatch: simulated masses times this (the controller keeps the URDF's)")
+    w.add_argument("--friction", type=float, default=1.0, help="sole-floor friction coefficient in MuJoCo")
     w.add_argument("--out", type=Path, default=Path("out/walk"), help="output folder")
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
@@ -104,9 +107,8 @@ def _config_from_args(args: argparse.Namespace):
         mpc_kw["constraint_set"] = args.constraints
     if mpc_kw:
         cfg = replace(cfg, mpc=replace(cfg.mpc, **mpc_kw))
-    if args.noise:
-        cfg = replace(cfg, sim=replace(SimConfig(), q_noise_std=args.noise, v_noise_std=args.noise,
-                                       noise_seed=args.seed))
+    cfg = replace(cfg, sim=SimConfig(q_noise_std=args.noise, v_noise_std=args.noise, noise_seed=args.seed,
+                                     mass_scale=args.mass_scale, friction=args.friction))
     force = push_force_from_args(args.push_force, args.push_direction)
     if any(force):
         if args.push_time is None:

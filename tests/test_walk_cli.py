@@ -79,6 +79,8 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--robot", "nao_v9"], "nao_v9"),
         (["walk", "--constraints", "bogus"], "bogus"),
         (["walk", "--push-force", "1,2"], "push-force"),
+        (["walk", "--mass-scale", "-1"], "mass_scale"),
+        (["walk", "--noise", "nan"], "noise"),
     ],
 )
 def test_bad_arguments_exit_2_naming_the_value(argv, needle, capsys, tmp_path):
