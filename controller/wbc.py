@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from controller.wbc_active_set import WorkingSet, WorkingSetResult
 from controller.wbc_cone import rectangle_wrench_cone
 from controller.wbc_contact import ContactStatus, FootContactScheduler
 from controller.wbc_osqp import PatternOsqp
@@ -49,6 +51,18 @@ def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> n
     if arr.size == n_joints:
         return arr.copy()
     raise RobotModelError(f"{name} has {arr.size} entries; expected {n_full} or {n_joints}")
+
+
+@dataclass(frozen=True)
+class _TickSolution:
+    """The scaled QP's solution of one tick (``x``, ``y`` in OSQP's convention) and how it was found."""
+
+    solved: bool
+    status: str
+    iterations: int
+    x: np.ndarray
+    y: np.ndarray
+    working_set_reused: bool
 
 
 class Wbc:
@@ -149,6 +163,7 @@ class Wbc:
         self._diag_v[6:] += cfg.posture_weight
         self._lin_v = np.zeros(nv)
         self._solver: PatternOsqp | None = None
+        self._working = WorkingSet(self.layout.n_variables, self.layout.n_constraints)
         self._last_good: WbcCommand | None = None
         self._last_x: np.ndarray | None = None
         self._last_y: np.ndarray | None = None
@@ -262,7 +277,6 @@ class Wbc:
         )
         b.set_cost(self._task_j, self._task_b, self._diag_v, self._lin_v)
         self._joint_acceleration_bounds(q[7:], v[6:], *b.joint_bound_views())
-        b.gather()
         return terms
 
     def _joint_acceleration_bounds(
@@ -316,6 +330,41 @@ class Wbc:
         self.builder.bound_clip = self._solver.infinity
         self.builder.gather()
 
+    def _working_set_solve(self) -> WorkingSetResult | None:
+        """The scaled QP solved on the working set (controller.wbc_active_set); None unless certified."""
+        b = self.builder
+        b.scale_dense()
+        free, allowed = b.working_set_masks()
+        return self._working.solve(
+            b.scaled_P_dense, b.scaled_q, b.scaled_A_dense, b.scaled_l, b.scaled_u,
+            free=free, allowed=allowed, equality=b.equality,
+        )  # fmt: skip
+
+    def _solve(self) -> _TickSolution:
+        """This tick's scaled QP: the previous working set if KKT-certified, else OSQP (warm-started from the
+        last good solution), whose multipliers give the working set that then polishes its solution."""
+        b = self.builder
+        if self._solver is None:
+            self._setup_solver()
+        else:
+            b.gather_vectors()
+            ws = self._working_set_solve()
+            if ws is not None:
+                return _TickSolution(True, "solved", 0, ws.x, ws.y, True)
+            b.gather_matrices()
+            self._solver.update(b.scaled_Px, b.scaled_q, b.scaled_Ax, b.scaled_l, b.scaled_u)
+            self._solver.warm_start(self._last_x, self._last_y)
+        res = self._solver.solve()
+        if self._last_good is None:
+            self._solver.update_settings(max_iter=int(self.config.osqp_max_iter))
+        if not res.solved:
+            return _TickSolution(False, res.status, res.iterations, res.x, res.y, False)
+        self._working.set_from_multipliers(res.y)
+        ws = self._working_set_solve()
+        if ws is not None:  # OSQP's active set, solved exactly
+            return _TickSolution(True, "solved", res.iterations, ws.x, ws.y, False)
+        return _TickSolution(True, "solved", res.iterations, res.x, res.y, False)
+
     @property
     def contact_statuses(self) -> dict[str, ContactStatus]:
         """Each foot's contact status at the last tick."""
@@ -339,27 +388,21 @@ class Wbc:
         """
         t_start = time.perf_counter_ns()
         terms = self._prepare(state, ref)
-        b = self.builder
         t0 = time.perf_counter_ns()
-        if self._solver is None:
-            self._setup_solver()
-        else:
-            self._solver.update(b.scaled_Px, b.scaled_q, b.scaled_Ax, b.scaled_l, b.scaled_u)
-        res = self._solver.solve()
+        res = self._solve()
         t1 = time.perf_counter_ns()
         solve_us = (t1 - t0) * 1e-3
-        if self._last_good is None:
-            self._solver.update_settings(max_iter=int(self.config.osqp_max_iter))
         solved = res.solved
         if solved:
             self._last_x, self._last_y = res.x, res.y
-            tau, v_dot, w_left, w_right, residual = self._torques_from_solution(terms, b.unscale_x(res.x))
+            tau, v_dot, w_left, w_right, residual = self._torques_from_solution(
+                terms, self.builder.unscale_x(res.x)
+            )
             status = "solved"
         else:
             self._n_failures += 1
             if self._last_good is None:
                 raise SolverError(f"whole-body QP failed on its first tick: OSQP status {res.status!r}")
-            self._solver.warm_start(x=self._last_x, y=self._last_y)
             held = self._last_good
             tau, v_dot, w_left, w_right = held.tau, held.v_dot, held.wrench_left, held.wrench_right
             residual = held.dynamics_residual
@@ -380,6 +423,7 @@ class Wbc:
             left_load=self._statuses["left"].load,
             right_load=self._statuses["right"].load,
             iterations=res.iterations,
+            working_set_reused=res.working_set_reused,
         )
         if solved:
             self._last_good = cmd

@@ -196,6 +196,26 @@ class WbcProblemBuilder:
         self.scaled_q = np.zeros(n)
         self.scaled_l = np.zeros(m)
         self.scaled_u = np.zeros(m)
+        # Dense scaled copies for the working-set solve (controller.wbc_active_set) and their factors.
+        self.scaled_P_dense = np.zeros((n, n))
+        self.scaled_A_dense = np.zeros((m, n))
+        self._p_outer = np.ones((n, n))
+        self._a_outer = np.ones((m, n))
+        self.equality = np.zeros(m, dtype=bool)
+        # Variables and rows of the working-set solve per (left fixed, right fixed): a foot whose normal
+        # force is bounded to [0, 0] has its wrench fixed at 0 and its cone and normal rows left out.
+        self._free_allowed: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray]] = {}
+        for fixed in itertools.product((False, True), repeat=2):
+            free = np.ones(n, dtype=bool)
+            allowed = np.ones(m, dtype=bool)
+            for is_fixed, cols, cone, normal in (
+                (fixed[0], lay.wrench_left, lay.cone_left, lay.normal_left),
+                (fixed[1], lay.wrench_right, lay.cone_right, lay.normal_right),
+            ):
+                if is_fixed:
+                    free[cols] = False
+                    allowed[cone] = allowed[normal] = False
+            self._free_allowed[fixed] = (np.flatnonzero(free), allowed)
 
     @staticmethod
     def _csc_pattern(pattern: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -271,32 +291,55 @@ class WbcProblemBuilder:
         )
         self._d, self._e, self._c = scaling.d.copy(), scaling.e.copy(), scaling.c
         self._dc = self._c * self._d
+        self._p_outer = self._c * np.outer(self._d, self._d)
+        self._a_outer = np.outer(self._e, self._d)
 
     def current_scaling(self) -> QpScaling:
         """Ruiz equilibration of the buffers' current numbers."""
         return ruiz_scaling(self.P, self.q, self.A)
 
     def gather(self) -> None:
-        """Copy the dense buffers' pattern entries into ``Px``/``Ax`` (CSC order) and scale every part:
-        ``scaled_Px = c D P D``, ``scaled_Ax = E A D``, ``scaled_q = c D q``, ``scaled_l/u = E l/u``,
-        the bounds clipped to ``+-bound_clip`` (the solver's infinity)."""
-        self._p_dense_flat.take(self._p_flat, out=self.Px)
-        self._a_dense_flat.take(self._a_flat, out=self.Ax)
-        np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
-        np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
+        """Scale every part into OSQP's CSC arrays: :meth:`gather_vectors` and :meth:`gather_matrices`."""
+        self.gather_vectors()
+        self.gather_matrices()
+
+    def gather_vectors(self) -> None:
+        """``scaled_q = c D q``, ``scaled_l/u = E l/u`` clipped to ``+-bound_clip`` (the solver's infinity),
+        and the mask of equality rows (``l == u``)."""
         np.multiply(self.q, self._dc, out=self.scaled_q)
         np.multiply(self.l, self._e, out=self.scaled_l)
         np.multiply(self.u, self._e, out=self.scaled_u)
         np.maximum(self.scaled_l, -self.bound_clip, out=self.scaled_l)
         np.minimum(self.scaled_u, self.bound_clip, out=self.scaled_u)
+        np.equal(self.l, self.u, out=self.equality)
+
+    def gather_matrices(self) -> None:
+        """Copy the dense buffers' pattern entries into ``Px``/``Ax`` (CSC order) and scale them:
+        ``scaled_Px = c D P D``, ``scaled_Ax = E A D``."""
+        self._p_dense_flat.take(self._p_flat, out=self.Px)
+        self._a_dense_flat.take(self._a_flat, out=self.Ax)
+        np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
+        np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
+
+    def scale_dense(self) -> None:
+        """Dense scaled ``scaled_P_dense = c D P D`` (both triangles) and ``scaled_A_dense = E A D``."""
+        np.multiply(self.P, self._p_outer, out=self.scaled_P_dense)
+        np.multiply(self.A, self._a_outer, out=self.scaled_A_dense)
+
+    def working_set_masks(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(free variable indices, allowed rows mask)`` of the working-set solve for the current bounds."""
+        lay = self.layout
+        key = (self.u[lay.normal_left.start] <= 0.0, self.u[lay.normal_right.start] <= 0.0)
+        return self._free_allowed[key]
 
     def unscale_x(self, x_scaled: np.ndarray) -> np.ndarray:
         """Solution of the original QP from the scaled one's: ``x = D x~``."""
         return self._d * x_scaled
 
     def scaled_matrices(self) -> QpMatrices:
-        """The scaled QP that OSQP is given (same pattern)."""
+        """The scaled QP that OSQP is given (same pattern), gathered from the current buffers."""
         n, m = self.layout.n_variables, self.layout.n_constraints
+        self.gather()
         P = sp.csc_matrix((self.scaled_Px.copy(), self._p_rows.copy(), self._p_indptr.copy()), shape=(n, n))
         A = sp.csc_matrix((self.scaled_Ax.copy(), self._a_rows.copy(), self._a_indptr.copy()), shape=(m, n))
         return QpMatrices(

@@ -281,7 +281,9 @@ class WbcCommand:
         dynamics_residual: ``max |M v_dot + h - S^T tau - J_c^T f|`` of the returned command [N, N m].
         n_failures: failed solves since construction (cumulative).
         left_load, right_load: force-bound ramp factor of each foot in [0, 1] (0: swing, 1: full contact).
-        iterations: OSQP iterations this tick.
+        iterations: OSQP iterations this tick (0 when the previous working set was certified).
+        working_set_reused: True when the QP was solved exactly on the previous tick's working set (KKT
+            certified, controller.wbc_active_set) and OSQP was not run.
     """
 
     tau: np.ndarray
@@ -298,3 +300,4 @@ class WbcCommand:
     left_load: float = 1.0
     right_load: float = 1.0
     iterations: int = 0
+    working_set_reused: bool = False

@@ -1,0 +1,141 @@
+"""Working-set reuse for the whole-body QP: solve on the previous tick's active rows, certify by KKT.
+
+One control tick later the set of active constraints of the whole-body QP (stance equalities, a few cone
+faces or torque/joint limits) is almost always the same, so instead of running OSQP the equality-constrained
+QP on that working set W is solved directly,
+
+    [P_FF  A_WF'] [x_F]   [-q_F]
+    [A_WF  0    ] [y_W] = [ b_W ]      b_i = u_i (row at its upper bound) or l_i (at its lower bound),
+
+with F the free variables (the wrench of a foot whose force bounds are ``[0, 0]`` is fixed at 0: its cone
+then forces the whole wrench to zero, and its 16 dependent cone rows are left out). The result is accepted
+only if it is a KKT point of the full QP: every row within its bounds, every multiplier of an inequality
+with its sign (OSQP's convention: ``y > 0`` at the upper bound, ``y < 0`` at the lower one) and the linear
+system solved to rounding error. For a convex QP that is the exact optimum, tighter than OSQP's tolerance.
+A rejected guess is corrected (violated rows added, wrongly signed ones dropped) a bounded number of times
+before the caller falls back to OSQP, whose multipliers then seed the next working set. Same idea as
+controller.mpc_active_set, here with two-sided rows and fixed variables.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lapack
+
+__all__ = ["WorkingSet", "WorkingSetResult"]
+
+
+@dataclass(frozen=True)
+class WorkingSetResult:
+    """A KKT-certified solution: ``x`` (n,), ``y`` (m,) in OSQP's sign convention, ``corrections`` made."""
+
+    x: np.ndarray
+    y: np.ndarray
+    corrections: int
+
+
+class WorkingSet:
+    """Working set of a QP ``min 1/2 x'Px + q'x  s.t.  l <= A x <= u`` with n variables and m rows.
+
+    Args:
+        n, m: numbers of variables and rows.
+        tol_primal: accepted bound violation of a row [units of the (scaled) rows].
+        tol_dual: accepted multiplier of the wrong sign [units of the (scaled) cost].
+        max_corrections: working-set corrections tried before giving up.
+        delta: dual regularisation, ``-delta I`` in the (W, W) block: dependent active rows (a wrench at a
+            degenerate vertex of its cone) keep the system regular; it shifts the active rows by
+            ``delta * y``, far inside ``tol_primal``, which checks it.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        m: int,
+        *,
+        tol_primal: float = 1e-7,
+        tol_dual: float = 1e-7,
+        max_corrections: int = 3,
+        delta: float = 1e-10,
+    ) -> None:
+        self.n, self.m = n, m
+        self.tol_primal, self.tol_dual = float(tol_primal), float(tol_dual)
+        self.max_corrections = int(max_corrections)
+        self.delta = float(delta)
+        self.side = np.zeros(m, dtype=np.int8)  # +1 at upper, -1 at lower, 0 inactive (equalities: +1)
+        self._x = np.zeros(n)
+        self._y = np.zeros(m)
+
+    def set_from_multipliers(self, y: np.ndarray, *, threshold: float = 1e-9) -> None:
+        """Rows whose multiplier (OSQP's convention) exceeds ``threshold`` in magnitude become active."""
+        self.side[:] = 0
+        self.side[y > threshold] = 1
+        self.side[y < -threshold] = -1
+
+    def solve(
+        self,
+        p: np.ndarray,
+        q: np.ndarray,
+        a: np.ndarray,
+        l: np.ndarray,
+        u: np.ndarray,
+        *,
+        free: np.ndarray,
+        allowed: np.ndarray,
+        equality: np.ndarray,
+    ) -> WorkingSetResult | None:
+        """Solve on the working set (corrected up to ``max_corrections`` times); None unless certified.
+
+        Args:
+            p: (n, n) symmetric cost matrix (both triangles); q: (n,).
+            a: (m, n) rows; l, u: (m,) bounds (``+-inf`` or a solver's large infinity for a missing side).
+            free: indices of the variables solved for (the others are fixed at 0).
+            allowed: (m,) bool, rows that may enter the working set (rows touching only fixed variables
+                must not: they are satisfied at 0 and would make the system singular).
+            equality: (m,) bool, rows with ``l == u`` (always in the working set, multiplier of any sign).
+
+        The working set is kept (updated by the corrections) for the next call.
+        """
+        side = self.side
+        side[equality] = 1
+        side[~allowed] = 0
+        nf = free.size
+        all_free = nf == self.n
+        p_ff = p if all_free else p[np.ix_(free, free)]
+        q_f = q if all_free else q[free]
+        a_f = a if all_free else a[:, free]
+        x, y = self._x, self._y
+        tp, td = self.tol_primal, self.tol_dual
+        for corrections in range(self.max_corrections + 1):
+            rows = np.flatnonzero(side)
+            nw = rows.size
+            kkt = np.zeros((nf + nw, nf + nw))
+            kkt[:nf, :nf] = p_ff
+            a_w = a_f.take(rows, axis=0)
+            kkt[nf:, :nf] = a_w
+            kkt[:nf, nf:] = a_w.T
+            kkt.reshape(-1)[(nf + nw + 1) * nf :: nf + nw + 1] = -self.delta  # the (W, W) block's diagonal
+            rhs = np.empty(nf + nw)
+            np.negative(q_f, out=rhs[:nf])
+            rhs[nf:] = np.where(side[rows] > 0, u.take(rows), l.take(rows))
+            _, _, sol, info = lapack.dgesv(kkt, rhs)
+            if info != 0:
+                return None
+            x[:] = 0.0
+            x[free] = sol[:nf]
+            y[:] = 0.0
+            y[rows] = sol[nf:]
+            ax = a @ x
+            add_upper = (ax > u + tp) & allowed
+            add_lower = (ax < l - tp) & allowed
+            drop = ~equality & (((side > 0) & (y < -td)) | ((side < 0) & (y > td)))
+            if not (add_upper.any() or add_lower.any() or drop.any()):
+                residual = kkt @ sol - rhs
+                if float(np.abs(residual).max()) > 1e-9 * (1.0 + float(np.abs(rhs).max())):
+                    return None
+                return WorkingSetResult(x.copy(), y.copy(), corrections)
+            side[drop] = 0
+            side[add_upper] = 1
+            side[add_lower] = -1
+        return None

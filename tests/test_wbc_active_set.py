@@ -1,0 +1,121 @@
+"""Working-set reuse of the whole-body QP: closed forms, degenerate rows, and the Talos QP vs a tight OSQP."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from controller.wbc import Wbc
+from controller.wbc_active_set import WorkingSet
+from controller.wbc_osqp import PatternOsqp
+from controller.wbc_scenarios import standing_pose, standing_reference
+from robots import ContactWrench, RobotState, load_robot
+
+ALL = np.ones(1, dtype=bool)
+
+
+def _solve(ws: WorkingSet, p, q, a, l, u):
+    n, m = p.shape[0], a.shape[0]
+    return ws.solve(p, q, a, l, u, free=np.arange(n), allowed=np.ones(m, dtype=bool), equality=np.equal(l, u))
+
+
+def test_closed_form_with_an_active_row_found_by_correction():
+    """min 1/2 |x|^2 - (1, 1) x  s.t.  x1 + x2 <= 1: x = (1/2, 1/2), y = 1/2 (starting from W = {})."""
+    p, q = np.eye(2), -np.ones(2)
+    a, l, u = np.array([[1.0, 1.0]]), np.array([-np.inf]), np.array([1.0])
+    ws = WorkingSet(2, 1)
+    res = _solve(ws, p, q, a, l, u)
+    assert res is not None and res.corrections == 1
+    np.testing.assert_allclose(res.x, [0.5, 0.5], atol=1e-9)
+    np.testing.assert_allclose(res.y, [0.5], atol=1e-9)
+    again = _solve(ws, p, q, a, l, u)  # the working set is kept: no correction the next time
+    assert again is not None and again.corrections == 0
+
+
+def test_lower_bound_multiplier_is_negative_and_wrong_signs_are_dropped():
+    """min 1/2 x^2 + x  s.t.  0 <= x <= 5: x = 0 with y = -1; a guess 'x at 5' is corrected."""
+    p, q, a = np.eye(1), np.ones(1), np.eye(1)
+    l, u = np.zeros(1), np.array([5.0])
+    ws = WorkingSet(1, 1)
+    ws.side[:] = 1  # wrong guess: at the upper bound (multiplier would be -6 < 0)
+    res = _solve(ws, p, q, a, l, u)
+    assert res is not None and res.corrections >= 1
+    assert res.x[0] == pytest.approx(0.0, abs=1e-9) and res.y[0] == pytest.approx(-1.0, abs=1e-8)
+
+
+def test_dependent_active_rows_are_certified():
+    """The same row twice (a degenerate vertex): the regularised system still gives the optimum."""
+    p, q = np.eye(2), -np.ones(2)
+    a = np.array([[1.0, 1.0], [2.0, 2.0]])
+    l, u = np.full(2, -np.inf), np.array([1.0, 2.0])
+    ws = WorkingSet(2, 2)
+    ws.side[:] = 1
+    res = _solve(ws, p, q, a, l, u)
+    assert res is not None
+    np.testing.assert_allclose(res.x, [0.5, 0.5], atol=1e-8)
+    np.testing.assert_allclose(p @ res.x + q + a.T @ res.y, 0.0, atol=1e-8)  # stationarity
+    assert (res.y >= -1e-9).all()
+
+
+def test_infeasible_rows_are_never_certified():
+    """x >= 1 and x <= 0 at once: every working set fails, the caller must fall back."""
+    p, q, a = np.eye(1), np.zeros(1), np.array([[1.0], [1.0]])
+    l, u = np.array([1.0, -np.inf]), np.array([np.inf, 0.0])
+    assert _solve(WorkingSet(1, 2, max_corrections=10), p, q, a, l, u) is None
+
+
+@pytest.fixture(scope="module")
+def built():
+    robot = load_robot("talos")
+    wbc = Wbc(robot)
+    contact = dataclasses.replace(ContactWrench.zero(), in_contact=True)
+    state = RobotState(0.0, robot.q_nominal.copy(), np.zeros(robot.nv), contact, contact, 0)
+    ref = standing_reference(standing_pose(robot), right_contact=False)
+    for k in range(20):  # through the unloading ramp (30 ms) into swing: the right wrench is fixed
+        cmd = wbc.step(dataclasses.replace(state, t_s=0.002 * k), ref)
+        assert cmd.ok
+    return wbc
+
+
+def test_talos_qp_working_set_matches_a_tight_osqp_solve(built):
+    """From a tight OSQP solve's multipliers the working set reproduces its x to 1e-6 (scaled) and is a
+    KKT point: rows within bounds, inequality multipliers with their sign."""
+    b = built.builder
+    mats = b.scaled_matrices()
+    tight = PatternOsqp(
+        mats, scaling=0, eps_abs=1e-10, eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False
+    ).solve()
+    assert tight.solved
+    ws = WorkingSet(b.layout.n_variables, b.layout.n_constraints, max_corrections=0)
+    ws.set_from_multipliers(tight.y, threshold=1e-7)
+    b.gather_vectors()
+    b.scale_dense()
+    free, allowed = b.working_set_masks()
+    assert free.size == b.layout.n_variables - 6  # the right foot (bounds [0, 0] in swing) is fixed
+    res = ws.solve(
+        b.scaled_P_dense, b.scaled_q, b.scaled_A_dense, b.scaled_l, b.scaled_u,
+        free=free, allowed=allowed, equality=b.equality,
+    )  # fmt: skip
+    assert res is not None
+    np.testing.assert_allclose(res.x, tight.x, atol=1e-6)
+    ax = b.scaled_A_dense @ res.x
+    assert (ax <= b.scaled_u + 1e-7).all() and (ax >= b.scaled_l - 1e-7).all()
+    ineq = ~b.equality
+    assert (res.y[ineq & (ws.side > 0)] >= -1e-7).all() and (res.y[ineq & (ws.side < 0)] <= 1e-7).all()
+    assert (ws.side != 0).sum() > 6 + 6  # more than the dynamics and the stance foot's equalities
+
+
+def test_closed_loop_ticks_reuse_the_working_set(built):
+    """The next tick at the same state is solved on the kept working set, without OSQP."""
+    robot_state = RobotState(
+        0.04, built.robot.q_nominal.copy(), np.zeros(built.nv),
+        dataclasses.replace(ContactWrench.zero(), in_contact=True),
+        dataclasses.replace(ContactWrench.zero(), in_contact=True), 0,
+    )  # fmt: skip
+    ref = standing_reference(standing_pose(built.robot), right_contact=False)
+    cmd = built.step(robot_state, ref)
+    cmd = built.step(dataclasses.replace(robot_state, t_s=0.041), ref)
+    assert cmd.ok and cmd.working_set_reused and cmd.iterations == 0
+    assert cmd.dynamics_residual < 1e-6
