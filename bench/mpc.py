@@ -6,9 +6,12 @@ replanned every 10 ms, each solve warm-started from the previous one. Cold: a fr
 ``MpcSolution.solve_time_us``: the whole ``solve`` call (packing, CasADi evaluation, QP solve, status
 check, rollout and margins), not only the QP solver.
 
-Usage: ``python bench/mpc.py [--json] [--warm N] [--cold N]``; with ``--json`` the last stdout line is
-one JSON object (keys ``solve_warm_median_us``, ``solve_warm_p99_us``, ``solve_cold_median_us`` for the
-default horizon, ``solve_warm_median_us_by_knots``, ``cpu``, plus the same for the alternative QP forms).
+Usage: ``python bench/mpc.py [--json] [--warm N] [--cold N] [--variants ...] [--knots ...]``; with
+``--json`` the last stdout line is one JSON object (keys ``solve_warm_median_us``, ``solve_warm_p99_us``,
+``solve_cold_median_us`` for the default horizon, ``solve_warm_median_us_by_knots``, ``cpu``, plus the
+same for the alternative QP forms).
+Each horizon also prints which path the warm solves took (active set reused as it was, repaired by a few
+changes, the QP solver, the failure fallback) with the fraction and median/p99 of each.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ PERIOD_S = 0.01
 KNOTS = (8, 16, 32, 64)
 VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
     "default": {},
+    "no_repair": {"active_set_max_changes": 0},
     "daqp_no_reuse": {"reuse_active_set": False},
     "qpoases": {"backend": "casadi:qpoases"},
     "sparse_osqp": {"formulation": "sparse", "backend": "osqp"},
@@ -39,19 +43,41 @@ VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
 
 
 
-def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int]]:
+def solve_path(solver_status: str, fallback: bool) -> str:
+    """Which path a solve took: the previous active set as it was ("reused"), after a few changes
+    ("repaired"), the QP solver ("solver"), or the failure fallback ("fallback")."""
+    if fallback:
+        return "fallback"
+    if "reused after" in solver_status:
+        return "repaired"
+    return "reused" if "reused" in solver_status else "solver"
+
+
+def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int], list[str]]:
     mpc = Mpc(cfg)
     s0 = GAIT.sample(0.0)
     pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
     refs = [GAIT.mpc_reference(j * PERIOD_S, cfg) for j in range(n + 1)]
     mpc.solve(pos, vel, refs[0])  # first solve sets the solver up
-    times, status = [], {}
+    times, status, paths = [], {}, []
     for ref in refs[1:]:
         sol = mpc.solve(pos, vel, ref)
         times.append(sol.solve_time_us)
         status[sol.status] = status.get(sol.status, 0) + 1
+        paths.append(solve_path(sol.solver_status, sol.fallback))
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
-    return np.array(times), status
+    return np.array(times), status, paths
+
+
+def path_table(times: np.ndarray, paths: list[str]) -> str:
+    """'path: fraction (median / p99 us)' for every path taken."""
+    out = []
+    for path in ("reused", "repaired", "solver", "fallback"):
+        sel = times[np.array([p == path for p in paths], dtype=bool)]
+        if sel.size:
+            share = sel.size / times.size
+            out.append(f"{path} {share:.0%} ({np.median(sel):.0f}/{np.percentile(sel, 99):.0f})")
+    return ", ".join(out)
 
 
 def cold_times(cfg: MpcConfig, n: int) -> np.ndarray:
@@ -69,6 +95,9 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
     parser.add_argument("--warm", type=int, default=200, help="warm solves per horizon")
     parser.add_argument("--cold", type=int, default=12, help="cold solves per horizon")
+    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS),
+                        help="QP variants to run (default: all)")
+    parser.add_argument("--knots", nargs="+", type=int, default=list(KNOTS), help="horizons to run")
     args = parser.parse_args()
     logging.disable(logging.WARNING)  # fallbacks are counted in the status table instead
 
@@ -76,19 +105,21 @@ def main() -> None:
     print(f"CPU: {cpu}")
     result: dict[str, object] = {"cpu": cpu}
     default_k = MpcConfig().horizon_knots
-    for name, overrides in VARIANTS.items():
+    for name in args.variants:
+        overrides = VARIANTS[name]
         by_knots: dict[str, float] = {}
         print(f"\n== {name} {overrides or '(MpcConfig defaults: condensed QP, active-set reuse, daqp)'}")
         print(f"{'knots':>5} {'vars':>5} {'rows':>5} {'warm med':>9} {'warm p99':>9} {'cold med':>9} "
               f"{'cold p99':>9}  statuses (warm)")
-        for k in KNOTS:
+        for k in args.knots:
             cfg = dataclasses.replace(MpcConfig(), horizon_knots=k, **overrides)
-            warm, status = warm_times(cfg, args.warm)
+            warm, status, paths = warm_times(cfg, args.warm)
             cold = cold_times(cfg, args.cold)
             problem = Mpc(cfg).problem
             print(f"{k:>5} {problem.n_var:>5} {problem.n_con:>5} {np.median(warm):>9.0f} "
                   f"{np.percentile(warm, 99):>9.0f} {np.median(cold):>9.0f} {np.percentile(cold, 99):>9.0f}  "
                   f"{status}")
+            print(f"{'':>5} paths (warm, fraction and median/p99 us): {path_table(warm, paths)}")
             by_knots[str(k)] = float(np.median(warm))
             if k == default_k:
                 prefix = "solve" if name == "default" else f"{name}_solve"

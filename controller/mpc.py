@@ -20,7 +20,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from controller.mpc_active_set import ActiveSet, solve_on_active_set
+from controller.mpc_active_set import ActiveSet, repair_active_set
 from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
 from controller.mpc_knots import knot_times
 from controller.mpc_lip_gait import LipGait
@@ -100,6 +100,7 @@ class Mpc:
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self._solver: osqp.OSQP | ca.Function | None = None
         self._active: ActiveSet | None = None
+        self._active_t: np.ndarray | None = None  # knot times of the QP that _active was found for
         self._dense_idx: tuple | None = None
         # the reuse needs rows with upper bounds only and variables with lower bounds only (condensed form)
         self._reuse = (self.config.reuse_active_set and self.config.backend != "osqp"
@@ -169,7 +170,7 @@ class Mpc:
                 z[var[name]] = z_old[var[name]][idx]
         return z, y_old
 
-    def _solve_osqp(self, warm: _Warm) -> _Result:
+    def _solve_osqp(self, warm: _Warm, t_new: np.ndarray) -> _Result:
         cfg, prob = self.config, self.problem
         q, a_nz, lo, up, pu_nz, _ = self._outs
         if self._solver is None:
@@ -243,23 +244,51 @@ class Mpc:
         self._a_dense[ar, ac] = a_nz
         return self._h_dense, self._a_dense
 
-    def _try_active_set(self) -> _Result | None:
-        """The previous active set, KKT-certified on the new numbers (None: run the solver)."""
+    def _shifted_active_set(self, t_new: np.ndarray) -> ActiveSet:
+        """The previous active set moved with the knots: a row or slack bound of knot k is active if the
+        same row of the knot whose interval contains t_new[k] was (the grid moves one knot per dt)."""
+        active, prob, k = self._active, self.problem, self.config.horizon_knots
+        if self._active_t is None or np.array_equal(self._active_t, t_new):
+            return active
+        t_old = self._active_t
+        zmp_knot = np.clip(np.searchsorted(t_old, t_new[:k], side="right") - 1, 0, k - 1)
+        mos_knot = np.clip(np.searchsorted(t_old, t_new[1:], side="right") - 1, 1, k) - 1  # blocks 1..K
+        row_mask = np.zeros(prob.n_con, dtype=bool)
+        row_mask[active.rows] = True
+        bound_mask = np.zeros(prob.n_var, dtype=bool)
+        bound_mask[active.bounds] = True
+        for name, knot in (("zmp", zmp_knot), ("mos", mos_knot)):
+            if name in prob.rows and prob.rows[name].stop > prob.rows[name].start:
+                block = row_mask[prob.rows[name]].reshape(k, -1)
+                row_mask[prob.rows[name]] = block[knot].ravel()
+        for name, knot in (("s_zmp", zmp_knot), ("s_mos", mos_knot)):
+            if name in prob.var:
+                bound_mask[prob.var[name]] = bound_mask[prob.var[name]][knot]
+        return ActiveSet(rows=np.flatnonzero(row_mask), bounds=np.flatnonzero(bound_mask))
+
+    def _try_active_set(self, t_new: np.ndarray) -> _Result | None:
+        """The previous active set (shifted with the knots, repaired a few times), KKT-certified on the new
+        numbers (None: run the solver)."""
         if self._active is None:
             return None
         h, a = self._dense()
         q, _, _, up, _, _ = self._outs
-        res = solve_on_active_set(h, q, a, up, self.problem.lbx, self._active)
+        guess = self._shifted_active_set(t_new)
+        res = repair_active_set(h, q, a, up, self.problem.lbx, guess,
+                                max_changes=self.config.active_set_max_changes)
         if res is None:
             return None
-        z, lam_a, _ = res
-        return "active set reused (KKT-certified)", True, z, lam_a, 0
+        z, lam_a, _, self._active, changes = res
+        self._active_t = t_new.copy()
+        if changes == 0:
+            return "active set reused (KKT-certified)", True, z, lam_a, 0
+        return f"active set reused after {changes} changes (KKT-certified)", True, z, lam_a, changes
 
-    def _solve_casadi(self, warm: _Warm) -> _Result:
+    def _solve_casadi(self, warm: _Warm, t_new: np.ndarray) -> _Result:
         if self._solver is None:
             self._casadi_solver()
         if self._reuse:
-            reused = self._try_active_set()
+            reused = self._try_active_set(t_new)
             if reused is not None:
                 return reused
         cas = self._cas
@@ -274,6 +303,7 @@ class Mpc:
         x = cas["x"].copy()
         ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
         self._active = ActiveSet.from_multipliers(cas["lam_a"], cas["lam_x"]) if ok else None
+        self._active_t = t_new.copy()
         return status, ok, x, cas["lam_a"].copy(), int(stats.get("iter_count", -1))
 
     def solve(self, com_pos_w: np.ndarray, com_vel_w: np.ndarray, reference: MpcReference, *,
@@ -309,7 +339,7 @@ class Mpc:
         warm = self._warm_start(reference.t_s) if cfg.backend in _WARM_STARTED else None
         solve = self._solve_osqp if cfg.backend == "osqp" else self._solve_casadi
         try:
-            status, ok, z, y, iters = solve(warm)
+            status, ok, z, y, iters = solve(warm, reference.t_s)
         except (RuntimeError, ValueError) as err:  # a solver that raises instead of reporting
             status, ok, z, y, iters = f"exception: {err}", False, None, None, 0
         var, k = self.problem.var, cfg.horizon_knots

@@ -61,6 +61,10 @@ class MpcConfig:
         reuse_active_set: first try the previous solve's active set, accepted only if the KKT conditions
             of the new QP hold (``controller.mpc_active_set``); the solver runs otherwise (condensed form,
             CasADi backends).
+        active_set_max_changes: when the previous active set is not certified, change it one constraint at
+            a time (``controller.mpc_active_set.repair_active_set``) up to this many times before running
+            the solver (0: reuse only the unchanged set). Only speed depends on it: what is accepted is
+            KKT-certified, i.e. the QP's unique optimum.
         max_iter: iteration limit of the solver (daqp iterations, qpOASES working-set recalculations,
             OSQP iterations).
         eps_abs, eps_rel, polish, check_termination: OSQP settings (ADMM tolerances; the
@@ -93,6 +97,7 @@ class MpcConfig:
     slack_quadratic_weight: float = 1.0
     backend: str = "casadi:daqp"
     reuse_active_set: bool = True
+    active_set_max_changes: int = 8
     eps_abs: float = 1.0e-4
     eps_rel: float = 1.0e-4
     max_iter: int = 1000
@@ -105,6 +110,9 @@ class MpcConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise InvalidParameterError(name, value, "an integer >= 1")
+        changes = self.active_set_max_changes
+        if isinstance(changes, bool) or not isinstance(changes, int) or changes < 0:
+            raise InvalidParameterError("active_set_max_changes", changes, "an integer >= 0")
         for name in ("dt_s", "gravity_mps2", "eps_abs", "eps_rel", "violation_tol_m", "min_first_interval_s"):
             check_positive(name, getattr(self, name))
         for name in ("mos_margin_m", "w_com_pos", "w_com_vel", "w_zmp", "w_zmp_rate", "w_terminal_scale",

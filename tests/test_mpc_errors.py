@@ -33,6 +33,8 @@ GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
         ("slack_weight_mos", -1.0),
         ("min_first_interval_s", 0.2),
         ("polish", 1),
+        ("active_set_max_changes", -1),
+        ("active_set_max_changes", True),
     ],
 )
 def test_bad_config_names_the_value(field: str, value: object) -> None:
