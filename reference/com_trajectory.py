@@ -218,9 +218,47 @@ class ComTrajectory:
         jet = self.jet(t).transpose(0, 2, 1).copy()
         return jet[0], jet[1], jet[2]
 
+    @cached_property
+    def _steady(self) -> tuple[float, float, np.ndarray] | None:
+        """Steady straight walking (constant speed, eq. 5's cosine, no offset left): its window [lo, hi]
+        [s] and the (6, 4) map M from the basis [1, t, cos ph, sin ph], ph = omega (t - first_apex), to
+        the planar jet rows (x, y, vx, vy, ax, ay); None on a curved path."""
+        path = self.path
+        if path.curvature_pm != 0.0:
+            return None
+        ox, oy, c0, s0, has_offset = self._consts
+        v, lam, a, w = self.speed_mps, path.lateral_per_m, self.apex_m, self.omega_rps
+        cruise_lo = self.ramp_up_start_s + self.ramp_duration_s
+        lo = max(cruise_lo, self.first_apex_s, self.offset_duration_s if has_offset else 0.0)
+        hi = min(self.ramp_down_start_s, self.last_apex_s)
+        # s = v t + s_c; c = o + s T0 + (lam s + y) N0 with T0 = (c0, s0), N0 = (-s0, c0), y = A cos ph
+        s_c = 0.5 * v * self.ramp_duration_s - v * cruise_lo
+        tx, ty = c0 - s0 * lam, s0 + c0 * lam
+        m = np.array([
+            [ox + tx * s_c, tx * v, -s0 * a, 0.0],
+            [oy + ty * s_c, ty * v, c0 * a, 0.0],
+            [tx * v, 0.0, 0.0, s0 * w * a],
+            [ty * v, 0.0, 0.0, -c0 * w * a],
+            [0.0, 0.0, s0 * w * w * a, 0.0],
+            [0.0, 0.0, -c0 * w * w * a, 0.0],
+        ])
+        return lo, hi, m
+
     def jet(self, t: np.ndarray) -> np.ndarray:
         """:meth:`evaluate` as one (3, 2, N) array [position, velocity, acceleration] x [x, y] x time, for a
-        1-D float array t already clamped to [0, end_s] (internal fast path: no conversion, no checks)."""
+        1-D float array t already clamped to [0, end_s] (internal fast path: no conversion, no checks).
+
+        In steady straight walking (the usual case) the jet is one (6, 4) x (4, N) product, see _steady."""
+        steady = self._steady
+        if steady is not None and len(t) and steady[0] <= float(t.min()) and float(t.max()) <= steady[1]:
+            basis = np.empty((4, len(t)))
+            basis[0] = 1.0
+            basis[1] = t
+            ph = np.multiply(t, self.omega_rps, out=basis[3])
+            ph -= self.omega_rps * self.first_apex_s
+            np.cos(ph, out=basis[2])
+            np.sin(ph, out=basis[3])
+            return (steady[2] @ basis).reshape(3, 2, len(t))
         s, ds, dds = self.progress(t)
         y, dy, ddy = self.lateral(t)
         path = self.path

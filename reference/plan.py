@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -33,6 +34,34 @@ def _smoothstep_jet(tau: np.ndarray) -> tuple[np.ndarray, ...]:
     return s, ds, dds, t, u, tu
 
 
+def _runs(
+    bounds: list[float], last: int, tr: np.ndarray, lo: float, hi: float
+) -> list[tuple[int, int, int]] | None:
+    """The intervals [bounds[i], bounds[i + 1]) (i <= last; later times belong to the last) of the relative
+    times tr (least lo, greatest hi) as slices (i, first, end) of tr: one interval (any order), or two
+    adjacent ones when tr is sorted (the usual case of a step or of MPC knots within a phase); None
+    otherwise (then the rows are gathered per time)."""
+    n = len(tr)
+    if n == 0:
+        return None
+    a = min(bisect_right(bounds, lo) - 1, last)
+    b = min(bisect_right(bounds, hi) - 1, last)
+    if a == b:
+        return [(a, 0, n)]
+    if b != a + 1 or not bool((tr[1:] >= tr[:-1]).all()):
+        return None
+    k = int(np.searchsorted(tr, bounds[b]))
+    return [(a, 0, k), (b, k, n)]
+
+
+def _run_index(runs: list[tuple[int, int, int]], n: int) -> np.ndarray:
+    """Interval index (N,) of each time from :func:`_runs`."""
+    p = np.empty(n, dtype=np.intp)
+    for i, i0, i1 in runs:
+        p[i0:i1] = i
+    return p
+
+
 @dataclass(frozen=True, eq=False)
 class _Tables:
     """Per-phase and per-segment constants gathered by Plan.sample, built once per plan.
@@ -57,6 +86,10 @@ class _Tables:
     any_eq7: bool
     phase_t: np.ndarray  # phase.T, rows gathered by phase index
     seg_t: np.ndarray  # seg.T
+    bounds_list: list[float]  # bounds, for bisect
+    track_bounds_list: tuple[list[float], list[float]]
+    phase_rows: list[tuple[float, ...]]  # phase rows as floats, for one-phase evaluation
+    seg_rows: list[tuple[float, ...]]
 
     @classmethod
     def build(cls, pt: PhaseTable, tracks: tuple[FootTrack, FootTrack]) -> _Tables:
@@ -93,6 +126,10 @@ class _Tables:
             phase_t=np.ascontiguousarray(phase.T),
             seg_t=np.ascontiguousarray(np.vstack(segs).T),
             any_eq7=bool(tracks[0].eq7.any() or tracks[1].eq7.any()),
+            bounds_list=pt.bounds_s.tolist(),
+            track_bounds_list=(tracks[0].bounds_s.tolist(), tracks[1].bounds_s.tolist()),
+            phase_rows=[tuple(row) for row in phase.tolist()],
+            seg_rows=[tuple(row) for row in np.vstack(segs).tolist()],
         )
 
 
@@ -139,22 +176,31 @@ class Plan:
         """Gather tables of :meth:`sample`, built on first use (plan() samples the whole plan once)."""
         return _Tables.build(self.phase_table, self.tracks)
 
-    def _times(self, t_s) -> tuple[np.ndarray, np.ndarray]:
-        """Validated times clamped to the plan (N,) [s], and the same relative to t0 [s]."""
+    def _times(self, t_s) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """Validated times clamped to the plan (N,) [s], the same relative to t0 [s], and the least and the
+        greatest relative time [s] (nan for N = 0)."""
         t0, t1 = self.t0_s, self.t_end_s
         if isinstance(t_s, (float, int)):
             t = float(t_s)
             if not math.isfinite(t):
                 raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
-            t = np.array([min(max(t, t0), t1)])
-            return t, t - t0
+            t = min(max(t, t0), t1)
+            rel = t - t0
+            return np.array([t]), np.array([rel]), rel, rel
         t = np.asarray(t_s, dtype=float)
         if t.ndim == 0:
             t = t.reshape(1)
-        if t.ndim != 1 or not np.isfinite(t).all():
+        if t.ndim != 1:
             raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
-        t = np.minimum(np.maximum(t, t0), t1)
-        return t, t - t0
+        if len(t) == 0:
+            return t, t - t0, math.nan, math.nan
+        lo, hi = float(t.min()), float(t.max())  # nan if any is
+        if not (math.isfinite(lo) and math.isfinite(hi)):
+            raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
+        if lo < t0 or hi > t1:
+            t = np.minimum(np.maximum(t, t0), t1)
+            lo, hi = min(max(lo, t0), t1), min(max(hi, t0), t1)
+        return t, t - t0, lo - t0, hi - t0
 
     def _phases_at(self, tr: np.ndarray) -> np.ndarray:
         """Contact phase index (N,) of relative times tr in [0, duration_s] (a phase is [start, end))."""
@@ -162,31 +208,61 @@ class Plan:
         p = np.searchsorted(tb.bounds, tr, side="right") - 1
         return np.minimum(p, tb.last_phase, out=p)
 
-    def _com_z(self, tr: np.ndarray, p: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _com_z(
+        self, tr: np.ndarray, xy: np.ndarray, runs: list[tuple[int, int, int]] | None, p: np.ndarray | None,
+        t_min: float,
+    ) -> tuple[np.ndarray, ...]:
         """CoM height jet (3, N) and the blend weight beta (N,) with its rate, given the planar jet xy.
 
         In the plane: eq. (5) (ComTrajectory). Height: eq. (3) of the stance pendulum in single support;
         in double support z = (1 - beta) H_a + beta H_b, beta a quintic smoothstep over the phase, H_a, H_b
         the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
         leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
-        Both pendula are evaluated at every time (in single support both hold the stance one, weights 1, 0).
+        With ``runs`` (times in one or two phases, :func:`_runs`) each phase is evaluated on its slice with
+        its own constants, only the pendula it weighs; otherwise (phase index p) all rows are gathered and
+        both pendula are evaluated at every time (in single support both hold the stance one, weights 1, 0).
         """
-        tb = self._tables
-        g = tb.phase_t[:, p]
+        n = len(tr)
+        z = np.empty((3, n))
+        if runs is None:
+            beta, dbeta = self._height_rows(tr, self._tables.phase_t[:, p], xy, z, False)
+        else:
+            beta, dbeta = np.empty(n), np.empty(n)
+            for ph, i0, i1 in runs:
+                sl = slice(i0, i1)
+                beta[sl], dbeta[sl] = self._height_rows(
+                    tr[sl], self._tables.phase_rows[ph], xy[:, :, sl], z[:, sl], True
+                )
+        off, dur_off = self.com_z_offset_m, self.com_trajectory.offset_duration_s
+        if off != 0.0 and t_min < dur_off:
+            w, dw, ddw = smoothstep5(tr / dur_off)
+            z[0] += (1.0 - w) * off
+            z[1] -= dw / dur_off * off
+            z[2] -= ddw / dur_off**2 * off
+        return z, beta, dbeta
+
+    def _height_rows(self, tr: np.ndarray, g, xy: np.ndarray, z: np.ndarray, one_phase: bool) -> tuple:
+        """:meth:`_com_z` for the phase rows g (16 columns of _Tables.phase: arrays, or floats of one
+        phase when ``one_phase``); writes z (3, N) and returns beta, beta rate ((N,) or 0.0)."""
         dur, blend = g[1], g[2]
-        s, ds, dds, _, _, _ = _smoothstep_jet((tr - g[0]) / dur)
-        beta = s * blend
-        dbeta = ds / dur * blend
-        ddbeta = dds / (dur * dur) * blend
+        heel = (g[9] != 0.0 or g[10] != 0.0) if one_phase else self._tables.heel_strike
+        if one_phase and not (blend or heel):
+            s = ds = dds = 0.0
+        else:
+            s, ds, dds, _, _, _ = _smoothstep_jet((tr - g[0]) / dur)
         x, y, vx, vy, ax, ay = xy[0, 0], xy[0, 1], xy[1, 0], xy[1, 1], xy[2, 0], xy[2, 1]
         vxx, vyy = vx * vx, vy * vy
-        ha, diff = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+        ha, diff = None, None
         for k in range(2):
+            w_a, dw = g[11 + k], g[13 + k]
+            if one_phase and w_a == 0.0 and dw == 0.0:
+                continue  # an unweighted pendulum (single support: a copy of the stance one)
             rx, ry, leg = x - g[3 + k], y - g[5 + k], g[7 + k]
             r2 = rx * rx + ry * ry
-            if tb.heel_strike:  # eq. (8): l = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau))
+            pitch = g[9 + k]
+            if heel and not (one_phase and pitch == 0.0):
+                # eq. (8): l = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau))
                 d_h = float(self.geometry.d_h_m)
-                pitch = g[9 + k]
                 theta = pitch * (1.0 - s)
                 dtheta = -pitch * ds / dur
                 ddtheta = -pitch * dds / (dur * dur)
@@ -205,21 +281,22 @@ class Plan:
                 h = np.sqrt(h2)
                 dh = (-(rx * vx) - ry * vy) / h
                 ddh = (-vxx - vyy - rx * ax - ry * ay - dh * dh) / h
-            w_a, dw = g[11 + k], g[13 + k]
-            for i, hi in enumerate((h, dh, ddh)):
-                ha[i] = ha[i] + w_a * hi
-                diff[i] = diff[i] + dw * hi
-        z = np.empty((3, len(tr)))
+            hs = (h, dh, ddh)
+            term = hs if one_phase and w_a == 1.0 else [w_a * hi for hi in hs]
+            ha = term if ha is None else [a + b for a, b in zip(ha, term, strict=True)]
+            if not (one_phase and dw == 0.0):
+                term = [dw * hi for hi in hs]
+                diff = term if diff is None else [a + b for a, b in zip(diff, term, strict=True)]
+        if diff is None:  # no blend: beta = 0
+            z[:] = ha
+            return 0.0, 0.0
+        beta = s * blend
+        dbeta = ds / dur * blend
+        ddbeta = dds / (dur * dur) * blend
         z[0] = ha[0] + beta * diff[0]
         z[1] = ha[1] + dbeta * diff[0] + beta * diff[1]
         z[2] = ha[2] + ddbeta * diff[0] + 2.0 * dbeta * diff[1] + beta * diff[2]
-        off, dur_off = self.com_z_offset_m, self.com_trajectory.offset_duration_s
-        if off != 0.0 and float(tr.min()) < dur_off:
-            w, dw, ddw = smoothstep5(tr / dur_off)
-            z[0] += (1.0 - w) * off
-            z[1] -= dw / dur_off * off
-            z[2] -= ddw / dur_off**2 * off
-        return z, beta, dbeta
+        return beta, dbeta
 
     @staticmethod
     def _check_reach(h2: np.ndarray, r2: np.ndarray, leg: np.ndarray) -> None:
@@ -229,9 +306,12 @@ class Plan:
                 f"{np.min(leg):.3g} m pendulum"
             )
 
-    def _com_jet(self, tr: np.ndarray, p: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, ...]:
+    def _com_jet(
+        self, tr: np.ndarray, xy: np.ndarray, runs: list[tuple[int, int, int]] | None, p: np.ndarray | None,
+        t_min: float,
+    ) -> tuple[np.ndarray, ...]:
         """CoM jet (3, N, 3) [position, velocity, acceleration] from the planar jet xy (3, 2, N)."""
-        z, beta, dbeta = self._com_z(tr, p, xy)
+        z, beta, dbeta = self._com_z(tr, xy, runs, p, t_min)
         jet = np.empty((3, len(tr), 3))
         jet[:, :, :2] = xy.transpose(0, 2, 1)
         jet[:, :, 2] = z
@@ -239,8 +319,11 @@ class Plan:
 
     def sample_com(self, t_s: float | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM position, velocity, acceleration (N, 3) in TS at t_s [s] (clamped to the plan)."""
-        _, tr = self._times(t_s)
-        jet, _, _ = self._com_jet(tr, self._phases_at(tr), self.com_trajectory.jet(tr))
+        _, tr, lo, hi = self._times(t_s)
+        tb = self._tables
+        runs = _runs(tb.bounds_list, tb.last_phase, tr, lo, hi)
+        p = self._phases_at(tr) if runs is None else None
+        jet, _, _ = self._com_jet(tr, self.com_trajectory.jet(tr), runs, p, lo)
         return jet[0], jet[1], jet[2]
 
     def sample_foot(self, side: str, t_s: float | np.ndarray) -> tuple[np.ndarray, ...]:
@@ -248,26 +331,40 @@ class Plan:
         yaw [rad], yaw rate [rad/s], yaw acceleration [rad/s^2] (N,)."""
         if side not in ("left", "right"):
             raise InvalidParameterError("side", side, "'left' or 'right'")
-        _, tr = self._times(t_s)
-        swing = self._swing_timing(tr, (0 if side == "left" else 1,))
+        _, tr, lo, hi = self._times(t_s)
+        k = 0 if side == "left" else 1
+        runs = self._foot_runs(k, tr, lo, hi)
+        if runs is not None:
+            return self._foot_lean(tr, runs)
+        swing = self._swing_timing(tr, (k,))
         com_w = self.com_trajectory.jet(swing[-1]) if self._tables.any_eq7 else None
         return self._feet(swing, com_w, len(tr))[0]
 
     def sample(self, t_s: float | np.ndarray) -> PlanSample:
         """All references at t_s [s] (vectorised); times outside the plan are clamped (standing)."""
-        t, tr = self._times(t_s)
+        t, tr, lo, hi = self._times(t_s)
+        if t is t_s:
+            t = t.copy()  # the sample owns its times
         n = len(tr)
         tb = self._tables
-        p = self._phases_at(tr)
-        swing = self._swing_timing(tr, (0, 1))
-        if tb.any_eq7:  # one CoM evaluation for the sample times and both feet's eq. (7) times
-            xy = self.com_trajectory.jet(np.concatenate((tr, swing[-1])))
-            com_w = xy[:, :, n:]
-            xy = xy[:, :, :n]
+        runs = _runs(tb.bounds_list, tb.last_phase, tr, lo, hi)
+        foot_runs = [self._foot_runs(k, tr, lo, hi) for k in (0, 1)] if runs is not None else [None]
+        if runs is not None and foot_runs[0] is not None and foot_runs[1] is not None:
+            p = _run_index(runs, n)
+            xy = self.com_trajectory.jet(tr)
+            left, right = (self._foot_lean(tr, r) for r in foot_runs)
         else:
-            xy, com_w = self.com_trajectory.jet(tr), None
-        com, beta, dbeta = self._com_jet(tr, p, xy)
-        left, right = self._feet(swing, com_w, n)
+            runs = None
+            p = self._phases_at(tr)
+            swing = self._swing_timing(tr, (0, 1))
+            if tb.any_eq7:  # one CoM evaluation for the sample times and both feet's eq. (7) times
+                xy = self.com_trajectory.jet(np.concatenate((tr, swing[-1])))
+                com_w = xy[:, :, n:]
+                xy = xy[:, :, :n]
+            else:
+                xy, com_w = self.com_trajectory.jet(tr), None
+            left, right = self._feet(swing, com_w, n)
+        com, beta, dbeta = self._com_jet(tr, xy, runs, p, lo)
         zmp = tb.zmp[p]
         zmp_ref = zmp[:, :2] + beta[:, None] * zmp[:, 2:]
         zmp_vel = dbeta[:, None] * zmp[:, 2:]
@@ -281,10 +378,38 @@ class Plan:
             p,
         )
 
+    def _foot_runs(self, k: int, tr: np.ndarray, lo: float, hi: float) -> list[tuple[int, int, int]] | None:
+        """:func:`_runs` of foot k's segments, as rows of _Tables.seg."""
+        tb = self._tables
+        runs = _runs(tb.track_bounds_list[k], tb.track_last[k], tr, lo, hi)
+        off = tb.track_offset[k]
+        return None if runs is None else [(off + j, i0, i1) for j, i0, i1 in runs]
+
+    def _foot_lean(self, tr: np.ndarray, runs: list[tuple[int, int, int]]) -> tuple[np.ndarray, ...]:
+        """One foot over one or two of its segments (:meth:`_foot_runs`), each with its own constants:
+        a stationary foot is its pose, a swing is :meth:`_feet` on the slice."""
+        tb = self._tables
+        n = len(tr)
+        out = np.empty((3, n, 3))
+        yaw = np.empty((3, n))
+        for j, i0, i1 in runs:
+            g = tb.seg_rows[j]
+            sl = slice(i0, i1)
+            if g[2] == 0.0:  # stationary: from = to
+                out[:, sl] = 0.0
+                out[0, sl, 0] = g[4]
+                out[0, sl, 1] = g[5]
+                yaw[0, sl] = g[6]
+                yaw[1:, sl] = 0.0
+                continue
+            swing = self._swing_rows(tr[sl], g, True)
+            com_w = self.com_trajectory.jet(swing[-1]) if g[3] else None
+            self._foot_rows(swing, com_w, out[:, sl], yaw[:, sl], True)
+        return out[0], out[1], out[2], yaw[0], yaw[1], yaw[2]
+
     def _swing_timing(self, tr: np.ndarray, feet: tuple[int, ...]) -> tuple[np.ndarray, ...]:
-        """Segment rows (18, F N) of each (foot, time), feet stacked along the last axis; the quintic
-        smoothstep q, q', q'' of the segment's tau (zero on stationary segments); the clamped tau, 1 - tau,
-        tau (1 - tau); and the eq. (7) evaluation times t_lo + q T [s] (F N,)."""
+        """Segment rows (18, F N) of each (foot, time), feet stacked along the last axis, then
+        :meth:`_swing_rows`."""
         tb = self._tables
         parts = []
         for k in feet:
@@ -293,55 +418,75 @@ class Plan:
             i += tb.track_offset[k] - 1
             parts.append(i)
         idx = parts[0] if len(parts) == 1 else np.concatenate(parts)
-        g = tb.seg_t[:, idx]
-        t_lo, dur, sw = g[0], g[1], g[2]
         trf = tr if len(feet) == 1 else np.concatenate((tr, tr))
-        q, dq, ddq, tc, u, tu = _smoothstep_jet((trf - t_lo) / dur)
-        q *= sw
-        dq *= sw
-        ddq *= sw
-        t_eq7 = np.minimum(t_lo + q * dur, self.com_trajectory.end_s)
+        return self._swing_rows(trf, tb.seg_t[:, idx], False)
+
+    def _swing_rows(self, tr: np.ndarray, g, one_swing: bool) -> tuple:
+        """The segment rows g (18 columns of _Tables.seg: arrays, or floats of one swing segment when
+        ``one_swing``); the quintic smoothstep q, q', q'' of the segment's tau (zero on stationary
+        segments); the clamped tau, 1 - tau, tau (1 - tau); and the eq. (7) times t_lo + q T [s]."""
+        t_lo, dur, sw = g[0], g[1], g[2]
+        q, dq, ddq, tc, u, tu = _smoothstep_jet((tr - t_lo) / dur)
+        if not one_swing:
+            q *= sw
+            dq *= sw
+            ddq *= sw
+        t_eq7 = t_lo + q * dur
+        end = self.com_trajectory.end_s
+        if not (one_swing and t_lo + dur <= end):
+            t_eq7 = np.minimum(t_eq7, end)
         return g, q, dq, ddq, tc, u, tu, t_eq7
 
     def _feet(self, swing: tuple[np.ndarray, ...], com_w: np.ndarray | None, n: int) -> list[tuple]:
-        """Per foot: position, velocity, acceleration (N, 3), yaw, yaw rate, yaw acceleration (N,).
+        """Per foot: position, velocity, acceleration (N, 3), yaw, yaw rate, yaw acceleration (N,), from
+        :meth:`_swing_timing` of F feet (see :meth:`_foot_rows`)."""
+        m = len(swing[1])
+        out = np.empty((3, m, 3))  # [pos, vel, acc] x (foot, time) x [x, y, z]
+        yaw = np.empty((3, m))
+        self._foot_rows(swing, com_w, out, yaw, False)
+        return [
+            (out[0, lo:lo + n], out[1, lo:lo + n], out[2, lo:lo + n], yaw[0, lo:lo + n], yaw[1, lo:lo + n],
+             yaw[2, lo:lo + n])
+            for lo in range(0, m, n)
+        ]
+
+    def _foot_rows(self, swing: tuple, com_w: np.ndarray | None, out: np.ndarray, yaw: np.ndarray,
+                   one_swing: bool) -> None:
+        """Writes position, velocity, acceleration out (3, M, 3) and yaw, its rate and acceleration (3, M).
 
         Swing: xy = from + progress (to - from), progress the eq. (7) g(t) = d_SW X/|Y| (stance foot
         frame, see :func:`reference.swing.swing_ap_position_jet`) at the smoothstep-warped time
         t_lo + q(tau) T, normalised (g - g_lo)/(g_td - g_lo), or q itself (minimum-jerk fallback); z the
-        clearance profile; yaw from + q dyaw. com_w: CoM planar jet (3, 2, F N) at the warped times.
+        clearance profile; yaw from + q dyaw. com_w: CoM planar jet (3, 2, M) at the warped times.
+        ``one_swing``: the rows are the floats of one swing segment (else gathered arrays).
         """
         g, q, dq, ddq, tc, u, tu, _ = swing
         dur = g[1]
         prog, dprog, ddprog = q, dq / dur, ddq / (dur * dur)
         if com_w is not None:
-            e7 = g[3] > 0.0
             c, s = g[14], g[15]
-            rx, ry = com_w[0, 0] - g[12], com_w[0, 1] - g[13]
-            x, y_rel = c * rx + s * ry, c * ry - s * rx
-            dx, dyr = c * com_w[1, 0] + s * com_w[1, 1], c * com_w[1, 1] - s * com_w[1, 0]
-            ddx, ddyr = c * com_w[2, 0] + s * com_w[2, 1], c * com_w[2, 1] - s * com_w[2, 0]
-            y = np.where(e7, np.abs(y_rel), 1.0)
-            if y.min() < SINGULAR_ML_DISTANCE_M:
-                raise GeometryError(
-                    f"eq. (7) is singular: the CoM comes within {y.min():.2e} m of the stance CoP in ML "
-                    f"(guard {SINGULAR_ML_DISTANCE_M} m); the ML amplitude must stay below half the step "
-                    "width"
-                )
-            sign = y_rel / y
-            dy, ddy = sign * dyr, sign * ddyr
-            d = self.request.step_width_m
-            inv_y = 1.0 / y
-            gx = d * x * inv_y
-            dg_y = (dx - x * dy * inv_y) * inv_y
-            ddg = d * (ddx - 2.0 * dy * dg_y - x * ddy * inv_y) * inv_y
-            dg = d * dg_y
+            if one_swing:  # one rotation for the whole jet: X = R (c - stance)
+                loc = np.matmul(np.array([[c, s], [-s, c]]), com_w)
+                x = loc[0, 0] - (c * g[12] + s * g[13])
+                y_rel = loc[0, 1] - (c * g[13] - s * g[12])
+                dx, dyr, ddx, ddyr = loc[1, 0], loc[1, 1], loc[2, 0], loc[2, 1]
+            else:
+                rx, ry = com_w[0, 0] - g[12], com_w[0, 1] - g[13]
+                x, y_rel = c * rx + s * ry, c * ry - s * rx
+                dx, dyr = c * com_w[1, 0] + s * com_w[1, 1], c * com_w[1, 1] - s * com_w[1, 0]
+                ddx, ddyr = c * com_w[2, 0] + s * com_w[2, 1], c * com_w[2, 1] - s * com_w[2, 0]
+            gx, dg, ddg = self._eq7_jet(x, y_rel, dx, dyr, ddx, ddyr, None if one_swing else g[3] > 0.0)
             inv_span = g[11]
-            prog = np.where(e7, (gx - g[10]) * inv_span, prog)
-            dprog = np.where(e7, dg * dq * inv_span, dprog)
-            ddprog = np.where(e7, (ddg * dq * dq + dg * ddq / dur) * inv_span, ddprog)
-        m = len(q)
-        out = np.empty((3, m, 3))  # [pos, vel, acc] x (foot, time) x [x, y, z]
+            e7_prog = (gx - g[10]) * inv_span
+            e7_dprog = dg * dq * inv_span
+            e7_ddprog = (ddg * dq * dq + dg * ddq / dur) * inv_span
+            if one_swing:
+                prog, dprog, ddprog = e7_prog, e7_dprog, e7_ddprog
+            else:
+                e7 = g[3] > 0.0
+                prog = np.where(e7, e7_prog, prog)
+                dprog = np.where(e7, e7_dprog, dprog)
+                ddprog = np.where(e7, e7_ddprog, ddprog)
         for i in range(2):
             delta = g[7 + i]
             out[0, :, i] = g[4 + i] + prog * delta
@@ -352,17 +497,39 @@ class Plan:
         out[0, :, 2] = k * tu2 * tu
         out[1, :, 2] = 3.0 * k * tu2 * (u - tc) / dur
         out[2, :, 2] = 6.0 * k * tu * (u * u - 3.0 * tu + tc * tc) / (dur * dur)
-        yaw = g[6] + q * g[9]
-        dyaw = dq * g[16]
-        ddyaw = ddq * g[17]
-        return [
-            (out[0, lo:lo + n], out[1, lo:lo + n], out[2, lo:lo + n], yaw[lo:lo + n], dyaw[lo:lo + n],
-             ddyaw[lo:lo + n])
-            for lo in range(0, m, n)
-        ]
+        yaw[0] = g[6] + q * g[9]
+        yaw[1] = dq * g[16]
+        yaw[2] = ddq * g[17]
+
+    def _eq7_jet(self, x, y_rel, dx, dyr, ddx, ddyr, e7: np.ndarray | None) -> tuple[np.ndarray, ...]:
+        """Eq. (7) g = d_SW X / |Y| and its rates from the CoM jet in the stance frame (X, Y), at the rows
+        e7 (all when None; others get Y = 1), as :func:`reference.swing.swing_ap_position_jet`."""
+        if e7 is None and float(y_rel.min()) >= SINGULAR_ML_DISTANCE_M:  # CoM left of the stance: sign +1
+            y, dy, ddy = y_rel, dyr, ddyr
+        elif e7 is None and float(y_rel.max()) <= -SINGULAR_ML_DISTANCE_M:  # right of it: sign -1
+            y, dy, ddy = -y_rel, -dyr, -ddyr
+        else:
+            y = np.abs(y_rel) if e7 is None else np.where(e7, np.abs(y_rel), 1.0)
+            if y.min() < SINGULAR_ML_DISTANCE_M:
+                raise GeometryError(
+                    f"eq. (7) is singular: the CoM comes within {y.min():.2e} m of the stance CoP in ML "
+                    f"(guard {SINGULAR_ML_DISTANCE_M} m); the ML amplitude must stay below half the step "
+                    "width"
+                )
+            sign = y_rel / y
+            dy, ddy = sign * dyr, sign * ddyr
+        d = self.request.step_width_m
+        inv_y = 1.0 / y
+        gx = d * x * inv_y
+        dg_y = (dx - x * dy * inv_y) * inv_y
+        ddg = d * (ddx - 2.0 * dy * dg_y - x * ddy * inv_y) * inv_y
+        return gx, d * dg_y, ddg
 
     def _phase_index(self, t_s) -> np.ndarray:
-        return self._phases_at(self._times(t_s)[1])
+        _, tr, lo, hi = self._times(t_s)
+        tb = self._tables
+        runs = _runs(tb.bounds_list, tb.last_phase, tr, lo, hi)
+        return self._phases_at(tr) if runs is None else _run_index(runs, len(tr))
 
     def _phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         key = ("support", int(n_rows))

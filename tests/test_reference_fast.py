@@ -93,3 +93,20 @@ def test_bad_times_still_name_the_value(bad):
     for call in (p.sample, p.sample_com, lambda t: p.sample_foot("left", t), p.support_halfplanes):
         with pytest.raises(InvalidParameterError, match="t_s"):
             call(bad)
+
+
+@pytest.mark.parametrize("name", list(PLANS))
+def test_sorted_windows_of_one_or_two_phases_equal_the_gathered_rows(name):
+    # sorted times within one or two phases take the per-phase path; reversed, the per-time gather
+    p = PLANS[name]
+    windows = [np.arange(f.t_liftoff_s, f.t_liftoff_s + p.step_period_s, 1e-3) for f in p.footsteps]
+    windows += [np.linspace(ph.t_start_s, ph.t_end_s, 23) for ph in p.phases]
+    for t in windows:
+        a, b = p.sample(t), p.sample(t[::-1])
+        for field in a.__dataclass_fields__:
+            _close(np.asarray(getattr(a, field))[::-1], getattr(b, field))
+        for x, y in zip(p.sample_com(t), p.sample_com(t[::-1]), strict=True):
+            _close(x[::-1], y)
+        for side in ("left", "right"):
+            for x, y in zip(p.sample_foot(side, t), p.sample_foot(side, t[::-1]), strict=True):
+                _close(x[::-1], y)
