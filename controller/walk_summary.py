@@ -39,6 +39,7 @@ class WalkSummary:
     planned_distance_m: float
     final_position_error_m: float
     mean_speed_mps: float
+    steady_speed_mps: float
     com_rms_error_m: float
     com_tracking_rms_m: float
     min_mos_m: float
@@ -66,7 +67,8 @@ class WalkSummary:
             ("steps completed", f"{self.steps_completed} / {self.steps_planned}"),
             ("distance walked", f"{self.distance_m:.3f} m (planned {self.planned_distance_m:.3f} m)"),
             ("final position error", f"{self.final_position_error_m * 100:.1f} cm"),
-            ("mean speed", f"{self.mean_speed_mps:.3f} m/s"),
+            ("mean speed", f"{self.mean_speed_mps:.3f} m/s start to stop, {self.steady_speed_mps:.3f} m/s "
+                           "in steady walking"),
             ("CoM RMS error vs plan", f"{self.com_rms_error_m * 1000:.1f} mm"),
             ("CoM RMS error vs MPC ref", f"{self.com_tracking_rms_m * 1000:.1f} mm"),
             ("min MoS (measured XCoM)", f"{self.min_mos_m * 100:+.1f} cm"),
@@ -110,6 +112,18 @@ def foot_slip_per_stance(t_s: np.ndarray, foot_w: np.ndarray, planned: np.ndarra
         xy = foot_w[idx, :2]
         slips.append(float(np.max(np.linalg.norm(xy - xy[0], axis=1))))
     return np.asarray(slips)
+
+
+def _steady_speed(t: np.ndarray, com: np.ndarray, steps: tuple, t_last: float) -> float:
+    """Horizontal CoM speed [m/s] from the second touchdown to the last lift-off (no start, no stop)."""
+    if len(steps) < 4:
+        return float("nan")
+    t0, t1 = steps[1].t_touchdown_s, min(steps[-1].t_liftoff_s, t_last)
+    if t1 <= t0 or t1 > t[-1]:
+        return float("nan")
+    i0, i1 = np.searchsorted(t, [t0, t1])
+    i1 = min(i1, len(t) - 1)
+    return float(np.linalg.norm(com[i1, :2] - com[i0, :2]) / (t[i1] - t[i0]))
 
 
 def _pct(x: np.ndarray, q: float) -> float:
@@ -158,6 +172,7 @@ def summarize(result) -> WalkSummary:
         planned_distance_m=planned_distance,
         final_position_error_m=final_err,
         mean_speed_mps=distance / walk_time,
+        steady_speed_mps=_steady_speed(t, com, steps, t_last),
         com_rms_error_m=float(np.sqrt(np.mean(err_plan**2))) if err_plan.size else float("nan"),
         com_tracking_rms_m=float(np.sqrt(np.mean(err_ref**2))) if err_ref.size else float("nan"),
         min_mos_m=float(np.nanmin(log["mos_m"][walking])) if walking.any() else float("nan"),
