@@ -37,6 +37,9 @@ def test_walk_four_steps_does_not_fall(walk4):
     # Feet do not slide: < 1 cm per stance (Coulomb friction 1.0 in MuJoCo vs 0.5 assumed by the WBC).
     assert summary["max_foot_slip_m"] < 0.01
     assert summary["wbc_median_us"] > 0 and summary["mpc_median_us"] > 0
+    # Between the second touchdown and the last lift-off the CoM moves at the requested 0.4 m/s (+-15 %:
+    # the window holds a start-up transient of the MPC's CoM, which leads or lags the plan's by ~1 cm).
+    assert abs(summary["steady_speed_mps"] - 0.4) < 0.06
 
 
 def test_walk_log_is_well_formed(walk4):
