@@ -333,11 +333,10 @@ class Wbc:
     def _working_set_solve(self) -> WorkingSetResult | None:
         """The scaled QP solved on the working set (controller.wbc_active_set); None unless certified."""
         b = self.builder
-        b.scale_dense()
-        free, allowed = b.working_set_masks()
+        allowed = b.scale_dense()
         return self._working.solve(
             b.scaled_P_dense, b.scaled_q, b.scaled_A_dense, b.scaled_l, b.scaled_u,
-            free=free, allowed=allowed, equality=b.equality,
+            allowed=allowed, equality=b.equality,
         )  # fmt: skip
 
     def _solve(self) -> _TickSolution:

@@ -8,13 +8,14 @@ QP on that working set W is solved directly,
     [A_WF  0    ] [y_W] = [ b_W ]      b_i = u_i (row at its upper bound) or l_i (at its lower bound),
 
 with F the free variables (the wrench of a foot whose force bounds are ``[0, 0]`` is fixed at 0: its cone
-then forces the whole wrench to zero, and its 16 dependent cone rows are left out). The result is accepted
-only if it is a KKT point of the full QP: every row within its bounds, every multiplier of an inequality
-with its sign (OSQP's convention: ``y > 0`` at the upper bound, ``y < 0`` at the lower one) and the linear
-system solved to rounding error. For a convex QP that is the exact optimum, tighter than OSQP's tolerance.
-A rejected guess is corrected (violated rows added, wrongly signed ones dropped) a bounded number of times
-before the caller falls back to OSQP, whose multipliers then seed the next working set. Same idea as
-controller.mpc_active_set, here with two-sided rows and fixed variables.
+then forces the whole wrench to zero, and its 16 dependent cone rows are left out; the caller passes a fixed
+variable as an identity row of P and a zero column of A, so that no indexing is needed). The result is
+accepted only if it is a KKT point of the full QP: every row within its bounds, every multiplier of an
+inequality with its sign (OSQP's convention: ``y > 0`` at the upper bound, ``y < 0`` at the lower one) and
+the linear system solved to rounding error. For a convex QP that is the exact optimum, tighter than OSQP's
+tolerance. A rejected guess is corrected (violated rows added, wrongly signed ones dropped) a bounded number
+of times before the caller falls back to OSQP, whose multipliers then seed the next working set. Same idea
+as controller.mpc_active_set, here with two-sided rows and fixed variables.
 """
 
 from __future__ import annotations
@@ -81,7 +82,6 @@ class WorkingSet:
         l: np.ndarray,
         u: np.ndarray,
         *,
-        free: np.ndarray,
         allowed: np.ndarray,
         equality: np.ndarray,
     ) -> WorkingSetResult | None:
@@ -90,9 +90,9 @@ class WorkingSet:
         Args:
             p: (n, n) symmetric cost matrix (both triangles); q: (n,).
             a: (m, n) rows; l, u: (m,) bounds (``+-inf`` or a solver's large infinity for a missing side).
-            free: indices of the variables solved for (the others are fixed at 0).
-            allowed: (m,) bool, rows that may enter the working set (rows touching only fixed variables
-                must not: they are satisfied at 0 and would make the system singular).
+            allowed: (m,) bool, rows that may enter the working set. A variable fixed at 0 is given as an
+                identity row and column of ``p``, a zero ``q`` entry and a zero column of ``a``; rows that
+                then are all zero must not be allowed (they are satisfied at 0 and would be singular).
             equality: (m,) bool, rows with ``l == u`` (always in the working set, multiplier of any sign).
 
         The working set is kept (updated by the corrections) for the next call.
@@ -100,42 +100,46 @@ class WorkingSet:
         side = self.side
         side[equality] = 1
         side[~allowed] = 0
-        nf = free.size
-        all_free = nf == self.n
-        p_ff = p if all_free else p[np.ix_(free, free)]
-        q_f = q if all_free else q[free]
-        a_f = a if all_free else a[:, free]
+        n = self.n
         x, y = self._x, self._y
         tp, td = self.tol_primal, self.tol_dual
+        inequality = ~equality
+        bound = np.where(side > 0, u, l)
         for corrections in range(self.max_corrections + 1):
             rows = np.flatnonzero(side)
-            nw = rows.size
-            kkt = np.zeros((nf + nw, nf + nw))
-            kkt[:nf, :nf] = p_ff
-            a_w = a_f.take(rows, axis=0)
-            kkt[nf:, :nf] = a_w
-            kkt[:nf, nf:] = a_w.T
-            kkt.reshape(-1)[(nf + nw + 1) * nf :: nf + nw + 1] = -self.delta  # the (W, W) block's diagonal
-            rhs = np.empty(nf + nw)
-            np.negative(q_f, out=rhs[:nf])
-            rhs[nf:] = np.where(side[rows] > 0, u.take(rows), l.take(rows))
+            size = n + rows.size
+            kkt = np.empty((size, size))
+            kkt[:n, :n] = p
+            a_w = a.take(rows, axis=0)
+            kkt[n:, :n] = a_w
+            kkt[:n, n:] = a_w.T
+            kkt[n:, n:] = 0.0
+            kkt.reshape(-1)[(size + 1) * n :: size + 1] = -self.delta  # the (W, W) block's diagonal
+            rhs = np.empty(size)
+            np.negative(q, out=rhs[:n])
+            bound.take(rows, out=rhs[n:])
             _, _, sol, info = lapack.dgesv(kkt, rhs)
             if info != 0:
                 return None
-            x[:] = 0.0
-            x[free] = sol[:nf]
+            x[:] = sol[:n]
             y[:] = 0.0
-            y[rows] = sol[nf:]
+            y[rows] = sol[n:]
             ax = a @ x
-            add_upper = (ax > u + tp) & allowed
-            add_lower = (ax < l - tp) & allowed
-            drop = ~equality & (((side > 0) & (y < -td)) | ((side < 0) & (y > td)))
-            if not (add_upper.any() or add_lower.any() or drop.any()):
-                residual = kkt @ sol - rhs
+            # Rows that cannot be allowed are all zero and hold at x (their bounds contain 0).
+            primal_ok = float(np.maximum(ax - u, l - ax).max()) <= tp
+            if primal_ok and float((y * (side * inequality)).min()) >= -td:
+                residual = kkt @ sol
+                residual -= rhs
                 if float(np.abs(residual).max()) > 1e-9 * (1.0 + float(np.abs(rhs).max())):
                     return None
                 return WorkingSetResult(x.copy(), y.copy(), corrections)
+            drop = inequality & (side * y < -td)
+            add_upper = (ax > u + tp) & allowed
+            add_lower = (ax < l - tp) & allowed
+            if not (drop.any() or add_upper.any() or add_lower.any()):
+                return None  # an equality row missed or the system ill-conditioned: nothing to correct
             side[drop] = 0
             side[add_upper] = 1
             side[add_lower] = -1
+            bound = np.where(side > 0, u, l)
         return None

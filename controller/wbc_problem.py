@@ -199,23 +199,27 @@ class WbcProblemBuilder:
         # Dense scaled copies for the working-set solve (controller.wbc_active_set) and their factors.
         self.scaled_P_dense = np.zeros((n, n))
         self.scaled_A_dense = np.zeros((m, n))
-        self._p_outer = np.ones((n, n))
-        self._a_outer = np.ones((m, n))
+        self._scaled_p_dense_flat = self.scaled_P_dense.reshape(-1)
         self.equality = np.zeros(m, dtype=bool)
-        # Variables and rows of the working-set solve per (left fixed, right fixed): a foot whose normal
-        # force is bounded to [0, 0] has its wrench fixed at 0 and its cone and normal rows left out.
-        self._free_allowed: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray]] = {}
+        # Working-set solve (controller.wbc_active_set) per (left fixed, right fixed): a foot whose normal
+        # force is bounded to [0, 0] has its wrench fixed at 0 (identity rows of P, zero columns of A) and
+        # its cone and normal rows are not allowed in the working set.
+        self._fixed_cols: dict[tuple[bool, bool], np.ndarray] = {}
+        self._allowed: dict[tuple[bool, bool], np.ndarray] = {}
         for fixed in itertools.product((False, True), repeat=2):
-            free = np.ones(n, dtype=bool)
+            cols = np.zeros(n, dtype=bool)
             allowed = np.ones(m, dtype=bool)
-            for is_fixed, cols, cone, normal in (
+            for is_fixed, wrench, cone, normal in (
                 (fixed[0], lay.wrench_left, lay.cone_left, lay.normal_left),
                 (fixed[1], lay.wrench_right, lay.cone_right, lay.normal_right),
             ):
                 if is_fixed:
-                    free[cols] = False
+                    cols[wrench] = True
                     allowed[cone] = allowed[normal] = False
-            self._free_allowed[fixed] = (np.flatnonzero(free), allowed)
+            self._fixed_cols[fixed] = cols
+            self._allowed[fixed] = allowed
+        self._dense_outer: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.set_scaling(QpScaling(d=np.ones(n), e=np.ones(m), c=1.0))
 
     @staticmethod
     def _csc_pattern(pattern: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -291,8 +295,12 @@ class WbcProblemBuilder:
         )
         self._d, self._e, self._c = scaling.d.copy(), scaling.e.copy(), scaling.c
         self._dc = self._c * self._d
-        self._p_outer = self._c * np.outer(self._d, self._d)
-        self._a_outer = np.outer(self._e, self._d)
+        n = self.layout.n_variables
+        for key, cols in self._fixed_cols.items():
+            d_free = np.where(cols, 0.0, self._d)
+            self._dense_outer[key] = (
+                self._c * np.outer(d_free, d_free), np.outer(self._e, d_free), np.flatnonzero(cols) * (n + 1)
+            )  # fmt: skip
 
     def current_scaling(self) -> QpScaling:
         """Ruiz equilibration of the buffers' current numbers."""
@@ -321,16 +329,19 @@ class WbcProblemBuilder:
         np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
         np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
 
-    def scale_dense(self) -> None:
-        """Dense scaled ``scaled_P_dense = c D P D`` (both triangles) and ``scaled_A_dense = E A D``."""
-        np.multiply(self.P, self._p_outer, out=self.scaled_P_dense)
-        np.multiply(self.A, self._a_outer, out=self.scaled_A_dense)
-
-    def working_set_masks(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(free variable indices, allowed rows mask)`` of the working-set solve for the current bounds."""
+    def scale_dense(self) -> np.ndarray:
+        """The dense scaled QP of the working-set solve: ``scaled_P_dense = c D P D`` (both triangles) and
+        ``scaled_A_dense = E A D``, with the wrench of a foot whose normal force is bounded to ``[0, 0]``
+        fixed at 0 (identity rows and columns of P, zero columns of A; its linear cost is 0). Returns the
+        mask of rows allowed in the working set."""
         lay = self.layout
-        key = (self.u[lay.normal_left.start] <= 0.0, self.u[lay.normal_right.start] <= 0.0)
-        return self._free_allowed[key]
+        key = (bool(self.u[lay.normal_left.start] <= 0.0), bool(self.u[lay.normal_right.start] <= 0.0))
+        p_outer, a_outer, fixed_diag = self._dense_outer[key]
+        np.multiply(self.P, p_outer, out=self.scaled_P_dense)
+        np.multiply(self.A, a_outer, out=self.scaled_A_dense)
+        if fixed_diag.size:
+            self._scaled_p_dense_flat[fixed_diag] = 1.0
+        return self._allowed[key]
 
     def unscale_x(self, x_scaled: np.ndarray) -> np.ndarray:
         """Solution of the original QP from the scaled one's: ``x = D x~``."""

@@ -13,12 +13,9 @@ from controller.wbc_osqp import PatternOsqp
 from controller.wbc_scenarios import standing_pose, standing_reference
 from robots import ContactWrench, RobotState, load_robot
 
-ALL = np.ones(1, dtype=bool)
-
 
 def _solve(ws: WorkingSet, p, q, a, l, u):
-    n, m = p.shape[0], a.shape[0]
-    return ws.solve(p, q, a, l, u, free=np.arange(n), allowed=np.ones(m, dtype=bool), equality=np.equal(l, u))
+    return ws.solve(p, q, a, l, u, allowed=np.ones(a.shape[0], dtype=bool), equality=np.equal(l, u))
 
 
 def test_closed_form_with_an_active_row_found_by_correction():
@@ -91,12 +88,15 @@ def test_talos_qp_working_set_matches_a_tight_osqp_solve(built):
     ws = WorkingSet(b.layout.n_variables, b.layout.n_constraints, max_corrections=0)
     ws.set_from_multipliers(tight.y, threshold=1e-7)
     b.gather_vectors()
-    b.scale_dense()
-    free, allowed = b.working_set_masks()
-    assert free.size == b.layout.n_variables - 6  # the right foot (bounds [0, 0] in swing) is fixed
+    allowed = b.scale_dense()
+    # the right foot (bounds [0, 0] in swing) is fixed: identity in P, zero columns in A, rows not allowed
+    right = b.layout.wrench_right
+    np.testing.assert_array_equal(b.scaled_A_dense[:, right], 0.0)
+    np.testing.assert_array_equal(b.scaled_P_dense[right, right], np.eye(6))
+    assert not allowed[b.layout.cone_right].any() and allowed[b.layout.cone_left].all()
     res = ws.solve(
         b.scaled_P_dense, b.scaled_q, b.scaled_A_dense, b.scaled_l, b.scaled_u,
-        free=free, allowed=allowed, equality=b.equality,
+        allowed=allowed, equality=b.equality,
     )  # fmt: skip
     assert res is not None
     np.testing.assert_allclose(res.x, tight.x, atol=1e-6)

@@ -84,3 +84,19 @@ def test_dynamics_terms_match_rnea_and_jacobians_match_velocities(robot):
         np.testing.assert_allclose(fr.jacobian_local @ v, fr.velocity_local, atol=1e-10)
     for fr in (t.left_sole, t.right_sole, t.torso, t.base):
         np.testing.assert_allclose(fr.jacobian_lwa @ v, fr.velocity_lwa, atol=1e-10)
+
+
+def test_reused_data_gives_the_terms_of_a_fresh_data(robot):
+    """The hot loop reuses one ``pin.Data``: no term may accumulate across calls (Pinocchio's
+    ``computeAllTerms`` alone leaves ``dhg`` accumulating; the centroidal drift must not come from it)."""
+    reused = robot.model.createData()
+    for seed in range(4):
+        q, v, _ = _random_state(robot, seed)
+        t_reused = _terms(robot, reused, q, v)
+        t_fresh = _terms(robot, robot.model.createData(), q, v)
+        for name in ("com_drift_w", "angular_momentum_drift", "nonlinear"):
+            np.testing.assert_allclose(getattr(t_reused, name), getattr(t_fresh, name), atol=1e-9)
+        for side in ("left_sole", "right_sole"):
+            np.testing.assert_allclose(
+                getattr(t_reused, side).drift_local, getattr(t_fresh, side).drift_local, atol=1e-9
+            )
