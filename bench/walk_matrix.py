@@ -53,6 +53,8 @@ def largest_survived_impulse(base: WalkConfig, direction: np.ndarray, *, lo_n: f
         mid = 0.5 * (lo_n + hi_n)
         force = tuple(float(f) for f in mid * direction)
         r = _run(replace(base, push=PushConfig(force_w=force, start_s=t_push, duration_s=PUSH_DURATION_S)))
+        print(f"    {mid:6.1f} N for {PUSH_DURATION_S} s at t = {t_push:.3f} s: "
+              f"{'fell' if r['fell'] else 'survived'}", flush=True)
         lo_n, hi_n = (mid, hi_n) if not r["fell"] else (lo_n, mid)
     return lo_n * PUSH_DURATION_S
 
