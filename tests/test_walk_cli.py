@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,14 +21,20 @@ SUMMARY_KEYS = ("fell", "steps_completed", "distance_m", "planned_distance_m", "
 
 @pytest.fixture(scope="module")
 def walk4(tmp_path_factory):
+    """The installed console script, in its own process, as a user runs it."""
     out = tmp_path_factory.mktemp("walk4")
-    code = main(["walk", "--steps", "4", "--out", str(out), "--quiet"])
-    return code, out
+    script = Path(sys.executable).with_name("saddlewalk")
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "controller"]
+    proc = subprocess.run([*cmd, "walk", "--steps", "4", "--out", str(out)], capture_output=True, text=True,
+                          timeout=900, check=False)
+    assert "summary" in proc.stdout, proc.stderr[-2000:]
+    return proc.returncode, out, proc.stdout
 
 
 def test_walk_four_steps_does_not_fall(walk4):
-    code, out = walk4
+    code, out, stdout = walk4
     assert code == EXIT_OK
+    assert stdout.count("step ") >= 4  # a progress line per step
     summary = json.loads((out / "summary.json").read_text())
     for key in SUMMARY_KEYS:
         assert key in summary
@@ -43,7 +52,7 @@ def test_walk_four_steps_does_not_fall(walk4):
 
 
 def test_walk_log_is_well_formed(walk4):
-    _, out = walk4
+    _, out, _ = walk4
     log = np.load(out / "log.npz")
     n = log["t_s"].shape[0]
     assert n > 1000
@@ -65,7 +74,7 @@ def test_walk_log_is_well_formed(walk4):
 
 
 def test_walk_plot_and_replay_exist(walk4):
-    _, out = walk4
+    _, out, _ = walk4
     png = (out / "walk.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
     html = (out / "replay.html").read_text()
