@@ -13,7 +13,7 @@ from reference.bos import BosParams, bos_halfplanes_from_cops
 from reference.com_trajectory import ComTrajectory
 from reference.errors import GeometryError, InvalidParameterError
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable, PlanSample
-from reference.polynomials import smoothstep5
+from reference.polynomials import CLEARANCE_JET_COEFFS, SMOOTHSTEP5_JET_COEFFS, powers, smoothstep5
 from reference.request import GaitRequest, WalkerGeometry
 from reference.support import hull_halfplanes, sole_corners
 from reference.swing import SINGULAR_ML_DISTANCE_M
@@ -62,12 +62,31 @@ def _run_index(runs: list[tuple[int, int, int]], n: int) -> np.ndarray:
     return p
 
 
+def _swing_poly(seg: np.ndarray, swing_height_m: float) -> np.ndarray:
+    """Rows (15, 7) in powers of a swing segment's tau (seg: a _Tables.seg row): x, y, z, yaw jets (pos,
+    rate, acceleration each; x, y the minimum-jerk ones from + S delta), then t_lo + S T, S', S''/T."""
+    t_lo, dur = seg[0], seg[1]
+    rate = np.array([[1.0], [1.0 / dur], [1.0 / (dur * dur)]])
+    jet = SMOOTHSTEP5_JET_COEFFS * rate  # S and its time derivatives
+    const = np.zeros((3, 7))
+    const[0, 0] = 1.0
+    return np.vstack([
+        seg[4] * const + seg[7] * jet,
+        seg[5] * const + seg[8] * jet,
+        swing_height_m * CLEARANCE_JET_COEFFS * rate,
+        seg[6] * const + seg[9] * jet,
+        t_lo * const[:1] + dur * jet[:1],
+        SMOOTHSTEP5_JET_COEFFS[1:2],
+        SMOOTHSTEP5_JET_COEFFS[2:] / dur,
+    ])
+
+
 @dataclass(frozen=True, eq=False)
 class _Tables:
     """Per-phase and per-segment constants gathered by Plan.sample, built once per plan.
 
-    phase (P, 16): t_a, duration, blend (0/1), foot x (2), foot y (2), legs (2), eq. (8) pitch (2),
-    w_a (2), w_b - w_a (2); zmp (P, 4): zmp_a, zmp_b - zmp_a. seg (S_l + S_r, 16): t_lo, duration, swing
+    phase (P, 15): t_a, duration, blend (0/1), foot x (2), foot y (2), legs (2), eq. (8) pitch (2),
+    w_a (2), w_b - w_a (2); zmp (P, 4): zmp_a, zmp_b - zmp_a. seg (S_l + S_r, 18): t_lo, duration, swing
     (0/1), eq7 (0/1), from x, y, yaw, delta x, y, yaw, g_lo, 1/(g_td - g_lo), stance x, y, cos, sin yaw,
     then yaw delta / duration and / duration^2.
     """
@@ -89,10 +108,13 @@ class _Tables:
     bounds_list: list[float]  # bounds, for bisect
     track_bounds_list: tuple[list[float], list[float]]
     phase_rows: list[tuple[float, ...]]  # phase rows as floats, for one-phase evaluation
+    phase_poly: list[np.ndarray]  # per phase (3, 6): S, dS/dt, d2S/dt2 of its tau in powers of tau
     seg_rows: list[tuple[float, ...]]
+    swing_poly: dict[int, np.ndarray]  # per swing segment (15, 7) in powers of its tau: x, y, z jets, yaw
+    # jet, warped time t_lo + S T and its rates S', S''/T (minimum-jerk xy; eq. (7) replaces it)
 
     @classmethod
-    def build(cls, pt: PhaseTable, tracks: tuple[FootTrack, FootTrack]) -> _Tables:
+    def build(cls, pt: PhaseTable, tracks: tuple[FootTrack, FootTrack], swing_height_m: float) -> _Tables:
         dur = np.diff(pt.bounds_s)
         phase = np.column_stack([
             pt.bounds_s[:-1], dur, pt.blend.astype(float), pt.foot_xy[:, :, 0], pt.foot_xy[:, :, 1],
@@ -111,6 +133,9 @@ class _Tables:
                 yaw_rate, yaw_acc,
             ]))
         n_left = len(segs[0])
+        seg = np.vstack(segs)
+        with np.errstate(divide="ignore"):  # zero-length phases are never looked up
+            phase_poly = [SMOOTHSTEP5_JET_COEFFS[:, :6] / np.array([[1.0], [d], [d * d]]) for d in dur]
         return cls(
             bounds=pt.bounds_s,
             last_phase=len(pt.blend) - 1,
@@ -122,14 +147,16 @@ class _Tables:
             track_bounds=(tracks[0].bounds_s, tracks[1].bounds_s),
             track_last=(n_left - 1, len(segs[1]) - 1),
             track_offset=(0, n_left),
-            seg=np.vstack(segs),
+            seg=seg,
             phase_t=np.ascontiguousarray(phase.T),
-            seg_t=np.ascontiguousarray(np.vstack(segs).T),
+            seg_t=np.ascontiguousarray(seg.T),
             any_eq7=bool(tracks[0].eq7.any() or tracks[1].eq7.any()),
             bounds_list=pt.bounds_s.tolist(),
             track_bounds_list=(tracks[0].bounds_s.tolist(), tracks[1].bounds_s.tolist()),
             phase_rows=[tuple(row) for row in phase.tolist()],
-            seg_rows=[tuple(row) for row in np.vstack(segs).tolist()],
+            phase_poly=phase_poly,
+            seg_rows=[tuple(row) for row in seg.tolist()],
+            swing_poly={j: _swing_poly(row, swing_height_m) for j, row in enumerate(seg) if row[2]},
         )
 
 
@@ -174,7 +201,7 @@ class Plan:
     @cached_property
     def _tables(self) -> _Tables:
         """Gather tables of :meth:`sample`, built on first use (plan() samples the whole plan once)."""
-        return _Tables.build(self.phase_table, self.tracks)
+        return _Tables.build(self.phase_table, self.tracks, self.request.swing_height_m)
 
     def _times(self, t_s) -> tuple[np.ndarray, np.ndarray, float, float]:
         """Validated times clamped to the plan (N,) [s], the same relative to t0 [s], and the least and the
@@ -219,20 +246,40 @@ class Plan:
         the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
         leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
         With ``runs`` (times in one or two phases, :func:`_runs`) each phase is evaluated on its slice with
-        its own constants, only the pendula it weighs; otherwise (phase index p) all rows are gathered and
-        both pendula are evaluated at every time (in single support both hold the stance one, weights 1, 0).
+        its own constants: one pendulum in single support, the smoothstep only where a phase blends or
+        extends a leg. Otherwise (phase index p) the phase rows are gathered per time and both pendula are
+        evaluated everywhere (in single support both hold the stance one, weights 1, 0).
         """
+        tb = self._tables
         n = len(tr)
-        z = np.empty((3, n))
         if runs is None:
-            beta, dbeta = self._height_rows(tr, self._tables.phase_t[:, p], xy, z, False)
+            g = tb.phase_t[:, p]
+            dur = g[1]
+            s, ds, dds, _, _, _ = _smoothstep_jet((tr - g[0]) / dur)
+            sj = (s, ds / dur, dds / (dur * dur))  # S and its time derivatives
+            pitch = g[9:11] if tb.heel_strike else None
+            z = self._height(xy, g[3:5], g[5:7], g[7:9], pitch, g[11:13], g[13:15], g[2], sj, None)
+            beta, dbeta = sj[0] * g[2], sj[1] * g[2]
         else:
-            beta, dbeta = np.empty(n), np.empty(n)
+            z = np.empty((3, n))
+            beta, dbeta = np.zeros(n), np.zeros(n)
             for ph, i0, i1 in runs:
-                sl = slice(i0, i1)
-                beta[sl], dbeta[sl] = self._height_rows(
-                    tr[sl], self._tables.phase_rows[ph], xy[:, :, sl], z[:, sl], True
-                )
+                row, sl = tb.phase_rows[ph], slice(i0, i1)
+                sj = None
+                if row[2] or row[9] or row[10]:
+                    sj = tb.phase_poly[ph] @ powers((tr[sl] - row[0]) / row[1], 5)
+                legs = [k for k in (0, 1) if row[11 + k] or row[13 + k]]
+                if len(legs) == 1 and not row[2] and row[11 + legs[0]] == 1.0:  # one pendulum, weight 1
+                    k = legs[0]
+                    self._height(xy[:, :, sl], row[3 + k], row[5 + k], row[7 + k], row[9 + k] or None,
+                                 None, None, 0.0, sj, z[:, sl])
+                    continue
+                col = tb.phase_t[:, ph:ph + 1]
+                pitch = col[9:11] if row[9] or row[10] else None
+                z[:, sl] = self._height(xy[:, :, sl], col[3:5], col[5:7], col[7:9], pitch, row[11:13],
+                                        row[13:15], row[2], sj, None)
+                if row[2]:
+                    beta[sl], dbeta[sl] = sj[0] * row[2], sj[1] * row[2]
         off, dur_off = self.com_z_offset_m, self.com_trajectory.offset_duration_s
         if off != 0.0 and t_min < dur_off:
             w, dw, ddw = smoothstep5(tr / dur_off)
@@ -241,62 +288,48 @@ class Plan:
             z[2] -= ddw / dur_off**2 * off
         return z, beta, dbeta
 
-    def _height_rows(self, tr: np.ndarray, g, xy: np.ndarray, z: np.ndarray, one_phase: bool) -> tuple:
-        """:meth:`_com_z` for the phase rows g (16 columns of _Tables.phase: arrays, or floats of one
-        phase when ``one_phase``); writes z (3, N) and returns beta, beta rate ((N,) or 0.0)."""
-        dur, blend = g[1], g[2]
-        heel = (g[9] != 0.0 or g[10] != 0.0) if one_phase else self._tables.heel_strike
-        if one_phase and not (blend or heel):
-            s = ds = dds = 0.0
-        else:
-            s, ds, dds, _, _, _ = _smoothstep_jet((tr - g[0]) / dur)
+    def _height(self, xy, fx, fy, leg, pitch, w_a, dw, blend, sj, out: np.ndarray | None) -> np.ndarray:
+        """Eq. (3) heights h, h', h'' of pendula at feet (fx, fy) with legs ``leg`` (eq. (8) extension by
+        ``pitch`` (1 - S) when given; sj: S and its time derivatives), weighted (3, M): w_a . h + beta
+        (w_b - w_a) . h, beta = blend S. Two pendula: fx ... as (2, M) or (2, 1) arrays, w_a, dw pairs;
+        one (weight 1, no blend): floats, w_a = dw = None, written to ``out`` (3, M)."""
         x, y, vx, vy, ax, ay = xy[0, 0], xy[0, 1], xy[1, 0], xy[1, 1], xy[2, 0], xy[2, 1]
-        vxx, vyy = vx * vx, vy * vy
-        ha, diff = None, None
-        for k in range(2):
-            w_a, dw = g[11 + k], g[13 + k]
-            if one_phase and w_a == 0.0 and dw == 0.0:
-                continue  # an unweighted pendulum (single support: a copy of the stance one)
-            rx, ry, leg = x - g[3 + k], y - g[5 + k], g[7 + k]
-            r2 = rx * rx + ry * ry
-            pitch = g[9 + k]
-            if heel and not (one_phase and pitch == 0.0):
-                # eq. (8): l = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau))
-                d_h = float(self.geometry.d_h_m)
-                theta = pitch * (1.0 - s)
-                dtheta = -pitch * ds / dur
-                ddtheta = -pitch * dds / (dur * dur)
-                sin_h, cos_h = np.sin(0.5 * theta), np.cos(0.5 * theta)
-                leg = leg + 2.0 * d_h * sin_h
-                dleg = d_h * cos_h * dtheta
-                ddleg = d_h * (cos_h * ddtheta - 0.5 * sin_h * dtheta**2)
-                h2 = leg * leg - r2
-                self._check_reach(h2, r2, leg)
-                h = np.sqrt(h2)
-                dh = (leg * dleg - rx * vx - ry * vy) / h
-                ddh = (dleg * dleg + leg * ddleg - vxx - vyy - rx * ax - ry * ay - dh * dh) / h
-            else:  # eq. (3) with a constant leg
-                h2 = leg * leg - r2
-                self._check_reach(h2, r2, leg)
-                h = np.sqrt(h2)
-                dh = (-(rx * vx) - ry * vy) / h
-                ddh = (-vxx - vyy - rx * ax - ry * ay - dh * dh) / h
-            hs = (h, dh, ddh)
-            term = hs if one_phase and w_a == 1.0 else [w_a * hi for hi in hs]
-            ha = term if ha is None else [a + b for a, b in zip(ha, term, strict=True)]
-            if not (one_phase and dw == 0.0):
-                term = [dw * hi for hi in hs]
-                diff = term if diff is None else [a + b for a, b in zip(diff, term, strict=True)]
-        if diff is None:  # no blend: beta = 0
-            z[:] = ha
-            return 0.0, 0.0
-        beta = s * blend
-        dbeta = ds / dur * blend
-        ddbeta = dds / (dur * dur) * blend
-        z[0] = ha[0] + beta * diff[0]
-        z[1] = ha[1] + dbeta * diff[0] + beta * diff[1]
-        z[2] = ha[2] + ddbeta * diff[0] + 2.0 * dbeta * diff[1] + beta * diff[2]
-        return beta, dbeta
+        m = len(x)
+        hj = out if w_a is None else np.empty((3, 2, m))  # h, h', h'' of the pendula
+        rx, ry = x - fx, y - fy
+        r2 = rx * rx + ry * ry
+        neg_vv = -(vx * vx) - vy * vy
+        if pitch is not None:  # eq. (8): l = l0 + 2 d_h sin(theta/2), theta = theta_hs (1 - S(tau))
+            d_h = float(self.geometry.d_h_m)
+            theta = pitch * (1.0 - sj[0])
+            dtheta = -pitch * sj[1]
+            ddtheta = -pitch * sj[2]
+            sin_h, cos_h = np.sin(0.5 * theta), np.cos(0.5 * theta)
+            leg = leg + 2.0 * d_h * sin_h
+            dleg = d_h * cos_h * dtheta
+            ddleg = d_h * (cos_h * ddtheta - 0.5 * sin_h * dtheta**2)
+            h2 = leg * leg - r2
+            self._check_reach(h2, r2, leg)
+            h = np.sqrt(h2, out=hj[0])
+            dh = np.divide(leg * dleg - rx * vx - ry * vy, h, out=hj[1])
+            np.divide(dleg * dleg + leg * ddleg + neg_vv - rx * ax - ry * ay - dh * dh, h, out=hj[2])
+        else:  # eq. (3) with a constant leg
+            h2 = leg * leg - r2
+            self._check_reach(h2, r2, leg)
+            h = np.sqrt(h2, out=hj[0])
+            dh = np.divide(-(rx * vx) - ry * vy, h, out=hj[1])
+            np.divide(neg_vv - rx * ax - ry * ay - dh * dh, h, out=hj[2])
+        if w_a is None:
+            return hj
+        z = w_a[0] * hj[:, 0] + w_a[1] * hj[:, 1]  # w_a . h: (3, M)
+        diff = dw[0] * hj[:, 0] + dw[1] * hj[:, 1]  # (w_b - w_a) . h
+        if sj is None:
+            return z
+        beta, dbeta, ddbeta = sj[0] * blend, sj[1] * blend, sj[2] * blend
+        z += beta * diff
+        z[1] += dbeta * diff[0]
+        z[2] += ddbeta * diff[0] + 2.0 * dbeta * diff[1]
+        return z
 
     @staticmethod
     def _check_reach(h2: np.ndarray, r2: np.ndarray, leg: np.ndarray) -> None:
@@ -343,7 +376,7 @@ class Plan:
     def sample(self, t_s: float | np.ndarray) -> PlanSample:
         """All references at t_s [s] (vectorised); times outside the plan are clamped (standing)."""
         t, tr, lo, hi = self._times(t_s)
-        if t is t_s:
+        if isinstance(t_s, np.ndarray) and np.may_share_memory(t, t_s):
             t = t.copy()  # the sample owns its times
         n = len(tr)
         tb = self._tables
@@ -386,11 +419,12 @@ class Plan:
         return None if runs is None else [(off + j, i0, i1) for j, i0, i1 in runs]
 
     def _foot_lean(self, tr: np.ndarray, runs: list[tuple[int, int, int]]) -> tuple[np.ndarray, ...]:
-        """One foot over one or two of its segments (:meth:`_foot_runs`), each with its own constants:
-        a stationary foot is its pose, a swing is :meth:`_feet` on the slice."""
+        """One foot over one or two of its segments (:meth:`_foot_runs`), each with its own constants: a
+        stationary foot is its pose; a swing is one product of its polynomial rows (_Tables.swing_poly) with
+        the powers of tau, then for eq. (7) the progress at the warped times as in :meth:`_foot_rows`."""
         tb = self._tables
         n = len(tr)
-        out = np.empty((3, n, 3))
+        out = np.empty((3, n, 3))  # [pos, vel, acc] x time x [x, y, z]
         yaw = np.empty((3, n))
         for j, i0, i1 in runs:
             g = tb.seg_rows[j]
@@ -402,9 +436,28 @@ class Plan:
                 yaw[0, sl] = g[6]
                 yaw[1:, sl] = 0.0
                 continue
-            swing = self._swing_rows(tr[sl], g, True)
-            com_w = self.com_trajectory.jet(swing[-1]) if g[3] else None
-            self._foot_rows(swing, com_w, out[:, sl], yaw[:, sl], True)
+            rows = tb.swing_poly[j] @ powers((tr[sl] - g[0]) / g[1], 6)
+            for i in range(3):
+                out[:, sl, i] = rows[3 * i:3 * i + 3]
+            yaw[:, sl] = rows[9:12]
+            if not g[3]:
+                continue
+            t_w, w1, w2 = rows[12], rows[13], rows[14]  # warped time and its rates
+            if not g[0] + g[1] <= self.com_trajectory.end_s:
+                t_w = np.minimum(t_w, self.com_trajectory.end_s)
+            c, s = g[14], g[15]
+            loc = np.matmul(np.array([[c, s], [-s, c]]), self.com_trajectory.jet(t_w))  # stance frame
+            x = loc[0, 0] - (c * g[12] + s * g[13])
+            y_rel = loc[0, 1] - (c * g[13] - s * g[12])
+            gx, dg, ddg = self._eq7_jet(x, y_rel, loc[1, 0], loc[1, 1], loc[2, 0], loc[2, 1], None)
+            prog = (gx - g[10]) * g[11]
+            dprog = dg * w1
+            ddprog = ddg * w1 * w1 + dg * w2
+            for i in range(2):
+                delta = g[7 + i]
+                np.add(g[4 + i], prog * delta, out=out[0, sl, i])
+                np.multiply(dprog, delta * g[11], out=out[1, sl, i])
+                np.multiply(ddprog, delta * g[11], out=out[2, sl, i])
         return out[0], out[1], out[2], yaw[0], yaw[1], yaw[2]
 
     def _swing_timing(self, tr: np.ndarray, feet: tuple[int, ...]) -> tuple[np.ndarray, ...]:

@@ -4,7 +4,42 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["quintic_coefficients", "quintic_eval", "smoothstep5", "smoothstep5_integral"]
+__all__ = [
+    "CLEARANCE_JET_COEFFS",
+    "SMOOTHSTEP5_JET_COEFFS",
+    "powers",
+    "quintic_coefficients",
+    "quintic_eval",
+    "smoothstep5",
+    "smoothstep5_integral",
+]
+
+SMOOTHSTEP5_JET_COEFFS = np.array([
+    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0, 0.0],
+    [0.0, 0.0, 30.0, -60.0, 30.0, 0.0, 0.0],
+    [0.0, 60.0, -180.0, 120.0, 0.0, 0.0, 0.0],
+])
+"""S, dS/dtau, d2S/dtau2 of :func:`smoothstep5` as coefficients of tau^0 .. tau^6 (3, 7), for
+``SMOOTHSTEP5_JET_COEFFS @ powers(tau, 6)`` (tau in [0, 1])."""
+
+CLEARANCE_JET_COEFFS = 64.0 * np.array([
+    [0.0, 0.0, 0.0, 1.0, -3.0, 3.0, -1.0],
+    [0.0, 0.0, 3.0, -12.0, 15.0, -6.0, 0.0],
+    [0.0, 6.0, -36.0, 60.0, -30.0, 0.0, 0.0],
+])
+"""z, dz/dtau, d2z/dtau2 of :func:`reference.swing.clearance_profile` for a unit height, 64 tau^3 (1 - tau)^3,
+as coefficients of tau^0 .. tau^6 (3, 7)."""
+
+
+def powers(tau: np.ndarray, degree: int) -> np.ndarray:
+    """tau^0 .. tau^degree as rows (degree + 1, N), so that a (K, degree + 1) coefficient matrix evaluates K
+    polynomials in one product."""
+    v = np.empty((degree + 1, len(tau)))
+    v[0] = 1.0
+    v[1] = tau
+    for k in range(2, degree + 1):
+        np.multiply(v[k - 1], tau, out=v[k])
+    return v
 
 
 def smoothstep5(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
