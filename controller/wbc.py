@@ -350,6 +350,7 @@ class Wbc:
             ws = self._working_set_solve()
             if ws is not None:
                 return _TickSolution(True, "solved", 0, ws.x, ws.y, True)
+            b.clip_bounds()
             b.gather_matrices()
             self._solver.update(b.scaled_Px, b.scaled_q, b.scaled_Ax, b.scaled_l, b.scaled_u)
             self._solver.warm_start(self._last_x, self._last_y)
@@ -436,10 +437,10 @@ class Wbc:
         Before anything else, a stance wrench that misses its cone by OSQP's tolerance gets the least extra
         normal force that puts it inside (every face's fz coefficient is negative); a swing foot's wrench is
         exactly zero. The first nv rows of A are ``[M | -J_c^T]``, so ``g = A[:nv] x + h`` is
-        ``M v_dot + h - J_c^T w``: the base acceleration is corrected by ``M_uu^-1 g_u`` so that the
-        floating-base rows hold to rounding error whatever OSQP's tolerance, and ``tau = g_a`` with the
-        corrected v_dot (the actuated rows). Wrenches are returned in world axes, torque about the sole
-        origin.
+        ``M v_dot + h - J_c^T w``: unless the floating-base rows already hold to rounding error (the
+        working-set solve's exact optimum), the base acceleration is corrected by ``M_uu^-1 g_u`` so that
+        they do whatever OSQP's tolerance, and ``tau = g_a`` with the corrected v_dot (the actuated rows).
+        Wrenches are returned in world axes, torque about the sole origin.
         """
         nv = self.nv
         wrenches = x[nv:].reshape(2, 6)
@@ -449,8 +450,14 @@ class Wbc:
         for i, side in enumerate(_SIDES):
             if not self._statuses[side].is_contact:
                 wrenches[i] = 0.0
-        a_base = self.builder.A[:6]
+        a_dyn = self.builder.A[:nv]
         h = terms.nonlinear
+        g = a_dyn @ x
+        g += h  # M v_dot + h - J_c^T w: floating-base rows (the residual), then the actuated ones (tau)
+        residual = float(np.abs(g[:6]).max())
+        if residual <= self._residual_tol:  # the working-set solve's exact optimum: nothing to correct
+            return _tau_and_wrenches(g[6:], x[:nv], wrenches, terms, residual)
+        a_base = a_dyn[:6]
         m_uu = terms.mass_matrix[:6, :6]
         v_dot = x[:nv]
         # M_uu^-1 from a cached inverse refined once (M_uu, the locked inertia, changes slowly); the
@@ -464,7 +471,14 @@ class Wbc:
             if residual <= self._residual_tol:
                 break
             self._m_uu_inv = np.linalg.inv(m_uu)
-        tau = h[6:] + self.builder.A[6:nv] @ x  # actuated rows: M_a v_dot + h_a - J_a^T w
-        w_left = (wrenches[0].reshape(2, 3) @ terms.left_sole.placement_w.rotation.T).ravel()
-        w_right = (wrenches[1].reshape(2, 3) @ terms.right_sole.placement_w.rotation.T).ravel()
-        return tau, v_dot, w_left, w_right, residual
+        tau = h[6:] + a_dyn[6:] @ x  # actuated rows: M_a v_dot + h_a - J_a^T w
+        return _tau_and_wrenches(tau, v_dot, wrenches, terms, residual)
+
+
+def _tau_and_wrenches(
+    tau: np.ndarray, v_dot: np.ndarray, wrenches_sole: np.ndarray, terms: WbcTerms, residual: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The command's tuple, with the (2, 6) sole-frame wrenches rotated to world axes."""
+    w_left = (wrenches_sole[0].reshape(2, 3) @ terms.left_sole.placement_w.rotation.T).ravel()
+    w_right = (wrenches_sole[1].reshape(2, 3) @ terms.right_sole.placement_w.rotation.T).ravel()
+    return tau, v_dot, w_left, w_right, residual

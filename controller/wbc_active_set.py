@@ -30,7 +30,8 @@ __all__ = ["WorkingSet", "WorkingSetResult"]
 
 @dataclass(frozen=True)
 class WorkingSetResult:
-    """A KKT-certified solution: ``x`` (n,), ``y`` (m,) in OSQP's sign convention, ``corrections`` made."""
+    """A KKT-certified solution: ``x`` (n,), ``y`` (m,) in OSQP's sign convention, ``corrections`` made
+    (fresh arrays, not shared with the solver)."""
 
     x: np.ndarray
     y: np.ndarray
@@ -65,8 +66,6 @@ class WorkingSet:
         self.max_corrections = int(max_corrections)
         self.delta = float(delta)
         self.side = np.zeros(m, dtype=np.int8)  # +1 at upper, -1 at lower, 0 inactive (equalities: +1)
-        self._x = np.zeros(n)
-        self._y = np.zeros(m)
 
     def set_from_multipliers(self, y: np.ndarray, *, threshold: float = 1e-9) -> None:
         """Rows whose multiplier (OSQP's convention) exceeds ``threshold`` in magnitude become active."""
@@ -99,14 +98,13 @@ class WorkingSet:
         """
         side = self.side
         side[equality] = 1
-        side[~allowed] = 0
+        side *= allowed
         n = self.n
-        x, y = self._x, self._y
         tp, td = self.tol_primal, self.tol_dual
         inequality = ~equality
         bound = np.where(side > 0, u, l)
         for corrections in range(self.max_corrections + 1):
-            rows = np.flatnonzero(side)
+            rows = side.nonzero()[0]
             size = n + rows.size
             kkt = np.empty((size, size))
             kkt[:n, :n] = p
@@ -121,18 +119,18 @@ class WorkingSet:
             _, _, sol, info = lapack.dgesv(kkt, rhs)
             if info != 0:
                 return None
-            x[:] = sol[:n]
-            y[:] = 0.0
+            x = sol[:n]
+            y = np.zeros(self.m)
             y[rows] = sol[n:]
             ax = a @ x
-            # Rows that cannot be allowed are all zero and hold at x (their bounds contain 0).
+            # Rows left out of the working set hold at any x (no bounds) or at this one (all zero).
             primal_ok = float(np.maximum(ax - u, l - ax).max()) <= tp
             if primal_ok and float((y * (side * inequality)).min()) >= -td:
                 residual = kkt @ sol
                 residual -= rhs
-                if float(np.abs(residual).max()) > 1e-9 * (1.0 + float(np.abs(rhs).max())):
-                    return None
-                return WorkingSetResult(x.copy(), y.copy(), corrections)
+                if float(residual @ residual) > 1e-18 * (1.0 + float(rhs @ rhs)):
+                    return None  # ill-conditioned working set: not solved to rounding error
+                return WorkingSetResult(x, y, corrections)
             drop = inequality & (side * y < -td)
             add_upper = (ax > u + tp) & allowed
             add_lower = (ax < l - tp) & allowed

@@ -203,21 +203,25 @@ class WbcProblemBuilder:
         self.equality = np.zeros(m, dtype=bool)
         # Working-set solve (controller.wbc_active_set) per (left fixed, right fixed): a foot whose normal
         # force is bounded to [0, 0] has its wrench fixed at 0 (identity rows of P, zero columns of A) and
-        # its cone and normal rows are not allowed in the working set.
+        # its cone and normal rows are not allowed in the working set; nor are a swing foot's contact rows
+        # (no bounds), per (left active, right active).
         self._fixed_cols: dict[tuple[bool, bool], np.ndarray] = {}
-        self._allowed: dict[tuple[bool, bool], np.ndarray] = {}
-        for fixed in itertools.product((False, True), repeat=2):
+        self._allowed: dict[tuple[bool, bool, bool, bool], np.ndarray] = {}
+        for fixed_l, fixed_r, active_l, active_r in itertools.product((False, True), repeat=4):
             cols = np.zeros(n, dtype=bool)
             allowed = np.ones(m, dtype=bool)
-            for is_fixed, wrench, cone, normal in (
-                (fixed[0], lay.wrench_left, lay.cone_left, lay.normal_left),
-                (fixed[1], lay.wrench_right, lay.cone_right, lay.normal_right),
+            for is_fixed, is_active, wrench, cone, normal, contact in (
+                (fixed_l, active_l, lay.wrench_left, lay.cone_left, lay.normal_left, lay.contact_left),
+                (fixed_r, active_r, lay.wrench_right, lay.cone_right, lay.normal_right, lay.contact_right),
             ):
                 if is_fixed:
                     cols[wrench] = True
                     allowed[cone] = allowed[normal] = False
-            self._fixed_cols[fixed] = cols
-            self._allowed[fixed] = allowed
+                if not is_active:
+                    allowed[contact] = False
+            self._fixed_cols[fixed_l, fixed_r] = cols
+            self._allowed[fixed_l, fixed_r, active_l, active_r] = allowed
+        self._contact_active = (True, True)
         self._dense_outer: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.set_scaling(QpScaling(d=np.ones(n), e=np.ones(m), c=1.0))
 
@@ -253,6 +257,7 @@ class WbcProblemBuilder:
         self.A[rows, : self.nv] = jacobian_local
         self.l[rows] = target
         self.u[rows] = target
+        self._contact_active = (bool(left_active), bool(right_active))
         if not left_active:
             self.l[lay.contact_left] = -INF
             self.u[lay.contact_left] = INF
@@ -307,19 +312,24 @@ class WbcProblemBuilder:
         return ruiz_scaling(self.P, self.q, self.A)
 
     def gather(self) -> None:
-        """Scale every part into OSQP's CSC arrays: :meth:`gather_vectors` and :meth:`gather_matrices`."""
+        """Scale every part into OSQP's arrays: :meth:`gather_vectors`, :meth:`clip_bounds`,
+        :meth:`gather_matrices`."""
         self.gather_vectors()
+        self.clip_bounds()
         self.gather_matrices()
 
     def gather_vectors(self) -> None:
-        """``scaled_q = c D q``, ``scaled_l/u = E l/u`` clipped to ``+-bound_clip`` (the solver's infinity),
-        and the mask of equality rows (``l == u``)."""
+        """``scaled_q = c D q``, ``scaled_l/u = E l/u`` (infinite where a side is missing; OSQP needs
+        :meth:`clip_bounds` first) and the mask of equality rows (``l == u``)."""
         np.multiply(self.q, self._dc, out=self.scaled_q)
         np.multiply(self.l, self._e, out=self.scaled_l)
         np.multiply(self.u, self._e, out=self.scaled_u)
+        np.equal(self.l, self.u, out=self.equality)
+
+    def clip_bounds(self) -> None:
+        """``scaled_l/u`` clipped to ``+-bound_clip`` (the solver's infinity)."""
         np.maximum(self.scaled_l, -self.bound_clip, out=self.scaled_l)
         np.minimum(self.scaled_u, self.bound_clip, out=self.scaled_u)
-        np.equal(self.l, self.u, out=self.equality)
 
     def gather_matrices(self) -> None:
         """Copy the dense buffers' pattern entries into ``Px``/``Ax`` (CSC order) and scale them:
@@ -333,7 +343,7 @@ class WbcProblemBuilder:
         """The dense scaled QP of the working-set solve: ``scaled_P_dense = c D P D`` (both triangles) and
         ``scaled_A_dense = E A D``, with the wrench of a foot whose normal force is bounded to ``[0, 0]``
         fixed at 0 (identity rows and columns of P, zero columns of A; its linear cost is 0). Returns the
-        mask of rows allowed in the working set."""
+        mask of rows allowed in the working set (not those, nor a swing foot's unbounded contact rows)."""
         lay = self.layout
         key = (bool(self.u[lay.normal_left.start] <= 0.0), bool(self.u[lay.normal_right.start] <= 0.0))
         p_outer, a_outer, fixed_diag = self._dense_outer[key]
@@ -341,7 +351,7 @@ class WbcProblemBuilder:
         np.multiply(self.A, a_outer, out=self.scaled_A_dense)
         if fixed_diag.size:
             self._scaled_p_dense_flat[fixed_diag] = 1.0
-        return self._allowed[key]
+        return self._allowed[key + self._contact_active]
 
     def unscale_x(self, x_scaled: np.ndarray) -> np.ndarray:
         """Solution of the original QP from the scaled one's: ``x = D x~``."""
