@@ -1,6 +1,7 @@
 """Whole-body QP tick time in the MuJoCo test bed: Talos standing and swaying, split into Pinocchio terms,
-numpy assembly and OSQP (update + solve); plus the accuracy of the default OSQP settings against a tightly
-solved reference of the very same QPs.
+numpy assembly and the QP solve (the previous working set, KKT-certified, or OSQP update + solve as the
+fallback); plus the accuracy of the returned solutions against a tightly solved (OSQP 1e-9) reference of
+the very same QPs.
 
     .venv/bin/python bench/wbc.py [--seconds 3] [--json] [--eps 1e-4] [--max-iter 400]
 
@@ -52,6 +53,7 @@ def run(
     times = np.zeros((n, 3))
     residual = np.zeros(n)
     iters = np.zeros(n)
+    reused = np.zeros(n, dtype=bool)
     wrench_err, vdot_err, cone_err = [], [], []
     inputs = []
     for k in range(n):
@@ -62,6 +64,7 @@ def run(
         times[k] = (cmd.pinocchio_time_us, cmd.assembly_time_us, cmd.solve_time_us)
         residual[k] = cmd.dynamics_residual
         iters[k] = cmd.iterations
+        reused[k] = cmd.working_set_reused
         if accuracy_every and k % accuracy_every == accuracy_every - 1 and cmd.ok:
             x_ref = _tight_solution(wbc)
             if x_ref is not None:
@@ -85,6 +88,7 @@ def run(
         "times": times,
         "residual": residual,
         "iterations": iters,
+        "reused": reused,
         "wrench_err": np.array(wrench_err),
         "vdot_err": np.array(vdot_err),
         "cone_err": np.array(cone_err),
@@ -111,9 +115,12 @@ def main(argv: list[str] | None = None) -> int:
     out: dict[str, object] = {"cpu": cpu}
     for scenario in ("stand", "sway"):
         r = run(scenario, args.seconds, config)
-        its = r["iterations"]
-        print(f"{scenario}: {len(its)} ticks, {int(r['failures'][0])} failed solves, "
-              f"OSQP iterations median {np.median(its):.0f} max {its.max():.0f}")  # fmt: skip
+        its, reused = r["iterations"], r["reused"]
+        fallback = its[~reused] if (~reused).any() else np.zeros(1)
+        print(f"{scenario}: {len(its)} ticks, {int(r['failures'][0])} failed solves, working set reused on "
+              f"{100 * reused.mean():.1f}% (OSQP on {int((~reused).sum())} ticks, iterations median "
+              f"{np.median(fallback):.0f} max {fallback.max():.0f})")  # fmt: skip
+        out[f"working_set_reused_{scenario}_fraction"] = float(reused.mean())
         for label, key, suffix in (
             ("in the loop, MuJoCo stepping between ticks", "times", ""),
             ("controller only: the same ticks replayed back to back", "replay_times", "_replay"),
@@ -124,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
             for name, col in (
                 ("pinocchio", t[:, 0]),
                 ("assembly", t[:, 1]),
-                ("osqp", t[:, 2]),
+                ("qp", t[:, 2]),
                 ("tick", total),
             ):
                 med, p99 = float(np.median(col)), float(np.percentile(col, 99))

@@ -162,22 +162,35 @@ class TaskStack:
     def __init__(self, sizes: tuple[int, ...], kp: tuple[float, ...], kd: tuple[float, ...], nv: int) -> None:
         self.sizes = sizes
         self.n_rows = int(sum(sizes))
-        self._kp = np.repeat(np.asarray(kp, dtype=float), sizes)
-        self._kd = np.repeat(np.asarray(kd, dtype=float), sizes)
-        self._offsets = np.concatenate(([0], np.cumsum(sizes)))
+        # b = [kp, kd, -1, 1] . [e, e_dot, Jdot v, a_ff], row by row
+        self._gains = np.stack(
+            (
+                np.repeat(np.asarray(kp, dtype=float), sizes),
+                np.repeat(np.asarray(kd, dtype=float), sizes),
+                np.full(self.n_rows, -1.0),
+                np.ones(self.n_rows),
+            )
+        )
+        self._zeros = {k: np.zeros(k) for k in set(sizes)}  # a_ff of the blocks without one
         self.jacobian = np.zeros((self.n_rows, nv))
         self.target = np.zeros(self.n_rows)
-        self._ff = np.zeros(self.n_rows)
+        self._parts = np.zeros((4, self.n_rows))
 
     def evaluate(self, blocks: list[PdRows]) -> None:
         """Fill :attr:`jacobian` (n_rows, nv) and :attr:`target` (n_rows,) from one block per size."""
         np.concatenate([blk.jacobian for blk in blocks], out=self.jacobian)
-        error = np.concatenate([blk.error for blk in blocks])
-        rate = np.concatenate([blk.error_rate for blk in blocks])
-        drift = np.concatenate([blk.drift for blk in blocks])
-        np.multiply(self._kp, error, out=self.target)
-        self.target += self._kd * rate
-        self.target -= drift
-        for i, blk in enumerate(blocks):
-            if blk.feedforward is not None:
-                self.target[self._offsets[i] : self._offsets[i + 1]] += blk.feedforward
+        zeros = self._zeros
+        feedforward = [
+            zeros[k] if blk.feedforward is None else blk.feedforward
+            for blk, k in zip(blocks, self.sizes, strict=True)
+        ]
+        parts = self._parts
+        np.concatenate(
+            [blk.error for blk in blocks]
+            + [blk.error_rate for blk in blocks]
+            + [blk.drift for blk in blocks]
+            + feedforward,
+            out=parts.reshape(-1),
+        )
+        parts *= self._gains
+        parts.sum(axis=0, out=self.target)
