@@ -21,7 +21,13 @@ from functools import cached_property
 
 import numpy as np
 
-from reference.polynomials import quintic_coefficients, quintic_eval, smoothstep5, smoothstep5_integral
+from reference.polynomials import (
+    SMOOTHSTEP5_JET_COEFFS,
+    powers,
+    quintic_coefficients,
+    quintic_jet_coeffs,
+    smoothstep5,
+)
 
 __all__ = ["ComTrajectory", "WalkingPath"]
 
@@ -152,6 +158,18 @@ class ComTrajectory:
         """Arc length at rest after the stop [m]."""
         return self.speed_mps * (self.ramp_down_start_s - self.ramp_up_start_s)
 
+    @cached_property
+    def _jets(self) -> tuple[np.ndarray, ...]:
+        """Coefficient jets (3, 7) in powers of the ramp tau of v tr I(tau), v S, v S'/tr (ramp up) and of
+        -v tr I(tau), -v S, -v S'/tr (ramp down, without its v tr tau term), and (3, 6) in powers of time
+        of the two lateral quintics."""
+        v, tr = self.speed_mps, self.ramp_duration_s
+        up = np.zeros((3, 7))
+        up[0, 4:] = v * tr * np.array([2.5, -3.0, 1.0])  # I(tau) = 2.5 tau^4 - 3 tau^5 + tau^6
+        up[1] = v * SMOOTHSTEP5_JET_COEFFS[0]
+        up[2] = v * SMOOTHSTEP5_JET_COEFFS[1] / tr
+        return up, -up, quintic_jet_coeffs(self.y_start_coeffs), quintic_jet_coeffs(self.y_end_coeffs)
+
     def progress(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arc length s(t) [m] and its first two derivatives; t (N,) relative to t0 [s]."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -160,23 +178,21 @@ class ComTrajectory:
         tmin, tmax = float(t.min()), float(t.max())
         cruise_lo = up + tr
         s = v * (np.minimum(np.maximum(t, cruise_lo), dn) - cruise_lo)
-        ds = np.zeros_like(t)
-        dds = np.zeros_like(t)
         if tmin < cruise_lo and tmax > up:  # inside the ramp up: v tr I(tau), v S(tau), v S'(tau)/tr
-            tau = (t - up) / tr
-            sv, dsv, _ = smoothstep5(tau)
-            s += v * tr * smoothstep5_integral(tau)
-            ds += v * sv
-            dds += v * dsv / tr
+            jet = self._jets[0] @ powers(np.minimum(np.maximum((t - up) / tr, 0.0), 1.0), 6)
+            s += jet[0]
+            ds, dds = jet[1], jet[2]
         elif tmin >= cruise_lo:
             s += 0.5 * v * tr
-            ds += v
+            ds, dds = np.full_like(t, v), np.zeros_like(t)
+        else:
+            ds, dds = np.zeros_like(t), np.zeros_like(t)
         if tmax > dn:  # ramp down: v tr (tau - I(tau)), v (1 - S(tau)), -v S'(tau)/tr
-            tau = (t - dn) / tr
-            sv, dsv, _ = smoothstep5(tau)
-            s += v * tr * (np.minimum(np.maximum(tau, 0.0), 1.0) - smoothstep5_integral(tau))
-            ds -= v * sv
-            dds -= v * dsv / tr
+            tau = np.minimum(np.maximum((t - dn) / tr, 0.0), 1.0)
+            jet = self._jets[1] @ powers(tau, 6)
+            s += v * tr * tau + jet[0]
+            ds += jet[1]
+            dds += jet[2]
         return s, ds, dds
 
     def lateral(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -189,11 +205,11 @@ class ComTrajectory:
         ddy = -(w**2) * y
         if float(t.min()) < self.first_apex_s:
             before = t < self.first_apex_s
-            y[before], dy[before], ddy[before] = quintic_eval(self.y_start_coeffs, np.maximum(t[before], 0.0))
+            y[before], dy[before], ddy[before] = self._jets[2] @ powers(np.maximum(t[before], 0.0), 5)
         if float(t.max()) > self.last_apex_s:
             after = t > self.last_apex_s
             tl = np.minimum(t[after], self.end_s) - self.last_apex_s
-            y[after], dy[after], ddy[after] = quintic_eval(self.y_end_coeffs, tl)
+            y[after], dy[after], ddy[after] = self._jets[3] @ powers(tl, 5)
         return y, dy, ddy
 
     @cached_property

@@ -21,19 +21,6 @@ from reference.swing import SINGULAR_ML_DISTANCE_M
 __all__ = ["ContactPhase", "Footstep", "Plan", "PlanSample"]
 
 
-def _smoothstep_jet(tau: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Quintic smoothstep S, S', S'' of :func:`reference.polynomials.smoothstep5`, plus the clamped tau,
-    1 - tau and tau (1 - tau) that the clearance profile reuses."""
-    t = np.minimum(np.maximum(tau, 0.0), 1.0)
-    t2 = t * t
-    u = 1.0 - t
-    s = t2 * t * (10.0 - 15.0 * t + 6.0 * t2)
-    tu = t * u
-    ds = 30.0 * tu * tu
-    dds = 60.0 * tu * (u - t)
-    return s, ds, dds, t, u, tu
-
-
 def _runs(
     bounds: list[float], last: int, tr: np.ndarray, lo: float, hi: float
 ) -> list[tuple[int, int, int]] | None:
@@ -54,6 +41,11 @@ def _runs(
     return [(a, 0, k), (b, k, n)]
 
 
+def _check_n_rows(n_rows) -> None:
+    if isinstance(n_rows, bool) or not isinstance(n_rows, (int, np.integer)) or n_rows < 4:
+        raise InvalidParameterError("n_rows", n_rows, "an integer >= 4")
+
+
 def _run_index(runs: list[tuple[int, int, int]], n: int) -> np.ndarray:
     """Interval index (N,) of each time from :func:`_runs`."""
     p = np.empty(n, dtype=np.intp)
@@ -62,23 +54,24 @@ def _run_index(runs: list[tuple[int, int, int]], n: int) -> np.ndarray:
     return p
 
 
-def _swing_poly(seg: np.ndarray, swing_height_m: float) -> np.ndarray:
-    """Rows (15, 7) in powers of a swing segment's tau (seg: a _Tables.seg row): x, y, z, yaw jets (pos,
-    rate, acceleration each; x, y the minimum-jerk ones from + S delta), then t_lo + S T, S', S''/T."""
-    t_lo, dur = seg[0], seg[1]
+def _seg_poly(seg: np.ndarray, swing_height_m: float) -> np.ndarray:
+    """Rows (12, 7) in powers of a foot segment's tau (seg: a _Tables.seg row): clearance z and yaw jets
+    (position, rate, acceleration), the eq. (7) time t_lo + S T with its rates S', S''/T, and the
+    minimum-jerk progress S with its time derivatives; a stationary segment: its yaw and t_lo only."""
+    rows = np.zeros((12, 7))
+    rows[3, 0], rows[6, 0] = seg[6], seg[0]
+    if not seg[2]:
+        return rows
+    dur = seg[1]
     rate = np.array([[1.0], [1.0 / dur], [1.0 / (dur * dur)]])
     jet = SMOOTHSTEP5_JET_COEFFS * rate  # S and its time derivatives
-    const = np.zeros((3, 7))
-    const[0, 0] = 1.0
-    return np.vstack([
-        seg[4] * const + seg[7] * jet,
-        seg[5] * const + seg[8] * jet,
-        swing_height_m * CLEARANCE_JET_COEFFS * rate,
-        seg[6] * const + seg[9] * jet,
-        t_lo * const[:1] + dur * jet[:1],
-        SMOOTHSTEP5_JET_COEFFS[1:2],
-        SMOOTHSTEP5_JET_COEFFS[2:] / dur,
-    ])
+    rows[0:3] = swing_height_m * CLEARANCE_JET_COEFFS * rate
+    rows[3:6] += seg[9] * jet
+    rows[6] += dur * jet[0]
+    rows[7] = SMOOTHSTEP5_JET_COEFFS[1]
+    rows[8] = SMOOTHSTEP5_JET_COEFFS[2] / dur
+    rows[9:12] = jet
+    return rows
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,10 +101,10 @@ class _Tables:
     bounds_list: list[float]  # bounds, for bisect
     track_bounds_list: tuple[list[float], list[float]]
     phase_rows: list[tuple[float, ...]]  # phase rows as floats, for one-phase evaluation
-    phase_poly: list[np.ndarray]  # per phase (3, 6): S, dS/dt, d2S/dt2 of its tau in powers of tau
+    phase_poly: np.ndarray  # (P, 3, 6) per phase: S, dS/dt, d2S/dt2 of its tau in powers of tau
     seg_rows: list[tuple[float, ...]]
-    swing_poly: dict[int, np.ndarray]  # per swing segment (15, 7) in powers of its tau: x, y, z jets, yaw
-    # jet, warped time t_lo + S T and its rates S', S''/T (minimum-jerk xy; eq. (7) replaces it)
+    seg_poly: np.ndarray  # (S_l + S_r, 12, 7) per segment, see _seg_poly
+    seg_rot: np.ndarray  # (S_l + S_r, 2, 2) world -> stance foot frame rotation
 
     @classmethod
     def build(cls, pt: PhaseTable, tracks: tuple[FootTrack, FootTrack], swing_height_m: float) -> _Tables:
@@ -135,7 +128,8 @@ class _Tables:
         n_left = len(segs[0])
         seg = np.vstack(segs)
         with np.errstate(divide="ignore"):  # zero-length phases are never looked up
-            phase_poly = [SMOOTHSTEP5_JET_COEFFS[:, :6] / np.array([[1.0], [d], [d * d]]) for d in dur]
+            rates = np.stack([np.ones_like(dur), dur, dur * dur], axis=1)[:, :, None]
+            phase_poly = SMOOTHSTEP5_JET_COEFFS[None, :, :6] / rates
         return cls(
             bounds=pt.bounds_s,
             last_phase=len(pt.blend) - 1,
@@ -156,7 +150,8 @@ class _Tables:
             phase_rows=[tuple(row) for row in phase.tolist()],
             phase_poly=phase_poly,
             seg_rows=[tuple(row) for row in seg.tolist()],
-            swing_poly={j: _swing_poly(row, swing_height_m) for j, row in enumerate(seg) if row[2]},
+            seg_poly=np.array([_seg_poly(row, swing_height_m) for row in seg]),
+            seg_rot=np.array([[[c, sn], [-sn, c]] for c, sn in seg[:, 14:16]]),
         )
 
 
@@ -254,9 +249,8 @@ class Plan:
         n = len(tr)
         if runs is None:
             g = tb.phase_t[:, p]
-            dur = g[1]
-            s, ds, dds, _, _, _ = _smoothstep_jet((tr - g[0]) / dur)
-            sj = (s, ds / dur, dds / (dur * dur))  # S and its time derivatives
+            tau = powers((tr - g[0]) / g[1], 5)
+            sj = np.matmul(tb.phase_poly[p], tau.T[:, :, None])[:, :, 0].T  # S and its time derivatives
             pitch = g[9:11] if tb.heel_strike else None
             z = self._height(xy, g[3:5], g[5:7], g[7:9], pitch, g[11:13], g[13:15], g[2], sj, None)
             beta, dbeta = sj[0] * g[2], sj[1] * g[2]
@@ -370,7 +364,7 @@ class Plan:
         if runs is not None:
             return self._foot_lean(tr, runs)
         swing = self._swing_timing(tr, (k,))
-        com_w = self.com_trajectory.jet(swing[-1]) if self._tables.any_eq7 else None
+        com_w = self.com_trajectory.jet(self._eq7_times(swing[1])) if self._tables.any_eq7 else None
         return self._feet(swing, com_w, len(tr))[0]
 
     def sample(self, t_s: float | np.ndarray) -> PlanSample:
@@ -391,7 +385,7 @@ class Plan:
             p = self._phases_at(tr)
             swing = self._swing_timing(tr, (0, 1))
             if tb.any_eq7:  # one CoM evaluation for the sample times and both feet's eq. (7) times
-                xy = self.com_trajectory.jet(np.concatenate((tr, swing[-1])))
+                xy = self.com_trajectory.jet(np.concatenate((tr, self._eq7_times(swing[1]))))
                 com_w = xy[:, :, n:]
                 xy = xy[:, :, :n]
             else:
@@ -420,8 +414,8 @@ class Plan:
 
     def _foot_lean(self, tr: np.ndarray, runs: list[tuple[int, int, int]]) -> tuple[np.ndarray, ...]:
         """One foot over one or two of its segments (:meth:`_foot_runs`), each with its own constants: a
-        stationary foot is its pose; a swing is one product of its polynomial rows (_Tables.swing_poly) with
-        the powers of tau, then for eq. (7) the progress at the warped times as in :meth:`_foot_rows`."""
+        stationary foot is its pose, a swing :meth:`_foot_rows` of one product of the segment's polynomial
+        rows (_Tables.seg_poly) with the powers of its tau."""
         tb = self._tables
         n = len(tr)
         out = np.empty((3, n, 3))  # [pos, vel, acc] x time x [x, y, z]
@@ -436,33 +430,21 @@ class Plan:
                 yaw[0, sl] = g[6]
                 yaw[1:, sl] = 0.0
                 continue
-            rows = tb.swing_poly[j] @ powers((tr[sl] - g[0]) / g[1], 6)
-            for i in range(3):
-                out[:, sl, i] = rows[3 * i:3 * i + 3]
-            yaw[:, sl] = rows[9:12]
-            if not g[3]:
-                continue
-            t_w, w1, w2 = rows[12], rows[13], rows[14]  # warped time and its rates
-            if not g[0] + g[1] <= self.com_trajectory.end_s:
-                t_w = np.minimum(t_w, self.com_trajectory.end_s)
-            c, s = g[14], g[15]
-            loc = np.matmul(np.array([[c, s], [-s, c]]), self.com_trajectory.jet(t_w))  # stance frame
-            x = loc[0, 0] - (c * g[12] + s * g[13])
-            y_rel = loc[0, 1] - (c * g[13] - s * g[12])
-            gx, dg, ddg = self._eq7_jet(x, y_rel, loc[1, 0], loc[1, 1], loc[2, 0], loc[2, 1], None)
-            prog = (gx - g[10]) * g[11]
-            dprog = dg * w1
-            ddprog = ddg * w1 * w1 + dg * w2
-            for i in range(2):
-                delta = g[7 + i]
-                np.add(g[4 + i], prog * delta, out=out[0, sl, i])
-                np.multiply(dprog, delta * g[11], out=out[1, sl, i])
-                np.multiply(ddprog, delta * g[11], out=out[2, sl, i])
+            rows = tb.seg_poly[j] @ powers((tr[sl] - g[0]) / g[1], 6)
+            yaw[:, sl] = rows[3:6]
+            t_w = rows[6] if g[0] + g[1] <= self.com_trajectory.end_s else None
+            com_w = self.com_trajectory.jet(self._eq7_times(rows, t_w)) if g[3] else None
+            self._foot_rows(g, rows, com_w, True if g[3] else None, out[:, sl])
         return out[0], out[1], out[2], yaw[0], yaw[1], yaw[2]
 
+    def _eq7_times(self, rows: np.ndarray, t_w: np.ndarray | None = None) -> np.ndarray:
+        """The eq. (7) evaluation times t_lo + q T of polynomial rows, clamped to the CoM motion [s] (t_w:
+        already known not to need it)."""
+        return np.minimum(rows[6], self.com_trajectory.end_s) if t_w is None else t_w
+
     def _swing_timing(self, tr: np.ndarray, feet: tuple[int, ...]) -> tuple[np.ndarray, ...]:
-        """Segment rows (18, F N) of each (foot, time), feet stacked along the last axis, then
-        :meth:`_swing_rows`."""
+        """Segment rows g (18, F N) of each (foot, time), feet stacked along the last axis, their
+        polynomial rows (12, F N) (_Tables.seg_poly) at the segment's tau, and the segment indices."""
         tb = self._tables
         parts = []
         for k in feet:
@@ -472,71 +454,59 @@ class Plan:
             parts.append(i)
         idx = parts[0] if len(parts) == 1 else np.concatenate(parts)
         trf = tr if len(feet) == 1 else np.concatenate((tr, tr))
-        return self._swing_rows(trf, tb.seg_t[:, idx], False)
-
-    def _swing_rows(self, tr: np.ndarray, g, one_swing: bool) -> tuple:
-        """The segment rows g (18 columns of _Tables.seg: arrays, or floats of one swing segment when
-        ``one_swing``); the quintic smoothstep q, q', q'' of the segment's tau (zero on stationary
-        segments); the clamped tau, 1 - tau, tau (1 - tau); and the eq. (7) times t_lo + q T [s]."""
-        t_lo, dur, sw = g[0], g[1], g[2]
-        q, dq, ddq, tc, u, tu = _smoothstep_jet((tr - t_lo) / dur)
-        if not one_swing:
-            q *= sw
-            dq *= sw
-            ddq *= sw
-        t_eq7 = t_lo + q * dur
-        end = self.com_trajectory.end_s
-        if not (one_swing and t_lo + dur <= end):
-            t_eq7 = np.minimum(t_eq7, end)
-        return g, q, dq, ddq, tc, u, tu, t_eq7
+        g = tb.seg_t[:, idx]
+        v = powers((trf - g[0]) / g[1], 6)
+        return g, np.matmul(tb.seg_poly[idx], v.T[:, :, None])[:, :, 0].T, idx
 
     def _feet(self, swing: tuple[np.ndarray, ...], com_w: np.ndarray | None, n: int) -> list[tuple]:
         """Per foot: position, velocity, acceleration (N, 3), yaw, yaw rate, yaw acceleration (N,), from
         :meth:`_swing_timing` of F feet (see :meth:`_foot_rows`)."""
-        m = len(swing[1])
+        g, rows, idx = swing
+        m = rows.shape[1]
         out = np.empty((3, m, 3))  # [pos, vel, acc] x (foot, time) x [x, y, z]
-        yaw = np.empty((3, m))
-        self._foot_rows(swing, com_w, out, yaw, False)
+        if com_w is None:
+            self._foot_rows(g, rows, None, None, out)
+        else:
+            self._foot_rows(g, rows, com_w, g[3] > 0.0, out, self._tables.seg_rot[idx])
+        yaw = rows[3:6]
         return [
             (out[0, lo:lo + n], out[1, lo:lo + n], out[2, lo:lo + n], yaw[0, lo:lo + n], yaw[1, lo:lo + n],
              yaw[2, lo:lo + n])
             for lo in range(0, m, n)
         ]
 
-    def _foot_rows(self, swing: tuple, com_w: np.ndarray | None, out: np.ndarray, yaw: np.ndarray,
-                   one_swing: bool) -> None:
-        """Writes position, velocity, acceleration out (3, M, 3) and yaw, its rate and acceleration (3, M).
+    def _foot_rows(
+        self, g, rows: np.ndarray, com_w: np.ndarray | None, e7, out: np.ndarray,
+        rot: np.ndarray | None = None,
+    ) -> None:
+        """Writes the sole position, velocity, acceleration out (3, M, 3) from segment rows g (columns of
+        _Tables.seg: arrays, or the floats of one segment) and their polynomial rows (12, M).
 
         Swing: xy = from + progress (to - from), progress the eq. (7) g(t) = d_SW X/|Y| (stance foot
         frame, see :func:`reference.swing.swing_ap_position_jet`) at the smoothstep-warped time
-        t_lo + q(tau) T, normalised (g - g_lo)/(g_td - g_lo), or q itself (minimum-jerk fallback); z the
-        clearance profile; yaw from + q dyaw. com_w: CoM planar jet (3, 2, M) at the warped times.
-        ``one_swing``: the rows are the floats of one swing segment (else gathered arrays).
+        t_lo + q(tau) T, normalised (g - g_lo)/(g_td - g_lo), where e7 (True: all rows; a mask; None: none;
+        com_w (3, 2, M) the CoM planar jet at the warped times, overwritten; rot (M, 2, 2) the stance frame
+        rotations of a mask), else q itself (minimum jerk); z the clearance profile.
         """
-        g, q, dq, ddq, tc, u, tu, _ = swing
-        dur = g[1]
-        prog, dprog, ddprog = q, dq / dur, ddq / (dur * dur)
-        if com_w is not None:
-            c, s = g[14], g[15]
-            if one_swing:  # one rotation for the whole jet: X = R (c - stance)
-                loc = np.matmul(np.array([[c, s], [-s, c]]), com_w)
-                x = loc[0, 0] - (c * g[12] + s * g[13])
-                y_rel = loc[0, 1] - (c * g[13] - s * g[12])
-                dx, dyr, ddx, ddyr = loc[1, 0], loc[1, 1], loc[2, 0], loc[2, 1]
+        prog, dprog, ddprog = rows[9], rows[10], rows[11]
+        if e7 is not None:  # the CoM jet in the stance foot frame: X = R (c - stance), in place
+            if e7 is True:
+                com_w[0, 0] -= g[12]
+                com_w[0, 1] -= g[13]
+                loc = np.matmul(np.array([[g[14], g[15]], [-g[15], g[14]]]), com_w)  # (3, 2, M)
+                x, y_rel, dx, dyr, ddx, ddyr = (loc[k, i] for k in range(3) for i in range(2))
             else:
-                rx, ry = com_w[0, 0] - g[12], com_w[0, 1] - g[13]
-                x, y_rel = c * rx + s * ry, c * ry - s * rx
-                dx, dyr = c * com_w[1, 0] + s * com_w[1, 1], c * com_w[1, 1] - s * com_w[1, 0]
-                ddx, ddyr = c * com_w[2, 0] + s * com_w[2, 1], c * com_w[2, 1] - s * com_w[2, 0]
-            gx, dg, ddg = self._eq7_jet(x, y_rel, dx, dyr, ddx, ddyr, None if one_swing else g[3] > 0.0)
-            inv_span = g[11]
+                com_w[0] -= g[12:14]
+                loc = np.matmul(rot, com_w.transpose(2, 1, 0))  # (M, 2, 3)
+                x, y_rel, dx, dyr, ddx, ddyr = (loc[:, i, k] for k in range(3) for i in range(2))
+            gx, dg, ddg = self._eq7_jet(x, y_rel, dx, dyr, ddx, ddyr, None if e7 is True else e7)
+            w1, w2, inv_span = rows[7], rows[8], g[11]  # warped time rates, 1 / (g_td - g_lo)
             e7_prog = (gx - g[10]) * inv_span
-            e7_dprog = dg * dq * inv_span
-            e7_ddprog = (ddg * dq * dq + dg * ddq / dur) * inv_span
-            if one_swing:
+            e7_dprog = dg * w1 * inv_span
+            e7_ddprog = (ddg * w1 * w1 + dg * w2) * inv_span
+            if e7 is True:
                 prog, dprog, ddprog = e7_prog, e7_dprog, e7_ddprog
             else:
-                e7 = g[3] > 0.0
                 prog = np.where(e7, e7_prog, prog)
                 dprog = np.where(e7, e7_dprog, dprog)
                 ddprog = np.where(e7, e7_ddprog, ddprog)
@@ -545,14 +515,7 @@ class Plan:
             out[0, :, i] = g[4 + i] + prog * delta
             out[1, :, i] = dprog * delta
             out[2, :, i] = ddprog * delta
-        k = 64.0 * self.request.swing_height_m * g[2]  # clearance_profile, zero when stationary
-        tu2 = tu * tu
-        out[0, :, 2] = k * tu2 * tu
-        out[1, :, 2] = 3.0 * k * tu2 * (u - tc) / dur
-        out[2, :, 2] = 6.0 * k * tu * (u * u - 3.0 * tu + tc * tc) / (dur * dur)
-        yaw[0] = g[6] + q * g[9]
-        yaw[1] = dq * g[16]
-        yaw[2] = ddq * g[17]
+        out[:, :, 2] = rows[:3]
 
     def _eq7_jet(self, x, y_rel, dx, dyr, ddx, ddyr, e7: np.ndarray | None) -> tuple[np.ndarray, ...]:
         """Eq. (7) g = d_SW X / |Y| and its rates from the CoM jet in the stance frame (X, Y), at the rows
@@ -611,8 +574,7 @@ class Plan:
         The sole rectangle of the stance foot, or the convex hull of both soles in double support; rows
         have unit norm (``b - A x`` is a distance [m]) and are padded with repeated (redundant) rows.
         """
-        if isinstance(n_rows, bool) or not isinstance(n_rows, (int, np.integer)) or n_rows < 4:
-            raise InvalidParameterError("n_rows", n_rows, "an integer >= 4")
+        _check_n_rows(n_rows)
         ph = self._phase_index(t_s)
         a, b = self._phase_polygons(n_rows)
         return a[ph], b[ph]
@@ -623,13 +585,31 @@ class Plan:
         """Eq. (9) BoS (reconstruction) of the CoP pair at t_s as ``A x <= b`` in TS (see
         :func:`reference.bos.bos_halfplanes_from_cops`); A (N, n_rows, 2), b (N, n_rows)."""
         ph = self._phase_index(t_s)
+        a, b = self._bos_tables(params, n_rows)
+        return a[ph], b[ph]
+
+    def sample_with_halfplanes(
+        self, t_s: float | np.ndarray, *, n_support_rows: int = 8, bos_params: BosParams | None = None,
+        n_bos_rows: int = 8,
+    ) -> tuple[PlanSample, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`sample`, :meth:`support_halfplanes` (n_support_rows) and :meth:`bos_halfplanes`
+        (bos_params, n_bos_rows) at the same times t_s [s], the times validated and the phases looked up
+        once (what the MPC asks for at its knots). Returns (sample, support A, b, BoS A, b)."""
+        _check_n_rows(n_support_rows)
+        sup_a, sup_b = self._phase_polygons(n_support_rows)
+        bos_a, bos_b = self._bos_tables(bos_params, n_bos_rows)
+        s = self.sample(t_s)
+        ph = s.phase_index
+        return s, sup_a[ph], sup_b[ph], bos_a[ph], bos_b[ph]
+
+    def _bos_tables(self, params: BosParams | None, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (9) BoS half-planes of every phase's CoP pair, built once per (params, row count)."""
         pt = self.phase_table
         params = params or self.bos_params
         key = ("bos", params, int(n_rows))
         if key not in self._cache:
             self._cache[key] = bos_halfplanes_from_cops(pt.cop_left, pt.cop_right, params, n_rows)
-        a, b = self._cache[key]
-        return a[ph], b[ph]
+        return self._cache[key]
 
     def summary(self) -> str:
         """Human-readable table of the plan."""

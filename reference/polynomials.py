@@ -10,6 +10,7 @@ __all__ = [
     "powers",
     "quintic_coefficients",
     "quintic_eval",
+    "quintic_jet_coeffs",
     "smoothstep5",
     "smoothstep5_integral",
 ]
@@ -81,6 +82,18 @@ def quintic_coefficients(
         dtype=float,
     )
     return np.linalg.solve(rows, np.array([p0, v0, a0, p1, v1, a1], dtype=float))
+
+
+def quintic_jet_coeffs(coeffs: np.ndarray) -> np.ndarray:
+    """Position, velocity, acceleration of the quintic ``coeffs`` as coefficients of t^0 .. t^5 (3, 6), for
+    ``quintic_jet_coeffs(c) @ powers(t, 5)``."""
+    c = np.asarray(coeffs, dtype=float)
+    k = np.arange(6.0)
+    jet = np.zeros((3, 6))
+    jet[0] = c
+    jet[1, :5] = c[1:] * k[1:]
+    jet[2, :4] = c[2:] * k[2:] * k[1:5]
+    return jet
 
 
 def quintic_eval(coeffs: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -4,7 +4,7 @@ row for row what each time gives alone, and the partial samplers agree with the 
 import numpy as np
 import pytest
 
-from reference import GaitRequest, InvalidParameterError, WalkerGeometry, plan
+from reference import BosParams, GaitRequest, InvalidParameterError, WalkerGeometry, plan
 
 GEO = WalkerGeometry()
 PLANS = {
@@ -110,3 +110,22 @@ def test_sorted_windows_of_one_or_two_phases_equal_the_gathered_rows(name):
         for side in ("left", "right"):
             for x, y in zip(p.sample_foot(side, t), p.sample_foot(side, t[::-1]), strict=True):
                 _close(x[::-1], y)
+
+
+@pytest.mark.parametrize("name", list(PLANS))
+def test_sample_with_halfplanes_equals_the_three_calls(name):
+    p = PLANS[name]
+    params = BosParams(a_m=0.04, e_m=0.05)
+    for t in _times(p).values():
+        s, sup_a, sup_b, bos_a, bos_b = p.sample_with_halfplanes(
+            t, n_support_rows=10, bos_params=params, n_bos_rows=6
+        )
+        ref = p.sample(t)
+        for field in s.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(s, field), getattr(ref, field))
+        for got, want in zip((sup_a, sup_b), p.support_halfplanes(t, n_rows=10), strict=True):
+            np.testing.assert_array_equal(got, want)
+        for got, want in zip((bos_a, bos_b), p.bos_halfplanes(t, params, n_rows=6), strict=True):
+            np.testing.assert_array_equal(got, want)
+    with pytest.raises(InvalidParameterError, match="n_rows"):
+        p.sample_with_halfplanes(p.t0_s, n_support_rows=3)

@@ -4,7 +4,14 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reference.polynomials import CLEARANCE_JET_COEFFS, SMOOTHSTEP5_JET_COEFFS, powers, smoothstep5
+from reference.polynomials import (
+    CLEARANCE_JET_COEFFS,
+    SMOOTHSTEP5_JET_COEFFS,
+    powers,
+    quintic_eval,
+    quintic_jet_coeffs,
+    smoothstep5,
+)
 from reference.swing import clearance_profile
 
 TAUS = st.lists(st.floats(0.0, 1.0, allow_nan=False), min_size=1, max_size=40).map(np.array)
@@ -39,3 +46,14 @@ def test_coefficient_rows_are_derivatives_of_each_other():
             np.testing.assert_array_equal(jet[row + 1], d)
     s0, s1 = (SMOOTHSTEP5_JET_COEFFS[0] @ powers(np.array([x]), 6) for x in (0.0, 1.0))
     assert s0[0] == 0.0 and s1[0] == 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.floats(-2.0, 2.0, allow_nan=False), min_size=6, max_size=6).map(np.array),
+    st.lists(st.floats(0.0, 1.5, allow_nan=False), min_size=1, max_size=30).map(np.array),
+)
+def test_quintic_jet_coefficients_equal_horner(coeffs, t_s):
+    np.testing.assert_allclose(
+        quintic_jet_coeffs(coeffs) @ powers(t_s, 5), np.array(quintic_eval(coeffs, t_s)), rtol=0.0, atol=1e-12
+    )
