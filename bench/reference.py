@@ -3,7 +3,8 @@
 Usage: python bench/reference.py [--json] [--repeats N]
 Prints median and p99 per measurement and the CPU model; with --json the last stdout line is one JSON
 object (keys <what>_median_us, <what>_p99_us, cpu). Targets: batched MoS <= 1 us per point, one step
-trajectory <= 100 us, a 17-knot MPC sample + support/BoS half-planes <= 60 us.
+trajectory <= 100 us, a 17-knot MPC sample + support/BoS half-planes <= 60 us (also through
+Plan.sample_with_halfplanes, one call).
 """
 
 from __future__ import annotations
@@ -67,11 +68,21 @@ def main() -> None:
             pl.bos_halfplanes(t, None, n_rows=cfg.n_bos_rows)
         return run
 
+    def mpc_knots_fused(pl) -> Callable[[], None]:
+        state = {"i": 0}
+
+        def run() -> None:  # the same through Plan.sample_with_halfplanes (one time validation)
+            t = knots[state["i"] % len(knots)]
+            state["i"] += 1
+            pl.sample_with_halfplanes(t, n_support_rows=cfg.n_support_rows, n_bos_rows=cfg.n_bos_rows)
+        return run
+
     results = {}
     results["mos_single"] = timings_us(lambda: mos(point, cop_l, cop_r), args.repeats)
     results["mos_batched_100k"] = timings_us(lambda: mos(points, cop_l, cop_r), max(20, args.repeats // 10))
     results["step_trajectory"] = timings_us(one_step(p), args.repeats)
     results["plan_sample_17"] = timings_us(mpc_knots(p), args.repeats)
+    results["plan_sample_17_fused"] = timings_us(mpc_knots_fused(p), args.repeats)
     results["plan_sample_scalar"] = timings_us(lambda: p.sample(2.0), args.repeats)
     results["plan_build"] = timings_us(
         lambda: plan(GaitRequest(), WalkerGeometry()), max(10, args.repeats // 30)
@@ -89,7 +100,7 @@ def main() -> None:
     summary["mos_batched_per_point_p99_us"] = summary["mos_batched_100k_p99_us"] / len(points)
     print(f"{'mos per point':>24}: {per_point:.4f} us (target <= 1 us)")
     print(f"{'step trajectory':>24}: {len(t_step)} samples of CoM + swing foot (target <= 100 us)")
-    print(f"{'plan sample 17':>24}: sample + support + BoS at 17 MPC knots (target <= 60 us)")
+    print(f"{'plan sample 17':>24}: sample + support + BoS at 17 MPC knots (target <= 60 us), fused: 1 call")
     summary["cpu"] = cpu
     if args.json:
         print(json.dumps(summary))
