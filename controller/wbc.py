@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -53,9 +52,9 @@ def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> n
     raise RobotModelError(f"{name} has {arr.size} entries; expected {n_full} or {n_joints}")
 
 
-@dataclass(frozen=True)
-class _TickSolution:
-    """The scaled QP's solution of one tick (``x``, ``y`` in OSQP's convention) and how it was found."""
+class _TickSolution(NamedTuple):
+    """The scaled QP's solution of one tick (``x``, ``y`` in OSQP's convention) and how it was found
+    (internal to :class:`Wbc`: a tuple, cheaper to build every tick than a dataclass)."""
 
     solved: bool
     status: str
