@@ -35,6 +35,8 @@ PERIOD_S = 0.01
 KNOTS = (8, 16, 32, 64)
 VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
     "default": {},
+    "condensed": {"formulation": "condensed"},
+    "sparse_banded": {"formulation": "sparse"},
     "no_repair": {"active_set_max_changes": 0},
     "daqp_no_reuse": {"reuse_active_set": False},
     "qpoases": {"backend": "casadi:qpoases"},
@@ -108,7 +110,8 @@ def main() -> None:
     for name in args.variants:
         overrides = VARIANTS[name]
         by_knots: dict[str, float] = {}
-        print(f"\n== {name} {overrides or '(MpcConfig defaults: condensed QP, active-set reuse, daqp)'}")
+        default_text = "(MpcConfig defaults: condensed QP to 24 knots, sparse above; active-set reuse, daqp)"
+        print(f"\n== {name} {overrides or default_text}")
         print(f"{'knots':>5} {'vars':>5} {'rows':>5} {'warm med':>9} {'warm p99':>9} {'cold med':>9} "
               f"{'cold p99':>9}  statuses (warm)")
         for k in args.knots:

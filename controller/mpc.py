@@ -20,7 +20,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from controller.mpc_active_set import ActiveSet, repair_active_set
+from controller.mpc_active_set import ActiveSet, BandedKkt, repair_active_set
 from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
 from controller.mpc_knots import knot_times
 from controller.mpc_lip_gait import LipGait
@@ -51,6 +51,7 @@ _LOG = logging.getLogger(__name__)
 _WARM_STARTED = ("osqp", "casadi:osqp")
 _DAQP_FLAGS = {2: "soft optimal", 1: "optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
                -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial working set"}
+_ACTIVE_REL_TOL = 1e-10  # a solver's multiplier above this times the largest one marks an active constraint
 _Warm = tuple[np.ndarray, np.ndarray] | None  # primal, dual
 _Result = tuple[str, bool, np.ndarray, np.ndarray, int]  # status, usable, z, y, iterations
 
@@ -102,9 +103,17 @@ class Mpc:
         self._active: ActiveSet | None = None
         self._active_t: np.ndarray | None = None  # knot times of the QP that _active was found for
         self._dense_idx: tuple | None = None
-        # the reuse needs rows with upper bounds only and variables with lower bounds only (condensed form)
+        # the reuse needs rows with upper bounds only (or equalities: the sparse form's dynamics) and
+        # variables with lower bounds only, i.e. the slack bounds as variable bounds
         self._reuse = (self.config.reuse_active_set and self.config.backend != "osqp"
-                       and self.problem.condensed)
+                       and not self.config.slack_rows)
+        self._banded: BandedKkt | None = None
+        self._eq_rows = np.zeros(0, dtype=np.int64)
+        if self._reuse and not self.problem.condensed:  # constant Hessian, stage-banded KKT
+            prob = self.problem
+            self._eq_rows = np.arange(prob.rows["init"].start, prob.rows["dyn"].stop)
+            a_cols = np.repeat(np.arange(prob.n_var), np.diff(prob.a_indptr))
+            self._banded = BandedKkt(prob.p_full, prob.a_indices, a_cols, prob.var_stage, prob.row_stage)
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, y
         self._prev_solution: MpcSolution | None = None
 
@@ -207,8 +216,8 @@ class Mpc:
                         warm_start_primal=True, warm_start_dual=True)
         elif plugin == "qpoases":
             opts.update(printLevel="none", sparse=False, nWSR=cfg.max_iter)
-        elif plugin == "daqp":
-            opts.update(daqp={"iter_limit": cfg.max_iter})
+        elif plugin == "daqp":  # the sparse form's Hessian is only semidefinite (x_0 has no cost)
+            opts.update(daqp={"iter_limit": cfg.max_iter, **({} if prob.condensed else {"eps_prox": 1e-6})})
         elif plugin == "highs":
             opts.update(highs={"output_flag": False})
         solver = ca.conic("mpc_qp", plugin, {"h": h_sp, "a": a_sp}, opts)
@@ -268,14 +277,27 @@ class Mpc:
 
     def _try_active_set(self, t_new: np.ndarray) -> _Result | None:
         """The previous active set (shifted with the knots, repaired a few times), KKT-certified on the new
-        numbers (None: run the solver)."""
-        if self._active is None:
+        numbers (None: run the solver). The sparse form starts cold from "nothing active, slacks at 0"."""
+        cfg, prob = self.config, self.problem
+        if self._active is not None:
+            guess, max_changes = self._shifted_active_set(t_new), cfg.active_set_max_changes
+        elif self._banded is not None:
+            guess = ActiveSet(rows=np.zeros(0, dtype=np.int64), bounds=np.flatnonzero(np.isfinite(prob.lbx)))
+            max_changes = cfg.cold_start_max_changes
+        else:
             return None
-        h, a = self._dense()
-        q, _, _, up, _, _ = self._outs
-        guess = self._shifted_active_set(t_new)
-        res = repair_active_set(h, q, a, up, self.problem.lbx, guess,
-                                max_changes=self.config.active_set_max_changes)
+        return self._repair(t_new, guess, max_changes)
+
+    def _repair(self, t_new: np.ndarray, guess: ActiveSet, max_changes: int) -> _Result | None:
+        """``repair_active_set`` on the current numbers (dense or banded KKT); keeps the certified set."""
+        q, a_nz, _, up, _, _ = self._outs
+        if self._banded is None:
+            h, a = self._dense()
+        else:
+            h, a = None, None
+            self._banded.a_values = a_nz
+        res = repair_active_set(h, q, a, up, self.problem.lbx, guess, max_changes=max_changes,
+                                eq_rows=self._eq_rows, banded=self._banded)
         if res is None:
             return None
         z, lam_a, _, self._active, changes = res
@@ -300,11 +322,20 @@ class Mpc:
         status = stats.get("return_status", "unknown")
         if isinstance(status, (int, float)):  # daqp reports an exit flag
             status = f"daqp {int(status)}: {_DAQP_FLAGS.get(int(status), 'unknown')}"
-        x = cas["x"].copy()
+        x, lam_a = cas["x"].copy(), cas["lam_a"].copy()
         ok = bool(stats.get("success", False)) and bool(np.all(np.isfinite(x)))
-        self._active = ActiveSet.from_multipliers(cas["lam_a"], cas["lam_x"]) if ok else None
-        self._active_t = t_new.copy()
-        return status, ok, x, cas["lam_a"].copy(), int(stats.get("iter_count", -1))
+        self._active, self._active_t = None, t_new.copy()
+        if ok:
+            # relative threshold: the proximal iterations (sparse form) leave ~1e-8 on inactive rows
+            scale = max(1.0, float(np.abs(lam_a).max(initial=0.0)),
+                        float(np.abs(cas["lam_x"]).max(initial=0.0)))
+            self._active = ActiveSet.from_multipliers(lam_a, cas["lam_x"], tol=_ACTIVE_REL_TOL * scale)
+            if self._reuse:  # polish: the exact solution on the solver's active set, if certified
+                polished = self._repair(t_new, self._active, 0)
+                if polished is not None:
+                    x, lam_a = polished[2], polished[3]
+                    status = f"{status} (polished on its active set)"
+        return status, ok, x, lam_a, int(stats.get("iter_count", -1))
 
     def solve(self, com_pos_w: np.ndarray, com_vel_w: np.ndarray, reference: MpcReference, *,
               mos_margin_m: float | None = None, zmp_prev_w: np.ndarray | None = None) -> MpcSolution:

@@ -10,7 +10,7 @@ from reference.validation import check_positive
 __all__ = ["BACKENDS", "CONSTRAINT_SETS", "FORMULATIONS", "KNOT_ALIGNMENTS", "MpcConfig"]
 
 #: QP formulations (see ``MpcConfig.formulation``).
-FORMULATIONS: tuple[str, ...] = ("sparse", "condensed")
+FORMULATIONS: tuple[str, ...] = ("auto", "sparse", "condensed")
 
 #: Constraint sets for constraint studies; each adds to the previous one.
 CONSTRAINT_SETS: tuple[str, ...] = ("none", "zmp", "zmp+mos", "zmp+mos+terminal")
@@ -50,8 +50,12 @@ class MpcConfig:
         n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity); 4
             BoS rows are exact for the p = 1 diamond (more for p > 1, an inscribed polygon).
         formulation: one of :data:`FORMULATIONS`: "sparse" keeps the states as variables with the exact
-            LIP as equality rows (constant Hessian); "condensed" eliminates them (c_k = Phi_k x0 + Gamma_k U;
-            a smaller, dense QP whose Hessian depends on omega and the knot times).
+            LIP as equality rows (constant Hessian; the active-set solve is a banded LU, linear in K);
+            "condensed" eliminates them (c_k = Phi_k x0 + Gamma_k U; a smaller, dense QP whose Hessian
+            depends on omega and the knot times; dense LU, cubic in K but faster for short horizons);
+            "auto": condensed up to ``sparse_above_knots`` knots, sparse above (measured crossover,
+            ``bench/mpc.py``).
+        sparse_above_knots: the "auto" switch (horizons with more knots use the sparse form).
         slack_bounds_as_rows: s >= 0 as constraint rows (needed by OSQP, which has no variable bounds)
             or as variable bounds; None = rows for ``backend="osqp"`` only.
         slack_quadratic_weight: small quadratic term on the slacks [1/m^2] so the Hessian is positive
@@ -65,6 +69,9 @@ class MpcConfig:
             a time (``controller.mpc_active_set.repair_active_set``) up to this many times before running
             the solver (0: reuse only the unchanged set). Only speed depends on it: what is accepted is
             KKT-certified, i.e. the QP's unique optimum.
+        cold_start_max_changes: the sparse form, without a previous active set (first solve, after a
+            failure or ``reset``), first repairs the guess "no row active, slacks at 0" up to this many
+            times (daqp needs its slower proximal iterations for the sparse form's semidefinite Hessian).
         max_iter: iteration limit of the solver (daqp iterations, qpOASES working-set recalculations,
             OSQP iterations).
         eps_abs, eps_rel, polish, check_termination: OSQP settings (ADMM tolerances; the
@@ -92,12 +99,14 @@ class MpcConfig:
     slack_weight_terminal: float = 1.0e3
     n_support_rows: int = 8
     n_bos_rows: int = 4
-    formulation: str = "condensed"
+    formulation: str = "auto"
+    sparse_above_knots: int = 24
     slack_bounds_as_rows: bool | None = None
     slack_quadratic_weight: float = 1.0
     backend: str = "casadi:daqp"
     reuse_active_set: bool = True
     active_set_max_changes: int = 8
+    cold_start_max_changes: int = 64
     eps_abs: float = 1.0e-4
     eps_rel: float = 1.0e-4
     max_iter: int = 1000
@@ -106,13 +115,15 @@ class MpcConfig:
     violation_tol_m: float = 2.0e-4
 
     def __post_init__(self) -> None:
-        for name in ("horizon_knots", "n_support_rows", "n_bos_rows", "max_iter", "check_termination"):
+        for name in ("horizon_knots", "n_support_rows", "n_bos_rows", "max_iter", "check_termination",
+                     "sparse_above_knots"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise InvalidParameterError(name, value, "an integer >= 1")
-        changes = self.active_set_max_changes
-        if isinstance(changes, bool) or not isinstance(changes, int) or changes < 0:
-            raise InvalidParameterError("active_set_max_changes", changes, "an integer >= 0")
+        for name in ("active_set_max_changes", "cold_start_max_changes"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise InvalidParameterError(name, value, "an integer >= 0")
         for name in ("dt_s", "gravity_mps2", "eps_abs", "eps_rel", "violation_tol_m", "min_first_interval_s"):
             check_positive(name, getattr(self, name))
         for name in ("mos_margin_m", "w_com_pos", "w_com_vel", "w_zmp", "w_zmp_rate", "w_terminal_scale",
@@ -146,6 +157,13 @@ class MpcConfig:
     def horizon_s(self) -> float:
         """Nominal horizon length K*dt [s]."""
         return self.horizon_knots * self.dt_s
+
+    @property
+    def qp_form(self) -> str:
+        """"sparse" or "condensed" (resolves ``formulation="auto"`` by the horizon length)."""
+        if self.formulation == "auto":
+            return "sparse" if self.horizon_knots > self.sparse_above_knots else "condensed"
+        return self.formulation
 
     @property
     def slack_rows(self) -> bool:

@@ -105,6 +105,9 @@ class MpcProblem:
         zmps: CasADi function (p, z) -> the ZMPs (2K,) of a decision vector.
         rows: slices of the rows of A: "init", "dyn", "zmp", "mos", "term", "slack" (empty when the
             slack bounds are variable bounds).
+        var_stage, row_stage: stage-order keys of each variable / row (knot k: 10 k + slot; init rows -1);
+            sorting a KKT system's unknowns by them makes it banded with a bandwidth independent of K
+            (the sparse form's banded working-set solve, ``controller.mpc_active_set.BandedKkt``).
     """
 
     config: MpcConfig
@@ -123,6 +126,8 @@ class MpcProblem:
     numbers: ca.Function
     var: dict[str, slice]
     rows: dict[str, slice]
+    var_stage: np.ndarray
+    row_stage: np.ndarray
 
     @property
     def n_var(self) -> int:
@@ -162,7 +167,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     par = layout.symbols(p)
 
     # --- decision variables
-    condensed = config.formulation == "condensed"
+    condensed = config.qp_form == "condensed"
     sizes = {"U": 2 * k_n} if condensed else {"X": 4 * (k_n + 1), "U": 2 * k_n}
     if config.has_zmp:
         sizes["s_zmp"] = k_n
@@ -316,8 +321,11 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     x_all = ca.vertcat(*[ca.vertcat(*plain_states[k]) for k in range(k_n + 1)])
     states = ca.Function("mpc_states", [p, u_sym], [x_all], ["p", "zmp"], ["x"])
     zmps = ca.Function("mpc_zmps", [p, z], [ca.vertcat(*qp_zmps)], ["p", "z"], ["zmp"])
+    var_stage, row_stage = _stage_keys(config, var, row_slices)
     return MpcProblem(
         config=config,
+        var_stage=var_stage,
+        row_stage=row_stage,
         lbx=lbx,
         states=states,
         zmps=zmps,
@@ -334,6 +342,34 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         var=var,
         rows=row_slices,
     )
+
+
+def _stage_keys(config: MpcConfig, var: dict[str, slice], rows: dict[str, slice]) -> tuple[np.ndarray,
+                                                                                         np.ndarray]:
+    """Stage-order keys: knot k's state, its MoS rows and slack, then interval k's ZMP, its rows and slack,
+    then the dynamics rows k -> k+1 (each row only couples unknowns of neighbouring keys)."""
+    k_n = config.horizon_knots
+    n_var = max(sl.stop for sl in var.values())
+    var_key = np.zeros(n_var)
+    slots = {"X": (4, 0.0, 0), "U": (2, 3.0, 0), "s_zmp": (1, 5.0, 0), "s_mos": (1, 2.0, 1)}
+    for name, (per, slot, first) in slots.items():
+        if name in var:
+            i = np.arange(var[name].stop - var[name].start)
+            var_key[var[name]] = 10.0 * (first + i // per) + slot
+    if "s_term" in var:
+        var_key[var["s_term"]] = 10.0 * k_n + 2.0
+    n_con = max((sl.stop for sl in rows.values()), default=0)
+    row_key = np.zeros(n_con)
+    per_mos = config.n_bos_rows * (2 if config.mos_intersample else 1)
+    row_slots = {"init": (4, -1.0, 0), "dyn": (4, 6.0, 0), "zmp": (config.n_support_rows, 4.0, 0),
+                 "mos": (per_mos, 1.0, 1), "term": (config.n_support_rows, 1.0, k_n)}
+    for name, (per, slot, first) in row_slots.items():
+        if name in rows:
+            i = np.arange(rows[name].stop - rows[name].start)
+            row_key[rows[name]] = 10.0 * (first + i // per) + slot
+    if rows["slack"].stop > rows["slack"].start:
+        row_key[rows["slack"]] = var_key[var["U"].stop :]
+    return var_key, row_key
 
 
 def _to_csc(m: ca.DM) -> sp.csc_matrix:

@@ -141,3 +141,85 @@ def test_shifted_active_set_carries_the_walk_without_the_solver() -> None:
     assert not any(s.fallback for s in sols), {s.status for s in sols}
     n_solver = sum("reused" not in s.solver_status for s in sols[1:])
     assert n_solver <= 0.02 * len(sols), n_solver
+
+
+def test_banded_kkt_solve_equals_the_dense_one_on_the_sparse_mpc_qp() -> None:
+    """Same working set, same QP: the stage-ordered banded LU and the dense LU agree; the bandwidth does
+    not grow with the horizon."""
+    from controller.mpc_active_set import BandedKkt
+
+    gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+    bands = {}
+    for k in (8, 32):
+        cfg = MpcConfig(formulation="sparse", horizon_knots=k)
+        mpc = Mpc(cfg)
+        ref = gait.mpc_reference(0.73, cfg)
+        sol = mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.1], ref)
+        assert sol.ok, sol.status
+        prob = mpc.problem
+        p_full, q, a, _, up = prob.matrices(mpc._p)
+        eq = np.arange(prob.rows["init"].start, prob.rows["dyn"].stop)
+        a_cols = np.repeat(np.arange(prob.n_var), np.diff(prob.a_indptr))
+        banded = BandedKkt(p_full, prob.a_indices, a_cols, prob.var_stage, prob.row_stage)
+        banded.a_values = a.data.copy()  # CSC order = the pattern's order
+        rng = np.random.default_rng(k)
+        ineq = np.arange(prob.rows["zmp"].start, prob.n_con)
+        for _ in range(3):
+            rows = np.sort(rng.choice(ineq, size=k // 2, replace=False))
+            free = np.flatnonzero(rng.random(prob.n_var) < 0.9)
+            w = np.r_[eq, rows]
+            rhs = rng.normal(size=free.size + w.size)
+            x_band = banded.solve(w, free, rhs)
+            kkt = np.block([[p_full.toarray()[np.ix_(free, free)], a.toarray()[np.ix_(w, free)].T],
+                            [a.toarray()[np.ix_(w, free)], np.zeros((w.size, w.size))]])
+            if np.linalg.cond(kkt) > 1e10:
+                continue
+            np.testing.assert_allclose(x_band, np.linalg.solve(kkt, rhs), rtol=1e-8, atol=1e-8)
+        # the certified repair from the banded solve gives the solver's ZMPs
+        guess = ActiveSet(np.zeros(0, int), np.flatnonzero(np.isfinite(prob.lbx)))
+        res = repair_active_set(None, q, None, up, prob.lbx, guess, max_changes=100, eq_rows=eq,
+                                banded=banded)
+        assert res is not None
+        np.testing.assert_allclose(res[0][prob.var["U"]].reshape(k, 2), sol.zmp, atol=1e-9)
+        bands[k] = banded
+    assert bands[8]._var_stage.size < bands[32]._var_stage.size
+
+
+def test_sparse_banded_and_condensed_plans_agree_in_closed_loop() -> None:
+    """The sparse form (cold start by repair, banded reuse) and the condensed one give the same ZMP plans
+    over knot shifts and steps with a lateral disturbance; the QP solver runs only for the rare working
+    sets the one-change repair cannot reach (degenerate corners), and its result is polished exactly."""
+    gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+    plans, statuses = {}, {}
+    for form in ("sparse", "condensed"):
+        cfg = MpcConfig(formulation=form)
+        mpc = Mpc(cfg)
+        sols = []
+        for t in np.arange(0.0, 1.2, 0.01):
+            ref = gait.mpc_reference(t, cfg)
+            sols.append(mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.05 * np.sin(7 * t)], ref))
+        plans[form] = np.array([s.zmp for s in sols])
+        statuses[form] = [s.solver_status for s in sols]
+        assert not any(s.fallback for s in sols)
+    np.testing.assert_allclose(plans["sparse"], plans["condensed"], atol=1e-8)
+    assert "reused" in statuses["sparse"][0]  # the cold start, without daqp
+    for form in ("sparse", "condensed"):
+        by_solver = [s for s in statuses[form][1:] if "reused" not in s]
+        assert len(by_solver) <= 0.03 * len(statuses[form]), by_solver
+        assert all("polished" in s for s in by_solver), by_solver
+
+
+def test_auto_formulation_switches_by_horizon_and_daqp_solves_the_sparse_form() -> None:
+    assert MpcConfig().qp_form == "condensed"
+    assert MpcConfig(horizon_knots=25).qp_form == "sparse"
+    assert MpcConfig(horizon_knots=25, sparse_above_knots=30).qp_form == "condensed"
+    assert not Mpc(MpcConfig(horizon_knots=32)).problem.condensed
+    # without the reuse the sparse form goes to daqp (proximal iterations: semidefinite Hessian)
+    gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+    cfg = MpcConfig(formulation="sparse", reuse_active_set=False, horizon_knots=8)
+    ref = gait.mpc_reference(0.31, cfg)
+    sol = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
+    best = Mpc(MpcConfig(formulation="condensed", horizon_knots=8)).solve(ref.com_pos_w[0], ref.com_vel_w[0],
+                                                                           ref)
+    assert sol.ok and "daqp" in sol.solver_status, sol.status
+    np.testing.assert_allclose(sol.zmp, best.zmp, atol=1e-6)

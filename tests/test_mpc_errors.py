@@ -35,6 +35,9 @@ GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
         ("polish", 1),
         ("active_set_max_changes", -1),
         ("active_set_max_changes", True),
+        ("cold_start_max_changes", -2),
+        ("sparse_above_knots", 0),
+        ("formulation", "dense"),
     ],
 )
 def test_bad_config_names_the_value(field: str, value: object) -> None:
