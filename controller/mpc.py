@@ -1,7 +1,11 @@
 """Receding-horizon LIP MPC with ZMP and eq. 9 margin-of-stability (XCoM-in-BoS) soft constraints.
 
-Defaults (measured, see ``bench/mpc.py``): the condensed QP (prestabilised, ZMP = XCoM + offset), first
-the previous active set certified by KKT (``controller.mpc_active_set``), else daqp through casadi.conic.
+Defaults (measured, see ``bench/mpc.py``): the condensed QP (prestabilised, ZMP = XCoM + offset) up to
+``sparse_above_knots`` knots, the sparse one (states kept, exact LIP rows) above. Each solve first tries
+the previous active set, moved with the knots and repaired a few constraint changes at a time, accepted
+only when KKT-certified (``controller.mpc_active_set``: dense LU for the condensed form, stage-ordered
+banded LU for the sparse one, so the cost stays linear in the horizon); daqp through casadi.conic runs
+only when that fails (about 1 solve in 100 in the closed-loop walk; before the shift and repair, 1 in 10).
 
 ``Mpc(config).solve(com_pos_w, com_vel_w, reference)`` packs the parameters of the QP built once by
 :func:`controller.mpc_problem.build_problem`, updates the numbers of a fixed sparsity pattern, warm-starts
@@ -257,9 +261,9 @@ class Mpc:
         """The previous active set moved with the knots: a row or slack bound of knot k is active if the
         same row of the knot whose interval contains t_new[k] was (the grid moves one knot per dt)."""
         active, prob, k = self._active, self.problem, self.config.horizon_knots
-        if self._active_t is None or np.array_equal(self._active_t, t_new):
-            return active
         t_old = self._active_t
+        if t_old is None or (t_old[1] == t_new[1] and t_old[-1] == t_new[-1]):
+            return active  # same knots after t_0 (grid alignment: 9 solves in 10)
         zmp_knot = np.clip(np.searchsorted(t_old, t_new[:k], side="right") - 1, 0, k - 1)
         mos_knot = np.clip(np.searchsorted(t_old, t_new[1:], side="right") - 1, 1, k) - 1  # blocks 1..K
         row_mask = np.zeros(prob.n_con, dtype=bool)
@@ -330,7 +334,7 @@ class Mpc:
             scale = max(1.0, float(np.abs(lam_a).max(initial=0.0)),
                         float(np.abs(cas["lam_x"]).max(initial=0.0)))
             self._active = ActiveSet.from_multipliers(lam_a, cas["lam_x"], tol=_ACTIVE_REL_TOL * scale)
-            if self._reuse:  # polish: the exact solution on the solver's active set, if certified
+            if self._banded is not None:  # polish the proximal iterations' result: exact on its active set
                 polished = self._repair(t_new, self._active, 0)
                 if polished is not None:
                     x, lam_a = polished[2], polished[3]

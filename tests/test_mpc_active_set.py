@@ -188,7 +188,7 @@ def test_banded_kkt_solve_equals_the_dense_one_on_the_sparse_mpc_qp() -> None:
 def test_sparse_banded_and_condensed_plans_agree_in_closed_loop() -> None:
     """The sparse form (cold start by repair, banded reuse) and the condensed one give the same ZMP plans
     over knot shifts and steps with a lateral disturbance; the QP solver runs only for the rare working
-    sets the one-change repair cannot reach (degenerate corners), and its result is polished exactly."""
+    sets the one-change repair cannot reach (degenerate corners)."""
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
     plans, statuses = {}, {}
     for form in ("sparse", "condensed"):
@@ -206,7 +206,8 @@ def test_sparse_banded_and_condensed_plans_agree_in_closed_loop() -> None:
     for form in ("sparse", "condensed"):
         by_solver = [s for s in statuses[form][1:] if "reused" not in s]
         assert len(by_solver) <= 0.03 * len(statuses[form]), by_solver
-        assert all("polished" in s for s in by_solver), by_solver
+    # daqp's proximal iterations on the sparse form are polished on their active set (condensed: exact)
+    assert all("polished" in s for s in statuses["sparse"] if "reused" not in s)
 
 
 def test_auto_formulation_switches_by_horizon_and_daqp_solves_the_sparse_form() -> None:
