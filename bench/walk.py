@@ -1,8 +1,10 @@
 """Benchmark the closed loop: real-time factor of the default Talos walk, with the time split.
 
-Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--json]``. Runs the walk in MuJoCo (simulation
-included), prints the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, logging),
-the MPC and WBC solve medians and p99, and the CPU. With ``--json`` the last stdout line is one JSON object.
+Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--json]``. Runs the
+walk in MuJoCo (simulation included) once per whole-body QP period, in the same process one after the other,
+and prints for each the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, log),
+the MPC and WBC solve medians and p99, and the CPU. With ``--json`` the last stdout line is one JSON object
+(keys for the first period; the others under ``by_wbc_period``).
 """
 
 from __future__ import annotations
@@ -17,18 +19,20 @@ from controller.walk_summary import cpu_model, summarize
 from reference import GaitRequest
 
 
-def main(argv: list[str] | None = None) -> dict[str, object]:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=10)
-    parser.add_argument("--speed", type=float, default=0.4)
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args(argv)
-
-    result = run_walk(WalkConfig(gait=GaitRequest(speed_mps=args.speed, n_steps=args.steps)))
+def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
+    """One walk; its real-time factor, time split per tick and solve-time statistics."""
+    result = run_walk(WalkConfig(gait=GaitRequest(speed_mps=speed, n_steps=steps), wbc_period_s=wbc_period_s))
     s = summarize(result)
     n_ticks = len(result.log["t_s"])
     per_tick_us = {k: 1e6 * v / n_ticks for k, v in result.time_split_s.items()}
-    out: dict[str, object] = {
+    print(f"WBC every {1e3 * wbc_period_s:.0f} ms: real-time factor {s.real_time_factor:.2f}x "
+          f"({s.sim_time_s:.2f} s simulated in {s.wall_time_s:.2f} s), fell: {s.fell}, "
+          f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm")
+    print(f"  MPC solve median {s.mpc_median_us:.0f} us, p99 {s.mpc_p99_us:.0f} us (every 10 ms)")
+    print(f"  WBC tick  median {s.wbc_median_us:.0f} us, p99 {s.wbc_p99_us:.0f} us")
+    print("  mean cost per 1 ms tick: " + ", ".join(f"{k} {v:.0f} us" for k, v in per_tick_us.items()),
+          flush=True)
+    return {
         "real_time_factor": s.real_time_factor,
         "fell": s.fell,
         "ticks": n_ticks,
@@ -38,14 +42,21 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         "wbc_median_us": s.wbc_median_us,
         "wbc_p99_us": s.wbc_p99_us,
         **{f"split_{k}_per_tick_us": v for k, v in per_tick_us.items()},
-        "cpu": cpu_model(),
     }
-    print(f"default walk: {args.steps} steps at {args.speed} m/s on {out['cpu']}")
-    print(f"  real-time factor {s.real_time_factor:.2f}x ({s.sim_time_s:.2f} s simulated in "
-          f"{s.wall_time_s:.2f} s), fell: {s.fell}")
-    print(f"  MPC solve median {s.mpc_median_us:.0f} us, p99 {s.mpc_p99_us:.0f} us (every 10 ms)")
-    print(f"  WBC tick  median {s.wbc_median_us:.0f} us, p99 {s.wbc_p99_us:.0f} us (every 1 ms)")
-    print("  mean cost per 1 ms tick: " + ", ".join(f"{k} {v:.0f} us" for k, v in per_tick_us.items()))
+
+
+def main(argv: list[str] | None = None) -> dict[str, object]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--speed", type=float, default=0.4)
+    parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    periods = [float(p) for p in args.wbc_periods.split(",")]
+    print(f"default walk: {args.steps} steps at {args.speed} m/s on {cpu_model()}")
+    runs = {p: measure(args.steps, args.speed, p) for p in periods}
+    out: dict[str, object] = {**runs[periods[0]], "by_wbc_period": {str(p): r for p, r in runs.items()},
+                              "cpu": cpu_model()}
     if args.json:
         print(json.dumps(out))
     return out

@@ -48,6 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--mass-scale", type=float, default=1.0,
                    help="model mismatch: simulated masses times this (the controller keeps the URDF's)")
     w.add_argument("--friction", type=float, default=1.0, help="sole-floor friction coefficient in MuJoCo")
+    w.add_argument("--wbc-period", type=float, default=0.001,
+                   help="whole-body QP period [s], a multiple of the 1 ms physics step; torques held between")
     w.add_argument("--out", type=Path, default=Path("out/walk"), help="output folder")
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
@@ -99,7 +101,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.double_support is not None:
         gait_kw["double_support_share"] = args.double_support
     gait = GaitRequest(**gait_kw)
-    cfg = WalkConfig(robot=args.robot, gait=gait)
+    cfg = WalkConfig(robot=args.robot, gait=gait, wbc_period_s=args.wbc_period)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin

@@ -14,12 +14,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from controller.mpc import Mpc, MpcConfig, mpc_reference_from_plan
+from controller.mpc import Mpc, MpcConfig, MpcSolution, mpc_reference_from_plan
+from controller.mpc_model import lip_flow
 from controller.walk_log import LOG_FIELDS, WalkLog
 from controller.walk_replay import write_walk_replay
 from controller.walk_summary import WalkSummary, summarize
 from controller.wbc import Wbc, WbcConfig, WbcReference
-from reference import GaitRequest, Plan, WalkerGeometry, halfplanes_to_polygon, plan
+from reference import GaitRequest, Plan, PlanSample, WalkerGeometry, halfplanes_to_polygon, plan
 from reference.bos import BosParams, mos
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
@@ -64,19 +65,21 @@ class WalkConfig:
     push: PushConfig = field(default_factory=PushConfig)
     bos: BosParams | None = None
     mpc_period_s: float = 0.01
+    wbc_period_s: float = 0.001
     settle_s: float = 0.3
     tail_s: float = 1.0
     min_base_height_m: float = 0.6
 
     def __post_init__(self) -> None:
-        check_positive("mpc_period_s", self.mpc_period_s)
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
-        ratio = self.mpc_period_s / self.sim.timestep_s
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise InvalidParameterError(
-                "mpc_period_s", self.mpc_period_s, f"a multiple of the physics step {self.sim.timestep_s} s"
-            )
+        for name in ("mpc_period_s", "wbc_period_s"):
+            period = getattr(self, name)
+            check_positive(name, period)
+            ratio = period / self.sim.timestep_s
+            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+                raise InvalidParameterError(name, period, f"a multiple of the physics step "
+                                                          f"{self.sim.timestep_s} s")
 
 
 @dataclass(frozen=True)
@@ -147,6 +150,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     data = robot.new_data()
     dt = sim.timestep_s
     mpc_every = round(config.mpc_period_s / dt)
+    wbc_every = round(config.wbc_period_s / dt)  # the torques are held in between
 
     # Plan from the measured stance at the end of the settle phase (the feet are where MuJoCo has them).
     state = sim.state()
@@ -206,25 +210,19 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             sol = mpc.solve(com[:2], com_vel[:2], ref)
             L["mpc_solve_us"][k] = sol.solve_time_us
             L["mpc_ok"][k] = sol.ok
+            # The CoM reference of every tick until the next solve, in one vectorised LIP flow.
+            com_refs = com_references(sol, t_grid[k: k + mpc_every])
         c2 = time.perf_counter()
         split["mpc"] += c2 - c1
 
-        c_xy, cd_xy, cdd_xy = sol.com_reference_at(t)
+        c_xy, cd_xy, cdd_xy = (r[k % mpc_every] for r in com_refs)
         com_ref = np.array([c_xy[0], c_xy[1], S.com_w[k, 2]])
-        ref_w = WbcReference(
-            com_pos_w=com_ref,
-            com_vel_w=np.array([cd_xy[0], cd_xy[1], S.com_vel_w[k, 2]]),
-            com_acc_w=np.array([cdd_xy[0], cdd_xy[1], S.com_acc_w[k, 2]]),
-            left_foot_pos_w=left_pos[k], left_foot_vel_w=S.left_foot_vel_w[k],
-            left_foot_acc_w=S.left_foot_acc_w[k], left_foot_yaw_rad=float(S.left_foot_yaw_rad[k]),
-            left_foot_yaw_rate_rps=float(S.left_foot_yaw_rate_rps[k]),
-            right_foot_pos_w=right_pos[k], right_foot_vel_w=S.right_foot_vel_w[k],
-            right_foot_acc_w=S.right_foot_acc_w[k], right_foot_yaw_rad=float(S.right_foot_yaw_rad[k]),
-            right_foot_yaw_rate_rps=float(S.right_foot_yaw_rate_rps[k]),
-            left_contact=bool(S.left_in_contact[k]), right_contact=bool(S.right_in_contact[k]),
-            left_liftoff_in_s=float(left_liftoff_in[k]), right_liftoff_in_s=float(right_liftoff_in[k]),
-        )
-        cmd = wbc.step(state, ref_w)
+        L["com_ref_w"][k] = com_ref
+        if k % wbc_every == 0:
+            cmd = wbc.step(state, _wbc_reference(S, k, com_ref, cd_xy, cdd_xy, left_pos, right_pos,
+                                                  left_liftoff_in, right_liftoff_in))
+            L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
+            L["wbc_ok"][k] = cmd.ok
         c3 = time.perf_counter()
         split["wbc"] += c3 - c2
 
@@ -232,23 +230,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         c4 = time.perf_counter()
         split["physics"] += c4 - c3
 
-        # Per-tick log: measured quantities only from `state`; derived ones are computed after the loop.
-        L["q"][k] = q
-        L["v"][k] = v
-        L["com_w"][k] = com
-        L["com_vel_w"][k] = com_vel
-        L["com_ref_w"][k] = com_ref
-        L["zmp_mpc_w"][k] = sol.zmp[0]
-        L["mpc_mos_m"][k] = sol.mos_m.min()
-        lw, rw = state.left_wrench, state.right_wrench
-        L["wrench_left_w"][k, :3] = lw.force_w
-        L["wrench_left_w"][k, 3:] = lw.torque_w
-        L["wrench_right_w"][k, :3] = rw.force_w
-        L["wrench_right_w"][k, 3:] = rw.torque_w
-        L["contact_measured"][k] = (lw.in_contact, rw.in_contact)
-        L["tau"][k] = cmd.tau
-        L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
-        L["wbc_ok"][k] = cmd.ok
+        _log_measured(L, k, state, com, com_vel, sol, cmd.tau)
         log.n = k + 1
         split["logging"] += time.perf_counter() - c4
 
@@ -278,6 +260,21 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
                       timestep_s=dt)
 
 
+def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """CoM position, velocity, acceleration (N, 2) at the times ``t_s`` [s] from the MPC's exact LIP flow.
+
+    Row for row equal to :meth:`MpcSolution.com_reference_at`, with one ``lip_flow`` call per knot interval.
+    """
+    t_s = np.asarray(t_s, dtype=float)
+    k = np.clip(np.searchsorted(sol.t_s, t_s, side="right") - 1, 0, sol.zmp.shape[0] - 1)
+    pos, vel, acc = (np.empty((len(t_s), 2)) for _ in range(3))
+    for kk in np.unique(k):
+        m = k == kk
+        pos[m], vel[m], acc[m] = lip_flow(sol.com_pos[kk], sol.com_vel[kk], sol.zmp[kk], sol.omega_rps[kk],
+                                          np.maximum(t_s[m] - sol.t_s[kk], 0.0))
+    return pos, vel, acc
+
+
 def footprints(the_plan: Plan, robot: RobotModel) -> list[Footprint]:
     """The plan's footsteps as sole rectangles for the viewers (left blue, right red)."""
     return [
@@ -297,6 +294,43 @@ def _show_live(viewer: WalkViewer, the_plan: Plan, bos: BosParams, t: float, q: 
     points = np.where(np.isfinite(points), points, com)  # a foot in the air: a zero force at the CoM
     viewer.show(VizFrame(t_s=t, q=q, com_w=com, xcom_w=xcom, bos_polygon_w=polygon if len(polygon) else None,
                          contact_points_w=points, contact_forces_w=forces))
+
+
+def _wbc_reference(S: PlanSample, k: int, com_ref: np.ndarray, com_vel_xy: np.ndarray, com_acc_xy: np.ndarray,
+                   left_pos: np.ndarray, right_pos: np.ndarray, left_liftoff_in: np.ndarray,
+                   right_liftoff_in: np.ndarray) -> WbcReference:
+    """Tick ``k``'s whole-body reference: the MPC's horizontal CoM, the plan's CoM height and feet."""
+    return WbcReference(
+        com_pos_w=com_ref,
+        com_vel_w=np.array([com_vel_xy[0], com_vel_xy[1], S.com_vel_w[k, 2]]),
+        com_acc_w=np.array([com_acc_xy[0], com_acc_xy[1], S.com_acc_w[k, 2]]),
+        left_foot_pos_w=left_pos[k], left_foot_vel_w=S.left_foot_vel_w[k],
+        left_foot_acc_w=S.left_foot_acc_w[k], left_foot_yaw_rad=float(S.left_foot_yaw_rad[k]),
+        left_foot_yaw_rate_rps=float(S.left_foot_yaw_rate_rps[k]),
+        right_foot_pos_w=right_pos[k], right_foot_vel_w=S.right_foot_vel_w[k],
+        right_foot_acc_w=S.right_foot_acc_w[k], right_foot_yaw_rad=float(S.right_foot_yaw_rad[k]),
+        right_foot_yaw_rate_rps=float(S.right_foot_yaw_rate_rps[k]),
+        left_contact=bool(S.left_in_contact[k]), right_contact=bool(S.right_in_contact[k]),
+        left_liftoff_in_s=float(left_liftoff_in[k]), right_liftoff_in_s=float(right_liftoff_in[k]),
+    )
+
+
+def _log_measured(L: dict[str, np.ndarray], k: int, state: RobotState, com: np.ndarray, com_vel: np.ndarray,
+                  sol: MpcSolution, tau: np.ndarray) -> None:
+    """Row ``k`` of the per-tick log: measured quantities only from ``state``; derived ones come later."""
+    L["q"][k] = state.q
+    L["v"][k] = state.v
+    L["com_w"][k] = com
+    L["com_vel_w"][k] = com_vel
+    L["zmp_mpc_w"][k] = sol.zmp[0]
+    L["mpc_mos_m"][k] = sol.mos_m.min()
+    lw, rw = state.left_wrench, state.right_wrench
+    L["wrench_left_w"][k, :3] = lw.force_w
+    L["wrench_left_w"][k, 3:] = lw.torque_w
+    L["wrench_right_w"][k, :3] = rw.force_w
+    L["wrench_right_w"][k, 3:] = rw.torque_w
+    L["contact_measured"][k] = (lw.in_contact, rw.in_contact)
+    L["tau"][k] = tau
 
 
 def _time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:

@@ -114,3 +114,32 @@ def test_halfplanes_to_polygon_inverts_hull_halfplanes_of_the_plan_bos():
     # The tip beyond the left CoP is e away from it.
     tip = poly[np.argmax(poly @ (cl - cr))]
     assert np.linalg.norm(tip - cl) == pytest.approx(params.e_m, abs=1e-9)
+
+
+def test_com_references_equal_the_solution_at_each_time():
+    from controller.mpc import Mpc, MpcConfig, mpc_reference_from_plan
+    from controller.walk import com_references
+    from reference import GaitRequest, WalkerGeometry, plan
+
+    p = plan(GaitRequest(n_steps=4), WalkerGeometry())
+    cfg = MpcConfig()
+    for t0 in (0.0, 0.95, 1.337):  # standing, near a switch, off the 0.1 s grid
+        s = p.sample(t0)
+        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], mpc_reference_from_plan(p, t0, cfg))
+        t = t0 + np.arange(10) * 1e-3
+        pos, vel, acc = com_references(sol, t)
+        for i, ti in enumerate(t):
+            one = sol.com_reference_at(ti)
+            np.testing.assert_allclose(pos[i], one.pos_w, atol=1e-12)
+            np.testing.assert_allclose(vel[i], one.vel_w, atol=1e-12)
+            np.testing.assert_allclose(acc[i], one.acc_w, atol=1e-12)
+
+
+@pytest.mark.parametrize("field", ["mpc_period_s", "wbc_period_s"])
+@pytest.mark.parametrize("bad", [0.0, -0.001, 0.0015, float("nan")])
+def test_walk_config_periods_must_be_positive_multiples_of_the_physics_step(field, bad):
+    from controller.walk import WalkConfig
+    from reference import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match=field):
+        WalkConfig(**{field: bad})
