@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
-from controller.mpc_model import lip_flow
+from controller.mpc_model import lip_coefficients
 from reference.errors import InvalidParameterError
 
 __all__ = ["ComReference", "MpcSolution"]
@@ -83,15 +84,21 @@ class MpcSolution:
     mos_margin_m: float
 
     def com_reference_at(self, t_s: float) -> ComReference:
-        """CoM position, velocity, acceleration at time ``t_s`` [s] from the exact LIP flow.
+        """CoM position, velocity, acceleration at time ``t_s`` [s] from the exact LIP flow (``lip_flow``).
 
         Meant for the first interval (the whole-body QP runs between two MPC solves); later times follow the
         planned piecewise-constant ZMP. Raises :class:`InvalidParameterError` outside [t_0, t_K].
         """
         t = float(t_s)
-        if not (np.isfinite(t) and self.t_s[0] - 1e-12 <= t <= self.t_s[-1] + 1e-12):
-            raise InvalidParameterError("t_s", t_s, f"a time in [{self.t_s[0]}, {self.t_s[-1]}] s")
-        k = int(np.clip(np.searchsorted(self.t_s, t, side="right") - 1, 0, self.zmp.shape[0] - 1))
-        pos, vel, acc = lip_flow(self.com_pos[k], self.com_vel[k], self.zmp[k], self.omega_rps[k],
-                                 max(t - self.t_s[k], 0.0))
-        return ComReference(pos_w=pos, vel_w=vel, acc_w=acc)
+        t_knots = self.t_s
+        if not (math.isfinite(t) and t_knots[0] - 1e-12 <= t <= t_knots[-1] + 1e-12):
+            raise InvalidParameterError("t_s", t_s, f"a time in [{t_knots[0]}, {t_knots[-1]}] s")
+        k = min(max(int(t_knots.searchsorted(t, side="right")) - 1, 0), self.zmp.shape[0] - 1)
+        # lip_flow's formula with scalar coefficients (called every control tick)
+        omega = float(self.omega_rps[k])
+        ch, sh_w, w_sh, _ = lip_coefficients(omega, max(t - float(t_knots[k]), 0.0))
+        zmp = self.zmp[k]
+        d = self.com_pos[k] - zmp
+        v = self.com_vel[k]
+        pos = zmp + d * ch + v * sh_w
+        return ComReference(pos_w=pos, vel_w=d * w_sh + v * ch, acc_w=omega**2 * (pos - zmp))
