@@ -281,16 +281,18 @@ class Mpc:
 
     def _try_active_set(self, t_new: np.ndarray) -> _Result | None:
         """The previous active set (shifted with the knots, repaired a few times), KKT-certified on the new
-        numbers (None: run the solver). The sparse form starts cold from "nothing active, slacks at 0"."""
+        numbers (None: run the solver). The sparse form, without a previous set or if it fails, also tries
+        the cold guess "nothing active, slacks at 0"."""
         cfg, prob = self.config, self.problem
         if self._active is not None:
-            guess, max_changes = self._shifted_active_set(t_new), cfg.active_set_max_changes
-        elif self._banded is not None:
-            guess = ActiveSet(rows=np.zeros(0, dtype=np.int64), bounds=np.flatnonzero(np.isfinite(prob.lbx)))
-            max_changes = cfg.cold_start_max_changes
-        else:
+            warm = self._repair(t_new, self._shifted_active_set(t_new), cfg.active_set_max_changes)
+            if warm is not None or self._banded is None:
+                return warm
+        if self._banded is None:
             return None
-        return self._repair(t_new, guess, max_changes)
+        # sparse form: daqp's proximal iterations are slow there (tens of ms at 32+ knots), so first this
+        cold = ActiveSet(rows=np.zeros(0, dtype=np.int64), bounds=np.flatnonzero(np.isfinite(prob.lbx)))
+        return self._repair(t_new, cold, cfg.cold_start_max_changes)
 
     def _repair(self, t_new: np.ndarray, guess: ActiveSet, max_changes: int) -> _Result | None:
         """``repair_active_set`` on the current numbers (dense or banded KKT); keeps the certified set."""
