@@ -30,9 +30,9 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_par
         ground_z_m: ground height under the CoM [m].
     """
     t = knot_times(t_s, config)
-    s = plan.sample(t)
-    sup_a, sup_b = plan.support_halfplanes(t, n_rows=config.n_support_rows)
-    bos_a, bos_b = plan.bos_halfplanes(t, bos_params, n_rows=config.n_bos_rows)
+    s, sup_a, sup_b, bos_a, bos_b = plan.sample_with_halfplanes(
+        t, n_support_rows=config.n_support_rows, bos_params=bos_params, n_bos_rows=config.n_bos_rows
+    )
     return MpcReference(
         t_s=t,
         com_pos_w=np.asarray(s.com_w)[:, :2],

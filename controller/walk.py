@@ -210,6 +210,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             sol = mpc.solve(com[:2], com_vel[:2], ref)
             L["mpc_solve_us"][k] = sol.solve_time_us
             L["mpc_ok"][k] = sol.ok
+            L["mpc_fallback"][k] = sol.fallback
             # The CoM reference of every tick until the next solve, in one vectorised LIP flow.
             com_refs = com_references(sol, t_grid[k: k + mpc_every])
         c2 = time.perf_counter()

@@ -40,7 +40,8 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
     "wbc_solve_us": ("scalar", "whole-body QP time for this tick, Pinocchio + assembly + solve [us]"),
     "wbc_ok": ("scalar", "1 if the whole-body QP solved, 0 if the last good command was held"),
     "mpc_solve_us": ("scalar", "MPC solve time, NaN on ticks without a solve [us]"),
-    "mpc_ok": ("scalar", "1 if the MPC solved at this tick, 0 on fallback, NaN without a solve"),
+    "mpc_ok": ("scalar", "1 if the MPC solved with no constraint violated, 0 otherwise, NaN without a solve"),
+    "mpc_fallback": ("scalar", "1 if the MPC solver failed (shifted previous plan used), NaN if no solve"),
 }
 
 

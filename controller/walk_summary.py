@@ -47,7 +47,8 @@ class WalkSummary:
     max_torque_ratio: float
     mpc_median_us: float
     mpc_p99_us: float
-    mpc_failures: int
+    mpc_fallbacks: int
+    mpc_violations: int
     wbc_median_us: float
     wbc_p99_us: float
     wbc_failures: int
@@ -75,7 +76,8 @@ class WalkSummary:
             ("max foot slip per stance", f"{self.max_foot_slip_m * 1000:.1f} mm"),
             ("max |torque| / limit", f"{self.max_torque_ratio:.2f}"),
             ("MPC solve median / p99", f"{self.mpc_median_us:.0f} / {self.mpc_p99_us:.0f} us "
-                                       f"({self.mpc_failures} fallbacks)"),
+                                       f"({self.mpc_fallbacks} solver fallbacks, "
+                                       f"{self.mpc_violations} with a soft constraint violated)"),
             ("WBC tick median / p99", f"{self.wbc_median_us:.0f} / {self.wbc_p99_us:.0f} us "
                                       f"({self.wbc_failures} held commands)"),
             ("real-time factor", f"{self.real_time_factor:.2f}x ({self.sim_time_s:.2f} s simulated in "
@@ -180,7 +182,8 @@ def summarize(result) -> WalkSummary:
         max_torque_ratio=ratio,
         mpc_median_us=_pct(mpc_us, 50),
         mpc_p99_us=_pct(mpc_us, 99),
-        mpc_failures=int(np.sum(log["mpc_ok"] == 0)),
+        mpc_fallbacks=int(np.sum(log["mpc_fallback"] == 1)),
+        mpc_violations=int(np.sum((log["mpc_ok"] == 0) & (log["mpc_fallback"] == 0))),
         wbc_median_us=_pct(log["wbc_solve_us"], 50),
         wbc_p99_us=_pct(log["wbc_solve_us"], 99),
         wbc_failures=int(np.sum(log["wbc_ok"] == 0)),
