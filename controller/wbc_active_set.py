@@ -66,6 +66,18 @@ class WorkingSet:
         self.max_corrections = int(max_corrections)
         self.delta = float(delta)
         self.side = np.zeros(m, dtype=np.int8)  # +1 at upper, -1 at lower, 0 inactive (equalities: +1)
+        self._kkt: dict[int, np.ndarray] = {}  # KKT work matrices by working-set size
+
+    def _kkt_buffer(self, n_rows: int) -> np.ndarray:
+        """The (n + n_rows)^2 KKT work matrix, its (W, W) block already ``-delta I`` (kept per size: LAPACK
+        works on a copy, and each solve only rewrites the P and A_W blocks)."""
+        kkt = self._kkt.get(n_rows)
+        if kkt is None:
+            size = self.n + n_rows
+            kkt = np.zeros((size, size))
+            kkt.reshape(-1)[(size + 1) * self.n :: size + 1] = -self.delta
+            self._kkt[n_rows] = kkt
+        return kkt
 
     def set_from_multipliers(self, y: np.ndarray, *, threshold: float = 1e-9) -> None:
         """Rows whose multiplier (OSQP's convention) exceeds ``threshold`` in magnitude become active."""
@@ -105,15 +117,12 @@ class WorkingSet:
         bound = np.where(side > 0, u, l)
         for corrections in range(self.max_corrections + 1):
             rows = side.nonzero()[0]
-            size = n + rows.size
-            kkt = np.empty((size, size))
+            kkt = self._kkt_buffer(rows.size)
             kkt[:n, :n] = p
             a_w = a.take(rows, axis=0)
             kkt[n:, :n] = a_w
             kkt[:n, n:] = a_w.T
-            kkt[n:, n:] = 0.0
-            kkt.reshape(-1)[(size + 1) * n :: size + 1] = -self.delta  # the (W, W) block's diagonal
-            rhs = np.empty(size)
+            rhs = np.empty(n + rows.size)
             np.negative(q, out=rhs[:n])
             bound.take(rows, out=rhs[n:])
             _, _, sol, info = lapack.dgesv(kkt, rhs)

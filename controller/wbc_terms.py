@@ -72,6 +72,18 @@ class WbcTerms:
     base: FrameTerms
 
 
+_ZEROS: dict[int, np.ndarray] = {}
+
+
+def _zeros(n: int) -> np.ndarray:
+    """A shared read-only zero vector of length n (the ``v_dot = 0`` of the drift pass)."""
+    z = _ZEROS.get(n)
+    if z is None:
+        z = _ZEROS[n] = np.zeros(n)
+        z.flags.writeable = False
+    return z
+
+
 _LOCAL = pin.ReferenceFrame.LOCAL
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -114,7 +126,7 @@ def compute_terms(
     a stance foot only needs the LOCAL ones (its contact rows).
     """
     pin.computeAllTerms(model, data, q, v)
-    pin.computeCentroidalMomentumTimeVariation(model, data, q, v, np.zeros(model.nv))
+    pin.computeCentroidalMomentumTimeVariation(model, data, q, v, _zeros(model.nv))
     pin.updateFramePlacements(model, data)
     dhg = data.dhg.vector
     return WbcTerms(
