@@ -469,4 +469,5 @@ class Mpc:
             iterations=iters,
             constraint_set=cfg.constraint_set,
             mos_margin_m=float(margin),
+            reference_time_us=float(ref.build_time_us),
         )

@@ -1,7 +1,17 @@
-"""Bridge from the saddle-space planner (``reference.Plan``) to the MPC's own :class:`MpcReference`."""
+"""Bridge from the saddle-space planner (``reference.Plan``) to the MPC's own :class:`MpcReference`.
+
+The knots after t_0 lie on a global grid (``knot_times``), so consecutive solves share all of them (9
+solves in 10 at dt = 0.1 s, replanned every 10 ms) or all but one. Their rows (CoM, ZMP reference,
+height, polygons) are sampled, validated and normalised once per plan and sampling setup and kept
+(``_KnotRows``); each call samples only knot 0 and the knots it has not seen, in one lean
+``Plan.sample_com_zmp`` call; the polygons are
+normalised once per contact phase (``Plan.phase_halfplanes``).
+"""
 
 from __future__ import annotations
 
+import time
+import weakref
 from typing import Any
 
 import numpy as np
@@ -12,24 +22,111 @@ from controller.mpc_reference import MpcReference
 
 __all__ = ["mpc_reference_from_plan"]
 
+#: per plan (weakly held): sampling setup -> the rows of its last grid knots
+_CACHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
-def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_params: Any = None,
-                            ground_z_m: float = 0.0) -> MpcReference:
-    """Sample ``plan`` (a ``reference.Plan``) at the MPC knots starting at ``t_s`` [s].
 
-    CoM position/velocity (x, y), the ZMP reference, the CoM height above ``ground_z_m`` and its
-    acceleration (omega^2 = (g + z_ddot) / z), the support polygon of each knot's contact phase and the
-    eq. 9 BoS (reconstruction, ``plan.bos_halfplanes``) of its CoP pair. Times after the plan's end are
-    clamped by the plan (standing).
+class _KnotRows:
+    """Validated per-knot rows of one plan and sampling setup, packed one row per knot (W,): CoM (x, y)
+    [m], velocity [m/s], ZMP reference [m], height above the ground [m], its acceleration [m/s^2], then
+    the knot phase's support polygon, unit normals (n_s, 2) and offsets (n_s,) [m], and BoS, (n_b, 2),
+    (n_b,), normalised as :class:`MpcReference` does, once per phase."""
 
-    Args:
-        plan: the planner's ``Plan``.
-        t_s: time of the measured state [s].
-        config: gives the knot times and the half-plane row counts.
-        bos_params: ``reference.BosParams`` of the BoS (default: the plan's own).
-        ground_z_m: ground height under the CoM [m].
-    """
-    t = knot_times(t_s, config)
+    _STATE = 8  # columns before the polygons
+
+    def __init__(self, plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float) -> None:
+        self.plan, self.ground_z_m = plan, float(ground_z_m)
+        self.n_s, self.n_b = n_s, n_b = config.n_support_rows, config.n_bos_rows
+        o = self._STATE
+        self.cols = {"support_a": slice(o, o + 2 * n_s), "support_b": slice(o + 2 * n_s, o + 3 * n_s),
+                     "bos_a": slice(o + 3 * n_s, o + 3 * n_s + 2 * n_b),
+                     "bos_b": slice(o + 3 * n_s + 2 * n_b, o + 3 * (n_s + n_b))}
+        self.width = o + 3 * (n_s + n_b)
+        tables = plan.phase_halfplanes(n_support_rows=n_s, bos_params=bos_params, n_bos_rows=n_b)
+        n_phases = tables[0].shape[0]
+        poly = np.empty((n_phases, self.width - o))
+        valid = np.ones(n_phases, dtype=bool)
+        for a, b, a_name, b_name in ((*tables[:2], "support_a", "support_b"),
+                                     (*tables[2:], "bos_a", "bos_b")):
+            norm = np.linalg.norm(a, axis=2)
+            valid &= np.all(norm > 1e-12, axis=1) & np.isfinite(a).all(axis=(1, 2)) & np.isfinite(b).all(1)
+            with np.errstate(divide="ignore", invalid="ignore"):  # invalid phases are never used
+                poly[:, self.cols[a_name].start - o:self.cols[a_name].stop - o] = (
+                    a / norm[..., None]).reshape(n_phases, -1)
+                poly[:, self.cols[b_name].start - o:self.cols[b_name].stop - o] = b / norm
+        self.poly, self.poly_valid = poly, valid
+        self.t = np.zeros(0)  # the grid knots of the last call (knots 1..K)
+        self.rows = np.zeros((0, self.width))
+
+    def sample(self, t: np.ndarray | float) -> np.ndarray | None:
+        """Rows (N, W) at the times t [s] in one plan call; None if they would not make a valid
+        :class:`MpcReference` (non-finite values, heights <= 0, zero normals)."""
+        s = self.plan.sample_com_zmp(t)
+        p = s.phase_index
+        out = np.empty((p.size, self.width))
+        out[:, 0:2] = s.com_w[:, :2]
+        out[:, 2:4] = s.com_vel_w[:, :2]
+        out[:, 4:6] = s.zmp_ref_w
+        out[:, 6] = s.com_w[:, 2] - self.ground_z_m
+        out[:, 7] = s.com_acc_w[:, 2]
+        out[:, self._STATE:] = self.poly[p]
+        state = out[:, :self._STATE]
+        if not (np.isfinite(state).all() and (state[:, 6] > 0.0).all() and self.poly_valid[p].all()):
+            return None
+        return out
+
+    def rows_at(self, t: np.ndarray) -> np.ndarray | None:
+        """Rows (K+1, W) at the knots t [s]: knot 0 and the grid knots not seen in the last call sampled
+        (in one call), the others reused; None as :meth:`sample`."""
+        grid, old = t[1:], self.t
+        i = int(np.searchsorted(old, grid[0])) if old.size else 0
+        shared = old.size - i if i < old.size else 0
+        if shared and not np.array_equal(old[i:], grid[:shared]):
+            shared = 0
+        if shared == 0:  # nothing to reuse: everything in one call
+            rows = self.sample(t)
+        else:
+            new = self.sample(float(t[0]) if shared == grid.size else np.concatenate((t[:1], grid[shared:])))
+            if new is None:
+                return None
+            rows = np.empty((t.size, self.width))
+            rows[0] = new[0]
+            rows[1:1 + shared] = self.rows[i:]
+            rows[1 + shared:] = new[1:]
+        if rows is not None:
+            self.t, self.rows = grid, rows[1:]
+        return rows
+
+    def reference(self, t: np.ndarray, rows: np.ndarray, build_time_us: float) -> MpcReference:
+        """The :class:`MpcReference` of validated rows (read-only views of them and of t)."""
+        rows.setflags(write=False)  # the cache keeps rows[1:] and never writes into it
+        t.setflags(write=False)
+        n, c = t.size, self.cols
+        return MpcReference._trusted(
+            t_s=t, com_pos_w=rows[:, 0:2], com_vel_w=rows[:, 2:4], zmp_w=rows[:, 4:6], com_z_m=rows[:, 6],
+            com_z_ddot_mps2=rows[:, 7], support_a=rows[:, c["support_a"]].reshape(n, self.n_s, 2),
+            support_b=rows[:, c["support_b"]], bos_a=rows[:, c["bos_a"]].reshape(n, self.n_b, 2),
+            bos_b=rows[:, c["bos_b"]], build_time_us=build_time_us,
+        )
+
+
+def _knot_rows(plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float) -> _KnotRows:
+    key = (config.n_support_rows, config.n_bos_rows, bos_params, float(ground_z_m))
+    try:
+        per_plan = _CACHES.get(plan)
+        if per_plan is None:
+            per_plan = _CACHES[plan] = {}
+    except TypeError:  # a plan that cannot be weakly referenced: no reuse
+        return _KnotRows(plan, config, bos_params, ground_z_m)
+    rows = per_plan.get(key)
+    if rows is None:
+        rows = per_plan[key] = _KnotRows(plan, config, bos_params, ground_z_m)
+    return rows
+
+
+def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcConfig, bos_params: Any,
+                           ground_z_m: float) -> MpcReference:
+    """The checked construction (raises the :class:`MpcReference` error naming a bad value)."""
     s, sup_a, sup_b, bos_a, bos_b = plan.sample_with_halfplanes(
         t, n_support_rows=config.n_support_rows, bos_params=bos_params, n_bos_rows=config.n_bos_rows
     )
@@ -45,3 +142,33 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_par
         bos_a=bos_a,
         bos_b=bos_b,
     )
+
+
+def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_params: Any = None,
+                            ground_z_m: float = 0.0) -> MpcReference:
+    """Sample ``plan`` (a ``reference.Plan``) at the MPC knots starting at ``t_s`` [s].
+
+    CoM position/velocity (x, y), the ZMP reference, the CoM height above ``ground_z_m`` and its
+    acceleration (omega^2 = (g + z_ddot) / z), the support polygon of each knot's contact phase and the
+    eq. 9 BoS (reconstruction, ``plan.bos_halfplanes``) of its CoP pair. Times after the plan's end are
+    clamped by the plan (standing). Grid knots already sampled by an earlier call with the same plan and
+    setup are reused (see the module docstring); the first call samples all knots in one call, exactly
+    as ``plan.sample_with_halfplanes`` at ``knot_times(t_s, config)``.
+
+    Args:
+        plan: the planner's ``Plan``.
+        t_s: time of the measured state [s].
+        config: gives the knot times and the half-plane row counts.
+        bos_params: ``reference.BosParams`` of the BoS (default: the plan's own).
+        ground_z_m: ground height under the CoM [m].
+
+    Returns:
+        the :class:`MpcReference`, its ``build_time_us`` set.
+    """
+    t_start = time.perf_counter()
+    t = knot_times(t_s, config)
+    cache = _knot_rows(plan, config, bos_params, ground_z_m)
+    rows = cache.rows_at(t)
+    if rows is None:  # an invalid sample: the checked construction names the bad value
+        return _reference_from_sample(plan, t, config, bos_params, ground_z_m)
+    return cache.reference(t, rows, (time.perf_counter() - t_start) * 1e6)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -39,6 +39,8 @@ class MpcReference:
         support_a, support_b: ZMP support polygon of each knot's contact phase, (K+1, n_s, 2), (K+1, n_s).
         bos_a, bos_b: eq. 9 BoS (reconstructed, see ``shared/paper/NOTES.md``) of each knot's CoP pair,
             unshrunk, (K+1, n_b, 2), (K+1, n_b).
+        build_time_us: wall time spent building this reference [us] (set by
+            ``mpc_reference_from_plan``; 0 otherwise); reported in ``MpcSolution.reference_time_us``.
     """
 
     t_s: np.ndarray
@@ -51,6 +53,7 @@ class MpcReference:
     support_b: np.ndarray
     bos_a: np.ndarray
     bos_b: np.ndarray
+    build_time_us: float = field(default=0.0, compare=False)
 
     def __post_init__(self) -> None:
         t = np.atleast_1d(np.array(self.t_s, dtype=float))
@@ -79,6 +82,19 @@ class MpcReference:
             _set(self, a_name, _as_array(a_name, a / norm[..., None], a.shape))
             _set(self, b_name, _as_array(b_name, b / norm, b.shape))
 
+    @classmethod
+    def _trusted(cls, **fields: np.ndarray | float) -> MpcReference:
+        """An instance from fields that are already what ``__post_init__`` makes of them (float arrays of
+        the right shapes, finite, read-only, unit half-plane normals, positive heights, increasing
+        times), without checking again: for builders that validated their inputs
+        (``controller.mpc_plan``)."""
+        if fields.keys() != _FIELD_NAMES:
+            raise InvalidParameterError("fields", sorted(fields), f"exactly {sorted(_FIELD_NAMES)}")
+        obj = object.__new__(cls)
+        for name, value in fields.items():
+            object.__setattr__(obj, name, value)
+        return obj
+
     @property
     def n_knots(self) -> int:
         """Number K of intervals (K+1 knots)."""
@@ -94,3 +110,6 @@ class MpcReference:
             raise InvalidParameterError("com_z_ddot_mps2", self.com_z_ddot_mps2,
                                         f"values > -g = {-gravity_mps2} m/s^2")
         return np.sqrt(num / self.com_z_m)
+
+
+_FIELD_NAMES = frozenset(f.name for f in fields(MpcReference))

@@ -56,6 +56,8 @@ class MpcSolution:
         fallback: the solver failed; the trajectory is the previous solution shifted in time (or the ZMP
             reference if there was none), re-simulated from the measured state.
         solve_time_us: wall time of the whole ``Mpc.solve`` call [us]; iterations: solver iterations.
+        reference_time_us: wall time spent building the reference [us] (``MpcReference.build_time_us``:
+            ``mpc_reference_from_plan``'s, 0 for a reference built otherwise), not in ``solve_time_us``.
         constraint_set: the active constraint set; mos_margin_m: the BoS shrink used [m].
     """
 
@@ -82,6 +84,7 @@ class MpcSolution:
     iterations: int
     constraint_set: str
     mos_margin_m: float
+    reference_time_us: float = 0.0
 
     def com_reference_at(self, t_s: float) -> ComReference:
         """CoM position, velocity, acceleration at time ``t_s`` [s] from the exact LIP flow (``lip_flow``).

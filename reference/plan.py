@@ -6,6 +6,7 @@ import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,7 +19,7 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.support import hull_halfplanes, sole_corners
 from reference.swing import SINGULAR_ML_DISTANCE_M
 
-__all__ = ["ContactPhase", "Footstep", "Plan", "PlanSample"]
+__all__ = ["ComZmpSample", "ContactPhase", "Footstep", "Plan", "PlanSample"]
 
 
 def _runs(
@@ -153,6 +154,18 @@ class _Tables:
             seg_poly=np.array([_seg_poly(row, swing_height_m) for row in seg]),
             seg_rot=np.array([[[c, sn], [-sn, c]] for c, sn in seg[:, 14:16]]),
         )
+
+
+class ComZmpSample(NamedTuple):
+    """:meth:`Plan.sample_com_zmp` at N times (TS frame): t_s (N,) [s]; com_w, com_vel_w, com_acc_w (N, 3)
+    [m, m/s, m/s^2]; zmp_ref_w (N, 2) [m]; phase_index (N,) into Plan.phases."""
+
+    t_s: np.ndarray
+    com_w: np.ndarray
+    com_vel_w: np.ndarray
+    com_acc_w: np.ndarray
+    zmp_ref_w: np.ndarray
+    phase_index: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -369,33 +382,11 @@ class Plan:
 
     def sample(self, t_s: float | np.ndarray) -> PlanSample:
         """All references at t_s [s] (vectorised); times outside the plan are clamped (standing)."""
-        t, tr, lo, hi = self._times(t_s)
-        if isinstance(t_s, np.ndarray) and np.may_share_memory(t, t_s):
-            t = t.copy()  # the sample owns its times
-        n = len(tr)
-        tb = self._tables
-        runs = _runs(tb.bounds_list, tb.last_phase, tr, lo, hi)
-        foot_runs = [self._foot_runs(k, tr, lo, hi) for k in (0, 1)] if runs is not None else [None]
-        if runs is not None and foot_runs[0] is not None and foot_runs[1] is not None:
-            p = _run_index(runs, n)
-            xy = self.com_trajectory.jet(tr)
-            left, right = (self._foot_lean(tr, r) for r in foot_runs)
-        else:
-            runs = None
-            p = self._phases_at(tr)
-            swing = self._swing_timing(tr, (0, 1))
-            if tb.any_eq7:  # one CoM evaluation for the sample times and both feet's eq. (7) times
-                xy = self.com_trajectory.jet(np.concatenate((tr, self._eq7_times(swing[1]))))
-                com_w = xy[:, :, n:]
-                xy = xy[:, :, :n]
-            else:
-                xy, com_w = self.com_trajectory.jet(tr), None
-            left, right = self._feet(swing, com_w, n)
-        com, beta, dbeta = self._com_jet(tr, xy, runs, p, lo)
-        zmp = tb.zmp[p]
-        zmp_ref = zmp[:, :2] + beta[:, None] * zmp[:, 2:]
-        zmp_vel = dbeta[:, None] * zmp[:, 2:]
+        t, com, beta, dbeta, p, feet = self._sample_core(t_s, feet=True)
+        left, right = feet
+        zmp_ref, zmp_vel = self._zmp_ref(p, beta, dbeta)
         omega0 = np.sqrt(self.geometry.gravity_mps2 / com[0, :, 2])
+        tb = self._tables
         contact = tb.contact[p]
         cops = tb.cops[p]
         return PlanSample(
@@ -404,6 +395,43 @@ class Plan:
             com[0, :, :2] + com[1, :, :2] / omega0[:, None],  # XCoM, reference.bos.xcom
             p,
         )
+
+    def _sample_core(self, t_s, *, feet: bool) -> tuple:
+        """What :meth:`sample` computes before assembling it: times (N,), CoM jet (3, N, 3), ZMP blend
+        beta and its rate (N,), phase index (N,) and (feet=True) both feet's :meth:`_feet` tuples (else
+        None). The CoM is evaluated the same way with or without the feet (bit-identical results)."""
+        t, tr, lo, hi = self._times(t_s)
+        if isinstance(t_s, np.ndarray) and np.may_share_memory(t, t_s):
+            t = t.copy()  # the sample owns its times
+        n = len(tr)
+        tb = self._tables
+        runs = _runs(tb.bounds_list, tb.last_phase, tr, lo, hi)
+        foot_runs = [self._foot_runs(k, tr, lo, hi) for k in (0, 1)] if runs is not None else [None]
+        sides = None
+        if runs is not None and foot_runs[0] is not None and foot_runs[1] is not None:
+            p = _run_index(runs, n)
+            xy = self.com_trajectory.jet(tr)
+            if feet:
+                sides = [self._foot_lean(tr, r) for r in foot_runs]
+        else:
+            runs = None
+            p = self._phases_at(tr)
+            swing = self._swing_timing(tr, (0, 1)) if feet or tb.any_eq7 else None
+            if tb.any_eq7:  # one CoM evaluation for the sample times and both feet's eq. (7) times
+                xy = self.com_trajectory.jet(np.concatenate((tr, self._eq7_times(swing[1]))))
+                com_w = xy[:, :, n:]
+                xy = xy[:, :, :n]
+            else:
+                xy, com_w = self.com_trajectory.jet(tr), None
+            if feet:
+                sides = self._feet(swing, com_w, n)
+        com, beta, dbeta = self._com_jet(tr, xy, runs, p, lo)
+        return t, com, beta, dbeta, p, sides
+
+    def _zmp_ref(self, p: np.ndarray, beta: np.ndarray, dbeta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """ZMP reference (N, 2) [m] and its rate [m/s] of phases p with blend beta, beta'."""
+        zmp = self._tables.zmp[p]
+        return zmp[:, :2] + beta[:, None] * zmp[:, 2:], dbeta[:, None] * zmp[:, 2:]
 
     def _foot_runs(self, k: int, tr: np.ndarray, lo: float, hi: float) -> list[tuple[int, int, int]] | None:
         """:func:`_runs` of foot k's segments, as rows of _Tables.seg."""
@@ -601,6 +629,25 @@ class Plan:
         s = self.sample(t_s)
         ph = s.phase_index
         return s, sup_a[ph], sup_b[ph], bos_a[ph], bos_b[ph]
+
+    def sample_com_zmp(self, t_s: float | np.ndarray) -> ComZmpSample:
+        """Only the CoM jet, the ZMP reference and the phase index of :meth:`sample` at t_s [s], without the
+        feet (the same numbers, bit for bit; what the MPC needs with :meth:`phase_halfplanes`)."""
+        t, com, beta, dbeta, p, _ = self._sample_core(t_s, feet=False)
+        zmp_ref, _ = self._zmp_ref(p, beta, dbeta)
+        return ComZmpSample(t, com[0], com[1], com[2], zmp_ref, p)
+
+    def phase_halfplanes(
+        self, *, n_support_rows: int = 8, bos_params: BosParams | None = None, n_bos_rows: int = 8
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The support polygon and the eq. (9) BoS of every contact phase as ``A x <= b`` in TS (the rows
+        that :meth:`support_halfplanes` and :meth:`bos_halfplanes` pick by phase index): support A
+        (P, n_support_rows, 2), b (P, n_support_rows), BoS A (P, n_bos_rows, 2), b (P, n_bos_rows).
+        Built once per row count and params; do not modify them."""
+        _check_n_rows(n_support_rows)
+        sup_a, sup_b = self._phase_polygons(n_support_rows)
+        bos_a, bos_b = self._bos_tables(bos_params, n_bos_rows)
+        return sup_a, sup_b, bos_a, bos_b
 
     def _bos_tables(self, params: BosParams | None, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (9) BoS half-planes of every phase's CoP pair, built once per (params, row count)."""

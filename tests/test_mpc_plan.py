@@ -42,3 +42,43 @@ def test_mpc_follows_the_plan_on_the_lip(the_plan: Plan) -> None:
         assert not sol.fallback and sol.zmp_margin_m.min() >= -1e-6
         assert np.linalg.norm(pos - ref.com_pos_w[0]) < 0.05
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], 0.01)
+
+
+def test_reused_knot_rows_match_a_fresh_sample(the_plan: Plan) -> None:
+    """Consecutive calls reuse the grid knots' rows; each reference still equals the plan sampled at its
+    knots (fields of sample_with_halfplanes, normalised) to rounding, and is read-only."""
+    from controller.mpc_plan import _reference_from_sample
+
+    cfg = MpcConfig()
+    for t in np.arange(0.0, the_plan.t_end_s + 0.3, 0.01):
+        ref = mpc_reference_from_plan(the_plan, t, cfg, ground_z_m=0.02)
+        fresh = _reference_from_sample(the_plan, ref.t_s, cfg, None, 0.02)
+        for name in ("t_s", "com_pos_w", "com_vel_w", "zmp_w", "com_z_m", "com_z_ddot_mps2", "support_a",
+                     "support_b", "bos_a", "bos_b"):
+            got, want = getattr(ref, name), getattr(fresh, name)
+            assert got.shape == want.shape and not got.flags.writeable
+            np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-12, err_msg=name)
+        assert ref.build_time_us > 0.0
+
+
+def test_sample_com_zmp_is_the_sample_without_the_feet(the_plan: Plan) -> None:
+    rng = np.random.default_rng(3)
+    for t in (rng.uniform(-0.5, the_plan.t_end_s + 0.5, 40), np.sort(rng.uniform(1.0, 1.3, 7)), 1.234):
+        s, lean = the_plan.sample(t), the_plan.sample_com_zmp(t)
+        for name in ("t_s", "com_w", "com_vel_w", "com_acc_w", "zmp_ref_w", "phase_index"):
+            np.testing.assert_array_equal(getattr(lean, name), getattr(s, name), err_msg=name)
+    sup_a, sup_b, bos_a, bos_b = the_plan.phase_halfplanes(n_support_rows=8, n_bos_rows=4)
+    ph = s.phase_index
+    _, a, b, c, d = the_plan.sample_with_halfplanes(1.234, n_support_rows=8, n_bos_rows=4)
+    for got, want in ((sup_a[ph], a), (sup_b[ph], b), (bos_a[ph], c), (bos_b[ph], d)):
+        np.testing.assert_array_equal(got, want)
+
+
+def test_invalid_plan_sample_raises_named_error(the_plan: Plan) -> None:
+    """A ground above the CoM gives heights <= 0: the checked construction names com_z_m."""
+    from reference.errors import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="com_z_m"):
+        mpc_reference_from_plan(the_plan, 0.5, MpcConfig(), ground_z_m=5.0)
+    with pytest.raises(InvalidParameterError, match="com_z_m"):
+        mpc_reference_from_plan(the_plan, 0.5, MpcConfig(), ground_z_m=float("nan"))
