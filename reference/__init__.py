@@ -18,7 +18,7 @@ from reference.gait_laws import (
     oscillation_frequency_rps,
 )
 from reference.human_gait import compare_with_orendurff, comparison_table
-from reference.plan import Plan
+from reference.plan import ComZmpSample, Plan
 from reference.plan_types import ContactPhase, Footstep, PlanSample
 from reference.planner import plan
 from reference.potential import pendulum_height, potential, potential_gradient
@@ -31,6 +31,7 @@ __all__ = [
     "AMPLITUDE_LAWS",
     "BosParams",
     "ComTrajectory",
+    "ComZmpSample",
     "ContactPhase",
     "Footstep",
     "GaitRequest",
