@@ -1,6 +1,7 @@
 """Command-line entry point: ``saddlewalk walk`` (also ``python -m controller walk``).
 
-Exit codes: 0 the walk finished standing, 1 the robot fell, 2 bad arguments.
+Exit codes: 0 the walk finished standing, 1 the robot fell, 2 bad arguments, 3 a solver failed with no
+fallback (e.g. the whole-body QP on its very first tick).
 """
 
 from __future__ import annotations
@@ -12,11 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from reference.errors import InvalidParameterError, SaddlewalkError
+from reference.errors import InvalidParameterError, SaddlewalkError, SolverError
 
 __all__ = ["build_parser", "main", "push_force_from_args"]
 
-EXIT_OK, EXIT_FELL, EXIT_BAD_ARGS = 0, 1, 2
+EXIT_OK, EXIT_FELL, EXIT_BAD_ARGS, EXIT_CONTROLLER_FAILURE = 0, 1, 2, 3
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -159,6 +160,9 @@ def main(argv: list[str] | None = None) -> int:
     except InvalidParameterError as err:
         print(f"saddlewalk: error: {err}", file=sys.stderr)
         return EXIT_BAD_ARGS
+    except SolverError as err:
+        print(f"saddlewalk: controller failure: {err}", file=sys.stderr)
+        return EXIT_CONTROLLER_FAILURE
     except SaddlewalkError as err:
         print(f"saddlewalk: error: {type(err).__name__}: {err}", file=sys.stderr)
         return EXIT_BAD_ARGS

@@ -115,6 +115,10 @@ class MpcConfig:
     violation_tol_m: float = 2.0e-4
 
     def __post_init__(self) -> None:
+        for name in ("n_support_rows", "n_bos_rows"):
+            value = getattr(self, name)
+            if isinstance(value, int) and not isinstance(value, bool) and value < 4:
+                raise InvalidParameterError(name, value, "an integer >= 4 (a rectangle; the diamond BoS)")
         for name in ("horizon_knots", "n_support_rows", "n_bos_rows", "max_iter", "check_termination",
                      "sparse_above_knots"):
             value = getattr(self, name)

@@ -23,7 +23,7 @@ from controller.wbc import Wbc, WbcConfig, WbcReference
 from reference import GaitRequest, Plan, PlanSample, WalkerGeometry, halfplanes_to_polygon, plan
 from reference.bos import BosParams, mos
 from reference.errors import InvalidParameterError
-from reference.validation import check_positive
+from reference.validation import check_finite, check_positive
 from robots import (
     Footprint,
     RobotModel,
@@ -35,18 +35,32 @@ from robots import (
     detect_fall,
     load_robot,
 )
+from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M
 
 __all__ = ["PushConfig", "WalkConfig", "WalkResult", "geometry_from_robot", "measured_zmp", "run_walk",
            "save_outputs"]
 
 
+#: Simulated-time period of the live viewer's frames [s] (25 Hz; the viewer also rate-limits in wall time).
+VIEWER_PERIOD_S = 0.04
+#: Tolerance on "a multiple of the physics step" for the controller periods [-].
+PERIOD_RATIO_TOL = 1e-9
+
+
 @dataclass(frozen=True)
 class PushConfig:
-    """An external force on the base: ``force_w`` [N] in world axes, from ``start_s`` for ``duration_s``."""
+    """A force ``force_w`` [N, world axes] on the base from ``start_s`` [s] for ``duration_s`` [s]."""
 
     force_w: tuple[float, float, float] = (0.0, 0.0, 0.0)
     start_s: float = 0.0
     duration_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        check_finite("force_w", self.force_w)
+        if np.shape(self.force_w) != (3,):
+            raise InvalidParameterError("force_w", self.force_w, "a 3-vector [N]")
+        check_positive("start_s", self.start_s, allow_zero=True)
+        check_positive("duration_s", self.duration_s)
 
     @property
     def active(self) -> bool:
@@ -55,7 +69,15 @@ class PushConfig:
 
 @dataclass(frozen=True)
 class WalkConfig:
-    """Everything one walk needs. Durations in seconds; the MPC period must be a multiple of the tick."""
+    """Everything one walk needs (SI units).
+
+    Attributes:
+        robot: robot name (``robots.ROBOT_CONFIGS``). gait, mpc, wbc, sim, push: the parts' configurations.
+        bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length).
+        mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``.
+        settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
+        min_base_height_m: fall threshold on the base height above the world origin [m].
+    """
 
     robot: str = "talos"
     gait: GaitRequest = field(default_factory=GaitRequest)
@@ -68,16 +90,17 @@ class WalkConfig:
     wbc_period_s: float = 0.001
     settle_s: float = 0.3
     tail_s: float = 1.0
-    min_base_height_m: float = 0.6
+    min_base_height_m: float = DEFAULT_MIN_BASE_HEIGHT_M
 
     def __post_init__(self) -> None:
+        check_positive("min_base_height_m", self.min_base_height_m)
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
         for name in ("mpc_period_s", "wbc_period_s"):
             period = getattr(self, name)
             check_positive(name, period)
             ratio = period / self.sim.timestep_s
-            if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            if abs(ratio - round(ratio)) > PERIOD_RATIO_TOL or round(ratio) < 1:
                 raise InvalidParameterError(name, period, f"a multiple of the physics step "
                                                           f"{self.sim.timestep_s} s")
 
@@ -152,24 +175,25 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     mpc_every = round(config.mpc_period_s / dt)
     wbc_every = round(config.wbc_period_s / dt)  # the torques are held in between
 
-    # Plan from the measured stance at the end of the settle phase (the feet are where MuJoCo has them).
+    # Plan from the measured stance after reset (the feet are where MuJoCo has them); walking starts after
+    # settle_s of standing. The plan's frame is the world's shifted down to the ground (its soles on z = 0).
     state = sim.state()
     pin.framesForwardKinematics(model, data, state.q)
-    com0 = pin.centerOfMass(model, data, state.q)
+    sole_frame_z = 0.5 * (data.oMf[robot.left_sole_frame_id].translation[2]
+                          + data.oMf[robot.right_sole_frame_id].translation[2])
+    ground_z = sole_frame_z + robot.sole_contact_z_m  # world height of the floor under the soles [m]
+    plan_to_world = np.array([0.0, 0.0, ground_z])
+    foot_offset = np.array([0.0, 0.0, sole_frame_z])  # plan sole point (on the floor) -> sole frame origin
+    com0_plan = pin.centerOfMass(model, data, state.q) - plan_to_world
     left0 = _foot_pose_xy_yaw(data, robot.left_sole_frame_id)
     right0 = _foot_pose_xy_yaw(data, robot.right_sole_frame_id)
     t_walk0 = config.settle_s
     geometry = geometry_from_robot(robot)
     bos = config.bos if config.bos is not None else BosParams.from_d_h(geometry.d_h_m)
     the_plan = plan(config.gait, geometry, left_foot_w=left0, right_foot_w=right0,
-                    com_w=com0, t0_s=t_walk0)
+                    com_w=com0_plan, t0_s=t_walk0)
     t_end = t_walk0 + the_plan.duration_s + config.tail_s
     n_ticks = int(np.ceil(t_end / dt))
-    # The plan's feet live on the ground plane z = 0; the sole frames sit this far above the ground.
-    sole_frame_z = 0.5 * (data.oMf[robot.left_sole_frame_id].translation[2]
-                          + data.oMf[robot.right_sole_frame_id].translation[2])
-    ground_z = sole_frame_z + robot.sole_contact_z_m
-    foot_offset = np.array([0.0, 0.0, sole_frame_z])
 
     mpc = Mpc(config.mpc)
     wbc = Wbc(robot, config.wbc)
@@ -189,12 +213,21 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     c0 = time.perf_counter()
     t_grid = np.arange(n_ticks) * dt
     S = the_plan.sample(t_grid)
+    z_acc_min = float(S.com_acc_w[:, 2].min())
+    if z_acc_min <= -geometry.gravity_mps2:
+        raise InvalidParameterError(
+            "speed_mps", config.gait.speed_mps,
+            f"a gait whose CoM height (eq. 3, 8) needs z_ddot > -g; at {config.gait.cadence_sps:.3g} steps/s "
+            f"the plan asks {z_acc_min:.3g} m/s^2, which only a pulling foot could give: walk slower or take "
+            "longer steps",
+        )
+    com_plan_z_w = S.com_w[:, 2] + ground_z
     left_pos = S.left_foot_pos_w + foot_offset
     right_pos = S.right_foot_pos_w + foot_offset
     left_liftoff_in = _time_to_next_liftoff(the_plan, "left", t_grid)
     right_liftoff_in = _time_to_next_liftoff(the_plan, "right", t_grid)
     split["planner"] += time.perf_counter() - c0
-    viewer_every = max(1, round(0.04 / dt))  # 25 Hz of simulated time; the viewer also rate-limits
+    viewer_every = max(1, round(VIEWER_PERIOD_S / dt))
     if viewer is not None:
         viewer.draw_footsteps(footprints(the_plan, robot))
     for k in range(n_ticks):
@@ -206,7 +239,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         pin.centerOfMass(model, data, q, v)
         com, com_vel = data.com[0].copy(), data.vcom[0].copy()
         if k % mpc_every == 0:
-            ref = mpc_reference_from_plan(the_plan, t, config.mpc, bos_params=bos, ground_z_m=ground_z)
+            ref = mpc_reference_from_plan(the_plan, t, config.mpc, bos_params=bos, ground_z_m=0.0)
             sol = mpc.solve(com[:2], com_vel[:2], ref)
             L["mpc_solve_us"][k] = sol.solve_time_us
             L["mpc_ok"][k] = sol.ok
@@ -217,7 +250,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         split["mpc"] += c2 - c1
 
         c_xy, cd_xy, cdd_xy = (r[k % mpc_every] for r in com_refs)
-        com_ref = np.array([c_xy[0], c_xy[1], S.com_w[k, 2]])
+        com_ref = np.array([c_xy[0], c_xy[1], com_plan_z_w[k]])
         L["com_ref_w"][k] = com_ref
         if k % wbc_every == 0:
             cmd = wbc.step(state, _wbc_reference(S, k, com_ref, cd_xy, cdd_xy, left_pos, right_pos,
@@ -248,13 +281,14 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             progress(
                 f"step {next_step_report:3d}/{len(step_times)}  t={t:6.2f} s  com_x={com[0]:+.3f} m  "
                 f"MoS={mos_now * 100:+5.1f} cm  mpc={sol.solve_time_us:5.0f} us  "
-                f"wbc={cmd.solve_time_us:5.0f} us"
+                f"wbc={L['wbc_solve_us'][k - k % wbc_every]:5.0f} us"
             )
         if viewer is not None and k % viewer_every == 0:
             _show_live(viewer, the_plan, bos, t, q, com, com[:2] + com_vel[:2] / S.omega0_rps[k], state)
     wall = time.perf_counter() - wall0
     c5 = time.perf_counter()
     _derive_log(log, S, robot, model, data, bos, ground_z, t_grid)
+    log.arrays["com_plan_w"][: log.n, 2] += ground_z  # plan frame -> world
     split["logging"] += time.perf_counter() - c5
     return WalkResult(plan=the_plan, log=log.view(), fell=fell, fall_reason=reason, fall_time_s=t_fall,
                       wall_time_s=wall, time_split_s=split, robot=robot, config=config, bos=bos,

@@ -7,7 +7,6 @@ MuJoCo reports); references come from the plan, the MPC or the whole-body QP, an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -21,7 +20,7 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
     "com_w": ("3", "measured CoM in world [m]"),
     "com_vel_w": ("3", "measured CoM velocity in world [m/s]"),
     "com_plan_w": ("3", "planner CoM reference (eq. 5) [m]"),
-    "com_ref_w": ("3", "CoM reference sent to the whole-body QP (MPC first knot) [m]"),
+    "com_ref_w": ("3", "CoM reference sent to the whole-body QP: MPC's LIP flow at the tick, plan's z [m]"),
     "zmp_w": ("2", "measured ZMP from the contact wrenches, on the sole plane [m]"),
     "zmp_mpc_w": ("2", "ZMP of the MPC's first knot [m]"),
     "zmp_plan_w": ("2", "planner ZMP reference [m]"),
@@ -65,10 +64,3 @@ class WalkLog:
     def view(self) -> dict[str, np.ndarray]:
         """Arrays trimmed to the ticks recorded so far (views, no copy)."""
         return {k: a[: self.n] for k, a in self.arrays.items()}
-
-    def save(self, path: Path, **extra: np.ndarray) -> Path:
-        """Write ``log.npz`` with every field, the field descriptions and ``extra`` arrays."""
-        path = Path(path)
-        descriptions = np.array([f"{k}: {d}" for k, (_, d) in LOG_FIELDS.items()])
-        np.savez_compressed(path, **self.view(), field_descriptions=descriptions, **extra)
-        return path

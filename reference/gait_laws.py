@@ -76,7 +76,9 @@ def amplitude_m(
         return step_width_m / math.pi
     if law == "literal_unit_speed":
         return step_width_m / (2.0 * math.pi * speed_mps)
-    return 0.5 * step_width_m * (1.0 - 1.0 / math.cosh(0.5 * omega0_rps * step_period_s))
+    x = 0.5 * omega0_rps * step_period_s
+    sech = 2.0 * math.exp(-x) / (1.0 + math.exp(-2.0 * x))  # 1/cosh(x), no overflow for large x
+    return 0.5 * step_width_m * (1.0 - sech)
 
 
 def heel_strike_extension_m(d_h_m: float, foot_pitch_rad: float) -> float:

@@ -213,7 +213,7 @@ class Plan:
 
     def _times(self, t_s) -> tuple[np.ndarray, np.ndarray, float, float]:
         """Validated times clamped to the plan (N,) [s], the same relative to t0 [s], and the least and the
-        greatest relative time [s] (nan for N = 0)."""
+        greatest relative time [s]."""
         t0, t1 = self.t0_s, self.t_end_s
         if isinstance(t_s, (float, int)):
             t = float(t_s)
@@ -222,13 +222,14 @@ class Plan:
             t = min(max(t, t0), t1)
             rel = t - t0
             return np.array([t]), np.array([rel]), rel, rel
-        t = np.asarray(t_s, dtype=float)
+        try:
+            t = np.asarray(t_s, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array") from err
         if t.ndim == 0:
             t = t.reshape(1)
-        if t.ndim != 1:
-            raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")
-        if len(t) == 0:
-            return t, t - t0, math.nan, math.nan
+        if t.ndim != 1 or len(t) == 0:
+            raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a non-empty 1-D array")
         lo, hi = float(t.min()), float(t.max())  # nan if any is
         if not (math.isfinite(lo) and math.isfinite(hi)):
             raise InvalidParameterError("t_s", t_s, "finite time(s) [s], a scalar or a 1-D array")

@@ -84,10 +84,10 @@ def plan(
     yaw0 = math.atan2(math.sin(left0[2]) + math.sin(right0[2]), math.cos(left0[2]) + math.cos(right0[2]))
     mid0 = 0.5 * (left0[:2] + right0[:2])
     lateral_gap = float(np.dot(left0[:2] - right0[:2], [-math.sin(yaw0), math.cos(yaw0)]))
-    if lateral_gap < 0.5 * geo.sole_width_m:
+    if lateral_gap < geo.sole_width_m:
         raise GeometryError(
             f"initial feet crossed or overlapping: left foot {lateral_gap:.3g} m left of the right foot "
-            f"(need >= sole_width/2 = {0.5 * geo.sole_width_m} m)"
+            f"(need >= sole_width = {geo.sole_width_m} m)"
         )
 
     period = r.step_period_s
@@ -205,8 +205,24 @@ def plan(
         com_z_offset_m=offset_z,
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
-    result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    _check_feet_apart(check, r, geo)
     return result
+
+
+def _check_feet_apart(s, r: GaitRequest, geo: WalkerGeometry) -> None:
+    """The soles never overlap in plan view: the left foot stays a sole width or more left of the right."""
+    yaw = np.arctan2(np.sin(s.left_foot_yaw_rad) + np.sin(s.right_foot_yaw_rad),
+                     np.cos(s.left_foot_yaw_rad) + np.cos(s.right_foot_yaw_rad))
+    gap = np.einsum("ij,ij->i", s.left_foot_pos_w[:, :2] - s.right_foot_pos_w[:, :2],
+                    np.c_[-np.sin(yaw), np.cos(yaw)])
+    worst = float(gap.min())
+    if worst < geo.sole_width_m:
+        raise InvalidParameterError(
+            "step_width_m", r.step_width_m,
+            f"feet at least a sole width apart all along the walk (the soles come {worst:.3g} m apart with "
+            f"lateral speed {r.lateral_speed_mps} m/s; sole width {geo.sole_width_m} m)",
+        )
 
 
 def _phase_table(r, geo, poses, side_of, lo, td, end, legs):

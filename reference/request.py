@@ -9,7 +9,7 @@ import numpy as np
 
 from reference.errors import InvalidParameterError
 from reference.gait_laws import AMPLITUDE_LAWS
-from reference.validation import check_finite, check_in_range, check_positive
+from reference.validation import check_in_range, check_positive, check_real
 
 __all__ = ["SIDES", "GaitRequest", "WalkerGeometry"]
 
@@ -72,8 +72,8 @@ class GaitRequest:
         if not integer or self.n_steps < 2:
             raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 2")
         check_in_range("double_support_share", self.double_support_share, 0.0, 1.0, closed=False)
-        check_finite("turn_rate_rps", self.turn_rate_rps)
-        check_finite("lateral_speed_mps", self.lateral_speed_mps)
+        check_real("turn_rate_rps", self.turn_rate_rps)
+        check_real("lateral_speed_mps", self.lateral_speed_mps)
         check_positive("swing_height_m", self.swing_height_m, allow_zero=True)
         if self.amplitude_law not in AMPLITUDE_LAWS:
             raise InvalidParameterError("amplitude_law", self.amplitude_law, f"one of {AMPLITUDE_LAWS}")

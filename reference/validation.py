@@ -8,13 +8,24 @@ import numpy as np
 
 from reference.errors import InvalidParameterError
 
-__all__ = ["as_points", "check_finite", "check_in_range", "check_positive"]
+__all__ = ["as_points", "check_finite", "check_in_range", "check_positive", "check_real"]
 
 
 def check_finite(name: str, value: float | np.ndarray) -> None:
-    """Raise if ``value`` holds NaN or inf."""
-    arr = np.asarray(value, dtype=float)
+    """Raise if ``value`` is not numeric or holds NaN or inf."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InvalidParameterError(name, value, "a real number or an array of them") from err
     if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(name, value, "a finite number (no NaN or inf)")
+
+
+def check_real(name: str, value: float) -> None:
+    """Raise unless ``value`` is one finite real number (not a bool, string or array)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise InvalidParameterError(name, value, "a real number")
+    if not math.isfinite(float(value)):
         raise InvalidParameterError(name, value, "a finite number (no NaN or inf)")
 
 
@@ -31,8 +42,8 @@ def check_positive(name: str, value: float, *, allow_zero: bool = False) -> None
 
 
 def check_in_range(name: str, value: float, lo: float, hi: float, *, closed: bool = True) -> None:
-    """Raise unless ``lo <= value <= hi`` (strict bounds with ``closed=False``)."""
-    check_finite(name, value)
+    """Raise unless ``value`` is a real number with ``lo <= value <= hi`` (strict with ``closed=False``)."""
+    check_real(name, value)
     ok = lo <= value <= hi if closed else lo < value < hi
     if not ok:
         brackets = "[]" if closed else "()"

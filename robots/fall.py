@@ -9,7 +9,10 @@ from reference.validation import check_positive
 from robots.model import RobotModel
 from robots.state import RobotState
 
-__all__ = ["FallStatus", "detect_fall"]
+__all__ = ["DEFAULT_MIN_BASE_HEIGHT_M", "FallStatus", "detect_fall"]
+
+#: A base below this height [m] counts as a fall (Talos stands with its base at about 1.02 m).
+DEFAULT_MIN_BASE_HEIGHT_M = 0.6
 
 
 @dataclass(frozen=True)
@@ -20,7 +23,8 @@ class FallStatus:
     reason: str
 
 
-def detect_fall(state: RobotState, robot: RobotModel, min_base_height_m: float = 0.6) -> FallStatus:
+def detect_fall(state: RobotState, robot: RobotModel,
+                min_base_height_m: float = DEFAULT_MIN_BASE_HEIGHT_M) -> FallStatus:
     """The robot fell if its base is below ``min_base_height_m`` [m] or any non-sole geom touches the floor.
 
     The default threshold suits Talos (nominal base height 1.02 m). ``robot`` is part of the signature

@@ -59,6 +59,8 @@ class SimConfig:
     noise_seed: int = 0
 
     def __post_init__(self) -> None:
+        if isinstance(self.noise_seed, bool) or not isinstance(self.noise_seed, int) or self.noise_seed < 0:
+            raise InvalidParameterError("noise_seed", self.noise_seed, "an integer >= 0")
         check_positive("mass_scale", self.mass_scale)
         check_finite("com_offset_m", np.asarray(self.com_offset_m, dtype=float))
         if np.shape(self.com_offset_m) != (3,):

@@ -27,3 +27,17 @@ def test_check_finite_and_range():
     check_in_range("share", 0.2, 0.0, 1.0)
     with pytest.raises(InvalidParameterError, match=r"\(0.0, 1.0\)"):
         check_in_range("share", 1.0, 0.0, 1.0, closed=False)
+
+
+@pytest.mark.parametrize("bad", ["abc", None, [1.0, "x"]])
+def test_check_finite_rejects_non_numbers_with_our_error(bad):
+    with pytest.raises(InvalidParameterError, match="t0"):
+        check_finite("t0", bad)
+
+
+@pytest.mark.parametrize("bad", ["0.1", [0.1, 0.2], True, float("inf")])
+def test_check_real_wants_one_finite_number(bad):
+    from reference.validation import check_real
+
+    with pytest.raises(InvalidParameterError, match="turn"):
+        check_real("turn", bad)

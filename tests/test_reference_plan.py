@@ -311,3 +311,19 @@ def test_measured_com_offset_is_gone_by_first_liftoff():
     t = np.linspace(offset.footsteps[0].t_liftoff_s, offset.t_end_s, 200)
     np.testing.assert_allclose(offset.sample(t).com_w, nominal.sample(t).com_w, atol=1e-12)
     assert offset.footsteps[0].swing_law == "eq7"
+
+
+def test_plan_rejects_soles_that_would_overlap():
+    """Robot-like stance 0.17 m apart, but a 0.05 m step width: the soles (0.10 m wide) would overlap."""
+    from reference import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match="step_width_m"):
+        plan(GaitRequest(step_width_m=0.05), WalkerGeometry(), left_foot_w=(0.0, 0.085, 0.0),
+             right_foot_w=(0.0, -0.085, 0.0))
+
+
+def test_lip_amplitude_does_not_overflow_for_very_slow_walks():
+    from reference import amplitude_m
+
+    a = amplitude_m("lip_periodic", step_width_m=0.17, speed_mps=1e-6, step_length_m=0.25, omega0_rps=3.3)
+    assert a == pytest.approx(0.085, abs=1e-12)  # sech -> 0: the CoM swings all the way to the feet

@@ -45,7 +45,7 @@ def test_walk_four_steps_does_not_fall(walk4):
     assert abs(summary["distance_m"] - summary["planned_distance_m"]) < 0.05
     # Feet do not slide: < 1 cm per stance (Coulomb friction 1.0 in MuJoCo vs 0.5 assumed by the WBC).
     assert summary["max_foot_slip_m"] < 0.01
-    assert summary["wbc_median_us"] > 0 and summary["mpc_median_us"] > 0
+    assert summary["mpc_fallbacks"] == 0  # every MPC solve succeeded (violations are soft and reported)
     # Between the second touchdown and the last lift-off the CoM moves at the requested 0.4 m/s (+-15 %:
     # the window holds a start-up transient of the MPC's CoM, which leads or lags the plan's by ~1 cm).
     assert abs(summary["steady_speed_mps"] - 0.4) < 0.06
@@ -93,6 +93,11 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--push-force", "1,2"], "push-force"),
         (["walk", "--mass-scale", "-1"], "mass_scale"),
         (["walk", "--noise", "nan"], "noise"),
+        (["walk", "--seed", "-1", "--noise", "0.001"], "noise_seed"),
+        (["walk", "--step-width", "0.01"], "step_width_m"),  # soles would overlap
+        (["walk", "--speed", "5", "--steps", "2"], "speed_mps"),  # CoM would have to fall faster than g
+        (["walk", "--push-force", "50", "--push-duration", "-1"], "duration_s"),
+        (["walk", "--wbc-period", "0.0015"], "wbc_period_s"),
     ],
 )
 def test_bad_arguments_exit_2_naming_the_value(argv, needle, capsys, tmp_path):
