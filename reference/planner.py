@@ -210,18 +210,40 @@ def plan(
     return result
 
 
+#: Height [m] below which a sole counts as on the ground for the overlap check (a swing foot above it
+#: clears the other sole).
+FOOT_OVERLAP_CHECK_HEIGHT_M = 0.01
+
+
 def _check_feet_apart(s, r: GaitRequest, geo: WalkerGeometry) -> None:
-    """The soles never overlap in plan view: the left foot stays a sole width or more left of the right."""
+    """The sole rectangles never overlap in plan view while both are near the ground, and the left foot stays
+    left of the right one.
+
+    Separating-axis test of the two oriented rectangles (sole_length x sole_width) at every sampled time with
+    both soles below :data:`FOOT_OVERLAP_CHECK_HEIGHT_M` (a swing foot higher than that passes over).
+    """
+    low = (s.left_foot_pos_w[:, 2] < FOOT_OVERLAP_CHECK_HEIGHT_M) & (s.right_foot_pos_w[:, 2]
+                                                                     < FOOT_OVERLAP_CHECK_HEIGHT_M)
+    d = s.left_foot_pos_w[:, :2] - s.right_foot_pos_w[:, :2]
+    axes = [np.c_[np.cos(y), np.sin(y)] for y in (s.left_foot_yaw_rad, s.right_foot_yaw_rad)]
+    axes += [np.c_[-a[:, 1], a[:, 0]] for a in axes]  # each sole's x and y axis
+    hl, hw = 0.5 * geo.sole_length_m, 0.5 * geo.sole_width_m
+    separated = np.zeros(len(d), dtype=bool)
+    for u in axes:
+        radius = sum(hl * np.abs(np.einsum("ij,ij->i", ax, u)) + hw * np.abs(np.einsum("ij,ij->i", ay, u))
+                     for ax, ay in ((axes[0], axes[2]), (axes[1], axes[3])))
+        separated |= np.abs(np.einsum("ij,ij->i", d, u)) >= radius
     yaw = np.arctan2(np.sin(s.left_foot_yaw_rad) + np.sin(s.right_foot_yaw_rad),
                      np.cos(s.left_foot_yaw_rad) + np.cos(s.right_foot_yaw_rad))
-    gap = np.einsum("ij,ij->i", s.left_foot_pos_w[:, :2] - s.right_foot_pos_w[:, :2],
-                    np.c_[-np.sin(yaw), np.cos(yaw)])
-    worst = float(gap.min())
-    if worst < geo.sole_width_m:
+    gap = np.einsum("ij,ij->i", d, np.c_[-np.sin(yaw), np.cos(yaw)])
+    bad = (~separated & low) | (gap <= 0.0)
+    if np.any(bad):
+        k = int(np.argmax(bad))
         raise InvalidParameterError(
             "step_width_m", r.step_width_m,
-            f"feet at least a sole width apart all along the walk (the soles come {worst:.3g} m apart with "
-            f"lateral speed {r.lateral_speed_mps} m/s; sole width {geo.sole_width_m} m)",
+            f"feet whose soles never overlap or cross (at t = {s.t_s[k]:.3g} s the soles, "
+            f"{geo.sole_length_m} x {geo.sole_width_m} m, are {gap[k]:.3g} m apart sideways with lateral "
+            f"speed {r.lateral_speed_mps} m/s)",
         )
 
 

@@ -327,3 +327,15 @@ def test_lip_amplitude_does_not_overflow_for_very_slow_walks():
 
     a = amplitude_m("lip_periodic", step_width_m=0.17, speed_mps=1e-6, step_length_m=0.25, omega0_rps=3.3)
     assert a == pytest.approx(0.085, abs=1e-12)  # sech -> 0: the CoM swings all the way to the feet
+
+
+@pytest.mark.parametrize(
+    "kw", [dict(lateral_speed_mps=0.1), dict(lateral_speed_mps=-0.1), dict(turn_rate_rps=0.3)]
+)
+def test_talos_side_stepping_and_turning_keep_the_soles_apart(kw):
+    """The acceptance gaits on Talos' 0.21 x 0.13 m soles plan without an overlap (footholds are offset
+    forward by more than a sole length; a swing foot passes the stance foot above the check height)."""
+    talos = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
+                           sole_width_m=0.13)
+    p = plan(GaitRequest(n_steps=10, step_width_m=0.17, **kw), talos)
+    assert len(p.footsteps) == 10
