@@ -31,6 +31,14 @@ _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
 _VALIDATION_DT_S = 0.005
 _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 
+#: Path curvature [1/m] below which the path is taken as straight (radius > 1e9 m: under 5 um off a
+#: straight line over 100 m).
+STRAIGHT_CURVATURE_PM = 1e-9
+
+#: Height [m] below which a sole counts as on the ground for the overlap check (a swing foot above it
+#: clears the other sole).
+FOOT_OVERLAP_CHECK_HEIGHT_M = 0.01
+
 
 def _pose(name: str, value, default) -> np.ndarray:
     if value is None:
@@ -120,10 +128,13 @@ def plan(
     def side_of(j: int) -> str:
         return first if j % 2 == 1 else other
 
+    curvature = r.turn_rate_rps / r.speed_mps
+    if abs(curvature) < STRAIGHT_CURVATURE_PM:
+        curvature = 0.0  # the arc formulas (sin(k s)/k) lose precision for tiny k; the path is straight
     path = WalkingPath(
         origin_w=mid0,
         yaw0_rad=yaw0,
-        curvature_pm=r.turn_rate_rps / r.speed_mps,
+        curvature_pm=curvature,
         lateral_per_m=r.lateral_speed_mps / r.speed_mps,
     )
     poses: dict[int, np.ndarray] = {
@@ -210,9 +221,6 @@ def plan(
     return result
 
 
-#: Height [m] below which a sole counts as on the ground for the overlap check (a swing foot above it
-#: clears the other sole).
-FOOT_OVERLAP_CHECK_HEIGHT_M = 0.01
 
 
 def _check_feet_apart(s, r: GaitRequest, geo: WalkerGeometry) -> None:
