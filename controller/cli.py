@@ -113,16 +113,9 @@ def _config_from_args(args: argparse.Namespace):
     cfg = replace(cfg, sim=SimConfig(q_noise_std=args.noise, v_noise_std=args.noise, noise_seed=args.seed,
                                      mass_scale=args.mass_scale, friction=args.friction))
     force = push_force_from_args(args.push_force, args.push_direction)
-    if any(force):
-        if args.push_time is None:
-            from controller.walk import geometry_from_robot
-            from reference import plan as make_plan
-
-            p = make_plan(gait, geometry_from_robot(robot))
-            push_time = cfg.settle_s + 0.5 * p.duration_s
-        else:
-            push_time = args.push_time
-        cfg = replace(cfg, push=PushConfig(force_w=force, start_s=push_time, duration_s=args.push_duration))
+    if any(force):  # --push-time None: run_walk pushes at the middle of the planned walk
+        push = PushConfig(force_w=force, start_s=args.push_time, duration_s=args.push_duration)
+        cfg = replace(cfg, push=push)
     return cfg
 
 

@@ -49,17 +49,19 @@ PERIOD_RATIO_TOL = 1e-9
 
 @dataclass(frozen=True)
 class PushConfig:
-    """A force ``force_w`` [N, world axes] on the base from ``start_s`` [s] for ``duration_s`` [s]."""
+    """A force ``force_w`` [N, world axes] on the base from ``start_s`` [s] for ``duration_s`` [s];
+    ``start_s=None`` pushes at the middle of the planned walk."""
 
     force_w: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    start_s: float = 0.0
+    start_s: float | None = 0.0
     duration_s: float = 0.1
 
     def __post_init__(self) -> None:
         check_finite("force_w", self.force_w)
         if np.shape(self.force_w) != (3,):
             raise InvalidParameterError("force_w", self.force_w, "a 3-vector [N]")
-        check_positive("start_s", self.start_s, allow_zero=True)
+        if self.start_s is not None:
+            check_positive("start_s", self.start_s, allow_zero=True)
         check_positive("duration_s", self.duration_s)
 
     @property
@@ -199,7 +201,8 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     wbc = Wbc(robot, config.wbc)
     if config.push.active:
         push = config.push
-        sim.push(np.asarray(push.force_w, float), np.zeros(3), push.start_s, push.duration_s)
+        start = push.start_s if push.start_s is not None else t_walk0 + 0.5 * the_plan.duration_s
+        sim.push(np.asarray(push.force_w, float), np.zeros(3), start, push.duration_s)
 
     log = WalkLog(n_max=n_ticks, nq=model.nq, nv=model.nv, nu=model.nv - 6)
     L = log.arrays

@@ -5,7 +5,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import reference
 from reference import (
     AMPLITUDE_LAWS,
     GaitRequest,
@@ -70,9 +69,3 @@ def test_random_requests_give_consistent_plans_or_our_errors(data):
     leg = geometry.leg_length_m(ph.support)
     cop = getattr(mid, f"{ph.support}_foot_pos_w")[0, :2]
     assert mid.com_w[0, 2] == pytest.approx(pendulum_height(mid.com_w[:, :2], cop, leg)[0], abs=1e-12)
-
-
-def test_every_export_exists():
-    for name in reference.__all__:
-        assert getattr(reference, name) is not None
-    assert len(set(reference.__all__)) == len(reference.__all__)

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from _robot_helpers import pin_and_mujoco_at
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -46,15 +47,6 @@ def _frames(robot) -> list[str]:
     return names
 
 
-def _both(robot, mj, mapping, q, v):
-    data = robot.new_data()
-    pin.forwardKinematics(robot.model, data, q, v)
-    pin.updateFramePlacements(robot.model, data)
-    mjd = mujoco.MjData(mj.model)
-    mjd.qpos[:] = mapping.qpos_from_q(q)
-    mjd.qvel[:] = mapping.qvel_from_v(q, v)
-    mujoco.mj_forward(mj.model, mjd)
-    return data, mjd
 
 
 def test_roundtrip_and_free_joint_conventions(pair) -> None:
@@ -84,7 +76,7 @@ def test_frame_placements_and_velocities_agree(pair) -> None:
     rng = np.random.default_rng(2)
     for _ in range(N_SAMPLES):
         q, v = _random_state(robot, rng)
-        data, mjd = _both(robot, mj, mapping, q, v)
+        data, mjd = pin_and_mujoco_at(robot, mj, mapping, q, v)
         for name in _frames(robot):
             fid = robot.model.getFrameId(name)
             bid = mj.model.body(name).id
@@ -106,7 +98,7 @@ def test_mass_com_and_mass_matrix_agree(pair) -> None:
     assert mass_mj == pytest.approx(robot.mass_kg, rel=1e-9)
     for _ in range(N_SAMPLES):
         q, v = _random_state(robot, rng)
-        data, mjd = _both(robot, mj, mapping, q, v)
+        data, mjd = pin_and_mujoco_at(robot, mj, mapping, q, v)
         com = pin.centerOfMass(robot.model, data, q)
         np.testing.assert_allclose(mjd.subtree_com[mj.base_body_id], com, atol=TOL)
         m_pin = pin.crba(robot.model, data, q)
@@ -122,7 +114,7 @@ def test_armature_appears_on_the_joint_diagonal_only() -> None:
     mj = build_mujoco(robot, MjBuildConfig(joint_armature=0.1))
     mapping = StateMapping(mj.qpos_adr, mj.dof_adr, robot.nq, robot.nv)
     q, v = _random_state(robot, np.random.default_rng(4))
-    data, mjd = _both(robot, mj, mapping, q, v)
+    data, mjd = pin_and_mujoco_at(robot, mj, mapping, q, v)
     m_pin = pin.crba(robot.model, data, q)
     m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
     m_mj = np.zeros((robot.nv, robot.nv))

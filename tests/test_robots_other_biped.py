@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from _robot_helpers import pin_and_mujoco_at
 
 from reference.errors import RobotModelError
 from robots import RobotConfig, Sim, StateMapping, build_mujoco, load_robot
@@ -102,13 +103,7 @@ def test_toy_biped_mujoco_agrees_with_pinocchio(toy_config) -> None:
     q[3:7] = quat / np.linalg.norm(quat)
     q[7:] = rng.uniform(-1.0, 1.0, robot.nu)
     v = rng.normal(size=robot.nv)
-    data = robot.new_data()
-    pin.forwardKinematics(robot.model, data, q, v)
-    pin.updateFramePlacements(robot.model, data)
-    mjd = mujoco.MjData(mj.model)
-    mjd.qpos[:] = mapping.qpos_from_q(q)
-    mjd.qvel[:] = mapping.qvel_from_v(q, v)
-    mujoco.mj_forward(mj.model, mjd)
+    data, mjd = pin_and_mujoco_at(robot, mj, mapping, q, v)
     for frame in (robot.left_sole_frame, robot.right_sole_frame):
         bid = mj.model.body(frame).id
         np.testing.assert_allclose(
