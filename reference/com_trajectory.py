@@ -21,13 +21,8 @@ from functools import cached_property
 
 import numpy as np
 
-from reference.polynomials import (
-    SMOOTHSTEP5_JET_COEFFS,
-    powers,
-    quintic_coefficients,
-    quintic_jet_coeffs,
-    smoothstep5,
-)
+from reference import _kernels as K
+from reference.polynomials import quintic_coefficients
 
 __all__ = ["ComTrajectory", "WalkingPath"]
 
@@ -159,67 +154,24 @@ class ComTrajectory:
         return self.speed_mps * (self.ramp_down_start_s - self.ramp_up_start_s)
 
     @cached_property
-    def _jets(self) -> tuple[np.ndarray, ...]:
-        """Coefficient jets (3, 7) in powers of the ramp tau of v tr I(tau), v S, v S'/tr (ramp up) and of
-        -v tr I(tau), -v S, -v S'/tr (ramp down, without its v tr tau term), and (3, 6) in powers of time
-        of the two lateral quintics."""
-        v, tr = self.speed_mps, self.ramp_duration_s
-        up = np.zeros((3, 7))
-        up[0, 4:] = v * tr * np.array([2.5, -3.0, 1.0])  # I(tau) = 2.5 tau^4 - 3 tau^5 + tau^6
-        up[1] = v * SMOOTHSTEP5_JET_COEFFS[0]
-        up[2] = v * SMOOTHSTEP5_JET_COEFFS[1] / tr
-        return up, -up, quintic_jet_coeffs(self.y_start_coeffs), quintic_jet_coeffs(self.y_end_coeffs)
-
-    def progress(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Arc length s(t) [m] and its first two derivatives; t (N,) relative to t0 [s]."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        v, tr = self.speed_mps, self.ramp_duration_s
-        up, dn = self.ramp_up_start_s, self.ramp_down_start_s
-        tmin, tmax = float(t.min()), float(t.max())
-        cruise_lo = up + tr
-        s = v * (np.minimum(np.maximum(t, cruise_lo), dn) - cruise_lo)
-        if tmin < cruise_lo and tmax > up:  # inside the ramp up: v tr I(tau), v S(tau), v S'(tau)/tr
-            jet = self._jets[0] @ powers(np.minimum(np.maximum((t - up) / tr, 0.0), 1.0), 6)
-            s += jet[0]
-            ds, dds = jet[1], jet[2]
-        elif tmin >= cruise_lo:
-            s += 0.5 * v * tr
-            ds, dds = np.full_like(t, v), np.zeros_like(t)
-        else:
-            ds, dds = np.zeros_like(t), np.zeros_like(t)
-        if tmax > dn:  # ramp down: v tr (tau - I(tau)), v (1 - S(tau)), -v S'(tau)/tr
-            tau = np.minimum(np.maximum((t - dn) / tr, 0.0), 1.0)
-            jet = self._jets[1] @ powers(tau, 6)
-            s += v * tr * tau + jet[0]
-            ds += jet[1]
-            dds += jet[2]
-        return s, ds, dds
-
-    def lateral(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """y(t) along the path normal [m] (eq. 5 between the first and last apexes) and derivatives."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        w = self.omega_rps
-        ph = w * (t - self.first_apex_s)
-        y = self.apex_m * np.cos(ph)
-        dy = -w * self.apex_m * np.sin(ph)
-        ddy = -(w**2) * y
-        if float(t.min()) < self.first_apex_s:
-            before = t < self.first_apex_s
-            y[before], dy[before], ddy[before] = self._jets[2] @ powers(np.maximum(t[before], 0.0), 5)
-        if float(t.max()) > self.last_apex_s:
-            after = t > self.last_apex_s
-            tl = np.minimum(t[after], self.end_s) - self.last_apex_s
-            y[after], dy[after], ddy[after] = self._jets[3] @ powers(tl, 5)
-        return y, dy, ddy
-
-    @cached_property
-    def _consts(self) -> tuple[float, ...]:
-        """Per-trajectory constants of :meth:`evaluate`, computed once."""
+    def kernel_params(self) -> np.ndarray:
+        """The trajectory packed for the compiled kernels (reference._kernels, ``P_*`` layout), built once."""
         path = self.path
-        return (
-            float(path.origin_w[0]), float(path.origin_w[1]), float(np.cos(path.yaw0_rad)),
-            float(np.sin(path.yaw0_rad)), bool(np.any(self.offset_w != 0.0)),
-        )
+        prm = np.zeros(K.COM_PRM_SIZE)
+        prm[K.P_SPEED], prm[K.P_RAMP_DUR] = self.speed_mps, self.ramp_duration_s
+        prm[K.P_RAMP_UP], prm[K.P_RAMP_DOWN] = self.ramp_up_start_s, self.ramp_down_start_s
+        prm[K.P_FIRST_APEX], prm[K.P_LAST_APEX] = self.first_apex_s, self.last_apex_s
+        prm[K.P_END] = self.end_s
+        prm[K.P_APEX], prm[K.P_OMEGA] = self.apex_m, self.omega_rps
+        prm[K.P_OX], prm[K.P_OY] = path.origin_w[0], path.origin_w[1]
+        prm[K.P_C0], prm[K.P_S0], prm[K.P_YAW0] = np.cos(path.yaw0_rad), np.sin(path.yaw0_rad), path.yaw0_rad
+        prm[K.P_CURV], prm[K.P_LAT] = path.curvature_pm, path.lateral_per_m
+        prm[K.P_HAS_OFFSET] = float(np.any(self.offset_w != 0.0))
+        prm[K.P_OFF_X], prm[K.P_OFF_Y] = self.offset_w[0], self.offset_w[1]
+        prm[K.P_OFF_DUR] = self.offset_duration_s
+        prm[K.P_Y_START:K.P_Y_START + 6] = self.y_start_coeffs
+        prm[K.P_Y_END:K.P_Y_END + 6] = self.y_end_coeffs
+        return prm
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CoM (x, y) in TS, velocity and acceleration, each (N, 2), at times t (N,) relative to t0 [s].
@@ -234,88 +186,10 @@ class ComTrajectory:
         jet = self.jet(t).transpose(0, 2, 1).copy()
         return jet[0], jet[1], jet[2]
 
-    @cached_property
-    def _steady(self) -> tuple[float, float, np.ndarray] | None:
-        """Steady straight walking (constant speed, eq. 5's cosine, no offset left): its window [lo, hi]
-        [s] and the (6, 4) map M from the basis [1, t, cos ph, sin ph], ph = omega (t - first_apex), to
-        the planar jet rows (x, y, vx, vy, ax, ay); None on a curved path."""
-        path = self.path
-        if path.curvature_pm != 0.0:
-            return None
-        ox, oy, c0, s0, has_offset = self._consts
-        v, lam, a, w = self.speed_mps, path.lateral_per_m, self.apex_m, self.omega_rps
-        cruise_lo = self.ramp_up_start_s + self.ramp_duration_s
-        lo = max(cruise_lo, self.first_apex_s, self.offset_duration_s if has_offset else 0.0)
-        hi = min(self.ramp_down_start_s, self.last_apex_s)
-        # s = v t + s_c; c = o + s T0 + (lam s + y) N0 with T0 = (c0, s0), N0 = (-s0, c0), y = A cos ph
-        s_c = 0.5 * v * self.ramp_duration_s - v * cruise_lo
-        tx, ty = c0 - s0 * lam, s0 + c0 * lam
-        m = np.array([
-            [ox + tx * s_c, tx * v, -s0 * a, 0.0],
-            [oy + ty * s_c, ty * v, c0 * a, 0.0],
-            [tx * v, 0.0, 0.0, s0 * w * a],
-            [ty * v, 0.0, 0.0, -c0 * w * a],
-            [0.0, 0.0, s0 * w * w * a, 0.0],
-            [0.0, 0.0, -c0 * w * w * a, 0.0],
-        ])
-        return lo, hi, m
-
     def jet(self, t: np.ndarray) -> np.ndarray:
         """:meth:`evaluate` as one (3, 2, N) array [position, velocity, acceleration] x [x, y] x time, for a
-        1-D float array t already clamped to [0, end_s] (internal fast path: no conversion, no checks).
-
-        In steady straight walking (the usual case) the jet is one (6, 4) x (4, N) product, see _steady."""
-        steady = self._steady
-        if steady is not None and len(t) and steady[0] <= float(t.min()) and float(t.max()) <= steady[1]:
-            basis = np.empty((4, len(t)))
-            basis[0] = 1.0
-            basis[1] = t
-            ph = np.multiply(t, self.omega_rps, out=basis[3])
-            ph -= self.omega_rps * self.first_apex_s
-            np.cos(ph, out=basis[2])
-            np.sin(ph, out=basis[3])
-            return (steady[2] @ basis).reshape(3, 2, len(t))
-        s, ds, dds = self.progress(t)
-        y, dy, ddy = self.lateral(t)
-        path = self.path
-        k, lam = path.curvature_pm, path.lateral_per_m
-        ox, oy, c0, s0, has_offset = self._consts
-        ell = lam * s
-        off_n = ell + y
+        1-D float array t already clamped to [0, end_s] (internal fast path: no checks), by the compiled
+        eq. (5) kernel :func:`reference._kernels.com_planar_jet`."""
         out = np.empty((3, 2, len(t)))
-        if k == 0.0:
-            c, sn = c0, s0
-            vel_n = lam * ds + dy
-            acc_n = lam * dds + ddy
-            out[0, 0] = ox + c0 * s - sn * off_n
-            out[0, 1] = oy + s0 * s + c * off_n
-            out[1, 0] = c * ds - sn * vel_n
-            out[1, 1] = sn * ds + c * vel_n
-            out[2, 0] = c * dds - sn * acc_n
-            out[2, 1] = sn * dds + c * acc_n
-        else:
-            psi = path.yaw0_rad + k * s
-            c, sn = np.cos(psi), np.sin(psi)
-            along = np.sin(k * s) / k
-            across = (1.0 - np.cos(k * s)) / k
-            one_kl = 1.0 - k * ell
-            ds2 = ds * ds
-            vel_t = (one_kl - k * y) * ds
-            vel_n = lam * ds + dy
-            acc_t = -2.0 * k * lam * ds2 + one_kl * dds - k * (2.0 * dy * ds + y * dds)
-            acc_n = k * one_kl * ds2 + lam * dds + ddy - k * k * y * ds2
-            out[0, 0] = ox + c0 * along - s0 * across - sn * off_n
-            out[0, 1] = oy + s0 * along + c0 * across + c * off_n
-            out[1, 0] = c * vel_t - sn * vel_n
-            out[1, 1] = sn * vel_t + c * vel_n
-            out[2, 0] = c * acc_t - sn * acc_n
-            out[2, 1] = sn * acc_t + c * acc_n
-        if has_offset and float(t.min()) < self.offset_duration_s:
-            w, dw, ddw = smoothstep5(t / self.offset_duration_s)
-            od = self.offset_duration_s
-            for i in range(2):
-                off = float(self.offset_w[i])
-                out[0, i] += (1.0 - w) * off
-                out[1, i] -= (dw / od) * off
-                out[2, i] -= (ddw / od**2) * off
+        K.com_planar_jet(np.ascontiguousarray(t, dtype=np.float64), self.kernel_params, out)
         return out
