@@ -18,6 +18,7 @@ import pinocchio as pin
 from controller.wbc_active_set import WorkingSet, WorkingSetResult
 from controller.wbc_cone import rectangle_wrench_cone
 from controller.wbc_contact import ContactStatus, FootContactScheduler
+from controller.wbc_kernels import torques_from_solution, warm_up
 from controller.wbc_osqp import PatternOsqp
 from controller.wbc_problem import QpMatrices, WbcProblemBuilder
 from controller.wbc_tasks import (
@@ -122,6 +123,8 @@ class Wbc:
         # floating-base residual accepted as rounding error [N, N m]: 1e-10 of the robot's weight
         self._residual_tol = 1e-10 * (1.0 + self._mass_kg * float(np.linalg.norm(model.gravity.linear)))
         self._inv_face_fz = 1.0 / -self.cone_face_matrix[:, 2]  # > 0: fz enters every face negatively
+        self.cone_face_matrix = np.ascontiguousarray(self.cone_face_matrix)
+        warm_up()  # compile or load the tick's kernels now, not inside the first control tick
         fr, ft, tr = cfg.force_regularization, cfg.tangential_force_regularization, cfg.torque_regularization
         self.builder = WbcProblemBuilder(
             model,
@@ -431,53 +434,16 @@ class Wbc:
     def _torques_from_solution(
         self, terms: WbcTerms, x: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-        """``(tau, v_dot, wrench_left_w, wrench_right_w, dynamics_residual)`` from the QP's solution.
-
-        Before anything else, a stance wrench that misses its cone by OSQP's tolerance gets the least extra
-        normal force that puts it inside (every face's fz coefficient is negative); a swing foot's wrench is
-        exactly zero. The first nv rows of A are ``[M | -J_c^T]``, so ``g = A[:nv] x + h`` is
-        ``M v_dot + h - J_c^T w``: unless the floating-base rows already hold to rounding error (the
-        working-set solve's exact optimum), the base acceleration is corrected by ``M_uu^-1 g_u`` so that
-        they do whatever OSQP's tolerance, and ``tau = g_a`` with the corrected v_dot (the actuated rows).
-        Wrenches are returned in world axes, torque about the sole origin.
-        """
+        """``(tau, v_dot, wrench_left_w, wrench_right_w, dynamics_residual)`` from the QP's solution
+        (:func:`controller.wbc_kernels.torques_from_solution`: cone repair of a stance wrench, zero swing
+        wrench, floating-base residual correction, ``tau = M_a v_dot + h_a - J_a^T w``, world-axis wrenches
+        with the torque about the sole origin)."""
         nv = self.nv
-        wrenches = x[nv:].reshape(2, 6)
-        push = ((wrenches @ self.cone_face_matrix.T) * self._inv_face_fz).max(axis=1)
-        np.maximum(push, 0.0, out=push)
-        wrenches[:, 2] += push
-        for i, side in enumerate(_SIDES):
-            if not self._statuses[side].is_contact:
-                wrenches[i] = 0.0
-        a_dyn = self.builder.A[:nv]
-        h = terms.nonlinear
-        g = a_dyn @ x
-        g += h  # M v_dot + h - J_c^T w: floating-base rows (the residual), then the actuated ones (tau)
-        residual = float(np.abs(g[:6]).max())
-        if residual <= self._residual_tol:  # the working-set solve's exact optimum: nothing to correct
-            return _tau_and_wrenches(g[6:], x[:nv], wrenches, terms, residual)
-        a_base = a_dyn[:6]
-        m_uu = terms.mass_matrix[:6, :6]
-        v_dot = x[:nv]
-        # M_uu^-1 from a cached inverse refined once (M_uu, the locked inertia, changes slowly); the
-        # residual decides: if it is not at rounding level, invert afresh.
-        for _ in range(2):
-            g_base = a_base @ x + h[:6]  # floating-base rows of M v_dot + h - J_c^T w
-            delta = self._m_uu_inv @ g_base
-            delta += self._m_uu_inv @ (g_base - m_uu @ delta)
-            v_dot[:6] -= delta
-            residual = float(np.abs(a_base @ x + h[:6]).max())
-            if residual <= self._residual_tol:
-                break
-            self._m_uu_inv = np.linalg.inv(m_uu)
-        tau = h[6:] + a_dyn[6:] @ x  # actuated rows: M_a v_dot + h_a - J_a^T w
-        return _tau_and_wrenches(tau, v_dot, wrenches, terms, residual)
-
-
-def _tau_and_wrenches(
-    tau: np.ndarray, v_dot: np.ndarray, wrenches_sole: np.ndarray, terms: WbcTerms, residual: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """The command's tuple, with the (2, 6) sole-frame wrenches rotated to world axes."""
-    w_left = (wrenches_sole[0].reshape(2, 3) @ terms.left_sole.placement_w.rotation.T).ravel()
-    w_right = (wrenches_sole[1].reshape(2, 3) @ terms.right_sole.placement_w.rotation.T).ravel()
-    return tau, v_dot, w_left, w_right, residual
+        tau, v_dot, w_left, w_right = np.empty(self.na), np.empty(nv), np.empty(6), np.empty(6)
+        residual = torques_from_solution(
+            x, self.builder.A, terms.nonlinear, terms.mass_matrix, self._m_uu_inv, self.cone_face_matrix,
+            self._inv_face_fz, self._statuses["left"].is_contact, self._statuses["right"].is_contact,
+            terms.left_sole.placement_w.rotation, terms.right_sole.placement_w.rotation, self._residual_tol,
+            tau, v_dot, w_left, w_right,
+        )  # fmt: skip
+        return tau, v_dot, w_left, w_right, residual

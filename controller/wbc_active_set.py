@@ -23,7 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import lapack
+
+from controller.wbc_kernels import working_set_kkt_solve
 
 __all__ = ["WorkingSet", "WorkingSetResult"]
 
@@ -66,18 +67,6 @@ class WorkingSet:
         self.max_corrections = int(max_corrections)
         self.delta = float(delta)
         self.side = np.zeros(m, dtype=np.int8)  # +1 at upper, -1 at lower, 0 inactive (equalities: +1)
-        self._kkt: dict[int, np.ndarray] = {}  # KKT work matrices by working-set size
-
-    def _kkt_buffer(self, n_rows: int) -> np.ndarray:
-        """The (n + n_rows)^2 KKT work matrix, its (W, W) block already ``-delta I`` (kept per size: LAPACK
-        works on a copy, and each solve only rewrites the P and A_W blocks)."""
-        kkt = self._kkt.get(n_rows)
-        if kkt is None:
-            size = self.n + n_rows
-            kkt = np.zeros((size, size))
-            kkt.reshape(-1)[(size + 1) * self.n :: size + 1] = -self.delta
-            self._kkt[n_rows] = kkt
-        return kkt
 
     def set_from_multipliers(self, y: np.ndarray, *, threshold: float = 1e-9) -> None:
         """Rows whose multiplier (OSQP's convention) exceeds ``threshold`` in magnitude become active."""
@@ -108,45 +97,10 @@ class WorkingSet:
 
         The working set is kept (updated by the corrections) for the next call.
         """
-        side = self.side
-        side[equality] = 1
-        side *= allowed
-        n = self.n
-        tp, td = self.tol_primal, self.tol_dual
-        inequality = ~equality
-        bound = np.where(side > 0, u, l)
-        for corrections in range(self.max_corrections + 1):
-            rows = side.nonzero()[0]
-            kkt = self._kkt_buffer(rows.size)
-            kkt[:n, :n] = p
-            a_w = a.take(rows, axis=0)
-            kkt[n:, :n] = a_w
-            kkt[:n, n:] = a_w.T
-            rhs = np.empty(n + rows.size)
-            np.negative(q, out=rhs[:n])
-            bound.take(rows, out=rhs[n:])
-            _, _, sol, info = lapack.dgesv(kkt, rhs)
-            if info != 0:
-                return None
-            x = sol[:n]
-            y = np.zeros(self.m)
-            y[rows] = sol[n:]
-            ax = a @ x
-            # Rows left out of the working set hold at any x (no bounds) or at this one (all zero).
-            primal_ok = float(np.maximum(ax - u, l - ax).max()) <= tp
-            if primal_ok and float((y * (side * inequality)).min()) >= -td:
-                residual = kkt @ sol
-                residual -= rhs
-                if float(residual @ residual) > 1e-18 * (1.0 + float(rhs @ rhs)):
-                    return None  # ill-conditioned working set: not solved to rounding error
-                return WorkingSetResult(x, y, corrections)
-            drop = inequality & (side * y < -td)
-            add_upper = (ax > u + tp) & allowed
-            add_lower = (ax < l - tp) & allowed
-            if not (drop.any() or add_upper.any() or add_lower.any()):
-                return None  # an equality row missed or the system ill-conditioned: nothing to correct
-            side[drop] = 0
-            side[add_upper] = 1
-            side[add_lower] = -1
-            bound = np.where(side > 0, u, l)
-        return None
+        x = np.empty(self.n)
+        y = np.empty(self.m)
+        corrections = working_set_kkt_solve(
+            p, q, a, l, u, allowed, equality, self.side, self.tol_primal, self.tol_dual,
+            self.max_corrections, self.delta, x, y,
+        )  # fmt: skip
+        return WorkingSetResult(x, y, corrections) if corrections >= 0 else None
