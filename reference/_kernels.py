@@ -182,12 +182,11 @@ def height_jet(
         t = tr[i]
         p = min(_bisect_right(bounds, t) - 1, last)
         phase_index[i] = p
-        row = phase[p]
-        blend = row[2]
+        blend = phase[p, 2]
         s = ds = dds = 0.0
-        if blend != 0.0 or row[9] != 0.0 or row[10] != 0.0:
-            dur = row[1]
-            s, ds, dds = _smoothstep5((t - row[0]) / dur)
+        if blend != 0.0 or phase[p, 9] != 0.0 or phase[p, 10] != 0.0:
+            dur = phase[p, 1]
+            s, ds, dds = _smoothstep5((t - phase[p, 0]) / dur)
             ds /= dur
             dds /= dur * dur
         b, db, ddb = s * blend, ds * blend, dds * blend
@@ -196,13 +195,13 @@ def height_jet(
         neg_vv = -(vx * vx) - vy * vy
         z = dz = ddz = 0.0
         for k in range(2):
-            w_a, dw = row[11 + k], row[13 + k]
+            w_a, dw = phase[p, 11 + k], phase[p, 13 + k]
             if w_a == 0.0 and dw == 0.0:
                 continue
-            rx, ry = x - row[3 + k], y - row[5 + k]
+            rx, ry = x - phase[p, 3 + k], y - phase[p, 5 + k]
             r2 = rx * rx + ry * ry
-            leg, dleg, ddleg = row[7 + k], 0.0, 0.0
-            pitch = row[9 + k]
+            leg, dleg, ddleg = phase[p, 7 + k], 0.0, 0.0
+            pitch = phase[p, 9 + k]
             if pitch != 0.0:  # eq. (8)
                 theta, dtheta, ddtheta = pitch * (1.0 - s), -pitch * ds, -pitch * dds
                 sin_h, cos_h = math.sin(0.5 * theta), math.cos(0.5 * theta)
@@ -255,27 +254,27 @@ def foot_jet(
     min_y = np.inf
     for i in range(tr.shape[0]):
         t = tr[i]
-        row = seg[offset + min(_bisect_right(track_bounds, t), last + 1) - 1]
-        if row[2] == 0.0:  # stationary
+        j = offset + min(_bisect_right(track_bounds, t), last + 1) - 1
+        if seg[j, 2] == 0.0:  # stationary
             for d in range(3):
                 pos[d, i, 0] = pos[d, i, 1] = pos[d, i, 2] = 0.0
-            pos[0, i, 0], pos[0, i, 1] = row[4], row[5]
-            yaw[0, i], yaw[1, i], yaw[2, i] = row[6], 0.0, 0.0
+            pos[0, i, 0], pos[0, i, 1] = seg[j, 4], seg[j, 5]
+            yaw[0, i], yaw[1, i], yaw[2, i] = seg[j, 6], 0.0, 0.0
             continue
-        dur = row[1]
-        tau = (t - row[0]) / dur
+        dur = seg[j, 1]
+        tau = (t - seg[j, 0]) / dur
         s, ds_tau, dds_tau = _smoothstep5(tau)
         q, dq, ddq = s, ds_tau / dur, dds_tau / (dur * dur)
-        yaw[0, i], yaw[1, i], yaw[2, i] = row[6] + row[9] * q, row[9] * dq, row[9] * ddq
+        yaw[0, i], yaw[1, i], yaw[2, i] = seg[j, 6] + seg[j, 9] * q, seg[j, 9] * dq, seg[j, 9] * ddq
         u = 1.0 - tau
         tu = tau * u
         pos[0, i, 2] = kz * tu * tu * tu
         pos[1, i, 2] = 3.0 * kz * tu * tu * (u - tau) / dur
         pos[2, i, 2] = 6.0 * kz * tu * (u * u - 3.0 * tu + tau * tau) / (dur * dur)
-        if row[3] != 0.0:  # eq. (7) in the stance frame: (X, Y) = R (c - stance)
-            cx, cy, cvx, cvy, cax, cay = planar_com_at(min(row[0] + dur * s, end_s), com_prm)
-            c, sn = row[14], row[15]
-            rx, ry = cx - row[12], cy - row[13]
+        if seg[j, 3] != 0.0:  # eq. (7) in the stance frame: (X, Y) = R (c - stance)
+            cx, cy, cvx, cvy, cax, cay = planar_com_at(min(seg[j, 0] + dur * s, end_s), com_prm)
+            c, sn = seg[j, 14], seg[j, 15]
+            rx, ry = cx - seg[j, 12], cy - seg[j, 13]
             x_loc, y_rel = c * rx + sn * ry, -sn * rx + c * ry
             dx, dyr = c * cvx + sn * cvy, -sn * cvx + c * cvy
             ddx, ddyr = c * cax + sn * cay, -sn * cax + c * cay
@@ -293,13 +292,13 @@ def foot_jet(
                 ddg = d * (ddx - 2.0 * dy * dg_y - x_loc * ddy * inv_y) * inv_y
                 dg = d * dg_y
                 w2 = dds_tau / dur
-                inv_span = row[11]
-                q = (g - row[10]) * inv_span
+                inv_span = seg[j, 11]
+                q = (g - seg[j, 10]) * inv_span
                 dq = dg * ds_tau * inv_span
                 ddq = (ddg * ds_tau * ds_tau + dg * w2) * inv_span
         for k in range(2):
-            delta = row[7 + k]
-            pos[0, i, k] = row[4 + k] + q * delta
+            delta = seg[j, 7 + k]
+            pos[0, i, k] = seg[j, 4 + k] + q * delta
             pos[1, i, k] = dq * delta
             pos[2, i, k] = ddq * delta
     return min_y
