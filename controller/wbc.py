@@ -165,7 +165,7 @@ class Wbc:
         self._diag_v[6:] += cfg.posture_weight
         self._lin_v = np.zeros(nv)
         self._solver: PatternOsqp | None = None
-        self._working = WorkingSet(self.layout.n_variables, self.layout.n_constraints)
+        self._working = WorkingSet(self.layout.n_variables, self.layout.n_constraints, n_dense=nv)
         self._last_good: WbcCommand | None = None
         self._last_x: np.ndarray | None = None
         self._last_y: np.ndarray | None = None

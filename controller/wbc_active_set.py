@@ -50,6 +50,9 @@ class WorkingSet:
         delta: dual regularisation, ``-delta I`` in the (W, W) block: dependent active rows (a wrench at a
             degenerate vertex of its cone) keep the system regular; it shifts the active rows by
             ``delta * y``, far inside ``tol_primal``, which checks it.
+        n_dense: when P is ``blkdiag(P_dd, diagonal)`` with the dense block on the first ``n_dense``
+            variables (the whole-body QP: v_dot, then the regularised wrenches), the KKT systems are solved by
+            the Schur complement (controller.wbc_kernels); default n (one dense block: still Cholesky).
     """
 
     def __init__(
@@ -61,11 +64,13 @@ class WorkingSet:
         tol_dual: float = 1e-7,
         max_corrections: int = 3,
         delta: float = 1e-10,
+        n_dense: int | None = None,
     ) -> None:
         self.n, self.m = n, m
         self.tol_primal, self.tol_dual = float(tol_primal), float(tol_dual)
         self.max_corrections = int(max_corrections)
         self.delta = float(delta)
+        self.n_dense = n if n_dense is None else int(n_dense)
         self.side = np.zeros(m, dtype=np.int8)  # +1 at upper, -1 at lower, 0 inactive (equalities: +1)
 
     def set_from_multipliers(self, y: np.ndarray, *, threshold: float = 1e-9) -> None:
@@ -101,6 +106,6 @@ class WorkingSet:
         y = np.empty(self.m)
         corrections = working_set_kkt_solve(
             p, q, a, l, u, allowed, equality, self.side, self.tol_primal, self.tol_dual,
-            self.max_corrections, self.delta, x, y,
+            self.max_corrections, self.delta, self.n_dense, x, y,
         )  # fmt: skip
         return WorkingSetResult(x, y, corrections) if corrections >= 0 else None

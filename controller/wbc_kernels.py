@@ -14,6 +14,134 @@ from numba import njit
 __all__ = ["torques_from_solution", "warm_up", "working_set_kkt_solve"]
 
 
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def _dot(x: np.ndarray, y: np.ndarray, n: int) -> float:
+    s = 0.0
+    for i in range(n):
+        s += x[i] * y[i]
+    return s
+
+
+@njit(cache=True)
+def _block_structure(p: np.ndarray, n_dense: int) -> bool:
+    """True if ``p`` is ``blkdiag(P_dd, diagonal)`` split at ``n_dense``."""
+    n = p.shape[0]
+    for r in range(n_dense, n):
+        for c in range(n):
+            if c != r and (p[r, c] != 0.0 or p[c, r] != 0.0):
+                return False
+        if not p[r, r] > 0.0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _cholesky_lower(m: np.ndarray, size: int) -> bool:
+    """In-place Cholesky ``m[:size, :size] = L`` (lower triangle, upper left untouched); False if ``m`` is
+    not numerically positive definite."""
+    for j in range(size):
+        d = m[j, j] - _dot(m[j], m[j], j)
+        if not d > 0.0:
+            return False
+        d = np.sqrt(d)
+        m[j, j] = d
+        inv = 1.0 / d
+        for i in range(j + 1, size):
+            m[i, j] = (m[i, j] - _dot(m[i], m[j], j)) * inv
+    return True
+
+
+@njit(cache=True)
+def _forward(chol: np.ndarray, b: np.ndarray, out: np.ndarray, size: int) -> None:
+    """``out = L^-1 b`` (L the lower triangle of ``chol``)."""
+    for i in range(size):
+        out[i] = (b[i] - _dot(chol[i], out, i)) / chol[i, i]
+
+
+@njit(cache=True)
+def _backward(chol: np.ndarray, b: np.ndarray, out: np.ndarray, size: int) -> None:
+    """``out = L^-T b`` (L the lower triangle of ``chol``)."""
+    for i in range(size - 1, -1, -1):
+        s = b[i]
+        for r in range(i + 1, size):
+            s -= chol[r, i] * out[r]
+        out[i] = s / chol[i, i]
+
+
+@njit(cache=True)
+def _kkt_lu(p, q, a, rows, k, b_w, delta, x, y_w) -> bool:
+    """The KKT system ``[[P, A_W'], [A_W, -delta I]] [x; y_W] = [-q; b_W]`` by LU (general P)."""
+    n = p.shape[0]
+    size = n + k
+    kkt = np.zeros((size, size))
+    rhs = np.empty(size)
+    kkt[:n, :n] = p
+    rhs[:n] = -q
+    for j in range(k):
+        i = rows[j]
+        for c in range(n):
+            kkt[n + j, c] = a[i, c]
+            kkt[c, n + j] = a[i, c]
+        kkt[n + j, n + j] = -delta
+        rhs[n + j] = b_w[j]
+    try:
+        sol = np.linalg.solve(kkt, rhs)
+    except Exception:  # numba: the LinAlgError of a singular matrix
+        return False
+    x[:] = sol[:n]
+    y_w[:k] = sol[n:]
+    return True
+
+
+@njit(cache=True)
+def _kkt_schur(chol, z, p_diag, q, a, rows, k, b_w, delta, n_dense, x, y_w) -> bool:
+    """The same KKT system by the Schur complement of ``P = blkdiag(L L', diag(p_diag))``:
+    ``(A_W P^-1 A_W' + delta I) y = -b - A_W P^-1 q`` (Cholesky), ``x = -P^-1 (q + A_W' y)``, with
+    ``z = L^-1 q_d``.
+    False if the Schur complement is not numerically positive definite."""
+    n = a.shape[1]
+    nd = n_dense
+    g = np.empty((k, nd))  # rows: L^-1 a_j (dense part)
+    s = np.empty((k, k))
+    rhs = np.empty(k)
+    for j in range(k):
+        _forward(chol, a[rows[j]], g[j], nd)
+    for j1 in range(k):
+        r1 = rows[j1]
+        for j2 in range(j1 + 1):
+            r2 = rows[j2]
+            v = _dot(g[j1], g[j2], nd)
+            for c in range(nd, n):
+                v += a[r1, c] * a[r2, c] / p_diag[c - nd]
+            s[j1, j2] = v
+            s[j2, j1] = v
+        s[j1, j1] += delta
+        w = _dot(g[j1], z, nd)
+        for c in range(nd, n):
+            w += a[r1, c] * q[c] / p_diag[c - nd]
+        rhs[j1] = -b_w[j1] - w
+    if not _cholesky_lower(s, k):
+        return False
+    tmp = np.empty(k)
+    _forward(s, rhs, tmp, k)
+    _backward(s, tmp, y_w, k)
+    t = z.copy()  # z + G' y, then x_d = -L^-T (z + G' y)
+    for j in range(k):
+        yj = y_w[j]
+        for c in range(nd):
+            t[c] += g[j, c] * yj
+    xd = np.empty(nd)
+    _backward(chol, t, xd, nd)
+    for c in range(nd):
+        x[c] = -xd[c]
+    for c in range(nd, n):
+        v = q[c]
+        for j in range(k):
+            v += a[rows[j], c] * y_w[j]
+        x[c] = -v / p_diag[c - nd]
+    return True
+
+
 @njit(cache=True)
 def working_set_kkt_solve(
     p: np.ndarray,
@@ -28,6 +156,7 @@ def working_set_kkt_solve(
     tol_dual: float,
     max_corrections: int,
     delta: float,
+    n_dense: int,
     x_out: np.ndarray,
     y_out: np.ndarray,
 ) -> int:
@@ -35,15 +164,17 @@ def working_set_kkt_solve(
 
     ``side`` (m,) int8: +1 a row at its upper bound, -1 at its lower one, 0 inactive; equality rows are
     forced to +1 and rows not ``allowed`` to 0. Per attempt the equality-constrained QP on the working set
-    W is solved from its KKT system ``[[P, A_W'], [A_W, -delta I]] [x; y_W] = [-q; b_W]`` (LU), then
-    checked: every row within its bounds (``tol_primal``), every inequality multiplier of the sign of its
-    side (OSQP's convention, ``tol_dual``), the linear system solved to rounding error. A failed check
-    drops wrongly signed rows and adds violated ones, up to ``max_corrections`` times. ``side`` keeps the
-    final working set.
+    W, ``[[P, A_W'], [A_W, -delta I]] [x; y_W] = [-q; b_W]``, is solved: when ``P = blkdiag(P_dd,
+    diagonal)`` split at ``n_dense`` with ``P_dd`` positive definite (the whole-body QP: the v_dot block
+    and the wrench regularisation), by the Schur complement on W (about 30k multiply-adds at nv = 38
+    instead of an LU of the (n + |W|)^2 matrix); otherwise by LU. Then it is checked: every row within its
+    bounds (``tol_primal``), every inequality multiplier of the sign of its side (OSQP's convention,
+    ``tol_dual``), the KKT equations solved to rounding error. A failed check drops wrongly signed rows
+    and adds violated ones, up to ``max_corrections`` times. ``side`` keeps the final working set.
 
     Returns:
         the number of corrections made (>= 0) with ``x_out`` (n,), ``y_out`` (m,) written, when
-        certified; -1 when not (a system not solved to rounding error, nothing to correct, or too many
+        certified; -1 when not (not solved to rounding error, nothing to correct, or too many
         corrections); -2 when the KKT matrix is singular.
     """
     n = p.shape[0]
@@ -53,67 +184,69 @@ def working_set_kkt_solve(
             side[i] = 1
         if not allowed[i]:
             side[i] = 0
+    nd = n_dense if _block_structure(p, n_dense) else n
+    chol = p[:nd, :nd].copy()  # (a contiguous p would not be copied by ascontiguousarray)
+    schur = _cholesky_lower(chol, nd)
+    z = np.empty(nd)
+    p_diag = np.empty(n - nd)
+    if schur:
+        _forward(chol, q, z, nd)
+        for c in range(nd, n):
+            p_diag[c - nd] = p[c, c]
     rows = np.empty(m, dtype=np.int64)
+    b_w = np.empty(m)
+    y_w = np.empty(m)
+    x = np.empty(n)
     ax = np.empty(m)
+    px = np.empty(n)
     for corrections in range(max_corrections + 1):
         k = 0
         for i in range(m):
             if side[i] != 0:
                 rows[k] = i
+                b_w[k] = u[i] if side[i] > 0 else l[i]
                 k += 1
-        size = n + k
-        kkt = np.zeros((size, size))
-        rhs = np.empty(size)
-        for r in range(n):
-            for c in range(n):
-                kkt[r, c] = p[r, c]
-            rhs[r] = -q[r]
-        for j in range(k):
-            i = rows[j]
-            for c in range(n):
-                v = a[i, c]
-                kkt[n + j, c] = v
-                kkt[c, n + j] = v
-            kkt[n + j, n + j] = -delta
-            rhs[n + j] = u[i] if side[i] > 0 else l[i]
-        try:
-            sol = np.linalg.solve(kkt, rhs)
-        except Exception:  # numba: the LinAlgError of a singular matrix
+        solved = schur and _kkt_schur(chol, z, p_diag, q, a, rows, k, b_w, delta, nd, x, y_w)
+        if not solved and not _kkt_lu(p, q, a, rows, k, b_w, delta, x, y_w):
             return -2
         primal_ok = True
         for i in range(m):
-            s = 0.0
-            for c in range(n):
-                s += a[i, c] * sol[c]
-            ax[i] = s
-            if s - u[i] > tol_primal or l[i] - s > tol_primal:
+            v = _dot(a[i], x, n)
+            ax[i] = v
+            if v - u[i] > tol_primal or l[i] - v > tol_primal:
                 primal_ok = False
         dual_ok = True
         for j in range(k):
             i = rows[j]
-            if not equality[i] and side[i] * sol[n + j] < -tol_dual:
+            if not equality[i] and side[i] * y_w[j] < -tol_dual:
                 dual_ok = False
         if primal_ok and dual_ok:
+            # KKT residual: P x + q + A_W' y_W and A_W x - delta y_W - b_W, against the right-hand side
+            for r in range(n):
+                px[r] = _dot(p[r], x, n) + q[r]
             res2 = 0.0
             rhs2 = 0.0
-            for r in range(size):
-                s = -rhs[r]
-                for c in range(size):
-                    s += kkt[r, c] * sol[c]
-                res2 += s * s
-                rhs2 += rhs[r] * rhs[r]
+            for j in range(k):
+                i = rows[j]
+                for c in range(n):
+                    px[c] += a[i, c] * y_w[j]
+                e = ax[i] - delta * y_w[j] - b_w[j]
+                res2 += e * e
+                rhs2 += b_w[j] * b_w[j]
+            for r in range(n):
+                res2 += px[r] * px[r]
+                rhs2 += q[r] * q[r]
             if res2 > 1e-18 * (1.0 + rhs2):
                 return -1  # ill-conditioned working set: not solved to rounding error
-            for c in range(n):
-                x_out[c] = sol[c]
+            x_out[:] = x
             y_out[:] = 0.0
             for j in range(k):
-                y_out[rows[j]] = sol[n + j]
+                y_out[rows[j]] = y_w[j]
             return corrections
         changed = False
         for j in range(k):  # drop wrongly signed inequality rows
             i = rows[j]
-            if not equality[i] and side[i] * sol[n + j] < -tol_dual:
+            if not equality[i] and side[i] * y_w[j] < -tol_dual:
                 side[i] = 0
                 changed = True
         for i in range(m):  # add violated rows
@@ -254,7 +387,7 @@ def warm_up() -> None:
     flags = np.zeros(m, dtype=np.bool_)
     flags[0] = True
     working_set_kkt_solve(p, np.zeros(n), a, bounds, bounds, flags, flags, np.zeros(m, dtype=np.int8),
-                          1e-7, 1e-7, 1, 1e-10, np.empty(n), np.empty(m))
+                          1e-7, 1e-7, 1, 1e-10, nv, np.empty(n), np.empty(m))
     eye3 = np.asfortranarray(np.eye(3))  # the layouts Pinocchio hands over: M and rotations column-major
     cone = -np.ones((2, 6))
     torques_from_solution(np.zeros(nv + 12), np.zeros((nv, nv + 12)), np.zeros(nv),

@@ -119,3 +119,77 @@ def test_closed_loop_ticks_reuse_the_working_set(built):
     cmd = built.step(dataclasses.replace(robot_state, t_s=0.041), ref)
     assert cmd.ok and cmd.working_set_reused and cmd.iterations == 0
     assert cmd.dynamics_residual < 1e-6
+
+
+def _block_qp(rng: np.random.Generator, n_dense: int, n_diag: int, m: int):
+    """A strictly convex QP with P = blkdiag(dense SPD, positive diagonal) built around a known optimum: x*,
+    the rows of W = {0, 2, 4, ...} at a bound with multipliers of the right sign (upper +, lower -), the
+    others strictly inside, q from stationarity P x* + q + A' y* = 0.
+    Returns (p, q, a, l, u, x*, y*, side)."""
+    n = n_dense + n_diag
+    b = rng.normal(size=(n_dense, n_dense))
+    p = np.zeros((n, n))
+    p[:n_dense, :n_dense] = b @ b.T + 0.1 * np.eye(n_dense)
+    p[n_dense:, n_dense:] = np.diag(rng.uniform(0.5, 2.0, n_diag))
+    a = rng.normal(size=(m, n))
+    x = rng.normal(size=n)
+    ax = a @ x
+    side = np.zeros(m, dtype=np.int8)
+    side[::2] = rng.choice(np.array([-1, 1], dtype=np.int8), size=len(side[::2]))
+    y = side * rng.uniform(0.5, 2.0, m)
+    l, u = ax - rng.uniform(0.5, 1.0, m), ax + rng.uniform(0.5, 1.0, m)
+    l[side < 0] = ax[side < 0]
+    u[side > 0] = ax[side > 0]
+    return p, -(p @ x) - a.T @ y, a, l, u, x, y, side
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_schur_solve_recovers_a_known_optimum_like_the_lu_solve(seed):
+    """On a QP with a known optimum, both the block (Schur complement, n_dense < n) and the one-block path
+    (Cholesky of all of P) reproduce x* and y* from the optimal working set, and agree to rounding."""
+    rng = np.random.default_rng(seed)
+    p, q, a, l, u, x_opt, y_opt, side = _block_qp(rng, 8, 4, 10)
+    results = []
+    for n_dense in (8, 12):
+        ws = WorkingSet(12, 10, max_corrections=0, n_dense=n_dense)
+        ws.side[:] = side
+        res = _solve(ws, p, q, a, l, u)
+        assert res is not None
+        np.testing.assert_allclose(res.x, x_opt, atol=1e-9)
+        np.testing.assert_allclose(res.y, y_opt, atol=1e-9)
+        results.append(res)
+    np.testing.assert_allclose(results[0].x, results[1].x, atol=1e-11)
+
+
+def test_a_wrong_working_set_is_corrected_to_the_known_optimum():
+    """Starting from an empty working set, the corrections reach the known optimum (Schur path)."""
+    p, q, a, l, u, x_opt, y_opt, _ = _block_qp(np.random.default_rng(11), 6, 3, 3)
+    res = _solve(WorkingSet(9, 3, max_corrections=5, n_dense=6), p, q, a, l, u)
+    assert res is not None and res.corrections >= 1
+    np.testing.assert_allclose(res.x, x_opt, atol=1e-9)
+    np.testing.assert_allclose(res.y, y_opt, atol=1e-9)
+
+
+def test_positive_semidefinite_cost_uses_the_lu_path():
+    """P = 0 on one variable (not positive definite, no Cholesky): min x0^2/2 - x0 - x1, x1 <= 2, x0 <= 5
+    has x = (1, 2), y = (0, 1); the LU path of the same kernel solves it."""
+    p = np.diag([1.0, 0.0])
+    q = np.array([-1.0, -1.0])
+    a, l, u = np.eye(2), np.full(2, -np.inf), np.array([5.0, 2.0])
+    ws = WorkingSet(2, 2, n_dense=1)
+    ws.side[:] = (0, 1)
+    res = _solve(ws, p, q, a, l, u)
+    assert res is not None
+    np.testing.assert_allclose(res.x, [1.0, 2.0], atol=1e-9)
+    np.testing.assert_allclose(res.y, [0.0, 1.0], atol=1e-8)
+
+
+def test_the_solve_leaves_its_inputs_untouched():
+    """The kernel factorises copies: P (even when the dense block is all of P) and A are not modified."""
+    p, q, a, l, u, _, _, side = _block_qp(np.random.default_rng(7), 6, 0, 4)
+    p0, a0 = p.copy(), a.copy()
+    ws = WorkingSet(6, 4, max_corrections=0)
+    ws.side[:] = side
+    assert _solve(ws, p, q, a, l, u) is not None
+    np.testing.assert_array_equal(p, p0)
+    np.testing.assert_array_equal(a, a0)
