@@ -4,7 +4,9 @@ Usage: python bench/reference.py [--json] [--repeats N]
 Prints median and p99 per measurement and the CPU model; with --json the last stdout line is one JSON
 object (keys <what>_median_us, <what>_p99_us, cpu). Targets: batched MoS <= 1 us per point, one step
 trajectory <= 100 us, a 17-knot MPC sample + support/BoS half-planes <= 60 us (also through
-Plan.sample_with_halfplanes, one call).
+Plan.sample_with_halfplanes, one call). Also printed (JSON key first_plan_ms): the first plan() of the
+process, which loads the compiled kernels of reference._kernels from numba's disk cache (or compiles them,
+~2 s, after a change of that file).
 """
 
 from __future__ import annotations
@@ -44,7 +46,9 @@ def main() -> None:
     cop_l, cop_r = np.array([0.25, 0.085]), np.array([0.0, -0.085])
     point = np.array([0.1, 0.0])
     points = rng.uniform(-0.3, 0.5, (100_000, 2))
-    p = plan(GaitRequest(), WalkerGeometry())
+    t_first = time.perf_counter()
+    p = plan(GaitRequest(), WalkerGeometry())  # the first call loads (or compiles) the kernels
+    first_plan_ms = (time.perf_counter() - t_first) * 1e3
     step = p.footsteps[4]
     t_step = np.arange(step.t_liftoff_s, step.t_liftoff_s + p.step_period_s, 1e-3)  # one period at 1 kHz
     cfg = MpcConfig()
@@ -101,6 +105,8 @@ def main() -> None:
     print(f"{'mos per point':>24}: {per_point:.4f} us (target <= 1 us)")
     print(f"{'step trajectory':>24}: {len(t_step)} samples of CoM + swing foot (target <= 100 us)")
     print(f"{'plan sample 17':>24}: sample + support + BoS at 17 MPC knots (target <= 60 us), fused: 1 call")
+    print(f"{'first plan':>24}: {first_plan_ms:.0f} ms (kernels loaded from the numba cache or compiled)")
+    summary["first_plan_ms"] = first_plan_ms
     summary["cpu"] = cpu
     if args.json:
         print(json.dumps(summary))
