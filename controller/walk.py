@@ -32,10 +32,9 @@ from robots import (
     SimConfig,
     VizFrame,
     WalkViewer,
-    detect_fall,
     load_robot,
 )
-from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M
+from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M, FallDetector
 
 __all__ = ["PushConfig", "WalkConfig", "WalkResult", "geometry_from_robot", "measured_zmp", "run_walk",
            "save_outputs"]
@@ -199,6 +198,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
 
     mpc = Mpc(config.mpc)
     wbc = Wbc(robot, config.wbc)
+    fall_detector = FallDetector(robot, config.min_base_height_m)
     if config.push.active:
         push = config.push
         start = push.start_s if push.start_s is not None else t_walk0 + 0.5 * the_plan.duration_s
@@ -206,7 +206,11 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
 
     log = WalkLog(n_max=n_ticks, nq=model.nq, nv=model.nv, nu=model.nv - 6)
     L = log.arrays
+    log_q, log_v, log_tau = L["q"], L["v"], L["tau"]
+    log_wrench_l, log_wrench_r, log_contact = L["wrench_left_w"], L["wrench_right_w"], L["contact_measured"]
+    log_wbc_us, log_wbc_ok = L["wbc_solve_us"], L["wbc_ok"]
     split = dict.fromkeys(("planner", "mpc", "wbc", "physics", "logging"), 0.0)
+    t_mpc = t_wbc = t_physics = t_logging = 0.0
     fell, reason, t_fall = False, "", float("nan")
     sol = None
     step_times = [fs.t_touchdown_s for fs in the_plan.footsteps]
@@ -229,66 +233,81 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     right_pos = S.right_foot_pos_w + foot_offset
     left_liftoff_in = _time_to_next_liftoff(the_plan, "left", t_grid)
     right_liftoff_in = _time_to_next_liftoff(the_plan, "right", t_grid)
+    wbc_table = _WbcReferenceTable(S, com_plan_z_w, left_pos, right_pos, left_liftoff_in, right_liftoff_in)
     split["planner"] += time.perf_counter() - c0
     viewer_every = max(1, round(VIEWER_PERIOD_S / dt))
     if viewer is not None:
         viewer.draw_footsteps(footprints(the_plan, robot))
+    wbc_refs: dict[int, WbcReference] = {}
     for k in range(n_ticks):
-        t = k * dt
         state = sim.state()
-        q, v = state.q, state.v
 
         c1 = time.perf_counter()
-        pin.centerOfMass(model, data, q, v)
-        com, com_vel = data.com[0].copy(), data.vcom[0].copy()
         if k % mpc_every == 0:
-            ref = mpc_reference_from_plan(the_plan, t, config.mpc, bos_params=bos, ground_z_m=0.0)
-            sol = mpc.solve(com[:2], com_vel[:2], ref)
+            pin.centerOfMass(model, data, state.q, state.v)
+            ref = mpc_reference_from_plan(the_plan, k * dt, config.mpc, bos_params=bos, ground_z_m=0.0)
+            sol = mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
             L["mpc_solve_us"][k] = sol.solve_time_us
             L["mpc_ok"][k] = sol.ok
             L["mpc_fallback"][k] = sol.fallback
-            # The CoM reference of every tick until the next solve, in one vectorised LIP flow.
-            com_refs = com_references(sol, t_grid[k: k + mpc_every])
+            block = slice(k, min(k + mpc_every, n_ticks))
+            L["zmp_mpc_w"][block] = sol.zmp[0]
+            L["mpc_mos_m"][block] = sol.mos_m.min()
+            # The whole-body references of every tick until the next solve: the CoM from one vectorised
+            # LIP flow of the MPC's solution, the rest from the plan sample, validated at once.
+            wbc_refs = wbc_table.references(sol, t_grid, block, wbc_every, L["com_ref_w"])
         c2 = time.perf_counter()
-        split["mpc"] += c2 - c1
+        t_mpc += c2 - c1
 
-        c_xy, cd_xy, cdd_xy = (r[k % mpc_every] for r in com_refs)
-        com_ref = np.array([c_xy[0], c_xy[1], com_plan_z_w[k]])
-        L["com_ref_w"][k] = com_ref
         if k % wbc_every == 0:
-            cmd = wbc.step(state, _wbc_reference(S, k, com_ref, cd_xy, cdd_xy, left_pos, right_pos,
-                                                  left_liftoff_in, right_liftoff_in))
-            L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
-            L["wbc_ok"][k] = cmd.ok
+            cmd = wbc.step(state, wbc_refs[k])
+            log_wbc_us[k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
+            log_wbc_ok[k] = cmd.ok
         c3 = time.perf_counter()
-        split["wbc"] += c3 - c2
+        t_wbc += c3 - c2
 
         sim.step(cmd.tau)
         c4 = time.perf_counter()
-        split["physics"] += c4 - c3
+        t_physics += c4 - c3
 
-        _log_measured(L, k, state, com, com_vel, sol, cmd.tau)
+        # measured quantities only (from ``state``); the CoM and the derived ones come after the loop
+        log_q[k] = state.q
+        log_v[k] = state.v
+        log_tau[k] = cmd.tau
+        lw, rw = state.left_wrench, state.right_wrench
+        log_wrench_l[k, :3] = lw.force_w
+        log_wrench_l[k, 3:] = lw.torque_w
+        log_wrench_r[k, :3] = rw.force_w
+        log_wrench_r[k, 3:] = rw.torque_w
+        log_contact[k] = (lw.in_contact, rw.in_contact)
         log.n = k + 1
-        split["logging"] += time.perf_counter() - c4
+        t_logging += time.perf_counter() - c4
 
-        status = detect_fall(state, robot, min_base_height_m=config.min_base_height_m)
+        status = fall_detector(state)
         if status.fell:
-            fell, reason, t_fall = True, status.reason, t
+            fell, reason, t_fall = True, status.reason, k * dt
             if progress:
-                progress(f"t={t:6.2f} s  FELL: {reason}")
+                progress(f"t={t_fall:6.2f} s  FELL: {reason}")
             break
-        if progress and next_step_report < len(step_times) and t >= step_times[next_step_report]:
+        if progress and next_step_report < len(step_times) and k * dt >= step_times[next_step_report]:
             next_step_report += 1
+            com, com_vel = _com_and_velocity(model, data, state)
             xcom = com[:2] + com_vel[:2] / S.omega0_rps[k]
             mos_now = float(mos(xcom[None, :], S.cop_left_w[k], S.cop_right_w[k], bos)[0])
             progress(
-                f"step {next_step_report:3d}/{len(step_times)}  t={t:6.2f} s  com_x={com[0]:+.3f} m  "
+                f"step {next_step_report:3d}/{len(step_times)}  t={k * dt:6.2f} s  com_x={com[0]:+.3f} m  "
                 f"MoS={mos_now * 100:+5.1f} cm  mpc={sol.solve_time_us:5.0f} us  "
                 f"wbc={L['wbc_solve_us'][k - k % wbc_every]:5.0f} us"
             )
         if viewer is not None and k % viewer_every == 0:
-            _show_live(viewer, the_plan, bos, t, q, com, com[:2] + com_vel[:2] / S.omega0_rps[k], state)
+            com, com_vel = _com_and_velocity(model, data, state)
+            _show_live(viewer, the_plan, bos, k * dt, state.q, com, com[:2] + com_vel[:2] / S.omega0_rps[k],
+                       state)
     wall = time.perf_counter() - wall0
+    split["mpc"] += t_mpc
+    split["wbc"] += t_wbc
+    split["physics"] += t_physics
+    split["logging"] += t_logging
     c5 = time.perf_counter()
     _derive_log(log, S, robot, model, data, bos, ground_z, t_grid)
     log.arrays["com_plan_w"][: log.n, 2] += ground_z  # plan frame -> world
@@ -296,6 +315,12 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     return WalkResult(plan=the_plan, log=log.view(), fell=fell, fall_reason=reason, fall_time_s=t_fall,
                       wall_time_s=wall, time_split_s=split, robot=robot, config=config, bos=bos,
                       timestep_s=dt)
+
+
+def _com_and_velocity(model: pin.Model, data: pin.Data, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
+    """Measured CoM [m] and its velocity [m/s], world frame, from the state's q and v (copies)."""
+    pin.centerOfMass(model, data, state.q, state.v)
+    return data.com[0].copy(), data.vcom[0].copy()
 
 
 def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -334,41 +359,39 @@ def _show_live(viewer: WalkViewer, the_plan: Plan, bos: BosParams, t: float, q: 
                          contact_points_w=points, contact_forces_w=forces))
 
 
-def _wbc_reference(S: PlanSample, k: int, com_ref: np.ndarray, com_vel_xy: np.ndarray, com_acc_xy: np.ndarray,
-                   left_pos: np.ndarray, right_pos: np.ndarray, left_liftoff_in: np.ndarray,
-                   right_liftoff_in: np.ndarray) -> WbcReference:
-    """Tick ``k``'s whole-body reference: the MPC's horizontal CoM, the plan's CoM height and feet."""
-    return WbcReference(
-        com_pos_w=com_ref,
-        com_vel_w=np.array([com_vel_xy[0], com_vel_xy[1], S.com_vel_w[k, 2]]),
-        com_acc_w=np.array([com_acc_xy[0], com_acc_xy[1], S.com_acc_w[k, 2]]),
-        left_foot_pos_w=left_pos[k], left_foot_vel_w=S.left_foot_vel_w[k],
-        left_foot_acc_w=S.left_foot_acc_w[k], left_foot_yaw_rad=float(S.left_foot_yaw_rad[k]),
-        left_foot_yaw_rate_rps=float(S.left_foot_yaw_rate_rps[k]),
-        right_foot_pos_w=right_pos[k], right_foot_vel_w=S.right_foot_vel_w[k],
-        right_foot_acc_w=S.right_foot_acc_w[k], right_foot_yaw_rad=float(S.right_foot_yaw_rad[k]),
-        right_foot_yaw_rate_rps=float(S.right_foot_yaw_rate_rps[k]),
-        left_contact=bool(S.left_in_contact[k]), right_contact=bool(S.right_in_contact[k]),
-        left_liftoff_in_s=float(left_liftoff_in[k]), right_liftoff_in_s=float(right_liftoff_in[k]),
-    )
+class _WbcReferenceTable:
+    """The plan's part of every tick's whole-body reference, packed once as :meth:`WbcReference.from_packed`
+    takes it (world frame): CoM height [m] and vertical rates, feet, yaws, contacts, lift-off times."""
 
+    def __init__(self, S: PlanSample, com_plan_z_w: np.ndarray, left_pos_w: np.ndarray,
+                 right_pos_w: np.ndarray, left_liftoff_in_s: np.ndarray,
+                 right_liftoff_in_s: np.ndarray) -> None:
+        n = com_plan_z_w.shape[0]
+        columns = {"com_pos_w": np.c_[np.zeros((n, 2)), com_plan_z_w],
+                   "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[:, 2]],
+                   "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[:, 2]],
+                   "left_foot_pos_w": left_pos_w, "right_foot_pos_w": right_pos_w,
+                   "left_liftoff_in_s": left_liftoff_in_s, "right_liftoff_in_s": right_liftoff_in_s}
+        def column(name: str) -> np.ndarray:
+            return columns[name] if name in columns else getattr(S, name)
 
-def _log_measured(L: dict[str, np.ndarray], k: int, state: RobotState, com: np.ndarray, com_vel: np.ndarray,
-                  sol: MpcSolution, tau: np.ndarray) -> None:
-    """Row ``k`` of the per-tick log: measured quantities only from ``state``; derived ones come later."""
-    L["q"][k] = state.q
-    L["v"][k] = state.v
-    L["com_w"][k] = com
-    L["com_vel_w"][k] = com_vel
-    L["zmp_mpc_w"][k] = sol.zmp[0]
-    L["mpc_mos_m"][k] = sol.mos_m.min()
-    lw, rw = state.left_wrench, state.right_wrench
-    L["wrench_left_w"][k, :3] = lw.force_w
-    L["wrench_left_w"][k, 3:] = lw.torque_w
-    L["wrench_right_w"][k, :3] = rw.force_w
-    L["wrench_right_w"][k, 3:] = rw.torque_w
-    L["contact_measured"][k] = (lw.in_contact, rw.in_contact)
-    L["tau"][k] = tau
+        self.vectors_w = np.stack([column(name) for name in WbcReference.PACKED_VECTORS], axis=1)
+        self.scalars = np.stack([column(name) for name in WbcReference.PACKED_SCALARS], axis=1)
+        self.contacts = np.stack([np.asarray(S.left_in_contact, dtype=bool),
+                                  np.asarray(S.right_in_contact, dtype=bool)], axis=1)
+
+    def references(self, sol: MpcSolution, t_grid: np.ndarray, block: slice, wbc_every: int,
+                   log_com_ref_w: np.ndarray) -> dict[int, WbcReference]:
+        """The references of the ticks in ``block`` on the WBC period, keyed by tick: the horizontal CoM
+        from the exact LIP flow of ``sol`` (also written, with the plan's height, to ``log_com_ref_w``
+        [m] for every tick of the block), the rest from the plan."""
+        v = self.vectors_w
+        v[block, 0, :2], v[block, 1, :2], v[block, 2, :2] = com_references(sol, t_grid[block])
+        log_com_ref_w[block] = v[block, 0]
+        ticks = np.arange(block.start, block.stop)
+        sel = ticks[ticks % wbc_every == 0]
+        refs = WbcReference.from_packed(v[sel], self.scalars[sel], self.contacts[sel])
+        return dict(zip(sel.tolist(), refs, strict=True))
 
 
 def _time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:
@@ -396,6 +419,9 @@ def _derive_log(log: WalkLog, S: object, robot: RobotModel, model: pin.Model, da
     L["contact_planned"][:n, 0] = S.left_in_contact[:n]
     L["contact_planned"][:n, 1] = S.right_in_contact[:n]
     for k in range(n):
+        pin.centerOfMass(model, data, L["q"][k], L["v"][k])  # the measured CoM the MPC saw
+        L["com_w"][k] = data.com[0]
+        L["com_vel_w"][k] = data.vcom[0]
         pin.framesForwardKinematics(model, data, L["q"][k])
         L["left_foot_w"][k] = data.oMf[robot.left_sole_frame_id].translation
         L["right_foot_w"][k] = data.oMf[robot.right_sole_frame_id].translation

@@ -182,6 +182,10 @@ _REFERENCE_SCALARS = (
     "right_foot_yaw_rate_rps",
 )
 
+_REFERENCE_FLAGS = ("left_contact", "right_contact")
+_LIFTOFFS = ("left_liftoff_in_s", "right_liftoff_in_s")
+_REFERENCE_SCALARS_AND_LIFTOFFS = (*_REFERENCE_SCALARS, *_LIFTOFFS)
+
 
 @dataclass(frozen=True, kw_only=True)
 class WbcReference:
@@ -252,6 +256,65 @@ class WbcReference:
         for name in ("left_contact", "right_contact"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise InvalidParameterError(name, getattr(self, name), "a bool")
+
+    #: Row order of :meth:`from_packed`'s ``vectors_w`` (N, 9, 3) [m, m/s, m/s^2] ...
+    PACKED_VECTORS = _REFERENCE_VECTORS
+    #: ... of its ``scalars`` (N, 6) [rad, rad/s, s] ...
+    PACKED_SCALARS = _REFERENCE_SCALARS_AND_LIFTOFFS
+    #: ... and of its ``contacts`` (N, 2).
+    PACKED_FLAGS = _REFERENCE_FLAGS
+
+    @classmethod
+    def from_packed(cls, vectors_w: np.ndarray, scalars: np.ndarray,
+                    contacts: np.ndarray) -> tuple[WbcReference, ...]:
+        """N references from packed per-tick arrays, validated at once (the walk's path: one call per MPC
+        period instead of a constructor per tick).
+
+        Args:
+            vectors_w: (N, 9, 3) float, the vector fields in :attr:`PACKED_VECTORS` order [m, m/s, m/s^2].
+            scalars: (N, 6) float, :attr:`PACKED_SCALARS`: the feet's yaws [rad] and yaw rates [rad/s],
+                then the lift-off times [s] (>= 0 or inf).
+            contacts: (N, 2) bool, :attr:`PACKED_FLAGS`.
+
+        Checks what the constructor checks, one call per array; an error names the bad field and its
+        first bad row. Row ``i`` equals ``WbcReference(**fields of row i)`` (``torso_yaw_rad`` None); its
+        vectors are read-only views of one copy of ``vectors_w``.
+        """
+        vectors = np.array(vectors_w, dtype=float)  # a copy: the caller may reuse its buffer
+        values = np.asarray(scalars, dtype=float)
+        flags = np.asarray(contacts)
+        n = vectors.shape[0] if vectors.ndim == 3 else -1
+        for name, arr, shape in (("vectors_w", vectors, (n, 9, 3)), ("scalars", values, (n, 6)),
+                                 ("contacts", flags, (n, 2))):
+            if arr.shape != shape:
+                raise InvalidParameterError(name, arr.shape, "shapes (N, 9, 3), (N, 6), (N, 2)")
+        if flags.dtype != np.bool_:
+            raise InvalidParameterError("contacts", contacts, "a bool array")
+        liftoff = values[:, 4:]
+        if not (np.isfinite(vectors).all() and np.isfinite(values[:, :4]).all() and (liftoff >= 0.0).all()):
+            for names, arr, ok, expected in (
+                (_REFERENCE_VECTORS, vectors, np.isfinite(vectors).all(axis=2), "finite values"),
+                (_REFERENCE_SCALARS, values[:, :4], np.isfinite(values[:, :4]), "finite values"),
+                (_LIFTOFFS, liftoff, liftoff >= 0.0, "a time >= 0 [s] or inf"),  # False for NaN
+            ):
+                bad = np.argwhere(~ok)
+                if bad.size:
+                    row, col = bad[0]
+                    raise InvalidParameterError(f"{names[col]}[{row}]", arr[row, col], expected)
+        vectors.setflags(write=False)
+        rows = values.tolist()
+        both = flags.tolist()
+        out = []
+        new, vector_names, scalar_names = object.__new__, _REFERENCE_VECTORS, _REFERENCE_SCALARS_AND_LIFTOFFS
+        for i in range(n):
+            obj = new(cls)
+            d = obj.__dict__
+            d.update(zip(vector_names, vectors[i], strict=True))
+            d.update(zip(scalar_names, rows[i], strict=True))
+            d["left_contact"], d["right_contact"] = both[i]
+            d["torso_yaw_rad"] = None
+            out.append(obj)
+        return tuple(out)
 
     @property
     def torso_yaw(self) -> float:

@@ -1,16 +1,15 @@
 """Per-sole contact wrenches from MuJoCo's contact list (``mj_contactForce``).
 
 :func:`measure_contacts` is the general reader (any condim); :class:`ContactReader` gives the same
-result with index tables precomputed per model and a handful of numpy calls per step, for the 1 kHz
-loop (it falls back to :func:`measure_contacts` where its fast path does not apply).
+result with a geom-pair table precomputed per model and one compiled pass over the contact list per
+step, for the 1 kHz loop (it falls back to :func:`measure_contacts` where its fast path does not apply).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
+from numba import njit
 
 from reference.errors import RobotModelError
 from robots.mujoco_model import MjRobot
@@ -118,18 +117,6 @@ def _count_other(
 
 # Columns of ContactReader's per geom pair table: signed sole membership, other robot geom, sign.
 _LEFT, _RIGHT, _OTHER, _SIGN = range(4)
-_MAX_PATTERNS = 4096  # contact patterns (geom pair lists) remembered by a ContactReader
-
-
-@dataclass(frozen=True, eq=False)
-class _Pattern:
-    """Per contact list ``[(geom1, geom2), ...]``: signed membership, sign and work arrays."""
-
-    weights: np.ndarray  # (ncon, 2) left/right membership times the sign
-    sign: np.ndarray  # (ncon,) +1 when the floor is geom1, -1 when it is geom2, 0 otherwise
-    has_other: bool  # another robot geom is on the floor
-    h: np.ndarray  # (ncon, 4) work array [1, r]
-    g: np.ndarray  # (ncon, 4) work array [f_w, s f_n]
 
 
 class ContactReader:
@@ -137,11 +124,10 @@ class ContactReader:
 
     A table per geom pair ``(geom1, geom2)`` holds the sole membership times the sign ``s`` that
     turns the force of geom1 on geom2 into the force of the floor on the robot, and whether the pair
-    is another robot geom on the floor; the rows of a whole contact list are remembered (the same
-    sole corners touch step after step). Per step, the contact forces ``f_c`` (efc rows, contact
-    frame ``C``) are rotated to world, ``Cᵀ f_c``, and one product of the signed membership matrix
-    with the per-contact outer products ``[1, r]ᵀ [Cᵀ f_c, s f_n]`` (``r`` = contact point minus the
-    left sole origin) gives, per sole, ``F = Σ f_w``, ``Σ f_n``, ``Σ r f_wᵀ`` (whose skew part is
+    is another robot geom on the floor. Per step, one compiled pass (:func:`_sole_wrenches`) rotates
+    the contact forces ``f_c`` (efc rows, contact frame ``C``) to world, ``Cᵀ f_c``, and sums the
+    signed per-contact outer products ``[1, r]ᵀ [Cᵀ f_c, s f_n]`` (``r`` = contact point minus the
+    left sole origin), which gives, per sole, ``F = Σ f_w``, ``Σ f_n``, ``Σ r f_wᵀ`` (whose skew part is
     the moment ``Σ r × f_w``) and ``Σ f_n r`` (the CoP numerator). Applies to models whose contacts
     all have condim 3 (no explicit contact pairs); other models use :func:`measure_contacts`.
 
@@ -170,27 +156,8 @@ class ContactReader:
                 else:
                     table[g1, g2, _OTHER] = 1.0
         self._table = table
-        self._patterns: dict[bytes, _Pattern] = {}
-
-    def _pattern(self, geom: np.ndarray) -> _Pattern:
-        """The pattern of the contact list with geom pairs ``geom`` (ncon, 2)."""
-        key = geom.tobytes()
-        pattern = self._patterns.get(key)
-        if pattern is None:
-            rows = self._table[geom[:, 0], geom[:, 1]]
-            h = np.empty((geom.shape[0], 4))
-            h[:, 0] = 1.0
-            pattern = _Pattern(
-                weights=rows[:, :2].copy(),
-                sign=rows[:, _SIGN].copy(),
-                has_other=bool(rows[:, _OTHER].any()),
-                h=h,
-                g=np.empty((geom.shape[0], 4)),
-            )
-            if len(self._patterns) >= _MAX_PATTERNS:
-                self._patterns.clear()
-            self._patterns[key] = pattern
-        return pattern
+        self._floor = int(floor)
+        self._sole_bodies = np.array([mj.left_sole_body_id, mj.right_sole_body_id], dtype=np.int64)
 
     def __call__(self, data: mujoco.MjData) -> tuple[ContactWrench, ContactWrench, int]:
         """Floor wrenches on the left and right soles and the number of other robot geoms on the
@@ -201,49 +168,83 @@ class ContactReader:
         if not self.fast:
             return measure_contacts(self.mj, data)
         contact = data.contact
-        pattern = self._pattern(contact.geom)
-        adr = contact.efc_address
-        other = 0
-        if pattern.has_other:
-            g1, g2 = contact.geom1, contact.geom2
-            robot_geom = np.where(g1 == self.mj.floor_geom_id, g2, g1)
-            on_floor = self._table[g1, g2, _OTHER] > 0.0
-            other = _count_other(on_floor, robot_geom, adr >= 0, contact.dist)
-        first, last = int(adr[0]), int(adr[-1])
-        weights = pattern.weights
-        if first >= 0 and last - first == 3 * (ncon - 1):
-            # all contacts active: their 3 efc rows each follow one another (MuJoCo's layout)
-            f_c = data.efc_force[first : last + 3].reshape(ncon, 3)
-        else:
-            active = adr >= 0
-            if not active.any():
-                return ContactWrench.zero(), ContactWrench.zero(), other
-            f_c = data.efc_force[np.where(active, adr, 0)[:, None] + _XYZ]
-            weights = weights * active[:, None]
-        xpos = data.xpos
-        o_l = xpos[self.mj.left_sole_body_id].tolist()
-        o_r = xpos[self.mj.right_sole_body_id].tolist()
-        h, g = pattern.h, pattern.g
-        np.subtract(contact.pos, o_l, out=h[:, 1:])
-        np.einsum("kij,ki->kj", contact.frame.reshape(ncon, 3, 3), f_c, out=g[:, :3])
-        np.multiply(f_c[:, 0], pattern.sign, out=g[:, 3])
-        sums = (weights.T @ (h[:, :, None] * g[:, None, :]).reshape(ncon, 16)).tolist()
-        return _wrench_from_sums(sums[0], o_l, o_l), _wrench_from_sums(sums[1], o_r, o_l), other
+        out = np.empty((2, 10))
+        other = _sole_wrenches(contact.geom, contact.efc_address, data.efc_force, contact.pos, contact.frame,
+                               contact.dist, data.xpos, self._table, self._sole_bodies, self._floor, out)
+        return _wrench_from_packed(out[0]), _wrench_from_packed(out[1]), other
 
 
-def _wrench_from_sums(s: list[float], origin_w: list[float], ref_w: list[float]) -> ContactWrench:
-    """One sole's wrench from its 16 sums ``Σ [1, r]ᵀ [f_w, f_n]`` (row-major, r = p - ref_w).
-
-    Torque about ``origin_w``: ``Σ r × f - (origin_w - ref_w) × F``; CoP: ``ref_w + Σ f_n r / Σ f_n``.
-    """
-    fx, fy, fz, normal = s[0], s[1], s[2], s[3]
-    dx, dy, dz = origin_w[0] - ref_w[0], origin_w[1] - ref_w[1], origin_w[2] - ref_w[2]
-    tx = s[10] - s[13] - (dy * fz - dz * fy)
-    ty = s[12] - s[6] - (dz * fx - dx * fz)
-    tz = s[5] - s[8] - (dx * fy - dy * fx)
+def _wrench_from_packed(row: np.ndarray) -> ContactWrench:
+    """One sole's :class:`ContactWrench` from its packed row [F (3), torque (3), CoP (3), Σ f_n]."""
+    normal = float(row[9])
     if normal <= 0.0:
-        packed = np.array([fx, fy, fz, tx, ty, tz, np.nan, np.nan, np.nan])
-        return ContactWrench(packed[0:3], packed[3:6], packed[6:9], False, 0.0)
-    cop = (ref_w[0] + s[7] / normal, ref_w[1] + s[11] / normal, ref_w[2] + s[15] / normal)
-    packed = np.array([fx, fy, fz, tx, ty, tz, *cop])
-    return ContactWrench(packed[0:3], packed[3:6], packed[6:9], True, normal)
+        return ContactWrench(row[0:3], row[3:6], row[6:9], False, 0.0)  # CoP NaN (kernel)
+    return ContactWrench(row[0:3], row[3:6], row[6:9], True, normal)
+
+
+@njit(cache=True)
+def _sole_wrenches(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndarray, pos: np.ndarray,
+                   frame: np.ndarray, dist: np.ndarray, xpos: np.ndarray, table: np.ndarray,
+                   sole_bodies: np.ndarray, floor: int, out: np.ndarray) -> int:
+    """:class:`ContactReader`'s sums for condim-3 contacts, one pass over the contact list.
+
+    Per active contact k with floor-on-robot sign s (``table``): ``f_w = C_kᵀ f_c`` (``C_k`` the
+    contact frame, rows normal and tangents; ``f_c = efc_force[adr : adr + 3]``) and, per sole with
+    signed membership w, ``F += w f_w``, ``Σ f_n += w s f_n``, ``Σ r f_wᵀ += w r f_wᵀ`` and ``Σ f_n r
+    += w s f_n r`` with r the contact point minus the left sole origin. Writes per sole (rows of
+    ``out`` (2, 10)) the force [N], the torque about the sole origin [N m] (``Σ r × f - (o - o_l) ×
+    F``), the CoP [m] (NaN without normal force) and ``Σ f_n`` [N]; returns the number of distinct
+    other robot geoms on the floor (active contact or dist <= 0).
+    """
+    ncon = geom.shape[0]
+    sums = np.zeros((2, 4, 4))  # per sole: rows [1, r], columns [f_w, s f_n]
+    ol = xpos[sole_bodies[0]]
+    seen = np.empty(ncon, dtype=np.int64)
+    n_other = 0
+    for k in range(ncon):
+        g1, g2 = geom[k, 0], geom[k, 1]
+        adr = efc_address[k]
+        if table[g1, g2, _OTHER] > 0.0 and (adr >= 0 or dist[k] <= 0.0):
+            robot_geom = g2 if g1 == floor else g1
+            new = True
+            for j in range(n_other):
+                if seen[j] == robot_geom:
+                    new = False
+            if new:
+                seen[n_other] = robot_geom
+                n_other += 1
+        if adr < 0:
+            continue
+        fn, ft1, ft2 = efc_force[adr], efc_force[adr + 1], efc_force[adr + 2]
+        g = np.empty(4)
+        for j in range(3):
+            g[j] = frame[k, j] * fn + frame[k, 3 + j] * ft1 + frame[k, 6 + j] * ft2
+        g[3] = fn * table[g1, g2, _SIGN]
+        h = np.empty(4)
+        h[0] = 1.0
+        for i in range(3):
+            h[i + 1] = pos[k, i] - ol[i]
+        for side in range(2):
+            w = table[g1, g2, _LEFT if side == 0 else _RIGHT]
+            if w != 0.0:
+                for i in range(4):
+                    for j in range(4):
+                        sums[side, i, j] += w * (h[i] * g[j])
+    for side in range(2):
+        s = sums[side]
+        o = xpos[sole_bodies[side]]
+        fx, fy, fz, normal = s[0, 0], s[0, 1], s[0, 2], s[0, 3]
+        dx, dy, dz = o[0] - ol[0], o[1] - ol[1], o[2] - ol[2]
+        row = out[side]
+        row[0], row[1], row[2] = fx, fy, fz
+        row[3] = s[2, 2] - s[3, 1] - (dy * fz - dz * fy)
+        row[4] = s[3, 0] - s[1, 2] - (dz * fx - dx * fz)
+        row[5] = s[1, 1] - s[2, 0] - (dx * fy - dy * fx)
+        row[9] = normal
+        if normal <= 0.0:
+            row[6], row[7], row[8] = np.nan, np.nan, np.nan
+        else:
+            row[6] = ol[0] + s[1, 3] / normal
+            row[7] = ol[1] + s[2, 3] / normal
+            row[8] = ol[2] + s[3, 3] / normal
+    return n_other
