@@ -29,7 +29,6 @@ from controller.wbc_tasks import (
     contact_task,
     foot_task,
     orientation_task,
-    posture_target,
     yaw_rotation,
     zero_rows,
 )
@@ -150,20 +149,21 @@ class Wbc:
         weights = (cfg.com_weight, cfg.torso_weight, cfg.base_weight, cfg.angular_momentum_weight,
                    cfg.foot_weight, cfg.foot_weight)  # fmt: skip
         self._sqrt_w_rows = np.repeat(np.sqrt(weights), sizes[:6])
-        self._n_task_rows = int(sum(sizes[:6]))
         self._zero_foot = zero_rows(6, nv)
         self._zero6 = np.zeros(6)
         h, hv = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s
         self._q_limits = np.vstack((self._q_min, self._q_max))
         self._v_limits = np.vstack((-self._v_max, self._v_max))
-        self._pos_gain, self._pos_vel_gain, self._vel_gain = 2.0 / h**2, 2.0 / h, 1.0 / hv
+        # controller.wbc_kernels.assemble_qp: posture PD and weight, joint-limit velocity-damper gains
+        self._assembly_gains = np.array(
+            [cfg.posture_kp, cfg.posture_kd, cfg.posture_weight, 2.0 / h**2, 2.0 / h, 1.0 / hv,
+             cfg.max_joint_acceleration]
+        )  # fmt: skip
+        self._normal_bounds = np.zeros(4)  # [l_left, u_left, l_right, u_right] on fz [N]
         self._anchors: dict[str, pin.SE3 | None] = {s: None for s in _SIDES}
         self._statuses: dict[str, ContactStatus] = {}
-        self._task_j = np.zeros((self._n_task_rows, nv))
-        self._task_b = np.zeros(self._n_task_rows)
         self._diag_v = np.full(nv, cfg.acceleration_regularization)
         self._diag_v[6:] += cfg.posture_weight
-        self._lin_v = np.zeros(nv)
         self._solver: PatternOsqp | None = None
         self._working = WorkingSet(self.layout.n_variables, self.layout.n_constraints, n_dense=nv)
         self._last_good: WbcCommand | None = None
@@ -222,12 +222,6 @@ class Wbc:
             sole_lwa=(not left.is_contact, not right.is_contact),
         )
         self._pin_us = (time.perf_counter_ns() - t0) * 1e-3
-        b.set_dynamics(
-            terms.mass_matrix,
-            terms.nonlinear,
-            terms.left_sole.jacobian_local,
-            terms.right_sole.jacobian_local,
-        )
         rotation_ref = yaw_rotation(ref.torso_yaw)
         blocks = [
             com_task(terms, ref.com_pos_w, ref.com_vel_w, ref.com_acc_w),
@@ -236,15 +230,17 @@ class Wbc:
             angular_momentum_task(terms),
         ]
         contacts = []
-        for side, status, frame in (("left", left, terms.left_sole), ("right", right, terms.right_sole)):
+        normal = self._normal_bounds
+        for k, side, status, frame in (
+            (0, "left", left, terms.left_sole), (2, "right", right, terms.right_sole)
+        ):
             if status.is_contact:
                 if status.touched_down or self._anchors[side] is None:
                     self._anchors[side] = frame.placement_w.copy()
                 blocks.append(self._zero_foot)
                 contacts.append(contact_task(frame, self._anchors[side]))
-                b.set_normal_force_bounds(
-                    side, status.load * cfg.min_normal_force_n, status.load * cfg.max_normal_force_n
-                )
+                normal[k] = status.load * cfg.min_normal_force_n  # fz bounds [N], ramped by the load
+                normal[k + 1] = status.load * cfg.max_normal_force_n
                 continue
             self._anchors[side] = None
             is_left = side == "left"
@@ -260,44 +256,18 @@ class Wbc:
                 )
             )
             contacts.append(PdRows(frame.jacobian_local, self._zero6, self._zero6, None, self._zero6))
-            b.set_normal_force_bounds(side, 0.0, 0.0)
+            normal[k : k + 2] = 0.0
         stack = self._stack
         stack.evaluate(blocks + contacts)
-        n_task = self._n_task_rows
-        np.multiply(stack.jacobian[:n_task], self._sqrt_w_rows[:, None], out=self._task_j)
-        np.multiply(stack.target[:n_task], self._sqrt_w_rows, out=self._task_b)
-        b.set_contacts(
-            stack.jacobian[n_task:],
-            stack.target[n_task:],
-            left_active=left.is_contact,
-            right_active=right.is_contact,
-        )
-        np.multiply(
-            posture_target(q[7:], v[6:], self._q_nominal, cfg.posture_kp, cfg.posture_kd),
-            -cfg.posture_weight,
-            out=self._lin_v[6:],
-        )
-        b.set_cost(self._task_j, self._task_b, self._diag_v, self._lin_v)
-        self._joint_acceleration_bounds(q[7:], v[6:], *b.joint_bound_views())
+        b.assemble(
+            terms.mass_matrix, terms.nonlinear, terms.left_sole.jacobian_local,
+            terms.right_sole.jacobian_local, stack.jacobian, stack.target, sqrt_w_rows=self._sqrt_w_rows,
+            diag_v=self._diag_v,
+            q_joints=q[7:], v_joints=v[6:], q_nominal=self._q_nominal, gains=self._assembly_gains,
+            q_limits=self._q_limits, v_limits=self._v_limits, normal_bounds=normal,
+            left_active=left.is_contact, right_active=right.is_contact,
+        )  # fmt: skip
         return terms
-
-    def _joint_acceleration_bounds(
-        self, q_j: np.ndarray, v_j: np.ndarray, lower_out: np.ndarray, upper_out: np.ndarray
-    ) -> None:
-        """Velocity-damper bounds on actuated ``v_dot`` [rad/s^2], written into ``lower_out``/``upper_out``.
-
-        Position: ``q + v T + a T^2 / 2`` stays in ``[q_min, q_max]`` over the horizon ``T``; velocity:
-        ``v + a T_v`` stays in ``[-v_max, v_max]``; both clipped to ``+-max_joint_acceleration``. If the state
-        already violates a limit the lower bound is lowered to the upper one (never an empty interval).
-        Row 0 of the (2, na) work arrays is the lower bound, row 1 the upper.
-        """
-        pos = (self._q_limits - q_j) * self._pos_gain - v_j * self._pos_vel_gain
-        vel = (self._v_limits - v_j) * self._vel_gain
-        np.minimum(pos[1], vel[1], out=upper_out)
-        np.maximum(pos[0], vel[0], out=lower_out)
-        np.minimum(upper_out, self.config.max_joint_acceleration, out=upper_out)
-        np.maximum(lower_out, -self.config.max_joint_acceleration, out=lower_out)
-        np.minimum(lower_out, upper_out, out=lower_out)
 
     def build_problem(self, state: Any, ref: WbcReference) -> QpMatrices:
         """The QP ``(P, q, A, l, u)`` of this tick, without solving it.
@@ -333,12 +303,12 @@ class Wbc:
         self.builder.gather()
 
     def _working_set_solve(self) -> WorkingSetResult | None:
-        """The scaled QP solved on the working set (controller.wbc_active_set); None unless certified."""
+        """The scaled QP (as last :meth:`WbcProblemBuilder.scale`-d) solved on the working set
+        (controller.wbc_active_set); None unless certified."""
         b = self.builder
-        allowed = b.scale_dense()
         return self._working.solve(
             b.scaled_P_dense, b.scaled_q, b.scaled_A_dense, b.scaled_l, b.scaled_u,
-            allowed=allowed, equality=b.equality,
+            allowed=b.allowed_rows, equality=b.equality,
         )  # fmt: skip
 
     def _solve(self) -> _TickSolution:
@@ -348,7 +318,7 @@ class Wbc:
         if self._solver is None:
             self._setup_solver()
         else:
-            b.gather_vectors()
+            b.scale()
             ws = self._working_set_solve()
             if ws is not None:
                 return _TickSolution(True, "solved", 0, ws.x, ws.y, True)

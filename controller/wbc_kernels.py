@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["torques_from_solution", "warm_up", "working_set_kkt_solve"]
+__all__ = ["assemble_qp", "scale_qp", "torques_from_solution", "warm_up", "working_set_kkt_solve"]
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
@@ -376,6 +376,145 @@ def torques_from_solution(
     return residual
 
 
+@njit(cache=True)
+def assemble_qp(
+    mass_matrix: np.ndarray,
+    nonlinear: np.ndarray,
+    j_left: np.ndarray,
+    j_right: np.ndarray,
+    stack_jacobian: np.ndarray,
+    stack_target: np.ndarray,
+    sqrt_w_rows: np.ndarray,
+    diag_v: np.ndarray,
+    q_joints: np.ndarray,
+    v_joints: np.ndarray,
+    q_nominal: np.ndarray,
+    gains: np.ndarray,
+    q_limits: np.ndarray,
+    v_limits: np.ndarray,
+    dyn_lower: np.ndarray,
+    dyn_upper: np.ndarray,
+    normal_bounds: np.ndarray,
+    left_active: bool,
+    right_active: bool,
+    offsets: np.ndarray,
+    a: np.ndarray,
+    l: np.ndarray,
+    u: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+) -> None:
+    """Write one tick's numbers into the whole-body QP's dense buffers (layout: controller.wbc_problem).
+
+    - rows ``[M | -J_l^T | -J_r^T]`` with bounds ``dyn_lower/upper - h`` (floating-base equality, torque
+      limits), from M, h and the LOCAL sole Jacobians;
+    - stance rows ``J v_dot = b`` from the stack's rows after the ``len(sqrt_w_rows)`` cost rows (left then
+      right; a swing foot's rows relaxed to ``(-inf, inf)``) and the normal-force bounds
+      ``normal_bounds = [l_left, u_left, l_right, u_right]`` [N];
+    - cost ``P_vv = T'T + diag(diag_v)``, ``q_v = -T'b + lin_v`` with ``T``, ``b`` the sqrt-weighted task
+      rows and ``lin_v`` the posture task's linear term ``-w (kp (q_nom - q) - kd v)`` on the joints;
+    - joint acceleration bounds: velocity dampers ``q + v T + a T^2/2`` in ``q_limits`` and ``v + a T_v`` in
+      ``v_limits``, clipped to ``+-max_acc``, the lower bound lowered to the upper one if a limit is
+      already violated (never an empty interval).
+
+    ``gains = [posture_kp, posture_kd, posture_weight, 2/T^2, 2/T, 1/T_v, max_acc]``; ``offsets`` = first
+    column of each wrench then the first row of: contact left, contact right, normal left, normal right,
+    joints.
+    """
+    nv = mass_matrix.shape[0]
+    na = nv - 6
+    wl, wr = offsets[0], offsets[1]
+    cl, cr, nl, nr, jr = offsets[2], offsets[3], offsets[4], offsets[5], offsets[6]
+    for r in range(nv):
+        for c in range(nv):
+            a[r, c] = mass_matrix[r, c]
+        for c in range(6):
+            a[r, wl + c] = -j_left[c, r]
+            a[r, wr + c] = -j_right[c, r]
+        l[r] = dyn_lower[r] - nonlinear[r]
+        u[r] = dyn_upper[r] - nonlinear[r]
+    n_task = sqrt_w_rows.shape[0]
+    for foot in range(2):
+        row0 = cl if foot == 0 else cr
+        active = left_active if foot == 0 else right_active
+        for i in range(6):
+            s = n_task + 6 * foot + i
+            for c in range(nv):
+                a[row0 + i, c] = stack_jacobian[s, c]
+            if active:
+                l[row0 + i] = stack_target[s]
+                u[row0 + i] = stack_target[s]
+            else:
+                l[row0 + i] = -np.inf
+                u[row0 + i] = np.inf
+    l[nl], u[nl], l[nr], u[nr] = normal_bounds[0], normal_bounds[1], normal_bounds[2], normal_bounds[3]
+    t = np.empty((n_task, nv))
+    tb = np.empty(n_task)
+    for r in range(n_task):
+        w = sqrt_w_rows[r]
+        for c in range(nv):
+            t[r, c] = w * stack_jacobian[r, c]
+        tb[r] = w * stack_target[r]
+    ptt = np.dot(t.T, t)
+    ptb = np.dot(t.T, tb)
+    kp, kd, w_post = gains[0], gains[1], gains[2]
+    for r in range(nv):
+        for c in range(nv):
+            p[r, c] = ptt[r, c]
+        p[r, r] += diag_v[r]
+        q[r] = -ptb[r]
+    pos_gain, pos_vel_gain, vel_gain, max_acc = gains[3], gains[4], gains[5], gains[6]
+    for j in range(na):
+        qj, vj = q_joints[j], v_joints[j]
+        q[6 + j] -= w_post * (kp * (q_nominal[j] - qj) - kd * vj)
+        lo = max((q_limits[0, j] - qj) * pos_gain - vj * pos_vel_gain, (v_limits[0, j] - vj) * vel_gain)
+        hi = min((q_limits[1, j] - qj) * pos_gain - vj * pos_vel_gain, (v_limits[1, j] - vj) * vel_gain)
+        hi = min(hi, max_acc)
+        lo = max(lo, -max_acc)
+        l[jr + j] = min(lo, hi)
+        u[jr + j] = hi
+
+
+@njit(cache=True)
+def scale_qp(
+    p: np.ndarray,
+    q: np.ndarray,
+    a: np.ndarray,
+    l: np.ndarray,
+    u: np.ndarray,
+    p_outer: np.ndarray,
+    a_outer: np.ndarray,
+    fixed_diag: np.ndarray,
+    dc: np.ndarray,
+    e: np.ndarray,
+    scaled_p: np.ndarray,
+    scaled_q: np.ndarray,
+    scaled_a: np.ndarray,
+    scaled_l: np.ndarray,
+    scaled_u: np.ndarray,
+    equality: np.ndarray,
+) -> None:
+    """The equilibrated QP (controller.wbc_scaling): ``c D P D`` and ``E A D`` densely (the factors
+    ``p_outer``, ``a_outer``, with the columns of fixed variables zeroed), the flat diagonal entries
+    ``fixed_diag`` of fixed variables set to 1, ``c D q``, ``E l``, ``E u`` and the mask of equality rows
+    (``l == u``). Infinite bounds stay infinite."""
+    n = p.shape[0]
+    m = a.shape[0]
+    for r in range(n):
+        for c in range(n):
+            scaled_p[r, c] = p[r, c] * p_outer[r, c]
+        scaled_q[r] = q[r] * dc[r]
+    flat = scaled_p.reshape(-1)
+    for i in range(fixed_diag.shape[0]):
+        flat[fixed_diag[i]] = 1.0
+    for r in range(m):
+        for c in range(n):
+            scaled_a[r, c] = a[r, c] * a_outer[r, c]
+        scaled_l[r] = l[r] * e[r]
+        scaled_u[r] = u[r] * e[r]
+        equality[r] = l[r] == u[r]
+
+
 def warm_up() -> None:
     """Compile (first run) or load from the on-disk cache (later runs, ~0.2 s) every kernel, so that no
     control tick pays for it."""
@@ -394,3 +533,14 @@ def warm_up() -> None:
                           np.asfortranarray(np.eye(nv)), np.eye(6),
                           cone, np.ones(2), True, False, eye3, eye3, 1.0, np.empty(nv - 6), np.empty(nv),
                           np.empty(6), np.empty(6))
+    na, n_task = nv - 6, 24
+    z = np.zeros
+    assemble_qp(np.asfortranarray(np.eye(nv)), z(nv), z((6, nv)), z((6, nv)), z((n_task + 12, nv)),
+                z(n_task + 12), np.ones(n_task), np.ones(nv), z(na), z(na), z(na), np.ones(7),
+                np.vstack((-np.ones(na), np.ones(na))), np.vstack((-np.ones(na), np.ones(na))), z(nv), z(nv),
+                z(4), True, False, np.array([nv, nv + 6, nv, nv + 6, nv + 12, nv + 13, nv + 14]),
+                z((nv + 14 + na, n)), z(nv + 14 + na), z(nv + 14 + na), z((n, n)), z(n))
+    rows = nv + 14 + na
+    scale_qp(z((n, n)), z(n), z((rows, n)), z(rows), z(rows), np.ones((n, n)), np.ones((rows, n)),
+             np.array([0], dtype=np.int64), np.ones(n), np.ones(rows), z((n, n)), z(n), z((rows, n)), z(rows),
+             z(rows), np.zeros(rows, dtype=np.bool_))

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.sparse as sp
 
+from controller.wbc_kernels import assemble_qp, scale_qp
 from controller.wbc_scaling import QpScaling, ruiz_scaling
 
 __all__ = ["QpLayout", "QpMatrices", "WbcProblemBuilder"]
@@ -159,8 +160,11 @@ class WbcProblemBuilder:
         self.A[lay.normal_right, lay.wrench_right.start + 2] = 1.0
         self.A[lay.joints, 6:nv] = np.eye(self.na)
         self._wrench_diag = np.concatenate((wrench_regularization, wrench_regularization))
+        self._offsets = np.array(
+            [lay.wrench_left.start, lay.wrench_right.start, lay.contact_left.start, lay.contact_right.start,
+             lay.normal_left.start, lay.normal_right.start, lay.joints.start], dtype=np.int64,
+        )  # fmt: skip
         self.P[np.arange(nv, n), np.arange(nv, n)] = self._wrench_diag
-        self._pvv_diag = np.einsum("ii->i", self.P[:nv, :nv])  # writable view of P_vv's diagonal
 
         # Structural pattern of A.
         m_pat, (jl_pat, jr_pat) = structural_patterns(model, (left_sole_id, right_sole_id))
@@ -199,7 +203,6 @@ class WbcProblemBuilder:
         # Dense scaled copies for the working-set solve (controller.wbc_active_set) and their factors.
         self.scaled_P_dense = np.zeros((n, n))
         self.scaled_A_dense = np.zeros((m, n))
-        self._scaled_p_dense_flat = self.scaled_P_dense.reshape(-1)
         self.equality = np.zeros(m, dtype=bool)
         # Working-set solve (controller.wbc_active_set) per (left fixed, right fixed): a foot whose normal
         # force is bounded to [0, 0] has its wrench fixed at 0 (identity rows of P, zero columns of A) and
@@ -222,6 +225,7 @@ class WbcProblemBuilder:
             self._fixed_cols[fixed_l, fixed_r] = cols
             self._allowed[fixed_l, fixed_r, active_l, active_r] = allowed
         self._contact_active = (True, True)
+        self.allowed_rows = self._allowed[False, False, True, True]  # rows the working set may use
         self._dense_outer: dict[tuple[bool, bool], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self.set_scaling(QpScaling(d=np.ones(n), e=np.ones(m), c=1.0))
 
@@ -234,64 +238,44 @@ class WbcProblemBuilder:
         return rows, cols, indptr.astype(np.int64), flat
 
     # ------------------------------------------------------------------ assembly
-    def set_dynamics(
-        self, mass_matrix: np.ndarray, nonlinear: np.ndarray, j_left: np.ndarray, j_right: np.ndarray
+    def assemble(
+        self,
+        mass_matrix: np.ndarray,
+        nonlinear: np.ndarray,
+        j_left: np.ndarray,
+        j_right: np.ndarray,
+        stack_jacobian: np.ndarray,
+        stack_target: np.ndarray,
+        *,
+        sqrt_w_rows: np.ndarray,
+        diag_v: np.ndarray,
+        q_joints: np.ndarray,
+        v_joints: np.ndarray,
+        q_nominal: np.ndarray,
+        gains: np.ndarray,
+        q_limits: np.ndarray,
+        v_limits: np.ndarray,
+        normal_bounds: np.ndarray,
+        left_active: bool,
+        right_active: bool,
     ) -> None:
-        """Rows ``[M | -J_left^T | -J_right^T]`` (the floating-base equality, then the torque limits) from
-        M, h and the LOCAL sole Jacobians (6, nv): the first nv rows of A."""
-        nv, lay = self.nv, self.layout
-        a = self.A
-        a[:nv, :nv] = mass_matrix
-        np.negative(j_left.T, out=a[:nv, lay.wrench_left])
-        np.negative(j_right.T, out=a[:nv, lay.wrench_right])
-        np.subtract(self._dyn_lower, nonlinear, out=self.l[:nv])
-        np.subtract(self._dyn_upper, nonlinear, out=self.u[:nv])
+        """Write this tick's numbers into the dense buffers (:func:`controller.wbc_kernels.assemble_qp`).
 
-    def set_contacts(
-        self, jacobian_local: np.ndarray, target: np.ndarray, *, left_active: bool, right_active: bool
-    ) -> None:
-        """Stance-foot rows ``J v_dot = target`` for both feet, (12, nv) and (12,) stacked left then right;
-        an inactive (swing) foot's rows are relaxed to ``(-inf, inf)``."""
-        lay = self.layout
-        rows = slice(lay.contact_left.start, lay.contact_right.stop)
-        self.A[rows, : self.nv] = jacobian_local
-        self.l[rows] = target
-        self.u[rows] = target
-        self._contact_active = (bool(left_active), bool(right_active))
-        if not left_active:
-            self.l[lay.contact_left] = -INF
-            self.u[lay.contact_left] = INF
-        if not right_active:
-            self.l[lay.contact_right] = -INF
-            self.u[lay.contact_right] = INF
-
-    def joint_bound_views(self) -> tuple[np.ndarray, np.ndarray]:
-        """Writable views of ``l`` and ``u`` on the joint-acceleration rows."""
-        return self.l[self.layout.joints], self.u[self.layout.joints]
-
-    def set_normal_force_bounds(self, side: str, lower_n: float, upper_n: float) -> None:
-        """Bounds on the foot's normal force fz [N]."""
-        rows = self.layout.normal_left if side == "left" else self.layout.normal_right
-        self.l[rows] = lower_n
-        self.u[rows] = upper_n
-
-    def set_joint_bounds(self, lower: np.ndarray, upper: np.ndarray) -> None:
-        """Bounds on the actuated joints' accelerations [rad/s^2]."""
-        self.l[self.layout.joints] = lower
-        self.u[self.layout.joints] = upper
-
-    def set_cost(
-        self, task_jacobian: np.ndarray, task_target: np.ndarray, diag_v: np.ndarray, lin_v: np.ndarray
-    ) -> None:
-        """``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v``; ``T``, ``b`` are sqrt-weighted.
-
-        The wrench block of P (its regularisation) is constant and written once.
+        M, h and the LOCAL sole Jacobians (6, nv) give the first nv rows ``[M | -J_left^T | -J_right^T]``
+        (floating-base equality, then the torque limits); the task stack's first ``len(sqrt_w_rows)`` rows
+        are the cost ``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v`` (``T``, ``b`` sqrt-weighted,
+        ``lin_v`` the posture term), its last 12 the stance-foot rows ``J v_dot = b`` (left then right; an
+        inactive foot's rows relaxed to ``(-inf, inf)``); ``normal_bounds`` = [l_left, u_left, l_right,
+        u_right] on fz [N]; the joint rows get velocity-damper acceleration bounds. The wrench block of P
+        (its regularisation) and the cone, normal and joint-row coefficients are constant, written once.
         """
-        nv = self.nv
-        pvv = self.P[:nv, :nv]
-        np.matmul(task_jacobian.T, task_jacobian, out=pvv)
-        self._pvv_diag += diag_v
-        np.subtract(lin_v, task_jacobian.T @ task_target, out=self.q[:nv])
+        self._contact_active = (bool(left_active), bool(right_active))
+        assemble_qp(
+            mass_matrix, nonlinear, j_left, j_right, stack_jacobian, stack_target, sqrt_w_rows, diag_v,
+            q_joints, v_joints, q_nominal, gains, q_limits, v_limits, self._dyn_lower, self._dyn_upper,
+            normal_bounds, bool(left_active), bool(right_active), self._offsets, self.A, self.l, self.u,
+            self.P, self.q,
+        )  # fmt: skip
 
     def set_scaling(self, scaling: QpScaling) -> None:
         """Use a fixed equilibration (controller.wbc_scaling) for :meth:`gather`'s scaled arrays."""
@@ -312,19 +296,11 @@ class WbcProblemBuilder:
         return ruiz_scaling(self.P, self.q, self.A)
 
     def gather(self) -> None:
-        """Scale every part into OSQP's arrays: :meth:`gather_vectors`, :meth:`clip_bounds`,
+        """Scale every part into OSQP's arrays: :meth:`scale`, :meth:`clip_bounds`,
         :meth:`gather_matrices`."""
-        self.gather_vectors()
+        self.scale()
         self.clip_bounds()
         self.gather_matrices()
-
-    def gather_vectors(self) -> None:
-        """``scaled_q = c D q``, ``scaled_l/u = E l/u`` (infinite where a side is missing; OSQP needs
-        :meth:`clip_bounds` first) and the mask of equality rows (``l == u``)."""
-        np.multiply(self.q, self._dc, out=self.scaled_q)
-        np.multiply(self.l, self._e, out=self.scaled_l)
-        np.multiply(self.u, self._e, out=self.scaled_u)
-        np.equal(self.l, self.u, out=self.equality)
 
     def clip_bounds(self) -> None:
         """``scaled_l/u`` clipped to ``+-bound_clip`` (the solver's infinity)."""
@@ -339,19 +315,24 @@ class WbcProblemBuilder:
         np.multiply(self.Px, self._p_factor, out=self.scaled_Px)
         np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
 
-    def scale_dense(self) -> np.ndarray:
-        """The dense scaled QP of the working-set solve: ``scaled_P_dense = c D P D`` (both triangles) and
-        ``scaled_A_dense = E A D``, with the wrench of a foot whose normal force is bounded to ``[0, 0]``
-        fixed at 0 (identity rows and columns of P, zero columns of A; its linear cost is 0). Returns the
-        mask of rows allowed in the working set (not those, nor a swing foot's unbounded contact rows)."""
+    def scale(self) -> np.ndarray:
+        """The scaled QP (:func:`controller.wbc_kernels.scale_qp`): ``scaled_q = c D q``, ``scaled_l/u =
+        E l/u`` (infinite where a side is missing; OSQP needs :meth:`clip_bounds` first), the mask of
+        equality rows (``l == u``), and the dense ``scaled_P_dense = c D P D`` (both triangles) and
+        ``scaled_A_dense = E A D`` of the working-set solve, with the wrench of a foot whose normal force is
+        bounded to ``[0, 0]`` fixed at 0 (identity rows and columns of P, zero columns of A; its linear
+        cost is 0). Returns the mask of rows allowed in the working set (not those, nor a swing foot's
+        unbounded contact rows)."""
         lay = self.layout
         key = (bool(self.u[lay.normal_left.start] <= 0.0), bool(self.u[lay.normal_right.start] <= 0.0))
         p_outer, a_outer, fixed_diag = self._dense_outer[key]
-        np.multiply(self.P, p_outer, out=self.scaled_P_dense)
-        np.multiply(self.A, a_outer, out=self.scaled_A_dense)
-        if fixed_diag.size:
-            self._scaled_p_dense_flat[fixed_diag] = 1.0
-        return self._allowed[key + self._contact_active]
+        scale_qp(
+            self.P, self.q, self.A, self.l, self.u, p_outer, a_outer, fixed_diag, self._dc, self._e,
+            self.scaled_P_dense, self.scaled_q, self.scaled_A_dense, self.scaled_l, self.scaled_u,
+            self.equality,
+        )  # fmt: skip
+        self.allowed_rows = self._allowed[key + self._contact_active]
+        return self.allowed_rows
 
     def unscale_x(self, x_scaled: np.ndarray) -> np.ndarray:
         """Solution of the original QP from the scaled one's: ``x = D x~``."""

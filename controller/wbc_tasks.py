@@ -28,7 +28,6 @@ __all__ = [
     "contact_task",
     "foot_task",
     "orientation_task",
-    "posture_target",
     "yaw_rotation",
     "zero_rows",
 ]
@@ -141,13 +140,6 @@ def angular_momentum_task(terms: WbcTerms) -> PdRows:
     """Centroidal angular momentum damping: ``Ag_ang v_dot = -kd L - dAg_ang v`` [N m] (kp unused)."""
     l_ang = terms.angular_momentum_w
     return PdRows(terms.angular_momentum_jacobian, l_ang * 0.0, -l_ang, None, terms.angular_momentum_drift)
-
-
-def posture_target(
-    q_joints: np.ndarray, v_joints: np.ndarray, q_nominal_joints: np.ndarray, kp: float, kd: float
-) -> np.ndarray:
-    """Posture (identity Jacobian on the actuated joints): ``v_dot_j = kp (q_nom - q) - kd v`` [rad/s^2]."""
-    return kp * (q_nominal_joints - q_joints) - kd * v_joints
 
 
 class TaskStack:

@@ -87,8 +87,7 @@ def test_talos_qp_working_set_matches_a_tight_osqp_solve(built):
     assert tight.solved
     ws = WorkingSet(b.layout.n_variables, b.layout.n_constraints, max_corrections=0)
     ws.set_from_multipliers(tight.y, threshold=1e-7)
-    b.gather_vectors()
-    allowed = b.scale_dense()
+    allowed = b.scale()
     # the right foot (bounds [0, 0] in swing) is fixed: identity in P, zero columns in A, rows not allowed
     right = b.layout.wrench_right
     np.testing.assert_array_equal(b.scaled_A_dense[:, right], 0.0)
