@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from controller.mpc import Mpc, MpcConfig, MpcSolution, mpc_reference_from_plan
-from controller.mpc_model import lip_flow
+from controller.mpc_model import lip_coefficients
 from controller.walk_log import LOG_FIELDS, WalkLog
 from controller.walk_replay import write_walk_replay
 from controller.walk_summary import WalkSummary, summarize
@@ -326,16 +326,20 @@ def _com_and_velocity(model: pin.Model, data: pin.Data, state: RobotState) -> tu
 def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """CoM position, velocity, acceleration (N, 2) at the times ``t_s`` [s] from the MPC's exact LIP flow.
 
-    Row for row equal to :meth:`MpcSolution.com_reference_at`, with one ``lip_flow`` call per knot interval.
+    Row for row equal to :meth:`MpcSolution.com_reference_at`: ``lip_flow``'s formula with each time's
+    knot k (constant ZMP p_k, omega_k, h = t - t_k), c = p + (c_k - p) cosh(omega h) + c_dot_k sinh(omega
+    h) / omega, evaluated for all times at once.
     """
     t_s = np.asarray(t_s, dtype=float)
     k = np.clip(np.searchsorted(sol.t_s, t_s, side="right") - 1, 0, sol.zmp.shape[0] - 1)
-    pos, vel, acc = (np.empty((len(t_s), 2)) for _ in range(3))
-    for kk in np.unique(k):
-        m = k == kk
-        pos[m], vel[m], acc[m] = lip_flow(sol.com_pos[kk], sol.com_vel[kk], sol.zmp[kk], sol.omega_rps[kk],
-                                          np.maximum(t_s[m] - sol.t_s[kk], 0.0))
-    return pos, vel, acc
+    omega = sol.omega_rps[k][:, None]
+    h = np.maximum(t_s - sol.t_s[k], 0.0)[:, None]
+    ch, sh_w, w_sh, _ = lip_coefficients(omega, h)
+    zmp = sol.zmp[k]
+    d = sol.com_pos[k] - zmp
+    v = sol.com_vel[k]
+    pos = zmp + d * ch + v * sh_w
+    return pos, d * w_sh + v * ch, omega**2 * (pos - zmp)
 
 
 def footprints(the_plan: Plan, robot: RobotModel) -> list[Footprint]:
