@@ -1,9 +1,12 @@
 """Whole-body inverse-dynamics QP (Pinocchio + OSQP), one solve per control tick.
 
-``Wbc.step(state, ref)``: Pinocchio terms (controller.wbc_terms) -> tasks (controller.wbc_tasks) and
-constraints written into a QP with a fixed sparsity pattern (controller.wbc_problem) -> OSQP ``update`` +
-warm-started ``solve`` -> torques ``tau = M_a v_dot + h_a - J_a^T w``. The status is checked every tick; a
-failed solve holds the last good command and is counted (``WbcCommand.ok``, ``.status``, ``.n_failures``).
+``Wbc.step(state, ref)``: Pinocchio terms (controller.wbc_terms) -> task rows (controller.wbc_tasks) ->
+the QP's dense buffers and their equilibrated copies (controller.wbc_problem, two compiled kernels of
+controller.wbc_kernels) -> the previous tick's working set solved exactly and KKT-certified
+(controller.wbc_active_set), else OSQP on the fixed sparsity pattern (``update`` + warm-started ``solve``)
+whose multipliers seed the next working set -> torques ``tau = M_a v_dot + h_a - J_a^T w``. The status is
+checked every tick; a failed solve holds the last good command and is counted (``WbcCommand.ok``,
+``.status``, ``.n_failures``).
 """
 
 from __future__ import annotations
