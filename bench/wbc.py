@@ -1,8 +1,7 @@
 """Whole-body QP tick time in the MuJoCo test bed: Talos standing and swaying, split into Pinocchio terms,
 assembly (task rows in numpy, the QP's buffers in compiled kernels) and the QP solve (the previous working
-set, KKT-certified, or OSQP update + solve as the
-fallback); plus the accuracy of the returned solutions against a tightly solved (OSQP 1e-9) reference of
-the very same QPs.
+set, KKT-certified, or OSQP update + solve as the fallback); plus the accuracy of the returned solutions
+against a tightly solved (OSQP 1e-9) reference of the very same QPs.
 
     .venv/bin/python bench/wbc.py [--seconds 3] [--json] [--eps 1e-4] [--max-iter 400]
 
