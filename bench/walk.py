@@ -2,7 +2,8 @@
 
 Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--json]``. Runs the
 walk in MuJoCo (simulation included) once per whole-body QP period, in the same process one after the other,
-and prints for each the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, log),
+and prints for each the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, log,
+and the rest of the loop: state read, fall check, bookkeeping),
 the MPC and WBC solve medians and p99, and the CPU. With ``--json`` the last stdout line is one JSON object
 (keys for the first period; the others under ``by_wbc_period``).
 """
@@ -25,6 +26,8 @@ def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
     s = summarize(result)
     n_ticks = len(result.log["t_s"])
     per_tick_us = {k: 1e6 * v / n_ticks for k, v in result.time_split_s.items()}
+    # the rest of the loop's wall time: reading the state (Sim.state), fall check, loop bookkeeping
+    per_tick_us["state+loop"] = 1e6 * result.wall_time_s / n_ticks - sum(per_tick_us.values())
     print(f"WBC every {1e3 * wbc_period_s:.0f} ms: real-time factor {s.real_time_factor:.2f}x "
           f"({s.sim_time_s:.2f} s simulated in {s.wall_time_s:.2f} s), fell: {s.fell}, "
           f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm")
