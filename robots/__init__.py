@@ -2,7 +2,7 @@
 
 from robots.config import ROBOT_CONFIGS, RobotConfig
 from robots.contacts import measure_contacts
-from robots.fall import FallStatus, detect_fall
+from robots.fall import FallDetector, FallStatus, detect_fall
 from robots.mapping import StateMapping, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz, rotation_from_quat_xyzw
 from robots.model import RobotModel, SoleBox, load_robot
 from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
@@ -14,6 +14,7 @@ from robots.viz import Footprint, ReplayFrames, ViewerStyle, VizFrame, WalkViewe
 __all__ = [
     "ROBOT_CONFIGS",
     "ContactWrench",
+    "FallDetector",
     "FallStatus",
     "Footprint",
     "MjBuildConfig",
