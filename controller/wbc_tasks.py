@@ -13,7 +13,7 @@ in the world frame unless named otherwise.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -33,9 +33,9 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class PdRows:
-    """Pieces of ``J v_dot = a_ff + kp e + kd e_dot - Jdot v`` for k rows.
+class PdRows(NamedTuple):
+    """Pieces of ``J v_dot = a_ff + kp e + kd e_dot - Jdot v`` for k rows (immutable; a NamedTuple because
+    several are built every control tick and a frozen dataclass costs ~1 us more each).
 
     Attributes:
         jacobian: (k, nv). error: e (k,). error_rate: e_dot (k,). feedforward: a_ff (k,) or None (zero).

@@ -9,7 +9,7 @@ in the base frame.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -17,9 +17,9 @@ import pinocchio as pin
 __all__ = ["FrameTerms", "WbcTerms", "compute_terms"]
 
 
-@dataclass(frozen=True)
-class FrameTerms:
-    """Kinematics of one frame at one tick.
+class FrameTerms(NamedTuple):
+    """Kinematics of one frame at one tick (immutable; NamedTuples here because four frames and the terms
+    are built every control tick, where a frozen dataclass costs ~1 us more each).
 
     Attributes:
         placement_w: pose of the frame in the world (``oMf``).
@@ -42,8 +42,7 @@ class FrameTerms:
     velocity_lwa: np.ndarray | None
 
 
-@dataclass(frozen=True)
-class WbcTerms:
+class WbcTerms(NamedTuple):
     """Everything the QP reads from Pinocchio at one tick (world frame ``_w``, SI units).
 
     Attributes:
