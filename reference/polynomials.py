@@ -5,43 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "CLEARANCE_JET_COEFFS",
-    "SMOOTHSTEP5_JET_COEFFS",
-    "powers",
     "quintic_coefficients",
     "quintic_eval",
-    "quintic_jet_coeffs",
     "smoothstep5",
     "smoothstep5_integral",
 ]
-
-SMOOTHSTEP5_JET_COEFFS = np.array([
-    [0.0, 0.0, 0.0, 10.0, -15.0, 6.0, 0.0],
-    [0.0, 0.0, 30.0, -60.0, 30.0, 0.0, 0.0],
-    [0.0, 60.0, -180.0, 120.0, 0.0, 0.0, 0.0],
-])
-"""S, dS/dtau, d2S/dtau2 of :func:`smoothstep5` as coefficients of tau^0 .. tau^6 (3, 7), for
-``SMOOTHSTEP5_JET_COEFFS @ powers(tau, 6)`` (tau in [0, 1])."""
-
-CLEARANCE_JET_COEFFS = 64.0 * np.array([
-    [0.0, 0.0, 0.0, 1.0, -3.0, 3.0, -1.0],
-    [0.0, 0.0, 3.0, -12.0, 15.0, -6.0, 0.0],
-    [0.0, 6.0, -36.0, 60.0, -30.0, 0.0, 0.0],
-])
-"""z, dz/dtau, d2z/dtau2 of :func:`reference.swing.clearance_profile` for a unit height, 64 tau^3 (1 - tau)^3,
-as coefficients of tau^0 .. tau^6 (3, 7)."""
-
-
-def powers(tau: np.ndarray, degree: int) -> np.ndarray:
-    """tau^0 .. tau^degree as rows (degree + 1, N), so that a (K, degree + 1) coefficient matrix evaluates K
-    polynomials in one product."""
-    v = np.empty((degree + 1, len(tau)))
-    v[0] = 1.0
-    v[1] = tau
-    for k in range(2, degree + 1):
-        np.multiply(v[k - 1], tau, out=v[k])
-    return v
-
 
 def smoothstep5(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """S(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 on [0, 1] (clamped) and dS/dtau, d2S/dtau2.
@@ -82,18 +50,6 @@ def quintic_coefficients(
         dtype=float,
     )
     return np.linalg.solve(rows, np.array([p0, v0, a0, p1, v1, a1], dtype=float))
-
-
-def quintic_jet_coeffs(coeffs: np.ndarray) -> np.ndarray:
-    """Position, velocity, acceleration of the quintic ``coeffs`` as coefficients of t^0 .. t^5 (3, 6), for
-    ``quintic_jet_coeffs(c) @ powers(t, 5)``."""
-    c = np.asarray(coeffs, dtype=float)
-    k = np.arange(6.0)
-    jet = np.zeros((3, 6))
-    jet[0] = c
-    jet[1, :5] = c[1:] * k[1:]
-    jet[2, :4] = c[2:] * k[2:] * k[1:5]
-    return jet
 
 
 def quintic_eval(coeffs: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

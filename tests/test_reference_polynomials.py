@@ -1,59 +1,42 @@
-"""The coefficient form of the smooth profiles (one product with the powers of tau) equals the closed form."""
+"""Smooth profiles: the quintic smoothstep, its integral and the quintic Hermite against closed forms and
+finite differences."""
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reference.polynomials import (
-    CLEARANCE_JET_COEFFS,
-    SMOOTHSTEP5_JET_COEFFS,
-    powers,
-    quintic_eval,
-    quintic_jet_coeffs,
-    smoothstep5,
-)
-from reference.swing import clearance_profile
+from reference.polynomials import quintic_coefficients, quintic_eval, smoothstep5, smoothstep5_integral
 
 TAUS = st.lists(st.floats(0.0, 1.0, allow_nan=False), min_size=1, max_size=40).map(np.array)
 
 
 @settings(max_examples=60, deadline=None)
-@given(TAUS, st.integers(1, 8))
-def test_powers_are_the_monomials(tau, degree):
-    v = powers(tau, degree)
-    assert v.shape == (degree + 1, len(tau))
-    np.testing.assert_allclose(v, tau[None, :] ** np.arange(degree + 1)[:, None], rtol=1e-14, atol=0.0)
+@given(TAUS)
+def test_smoothstep_rates_are_its_derivatives(tau):
+    """dS/dtau and d2S/dtau2 equal the exact derivatives of 10 t^3 - 15 t^4 + 6 t^5."""
+    s, ds, dds = smoothstep5(tau)
+    np.testing.assert_allclose(s, 10 * tau**3 - 15 * tau**4 + 6 * tau**5, atol=1e-12)
+    np.testing.assert_allclose(ds, 30 * tau**2 - 60 * tau**3 + 30 * tau**4, atol=1e-12)
+    np.testing.assert_allclose(dds, 60 * tau - 180 * tau**2 + 120 * tau**3, atol=1e-12)
 
 
-@settings(max_examples=60, deadline=None)
-@given(TAUS, st.floats(0.01, 0.3))
-def test_coefficient_jets_equal_the_closed_forms(tau, height_m):
-    v = powers(tau, 6)
-    # S'' peaks at 10/sqrt(3) ~ 5.8 and each coefficient is <= 180: rounding stays far below 1e-12
-    np.testing.assert_allclose(SMOOTHSTEP5_JET_COEFFS @ v, np.array(smoothstep5(tau)), rtol=0.0, atol=1e-12)
-    np.testing.assert_allclose(
-        height_m * CLEARANCE_JET_COEFFS @ v, np.array(clearance_profile(tau, height_m)), rtol=0.0, atol=1e-12
-    )
-
-
-def test_coefficient_rows_are_derivatives_of_each_other():
-    # row k + 1 is d/dtau of row k: compare with the exact derivative of the coefficients
-    k = np.arange(7)
-    for jet in (SMOOTHSTEP5_JET_COEFFS, CLEARANCE_JET_COEFFS):
-        for row in range(2):
-            d = np.zeros(7)
-            d[:-1] = jet[row, 1:] * k[1:]
-            np.testing.assert_array_equal(jet[row + 1], d)
-    s0, s1 = (SMOOTHSTEP5_JET_COEFFS[0] @ powers(np.array([x]), 6) for x in (0.0, 1.0))
-    assert s0[0] == 0.0 and s1[0] == 1.0
+def test_smoothstep_integral_is_the_integral():
+    """I(tau) = int_0^tau S by the trapezoid rule on a fine grid (error O(h^2) ~ 1e-9), I(1) = 1/2."""
+    tau = np.linspace(0.0, 1.0, 20001)
+    s = smoothstep5(tau)[0]
+    cumulative = np.concatenate(([0.0], np.cumsum(0.5 * (s[1:] + s[:-1]) * np.diff(tau))))
+    np.testing.assert_allclose(smoothstep5_integral(tau), cumulative, atol=1e-9)
+    assert smoothstep5_integral(np.array([1.0]))[0] == 0.5
 
 
 @settings(max_examples=40, deadline=None)
 @given(
-    st.lists(st.floats(-2.0, 2.0, allow_nan=False), min_size=6, max_size=6).map(np.array),
-    st.lists(st.floats(0.0, 1.5, allow_nan=False), min_size=1, max_size=30).map(np.array),
+    st.lists(st.floats(-2.0, 2.0, allow_nan=False), min_size=6, max_size=6),
+    st.floats(0.2, 2.0),
 )
-def test_quintic_jet_coefficients_equal_horner(coeffs, t_s):
-    np.testing.assert_allclose(
-        quintic_jet_coeffs(coeffs) @ powers(t_s, 5), np.array(quintic_eval(coeffs, t_s)), rtol=0.0, atol=1e-12
-    )
+def test_quintic_meets_its_boundary_conditions(bc, duration_s):
+    """The quintic through (p, v, a) at 0 and at T evaluates to them (Horner form, to 1e-9)."""
+    c = quintic_coefficients(*bc, duration_s)
+    p0, v0, a0 = quintic_eval(c, np.array([0.0]))
+    p1, v1, a1 = quintic_eval(c, np.array([duration_s]))
+    np.testing.assert_allclose([p0[0], v0[0], a0[0], p1[0], v1[0], a1[0]], bc, atol=1e-9)
