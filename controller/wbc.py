@@ -105,10 +105,9 @@ class Wbc:
             raise RobotModelError(f"torso_frame {torso_frame!r} is not a frame of the model")
         self._torso_id = int(model.getFrameId(torso_frame)) if torso_frame is not None else self._base_id
         self._mass_kg = float(pin.computeTotalMass(model))
-        self._q_nominal = np.asarray(robot.q_nominal, dtype=float)[7:].copy()
-        self._q_min = _joint_slice(robot.q_min, nq, self.na, "q_min")
-        self._q_max = _joint_slice(robot.q_max, nq, self.na, "q_max")
-        self._v_max = _joint_slice(robot.v_max, nv, self.na, "v_max")
+        q_min = _joint_slice(robot.q_min, nq, self.na, "q_min")
+        q_max = _joint_slice(robot.q_max, nq, self.na, "q_max")
+        v_max = _joint_slice(robot.v_max, nv, self.na, "v_max")
         tau_max = _joint_slice(robot.tau_max, nv, self.na, "tau_max")
         offset = np.asarray(robot.sole_center_offset_m, dtype=float).reshape(-1)
         contact_point = np.zeros(3)
@@ -127,16 +126,6 @@ class Wbc:
         self._inv_face_fz = 1.0 / -self.cone_face_matrix[:, 2]  # > 0: fz enters every face negatively
         self.cone_face_matrix = np.ascontiguousarray(self.cone_face_matrix)
         warm_up()  # compile or load the tick's kernels now, not inside the first control tick
-        fr, ft, tr = cfg.force_regularization, cfg.tangential_force_regularization, cfg.torque_regularization
-        self.builder = WbcProblemBuilder(
-            model,
-            left_sole_id=self._left_id,
-            right_sole_id=self._right_id,
-            cone_face_matrix=self.cone_face_matrix,
-            tau_max=tau_max,
-            wrench_regularization=np.array([ft, ft, fr, tr, tr, tr]),
-        )
-        self.layout = self.builder.layout
         self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in _SIDES}
         # Stacked PD rows: CoM 3, torso 3, pelvis 3, angular momentum 3, swing feet 6 + 6 (the cost), then
         # the two stance-foot equalities 6 + 6 (rows of A).
@@ -151,22 +140,24 @@ class Wbc:
         )  # fmt: skip
         weights = (cfg.com_weight, cfg.torso_weight, cfg.base_weight, cfg.angular_momentum_weight,
                    cfg.foot_weight, cfg.foot_weight)  # fmt: skip
-        self._sqrt_w_rows = np.repeat(np.sqrt(weights), sizes[:6])
+        self.builder = WbcProblemBuilder(
+            model,
+            left_sole_id=self._left_id,
+            right_sole_id=self._right_id,
+            cone_face_matrix=self.cone_face_matrix,
+            tau_max=tau_max,
+            q_limits=np.vstack((q_min, q_max)),
+            v_max=v_max,
+            q_nominal=np.asarray(robot.q_nominal, dtype=float)[7:],
+            task_sqrt_weights=np.repeat(np.sqrt(weights), sizes[:6]),
+            config=cfg,
+        )
+        self.layout = self.builder.layout
         self._zero_foot = zero_rows(6, nv)
         self._zero6 = np.zeros(6)
-        h, hv = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s
-        self._q_limits = np.vstack((self._q_min, self._q_max))
-        self._v_limits = np.vstack((-self._v_max, self._v_max))
-        # controller.wbc_kernels.assemble_qp: posture PD and weight, joint-limit velocity-damper gains
-        self._assembly_gains = np.array(
-            [cfg.posture_kp, cfg.posture_kd, cfg.posture_weight, 2.0 / h**2, 2.0 / h, 1.0 / hv,
-             cfg.max_joint_acceleration]
-        )  # fmt: skip
         self._normal_bounds = np.zeros(4)  # [l_left, u_left, l_right, u_right] on fz [N]
         self._anchors: dict[str, pin.SE3 | None] = {s: None for s in _SIDES}
         self._statuses: dict[str, ContactStatus] = {}
-        self._diag_v = np.full(nv, cfg.acceleration_regularization)
-        self._diag_v[6:] += cfg.posture_weight
         self._solver: PatternOsqp | None = None
         self._working = WorkingSet(self.layout.n_variables, self.layout.n_constraints, n_dense=nv)
         self._last_good: WbcCommand | None = None
@@ -264,10 +255,7 @@ class Wbc:
         stack.evaluate(blocks + contacts)
         b.assemble(
             terms.mass_matrix, terms.nonlinear, terms.left_sole.jacobian_local,
-            terms.right_sole.jacobian_local, stack.jacobian, stack.target, sqrt_w_rows=self._sqrt_w_rows,
-            diag_v=self._diag_v,
-            q_joints=q[7:], v_joints=v[6:], q_nominal=self._q_nominal, gains=self._assembly_gains,
-            q_limits=self._q_limits, v_limits=self._v_limits, normal_bounds=normal,
+            terms.right_sole.jacobian_local, stack.jacobian, stack.target, q[7:], v[6:], normal,
             left_active=left.is_contact, right_active=right.is_contact,
         )  # fmt: skip
         return terms

@@ -28,6 +28,7 @@ import scipy.sparse as sp
 
 from controller.wbc_kernels import assemble_qp, scale_qp
 from controller.wbc_scaling import QpScaling, ruiz_scaling
+from controller.wbc_types import WbcConfig
 
 __all__ = ["QpLayout", "QpMatrices", "WbcProblemBuilder"]
 
@@ -128,15 +129,25 @@ class WbcProblemBuilder:
         right_sole_id: int,
         cone_face_matrix: np.ndarray,
         tau_max: np.ndarray,
-        wrench_regularization: np.ndarray,
+        q_limits: np.ndarray,
+        v_max: np.ndarray,
+        q_nominal: np.ndarray,
+        task_sqrt_weights: np.ndarray,
+        config: WbcConfig,
     ) -> None:
         """Args:
         model: Pinocchio model with a free-flyer root (nv - 6 actuated 1-dof joints).
         left_sole_id, right_sole_id: Pinocchio frame ids of the soles.
         cone_face_matrix: (k, 6) contact wrench cone ``U`` in the sole frame.
-        tau_max: (nv - 6,) torque limits [N m].
-        wrench_regularization: (6,) weights on each wrench component squared [N^-2, (N m)^-2].
+        tau_max: (nv - 6,) torque limits [N m]. q_limits: (2, nv - 6) joint position limits [rad], lower
+            then upper. v_max: (nv - 6,) joint speed limits [rad/s]. q_nominal: (nv - 6,) posture [rad].
+        task_sqrt_weights: square roots of the weights of the task stack's cost rows (one per row).
+        config: the rest of the problem's constants: wrench regularisation, acceleration regularisation,
+            posture gains and weight, joint-limit horizons and the acceleration cap.
         """
+        cfg = config
+        fr, ft, tr = cfg.force_regularization, cfg.tangential_force_regularization, cfg.torque_regularization
+        wrench_regularization = np.array([ft, ft, fr, tr, tr, tr])
         nv = model.nv
         self.nv = nv
         self.na = nv - 6
@@ -160,6 +171,19 @@ class WbcProblemBuilder:
         self.A[lay.normal_right, lay.wrench_right.start + 2] = 1.0
         self.A[lay.joints, 6:nv] = np.eye(self.na)
         self._wrench_diag = np.concatenate((wrench_regularization, wrench_regularization))
+        # per-tick constants of controller.wbc_kernels.assemble_qp
+        self._task_sqrt_weights = np.asarray(task_sqrt_weights, dtype=float).copy()
+        self._diag_v = np.full(nv, cfg.acceleration_regularization)
+        self._diag_v[6:] += cfg.posture_weight
+        self._q_nominal = np.asarray(q_nominal, dtype=float).copy()
+        self._q_limits = np.ascontiguousarray(q_limits, dtype=float)
+        v_max = np.asarray(v_max, dtype=float)
+        self._v_limits = np.vstack((-v_max, v_max))
+        h, hv = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s
+        self._gains = np.array(
+            [cfg.posture_kp, cfg.posture_kd, cfg.posture_weight, 2.0 / h**2, 2.0 / h, 1.0 / hv,
+             cfg.max_joint_acceleration]
+        )  # fmt: skip
         self._offsets = np.array(
             [lay.wrench_left.start, lay.wrench_right.start, lay.contact_left.start, lay.contact_right.start,
              lay.normal_left.start, lay.normal_right.start, lay.joints.start], dtype=np.int64,
@@ -246,35 +270,30 @@ class WbcProblemBuilder:
         j_right: np.ndarray,
         stack_jacobian: np.ndarray,
         stack_target: np.ndarray,
-        *,
-        sqrt_w_rows: np.ndarray,
-        diag_v: np.ndarray,
         q_joints: np.ndarray,
         v_joints: np.ndarray,
-        q_nominal: np.ndarray,
-        gains: np.ndarray,
-        q_limits: np.ndarray,
-        v_limits: np.ndarray,
         normal_bounds: np.ndarray,
+        *,
         left_active: bool,
         right_active: bool,
     ) -> None:
         """Write this tick's numbers into the dense buffers (:func:`controller.wbc_kernels.assemble_qp`).
 
         M, h and the LOCAL sole Jacobians (6, nv) give the first nv rows ``[M | -J_left^T | -J_right^T]``
-        (floating-base equality, then the torque limits); the task stack's first ``len(sqrt_w_rows)`` rows
-        are the cost ``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v`` (``T``, ``b`` sqrt-weighted,
-        ``lin_v`` the posture term), its last 12 the stance-foot rows ``J v_dot = b`` (left then right; an
-        inactive foot's rows relaxed to ``(-inf, inf)``); ``normal_bounds`` = [l_left, u_left, l_right,
-        u_right] on fz [N]; the joint rows get velocity-damper acceleration bounds. The wrench block of P
-        (its regularisation) and the cone, normal and joint-row coefficients are constant, written once.
+        (floating-base equality, then the torque limits); the task stack's cost rows (as many as
+        ``task_sqrt_weights``) give ``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v`` (``T``, ``b``
+        sqrt-weighted, ``lin_v`` the posture term at the joints' ``q_joints``, ``v_joints``), its last 12
+        the stance-foot rows ``J v_dot = b`` (left then right; an inactive foot's rows relaxed to
+        ``(-inf, inf)``); ``normal_bounds`` = [l_left, u_left, l_right, u_right] on fz [N]; the joint rows
+        get velocity-damper acceleration bounds. The wrench block of P (its regularisation) and the cone,
+        normal and joint-row coefficients are constant, written once.
         """
         self._contact_active = (bool(left_active), bool(right_active))
         assemble_qp(
-            mass_matrix, nonlinear, j_left, j_right, stack_jacobian, stack_target, sqrt_w_rows, diag_v,
-            q_joints, v_joints, q_nominal, gains, q_limits, v_limits, self._dyn_lower, self._dyn_upper,
-            normal_bounds, bool(left_active), bool(right_active), self._offsets, self.A, self.l, self.u,
-            self.P, self.q,
+            mass_matrix, nonlinear, j_left, j_right, stack_jacobian, stack_target, self._task_sqrt_weights,
+            self._diag_v, q_joints, v_joints, self._q_nominal, self._gains, self._q_limits, self._v_limits,
+            self._dyn_lower, self._dyn_upper, normal_bounds, bool(left_active), bool(right_active),
+            self._offsets, self.A, self.l, self.u, self.P, self.q,
         )  # fmt: skip
 
     def set_scaling(self, scaling: QpScaling) -> None:
