@@ -1,4 +1,8 @@
-"""Smooth time profiles with exact derivatives: quintic smoothstep, its integral, quintic Hermite."""
+"""Smooth time profiles with exact derivatives: quintic smoothstep, its integral, quintic Hermite.
+
+Array forms. The planner builds its quintics here (:func:`quintic_coefficients`); the per-sample kernels
+(reference._kernels) evaluate the same profiles one scalar at a time, and the tests check them against these.
+"""
 
 from __future__ import annotations
 
