@@ -201,6 +201,9 @@ def _sole_wrenches(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndar
     ol = xpos[sole_bodies[0]]
     seen = np.empty(ncon, dtype=np.int64)
     n_other = 0
+    g = np.empty(4)  # [f_w, s f_n] of one contact
+    h = np.empty(4)  # [1, r] of one contact
+    h[0] = 1.0
     for k in range(ncon):
         g1, g2 = geom[k, 0], geom[k, 1]
         adr = efc_address[k]
@@ -216,12 +219,9 @@ def _sole_wrenches(geom: np.ndarray, efc_address: np.ndarray, efc_force: np.ndar
         if adr < 0:
             continue
         fn, ft1, ft2 = efc_force[adr], efc_force[adr + 1], efc_force[adr + 2]
-        g = np.empty(4)
         for j in range(3):
             g[j] = frame[k, j] * fn + frame[k, 3 + j] * ft1 + frame[k, 6 + j] * ft2
         g[3] = fn * table[g1, g2, _SIGN]
-        h = np.empty(4)
-        h[0] = 1.0
         for i in range(3):
             h[i + 1] = pos[k, i] - ol[i]
         for side in range(2):
