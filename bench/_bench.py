@@ -12,6 +12,8 @@ from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+# the scenario helpers shared with the tests (an exact LIP gait, WBC standing scenes) live in tests/
+sys.path.append(str(_HERE.parent / "tests"))
 
 import numpy as np  # noqa: E402
 

@@ -1,6 +1,6 @@
 """Benchmark of the LIP MPC solve (``controller.mpc.Mpc.solve``): median and p99, warm and cold.
 
-Warm: a closed loop on the exact LIP following a 10-step LIP walk (``controller.mpc_lip_gait.LipGait``),
+Warm: a closed loop on the exact LIP following a 10-step LIP walk (``lip_gait.LipGait``),
 replanned every 10 ms, each solve warm-started from the previous one. Cold: a fresh ``Mpc`` per sample
 (built outside the timing), so the solver starts without any previous solution. The timed quantity is
 ``MpcSolution.solve_time_us``: the whole ``solve`` call (packing, CasADi evaluation, QP solve, status
@@ -25,10 +25,10 @@ import numpy as np
 
 # bench/reference.py would shadow the ``reference`` package when run as ``python bench/mpc.py``
 from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
+from lip_gait import LipGait
 
 from controller.mpc import Mpc, MpcConfig
-from controller.mpc_lip_gait import LipGait
-from controller.mpc_model import lip_flow
+from controller.mpc.model import lip_flow
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 PERIOD_S = 0.01

@@ -19,8 +19,8 @@ from collections.abc import Callable
 import _bench  # drops bench/ from sys.path: this file is named like the package it measures
 import numpy as np
 
-from controller.mpc_config import MpcConfig
-from controller.mpc_knots import knot_times
+from controller.mpc.config import MpcConfig
+from controller.mpc.knots import knot_times
 from reference import GaitRequest, WalkerGeometry, mos, plan
 
 
@@ -64,7 +64,7 @@ def main() -> None:
     def mpc_knots(pl) -> Callable[[], None]:
         state = {"i": 0}
 
-        def run() -> None:  # what controller.mpc_plan.mpc_reference_from_plan asks for every 10 ms
+        def run() -> None:  # what controller.mpc.from_plan.mpc_reference_from_plan asks for every 10 ms
             t = knots[state["i"] % len(knots)]
             state["i"] += 1
             pl.sample(t)

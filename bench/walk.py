@@ -16,7 +16,7 @@ import json
 import _bench  # noqa: F401  (must come first: fixes sys.path)
 
 from controller.walk import WalkConfig, run_walk
-from controller.walk_summary import cpu_model, summarize
+from controller.walk.summary import cpu_model, summarize
 from reference import GaitRequest
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from controller.mpc import MpcConfig
 from controller.walk import PushConfig, WalkConfig, geometry_from_robot, run_walk
-from controller.walk_summary import cpu_model, summarize
+from controller.walk.summary import cpu_model, summarize
 from reference import GaitRequest, plan
 from robots import load_robot
 

@@ -18,10 +18,10 @@ import json
 import numpy as np
 import osqp
 from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
+from wbc_scenarios import ComSinusoid, standing_pose, standing_reference
 
 from controller.wbc import Wbc, WbcConfig
-from controller.wbc_cone import cone_violation
-from controller.wbc_scenarios import ComSinusoid, standing_pose, standing_reference
+from controller.wbc.cone import cone_violation
 from robots import Sim, SimConfig, load_robot
 
 

@@ -1,8 +1,10 @@
-"""CasADi MPC with eq. 9 margin-of-stability constraints, a Pinocchio + OSQP whole-body QP, and the walk."""
+"""CasADi MPC with eq. 9 margin-of-stability constraints, a Pinocchio + OSQP whole-body QP, and the walk.
+
+Subpackages: :mod:`controller.mpc`, :mod:`controller.wbc`, :mod:`controller.walk`.
+"""
 
 from controller.mpc import Mpc, MpcConfig, MpcReference, MpcSolution, mpc_reference_from_plan
-from controller.walk import PushConfig, WalkConfig, WalkResult, run_walk, save_outputs
-from controller.walk_summary import WalkSummary, summarize
+from controller.walk import PushConfig, WalkConfig, WalkResult, WalkSummary, run_walk, save_outputs, summarize
 from controller.wbc import Wbc, WbcCommand, WbcConfig, WbcReference
 
 __all__ = [

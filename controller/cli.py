@@ -121,7 +121,7 @@ def _config_from_args(args: argparse.Namespace):
 
 def _walk(args: argparse.Namespace) -> int:
     from controller.walk import run_walk, save_outputs
-    from controller.walk_summary import summarize
+    from controller.walk.summary import summarize
 
     cfg = _config_from_args(args)
     g = cfg.gait

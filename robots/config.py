@@ -28,6 +28,8 @@ class RobotConfig:
             example-robot-data ``robots`` directory found through the ``example_robot_data`` package.
         left_hand_frame: a frame on the left hand (tests, visualisers); optional.
         right_hand_frame: a frame on the right hand; optional.
+        torso_frame: the frame whose orientation the whole-body QP's torso task controls; ``None`` = the
+            floating base (a robot without a torso joint).
     """
 
     name: str
@@ -41,6 +43,7 @@ class RobotConfig:
     package_dir: str | None = None
     left_hand_frame: str | None = None
     right_hand_frame: str | None = None
+    torso_frame: str | None = None
 
 
 _TALOS_UPPER_BODY: tuple[str, ...] = (
@@ -61,6 +64,7 @@ _TALOS_COMMON = {
     "right_sole_frame": "right_sole_link",
     "left_hand_frame": "gripper_left_base_link",
     "right_hand_frame": "gripper_right_base_link",
+    "torso_frame": "torso_2_link",
 }
 
 ROBOT_CONFIGS: dict[str, RobotConfig] = {

@@ -7,10 +7,10 @@ import itertools
 import casadi as ca
 import numpy as np
 import pytest
+from lip_gait import LipGait
 
 from controller.mpc import Mpc, MpcConfig
-from controller.mpc_active_set import ActiveSet, repair_active_set, solve_on_active_set
-from controller.mpc_lip_gait import LipGait
+from controller.mpc.active_set import ActiveSet, repair_active_set, solve_on_active_set
 
 
 def _random_qp(seed: int, n: int = 5, m: int = 7, n_bounded: int = 2):
@@ -146,7 +146,7 @@ def test_shifted_active_set_carries_the_walk_without_the_solver() -> None:
 def test_banded_kkt_solve_equals_the_dense_one_on_the_sparse_mpc_qp() -> None:
     """Same working set, same QP: the stage-ordered banded LU and the dense LU agree; the bandwidth does
     not grow with the horizon."""
-    from controller.mpc_active_set import BandedKkt
+    from controller.mpc.active_set import BandedKkt
 
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
     bands = {}

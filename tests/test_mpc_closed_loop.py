@@ -10,10 +10,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from lip_gait import LipGait
 
 from controller.mpc import Mpc, MpcConfig, MpcSolution
-from controller.mpc_lip_gait import LipGait
-from controller.mpc_model import lip_flow, xcom
+from controller.mpc.model import lip_flow, xcom
 
 # Talos-like: 0.16 m step width, 0.2 x 0.13 m soles, 0.5 s steps; BoS a = 0.10 m, e = 0.15 m
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)

@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from lip_gait import LipGait
 
 import controller.mpc as mpc_module
 from controller.mpc import Mpc, MpcConfig, MpcReference, knot_times
-from controller.mpc_lip_gait import LipGait
 from reference.errors import InvalidParameterError
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)

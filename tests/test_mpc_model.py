@@ -7,7 +7,7 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controller.mpc_model import lip_flow, lip_rollout, lip_transition, project_into_polygons, xcom
+from controller.mpc.model import lip_flow, lip_rollout, lip_transition, project_into_polygons, xcom
 
 omegas = st.floats(0.5, 8.0)
 durations = st.floats(1e-4, 0.4)

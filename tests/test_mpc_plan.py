@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controller.mpc import Mpc, MpcConfig, mpc_reference_from_plan
-from controller.mpc_model import lip_flow
+from controller.mpc.model import lip_flow
 from reference import GaitRequest, Plan, WalkerGeometry, plan
 
 
@@ -47,7 +47,7 @@ def test_mpc_follows_the_plan_on_the_lip(the_plan: Plan) -> None:
 def test_reused_knot_rows_match_a_fresh_sample(the_plan: Plan) -> None:
     """Consecutive calls reuse the grid knots' rows; each reference still equals the plan sampled at its
     knots (fields of sample_with_halfplanes, normalised) to rounding, and is read-only."""
-    from controller.mpc_plan import _reference_from_sample
+    from controller.mpc.from_plan import _reference_from_sample
 
     cfg = MpcConfig()
     for t in np.arange(0.0, the_plan.t_end_s + 0.3, 0.01):

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from lip_gait import LipGait
 
 from controller.mpc import CONSTRAINT_SETS, Mpc, MpcConfig, build_problem
-from controller.mpc_lip_gait import LipGait
-from controller.mpc_model import lip_flow, lip_rollout, xcom
+from controller.mpc.model import lip_flow, lip_rollout, xcom
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 SPARSE = MpcConfig(formulation="sparse", backend="osqp")

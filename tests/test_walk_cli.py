@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from controller.cli import EXIT_BAD_ARGS, EXIT_OK, main, push_force_from_args
-from controller.walk_log import LOG_FIELDS
+from controller.walk.log import LOG_FIELDS
 from reference import InvalidParameterError
 
 SUMMARY_KEYS = ("fell", "steps_completed", "distance_m", "planned_distance_m", "final_position_error_m",

@@ -7,9 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controller.walk import _time_to_next_liftoff, measured_zmp
-from controller.walk_log import LOG_FIELDS, WalkLog
-from controller.walk_summary import foot_slip_per_stance
+from controller.walk import measured_zmp
+from controller.walk.log import LOG_FIELDS, WalkLog
+from controller.walk.references import time_to_next_liftoff
+from controller.walk.summary import foot_slip_per_stance
 from reference import halfplanes_to_polygon
 
 
@@ -84,7 +85,7 @@ def test_time_to_next_liftoff_counts_down_to_each_planned_liftoff():
 
     p = plan(GaitRequest(n_steps=4), _geometry())
     t = np.linspace(0.0, p.t_end_s + 1.0, 2001)
-    left = _time_to_next_liftoff(p, "left", t)
+    left = time_to_next_liftoff(p, "left", t)
     liftoffs = sorted(fs.t_liftoff_s for fs in p.footsteps if fs.side == "left")
     for tl in liftoffs:
         before = (t < tl) & (t > tl - 0.05)
@@ -118,7 +119,7 @@ def test_halfplanes_to_polygon_inverts_hull_halfplanes_of_the_plan_bos():
 
 def test_com_references_equal_the_solution_at_each_time():
     from controller.mpc import Mpc, MpcConfig, mpc_reference_from_plan
-    from controller.walk import com_references
+    from controller.walk.references import com_references
     from reference import GaitRequest, WalkerGeometry, plan
 
     p = plan(GaitRequest(n_steps=4), WalkerGeometry())

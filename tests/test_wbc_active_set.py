@@ -6,11 +6,11 @@ import dataclasses
 
 import numpy as np
 import pytest
+from wbc_scenarios import standing_pose, standing_reference
 
 from controller.wbc import Wbc
-from controller.wbc_active_set import WorkingSet
-from controller.wbc_osqp import PatternOsqp
-from controller.wbc_scenarios import standing_pose, standing_reference
+from controller.wbc.active_set import WorkingSet
+from controller.wbc.osqp import PatternOsqp
 from robots import ContactWrench, RobotState, load_robot
 
 

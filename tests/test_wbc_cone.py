@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-from controller.wbc_cone import cone_violation, rectangle_wrench_cone
+from controller.wbc.cone import cone_violation, rectangle_wrench_cone
 from reference.errors import InvalidParameterError
 
 

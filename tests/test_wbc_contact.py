@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.wbc_contact import ContactPhase, FootContactScheduler
+from controller.wbc.contact import ContactPhase, FootContactScheduler
 from reference.errors import InvalidParameterError
 
 DT = 1e-3

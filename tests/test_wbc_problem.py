@@ -8,10 +8,10 @@ import numpy as np
 import osqp
 import pinocchio as pin
 import pytest
+from wbc_scenarios import standing_pose, standing_reference
 
 from controller.wbc import Wbc, WbcCommand, WbcConfig, WbcReference
-from controller.wbc_cone import cone_violation
-from controller.wbc_scenarios import standing_pose, standing_reference
+from controller.wbc.cone import cone_violation
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 from robots import ContactWrench, RobotState, load_robot
 

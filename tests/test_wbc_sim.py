@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from wbc_scenarios import ComSinusoid, run_closed_loop, standing_pose, standing_reference
 
 from controller.wbc import Wbc, WbcConfig
-from controller.wbc_scenarios import ComSinusoid, run_closed_loop, standing_pose, standing_reference
 from robots import Sim, SimConfig, detect_fall, load_robot
 
 pytestmark = pytest.mark.slow

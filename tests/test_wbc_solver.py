@@ -9,13 +9,13 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from wbc_scenarios import standing_pose, standing_reference
 
 from controller.wbc import Wbc
-from controller.wbc_osqp import PatternOsqp
-from controller.wbc_problem import QpMatrices
-from controller.wbc_scaling import ruiz_scaling
-from controller.wbc_scenarios import standing_pose, standing_reference
-from controller.wbc_tasks import PdRows, TaskStack
+from controller.wbc.osqp import PatternOsqp
+from controller.wbc.problem import QpMatrices
+from controller.wbc.scaling import ruiz_scaling
+from controller.wbc.tasks import PdRows, TaskStack
 from robots import ContactWrench, RobotState, load_robot
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from controller.wbc_terms import compute_terms
+from controller.wbc.terms import compute_terms
 from robots import load_robot
 
 

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from controller.mpc_config import MpcConfig
+from controller.mpc.config import MpcConfig
 from reference.validation import check_finite
 
 __all__ = ["knot_times"]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import osqp
 
-from controller.wbc_problem import QpMatrices
+from controller.wbc.problem import QpMatrices
 
 __all__ = ["OsqpResult", "PatternOsqp"]
 

@@ -63,10 +63,10 @@ class MpcConfig:
             penalty exact.
         backend: one of :data:`BACKENDS`.
         reuse_active_set: first try the previous solve's active set, accepted only if the KKT conditions
-            of the new QP hold (``controller.mpc_active_set``); the solver runs otherwise (condensed form,
+            of the new QP hold (``controller.mpc.active_set``); the solver runs otherwise (condensed form,
             CasADi backends).
         active_set_max_changes: when the previous active set is not certified, change it one constraint at
-            a time (``controller.mpc_active_set.repair_active_set``) up to this many times before running
+            a time (``controller.mpc.active_set.repair_active_set``) up to this many times before running
             the solver (0: reuse only the unchanged set). Only speed depends on it: what is accepted is
             KKT-certified, i.e. the QP's unique optimum.
         cold_start_max_changes: the sparse form, without a previous active set (first solve, after a

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from controller.wbc import Wbc
-from controller.wbc_types import WbcReference
+from controller.wbc.types import WbcReference
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 

@@ -1,6 +1,6 @@
 """Compiled (numba) loops of the whole-body QP tick: the working-set KKT solve and the torque recovery.
 
-Each function is the single implementation of its step (the Python classes in controller.wbc_active_set
+Each function is the single implementation of its step (the Python classes in controller.wbc.active_set
 and controller.wbc call them); they loop over rows instead of chaining a dozen small numpy calls, which at
 nv = 38 cost more in call overhead than in arithmetic. Compiled on first use and cached on disk
 (``cache=True``). Arguments are float64 / bool / int8 arrays, C-contiguous.
@@ -404,7 +404,7 @@ def assemble_qp(
     p: np.ndarray,
     q: np.ndarray,
 ) -> None:
-    """Write one tick's numbers into the whole-body QP's dense buffers (layout: controller.wbc_problem).
+    """Write one tick's numbers into the whole-body QP's dense buffers (layout: controller.wbc.problem).
 
     - rows ``[M | -J_l^T | -J_r^T]`` with bounds ``dyn_lower/upper - h`` (floating-base equality, torque
       limits), from M, h and the LOCAL sole Jacobians;
@@ -494,7 +494,7 @@ def scale_qp(
     scaled_u: np.ndarray,
     equality: np.ndarray,
 ) -> None:
-    """The equilibrated QP (controller.wbc_scaling): ``c D P D`` and ``E A D`` densely (the factors
+    """The equilibrated QP (controller.wbc.scaling): ``c D P D`` and ``E A D`` densely (the factors
     ``p_outer``, ``a_outer``, with the columns of fixed variables zeroed), the flat diagonal entries
     ``fixed_diag`` of fixed variables set to 1, ``c D q``, ``E l``, ``E u`` and the mask of equality rows
     (``l == u``). Infinite bounds stay infinite."""

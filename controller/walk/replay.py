@@ -3,20 +3,24 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from reference import halfplanes_to_polygon
-from robots import ReplayFrames, write_replay
+from reference import Plan, halfplanes_to_polygon
+from robots import Footprint, ReplayFrames, RobotModel, write_replay
 from robots.meshcat_frames import subsample_indices
 
-__all__ = ["replay_frames_from_log", "write_walk_replay"]
+if TYPE_CHECKING:
+    from controller.walk.result import WalkResult
+
+__all__ = ["footprints", "replay_frames_from_log", "write_walk_replay"]
 
 #: Vertices per BoS polygon in the replay (polygons with fewer vertices repeat their last one).
 BOS_POLYGON_VERTICES = 16
 
 
-def replay_frames_from_log(result, fps: float) -> ReplayFrames:
+def replay_frames_from_log(result: WalkResult, fps: float) -> ReplayFrames:
     """Subsample the walk log to ``fps`` and attach the BoS polygon of each frame's CoP pair (eq. 9)."""
     log = result.log
     idx = subsample_indices(log["t_s"], fps)
@@ -35,9 +39,17 @@ def replay_frames_from_log(result, fps: float) -> ReplayFrames:
                         bos_polygons_w=polys, contact_points_w=points, contact_forces_w=np.nan_to_num(forces))
 
 
-def write_walk_replay(result, path: Path, fps: float = 30.0) -> Path:
+def write_walk_replay(result: WalkResult, path: Path, fps: float = 30.0) -> Path:
     """Write the offline HTML replay of ``result`` to ``path``."""
-    from controller.walk import footprints
 
     return write_replay(path, result.robot, replay_frames_from_log(result, fps),
                         footprints(result.plan, result.robot), fps=fps)
+
+
+def footprints(the_plan: Plan, robot: RobotModel) -> list[Footprint]:
+    """The plan's footsteps as sole rectangles for the viewers (left blue, right red)."""
+    return [
+        Footprint(center_w=np.asarray(fs.position_w, float), yaw_rad=float(fs.yaw_rad), side=fs.side,
+                  half_length_m=robot.sole_half_length_m, half_width_m=robot.sole_half_width_m)
+        for fs in the_plan.footsteps
+    ]

@@ -1,9 +1,9 @@
 """Whole-body inverse-dynamics QP (Pinocchio + OSQP), one solve per control tick.
 
-``Wbc.step(state, ref)``: Pinocchio terms (controller.wbc_terms) -> task rows (controller.wbc_tasks) ->
-the QP's dense buffers and their equilibrated copies (controller.wbc_problem, two compiled kernels of
-controller.wbc_kernels) -> the previous tick's working set solved exactly and KKT-certified
-(controller.wbc_active_set), else OSQP on the fixed sparsity pattern (``update`` + warm-started ``solve``)
+``Wbc.step(state, ref)``: Pinocchio terms (controller.wbc.terms) -> task rows (controller.wbc.tasks) ->
+the QP's dense buffers and their equilibrated copies (controller.wbc.problem, two compiled kernels of
+controller.wbc.kernels) -> the previous tick's working set solved exactly and KKT-certified
+(controller.wbc.active_set), else OSQP on the fixed sparsity pattern (``update`` + warm-started ``solve``)
 whose multipliers seed the next working set -> torques ``tau = M_a v_dot + h_a - J_a^T w``. The status is
 checked every tick; a failed solve holds the last good command and is counted (``WbcCommand.ok``,
 ``.status``, ``.n_failures``).
@@ -18,13 +18,13 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from controller.wbc_active_set import WorkingSet, WorkingSetResult
-from controller.wbc_cone import rectangle_wrench_cone
-from controller.wbc_contact import ContactStatus, FootContactScheduler
-from controller.wbc_kernels import torques_from_solution, warm_up
-from controller.wbc_osqp import PatternOsqp
-from controller.wbc_problem import QpMatrices, WbcProblemBuilder
-from controller.wbc_tasks import (
+from controller.wbc.active_set import WorkingSet, WorkingSetResult
+from controller.wbc.cone import rectangle_wrench_cone
+from controller.wbc.contact import ContactStatus, FootContactScheduler
+from controller.wbc.kernels import torques_from_solution, warm_up
+from controller.wbc.osqp import PatternOsqp
+from controller.wbc.problem import QpMatrices, WbcProblemBuilder
+from controller.wbc.tasks import (
     PdRows,
     TaskStack,
     angular_momentum_task,
@@ -35,14 +35,13 @@ from controller.wbc_tasks import (
     yaw_rotation,
     zero_rows,
 )
-from controller.wbc_terms import WbcTerms, compute_terms
-from controller.wbc_types import WbcCommand, WbcConfig, WbcReference
+from controller.wbc.terms import WbcTerms, compute_terms
+from controller.wbc.types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
 __all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
 
 _SIDES = ("left", "right")
-_DEFAULT_TORSO_FRAME = "torso_2_link"
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -75,7 +74,7 @@ class Wbc:
             posture, limits, mass).
         config: weights, gains and limits.
         torso_frame: name of the frame whose orientation the torso task controls; ``None`` means
-            ``torso_2_link`` (Talos) when the model has it, else the base.
+            the robot config's ``torso_frame`` (``robots.RobotConfig``), else the base.
 
     Raises:
         RobotModelError: a model without a free flyer, or a ``torso_frame`` the model does not have.
@@ -100,8 +99,9 @@ class Wbc:
         self._right_id = int(robot.right_sole_frame_id)
         self._base_id = int(model.getFrameId("root_joint")) if model.existFrame("root_joint") else 1
         if torso_frame is None:
-            torso_frame = _DEFAULT_TORSO_FRAME if model.existFrame(_DEFAULT_TORSO_FRAME) else None
-        elif not model.existFrame(torso_frame):
+            config_of_robot = getattr(robot, "config", None)
+            torso_frame = getattr(config_of_robot, "torso_frame", None)
+        if torso_frame is not None and not model.existFrame(torso_frame):
             raise RobotModelError(f"torso_frame {torso_frame!r} is not a frame of the model")
         self._torso_id = int(model.getFrameId(torso_frame)) if torso_frame is not None else self._base_id
         self._mass_kg = float(pin.computeTotalMass(model))
@@ -295,7 +295,7 @@ class Wbc:
 
     def _working_set_solve(self) -> WorkingSetResult | None:
         """The scaled QP (as last :meth:`WbcProblemBuilder.scale`-d) solved on the working set
-        (controller.wbc_active_set); None unless certified."""
+        (controller.wbc.active_set); None unless certified."""
         b = self.builder
         return self._working.solve(
             b.scaled_P_dense, b.scaled_q, b.scaled_A_dense, b.scaled_l, b.scaled_u,
@@ -396,7 +396,7 @@ class Wbc:
         self, terms: WbcTerms, x: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
         """``(tau, v_dot, wrench_left_w, wrench_right_w, dynamics_residual)`` from the QP's solution
-        (:func:`controller.wbc_kernels.torques_from_solution`: cone repair of a stance wrench, zero swing
+        (:func:`controller.wbc.kernels.torques_from_solution`: cone repair of a stance wrench, zero swing
         wrench, floating-base residual correction, ``tau = M_a v_dot + h_a - J_a^T w``, world-axis wrenches
         with the torque about the sole origin)."""
         nv = self.nv

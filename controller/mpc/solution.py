@@ -8,7 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller.mpc_model import lip_coefficients
+from controller.mpc.model import lip_coefficients
 from reference.errors import InvalidParameterError
 
 __all__ = ["ComReference", "MpcSolution"]

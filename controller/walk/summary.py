@@ -1,4 +1,4 @@
-"""Summary figures of a walk, computed from the measured log only (see :mod:`controller.walk_log`)."""
+"""Summary figures of a walk, computed from the measured log only (see :mod:`controller.walk.log`)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,12 @@ import json
 import os
 import platform
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from controller.walk.result import WalkResult
 
 __all__ = ["WalkSummary", "cpu_model", "foot_slip_per_stance", "summarize"]
 
@@ -133,7 +137,7 @@ def _pct(x: np.ndarray, q: float) -> float:
     return float(np.percentile(x, q)) if x.size else float("nan")
 
 
-def summarize(result) -> WalkSummary:
+def summarize(result: WalkResult) -> WalkSummary:
     """Compute the :class:`WalkSummary` of a :class:`controller.walk.WalkResult`."""
     log = result.log
     t = log["t_s"]

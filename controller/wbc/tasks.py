@@ -6,7 +6,7 @@ Every task (and the stance-foot equality) is the same law on its rows:
 
 so a task only returns its pieces (:class:`PdRows`: J, e, e_dot, a_ff, Jdot v) and :class:`TaskStack`
 evaluates all rows at once (a handful of vectorised numpy calls instead of a dozen per task). The cost
-then sums ``w |J v_dot - b|^2`` with ``b = a_des - Jdot v``; see controller.wbc_problem. All vectors are
+then sums ``w |J v_dot - b|^2`` with ``b = a_des - Jdot v``; see controller.wbc.problem. All vectors are
 in the world frame unless named otherwise.
 """
 
@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from controller.wbc_terms import FrameTerms, WbcTerms
+from controller.wbc.terms import FrameTerms, WbcTerms
 
 __all__ = [
     "PdRows",

@@ -15,7 +15,7 @@ inequality with its sign (OSQP's convention: ``y > 0`` at the upper bound, ``y <
 the linear system solved to rounding error. For a convex QP that is the exact optimum, tighter than OSQP's
 tolerance. A rejected guess is corrected (violated rows added, wrongly signed ones dropped) a bounded number
 of times before the caller falls back to OSQP, whose multipliers then seed the next working set. Same idea
-as controller.mpc_active_set, here with two-sided rows and fixed variables.
+as controller.mpc.active_set, here with two-sided rows and fixed variables.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from controller.wbc_kernels import working_set_kkt_solve
+from controller.wbc.kernels import working_set_kkt_solve
 
 __all__ = ["WorkingSet", "WorkingSetResult"]
 
@@ -52,7 +52,7 @@ class WorkingSet:
             ``delta * y``, far inside ``tol_primal``, which checks it.
         n_dense: when P is ``blkdiag(P_dd, diagonal)`` with the dense block on the first ``n_dense``
             variables (the whole-body QP: v_dot, then the regularised wrenches), the KKT systems are solved by
-            the Schur complement (controller.wbc_kernels); default n (one dense block: still Cholesky).
+            the Schur complement (controller.wbc.kernels); default n (one dense block: still Cholesky).
     """
 
     def __init__(

@@ -346,7 +346,7 @@ class WbcCommand:
         left_load, right_load: force-bound ramp factor of each foot in [0, 1] (0: swing, 1: full contact).
         iterations: OSQP iterations this tick (0 when the previous working set was certified).
         working_set_reused: True when the QP was solved exactly on the previous tick's working set (KKT
-            certified, controller.wbc_active_set) and OSQP was not run.
+            certified, controller.wbc.active_set) and OSQP was not run.
     """
 
     tau: np.ndarray

@@ -30,8 +30,8 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from controller.mpc_config import MpcConfig
-from controller.mpc_model import lip_coefficients
+from controller.mpc.config import MpcConfig
+from controller.mpc.model import lip_coefficients
 
 __all__ = ["MpcProblem", "ParamLayout", "build_problem"]
 
@@ -107,7 +107,7 @@ class MpcProblem:
             slack bounds are variable bounds).
         var_stage, row_stage: stage-order keys of each variable / row (knot k: 10 k + slot; init rows -1);
             sorting a KKT system's unknowns by them makes it banded with a bandwidth independent of K
-            (the sparse form's banded working-set solve, ``controller.mpc_active_set.BandedKkt``).
+            (the sparse form's banded working-set solve, ``controller.mpc.active_set.BandedKkt``).
     """
 
     config: MpcConfig

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from controller.mpc_config import MpcConfig
-from controller.mpc_knots import knot_times
-from controller.mpc_reference import MpcReference
+from controller.mpc.config import MpcConfig
+from controller.mpc.knots import knot_times
+from controller.mpc.reference import MpcReference
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
 

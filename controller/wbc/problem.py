@@ -4,12 +4,12 @@ Decision variable ``x = [v_dot (nv), w_left (6), w_right (6)]``; wrenches ``[f, 
 torque about the sole origin. Torques are eliminated: ``tau = M_a v_dot + h_a - J_a^T w`` (actuated rows
 of ``M v_dot + h = S^T tau + J_c^T w``), so the QP keeps only the 6 floating-base rows as equalities.
 
-    minimise    1/2 x^T P x + q^T x         (sum of weighted task residuals, see controller.wbc_tasks)
+    minimise    1/2 x^T P x + q^T x         (sum of weighted task residuals, see controller.wbc.tasks)
     subject to  l <= A x <= u, rows:
         dynamics   (6)   M_u v_dot - J_u^T w = -h_u                       (floating-base rows)
         torque     (na)  -tau_max - h_a <= M_a v_dot - J_a^T w <= tau_max - h_a
         contact    (12)  J_local v_dot = a_des - Jdot v   per foot; (-inf, inf) when the foot is in swing
-        cone       (32)  U w <= 0 per foot (controller.wbc_cone)
+        cone       (32)  U w <= 0 per foot (controller.wbc.cone)
         normal     (2)   load * f_min <= fz <= load * f_max per foot (0 <= fz <= 0 in swing)
         joints     (na)  velocity damper on v_dot of the actuated joints
 
@@ -26,9 +26,9 @@ import numpy as np
 import pinocchio as pin
 import scipy.sparse as sp
 
-from controller.wbc_kernels import assemble_qp, scale_qp
-from controller.wbc_scaling import QpScaling, ruiz_scaling
-from controller.wbc_types import WbcConfig
+from controller.wbc.kernels import assemble_qp, scale_qp
+from controller.wbc.scaling import QpScaling, ruiz_scaling
+from controller.wbc.types import WbcConfig
 
 __all__ = ["QpLayout", "QpMatrices", "WbcProblemBuilder"]
 
@@ -171,7 +171,7 @@ class WbcProblemBuilder:
         self.A[lay.normal_right, lay.wrench_right.start + 2] = 1.0
         self.A[lay.joints, 6:nv] = np.eye(self.na)
         self._wrench_diag = np.concatenate((wrench_regularization, wrench_regularization))
-        # per-tick constants of controller.wbc_kernels.assemble_qp
+        # per-tick constants of controller.wbc.kernels.assemble_qp
         self._task_sqrt_weights = np.asarray(task_sqrt_weights, dtype=float).copy()
         self._diag_v = np.full(nv, cfg.acceleration_regularization)
         self._diag_v[6:] += cfg.posture_weight
@@ -224,11 +224,11 @@ class WbcProblemBuilder:
         self.scaled_q = np.zeros(n)
         self.scaled_l = np.zeros(m)
         self.scaled_u = np.zeros(m)
-        # Dense scaled copies for the working-set solve (controller.wbc_active_set) and their factors.
+        # Dense scaled copies for the working-set solve (controller.wbc.active_set) and their factors.
         self.scaled_P_dense = np.zeros((n, n))
         self.scaled_A_dense = np.zeros((m, n))
         self.equality = np.zeros(m, dtype=bool)
-        # Working-set solve (controller.wbc_active_set) per (left fixed, right fixed): a foot whose normal
+        # Working-set solve (controller.wbc.active_set) per (left fixed, right fixed): a foot whose normal
         # force is bounded to [0, 0] has its wrench fixed at 0 (identity rows of P, zero columns of A) and
         # its cone and normal rows are not allowed in the working set; nor are a swing foot's contact rows
         # (no bounds), per (left active, right active).
@@ -277,7 +277,7 @@ class WbcProblemBuilder:
         left_active: bool,
         right_active: bool,
     ) -> None:
-        """Write this tick's numbers into the dense buffers (:func:`controller.wbc_kernels.assemble_qp`).
+        """Write this tick's numbers into the dense buffers (:func:`controller.wbc.kernels.assemble_qp`).
 
         M, h and the LOCAL sole Jacobians (6, nv) give the first nv rows ``[M | -J_left^T | -J_right^T]``
         (floating-base equality, then the torque limits); the task stack's cost rows (as many as
@@ -297,7 +297,7 @@ class WbcProblemBuilder:
         )  # fmt: skip
 
     def set_scaling(self, scaling: QpScaling) -> None:
-        """Use a fixed equilibration (controller.wbc_scaling) for :meth:`gather`'s scaled arrays."""
+        """Use a fixed equilibration (controller.wbc.scaling) for :meth:`gather`'s scaled arrays."""
         self._p_factor, self._a_factor = scaling.entry_factors(
             self._p_rows, self._p_cols, self._a_rows, self._a_cols
         )
@@ -335,7 +335,7 @@ class WbcProblemBuilder:
         np.multiply(self.Ax, self._a_factor, out=self.scaled_Ax)
 
     def scale(self) -> np.ndarray:
-        """The scaled QP (:func:`controller.wbc_kernels.scale_qp`): ``scaled_q = c D q``, ``scaled_l/u =
+        """The scaled QP (:func:`controller.wbc.kernels.scale_qp`): ``scaled_q = c D q``, ``scaled_l/u =
         E l/u`` (infinite where a side is missing; OSQP needs :meth:`clip_bounds` first), the mask of
         equality rows (``l == u``), and the dense ``scaled_P_dense = c D P D`` (both triangles) and
         ``scaled_A_dense = E A D`` of the working-set solve, with the wrench of a foot whose normal force is

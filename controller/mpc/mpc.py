@@ -3,12 +3,12 @@
 Defaults (measured, see ``bench/mpc.py``): the condensed QP (prestabilised, ZMP = XCoM + offset) up to
 ``sparse_above_knots`` knots, the sparse one (states kept, exact LIP rows) above. Each solve first tries
 the previous active set, moved with the knots and repaired a few constraint changes at a time, accepted
-only when KKT-certified (``controller.mpc_active_set``: dense LU for the condensed form, stage-ordered
+only when KKT-certified (``controller.mpc.active_set``: dense LU for the condensed form, stage-ordered
 banded LU for the sparse one, so the cost stays linear in the horizon); daqp through casadi.conic runs
 only when that fails (about 1 solve in 100 in the closed-loop walk; before the shift and repair, 1 in 10).
 
 ``Mpc(config).solve(com_pos_w, com_vel_w, reference)`` packs the parameters of the QP built once by
-:func:`controller.mpc_problem.build_problem`, updates the numbers of a fixed sparsity pattern, warm-starts
+:func:`controller.mpc.problem.build_problem`, updates the numbers of a fixed sparsity pattern, warm-starts
 from the previous solution shifted in time, solves, checks the status and reports margins and slacks.
 On a solver failure it returns the shifted previous solution with ``fallback=True`` (never raises from the
 solver, never returns silently).
@@ -24,32 +24,16 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from controller.mpc_active_set import ActiveSet, BandedKkt, repair_active_set
-from controller.mpc_config import BACKENDS, CONSTRAINT_SETS, MpcConfig
-from controller.mpc_knots import knot_times
-from controller.mpc_lip_gait import LipGait
-from controller.mpc_model import project_into_polygons, xcom
-from controller.mpc_plan import mpc_reference_from_plan
-from controller.mpc_problem import MpcProblem, build_problem
-from controller.mpc_reference import MpcReference
-from controller.mpc_solution import ComReference, MpcSolution
+from controller.mpc.active_set import ActiveSet, BandedKkt, repair_active_set
+from controller.mpc.config import MpcConfig
+from controller.mpc.model import project_into_polygons, xcom
+from controller.mpc.problem import MpcProblem, build_problem
+from controller.mpc.reference import MpcReference
+from controller.mpc.solution import MpcSolution
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 
-__all__ = [
-    "BACKENDS",
-    "CONSTRAINT_SETS",
-    "ComReference",
-    "LipGait",
-    "Mpc",
-    "MpcConfig",
-    "MpcProblem",
-    "MpcReference",
-    "MpcSolution",
-    "build_problem",
-    "knot_times",
-    "mpc_reference_from_plan",
-]
+__all__ = ["Mpc"]
 
 _LOG = logging.getLogger(__name__)
 _WARM_STARTED = ("osqp", "casadi:osqp")

@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from controller.mpc_config import MpcConfig
-from controller.mpc_knots import knot_times
-from controller.mpc_reference import MpcReference
+from controller.mpc.config import MpcConfig
+from controller.mpc.knots import knot_times
+from controller.mpc.reference import MpcReference
 
 __all__ = ["mpc_reference_from_plan"]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -10,12 +11,15 @@ from matplotlib.patches import Polygon
 
 from reference import halfplanes_to_polygon, sole_corners
 
+if TYPE_CHECKING:
+    from controller.walk.result import WalkResult
+
 __all__ = ["plot_walk"]
 
 SIDE_COLOURS = {"left": "tab:blue", "right": "tab:red"}
 
 
-def plot_walk(result, path: Path) -> Path:
+def plot_walk(result: WalkResult, path: Path) -> Path:
     """Write ``walk.png``: top view, CoM x / y (+ ZMP) / z and MoS against time (SI units; double supports
     shaded grey)."""
     log = result.log

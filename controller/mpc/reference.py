@@ -87,7 +87,7 @@ class MpcReference:
         """An instance from fields that are already what ``__post_init__`` makes of them (float arrays of
         the right shapes, finite, read-only, unit half-plane normals, positive heights, increasing
         times), without checking again: for builders that validated their inputs
-        (``controller.mpc_plan``)."""
+        (``controller.mpc.from_plan``)."""
         if fields.keys() != _FIELD_NAMES:
             raise InvalidParameterError("fields", sorted(fields), f"exactly {sorted(_FIELD_NAMES)}")
         obj = object.__new__(cls)

@@ -1,0 +1,31 @@
+"""What a walk produced (:class:`WalkResult`): the plan, the per-tick log, the fall status, the time split."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controller.walk.config import WalkConfig
+from reference import Plan
+from reference.bos import BosParams
+from robots import RobotModel
+
+__all__ = ["WalkResult"]
+
+
+@dataclass(frozen=True)
+class WalkResult:
+    """What a walk produced: the plan, the trimmed per-tick log, the fall status and the time split."""
+
+    plan: Plan
+    log: dict[str, np.ndarray]
+    fell: bool
+    fall_reason: str
+    fall_time_s: float
+    wall_time_s: float
+    time_split_s: dict[str, float]
+    robot: RobotModel
+    config: WalkConfig
+    bos: BosParams
+    timestep_s: float
