@@ -26,9 +26,10 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("walk", help="walk a humanoid in MuJoCo (default: Talos, 0.4 m/s, 10 steps)",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     w.add_argument("--robot", default="talos", help="robot name (see robots.ROBOT_CONFIGS)")
-    w.add_argument("--speed", type=float, default=0.4, help="forward speed [m/s]")
+    w.add_argument("--speed", type=float, default=None,
+                   help="forward speed [m/s] (default: the robot's, 0.4 for Talos; robots.gait)")
     w.add_argument("--step-length", type=float, default=None,
-                   help="step length [m] (default: the gait request's default)")
+                   help="step length [m] (default: the robot's at that speed; robots.gait)")
     w.add_argument("--step-width", type=float, default=None,
                    help="step width between the soles [m] (default: the robot's nominal foot separation)")
     w.add_argument("--steps", type=int, default=10, help="number of steps")
@@ -86,22 +87,13 @@ def push_force_from_args(force: str | None, direction: str) -> tuple[float, floa
 
 def _config_from_args(args: argparse.Namespace):
     from controller.walk import PushConfig, WalkConfig
-    from reference import GaitRequest
     from robots import SimConfig, load_robot
+    from robots.gait import default_gait
 
     robot = load_robot(args.robot)
-    gait_kw: dict[str, object] = {
-        "speed_mps": args.speed,
-        "n_steps": args.steps,
-        "turn_rate_rps": args.turn_rate,
-        "lateral_speed_mps": args.lateral_speed,
-        "step_width_m": args.step_width if args.step_width is not None else robot.foot_separation_m,
-    }
-    if args.step_length is not None:
-        gait_kw["step_length_m"] = args.step_length
-    if args.double_support is not None:
-        gait_kw["double_support_share"] = args.double_support
-    gait = GaitRequest(**gait_kw)
+    gait = default_gait(robot, speed_mps=args.speed, n_steps=args.steps, turn_rate_rps=args.turn_rate,
+                        lateral_speed_mps=args.lateral_speed, step_width_m=args.step_width,
+                        step_length_m=args.step_length, double_support_share=args.double_support)
     cfg = WalkConfig(robot=args.robot, gait=gait, wbc_period_s=args.wbc_period)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:

@@ -1,27 +1,107 @@
 """Which robot to load: :class:`RobotConfig` entries, one per biped, and the registry ``ROBOT_CONFIGS``.
 
-A new biped described by URDF + SRDF needs only a new :class:`RobotConfig`; nothing else in
-``robots`` knows about Talos.
+A new biped needs only a new :class:`RobotConfig`; nothing else in ``robots`` (and nothing in
+``controller`` or ``reference``) knows about Talos, iCub or the G1. A URDF with box collision soles and an
+SRDF posture (Talos) is read as it is; a URDF without box soles gets its sole rectangle from
+:class:`SoleRectangle`, and one without an SRDF its posture from joint values (``posture_joints_rad``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["ROBOT_CONFIGS", "RobotConfig"]
+from reference.errors import InvalidParameterError
+from reference.validation import check_finite, check_positive
+
+__all__ = ["ROBOT_CONFIGS", "GaitDefaults", "RobotConfig", "SoleRectangle"]
+
+
+@dataclass(frozen=True)
+class SoleRectangle:
+    """A flat rectangular sole given in the config, for URDFs whose feet have no box collision.
+
+    The loader adds a sole frame on each foot (named by :attr:`RobotConfig.left_sole_frame` /
+    ``right_sole_frame``) at the centre of the rectangle, on its contact plane, with the parent frame's
+    axes (x forward, z up out of the sole: the parent frame must be oriented so); the MuJoCo test bed
+    gets a box of this footprint whose bottom is that plane, in place of the foot's own collision geoms.
+    A box rather than the URDF's contact points (the G1's four spheres): the whole-body QP's wrench cone
+    is that of a rectangle, and one geom per sole is what the contact reader measures.
+
+    Attributes:
+        left_parent_frame / right_parent_frame: existing frames on the feet (URDF links or frames).
+        center_in_parent_m: (x, y, z) of the left rectangle's centre on the contact plane, in the left
+            parent frame [m]; the right one is the mirror image (y negated).
+        length_m / width_m: rectangle extents along the sole x / y axes [m].
+        thickness_m: height of the MuJoCo box above the contact plane [m] (inside the foot).
+    """
+
+    left_parent_frame: str
+    right_parent_frame: str
+    center_in_parent_m: tuple[float, float, float]
+    length_m: float
+    width_m: float
+    thickness_m: float = 0.01
+
+    def __post_init__(self) -> None:
+        check_finite("center_in_parent_m", self.center_in_parent_m)
+        if len(self.center_in_parent_m) != 3:
+            raise InvalidParameterError("center_in_parent_m", self.center_in_parent_m, "an (x, y, z) in m")
+        for name in ("length_m", "width_m", "thickness_m"):
+            check_positive(name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class GaitDefaults:
+    """Default gait numbers of a robot, scaled by its leg (CoM height l) through dynamic similarity.
+
+    Talos is the reference (l = 0.88 m): 0.4 m/s in 0.25 m steps at 1.6 steps/s, 5 cm swing height.
+    Another robot keeps the Froude number v^2 / (g l), the dimensionless cadence f / sqrt(g / l), and
+    step length and swing height in proportion to l (:func:`robots.gait.default_gait`).
+
+    Attributes:
+        froude_number: v^2 / (g l) of the default speed [-] (0.0185 is Talos' 0.4 m/s).
+        speed_mps: the default speed [m/s] when set; ``None`` = from ``froude_number``.
+        cadence_per_root_g_over_l: step frequency / sqrt(g / l) [-] (Talos: 1.6 / sqrt(9.81 / 0.88)).
+        step_length_range_per_l: (min, max) default step length / l [-] (Talos: 0.10 and 0.30 m).
+        swing_height_per_l: swing clearance / l [-] (Talos: 0.05 m).
+        step_width_m: lateral distance between the soles [m]; ``None`` = the nominal foot separation.
+    """
+
+    froude_number: float = 0.02
+    speed_mps: float | None = None
+    cadence_per_root_g_over_l: float = 0.479
+    step_length_range_per_l: tuple[float, float] = (0.114, 0.341)
+    swing_height_per_l: float = 0.057
+    step_width_m: float | None = None
+
+    def __post_init__(self) -> None:
+        check_positive("froude_number", self.froude_number)
+        if self.speed_mps is not None:
+            check_positive("speed_mps", self.speed_mps)
+        check_positive("cadence_per_root_g_over_l", self.cadence_per_root_g_over_l)
+        lo, hi = self.step_length_range_per_l
+        check_positive("step_length_range_per_l", lo)
+        if hi < lo:
+            raise InvalidParameterError("step_length_range_per_l", self.step_length_range_per_l, "min <= max")
+        check_positive("swing_height_per_l", self.swing_height_per_l, allow_zero=True)
+        if self.step_width_m is not None:
+            check_positive("step_width_m", self.step_width_m)
 
 
 @dataclass(frozen=True)
 class RobotConfig:
-    """Files and names that describe one biped.
+    """Files and names that describe one biped, and what must differ per robot.
 
     Attributes:
         name: registry key, e.g. ``"talos"``.
         urdf_file: URDF for the Pinocchio model and visualisers, relative to ``package_dir`` (or absolute).
-        box_urdf_file: the same robot with box collision soles, for MuJoCo and the sole rectangles.
-        srdf_file: SRDF with the nominal posture (``group_state``).
+        box_urdf_file: the same robot with box collision soles, for MuJoCo and the sole rectangles;
+            ``None`` = ``urdf_file``, with the soles of ``sole``.
+        srdf_file: SRDF with the nominal posture (``group_state``); ``None``: the posture is the URDF's zero
+            configuration with ``posture_joints_rad`` applied.
         posture_name: name of the SRDF ``group_state`` used as ``q_nominal`` (e.g. ``"half_sitting"``).
-        left_sole_frame: Pinocchio frame on the left sole (z up, origin near the sole plane).
+        left_sole_frame: Pinocchio frame on the left sole (z up, origin near the sole plane); with
+            ``sole`` set, the name of the frame the loader creates.
         right_sole_frame: Pinocchio frame on the right sole.
         locked_joints: joints frozen at the nominal posture (``pin.buildReducedModel``; welded in MuJoCo).
         package_dir: directory the relative paths are resolved against; ``None`` means the
@@ -30,13 +110,25 @@ class RobotConfig:
         right_hand_frame: a frame on the right hand; optional.
         torso_frame: the frame whose orientation the whole-body QP's torso task controls; ``None`` = the
             floating base (a robot without a torso joint).
+        sole: the sole rectangles, for a URDF without box soles; ``None`` = boxes from ``box_urdf_file``.
+        posture_joints_rad: ``(joint, angle [rad])`` set on top of the SRDF posture (or of zero).
+        level_soles: after the posture, move the leg joints (damped least squares) so that both soles
+            are flat on the floor at one height, the base upright and the CoM above the soles' midpoint;
+            for postures that are not flat as given (the iCub SRDF's soles are pitched 3.6 degrees).
+        upright_frames: ``(new frame, parent frame)`` pairs: frames the loader adds on their parents,
+            oriented at ``q_nominal`` like the soles' heading (x forward, z up), for the whole-body QP's
+            orientation tasks on robots whose link frames point elsewhere (iCub's chest: z sideways).
+        gait: default gait numbers (:class:`GaitDefaults`).
+        min_base_height_m: a base below this height above the floor counts as a fall [m].
+        wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
+            MPC's class defaults for this robot (a field set explicitly by the user is kept).
     """
 
     name: str
     urdf_file: str
-    box_urdf_file: str
-    srdf_file: str
-    posture_name: str
+    box_urdf_file: str | None
+    srdf_file: str | None
+    posture_name: str | None
     left_sole_frame: str
     right_sole_frame: str
     locked_joints: tuple[str, ...] = ()
@@ -44,6 +136,22 @@ class RobotConfig:
     left_hand_frame: str | None = None
     right_hand_frame: str | None = None
     torso_frame: str | None = None
+    sole: SoleRectangle | None = None
+    posture_joints_rad: tuple[tuple[str, float], ...] = ()
+    level_soles: bool = False
+    upright_frames: tuple[tuple[str, str], ...] = ()
+    gait: GaitDefaults = GaitDefaults()
+    min_base_height_m: float = 0.6
+    wbc_overrides: tuple[tuple[str, float], ...] = ()
+    mpc_overrides: tuple[tuple[str, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.box_urdf_file is None and self.sole is None:
+            raise InvalidParameterError(
+                "sole", None, f"a SoleRectangle for robot {self.name!r}: it names no box_urdf_file")
+        if self.srdf_file is not None and self.posture_name is None:
+            raise InvalidParameterError("posture_name", None, f"an SRDF group_state of {self.srdf_file!r}")
+        check_positive("min_base_height_m", self.min_base_height_m)
 
 
 _TALOS_UPPER_BODY: tuple[str, ...] = (
@@ -65,6 +173,40 @@ _TALOS_COMMON = {
     "left_hand_frame": "gripper_left_base_link",
     "right_hand_frame": "gripper_right_base_link",
     "torso_frame": "torso_2_link",
+    "gait": GaitDefaults(speed_mps=0.4),
+}
+
+# iCub (example-robot-data's icub_description: the reduced URDF has the neck fixed, 29 joints left).
+# Its feet carry Collada collision meshes, which MuJoCo cannot read: the sole is the bottom face of
+# icub_simple_collision_l_foot.dae (Y-up), 0.156 m x 0.061 m, its centre 4.9 cm ahead of the l_sole frame.
+_ICUB_ARMS: tuple[str, ...] = tuple(
+    f"{side}_{joint}"
+    for side in ("l", "r")
+    for joint in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup", "wrist_pitch",
+                  "wrist_yaw")
+)
+_ICUB_COMMON = {
+    "urdf_file": "icub_description/robots/icub_reduced.urdf",
+    "box_urdf_file": None,
+    "srdf_file": "icub_description/srdf/icub.srdf",
+    "posture_name": "half_sitting",
+    "left_sole_frame": "l_sole_centre",
+    "right_sole_frame": "r_sole_centre",
+    "left_hand_frame": "l_hand",
+    "right_hand_frame": "r_hand",
+    "torso_frame": "chest_upright",
+    "upright_frames": (("chest_upright", "chest"),),
+    "sole": SoleRectangle(left_parent_frame="l_sole", right_parent_frame="r_sole",
+                          center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
+    "level_soles": True,
+    # Talos' dimensionless cadence (2.2 steps/s here) saturates iCub's ankles (24 N m pitch, 11 N m roll):
+    # 1.7 steps/s at Fr 0.02 in 0.18 m steps, on a 0.15 m track (the SRDF stance is 0.21 m wide).
+    "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
+                         step_width_m=0.15),
+    "min_base_height_m": 0.35,
+    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The base frame
+    # (root_link) has x backward: the pelvis task, which wants x forward, is off; the chest task holds.
+    "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.0)),
 }
 
 ROBOT_CONFIGS: dict[str, RobotConfig] = {
@@ -87,5 +229,7 @@ ROBOT_CONFIGS: dict[str, RobotConfig] = {
         locked_joints=_TALOS_UPPER_BODY,
         **_TALOS_COMMON,
     ),
+    "icub": RobotConfig(name="icub", locked_joints=_ICUB_ARMS, **_ICUB_COMMON),
+    "icub_full": RobotConfig(name="icub_full", **_ICUB_COMMON),
 }
 """Registry of known robots, keyed by :attr:`RobotConfig.name`."""

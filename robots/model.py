@@ -14,12 +14,17 @@ import numpy as np
 import pinocchio as pin
 
 from reference.errors import RobotModelError
-from robots.config import ROBOT_CONFIGS, RobotConfig
+from robots.config import ROBOT_CONFIGS, RobotConfig, SoleRectangle
+from robots.posture import level_standing_posture, yaw_only
 
 __all__ = ["RobotModel", "SoleBox", "load_robot", "resolve_package_dir"]
 
 _ROOT_JOINT = "root_joint"
 _ROT_TOL = 1e-9
+#: A link with mass whose smallest principal moment is at or below this is repaired [kg m^2].
+MIN_PRINCIPAL_INERTIA_KG_M2 = 1e-12
+#: Radius of the solid sphere whose inertia a degenerate link gets [m].
+REPAIR_RADIUS_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -48,8 +53,9 @@ class RobotModel:
         config: the :class:`RobotConfig` it was built from.
         model: Pinocchio model with a free flyer (``q`` quaternion x-first).
         urdf_path: absolute path of the URDF the model was built from (meshes for visualisers).
-        box_urdf_path: absolute path of the box-sole URDF (the MuJoCo test bed uses it).
-        srdf_path: absolute path of the SRDF.
+        box_urdf_path: absolute path of the box-sole URDF (the MuJoCo test bed uses it); the URDF itself
+            when the config gives the soles (:class:`robots.config.SoleRectangle`).
+        srdf_path: absolute path of the SRDF; ``None`` for a posture given as joint values.
         mesh_dirs: directories that resolve ``package://`` mesh paths (for visualisers).
         left_sole_frame / right_sole_frame: sole frame names; ``*_frame_id`` their Pinocchio ids.
         sole_half_length_m: sole box half extent along the sole x axis [m].
@@ -57,7 +63,8 @@ class RobotModel:
         sole_half_height_m: sole box half extent along the sole z axis [m].
         sole_center_offset_m: (3,) box centre in the sole frame [m]; the contact plane (box bottom)
             is at ``z = sole_center_offset_m[2] - sole_half_height_m`` in the sole frame.
-        q_nominal: (nq,) SRDF posture; base height chosen so the sole boxes' bottoms touch z = 0.
+        q_nominal: (nq,) nominal posture (SRDF and/or the config's joint values, levelled if the config
+            asks); base height chosen so the sole boxes' bottoms touch z = 0.
         q_min / q_max: (nq,) joint position limits (free-flyer entries ±inf).
         v_max: (nv,) velocity limits [rad/s] (free-flyer entries inf).
         tau_max: (nv - 6,) torque limits of the actuated joints [N m].
@@ -73,7 +80,7 @@ class RobotModel:
     model: pin.Model
     urdf_path: Path
     box_urdf_path: Path
-    srdf_path: Path
+    srdf_path: Path | None
     mesh_dirs: tuple[str, ...]
     left_sole_frame: str
     right_sole_frame: str
@@ -156,7 +163,7 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
     """Load a biped by registry name (see ``ROBOT_CONFIGS``) or from an explicit :class:`RobotConfig`.
 
     Raises:
-        RobotModelError: unknown name, missing file, a URDF that does not load, missing frames or
+        RobotModelError: unknown name, missing file, a URDF that does not load, missing frames, joints or
             posture; the message lists what exists.
     """
     if isinstance(name, RobotConfig):
@@ -167,23 +174,17 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
         config = ROBOT_CONFIGS[name]
     base = resolve_package_dir(config)
     urdf_path = _resolve(base, config.urdf_file, "URDF")
-    box_urdf_path = _resolve(base, config.box_urdf_file, "box URDF")
-    srdf_path = _resolve(base, config.srdf_file, "SRDF")
+    box_urdf_path = urdf_path if config.box_urdf_file is None else _resolve(base, config.box_urdf_file,
+                                                                             "box URDF")
+    srdf_path = None if config.srdf_file is None else _resolve(base, config.srdf_file, "SRDF")
 
     try:
-        full = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
+        full = pin.buildModelFromXML(urdf_text_for_dynamics(urdf_path), pin.JointModelFreeFlyer())
     except (RuntimeError, ValueError) as exc:
         raise RobotModelError(f"URDF {str(urdf_path)!r} does not load: {exc}") from exc
-    try:
-        pin.loadReferenceConfigurations(full, str(srdf_path), False)
-    except (RuntimeError, ValueError) as exc:
-        raise RobotModelError(f"SRDF {str(srdf_path)!r} does not load: {exc}") from exc
-    postures = [str(entry.key()) for entry in full.referenceConfigurations]
-    if config.posture_name not in postures:
-        raise RobotModelError(
-            f"posture {config.posture_name!r} not in SRDF {str(srdf_path)!r}; postures: {postures}"
-        )
-    q_full = np.array(full.referenceConfigurations[config.posture_name], dtype=float)
+    q_full = _posture(full, config, srdf_path)
+    if config.sole is not None:
+        _add_sole_frames(full, config, config.sole)
 
     model = _lock_joints(full, q_full, config.locked_joints)
     q_nominal = _map_configuration(full, q_full, model)
@@ -197,9 +198,15 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
             )
     left_id = int(model.getFrameId(config.left_sole_frame))
     right_id = int(model.getFrameId(config.right_sole_frame))
+    if config.level_soles:
+        q_nominal = level_standing_posture(model, q_nominal, left_id, right_id)
+    _add_upright_frames(model, q_nominal, config, left_id)
 
-    left_box = _sole_box(model, box_urdf_path, left_id)
-    right_box = _sole_box(model, box_urdf_path, right_id)
+    if config.sole is None:
+        left_box = _sole_box(model, box_urdf_path, left_id)
+        right_box = _sole_box(model, box_urdf_path, right_id)
+    else:
+        left_box, right_box = (_config_sole_box(model, fid, config.sole) for fid in (left_id, right_id))
     if not np.allclose(left_box.half_size_m, right_box.half_size_m, atol=1e-9):
         raise RobotModelError(
             f"left and right sole boxes differ: {left_box.half_size_m} vs {right_box.half_size_m}"
@@ -257,6 +264,111 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
         locked_positions_rad=tuple(
             (j, float(q_full[full.joints[full.getJointId(j)].idx_q])) for j in config.locked_joints
         ),
+    )
+
+
+def urdf_text_for_dynamics(urdf_path: Path) -> str:
+    """The URDF's text with every link that has mass but a degenerate inertia (a principal moment at or
+    below :data:`MIN_PRINCIPAL_INERTIA_KG_M2`, as iCub's ankle links have: mass 0.27 kg, inertia 0) given
+    that of a solid sphere of radius :data:`REPAIR_RADIUS_M`. MuJoCo refuses such bodies; Pinocchio and
+    MuJoCo are built from this same text, so the two models still agree."""
+    try:
+        root = ET.parse(urdf_path).getroot()
+    except ET.ParseError as exc:
+        raise RobotModelError(f"URDF {str(urdf_path)!r} does not parse: {exc}") from exc
+    for inertial in root.iter("inertial"):
+        mass_elem, inertia = inertial.find("mass"), inertial.find("inertia")
+        if mass_elem is None or inertia is None:
+            continue
+        mass = float(mass_elem.get("value", "0"))
+        get = {k: float(inertia.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+        matrix = np.array([[get["ixx"], get["ixy"], get["ixz"]], [get["ixy"], get["iyy"], get["iyz"]],
+                           [get["ixz"], get["iyz"], get["izz"]]])
+        moments = np.linalg.eigvalsh(matrix)
+        degenerate = moments[0] <= MIN_PRINCIPAL_INERTIA_KG_M2 or moments[0] + moments[1] < moments[2]
+        if mass > 0.0 and degenerate:
+            moment = 0.4 * mass * REPAIR_RADIUS_M**2
+            for k in ("ixx", "iyy", "izz"):
+                inertia.set(k, repr(moment))
+            for k in ("ixy", "ixz", "iyz"):
+                inertia.set(k, "0")
+    return ET.tostring(root, encoding="unicode")
+
+
+def _posture(full: pin.Model, config: RobotConfig, srdf_path: Path | None) -> np.ndarray:
+    """The nominal configuration of the full model: the SRDF posture (or zero, base upright at the
+    origin) with the config's ``posture_joints_rad`` applied."""
+    if srdf_path is None:
+        q = pin.neutral(full)
+    else:
+        try:
+            pin.loadReferenceConfigurations(full, str(srdf_path), False)
+        except (RuntimeError, ValueError) as exc:
+            raise RobotModelError(f"SRDF {str(srdf_path)!r} does not load: {exc}") from exc
+        postures = [str(entry.key()) for entry in full.referenceConfigurations]
+        if config.posture_name not in postures:
+            raise RobotModelError(
+                f"posture {config.posture_name!r} not in SRDF {str(srdf_path)!r}; postures: {postures}"
+            )
+        q = np.array(full.referenceConfigurations[config.posture_name], dtype=float)
+    names = list(full.names)
+    for joint, angle_rad in config.posture_joints_rad:
+        if joint not in names or joint == _ROOT_JOINT:
+            raise RobotModelError(f"posture joint {joint!r} not in robot {config.name!r}; joints: {names[2:]}")
+        joint_model = full.joints[full.getJointId(joint)]
+        if joint_model.nq != 1:
+            raise RobotModelError(f"posture joint {joint!r} is not a 1-dof joint")
+        q[joint_model.idx_q] = angle_rad
+    return q
+
+
+def _add_sole_frames(full: pin.Model, config: RobotConfig, sole: SoleRectangle) -> None:
+    """Add the config's sole frames: at each rectangle's centre on its contact plane, parent axes."""
+    for frame, parent, mirror in ((config.left_sole_frame, sole.left_parent_frame, 1.0),
+                                  (config.right_sole_frame, sole.right_parent_frame, -1.0)):
+        if full.existFrame(frame):
+            raise RobotModelError(f"sole frame {frame!r} to be added already exists in robot {config.name!r}")
+        if not full.existFrame(parent):
+            names = [f.name for f in full.frames]
+            raise RobotModelError(
+                f"sole parent frame {parent!r} not in robot {config.name!r}; frames with 'sole', 'foot' or "
+                f"'ankle': {[n for n in names if any(k in n for k in ('sole', 'foot', 'ankle'))] or names}"
+            )
+        parent_id = int(full.getFrameId(parent))
+        parent_frame = full.frames[parent_id]
+        x, y, z = sole.center_in_parent_m
+        offset = pin.SE3(np.eye(3), np.array([x, mirror * y, z]))
+        full.addFrame(pin.Frame(frame, parent_frame.parentJoint, parent_id, parent_frame.placement * offset,
+                                pin.FrameType.OP_FRAME))
+
+
+def _add_upright_frames(model: pin.Model, q: np.ndarray, config: RobotConfig, sole_id: int) -> None:
+    """Add each ``config.upright_frames`` frame on its parent, oriented at ``q`` like the sole's heading."""
+    if not config.upright_frames:
+        return
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    heading_w = yaw_only(data.oMf[sole_id].rotation)
+    for frame, parent in config.upright_frames:
+        if model.existFrame(frame) or not model.existFrame(parent):
+            raise RobotModelError(f"upright frame {frame!r} must be new and its parent {parent!r} a frame of "
+                                  f"robot {config.name!r}")
+        parent_id = int(model.getFrameId(parent))
+        parent_frame = model.frames[parent_id]
+        rotation_in_parent = data.oMf[parent_id].rotation.T @ heading_w
+        model.addFrame(pin.Frame(frame, parent_frame.parentJoint, parent_id,
+                                 parent_frame.placement * pin.SE3(rotation_in_parent, np.zeros(3)),
+                                 pin.FrameType.OP_FRAME))
+
+
+def _config_sole_box(model: pin.Model, sole_id: int, sole: SoleRectangle) -> SoleBox:
+    """The MuJoCo box of a config sole: the rectangle's footprint, its bottom on the sole frame's plane."""
+    half_height = 0.5 * sole.thickness_m
+    return SoleBox(
+        link=model.frames[sole_id].name,  # the MuJoCo builder adds a body of the sole frame's name
+        half_size_m=np.array([0.5 * sole.length_m, 0.5 * sole.width_m, half_height]),
+        center_in_sole_m=np.array([0.0, 0.0, half_height]),
+        rotation_in_sole=np.eye(3),
     )
 
 

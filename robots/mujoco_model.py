@@ -3,7 +3,10 @@
 The MuJoCo model is compiled from the same URDF as the Pinocchio model (box-sole variant): a free
 joint on the base, a floor plane, one torque motor per actuated joint (ctrl = torque [N m], in
 Pinocchio ``v[6:]`` order, limited to the URDF effort), only robot-floor contacts, ``implicitfast``
-integration and elliptic friction cones.
+integration and elliptic friction cones. For a robot whose config gives the soles
+(:class:`robots.config.SoleRectangle`), the feet's own collision geoms are replaced by one box per sole,
+in a body named after the sole frame; collision meshes in formats MuJoCo does not read (Collada) are
+dropped, so such a robot's falls are seen by its base height only.
 """
 
 from __future__ import annotations
@@ -14,10 +17,11 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
 from reference.errors import RobotModelError
 from reference.validation import check_positive
-from robots.model import RobotModel
+from robots.model import RobotModel, urdf_text_for_dynamics
 
 __all__ = ["FLOOR_GEOM", "MjBuildConfig", "MjRobot", "build_mujoco"]
 
@@ -26,6 +30,8 @@ _WORLD_LINK = "world"
 _ROOT_JOINT = "root_joint"
 _TORSIONAL_FRICTION = 0.005
 _ROLLING_FRICTION = 0.0001
+#: Mesh formats MuJoCo reads; collision meshes in other formats (``.dae``) are dropped.
+_MUJOCO_MESH_SUFFIXES = (".stl", ".obj", ".msh")
 
 
 @dataclass(frozen=True)
@@ -90,13 +96,18 @@ def _resolve_mesh(filename: str, roots: tuple[Path, ...]) -> str:
 
 def _urdf_for_mujoco(robot: RobotModel) -> str:
     """The box URDF with absolute mesh paths, a MuJoCo compiler element and a floating base joint."""
-    try:
-        root = ET.parse(robot.box_urdf_path).getroot()
-    except ET.ParseError as exc:
-        raise RobotModelError(f"box URDF {str(robot.box_urdf_path)!r} does not parse: {exc}") from exc
+    root = ET.fromstring(urdf_text_for_dynamics(robot.box_urdf_path))
+    sole_links = set() if robot.config.sole is None else {robot.config.sole.left_parent_frame,
+                                                           robot.config.sole.right_parent_frame}
     for link in root.iter("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
+        for collision in link.findall("collision"):
+            mesh = collision.find("geometry/mesh")
+            unreadable = mesh is not None and not mesh.get("filename", "").lower().endswith(
+                _MUJOCO_MESH_SUFFIXES)
+            if unreadable or link.get("name") in sole_links:
+                link.remove(collision)
     roots = (*(Path(d) for d in robot.mesh_dirs), robot.box_urdf_path.parent)
     for mesh in root.iter("mesh"):
         mesh.set("filename", _resolve_mesh(mesh.get("filename", ""), roots))
@@ -128,6 +139,23 @@ def _weld_joint(spec: mujoco.MjSpec, name: str, angle_rad: float) -> None:
     mujoco.mju_mulQuat(quat, np.asarray(body.quat, dtype=float), dq)
     body.quat = quat
     spec.delete(joint)
+
+
+def _add_sole_bodies(spec: mujoco.MjSpec, robot: RobotModel) -> None:
+    """A body per config sole, named after the sole frame and placed as in Pinocchio, holding its box."""
+    sole = robot.config.sole
+    model = robot.model
+    for frame_id, box, link in ((robot.left_sole_frame_id, robot.left_sole_box, sole.left_parent_frame),
+                                (robot.right_sole_frame_id, robot.right_sole_box, sole.right_parent_frame)):
+        link_frame = model.frames[model.getFrameId(link)]
+        parent = spec.body(link)
+        if link_frame.type != pin.FrameType.BODY or parent is None:
+            raise RobotModelError(f"sole parent frame {link!r} must be a URDF link (a MuJoCo body)")
+        link_t_sole = link_frame.placement.inverse() * model.frames[frame_id].placement
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(link_t_sole.rotation).reshape(-1))
+        body = parent.add_body(name=model.frames[frame_id].name, pos=link_t_sole.translation, quat=quat)
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=box.half_size_m, pos=box.center_in_sole_m)
 
 
 def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> MjRobot:
@@ -171,6 +199,8 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
         friction=friction,
     )
 
+    if robot.config.sole is not None:
+        _add_sole_bodies(spec, robot)
     sole_geoms = {}
     for side, frame, box in (
         ("left", robot.left_sole_frame, robot.left_sole_box),

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields, replace
+from typing import TypeVar
 
 import numpy as np
 
@@ -13,9 +14,10 @@ from reference.bos import BosParams
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 from robots import SimConfig
-from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M
 
-__all__ = ["PERIOD_RATIO_TOL", "PushConfig", "WalkConfig"]
+__all__ = ["PERIOD_RATIO_TOL", "PushConfig", "WalkConfig", "with_robot_defaults"]
+
+_Config = TypeVar("_Config")
 
 #: Tolerance on "a multiple of the physics step" for the controller periods [-].
 PERIOD_RATIO_TOL = 1e-9
@@ -52,7 +54,11 @@ class WalkConfig:
         bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length).
         mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
-        min_base_height_m: fall threshold on the base height above the world origin [m].
+        min_base_height_m: fall threshold on the base height above the world origin [m]; None = the
+            robot's (``RobotConfig.min_base_height_m``).
+
+    The robot's ``wbc_overrides`` / ``mpc_overrides`` replace those fields of ``wbc`` / ``mpc`` that are
+    still at their class defaults (:func:`with_robot_defaults`, applied by the walk).
     """
 
     robot: str = "talos"
@@ -66,10 +72,11 @@ class WalkConfig:
     wbc_period_s: float = 0.001
     settle_s: float = 0.3
     tail_s: float = 1.0
-    min_base_height_m: float = DEFAULT_MIN_BASE_HEIGHT_M
+    min_base_height_m: float | None = None
 
     def __post_init__(self) -> None:
-        check_positive("min_base_height_m", self.min_base_height_m)
+        if self.min_base_height_m is not None:
+            check_positive("min_base_height_m", self.min_base_height_m)
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
         for name in ("mpc_period_s", "wbc_period_s"):
@@ -79,3 +86,20 @@ class WalkConfig:
             if abs(ratio - round(ratio)) > PERIOD_RATIO_TOL or round(ratio) < 1:
                 raise InvalidParameterError(name, period, f"a multiple of the physics step "
                                                           f"{self.sim.timestep_s} s")
+
+
+def with_robot_defaults(config: _Config, overrides: tuple[tuple[str, float], ...]) -> _Config:
+    """``config`` with each ``(field, value)`` of a robot's overrides applied where the field still holds
+    its class default (a value the user set is kept).
+
+    Raises:
+        InvalidParameterError: an override names a field ``config`` does not have.
+    """
+    defaults = {f.name: f.default for f in fields(config) if f.default is not MISSING}
+    changes = {}
+    for name, value in overrides:
+        if name not in {f.name for f in fields(config)}:
+            raise InvalidParameterError("override", name, f"a field of {type(config).__name__}")
+        if name in defaults and getattr(config, name) == defaults[name]:
+            changes[name] = value
+    return replace(config, **changes) if changes else config

@@ -13,7 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from controller.mpc import Mpc, mpc_reference_from_plan
-from controller.walk.config import WalkConfig
+from controller.walk.config import WalkConfig, with_robot_defaults
 from controller.walk.log import WalkLog
 from controller.walk.measure import geometry_from_robot, measured_zmp
 from controller.walk.references import WbcReferenceTable, time_to_next_liftoff
@@ -71,9 +71,12 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     t_end = t_walk0 + the_plan.duration_s + config.tail_s
     n_ticks = int(np.ceil(t_end / dt))
 
-    mpc = Mpc(config.mpc)
-    wbc = Wbc(robot, config.wbc)
-    fall_detector = FallDetector(robot, config.min_base_height_m)
+    mpc_config = with_robot_defaults(config.mpc, robot.config.mpc_overrides)
+    mpc = Mpc(mpc_config)
+    wbc = Wbc(robot, with_robot_defaults(config.wbc, robot.config.wbc_overrides))
+    min_base_height_m = (config.min_base_height_m if config.min_base_height_m is not None
+                         else robot.config.min_base_height_m)
+    fall_detector = FallDetector(robot, min_base_height_m)
     if config.push.active:
         push = config.push
         start = push.start_s if push.start_s is not None else t_walk0 + 0.5 * the_plan.duration_s
@@ -120,7 +123,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         c1 = time.perf_counter()
         if k % mpc_every == 0:
             pin.centerOfMass(model, data, state.q, state.v)
-            ref = mpc_reference_from_plan(the_plan, k * dt, config.mpc, bos_params=bos, ground_z_m=0.0)
+            ref = mpc_reference_from_plan(the_plan, k * dt, mpc_config, bos_params=bos, ground_z_m=0.0)
             sol = mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
             L["mpc_solve_us"][k] = sol.solve_time_us
             L["mpc_ok"][k] = sol.ok
