@@ -314,7 +314,9 @@ def _posture(full: pin.Model, config: RobotConfig, srdf_path: Path | None) -> np
     names = list(full.names)
     for joint, angle_rad in config.posture_joints_rad:
         if joint not in names or joint == _ROOT_JOINT:
-            raise RobotModelError(f"posture joint {joint!r} not in robot {config.name!r}; joints: {names[2:]}")
+            raise RobotModelError(
+                f"posture joint {joint!r} not in robot {config.name!r}; joints: {names[2:]}"
+            )
         joint_model = full.joints[full.getJointId(joint)]
         if joint_model.nq != 1:
             raise RobotModelError(f"posture joint {joint!r} is not a 1-dof joint")

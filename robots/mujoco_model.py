@@ -155,7 +155,9 @@ def _add_sole_bodies(spec: mujoco.MjSpec, robot: RobotModel) -> None:
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(link_t_sole.rotation).reshape(-1))
         body = parent.add_body(name=model.frames[frame_id].name, pos=link_t_sole.translation, quat=quat)
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=box.half_size_m, pos=box.center_in_sole_m)
+        # massless, as the Pinocchio frame is (MuJoCo would give a body without inertia its geoms' mass)
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=box.half_size_m, pos=box.center_in_sole_m,
+                      density=0.0)
 
 
 def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> MjRobot:

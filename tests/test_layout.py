@@ -119,22 +119,38 @@ def test_controller_holds_only_subpackages_and_its_entry_points() -> None:
     assert loose == ["__init__.py", "__main__.py", "cli.py"]
 
 
+_NAME_FIELDS = ("left_sole_frame", "right_sole_frame", "left_hand_frame", "right_hand_frame", "torso_frame",
+                "locked_joints", "posture_joints_rad", "upright_frames", "sole")
+
+
+def _strings(value: object) -> list[str]:
+    """Every string inside ``value`` (tuples and dataclasses searched through; floats skipped)."""
+    import dataclasses
+
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, tuple):
+        return [s for v in value for s in _strings(v)]
+    if dataclasses.is_dataclass(value):
+        return [s for f in dataclasses.fields(value) for s in _strings(getattr(value, f.name))]
+    return []
+
+
 def _robot_names() -> set[str]:
-    """Every frame and joint name a robot config names (strings ending in _link / _joint / _frame)."""
+    """Every frame and joint name a robot config names: sole, hand and torso frames, locked and posture
+    joints, upright frames and their parents, the config soles' parent frames."""
     from robots import ROBOT_CONFIGS
 
     names: set[str] = set()
     for cfg in ROBOT_CONFIGS.values():
-        for value in vars(cfg).values():
-            for v in value if isinstance(value, tuple) else (value,):
-                if isinstance(v, str) and re.search(r"_(link|joint)$", v):
-                    names.add(v)
+        for field in _NAME_FIELDS:
+            names.update(_strings(getattr(cfg, field)))
     return names
 
 
 def test_no_robot_frame_or_joint_name_outside_robots() -> None:
     names = _robot_names()
-    assert "left_sole_link" in names and "torso_2_link" in names
+    assert {"left_sole_link", "torso_2_link", "l_sole", "chest", "l_elbow", "chest_upright"} <= names
     offenders = []
     for pkg in ("controller", "reference"):
         for path in (ROOT / pkg).rglob("*.py"):

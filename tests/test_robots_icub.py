@@ -1,0 +1,118 @@
+"""iCub from example-robot-data through the same stack: a config-given sole, a levelled SRDF posture, an
+upright torso frame, MuJoCo agreeing with Pinocchio, standing under the whole-body QP and a short walk."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from _robot_helpers import pin_and_mujoco_at
+
+from controller.walk import WalkConfig, run_walk, summarize
+from controller.walk.config import with_robot_defaults
+from controller.wbc import WbcConfig
+from reference.errors import InvalidParameterError, RobotModelError
+from robots import ROBOT_CONFIGS, Sim, StateMapping, build_mujoco, load_robot
+from robots.gait import default_gait
+
+
+@pytest.fixture(scope="module")
+def icub():
+    return load_robot("icub")
+
+
+def test_icub_model_from_its_config(icub) -> None:
+    assert icub.nu == 15  # 29 joints of icub_reduced, arms (14) locked
+    assert 25.0 < icub.mass_kg < 35.0  # the URDF's 28.3 kg (the head and hands carry little)
+    sole = ROBOT_CONFIGS["icub"].sole
+    assert icub.sole_half_length_m == pytest.approx(sole.length_m / 2)
+    assert icub.sole_half_width_m == pytest.approx(sole.width_m / 2)
+    assert icub.sole_contact_z_m == pytest.approx(0.0, abs=1e-12)  # the generated frame is on the plane
+    assert 0.40 < icub.com_height_m < 0.55
+
+
+def test_icub_nominal_posture_is_level_with_the_com_over_the_feet(icub) -> None:
+    data = icub.new_data()
+    pin.framesForwardKinematics(icub.model, data, icub.q_nominal)
+    left, right = data.oMf[icub.left_sole_frame_id], data.oMf[icub.right_sole_frame_id]
+    for sole in (left, right):
+        np.testing.assert_allclose(sole.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-9)  # flat
+        assert sole.translation[2] == pytest.approx(0.0, abs=1e-9)  # on the floor
+    com = pin.centerOfMass(icub.model, data, icub.q_nominal)
+    np.testing.assert_allclose(com[:2], 0.5 * (left.translation[:2] + right.translation[:2]), atol=1e-9)
+    # the upright torso frame has the soles' heading (x forward, z up)
+    torso = data.oMf[icub.model.getFrameId(ROBOT_CONFIGS["icub"].torso_frame)]
+    np.testing.assert_allclose(torso.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-9)
+    assert torso.rotation[0, 0] > 0.99
+
+
+def test_icub_mujoco_agrees_with_pinocchio(icub) -> None:
+    mj = build_mujoco(icub)
+    mapping = StateMapping(mj.qpos_adr, mj.dof_adr, icub.nq, icub.nv)
+    rng = np.random.default_rng(3)
+    q = icub.q_nominal.copy()
+    q[7:] += rng.uniform(-0.2, 0.2, icub.nu)
+    v = rng.normal(size=icub.nv)
+    data, mjd = pin_and_mujoco_at(icub, mj, mapping, q, v)
+    for fid, bid in ((icub.left_sole_frame_id, mj.left_sole_body_id),
+                     (icub.right_sole_frame_id, mj.right_sole_body_id)):
+        np.testing.assert_allclose(mjd.xpos[bid], data.oMf[fid].translation, atol=1e-9)
+        np.testing.assert_allclose(mjd.xmat[bid].reshape(3, 3), data.oMf[fid].rotation, atol=1e-9)
+    np.testing.assert_allclose(mjd.subtree_com[0], pin.centerOfMass(icub.model, data, q), atol=1e-9)
+
+
+def test_robot_overrides_keep_what_the_user_set() -> None:
+    overrides = ROBOT_CONFIGS["icub"].wbc_overrides
+    assert with_robot_defaults(WbcConfig(), overrides).cop_margin_m == pytest.approx(0.008)
+    assert with_robot_defaults(WbcConfig(cop_margin_m=0.02), overrides).cop_margin_m == pytest.approx(0.02)
+    with pytest.raises(InvalidParameterError, match="no_such_field"):
+        with_robot_defaults(WbcConfig(), (("no_such_field", 1.0),))
+
+
+def test_default_gait_follows_the_froude_rule(icub) -> None:
+    gait = default_gait(icub)
+    froude = gait.speed_mps**2 / (9.81 * icub.com_height_m)
+    assert froude == pytest.approx(ROBOT_CONFIGS["icub"].gait.froude_number, rel=0.05)  # speed to 1 cm/s
+    assert gait.step_width_m == pytest.approx(0.15)
+    assert default_gait(icub, speed_mps=0.2).speed_mps == pytest.approx(0.2)
+    talos = default_gait(load_robot("talos"))
+    assert (talos.speed_mps, talos.step_length_m, talos.swing_height_m) == (0.4, 0.25, 0.05)
+
+
+def test_bad_sole_parent_is_named() -> None:
+    import dataclasses
+
+    cfg = ROBOT_CONFIGS["icub"]
+    bad = dataclasses.replace(cfg, sole=dataclasses.replace(cfg.sole, left_parent_frame="no_foot"))
+    with pytest.raises(RobotModelError, match="no_foot"):
+        load_robot(bad)
+    with pytest.raises(InvalidParameterError, match="sole"):
+        dataclasses.replace(cfg, sole=None)  # no box URDF either
+
+
+@pytest.mark.slow
+def test_icub_stands_under_the_whole_body_qp(icub) -> None:
+    from wbc_scenarios import run_closed_loop, standing_pose, standing_reference
+
+    from controller.wbc import Wbc
+
+    sim = Sim(icub)
+    sim.reset(icub.q_nominal.copy())
+    wbc = Wbc(icub, with_robot_defaults(WbcConfig(), icub.config.wbc_overrides))
+    pose = standing_pose(icub)
+    ref = standing_reference(pose)
+    result = run_closed_loop(icub, sim, wbc, lambda t: ref, 1.0)
+    assert not result.fell and result.n_failures == 0
+    assert result.com_error_m.max() < 2e-3  # 0.44 mm measured
+    assert np.all(np.abs(result.tau) <= icub.tau_max + 1e-9)
+
+
+@pytest.mark.slow
+def test_icub_walks_four_steps_in_mujoco() -> None:
+    robot = load_robot("icub")
+    result = run_walk(WalkConfig(robot="icub", gait=default_gait(robot, n_steps=4)))
+    summary = summarize(result)
+    assert not result.fell, result.fall_reason
+    assert summary.steps_completed == 4
+    assert summary.final_position_error_m <= 0.03
+    assert summary.max_foot_slip_m <= 0.005
