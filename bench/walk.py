@@ -1,11 +1,12 @@
-"""Benchmark the closed loop: real-time factor of the default Talos walk, with the time split.
+"""Benchmark the closed loop: real-time factor of each robot's default walk, with the time split.
 
-Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--json]``. Runs the
-walk in MuJoCo (simulation included) once per whole-body QP period, in the same process one after the other,
+Usage: ``python bench/walk.py [--robots talos,icub] [--steps 10] [--speed S] [--wbc-periods 0.001,0.002]
+[--json]``. ``--speed`` defaults to each robot's own (``robots.gait``: 0.4 m/s for Talos). Runs the
+walk in MuJoCo (simulation included) once per robot and whole-body QP period, one after the other,
 and prints for each the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, log,
 and the rest of the loop: state read, fall check, bookkeeping),
 the MPC and WBC solve medians and p99, and the CPU. With ``--json`` the last stdout line is one JSON object
-(keys for the first period; the others under ``by_wbc_period``).
+(keys for the first robot's first period; the others under ``by_wbc_period`` and ``by_robot``).
 """
 
 from __future__ import annotations
@@ -17,18 +18,21 @@ import _bench  # noqa: F401  (must come first: fixes sys.path)
 
 from controller.walk import WalkConfig, run_walk
 from controller.walk.summary import cpu_model, summarize
-from reference import GaitRequest
+from robots import load_robot
+from robots.gait import default_gait
 
 
-def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
+def measure(robot: str, steps: int, speed: float | None, wbc_period_s: float) -> dict[str, object]:
     """One walk; its real-time factor, time split per tick and solve-time statistics."""
-    result = run_walk(WalkConfig(gait=GaitRequest(speed_mps=speed, n_steps=steps), wbc_period_s=wbc_period_s))
+    gait = default_gait(load_robot(robot), speed_mps=speed, n_steps=steps)
+    result = run_walk(WalkConfig(robot=robot, gait=gait, wbc_period_s=wbc_period_s))
     s = summarize(result)
     n_ticks = len(result.log["t_s"])
     per_tick_us = {k: 1e6 * v / n_ticks for k, v in result.time_split_s.items()}
     # the rest of the loop's wall time: reading the state (Sim.state), fall check, loop bookkeeping
     per_tick_us["state+loop"] = 1e6 * result.wall_time_s / n_ticks - sum(per_tick_us.values())
-    print(f"WBC every {1e3 * wbc_period_s:.0f} ms: real-time factor {s.real_time_factor:.2f}x "
+    print(f"{robot}, {gait.speed_mps} m/s, WBC every {1e3 * wbc_period_s:.0f} ms: "
+          f"real-time factor {s.real_time_factor:.2f}x "
           f"({s.sim_time_s:.2f} s simulated in {s.wall_time_s:.2f} s), fell: {s.fell}, "
           f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm")
     print(f"  MPC solve median {s.mpc_median_us:.0f} us, p99 {s.mpc_p99_us:.0f} us (every 10 ms)")
@@ -36,6 +40,8 @@ def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
     print("  mean cost per 1 ms tick: " + ", ".join(f"{k} {v:.0f} us" for k, v in per_tick_us.items()),
           flush=True)
     return {
+        "robot": robot,
+        "speed_mps": gait.speed_mps,
         "real_time_factor": s.real_time_factor,
         "fell": s.fell,
         "ticks": n_ticks,
@@ -50,15 +56,20 @@ def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", default="talos,icub", help="comma-separated robot names")
     parser.add_argument("--steps", type=int, default=10)
-    parser.add_argument("--speed", type=float, default=0.4)
+    parser.add_argument("--speed", type=float, default=None, help="[m/s]; default: each robot's")
     parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     periods = [float(p) for p in args.wbc_periods.split(",")]
-    print(f"default walk: {args.steps} steps at {args.speed} m/s on {cpu_model()}")
-    runs = {p: measure(args.steps, args.speed, p) for p in periods}
-    out: dict[str, object] = {**runs[periods[0]], "by_wbc_period": {str(p): r for p, r in runs.items()},
+    robots = [r for r in args.robots.split(",") if r]
+    print(f"default walks: {args.steps} steps on {cpu_model()}")
+    by_robot = {r: {p: measure(r, args.steps, args.speed, p) for p in periods} for r in robots}
+    first = by_robot[robots[0]]
+    out: dict[str, object] = {**first[periods[0]], "by_wbc_period": {str(p): r for p, r in first.items()},
+                              "by_robot": {r: {str(p): v for p, v in runs.items()}
+                                           for r, runs in by_robot.items()},
                               "cpu": cpu_model()}
     if args.json:
         print(json.dumps(out))
