@@ -118,6 +118,10 @@ class RobotConfig:
         upright_frames: ``(new frame, parent frame)`` pairs: frames the loader adds on their parents,
             oriented at ``q_nominal`` like the soles' heading (x forward, z up), for the whole-body QP's
             orientation tasks on robots whose link frames point elsewhere (iCub's chest: z sideways).
+        joint_armature_kg_m2: reflected rotor inertia of every actuated joint [kg m^2], in the Pinocchio
+            model (``model.armature``, so in the whole-body QP's mass matrix) and in MuJoCo alike; URDFs
+            leave it out, and without it a light link between two joints (the G1's 0.07 kg ankle pitch
+            link) makes a mode too fast for a 1 kHz torque loop.
         gait: default gait numbers (:class:`GaitDefaults`).
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
@@ -140,6 +144,7 @@ class RobotConfig:
     posture_joints_rad: tuple[tuple[str, float], ...] = ()
     level_soles: bool = False
     upright_frames: tuple[tuple[str, str], ...] = ()
+    joint_armature_kg_m2: float = 0.0
     gait: GaitDefaults = GaitDefaults()
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
@@ -152,6 +157,7 @@ class RobotConfig:
         if self.srdf_file is not None and self.posture_name is None:
             raise InvalidParameterError("posture_name", None, f"an SRDF group_state of {self.srdf_file!r}")
         check_positive("min_base_height_m", self.min_base_height_m)
+        check_positive("joint_armature_kg_m2", self.joint_armature_kg_m2, allow_zero=True)
 
 
 _TALOS_UPPER_BODY: tuple[str, ...] = (
@@ -209,6 +215,47 @@ _ICUB_COMMON = {
     "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.0)),
 }
 
+# Unitree G1 (example-robot-data's g1_description, 29 joints, no SRDF). Each foot carries four 5 mm
+# contact spheres at x = -0.05 / 0.12 m, y = +-0.025 (heel) / +-0.03 (toe), z = -0.03 m in the ankle roll
+# link: the sole is the rectangle their centres span (the heel's width), on the plane of their bottoms.
+_G1_ARMS: tuple[str, ...] = tuple(
+    f"{side}_{joint}_joint"
+    for side in ("left", "right")
+    for joint in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_roll", "wrist_pitch",
+                  "wrist_yaw")
+)
+_G1_COMMON = {
+    "urdf_file": "g1_description/urdf/g1_29dof_rev_1_0.urdf",
+    "box_urdf_file": None,
+    "srdf_file": None,
+    "posture_name": None,
+    "left_sole_frame": "left_sole_centre",
+    "right_sole_frame": "right_sole_centre",
+    "left_hand_frame": "left_wrist_yaw_link",
+    "right_hand_frame": "right_wrist_yaw_link",
+    "torso_frame": "torso_upright",  # torso_link is pitched 8 mrad in the levelled posture
+    "upright_frames": (("torso_upright", "torso_link"),),
+    "sole": SoleRectangle(left_parent_frame="left_ankle_roll_link",
+                          right_parent_frame="right_ankle_roll_link",
+                          center_in_parent_m=(0.035, 0.0, -0.035), length_m=0.17, width_m=0.05),
+    # knees bent (the zero posture has them straight), arms off the hips; then levelled
+    "posture_joints_rad": (
+        *((f"{side}_{joint}_joint", angle) for side in ("left", "right")
+          for joint, angle in (("hip_pitch", -0.3), ("knee", 0.6), ("ankle_pitch", -0.3))),
+        ("left_shoulder_roll_joint", 0.2), ("right_shoulder_roll_joint", -0.2),
+        ("left_elbow_joint", 0.6), ("right_elbow_joint", 0.6),
+    ),
+    "level_soles": True,
+    "joint_armature_kg_m2": 0.01,  # the order of Unitree's published rotor inertias (0.004-0.025)
+    # as for iCub: 1.44 steps/s at Fr 0.02 in 0.25 m steps (Talos' 0.479 gives 1.8 steps/s and falls at
+    # step 3), on a 0.18 m track (the levelled stance is 0.24 m wide on 5 cm wide soles)
+    "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
+                         step_width_m=0.18),
+    "min_base_height_m": 0.45,
+    # 2.5 cm half-width soles
+    "wbc_overrides": (("cop_margin_m", 0.005), ("osqp_max_iter", 4000)),
+}
+
 ROBOT_CONFIGS: dict[str, RobotConfig] = {
     "talos": RobotConfig(
         name="talos",
@@ -231,5 +278,7 @@ ROBOT_CONFIGS: dict[str, RobotConfig] = {
     ),
     "icub": RobotConfig(name="icub", locked_joints=_ICUB_ARMS, **_ICUB_COMMON),
     "icub_full": RobotConfig(name="icub_full", **_ICUB_COMMON),
+    "g1": RobotConfig(name="g1", locked_joints=_G1_ARMS, **_G1_COMMON),
+    "g1_full": RobotConfig(name="g1_full", **_G1_COMMON),
 }
 """Registry of known robots, keyed by :attr:`RobotConfig.name`."""

@@ -187,6 +187,7 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
         _add_sole_frames(full, config, config.sole)
 
     model = _lock_joints(full, q_full, config.locked_joints)
+    model.armature[6:] = config.joint_armature_kg_m2
     q_nominal = _map_configuration(full, q_full, model)
 
     frame_names = [f.name for f in model.frames]

@@ -41,7 +41,8 @@ class MjBuildConfig:
     Attributes:
         timestep_s: physics step [s].
         joint_damping: viscous damping of every actuated joint [N m s/rad] (0 so models agree).
-        joint_armature: reflected rotor inertia of every actuated joint [kg m^2] (0 so models agree).
+        joint_armature: reflected rotor inertia added to every actuated joint [kg m^2], on top of the
+            robot's own (``RobotConfig.joint_armature_kg_m2``, which Pinocchio has too); 0 so models agree.
         friction: sliding friction coefficient of the sole-floor contact [-].
     """
 
@@ -220,7 +221,7 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
     for joint in spec.joints:
         if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
             joint.damping = [config.joint_damping, 0.0, 0.0]
-            joint.armature = config.joint_armature
+            joint.armature = robot.config.joint_armature_kg_m2 + config.joint_armature
             joint.frictionloss = 0.0
     mj_joint_names = {j.name for j in spec.joints}
     for name, tau in zip(robot.actuated_joint_names, robot.tau_max, strict=True):

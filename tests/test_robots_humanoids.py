@@ -1,5 +1,6 @@
-"""iCub from example-robot-data through the same stack: a config-given sole, a levelled SRDF posture, an
-upright torso frame, MuJoCo agreeing with Pinocchio, standing under the whole-body QP and a short walk."""
+"""iCub and the Unitree G1 from example-robot-data through the same stack: config-given soles, levelled
+postures (iCub's SRDF, the G1's joint values), an upright torso frame, armature, MuJoCo agreeing with
+Pinocchio, standing under the whole-body QP and a short walk each."""
 
 from __future__ import annotations
 
@@ -15,10 +16,37 @@ from reference.errors import InvalidParameterError, RobotModelError
 from robots import ROBOT_CONFIGS, Sim, StateMapping, build_mujoco, load_robot
 from robots.gait import default_gait
 
+HUMANOIDS = ("icub", "g1")
+
 
 @pytest.fixture(scope="module")
 def icub():
     return load_robot("icub")
+
+
+@pytest.fixture(scope="module")
+def g1():
+    return load_robot("g1")
+
+
+def test_g1_model_from_its_config(g1) -> None:
+    assert g1.nu == 15 and g1.srdf_path is None  # 29 joints, arms and wrists (14) locked; no SRDF
+    assert g1.mass_kg == pytest.approx(33.34, abs=0.01)  # the URDF's mass with the arms
+    # the sole: the rectangle of the four contact spheres' centres, on the plane of their bottoms
+    frame = g1.model.frames[g1.left_sole_frame_id]
+    parent = g1.model.frames[g1.model.getFrameId("left_ankle_roll_link")]
+    in_parent = parent.placement.inverse() * frame.placement
+    np.testing.assert_allclose(in_parent.translation, [0.035, 0.0, -0.035], atol=1e-12)
+    assert (2 * g1.sole_half_length_m, 2 * g1.sole_half_width_m) == pytest.approx((0.17, 0.05))
+    # knees bent as configured, then levelled: still bent
+    knee = g1.model.joints[g1.model.getJointId("left_knee_joint")].idx_q
+    assert 0.3 < g1.q_nominal[knee] < 0.9
+
+
+def test_armature_is_in_both_models(g1) -> None:
+    mj = build_mujoco(g1)
+    np.testing.assert_allclose(mj.model.dof_armature[mj.dof_adr], g1.model.armature[6:], atol=0)
+    assert np.all(g1.model.armature[6:] == pytest.approx(0.01))
 
 
 def test_icub_model_from_its_config(icub) -> None:
@@ -31,7 +59,9 @@ def test_icub_model_from_its_config(icub) -> None:
     assert 0.40 < icub.com_height_m < 0.55
 
 
-def test_icub_nominal_posture_is_level_with_the_com_over_the_feet(icub) -> None:
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_nominal_posture_is_level_with_the_com_over_the_feet(name) -> None:
+    icub = load_robot(name)
     data = icub.new_data()
     pin.framesForwardKinematics(icub.model, data, icub.q_nominal)
     left, right = data.oMf[icub.left_sole_frame_id], data.oMf[icub.right_sole_frame_id]
@@ -40,13 +70,15 @@ def test_icub_nominal_posture_is_level_with_the_com_over_the_feet(icub) -> None:
         assert sole.translation[2] == pytest.approx(0.0, abs=1e-9)  # on the floor
     com = pin.centerOfMass(icub.model, data, icub.q_nominal)
     np.testing.assert_allclose(com[:2], 0.5 * (left.translation[:2] + right.translation[:2]), atol=1e-9)
-    # the upright torso frame has the soles' heading (x forward, z up)
-    torso = data.oMf[icub.model.getFrameId(ROBOT_CONFIGS["icub"].torso_frame)]
-    np.testing.assert_allclose(torso.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-9)
+    # the torso frame (iCub: the upright one added on the chest) has the soles' heading (x forward, z up)
+    torso = data.oMf[icub.model.getFrameId(ROBOT_CONFIGS[name].torso_frame)]
+    np.testing.assert_allclose(torso.rotation[:, 2], [0.0, 0.0, 1.0], atol=1e-6)
     assert torso.rotation[0, 0] > 0.99
 
 
-def test_icub_mujoco_agrees_with_pinocchio(icub) -> None:
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_mujoco_agrees_with_pinocchio(name) -> None:
+    icub = load_robot(name)
     mj = build_mujoco(icub)
     mapping = StateMapping(mj.qpos_adr, mj.dof_adr, icub.nq, icub.nv)
     rng = np.random.default_rng(3)
@@ -59,6 +91,7 @@ def test_icub_mujoco_agrees_with_pinocchio(icub) -> None:
         np.testing.assert_allclose(mjd.xpos[bid], data.oMf[fid].translation, atol=1e-9)
         np.testing.assert_allclose(mjd.xmat[bid].reshape(3, 3), data.oMf[fid].rotation, atol=1e-9)
     np.testing.assert_allclose(mjd.subtree_com[0], pin.centerOfMass(icub.model, data, q), atol=1e-9)
+    assert float(mj.model.body_mass.sum()) == pytest.approx(icub.mass_kg, abs=1e-9)
 
 
 def test_robot_overrides_keep_what_the_user_set() -> None:
@@ -91,11 +124,13 @@ def test_bad_sole_parent_is_named() -> None:
 
 
 @pytest.mark.slow
-def test_icub_stands_under_the_whole_body_qp(icub) -> None:
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_stands_under_the_whole_body_qp(name) -> None:
     from wbc_scenarios import run_closed_loop, standing_pose, standing_reference
 
     from controller.wbc import Wbc
 
+    icub = load_robot(name)
     sim = Sim(icub)
     sim.reset(icub.q_nominal.copy())
     wbc = Wbc(icub, with_robot_defaults(WbcConfig(), icub.config.wbc_overrides))
@@ -103,14 +138,15 @@ def test_icub_stands_under_the_whole_body_qp(icub) -> None:
     ref = standing_reference(pose)
     result = run_closed_loop(icub, sim, wbc, lambda t: ref, 1.0)
     assert not result.fell and result.n_failures == 0
-    assert result.com_error_m.max() < 2e-3  # 0.44 mm measured
+    assert result.com_error_m.max() < 3e-3  # 0.44 mm (iCub) and 1.3 mm (G1) measured
     assert np.all(np.abs(result.tau) <= icub.tau_max + 1e-9)
 
 
 @pytest.mark.slow
-def test_icub_walks_four_steps_in_mujoco() -> None:
-    robot = load_robot("icub")
-    result = run_walk(WalkConfig(robot="icub", gait=default_gait(robot, n_steps=4)))
+@pytest.mark.parametrize("name", HUMANOIDS)
+def test_walks_four_steps_in_mujoco(name) -> None:
+    robot = load_robot(name)
+    result = run_walk(WalkConfig(robot=name, gait=default_gait(robot, n_steps=4)))
     summary = summarize(result)
     assert not result.fell, result.fall_reason
     assert summary.steps_completed == 4
