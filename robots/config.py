@@ -122,6 +122,9 @@ class RobotConfig:
             model (``model.armature``, so in the whole-body QP's mass matrix) and in MuJoCo alike; URDFs
             leave it out, and without it a light link between two joints (the G1's 0.07 kg ankle pitch
             link) makes a mode too fast for a 1 kHz torque loop.
+        contact_time_constant_s: MuJoCo contact time constant of the robot-floor contacts [s] (``solref``
+            [0], damping ratio 1); ``None`` = MuJoCo's 0.02 s. A soft contact sinks by about g tc^2 (4 mm at
+            0.02 s) and lets a narrow sole rock on its edges (the G1's 5 cm sole rolls 0.07 rad in stance).
         gait: default gait numbers (:class:`GaitDefaults`).
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
@@ -145,6 +148,7 @@ class RobotConfig:
     level_soles: bool = False
     upright_frames: tuple[tuple[str, str], ...] = ()
     joint_armature_kg_m2: float = 0.0
+    contact_time_constant_s: float | None = None
     gait: GaitDefaults = GaitDefaults()
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
@@ -158,6 +162,8 @@ class RobotConfig:
             raise InvalidParameterError("posture_name", None, f"an SRDF group_state of {self.srdf_file!r}")
         check_positive("min_base_height_m", self.min_base_height_m)
         check_positive("joint_armature_kg_m2", self.joint_armature_kg_m2, allow_zero=True)
+        if self.contact_time_constant_s is not None:
+            check_positive("contact_time_constant_s", self.contact_time_constant_s)
 
 
 _TALOS_UPPER_BODY: tuple[str, ...] = (
@@ -247,6 +253,7 @@ _G1_COMMON = {
     ),
     "level_soles": True,
     "joint_armature_kg_m2": 0.01,  # the order of Unitree's published rotor inertias (0.004-0.025)
+    "contact_time_constant_s": 0.005,
     # as for iCub: 1.44 steps/s at Fr 0.02 in 0.25 m steps (Talos' 0.479 gives 1.8 steps/s and falls at
     # step 3), on a 0.18 m track (the levelled stance is 0.24 m wide on 5 cm wide soles)
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
@@ -254,6 +261,9 @@ _G1_COMMON = {
     "min_base_height_m": 0.45,
     # 2.5 cm half-width soles
     "wbc_overrides": (("cop_margin_m", 0.005), ("osqp_max_iter", 4000)),
+    # with Talos' CoM weight (10) the MPC's CoM falls behind the plan by 1 cm per 2 steps and the walk
+    # falls at step 9; 30 holds it (20 steps, 0.0 cm final error)
+    "mpc_overrides": (("w_com_pos", 30.0),),
 }
 
 ROBOT_CONFIGS: dict[str, RobotConfig] = {

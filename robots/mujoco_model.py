@@ -188,6 +188,8 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
 
+    if robot.config.sole is not None:
+        _add_sole_bodies(spec, robot)
     friction = [config.friction, _TORSIONAL_FRICTION, _ROLLING_FRICTION]
     for geom in spec.geoms:
         geom.contype = 0  # robot geoms never collide with each other ...
@@ -201,9 +203,10 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
         conaffinity=0,
         friction=friction,
     )
+    if robot.config.contact_time_constant_s is not None:  # floor and robot alike: no mixing of the two
+        for geom in spec.geoms:
+            geom.solref = [robot.config.contact_time_constant_s, 1.0]
 
-    if robot.config.sole is not None:
-        _add_sole_bodies(spec, robot)
     sole_geoms = {}
     for side, frame, box in (
         ("left", robot.left_sole_frame, robot.left_sole_box),
