@@ -1,6 +1,6 @@
 """Benchmark the closed loop: real-time factor of each robot's default walk, with the time split.
 
-Usage: ``python bench/walk.py [--robots talos,icub] [--steps 10] [--speed S] [--wbc-periods 0.001,0.002]
+Usage: ``python bench/walk.py [--robots talos,g1,icub] [--steps 10] [--speed S] [--wbc-periods 0.001,0.002]
 [--json]``. ``--speed`` defaults to each robot's own (``robots.gait``: 0.4 m/s for Talos). Runs the
 walk in MuJoCo (simulation included) once per robot and whole-body QP period, one after the other,
 and prints for each the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, log,
@@ -56,7 +56,7 @@ def measure(robot: str, steps: int, speed: float | None, wbc_period_s: float) ->
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robots", default="talos,icub", help="comma-separated robot names")
+    parser.add_argument("--robots", default="talos,g1,icub", help="comma-separated robot names")
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--speed", type=float, default=None, help="[m/s]; default: each robot's")
     parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
