@@ -109,7 +109,7 @@ def _config_from_args(args: argparse.Namespace):
     if args.constraints is not None:
         mpc_kw["constraint_set"] = args.constraints
     if mpc_kw:
-        cfg = replace(cfg, mpc=replace(cfg.mpc, **mpc_kw))
+        cfg = replace(cfg, mpc=replace(cfg.mpc, problem=replace(cfg.mpc.problem, **mpc_kw)))
     cfg = replace(cfg, sim=SimConfig(q_noise_std=args.noise, v_noise_std=args.noise, noise_seed=args.seed,
                                      mass_scale=args.mass_scale, friction=args.friction))
     force = push_force_from_args(args.push_force, args.push_direction)
@@ -126,7 +126,8 @@ def _walk(args: argparse.Namespace) -> int:
     cfg = _config_from_args(args)
     g = cfg.gait
     print(f"saddlewalk: {cfg.robot}, {g.n_steps} steps at {g.speed_mps} m/s (step {g.step_length_m} m, "
-          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.constraint_set}, margin {cfg.mpc.mos_margin_m} m")
+          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.problem.constraint_set}, "
+          f"margin {cfg.mpc.problem.mos_margin_m} m")
     progress = None if args.quiet else print
     if args.viz:
         from robots import WalkViewer

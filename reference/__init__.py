@@ -2,6 +2,7 @@
 
 from reference.bos import BosParams, bos_halfplanes_from_cops, bos_polygon_vertices, mos, xcom
 from reference.com_trajectory import ComTrajectory, WalkingPath
+from reference.constants import GRAVITY_MPS2
 from reference.errors import (
     GeometryError,
     InvalidParameterError,
@@ -17,11 +18,11 @@ from reference.gait_laws import (
     lip_omega0_rps,
     oscillation_frequency_rps,
 )
+from reference.gait_plan import ComZmpSample, Plan
 from reference.human_gait import compare_with_orendurff, comparison_table
-from reference.plan import ComZmpSample, Plan
+from reference.pendulum_potential import pendulum_height, potential, potential_gradient
 from reference.plan_types import ContactPhase, Footstep, PlanSample
 from reference.planner import plan
-from reference.potential import pendulum_height, potential, potential_gradient
 from reference.request import GaitRequest, WalkerGeometry
 from reference.saddle import SaddleFrame, saddle_frame, saddle_point_appendix_a, ss_to_ts, ts_to_ss
 from reference.support import convex_hull, halfplanes_to_polygon, hull_halfplanes, sole_corners
@@ -29,6 +30,7 @@ from reference.swing import clearance_profile, swing_ap_position, swing_ap_posit
 
 __all__ = [
     "AMPLITUDE_LAWS",
+    "GRAVITY_MPS2",
     "BosParams",
     "ComTrajectory",
     "ComZmpSample",

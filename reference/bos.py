@@ -137,16 +137,25 @@ def mos(
 
 
 def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarray) -> np.ndarray:
-    """Extrapolated CoM (capture point), Hof: ``xi = c + c_dot / omega0``; (N, 2) from (N, 2|3) inputs [m]."""
-    com = np.atleast_2d(np.asarray(com_w, dtype=float))[:, :2]
-    vel = np.atleast_2d(np.asarray(com_vel_w, dtype=float))[:, :2]
-    check_finite("com_w", com)
-    check_finite("com_vel_w", vel)
-    omega = np.atleast_1d(np.asarray(omega0_rps, dtype=float))
-    check_finite("omega0_rps", omega)
-    if np.any(omega <= 0.0):
+    """Extrapolated CoM (Hof) / DCM / capture point, ``xi = c + c_dot / omega0`` [m]: the one definition.
+
+    Args:
+        com_w: CoM position (..., 2) or (..., 3) [m] (only x and y are used).
+        com_vel_w: CoM velocity, same shape [m/s].
+        omega0_rps: LIP frequency sqrt(g / z) [rad/s], a scalar or one per point (...,).
+
+    Returns:
+        (..., 2) [m]. Raises :class:`InvalidParameterError` for a non-finite input or omega0 <= 0.
+    """
+    omega = np.asarray(omega0_rps, dtype=float)
+    xi = (np.asarray(com_w, dtype=float)[..., :2]
+          + np.asarray(com_vel_w, dtype=float)[..., :2] / (omega[..., None] if omega.ndim else omega))
+    if not (np.all(omega > 0.0) and np.isfinite(xi).all()):  # one check on the hot path; name the culprit
+        check_finite("com_w", com_w)
+        check_finite("com_vel_w", com_vel_w)
+        check_finite("omega0_rps", omega)
         raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0")
-    return com + vel / omega[:, None]
+    return xi
 
 
 def bos_polygon_vertices(params: BosParams, half_length_m: float, n_vertices: int) -> np.ndarray:

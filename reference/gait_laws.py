@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 
@@ -43,7 +44,7 @@ def oscillation_frequency_rps(cadence: float) -> float:
     return math.pi * cadence
 
 
-def lip_omega0_rps(com_height_m: float, gravity_mps2: float = 9.81) -> float:
+def lip_omega0_rps(com_height_m: float, gravity_mps2: float = GRAVITY_MPS2) -> float:
     """Natural frequency of the linear inverted pendulum, omega0 = sqrt(g / z) [rad/s]."""
     check_positive("com_height_m", com_height_m)
     check_positive("gravity_mps2", gravity_mps2)

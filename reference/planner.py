@@ -17,9 +17,9 @@ from reference.bos import BosParams
 from reference.com_trajectory import ComTrajectory, WalkingPath
 from reference.errors import GeometryError, InvalidParameterError
 from reference.gait_laws import amplitude_m, lip_omega0_rps
-from reference.plan import Plan
+from reference.gait_plan import Plan
+from reference.pendulum_potential import pendulum_height
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable
-from reference.potential import pendulum_height
 from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite

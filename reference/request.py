@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.gait_laws import AMPLITUDE_LAWS
 from reference.validation import check_in_range, check_positive, check_real
@@ -133,7 +134,7 @@ class WalkerGeometry:
     sole_width_m: float = 0.10
     d_h_m: float | None = None
     mass_kg: float = 93.0
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = GRAVITY_MPS2
     com_height_m: float | None = None
 
     def __post_init__(self) -> None:

@@ -20,9 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcProblemConfig
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
 
@@ -86,7 +87,7 @@ class LipGait:
     step_width_m: float = 0.2
     step_duration_s: float = 0.5
     com_height_m: float = 0.87
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = GRAVITY_MPS2
     sole_length_m: float = 0.2
     sole_width_m: float = 0.1
     bos_a_m: float = 0.05
@@ -162,7 +163,7 @@ class LipGait:
         hl, hw = 0.5 * self.sole_length_m, 0.5 * self.sole_width_m
         return cop + np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
 
-    def mpc_reference(self, t0_s: float, config: MpcConfig) -> MpcReference:
+    def mpc_reference(self, t0_s: float, config: MpcProblemConfig) -> MpcReference:
         """The MPC horizon reference starting at ``t0_s`` with ``config``'s knots and row counts."""
         t = knot_times(t0_s, config)
         s = self.sample(t)

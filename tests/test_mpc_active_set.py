@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lip_gait import LipGait
 
-from controller.mpc import Mpc, MpcConfig
+from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcSolverConfig
 from controller.mpc.active_set import ActiveSet, repair_active_set, solve_on_active_set
 
 
@@ -78,11 +78,12 @@ def test_reuse_in_the_mpc_gives_the_solver_s_solution(constraint_set: str) -> No
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
     plans = {}
     for reuse in (True, False):
-        cfg = MpcConfig(reuse_active_set=reuse, constraint_set=constraint_set)
+        cfg = MpcConfig(problem=MpcProblemConfig(constraint_set=constraint_set),
+                        solver=MpcSolverConfig(reuse_active_set=reuse))
         mpc = Mpc(cfg)
         sols = []
         for t in np.arange(0.0, 1.5, 0.01):
-            ref = gait.mpc_reference(t, cfg)
+            ref = gait.mpc_reference(t, cfg.problem)
             sols.append(mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.05 * np.sin(7 * t)], ref))
         plans[reuse] = sols
     assert not any(s.fallback for s in plans[True]), {s.status for s in plans[True]}
@@ -136,7 +137,7 @@ def test_shifted_active_set_carries_the_walk_without_the_solver() -> None:
     mpc = Mpc(cfg)
     sols = []
     for t in np.arange(0.0, 2.0, 0.01):
-        ref = gait.mpc_reference(t, cfg)
+        ref = gait.mpc_reference(t, cfg.problem)
         sols.append(mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref))
     assert not any(s.fallback for s in sols), {s.status for s in sols}
     n_solver = sum("reused" not in s.solver_status for s in sols[1:])
@@ -151,9 +152,10 @@ def test_banded_kkt_solve_equals_the_dense_one_on_the_sparse_mpc_qp() -> None:
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
     bands = {}
     for k in (8, 32):
-        cfg = MpcConfig(formulation="sparse", horizon_knots=k)
+        cfg = MpcConfig(problem=MpcProblemConfig(horizon_knots=k),
+                        solver=MpcSolverConfig(formulation="sparse"))
         mpc = Mpc(cfg)
-        ref = gait.mpc_reference(0.73, cfg)
+        ref = gait.mpc_reference(0.73, cfg.problem)
         sol = mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.1], ref)
         assert sol.ok, sol.status
         prob = mpc.problem
@@ -192,11 +194,11 @@ def test_sparse_banded_and_condensed_plans_agree_in_closed_loop() -> None:
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
     plans, statuses = {}, {}
     for form in ("sparse", "condensed"):
-        cfg = MpcConfig(formulation=form)
+        cfg = MpcConfig(solver=MpcSolverConfig(formulation=form))
         mpc = Mpc(cfg)
         sols = []
         for t in np.arange(0.0, 1.2, 0.01):
-            ref = gait.mpc_reference(t, cfg)
+            ref = gait.mpc_reference(t, cfg.problem)
             sols.append(mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.05 * np.sin(7 * t)], ref))
         plans[form] = np.array([s.zmp for s in sols])
         statuses[form] = [s.solver_status for s in sols]
@@ -212,15 +214,16 @@ def test_sparse_banded_and_condensed_plans_agree_in_closed_loop() -> None:
 
 def test_auto_formulation_switches_by_horizon_and_daqp_solves_the_sparse_form() -> None:
     assert MpcConfig().qp_form == "condensed"
-    assert MpcConfig(horizon_knots=25).qp_form == "sparse"
-    assert MpcConfig(horizon_knots=25, sparse_above_knots=30).qp_form == "condensed"
-    assert not Mpc(MpcConfig(horizon_knots=32)).problem.condensed
+    assert MpcConfig(problem=MpcProblemConfig(horizon_knots=25)).qp_form == "sparse"
+    assert MpcSolverConfig(sparse_above_knots=30).qp_form(25) == "condensed"
+    assert not Mpc(MpcConfig(problem=MpcProblemConfig(horizon_knots=32))).problem.condensed
     # without the reuse the sparse form goes to daqp (proximal iterations: semidefinite Hessian)
     gait = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
-    cfg = MpcConfig(formulation="sparse", reuse_active_set=False, horizon_knots=8)
-    ref = gait.mpc_reference(0.31, cfg)
+    cfg = MpcConfig(problem=MpcProblemConfig(horizon_knots=8),
+                    solver=MpcSolverConfig(formulation="sparse", reuse_active_set=False))
+    ref = gait.mpc_reference(0.31, cfg.problem)
     sol = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
-    best = Mpc(MpcConfig(formulation="condensed", horizon_knots=8)).solve(ref.com_pos_w[0], ref.com_vel_w[0],
-                                                                           ref)
+    condensed = MpcConfig(problem=cfg.problem, solver=MpcSolverConfig(formulation="condensed"))
+    best = Mpc(condensed).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     assert sol.ok and "daqp" in sol.solver_status, sol.status
     np.testing.assert_allclose(sol.zmp, best.zmp, atol=1e-6)

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from lip_gait import LipGait
 
-from controller.mpc import Mpc, MpcConfig, MpcSolution
-from controller.mpc.model import lip_flow, xcom
+from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcSolution, MpcSolverConfig
+from controller.mpc.model import lip_flow
+from reference.bos import xcom
 
 # Talos-like: 0.16 m step width, 0.2 x 0.13 m soles, 0.5 s steps; BoS a = 0.10 m, e = 0.15 m
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
@@ -42,7 +43,7 @@ def closed_loop(cfg: MpcConfig, t_end_s: float, push_t_s: float | None = None,
         t = t_start_s + j * PERIOD_S
         if push_t_s is not None and abs(t - push_t_s) < 1e-9:
             vel = vel + np.asarray(push_vel_mps)
-        ref = gait.mpc_reference(t, cfg)
+        ref = gait.mpc_reference(t, cfg.problem)
         sol = mpc.solve(pos, vel, ref)
         xi = xcom(pos, vel, sol.omega_rps[0])
         ts.append(t)
@@ -55,7 +56,7 @@ def closed_loop(cfg: MpcConfig, t_end_s: float, push_t_s: float | None = None,
 
 @pytest.fixture(scope="module")
 def nominal() -> Run:
-    return closed_loop(MpcConfig(mos_margin_m=0.01), GAIT.duration_s + 0.5)
+    return closed_loop(MpcConfig(problem=MpcProblemConfig(mos_margin_m=0.01)), GAIT.duration_s + 0.5)
 
 
 def test_nominal_walk_keeps_zmp_in_support_and_xcom_in_shrunk_bos(nominal: Run) -> None:
@@ -90,7 +91,8 @@ def test_lateral_push_mos_constraint_keeps_xcom_inside_zmp_only_does_not(push_t_
     """
     res = {}
     for cs in ("zmp", "zmp+mos"):
-        run = closed_loop(MpcConfig(constraint_set=cs, mos_margin_m=0.01), push_t_s + 1.5, push_t_s,
+        cfg = MpcConfig(problem=MpcProblemConfig(constraint_set=cs, mos_margin_m=0.01))
+        run = closed_loop(cfg, push_t_s + 1.5, push_t_s,
                           (0.0, -0.2), t_start_s=push_t_s - 0.5, gait=PUSH_GAIT)
         res[cs] = run.measured_mos_m[run.t_s >= push_t_s].min()
         assert not any(s.fallback for s in run.solutions)
@@ -102,15 +104,16 @@ def test_lateral_push_mos_constraint_keeps_xcom_inside_zmp_only_does_not(push_t_
 def test_raising_the_margin_raises_the_minimum_mos() -> None:
     mins = []
     for margin in (0.0, 0.01, 0.02):
-        run = closed_loop(MpcConfig(mos_margin_m=margin), 3.0, 2.25, (0.0, -0.1), t_start_s=1.5)
+        cfg = MpcConfig(problem=MpcProblemConfig(mos_margin_m=margin))
+        run = closed_loop(cfg, 3.0, 2.25, (0.0, -0.1), t_start_s=1.5)
         mins.append(run.measured_mos_m[run.t_s >= 2.25].min())
         assert mins[-1] >= margin - 2e-3  # measured at 10 ms ticks, planned at knots
     assert mins[0] < mins[1] < mins[2], mins
 
 
 def test_margin_larger_than_the_bos_is_reported_not_raised() -> None:
-    cfg = MpcConfig(mos_margin_m=0.5)
-    ref = GAIT.mpc_reference(1.2, cfg)
+    cfg = MpcConfig(problem=MpcProblemConfig(mos_margin_m=0.5))
+    ref = GAIT.mpc_reference(1.2, cfg.problem)
     sol = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     assert not sol.fallback and not sol.ok
     assert sol.status == "violated:mos" and sol.violated == ("mos",)
@@ -121,7 +124,7 @@ def test_margin_larger_than_the_bos_is_reported_not_raised() -> None:
 
 def test_unstoppable_push_is_reported_not_raised() -> None:
     cfg = MpcConfig()
-    ref = GAIT.mpc_reference(2.25, cfg)
+    ref = GAIT.mpc_reference(2.25, cfg.problem)
     sol = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 3.0], ref)
     assert not sol.ok and not sol.fallback
     assert "mos" in sol.violated
@@ -132,14 +135,14 @@ def test_unstoppable_push_is_reported_not_raised() -> None:
 
 
 def test_solver_failure_falls_back_to_the_shifted_previous_solution() -> None:
-    cfg = MpcConfig(formulation="sparse", backend="osqp", max_iter=1)
-    ref0 = GAIT.mpc_reference(0.0, cfg)
-    mpc = Mpc(dataclasses.replace(cfg, max_iter=4000))
+    cfg = MpcConfig(solver=MpcSolverConfig(formulation="sparse", backend="osqp", max_iter=1))
+    ref0 = GAIT.mpc_reference(0.0, cfg.problem)
+    mpc = Mpc(dataclasses.replace(cfg, solver=dataclasses.replace(cfg.solver, max_iter=4000)))
     first = mpc.solve(ref0.com_pos_w[0], ref0.com_vel_w[0], ref0)
     assert first.ok
     failing = Mpc(cfg)
-    failing._solver, failing._prev, failing._prev_solution = None, mpc._prev, first  # same warm start
-    ref1 = GAIT.mpc_reference(0.01, cfg)
+    failing._prev, failing._prev_solution = mpc._prev, first  # same warm start
+    ref1 = GAIT.mpc_reference(0.01, cfg.problem)
     pos, vel, _ = lip_flow(ref0.com_pos_w[0], ref0.com_vel_w[0], first.zmp[0], first.omega_rps[0], 0.01)
     sol = failing.solve(pos, vel, ref1)
     assert sol.fallback and not sol.ok and sol.status.startswith("failed:")
@@ -155,14 +158,15 @@ def test_solver_failure_falls_back_to_the_shifted_previous_solution() -> None:
 def test_solver_recovers_after_a_failure(backend: str) -> None:
     """One iteration / working-set recalculation is too few: the solve fails, reports it, falls back; the
     next solve starts the solver afresh (qpOASES cannot hot-start from an unsolved QP)."""
-    cfg = MpcConfig(max_iter=1, backend=backend)
+    cfg = MpcConfig(solver=MpcSolverConfig(max_iter=1, backend=backend))
     mpc = Mpc(cfg)
-    ref = GAIT.mpc_reference(0.5, cfg)
+    ref = GAIT.mpc_reference(0.5, cfg.problem)
     sol = mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     assert sol.fallback and sol.status.startswith("failed:")
     np.testing.assert_allclose(sol.zmp, ref.zmp_w[:-1])  # no previous solution: the ZMP reference
-    assert mpc._solver is None  # rebuilt (cold) on the next call
-    mpc.config = dataclasses.replace(cfg, max_iter=1000)
+    solver = mpc.backend.fallback  # behind the KKT-certified active-set path
+    assert not solver.built  # rebuilt (cold) on the next call
+    solver.config = dataclasses.replace(cfg.solver, max_iter=1000)
     assert mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref).ok
 
 
@@ -170,7 +174,7 @@ def test_warm_start_does_not_change_the_solution() -> None:
     cfg = MpcConfig()
     warm = Mpc(cfg)
     for t in np.arange(0.0, 0.3, 0.01):
-        ref = GAIT.mpc_reference(t, cfg)
+        ref = GAIT.mpc_reference(t, cfg.problem)
         sol_w = warm.solve(ref.com_pos_w[0], ref.com_vel_w[0], ref, zmp_prev_w=ref.zmp_w[0])
     sol_c = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref, zmp_prev_w=ref.zmp_w[0])
     assert sol_w.ok and sol_c.ok
@@ -179,7 +183,7 @@ def test_warm_start_does_not_change_the_solution() -> None:
 
 def test_com_reference_follows_the_exact_lip_in_the_first_interval() -> None:
     cfg = MpcConfig()
-    ref = GAIT.mpc_reference(0.437, cfg)
+    ref = GAIT.mpc_reference(0.437, cfg.problem)
     sol = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     pos, vel, acc = sol.com_reference_at(0.437)
     np.testing.assert_allclose(pos, ref.com_pos_w[0], atol=1e-12)
@@ -200,9 +204,10 @@ def test_com_reference_follows_the_exact_lip_in_the_first_interval() -> None:
 def test_backends_agree(formulation: str, backend: str) -> None:
     """Against the default (condensed, qpOASES); OSQP on the sparse form (condensing the unstable LIP
     makes the Hessian ill-conditioned, which first-order OSQP does not cope with to 1e-4)."""
-    cfg = MpcConfig(formulation=formulation, backend=backend, eps_abs=1e-7, eps_rel=1e-7, polish=True,
-                    max_iter=20000)
-    ref = GAIT.mpc_reference(1.73, cfg)
+    tight = MpcSolverConfig(formulation=formulation, backend=backend, eps_abs=1e-7, eps_rel=1e-7, polish=True,
+                            max_iter=20000)
+    cfg = MpcConfig(solver=tight)
+    ref = GAIT.mpc_reference(1.73, cfg.problem)
     args = (ref.com_pos_w[0] + [0.0, 0.03], ref.com_vel_w[0], ref)
     sol = Mpc(cfg).solve(*args)
     best = Mpc(MpcConfig()).solve(*args)
@@ -211,8 +216,8 @@ def test_backends_agree(formulation: str, backend: str) -> None:
 
 
 def test_terminal_dcm_constraint_holds_when_feasible() -> None:
-    cfg = MpcConfig(constraint_set="zmp+mos+terminal")
-    ref = GAIT.mpc_reference(4.2, cfg)  # horizon ends standing on both feet
+    cfg = MpcConfig(problem=MpcProblemConfig(constraint_set="zmp+mos+terminal"))
+    ref = GAIT.mpc_reference(4.2, cfg.problem)  # horizon ends standing on both feet
     sol = Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, 0.05], ref)
     assert sol.ok, sol.status
     assert np.min(ref.support_b[-1] - ref.support_a[-1] @ sol.xcom[-1]) >= -TOL_M

@@ -10,10 +10,11 @@ import pytest
 from lip_gait import LipGait
 
 import controller.mpc as mpc_module
-from controller.mpc import Mpc, MpcConfig, MpcReference, knot_times
+from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcReference, MpcSolverConfig, knot_times
 from reference.errors import InvalidParameterError
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+PROBLEM_FIELDS = {f.name for f in dataclasses.fields(MpcProblemConfig)}
 
 
 @pytest.mark.parametrize(
@@ -42,15 +43,16 @@ GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 )
 def test_bad_config_names_the_value(field: str, value: object) -> None:
     with pytest.raises(InvalidParameterError) as err:
-        MpcConfig(**{field: value})
+        part = MpcProblemConfig if field in PROBLEM_FIELDS else MpcSolverConfig
+        part(**{field: value})
     assert err.value.name == field
     assert err.value.value is value or (isinstance(value, float) and math.isnan(value))
 
 
 def test_bad_solve_input_is_rejected_before_the_solver() -> None:
-    cfg = MpcConfig(horizon_knots=8)
+    cfg = MpcConfig(problem=MpcProblemConfig(horizon_knots=8))
     mpc = Mpc(cfg)
-    ref = GAIT.mpc_reference(0.3, cfg)
+    ref = GAIT.mpc_reference(0.3, cfg.problem)
     with pytest.raises(InvalidParameterError, match="com_pos_w"):
         mpc.solve(np.array([np.nan, 0.0]), np.zeros(2), ref)
     with pytest.raises(InvalidParameterError, match="com_vel_w"):
@@ -58,13 +60,14 @@ def test_bad_solve_input_is_rejected_before_the_solver() -> None:
     with pytest.raises(InvalidParameterError, match="mos_margin_m"):
         mpc.solve(np.zeros(2), np.zeros(2), ref, mos_margin_m=-0.1)
     with pytest.raises(InvalidParameterError, match="t_s"):
-        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, MpcConfig()))
+        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, MpcProblemConfig()))
     with pytest.raises(InvalidParameterError, match="bos_a"):
-        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, dataclasses.replace(cfg, n_bos_rows=6)))
+        six_rows = dataclasses.replace(cfg.problem, n_bos_rows=6)
+        mpc.solve(np.zeros(2), np.zeros(2), GAIT.mpc_reference(0.3, six_rows))
 
 
 def test_bad_reference_is_rejected() -> None:
-    ref = GAIT.mpc_reference(0.0, MpcConfig(horizon_knots=4))
+    ref = GAIT.mpc_reference(0.0, MpcProblemConfig(horizon_knots=4))
     fields = {f.name: getattr(ref, f.name) for f in dataclasses.fields(ref)}
     bad = {
         "t_s": fields["t_s"][::-1],
@@ -82,14 +85,14 @@ def test_bad_reference_is_rejected() -> None:
 
 
 def test_knot_times() -> None:
-    grid = knot_times(0.234, MpcConfig())
+    grid = knot_times(0.234, MpcProblemConfig())
     assert grid[0] == 0.234 and grid[1] == pytest.approx(0.3) and np.allclose(np.diff(grid[1:]), 0.1)
-    near = knot_times(0.298, MpcConfig())  # closer than min_first_interval_s to 0.3
+    near = knot_times(0.298, MpcProblemConfig())  # closer than min_first_interval_s to 0.3
     assert near[1] == pytest.approx(0.4)
-    rel = knot_times(0.234, MpcConfig(knot_alignment="relative"))
+    rel = knot_times(0.234, MpcProblemConfig(knot_alignment="relative"))
     np.testing.assert_allclose(rel, 0.234 + 0.1 * np.arange(17))
     with pytest.raises(InvalidParameterError, match="t0_s"):
-        knot_times(math.nan, MpcConfig())
+        knot_times(math.nan, MpcProblemConfig())
 
 
 def test_public_api_is_exported() -> None:

@@ -7,7 +7,8 @@ import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from controller.mpc.model import lip_flow, lip_rollout, lip_transition, project_into_polygons, xcom
+from controller.mpc.model import lip_flow, lip_rollout, lip_transition, project_into_polygons
+from reference.bos import xcom
 
 omegas = st.floats(0.5, 8.0)
 durations = st.floats(1e-4, 0.4)
@@ -48,17 +49,36 @@ def test_xcom_moves_straight_away_from_the_zmp(omega: float, h: float, v: list[f
                                atol=1e-10 * (1 + np.exp(omega * h)))
 
 
-def test_rollout_chains_the_exact_flow() -> None:
+def test_rollout_equals_the_chained_matrix_exponentials() -> None:
     rng = np.random.default_rng(3)
     zmp = rng.normal(size=(7, 2)) * 0.1
     omega = rng.uniform(2.5, 4.0, size=7)
     h = rng.uniform(0.01, 0.1, size=7)
     pos, vel = lip_rollout(np.array([0.1, -0.05]), np.array([0.3, 0.1]), zmp, omega, h)
-    c, cd = np.array([0.1, -0.05]), np.array([0.3, 0.1])
+    x = np.array([[0.1, 0.3], [-0.05, 0.1]])  # per axis (c, c_dot)
     for k in range(7):
-        c, cd, _ = lip_flow(c, cd, zmp[k], omega[k], h[k])
-        np.testing.assert_allclose(pos[k + 1], c, atol=1e-13)
-        np.testing.assert_allclose(vel[k + 1], cd, atol=1e-13)
+        m = np.array([[0.0, 1.0, 0.0], [omega[k] ** 2, 0.0, -omega[k] ** 2], [0.0, 0.0, 0.0]])
+        e = scipy.linalg.expm(m * h[k])
+        x = np.array([e[:2, :2] @ x[axis] + e[:2, 2] * zmp[k, axis] for axis in range(2)])
+        np.testing.assert_allclose(pos[k + 1], x[:, 0], atol=1e-12)
+        np.testing.assert_allclose(vel[k + 1], x[:, 1], atol=1e-12)
+
+
+def test_flow_broadcasts_one_knot_per_row_like_row_by_row_calls() -> None:
+    """The walk evaluates the flow for a block of ticks at once, each row with its own knot; the solution
+    one tick at a time: both are the same function, row for row."""
+    rng = np.random.default_rng(5)
+    c, cd, p = rng.normal(size=(3, 9, 2)) * 0.2
+    omega, h = rng.uniform(2.5, 4.0, size=9), rng.uniform(0.0, 0.1, size=9)
+    rows = lip_flow(c, cd, p, omega, h)
+    for i in range(9):
+        one = lip_flow(c[i], cd[i], p[i], float(omega[i]), float(h[i]))
+        for got, want in zip(rows, one, strict=True):
+            assert got[i].shape == want.shape == (2,)
+            np.testing.assert_allclose(got[i], want, rtol=1e-15, atol=1e-15)
+    # and the XCoM broadcasts the same way: (N, 2|3) with one omega per row
+    xi = xcom(np.c_[c, np.ones(9)], np.c_[cd, np.zeros(9)], omega)
+    np.testing.assert_allclose(xi, c + cd / omega[:, None], rtol=1e-15)
 
 
 @settings(max_examples=60, deadline=None)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.mpc import Mpc, MpcConfig, mpc_reference_from_plan
+from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, mpc_reference_from_plan
 from controller.mpc.model import lip_flow
 from reference import GaitRequest, Plan, WalkerGeometry, plan
 
@@ -17,7 +17,7 @@ def the_plan() -> Plan:
 
 def test_reference_from_plan_samples_the_plan_at_the_knots(the_plan: Plan) -> None:
     cfg = MpcConfig()
-    ref = mpc_reference_from_plan(the_plan, 1.234, cfg)
+    ref = mpc_reference_from_plan(the_plan, 1.234, cfg.problem)
     s = the_plan.sample(ref.t_s)
     assert ref.t_s[0] == 1.234 and ref.t_s[1] == pytest.approx(1.3) and ref.n_knots == 16
     np.testing.assert_array_equal(ref.com_pos_w, s.com_w[:, :2])
@@ -27,7 +27,7 @@ def test_reference_from_plan_samples_the_plan_at_the_knots(the_plan: Plan) -> No
     # the plan's ZMP reference lies in its own support polygon at every knot
     margin = np.min(ref.support_b - np.einsum("krj,kj->kr", ref.support_a, ref.zmp_w), axis=1)
     assert margin.min() >= -1e-9
-    assert ref.bos_a.shape == (17, cfg.n_bos_rows, 2)
+    assert ref.bos_a.shape == (17, cfg.problem.n_bos_rows, 2)
 
 
 def test_mpc_follows_the_plan_on_the_lip(the_plan: Plan) -> None:
@@ -37,7 +37,7 @@ def test_mpc_follows_the_plan_on_the_lip(the_plan: Plan) -> None:
     s = the_plan.sample(0.0)
     pos, vel = s.com_w[0, :2], s.com_vel_w[0, :2]
     for j in range(200):
-        ref = mpc_reference_from_plan(the_plan, 0.01 * j, cfg)
+        ref = mpc_reference_from_plan(the_plan, 0.01 * j, cfg.problem)
         sol = mpc.solve(pos, vel, ref)
         assert not sol.fallback and sol.zmp_margin_m.min() >= -1e-6
         assert np.linalg.norm(pos - ref.com_pos_w[0]) < 0.05
@@ -51,8 +51,8 @@ def test_reused_knot_rows_match_a_fresh_sample(the_plan: Plan) -> None:
 
     cfg = MpcConfig()
     for t in np.arange(0.0, the_plan.t_end_s + 0.3, 0.01):
-        ref = mpc_reference_from_plan(the_plan, t, cfg, ground_z_m=0.02)
-        fresh = _reference_from_sample(the_plan, ref.t_s, cfg, None, 0.02)
+        ref = mpc_reference_from_plan(the_plan, t, cfg.problem, ground_z_m=0.02)
+        fresh = _reference_from_sample(the_plan, ref.t_s, cfg.problem, None, 0.02)
         for name in ("t_s", "com_pos_w", "com_vel_w", "zmp_w", "com_z_m", "com_z_ddot_mps2", "support_a",
                      "support_b", "bos_a", "bos_b"):
             got, want = getattr(ref, name), getattr(fresh, name)
@@ -79,6 +79,9 @@ def test_invalid_plan_sample_raises_named_error(the_plan: Plan) -> None:
     from reference.errors import InvalidParameterError
 
     with pytest.raises(InvalidParameterError, match="com_z_m"):
-        mpc_reference_from_plan(the_plan, 0.5, MpcConfig(), ground_z_m=5.0)
+        mpc_reference_from_plan(the_plan, 0.5, MpcProblemConfig(), ground_z_m=5.0)
     with pytest.raises(InvalidParameterError, match="com_z_m"):
-        mpc_reference_from_plan(the_plan, 0.5, MpcConfig(), ground_z_m=float("nan"))
+        mpc_reference_from_plan(the_plan, 0.5, MpcProblemConfig(), ground_z_m=float("nan"))
+    with pytest.raises(InvalidParameterError, match="MpcProblemConfig") as err:
+        mpc_reference_from_plan(the_plan, 0.5, MpcConfig())  # the whole config, not its problem part
+    assert err.value.name == "config"

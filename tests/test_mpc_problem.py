@@ -6,25 +6,26 @@ import numpy as np
 import pytest
 from lip_gait import LipGait
 
-from controller.mpc import CONSTRAINT_SETS, Mpc, MpcConfig, build_problem
-from controller.mpc.model import lip_flow, lip_rollout, xcom
+from controller.mpc import CONSTRAINT_SETS, Mpc, MpcConfig, MpcProblemConfig, MpcSolverConfig, build_problem
+from controller.mpc.model import lip_flow, lip_rollout
+from reference.bos import xcom
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
-SPARSE = MpcConfig(formulation="sparse", backend="osqp")
-CONDENSED = MpcConfig(formulation="condensed")
+SPARSE = MpcConfig(solver=MpcSolverConfig(formulation="sparse", backend="osqp"))
+CONDENSED = MpcConfig(solver=MpcSolverConfig(formulation="condensed"))
 
 
 def _packed(cfg: MpcConfig, t0: float, margin: float = 0.01):
     mpc = Mpc(cfg)
-    ref = GAIT.mpc_reference(t0, cfg)
+    ref = GAIT.mpc_reference(t0, cfg.problem)
     pos, vel = ref.com_pos_w[0] + [0.01, -0.02], ref.com_vel_w[0] + [0.05, 0.1]
-    omega = ref.omega_rps(cfg.gravity_mps2)
+    omega = ref.omega_rps(cfg.problem.gravity_mps2)
     mpc._pack(pos, vel, ref, omega, margin, ref.zmp_w[0])
     return mpc.problem, mpc._p.copy(), ref, pos, vel, omega
 
 
 def _z_from(problem, pos, vel, zmp, omega, ref, slack=0.0):
-    k = problem.config.horizon_knots
+    k = problem.config.problem.horizon_knots
     c, cd = lip_rollout(pos, vel, zmp, omega[:k], np.diff(ref.t_s))
     z = np.zeros(problem.n_var)
     if "X" in problem.var:
@@ -64,7 +65,7 @@ def test_mos_rows_are_the_xcom_margin_to_the_shrunk_bos(cfg: MpcConfig) -> None:
     _, _, a, _, up = problem.matrices(p)
     sl = problem.rows["mos"]
     slack_minus_margin = (up - a @ z)[sl]  # = b - M xi + s
-    nb = problem.config.n_bos_rows
+    nb = problem.config.problem.n_bos_rows
     xi = xcom(c, cd, omega)
     expected = []
     for k in range(1, 17):
@@ -92,6 +93,8 @@ def test_cost_matches_an_independent_numpy_evaluation(cfg: MpcConfig) -> None:
     assert abs(p_full - p_full.T).max() < 1e-12
     assert np.linalg.eigvalsh(p_full.toarray()).min() > -1e-9
 
+    pc = cfg.problem
+
     def numpy_cost(z: np.ndarray) -> float:
         u = z[problem.var["U"]].reshape(16, 2).copy()
         if "X" in problem.var:
@@ -105,16 +108,16 @@ def test_cost_matches_an_independent_numpy_evaluation(cfg: MpcConfig) -> None:
                 x[k + 1] = np.r_[c1, v1]
         f = 0.0
         for k in range(1, 17):
-            s = cfg.w_terminal_scale if k == 16 else 1.0
-            f += s * (cfg.w_com_pos * np.sum((x[k, :2] - ref.com_pos_w[k]) ** 2)
-                      + cfg.w_com_vel * np.sum((x[k, 2:] - ref.com_vel_w[k]) ** 2))
+            s = pc.w_terminal_scale if k == 16 else 1.0
+            f += s * (pc.w_com_pos * np.sum((x[k, :2] - ref.com_pos_w[k]) ** 2)
+                      + pc.w_com_vel * np.sum((x[k, 2:] - ref.com_vel_w[k]) ** 2))
         prev = ref.zmp_w[0]
         for k in range(16):
-            f += cfg.w_zmp * np.sum((u[k] - ref.zmp_w[k]) ** 2) + cfg.w_zmp_rate * np.sum((u[k] - prev) ** 2)
+            f += pc.w_zmp * np.sum((u[k] - ref.zmp_w[k]) ** 2) + pc.w_zmp_rate * np.sum((u[k] - prev) ** 2)
             prev = u[k]
-        for name, w in (("s_zmp", cfg.slack_weight_zmp), ("s_mos", cfg.slack_weight_mos)):
+        for name, w in (("s_zmp", pc.slack_weight_zmp), ("s_mos", pc.slack_weight_mos)):
             s = z[problem.var[name]]
-            f += w * s.sum() + 0.5 * cfg.slack_quadratic_weight * np.sum(s**2)
+            f += w * s.sum() + 0.5 * pc.slack_quadratic_weight * np.sum(s**2)
         return f
 
     rng = np.random.default_rng(7)
@@ -125,7 +128,8 @@ def test_cost_matches_an_independent_numpy_evaluation(cfg: MpcConfig) -> None:
 
 @pytest.mark.parametrize("constraint_set", CONSTRAINT_SETS)
 def test_row_blocks_follow_the_constraint_set(constraint_set: str) -> None:
-    problem = build_problem(MpcConfig(constraint_set=constraint_set, formulation="sparse", backend="osqp"))
+    problem = build_problem(MpcConfig(problem=MpcProblemConfig(constraint_set=constraint_set),
+                                      solver=SPARSE.solver))
     k, ns, nb = 16, 8, 4
     assert set(problem.rows) >= {"init", "dyn", "slack"}
     assert ("zmp" in problem.rows) == (constraint_set != "none")
@@ -138,7 +142,8 @@ def test_row_blocks_follow_the_constraint_set(constraint_set: str) -> None:
     assert problem.n_con == n_rows
     assert np.all(np.isneginf(problem.lbx))
     # with a solver that takes variable bounds the slacks' s >= 0 are bounds, not rows
-    bounded = build_problem(MpcConfig(constraint_set=constraint_set, formulation="condensed"))
+    bounded = build_problem(MpcConfig(problem=MpcProblemConfig(constraint_set=constraint_set),
+                                      solver=CONDENSED.solver))
     assert bounded.n_con == n_rows - n_slack - 4 - 4 * k
     np.testing.assert_array_equal(bounded.lbx, np.r_[np.full(2 * k, -np.inf), np.zeros(n_slack)])
 
@@ -157,10 +162,10 @@ def test_condensed_and_sparse_problems_have_the_same_optimum() -> None:
     """Same QP, two forms: the optimal ZMPs agree (sparse: polished OSQP; condensed: qpOASES, exact)."""
     sols = []
     for form, backend in (("sparse", "osqp"), ("condensed", "casadi:qpoases")):
-        cfg = MpcConfig(formulation=form, backend=backend, eps_abs=1e-7, eps_rel=1e-7, max_iter=20000,
-                        polish=True)
+        cfg = MpcConfig(solver=MpcSolverConfig(formulation=form, backend=backend, eps_abs=1e-7, eps_rel=1e-7,
+                                               max_iter=20000, polish=True))
         mpc = Mpc(cfg)
-        ref = GAIT.mpc_reference(0.83, cfg)
+        ref = GAIT.mpc_reference(0.83, cfg.problem)
         sols.append(mpc.solve(ref.com_pos_w[0] + [0.0, 0.02], ref.com_vel_w[0], ref))
     assert all(s.ok for s in sols), [s.status for s in sols]
     np.testing.assert_allclose(sols[0].zmp, sols[1].zmp, atol=1e-4)

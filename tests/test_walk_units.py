@@ -126,7 +126,8 @@ def test_com_references_equal_the_solution_at_each_time():
     cfg = MpcConfig()
     for t0 in (0.0, 0.95, 1.337):  # standing, near a switch, off the 0.1 s grid
         s = p.sample(t0)
-        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], mpc_reference_from_plan(p, t0, cfg))
+        ref = mpc_reference_from_plan(p, t0, cfg.problem)
+        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], ref)
         # one control period, and 0.35 s across several knot intervals (each with its own ZMP and omega)
         t = t0 + np.r_[np.arange(10) * 1e-3, np.linspace(0.0, 0.35, 37)]
         assert np.unique(np.searchsorted(sol.t_s, t, side="right")).size >= 3

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcProblemConfig, check_problem_config
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
 
@@ -34,7 +34,7 @@ class _KnotRows:
 
     _STATE = 8  # columns before the polygons
 
-    def __init__(self, plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float) -> None:
+    def __init__(self, plan: Any, config: MpcProblemConfig, bos_params: Any, ground_z_m: float) -> None:
         self.plan, self.ground_z_m = plan, float(ground_z_m)
         self.n_s, self.n_b = n_s, n_b = config.n_support_rows, config.n_bos_rows
         o = self._STATE
@@ -110,7 +110,7 @@ class _KnotRows:
         )
 
 
-def _knot_rows(plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float) -> _KnotRows:
+def _knot_rows(plan: Any, config: MpcProblemConfig, bos_params: Any, ground_z_m: float) -> _KnotRows:
     key = (config.n_support_rows, config.n_bos_rows, bos_params, float(ground_z_m))
     try:
         per_plan = _CACHES.get(plan)
@@ -124,7 +124,7 @@ def _knot_rows(plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float)
     return rows
 
 
-def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcConfig, bos_params: Any,
+def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcProblemConfig, bos_params: Any,
                            ground_z_m: float) -> MpcReference:
     """The checked construction (raises the :class:`MpcReference` error naming a bad value)."""
     s, sup_a, sup_b, bos_a, bos_b = plan.sample_with_halfplanes(
@@ -144,7 +144,7 @@ def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcConfig, bos_para
     )
 
 
-def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_params: Any = None,
+def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcProblemConfig, *, bos_params: Any = None,
                             ground_z_m: float = 0.0) -> MpcReference:
     """Sample ``plan`` (a ``reference.Plan``) at the MPC knots starting at ``t_s`` [s].
 
@@ -166,6 +166,7 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_par
         the :class:`MpcReference`, its ``build_time_us`` set.
     """
     t_start = time.perf_counter()
+    check_problem_config(config)
     t = knot_times(t_s, config)
     cache = _knot_rows(plan, config, bos_params, ground_z_m)
     rows = cache.rows_at(t)

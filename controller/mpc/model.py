@@ -7,9 +7,11 @@ plan's CoM height. With p held constant over an interval of length h the matrix 
     c(h)     = p + (c0 - p) cosh(omega h) + c_dot0 / omega sinh(omega h)
     c_dot(h) = (c0 - p) omega sinh(omega h) + c_dot0 cosh(omega h)
 
-The XCoM (Hof) / DCM is xi = c + c_dot / omega; it obeys xi_dot = omega (xi - p).
-The same formula is written once (``lip_coefficients``) and used both with numpy floats and with CasADi
-symbols, so the QP and the simulator cannot disagree.
+The XCoM (Hof) / DCM is xi = c + c_dot / omega (``reference.bos.xcom``); it obeys xi_dot = omega (xi - p).
+The coefficients are written once (``lip_coefficients``) and used both with numpy floats and with CasADi
+symbols (the QP's transition map), so the QP and the simulator cannot disagree; the flow itself is
+evaluated by one function, :func:`lip_flow` (the rollout, ``MpcSolution.com_reference_at`` and the walk's
+per-tick CoM references all call it).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-__all__ = ["lip_coefficients", "lip_flow", "lip_rollout", "lip_transition", "project_into_polygons", "xcom"]
+__all__ = ["lip_coefficients", "lip_flow", "lip_rollout", "lip_transition", "project_into_polygons"]
 
 
 def lip_coefficients(omega: Any, h: Any, *, symbolic: bool = False) -> tuple[Any, Any, Any, Any]:
@@ -47,41 +49,37 @@ def lip_transition(omega: float, h: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def lip_flow(
-    com_pos_w: np.ndarray, com_vel_w: np.ndarray, zmp_w: np.ndarray, omega: float, h: float | np.ndarray
+    com_pos_w: np.ndarray, com_vel_w: np.ndarray, zmp_w: np.ndarray, omega: float | np.ndarray,
+    h: float | np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact LIP solution after time ``h`` [s] with a constant ZMP (x and y at once).
+    """Exact LIP solution after time ``h`` [s] with a constant ZMP (x and y at once), the one flow:
+
+        c(h) = p + (c0 - p) cosh(omega h) + c_dot0 sinh(omega h) / omega
+        c_dot(h) = (c0 - p) omega sinh(omega h) + c_dot0 cosh(omega h),   c_ddot = omega^2 (c - p)
 
     Args:
-        com_pos_w, com_vel_w: CoM position [m] and velocity [m/s], shape (2,).
-        zmp_w: the constant ZMP [m], shape (2,).
-        omega: natural frequency [rad/s].
-        h: elapsed time(s) [s]; scalar or (N,).
+        com_pos_w, com_vel_w: CoM position [m] and velocity [m/s], shape (2,) or (N, 2).
+        zmp_w: the constant ZMP [m], shape (2,) or (N, 2).
+        omega: natural frequency [rad/s]; scalar or (N,).
+        h: elapsed time(s) [s]; scalar or (N,) (broadcast with ``omega``).
 
     Returns:
-        position, velocity, acceleration, each (2,) or (N, 2); acceleration = omega^2 (c - p).
+        position, velocity, acceleration, each (2,) or (N, 2).
     """
-    h_arr = np.asarray(h, dtype=float)[..., None]
-    ch, sh_w, w_sh, _ = lip_coefficients(omega, h_arr)
-    d = np.asarray(com_pos_w, dtype=float) - np.asarray(zmp_w, dtype=float)
+    omega_arr = np.asarray(omega, dtype=float)[..., None]
+    ch, sh_w, w_sh, _ = lip_coefficients(omega_arr, np.asarray(h, dtype=float)[..., None])
+    zmp = np.asarray(zmp_w, dtype=float)
+    d = np.asarray(com_pos_w, dtype=float) - zmp
     v = np.asarray(com_vel_w, dtype=float)
-    pos = zmp_w + d * ch + v * sh_w
-    vel = d * w_sh + v * ch
-    acc = omega**2 * (pos - zmp_w)
-    return pos, vel, acc
-
-
-def xcom(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega: float | np.ndarray) -> np.ndarray:
-    """Extrapolated CoM (Hof), xi = c + c_dot / omega [m]; ``omega`` broadcasts over leading axes."""
-    omega_arr = np.asarray(omega, dtype=float)
-    if omega_arr.ndim:
-        omega_arr = omega_arr[..., None]
-    return np.asarray(com_pos_w, dtype=float) + np.asarray(com_vel_w, dtype=float) / omega_arr
+    pos = zmp + d * ch + v * sh_w
+    return pos, d * w_sh + v * ch, omega_arr**2 * (pos - zmp)
 
 
 def lip_rollout(
     com_pos_w: np.ndarray, com_vel_w: np.ndarray, zmp_w: np.ndarray, omega: np.ndarray, h_s: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Exact LIP states at K+1 knots from (c, c_dot) with ZMP ``zmp_w[k]`` held for ``h_s[k]`` [s].
+    """Exact LIP states at K+1 knots from (c, c_dot) with ZMP ``zmp_w[k]`` held for ``h_s[k]`` [s]
+    (:func:`lip_flow` interval by interval).
 
     Args:
         com_pos_w, com_vel_w: initial CoM position [m] / velocity [m/s] (2,).
@@ -91,14 +89,11 @@ def lip_rollout(
         positions (K+1, 2) [m], velocities (K+1, 2) [m/s].
     """
     n = zmp_w.shape[0]
-    ch, sh_w, w_sh, _ = lip_coefficients(np.asarray(omega, float), np.asarray(h_s, float))
     pos = np.empty((n + 1, 2))
     vel = np.empty((n + 1, 2))
     pos[0], vel[0] = com_pos_w, com_vel_w
     for k in range(n):
-        d = pos[k] - zmp_w[k]
-        pos[k + 1] = zmp_w[k] + ch[k] * d + sh_w[k] * vel[k]
-        vel[k + 1] = w_sh[k] * d + ch[k] * vel[k]
+        pos[k + 1], vel[k + 1], _ = lip_flow(pos[k], vel[k], zmp_w[k], omega[k], h_s[k])
     return pos, vel
 
 

@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcConfig, MpcProblemConfig
 from controller.mpc.model import lip_coefficients
 
 __all__ = ["MpcProblem", "ParamLayout", "build_problem"]
@@ -39,7 +39,7 @@ __all__ = ["MpcProblem", "ParamLayout", "build_problem"]
 class ParamLayout:
     """Names and slices of the flat parameter vector of the QP (built once, used to pack per solve)."""
 
-    def __init__(self, config: MpcConfig) -> None:
+    def __init__(self, config: MpcProblemConfig) -> None:
         k, ns, nb = config.horizon_knots, config.n_support_rows, config.n_bos_rows
         shapes: dict[str, tuple[int, ...]] = {
             "x0": (4,),
@@ -89,7 +89,7 @@ class MpcProblem:
     """The built QP: constant P and pattern of A, one CasADi function for the per-solve numbers.
 
     Attributes:
-        config: the configuration it was built for.
+        config: the configuration it was built for (``config.problem``: horizon, weights, constraints).
         params: layout of the parameter vector.
         p_upper: cost Hessian, upper triangle, CSC (what OSQP wants), at p = 0 (constant in the sparse
             formulation; in the condensed one it depends on the LIP frequencies and durations).
@@ -159,15 +159,18 @@ class MpcProblem:
         return p_full, q, a, lo, up
 
 
-def build_problem(config: MpcConfig) -> MpcProblem:
-    """Build the parametric QP for ``config`` (CasADi SX; done once per Mpc)."""
+def build_problem(mpc_config: MpcConfig) -> MpcProblem:
+    """Build the parametric QP for ``mpc_config`` (CasADi SX; done once per Mpc): the problem part's
+    horizon, weights and constraints in the solver part's formulation (condensed or sparse, slack bounds
+    as rows or as variable bounds)."""
+    config = mpc_config.problem
     k_n, ns, nb = config.horizon_knots, config.n_support_rows, config.n_bos_rows
     layout = ParamLayout(config)
     p = ca.SX.sym("p", layout.size)
     par = layout.symbols(p)
 
     # --- decision variables
-    condensed = config.qp_form == "condensed"
+    condensed = mpc_config.qp_form == "condensed"
     sizes = {"U": 2 * k_n} if condensed else {"X": 4 * (k_n + 1), "U": 2 * k_n}
     if config.has_zmp:
         sizes["s_zmp"] = k_n
@@ -258,7 +261,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         blocks["term"] = [(a @ xi - z[var["s_term"].start], ca.SX.ones(ns) * minus_inf, par["term_b"])]
     n_slack = start - var["U"].stop
     lbx = np.full(start, -np.inf)
-    if n_slack and config.slack_rows:
+    if n_slack and mpc_config.solver.slack_rows:
         s_all = z[var["U"].stop : start]
         blocks["slack"] = [(s_all, ca.SX.zeros(n_slack), ca.SX.ones(n_slack) * ca.inf)]
     else:  # s >= 0 as simple bounds on the variables (solvers with bounds: casadi.conic)
@@ -323,7 +326,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     zmps = ca.Function("mpc_zmps", [p, z], [ca.vertcat(*qp_zmps)], ["p", "z"], ["zmp"])
     var_stage, row_stage = _stage_keys(config, var, row_slices)
     return MpcProblem(
-        config=config,
+        config=mpc_config,
         var_stage=var_stage,
         row_stage=row_stage,
         lbx=lbx,
@@ -344,8 +347,8 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     )
 
 
-def _stage_keys(config: MpcConfig, var: dict[str, slice], rows: dict[str, slice]) -> tuple[np.ndarray,
-                                                                                         np.ndarray]:
+def _stage_keys(config: MpcProblemConfig, var: dict[str, slice],
+                rows: dict[str, slice]) -> tuple[np.ndarray, np.ndarray]:
     """Stage-order keys: knot k's state, its MoS rows and slack, then interval k's ZMP, its rows and slack,
     then the dynamics rows k -> k+1 (each row only couples unknowns of neighbouring keys)."""
     k_n = config.horizon_knots

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite
 
@@ -100,7 +101,7 @@ class MpcReference:
         """Number K of intervals (K+1 knots)."""
         return self.t_s.size - 1
 
-    def omega_rps(self, gravity_mps2: float = 9.81) -> np.ndarray:
+    def omega_rps(self, gravity_mps2: float = GRAVITY_MPS2) -> np.ndarray:
         """LIP natural frequency at each knot, omega = sqrt((g + z_ddot) / z) (K+1,) [rad/s].
 
         Raises :class:`InvalidParameterError` if g + z_ddot <= 0 (the pendulum would be in free fall).

@@ -8,7 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller.mpc.model import lip_coefficients
+from controller.mpc.model import lip_flow
 from reference.errors import InvalidParameterError
 
 __all__ = ["ComReference", "MpcSolution"]
@@ -97,11 +97,6 @@ class MpcSolution:
         if not (math.isfinite(t) and t_knots[0] - 1e-12 <= t <= t_knots[-1] + 1e-12):
             raise InvalidParameterError("t_s", t_s, f"a time in [{t_knots[0]}, {t_knots[-1]}] s")
         k = min(max(int(t_knots.searchsorted(t, side="right")) - 1, 0), self.zmp.shape[0] - 1)
-        # lip_flow's formula with scalar coefficients (called every control tick)
-        omega = float(self.omega_rps[k])
-        ch, sh_w, w_sh, _ = lip_coefficients(omega, max(t - float(t_knots[k]), 0.0))
-        zmp = self.zmp[k]
-        d = self.com_pos[k] - zmp
-        v = self.com_vel[k]
-        pos = zmp + d * ch + v * sh_w
-        return ComReference(pos_w=pos, vel_w=d * w_sh + v * ch, acc_w=omega**2 * (pos - zmp))
+        pos, vel, acc = lip_flow(self.com_pos[k], self.com_vel[k], self.zmp[k], float(self.omega_rps[k]),
+                                 max(t - float(t_knots[k]), 0.0))
+        return ComReference(pos_w=pos, vel_w=vel, acc_w=acc)

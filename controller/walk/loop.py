@@ -21,7 +21,7 @@ from controller.walk.replay import footprints
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc, WbcReference
 from reference import Plan, halfplanes_to_polygon, plan
-from reference.bos import BosParams, mos
+from reference.bos import BosParams, mos, xcom
 from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer, load_robot
 from robots.fall import FallDetector
@@ -120,7 +120,8 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         c1 = time.perf_counter()
         if k % mpc_every == 0:
             pin.centerOfMass(model, data, state.q, state.v)
-            ref = mpc_reference_from_plan(the_plan, k * dt, config.mpc, bos_params=bos, ground_z_m=0.0)
+            ref = mpc_reference_from_plan(the_plan, k * dt, config.mpc.problem, bos_params=bos,
+                                          ground_z_m=0.0)
             sol = mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
             L["mpc_solve_us"][k] = sol.solve_time_us
             L["mpc_ok"][k] = sol.ok
@@ -167,8 +168,8 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         if progress and next_step_report < len(step_times) and k * dt >= step_times[next_step_report]:
             next_step_report += 1
             com, com_vel = _com_and_velocity(model, data, state)
-            xcom = com[:2] + com_vel[:2] / S.omega0_rps[k]
-            mos_now = float(mos(xcom[None, :], S.cop_left_w[k], S.cop_right_w[k], bos)[0])
+            xcom_w = xcom(com, com_vel, S.omega0_rps[k])
+            mos_now = float(mos(xcom_w[None, :], S.cop_left_w[k], S.cop_right_w[k], bos)[0])
             progress(
                 f"step {next_step_report:3d}/{len(step_times)}  t={k * dt:6.2f} s  com_x={com[0]:+.3f} m  "
                 f"MoS={mos_now * 100:+5.1f} cm  mpc={sol.solve_time_us:5.0f} us  "
@@ -176,7 +177,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             )
         if viewer is not None and k % viewer_every == 0:
             com, com_vel = _com_and_velocity(model, data, state)
-            _show_live(viewer, the_plan, bos, k * dt, state.q, com, com[:2] + com_vel[:2] / S.omega0_rps[k],
+            _show_live(viewer, the_plan, bos, k * dt, state.q, com, xcom(com, com_vel, S.omega0_rps[k]),
                        state)
     wall = time.perf_counter() - wall0
     split["mpc"] += t_mpc
@@ -231,7 +232,7 @@ def _derive_log(log: WalkLog, S: object, robot: RobotModel, model: pin.Model, da
         L["right_foot_w"][k] = data.oMf[robot.right_sole_frame_id].translation
     L["zmp_w"][:n] = measured_zmp(L["wrench_left_w"][:n], L["wrench_right_w"][:n], L["left_foot_w"][:n],
                                   L["right_foot_w"][:n], ground_z)
-    L["xcom_w"][:n] = L["com_w"][:n, :2] + L["com_vel_w"][:n, :2] / S.omega0_rps[:n, None]
+    L["xcom_w"][:n] = xcom(L["com_w"][:n], L["com_vel_w"][:n], S.omega0_rps[:n])
     # MoS of the measured XCoM against the planned CoP pair's eq. 9 BoS.
     L["mos_m"][:n] = mos(L["xcom_w"][:n], S.cop_left_w[:n], S.cop_right_w[:n], bos)
 

@@ -86,7 +86,8 @@ def plot_walk(result: WalkResult, path: Path) -> Path:
     ax_m.plot(t, 100 * log["mos_m"], color="tab:green", lw=1.2, label="measured XCoM MoS")
     ax_m.plot(t, 100 * log["mpc_mos_m"], color="tab:olive", lw=0.8, label="MPC min predicted MoS")
     ax_m.axhline(0.0, color="k", lw=0.6)
-    ax_m.axhline(100 * result.config.mpc.mos_margin_m, color="tab:green", lw=0.6, ls=":", label="MoS margin")
+    ax_m.axhline(100 * result.config.mpc.problem.mos_margin_m, color="tab:green", lw=0.6, ls=":",
+                 label="MoS margin")
     finite = np.concatenate([100 * log["mos_m"], 100 * log["mpc_mos_m"]])
     finite = finite[np.isfinite(finite)]
     if finite.size:  # a fall sends the MoS to -metres; keep the walking range readable

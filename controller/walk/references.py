@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from controller.mpc import MpcSolution
-from controller.mpc.model import lip_coefficients
+from controller.mpc.model import lip_flow
 from controller.wbc import WbcReference
 from reference import Plan, PlanSample
 
@@ -15,20 +15,13 @@ __all__ = ["WbcReferenceTable", "com_references", "time_to_next_liftoff"]
 def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """CoM position, velocity, acceleration (N, 2) at the times ``t_s`` [s] from the MPC's exact LIP flow.
 
-    Row for row equal to :meth:`MpcSolution.com_reference_at`: ``lip_flow``'s formula with each time's
-    knot k (constant ZMP p_k, omega_k, h = t - t_k), c = p + (c_k - p) cosh(omega h) + c_dot_k sinh(omega
-    h) / omega, evaluated for all times at once.
+    Row for row equal to :meth:`MpcSolution.com_reference_at`: :func:`lip_flow` with each time's knot k
+    (constant ZMP p_k, omega_k, h = t - t_k), evaluated for all times at once.
     """
     t_s = np.asarray(t_s, dtype=float)
     k = np.clip(np.searchsorted(sol.t_s, t_s, side="right") - 1, 0, sol.zmp.shape[0] - 1)
-    omega = sol.omega_rps[k][:, None]
-    h = np.maximum(t_s - sol.t_s[k], 0.0)[:, None]
-    ch, sh_w, w_sh, _ = lip_coefficients(omega, h)
-    zmp = sol.zmp[k]
-    d = sol.com_pos[k] - zmp
-    v = sol.com_vel[k]
-    pos = zmp + d * ch + v * sh_w
-    return pos, d * w_sh + v * ch, omega**2 * (pos - zmp)
+    h = np.maximum(t_s - sol.t_s[k], 0.0)
+    return lip_flow(sol.com_pos[k], sol.com_vel[k], sol.zmp[k], sol.omega_rps[k], h)
 
 
 class WbcReferenceTable:

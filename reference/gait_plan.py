@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from reference import _kernels as K
-from reference.bos import BosParams, bos_halfplanes_from_cops
+from reference.bos import BosParams, bos_halfplanes_from_cops, xcom
 from reference.com_trajectory import ComTrajectory
 from reference.errors import GeometryError, InvalidParameterError
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable, PlanSample
@@ -238,7 +238,7 @@ class Plan:
         return PlanSample(
             t, com[0], com[1], com[2], *left, *right,
             contact[:, 0], contact[:, 1], cops[:, :2], cops[:, 2:], zmp_ref, zmp_vel, omega0,
-            com[0, :, :2] + com[1, :, :2] / omega0[:, None],  # XCoM, reference.bos.xcom
+            xcom(com[0], com[1], omega0),
             p,
         )
 

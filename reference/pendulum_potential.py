@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from reference.constants import GRAVITY_MPS2
 from reference.errors import GeometryError
 from reference.saddle import saddle_frame, ts_to_ss
 from reference.validation import as_points, check_positive
@@ -50,7 +51,7 @@ def potential(
     leg_length_left_m: float,
     leg_length_right_m: float,
     mass_kg: float,
-    gravity_mps2: float = 9.81,
+    gravity_mps2: float = GRAVITY_MPS2,
 ) -> np.ndarray:
     """Bipedal potential energy U(x, y) [J], eq. (2).
 
@@ -83,7 +84,7 @@ def potential_gradient(
     leg_length_left_m: float,
     leg_length_right_m: float,
     mass_kg: float,
-    gravity_mps2: float = 9.81,
+    gravity_mps2: float = GRAVITY_MPS2,
 ) -> np.ndarray:
     """Gradient of eq. (2) in TS, (N, 2) [J/m]; the gravitational force on the CoM is F = -grad U (eq. 4).
 
