@@ -6,10 +6,13 @@ replanned every 10 ms, each solve warm-started from the previous one. Cold: a fr
 ``MpcSolution.solve_time_us``: the whole ``solve`` call (packing, CasADi evaluation, QP solve, status
 check, rollout and margins), not only the QP solver.
 
-Usage: ``python bench/mpc.py [--json] [--warm N] [--cold N] [--variants ...] [--knots ...]``; with
-``--json`` the last stdout line is one JSON object (keys ``solve_warm_median_us``, ``solve_warm_p99_us``,
-``solve_cold_median_us`` for the default horizon, ``solve_warm_median_us_by_knots``, ``cpu``, plus the
-same for the alternative QP forms).
+Usage: ``python bench/mpc.py [--json] [--full] [--warm N] [--cold N] [--variants ...] [--knots ...]``.
+By default (under a minute) the default configuration only: warm solves at every horizon, cold solves at
+the default horizon. ``--full`` runs every variant (formulations, backends, reuse on/off) at every horizon,
+warm and cold (the exhaustive comparison behind the ``auto`` switch; several minutes). With ``--json`` the
+last stdout line is one JSON object (keys ``solve_warm_median_us``, ``solve_warm_p99_us``,
+``solve_cold_median_us``, ``solve_cold_p99_us`` for the default horizon, ``solve_warm_median_us_by_knots``,
+``cpu``, plus the same prefixed by the variant's name for the variants that ran).
 Each horizon also prints which path the warm solves took (active set reused as it was, repaired by a few
 changes, the QP solver, the failure fallback) with the fraction and median/p99 of each.
 """
@@ -27,13 +30,13 @@ import numpy as np
 from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
 from lip_gait import LipGait
 
-from controller.mpc import Mpc, MpcConfig
+from controller.mpc import Mpc, MpcConfig, MpcProblem, MpcProblemConfig, MpcSolverConfig
 from controller.mpc.model import lip_flow
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 PERIOD_S = 0.01
 KNOTS = (8, 16, 32, 64)
-VARIANTS = {  # name -> config overrides; "default" is MpcConfig()
+VARIANTS = {  # name -> MpcSolverConfig overrides; "default" is MpcSolverConfig()
     "default": {},
     "condensed": {"formulation": "condensed"},
     "sparse_banded": {"formulation": "sparse"},
@@ -55,11 +58,11 @@ def solve_path(solver_status: str, fallback: bool) -> str:
     return "reused" if "reused" in solver_status else "solver"
 
 
-def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int], list[str]]:
+def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int], list[str], MpcProblem]:
     mpc = Mpc(cfg)
     s0 = GAIT.sample(0.0)
     pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
-    refs = [GAIT.mpc_reference(j * PERIOD_S, cfg) for j in range(n + 1)]
+    refs = [GAIT.mpc_reference(j * PERIOD_S, cfg.problem) for j in range(n + 1)]
     mpc.solve(pos, vel, refs[0])  # first solve sets the solver up
     times, status, paths = [], {}, []
     for ref in refs[1:]:
@@ -68,7 +71,7 @@ def warm_times(cfg: MpcConfig, n: int) -> tuple[np.ndarray, dict[str, int], list
         status[sol.status] = status.get(sol.status, 0) + 1
         paths.append(solve_path(sol.solver_status, sol.fallback))
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
-    return np.array(times), status, paths
+    return np.array(times), status, paths, mpc.problem
 
 
 def path_table(times: np.ndarray, paths: list[str]) -> str:
@@ -85,7 +88,7 @@ def path_table(times: np.ndarray, paths: list[str]) -> str:
 def cold_times(cfg: MpcConfig, n: int) -> np.ndarray:
     times = []
     for t in np.linspace(0.0, GAIT.duration_s - 0.5, n):
-        ref = GAIT.mpc_reference(float(t), cfg)
+        ref = GAIT.mpc_reference(float(t), cfg.problem)
         s = GAIT.sample(float(t))
         mpc = Mpc(cfg)
         times.append(mpc.solve(s["com_pos_w"][0], s["com_vel_w"][0], ref).solve_time_us)
@@ -97,28 +100,32 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
     parser.add_argument("--warm", type=int, default=200, help="warm solves per horizon")
     parser.add_argument("--cold", type=int, default=12, help="cold solves per horizon")
-    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS),
-                        help="QP variants to run (default: all)")
+    parser.add_argument("--full", action="store_true",
+                        help="every variant, cold solves at every horizon (several minutes)")
+    parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=None,
+                        help="QP variants to run (default: 'default'; all with --full)")
     parser.add_argument("--knots", nargs="+", type=int, default=list(KNOTS), help="horizons to run")
     args = parser.parse_args()
+    variants = args.variants or (list(VARIANTS) if args.full else ["default"])
     logging.disable(logging.WARNING)  # fallbacks are counted in the status table instead
 
     cpu = cpu_model()
     print(f"CPU: {cpu}")
     result: dict[str, object] = {"cpu": cpu}
-    default_k = MpcConfig().horizon_knots
-    for name in args.variants:
+    default_k = MpcProblemConfig().horizon_knots
+    for name in variants:
         overrides = VARIANTS[name]
         by_knots: dict[str, float] = {}
-        default_text = "(MpcConfig defaults: condensed QP to 24 knots, sparse above; active-set reuse, daqp)"
+        default_text = ("(MpcSolverConfig defaults: condensed QP to 24 knots, sparse above; "
+                        "active-set reuse, daqp)")
         print(f"\n== {name} {overrides or default_text}")
         print(f"{'knots':>5} {'vars':>5} {'rows':>5} {'warm med':>9} {'warm p99':>9} {'cold med':>9} "
               f"{'cold p99':>9}  statuses (warm)")
         for k in args.knots:
-            cfg = dataclasses.replace(MpcConfig(), horizon_knots=k, **overrides)
-            warm, status, paths = warm_times(cfg, args.warm)
-            cold = cold_times(cfg, args.cold)
-            problem = Mpc(cfg).problem
+            cfg = MpcConfig(problem=MpcProblemConfig(horizon_knots=k),
+                            solver=dataclasses.replace(MpcSolverConfig(), **overrides))
+            warm, status, paths, problem = warm_times(cfg, args.warm)
+            cold = cold_times(cfg, args.cold) if args.full or k == default_k else np.full(1, np.nan)
             print(f"{k:>5} {problem.n_var:>5} {problem.n_con:>5} {np.median(warm):>9.0f} "
                   f"{np.percentile(warm, 99):>9.0f} {np.median(cold):>9.0f} {np.percentile(cold, 99):>9.0f}  "
                   f"{status}")

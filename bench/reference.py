@@ -19,7 +19,7 @@ from collections.abc import Callable
 import _bench  # drops bench/ from sys.path: this file is named like the package it measures
 import numpy as np
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcProblemConfig
 from controller.mpc.knots import knot_times
 from reference import GaitRequest, WalkerGeometry, mos, plan
 
@@ -51,7 +51,7 @@ def main() -> None:
     first_plan_ms = (time.perf_counter() - t_first) * 1e3
     step = p.footsteps[4]
     t_step = np.arange(step.t_liftoff_s, step.t_liftoff_s + p.step_period_s, 1e-3)  # one period at 1 kHz
-    cfg = MpcConfig()
+    cfg = MpcProblemConfig()
     # the MPC's 17 knot times from measurement times spread over the whole walk (start, steady, stop)
     knots = [knot_times(t, cfg) for t in np.linspace(p.t0_s, p.t_end_s - 0.5, 37)]
 

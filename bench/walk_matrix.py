@@ -1,9 +1,12 @@
 """The walking acceptance runs: straight at 0.2/0.4/0.6 m/s, turning, side-stepping, and push recovery.
 
-Usage: ``python bench/walk_matrix.py [--steps 20] [--only straight,turn,side,push] [--json]``.
-Each run is a full closed-loop walk in MuJoCo; prints one line per run (fall, final position error, slip, min
-MoS, real-time factor) and, for pushes at mid single support while walking at 0.4 m/s, the largest lateral and
-forward impulse (0.1 s long) survived with the ZMP-only and the ZMP + MoS constraint sets (bisection).
+Usage: ``python bench/walk_matrix.py [--full] [--only straight,turn,side,push] [--steps N] [--json]``.
+By default (under a minute) one walk: straight at 0.4 m/s, 10 steps. ``--full`` runs the whole matrix (20-step
+straight walks at 0.2 / 0.4 / 0.6 m/s, turning, side-stepping and the push bisections; about half an hour);
+``--only`` picks groups of it. Each run is a full closed-loop walk in MuJoCo; prints one line per run (fall,
+final position error, slip, min MoS, real-time factor) and, for pushes at mid single support while walking at
+0.4 m/s, the largest lateral and forward impulse (0.1 s long) survived with the ZMP-only and the ZMP + MoS
+constraint sets (bisection).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from dataclasses import replace
 import _bench  # noqa: F401  (must come first: fixes sys.path)
 import numpy as np
 
-from controller.mpc import MpcConfig
+from controller.mpc import MpcConfig, MpcProblemConfig
 from controller.walk import PushConfig, WalkConfig, geometry_from_robot, run_walk
 from controller.walk.summary import cpu_model, summarize
 from reference import GaitRequest, plan
@@ -61,18 +64,23 @@ def largest_survived_impulse(base: WalkConfig, direction: np.ndarray, *, lo_n: f
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20)
-    parser.add_argument("--only", default="straight,turn,side,push")
+    parser.add_argument("--full", action="store_true", help="the whole matrix (about half an hour)")
+    parser.add_argument("--only", default=None, help="groups of the matrix: straight,turn,side,push")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="steps of the straight walks (default: 20 in the matrix, 10 in the quick run)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    which = set(args.only.split(","))
+    quick = not args.full and args.only is None
+    which = {"straight"} if quick else set((args.only or "straight,turn,side,push").split(","))
+    speeds = (0.4,) if quick else (0.2, 0.4, 0.6)
+    steps = args.steps if args.steps is not None else (10 if quick else 20)
     out: dict[str, object] = {"cpu": cpu_model()}
     print(f"walk matrix on {out['cpu']}")
     if "straight" in which:
-        for v in (0.2, 0.4, 0.6):
-            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=args.steps)))
+        for v in speeds:
+            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=steps)))
             out[f"straight_{v}"] = r
-            print(_line(f"straight {v} m/s, {args.steps} steps", r), flush=True)
+            print(_line(f"straight {v} m/s, {steps} steps", r), flush=True)
     if "turn" in which:
         r = _run(WalkConfig(gait=GaitRequest(n_steps=10, turn_rate_rps=0.3)))
         out["turn_0.3"] = r
@@ -83,7 +91,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         print(_line("sideways 0.1 m/s, 10 steps", r), flush=True)
     if "push" in which:
         for cset in ("zmp", "zmp+mos"):
-            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=replace(MpcConfig(), constraint_set=cset))
+            mpc = MpcConfig(problem=MpcProblemConfig(constraint_set=cset))
+            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=mpc)
             directions = (("lateral", np.array([0.0, 1.0, 0.0])), ("forward", np.array([1.0, 0.0, 0.0])))
             for name, direction in directions:
                 impulse = largest_survived_impulse(base, direction)

@@ -11,6 +11,7 @@ from lip_gait import LipGait
 
 import controller.mpc as mpc_module
 from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcReference, MpcSolverConfig, knot_times
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
@@ -81,7 +82,7 @@ def test_bad_reference_is_rejected() -> None:
             MpcReference(**{**fields, name: value})
         assert err.value.name == name
     with pytest.raises(InvalidParameterError, match="com_z_ddot_mps2"):
-        MpcReference(**{**fields, "com_z_ddot_mps2": np.full(5, -20.0)}).omega_rps(9.81)
+        MpcReference(**{**fields, "com_z_ddot_mps2": np.full(5, -20.0)}).omega_rps(GRAVITY_MPS2)
 
 
 def test_knot_times() -> None:

@@ -7,7 +7,7 @@ import pytest
 
 from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, mpc_reference_from_plan
 from controller.mpc.model import lip_flow
-from reference import GaitRequest, Plan, WalkerGeometry, plan
+from reference import GRAVITY_MPS2, GaitRequest, Plan, WalkerGeometry, plan
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +22,8 @@ def test_reference_from_plan_samples_the_plan_at_the_knots(the_plan: Plan) -> No
     assert ref.t_s[0] == 1.234 and ref.t_s[1] == pytest.approx(1.3) and ref.n_knots == 16
     np.testing.assert_array_equal(ref.com_pos_w, s.com_w[:, :2])
     np.testing.assert_array_equal(ref.zmp_w, s.zmp_ref_w)
-    omega = ref.omega_rps(9.81)
-    np.testing.assert_allclose(omega, np.sqrt((9.81 + s.com_acc_w[:, 2]) / s.com_w[:, 2]), rtol=1e-12)
+    omega = ref.omega_rps(GRAVITY_MPS2)
+    np.testing.assert_allclose(omega, np.sqrt((GRAVITY_MPS2 + s.com_acc_w[:, 2]) / s.com_w[:, 2]), rtol=1e-12)
     # the plan's ZMP reference lies in its own support polygon at every knot
     margin = np.min(ref.support_b - np.einsum("krj,kj->kr", ref.support_a, ref.zmp_w), axis=1)
     assert margin.min() >= -1e-9

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reference import (
+    GRAVITY_MPS2,
     GeometryError,
     InvalidParameterError,
     pendulum_height,
@@ -133,8 +134,8 @@ def test_potential_continuous_across_saddle_line(legs):
 
 def test_potential_closed_form_over_the_cop():
     """Directly above the left CoP, U = M g h_LF."""
-    u = potential(COPS[0], *COPS, 0.9, 0.9, 80.0, 9.81)
-    assert u[0] == pytest.approx(80.0 * 9.81 * 0.9, rel=1e-14)
+    u = potential(COPS[0], *COPS, 0.9, 0.9, 80.0, GRAVITY_MPS2)
+    assert u[0] == pytest.approx(80.0 * GRAVITY_MPS2 * 0.9, rel=1e-14)
 
 
 @settings(max_examples=40, deadline=None)
