@@ -136,13 +136,16 @@ def mos(
     return _superellipse_sd(xs, ys, params.a_m, np.ascontiguousarray(b, dtype=float), params.p)
 
 
-def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarray) -> np.ndarray:
+def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarray, *,
+         validate: bool = True) -> np.ndarray:
     """Extrapolated CoM (Hof) / DCM / capture point, ``xi = c + c_dot / omega0`` [m]: the one definition.
 
     Args:
         com_w: CoM position (..., 2) or (..., 3) [m] (only x and y are used).
         com_vel_w: CoM velocity, same shape [m/s].
         omega0_rps: LIP frequency sqrt(g / z) [rad/s], a scalar or one per point (...,).
+        validate: check the inputs (off only for callers whose inputs are validated already, e.g. the
+            MPC's own rollout with its checked omega, the planner's samples).
 
     Returns:
         (..., 2) [m]. Raises :class:`InvalidParameterError` for a non-finite input or omega0 <= 0.
@@ -150,7 +153,7 @@ def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarra
     omega = np.asarray(omega0_rps, dtype=float)
     xi = (np.asarray(com_w, dtype=float)[..., :2]
           + np.asarray(com_vel_w, dtype=float)[..., :2] / (omega[..., None] if omega.ndim else omega))
-    if not (np.all(omega > 0.0) and np.isfinite(xi).all()):  # one check on the hot path; name the culprit
+    if validate and not (omega.min() > 0.0 and np.isfinite(xi).all()):  # name the culprit
         check_finite("com_w", com_w)
         check_finite("com_vel_w", com_vel_w)
         check_finite("omega0_rps", omega)

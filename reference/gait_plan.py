@@ -238,7 +238,7 @@ class Plan:
         return PlanSample(
             t, com[0], com[1], com[2], *left, *right,
             contact[:, 0], contact[:, 1], cops[:, :2], cops[:, 2:], zmp_ref, zmp_vel, omega0,
-            xcom(com[0], com[1], omega0),
+            xcom(com[0], com[1], omega0, validate=False),  # the plan's own heights (> 0)
             p,
         )
 

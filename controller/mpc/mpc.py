@@ -207,7 +207,7 @@ class Mpc:
         self._roll()  # exact LIP rollout from the measured state (the QP's own map, compiled)
         x = self._x_roll.reshape(k + 1, 4)
         com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()
-        xi = xcom(com_pos, com_vel, omega)
+        xi = xcom(com_pos, com_vel, omega, validate=False)  # omega > 0 checked, the rollout is exact
         diag = diagnose(cfg, ref, zmp, xi, slacks, margin, res.status, not res.ok)
         return MpcSolution(
             t_s=ref.t_s.copy(),
