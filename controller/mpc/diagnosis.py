@@ -1,4 +1,4 @@
-"""How far a planned ZMP sequence keeps the MPC's constraints: margins, violations and the status text.
+"""The MPC's report on a planned ZMP sequence: margins, violations, status, as an :class:`MpcSolution`.
 
 Given the exact LIP rollout of the ZMPs from the measured state (CoM c_k, XCoM xi_k = c_k + c_dot_k /
 omega_k at the knots), with unit-normal half-planes ``a p <= b`` so that ``b - a p`` is a signed distance:
@@ -13,14 +13,17 @@ A constraint is violated when it misses by more than ``violation_tol_m`` (the sh
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
 
 import numpy as np
 
+from controller.mpc.backends.base import BackendResult
 from controller.mpc.config import MpcConfig
 from controller.mpc.reference import MpcReference
+from controller.mpc.solution import MpcSolution
+from reference.bos import xcom
 
-__all__ = ["Diagnosis", "diagnose", "halfplane_margin"]
+__all__ = ["diagnose", "halfplane_margin"]
 
 
 def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -28,38 +31,18 @@ def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarra
     return np.min(b - np.einsum("nrj,nj->nr", a, pts), axis=1)
 
 
-@dataclass(frozen=True)
-class Diagnosis:
-    """Margins and violations of one planned trajectory (see the module docstring).
-
-    Attributes:
-        mos_m (K+1,), mos_interval_m (K,), zmp_margin_m (K,): signed distances [m], positive inside.
-        slack_zmp (K,), slack_mos (K,) [m], slack_terminal [m]: the QP's slacks (zeros without them).
-        max_violation_m: the largest violation of an active constraint [m]; violated: the names of the
-            constraints missed by more than the tolerance ("zmp", "mos", "terminal").
-        status: "solved", "solved_inaccurate", "violated:<names>" or "failed:<solver status>".
-    """
-
-    mos_m: np.ndarray
-    mos_interval_m: np.ndarray
-    zmp_margin_m: np.ndarray
-    slack_zmp: np.ndarray
-    slack_mos: np.ndarray
-    slack_terminal: float
-    max_violation_m: float
-    violated: tuple[str, ...]
-    status: str
-
-
-def diagnose(config: MpcConfig, ref: MpcReference, zmp_w: np.ndarray, xcom_w: np.ndarray,
-             slacks: dict[str, np.ndarray], margin_m: float, solver_status: str,
-             fallback: bool) -> Diagnosis:
-    """Margins of the ZMPs ``zmp_w`` (K, 2) [m] and the rolled-out XCoM ``xcom_w`` (K+1, 2) [m] against
-    ``ref``'s polygons, with the BoS shrunk by ``margin_m`` [m] for the MoS violation; ``slacks`` by QP
-    block name ("s_zmp", "s_mos", "s_term"); ``fallback``: the solver failed."""
+def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w: np.ndarray,
+             com_vel_w: np.ndarray, zmp_w: np.ndarray, slacks: dict[str, np.ndarray], margin_m: float,
+             res: BackendResult, t_start_s: float) -> MpcSolution:
+    """The :class:`MpcSolution` of the ZMPs ``zmp_w`` (K, 2) [m] and their exact LIP rollout (K+1, 2)
+    [m], [m/s] at the LIP frequencies ``omega`` (K+1,) [rad/s]: margins against ``ref``'s polygons, the BoS
+    shrunk by ``margin_m`` [m] for the MoS violation; ``slacks`` by QP block name ("s_zmp", "s_mos",
+    "s_term"); ``res``: the backend's result (not ``ok``: the ZMPs are the fallback's); ``t_start_s``: the
+    ``perf_counter`` time the solve started [s] (``solve_time_us`` runs to the end of this call)."""
     pc, k = config.problem, config.problem.horizon_knots
-    mos = halfplane_margin(ref.bos_a, ref.bos_b, xcom_w)
-    mos_end = halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xcom_w[1:])
+    xi = xcom(com_pos_w, com_vel_w, omega, validate=False)  # omega > 0 checked, the rollout is exact
+    mos = halfplane_margin(ref.bos_a, ref.bos_b, xi)
+    mos_end = halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
     zmp_margin = halfplane_margin(ref.support_a[:k], ref.support_b[:k], zmp_w)
     s_zmp = slacks.get("s_zmp", np.zeros(k))
     s_mos = slacks.get("s_mos", np.zeros(k))
@@ -71,17 +54,40 @@ def diagnose(config: MpcConfig, ref: MpcReference, zmp_w: np.ndarray, xcom_w: np
         worst = min(mos[1:].min(), mos_end.min()) if pc.mos_intersample else mos[1:].min()
         viol["mos"] = float(max(0.0, margin_m - worst))
     if pc.has_terminal:
-        term = halfplane_margin(ref.support_a[k:], ref.support_b[k:], xcom_w[k:])
+        term = halfplane_margin(ref.support_a[k:], ref.support_b[k:], xi[k:])
         viol["terminal"] = float(max(0.0, -term[0]))
     violated = tuple(name for name, v in viol.items() if v > config.solver.violation_tol_m)
-    if fallback:
-        status = f"failed:{solver_status}"
+    if not res.ok:
+        status = f"failed:{res.status}"
     elif violated:
         status = "violated:" + ",".join(violated)
-    elif "inaccurate" in str(solver_status).lower():
+    elif "inaccurate" in str(res.status).lower():
         status = "solved_inaccurate"
     else:
         status = "solved"
-    return Diagnosis(mos_m=mos, mos_interval_m=np.minimum(mos[:k], mos_end), zmp_margin_m=zmp_margin,
-                     slack_zmp=s_zmp, slack_mos=s_mos, slack_terminal=float(s_term[0]),
-                     max_violation_m=max(viol.values(), default=0.0), violated=violated, status=status)
+    return MpcSolution(
+        t_s=ref.t_s.copy(),
+        omega_rps=omega.copy(),
+        com_pos=com_pos_w,
+        com_vel=com_vel_w,
+        com_acc=omega[:k, None] ** 2 * (com_pos_w[:k] - zmp_w),
+        zmp=zmp_w,
+        xcom=xi,
+        mos_m=mos,
+        mos_interval_m=np.minimum(mos[:k], mos_end),
+        zmp_margin_m=zmp_margin,
+        slack_zmp=s_zmp,
+        slack_mos=s_mos,
+        slack_terminal=float(s_term[0]),
+        max_violation_m=max(viol.values(), default=0.0),
+        violated=violated,
+        status=status,
+        solver_status=str(res.status),
+        ok=res.ok and not violated,
+        fallback=not res.ok,
+        solve_time_us=(time.perf_counter() - t_start_s) * 1e6,
+        iterations=res.iterations,
+        constraint_set=pc.constraint_set,
+        mos_margin_m=float(margin_m),
+        reference_time_us=float(ref.build_time_us),
+    )

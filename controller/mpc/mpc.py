@@ -25,7 +25,6 @@ from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.warm_start import shifted_warm_start
-from reference.bos import xcom
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 
@@ -199,39 +198,12 @@ class Mpc:
 
     def _solution(self, zmp: np.ndarray, slacks: dict[str, np.ndarray], ref: MpcReference, omega: np.ndarray,
                   margin: float, res: BackendResult, t_start: float) -> MpcSolution:
-        """Pull the ZMPs into the support polygons, roll the exact LIP out, diagnose, report."""
-        cfg, k = self.config, self.config.problem.horizon_knots
-        if cfg.problem.has_zmp:
+        """Pull the ZMPs into the support polygons, roll the exact LIP out, diagnose and report."""
+        k = self.config.problem.horizon_knots
+        if self.config.problem.has_zmp:
             zmp = project_into_polygons(zmp, ref.support_a[:k], ref.support_b[:k], ref.zmp_w[:k])
         self._u_roll[:] = zmp.ravel()
         self._roll()  # exact LIP rollout from the measured state (the QP's own map, compiled)
         x = self._x_roll.reshape(k + 1, 4)
-        com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()
-        xi = xcom(com_pos, com_vel, omega, validate=False)  # omega > 0 checked, the rollout is exact
-        diag = diagnose(cfg, ref, zmp, xi, slacks, margin, res.status, not res.ok)
-        return MpcSolution(
-            t_s=ref.t_s.copy(),
-            omega_rps=omega.copy(),
-            com_pos=com_pos,
-            com_vel=com_vel,
-            com_acc=omega[:k, None] ** 2 * (com_pos[:k] - zmp),
-            zmp=zmp,
-            xcom=xi,
-            mos_m=diag.mos_m,
-            mos_interval_m=diag.mos_interval_m,
-            zmp_margin_m=diag.zmp_margin_m,
-            slack_zmp=diag.slack_zmp,
-            slack_mos=diag.slack_mos,
-            slack_terminal=diag.slack_terminal,
-            max_violation_m=diag.max_violation_m,
-            violated=diag.violated,
-            status=diag.status,
-            solver_status=str(res.status),
-            ok=res.ok and not diag.violated,
-            fallback=not res.ok,
-            solve_time_us=(time.perf_counter() - t_start) * 1e6,
-            iterations=res.iterations,
-            constraint_set=cfg.problem.constraint_set,
-            mos_margin_m=float(margin),
-            reference_time_us=float(ref.build_time_us),
-        )
+        return diagnose(self.config, ref, omega, x[:, :2].copy(), x[:, 2:].copy(), zmp, slacks, margin, res,
+                        t_start)
