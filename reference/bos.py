@@ -151,13 +151,14 @@ def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarra
         (..., 2) [m]. Raises :class:`InvalidParameterError` for a non-finite input or omega0 <= 0.
     """
     omega = np.asarray(omega0_rps, dtype=float)
+    if validate and not omega.min() > 0.0:  # also NaN
+        raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0")
     xi = (np.asarray(com_w, dtype=float)[..., :2]
           + np.asarray(com_vel_w, dtype=float)[..., :2] / (omega[..., None] if omega.ndim else omega))
-    if validate and not (omega.min() > 0.0 and np.isfinite(xi).all()):  # name the culprit
+    if validate and not np.isfinite(xi).all():  # name the culprit
         check_finite("com_w", com_w)
         check_finite("com_vel_w", com_vel_w)
-        check_finite("omega0_rps", omega)
-        raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0")
+        raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0 giving a finite XCoM")
     return xi
 
 

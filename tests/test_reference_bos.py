@@ -178,6 +178,10 @@ def test_bad_bos_inputs():
         bos_halfplanes_from_cops(LEFT, RIGHT, n_rows=3)
     with pytest.raises(InvalidParameterError, match="omega0_rps"):
         xcom([0, 0], [0, 0], 0.0)
+    with pytest.raises(InvalidParameterError, match="omega0_rps"):
+        xcom([[0, 0], [0, 0]], [[0, 0], [0, 0]], [3.0, float("nan")])
+    with pytest.raises(InvalidParameterError, match="com_vel_w"):
+        xcom([0, 0], [0, float("inf")], 3.0)
 
 
 @pytest.mark.parametrize("legs", [(0.87, 0.87), (0.86, 0.88)])

@@ -6,7 +6,7 @@ ZMP offsets from the XCoM (p_k = xi_k + v_k, a prestabilised parametrisation). T
 
     min 1/2 z'Pz + q(p)'z   s.t.   l(p) <= A(p) z <= u(p)
 
-- X_0 = x0 (the measured CoM state); X_{k+1} = A_k X_k + B_k U_k, the exact LIP map (``mpc_model``).
+- X_0 = x0 (the measured CoM state); X_{k+1} = A_k X_k + B_k U_k, the exact LIP map (``model``).
 - cost: sum_k w_c |c_k - c_ref|^2 + w_v |v_k - v_ref|^2 (x w_terminal_scale at k = K) + w_p |p_k - p_ref|^2
   + w_r |p_k - p_{k-1}|^2 (p_{-1} = the previously applied ZMP) + L1 penalties on the slacks.
 - ZMP:      S_k p_k - s_zmp_k <= s_k                     (support polygon at t_k), k = 0..K-1
