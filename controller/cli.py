@@ -116,14 +116,14 @@ def _config_from_args(args: argparse.Namespace):
     if any(force):  # --push-time None: run_walk pushes at the middle of the planned walk
         push = PushConfig(force_w=force, start_s=args.push_time, duration_s=args.push_duration)
         cfg = replace(cfg, push=push)
-    return cfg
+    return cfg, robot
 
 
 def _walk(args: argparse.Namespace) -> int:
     from controller.walk import run_walk, save_outputs
     from controller.walk.summary import summarize
 
-    cfg = _config_from_args(args)
+    cfg, robot = _config_from_args(args)
     g = cfg.gait
     print(f"saddlewalk: {cfg.robot}, {g.n_steps} steps at {g.speed_mps} m/s (step {g.step_length_m} m, "
           f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.constraint_set}, margin {cfg.mpc.mos_margin_m} m")
@@ -133,9 +133,9 @@ def _walk(args: argparse.Namespace) -> int:
 
         with WalkViewer.live(cfg.robot) as viewer:
             print(f"meshcat viewer: {viewer.url}")
-            result = run_walk(cfg, progress=progress, viewer=viewer)
+            result = run_walk(cfg, robot=robot, progress=progress, viewer=viewer)
     else:
-        result = run_walk(cfg, progress=progress)
+        result = run_walk(cfg, robot=robot, progress=progress)
     summary = summarize(result)
     paths = save_outputs(result, args.out, summary=summary, replay=not args.no_replay)
     print("\nsummary")

@@ -11,6 +11,7 @@ from typing import Any
 
 __all__ = [
     "GeometryError",
+    "InfeasibleGaitError",
     "InvalidParameterError",
     "RobotModelError",
     "SaddlewalkError",
@@ -40,6 +41,11 @@ class InvalidParameterError(SaddlewalkError, ValueError):
 
 class GeometryError(SaddlewalkError, ValueError):
     """A geometrically impossible configuration (legs too short for the stance, singular slope, ...)."""
+
+
+class InfeasibleGaitError(InvalidParameterError, GeometryError):
+    """A valid-looking request whose plan is physically impossible (eq. (7) singular, a CoM that would have
+    to fall faster than g): names the request field to change, with a hint."""
 
 
 class RobotModelError(SaddlewalkError, LookupError):

@@ -62,7 +62,7 @@ def compare_with_orendurff(heel_strike_pitch_rad: float = 0.0) -> list[HumanComp
                 speed_mps=speed, step_length_m=step_length, step_width_m=step_width, n_steps=8,
                 amplitude_law=law, heel_strike_pitch_rad=heel_strike_pitch_rad,
             )
-            p = plan(request, HUMAN_GEOMETRY)
+            p = plan(request, HUMAN_GEOMETRY, require_feasible_com=False)  # the model's kinematics only
             single = [ph for ph in p.phases if ph.support != "double"]
             s = p.sample(np.linspace(single[2].t_start_s, single[4].t_start_s, 2001))
             rows.append(HumanComparison(

@@ -15,7 +15,7 @@ import numpy as np
 
 from reference.bos import BosParams
 from reference.com_trajectory import ComTrajectory, WalkingPath
-from reference.errors import GeometryError, InvalidParameterError
+from reference.errors import GeometryError, InfeasibleGaitError, InvalidParameterError
 from reference.gait_laws import amplitude_m, lip_omega0_rps
 from reference.plan import Plan
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable
@@ -62,6 +62,7 @@ def plan(
     right_foot_w: np.ndarray | None = None,
     com_w: np.ndarray | None = None,
     t0_s: float = 0.0,
+    require_feasible_com: bool = True,
 ) -> Plan:
     """Plan a walk from the given stance to standing.
 
@@ -74,11 +75,16 @@ def plan(
             of a robot's world frame first); its offset from the nominal start (midpoint, eq. (3) height)
             is blended out over the initial double support. Default: the nominal start.
         t0_s: start time [s].
+        require_feasible_com: refuse a CoM height that would have to fall faster than g (a robot that
+            walks it needs feet that pull); False for kinematic studies of the model (e.g. human speeds).
 
     Raises:
         InvalidParameterError: bad inputs, naming the value.
-        GeometryError: legs too short for the stance, crossed or coincident feet, eq. (7) singular
-            (A_y >= d_SW / 2).
+        GeometryError: legs too short for the stance, crossed or coincident feet.
+        InfeasibleGaitError: (an InvalidParameterError and a GeometryError) an infeasible gait, naming
+            the request field with a hint: eq. (7) singular (A_y >= d_SW / 2: ``step_length_m``), a CoM
+            that would have to fall faster than g (``speed_mps`` or ``step_width_m``). Soles that would
+            overlap raise an InvalidParameterError naming ``step_width_m``.
     """
     if not isinstance(request, GaitRequest):
         raise InvalidParameterError("request", request, "a GaitRequest")
@@ -116,9 +122,13 @@ def plan(
         omega0_rps=omega0,
     )
     if amp >= half_w - SINGULAR_ML_DISTANCE_M:
-        raise GeometryError(
-            f"A_y = {amp:.4g} m ({r.amplitude_law}) reaches half the step width {half_w} m: the CoM would "
-            f"cross the stance CoP and eq. (7) is singular"
+        # the literal law's amplitude falls with speed only; the LIP law's grows with the step period
+        field = "speed_mps" if r.amplitude_law == "literal_unit_speed" else "step_length_m"
+        raise InfeasibleGaitError(
+            field, getattr(r, field),
+            f"a CoM sway that stays inside the stance: A_y = {amp:.4g} m ({r.amplitude_law}, "
+            f"{r.step_period_s:.3g} s per step) reaches half the step width {half_w} m, so the CoM would "
+            "cross the stance CoP and eq. (7) is singular: shorten the step or raise the speed"
         )
 
     n = r.n_steps
@@ -218,7 +228,39 @@ def plan(
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
     check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
     _check_feet_apart(check, r, geo)
+    if require_feasible_com:
+        _check_com_falls_slower_than_gravity(check, r, geo)
     return result
+
+
+def _check_com_falls_slower_than_gravity(s, r: GaitRequest, geo: WalkerGeometry) -> None:
+    """The CoM height of eqs. (3) and (8) never asks z_ddot <= -g (only feet pulling on the floor could).
+
+    Over a stance leg of length L the pendulum height z = sqrt(L^2 - r^2) falls at about |c_dot|^2 / L as
+    the CoM passes at speed |c_dot|: too fast a gait, or too short legs for the stance. The error names the
+    request field whose motion dominates there: forward (``speed_mps``) or sideways (``step_width_m``).
+    """
+    z_acc = s.com_acc_w[:, 2]
+    k = int(np.argmin(z_acc))
+    if z_acc[k] > -geo.gravity_mps2:
+        return
+    yaw = 0.5 * (s.left_foot_yaw_rad[k] + s.right_foot_yaw_rad[k])
+    vel = s.com_vel_w[k, :2]
+    forward = abs(vel[0] * math.cos(yaw) + vel[1] * math.sin(yaw))
+    sideways = abs(-vel[0] * math.sin(yaw) + vel[1] * math.cos(yaw))
+    where = (f"at t = {s.t_s[k]:.3g} s the CoM height (eq. 3, legs {geo.leg_length_left_m:.3g} / "
+             f"{geo.leg_length_right_m:.3g} m) needs z_ddot = {z_acc[k]:.3g} m/s^2 < -g = "
+             f"{-geo.gravity_mps2:.3g} m/s^2, which only a foot pulling on the floor could give")
+    if sideways > forward:
+        raise InfeasibleGaitError(
+            "step_width_m", r.step_width_m,
+            f"a stance the CoM can sway across under gravity ({where}; the sideways CoM speed "
+            f"{sideways:.3g} m/s dominates): narrow the stance or walk with longer legs")
+    heel = " or lower heel_strike_pitch_rad (eq. 8)" if r.heel_strike_pitch_rad else ""
+    raise InfeasibleGaitError(
+        "speed_mps", r.speed_mps,
+        f"a gait whose CoM falls slower than g ({where}; at {r.cadence_sps:.3g} steps/s, CoM speed "
+        f"{forward:.3g} m/s): lower the speed or shorten the step{heel}")
 
 
 

@@ -16,10 +16,12 @@ PLANS = {
         right_foot_w=(0.38, 0.93, 0.4),
         com_w=(0.35, 1.0, 0.84),
         t0_s=3.0,
+        require_feasible_com=False,  # a 0.3 rad heel strike asks the CoM to fall at 1.07 g
     ),
     "sidestep_unequal_legs": plan(
         GaitRequest(n_steps=5, speed_mps=0.3, lateral_speed_mps=-0.08, heel_strike_pitch_rad=0.2),
         WalkerGeometry(leg_length_left_m=0.9, leg_length_right_m=0.86),
+        require_feasible_com=False,  # unequal legs and a heel strike: the CoM would fall at 1.3 g
     ),
     "right_first_long_double_support": plan(
         GaitRequest(n_steps=2, first_swing_side="right", double_support_share=0.4), GEO

@@ -25,6 +25,7 @@ TURNING = plan(
     right_foot_w=(0.38, 0.93, 0.4),
     com_w=(0.35, 1.0, 0.84),
     t0_s=3.0,
+    require_feasible_com=False,  # a 0.3 rad heel strike asks the CoM to fall at 1.07 g
 )
 PLANS = {"default": DEFAULT, "turning": TURNING}
 

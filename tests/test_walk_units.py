@@ -68,8 +68,8 @@ def test_foot_slip_measures_drift_after_landing():
     assert slips[0] == pytest.approx(0.004, abs=1e-9)
 
 
-def test_walk_log_preallocates_every_field_and_trims_to_ticks_run():
-    log = WalkLog(n_max=5, nq=3, nv=2, nu=1)
+def test_walk_log_preallocates_every_field_grows_and_trims_to_ticks_run():
+    log = WalkLog(capacity=5, nq=3, nv=2, nu=1)
     assert set(log.arrays) == set(LOG_FIELDS)
     assert log.arrays["q"].shape == (5, 3) and log.arrays["tau"].shape == (5, 1)
     assert np.all(np.isnan(log.arrays["v"]))  # never silently zero
@@ -78,6 +78,12 @@ def test_walk_log_preallocates_every_field_and_trims_to_ticks_run():
     view = log.view()
     np.testing.assert_array_equal(view["t_s"], [0.0, 0.001])
     assert all(a.shape[0] == 2 for a in view.values())
+    log.reserve(3)  # within capacity: nothing moves
+    assert log.capacity == 5
+    log.reserve(9)
+    assert log.capacity == 9 and all(a.shape[0] == 9 for a in log.arrays.values())
+    np.testing.assert_array_equal(log.arrays["t_s"][:2], [0.0, 0.001])  # rows kept
+    assert np.all(np.isnan(log.arrays["t_s"][2:]))  # new rows NaN
 
 
 def test_time_to_next_liftoff_counts_down_to_each_planned_liftoff():

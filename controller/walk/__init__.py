@@ -1,22 +1,32 @@
 """The closed-loop walk and what it leaves: configuration, the loop, references, log, summary, plots, replay.
 
-Modules: ``config`` (:class:`WalkConfig`, :class:`PushConfig`), ``loop`` (:func:`run_walk`), ``references``
-(the controllers' references on the tick grid), ``measure`` (measured ZMP, walker geometry), ``result``
-(:class:`WalkResult`), ``log``, ``summary``, ``plots``, ``replay`` and ``outputs`` (:func:`save_outputs`).
+Modules: ``config`` (:class:`WalkConfig`, :class:`PushConfig`), ``build`` (:func:`build_walk`,
+:func:`run_walk`), ``loop`` (:class:`Walk`, :class:`WalkParts`, the per-MPC-period :class:`MpcPeriodHook`),
+``frames`` (:class:`PlanToWorld`, the one place where plan and world frames meet), ``references`` (the plan
+on the tick grid and the controllers' references), ``measure`` (measured ZMP, walker geometry, the log's
+derived fields), ``result`` (:class:`WalkResult`), ``log``, ``summary``, ``plots``, ``replay`` and
+``outputs`` (:func:`save_outputs`).
 """
 
+from controller.walk.build import build_walk, run_walk
 from controller.walk.config import PushConfig, WalkConfig
-from controller.walk.loop import run_walk
+from controller.walk.frames import PlanToWorld
+from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot, measured_zmp
 from controller.walk.outputs import save_outputs
 from controller.walk.result import WalkResult
 from controller.walk.summary import WalkSummary, summarize
 
 __all__ = [
+    "MpcPeriodHook",
+    "PlanToWorld",
     "PushConfig",
+    "Walk",
     "WalkConfig",
+    "WalkParts",
     "WalkResult",
     "WalkSummary",
+    "build_walk",
     "geometry_from_robot",
     "measured_zmp",
     "run_walk",

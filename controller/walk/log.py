@@ -1,12 +1,10 @@
-"""Per-tick log of a closed-loop walk: preallocated arrays, written to ``log.npz``.
+"""Per-tick log of a closed-loop walk: arrays that grow with the walk, written to ``log.npz``.
 
 Every array has the tick axis first. Measured quantities come from :class:`robots.RobotState` (what
 MuJoCo reports); references come from the plan, the MPC or the whole-body QP, and their names say which.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,8 +31,11 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
     "contact_planned": ("2", "planned contact (left, right) as 0/1"),
     "left_foot_w": ("3", "measured left sole position [m]"),
     "right_foot_w": ("3", "measured right sole position [m]"),
-    "left_foot_plan_w": ("3", "planned left sole position [m]"),
-    "right_foot_plan_w": ("3", "planned right sole position [m]"),
+    "left_foot_plan_w": ("3", "planned left sole frame origin, world [m]"),
+    "right_foot_plan_w": ("3", "planned right sole frame origin, world [m]"),
+    "cop_left_plan_w": ("2", "left CoP of the planned pair whose eq. 9 BoS applies, world [m]"),
+    "cop_right_plan_w": ("2", "right CoP of the planned pair whose eq. 9 BoS applies, world [m]"),
+    "omega0_plan_rps": ("scalar", "planned LIP frequency sqrt(g / z_CoM) [rad/s] (of the measured XCoM)"),
     "tau": ("nu", "commanded actuated torques [N m]"),
     "wbc_solve_us": ("scalar", "whole-body QP time for this tick, Pinocchio + assembly + solve [us]"),
     "wbc_ok": ("scalar", "1 if the whole-body QP solved, 0 if the last good command was held"),
@@ -44,22 +45,36 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
 }
 
 
-@dataclass
 class WalkLog:
-    """Preallocated per-tick arrays: the loop writes row ``k`` of ``arrays`` and sets ``n`` to ticks run."""
+    """Per-tick arrays: the loop writes row ``k`` of ``arrays`` and sets ``n`` to the ticks run.
 
-    n_max: int
-    nq: int
-    nv: int
-    nu: int
-    arrays: dict[str, np.ndarray] = field(default_factory=dict)
-    n: int = 0
+    Args:
+        capacity: rows allocated at first; :meth:`reserve` grows them (a re-planned walk may get longer).
+        nq, nv, nu: configuration, velocity and torque sizes.
+    """
 
-    def __post_init__(self) -> None:
-        sizes = {"scalar": (), "2": (2,), "3": (3,), "6": (6,), "nq": (self.nq,), "nv": (self.nv,),
-                 "nu": (self.nu,)}
-        for name, (key, _) in LOG_FIELDS.items():
-            self.arrays[name] = np.full((self.n_max, *sizes[key]), np.nan)
+    def __init__(self, capacity: int, nq: int, nv: int, nu: int) -> None:
+        self.nq, self.nv, self.nu = nq, nv, nu
+        self.n = 0
+        self._sizes = {"scalar": (), "2": (2,), "3": (3,), "6": (6,), "nq": (nq,), "nv": (nv,), "nu": (nu,)}
+        self.arrays: dict[str, np.ndarray] = {
+            name: np.full((int(capacity), *self._sizes[key]), np.nan) for name, (key, _) in LOG_FIELDS.items()
+        }
+
+    @property
+    def capacity(self) -> int:
+        """Rows allocated."""
+        return self.arrays["t_s"].shape[0]
+
+    def reserve(self, n_rows: int) -> None:
+        """Make room for ``n_rows`` rows (new rows NaN); the arrays are new objects after a growth."""
+        old_rows = self.capacity
+        if n_rows <= old_rows:
+            return
+        for name, old in self.arrays.items():
+            new = np.full((int(n_rows), *old.shape[1:]), np.nan)
+            new[:old_rows] = old
+            self.arrays[name] = new
 
     def view(self) -> dict[str, np.ndarray]:
         """Arrays trimmed to the ticks recorded so far (views, no copy)."""

@@ -1,13 +1,17 @@
-"""Quantities derived from the measured state: the walker geometry of a robot, the measured ZMP."""
+"""Quantities derived from the measured state: the walker geometry of a robot, the measured ZMP, and the
+log's derived fields (CoM, soles, ZMP, XCoM, MoS) from its measured q, v and wrenches."""
 
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
+from controller.walk.log import WalkLog
 from reference import WalkerGeometry
+from reference.bos import BosParams, mos
 from robots import RobotModel
 
-__all__ = ["geometry_from_robot", "measured_zmp"]
+__all__ = ["fill_measured_fields", "geometry_from_robot", "measured_zmp"]
 
 
 def geometry_from_robot(robot: RobotModel) -> WalkerGeometry:
@@ -43,3 +47,23 @@ def measured_zmp(wrench_left_w: np.ndarray, wrench_right_w: np.ndarray, sole_lef
         zmp = np.c_[-my / force[:, 2], mx / force[:, 2]]
     zmp[force[:, 2] < min_normal_force_n] = np.nan
     return zmp
+
+
+def fill_measured_fields(log: WalkLog, robot: RobotModel, ground_z_w_m: float, bos: BosParams) -> None:
+    """Fill the log's fields derived from the measured q, v and wrenches for the ticks run: CoM and its
+    velocity, sole positions, the ZMP on the floor at ``ground_z_w_m`` [m], the XCoM (with the plan's
+    omega0) and its MoS against the planned CoP pair's eq. 9 BoS ``bos``."""
+    n = log.n
+    L = log.arrays
+    model, data = robot.model, robot.new_data()
+    for k in range(n):
+        pin.centerOfMass(model, data, L["q"][k], L["v"][k])  # the measured CoM the MPC saw
+        L["com_w"][k] = data.com[0]
+        L["com_vel_w"][k] = data.vcom[0]
+        pin.framesForwardKinematics(model, data, L["q"][k])
+        L["left_foot_w"][k] = data.oMf[robot.left_sole_frame_id].translation
+        L["right_foot_w"][k] = data.oMf[robot.right_sole_frame_id].translation
+    L["zmp_w"][:n] = measured_zmp(L["wrench_left_w"][:n], L["wrench_right_w"][:n], L["left_foot_w"][:n],
+                                  L["right_foot_w"][:n], ground_z_w_m)
+    L["xcom_w"][:n] = L["com_w"][:n, :2] + L["com_vel_w"][:n, :2] / L["omega0_plan_rps"][:n, None]
+    L["mos_m"][:n] = mos(L["xcom_w"][:n], L["cop_left_plan_w"][:n], L["cop_right_plan_w"][:n], bos)

@@ -1,4 +1,5 @@
-"""The controllers' references over the tick grid: the MPC's CoM flow and the plan's whole-body part."""
+"""The controllers' references on the tick grid: the plan sampled once per plan (:class:`PlanTrack`, world
+frame) and the MPC's CoM flow merged into it for the whole-body QP (:meth:`PlanTrack.wbc_references`)."""
 
 from __future__ import annotations
 
@@ -6,10 +7,11 @@ import numpy as np
 
 from controller.mpc import MpcSolution
 from controller.mpc.model import lip_coefficients
+from controller.walk.frames import PlanToWorld
 from controller.wbc import WbcReference
 from reference import Plan, PlanSample
 
-__all__ = ["WbcReferenceTable", "com_references", "time_to_next_liftoff"]
+__all__ = ["PlanTrack", "com_references", "time_to_next_liftoff"]
 
 
 def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -31,53 +33,6 @@ def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.nd
     return pos, d * w_sh + v * ch, omega**2 * (pos - zmp)
 
 
-class WbcReferenceTable:
-    """The plan's part of every tick's whole-body reference, packed once as :meth:`WbcReference.from_packed`
-    takes it (world frame): CoM height [m] and vertical rates, feet, yaws, contacts, lift-off times."""
-
-    def __init__(self, S: PlanSample, com_plan_z_w: np.ndarray, left_pos_w: np.ndarray,
-                 right_pos_w: np.ndarray, left_liftoff_in_s: np.ndarray,
-                 right_liftoff_in_s: np.ndarray) -> None:
-        n = com_plan_z_w.shape[0]
-        columns = {"com_pos_w": np.c_[np.zeros((n, 2)), com_plan_z_w],
-                   "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[:, 2]],
-                   "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[:, 2]],
-                   "left_foot_pos_w": left_pos_w, "right_foot_pos_w": right_pos_w,
-                   "left_liftoff_in_s": left_liftoff_in_s, "right_liftoff_in_s": right_liftoff_in_s}
-        def column(name: str) -> np.ndarray:
-            return columns[name] if name in columns else getattr(S, name)
-
-        self.vectors_w = np.stack([column(name) for name in WbcReference.PACKED_VECTORS], axis=1)
-        self.scalars = np.stack([column(name) for name in WbcReference.PACKED_SCALARS], axis=1)
-        self.contacts = np.stack([np.asarray(S.left_in_contact, dtype=bool),
-                                  np.asarray(S.right_in_contact, dtype=bool)], axis=1)
-
-    def references(self, sol: MpcSolution, t_grid: np.ndarray, block: slice, wbc_every: int,
-                   log_com_ref_w: np.ndarray) -> dict[int, WbcReference]:
-        """The references of the ticks in ``block`` on the WBC period, keyed by tick: the horizontal CoM
-        from the exact LIP flow of ``sol`` (also written, with the plan's height, to ``log_com_ref_w``
-        [m] for every tick of the block), the rest from the plan."""
-        v = self.vectors_w
-        v[block, 0, :2], v[block, 1, :2], v[block, 2, :2] = com_references(sol, t_grid[block])
-        log_com_ref_w[block] = v[block, 0]
-        ticks = np.arange(block.start, block.stop)
-        sel = ticks[ticks % wbc_every == 0]
-        refs = WbcReference.from_packed(v[sel], self.scalars[sel], self.contacts[sel])
-        return dict(zip(sel.tolist(), refs, strict=True))
-
-
-def _time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:
-    """Time [s] from each ``t_s`` to the next planned lift-off of ``side`` (inf when none is left)."""
-    liftoffs = np.sort([fs.t_liftoff_s for fs in the_plan.footsteps if fs.side == side])
-    if liftoffs.size == 0:
-        return np.full(t_s.shape, np.inf)
-    idx = np.searchsorted(liftoffs, t_s, side="left")
-    out = np.full(t_s.shape, np.inf)
-    has = idx < liftoffs.size
-    out[has] = liftoffs[idx[has]] - t_s[has]
-    return out
-
-
 def time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:
     """Time [s] from each ``t_s`` to the next planned lift-off of ``side`` (inf when none is left)."""
     liftoffs = np.sort([fs.t_liftoff_s for fs in the_plan.footsteps if fs.side == side])
@@ -88,3 +43,62 @@ def time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarr
     has = idx < liftoffs.size
     out[has] = liftoffs[idx[has]] - t_s[has]
     return out
+
+
+class PlanTrack:
+    """``plan`` sampled (vectorised, once) at the ticks ``tick0 .. tick0 + n - 1`` of period ``dt_s``.
+
+    Attributes:
+        plan: the plan. frame: its transform to the world. tick0: first tick. t_s: (n,) tick times [s].
+        sample: the :class:`PlanSample` at ``t_s`` (plan frame, as the planner gives it).
+        com_w: (n, 3) planned CoM, world [m]. left_sole_w, right_sole_w: (n, 3) planned sole frames'
+            origins, world [m] (what the whole-body QP tracks).
+
+    The plan's part of every tick's whole-body reference is packed once here, as
+    :meth:`WbcReference.from_packed` takes it: CoM height and its vertical rates, feet, yaws, contacts,
+    lift-off times. :meth:`wbc_references` adds the MPC's horizontal CoM.
+    """
+
+    def __init__(self, plan: Plan, frame: PlanToWorld, tick0: int, n: int, dt_s: float) -> None:
+        self.plan = plan
+        self.frame = frame
+        self.tick0 = int(tick0)
+        self.t_s = np.arange(self.tick0, self.tick0 + n) * dt_s
+        S = plan.sample(self.t_s)
+        self.sample: PlanSample = S
+        self.com_w = frame.point_to_world(S.com_w)
+        self.left_sole_w = frame.sole_frame_to_world(S.left_foot_pos_w)
+        self.right_sole_w = frame.sole_frame_to_world(S.right_foot_pos_w)
+        columns = {"com_pos_w": np.c_[np.zeros((n, 2)), self.com_w[:, 2]],
+                   "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[:, 2]],
+                   "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[:, 2]],
+                   "left_foot_pos_w": self.left_sole_w, "right_foot_pos_w": self.right_sole_w,
+                   "left_liftoff_in_s": time_to_next_liftoff(plan, "left", self.t_s),
+                   "right_liftoff_in_s": time_to_next_liftoff(plan, "right", self.t_s)}
+
+        def column(name: str) -> np.ndarray:
+            return columns[name] if name in columns else getattr(S, name)
+
+        self._vectors_w = np.stack([column(name) for name in WbcReference.PACKED_VECTORS], axis=1)
+        self._scalars = np.stack([column(name) for name in WbcReference.PACKED_SCALARS], axis=1)
+        self._contacts = np.stack([np.asarray(S.left_in_contact, dtype=bool),
+                                   np.asarray(S.right_in_contact, dtype=bool)], axis=1)
+
+    @property
+    def tick_end(self) -> int:
+        """One past the last tick sampled."""
+        return self.tick0 + self.t_s.shape[0]
+
+    def wbc_references(self, sol: MpcSolution, ticks: range, wbc_every: int
+                       ) -> tuple[dict[int, WbcReference], np.ndarray]:
+        """The whole-body references of the ``ticks`` (a range inside this track) on the WBC period, keyed by
+        tick, and the CoM reference (len(ticks), 3) of every one of them, world [m]: horizontal from the
+        exact LIP flow of ``sol``, height from the plan."""
+        block = slice(ticks.start - self.tick0, ticks.stop - self.tick0)
+        v = self._vectors_w
+        v[block, 0, :2], v[block, 1, :2], v[block, 2, :2] = com_references(sol, self.t_s[block])
+        every = np.arange(ticks.start, ticks.stop)
+        sel = every[every % wbc_every == 0]
+        rows = sel - self.tick0
+        refs = WbcReference.from_packed(v[rows], self._scalars[rows], self._contacts[rows])
+        return dict(zip(sel.tolist(), refs, strict=True)), v[block, 0].copy()
