@@ -13,9 +13,9 @@ from reference import GaitRequest
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
-from robots import SimConfig
+from robots import RobotConfig, SimConfig
 
-__all__ = ["PERIOD_RATIO_TOL", "PushConfig", "WalkConfig", "with_robot_defaults"]
+__all__ = ["PERIOD_RATIO_TOL", "PushConfig", "WalkConfig", "for_robot", "with_robot_defaults"]
 
 _Config = TypeVar("_Config")
 
@@ -103,3 +103,19 @@ def with_robot_defaults(config: _Config, overrides: tuple[tuple[str, float], ...
         if name in defaults and getattr(config, name) == defaults[name]:
             changes[name] = value
     return replace(config, **changes) if changes else config
+
+
+def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
+    """``config`` with the robot's defaults filled in: its ``wbc_overrides`` on ``config.wbc``, its
+    ``mpc_overrides`` on ``config.mpc.problem`` or ``config.mpc.solver`` (whichever has the field), each
+    where the user left the class default (:func:`with_robot_defaults`), and its fall height when
+    ``config.min_base_height_m`` is None."""
+    problem_fields = {f.name for f in fields(config.mpc.problem)}
+    problem_overrides = tuple(o for o in robot_config.mpc_overrides if o[0] in problem_fields)
+    solver_overrides = tuple(o for o in robot_config.mpc_overrides if o[0] not in problem_fields)
+    mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
+                  solver=with_robot_defaults(config.mpc.solver, solver_overrides))
+    min_base_height_m = (config.min_base_height_m if config.min_base_height_m is not None
+                         else robot_config.min_base_height_m)
+    return replace(config, mpc=mpc, wbc=with_robot_defaults(config.wbc, robot_config.wbc_overrides),
+                   min_base_height_m=min_base_height_m)
