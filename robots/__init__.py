@@ -1,8 +1,9 @@
 """Robot models (Pinocchio, example-robot-data) and the MuJoCo physics test bed."""
 
-from robots.config import ROBOT_CONFIGS, RobotConfig
+from robots.config import ROBOT_CONFIGS, GaitDefaults, RobotConfig, SoleRectangle
 from robots.contacts import measure_contacts
 from robots.fall import FallDetector, FallStatus, detect_fall
+from robots.gait import default_gait
 from robots.mapping import StateMapping, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz, rotation_from_quat_xyzw
 from robots.model import RobotModel, SoleBox, load_robot
 from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
@@ -17,6 +18,7 @@ __all__ = [
     "FallDetector",
     "FallStatus",
     "Footprint",
+    "GaitDefaults",
     "MjBuildConfig",
     "MjRobot",
     "Push",
@@ -27,6 +29,7 @@ __all__ = [
     "Sim",
     "SimConfig",
     "SoleBox",
+    "SoleRectangle",
     "StandingPd",
     "StateMapping",
     "ViewerStyle",
@@ -34,6 +37,7 @@ __all__ = [
     "WalkViewer",
     "build_mujoco",
     "build_standing_pd",
+    "default_gait",
     "detect_fall",
     "load_robot",
     "measure_contacts",

@@ -152,3 +152,45 @@ def test_walks_four_steps_in_mujoco(name) -> None:
     assert summary.steps_completed == 4
     assert summary.final_position_error_m <= 0.03
     assert summary.max_foot_slip_m <= 0.005
+
+
+def test_unknown_posture_joint_is_named() -> None:
+    import dataclasses
+
+    cfg = dataclasses.replace(ROBOT_CONFIGS["g1"], posture_joints_rad=(("no_such_joint", 0.1),))
+    with pytest.raises(RobotModelError, match="no_such_joint"):
+        load_robot(cfg)
+
+
+def test_levelling_reports_an_unreachable_stance(icub) -> None:
+    from robots.posture import level_standing_posture
+
+    q = icub.q_nominal.copy()
+    data = icub.new_data()
+    pin.framesForwardKinematics(icub.model, data, q)
+    # a CoM target the legs cannot reach within 2 iterations: the residual is reported, not returned
+    q[7:] = 0.5 * (icub.q_min[7:] + icub.q_max[7:])
+    with pytest.raises(RobotModelError, match="residual"):
+        level_standing_posture(icub.model, q, icub.left_sole_frame_id, icub.right_sole_frame_id,
+                               max_iterations=2)
+
+
+def test_degenerate_inertias_are_repaired_in_the_text_both_models_use(icub) -> None:
+    import xml.etree.ElementTree as ET
+
+    from robots.model import REPAIR_RADIUS_M, urdf_text_for_dynamics
+
+    root = ET.fromstring(urdf_text_for_dynamics(icub.urdf_path))
+    link = next(lk for lk in root.iter("link") if lk.get("name") == "l_ankle_2")  # mass 0.2675 kg, inertia 0
+    inertia = link.find("inertial/inertia")
+    moment = 0.4 * 0.2675 * REPAIR_RADIUS_M**2  # a solid sphere's
+    values = [float(inertia.get(k)) for k in ("ixx", "iyy", "izz", "ixy")]
+    assert values == pytest.approx([moment] * 3 + [0.0])
+    untouched = next(lk for lk in root.iter("link") if lk.get("name") == "l_foot")
+    assert float(untouched.find("inertial/inertia").get("ixx")) == pytest.approx(0.00285654)
+
+
+def test_contact_time_constant_reaches_every_mujoco_geom(g1) -> None:
+    mj = build_mujoco(g1)
+    np.testing.assert_allclose(mj.model.geom_solref[:, 0], ROBOT_CONFIGS["g1"].contact_time_constant_s)
+    assert mj.model.geom_contype[mj.left_sole_geom_id] == 0  # the added sole boxes are filtered like the rest
