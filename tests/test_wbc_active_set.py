@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from wbc_scenarios import standing_pose, standing_reference
 
-from controller.wbc import Wbc
+from controller.wbc import Wbc, WbcConfig
 from controller.wbc.active_set import WorkingSet
 from controller.wbc.osqp import PatternOsqp
 from robots import ContactWrench, RobotState, load_robot
@@ -118,6 +118,26 @@ def test_closed_loop_ticks_reuse_the_working_set(built):
     cmd = built.step(dataclasses.replace(robot_state, t_s=0.041), ref)
     assert cmd.ok and cmd.working_set_reused and cmd.iterations == 0
     assert cmd.dynamics_residual < 1e-6
+
+
+def test_osqp_stopped_by_its_iteration_cap_still_gives_the_certified_optimum():
+    """When the kept working set fails (a contact change) and OSQP stops at its iteration cap (20 < its
+    first convergence check at 25, so it cannot report "solved"), the active set its multipliers name is
+    solved exactly and certified by KKT: the tick is solved, with the torques of an uncapped solve."""
+    robot = load_robot("talos")
+    capped, uncapped = Wbc(robot, WbcConfig(osqp_max_iter=20)), Wbc(robot)
+    assert capped.config.osqp_check_termination > 20
+    contact = dataclasses.replace(ContactWrench.zero(), in_contact=True)
+    state = RobotState(0.0, robot.q_nominal.copy(), np.zeros(robot.nv), contact, contact, 0)
+    ref = standing_reference(standing_pose(robot), right_contact=False)
+    capped_ticks = 0
+    for k in range(20):  # through the right foot's unloading ramp (30 ms) into swing
+        tick_state = dataclasses.replace(state, t_s=0.002 * k)
+        cmd, exact = capped.step(tick_state, ref), uncapped.step(tick_state, ref)
+        assert cmd.ok and cmd.status == "solved"
+        np.testing.assert_allclose(cmd.tau, exact.tau, atol=1e-6)
+        capped_ticks += int(cmd.iterations == 20)
+    assert capped_ticks >= 1 and capped.n_failures == 0
 
 
 def _block_qp(rng: np.random.Generator, n_dense: int, n_diag: int, m: int):

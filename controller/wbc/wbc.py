@@ -304,7 +304,8 @@ class Wbc:
 
     def _solve(self) -> _TickSolution:
         """This tick's scaled QP: the previous working set if KKT-certified, else OSQP (warm-started from the
-        last good solution), whose multipliers give the working set that then polishes its solution."""
+        last good solution), whose multipliers give the working set that then polishes its solution, also
+        when OSQP stopped short of its tolerances (its status then does not matter: the KKT check does)."""
         b = self.builder
         if self._solver is None:
             self._setup_solver()
@@ -320,12 +321,16 @@ class Wbc:
         res = self._solver.solve()
         if self._last_good is None:
             self._solver.update_settings(max_iter=int(self.config.osqp_max_iter))
+        if np.isfinite(res.y @ res.y):
+            # OSQP's multipliers name the active set even when its iterate has not met the tolerances
+            # ("maximum iterations reached", "solved inaccurate"): that set solved exactly and certified
+            # by KKT is the optimum, whatever OSQP's own status
+            self._working.set_from_multipliers(res.y)
+            ws = self._working_set_solve()
+            if ws is not None:
+                return _TickSolution(True, "solved", res.iterations, ws.x, ws.y, False)
         if not res.solved:
             return _TickSolution(False, res.status, res.iterations, res.x, res.y, False)
-        self._working.set_from_multipliers(res.y)
-        ws = self._working_set_solve()
-        if ws is not None:  # OSQP's active set, solved exactly
-            return _TickSolution(True, "solved", res.iterations, ws.x, ws.y, False)
         return _TickSolution(True, "solved", res.iterations, res.x, res.y, False)
 
     @property
