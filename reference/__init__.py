@@ -24,6 +24,7 @@ from reference.planner import plan
 from reference.potential import pendulum_height, potential, potential_gradient
 from reference.request import GaitRequest, WalkerGeometry
 from reference.saddle import SaddleFrame, saddle_frame, saddle_point_appendix_a, ss_to_ts, ts_to_ss
+from reference.step_limits import StepLimits
 from reference.support import convex_hull, halfplanes_to_polygon, hull_halfplanes, sole_corners
 from reference.swing import clearance_profile, swing_ap_position, swing_ap_position_jet
 
@@ -43,6 +44,7 @@ __all__ = [
     "SaddleFrame",
     "SaddlewalkError",
     "SolverError",
+    "StepLimits",
     "WalkerGeometry",
     "WalkingPath",
     "amplitude_m",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from controller.mpc.footsteps import StepAdaptation
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
 
@@ -79,6 +80,9 @@ class MpcConfig:
             exactly, so solver residuals never reach the output).
         violation_tol_m: a constraint violated by more than this is reported as violated [m]; it covers
             the solver tolerance.
+        step_adaptation: the next footsteps' (x, y) as decision variables (``controller.mpc.footsteps``;
+            needs ``MpcReference.footsteps``, 8+ support rows, 4 BoS rows); None (default): fixed
+            footsteps. Works with every constraint set.
     """
 
     horizon_knots: int = 16
@@ -113,6 +117,7 @@ class MpcConfig:
     polish: bool = False
     check_termination: int = 5
     violation_tol_m: float = 2.0e-4
+    step_adaptation: StepAdaptation | None = None
 
     def __post_init__(self) -> None:
         for name in ("n_support_rows", "n_bos_rows"):
@@ -153,6 +158,16 @@ class MpcConfig:
             raise InvalidParameterError("slack_bounds_as_rows", False, "True or None with backend='osqp'")
         if self.slack_bounds_as_rows not in (None, True, False):
             raise InvalidParameterError("slack_bounds_as_rows", self.slack_bounds_as_rows, "None or a bool")
+        if self.step_adaptation is not None:
+            if not isinstance(self.step_adaptation, StepAdaptation):
+                raise InvalidParameterError("step_adaptation", self.step_adaptation,
+                                            "a StepAdaptation or None")
+            if self.n_support_rows < 8:
+                raise InvalidParameterError("n_support_rows", self.n_support_rows,
+                                            ">= 8 with step_adaptation (the sliding sole has 8 edges)")
+            if self.n_bos_rows != 4:
+                raise InvalidParameterError("n_bos_rows", self.n_bos_rows,
+                                            "4 with step_adaptation (the eq. 9 diamond)")
         for name in ("polish", "mos_intersample", "reuse_active_set"):
             if not isinstance(getattr(self, name), bool):
                 raise InvalidParameterError(name, getattr(self, name), "a bool")
@@ -185,6 +200,11 @@ class MpcConfig:
     def has_mos(self) -> bool:
         """The XCoM-in-shrunk-BoS (eq. 9) constraint is active."""
         return "mos" in self.constraint_set
+
+    @property
+    def adapts_steps(self) -> bool:
+        """The next footsteps are decision variables (``step_adaptation`` set)."""
+        return self.step_adaptation is not None
 
     @property
     def has_terminal(self) -> bool:

@@ -6,6 +6,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from controller.mpc.footsteps import FootstepReference
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite
 
@@ -39,6 +40,8 @@ class MpcReference:
         support_a, support_b: ZMP support polygon of each knot's contact phase, (K+1, n_s, 2), (K+1, n_s).
         bos_a, bos_b: eq. 9 BoS (reconstructed, see ``shared/paper/NOTES.md``) of each knot's CoP pair,
             unshrunk, (K+1, n_b, 2), (K+1, n_b).
+        footsteps: the plan's next footsteps (:class:`FootstepReference`); needed when the MPC adapts
+            them (``MpcConfig.step_adaptation``), ignored otherwise; None: not given.
         build_time_us: wall time spent building this reference [us] (set by
             ``mpc_reference_from_plan``; 0 otherwise); reported in ``MpcSolution.reference_time_us``.
     """
@@ -53,9 +56,12 @@ class MpcReference:
     support_b: np.ndarray
     bos_a: np.ndarray
     bos_b: np.ndarray
+    footsteps: FootstepReference | None = None
     build_time_us: float = field(default=0.0, compare=False)
 
     def __post_init__(self) -> None:
+        if self.footsteps is not None and not isinstance(self.footsteps, FootstepReference):
+            raise InvalidParameterError("footsteps", type(self.footsteps).__name__, "a FootstepReference")
         t = np.atleast_1d(np.array(self.t_s, dtype=float))
         if t.ndim != 1 or t.size < 2:
             raise InvalidParameterError("t_s", self.t_s, "a 1-D array of at least 2 knot times [s]")

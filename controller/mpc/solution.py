@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -59,6 +59,14 @@ class MpcSolution:
         reference_time_us: wall time spent building the reference [us] (``MpcReference.build_time_us``:
             ``mpc_reference_from_plan``'s, 0 for a reference built otherwise), not in ``solve_time_us``.
         constraint_set: the active constraint set; mos_margin_m: the BoS shrink used [m].
+        footsteps_xy_w: (n_adapted, 2) the adapted positions of the footsteps that were variables in this
+            solve (``MpcConfig.step_adaptation``), sole centres in the world frame [m]; (0, 2) when
+            adaptation is off (and the reference positions of those footsteps on a fallback).
+        footstep_indices: their indices in the plan's footstep list (``FootstepReference.indices``), same
+            order; () when adaptation is off.
+        bos_linearisation_error_m: with adaptation, the largest |g - g_lin| over the BoS rows at the
+            solution: the exact eq. 9 diamond of the adapted CoPs against its linearisation in the QP
+            (``controller.mpc.step_bos``) [m]; 0 without adaptation (the BoS is then exact).
     """
 
     t_s: np.ndarray
@@ -85,6 +93,9 @@ class MpcSolution:
     constraint_set: str
     mos_margin_m: float
     reference_time_us: float = 0.0
+    footsteps_xy_w: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    footstep_indices: tuple[int, ...] = ()
+    bos_linearisation_error_m: float = 0.0
 
     def com_reference_at(self, t_s: float) -> ComReference:
         """CoM position, velocity, acceleration at time ``t_s`` [s] from the exact LIP flow (``lip_flow``).

@@ -1,0 +1,288 @@
+"""Footsteps as MPC decision variables: what the MPC is told (:class:`FootstepReference`), how it adapts
+(:class:`StepAdaptation`), and where each knot's support and eq. 9 BoS stand (:func:`knot_layout`).
+
+The (x, y) of the next ``n_footsteps`` footsteps that are still free (touchdown more than
+``min_time_to_touchdown_s`` ahead) are variables F_s (slot s); their yaw stays the plan's, so every
+constraint stays linear:
+
+- ZMP: the support of knot k is the sole rectangle that slides from the trailing foot a to the leading
+  foot b, (1 - beta) R_a (+) beta R_b translated to (1 - beta) p_a + beta p_b (Minkowski sum; with the yaws
+  fixed its 8 half-planes have fixed normals and offsets affine in the foot positions). It is a subset of
+  the convex hull of both soles, and beta is where the plan's ZMP reference lies between them (0 in single
+  support, 0 -> 1 across a double support): A_k (p_k - sum_s w_ks (F_s - F_s^plan)) <= b_k. Knots whose
+  feet are all fixed keep the reference's polygon (the hull in double support).
+- eq. 9 BoS of the knot's CoP pair (c1, c2), each affine in F (single support: stance CoP and the swing
+  foot's touchdown; double support: both feet): the diamond is nonlinear in (c1, c2) and is linearised in
+  ``controller.mpc.step_bos`` about the previous solution.
+- reach: each free footstep against the foot it is placed from (:class:`reference.StepLimits`, linear
+  with the yaw fixed).
+- cost: w_footstep |F_s - target_s|^2 (the plan's footsteps, or eq. 7 with the measured CoM; whatever
+  ``FootstepReference.target_xy_w`` holds); the ZMP reference moves with the footsteps it belongs to.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from reference.errors import InvalidParameterError
+from reference.request import SIDES
+from reference.step_limits import StepLimits
+from reference.validation import check_finite, check_positive
+
+__all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "free_footsteps", "knot_layout"]
+
+#: Offset of a never-active limit row (slots without a free footstep) [m].
+INACTIVE_ROW_M = 1.0e3
+
+
+def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    arr = np.array(value, dtype=float).reshape(shape) if np.size(value) == int(np.prod(shape)) else None
+    if arr is None:
+        raise InvalidParameterError(name, f"array of shape {np.shape(value)}", f"shape {shape}")
+    check_finite(name, arr)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class StepAdaptation:
+    """Switch and tuning of the footstep variables (``MpcConfig.step_adaptation``; None = fixed footsteps).
+
+    Attributes:
+        limits: the reach of one step (numbers, e.g. ``robots.step_limits(robot)``).
+        n_footsteps: number of footstep variables (the next free footsteps; at least 1).
+        w_footstep: weight on |F - target|^2 [1/m^2].
+        min_time_to_touchdown_s: a footstep that lands sooner than this after the measurement is fixed at
+            its reference position (the swing foot cannot be redirected that late) [s].
+    """
+
+    limits: StepLimits
+    n_footsteps: int = 2
+    w_footstep: float = 10.0
+    min_time_to_touchdown_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.limits, StepLimits):
+            raise InvalidParameterError("limits", self.limits, "a reference.StepLimits")
+        n = self.n_footsteps
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise InvalidParameterError("n_footsteps", n, "an integer >= 1")
+        check_positive("w_footstep", self.w_footstep)
+        check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
+
+
+@dataclass(frozen=True)
+class FootstepReference:
+    """The plan's feet around one MPC horizon (world frame, SI), part of :class:`MpcReference`.
+
+    Attributes:
+        feet_xy_w: (2, 2) where the left (row 0) and right (row 1) sole centres were last placed at or
+            before the measurement time (a swinging foot: its lift-off point) [m].
+        feet_yaw_rad: (2,) their yaws [rad].
+        xy_w: (n, 2) the plan's next footsteps after the current stance, in order [m]: the one in swing
+            (if any) first. yaw_rad (n,) [rad]; sides: "left"/"right" each; t_liftoff_s, t_touchdown_s
+            (n,) [s] with t_liftoff_s[j] < t_touchdown_s[j] <= t_liftoff_s[j + 1].
+        indices: (n,) their indices in the plan's footstep list (reported back in ``MpcSolution``).
+        target_xy_w: (n, 2) the cost reference of each footstep [m] (default ``xy_w``).
+        sole_length_m, sole_width_m: the sole rectangle, centred on the footstep [m].
+        bos_a_m, bos_e_m: eq. 9 diamond (p = 1) half-width and extension beyond the CoPs [m]
+            (``reference.BosParams.a_m``, ``e_m``), the same as the reference's BoS.
+    """
+
+    feet_xy_w: np.ndarray
+    feet_yaw_rad: np.ndarray
+    xy_w: np.ndarray
+    yaw_rad: np.ndarray
+    sides: tuple[str, ...]
+    t_liftoff_s: np.ndarray
+    t_touchdown_s: np.ndarray
+    indices: tuple[int, ...]
+    sole_length_m: float
+    sole_width_m: float
+    bos_a_m: float
+    bos_e_m: float
+    target_xy_w: np.ndarray | None = field(default=None)
+
+    def __post_init__(self) -> None:
+        n = len(self.sides)
+        _set = object.__setattr__
+        _set(self, "feet_xy_w", _frozen("feet_xy_w", self.feet_xy_w, (2, 2)))
+        _set(self, "feet_yaw_rad", _frozen("feet_yaw_rad", self.feet_yaw_rad, (2,)))
+        _set(self, "xy_w", _frozen("xy_w", self.xy_w, (n, 2)))
+        _set(self, "yaw_rad", _frozen("yaw_rad", self.yaw_rad, (n,)))
+        _set(self, "t_liftoff_s", _frozen("t_liftoff_s", self.t_liftoff_s, (n,)))
+        _set(self, "t_touchdown_s", _frozen("t_touchdown_s", self.t_touchdown_s, (n,)))
+        target = self.xy_w if self.target_xy_w is None else self.target_xy_w
+        _set(self, "target_xy_w", _frozen("target_xy_w", target, (n, 2)))
+        _set(self, "sides", tuple(self.sides))
+        _set(self, "indices", tuple(int(i) for i in self.indices))
+        for side in self.sides:
+            if side not in SIDES:
+                raise InvalidParameterError("sides", self.sides, f"each one of {SIDES}")
+        if len(self.indices) != n:
+            raise InvalidParameterError("indices", self.indices, f"{n} plan footstep indices")
+        if n and not (np.all(self.t_touchdown_s > self.t_liftoff_s)
+                      and np.all(self.t_liftoff_s[1:] >= self.t_touchdown_s[:-1])):
+            raise InvalidParameterError("t_touchdown_s", self.t_touchdown_s,
+                                        "swings in order: t_liftoff[j] < t_touchdown[j] <= t_liftoff[j+1]")
+        for name in ("sole_length_m", "sole_width_m", "bos_a_m", "bos_e_m"):
+            check_positive(name, getattr(self, name))
+
+    @property
+    def n_footsteps(self) -> int:
+        """Number n of footsteps given."""
+        return len(self.sides)
+
+
+def free_footsteps(ref: FootstepReference, t0_s: float, adaptation: StepAdaptation) -> np.ndarray:
+    """Indices (into ``ref``) of the footsteps that are variables at ``t0_s``: the first
+    ``adaptation.n_footsteps`` that land more than ``min_time_to_touchdown_s`` after t0 (m,), m <= n."""
+    late = np.flatnonzero(ref.t_touchdown_s - t0_s > adaptation.min_time_to_touchdown_s)
+    return late[: adaptation.n_footsteps]
+
+
+@dataclass(frozen=True)
+class KnotLayout:
+    """Where each knot's support and BoS stand, affine in the footstep variables F (n_f, 2).
+
+    A foot position is ``fixed + sum_s w_s F_s``. Attributes (K+1 knots, n_f slots):
+        free: (m,) indices into the FootstepReference of the footsteps in slots 0..m-1 (m <= n_f).
+        f_nominal: (n_f, 2) the reference positions of the slots' footsteps (0 for empty slots) [m].
+        f_target: (n_f, 2) their cost references [m].
+        support_variable: (K+1,) bool, the knot's support involves a variable footstep.
+        support_a, support_b: (K+1, 8, 2), (K+1, 8) the sliding sole at F = f_nominal (unit normals);
+            meaningful where support_variable.
+        support_w: (K+1, n_f) weight of each slot in the knot's support centre (0 where not variable).
+        cop_fixed: (K+1, 2, 2) fixed part of the knot's two CoPs [m]; cop_w: (K+1, 2, n_f) their weights.
+        limit_a: (n_f, 4, 2) reach rows of each slot (stance frame axes); limit_b: (n_f, 4) [m];
+            limit_fixed: (n_f, 2) the fixed part of the foot each slot is placed from [m];
+            limit_w: (n_f, n_f) weight of slot s' in that foot of slot s.
+    """
+
+    free: np.ndarray
+    f_nominal: np.ndarray
+    f_target: np.ndarray
+    support_variable: np.ndarray
+    support_a: np.ndarray
+    support_b: np.ndarray
+    support_w: np.ndarray
+    cop_fixed: np.ndarray
+    cop_w: np.ndarray
+    limit_a: np.ndarray
+    limit_b: np.ndarray
+    limit_fixed: np.ndarray
+    limit_w: np.ndarray
+
+
+def _rect_axes(yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c, s], axis=-1), np.stack([-s, c], axis=-1)
+
+
+def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, adaptation: StepAdaptation,
+                ) -> KnotLayout:
+    """The :class:`KnotLayout` of the knots ``t_s`` (K+1,) [s] (module docstring).
+
+    Contact schedule from the footstep times: at time t, footstep j swings on [t_liftoff_j, t_touchdown_j)
+    (single support on the latest foot of the other side; BoS pair: that foot and footstep j), otherwise
+    both latest feet stand (double support; BoS pair: both). A knot's support applies to its interval and
+    is taken at its start, like the reference's polygons.
+
+    Args:
+        ref: the footsteps; t_s: knot times; zmp_ref_w: (K+1, 2) the reference ZMP (gives beta).
+        adaptation: the number of slots, the limits, the freeze time.
+    """
+    n_f, n = adaptation.n_footsteps, ref.n_footsteps
+    n_k = t_s.size
+    free = free_footsteps(ref, float(t_s[0]), adaptation)
+    # table of foot placements: rows 0, 1 = the current left / right, rows 2 + j = footstep j
+    xy = np.vstack([ref.feet_xy_w, ref.xy_w])
+    yaw = np.concatenate([ref.feet_yaw_rad, ref.yaw_rad])
+    slot = np.full(n + 2, -1, dtype=np.int64)
+    slot[2 + free] = np.arange(free.size)
+    side_of = np.array([0, 1] + [SIDES.index(s) for s in ref.sides], dtype=np.int64)
+    # latest[m, side]: the table row of that side's foot once footsteps 0..m-1 have landed
+    latest = np.empty((n + 1, 2), dtype=np.int64)
+    latest[0] = (0, 1)
+    for j in range(n):
+        latest[j + 1] = latest[j]
+        latest[j + 1, side_of[2 + j]] = 2 + j
+    n_lo = np.searchsorted(ref.t_liftoff_s, t_s, side="right")
+    n_td = np.searchsorted(ref.t_touchdown_s, t_s, side="right")
+    swinging = n_lo > n_td
+    j_sw = np.minimum(n_td, max(n - 1, 0))
+    # double support: a = the side that lifts next (after the last footstep: the older foot), b = the other
+    if n:
+        fs_side = side_of[2:]
+        next_side = np.where(n_td < n, fs_side[np.minimum(n_td, n - 1)], 1 - fs_side[-1])
+    else:
+        next_side = np.zeros(n_k, dtype=np.int64)
+    rows_now = latest[n_td]  # (K+1, 2)
+    idx = np.arange(n_k)
+    a_ds = rows_now[idx, next_side]
+    b_ds = rows_now[idx, 1 - next_side]
+    stance = rows_now[idx, 1 - side_of[2 + j_sw]] if n else a_ds
+    a = np.where(swinging, stance, a_ds)
+    b = np.where(swinging, stance, b_ds)
+    pa, pb = xy[a], xy[b]
+    seg = pb - pa
+    seg2 = np.einsum("kj,kj->k", seg, seg)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        beta = np.where(seg2 > 1e-12, np.einsum("kj,kj->k", zmp_ref_w - pa, seg) / seg2, 0.0)
+    beta = np.clip(beta, 0.0, 1.0)
+    # sliding sole (1 - beta) R_a (+) beta R_b: normals of both rectangles, offsets mixed
+    hl, hw = 0.5 * ref.sole_length_m, 0.5 * ref.sole_width_m
+    ex_a, ey_a = _rect_axes(yaw[a])
+    ex_b, ey_b = _rect_axes(yaw[b])
+    normals = np.stack([ex_a, -ex_a, ey_a, -ey_a, ex_b, -ex_b, ey_b, -ey_b], axis=1)  # (K+1, 8, 2)
+
+    def radius(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
+        return (hl * np.abs(np.einsum("krj,kj->kr", normals, ex))
+                + hw * np.abs(np.einsum("krj,kj->kr", normals, ey)))
+
+    centre = (1.0 - beta)[:, None] * pa + beta[:, None] * pb
+    sup_b = ((1.0 - beta)[:, None] * radius(ex_a, ey_a) + beta[:, None] * radius(ex_b, ey_b)
+             + np.einsum("krj,kj->kr", normals, centre))
+    sup_w = np.zeros((n_k, n_f))
+    for rows, weight in ((a, 1.0 - beta), (b, beta)):
+        s = slot[rows]
+        has = s >= 0
+        np.add.at(sup_w, (idx[has], s[has]), weight[has])
+    variable = (slot[a] >= 0) | (slot[b] >= 0)
+    # BoS CoP pair: single support (stance, footstep j), double support (a, b)
+    c1 = np.where(swinging, stance, a_ds)
+    c2 = np.where(swinging, 2 + j_sw, b_ds)
+    cop_fixed = np.zeros((n_k, 2, 2))
+    cop_w = np.zeros((n_k, 2, n_f))
+    for i, rows in enumerate((c1, c2)):
+        s = slot[rows]
+        has = s >= 0
+        cop_fixed[~has, i] = xy[rows[~has]]
+        cop_w[idx[has], i, s[has]] = 1.0
+    # reach of each slot from the foot it is placed from (the other side's latest foot before it)
+    lim = adaptation.limits
+    limit_a = np.tile(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), (n_f, 1, 1))
+    limit_b = np.full((n_f, 4), INACTIVE_ROW_M)
+    limit_fixed = np.zeros((n_f, 2))
+    limit_w = np.zeros((n_f, n_f))
+    f_nominal = np.zeros((n_f, 2))
+    f_target = np.zeros((n_f, 2))
+    for s, j in enumerate(free):
+        f_nominal[s], f_target[s] = ref.xy_w[j], ref.target_xy_w[j]
+        side = side_of[2 + j]
+        base = latest[j, 1 - side]
+        ex, ey = _rect_axes(yaw[base])
+        toward = 1.0 if side == 0 else -1.0  # the swing side: left of a right stance foot, or right
+        limit_a[s] = np.stack([ex, -ex, toward * ey, -toward * ey])
+        dyaw = float(yaw[2 + j] - yaw[base])
+        limit_b[s] = (lim.max_forward_m, lim.max_backward_m, lim.max_width_m,
+                      -lim.min_lateral_m(ref.sole_length_m, ref.sole_width_m, dyaw))
+        if slot[base] >= 0:
+            limit_w[s, slot[base]] = 1.0
+        else:
+            limit_fixed[s] = xy[base]
+    return KnotLayout(free=free, f_nominal=f_nominal, f_target=f_target, support_variable=variable,
+                      support_a=normals, support_b=sup_b, support_w=sup_w, cop_fixed=cop_fixed, cop_w=cop_w,
+                      limit_a=limit_a, limit_b=limit_b, limit_fixed=limit_fixed, limit_w=limit_w)
