@@ -21,6 +21,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from controller.mpc.config import MpcConfig
+from controller.mpc.footsteps import FootstepReference
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
 from reference.errors import InvalidParameterError
@@ -162,12 +163,24 @@ class LipGait:
         hl, hw = 0.5 * self.sole_length_m, 0.5 * self.sole_width_m
         return cop + np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
 
-    def mpc_reference(self, t0_s: float, config: MpcConfig) -> MpcReference:
-        """The MPC horizon reference starting at ``t0_s`` with ``config``'s knots and row counts."""
+    def _feet(self, moved: dict[int, np.ndarray] | None) -> np.ndarray:
+        """p_0..p_N (N+1, 2) with the footsteps in ``moved`` (index -> (x, y)) where a walker put them."""
+        feet = self.footsteps_w.copy()
+        for i, xy in (moved or {}).items():
+            feet[i] = xy
+        return feet
+
+    def mpc_reference(self, t0_s: float, config: MpcConfig,
+                      moved: dict[int, np.ndarray] | None = None) -> MpcReference:
+        """The MPC horizon reference starting at ``t0_s`` with ``config``'s knots and row counts; the
+        footsteps in ``moved`` (index -> (x, y) [m]) are where an adapting walker put them (polygons, ZMP
+        reference and footstep reference follow; the CoM reference stays the nominal one)."""
         t = knot_times(t0_s, config)
         s = self.sample(t)
-        feet = self.footsteps_w
+        feet = self._feet(moved)
         n = self.n_steps
+        seg = s["segment"]
+        s["zmp_w"] = np.where((seg < n)[:, None], feet[np.minimum(seg, n)], 0.5 * (feet[n - 1] + feet[n]))
         ns, nb = config.n_support_rows, config.n_bos_rows
         sup_a, sup_b = np.zeros((t.size, ns, 2)), np.zeros((t.size, ns))
         bos_a, bos_b = np.zeros((t.size, nb, 2)), np.zeros((t.size, nb))
@@ -184,4 +197,23 @@ class LipGait:
             t_s=t, com_pos_w=s["com_pos_w"], com_vel_w=s["com_vel_w"], zmp_w=s["zmp_w"],
             com_z_m=np.full(t.size, self.com_height_m), com_z_ddot_mps2=np.zeros(t.size),
             support_a=sup_a, support_b=sup_b, bos_a=bos_a, bos_b=bos_b,
+            footsteps=self.footstep_reference(t0_s, moved) if config.step_adaptation is not None else None,
+        )
+
+    def footstep_reference(self, t0_s: float,
+                           moved: dict[int, np.ndarray] | None = None) -> FootstepReference:
+        """The footsteps after the stance at ``t0_s`` [s]: footstep i (1..N) swings from p_{i-2} (p_{-1} =
+        (-L, -w/2)) on [(i-1)T, iT) and lands at p_i (no double support)."""
+        t_step, n = self.step_duration_s, self.n_steps
+        feet = np.vstack([[-self.step_length_m, -0.5 * self.step_width_m], self._feet(moved)])  # p_{-1}..p_N
+        m = min(int(np.floor(max(t0_s, 0.0) / t_step + 1e-12)), n)  # footsteps 0..m have landed
+        placed = np.zeros((2, 2))
+        for i in (m - 1, m):  # the latest left (even index) and right (odd) placements
+            placed[0 if i % 2 == 0 else 1] = feet[i + 1]
+        nxt = np.arange(m + 1, n + 1)
+        return FootstepReference(
+            feet_xy_w=placed, feet_yaw_rad=np.zeros(2), xy_w=feet[nxt + 1], yaw_rad=np.zeros(nxt.size),
+            sides=tuple("left" if i % 2 == 0 else "right" for i in nxt), t_liftoff_s=(nxt - 1) * t_step,
+            t_touchdown_s=nxt * t_step, indices=tuple(int(i) for i in nxt), sole_length_m=self.sole_length_m,
+            sole_width_m=self.sole_width_m, bos_a_m=self.bos_a_m, bos_e_m=self.bos_e_m,
         )

@@ -16,6 +16,8 @@ constraint stays linear:
   ``controller.mpc.step_bos`` about the previous solution.
 - reach: each free footstep against the foot it is placed from (:class:`reference.StepLimits`, linear
   with the yaw fixed).
+- trust region (hard): |F_s - F_s^lin|_inf <= max_change_per_solve_m, with F^lin inside the reach limits,
+  so the linearised BoS is only used near its expansion point.
 - cost: w_footstep |F_s - target_s|^2 (the plan's footsteps, or eq. 7 with the measured CoM; whatever
   ``FootstepReference.target_xy_w`` holds); the ZMP reference moves with the footsteps it belongs to.
 """
@@ -31,7 +33,8 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "free_footsteps", "knot_layout"]
+__all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits", "free_footsteps",
+           "knot_layout"]
 
 #: Offset of a never-active limit row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -56,12 +59,15 @@ class StepAdaptation:
         w_footstep: weight on |F - target|^2 [1/m^2].
         min_time_to_touchdown_s: a footstep that lands sooner than this after the measurement is fixed at
             its reference position (the swing foot cannot be redirected that late) [s].
+        max_change_per_solve_m: trust region of the BoS linearisation: each footstep coordinate moves by at
+            most this from its linearisation point (the previous solution) in one solve [m].
     """
 
     limits: StepLimits
     n_footsteps: int = 2
     w_footstep: float = 10.0
     min_time_to_touchdown_s: float = 0.1
+    max_change_per_solve_m: float = 0.05
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -71,6 +77,7 @@ class StepAdaptation:
             raise InvalidParameterError("n_footsteps", n, "an integer >= 1")
         check_positive("w_footstep", self.w_footstep)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
+        check_positive("max_change_per_solve_m", self.max_change_per_solve_m)
 
 
 @dataclass(frozen=True)
@@ -176,11 +183,6 @@ class KnotLayout:
     limit_w: np.ndarray
 
 
-def _rect_axes(yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([c, s], axis=-1), np.stack([-s, c], axis=-1)
-
-
 def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, adaptation: StepAdaptation,
                 ) -> KnotLayout:
     """The :class:`KnotLayout` of the knots ``t_s`` (K+1,) [s] (module docstring).
@@ -228,23 +230,29 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     b = np.where(swinging, stance, b_ds)
     pa, pb = xy[a], xy[b]
     seg = pb - pa
-    seg2 = np.einsum("kj,kj->k", seg, seg)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        beta = np.where(seg2 > 1e-12, np.einsum("kj,kj->k", zmp_ref_w - pa, seg) / seg2, 0.0)
-    beta = np.clip(beta, 0.0, 1.0)
-    # sliding sole (1 - beta) R_a (+) beta R_b: normals of both rectangles, offsets mixed
+    seg2 = seg[:, 0] ** 2 + seg[:, 1] ** 2
+    along = (zmp_ref_w[:, 0] - pa[:, 0]) * seg[:, 0] + (zmp_ref_w[:, 1] - pa[:, 1]) * seg[:, 1]
+    beta = np.clip(along / np.maximum(seg2, 1e-12), 0.0, 1.0)
+    # sliding sole (1 - beta) R_a (+) beta R_b: the 4 normals of each rectangle; along its own normals a
+    # rectangle reaches (hl, hl, hw, hw), along the other's, rotated by dyaw, r1 or r2
     hl, hw = 0.5 * ref.sole_length_m, 0.5 * ref.sole_width_m
-    ex_a, ey_a = _rect_axes(yaw[a])
-    ex_b, ey_b = _rect_axes(yaw[b])
-    normals = np.stack([ex_a, -ex_a, ey_a, -ey_a, ex_b, -ex_b, ey_b, -ey_b], axis=1)  # (K+1, 8, 2)
-
-    def radius(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
-        return (hl * np.abs(np.einsum("krj,kj->kr", normals, ex))
-                + hw * np.abs(np.einsum("krj,kj->kr", normals, ey)))
-
-    centre = (1.0 - beta)[:, None] * pa + beta[:, None] * pb
-    sup_b = ((1.0 - beta)[:, None] * radius(ex_a, ey_a) + beta[:, None] * radius(ex_b, ey_b)
-             + np.einsum("krj,kj->kr", normals, centre))
+    ca_, sa_ = np.cos(yaw[a]), np.sin(yaw[a])
+    cb_, sb_ = np.cos(yaw[b]), np.sin(yaw[b])
+    normals = np.empty((n_k, 8, 2))
+    for r, (c, s_, sign, turn) in enumerate(((ca_, sa_, 1.0, 0), (ca_, sa_, -1.0, 0), (ca_, sa_, 1.0, 1),
+                                              (ca_, sa_, -1.0, 1), (cb_, sb_, 1.0, 0), (cb_, sb_, -1.0, 0),
+                                              (cb_, sb_, 1.0, 1), (cb_, sb_, -1.0, 1))):
+        normals[:, r, 0] = sign * (-s_ if turn else c)
+        normals[:, r, 1] = sign * (c if turn else s_)
+    dyaw = yaw[b] - yaw[a]
+    cd, sd = np.abs(np.cos(dyaw)), np.abs(np.sin(dyaw))
+    r1, r2 = hl * cd + hw * sd, hl * sd + hw * cd
+    own = np.array([hl, hl, hw, hw])
+    rad = np.empty((n_k, 8))
+    rad[:, :4] = (1.0 - beta)[:, None] * own + beta[:, None] * np.stack([r1, r1, r2, r2], axis=1)
+    rad[:, 4:] = beta[:, None] * own + (1.0 - beta)[:, None] * np.stack([r1, r1, r2, r2], axis=1)
+    centre = pa + beta[:, None] * seg
+    sup_b = rad + normals[:, :, 0] * centre[:, :1] + normals[:, :, 1] * centre[:, 1:]
     sup_w = np.zeros((n_k, n_f))
     for rows, weight in ((a, 1.0 - beta), (b, beta)):
         s = slot[rows]
@@ -273,7 +281,8 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
         f_nominal[s], f_target[s] = ref.xy_w[j], ref.target_xy_w[j]
         side = side_of[2 + j]
         base = latest[j, 1 - side]
-        ex, ey = _rect_axes(yaw[base])
+        ex = np.array([np.cos(yaw[base]), np.sin(yaw[base])])
+        ey = np.array([-ex[1], ex[0]])
         toward = 1.0 if side == 0 else -1.0  # the swing side: left of a right stance foot, or right
         limit_a[s] = np.stack([ex, -ex, toward * ey, -toward * ey])
         dyaw = float(yaw[2 + j] - yaw[base])
@@ -286,3 +295,17 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     return KnotLayout(free=free, f_nominal=f_nominal, f_target=f_target, support_variable=variable,
                       support_a=normals, support_b=sup_b, support_w=sup_w, cop_fixed=cop_fixed, cop_w=cop_w,
                       limit_a=limit_a, limit_b=limit_b, limit_fixed=limit_fixed, limit_w=limit_w)
+
+
+def clip_to_limits(layout: KnotLayout, f_xy_w: np.ndarray) -> np.ndarray:
+    """``f_xy_w`` (n_f, 2) moved into the reach limits of ``layout``, slot by slot (each slot's base foot is
+    fixed or an earlier slot, already clipped): the box in the base foot's frame, coordinate-wise."""
+    out = np.array(f_xy_w, dtype=float)
+    for s in range(out.shape[0]):
+        base = layout.limit_fixed[s] + layout.limit_w[s] @ out
+        ax, ay = layout.limit_a[s, 0], layout.limit_a[s, 2]
+        lo_x, hi_x = -layout.limit_b[s, 1], layout.limit_b[s, 0]
+        lo_y, hi_y = -layout.limit_b[s, 3], layout.limit_b[s, 2]
+        d = out[s] - base
+        out[s] = base + np.clip(d @ ax, lo_x, hi_x) * ax + np.clip(d @ ay, lo_y, hi_y) * ay
+    return out

@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 
 from controller.mpc.config import MpcConfig
+from controller.mpc.footsteps import FootstepReference
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
+from reference.errors import InvalidParameterError
 
 __all__ = ["mpc_reference_from_plan"]
 
@@ -97,7 +99,8 @@ class _KnotRows:
             self.t, self.rows = grid, rows[1:]
         return rows
 
-    def reference(self, t: np.ndarray, rows: np.ndarray, build_time_us: float) -> MpcReference:
+    def reference(self, t: np.ndarray, rows: np.ndarray, build_time_us: float,
+                  footsteps: FootstepReference | None = None) -> MpcReference:
         """The :class:`MpcReference` of validated rows (read-only views of them and of t)."""
         rows.setflags(write=False)  # the cache keeps rows[1:] and never writes into it
         t.setflags(write=False)
@@ -106,8 +109,59 @@ class _KnotRows:
             t_s=t, com_pos_w=rows[:, 0:2], com_vel_w=rows[:, 2:4], zmp_w=rows[:, 4:6], com_z_m=rows[:, 6],
             com_z_ddot_mps2=rows[:, 7], support_a=rows[:, c["support_a"]].reshape(n, self.n_s, 2),
             support_b=rows[:, c["support_b"]], bos_a=rows[:, c["bos_a"]].reshape(n, self.n_b, 2),
-            bos_b=rows[:, c["bos_b"]], build_time_us=build_time_us,
+            bos_b=rows[:, c["bos_b"]], footsteps=footsteps, build_time_us=build_time_us,
         )
+
+
+class _PlanFootsteps:
+    """The plan's footsteps as arrays (built once per plan and BoS), cut per call into a
+    :class:`FootstepReference`."""
+
+    def __init__(self, plan: Any, bos_params: Any) -> None:
+        bos = bos_params if bos_params is not None else plan.bos_params
+        if bos.p != 1.0:
+            raise InvalidParameterError("bos_params.p", bos.p, "1 (the diamond) with step adaptation")
+        steps = plan.footsteps
+        self.xy = np.array([f.position_w[:2] for f in steps], dtype=float).reshape(-1, 2)
+        self.yaw = np.array([f.yaw_rad for f in steps], dtype=float)
+        self.sides = tuple(f.side for f in steps)
+        self.t_lo = np.array([f.t_liftoff_s for f in steps], dtype=float)
+        self.t_td = np.array([f.t_touchdown_s for f in steps], dtype=float)
+        self.initial = {f.side: f for f in plan.initial_stance}
+        geo = plan.geometry
+        self.fixed = {"sole_length_m": geo.sole_length_m, "sole_width_m": geo.sole_width_m,
+                      "bos_a_m": bos.a_m, "bos_e_m": bos.e_m}
+
+    def at(self, t: np.ndarray) -> FootstepReference:
+        """The feet at t[0] and the footsteps that land after it and lift off before t[-1] [s]."""
+        landed = int(np.searchsorted(self.t_td, t[0], side="right"))
+        last = max(int(np.searchsorted(self.t_lo, t[-1], side="right")), landed)
+        feet, yaw = np.empty((2, 2)), np.empty(2)
+        for i, side in enumerate(("left", "right")):
+            mine = [j for j in range(landed) if self.sides[j] == side]
+            if mine:
+                feet[i], yaw[i] = self.xy[mine[-1]], self.yaw[mine[-1]]
+            else:
+                feet[i], yaw[i] = self.initial[side].position_w[:2], self.initial[side].yaw_rad
+        sel = slice(landed, last)
+        return FootstepReference(
+            feet_xy_w=feet, feet_yaw_rad=yaw, xy_w=self.xy[sel], yaw_rad=self.yaw[sel], sides=self.sides[sel],
+            t_liftoff_s=self.t_lo[sel], t_touchdown_s=self.t_td[sel], indices=tuple(range(landed, last)),
+            **self.fixed,
+        )
+
+
+def _plan_footsteps(plan: Any, bos_params: Any) -> _PlanFootsteps:
+    try:
+        per_plan = _CACHES.get(plan)
+        if per_plan is None:
+            per_plan = _CACHES[plan] = {}
+    except TypeError:
+        return _PlanFootsteps(plan, bos_params)
+    key = ("footsteps", bos_params)
+    if key not in per_plan:
+        per_plan[key] = _PlanFootsteps(plan, bos_params)
+    return per_plan[key]
 
 
 def _knot_rows(plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float) -> _KnotRows:
@@ -125,7 +179,7 @@ def _knot_rows(plan: Any, config: MpcConfig, bos_params: Any, ground_z_m: float)
 
 
 def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcConfig, bos_params: Any,
-                           ground_z_m: float) -> MpcReference:
+                           ground_z_m: float, footsteps: FootstepReference | None = None) -> MpcReference:
     """The checked construction (raises the :class:`MpcReference` error naming a bad value)."""
     s, sup_a, sup_b, bos_a, bos_b = plan.sample_with_halfplanes(
         t, n_support_rows=config.n_support_rows, bos_params=bos_params, n_bos_rows=config.n_bos_rows
@@ -141,6 +195,7 @@ def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcConfig, bos_para
         support_b=sup_b,
         bos_a=bos_a,
         bos_b=bos_b,
+        footsteps=footsteps,
     )
 
 
@@ -151,9 +206,11 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_par
     CoM position/velocity (x, y), the ZMP reference, the CoM height above ``ground_z_m`` and its
     acceleration (omega^2 = (g + z_ddot) / z), the support polygon of each knot's contact phase and the
     eq. 9 BoS (reconstruction, ``plan.bos_halfplanes``) of its CoP pair. Times after the plan's end are
-    clamped by the plan (standing). Grid knots already sampled by an earlier call with the same plan and
-    setup are reused (see the module docstring); the first call samples all knots in one call, exactly
-    as ``plan.sample_with_halfplanes`` at ``knot_times(t_s, config)``.
+    clamped by the plan (standing). With ``config.step_adaptation``, also the plan's footsteps around the
+    horizon (:class:`FootstepReference`; the BoS must be the p = 1 diamond). Grid knots already sampled
+    by an earlier call with the same plan and setup are reused (see the module docstring); the first call
+    samples all knots in one call, exactly as ``plan.sample_with_halfplanes`` at ``knot_times(t_s,
+    config)``.
 
     Args:
         plan: the planner's ``Plan``.
@@ -168,7 +225,8 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcConfig, *, bos_par
     t_start = time.perf_counter()
     t = knot_times(t_s, config)
     cache = _knot_rows(plan, config, bos_params, ground_z_m)
+    steps = _plan_footsteps(plan, bos_params).at(t) if config.step_adaptation is not None else None
     rows = cache.rows_at(t)
     if rows is None:  # an invalid sample: the checked construction names the bad value
-        return _reference_from_sample(plan, t, config, bos_params, ground_z_m)
-    return cache.reference(t, rows, (time.perf_counter() - t_start) * 1e6)
+        return _reference_from_sample(plan, t, config, bos_params, ground_z_m, steps)
+    return cache.reference(t, rows, (time.perf_counter() - t_start) * 1e6, steps)

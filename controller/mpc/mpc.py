@@ -30,6 +30,7 @@ from controller.mpc.model import project_into_polygons, xcom
 from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
+from controller.mpc.step_numbers import StepNumbers
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 
@@ -97,7 +98,8 @@ class Mpc:
                        and not self.config.slack_rows)
         self._banded: BandedKkt | None = None
         self._eq_rows = np.zeros(0, dtype=np.int64)
-        if self._reuse and not self.problem.condensed:  # constant Hessian, stage-banded KKT
+        self._steps = StepNumbers(self.config) if self.config.adapts_steps else None
+        if self._reuse and not self.problem.condensed and self._steps is None:  # constant Hessian, banded
             prob = self.problem
             self._eq_rows = np.arange(prob.rows["init"].start, prob.rows["dyn"].stop)
             a_cols = np.repeat(np.arange(prob.n_var), np.diff(prob.a_indptr))
@@ -128,12 +130,14 @@ class Mpc:
         if cfg.has_zmp:
             p[sl["support_a"]] = ref.support_a[:k].ravel()
             p[sl["support_b"]] = ref.support_b[:k].ravel()
-        if cfg.has_mos:
+        if cfg.has_mos and self._steps is None:
             p[sl["bos_a"]] = ref.bos_a.ravel()
             p[sl["bos_b"]] = ref.bos_b.ravel()
         if cfg.has_terminal:
             p[sl["term_a"]] = ref.support_a[k].ravel()
             p[sl["term_b"]] = ref.support_b[k].ravel()
+        if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
+            self._steps.pack(p, sl, ref, omega, self._prev_solution)
 
     def _check_reference(self, reference: MpcReference) -> None:
         cfg = self.config
@@ -148,6 +152,8 @@ class Mpc:
         if reference.bos_a.shape[1] != cfg.n_bos_rows:
             raise InvalidParameterError("reference.bos_a", reference.bos_a.shape,
                                         f"{cfg.n_bos_rows} rows per knot (config.n_bos_rows)")
+        if self._steps is not None:
+            self._steps.check(reference)
 
     # ------------------------------------------------------------------ solving
     def _warm_start(self, t_new: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -370,6 +376,8 @@ class Mpc:
             self._zmp_of()
             zmp = self._u_sol.reshape(k, 2).copy()
             slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
+            if "F" in var:
+                slacks["F"] = z[var["F"]].reshape(-1, 2).copy()
         else:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], status)
@@ -394,19 +402,31 @@ class Mpc:
                   pos: np.ndarray, vel: np.ndarray, margin: float, solver_status: str, fallback: bool,
                   iters: int, t_start: float) -> MpcSolution:
         """Diagnose a ZMP plan: pull it into the support polygons, roll the exact LIP out, measure margins."""
-        cfg, k = self.config, self.config.horizon_knots
+        cfg, k, steps = self.config, self.config.horizon_knots, self._steps
+        sup_a, sup_b, interior = ref.support_a, ref.support_b, ref.zmp_w
+        footsteps, free_idx, lin_err = np.zeros((0, 2)), (), 0.0
+        if steps is not None:  # measured against the adapted polygons (the reference's on a fallback)
+            f_xy = slacks.pop("F", steps.layout.f_nominal)
+            sup_a, sup_b = steps.support_polygons(ref, f_xy)
+            interior = ref.zmp_w + steps.shift(f_xy)
+            n_free = steps.layout.free.size
+            footsteps = f_xy[:n_free].copy()
+            free_idx = tuple(ref.footsteps.indices[j] for j in steps.layout.free)
         if cfg.has_zmp:
-            zmp = project_into_polygons(zmp, ref.support_a[:k], ref.support_b[:k], ref.zmp_w[:k])
+            zmp = project_into_polygons(zmp, sup_a[:k], sup_b[:k], interior[:k])
         self._u_roll[:] = zmp.ravel()
         self._roll()  # exact LIP rollout from the measured state (the QP's own map, compiled)
         x = self._x_roll.reshape(k + 1, 4)
         com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()
         xi = xcom(com_pos, com_vel, omega)
-        mos = _halfplane_margin(ref.bos_a, ref.bos_b, xi)
-        # XCoM segment of interval k (xi_k -> xi_{k+1}, straight) against the BoS of knot k
-        mos_end = _halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
+        if steps is not None:  # the exact eq. 9 diamond of the adapted CoPs
+            mos, mos_end, lin_err = steps.bos_margins(xi, f_xy)
+        else:
+            mos = _halfplane_margin(ref.bos_a, ref.bos_b, xi)
+            # XCoM segment of interval k (xi_k -> xi_{k+1}, straight) against the BoS of knot k
+            mos_end = _halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
         mos_interval = np.minimum(mos[:k], mos_end)
-        zmp_margin = _halfplane_margin(ref.support_a[:k], ref.support_b[:k], zmp)
+        zmp_margin = _halfplane_margin(sup_a[:k], sup_b[:k], zmp)
 
         s_zmp = slacks.get("s_zmp", np.zeros(k))
         s_mos = slacks.get("s_mos", np.zeros(k))
@@ -418,7 +438,7 @@ class Mpc:
             worst = min(mos[1:].min(), mos_end.min()) if cfg.mos_intersample else mos[1:].min()
             viol["mos"] = float(max(0.0, margin - worst))
         if cfg.has_terminal:
-            term = _halfplane_margin(ref.support_a[k:], ref.support_b[k:], xi[k:])
+            term = _halfplane_margin(sup_a[k:], sup_b[k:], xi[k:])
             viol["terminal"] = float(max(0.0, -term[0]))
         violated = tuple(name for name, v in viol.items() if v > cfg.violation_tol_m)
         if fallback:
@@ -454,4 +474,7 @@ class Mpc:
             constraint_set=cfg.constraint_set,
             mos_margin_m=float(margin),
             reference_time_us=float(ref.build_time_us),
+            footsteps_xy_w=footsteps,
+            footstep_indices=free_idx,
+            bos_linearisation_error_m=lin_err,
         )

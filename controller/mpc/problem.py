@@ -32,6 +32,14 @@ import scipy.sparse as sp
 
 from controller.mpc.config import MpcConfig
 from controller.mpc.model import lip_coefficients
+from controller.mpc.step_problem import (
+    bos_rows,
+    footstep_cost,
+    footstep_param_shapes,
+    limit_rows,
+    support_shift,
+    trust_rows,
+)
 
 __all__ = ["MpcProblem", "ParamLayout", "build_problem"]
 
@@ -54,12 +62,13 @@ class ParamLayout:
         if config.has_zmp:
             shapes["support_a"] = (k, ns, 2)
             shapes["support_b"] = (k, ns)
-        if config.has_mos:
+        if config.has_mos and not config.adapts_steps:
             shapes["bos_a"] = (k + 1, nb, 2)
             shapes["bos_b"] = (k + 1, nb)
         if config.has_terminal:
             shapes["term_a"] = (ns, 2)
             shapes["term_b"] = (ns,)
+        shapes.update(footstep_param_shapes(config))
         self.shapes = shapes
         self.slices: dict[str, slice] = {}
         start = 0
@@ -169,6 +178,9 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     # --- decision variables
     condensed = config.qp_form == "condensed"
     sizes = {"U": 2 * k_n} if condensed else {"X": 4 * (k_n + 1), "U": 2 * k_n}
+    n_f = config.step_adaptation.n_footsteps if config.adapts_steps else 0
+    if n_f:
+        sizes["F"] = 2 * n_f  # footstep (x, y) variables (controller.mpc.step_problem)
     if config.has_zmp:
         sizes["s_zmp"] = k_n
     if config.has_mos:
@@ -180,6 +192,11 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         var[name] = slice(start, start + size)
         start += size
     z = ca.SX.sym("z", start)
+    f_var = z[var["F"]] if n_f else None
+    slack_start = var["F"].stop if n_f else var["U"].stop
+
+    def shift(k: int) -> ca.SX:  # displacement of knot k's support and ZMP reference by the footsteps
+        return support_shift(par, f_var, k, n_f) if n_f else ca.SX.zeros(2)
 
     def step(k: int, c: ca.SX, v: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:  # exact LIP map, interval k
         h = par["t_s"][k + 1] - par["t_s"][k]
@@ -240,7 +257,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         rows = []
         for k in range(k_n):
             a, b = halfplanes("support_a", "support_b", k, ns)
-            rows.append((a @ zmp(k) - slack("s_zmp", k), ca.SX.ones(ns) * minus_inf, b))
+            rows.append((a @ (zmp(k) - shift(k)) - slack("s_zmp", k), ca.SX.ones(ns) * minus_inf, b))
         blocks["zmp"] = rows
     if config.has_mos:
         rows = []
@@ -248,6 +265,10 @@ def build_problem(config: MpcConfig) -> MpcProblem:
             c, v = state(k)
             xi = c + v / par["omega"][k]
             for j in (k, k - 1) if config.mos_intersample else (k,):
+                if n_f:  # the moving eq. 9 BoS, linearised (step_problem.bos_rows): g_lin <= -margin
+                    rows.append((bos_rows(par, f_var, xi, k, j, n_f) - slack("s_mos", k - 1),
+                                 ca.SX.ones(nb) * minus_inf, -par["margin"] * ca.SX.ones(nb)))
+                    continue
                 a, b = halfplanes("bos_a", "bos_b", j, nb)
                 rows.append((a @ xi - slack("s_mos", k - 1), ca.SX.ones(nb) * minus_inf, b - par["margin"]))
         blocks["mos"] = rows
@@ -255,15 +276,18 @@ def build_problem(config: MpcConfig) -> MpcProblem:
         a = ca.reshape(par["term_a"], 2, ns).T
         c, v = state(k_n)
         xi = c + v / par["omega"][k_n]
-        blocks["term"] = [(a @ xi - z[var["s_term"].start], ca.SX.ones(ns) * minus_inf, par["term_b"])]
-    n_slack = start - var["U"].stop
+        blocks["term"] = [(a @ (xi - shift(k_n)) - z[var["s_term"].start], ca.SX.ones(ns) * minus_inf,
+                           par["term_b"])]
+    if n_f:
+        blocks["step"] = limit_rows(par, f_var, n_f) + trust_rows(par, f_var, config)
+    n_slack = start - slack_start
     lbx = np.full(start, -np.inf)
     if n_slack and config.slack_rows:
-        s_all = z[var["U"].stop : start]
+        s_all = z[slack_start : start]
         blocks["slack"] = [(s_all, ca.SX.zeros(n_slack), ca.SX.ones(n_slack) * ca.inf)]
     else:  # s >= 0 as simple bounds on the variables (solvers with bounds: casadi.conic)
         blocks["slack"] = []
-        lbx[var["U"].stop :] = 0.0
+        lbx[slack_start:] = 0.0
 
     exprs, lows, ups, row_slices, r = [], [], [], {}, 0
     for name, items in blocks.items():
@@ -292,8 +316,11 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     prev = par["zmp_prev"]
     for k in range(k_n):
         u = zmp(k)
-        cost += config.w_zmp * ca.sumsqr(u - row2("zmp_ref", k)) + config.w_zmp_rate * ca.sumsqr(u - prev)
+        cost += (config.w_zmp * ca.sumsqr(u - row2("zmp_ref", k) - shift(k))
+                 + config.w_zmp_rate * ca.sumsqr(u - prev))
         prev = u
+    if n_f:
+        cost += footstep_cost(par, f_var, config)
     weights = {"s_zmp": config.slack_weight_zmp, "s_mos": config.slack_weight_mos,
                "s_term": config.slack_weight_terminal}
     for name, weight in weights.items():
@@ -301,7 +328,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
             s_block = z[var[name]]
             cost += weight * ca.sum1(s_block) + 0.5 * config.slack_quadratic_weight * ca.sumsqr(s_block)
     hess, grad = ca.hessian(cost, z)
-    if not condensed and ca.depends_on(hess, p):
+    if not condensed and not n_f and ca.depends_on(hess, p):
         raise AssertionError("internal: the sparse MPC Hessian must not depend on the parameters")
     q_sym = ca.substitute(grad, z, ca.SX.zeros(z.numel()))
     hess_upper = ca.triu(hess)
@@ -321,7 +348,7 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     x_all = ca.vertcat(*[ca.vertcat(*plain_states[k]) for k in range(k_n + 1)])
     states = ca.Function("mpc_states", [p, u_sym], [x_all], ["p", "zmp"], ["x"])
     zmps = ca.Function("mpc_zmps", [p, z], [ca.vertcat(*qp_zmps)], ["p", "z"], ["zmp"])
-    var_stage, row_stage = _stage_keys(config, var, row_slices)
+    var_stage, row_stage = _stage_keys(config, var, row_slices, slack_start)
     return MpcProblem(
         config=config,
         var_stage=var_stage,
@@ -344,10 +371,11 @@ def build_problem(config: MpcConfig) -> MpcProblem:
     )
 
 
-def _stage_keys(config: MpcConfig, var: dict[str, slice], rows: dict[str, slice]) -> tuple[np.ndarray,
-                                                                                         np.ndarray]:
+def _stage_keys(config: MpcConfig, var: dict[str, slice], rows: dict[str, slice],
+                slack_start: int) -> tuple[np.ndarray, np.ndarray]:
     """Stage-order keys: knot k's state, its MoS rows and slack, then interval k's ZMP, its rows and slack,
-    then the dynamics rows k -> k+1 (each row only couples unknowns of neighbouring keys)."""
+    then the dynamics rows k -> k+1 (each row only couples unknowns of neighbouring keys). Footstep
+    variables and their rows (key 0) couple many stages: with them the system is not banded."""
     k_n = config.horizon_knots
     n_var = max(sl.stop for sl in var.values())
     var_key = np.zeros(n_var)
@@ -368,7 +396,7 @@ def _stage_keys(config: MpcConfig, var: dict[str, slice], rows: dict[str, slice]
             i = np.arange(rows[name].stop - rows[name].start)
             row_key[rows[name]] = 10.0 * (first + i // per) + slot
     if rows["slack"].stop > rows["slack"].start:
-        row_key[rows["slack"]] = var_key[var["U"].stop :]
+        row_key[rows["slack"]] = var_key[slack_start:]
     return var_key, row_key
 
 

@@ -1,0 +1,128 @@
+"""Per-solve numbers of the footstep variables: pack the QP parameters of ``step_problem`` from the
+reference, and measure a solution against the *adapted* support polygons and the exact eq. 9 BoS.
+
+Linearisation point of the BoS (``step_bos``): the previous solution's footsteps where it adapted the same
+plan footsteps (else the reference's), and its XCoM interpolated at the new knots (else the reference's
+XCoM c + c_dot / omega): one real-time iteration per solve, re-linearised every control period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controller.mpc.config import MpcConfig
+from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
+from controller.mpc.reference import MpcReference
+from controller.mpc.solution import MpcSolution
+from controller.mpc.step_bos import diamond_check
+from reference.errors import InvalidParameterError
+
+__all__ = ["StepNumbers"]
+
+
+class StepNumbers:
+    """The footstep part of one MPC's per-solve work (built once per :class:`controller.mpc.Mpc`)."""
+
+    def __init__(self, config: MpcConfig) -> None:
+        if config.step_adaptation is None:
+            raise InvalidParameterError("step_adaptation", None, "a StepAdaptation")
+        self.config, self.adaptation = config, config.step_adaptation
+        k = config.horizon_knots
+        n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
+        self._knots = np.concatenate([np.arange(k + 1), np.arange(k)])
+        self._check_in = [np.zeros((n, 2)) for _ in range(6)] + [np.zeros(1), np.zeros(1)]
+        self._check_out = [np.zeros((n, 4)), np.zeros((n, 4))]  # column-major (4, n)
+        self._check_buf, self._check = diamond_check(n).buffer()
+        for i, arr in enumerate(self._check_in):
+            self._check_buf.set_arg(i, memoryview(arr))
+        for i, arr in enumerate(self._check_out):
+            self._check_buf.set_res(i, memoryview(arr))
+        self.layout: KnotLayout | None = None
+        self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
+        self.xi_lin = np.zeros((k + 1, 2))
+        self._shape = np.zeros(2)
+
+    def check(self, ref: MpcReference) -> None:
+        """Raise if ``ref`` cannot drive the footstep variables."""
+        if ref.footsteps is None:
+            raise InvalidParameterError("reference.footsteps", None,
+                                        "a FootstepReference (config.step_adaptation is set)")
+
+    def pack(self, p: np.ndarray, slices: dict[str, slice], ref: MpcReference, omega: np.ndarray,
+             prev: MpcSolution | None) -> None:
+        """Write the footstep parameters (and the moved support polygons) into ``p``."""
+        cfg, k = self.config, self.config.horizon_knots
+        fs = ref.footsteps
+        lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation)
+        self.layout = lay
+        plan_idx = [fs.indices[j] for j in lay.free]
+        f_lin = lay.f_nominal.copy()
+        xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+        if prev is not None:
+            done = dict(zip(prev.footstep_indices, prev.footsteps_xy_w, strict=True))
+            for s, i in enumerate(plan_idx):
+                if i in done:
+                    f_lin[s] = done[i]
+            inside = (ref.t_s >= prev.t_s[0]) & (ref.t_s <= prev.t_s[-1])
+            for j in range(2):
+                xi_lin[inside, j] = np.interp(ref.t_s[inside], prev.t_s, prev.xcom[:, j])
+        f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
+        self.f_lin, self.xi_lin = f_lin, xi_lin
+        self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
+        values = {"f_nominal": lay.f_nominal, "f_target": lay.f_target, "support_w": lay.support_w,
+                  "cop_fixed": lay.cop_fixed, "cop_w": lay.cop_w, "f_lin": f_lin, "xi_lin": xi_lin,
+                  "bos_shape": self._shape, "limit_a": lay.limit_a, "limit_b": lay.limit_b,
+                  "limit_fixed": lay.limit_fixed, "limit_w": lay.limit_w}
+        for name, value in values.items():
+            p[slices[name]] = np.ravel(value)
+        if cfg.has_zmp or cfg.has_terminal:
+            sup_a, sup_b = self.support_polygons(ref)
+            if cfg.has_zmp:
+                p[slices["support_a"]] = sup_a[:k].ravel()
+                p[slices["support_b"]] = sup_b[:k].ravel()
+            if cfg.has_terminal:
+                p[slices["term_a"]] = sup_a[k].ravel()
+                p[slices["term_b"]] = sup_b[k].ravel()
+
+    def support_polygons(self, ref: MpcReference, f_xy_w: np.ndarray | None = None,
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at ``f_xy_w``
+        (n_f, 2) (default: the nominal ones): the reference's where every foot is fixed, the sliding
+        sole (8 rows, padded by repetition) elsewhere."""
+        lay = self.layout
+        n_s = self.config.n_support_rows
+        var = lay.support_variable
+        a = ref.support_a.copy()
+        b = ref.support_b.copy()
+        pad = np.arange(n_s) % 8
+        a[var] = lay.support_a[var][:, pad]
+        b[var] = lay.support_b[var][:, pad]
+        if f_xy_w is not None:
+            b += np.einsum("krj,kj->kr", a, self.shift(f_xy_w))
+        return a, b
+
+    def shift(self, f_xy_w: np.ndarray) -> np.ndarray:
+        """Displacement (K+1, 2) of each knot's support and ZMP reference with the footsteps at ``f_xy_w``."""
+        lay = self.layout
+        return lay.support_w @ (f_xy_w - lay.f_nominal)
+
+    def cops(self, f_xy_w: np.ndarray) -> np.ndarray:
+        """The knots' CoP pairs (K+1, 2, 2) [m] with the footsteps at ``f_xy_w`` (n_f, 2)."""
+        lay = self.layout
+        return lay.cop_fixed + np.einsum("kis,sj->kij", lay.cop_w, f_xy_w)
+
+    def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
+        (K+1,), of xi_{k+1} against knot k's BoS (K,), and the largest |g - g_lin| of the QP's rows [m]."""
+        k, knots = self.config.horizon_knots, self._knots
+        cops, cops_lin = self.cops(f_xy_w), self.cops(self.f_lin)
+        inp = self._check_in
+        inp[0][: k + 1], inp[0][k + 1 :] = xi, xi[1:]
+        inp[3][: k + 1], inp[3][k + 1 :] = self.xi_lin, self.xi_lin[1:]
+        inp[1][:], inp[2][:] = cops[knots, 0], cops[knots, 1]
+        inp[4][:], inp[5][:] = cops_lin[knots, 0], cops_lin[knots, 1]
+        inp[6][0], inp[7][0] = self._shape
+        self._check()
+        g, lin = self._check_out  # (n, 4)
+        mos_all = -g.max(axis=1)
+        return mos_all[: k + 1], mos_all[k + 1 :], float(np.abs(g - lin).max())
