@@ -3,7 +3,8 @@
 
 The (x, y) of the next ``n_footsteps`` footsteps that are still free (touchdown more than
 ``min_time_to_touchdown_s`` ahead) are variables F_s (slot s); their yaw stays the plan's, so every
-constraint stays linear:
+constraint stays linear. Footsteps after the last variable move rigidly with it (they keep their planned
+placement relative to it, as a re-plan from the adapted stance would); earlier ones are fixed:
 
 - ZMP: the support of knot k is the sole rectangle that slides from the trailing foot a to the leading
   foot b, (1 - beta) R_a (+) beta R_b translated to (1 - beta) p_a + beta p_b (Minkowski sum; with the yaws
@@ -204,6 +205,12 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     yaw = np.concatenate([ref.feet_yaw_rad, ref.yaw_rad])
     slot = np.full(n + 2, -1, dtype=np.int64)
     slot[2 + free] = np.arange(free.size)
+    offset = xy.copy()  # a row's position: offset + F_slot (slot >= 0), or offset (fixed)
+    offset[2 + free] = 0.0
+    if free.size:  # the footsteps after the last variable keep their place relative to it (moved rigidly)
+        last = int(free[-1])
+        slot[3 + last :] = free.size - 1
+        offset[3 + last :] = xy[3 + last :] - xy[2 + last]
     side_of = np.array([0, 1] + [SIDES.index(s) for s in ref.sides], dtype=np.int64)
     # latest[m, side]: the table row of that side's foot once footsteps 0..m-1 have landed
     latest = np.empty((n + 1, 2), dtype=np.int64)
@@ -267,7 +274,7 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     for i, rows in enumerate((c1, c2)):
         s = slot[rows]
         has = s >= 0
-        cop_fixed[~has, i] = xy[rows[~has]]
+        cop_fixed[:, i] = offset[rows]
         cop_w[idx[has], i, s[has]] = 1.0
     # reach of each slot from the foot it is placed from (the other side's latest foot before it)
     lim = adaptation.limits

@@ -137,7 +137,7 @@ class Mpc:
             p[sl["term_a"]] = ref.support_a[k].ravel()
             p[sl["term_b"]] = ref.support_b[k].ravel()
         if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
-            self._steps.pack(p, sl, ref, omega, self._prev_solution)
+            self._steps.pack(p, sl, ref, omega, self._prev_solution, pos, vel)
 
     def _check_reference(self, reference: MpcReference) -> None:
         cfg = self.config

@@ -66,7 +66,8 @@ class MpcSolution:
             order; () when adaptation is off.
         bos_linearisation_error_m: with adaptation, the largest |g - g_lin| over the BoS rows at the
             solution: the exact eq. 9 diamond of the adapted CoPs against its linearisation in the QP
-            (``controller.mpc.step_bos``) [m]; 0 without adaptation (the BoS is then exact).
+            (``controller.mpc.step_bos``), at XCoM points inside or at most 5 cm outside their BoS
+            (``step_numbers.LINEARISATION_CHECK_DEPTH_M``) [m]; 0 without adaptation (exact BoS).
     """
 
     t_s: np.ndarray

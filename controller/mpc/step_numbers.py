@@ -2,8 +2,10 @@
 reference, and measure a solution against the *adapted* support polygons and the exact eq. 9 BoS.
 
 Linearisation point of the BoS (``step_bos``): the previous solution's footsteps where it adapted the same
-plan footsteps (else the reference's), and its XCoM interpolated at the new knots (else the reference's
-XCoM c + c_dot / omega): one real-time iteration per solve, re-linearised every control period.
+plan footsteps (else the reference's), moved into the reach limits, and the XCoM of the exact LIP rolled out
+from the *measured* state under the previous solution's ZMPs shifted in time (else the reference's XCoM
+c + c_dot / omega), so that a push is already in the expansion point: one real-time iteration per solve,
+re-linearised every control period.
 """
 
 from __future__ import annotations
@@ -12,12 +14,18 @@ import numpy as np
 
 from controller.mpc.config import MpcConfig
 from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
+from controller.mpc.model import lip_rollout
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.step_bos import diamond_check
 from reference.errors import InvalidParameterError
 
-__all__ = ["StepNumbers"]
+__all__ = ["LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
+
+#: The linearisation error is reported for XCoM points inside their BoS or outside it by at most this [m].
+#: Farther out (predicted XCoMs diverging after a push, late in the horizon) the edge lines' rotation
+#: times the lever arm dominates; such points are reported as violations (``mos_m``) anyway.
+LINEARISATION_CHECK_DEPTH_M = 0.05
 
 
 class StepNumbers:
@@ -49,8 +57,9 @@ class StepNumbers:
                                         "a FootstepReference (config.step_adaptation is set)")
 
     def pack(self, p: np.ndarray, slices: dict[str, slice], ref: MpcReference, omega: np.ndarray,
-             prev: MpcSolution | None) -> None:
-        """Write the footstep parameters (and the moved support polygons) into ``p``."""
+             prev: MpcSolution | None, com_pos_w: np.ndarray, com_vel_w: np.ndarray) -> None:
+        """Write the footstep parameters (and the moved support polygons) into ``p``; the measured CoM
+        position [m] and velocity [m/s] give the XCoM expansion point."""
         cfg, k = self.config, self.config.horizon_knots
         fs = ref.footsteps
         lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation)
@@ -63,9 +72,9 @@ class StepNumbers:
             for s, i in enumerate(plan_idx):
                 if i in done:
                     f_lin[s] = done[i]
-            inside = (ref.t_s >= prev.t_s[0]) & (ref.t_s <= prev.t_s[-1])
-            for j in range(2):
-                xi_lin[inside, j] = np.interp(ref.t_s[inside], prev.t_s, prev.xcom[:, j])
+            held = np.clip(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0, k - 1)
+            pos, vel = lip_rollout(com_pos_w, com_vel_w, prev.zmp[held], omega[:k], np.diff(ref.t_s))
+            xi_lin = pos + vel / omega[:, None]
         f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
         self.f_lin, self.xi_lin = f_lin, xi_lin
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
@@ -113,7 +122,8 @@ class StepNumbers:
 
     def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
-        (K+1,), of xi_{k+1} against knot k's BoS (K,), and the largest |g - g_lin| of the QP's rows [m]."""
+        (K+1,), of xi_{k+1} against knot k's BoS (K,), and the largest |g - g_lin| of the QP's rows at
+        points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M` [m]."""
         k, knots = self.config.horizon_knots, self._knots
         cops, cops_lin = self.cops(f_xy_w), self.cops(self.f_lin)
         inp = self._check_in
@@ -125,4 +135,6 @@ class StepNumbers:
         self._check()
         g, lin = self._check_out  # (n, 4)
         mos_all = -g.max(axis=1)
-        return mos_all[: k + 1], mos_all[k + 1 :], float(np.abs(g - lin).max())
+        near = mos_all >= -LINEARISATION_CHECK_DEPTH_M
+        err = float(np.abs(g[near] - lin[near]).max(initial=0.0))
+        return mos_all[: k + 1], mos_all[k + 1 :], err
