@@ -1,0 +1,250 @@
+"""Footsteps as MPC variables (``MpcConfig.step_adaptation``): the moving support and eq. 9 BoS, the reach
+limits, the linearisation of the BoS, and push recovery on the exact LIP (replanned every 10 ms).
+
+The plant is the exact LIP driven by the first planned ZMP; the "walker" puts each footstep where the MPC
+last adapted it (``LipGait.mpc_reference(..., moved)``), as the walk integration does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+from lip_gait import LipGait
+
+from controller.mpc import FootstepReference, Mpc, MpcConfig, MpcSolution, StepAdaptation
+from controller.mpc.footsteps import knot_layout
+from controller.mpc.model import lip_flow
+from controller.mpc.step_bos import diamond_distances, diamond_linearisation, diamond_rows
+from reference import StepLimits, bos_halfplanes_from_cops, convex_hull, halfplanes_to_polygon
+from reference.bos import BosParams
+from reference.errors import InvalidParameterError
+
+GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
+ADAPT = StepAdaptation(limits=LIMITS, w_footstep=100.0)
+PERIOD_S = 0.01
+PUSH_T_S = 2.2  # mid left stance ([2.0, 2.5) s); the right foot swings
+
+
+@dataclasses.dataclass
+class Run:
+    t_s: np.ndarray
+    com_err_m: np.ndarray
+    solutions: list[MpcSolution]
+    moved: dict[int, np.ndarray]
+    final_vel_mps: np.ndarray
+
+
+def closed_loop(cfg: MpcConfig, push_vel_mps: tuple[float, float], t_start_s: float = 1.7,
+                t_end_s: float = 4.5) -> Run:
+    mpc = Mpc(cfg)
+    s0 = GAIT.sample(t_start_s)
+    pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
+    moved: dict[int, np.ndarray] = {}
+    ts, err, sols = [], [], []
+    for j in range(round((t_end_s - t_start_s) / PERIOD_S)):
+        t = t_start_s + j * PERIOD_S
+        if abs(t - PUSH_T_S) < 1e-9:
+            vel = vel + np.asarray(push_vel_mps)
+        ref = GAIT.mpc_reference(t, cfg, moved)
+        sol = mpc.solve(pos, vel, ref)
+        moved.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+        ts.append(t)
+        err.append(np.linalg.norm(pos - ref.com_pos_w[0]))
+        sols.append(sol)
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+    return Run(np.array(ts), np.array(err), sols, moved, vel)
+
+
+# ---------------------------------------------------------------- the geometry, without a solver
+def test_diamond_rows_are_the_reference_bos_halfplanes() -> None:
+    """The symbolic eq. 9 rows equal reference.bos's half-planes: max_i g_i = max_i (A_i xi - b_i)."""
+    rng = np.random.default_rng(3)
+    rows = diamond_distances()
+    params = BosParams(a_m=0.0525, e_m=0.07)
+    for _ in range(200):
+        c1, c2 = rng.uniform(-0.4, 0.4, 2), rng.uniform(-0.4, 0.4, 2)
+        if np.linalg.norm(c2 - c1) < 0.05:
+            continue
+        xi = rng.uniform(-0.6, 0.6, 2)
+        g = np.asarray(rows(xi, c1, c2, params.a_m, params.e_m)).ravel()
+        a, b = bos_halfplanes_from_cops(c1, c2, params, 4)
+        assert g.max() == pytest.approx(np.max(a[0] @ xi - b[0]), abs=1e-12)
+
+
+def test_bos_linearisation_meets_its_taylor_bound_and_is_second_order() -> None:
+    """|g - g_lin| <= 1/2 max_t |d' H(t) d| along the segment (Taylor, H the Hessian of each row in
+    (xi, c1, c2)), and halving the step quarters the error (to 10 %)."""
+    xi, c1, c2, a, e = (ca.SX.sym(n, s) for n, s in (("xi", 2), ("c1", 2), ("c2", 2), ("a", 1), ("e", 1)))
+    x = ca.vertcat(xi, c1, c2)
+    g = diamond_rows(xi, c1, c2, a, e)
+    hess = ca.Function("h", [x, a, e], [ca.vertcat(*[ca.hessian(g[i], x)[0].reshape((1, 36))
+                                                     for i in range(4)])])
+    exact, lin = diamond_distances(), diamond_linearisation()
+    rng = np.random.default_rng(7)
+    a_m, e_m = 0.1, 0.15
+    for _ in range(100):
+        x0 = np.concatenate([rng.uniform(-0.3, 0.3, 2), [0.0, 0.1], rng.uniform(0.1, 0.5, 2) * [1, -1]])
+        d = rng.uniform(-0.05, 0.05, 6)
+        g0, gx, g1, g2 = (np.asarray(v) for v in lin(x0[:2], x0[2:4], x0[4:], a_m, e_m))
+        jac = np.hstack([gx, g1, g2])
+
+        def err(h: float, x0: np.ndarray = x0, d: np.ndarray = d, g0: np.ndarray = g0,
+                jac: np.ndarray = jac) -> np.ndarray:
+            x1 = x0 + h * d
+            return np.abs(np.asarray(exact(x1[:2], x1[2:4], x1[4:], a_m, e_m)).ravel()
+                          - (g0.ravel() + jac @ (h * d)))
+
+        curv = np.max([np.abs(np.einsum("rij,i,j->r", np.asarray(hess(x0 + t * d, a_m, e_m)).reshape(4, 6, 6),
+                                        d, d)) for t in np.linspace(0.0, 1.0, 21)], axis=0)
+        assert np.all(err(1.0) <= 0.5 * curv * 1.05 + 1e-12)
+        big, small = err(0.1).max(), err(0.05).max()
+        if big > 1e-9:
+            assert small == pytest.approx(big / 4.0, rel=0.1)
+
+
+def test_sliding_sole_is_the_minkowski_mix_inside_the_hull() -> None:
+    """In double support the support is (1 - beta) R_a (+) beta R_b at (1 - beta) p_a + beta p_b: its
+    support function is the mix of the two soles' (exact), so it lies in their convex hull."""
+    rng = np.random.default_rng(5)
+    fs = FootstepReference(
+        feet_xy_w=[[0.0, 0.1], [0.3, -0.1]], feet_yaw_rad=[0.0, 0.0], xy_w=[[0.5, 0.1]], yaw_rad=[0.2],
+        sides=("left",), t_liftoff_s=[0.5], t_touchdown_s=[1.0], indices=(0,), sole_length_m=0.2,
+        sole_width_m=0.1, bos_a_m=0.05, bos_e_m=0.05)
+    cfg = dataclasses.replace(MpcConfig(), step_adaptation=ADAPT, horizon_knots=4)
+    t = np.array([0.6, 1.0, 1.1, 1.2, 1.3])  # knots 1..4: double support on (0.3, -0.1) and footstep 0
+    feet = np.array([[0.3, -0.1], [0.5, 0.1]])
+    for beta_want in rng.uniform(0.0, 1.0, 5):
+        zmp = np.tile((1 - beta_want) * feet[0] + beta_want * feet[1], (5, 1))
+        lay = knot_layout(fs, t, zmp, cfg.step_adaptation)
+        assert lay.support_variable[1:].all()
+        poly = halfplanes_to_polygon(lay.support_a[2], lay.support_b[2])
+        corners = [sole_corners(c, y) for c, y in ((feet[0], 0.0), (feet[1], 0.2))]
+        for ang in np.linspace(0, 2 * np.pi, 24, endpoint=False):
+            u = np.array([np.cos(ang), np.sin(ang)])
+            want = (1 - beta_want) * np.max(corners[0] @ u) + beta_want * np.max(corners[1] @ u)
+            assert np.max(poly @ u) == pytest.approx(want, abs=1e-9)
+        hull = convex_hull(np.vstack(corners))
+        h_edges = np.roll(hull, -1, axis=0) - hull
+        normals = np.stack([h_edges[:, 1], -h_edges[:, 0]], axis=1)
+        assert np.all(np.einsum("ej,vj->ve", normals, poly) <= np.sum(normals * hull, axis=1) + 1e-9)
+        assert lay.support_w[2, 0] == pytest.approx(beta_want)  # slot 0 is the leading foot (0.5, 0.1)
+
+
+def sole_corners(center: np.ndarray, yaw: float) -> np.ndarray:
+    from reference import sole_corners as corners
+
+    return corners(center, yaw, 0.2, 0.1)
+
+
+# ---------------------------------------------------------------- the QP
+def test_pinned_footsteps_reproduce_the_fixed_footstep_mpc() -> None:
+    """With a huge footstep weight the footsteps stay put and the MPC is the fixed-footstep one: the layout
+    rebuilds the reference's support polygons and BoS from the footstep times (single support here)."""
+    pinned = StepAdaptation(limits=LIMITS, w_footstep=1e7)
+    for cs in ("zmp", "zmp+mos", "zmp+mos+terminal"):
+        fixed, adapt = MpcConfig(constraint_set=cs), MpcConfig(constraint_set=cs, step_adaptation=pinned)
+        for t in (0.37, 1.23, 2.21):
+            ref = GAIT.mpc_reference(t, adapt)
+            args = (ref.com_pos_w[0] + [0.0, 0.01], ref.com_vel_w[0])
+            a, b = Mpc(fixed).solve(*args, ref), Mpc(adapt).solve(*args, ref)
+            assert not a.fallback and not b.fallback
+            np.testing.assert_allclose(b.zmp, a.zmp, atol=2e-5)
+            np.testing.assert_allclose(b.mos_m, a.mos_m, atol=2e-5)
+            np.testing.assert_allclose(b.footsteps_xy_w, ref.footsteps.xy_w[:2], atol=1e-5)
+            assert b.footstep_indices == ref.footsteps.indices[:2]
+
+
+@pytest.mark.parametrize("push_vel_mps", [(0.0, -0.5), (0.6, 0.0), (-0.5, 0.0), (0.4, -0.4)],
+                         ids=["lateral-toward-swing", "forward", "backward", "diagonal"])
+def test_kick_that_topples_fixed_footsteps_is_recovered_by_stepping(
+        push_vel_mps: tuple[float, float]) -> None:
+    """A 0.1 s-scale kick mid stance: with fixed footsteps the XCoM leaves every support the walk will
+    have and the CoM diverges (metres off); with the next two footsteps free the MPC steps and the CoM
+    returns to the plan: bounded, back within 2 cm and slow, with every ZMP inside its moved polygon."""
+    runs = {name: closed_loop(MpcConfig(step_adaptation=ad), push_vel_mps)
+            for name, ad in (("fixed", None), ("adapt", ADAPT))}
+    assert runs["fixed"].com_err_m.max() > 2.0  # toppled: the LIP diverges
+    adapt = runs["adapt"]
+    assert adapt.com_err_m.max() < 0.3
+    assert adapt.com_err_m[-1] < 0.02
+    assert np.linalg.norm(adapt.final_vel_mps - GAIT.sample(adapt.t_s[-1])["com_vel_w"][0]) < 0.1
+    for sol in adapt.solutions:
+        assert not sol.fallback
+        assert sol.zmp_margin_m.min() >= -1e-9  # the applied ZMP plan is inside the adapted polygons
+    moved = np.array([adapt.moved[i] - GAIT.footsteps_w[i] for i in adapt.moved])
+    assert np.abs(moved).max() > 0.1  # it did step somewhere else
+    assert all(s.ok for s in adapt.solutions[-50:])
+
+
+@pytest.mark.parametrize("constraint_set", ["none", "zmp", "zmp+mos+terminal"])
+def test_every_constraint_set_steps_out_of_a_lateral_kick(constraint_set: str) -> None:
+    """With a ZMP constraint the right foot steps out to catch a 0.4 m/s kick to the right; without one
+    (``none``: the ZMP may go anywhere) nothing forces a step, and it still recovers."""
+    cfg = MpcConfig(constraint_set=constraint_set, step_adaptation=ADAPT)
+    run = closed_loop(cfg, (0.0, -0.4), t_end_s=3.5)
+    assert run.com_err_m.max() < 0.3
+    assert run.com_err_m[-1] < 0.03
+    assert not any(s.fallback for s in run.solutions)
+    if constraint_set != "none":
+        assert run.moved[5][1] - GAIT.footsteps_w[5][1] < -0.05
+
+
+def _check_limits(sol: MpcSolution, ref_feet: dict[int, np.ndarray]) -> None:
+    """Each adapted footstep against the foot it is placed from (the previous footstep; LIP walk: yaw 0)."""
+    for i, xy in zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True):
+        base = ref_feet[i - 1]
+        side = 1.0 if i % 2 == 0 else -1.0  # even footsteps are left feet
+        dx, dy = xy[0] - base[0], side * (xy[1] - base[1])
+        tol = 1e-7
+        assert -LIMITS.max_backward_m - tol <= dx <= LIMITS.max_forward_m + tol, (i, dx)
+        lateral_min = LIMITS.min_lateral_m(GAIT.sole_length_m, GAIT.sole_width_m, 0.0)
+        assert lateral_min - tol <= dy <= LIMITS.max_width_m + tol, (i, dy)
+
+
+def test_footstep_limits_hold_at_every_solve_under_random_kicks() -> None:
+    """Property over seeded random kicks (up to 0.8 m/s, any direction, also too strong to recover):
+    every adapted footstep is inside the reach limits at every solve, and never crosses."""
+    rng = np.random.default_rng(11)
+    cfg = MpcConfig(step_adaptation=ADAPT)
+    for _ in range(4):
+        speed, ang = rng.uniform(0.2, 0.8), rng.uniform(-np.pi, np.pi)
+        run = closed_loop(cfg, (speed * np.cos(ang), speed * np.sin(ang)), t_end_s=3.0)
+        feet = {i: GAIT.footsteps_w[i] for i in range(GAIT.n_steps + 1)}
+        for sol in run.solutions:  # footsteps placed from an adapted one: against this solve's value
+            feet.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+            _check_limits(sol, feet)
+
+
+def test_bos_linearisation_error_in_closed_loop() -> None:
+    """Stated bound: re-linearised every 10 ms, the BoS linearisation error at the solution (points at most
+    5 cm outside their BoS) is below 1 mm in undisturbed walking, and below 2.5 cm at any solve of a
+    0.5 m/s kick, 1 mm from the eighth solve (70 ms) after it on (measured: 1.6 cm at most, in the fifth
+    and sixth solves, while the trust region walks the footsteps out 5 cm per solve)."""
+    nominal = closed_loop(MpcConfig(step_adaptation=ADAPT), (0.0, 0.0), t_end_s=3.0)
+    assert max(s.bos_linearisation_error_m for s in nominal.solutions) < 1e-3
+    for kick in ((0.0, -0.5), (-0.5, 0.0)):
+        run = closed_loop(MpcConfig(step_adaptation=ADAPT), kick, t_end_s=3.0)
+        err = np.array([s.bos_linearisation_error_m for s in run.solutions])
+        assert err.max() < 0.025
+        assert err[run.t_s >= PUSH_T_S + 0.065].max() < 0.001
+
+
+def test_adaptation_needs_footsteps_and_the_diamond() -> None:
+    cfg = MpcConfig(step_adaptation=ADAPT)
+    ref = GAIT.mpc_reference(1.0, MpcConfig())
+    with pytest.raises(InvalidParameterError, match="footsteps"):
+        Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
+    with pytest.raises(InvalidParameterError, match="n_bos_rows"):
+        MpcConfig(step_adaptation=ADAPT, n_bos_rows=8)
+    with pytest.raises(InvalidParameterError, match="n_footsteps"):
+        StepAdaptation(limits=LIMITS, n_footsteps=0)
+    with pytest.raises(InvalidParameterError, match="max_width_m"):
+        StepLimits(max_forward_m=0.3, max_backward_m=0.1, min_width_m=0.3, max_width_m=0.2)
+    with pytest.raises(InvalidParameterError, match="t_touchdown_s"):
+        FootstepReference(feet_xy_w=np.zeros((2, 2)), feet_yaw_rad=[0, 0], xy_w=[[0.2, 0.1]], yaw_rad=[0.0],
+                          sides=("left",), t_liftoff_s=[1.0], t_touchdown_s=[0.5], indices=(0,),
+                          sole_length_m=0.2, sole_width_m=0.1, bos_a_m=0.05, bos_e_m=0.05)
