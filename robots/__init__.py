@@ -9,6 +9,7 @@ from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
 from robots.sim import Push, Sim, SimConfig
 from robots.standing import StandingPd, build_standing_pd
 from robots.state import ContactWrench, RobotState
+from robots.step_limits import step_limits
 from robots.viz import Footprint, ReplayFrames, ViewerStyle, VizFrame, WalkViewer, write_replay
 
 __all__ = [
@@ -40,5 +41,6 @@ __all__ = [
     "quat_wxyz_to_xyzw",
     "quat_xyzw_to_wxyz",
     "rotation_from_quat_xyzw",
+    "step_limits",
     "write_replay",
 ]

@@ -1,0 +1,105 @@
+"""A biped's step reach (:class:`reference.StepLimits`) from its Pinocchio model: leg IK, joint limits.
+
+How the numbers are obtained (``step_limits``): the base stays at the nominal posture (``q_nominal``: the
+nominal CoM height, upright); one leg's sole is asked to move horizontally from its nominal place, kept flat
+and at the same height, and the leg's joints are solved for it by damped least squares (Pinocchio forward
+kinematics and frame Jacobians) with every iterate clamped to the joint limits. A displacement counts as
+reachable when the pose error ends below 1 mm and 1 mrad. Bisection (to 1 mm) finds the reach forward,
+backward, outward and inward. At touchdown the pelvis is about midway between the feet, so a step of
+length d needs a reach of d/2 from each hip, and a lateral step of width W changes each leg's lateral
+reach by (W - W_0)/2 (W_0 the nominal foot separation):
+
+    max_forward = max_backward = 2 f min(reach_fwd, reach_back),
+    max_width = W_0 + 2 f reach_out,   min_width = max(W_0 - 2 f reach_in, sole_width + clearance),
+
+with f = ``reach_fraction`` (default 0.9: the last 10 % of the reach straightens the knee, where the
+whole-body QP loses authority). Both legs are solved and the smaller reach is kept.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from reference.step_limits import StepLimits
+from robots.model import RobotModel
+
+__all__ = ["leg_reach_m", "step_limits"]
+
+_IK_ITERATIONS = 200
+_IK_DAMPING = 1e-4
+_POS_TOL_M = 1e-3
+_ROT_TOL_RAD = 1e-3
+_BISECTION_TOL_M = 1e-3
+_MAX_REACH_M = 1.0
+
+
+def _leg_dofs(robot: RobotModel, side: str) -> np.ndarray:
+    """Velocity indices of the joints between the free flyer and the ``side`` sole."""
+    model = robot.model
+    joint = model.frames[robot.sole_frame_id(side)].parentJoint
+    dofs = []
+    while joint > 1:  # 0 is the universe, 1 the free flyer
+        j = model.joints[joint]
+        dofs.extend(range(j.idx_v, j.idx_v + j.nv))
+        joint = model.parents[joint]
+    return np.array(sorted(dofs), dtype=np.int64)
+
+
+def _reachable(robot: RobotModel, data: pin.Data, side: str, dofs: np.ndarray,
+               offset_xy_m: np.ndarray) -> bool:
+    """Whether the leg reaches its nominal sole pose moved by ``offset_xy_m`` (world x, y) [m], sole flat,
+    base at the nominal posture, within the joint limits (damped least squares, clamped iterates)."""
+    model, frame = robot.model, robot.sole_frame_id(side)
+    q = robot.q_nominal.copy()
+    pin.framesForwardKinematics(model, data, q)
+    target = pin.SE3(data.oMf[frame].rotation.copy(),
+                     data.oMf[frame].translation + np.array([offset_xy_m[0], offset_xy_m[1], 0.0]))
+    q_idx = np.array([model.joints[j].idx_q for j in range(2, model.njoints)
+                      if model.joints[j].idx_v in set(dofs.tolist())], dtype=np.int64)
+    for _ in range(_IK_ITERATIONS):
+        pin.framesForwardKinematics(model, data, q)
+        err = pin.log6(data.oMf[frame].actInv(target)).vector  # in the sole frame
+        if np.linalg.norm(err[:3]) < _POS_TOL_M and np.linalg.norm(err[3:]) < _ROT_TOL_RAD:
+            return True
+        jac = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL)[:, dofs]
+        dq = jac.T @ np.linalg.solve(jac @ jac.T + _IK_DAMPING * np.eye(6), err)
+        v = np.zeros(model.nv)
+        v[dofs] = dq
+        q = pin.integrate(model, q, v)
+        q[q_idx] = np.clip(q[q_idx], robot.q_min[q_idx], robot.q_max[q_idx])
+    return False
+
+
+def leg_reach_m(robot: RobotModel, side: str, direction_xy: np.ndarray) -> float:
+    """Largest horizontal displacement [m] of the ``side`` sole along the unit ``direction_xy`` (world) that
+    the leg reaches with the base at the nominal posture (module docstring), by bisection to 1 mm."""
+    data = robot.new_data()
+    dofs = _leg_dofs(robot, side)
+    u = np.asarray(direction_xy, dtype=float) / np.linalg.norm(direction_xy)
+    lo, hi = 0.0, _MAX_REACH_M
+    while hi - lo > _BISECTION_TOL_M:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _reachable(robot, data, side, dofs, mid * u) else (lo, mid)
+    return lo
+
+
+def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9,
+                sole_clearance_m: float = 0.01) -> StepLimits:
+    """:class:`reference.StepLimits` of ``robot`` (module docstring: how the numbers are obtained)."""
+    reach = {}
+    for name, (dx, dy_left) in {"fwd": (1.0, 0.0), "back": (-1.0, 0.0), "out": (0.0, 1.0),
+                                "in": (0.0, -1.0)}.items():
+        reach[name] = min(leg_reach_m(robot, "left", np.array([dx, dy_left])),
+                          leg_reach_m(robot, "right", np.array([dx, -dy_left])))
+    f, w0 = reach_fraction, robot.foot_separation_m
+    length = 2.0 * f * min(reach["fwd"], reach["back"])
+    sole_width = 2.0 * robot.sole_half_width_m
+    return StepLimits(
+        max_forward_m=length, max_backward_m=length,
+        min_width_m=max(w0 - 2.0 * f * reach["in"], sole_width + sole_clearance_m),
+        max_width_m=w0 + 2.0 * f * reach["out"], sole_clearance_m=sole_clearance_m,
+        source=(f"{robot.name}: leg IK at the nominal posture within the joint limits; reach forward "
+                f"{reach['fwd']:.3f} m, backward {reach['back']:.3f} m, outward {reach['out']:.3f} m, inward "
+                f"{reach['in']:.3f} m; x{f} (robots.step_limits)"),
+    )

@@ -1,0 +1,39 @@
+"""Step reach of Talos from its Pinocchio model (``robots.step_limits``): leg IK within the joint limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reference import StepLimits
+from robots import load_robot
+from robots.step_limits import _leg_dofs, _reachable, leg_reach_m, step_limits
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return load_robot("talos")
+
+
+def test_talos_step_limits_are_derived_and_consistent(talos) -> None:
+    lim = step_limits(talos)
+    assert isinstance(lim, StepLimits) and "talos" in lim.source
+    # a 0.25 m default step (0.4 m/s) and the 0.17 m stance fit inside; the reach is below a leg length
+    assert 0.3 < lim.max_forward_m < talos.com_height_m
+    assert lim.min_width_m == pytest.approx(2 * talos.sole_half_width_m + lim.sole_clearance_m)
+    assert talos.foot_separation_m + 0.1 < lim.max_width_m < 2 * talos.com_height_m
+    # the formula of the module docstring, from the reach of the legs
+    fwd = min(leg_reach_m(talos, s, [1.0, 0.0]) for s in ("left", "right"))
+    back = min(leg_reach_m(talos, s, [-1.0, 0.0]) for s in ("left", "right"))
+    assert lim.max_forward_m == pytest.approx(2 * 0.9 * min(fwd, back), abs=1e-9)
+
+
+@pytest.mark.parametrize(("side", "direction"), [("left", (1.0, 0.0)), ("right", (0.0, -1.0))])
+def test_reach_is_the_edge_of_what_the_leg_ik_reaches(talos, side: str, direction: tuple) -> None:
+    """Bisection to 1 mm: reachable just inside, not 5 mm beyond (flat sole, joint limits held)."""
+    reach = leg_reach_m(talos, side, np.array(direction))
+    data, dofs = talos.new_data(), _leg_dofs(talos, side)
+    u = np.array(direction)
+    assert _reachable(talos, data, side, dofs, (reach - 1e-3) * u)
+    assert not _reachable(talos, data, side, dofs, (reach + 5e-3) * u)
+    assert dofs.size == 6  # hip (3), knee, ankle (2)
