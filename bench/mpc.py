@@ -6,10 +6,17 @@ replanned every 10 ms, each solve warm-started from the previous one. Cold: a fr
 ``MpcSolution.solve_time_us``: the whole ``solve`` call (packing, CasADi evaluation, QP solve, status
 check, rollout and margins), not only the QP solver.
 
+Step adaptation (``MpcConfig.step_adaptation``, the next two footsteps as variables) against fixed
+footsteps, in the same run with the solves interleaved (one each per 10 ms tick, so both see the same
+machine load): the undisturbed 10-step walk (keys ``steps_solve_warm_median_us``, ``steps_solve_warm_p99_us``,
+``fixed_solve_warm_median_us``, ``fixed_solve_warm_p99_us``, ``steps_over_fixed_median``, ``..._p99``),
+and the same walk with a 0.4 m/s lateral kick mid stance (``steps_kick_...``, ``fixed_kick_...``; the fixed
+MPC does not recover from it). The walker puts each footstep where the MPC last adapted it.
+
 Usage: ``python bench/mpc.py [--json] [--warm N] [--cold N] [--variants ...] [--knots ...]``; with
 ``--json`` the last stdout line is one JSON object (keys ``solve_warm_median_us``, ``solve_warm_p99_us``,
 ``solve_cold_median_us`` for the default horizon, ``solve_warm_median_us_by_knots``, ``cpu``, plus the
-same for the alternative QP forms).
+same for the alternative QP forms, plus the step-adaptation keys above).
 Each horizon also prints which path the warm solves took (active set reused as it was, repaired by a few
 changes, the QP solver, the failure fallback) with the fraction and median/p99 of each.
 """
@@ -27,8 +34,9 @@ import numpy as np
 from _bench import cpu_model  # before the project: drops bench/ (bench/reference.py) from sys.path
 from lip_gait import LipGait
 
-from controller.mpc import Mpc, MpcConfig
+from controller.mpc import Mpc, MpcConfig, StepAdaptation
 from controller.mpc.model import lip_flow
+from reference import StepLimits
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 PERIOD_S = 0.01
@@ -92,6 +100,35 @@ def cold_times(cfg: MpcConfig, n: int) -> np.ndarray:
     return np.array(times)
 
 
+#: reach of the LIP walker (numbers as robots.step_limits gives them; the LIP has no legs)
+STEP_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
+
+
+def steps_vs_fixed(n: int, kick_mps: tuple[float, float] | None) -> dict[str, np.ndarray]:
+    """Warm solve times [us] of the fixed-footstep and the footstep-adapting MPC, interleaved per tick,
+    each in its own closed loop on the exact LIP (optionally kicked at 2.2 s)."""
+    cfgs = {"fixed": MpcConfig(), "steps": MpcConfig(step_adaptation=StepAdaptation(limits=STEP_LIMITS,
+                                                                                     w_footstep=100.0))}
+    mpcs = {name: Mpc(cfg) for name, cfg in cfgs.items()}
+    s0 = GAIT.sample(1.5 if kick_mps else 0.0)
+    t0 = 1.5 if kick_mps else 0.0
+    state = {name: (s0["com_pos_w"][0], s0["com_vel_w"][0]) for name in cfgs}
+    moved: dict[str, dict] = {name: {} for name in cfgs}
+    times: dict[str, list[float]] = {name: [] for name in cfgs}
+    for j in range(n + 1):
+        t = t0 + j * PERIOD_S
+        for name, cfg in cfgs.items():
+            pos, vel = state[name]
+            if kick_mps and abs(t - 2.2) < 1e-9:
+                vel = vel + np.asarray(kick_mps)
+            sol = mpcs[name].solve(pos, vel, GAIT.mpc_reference(t, cfg, moved[name]))
+            moved[name].update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+            if j:  # the first solve sets the solver up
+                times[name].append(sol.solve_time_us)
+            state[name] = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)[:2]
+    return {name: np.array(v) for name, v in times.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
@@ -132,6 +169,19 @@ def main() -> None:
                 result[f"{prefix}_cold_p99_us"] = float(np.percentile(cold, 99))
         prefix = "solve" if name == "default" else f"{name}_solve"
         result[f"{prefix}_warm_median_us_by_knots"] = by_knots
+    print("\n== step adaptation (2 footstep variables) vs fixed footsteps, interleaved, 16 knots")
+    for label, kick in (("", None), ("kick_", (0.0, -0.4))):
+        times = steps_vs_fixed(args.warm * 2, kick)
+        for name in ("fixed", "steps"):
+            med, p99 = float(np.median(times[name])), float(np.percentile(times[name], 99))
+            result[f"{name}_{label}solve_warm_median_us"] = med
+            result[f"{name}_{label}solve_warm_p99_us"] = p99
+            print(f"{label or 'walk_'}{name:>6}: median {med:7.0f} us, p99 {p99:7.0f} us")
+        for stat in ("median", "p99"):
+            key = f"{label}solve_warm_{stat}_us"
+            ratio = result[f"steps_{key}"] / result[f"fixed_{key}"]
+            result[f"steps_over_fixed_{label}{stat}"] = ratio
+            print(f"  steps / fixed {stat}: {ratio:.2f}x (target median <= 1.5x, p99 <= 4x)")
     print("\n(us per MpcSolution.solve_time_us; the machine is shared, so expect noise)")
     if args.json:
         print(json.dumps(result))

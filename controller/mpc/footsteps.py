@@ -29,13 +29,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from controller.mpc.step_kernels import footstep_table, knot_rows
 from reference.errors import InvalidParameterError
 from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits", "free_footsteps",
-           "knot_layout"]
+__all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits", "knot_layout"]
 
 #: Offset of a never-active limit row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -112,6 +112,7 @@ class FootstepReference:
     bos_a_m: float
     bos_e_m: float
     target_xy_w: np.ndarray | None = field(default=None)
+    side_index: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.sides)
@@ -129,6 +130,7 @@ class FootstepReference:
         for side in self.sides:
             if side not in SIDES:
                 raise InvalidParameterError("sides", self.sides, f"each one of {SIDES}")
+        _set(self, "side_index", np.array([SIDES.index(s) for s in self.sides], dtype=np.int64))  # 0 left
         if len(self.indices) != n:
             raise InvalidParameterError("indices", self.indices, f"{n} plan footstep indices")
         if n and not (np.all(self.t_touchdown_s > self.t_liftoff_s)
@@ -142,13 +144,6 @@ class FootstepReference:
     def n_footsteps(self) -> int:
         """Number n of footsteps given."""
         return len(self.sides)
-
-
-def free_footsteps(ref: FootstepReference, t0_s: float, adaptation: StepAdaptation) -> np.ndarray:
-    """Indices (into ``ref``) of the footsteps that are variables at ``t0_s``: the first
-    ``adaptation.n_footsteps`` that land more than ``min_time_to_touchdown_s`` after t0 (m,), m <= n."""
-    late = np.flatnonzero(ref.t_touchdown_s - t0_s > adaptation.min_time_to_touchdown_s)
-    return late[: adaptation.n_footsteps]
 
 
 @dataclass(frozen=True)
@@ -188,7 +183,9 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
                 ) -> KnotLayout:
     """The :class:`KnotLayout` of the knots ``t_s`` (K+1,) [s] (module docstring).
 
-    Contact schedule from the footstep times: at time t, footstep j swings on [t_liftoff_j, t_touchdown_j)
+    Compiled: :func:`controller.mpc.step_kernels.footstep_table` (placements, variables, reach rows of
+    each slot against the foot it is placed from) and ``knot_rows`` (per knot). Contact schedule from
+    the footstep times: at time t, footstep j swings on [t_liftoff_j, t_touchdown_j)
     (single support on the latest foot of the other side; BoS pair: that foot and footstep j), otherwise
     both latest feet stand (double support; BoS pair: both). A knot's support applies to its interval and
     is taken at its start, like the reference's polygons.
@@ -199,108 +196,29 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     """
     n_f, n = adaptation.n_footsteps, ref.n_footsteps
     n_k = t_s.size
-    free = free_footsteps(ref, float(t_s[0]), adaptation)
-    # table of foot placements: rows 0, 1 = the current left / right, rows 2 + j = footstep j
-    xy = np.vstack([ref.feet_xy_w, ref.xy_w])
-    yaw = np.concatenate([ref.feet_yaw_rad, ref.yaw_rad])
-    slot = np.full(n + 2, -1, dtype=np.int64)
-    slot[2 + free] = np.arange(free.size)
-    offset = xy.copy()  # a row's position: offset + F_slot (slot >= 0), or offset (fixed)
-    offset[2 + free] = 0.0
-    if free.size:  # the footsteps after the last variable keep their place relative to it (moved rigidly)
-        last = int(free[-1])
-        slot[3 + last :] = free.size - 1
-        offset[3 + last :] = xy[3 + last :] - xy[2 + last]
-    side_of = np.array([0, 1] + [SIDES.index(s) for s in ref.sides], dtype=np.int64)
-    # latest[m, side]: the table row of that side's foot once footsteps 0..m-1 have landed
-    latest = np.empty((n + 1, 2), dtype=np.int64)
-    latest[0] = (0, 1)
-    for j in range(n):
-        latest[j + 1] = latest[j]
-        latest[j + 1, side_of[2 + j]] = 2 + j
-    n_lo = np.searchsorted(ref.t_liftoff_s, t_s, side="right")
-    n_td = np.searchsorted(ref.t_touchdown_s, t_s, side="right")
-    swinging = n_lo > n_td
-    j_sw = np.minimum(n_td, max(n - 1, 0))
-    # double support: a = the side that lifts next (after the last footstep: the older foot), b = the other
-    if n:
-        fs_side = side_of[2:]
-        next_side = np.where(n_td < n, fs_side[np.minimum(n_td, n - 1)], 1 - fs_side[-1])
-    else:
-        next_side = np.zeros(n_k, dtype=np.int64)
-    rows_now = latest[n_td]  # (K+1, 2)
-    idx = np.arange(n_k)
-    a_ds = rows_now[idx, next_side]
-    b_ds = rows_now[idx, 1 - next_side]
-    stance = rows_now[idx, 1 - side_of[2 + j_sw]] if n else a_ds
-    a = np.where(swinging, stance, a_ds)
-    b = np.where(swinging, stance, b_ds)
-    pa, pb = xy[a], xy[b]
-    seg = pb - pa
-    seg2 = seg[:, 0] ** 2 + seg[:, 1] ** 2
-    along = (zmp_ref_w[:, 0] - pa[:, 0]) * seg[:, 0] + (zmp_ref_w[:, 1] - pa[:, 1]) * seg[:, 1]
-    beta = np.clip(along / np.maximum(seg2, 1e-12), 0.0, 1.0)
-    # sliding sole (1 - beta) R_a (+) beta R_b: the 4 normals of each rectangle; along its own normals a
-    # rectangle reaches (hl, hl, hw, hw), along the other's, rotated by dyaw, r1 or r2
-    hl, hw = 0.5 * ref.sole_length_m, 0.5 * ref.sole_width_m
-    ca_, sa_ = np.cos(yaw[a]), np.sin(yaw[a])
-    cb_, sb_ = np.cos(yaw[b]), np.sin(yaw[b])
-    normals = np.empty((n_k, 8, 2))
-    for r, (c, s_, sign, turn) in enumerate(((ca_, sa_, 1.0, 0), (ca_, sa_, -1.0, 0), (ca_, sa_, 1.0, 1),
-                                              (ca_, sa_, -1.0, 1), (cb_, sb_, 1.0, 0), (cb_, sb_, -1.0, 0),
-                                              (cb_, sb_, 1.0, 1), (cb_, sb_, -1.0, 1))):
-        normals[:, r, 0] = sign * (-s_ if turn else c)
-        normals[:, r, 1] = sign * (c if turn else s_)
-    dyaw = yaw[b] - yaw[a]
-    cd, sd = np.abs(np.cos(dyaw)), np.abs(np.sin(dyaw))
-    r1, r2 = hl * cd + hw * sd, hl * sd + hw * cd
-    own = np.array([hl, hl, hw, hw])
-    rad = np.empty((n_k, 8))
-    rad[:, :4] = (1.0 - beta)[:, None] * own + beta[:, None] * np.stack([r1, r1, r2, r2], axis=1)
-    rad[:, 4:] = beta[:, None] * own + (1.0 - beta)[:, None] * np.stack([r1, r1, r2, r2], axis=1)
-    centre = pa + beta[:, None] * seg
-    sup_b = rad + normals[:, :, 0] * centre[:, :1] + normals[:, :, 1] * centre[:, 1:]
-    sup_w = np.zeros((n_k, n_f))
-    for rows, weight in ((a, 1.0 - beta), (b, beta)):
-        s = slot[rows]
-        has = s >= 0
-        np.add.at(sup_w, (idx[has], s[has]), weight[has])
-    variable = (slot[a] >= 0) | (slot[b] >= 0)
-    # BoS CoP pair: single support (stance, footstep j), double support (a, b)
-    c1 = np.where(swinging, stance, a_ds)
-    c2 = np.where(swinging, 2 + j_sw, b_ds)
-    cop_fixed = np.zeros((n_k, 2, 2))
-    cop_w = np.zeros((n_k, 2, n_f))
-    for i, rows in enumerate((c1, c2)):
-        s = slot[rows]
-        has = s >= 0
-        cop_fixed[:, i] = offset[rows]
-        cop_w[idx[has], i, s[has]] = 1.0
-    # reach of each slot from the foot it is placed from (the other side's latest foot before it)
-    lim = adaptation.limits
+    # placement table: rows 0, 1 = the current left / right foot, rows 2 + j = footstep j
+    xy, yaw, offset = np.empty((n + 2, 2)), np.empty(n + 2), np.empty((n + 2, 2))
+    slot, side_of = np.empty(n + 2, dtype=np.int64), np.empty(n + 2, dtype=np.int64)
+    latest, free = np.empty((n + 1, 2), dtype=np.int64), np.empty(n_f, dtype=np.int64)
+    f_nominal, f_target = np.zeros((n_f, 2)), np.zeros((n_f, 2))
     limit_a = np.tile(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), (n_f, 1, 1))
-    limit_b = np.full((n_f, 4), INACTIVE_ROW_M)
-    limit_fixed = np.zeros((n_f, 2))
+    limit_b, limit_fixed = np.full((n_f, 4), INACTIVE_ROW_M), np.zeros((n_f, 2))
     limit_w = np.zeros((n_f, n_f))
-    f_nominal = np.zeros((n_f, 2))
-    f_target = np.zeros((n_f, 2))
-    for s, j in enumerate(free):
-        f_nominal[s], f_target[s] = ref.xy_w[j], ref.target_xy_w[j]
-        side = side_of[2 + j]
-        base = latest[j, 1 - side]
-        ex = np.array([np.cos(yaw[base]), np.sin(yaw[base])])
-        ey = np.array([-ex[1], ex[0]])
-        toward = 1.0 if side == 0 else -1.0  # the swing side: left of a right stance foot, or right
-        limit_a[s] = np.stack([ex, -ex, toward * ey, -toward * ey])
-        dyaw = float(yaw[2 + j] - yaw[base])
-        limit_b[s] = (lim.max_forward_m, lim.max_backward_m, lim.max_width_m,
-                      -lim.min_lateral_m(ref.sole_length_m, ref.sole_width_m, dyaw))
-        if slot[base] >= 0:
-            limit_w[s, slot[base]] = 1.0
-        else:
-            limit_fixed[s] = xy[base]
-    return KnotLayout(free=free, f_nominal=f_nominal, f_target=f_target, support_variable=variable,
-                      support_a=normals, support_b=sup_b, support_w=sup_w, cop_fixed=cop_fixed, cop_w=cop_w,
+    lim = adaptation.limits
+    numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
+                        lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])
+    m = footstep_table(ref.feet_xy_w, ref.feet_yaw_rad, ref.xy_w, ref.yaw_rad, ref.side_index,
+                       ref.t_touchdown_s, ref.target_xy_w, float(t_s[0]), adaptation.min_time_to_touchdown_s,
+                       numbers, xy, yaw, offset, slot, side_of, latest, free, f_nominal, f_target, limit_a,
+                       limit_b, limit_fixed, limit_w)
+    variable = np.zeros(n_k, dtype=np.bool_)
+    sup_a, sup_b = np.zeros((n_k, 8, 2)), np.zeros((n_k, 8))
+    sup_w, cop_fixed, cop_w = np.zeros((n_k, n_f)), np.zeros((n_k, 2, 2)), np.zeros((n_k, 2, n_f))
+    knot_rows(np.ascontiguousarray(t_s, dtype=float), np.ascontiguousarray(zmp_ref_w, dtype=float), xy, yaw,
+              offset, slot, side_of, latest, ref.t_liftoff_s, ref.t_touchdown_s, 0.5 * ref.sole_length_m,
+              0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, cop_fixed, cop_w)
+    return KnotLayout(free=free[:m], f_nominal=f_nominal, f_target=f_target, support_variable=variable,
+                      support_a=sup_a, support_b=sup_b, support_w=sup_w, cop_fixed=cop_fixed, cop_w=cop_w,
                       limit_a=limit_a, limit_b=limit_b, limit_fixed=limit_fixed, limit_w=limit_w)
 
 
@@ -311,8 +229,9 @@ def clip_to_limits(layout: KnotLayout, f_xy_w: np.ndarray) -> np.ndarray:
     for s in range(out.shape[0]):
         base = layout.limit_fixed[s] + layout.limit_w[s] @ out
         ax, ay = layout.limit_a[s, 0], layout.limit_a[s, 2]
-        lo_x, hi_x = -layout.limit_b[s, 1], layout.limit_b[s, 0]
-        lo_y, hi_y = -layout.limit_b[s, 3], layout.limit_b[s, 2]
-        d = out[s] - base
-        out[s] = base + np.clip(d @ ax, lo_x, hi_x) * ax + np.clip(d @ ay, lo_y, hi_y) * ay
+        lim_b = layout.limit_b[s].tolist()
+        dx, dy = (out[s] - base) @ ax, (out[s] - base) @ ay
+        dx = min(max(float(dx), -lim_b[1]), lim_b[0])
+        dy = min(max(float(dy), -lim_b[3]), lim_b[2])
+        out[s] = base + dx * ax + dy * ay
     return out

@@ -99,6 +99,7 @@ class Mpc:
         self._banded: BandedKkt | None = None
         self._eq_rows = np.zeros(0, dtype=np.int64)
         self._steps = StepNumbers(self.config) if self.config.adapts_steps else None
+        self._a_cols: np.ndarray | None = None
         if self._reuse and not self.problem.condensed and self._steps is None:  # constant Hessian, banded
             prob = self.problem
             self._eq_rows = np.arange(prob.rows["init"].start, prob.rows["dyn"].stop)
@@ -137,7 +138,27 @@ class Mpc:
             p[sl["term_a"]] = ref.support_a[k].ravel()
             p[sl["term_b"]] = ref.support_b[k].ravel()
         if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
-            self._steps.pack(p, sl, ref, omega, self._prev_solution, pos, vel)
+            self._steps.pack(p, sl, ref, omega, self._prev_solution, self._rollout)
+
+    def _linearised_bos_rows(self, z: np.ndarray, margin: float, s_mos: np.ndarray) -> np.ndarray:
+        """The QP's linearised eq. 9 rows g_lin at the solution ``z`` (K, 2 or 1, 4) [m]: A z minus the
+        shifted bound u - g(0), minus the margin, plus the slack (``problem``: g_lin - s <= -margin)."""
+        prob = self.problem
+        if self._a_cols is None:
+            self._a_cols = np.repeat(np.arange(prob.n_var), np.diff(prob.a_indptr))
+        rows = prob.rows["mos"]
+        a_nz, up = self._outs[1], self._outs[3]
+        az = np.bincount(prob.a_indices, weights=a_nz * z[self._a_cols], minlength=prob.n_con)
+        g = (az[rows] - up[rows] - margin).reshape(self.config.horizon_knots, -1, 4)
+        return g + s_mos[:, None, None]
+
+    def _rollout(self, zmp_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exact LIP CoM positions and velocities (K+1, 2) under the ZMPs (K, 2) from the packed x0
+        (the QP's own map, compiled)."""
+        self._u_roll[:] = zmp_w.ravel()
+        self._roll()
+        x = self._x_roll.reshape(-1, 4)
+        return x[:, :2].copy(), x[:, 2:].copy()
 
     def _check_reference(self, reference: MpcReference) -> None:
         cfg = self.config
@@ -378,6 +399,11 @@ class Mpc:
             slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
             if "F" in var:
                 slacks["F"] = z[var["F"]].reshape(-1, 2).copy()
+                if "mos" in self.problem.rows:  # the linearisation, checked at the QP's own solution
+                    pos_qp, vel_qp = self._rollout(zmp)
+                    slacks["lin_err"] = np.array([self._steps.linearisation_error(
+                        xcom(pos_qp, vel_qp, omega), slacks["F"],
+                        self._linearised_bos_rows(z, margin, slacks["s_mos"]))])
         else:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], status)
@@ -420,7 +446,8 @@ class Mpc:
         com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()
         xi = xcom(com_pos, com_vel, omega)
         if steps is not None:  # the exact eq. 9 diamond of the adapted CoPs
-            mos, mos_end, lin_err = steps.bos_margins(xi, f_xy)
+            mos, mos_end = steps.bos_margins(xi, f_xy)
+            lin_err = float(slacks.pop("lin_err", np.zeros(1))[0])
         else:
             mos = _halfplane_margin(ref.bos_a, ref.bos_b, xi)
             # XCoM segment of interval k (xi_k -> xi_{k+1}, straight) against the BoS of knot k

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["diamond_check", "diamond_distances", "diamond_linearisation", "diamond_rows"]
+__all__ = ["diamond_distances", "diamond_linearisation", "diamond_rows"]
 
 _ROWS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))
 #: CoPs closer than this [m] are held apart in the formula (the diamond is undefined for coincident CoPs;
@@ -59,14 +59,3 @@ def diamond_linearisation() -> ca.Function:
     return ca.Function("diamond_linearisation", [xi, c1, c2, a, e],
                        [g, ca.jacobian(g, xi), ca.jacobian(g, c1), ca.jacobian(g, c2)])
 
-
-def diamond_check(n_points: int) -> ca.Function:
-    """CasADi function of n points at once: (xi, c1, c2, xi0, c1_0, c2_0 (2, n) each, a, e) -> (g (4, n),
-    g_lin (4, n)): the exact rows at (xi, c1, c2) and the expansion about (xi0, c1_0, c2_0) there."""
-    xi, c1, c2, a, e = _symbols()
-    xi0, c10, c20 = ca.SX.sym("xi0", 2), ca.SX.sym("c1_0", 2), ca.SX.sym("c2_0", 2)
-    g0, g_xi, g_1, g_2 = diamond_linearisation()(xi0, c10, c20, a, e)
-    lin = g0 + g_xi @ (xi - xi0) + g_1 @ (c1 - c10) + g_2 @ (c2 - c20)
-    one = ca.Function("diamond_check1", [xi, c1, c2, xi0, c10, c20, a, e],
-                      [diamond_rows(xi, c1, c2, a, e), lin])
-    return one.map(n_points, [False] * 6 + [True, True], [False, False])

@@ -10,14 +10,15 @@ re-linearised every control period.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from controller.mpc.config import MpcConfig
 from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
-from controller.mpc.model import lip_rollout
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
-from controller.mpc.step_bos import diamond_check
+from controller.mpc.step_bos import diamond_distances
 from reference.errors import InvalidParameterError
 
 __all__ = ["LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
@@ -38,9 +39,10 @@ class StepNumbers:
         k = config.horizon_knots
         n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
         self._knots = np.concatenate([np.arange(k + 1), np.arange(k)])
-        self._check_in = [np.zeros((n, 2)) for _ in range(6)] + [np.zeros(1), np.zeros(1)]
-        self._check_out = [np.zeros((n, 4)), np.zeros((n, 4))]  # column-major (4, n)
-        self._check_buf, self._check = diamond_check(n).buffer()
+        self._check_in = [np.zeros((n, 2)) for _ in range(3)] + [np.zeros(1), np.zeros(1)]
+        self._check_out = [np.zeros((n, 4))]  # column-major (4, n)
+        mapped = diamond_distances().map(n, [False, False, False, True, True], [False])
+        self._check_buf, self._check = mapped.buffer()
         for i, arr in enumerate(self._check_in):
             self._check_buf.set_arg(i, memoryview(arr))
         for i, arr in enumerate(self._check_out):
@@ -57,9 +59,11 @@ class StepNumbers:
                                         "a FootstepReference (config.step_adaptation is set)")
 
     def pack(self, p: np.ndarray, slices: dict[str, slice], ref: MpcReference, omega: np.ndarray,
-             prev: MpcSolution | None, com_pos_w: np.ndarray, com_vel_w: np.ndarray) -> None:
-        """Write the footstep parameters (and the moved support polygons) into ``p``; the measured CoM
-        position [m] and velocity [m/s] give the XCoM expansion point."""
+             prev: MpcSolution | None,
+             rollout: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]) -> None:
+        """Write the footstep parameters (and the moved support polygons) into ``p``. ``rollout`` maps ZMPs
+        (K, 2) [m] to the exact LIP CoM positions and velocities (K+1, 2) from the measured state (the
+        MPC's own compiled map): it gives the XCoM expansion point."""
         cfg, k = self.config, self.config.horizon_knots
         fs = ref.footsteps
         lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation)
@@ -73,7 +77,7 @@ class StepNumbers:
                 if i in done:
                     f_lin[s] = done[i]
             held = np.clip(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0, k - 1)
-            pos, vel = lip_rollout(com_pos_w, com_vel_w, prev.zmp[held], omega[:k], np.diff(ref.t_s))
+            pos, vel = rollout(prev.zmp[held])
             xi_lin = pos + vel / omega[:, None]
         f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
         self.f_lin, self.xi_lin = f_lin, xi_lin
@@ -118,23 +122,33 @@ class StepNumbers:
     def cops(self, f_xy_w: np.ndarray) -> np.ndarray:
         """The knots' CoP pairs (K+1, 2, 2) [m] with the footsteps at ``f_xy_w`` (n_f, 2)."""
         lay = self.layout
-        return lay.cop_fixed + np.einsum("kis,sj->kij", lay.cop_w, f_xy_w)
+        return lay.cop_fixed + lay.cop_w @ f_xy_w
 
-    def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
-        (K+1,), of xi_{k+1} against knot k's BoS (K,), and the largest |g - g_lin| of the QP's rows at
-        points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M` [m]."""
+    def _exact_rows(self, xi: np.ndarray, f_xy_w: np.ndarray) -> np.ndarray:
+        """Exact eq. 9 rows g (2K+1, 4) [m]: xi_0..xi_K against their knots' BoS, then xi_1..xi_K against
+        the BoS of knots 0..K-1, with the footsteps at ``f_xy_w``."""
         k, knots = self.config.horizon_knots, self._knots
-        cops, cops_lin = self.cops(f_xy_w), self.cops(self.f_lin)
+        cops = self.cops(f_xy_w)
         inp = self._check_in
         inp[0][: k + 1], inp[0][k + 1 :] = xi, xi[1:]
-        inp[3][: k + 1], inp[3][k + 1 :] = self.xi_lin, self.xi_lin[1:]
         inp[1][:], inp[2][:] = cops[knots, 0], cops[knots, 1]
-        inp[4][:], inp[5][:] = cops_lin[knots, 0], cops_lin[knots, 1]
-        inp[6][0], inp[7][0] = self._shape
+        inp[3][0], inp[4][0] = self._shape
         self._check()
-        g, lin = self._check_out  # (n, 4)
-        mos_all = -g.max(axis=1)
-        near = mos_all >= -LINEARISATION_CHECK_DEPTH_M
-        err = float(np.abs(g[near] - lin[near]).max(initial=0.0))
-        return mos_all[: k + 1], mos_all[k + 1 :], err
+        return self._check_out[0]
+
+    def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
+        (K+1,) and of xi_{k+1} against knot k's BoS (K,) [m]."""
+        k = self.config.horizon_knots
+        mos_all = -self._exact_rows(xi, f_xy_w).max(axis=1)
+        return mos_all[: k + 1], mos_all[k + 1 :]
+
+    def linearisation_error(self, xi: np.ndarray, f_xy_w: np.ndarray, g_lin: np.ndarray) -> float:
+        """Largest |g - g_lin| [m] between the exact rows at the QP's own solution (its XCoM ``xi`` (K+1, 2),
+        footsteps ``f_xy_w``) and the QP's linearised rows there, ``g_lin`` (K, 2 or 1, 4): xi_k against the
+        BoS of knot k, then of knot k - 1; at points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M`."""
+        k = self.config.horizon_knots
+        g = self._exact_rows(xi, f_xy_w)
+        exact = np.stack([g[1 : k + 1], g[k + 1 :]], axis=1)[:, : g_lin.shape[1]]  # (K, 2|1, 4)
+        near = -exact.max(axis=2, keepdims=True) >= -LINEARISATION_CHECK_DEPTH_M
+        return float(np.abs(exact - g_lin)[np.broadcast_to(near, exact.shape)].max(initial=0.0))

@@ -1,0 +1,136 @@
+"""Compiled (numba) per-knot loop of the footstep layout (``controller.mpc.footsteps.knot_layout``).
+
+One pass over the K+1 knots instead of some fifty small numpy calls (which cost more in call overhead
+than in arithmetic at K = 16). The single implementation of the layout's per-knot part; cached on disk
+(``cache=True``). Arguments are float64 / int64 arrays, C-contiguous.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["footstep_table", "knot_rows"]
+
+
+@njit(cache=True)
+def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarray, yaw_rad: np.ndarray,
+                   side: np.ndarray, t_touchdown: np.ndarray, target_xy_w: np.ndarray, t0_s: float,
+                   min_time_to_touchdown_s: float, limits: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
+                   offset: np.ndarray, slot: np.ndarray, side_of: np.ndarray, latest: np.ndarray,
+                   free: np.ndarray, f_nominal: np.ndarray, f_target: np.ndarray, limit_a: np.ndarray,
+                   limit_b: np.ndarray, limit_fixed: np.ndarray, limit_w: np.ndarray) -> int:
+    """The placement table of :func:`knot_rows` and the slots' reach rows; returns the number m of
+    variables (``free[:m]``: their footstep indices). Outputs: ``limit_b`` pre-filled with the inactive
+    offset, ``limit_w`` / ``limit_fixed`` / ``f_*`` zeroed; ``limits`` = (max_forward, max_backward,
+    max_width, min_width, clearance, sole_length, sole_width) [m] (``reference.StepLimits``)."""
+    n, n_f = xy_w.shape[0], free.size
+    for i in range(2):
+        xy[i, 0], xy[i, 1], yaw[i], side_of[i] = feet_xy_w[i, 0], feet_xy_w[i, 1], feet_yaw_rad[i], i
+    m = 0
+    for j in range(n):
+        xy[2 + j, 0], xy[2 + j, 1], yaw[2 + j], side_of[2 + j] = xy_w[j, 0], xy_w[j, 1], yaw_rad[j], side[j]
+        if m < n_f and t_touchdown[j] - t0_s > min_time_to_touchdown_s:
+            free[m] = j
+            m += 1
+    for r in range(n + 2):
+        slot[r] = -1
+        offset[r, 0], offset[r, 1] = xy[r, 0], xy[r, 1]
+    for s in range(m):  # the variables; the footsteps after the last one move rigidly with it
+        slot[2 + free[s]] = s
+        offset[2 + free[s], 0], offset[2 + free[s], 1] = 0.0, 0.0
+    if m:
+        last = 2 + free[m - 1]
+        for r in range(last + 1, n + 2):
+            slot[r] = m - 1
+            offset[r, 0], offset[r, 1] = xy[r, 0] - xy[last, 0], xy[r, 1] - xy[last, 1]
+    latest[0, 0], latest[0, 1] = 0, 1
+    for j in range(n):
+        latest[j + 1, 0], latest[j + 1, 1] = latest[j, 0], latest[j, 1]
+        latest[j + 1, side_of[2 + j]] = 2 + j
+    hl, hw = 0.5 * limits[5], 0.5 * limits[6]
+    for s in range(m):
+        j = free[s]
+        f_nominal[s, 0], f_nominal[s, 1] = xy_w[j, 0], xy_w[j, 1]
+        f_target[s, 0], f_target[s, 1] = target_xy_w[j, 0], target_xy_w[j, 1]
+        base = latest[j, 1 - side_of[2 + j]]
+        c, sn = math.cos(yaw[base]), math.sin(yaw[base])
+        toward = 1.0 if side_of[2 + j] == 0 else -1.0  # the swing side of the base foot
+        rows = ((c, sn), (-c, -sn), (-toward * sn, toward * c), (toward * sn, -toward * c))
+        for r in range(4):
+            limit_a[s, r, 0], limit_a[s, r, 1] = rows[r]
+        dyaw = yaw[2 + j] - yaw[base]
+        overlap_free = hw + hl * abs(math.sin(dyaw)) + hw * abs(math.cos(dyaw)) + limits[4]
+        limit_b[s, 0], limit_b[s, 1], limit_b[s, 2] = limits[0], limits[1], limits[2]
+        limit_b[s, 3] = -max(limits[3], overlap_free)  # StepLimits.min_lateral_m
+        if slot[base] >= 0:
+            limit_w[s, slot[base]] = 1.0
+        else:
+            limit_fixed[s, 0], limit_fixed[s, 1] = xy[base, 0], xy[base, 1]
+    return m
+
+
+@njit(cache=True)
+def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.ndarray, offset: np.ndarray,
+              slot: np.ndarray, side_of: np.ndarray, latest: np.ndarray, t_liftoff: np.ndarray,
+              t_touchdown: np.ndarray, half_length_m: float, half_width_m: float, support_a: np.ndarray,
+              support_b: np.ndarray, support_w: np.ndarray, variable: np.ndarray, cop_fixed: np.ndarray,
+              cop_w: np.ndarray) -> None:
+    """Fill the per-knot arrays of a :class:`~controller.mpc.footsteps.KnotLayout` (outputs zeroed by the
+    caller): the contact schedule from the footstep times, the sliding sole (8 rows) at the nominal
+    positions with its slot weights, and the BoS CoP pair (fixed part, slot weights).
+
+    Table rows: 0, 1 the current left / right foot, 2 + j footstep j; ``xy`` nominal positions, ``yaw``,
+    ``offset`` / ``slot`` (position = offset + F_slot, slot -1: fixed), ``side_of`` (0 left, 1 right),
+    ``latest[m, side]`` the row of that side's foot once footsteps 0..m-1 have landed.
+    """
+    n = t_liftoff.size
+    hl, hw = half_length_m, half_width_m
+    for k in range(t_s.size):
+        t = t_s[k]
+        n_lo = np.searchsorted(t_liftoff, t, side="right")
+        n_td = np.searchsorted(t_touchdown, t, side="right")
+        swinging = n_lo > n_td
+        j_sw = min(n_td, n - 1) if n > 0 else 0
+        if n == 0:
+            next_side = 0
+        elif n_td < n:
+            next_side = side_of[2 + n_td]
+        else:
+            next_side = 1 - side_of[1 + n]
+        a_ds, b_ds = latest[n_td, next_side], latest[n_td, 1 - next_side]
+        stance = latest[n_td, 1 - side_of[2 + j_sw]] if n > 0 else a_ds
+        a = stance if swinging else a_ds
+        b = stance if swinging else b_ds
+        sx, sy = xy[b, 0] - xy[a, 0], xy[b, 1] - xy[a, 1]
+        along = (zmp_ref_w[k, 0] - xy[a, 0]) * sx + (zmp_ref_w[k, 1] - xy[a, 1]) * sy
+        beta = min(max(along / max(sx * sx + sy * sy, 1e-12), 0.0), 1.0)
+        cx, cy = xy[a, 0] + beta * sx, xy[a, 1] + beta * sy
+        dyaw = yaw[b] - yaw[a]
+        cd, sd = abs(math.cos(dyaw)), abs(math.sin(dyaw))
+        r1, r2 = hl * cd + hw * sd, hl * sd + hw * cd  # a rectangle's reach along the other's axes
+        for foot in range(2):
+            psi = yaw[a] if foot == 0 else yaw[b]
+            w_own = 1.0 - beta if foot == 0 else beta
+            c, s = math.cos(psi), math.sin(psi)
+            for r in range(4):
+                sign = 1.0 if r % 2 == 0 else -1.0
+                nx, ny = (sign * c, sign * s) if r < 2 else (-sign * s, sign * c)
+                row = 4 * foot + r
+                support_a[k, row, 0], support_a[k, row, 1] = nx, ny
+                own, other = (hl, r1) if r < 2 else (hw, r2)
+                support_b[k, row] = w_own * own + (1.0 - w_own) * other + nx * cx + ny * cy
+        if slot[a] >= 0:
+            support_w[k, slot[a]] += 1.0 - beta
+        if slot[b] >= 0:
+            support_w[k, slot[b]] += beta
+        variable[k] = slot[a] >= 0 or slot[b] >= 0
+        c1 = stance if swinging else a_ds
+        c2 = 2 + j_sw if swinging else b_ds
+        for i in range(2):
+            row = c1 if i == 0 else c2
+            cop_fixed[k, i, 0], cop_fixed[k, i, 1] = offset[row, 0], offset[row, 1]
+            if slot[row] >= 0:
+                cop_w[k, i, slot[row]] = 1.0
