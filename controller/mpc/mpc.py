@@ -399,11 +399,8 @@ class Mpc:
             slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
             if "F" in var:
                 slacks["F"] = z[var["F"]].reshape(-1, 2).copy()
-                if "mos" in self.problem.rows:  # the linearisation, checked at the QP's own solution
-                    pos_qp, vel_qp = self._rollout(zmp)
-                    slacks["lin_err"] = np.array([self._steps.linearisation_error(
-                        xcom(pos_qp, vel_qp, omega), slacks["F"],
-                        self._linearised_bos_rows(z, margin, slacks["s_mos"]))])
+                if "mos" in self.problem.rows:  # the linearised BoS rows at the QP's solution
+                    slacks["g_lin"] = self._linearised_bos_rows(z, margin, slacks["s_mos"])
         else:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], status)
@@ -438,6 +435,7 @@ class Mpc:
             n_free = steps.layout.free.size
             footsteps = f_xy[:n_free].copy()
             free_idx = tuple(ref.footsteps.indices[j] for j in steps.layout.free)
+        zmp_qp = zmp
         if cfg.has_zmp:
             zmp = project_into_polygons(zmp, sup_a[:k], sup_b[:k], interior[:k])
         self._u_roll[:] = zmp.ravel()
@@ -446,8 +444,12 @@ class Mpc:
         com_pos, com_vel = x[:, :2].copy(), x[:, 2:].copy()
         xi = xcom(com_pos, com_vel, omega)
         if steps is not None:  # the exact eq. 9 diamond of the adapted CoPs
-            mos, mos_end = steps.bos_margins(xi, f_xy)
-            lin_err = float(slacks.pop("lin_err", np.zeros(1))[0])
+            mos, mos_end, rows = steps.bos_margins(xi, f_xy)
+            g_lin = slacks.pop("g_lin", None)
+            if g_lin is not None:  # checked at the QP's own XCoM (the same unless the ZMP was projected)
+                if zmp is not zmp_qp and not np.array_equal(zmp, zmp_qp):
+                    rows = steps.exact_rows(xcom(*self._rollout(zmp_qp), omega), f_xy)
+                lin_err = steps.linearisation_error(rows, g_lin)
         else:
             mos = _halfplane_margin(ref.bos_a, ref.bos_b, xi)
             # XCoM segment of interval k (xi_k -> xi_{k+1}, straight) against the BoS of knot k

@@ -107,9 +107,11 @@ class StepNumbers:
         var = lay.support_variable
         a = ref.support_a.copy()
         b = ref.support_b.copy()
-        pad = np.arange(n_s) % 8
-        a[var] = lay.support_a[var][:, pad]
-        b[var] = lay.support_b[var][:, pad]
+        if n_s == 8:
+            a[var], b[var] = lay.support_a[var], lay.support_b[var]
+        else:  # padded with repeated rows
+            pad = np.arange(n_s) % 8
+            a[var], b[var] = lay.support_a[var][:, pad], lay.support_b[var][:, pad]
         if f_xy_w is not None:
             b += np.einsum("krj,kj->kr", a, self.shift(f_xy_w))
         return a, b
@@ -124,7 +126,7 @@ class StepNumbers:
         lay = self.layout
         return lay.cop_fixed + lay.cop_w @ f_xy_w
 
-    def _exact_rows(self, xi: np.ndarray, f_xy_w: np.ndarray) -> np.ndarray:
+    def exact_rows(self, xi: np.ndarray, f_xy_w: np.ndarray) -> np.ndarray:
         """Exact eq. 9 rows g (2K+1, 4) [m]: xi_0..xi_K against their knots' BoS, then xi_1..xi_K against
         the BoS of knots 0..K-1, with the footsteps at ``f_xy_w``."""
         k, knots = self.config.horizon_knots, self._knots
@@ -134,21 +136,21 @@ class StepNumbers:
         inp[1][:], inp[2][:] = cops[knots, 0], cops[knots, 1]
         inp[3][0], inp[4][0] = self._shape
         self._check()
-        return self._check_out[0]
+        return self._check_out[0].copy()
 
-    def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
-        (K+1,) and of xi_{k+1} against knot k's BoS (K,) [m]."""
+        (K+1,), of xi_{k+1} against knot k's BoS (K,) [m], and the rows (:meth:`exact_rows`)."""
         k = self.config.horizon_knots
-        mos_all = -self._exact_rows(xi, f_xy_w).max(axis=1)
-        return mos_all[: k + 1], mos_all[k + 1 :]
+        rows = self.exact_rows(xi, f_xy_w)
+        mos_all = -rows.max(axis=1)
+        return mos_all[: k + 1], mos_all[k + 1 :], rows
 
-    def linearisation_error(self, xi: np.ndarray, f_xy_w: np.ndarray, g_lin: np.ndarray) -> float:
-        """Largest |g - g_lin| [m] between the exact rows at the QP's own solution (its XCoM ``xi`` (K+1, 2),
-        footsteps ``f_xy_w``) and the QP's linearised rows there, ``g_lin`` (K, 2 or 1, 4): xi_k against the
-        BoS of knot k, then of knot k - 1; at points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M`."""
+    def linearisation_error(self, rows: np.ndarray, g_lin: np.ndarray) -> float:
+        """Largest |g - g_lin| [m] between exact rows (:meth:`exact_rows` at the QP's solution) and the QP's
+        linearised rows there, ``g_lin`` (K, 2 or 1, 4): xi_k against the BoS of knot k, then of knot
+        k - 1; at points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M`."""
         k = self.config.horizon_knots
-        g = self._exact_rows(xi, f_xy_w)
-        exact = np.stack([g[1 : k + 1], g[k + 1 :]], axis=1)[:, : g_lin.shape[1]]  # (K, 2|1, 4)
+        exact = np.stack([rows[1 : k + 1], rows[k + 1 :]], axis=1)[:, : g_lin.shape[1]]  # (K, 2|1, 4)
         near = -exact.max(axis=2, keepdims=True) >= -LINEARISATION_CHECK_DEPTH_M
         return float(np.abs(exact - g_lin)[np.broadcast_to(near, exact.shape)].max(initial=0.0))
