@@ -249,3 +249,19 @@ def test_adaptation_needs_footsteps_and_the_diamond() -> None:
         FootstepReference(feet_xy_w=np.zeros((2, 2)), feet_yaw_rad=[0, 0], xy_w=[[0.2, 0.1]], yaw_rad=[0.0],
                           sides=("left",), t_liftoff_s=[1.0], t_touchdown_s=[0.5], indices=(0,),
                           sole_length_m=0.2, sole_width_m=0.1, bos_a_m=0.05, bos_e_m=0.05)
+
+
+@pytest.mark.parametrize("overrides", [{"formulation": "sparse"}, {"backend": "casadi:qpoases"},
+                                       {"reuse_active_set": False}])
+def test_qp_forms_and_solvers_agree_with_adaptation(overrides: dict) -> None:
+    """The sparse form (states kept, no banded path with footstep columns), qpOASES and daqp without the
+    active-set reuse find the same optimum as the default (condensed, reuse + daqp) after a kick."""
+    base = MpcConfig(step_adaptation=ADAPT)
+    ref = GAIT.mpc_reference(2.23, base)
+    args = (ref.com_pos_w[0], ref.com_vel_w[0] + [0.0, -0.3], ref)
+    want = Mpc(base).solve(*args)
+    got = Mpc(dataclasses.replace(base, **overrides)).solve(*args)
+    assert not want.fallback and not got.fallback
+    np.testing.assert_allclose(got.zmp, want.zmp, atol=1e-5)
+    np.testing.assert_allclose(got.footsteps_xy_w, want.footsteps_xy_w, atol=1e-6)
+    assert np.abs(want.footsteps_xy_w - ref.footsteps.xy_w[:2]).max() > 0.02  # it did move them
