@@ -52,7 +52,7 @@ def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
 
 @dataclass(frozen=True)
 class StepAdaptation:
-    """Switch and tuning of the footstep variables (``MpcConfig.step_adaptation``; None = fixed footsteps).
+    """Switch and tuning of the footstep variables (``MpcProblemConfig.step_adaptation``; None: fixed).
 
     Attributes:
         limits: the reach of one step (numbers, e.g. ``robots.step_limits(robot)``).

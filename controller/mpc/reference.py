@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from controller.mpc.footsteps import FootstepReference
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite
 
@@ -41,7 +42,7 @@ class MpcReference:
         bos_a, bos_b: eq. 9 BoS (reconstructed, see ``shared/paper/NOTES.md``) of each knot's CoP pair,
             unshrunk, (K+1, n_b, 2), (K+1, n_b).
         footsteps: the plan's next footsteps (:class:`FootstepReference`); needed when the MPC adapts
-            them (``MpcConfig.step_adaptation``), ignored otherwise; None: not given.
+            them (``MpcProblemConfig.step_adaptation``), ignored otherwise; None: not given.
         build_time_us: wall time spent building this reference [us] (set by
             ``mpc_reference_from_plan``; 0 otherwise); reported in ``MpcSolution.reference_time_us``.
     """
@@ -106,7 +107,7 @@ class MpcReference:
         """Number K of intervals (K+1 knots)."""
         return self.t_s.size - 1
 
-    def omega_rps(self, gravity_mps2: float = 9.81) -> np.ndarray:
+    def omega_rps(self, gravity_mps2: float = GRAVITY_MPS2) -> np.ndarray:
         """LIP natural frequency at each knot, omega = sqrt((g + z_ddot) / z) (K+1,) [rad/s].
 
         Raises :class:`InvalidParameterError` if g + z_ddot <= 0 (the pendulum would be in free fall).

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcProblemConfig
 from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
@@ -32,7 +32,7 @@ LINEARISATION_CHECK_DEPTH_M = 0.05
 class StepNumbers:
     """The footstep part of one MPC's per-solve work (built once per :class:`controller.mpc.Mpc`)."""
 
-    def __init__(self, config: MpcConfig) -> None:
+    def __init__(self, config: MpcProblemConfig) -> None:
         if config.step_adaptation is None:
             raise InvalidParameterError("step_adaptation", None, "a StepAdaptation")
         self.config, self.adaptation = config, config.step_adaptation
