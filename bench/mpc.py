@@ -179,7 +179,7 @@ def main() -> None:
         result[f"{prefix}_warm_median_us_by_knots"] = by_knots
     print("\n== step adaptation (2 footstep variables) vs fixed footsteps, interleaved, 16 knots")
     for label, kick in (("", None), ("kick_", (0.0, -0.4))):
-        times = steps_vs_fixed(args.warm * 2, kick)
+        times = steps_vs_fixed(args.warm, kick)
         for name in ("fixed", "steps"):
             med, p99 = float(np.median(times[name])), float(np.percentile(times[name], 99))
             result[f"{name}_{label}solve_warm_median_us"] = med
