@@ -3,7 +3,10 @@
 The MuJoCo model is compiled from the same URDF as the Pinocchio model (box-sole variant): a free
 joint on the base, a floor plane, one torque motor per actuated joint (ctrl = torque [N m], in
 Pinocchio ``v[6:]`` order, limited to the URDF effort), only robot-floor contacts, ``implicitfast``
-integration and elliptic friction cones.
+integration and elliptic friction cones. For a robot whose config gives the soles
+(:class:`robots.config.SoleRectangle`), the feet's own collision geoms are replaced by one box per sole,
+in a body named after the sole frame; collision meshes in formats MuJoCo does not read (Collada) are
+dropped, so such a robot's falls are seen by its base height only.
 """
 
 from __future__ import annotations
@@ -14,10 +17,11 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import pinocchio as pin
 
 from reference.errors import RobotModelError
 from reference.validation import check_positive
-from robots.model import RobotModel
+from robots.model import RobotModel, urdf_text_for_dynamics
 
 __all__ = ["FLOOR_GEOM", "MjBuildConfig", "MjRobot", "build_mujoco"]
 
@@ -26,6 +30,8 @@ _WORLD_LINK = "world"
 _ROOT_JOINT = "root_joint"
 _TORSIONAL_FRICTION = 0.005
 _ROLLING_FRICTION = 0.0001
+#: Mesh formats MuJoCo reads; collision meshes in other formats (``.dae``) are dropped.
+_MUJOCO_MESH_SUFFIXES = (".stl", ".obj", ".msh")
 
 
 @dataclass(frozen=True)
@@ -35,7 +41,8 @@ class MjBuildConfig:
     Attributes:
         timestep_s: physics step [s].
         joint_damping: viscous damping of every actuated joint [N m s/rad] (0 so models agree).
-        joint_armature: reflected rotor inertia of every actuated joint [kg m^2] (0 so models agree).
+        joint_armature: reflected rotor inertia added to every actuated joint [kg m^2], on top of the
+            robot's own (``RobotConfig.joint_armature_kg_m2``, which Pinocchio has too); 0 so models agree.
         friction: sliding friction coefficient of the sole-floor contact [-].
     """
 
@@ -90,13 +97,18 @@ def _resolve_mesh(filename: str, roots: tuple[Path, ...]) -> str:
 
 def _urdf_for_mujoco(robot: RobotModel) -> str:
     """The box URDF with absolute mesh paths, a MuJoCo compiler element and a floating base joint."""
-    try:
-        root = ET.parse(robot.box_urdf_path).getroot()
-    except ET.ParseError as exc:
-        raise RobotModelError(f"box URDF {str(robot.box_urdf_path)!r} does not parse: {exc}") from exc
+    root = ET.fromstring(urdf_text_for_dynamics(robot.box_urdf_path))
+    sole_links = set() if robot.config.sole is None else {robot.config.sole.left_parent_frame,
+                                                           robot.config.sole.right_parent_frame}
     for link in root.iter("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
+        for collision in link.findall("collision"):
+            mesh = collision.find("geometry/mesh")
+            unreadable = mesh is not None and not mesh.get("filename", "").lower().endswith(
+                _MUJOCO_MESH_SUFFIXES)
+            if unreadable or link.get("name") in sole_links:
+                link.remove(collision)
     roots = (*(Path(d) for d in robot.mesh_dirs), robot.box_urdf_path.parent)
     for mesh in root.iter("mesh"):
         mesh.set("filename", _resolve_mesh(mesh.get("filename", ""), roots))
@@ -130,6 +142,25 @@ def _weld_joint(spec: mujoco.MjSpec, name: str, angle_rad: float) -> None:
     spec.delete(joint)
 
 
+def _add_sole_bodies(spec: mujoco.MjSpec, robot: RobotModel) -> None:
+    """A body per config sole, named after the sole frame and placed as in Pinocchio, holding its box."""
+    sole = robot.config.sole
+    model = robot.model
+    for frame_id, box, link in ((robot.left_sole_frame_id, robot.left_sole_box, sole.left_parent_frame),
+                                (robot.right_sole_frame_id, robot.right_sole_box, sole.right_parent_frame)):
+        link_frame = model.frames[model.getFrameId(link)]
+        parent = spec.body(link)
+        if link_frame.type != pin.FrameType.BODY or parent is None:
+            raise RobotModelError(f"sole parent frame {link!r} must be a URDF link (a MuJoCo body)")
+        link_t_sole = link_frame.placement.inverse() * model.frames[frame_id].placement
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(link_t_sole.rotation).reshape(-1))
+        body = parent.add_body(name=model.frames[frame_id].name, pos=link_t_sole.translation, quat=quat)
+        # massless, as the Pinocchio frame is (MuJoCo would give a body without inertia its geoms' mass)
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=box.half_size_m, pos=box.center_in_sole_m,
+                      density=0.0)
+
+
 def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> MjRobot:
     """Compile the MuJoCo model of ``robot`` (box soles, floor, motors).
 
@@ -157,6 +188,8 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
 
+    if robot.config.sole is not None:
+        _add_sole_bodies(spec, robot)
     friction = [config.friction, _TORSIONAL_FRICTION, _ROLLING_FRICTION]
     for geom in spec.geoms:
         geom.contype = 0  # robot geoms never collide with each other ...
@@ -170,6 +203,9 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
         conaffinity=0,
         friction=friction,
     )
+    if robot.config.contact_time_constant_s is not None:  # floor and robot alike: no mixing of the two
+        for geom in spec.geoms:
+            geom.solref = [robot.config.contact_time_constant_s, 1.0]
 
     sole_geoms = {}
     for side, frame, box in (
@@ -188,7 +224,7 @@ def build_mujoco(robot: RobotModel, config: MjBuildConfig = MjBuildConfig()) -> 
     for joint in spec.joints:
         if joint.type == mujoco.mjtJoint.mjJNT_HINGE:
             joint.damping = [config.joint_damping, 0.0, 0.0]
-            joint.armature = config.joint_armature
+            joint.armature = robot.config.joint_armature_kg_m2 + config.joint_armature
             joint.frictionloss = 0.0
     mj_joint_names = {j.name for j in spec.joints}
     for name, tau in zip(robot.actuated_joint_names, robot.tau_max, strict=True):

@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from controller.mpc import Mpc
-from controller.walk.config import WalkConfig
+from controller.walk.config import WalkConfig, for_robot
 from controller.walk.frames import plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
@@ -38,6 +38,7 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     elif not isinstance(robot, RobotModel) or robot.name != config.robot:
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
+    config = for_robot(config, robot.config)  # the robot's gains, weights and fall height
     q0 = robot.q_nominal.copy()
     start = plan_start_from_q(robot, q0)
     geometry = geometry_from_robot(robot)
