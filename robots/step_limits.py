@@ -13,7 +13,11 @@ reach by (W - W_0)/2 (W_0 the nominal foot separation):
     max_width = W_0 + 2 f reach_out,   min_width = max(W_0 - 2 f reach_in, sole_width + clearance),
 
 with f = ``reach_fraction`` (default 0.9: the last 10 % of the reach straightens the knee, where the
-whole-body QP loses authority). Both legs are solved and the smaller reach is kept.
+whole-body QP loses authority). Both legs are solved and the smaller reach is kept. The reach is what this
+clamped iteration finds, a lower bound of the true one (an iterate stuck at a joint limit can stall it);
+collisions between the legs are not modelled (the sole-overlap bound of ``StepLimits`` covers the feet).
+Checked for Talos (leg-length bound: 0.28-0.31 m in every direction); for iCub it finds only 3-10 cm,
+not looked into.
 """
 
 from __future__ import annotations
