@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.wbc.contact import ContactPhase, FootContactScheduler
+from controller.wbc.contact import ContactRampPhase, FootContactScheduler
 from reference.errors import InvalidParameterError
 
 DT = 1e-3
@@ -29,7 +29,7 @@ def test_liftoff_ramp_is_linear_in_time_and_ends_in_swing():
     n_ramp = round(RAMP / DT)
     np.testing.assert_allclose(loads[: n_ramp - 1], 1.0 - DT / RAMP * np.arange(1, n_ramp), atol=1e-9)
     assert all(o.is_contact for o in out[: n_ramp - 1])
-    assert out[-1].phase is ContactPhase.SWING and out[-1].load == 0.0 and not out[-1].is_contact
+    assert out[-1].phase is ContactRampPhase.SWING and out[-1].load == 0.0 and not out[-1].is_contact
     assert np.all(np.diff(loads) <= 1e-12)
 
 
@@ -46,7 +46,7 @@ def test_liftoff_announced_in_advance_reaches_zero_at_liftoff():
     assert loads[round((t_liftoff - 2 * RAMP) / DT)] == pytest.approx(1.0)
     assert loads[round((t_liftoff - RAMP / 2) / DT)] == pytest.approx(0.5, abs=DT / RAMP + 1e-9)
     assert loads[-1] == 0.0
-    assert s.phase is ContactPhase.SWING
+    assert s.phase is ContactRampPhase.SWING
 
 
 def test_touchdown_ramps_up_and_sets_anchor_once():
@@ -76,7 +76,7 @@ def test_late_touchdown_descends_and_early_touchdown_becomes_contact():
 def test_foot_still_touching_after_liftoff_is_not_recaptured():
     s = FootContactScheduler(RAMP)
     out = _run(s, 0.0, 0.1, planned_contact=False, measured_contact=True)
-    assert out[-1].phase is ContactPhase.SWING  # measured contact alone does not re-capture the foot
+    assert out[-1].phase is ContactRampPhase.SWING  # measured contact alone does not re-capture the foot
 
 
 def test_scheduler_rejects_bad_input():

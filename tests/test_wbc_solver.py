@@ -15,7 +15,7 @@ from controller.wbc import Wbc
 from controller.wbc.osqp import PatternOsqp
 from controller.wbc.problem import QpMatrices
 from controller.wbc.scaling import ruiz_scaling
-from controller.wbc.tasks import PdRows, TaskStack
+from controller.wbc.tasks import PdRows, RowStack
 from robots import ContactWrench, RobotState, load_robot
 
 
@@ -112,7 +112,7 @@ def test_stack_equals_each_block_alone(seed):
         )
         for i, k in enumerate(sizes)
     ]
-    stack = TaskStack(sizes, kp, kd, nv)
+    stack = RowStack(sizes, kp, kd, nv)
     stack.evaluate(blocks)
     start = 0
     for blk, k, kp_i, kd_i in zip(blocks, sizes, kp, kd, strict=True):

@@ -6,8 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from controller.wbc.tasks import base_frame
 from controller.wbc.terms import compute_terms
 from robots import load_robot
+
+FRAMES = ("torso", "base")
 
 
 @pytest.fixture(scope="module")
@@ -24,8 +27,10 @@ def _terms(robot, data, q, v):
         v,
         left_sole_id=robot.left_sole_frame_id,
         right_sole_id=robot.right_sole_frame_id,
-        torso_id=model.getFrameId("torso_2_link"),
-        base_id=model.getFrameId("root_joint"),
+        frame_ids=(
+            ("torso", model.getFrameId(robot.config.torso_frame)),
+            ("base", model.getFrameId(base_frame(model))),
+        ),
         total_mass_kg=robot.mass_kg,
     )
 
@@ -50,8 +55,8 @@ def test_drifts_match_finite_differences(robot, seed):
         qs = pin.integrate(model, q, sign * eps * v + 0.5 * eps**2 * a)
         ts = _terms(robot, robot.new_data(), qs, v + sign * eps * a)
         out = {"com": ts.com_vel_w, "am": ts.angular_momentum_w}
-        for name in ("left_sole", "right_sole", "torso", "base"):
-            fr = getattr(ts, name)
+        for name in ("left_sole", "right_sole", *FRAMES):
+            fr = ts.frames[name] if name in FRAMES else getattr(ts, name)
             if fr.velocity_local is not None:
                 out[name + "_local"] = fr.velocity_local
             out[name + "_lwa"] = fr.velocity_lwa
@@ -62,8 +67,8 @@ def test_drifts_match_finite_differences(robot, seed):
         "com": t0.com_jacobian_w @ a + t0.com_drift_w,
         "am": t0.angular_momentum_jacobian @ a + t0.angular_momentum_drift,
     }
-    for name in ("left_sole", "right_sole", "torso", "base"):
-        fr = getattr(t0, name)
+    for name in ("left_sole", "right_sole", *FRAMES):
+        fr = t0.frames[name] if name in FRAMES else getattr(t0, name)
         if fr.jacobian_local is not None:
             predicted[name + "_local"] = fr.jacobian_local @ a + fr.drift_local
         predicted[name + "_lwa"] = fr.jacobian_lwa @ a + fr.drift_classical_lwa
@@ -82,7 +87,7 @@ def test_dynamics_terms_match_rnea_and_jacobians_match_velocities(robot):
     np.testing.assert_allclose(t.com_jacobian_w @ v, t.com_vel_w, atol=1e-10)
     for fr in (t.left_sole, t.right_sole):
         np.testing.assert_allclose(fr.jacobian_local @ v, fr.velocity_local, atol=1e-10)
-    for fr in (t.left_sole, t.right_sole, t.torso, t.base):
+    for fr in (t.left_sole, t.right_sole, *(t.frames[name] for name in FRAMES)):
         np.testing.assert_allclose(fr.jacobian_lwa @ v, fr.velocity_lwa, atol=1e-10)
 
 

@@ -23,11 +23,12 @@ from dataclasses import dataclass
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
 
-__all__ = ["ContactPhase", "ContactStatus", "FootContactScheduler"]
+__all__ = ["ContactRampPhase", "ContactStatus", "FootContactScheduler"]
 
 
-class ContactPhase(enum.Enum):
-    """Phase of one foot in the whole-body QP."""
+class ContactRampPhase(enum.Enum):
+    """Phase of one foot in the whole-body QP's force-bound ramp (not the planner's
+    ``reference.ContactPhase``, a time interval of the plan)."""
 
     STANCE = "stance"
     UNLOADING = "unloading"
@@ -46,7 +47,7 @@ class ContactStatus:
         descending: True when the foot is planned in contact but not touching (late touchdown).
     """
 
-    phase: ContactPhase
+    phase: ContactRampPhase
     load: float
     is_contact: bool
     touched_down: bool
@@ -63,14 +64,14 @@ class FootContactScheduler:
         """
         check_positive("ramp_s", ramp_s)
         self._ramp_s = float(ramp_s)
-        self._phase = ContactPhase.STANCE if initially_in_contact else ContactPhase.SWING
+        self._phase = ContactRampPhase.STANCE if initially_in_contact else ContactRampPhase.SWING
         self._load = 1.0 if initially_in_contact else 0.0
         self._last_t_s: float | None = None
         self._airborne_since_liftoff = False
         self._needs_anchor = initially_in_contact
 
     @property
-    def phase(self) -> ContactPhase:
+    def phase(self) -> ContactRampPhase:
         return self._phase
 
     def update(
@@ -93,31 +94,31 @@ class FootContactScheduler:
         self._needs_anchor = False
         descending = False
 
-        if self._phase is ContactPhase.SWING:
+        if self._phase is ContactRampPhase.SWING:
             if not measured_contact:
                 self._airborne_since_liftoff = True
             if measured_contact and (planned_contact or self._airborne_since_liftoff):
-                self._phase = ContactPhase.STANCE
+                self._phase = ContactRampPhase.STANCE
                 self._load = 0.0
                 touched_down = True
             elif planned_contact:
                 descending = True
-        elif self._phase is ContactPhase.STANCE:
+        elif self._phase is ContactRampPhase.STANCE:
             if not planned_contact or liftoff_in_s < self._ramp_s:
-                self._phase = ContactPhase.UNLOADING
+                self._phase = ContactRampPhase.UNLOADING
             else:
                 self._load = min(1.0, self._load + rate)
-        if self._phase is ContactPhase.UNLOADING:
+        if self._phase is ContactRampPhase.UNLOADING:
             if planned_contact and liftoff_in_s >= self._ramp_s:
-                self._phase = ContactPhase.STANCE  # the plan changed its mind: reload
+                self._phase = ContactRampPhase.STANCE  # the plan changed its mind: reload
                 self._load = min(1.0, self._load + rate)
             else:
                 target = min(self._load - rate, liftoff_in_s / self._ramp_s if planned_contact else 1.0)
                 self._load = max(0.0, target)
                 if self._load <= 0.0 and not (planned_contact and liftoff_in_s > 0.0):
-                    self._phase = ContactPhase.SWING
+                    self._phase = ContactRampPhase.SWING
                     self._airborne_since_liftoff = not measured_contact
-        is_contact = self._phase is not ContactPhase.SWING
+        is_contact = self._phase is not ContactRampPhase.SWING
         return ContactStatus(
             phase=self._phase,
             load=self._load if is_contact else 0.0,

@@ -408,23 +408,27 @@ def assemble_qp(
 
     - rows ``[M | -J_l^T | -J_r^T]`` with bounds ``dyn_lower/upper - h`` (floating-base equality, torque
       limits), from M, h and the LOCAL sole Jacobians;
-    - stance rows ``J v_dot = b`` from the stack's rows after the ``len(sqrt_w_rows)`` cost rows (left then
-      right; a swing foot's rows relaxed to ``(-inf, inf)``) and the normal-force bounds
-      ``normal_bounds = [l_left, u_left, l_right, u_right]`` [N];
-    - cost ``P_vv = T'T + diag(diag_v)``, ``q_v = -T'b + lin_v`` with ``T``, ``b`` the sqrt-weighted task
-      rows and ``lin_v`` the posture task's linear term ``-w (kp (q_nom - q) - kd v)`` on the joints;
+    - stance rows ``J v_dot = b``: the task stack's 6 rows of each sole's contact task, starting at stack
+      row ``offsets[7]`` (left) and ``offsets[8]`` (right) (a swing foot's rows relaxed to
+      ``(-inf, inf)``), and the normal-force bounds ``normal_bounds = [l_left, u_left, l_right, u_right]``
+      [N];
+    - cost ``P_vv = T'T + diag(diag_v)``, ``q_v = -T'b + lin_v`` with ``T``, ``b`` the stack's first
+      ``len(sqrt_w_rows)`` rows (the cost tasks'), sqrt-weighted, and ``lin_v`` the closed-form posture
+      task's linear term ``-w (kp (q_nom - q) - kd v)`` on the joints (its ``w I`` is in ``diag_v``);
     - joint acceleration bounds: velocity dampers ``q + v T + a T^2/2`` in ``q_limits`` and ``v + a T_v`` in
       ``v_limits``, clipped to ``+-max_acc``, the lower bound lowered to the upper one if a limit is
       already violated (never an empty interval).
 
     ``gains = [posture_kp, posture_kd, posture_weight, 2/T^2, 2/T, 1/T_v, max_acc]``; ``offsets`` = first
-    column of each wrench then the first row of: contact left, contact right, normal left, normal right,
-    joints.
+    column of each wrench, then the first row of: contact left, contact right, normal left, normal right,
+    joints (rows of A), then the first stack row of the left and of the right contact task (all computed
+    from the layout and the task list, controller.wbc.tasks.stack).
     """
     nv = mass_matrix.shape[0]
     na = nv - 6
     wl, wr = offsets[0], offsets[1]
     cl, cr, nl, nr, jr = offsets[2], offsets[3], offsets[4], offsets[5], offsets[6]
+    sl, sr = offsets[7], offsets[8]
     for r in range(nv):
         for c in range(nv):
             a[r, c] = mass_matrix[r, c]
@@ -438,7 +442,7 @@ def assemble_qp(
         row0 = cl if foot == 0 else cr
         active = left_active if foot == 0 else right_active
         for i in range(6):
-            s = n_task + 6 * foot + i
+            s = (sl if foot == 0 else sr) + i
             for c in range(nv):
                 a[row0 + i, c] = stack_jacobian[s, c]
             if active:
@@ -517,30 +521,30 @@ def scale_qp(
 
 def warm_up() -> None:
     """Compile (first run) or load from the on-disk cache (later runs, ~0.2 s) every kernel, so that no
-    control tick pays for it."""
-    n, m, nv = 50, 4, 38
+    control tick pays for it. numba specialises on the arguments' types (dtype, dimensions, memory
+    layout), not on their sizes: the sizes here are arbitrary small ones, only the layouts are the tick's."""
+    nv, n_cost, m_extra = 8, 5, 3
+    n = nv + 12
+    na = nv - 6
+    m = nv + 14 + na + m_extra
+    z = np.zeros
     p = np.eye(n)
-    a = np.zeros((m, n))
+    a = z((m, n))
     a[0, 0] = 1.0
-    bounds = np.zeros(m)
-    flags = np.zeros(m, dtype=np.bool_)
+    bounds = z(m)
+    flags = z(m, dtype=np.bool_)
     flags[0] = True
-    working_set_kkt_solve(p, np.zeros(n), a, bounds, bounds, flags, flags, np.zeros(m, dtype=np.int8),
+    working_set_kkt_solve(p, z(n), a, bounds, bounds, flags, flags, z(m, dtype=np.int8),
                           1e-7, 1e-7, 1, 1e-10, nv, np.empty(n), np.empty(m))
     eye3 = np.asfortranarray(np.eye(3))  # the layouts Pinocchio hands over: M and rotations column-major
-    cone = -np.ones((2, 6))
-    torques_from_solution(np.zeros(nv + 12), np.zeros((nv, nv + 12)), np.zeros(nv),
-                          np.asfortranarray(np.eye(nv)), np.eye(6),
-                          cone, np.ones(2), True, False, eye3, eye3, 1.0, np.empty(nv - 6), np.empty(nv),
-                          np.empty(6), np.empty(6))
-    na, n_task = nv - 6, 24
-    z = np.zeros
-    assemble_qp(np.asfortranarray(np.eye(nv)), z(nv), z((6, nv)), z((6, nv)), z((n_task + 12, nv)),
-                z(n_task + 12), np.ones(n_task), np.ones(nv), z(na), z(na), z(na), np.ones(7),
-                np.vstack((-np.ones(na), np.ones(na))), np.vstack((-np.ones(na), np.ones(na))), z(nv), z(nv),
-                z(4), True, False, np.array([nv, nv + 6, nv, nv + 6, nv + 12, nv + 13, nv + 14]),
-                z((nv + 14 + na, n)), z(nv + 14 + na), z(nv + 14 + na), z((n, n)), z(n))
-    rows = nv + 14 + na
-    scale_qp(z((n, n)), z(n), z((rows, n)), z(rows), z(rows), np.ones((n, n)), np.ones((rows, n)),
-             np.array([0], dtype=np.int64), np.ones(n), np.ones(rows), z((n, n)), z(n), z((rows, n)), z(rows),
-             z(rows), np.zeros(rows, dtype=np.bool_))
+    eye_nv = np.asfortranarray(np.eye(nv))
+    torques_from_solution(z(n), z((nv, n)), z(nv), eye_nv, np.eye(6), -np.ones((2, 6)), np.ones(2), True,
+                          False, eye3, eye3, 1.0, np.empty(na), np.empty(nv), np.empty(6), np.empty(6))
+    limits = np.vstack((-np.ones(na), np.ones(na)))
+    offsets = np.array([nv, nv + 6, nv, nv + 6, nv + 12, nv + 13, nv + 14, n_cost, n_cost + 6])
+    assemble_qp(eye_nv, z(nv), z((6, nv)), z((6, nv)), z((n_cost + 12, nv)), z(n_cost + 12), np.ones(n_cost),
+                np.ones(nv), z(na), z(na), z(na), np.ones(7), limits, limits, z(nv), z(nv), z(4), True, False,
+                offsets, z((m, n)), z(m), z(m), z((n, n)), z(n))
+    scale_qp(z((n, n)), z(n), z((m, n)), z(m), z(m), np.ones((n, n)), np.ones((m, n)),
+             np.array([0], dtype=np.int64), np.ones(n), np.ones(m), z((n, n)), z(n), z((m, n)), z(m), z(m),
+             z(m, dtype=np.bool_))

@@ -4,11 +4,12 @@ Decision variable ``x = [v_dot (nv), w_left (6), w_right (6)]``; wrenches ``[f, 
 torque about the sole origin. Torques are eliminated: ``tau = M_a v_dot + h_a - J_a^T w`` (actuated rows
 of ``M v_dot + h = S^T tau + J_c^T w``), so the QP keeps only the 6 floating-base rows as equalities.
 
-    minimise    1/2 x^T P x + q^T x         (sum of weighted task residuals, see controller.wbc.tasks)
+    minimise    1/2 x^T P x + q^T x         (sum of the cost tasks' weighted residuals, controller.wbc.tasks)
     subject to  l <= A x <= u, rows:
         dynamics   (6)   M_u v_dot - J_u^T w = -h_u                       (floating-base rows)
         torque     (na)  -tau_max - h_a <= M_a v_dot - J_a^T w <= tau_max - h_a
-        contact    (12)  J_local v_dot = a_des - Jdot v   per foot; (-inf, inf) when the foot is in swing
+        contact    (12)  J_local v_dot = a_des - Jdot v   per foot (its ContactTask's rows); (-inf, inf)
+                         when the foot is in swing
         cone       (32)  U w <= 0 per foot (controller.wbc.cone)
         normal     (2)   load * f_min <= fz <= load * f_max per foot (0 <= fz <= 0 in swing)
         joints     (na)  velocity damper on v_dot of the actuated joints
@@ -28,6 +29,7 @@ import scipy.sparse as sp
 
 from controller.wbc.kernels import assemble_qp, scale_qp
 from controller.wbc.scaling import QpScaling, ruiz_scaling
+from controller.wbc.tasks.stack import TaskStack
 from controller.wbc.types import WbcConfig
 
 __all__ = ["QpLayout", "QpMatrices", "WbcProblemBuilder"]
@@ -131,8 +133,7 @@ class WbcProblemBuilder:
         tau_max: np.ndarray,
         q_limits: np.ndarray,
         v_max: np.ndarray,
-        q_nominal: np.ndarray,
-        task_sqrt_weights: np.ndarray,
+        task_stack: TaskStack,
         config: WbcConfig,
     ) -> None:
         """Args:
@@ -140,10 +141,12 @@ class WbcProblemBuilder:
         left_sole_id, right_sole_id: Pinocchio frame ids of the soles.
         cone_face_matrix: (k, 6) contact wrench cone ``U`` in the sole frame.
         tau_max: (nv - 6,) torque limits [N m]. q_limits: (2, nv - 6) joint position limits [rad], lower
-            then upper. v_max: (nv - 6,) joint speed limits [rad/s]. q_nominal: (nv - 6,) posture [rad].
-        task_sqrt_weights: square roots of the weights of the task stack's cost rows (one per row).
+            then upper. v_max: (nv - 6,) joint speed limits [rad/s].
+        task_stack: the task list laid out (controller.wbc.tasks.stack): the square roots of its cost
+            rows' weights, the stack rows of the two soles' stance rows, and the closed-form posture task
+            (its weight, gains and nominal posture), if any.
         config: the rest of the problem's constants: wrench regularisation, acceleration regularisation,
-            posture gains and weight, joint-limit horizons and the acceleration cap.
+            joint-limit horizons and the acceleration cap.
         """
         cfg = config
         fr, ft, tr = cfg.force_regularization, cfg.tangential_force_regularization, cfg.torque_regularization
@@ -172,21 +175,28 @@ class WbcProblemBuilder:
         self.A[lay.joints, 6:nv] = np.eye(self.na)
         self._wrench_diag = np.concatenate((wrench_regularization, wrench_regularization))
         # per-tick constants of controller.wbc.kernels.assemble_qp
-        self._task_sqrt_weights = np.asarray(task_sqrt_weights, dtype=float).copy()
+        self._task_sqrt_weights = np.asarray(task_stack.cost_sqrt_weights, dtype=float).copy()
+        posture = task_stack.posture
+        posture_kp, posture_kd, posture_weight = (
+            (posture.kp, posture.kd, posture.weight) if posture is not None else (0.0, 0.0, 0.0)
+        )
         self._diag_v = np.full(nv, cfg.acceleration_regularization)
-        self._diag_v[6:] += cfg.posture_weight
-        self._q_nominal = np.asarray(q_nominal, dtype=float).copy()
+        self._diag_v[6:] += posture_weight
+        self._q_nominal = (
+            np.array(posture.q_nominal, dtype=float) if posture is not None else np.zeros(self.na)
+        )
         self._q_limits = np.ascontiguousarray(q_limits, dtype=float)
         v_max = np.asarray(v_max, dtype=float)
         self._v_limits = np.vstack((-v_max, v_max))
         h, hv = cfg.joint_position_horizon_s, cfg.joint_velocity_horizon_s
         self._gains = np.array(
-            [cfg.posture_kp, cfg.posture_kd, cfg.posture_weight, 2.0 / h**2, 2.0 / h, 1.0 / hv,
+            [posture_kp, posture_kd, posture_weight, 2.0 / h**2, 2.0 / h, 1.0 / hv,
              cfg.max_joint_acceleration]
         )  # fmt: skip
         self._offsets = np.array(
             [lay.wrench_left.start, lay.wrench_right.start, lay.contact_left.start, lay.contact_right.start,
-             lay.normal_left.start, lay.normal_right.start, lay.joints.start], dtype=np.int64,
+             lay.normal_left.start, lay.normal_right.start, lay.joints.start, *task_stack.contact_rows],
+            dtype=np.int64,
         )  # fmt: skip
         self.P[np.arange(nv, n), np.arange(nv, n)] = self._wrench_diag
 
@@ -280,11 +290,11 @@ class WbcProblemBuilder:
         """Write this tick's numbers into the dense buffers (:func:`controller.wbc.kernels.assemble_qp`).
 
         M, h and the LOCAL sole Jacobians (6, nv) give the first nv rows ``[M | -J_left^T | -J_right^T]``
-        (floating-base equality, then the torque limits); the task stack's cost rows (as many as
-        ``task_sqrt_weights``) give ``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v`` (``T``, ``b``
-        sqrt-weighted, ``lin_v`` the posture term at the joints' ``q_joints``, ``v_joints``), its last 12
-        the stance-foot rows ``J v_dot = b`` (left then right; an inactive foot's rows relaxed to
-        ``(-inf, inf)``); ``normal_bounds`` = [l_left, u_left, l_right, u_right] on fz [N]; the joint rows
+        (floating-base equality, then the torque limits); the task stack's cost rows (its first
+        ``n_cost_rows``) give ``P_vv = T^T T + diag(diag_v)``, ``q_v = -T^T b + lin_v`` (``T``, ``b``
+        sqrt-weighted, ``lin_v`` the closed-form posture term at the joints' ``q_joints``, ``v_joints``),
+        the two contact tasks' rows the stance-foot rows ``J v_dot = b`` (an inactive foot's rows relaxed
+        to ``(-inf, inf)``); ``normal_bounds`` = [l_left, u_left, l_right, u_right] on fz [N]; the joint rows
         get velocity-damper acceleration bounds. The wrench block of P (its regularisation) and the cone,
         normal and joint-row coefficients are constant, written once.
         """

@@ -24,8 +24,8 @@ class FrameTerms(NamedTuple):
     Attributes:
         placement_w: pose of the frame in the world (``oMf``).
         jacobian_local: (6, nv) twist Jacobian in the frame itself, [linear; angular] (``None`` for the
-            orientation-only torso and base frames, like the other ``*_local`` fields; the ``*_lwa``
-            fields are ``None`` for a stance sole, whose task is off).
+            tasks' frames, ``WbcTerms.frames``, like the other ``*_local`` fields; the ``*_lwa`` fields
+            are ``None`` for a stance sole, whose swing task is off).
         jacobian_lwa: (6, nv) Jacobian in the frame's origin with world-aligned axes (LOCAL_WORLD_ALIGNED).
         drift_local: spatial acceleration at ``v_dot = 0`` in the frame (``Jdot_local v``) [m/s^2, rad/s^2].
         drift_classical_lwa: classical acceleration at ``v_dot = 0``, world axes [m/s^2, rad/s^2].
@@ -53,7 +53,11 @@ class WbcTerms(NamedTuple):
         angular_momentum_w: centroidal angular momentum about the CoM [N m s].
         angular_momentum_jacobian: (3, nv) angular rows of Ag. angular_momentum_drift: ``dAg v`` angular
             part [N m].
-        left_sole, right_sole, torso, base: :class:`FrameTerms`.
+        left_sole, right_sole: :class:`FrameTerms` of the soles (LOCAL fields always, world-aligned ones
+            for a swinging sole).
+        frames: :class:`FrameTerms` (world-aligned fields) of every frame the tasks declared, by name.
+        q: the configuration (base quaternion xyzw) [m, rad]. v: the velocity (base twist in the base
+            frame) [m/s, rad/s].
     """
 
     mass_matrix: np.ndarray
@@ -67,8 +71,9 @@ class WbcTerms(NamedTuple):
     angular_momentum_drift: np.ndarray
     left_sole: FrameTerms
     right_sole: FrameTerms
-    torso: FrameTerms
-    base: FrameTerms
+    frames: dict[str, FrameTerms]
+    q: np.ndarray
+    v: np.ndarray
 
 
 _ZEROS: dict[int, np.ndarray] = {}
@@ -113,12 +118,12 @@ def compute_terms(
     *,
     left_sole_id: int,
     right_sole_id: int,
-    torso_id: int,
-    base_id: int,
+    frame_ids: tuple[tuple[str, int], ...],
     total_mass_kg: float,
     sole_lwa: tuple[bool, bool] = (True, True),
 ) -> WbcTerms:
-    """Run Pinocchio's two passes at ``(q, v)`` and collect the terms (frame ids are Pinocchio frame ids).
+    """Run Pinocchio's two passes at ``(q, v)`` and collect the terms (frame ids are Pinocchio frame ids;
+    ``frame_ids`` pairs each task frame's name with its id, giving ``WbcTerms.frames``).
 
     The arrays are views into ``data`` (no copies): they hold until the next call with the same ``data``.
     ``sole_lwa`` says for which sole (left, right) the world-aligned fields are needed (a swing foot's task);
@@ -140,6 +145,7 @@ def compute_terms(
         angular_momentum_drift=dhg[3:],
         left_sole=_frame_terms(model, data, left_sole_id, local=True, lwa=sole_lwa[0]),
         right_sole=_frame_terms(model, data, right_sole_id, local=True, lwa=sole_lwa[1]),
-        torso=_frame_terms(model, data, torso_id, local=False, lwa=True),
-        base=_frame_terms(model, data, base_id, local=False, lwa=True),
+        frames={name: _frame_terms(model, data, fid, local=False, lwa=True) for name, fid in frame_ids},
+        q=q,
+        v=v,
     )

@@ -1,7 +1,10 @@
 """Whole-body inverse-dynamics QP (Pinocchio + OSQP), one solve per control tick.
 
-``Wbc.step(state, ref)``: Pinocchio terms (controller.wbc.terms) -> task rows (controller.wbc.tasks) ->
-the QP's dense buffers and their equilibrated copies (controller.wbc.problem, two compiled kernels of
+``Wbc(robot, config, tasks=[...])`` lays its task list out once (controller.wbc.tasks: one object per task,
+each declaring its rows, weight, gains and frames; default: :func:`controller.wbc.tasks.default_tasks`).
+``Wbc.step(state, ref)``: contact schedule (controller.wbc.contact) -> Pinocchio terms of the soles and of
+every frame the tasks name (controller.wbc.terms) -> each task's rows, stacked (controller.wbc.tasks.stack)
+-> the QP's dense buffers and their equilibrated copies (controller.wbc.problem, two compiled kernels of
 controller.wbc.kernels) -> the previous tick's working set solved exactly and KKT-certified
 (controller.wbc.active_set), else OSQP on the fixed sparsity pattern (``update`` + warm-started ``solve``)
 whose multipliers seed the next working set -> torques ``tau = M_a v_dot + h_a - J_a^T w``. The status is
@@ -24,24 +27,14 @@ from controller.wbc.contact import ContactStatus, FootContactScheduler
 from controller.wbc.kernels import torques_from_solution, warm_up
 from controller.wbc.osqp import PatternOsqp
 from controller.wbc.problem import QpMatrices, WbcProblemBuilder
-from controller.wbc.tasks import (
-    PdRows,
-    TaskStack,
-    angular_momentum_task,
-    com_task,
-    contact_task,
-    foot_task,
-    orientation_task,
-    yaw_rotation,
-    zero_rows,
-)
+from controller.wbc.tasks import FootContacts, TaskStack, WbcTask, default_tasks
 from controller.wbc.terms import WbcTerms, compute_terms
 from controller.wbc.types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
 __all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
 
-_SIDES = ("left", "right")
+_SIDES = ("left", "right")  # the order of controller.wbc.tasks.base.SIDES
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -72,20 +65,32 @@ class Wbc:
     Args:
         robot: a ``robots.RobotModel`` (Pinocchio model with a free flyer, sole frames and sizes, nominal
             posture, limits, mass).
-        config: weights, gains and limits.
-        torso_frame: name of the frame whose orientation the torso task controls; ``None`` means
-            the robot config's ``torso_frame`` (``robots.RobotConfig``), else the base.
+        config: regularisation, contact, limits and solver settings, and the weights and gains of the
+            default tasks.
+        tasks: the task list (controller.wbc.tasks: cost tasks, one ``ContactTask`` per sole, at most one
+            closed-form ``PostureTask``), in any order; ``None`` means ``default_tasks(robot, config)``.
+            Every row offset is computed from this list (:class:`controller.wbc.tasks.TaskStack`).
+        torso_frame: frame of the default torso task (only without ``tasks``); ``None`` means the robot
+            config's ``torso_frame`` (``robots.RobotConfig``), else the base.
 
     Raises:
-        RobotModelError: a model without a free flyer, or a ``torso_frame`` the model does not have.
-        InvalidParameterError: ``config`` is not a :class:`WbcConfig`.
+        RobotModelError: a model without a free flyer, or a task frame the model does not have.
+        InvalidParameterError: ``config`` is not a :class:`WbcConfig`; a bad task list; ``torso_frame``
+            together with ``tasks``.
     """
 
     def __init__(
-        self, robot: Any, config: WbcConfig | None = None, *, torso_frame: str | None = None
+        self,
+        robot: Any,
+        config: WbcConfig | None = None,
+        *,
+        tasks: list[WbcTask] | tuple[WbcTask, ...] | None = None,
+        torso_frame: str | None = None,
     ) -> None:
         if config is not None and not isinstance(config, WbcConfig):
             raise InvalidParameterError("config", type(config).__name__, "a WbcConfig")
+        if tasks is not None and torso_frame is not None:
+            raise InvalidParameterError("torso_frame", torso_frame, "None when tasks are given")
         self.robot = robot
         self.config = cfg = config if config is not None else WbcConfig()
         model: pin.Model = robot.model
@@ -97,13 +102,15 @@ class Wbc:
         self.nv, self.na = nv, nv - 6
         self._left_id = int(robot.left_sole_frame_id)
         self._right_id = int(robot.right_sole_frame_id)
-        self._base_id = int(model.getFrameId("root_joint")) if model.existFrame("root_joint") else 1
-        if torso_frame is None:
-            config_of_robot = getattr(robot, "config", None)
-            torso_frame = getattr(config_of_robot, "torso_frame", None)
-        if torso_frame is not None and not model.existFrame(torso_frame):
-            raise RobotModelError(f"torso_frame {torso_frame!r} is not a frame of the model")
-        self._torso_id = int(model.getFrameId(torso_frame)) if torso_frame is not None else self._base_id
+        if tasks is None:
+            tasks = default_tasks(robot, cfg, torso_frame=torso_frame)
+        self._stack = TaskStack(tasks, nv)
+        self.tasks: tuple[WbcTask, ...] = tuple(tasks)
+        frame_names = dict.fromkeys(name for task in self.tasks for name in task.frames)
+        for name in frame_names:
+            if not isinstance(name, str) or not model.existFrame(name):
+                raise RobotModelError(f"task frame {name!r} is not a frame of the model")
+        self._frame_ids = tuple((name, int(model.getFrameId(name))) for name in frame_names)
         self._mass_kg = float(pin.computeTotalMass(model))
         q_min = _joint_slice(robot.q_min, nq, self.na, "q_min")
         q_max = _joint_slice(robot.q_max, nq, self.na, "q_max")
@@ -127,19 +134,6 @@ class Wbc:
         self.cone_face_matrix = np.ascontiguousarray(self.cone_face_matrix)
         warm_up()  # compile or load the tick's kernels now, not inside the first control tick
         self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in _SIDES}
-        # Stacked PD rows: CoM 3, torso 3, pelvis 3, angular momentum 3, swing feet 6 + 6 (the cost), then
-        # the two stance-foot equalities 6 + 6 (rows of A).
-        sizes = (3, 3, 3, 3, 6, 6, 6, 6)
-        self._stack = TaskStack(
-            sizes,
-            kp=(cfg.com_kp, cfg.orientation_kp, cfg.orientation_kp, 0.0, cfg.foot_kp, cfg.foot_kp,
-                cfg.contact_kp, cfg.contact_kp),
-            kd=(cfg.com_kd, cfg.orientation_kd, cfg.orientation_kd, cfg.angular_momentum_kd, cfg.foot_kd,
-                cfg.foot_kd, cfg.contact_kd, cfg.contact_kd),
-            nv=nv,
-        )  # fmt: skip
-        weights = (cfg.com_weight, cfg.torso_weight, cfg.base_weight, cfg.angular_momentum_weight,
-                   cfg.foot_weight, cfg.foot_weight)  # fmt: skip
         self.builder = WbcProblemBuilder(
             model,
             left_sole_id=self._left_id,
@@ -148,13 +142,10 @@ class Wbc:
             tau_max=tau_max,
             q_limits=np.vstack((q_min, q_max)),
             v_max=v_max,
-            q_nominal=np.asarray(robot.q_nominal, dtype=float)[7:],
-            task_sqrt_weights=np.repeat(np.sqrt(weights), sizes[:6]),
+            task_stack=self._stack,
             config=cfg,
         )
         self.layout = self.builder.layout
-        self._zero_foot = zero_rows(6, nv)
-        self._zero6 = np.zeros(6)
         self._normal_bounds = np.zeros(4)  # [l_left, u_left, l_right, u_right] on fz [N]
         self._anchors: dict[str, pin.SE3 | None] = {s: None for s in _SIDES}
         self._statuses: dict[str, ContactStatus] = {}
@@ -210,52 +201,30 @@ class Wbc:
             v,
             left_sole_id=self._left_id,
             right_sole_id=self._right_id,
-            torso_id=self._torso_id,
-            base_id=self._base_id,
+            frame_ids=self._frame_ids,
             total_mass_kg=self._mass_kg,
             sole_lwa=(not left.is_contact, not right.is_contact),
         )
         self._pin_us = (time.perf_counter_ns() - t0) * 1e-3
-        rotation_ref = yaw_rotation(ref.torso_yaw)
-        blocks = [
-            com_task(terms, ref.com_pos_w, ref.com_vel_w, ref.com_acc_w),
-            orientation_task(terms.torso, rotation_ref),
-            orientation_task(terms.base, rotation_ref),
-            angular_momentum_task(terms),
-        ]
-        contacts = []
         normal = self._normal_bounds
+        anchors = self._anchors
         for k, side, status, frame in (
             (0, "left", left, terms.left_sole), (2, "right", right, terms.right_sole)
         ):
             if status.is_contact:
-                if status.touched_down or self._anchors[side] is None:
-                    self._anchors[side] = frame.placement_w.copy()
-                blocks.append(self._zero_foot)
-                contacts.append(contact_task(frame, self._anchors[side]))
+                if status.touched_down or anchors[side] is None:
+                    anchors[side] = frame.placement_w.copy()
                 normal[k] = status.load * cfg.min_normal_force_n  # fz bounds [N], ramped by the load
                 normal[k + 1] = status.load * cfg.max_normal_force_n
-                continue
-            self._anchors[side] = None
-            is_left = side == "left"
-            blocks.append(
-                foot_task(
-                    frame,
-                    ref.left_foot_pos_w if is_left else ref.right_foot_pos_w,
-                    ref.left_foot_vel_w if is_left else ref.right_foot_vel_w,
-                    ref.left_foot_acc_w if is_left else ref.right_foot_acc_w,
-                    ref.left_foot_yaw_rad if is_left else ref.right_foot_yaw_rad,
-                    ref.left_foot_yaw_rate_rps if is_left else ref.right_foot_yaw_rate_rps,
-                    descend_mps=cfg.late_touchdown_descent_mps if status.descending else None,
-                )
-            )
-            contacts.append(PdRows(frame.jacobian_local, self._zero6, self._zero6, None, self._zero6))
-            normal[k : k + 2] = 0.0
+            else:
+                anchors[side] = None
+                normal[k : k + 2] = 0.0
         stack = self._stack
-        stack.evaluate(blocks + contacts)
+        stack.evaluate(terms, ref, FootContacts((left, right), (anchors["left"], anchors["right"])))
+        rows = stack.rows
         b.assemble(
             terms.mass_matrix, terms.nonlinear, terms.left_sole.jacobian_local,
-            terms.right_sole.jacobian_local, stack.jacobian, stack.target, q[7:], v[6:], normal,
+            terms.right_sole.jacobian_local, rows.jacobian, rows.target, q[7:], v[6:], normal,
             left_active=left.is_contact, right_active=right.is_contact,
         )  # fmt: skip
         return terms

@@ -1,0 +1,83 @@
+"""The swing-foot SE3 task of one sole (zero rows while that sole is a contact)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, ClassVar
+
+import numpy as np
+
+from controller.wbc.tasks.base import (
+    FootContacts,
+    PdRows,
+    WbcTask,
+    check_side,
+    rotation_error_w,
+    yaw_rotation,
+    zero_rows,
+)
+from reference.validation import check_positive
+
+if TYPE_CHECKING:
+    from controller.wbc.terms import WbcTerms
+    from controller.wbc.types import WbcReference
+
+__all__ = ["SwingFootTask"]
+
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class SwingFootTask(WbcTask):
+    """Swing-foot SE3 task on one sole frame, world-aligned axes (classical acceleration):
+
+        linear:  a = p_ddot_ref + kp (p_ref - p) + kd (p_dot_ref - p_dot)      [m/s^2]
+        angular: toward Rz(yaw_ref), yaw rate as the velocity reference          [rad/s^2]
+
+    from ``ref.<side>_foot_pos_w`` / ``_vel_w`` / ``_acc_w`` / ``_yaw_rad`` / ``_yaw_rate_rps``. While the
+    sole is a contact its rows are zero (its stance equality, :class:`ContactTask`, holds it). A sole
+    planned in contact but not yet touching (late touchdown) keeps descending: its vertical row tracks only
+    the speed ``late_touchdown_descent_mps`` downward (no position error).
+
+    Attributes:
+        side: ``"left"`` or ``"right"``.
+        late_touchdown_descent_mps: descent speed of a late touchdown [m/s].
+        weight [(m/s^2)^-2], kp [1/s^2], kd [1/s]: as in :class:`WbcTask`.
+    """
+
+    side: str
+    late_touchdown_descent_mps: float
+    n_rows: ClassVar[int] = 6
+    _index: int = field(init=False, repr=False)
+    _names: tuple[str, str, str, str, str] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_positive("SwingFootTask.late_touchdown_descent_mps", self.late_touchdown_descent_mps,
+                       allow_zero=True)  # fmt: skip
+        object.__setattr__(self, "_index", check_side("SwingFootTask.side", self.side))
+        names = tuple(f"{self.side}_foot_{k}" for k in ("pos_w", "vel_w", "acc_w", "yaw_rad", "yaw_rate_rps"))
+        object.__setattr__(self, "_names", names)
+
+    def rows(self, terms: WbcTerms, ref: WbcReference, feet: FootContacts) -> PdRows:
+        frame = terms.left_sole if self._index == 0 else terms.right_sole
+        status = feet.status[self._index]
+        if status.is_contact:
+            return zero_rows(6, terms.mass_matrix.shape[0])
+        pos, vel, acc, yaw, yaw_rate = (getattr(ref, name) for name in self._names)
+        placement = frame.placement_w
+        error = np.concatenate(
+            (pos - placement.translation, rotation_error_w(yaw_rotation(yaw), placement.rotation))
+        )
+        rate_ref = np.array((vel[0], vel[1], vel[2], 0.0, 0.0, yaw_rate))
+        if status.descending:
+            error[2] = 0.0
+            rate_ref[2] = -self.late_touchdown_descent_mps
+        return PdRows(
+            frame.jacobian_lwa,
+            error,
+            rate_ref - frame.velocity_lwa,
+            np.concatenate((acc, _ZERO3)),
+            frame.drift_classical_lwa,
+        )
