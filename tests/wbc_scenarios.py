@@ -133,7 +133,7 @@ class ClosedLoopResult:
         tick_us: (N, 3) Pinocchio, assembly and solve time per tick [us]. ok: (N,) solve succeeded.
         tau: (N, nu) commanded torques [N m]. load: (N, 2) left and right force-bound ramp factors [-].
         dynamics_residual: (N,) per tick [N, N m]. fell: the fall detector fired; then the run stopped.
-        n_failures: failed solves.
+        n_failures: failed solves. frames_w: (N, k, 3) origins of the ``record_frame_ids`` frames [m].
     """
 
     t_s: np.ndarray
@@ -151,6 +151,7 @@ class ClosedLoopResult:
     dynamics_residual: np.ndarray
     fell: bool
     n_failures: int
+    frames_w: np.ndarray
 
     @property
     def com_error_m(self) -> np.ndarray:
@@ -166,6 +167,7 @@ def run_closed_loop(
     duration_s: float,
     *,
     fall_check: Callable[[object], bool] | None = None,
+    record_frame_ids: tuple[int, ...] = (),
 ) -> ClosedLoopResult:
     """Step ``sim`` with ``wbc`` for ``duration_s`` [s] from its current state, one QP per physics step.
 
@@ -174,6 +176,7 @@ def run_closed_loop(
         reference_at: reference at time t [s].
         duration_s: run length [s].
         fall_check: returns True when the state counts as a fall (stops the run).
+        record_frame_ids: Pinocchio frames whose origins are recorded (``ClosedLoopResult.frames_w``).
     """
     check_positive("duration_s", duration_s)
     model, data = robot.model, robot.new_data()
@@ -184,6 +187,7 @@ def run_closed_loop(
     t = np.zeros(n)
     taus = np.zeros((n, robot.nv - 6))
     loads = np.zeros((n, 2))
+    frames = np.zeros((n, len(record_frame_ids), 3))
     state = sim.state()
     fell = False
     k = 0
@@ -197,6 +201,8 @@ def run_closed_loop(
         rec["base"][k] = state.q[:3]
         rec["lf"][k] = data.oMf[robot.left_sole_frame_id].translation
         rec["rf"][k] = data.oMf[robot.right_sole_frame_id].translation
+        for i, fid in enumerate(record_frame_ids):
+            frames[k, i] = data.oMf[fid].translation
         rec["tick"][k] = (cmd.pinocchio_time_us, cmd.assembly_time_us, cmd.solve_time_us)
         flags[k] = (state.left_wrench.in_contact, state.right_wrench.in_contact, cmd.ok)
         residual[k] = cmd.dynamics_residual
@@ -224,4 +230,5 @@ def run_closed_loop(
         dynamics_residual=residual[:m],
         fell=fell,
         n_failures=wbc.n_failures,
+        frames_w=frames[:m],
     )
