@@ -190,13 +190,14 @@ def _stand_with(robot, pose, extra: tuple[WbcTask, ...], duration_s: float):
 @pytest.mark.slow
 def test_added_hand_task_moves_the_hand_in_mujoco_and_the_robot_keeps_standing(robot, pose):
     """Left hand target 5 cm forward and 5 cm up (7.1 cm) from half-sitting: with the task the measured hand
-    is within 1 cm of it from 1.5 s on (a PD at kp = 100, kd = 20 settles in ~0.6 s; the posture task's
-    pull costs ~1 mm); without it the hand stays put (> 5 cm off); either way both soles stay on the floor
-    without slipping and the CoM stays on its reference."""
+    is within 1 cm of it from 1.5 s on (a critically damped PD, kp = 100, kd = 20, settles in ~0.6 s; the
+    posture task's pull leaves a steady offset that scales as 1/weight: measured 0.85 mm at weight 10,
+    6.8 mm at weight 1); without it the hand stays put (6.8 cm off); either way both soles stay on the
+    floor without slipping and the CoM stays on its reference."""
     offset = np.array([0.05, 0.0, 0.05])
     start = _hand_position(robot, robot.q_nominal)
     hand = HandPositionTask(
-        frame=robot.config.left_hand_frame, target_w=start + offset, weight=1.0, kp=100.0, kd=20.0
+        frame=robot.config.left_hand_frame, target_w=start + offset, weight=10.0, kp=100.0, kd=20.0
     )
     for extra in ((hand,), ()):
         res = _stand_with(robot, pose, extra, 2.0)
