@@ -21,6 +21,12 @@ __all__ = ["WbcCommand", "WbcConfig", "WbcReference"]
 class WbcConfig:
     """Every weight, gain and limit of the whole-body QP, in SI units.
 
+    The task weights and gains (``com_*``, ``foot_*``, ``torso_weight``, ``base_weight``, ``orientation_*``,
+    ``angular_momentum_*``, ``posture_*``, ``contact_kp/kd``, ``late_touchdown_descent_mps``) are those of the
+    default task list (``controller.wbc.tasks.default_tasks``); a ``Wbc`` given its own ``tasks`` reads its
+    weights and gains from those objects and only the rest (regularisation, contact, limits, solver) from
+    here.
+
     Task weights multiply squared residuals of accelerations (``w * |J v_dot + Jdot v - a_des|^2``), so a
     weight ratio of 100 means one residual is traded against ten times another. Gains follow the PD law
     ``a_des = a_ff + kp * e + kd * e_dot``.

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -50,22 +52,22 @@ class SwingFootTask(WbcTask):
     late_touchdown_descent_mps: float
     n_rows: ClassVar[int] = 6
     _index: int = field(init=False, repr=False)
-    _names: tuple[str, str, str, str, str] = field(init=False, repr=False)
+    _read_ref: Callable[[Any], tuple] = field(init=False, repr=False)  # this side's reference fields
 
     def __post_init__(self) -> None:
         super().__post_init__()
         check_positive("SwingFootTask.late_touchdown_descent_mps", self.late_touchdown_descent_mps,
                        allow_zero=True)  # fmt: skip
         object.__setattr__(self, "_index", check_side("SwingFootTask.side", self.side))
-        names = tuple(f"{self.side}_foot_{k}" for k in ("pos_w", "vel_w", "acc_w", "yaw_rad", "yaw_rate_rps"))
-        object.__setattr__(self, "_names", names)
+        names = (f"{self.side}_foot_{k}" for k in ("pos_w", "vel_w", "acc_w", "yaw_rad", "yaw_rate_rps"))
+        object.__setattr__(self, "_read_ref", operator.attrgetter(*names))
 
     def rows(self, terms: WbcTerms, ref: WbcReference, feet: FootContacts) -> PdRows:
         frame = terms.left_sole if self._index == 0 else terms.right_sole
         status = feet.status[self._index]
         if status.is_contact:
             return zero_rows(6, terms.mass_matrix.shape[0])
-        pos, vel, acc, yaw, yaw_rate = (getattr(ref, name) for name in self._names)
+        pos, vel, acc, yaw, yaw_rate = self._read_ref(ref)
         placement = frame.placement_w
         error = np.concatenate(
             (pos - placement.translation, rotation_error_w(yaw_rotation(yaw), placement.rotation))
