@@ -38,6 +38,7 @@ __all__ = [
     "rotation_error_w",
     "yaw_rotation",
     "zero_rows",
+    "zeros",
 ]
 
 #: The two soles, in the order of every per-sole tuple (index 0 left, 1 right).
@@ -78,13 +79,18 @@ class FootContacts(NamedTuple):
 
 
 @functools.lru_cache(maxsize=16)
-def zero_rows(k: int, nv: int) -> PdRows:
-    """k inactive rows (zero Jacobian and target); read-only and shared (cached by size)."""
-    z = np.zeros(k)
-    jacobian = np.zeros((k, nv))
+def zeros(*shape: int) -> np.ndarray:
+    """A read-only zero array of ``shape``, shared (cached by shape)."""
+    z = np.zeros(shape)
     z.setflags(write=False)
-    jacobian.setflags(write=False)
-    return PdRows(jacobian, z, z, None, z)
+    return z
+
+
+@functools.lru_cache(maxsize=16)
+def zero_rows(k: int, nv: int) -> PdRows:
+    """k inactive rows (zero Jacobian and target); read-only and shared."""
+    z = zeros(k)
+    return PdRows(zeros(k, nv), z, z, None, z)
 
 
 @functools.lru_cache(maxsize=8)

@@ -5,20 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
-import numpy as np
 import pinocchio as pin
 
-from controller.wbc.tasks.base import FootContacts, PdRows, WbcTask, check_side
+from controller.wbc.tasks.base import FootContacts, PdRows, WbcTask, check_side, zeros
 
 if TYPE_CHECKING:
     from controller.wbc.terms import WbcTerms
     from controller.wbc.types import WbcReference
 
 __all__ = ["ContactTask"]
-
-_ZERO6 = np.zeros(6)
-_ZERO6.setflags(write=False)
-
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class ContactTask(WbcTask):
@@ -53,7 +48,8 @@ class ContactTask(WbcTask):
         frame = terms.left_sole if self._index == 0 else terms.right_sole
         anchor_w = feet.anchor_w[self._index]
         if not feet.status[self._index].is_contact or anchor_w is None:
-            return PdRows(frame.jacobian_local, _ZERO6, _ZERO6, None, _ZERO6)
+            zero6 = zeros(6)
+            return PdRows(frame.jacobian_local, zero6, zero6, None, zero6)
         return PdRows(
             frame.jacobian_local,
             -pin.log6(anchor_w.actInv(frame.placement_w)).vector,

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from controller.wbc.tasks.base import FootContacts, PdRows, WbcTask
+from controller.wbc.tasks.base import FootContacts, PdRows, WbcTask, zeros
 from reference.errors import InvalidParameterError
 
 if TYPE_CHECKING:
@@ -51,11 +51,9 @@ class PostureTask(WbcTask):
         na = q_nom.size
         jacobian = np.hstack((np.zeros((na, 6)), np.eye(na)))
         jacobian.setflags(write=False)
-        drift = np.zeros(na)
-        drift.setflags(write=False)
         object.__setattr__(self, "q_nominal", q_nom)
         object.__setattr__(self, "_jacobian", jacobian)
-        object.__setattr__(self, "_drift", drift)
+        object.__setattr__(self, "_drift", zeros(na))
 
     @property
     def n_rows(self) -> int:  # type: ignore[override]

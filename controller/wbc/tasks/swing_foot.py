@@ -17,6 +17,7 @@ from controller.wbc.tasks.base import (
     rotation_error_w,
     yaw_rotation,
     zero_rows,
+    zeros,
 )
 from reference.validation import check_positive
 
@@ -25,10 +26,6 @@ if TYPE_CHECKING:
     from controller.wbc.types import WbcReference
 
 __all__ = ["SwingFootTask"]
-
-_ZERO3 = np.zeros(3)
-_ZERO3.setflags(write=False)
-
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class SwingFootTask(WbcTask):
@@ -80,6 +77,6 @@ class SwingFootTask(WbcTask):
             frame.jacobian_lwa,
             error,
             rate_ref - frame.velocity_lwa,
-            np.concatenate((acc, _ZERO3)),
+            np.concatenate((acc, zeros(3))),
             frame.drift_classical_lwa,
         )
