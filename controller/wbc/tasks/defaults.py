@@ -28,9 +28,9 @@ def base_frame(model: pin.Model) -> str:
     return str(name)
 
 
-def default_tasks(robot: Any, config: WbcConfig | None = None, *, torso_frame: str | None = None) -> tuple[
-    WbcTask, ...
-]:
+def default_tasks(
+    robot: Any, config: WbcConfig | None = None, *, torso_frame: str | None = None
+) -> tuple[WbcTask, ...]:
     """CoM, torso and pelvis orientation, angular-momentum damping, both swing feet, posture toward the
     robot's nominal posture (closed form), and both soles' stance rows, with the weights and gains of
     ``config`` (default :class:`WbcConfig`).
