@@ -6,6 +6,7 @@ sole's normal, x forward). Units are SI and stated per field. Quaternions never 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields
 
@@ -322,9 +323,10 @@ class WbcReference:
             out.append(obj)
         return tuple(out)
 
-    @property
+    @functools.cached_property
     def torso_yaw(self) -> float:
-        """Torso yaw [rad]: ``torso_yaw_rad`` or the circular mean of the feet's yaws."""
+        """Torso yaw [rad]: ``torso_yaw_rad`` or the circular mean of the feet's yaws (computed once: the
+        torso and the pelvis orientation tasks both read it)."""
         if self.torso_yaw_rad is not None:
             return float(self.torso_yaw_rad)
         return math.atan2(

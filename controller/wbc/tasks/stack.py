@@ -46,27 +46,21 @@ class RowStack:
                 np.ones(self.n_rows),
             )
         )
-        self._zeros = {k: np.zeros(k) for k in set(self.sizes)}  # a_ff of the blocks without one
+        zeros = {k: np.zeros(k) for k in set(self.sizes)}
+        self._ff_zeros = tuple(zeros[k] for k in self.sizes)  # a_ff of the blocks without one
         self.jacobian = np.zeros((self.n_rows, nv))
         self.target = np.zeros(self.n_rows)
         self._parts = np.zeros((4, self.n_rows))
 
     def evaluate(self, blocks: list[PdRows]) -> None:
         """Fill :attr:`jacobian` (n_rows, nv) and :attr:`target` (n_rows,) from one block per size."""
-        np.concatenate([blk.jacobian for blk in blocks], out=self.jacobian)
-        zeros = self._zeros
+        jacobians, errors, rates, feedforwards, drifts = zip(*blocks, strict=True)
+        np.concatenate(jacobians, out=self.jacobian)
         feedforward = [
-            zeros[k] if blk.feedforward is None else blk.feedforward
-            for blk, k in zip(blocks, self.sizes, strict=True)
+            zero if ff is None else ff for ff, zero in zip(feedforwards, self._ff_zeros, strict=True)
         ]
         parts = self._parts
-        np.concatenate(
-            [blk.error for blk in blocks]
-            + [blk.error_rate for blk in blocks]
-            + [blk.drift for blk in blocks]
-            + feedforward,
-            out=parts.reshape(-1),
-        )
+        np.concatenate(errors + rates + drifts + tuple(feedforward), out=parts.reshape(-1))
         parts *= self._gains
         parts.sum(axis=0, out=self.target)
 
@@ -123,9 +117,9 @@ class TaskStack:
         self.n_cost_rows = int(starts[len(cost)])
         self.cost_sqrt_weights = np.repeat(np.sqrt([float(t.weight) for t in cost]), sizes[: len(cost)])
         self.contact_rows = np.array(starts[len(cost) : len(cost) + 2], dtype=np.int64)
+        self._row_methods = tuple(t.rows for t in self.stacked)
         self.rows = RowStack(sizes, tuple(t.kp for t in self.stacked), tuple(t.kd for t in self.stacked), nv)
 
     def evaluate(self, terms: WbcTerms, ref: WbcReference, feet: FootContacts) -> None:
         """Every stacked task's rows at this tick into :attr:`rows` (``jacobian``, ``target``)."""
-        blocks = [task.rows(terms, ref, feet) for task in self.stacked]
-        self.rows.evaluate(blocks)
+        self.rows.evaluate([rows(terms, ref, feet) for rows in self._row_methods])
