@@ -28,13 +28,12 @@ from controller.wbc.kernels import torques_from_solution, warm_up
 from controller.wbc.osqp import PatternOsqp
 from controller.wbc.problem import QpMatrices, WbcProblemBuilder
 from controller.wbc.tasks import FootContacts, TaskStack, WbcTask, default_tasks
+from controller.wbc.tasks.base import SIDES
 from controller.wbc.terms import WbcTerms, compute_terms
 from controller.wbc.types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
 __all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
-
-_SIDES = ("left", "right")  # the order of controller.wbc.tasks.base.SIDES
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -133,7 +132,7 @@ class Wbc:
         self._inv_face_fz = 1.0 / -self.cone_face_matrix[:, 2]  # > 0: fz enters every face negatively
         self.cone_face_matrix = np.ascontiguousarray(self.cone_face_matrix)
         warm_up()  # compile or load the tick's kernels now, not inside the first control tick
-        self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in _SIDES}
+        self._schedulers = {s: FootContactScheduler(cfg.contact_ramp_s) for s in SIDES}
         self.builder = WbcProblemBuilder(
             model,
             left_sole_id=self._left_id,
@@ -147,7 +146,7 @@ class Wbc:
         )
         self.layout = self.builder.layout
         self._normal_bounds = np.zeros(4)  # [l_left, u_left, l_right, u_right] on fz [N]
-        self._anchors: dict[str, pin.SE3 | None] = {s: None for s in _SIDES}
+        self._anchors: dict[str, pin.SE3 | None] = {s: None for s in SIDES}
         self._statuses: dict[str, ContactStatus] = {}
         self._solver: PatternOsqp | None = None
         self._working = WorkingSet(self.layout.n_variables, self.layout.n_constraints, n_dense=nv)
