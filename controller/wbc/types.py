@@ -6,7 +6,6 @@ sole's normal, x forward). Units are SI and stated per field. Quaternions never 
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field, fields
 
@@ -323,10 +322,9 @@ class WbcReference:
             out.append(obj)
         return tuple(out)
 
-    @functools.cached_property
+    @property
     def torso_yaw(self) -> float:
-        """Torso yaw [rad]: ``torso_yaw_rad`` or the circular mean of the feet's yaws (computed once: the
-        torso and the pelvis orientation tasks both read it)."""
+        """Torso yaw [rad]: ``torso_yaw_rad`` or the circular mean of the feet's yaws."""
         if self.torso_yaw_rad is not None:
             return float(self.torso_yaw_rad)
         return math.atan2(
