@@ -14,7 +14,7 @@ if TYPE_CHECKING:
 __all__ = ["AngularMomentumTask"]
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class AngularMomentumTask(WbcTask):
     """Angular momentum about the CoM damped to zero: ``Ag_ang v_dot = -kd L - dAg_ang v`` [N m].
 

@@ -115,7 +115,7 @@ def check_side(name: str, side: str) -> int:
     return SIDES.index(side)
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class WbcTask(ABC):
     """One task of the whole-body QP: k rows of the PD law of this module, with its weight and gains.
 

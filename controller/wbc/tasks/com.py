@@ -14,7 +14,7 @@ if TYPE_CHECKING:
 __all__ = ["ComTask"]
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class ComTask(WbcTask):
     """CoM: ``Jcom v_dot = c_ddot_ref + kp (c_ref - c) + kd (c_dot_ref - c_dot) - Jcom_dot v`` [m/s^2], world
     frame, from ``ref.com_pos_w``, ``com_vel_w`` and ``com_acc_w``.

@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 
 __all__ = ["ContactTask"]
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class ContactTask(WbcTask):
     """Stance sole (rows of the QP's equality constraints, not of its cost), in the sole frame:
 
@@ -37,7 +37,7 @@ class ContactTask(WbcTask):
     _index: int = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        super().__post_init__()
+        WbcTask.__post_init__(self)  # (no zero-argument super() in a slots dataclass)
         object.__setattr__(self, "_index", check_side("ContactTask.side", self.side))
 
     @property

@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 __all__ = ["OrientationTask"]
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class OrientationTask(WbcTask):
     """Frame orientation toward ``R_ref = Rz(ref.torso_yaw)`` (roll = pitch = 0), world-aligned angular rows:
 
@@ -33,7 +33,7 @@ class OrientationTask(WbcTask):
     n_rows: ClassVar[int] = 3
 
     def __post_init__(self) -> None:
-        super().__post_init__()
+        WbcTask.__post_init__(self)  # (no zero-argument super() in a slots dataclass)
         if not isinstance(self.frame, str) or not self.frame:
             raise InvalidParameterError("OrientationTask.frame", self.frame, "a frame name")
 

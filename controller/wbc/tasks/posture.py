@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 __all__ = ["PostureTask"]
 
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class PostureTask(WbcTask):
     """Actuated joints toward ``q_nominal``: one row per joint, ``J = [0 | I]``,
 
@@ -41,7 +41,7 @@ class PostureTask(WbcTask):
     _drift: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        super().__post_init__()
+        WbcTask.__post_init__(self)  # (no zero-argument super() in a slots dataclass)
         q_nom = np.array(self.q_nominal, dtype=float).reshape(-1)
         if q_nom.size == 0 or not np.isfinite(q_nom).all():
             raise InvalidParameterError(

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
 __all__ = ["SwingFootTask"]
 
-@dataclass(frozen=True, kw_only=True, eq=False)
+@dataclass(frozen=True, kw_only=True, eq=False, slots=True)
 class SwingFootTask(WbcTask):
     """Swing-foot SE3 task on one sole frame, world-aligned axes (classical acceleration):
 
@@ -52,7 +52,7 @@ class SwingFootTask(WbcTask):
     _read_ref: Callable[[Any], tuple] = field(init=False, repr=False)  # this side's reference fields
 
     def __post_init__(self) -> None:
-        super().__post_init__()
+        WbcTask.__post_init__(self)  # (no zero-argument super() in a slots dataclass)
         check_positive("SwingFootTask.late_touchdown_descent_mps", self.late_touchdown_descent_mps,
                        allow_zero=True)  # fmt: skip
         object.__setattr__(self, "_index", check_side("SwingFootTask.side", self.side))
