@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from controller.mpc.footsteps import StepAdaptation
 from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
@@ -81,6 +82,9 @@ class MpcProblemConfig:
             penalty exact.
         n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity); 4
             BoS rows are exact for the p = 1 diamond (more for p > 1, an inscribed polygon).
+        step_adaptation: the next footsteps' (x, y) as decision variables (``controller.mpc.footsteps``;
+            needs ``MpcReference.footsteps``, 8+ support rows, 4 BoS rows); None (default): fixed
+            footsteps. Works with every constraint set.
     """
 
     horizon_knots: int = 16
@@ -102,6 +106,7 @@ class MpcProblemConfig:
     slack_quadratic_weight: float = 1.0
     n_support_rows: int = 8
     n_bos_rows: int = 4
+    step_adaptation: StepAdaptation | None = None
 
     def __post_init__(self) -> None:
         for name in ("n_support_rows", "n_bos_rows"):
@@ -125,6 +130,16 @@ class MpcProblemConfig:
             raise InvalidParameterError("constraint_set", self.constraint_set, f"one of {CONSTRAINT_SETS}")
         if self.knot_alignment not in KNOT_ALIGNMENTS:
             raise InvalidParameterError("knot_alignment", self.knot_alignment, f"one of {KNOT_ALIGNMENTS}")
+        if self.step_adaptation is not None:
+            if not isinstance(self.step_adaptation, StepAdaptation):
+                raise InvalidParameterError("step_adaptation", self.step_adaptation,
+                                            "a StepAdaptation or None")
+            if self.n_support_rows < 8:
+                raise InvalidParameterError("n_support_rows", self.n_support_rows,
+                                            ">= 8 with step_adaptation (the sliding sole has 8 edges)")
+            if self.n_bos_rows != 4:
+                raise InvalidParameterError("n_bos_rows", self.n_bos_rows,
+                                            "4 with step_adaptation (the eq. 9 diamond)")
         _check_bools(self, ("mos_intersample",))
 
     @property
@@ -141,6 +156,11 @@ class MpcProblemConfig:
     def has_mos(self) -> bool:
         """The XCoM-in-shrunk-BoS (eq. 9) constraint is active."""
         return "mos" in self.constraint_set
+
+    @property
+    def adapts_steps(self) -> bool:
+        """The next footsteps are decision variables (``step_adaptation`` set)."""
+        return self.step_adaptation is not None
 
     @property
     def has_terminal(self) -> bool:

@@ -5,7 +5,9 @@ one constraint at a time (``controller.mpc.active_set.repair_active_set``), and 
 KKT condition of the new QP holds: the QP is strictly convex, so what is accepted is its unique optimum.
 Only when that fails does the wrapped backend run; its multipliers give the next active set. The KKT
 system is a dense LU for the condensed form and a stage-ordered banded LU for the sparse one (linear in
-the horizon), where the backend's proximal iterations are also polished on their active set.
+the horizon), where the backend's proximal iterations are also polished on their active set; with
+footstep variables (their columns couple every stage, and the Hessian depends on the parameters) the
+sparse form uses the dense LU too.
 """
 
 from __future__ import annotations
@@ -41,8 +43,9 @@ class ActiveSetFirst:
         self._dense_idx: tuple | None = None
         self._banded: BandedKkt | None = None
         self._eq_rows = np.zeros(0, dtype=np.int64)
-        if not problem.condensed:  # constant Hessian, stage-banded KKT
+        if not problem.condensed:  # the LIP rows are equalities
             self._eq_rows = np.arange(problem.rows["init"].start, problem.rows["dyn"].stop)
+        if not problem.condensed and "F" not in problem.var:  # constant Hessian, stage-banded KKT
             a_cols = np.repeat(np.arange(problem.n_var), np.diff(problem.a_indptr))
             self._banded = BandedKkt(problem.p_full, problem.a_indices, a_cols, problem.var_stage,
                                      problem.row_stage)
