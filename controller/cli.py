@@ -1,13 +1,27 @@
 """Command-line entry point: ``saddlewalk walk`` (also ``python -m controller walk``).
 
-Exit codes: 0 the walk finished standing, 1 the robot fell, 2 bad arguments, 3 a solver failed with no
-fallback (e.g. the whole-body QP on its very first tick).
+Exit codes (one meaning each; scripts may rely on them):
+  0    the walk completed, standing
+  1    the robot fell
+  2    bad input: an argument or a gait that cannot be walked (nothing ran; the message names the flag)
+  3    controller failure: a component raised, or the whole-body QP held its command too long
+  4    physics divergence (NaN, inf or huge state in MuJoCo)
+  5    output error: --out cannot hold the files (checked before the simulation)
+  130  interrupted (Ctrl-C, SIGTERM)
+Every run that started writes what it has (log.npz, summary.json with its status and reason, the plots
+when they can be drawn). No traceback for these failures; --debug shows it.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
+import re
+import signal
 import sys
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,16 +29,37 @@ import numpy as np
 
 from reference.errors import InvalidParameterError, SaddlewalkError, SolverError
 
-__all__ = ["build_parser", "main", "push_force_from_args"]
+__all__ = ["EXIT_CODES", "build_parser", "main", "push_force_from_args"]
 
 EXIT_OK, EXIT_FELL, EXIT_BAD_ARGS, EXIT_CONTROLLER_FAILURE = 0, 1, 2, 3
+EXIT_DIVERGED, EXIT_OUTPUT_ERROR, EXIT_INTERRUPTED = 4, 5, 130
+
+#: Exit code of each walk status.
+EXIT_CODES = {"completed": EXIT_OK, "fell": EXIT_FELL, "controller_error": EXIT_CONTROLLER_FAILURE,
+              "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED}
+
+#: The flag that sets each configuration field (errors name the flag the user typed).
+FIELD_FLAGS = {
+    "robot": "--robot", "speed_mps": "--speed", "step_length_m": "--step-length",
+    "step_width_m": "--step-width", "n_steps": "--steps", "double_support_share": "--double-support",
+    "turn_rate_rps": "--turn-rate",
+    "lateral_speed_mps": "--lateral-speed", "mos_margin_m": "--mos-margin", "constraint_set": "--constraints",
+    "force_w": "--push-force", "start_s": "--push-time", "duration_s": "--push-duration",
+    "noise_seed": "--seed", "q_noise_std": "--noise", "v_noise_std": "--noise", "mass_scale": "--mass-scale",
+    "friction": "--friction", "wbc_period_s": "--wbc-period", "max_held_wbc_ticks": "--max-held-wbc-ticks",
+}
+
+# an option value that starts with '-' and is a number or a vector ('-1,0,0', '-.5', '-inf')
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="saddlewalk", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+def _epilog() -> str:
+    return __doc__.split("\n\n", 1)[1]
+
+
+def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     w = sub.add_parser("walk", help="walk a humanoid in MuJoCo (default: Talos, 0.4 m/s, 10 steps)",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                       epilog=_epilog(), formatter_class=_HelpFormatter)
     w.add_argument("--robot", default="talos", help="robot name (see robots.ROBOT_CONFIGS)")
     w.add_argument("--speed", type=float, default=0.4, help="forward speed [m/s]")
     w.add_argument("--step-length", type=float, default=None,
@@ -41,21 +76,74 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--push-force", default=None,
                    help="push on the base [N]: a vector 'fx,fy,fz' in world axes, or a magnitude with "
                         "--push-direction")
-    w.add_argument("--push-direction", default="0,1,0", help="push direction 'x,y,z' for a magnitude")
+    w.add_argument("--push-direction", default="0,1,0",
+                   help="push direction 'x,y,z' for a magnitude (a negative one as --push-direction=-1,0,0 "
+                        "or --push-direction -1,0,0)")
     w.add_argument("--push-time", type=float, default=None, help="push start [s] (default: mid-walk)")
     w.add_argument("--push-duration", type=float, default=0.1, help="push duration [s]")
     w.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
-    w.add_argument("--noise", type=float, default=0.0, help="sensor noise std on q and v (rad, m, per s)")
+    w.add_argument("--noise", type=float, default=0.0,
+                   help="sensor noise std on the measured q and v (rad, m, per s); the planner starts from "
+                        "the true stance")
     w.add_argument("--mass-scale", type=float, default=1.0,
                    help="model mismatch: simulated masses times this (the controller keeps the URDF's)")
     w.add_argument("--friction", type=float, default=1.0, help="sole-floor friction coefficient in MuJoCo")
     w.add_argument("--wbc-period", type=float, default=0.001,
-                   help="whole-body QP period [s], a multiple of the 1 ms physics step; torques held between")
+                   help="whole-body QP period [s], a multiple of the 1 ms physics step and <= the 10 ms MPC "
+                        "period; torques held between")
+    w.add_argument("--max-held-wbc-ticks", type=int, default=100,
+                   help="stop with a controller failure (exit 3) after this many whole-body QP solves in a "
+                        "row that held the last command")
     w.add_argument("--out", type=Path, default=Path("out/walk"), help="output folder")
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
     w.add_argument("--quiet", action="store_true", help="no per-step progress lines")
+    w.add_argument("--check", action="store_true",
+                   help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
+    w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
+    w.set_defaults(run=_walk)
+    return w
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults in the option help, the exit-code table kept as written."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``saddlewalk`` parser: one subparser per command (each registered by one call here)."""
+    parser = argparse.ArgumentParser(prog="saddlewalk", description=__doc__.splitlines()[0],
+                                     epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_walk_parser(sub)
     return parser
+
+
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Option strings (of every subcommand) that take exactly one value."""
+    out: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                out |= _value_options(sub)
+        elif action.option_strings and action.nargs is None:
+            out.update(action.option_strings)
+    return out
+
+
+def join_negative_values(argv: Sequence[str], value_options: set[str]) -> list[str]:
+    """``--push-direction -1,0,0`` as ``--push-direction=-1,0,0``: argparse takes a value that starts with
+    '-' and is not a plain number for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        if arg in value_options and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            out.append(f"{arg}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(arg)
+            i += 1
+    return out
 
 
 def push_force_from_args(force: str | None, direction: str) -> tuple[float, float, float]:
@@ -84,12 +172,22 @@ def push_force_from_args(force: str | None, direction: str) -> tuple[float, floa
     return (float(vec[0]), float(vec[1]), float(vec[2]))
 
 
+@functools.lru_cache(maxsize=4)
+def _robot(name: str):
+    """The robot model, loaded once per process (a fuzzed or repeated CLI call reuses it)."""
+    from robots import ROBOT_CONFIGS, load_robot
+
+    if name not in ROBOT_CONFIGS:
+        raise InvalidParameterError("robot", name, f"one of {sorted(ROBOT_CONFIGS)}")
+    return load_robot(name)
+
+
 def _config_from_args(args: argparse.Namespace):
     from controller.walk import PushConfig, WalkConfig
     from reference import GaitRequest
-    from robots import SimConfig, load_robot
+    from robots import SimConfig
 
-    robot = load_robot(args.robot)
+    robot = _robot(args.robot)
     gait_kw: dict[str, object] = {
         "speed_mps": args.speed,
         "n_steps": args.steps,
@@ -102,64 +200,144 @@ def _config_from_args(args: argparse.Namespace):
     if args.double_support is not None:
         gait_kw["double_support_share"] = args.double_support
     gait = GaitRequest(**gait_kw)
-    cfg = WalkConfig(robot=args.robot, gait=gait, wbc_period_s=args.wbc_period)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin
+    from controller.mpc import MpcConfig
+
     if args.constraints is not None:
         mpc_kw["constraint_set"] = args.constraints
-    if mpc_kw:
-        cfg = replace(cfg, mpc=replace(cfg.mpc, **mpc_kw))
-    cfg = replace(cfg, sim=SimConfig(q_noise_std=args.noise, v_noise_std=args.noise, noise_seed=args.seed,
-                                     mass_scale=args.mass_scale, friction=args.friction))
+    sim = SimConfig(q_noise_std=args.noise, v_noise_std=args.noise, noise_seed=args.seed,
+                    mass_scale=args.mass_scale, friction=args.friction)
     force = push_force_from_args(args.push_force, args.push_direction)
-    if any(force):  # --push-time None: run_walk pushes at the middle of the planned walk
+    push = PushConfig()
+    if any(force):  # --push-time None: the walk pushes at the middle of the planned walk
         push = PushConfig(force_w=force, start_s=args.push_time, duration_s=args.push_duration)
-        cfg = replace(cfg, push=push)
+    cfg = WalkConfig(robot=args.robot, gait=gait, mpc=replace(MpcConfig(), **mpc_kw), sim=sim, push=push,
+                     wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks)
     return cfg, robot
 
 
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt('SIGTERM') in the main thread, as Ctrl-C does, while inside."""
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt("SIGTERM")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _stderr(line: str) -> None:
+    print(f"saddlewalk: {line}", file=sys.stderr, flush=True)
+
+
 def _walk(args: argparse.Namespace) -> int:
-    from controller.walk import run_walk, save_outputs
+    from controller.walk import build_walk, prepare_output_dir, save_outputs
+    from controller.walk.build import plan_walk
     from controller.walk.summary import summarize
 
     cfg, robot = _config_from_args(args)
     g = cfg.gait
     print(f"saddlewalk: {cfg.robot}, {g.n_steps} steps at {g.speed_mps} m/s (step {g.step_length_m} m, "
-          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.constraint_set}, margin {cfg.mpc.mos_margin_m} m")
-    progress = None if args.quiet else print
-    if args.viz:
-        from robots import WalkViewer
+          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.constraint_set}, margin {cfg.mpc.mos_margin_m} m",
+          flush=True)
+    if args.check:
+        planned = plan_walk(cfg, robot)
+        _probe_out(args.out)
+        print(f"check: ok ({len(planned.plan.footsteps)} footsteps over {planned.plan.duration_s:.2f} s; "
+              f"--out {args.out} writable)")
+        return EXIT_OK
+    out = prepare_output_dir(args.out)
+    progress = None if args.quiet else _flushed_print
+    with _sigterm_interrupts():
+        walk = build_walk(cfg, robot)
+        if args.viz:
+            from robots import WalkViewer
 
-        with WalkViewer.live(cfg.robot) as viewer:
-            print(f"meshcat viewer: {viewer.url}")
-            result = run_walk(cfg, robot=robot, progress=progress, viewer=viewer)
-    else:
-        result = run_walk(cfg, robot=robot, progress=progress)
-    summary = summarize(result)
-    paths = save_outputs(result, args.out, summary=summary, replay=not args.no_replay)
+            with WalkViewer.live(robot) as viewer:
+                print(f"meshcat viewer: {viewer.url}", flush=True)
+                result = walk.run(progress=progress, viewer=viewer, notify=_stderr)
+        else:
+            result = walk.run(progress=progress, notify=_stderr)
+        if result.status != "completed":
+            _stderr(f"walk {result.status} at t = {result.stop_time_s:.3f} s: {result.reason}")
+            if args.debug and result.error_traceback:
+                print(result.error_traceback, file=sys.stderr)
+            print("saving what was recorded ...", flush=True)
+        summary = summarize(result)
+        paths = save_outputs(result, out, summary=summary, replay=not args.no_replay)
     print("\nsummary")
     print(summary.table())
-    print("outputs: " + ", ".join(str(p) for p in paths.values()))
-    return EXIT_FELL if result.fell else EXIT_OK
+    print("outputs: " + ", ".join(str(p) for p in paths.values()), flush=True)
+    return EXIT_CODES[result.status]
+
+
+def _probe_out(out: Path) -> None:
+    """--check: the output folder would be accepted (created if missing, written to, left as it was)."""
+    from controller.walk.outputs import OUTPUT_FILES, OutputError
+
+    out = Path(out)
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise OutputError(f"output folder {str(out)!r}: {str(existing)!r} is a file, not a folder")
+    for name in OUTPUT_FILES.values():
+        if (out / name).is_dir():
+            raise OutputError(f"{str(out / name)!r} is a folder: the walk writes a file of that name there")
+
+
+def _flushed_print(line: str) -> None:
+    print(line, flush=True)
+
+
+def _flag_message(err: InvalidParameterError) -> str:
+    """The error in the user's words: the flag they typed (and the field, for the API)."""
+    flag = FIELD_FLAGS.get(err.name, err.name)
+    field = "" if flag == err.name else f" ({err.name})"
+    return f"invalid {flag} {err.value!r}{field}: expected {err.expected}"
+
+
+def _fail(code: int, message: str, debug: bool) -> int:
+    if debug:
+        traceback.print_exc()
+    print(f"saddlewalk: error: {message}", file=sys.stderr, flush=True)
+    return code
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run a ``saddlewalk`` command; returns its exit code (see the module docstring)."""
+    from controller.walk.outputs import OutputError
+
     parser = build_parser()
-    args = parser.parse_args(argv)  # argparse exits with 2 on bad syntax
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser.parse_args(join_negative_values(argv, _value_options(parser)))  # exit 2 on bad syntax
+    debug = bool(getattr(args, "debug", False))
+    run: Callable[[argparse.Namespace], int] = args.run
     try:
-        if args.command == "walk":
-            return _walk(args)
+        return run(args)
+    except KeyboardInterrupt as err:
+        return _fail(EXIT_INTERRUPTED, f"interrupted ({err or 'SIGINT'}) before the walk started", debug)
+    except OutputError as err:
+        return _fail(EXIT_OUTPUT_ERROR, f"{err} (--out)", debug)
     except InvalidParameterError as err:
-        print(f"saddlewalk: error: {err}", file=sys.stderr)
-        return EXIT_BAD_ARGS
+        return _fail(EXIT_BAD_ARGS, _flag_message(err), debug)
     except SolverError as err:
-        print(f"saddlewalk: controller failure: {err}", file=sys.stderr)
-        return EXIT_CONTROLLER_FAILURE
+        return _fail(EXIT_CONTROLLER_FAILURE, f"controller failure: {err}", debug)
     except SaddlewalkError as err:
-        print(f"saddlewalk: error: {type(err).__name__}: {err}", file=sys.stderr)
-        return EXIT_BAD_ARGS
-    return EXIT_BAD_ARGS
+        return _fail(EXIT_BAD_ARGS, f"{type(err).__name__}: {err}", debug)
+    except MemoryError:
+        return _fail(EXIT_CONTROLLER_FAILURE, "out of memory (take fewer steps)", debug)
+    except OSError as err:
+        return _fail(EXIT_OUTPUT_ERROR, f"{type(err).__name__}: {err}", debug)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite
 
-__all__ = ["plan"]
+__all__ = ["plan", "planned_duration_s"]
 
 _EQ7_GRID = 65
 _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
@@ -52,6 +52,15 @@ def _pose(name: str, value, default) -> np.ndarray:
 
 def _onehot(side: str) -> np.ndarray:
     return np.array([1.0, 0.0]) if side == "left" else np.array([0.0, 1.0])
+
+
+def planned_duration_s(request: GaitRequest) -> float:
+    """Duration [s] of the plan of ``request`` (as :attr:`Plan.duration_s`), without planning: the initial
+    double support, n - 1 step periods, the last single support and the final double support."""
+    period = request.step_period_s
+    t_init = request.start_duration_s if request.start_duration_s is not None else period
+    t_fin = request.stop_duration_s if request.stop_duration_s is not None else period
+    return t_init + (request.n_steps - 1) * period + (1.0 - request.double_support_share) * period + t_fin
 
 
 def plan(

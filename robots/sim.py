@@ -22,13 +22,17 @@ from robots.model import RobotModel
 from robots.mujoco_model import MjBuildConfig, build_mujoco
 from robots.state import RobotState
 
-__all__ = ["Push", "Sim", "SimConfig"]
+__all__ = ["PhysicsDivergenceError", "Push", "Sim", "SimConfig"]
 
 _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+
+
+class PhysicsDivergenceError(SolverError):
+    """MuJoCo's integration diverged (NaN, inf or huge qpos / qvel / qacc): the state is no longer physics."""
 
 
 @dataclass(frozen=True)
@@ -171,8 +175,8 @@ class Sim:
         body: str = "base_link",
     ) -> Push:
         """Schedule a force ``force_w`` [N] (world axes) at ``point_body_m`` [m] (body frame) on ``body``
-        during ``[start_s, start_s + duration_s)`` [s]; ``start_s=None`` means now. ``duration_s`` is
-        required (it has no sensible default)."""
+        during ``[start_s, start_s + duration_s)`` [s]; ``start_s`` >= 0, ``None`` means now.
+        ``duration_s`` is required (it has no sensible default)."""
         force = np.asarray(force_w, dtype=float)
         point = np.asarray(point_body_m, dtype=float)
         if force.shape != (3,) or not np.all(np.isfinite(force)):
@@ -180,7 +184,7 @@ class Sim:
         if point.shape != (3,) or not np.all(np.isfinite(point)):
             raise InvalidParameterError("point_body_m", point_body_m, "three finite numbers [m]")
         start_s = self.time_s if start_s is None else start_s
-        check_finite("start_s", start_s)
+        check_positive("start_s", start_s, allow_zero=True)
         if duration_s is None:
             raise InvalidParameterError("duration_s", duration_s, "a duration > 0 [s]")
         check_positive("duration_s", duration_s)
@@ -228,7 +232,7 @@ class Sim:
         mujoco.mj_step(self.model, data)
         if self._divergence_count() != before:
             # MuJoCo silently resets the state after NaN/huge qpos, qvel or qacc: never hand that on.
-            raise SolverError(
+            raise PhysicsDivergenceError(
                 f"MuJoCo simulation diverged in the step from t = {t_s:.4f} s (NaN, inf or huge "
                 f"qpos/qvel/qacc; MuJoCo reset the state); call reset() before stepping again"
             )

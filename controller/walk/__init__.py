@@ -13,12 +13,13 @@ from controller.walk.config import PushConfig, WalkConfig
 from controller.walk.frames import PlanToWorld
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot, measured_zmp
-from controller.walk.outputs import save_outputs
+from controller.walk.outputs import OutputError, prepare_output_dir, save_outputs
 from controller.walk.result import WalkResult
 from controller.walk.summary import WalkSummary, summarize
 
 __all__ = [
     "MpcPeriodHook",
+    "OutputError",
     "PlanToWorld",
     "PushConfig",
     "Walk",
@@ -29,6 +30,7 @@ __all__ = [
     "build_walk",
     "geometry_from_robot",
     "measured_zmp",
+    "prepare_output_dir",
     "run_walk",
     "save_outputs",
     "summarize",

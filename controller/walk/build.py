@@ -1,4 +1,5 @@
-"""Put a walk together: :func:`build_walk` (robot, plan, sim, MPC, WBC), and :func:`run_walk` to run one.
+"""Put a walk together: :func:`plan_walk` (robot, checks, plan), :func:`build_walk` (and sim, MPC, WBC), and
+:func:`run_walk` to run one.
 
 The order fails fast: the plan (whose feasibility :func:`reference.plan` checks) is made from the robot's
 starting configuration before the physics and the controllers (CasADi, the whole-body QP) are built.
@@ -6,31 +7,51 @@ starting configuration before the physics and the controllers (CasADi, the whole
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from controller.mpc import Mpc
-from controller.walk.config import WalkConfig
-from controller.walk.frames import plan_start_from_q
+from controller.walk.config import WalkConfig, check_log_budget, check_margin_inside_bos
+from controller.walk.frames import PlanStart, plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc
-from reference import plan
+from reference import Plan, WalkerGeometry, plan
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
 from robots import RobotModel, Sim, WalkViewer, load_robot
 from robots.fall import FallDetector
 
-__all__ = ["build_walk", "run_walk"]
+__all__ = ["PlannedWalk", "build_walk", "plan_walk", "run_walk"]
 
 
-def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
-               hooks: Sequence[MpcPeriodHook] = ()) -> Walk:
-    """A :class:`Walk` of ``config`` ready to run: ``robot`` (default: ``load_robot(config.robot)``), the
-    plan from its starting configuration (the walk starts after ``config.settle_s`` of standing), the
-    sim reset to it, the MPC, the whole-body QP and the fall detector."""
+@dataclass(frozen=True)
+class PlannedWalk:
+    """Everything a walk needs that is checked before anything heavy is built.
+
+    Attributes:
+        config: the walk. robot: the controller's model. start: the plan frame and starting stance (from
+            ``robot.q_nominal``). geometry: the walker as the planner sees it. bos: eq. 9 BoS shape.
+        plan: the first plan (feasible: :func:`reference.plan` checked it).
+    """
+
+    config: WalkConfig
+    robot: RobotModel
+    start: PlanStart
+    geometry: WalkerGeometry
+    bos: BosParams
+    plan: Plan
+
+
+def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWalk:
+    """Load ``robot`` (default: ``load_robot(config.robot)``) and plan the walk from its starting
+    configuration (the walk starts after ``config.settle_s`` of standing), checking what needs the robot:
+    the MPC margin against its BoS, the plan's feasibility, the log's memory budget. Cheap: no physics, no
+    controllers (``saddlewalk walk --check`` stops here)."""
     if not isinstance(config, WalkConfig):
         raise InvalidParameterError("config", type(config).__name__, "a WalkConfig")
     if robot is None:
@@ -38,27 +59,38 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     elif not isinstance(robot, RobotModel) or robot.name != config.robot:
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
-    q0 = robot.q_nominal.copy()
-    start = plan_start_from_q(robot, q0)
+    start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
     bos = config.bos if config.bos is not None else BosParams.from_d_h(geometry.d_h_m)
+    check_margin_inside_bos(config.mpc.mos_margin_m, bos, config.gait.step_width_m)
     the_plan = plan(config.gait, geometry, left_foot_w=start.left_foot_w, right_foot_w=start.right_foot_w,
                     com_w=start.com_plan, t0_s=config.settle_s)
+    n_ticks = math.ceil((the_plan.t_end_s + config.tail_s) / config.sim.timestep_s)
+    check_log_budget(config.gait.n_steps, n_ticks, robot.nq, robot.nv, robot.nu, config.max_log_mib)
+    return PlannedWalk(config=config, robot=robot, start=start, geometry=geometry, bos=bos, plan=the_plan)
+
+
+def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
+               hooks: Sequence[MpcPeriodHook] = ()) -> Walk:
+    """A :class:`Walk` of ``config`` ready to run: :func:`plan_walk` first (it fails fast), then the sim
+    reset to the robot's starting configuration, the MPC, the whole-body QP and the fall detector."""
+    planned = plan_walk(config, robot)
+    robot = planned.robot
     sim = Sim(robot, config.sim)
-    sim.reset(q0)
-    parts = WalkParts(config=config, robot=robot, sim=sim, start=start, geometry=geometry, plan=the_plan,
-                      bos=bos, mpc=Mpc(config.mpc), wbc=Wbc(robot, config.wbc),
+    sim.reset(robot.q_nominal.copy())
+    parts = WalkParts(config=config, robot=robot, sim=sim, start=planned.start, geometry=planned.geometry,
+                      plan=planned.plan, bos=planned.bos, mpc=Mpc(config.mpc), wbc=Wbc(robot, config.wbc),
                       fall_detector=FallDetector(robot, config.min_base_height_m))
     push = config.push
     if push.active:
-        t_push = push.start_s if push.start_s is not None else config.settle_s + 0.5 * the_plan.duration_s
+        t_push = push.start_s if push.start_s is not None else config.settle_s + 0.5 * planned.plan.duration_s
         sim.push(np.asarray(push.force_w, float), np.zeros(3), t_push, push.duration_s)
     return Walk(parts, hooks)
 
 
 def run_walk(config: WalkConfig, *, robot: RobotModel | None = None,
              progress: Callable[[str], None] | None = None, viewer: WalkViewer | None = None,
-             hooks: Sequence[MpcPeriodHook] = ()) -> WalkResult:
+             notify: Callable[[str], None] | None = None, hooks: Sequence[MpcPeriodHook] = ()) -> WalkResult:
     """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here):
-    ``build_walk(config, robot, hooks=hooks).run(progress=progress, viewer=viewer)``."""
-    return build_walk(config, robot, hooks=hooks).run(progress=progress, viewer=viewer)
+    ``build_walk(config, robot, hooks=hooks).run(progress=progress, viewer=viewer, notify=notify)``."""
+    return build_walk(config, robot, hooks=hooks).run(progress=progress, viewer=viewer, notify=notify)

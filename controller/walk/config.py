@@ -1,24 +1,37 @@
-"""What one walk needs: :class:`WalkConfig` (robot, gait, controllers, sim, push, periods), a push."""
+"""What one walk needs: :class:`WalkConfig` (robot, gait, controllers, sim, push, periods), a push.
+
+Every field is checked on construction, so a bad configuration fails before anything is built: types,
+the robot's name, the periods, a push inside the walk, the MPC margin against the BoS, and the log's
+memory against a stated budget.
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from controller.mpc import MpcConfig
+from controller.walk.log import log_bytes_per_tick
 from controller.wbc import WbcConfig
 from reference import GaitRequest
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
+from reference.planner import planned_duration_s
 from reference.validation import check_finite, check_positive
-from robots import SimConfig
+from robots import ROBOT_CONFIGS, SimConfig
 from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M
 
-__all__ = ["PERIOD_RATIO_TOL", "PushConfig", "WalkConfig"]
+__all__ = ["MAX_DOF_FOR_BUDGET", "PERIOD_RATIO_TOL", "PushConfig", "WalkConfig", "check_log_budget",
+           "check_margin_inside_bos"]
 
 #: Tolerance on "a multiple of the physics step" for the controller periods [-].
 PERIOD_RATIO_TOL = 1e-9
+
+#: Configuration / velocity / torque size assumed by :class:`WalkConfig`'s memory check before the robot
+#: is loaded (Talos: 39 / 38 / 32); :func:`controller.walk.build_walk` checks again with the robot's own.
+MAX_DOF_FOR_BUDGET = 64
 
 
 @dataclass(frozen=True)
@@ -43,16 +56,42 @@ class PushConfig:
         return float(np.linalg.norm(self.force_w)) > 0.0
 
 
+def check_margin_inside_bos(margin_m: float, bos: BosParams, step_width_m: float) -> None:
+    """The MPC's margin must leave some of the eq. 9 BoS: less than the distance from the diamond's centre
+    to its border for two CoPs a step width apart (half-width a, half-length b = d_SW / 2 + e: a b /
+    sqrt(a^2 + b^2); an inscribed bound for p > 1)."""
+    a, b = bos.a_m, 0.5 * step_width_m + bos.e_m
+    inradius = a * b / math.hypot(a, b)
+    if margin_m >= inradius:
+        raise InvalidParameterError("mos_margin_m", margin_m,
+                                    f"a margin < {inradius:.4g} m, the eq. 9 BoS's inner radius "
+                                    f"(a = {a:.4g} m, b = {b:.4g} m): a larger one leaves no BoS")
+
+
+def check_log_budget(n_steps: int, n_ticks: int, nq: int, nv: int, nu: int, budget_mib: float) -> None:
+    """The log of a walk of ``n_steps`` over ``n_ticks`` ticks (and its plan on the tick grid) must fit in
+    ``budget_mib`` [MiB]."""
+    need_mib = n_ticks * log_bytes_per_tick(nq, nv, nu) / 2**20
+    if need_mib > budget_mib:
+        raise InvalidParameterError(
+            "n_steps", n_steps,
+            f"a walk whose log fits in max_log_mib = {budget_mib:g} MiB ({n_ticks} ticks need about "
+            f"{need_mib:.0f} MiB): take fewer steps or raise max_log_mib")
+
+
 @dataclass(frozen=True)
 class WalkConfig:
-    """Everything one walk needs (SI units).
+    """Everything one walk needs (SI units), checked on construction (errors name the field).
 
     Attributes:
         robot: robot name (``robots.ROBOT_CONFIGS``). gait, mpc, wbc, sim, push: the parts' configurations.
         bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length).
-        mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``.
+        mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``, WBC <= MPC.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
         min_base_height_m: fall threshold on the base height above the world origin [m].
+        max_held_wbc_ticks: the walk stops (``controller_error``) after this many whole-body QP solves in
+            a row that failed and held the last command.
+        max_log_mib: memory budget of the per-tick log [MiB]; a longer walk is refused up front.
     """
 
     robot: str = "talos"
@@ -67,11 +106,25 @@ class WalkConfig:
     settle_s: float = 0.3
     tail_s: float = 1.0
     min_base_height_m: float = DEFAULT_MIN_BASE_HEIGHT_M
+    max_held_wbc_ticks: int = 100
+    max_log_mib: float = 2048.0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.robot, str) or self.robot not in ROBOT_CONFIGS:
+            raise InvalidParameterError("robot", self.robot, f"one of {sorted(ROBOT_CONFIGS)}")
+        for name, kind in (("gait", GaitRequest), ("mpc", MpcConfig), ("wbc", WbcConfig), ("sim", SimConfig),
+                           ("push", PushConfig)):
+            if not isinstance(getattr(self, name), kind):
+                raise InvalidParameterError(name, getattr(self, name), f"a {kind.__name__}")
+        if self.bos is not None and not isinstance(self.bos, BosParams):
+            raise InvalidParameterError("bos", self.bos, "a BosParams or None")
         check_positive("min_base_height_m", self.min_base_height_m)
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
+        check_positive("max_log_mib", self.max_log_mib)
+        held = self.max_held_wbc_ticks
+        if isinstance(held, bool) or not isinstance(held, (int, np.integer)) or held < 1:
+            raise InvalidParameterError("max_held_wbc_ticks", held, "an integer >= 1")
         for name in ("mpc_period_s", "wbc_period_s"):
             period = getattr(self, name)
             check_positive(name, period)
@@ -79,3 +132,20 @@ class WalkConfig:
             if abs(ratio - round(ratio)) > PERIOD_RATIO_TOL or round(ratio) < 1:
                 raise InvalidParameterError(name, period, f"a multiple of the physics step "
                                                           f"{self.sim.timestep_s} s")
+        if self.wbc_period_s > self.mpc_period_s:
+            raise InvalidParameterError("wbc_period_s", self.wbc_period_s,
+                                        f"a period <= mpc_period_s = {self.mpc_period_s} s")
+        end_s = self.walk_duration_s
+        if self.push.active and self.push.start_s is not None and self.push.start_s >= end_s:
+            raise InvalidParameterError("start_s", self.push.start_s,
+                                        f"a push start inside the walk, < {end_s:.3f} s (settle, plan, tail)")
+        if self.bos is not None:
+            check_margin_inside_bos(self.mpc.mos_margin_m, self.bos, self.gait.step_width_m)
+        n_ticks = math.ceil(end_s / self.sim.timestep_s)
+        dof = MAX_DOF_FOR_BUDGET
+        check_log_budget(self.gait.n_steps, n_ticks, dof, dof, dof, self.max_log_mib)
+
+    @property
+    def walk_duration_s(self) -> float:
+        """Simulated time of the walk as planned [s]: settle, the plan, the tail."""
+        return self.settle_s + planned_duration_s(self.gait) + self.tail_s

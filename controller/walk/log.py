@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LOG_FIELDS", "WalkLog"]
+__all__ = ["LOG_FIELDS", "PLAN_TRACK_FLOATS_PER_TICK", "WalkLog", "log_bytes_per_tick"]
 
 # name -> (trailing shape key, description). Shape keys: scalar, 2, 3, 6, nq, nv, nu.
 LOG_FIELDS: dict[str, tuple[str, str]] = {
@@ -43,6 +43,19 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
     "mpc_ok": ("scalar", "1 if the MPC solved with no constraint violated, 0 otherwise, NaN without a solve"),
     "mpc_fallback": ("scalar", "1 if the MPC solver failed (shifted previous plan used), NaN if no solve"),
 }
+
+
+#: Floats per tick held by the plan sampled on the tick grid (``PlanTrack``: the PlanSample, its world copies
+#: and the packed whole-body references), for the memory estimate.
+PLAN_TRACK_FLOATS_PER_TICK = 100
+
+_FIXED_SIZES = {"scalar": 1, "2": 2, "3": 3, "6": 6}
+
+
+def log_bytes_per_tick(nq: int, nv: int, nu: int) -> int:
+    """Bytes per tick of the log and of the plan on the tick grid (float64)."""
+    sizes = {**_FIXED_SIZES, "nq": nq, "nv": nv, "nu": nu}
+    return 8 * (sum(sizes[key] for key, _ in LOG_FIELDS.values()) + PLAN_TRACK_FLOATS_PER_TICK)
 
 
 class WalkLog:

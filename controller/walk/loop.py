@@ -10,17 +10,21 @@ a reference, never read back as if it were the state.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
 import time
-from collections.abc import Callable, Sequence
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
 
 from controller.mpc import Mpc, MpcSolution, mpc_reference_from_plan
 from controller.walk.config import WalkConfig
+from controller.walk.degradation import DegradationMonitor
 from controller.walk.frames import PlanStart, PlanToWorld
 from controller.walk.log import WalkLog
 from controller.walk.measure import fill_measured_fields
@@ -33,6 +37,7 @@ from reference.bos import BosParams, mos
 from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer
 from robots.fall import FallDetector
+from robots.sim import PhysicsDivergenceError
 
 __all__ = ["MpcPeriodHook", "Walk", "WalkParts"]
 
@@ -41,6 +46,30 @@ __all__ = ["MpcPeriodHook", "Walk", "WalkParts"]
 VIEWER_PERIOD_S = 0.04
 
 _SPLIT_KEYS = ("planner", "mpc", "wbc", "physics", "logging")
+
+_LOG = logging.getLogger("controller.walk")
+
+
+class _Stop(NamedTuple):
+    status: str
+    reason: str
+    time_s: float
+
+
+class _DropRecords(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return False
+
+
+@contextlib.contextmanager
+def _quiet_mpc_fallback_warnings() -> Iterator[None]:
+    """The MPC warns at every failed solve; in a walk the DegradationMonitor reports them, rate-limited."""
+    logger, flt = logging.getLogger("controller.mpc.mpc"), _DropRecords()
+    logger.addFilter(flt)
+    try:
+        yield
+    finally:
+        logger.removeFilter(flt)
 
 
 @dataclass(frozen=True)
@@ -100,6 +129,8 @@ class Walk:
         self._sol: MpcSolution | None = None
         self._wbc_refs: dict[int, WbcReference] = {}
         self._ran = False
+        self._stage = "start"
+        self._degradation = DegradationMonitor(_LOG.warning, parts.config.max_held_wbc_ticks)
         self.track: PlanTrack
         self.replace_plan(parts.plan)
 
@@ -132,36 +163,87 @@ class Walk:
 
     # -- the loop ----------------------------------------------------------------------------------
     def run(self, *, progress: Callable[[str], None] | None = None,
-            viewer: WalkViewer | None = None) -> WalkResult:
-        """Walk to the end of the plan (or a fall) and return the log (nothing is written here)."""
+            viewer: WalkViewer | None = None, notify: Callable[[str], None] | None = None) -> WalkResult:
+        """Walk to the end of the plan and return the log (nothing is written here).
+
+        The walk stops early, keeping the log of every completed tick, when the robot falls (judged on
+        the true state), on SIGINT / ``KeyboardInterrupt`` (``interrupted``), when the physics diverges or
+        its state turns non-finite (``diverged``), when a component raises or the whole-body QP holds its
+        command for ``config.max_held_wbc_ticks`` solves in a row (``controller_error``).
+
+        Args:
+            progress: receives a line per step (and the fall).
+            viewer: a live viewer, updated every :data:`VIEWER_PERIOD_S` of simulated time.
+            notify: receives degradation notices (held WBC commands, MPC fallbacks), rate-limited in
+                simulated time; default: the ``controller.walk`` logger's warnings.
+        """
         if self._ran:
             raise InvalidParameterError("walk", "already run", "a new Walk (build_walk) for each run")
         self._ran = True
         parts = self.parts
-        sim, wbc, fall_detector = parts.sim, parts.wbc, parts.fall_detector
         split = self.split_s
+        self._degradation = DegradationMonitor(notify if notify is not None else _LOG.warning,
+                                               parts.config.max_held_wbc_ticks)
         reporter = _StepReporter(progress, self)
-        viewer_every = max(1, round(VIEWER_PERIOD_S / self.dt_s))
+        self._viewer_every = max(1, round(VIEWER_PERIOD_S / self.dt_s))
         if viewer is not None:
             viewer.draw_footsteps(footprints(self.plan, parts.robot))
-        fell, reason, t_fall = False, "", float("nan")
-        cmd: WbcCommand | None = None
+        stop = _Stop("completed", "", math.nan)
+        trace = ""
         wall0 = time.perf_counter()
+        with _quiet_mpc_fallback_warnings():
+            try:
+                stop = self._loop(reporter, viewer)
+            except KeyboardInterrupt as err:
+                stop = _Stop("interrupted", str(err) or "SIGINT (Ctrl-C)", self.tick * self.dt_s)
+            except PhysicsDivergenceError as err:
+                stop, trace = _Stop("diverged", str(err), self.tick * self.dt_s), traceback.format_exc()
+            except Exception as err:  # any component: report it with the log so far, never lose the walk
+                stop = _Stop("controller_error", f"{self._stage}: {type(err).__name__}: {err}",
+                             self.tick * self.dt_s)
+                trace = traceback.format_exc()
+        wall = time.perf_counter() - wall0
+        if stop.status == "fell" and progress:
+            progress(f"t={stop.time_s:6.2f} s  FELL: {stop.reason}")
+        self._degradation.flush(self.tick * self.dt_s)
+        c6 = time.perf_counter()
+        fill_measured_fields(self.log, parts.robot, parts.frame.ground_z_w_m, parts.bos)
+        split["logging"] += time.perf_counter() - c6
+        return WalkResult(plan=self.plan, log=self.log.view(), status=stop.status, reason=stop.reason,
+                          stop_time_s=stop.time_s, wall_time_s=wall, time_split_s=dict(split),
+                          robot=parts.robot, config=parts.config, bos=parts.bos, timestep_s=self.dt_s,
+                          error_traceback=trace)
+
+    def _loop(self, reporter: _StepReporter, viewer: WalkViewer | None) -> _Stop:
+        """The ticks; returns how the walk stopped (exceptions are the caller's)."""
+        parts = self.parts
+        sim, wbc, fall_detector = parts.sim, parts.wbc, parts.fall_detector
+        split, degradation = self.split_s, self._degradation
+        cmd: WbcCommand | None = None
         while self.tick < self.n_ticks:
             k = self.tick
+            self._stage = "state"
             state = sim.state()
+            if not (math.isfinite(float(state.q.sum())) and math.isfinite(float(state.v.sum()))):
+                return _Stop("diverged", f"non-finite measured state at t = {k * self.dt_s:.3f} s",
+                             k * self.dt_s)
             c1 = time.perf_counter()
             if k % self.mpc_every == 0:
                 self._mpc_period(k, state)
             c2 = time.perf_counter()
             if k % self.wbc_every == 0:
+                self._stage = "whole-body QP"
                 cmd = wbc.step(state, self._wbc_refs[k])
-                self.log.arrays["wbc_solve_us"][k] = (cmd.solve_time_us + cmd.pinocchio_time_us
-                                                      + cmd.assembly_time_us)
-                self.log.arrays["wbc_ok"][k] = cmd.ok
+                L = self.log.arrays
+                L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
+                L["wbc_ok"][k] = cmd.ok
+                if degradation.wbc_tick(cmd.ok, k * self.dt_s):
+                    return _Stop("controller_error", degradation.held_reason(), k * self.dt_s)
             c3 = time.perf_counter()
+            self._stage = "physics"
             sim.step(cmd.tau)
             c4 = time.perf_counter()
+            self._stage = "log"
             self._record(k, state, cmd)
             c5 = time.perf_counter()
             split["mpc"] += c2 - c1
@@ -170,27 +252,22 @@ class Walk:
             split["logging"] += c5 - c4
             self.tick = k + 1
 
-            status = fall_detector(state)
+            status = fall_detector(sim.true_state())  # judged on the truth, not on the noisy sensors
             if status.fell:
-                fell, reason, t_fall = True, status.reason, k * self.dt_s
-                if progress:
-                    progress(f"t={t_fall:6.2f} s  FELL: {reason}")
-                break
+                return _Stop("fell", status.reason, k * self.dt_s)
+            self._stage = "progress"
             reporter(k, state)
-            if viewer is not None and k % viewer_every == 0:
+            if viewer is not None and k % self._viewer_every == 0:
+                self._stage = "viewer"
                 self._show_live(viewer, k, state)
-        wall = time.perf_counter() - wall0
-        c6 = time.perf_counter()
-        fill_measured_fields(self.log, parts.robot, parts.frame.ground_z_w_m, parts.bos)
-        split["logging"] += time.perf_counter() - c6
-        return WalkResult(plan=self.plan, log=self.log.view(), fell=fell, fall_reason=reason,
-                          fall_time_s=t_fall, wall_time_s=wall, time_split_s=dict(split), robot=parts.robot,
-                          config=parts.config, bos=parts.bos, timestep_s=self.dt_s)
+        return _Stop("completed", "", math.nan)
 
     def _mpc_period(self, k: int, state: RobotState) -> None:
         """Hooks, then the MPC solve from the measured CoM and the whole-body references of the period."""
+        self._stage = "hook"
         for hook in self.hooks:
             hook(self, k, state)
+        self._stage = "MPC"
         parts, L = self.parts, self.log.arrays
         data = self._data
         pin.centerOfMass(parts.robot.model, data, state.q, state.v)
@@ -198,6 +275,7 @@ class Walk:
                                       ground_z_m=0.0)
         sol = parts.mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
         self._sol = sol
+        self._degradation.mpc_solve(sol.fallback, k * self.dt_s)
         L["mpc_solve_us"][k] = sol.solve_time_us
         L["mpc_ok"][k] = sol.ok
         L["mpc_fallback"][k] = sol.fallback
@@ -207,6 +285,7 @@ class Walk:
         L["mpc_mos_m"][block] = sol.mos_m.min()
         # The whole-body references of every tick until the next solve: the CoM from one vectorised LIP
         # flow of the MPC's solution, the rest from the plan's track, validated at once.
+        self._stage = "whole-body references"
         self._wbc_refs, L["com_ref_w"][block] = self.track.wbc_references(sol, ticks, self.wbc_every)
 
     def _record(self, k: int, state: RobotState, cmd: WbcCommand) -> None:

@@ -1,7 +1,8 @@
-"""What a walk produced (:class:`WalkResult`): the plan, the per-tick log, the fall status, the time split."""
+"""What a walk produced (:class:`WalkResult`): the plan, the per-tick log, how and why it stopped."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,21 +12,54 @@ from reference import Plan
 from reference.bos import BosParams
 from robots import RobotModel
 
-__all__ = ["WalkResult"]
+__all__ = ["STATUSES", "WalkResult"]
+
+#: How a walk can end: ``completed`` (standing at the end of the plan), ``fell``, ``interrupted`` (SIGINT,
+#: SIGTERM), ``diverged`` (the physics: NaN or huge state), ``controller_error`` (a component raised, or
+#: the whole-body QP held its command too long).
+STATUSES = ("completed", "fell", "interrupted", "diverged", "controller_error")
 
 
 @dataclass(frozen=True)
 class WalkResult:
-    """What a walk produced: the plan, the trimmed per-tick log, the fall status and the time split."""
+    """What a walk produced: the plan, the per-tick log (trimmed to the ticks completed), how it stopped.
+
+    Attributes:
+        status: one of :data:`STATUSES`. reason: why it stopped (empty when completed).
+        stop_time_s: simulation time of the stop [s] (NaN when completed).
+        error_traceback: the traceback of the exception that stopped it, if any (for ``--debug``).
+        wall_time_s: wall time of the loop [s]. time_split_s: its split by part [s].
+    """
 
     plan: Plan
     log: dict[str, np.ndarray]
-    fell: bool
-    fall_reason: str
-    fall_time_s: float
+    status: str
+    reason: str
+    stop_time_s: float
     wall_time_s: float
     time_split_s: dict[str, float]
     robot: RobotModel
     config: WalkConfig
     bos: BosParams
     timestep_s: float
+    error_traceback: str = ""
+
+    @property
+    def fell(self) -> bool:
+        """True if the robot fell."""
+        return self.status == "fell"
+
+    @property
+    def fall_reason(self) -> str:
+        """Why it fell (empty otherwise)."""
+        return self.reason if self.fell else ""
+
+    @property
+    def fall_time_s(self) -> float:
+        """When it fell [s] (NaN otherwise)."""
+        return self.stop_time_s if self.fell else math.nan
+
+    @property
+    def n_ticks(self) -> int:
+        """Ticks completed and logged."""
+        return int(self.log["t_s"].shape[0])

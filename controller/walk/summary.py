@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 from dataclasses import asdict, dataclass
@@ -13,7 +14,7 @@ import numpy as np
 if TYPE_CHECKING:
     from controller.walk.result import WalkResult
 
-__all__ = ["WalkSummary", "cpu_model", "foot_slip_per_stance", "summarize"]
+__all__ = ["WalkSummary", "cpu_model", "foot_slip_per_stance", "strict_json_value", "summarize"]
 
 #: Measured positions right after touchdown move with the impact; slip is counted from this delay on [s].
 SLIP_ANCHOR_DELAY_S = 0.03
@@ -33,8 +34,13 @@ def cpu_model() -> str:
 
 @dataclass(frozen=True)
 class WalkSummary:
-    """The numbers printed at the end of a walk and written to ``summary.json`` (SI units)."""
+    """The numbers printed at the end of a walk and written to ``summary.json`` (SI units); figures that a
+    partial walk cannot give are NaN here and null in the JSON."""
 
+    status: str
+    stop_reason: str
+    stop_time_s: float
+    ticks_completed: int
     fell: bool
     fall_reason: str
     steps_completed: int
@@ -63,11 +69,16 @@ class WalkSummary:
     cpu: str
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), indent=2, allow_nan=True)
+        """Strict JSON (RFC 8259): NaN and infinities become null."""
+        return json.dumps(strict_json_value(asdict(self)), indent=2, allow_nan=False)
 
     def table(self) -> str:
         """A human-readable two-column table."""
+        stopped = ""
+        if self.status != "completed":
+            stopped = f" at t = {self.stop_time_s:.3f} s: {self.stop_reason}"
         rows = [
+            ("status", f"{self.status}{stopped}"),
             ("fell", f"{'YES: ' + self.fall_reason if self.fell else 'no'}"),
             ("steps completed", f"{self.steps_completed} / {self.steps_planned}"),
             ("distance walked", f"{self.distance_m:.3f} m (planned {self.planned_distance_m:.3f} m)"),
@@ -91,6 +102,17 @@ class WalkSummary:
         ]
         width = max(len(r[0]) for r in rows)
         return "\n".join(f"  {name:<{width}}  {value}" for name, value in rows)
+
+
+def strict_json_value(value: object) -> object:
+    """``value`` with every non-finite float (at any depth of dicts, lists, tuples) replaced by None."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: strict_json_value(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [strict_json_value(v) for v in value]
+    return value
 
 
 def foot_slip_per_stance(t_s: np.ndarray, foot_w: np.ndarray, planned: np.ndarray,
@@ -137,10 +159,26 @@ def _pct(x: np.ndarray, q: float) -> float:
     return float(np.percentile(x, q)) if x.size else float("nan")
 
 
+def _finite_min(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(x.min()) if x.size else float("nan")
+
+
+def _finite_max(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(x.max()) if x.size else float("nan")
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x**2))) if x.size else float("nan")
+
+
 def summarize(result: WalkResult) -> WalkSummary:
-    """Compute the :class:`WalkSummary` of a :class:`controller.walk.WalkResult`."""
+    """Compute the :class:`WalkSummary` of a :class:`controller.walk.WalkResult`, complete or partial (a log
+    of any length, zero ticks included)."""
     log = result.log
     t = log["t_s"]
+    n = len(t)
     the_plan = result.plan
     t0 = result.config.settle_s
     walking = t >= t0
@@ -148,16 +186,14 @@ def summarize(result: WalkResult) -> WalkSummary:
     start = np.flatnonzero(walking)[0] if walking.any() else 0
     plan_start = the_plan.sample(t0).com_w[0]
     plan_end = the_plan.sample(t0 + the_plan.duration_s).com_w[0]
-    distance = float(np.linalg.norm(com[-1, :2] - com[start, :2]))
+    distance = float(np.linalg.norm(com[-1, :2] - com[start, :2])) if walking.any() else 0.0
     planned_distance = float(np.linalg.norm(plan_end[:2] - plan_start[:2]))
-    if result.fell:
-        final_err = float("nan")
-    else:
-        final_err = float(np.linalg.norm(com[-1, :2] - plan_end[:2]))
+    completed_walk = result.status == "completed"
+    final_err = float(np.linalg.norm(com[-1, :2] - plan_end[:2])) if completed_walk and n else float("nan")
     steps = the_plan.footsteps
-    t_last = result.fall_time_s if result.fell else np.inf
+    t_last = np.inf if completed_walk else result.stop_time_s
     completed = sum(1 for fs in steps if fs.t_touchdown_s <= t_last)
-    walk_time = max(min(t[-1], t0 + the_plan.duration_s) - t0, 1e-9)
+    walk_time = min(t[-1], t0 + the_plan.duration_s) - t0 if walking.any() else 0.0
     err_plan = np.linalg.norm(com[walking] - log["com_plan_w"][walking], axis=1)
     err_ref = np.linalg.norm(com[walking] - log["com_ref_w"][walking], axis=1)
     planned, measured = log["contact_planned"], log["contact_measured"]
@@ -166,10 +202,14 @@ def summarize(result: WalkResult) -> WalkSummary:
         foot_slip_per_stance(t, log["right_foot_w"], planned[:, 1], measured[:, 1]),
     ])
     tau_max = np.asarray(result.robot.tau_max, float)
-    ratio = float(np.nanmax(np.abs(log["tau"]) / tau_max)) if len(t) else float("nan")
+    ratio = _finite_max(np.abs(log["tau"]) / tau_max)
     mpc_us = log["mpc_solve_us"]
-    sim_time = float(len(t) * result.timestep_s)
+    sim_time = float(n * result.timestep_s)
     return WalkSummary(
+        status=result.status,
+        stop_reason=result.reason,
+        stop_time_s=result.stop_time_s,
+        ticks_completed=n,
         fell=result.fell,
         fall_reason=result.fall_reason,
         steps_completed=int(completed),
@@ -177,11 +217,11 @@ def summarize(result: WalkResult) -> WalkSummary:
         distance_m=distance,
         planned_distance_m=planned_distance,
         final_position_error_m=final_err,
-        mean_speed_mps=distance / walk_time,
-        steady_speed_mps=_steady_speed(t, com, steps, t_last),
-        com_rms_error_m=float(np.sqrt(np.mean(err_plan**2))) if err_plan.size else float("nan"),
-        com_tracking_rms_m=float(np.sqrt(np.mean(err_ref**2))) if err_ref.size else float("nan"),
-        min_mos_m=float(np.nanmin(log["mos_m"][walking])) if walking.any() else float("nan"),
+        mean_speed_mps=distance / walk_time if walk_time > 0 else float("nan"),
+        steady_speed_mps=_steady_speed(t, com, steps, t_last) if n else float("nan"),
+        com_rms_error_m=_rms(err_plan),
+        com_tracking_rms_m=_rms(err_ref),
+        min_mos_m=_finite_min(log["mos_m"][walking]),
         max_foot_slip_m=float(slips.max()) if slips.size else 0.0,
         max_torque_ratio=ratio,
         mpc_median_us=_pct(mpc_us, 50),
@@ -191,7 +231,7 @@ def summarize(result: WalkResult) -> WalkSummary:
         wbc_median_us=_pct(log["wbc_solve_us"], 50),
         wbc_p99_us=_pct(log["wbc_solve_us"], 99),
         wbc_failures=int(np.sum(log["wbc_ok"] == 0)),
-        real_time_factor=sim_time / result.wall_time_s,
+        real_time_factor=sim_time / result.wall_time_s if result.wall_time_s > 0 else float("nan"),
         sim_time_s=sim_time,
         wall_time_s=result.wall_time_s,
         time_split_s={k: round(v, 3) for k, v in result.time_split_s.items()},
