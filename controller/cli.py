@@ -299,11 +299,16 @@ def _flushed_print(line: str) -> None:
     print(line, flush=True)
 
 
+_FIELD_WORD = re.compile(r"\b(" + "|".join(sorted(FIELD_FLAGS, key=len, reverse=True)) + r")\b")
+
+
 def _flag_message(err: InvalidParameterError) -> str:
-    """The error in the user's words: the flag they typed (and the field, for the API)."""
+    """The error in the user's words: the flag they typed (and the field, for the API); the fields named
+    in the explanation become their flags too."""
     flag = FIELD_FLAGS.get(err.name, err.name)
     field = "" if flag == err.name else f" ({err.name})"
-    return f"invalid {flag} {err.value!r}{field}: expected {err.expected}"
+    expected = _FIELD_WORD.sub(lambda m: FIELD_FLAGS[m.group(1)], str(err.expected))
+    return f"invalid {flag} {err.value!r}{field}: expected {expected}"
 
 
 def _fail(code: int, message: str, debug: bool) -> int:

@@ -35,6 +35,10 @@ _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 #: straight line over 100 m).
 STRAIGHT_CURVATURE_PM = 1e-9
 
+#: Highest cadence [steps/s] plan() accepts (humans sprint at about 5; the eq. (5) polynomials overflow
+#: long before a request like 1e300 m/s is refused by physics).
+MAX_CADENCE_SPS = 20.0
+
 #: Height [m] below which a sole counts as on the ground for the overlap check (a swing foot above it
 #: clears the other sole).
 FOOT_OVERLAP_CHECK_HEIGHT_M = 0.01
@@ -113,6 +117,17 @@ def plan(
             f"(need >= sole_width = {geo.sole_width_m} m)"
         )
 
+    leg = min(geo.leg_length_left_m, geo.leg_length_right_m)
+    for field, reach_m in (("step_width_m", 0.5 * r.step_width_m), ("step_length_m", 0.5 * r.step_length_m)):
+        if reach_m >= leg:
+            raise InfeasibleGaitError(field, getattr(r, field),
+                                      f"half of it < the legs' length {leg:.3g} m (legs too short: a CoM "
+                                      "midway between the feet could not reach them)")
+    if r.cadence_sps > MAX_CADENCE_SPS:
+        raise InfeasibleGaitError(
+            "speed_mps", r.speed_mps,
+            f"a cadence speed_mps / step_length_m <= {MAX_CADENCE_SPS:g} steps/s (it is {r.cadence_sps:.4g} "
+            f"with step_length_m = {r.step_length_m:.4g} m): lower the speed or lengthen the step")
     period = r.step_period_s
     t_ds = r.double_support_share * period
     t_ss = period - t_ds
@@ -136,8 +151,9 @@ def plan(
         raise InfeasibleGaitError(
             field, getattr(r, field),
             f"a CoM sway that stays inside the stance: A_y = {amp:.4g} m ({r.amplitude_law}, "
-            f"{r.step_period_s:.3g} s per step) reaches half the step width {half_w} m, so the CoM would "
-            "cross the stance CoP and eq. (7) is singular: shorten the step or raise the speed"
+            f"{r.step_period_s:.3g} s per step) reaches step_width_m / 2 = {half_w} m, so the CoM would "
+            "cross the stance CoP and eq. (7) is singular: shorten the step (step_length_m), raise the speed "
+            "(speed_mps) or widen the stance (step_width_m)"
         )
 
     n = r.n_steps
@@ -235,7 +251,14 @@ def plan(
         com_z_offset_m=offset_z,
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
-    check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    try:
+        check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    except GeometryError as err:
+        # the reach is lost sideways (a wide stance) or forward (long steps): name the larger one
+        field = "step_width_m" if r.step_width_m >= r.step_length_m else "step_length_m"
+        raise InfeasibleGaitError(field, getattr(r, field),
+                                  f"a gait the legs can reach ({err}): narrow the stance or shorten the "
+                                  "step") from err
     _check_feet_apart(check, r, geo)
     if require_feasible_com:
         _check_com_falls_slower_than_gravity(check, r, geo)

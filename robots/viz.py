@@ -14,7 +14,7 @@ scale tracks), so a replay shows exactly what the live viewer shows.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -172,6 +172,7 @@ class WalkViewer:
             :meth:`static_html` and :func:`write_replay`.
         show_robot: draw the robot meshes (False: overlays only).
         style: colours, sizes and camera.
+        clock: the wall clock [s] of :meth:`show`'s rate limit (``time.monotonic``; tests inject one).
 
     :meth:`live` and :meth:`offline` are the two ways to build one.
     """
@@ -184,12 +185,14 @@ class WalkViewer:
         offline: bool = False,
         show_robot: bool = True,
         style: ViewerStyle | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
         if isinstance(robot, str):
             from robots.model import load_robot
 
             robot = load_robot(robot)
         self.style = style if style is not None else ViewerStyle()
+        self._clock = clock
         self._model: pin.Model = robot.model
         self._data = self._model.createData()
         # load the meshes before starting a server, so a bad robot leaves no process behind
@@ -230,9 +233,10 @@ class WalkViewer:
         zmq_url: str | None = None,
         show_robot: bool = True,
         style: ViewerStyle | None = None,
+        clock: Callable[[], float] = time.monotonic,
     ) -> WalkViewer:
         """A live viewer; ``zmq_url=None`` starts a meshcat server (its URL is printed and in :attr:`url`)."""
-        return cls(robot, zmq_url=zmq_url, show_robot=show_robot, style=style)
+        return cls(robot, zmq_url=zmq_url, show_robot=show_robot, style=style, clock=clock)
 
     @classmethod
     def offline(
@@ -395,7 +399,7 @@ class WalkViewer:
         """
         counts = self._overlay_counts(frame)
         self._check_q(frame.q)
-        now = time.monotonic()
+        now = self._clock()
         if not force and now - self._last_show_s < 1.0 / self.style.max_show_rate_hz:
             return False
         self._create_overlays(*counts)

@@ -206,15 +206,32 @@ def test_static_window_html_equals_a_live_servers() -> None:
     assert proc.poll() is not None
 
 
+class _FakeClock:
+    """A wall clock that moves only when told (the rate limit must not depend on the machine's speed)."""
+
+    def __init__(self) -> None:
+        self.now_s = 100.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
 def test_live_viewer_starts_and_stops_its_server(robot) -> None:  # type: ignore[no-untyped-def]
     frame = _walk(robot, n=1, dt_s=0.1).frame(0)
-    with WalkViewer.live(robot, zmq_url=None, show_robot=False) as viewer:
+    clock = _FakeClock()
+    with WalkViewer.live(robot, zmq_url=None, show_robot=False, clock=clock) as viewer:
         proc = viewer._server_proc
         assert proc is not None and proc.poll() is None
         assert viewer.url is not None and viewer.url.startswith("http://127.0.0.1:")
+        period_s = 1.0 / viewer.style.max_show_rate_hz
         assert viewer.show(frame)
+        clock.now_s += 0.5 * period_s
         assert not viewer.show(frame)  # rate-limited to style.max_show_rate_hz
         assert viewer.show(frame, force=True)  # updates reuse the created nodes
+        clock.now_s += 0.99 * period_s  # one period after the forced frame, less 1 %
+        assert not viewer.show(frame)
+        clock.now_s += 0.02 * period_s
+        assert viewer.show(frame)
         html = viewer.static_html()  # the server's own export of what it received
     blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
     paths = {umsgpack.unpackb(base64.b64decode(b))["path"] for b in blobs}

@@ -50,7 +50,7 @@ def test_infeasible_gait_is_refused_before_the_controllers_are_built(talos, monk
         build_walk(WalkConfig(gait=GaitRequest(speed_mps=5.0, n_steps=2)), talos)
     assert err.value.name == "speed_mps" and "lower the speed" in str(err.value)
     with pytest.raises(InfeasibleGaitError, match="step_length_m") as err:
-        build_walk(WalkConfig(gait=GaitRequest(step_length_m=2.0, n_steps=2)), talos)
+        build_walk(WalkConfig(gait=GaitRequest(step_length_m=1.5, n_steps=2)), talos)
     assert "singular" in str(err.value)
     with pytest.raises(InvalidParameterError, match="robot"):
         build_walk(WalkConfig(robot="talos_legs"), talos)  # a robot that is not the config's

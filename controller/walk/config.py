@@ -23,11 +23,14 @@ from reference.validation import check_finite, check_positive
 from robots import ROBOT_CONFIGS, SimConfig
 from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M
 
-__all__ = ["MAX_DOF_FOR_BUDGET", "PERIOD_RATIO_TOL", "PushConfig", "WalkConfig", "check_log_budget",
-           "check_margin_inside_bos"]
+__all__ = ["MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", "PERIOD_RATIO_TOL", "PushConfig", "WalkConfig",
+           "check_log_budget", "check_margin_inside_bos"]
 
 #: Tolerance on "a multiple of the physics step" for the controller periods [-].
 PERIOD_RATIO_TOL = 1e-9
+
+#: Longest step period [s] of a walk (a slower "walk" is a standstill whose log would still grow).
+MAX_STEP_PERIOD_S = 10.0
 
 #: Configuration / velocity / torque size assumed by :class:`WalkConfig`'s memory check before the robot
 #: is loaded (Talos: 39 / 38 / 32); :func:`controller.walk.build_walk` checks again with the robot's own.
@@ -135,7 +138,15 @@ class WalkConfig:
         if self.wbc_period_s > self.mpc_period_s:
             raise InvalidParameterError("wbc_period_s", self.wbc_period_s,
                                         f"a period <= mpc_period_s = {self.mpc_period_s} s")
+        if self.gait.step_period_s > MAX_STEP_PERIOD_S:
+            raise InvalidParameterError(
+                "speed_mps", self.gait.speed_mps,
+                f"a speed giving a step period step_length_m / speed_mps <= {MAX_STEP_PERIOD_S:g} s "
+                f"(step_length_m = {self.gait.step_length_m:.4g} m)")
         end_s = self.walk_duration_s
+        if not math.isfinite(end_s):
+            raise InvalidParameterError("settle_s", self.settle_s,
+                                        f"durations with a finite sum (settle, plan, tail_s = {self.tail_s})")
         if self.push.active and self.push.start_s is not None and self.push.start_s >= end_s:
             raise InvalidParameterError("start_s", self.push.start_s,
                                         f"a push start inside the walk, < {end_s:.3f} s (settle, plan, tail)")
