@@ -1,17 +1,22 @@
 """Benchmark the closed loop: real-time factor of the default Talos walk, with the time split.
 
-Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--json]``. Runs the
-walk in MuJoCo (simulation included) once per whole-body QP period, in the same process one after the other,
-and prints for each the real-time factor, the per-tick cost of each part (planner, MPC, WBC, physics, log,
-and the rest of the loop: state read, fall check, bookkeeping),
-the MPC and WBC solve medians and p99, and the CPU. With ``--json`` the last stdout line is one JSON object
-(keys for the first period; the others under ``by_wbc_period``).
+Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--memory-steps 200]
+[--json]``. Runs the walk in MuJoCo (simulation included) once per whole-body QP period, in the same process
+one after the other, and prints for each the real-time factor, the per-tick cost of each part (planner, MPC,
+WBC, physics, log, and the rest of the loop: state read, fall check, bookkeeping),
+the MPC and WBC solve medians and p99, and the CPU. Then a long walk of ``--memory-steps`` steps (0 skips it;
+a few minutes for 200) in a process of its own, for its peak resident memory and final error
+(``peak_rss_mb_<N>_steps``, ``final_error_m_<N>_steps``). With ``--json`` the last stdout line is one JSON
+object (keys for the first period; the others under ``by_wbc_period``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
+import subprocess
+import sys
 
 import _bench  # noqa: F401  (must come first: fixes sys.path)
 
@@ -48,18 +53,46 @@ def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
     }
 
 
+def long_walk_child(steps: int, speed: float) -> None:
+    """In a process of its own: one walk of ``steps`` steps; print its peak RSS and final error as JSON."""
+    s = summarize(run_walk(WalkConfig(gait=GaitRequest(speed_mps=speed, n_steps=steps))))
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: kB
+    print(json.dumps({"peak_rss_mb": peak_mb, "final_error_m": s.final_position_error_m, "status": s.status,
+                      "ticks": s.ticks_completed, "real_time_factor": s.real_time_factor}))
+
+
+def measure_memory(steps: int, speed: float) -> dict[str, object]:
+    """Peak resident memory [MB] and final error [m] of a ``steps``-step walk, in a fresh process."""
+    proc = subprocess.run([sys.executable, __file__, "--long-walk-child", str(steps), "--speed", str(speed)],
+                          capture_output=True, text=True, check=True)
+    child = json.loads(proc.stdout.strip().splitlines()[-1])
+    print(f"{steps}-step walk: peak RSS {child['peak_rss_mb']:.0f} MB over {child['ticks']} ticks, "
+          f"{child['status']}, final error {100 * (child['final_error_m'] or float('nan')):.1f} cm, "
+          f"real-time factor {child['real_time_factor']:.2f}x", flush=True)
+    return {f"peak_rss_mb_{steps}_steps": child["peak_rss_mb"], f"final_error_m_{steps}_steps":
+            child["final_error_m"], f"status_{steps}_steps": child["status"]}
+
+
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--speed", type=float, default=0.4)
     parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
+    parser.add_argument("--memory-steps", type=int, default=200,
+                        help="steps of the long walk whose peak memory is measured (0: skip it)")
+    parser.add_argument("--long-walk-child", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    if args.long_walk_child:
+        long_walk_child(args.long_walk_child, args.speed)
+        return {}
     periods = [float(p) for p in args.wbc_periods.split(",")]
     print(f"default walk: {args.steps} steps at {args.speed} m/s on {cpu_model()}")
     runs = {p: measure(args.steps, args.speed, p) for p in periods}
     out: dict[str, object] = {**runs[periods[0]], "by_wbc_period": {str(p): r for p, r in runs.items()},
                               "cpu": cpu_model()}
+    if args.memory_steps:
+        out.update(measure_memory(args.memory_steps, args.speed))
     if args.json:
         print(json.dumps(out))
     return out

@@ -152,3 +152,122 @@ def test_walk_config_periods_must_be_positive_multiples_of_the_physics_step(fiel
 
     with pytest.raises(InvalidParameterError, match=field):
         WalkConfig(**{field: bad})
+
+
+def test_degradation_notices_are_rate_limited_in_simulated_time_and_counted():
+    from controller.walk.degradation import DegradationMonitor
+
+    lines: list[str] = []
+    monitor = DegradationMonitor(lines.append, max_held_wbc_ticks=5, period_s=1.0)
+    assert not monitor.wbc_tick(True, 0.0)
+    stops = [monitor.wbc_tick(False, 0.001 * k) for k in range(1, 5)]
+    assert stops == [False] * 4 and len(lines) == 1 and "1 in a row, 1 in all" in lines[0]
+    assert not monitor.wbc_tick(True, 0.006)  # a good solve resets the run, not the total
+    assert [monitor.wbc_tick(False, 0.006 + 0.001 * k) for k in range(1, 6)] == [False] * 4 + [True]
+    assert len(lines) == 1  # still within the second after the first notice
+    assert "5 solves in a row" in monitor.held_reason()
+    monitor.mpc_solve(True, 0.5)
+    monitor.mpc_solve(True, 1.6)  # more than a period after its own first notice: a new one
+    assert sum("MPC" in line for line in lines) == 2
+    monitor.flush(2.0)
+    assert "8 more since the last notice (9 in all)" in lines[-1]
+
+
+def test_summary_json_is_strict_with_null_for_non_finite_numbers():
+    import json
+
+    from controller.walk.summary import strict_json_value
+
+    value = {"a": float("nan"), "b": [1.0, float("inf"), {"c": -float("inf")}], "d": (2, "x"), "e": 0.5}
+    text = json.dumps(strict_json_value(value), allow_nan=False)
+    assert json.loads(text) == {"a": None, "b": [1.0, None, {"c": None}], "d": [2, "x"], "e": 0.5}
+
+
+def test_a_negative_vector_after_its_flag_is_taken_as_its_value():
+    from controller.cli import build_parser, join_negative_values
+
+    opts = {"--push-direction", "--speed"}
+    assert join_negative_values(["walk", "--push-direction", "-1,0,0", "--quiet"], opts) == [
+        "walk", "--push-direction=-1,0,0", "--quiet"]
+    joined = join_negative_values(["--speed", "-.5", "--speed", "-inf"], opts)
+    assert joined == ["--speed=-.5", "--speed=-inf"]
+    assert join_negative_values(["--push-direction", "--quiet"], opts) == ["--push-direction", "--quiet"]
+    args = build_parser().parse_args(join_negative_values(["walk", "--push-direction", "-1,0,0"], opts))
+    assert args.push_direction == "-1,0,0"
+
+
+def test_planned_duration_is_the_plans():
+    from reference import GaitRequest, WalkerGeometry, plan
+    from reference.planner import planned_duration_s
+
+    for request in (GaitRequest(), GaitRequest(n_steps=3, speed_mps=0.25, double_support_share=0.3),
+                    GaitRequest(n_steps=5, start_duration_s=0.4, stop_duration_s=0.9)):
+        assert planned_duration_s(request) == pytest.approx(plan(request, WalkerGeometry()).duration_s,
+                                                            abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"robot": "nope"}, "robot"),
+        ({"robot": 3}, "robot"),
+        ({"gait": None}, "gait"),
+        ({"mpc": {}}, "mpc"),
+        ({"bos": "diamond"}, "bos"),
+        ({"wbc_period_s": 0.02}, "wbc_period_s"),  # slower than the 10 ms MPC
+        ({"max_held_wbc_ticks": 0}, "max_held_wbc_ticks"),
+        ({"max_held_wbc_ticks": 2.5}, "max_held_wbc_ticks"),
+        ({"max_log_mib": -1.0}, "max_log_mib"),
+        ({"settle_s": 1e308, "tail_s": 1e308}, "settle_s"),
+    ],
+)
+def test_walk_config_validates_every_field_on_construction(kwargs, field):
+    from controller.walk import WalkConfig
+    from reference import InvalidParameterError
+
+    with pytest.raises(InvalidParameterError, match=field) as err:
+        WalkConfig(**kwargs)
+    assert err.value.name == field
+
+
+def test_walk_config_checks_how_its_parts_combine():
+    from controller.mpc import MpcConfig
+    from controller.walk import PushConfig, WalkConfig
+    from reference import BosParams, GaitRequest, InvalidParameterError
+
+    cfg = WalkConfig(gait=GaitRequest(n_steps=4))
+    end = cfg.walk_duration_s
+    WalkConfig(gait=cfg.gait, push=PushConfig(force_w=(0.0, 50.0, 0.0), start_s=end - 0.01))
+    with pytest.raises(InvalidParameterError, match="start_s"):  # a push after the walk ends
+        WalkConfig(gait=cfg.gait, push=PushConfig(force_w=(0.0, 50.0, 0.0), start_s=end))
+    bos = BosParams(a_m=0.05, e_m=0.05)
+    WalkConfig(bos=bos, mpc=MpcConfig(mos_margin_m=0.03))
+    with pytest.raises(InvalidParameterError, match="mos_margin_m"):  # no BoS left inside the margin
+        WalkConfig(bos=bos, mpc=MpcConfig(mos_margin_m=0.05))
+    with pytest.raises(InvalidParameterError, match="n_steps") as err:  # over the memory budget
+        WalkConfig(gait=GaitRequest(n_steps=20000))
+    assert "max_log_mib" in str(err.value)
+    WalkConfig(gait=GaitRequest(n_steps=20000), max_log_mib=1e6)  # a stated, raisable budget
+    with pytest.raises(InvalidParameterError, match="speed_mps"):
+        WalkConfig(gait=GaitRequest(speed_mps=0.01, step_length_m=0.25))  # 25 s per step
+
+
+def test_sim_push_rejects_a_negative_start():
+    from reference import InvalidParameterError
+    from robots import Sim, load_robot
+
+    sim = Sim(load_robot("talos"))
+    with pytest.raises(InvalidParameterError, match="start_s"):
+        sim.push([0.0, 10.0, 0.0], start_s=-0.1, duration_s=0.1)
+    assert sim.push([0.0, 10.0, 0.0], start_s=0.0, duration_s=0.1).start_s == 0.0
+
+
+def test_the_plan_starts_from_the_true_stance_whatever_the_sensor_noise():
+    from controller.walk import WalkConfig
+    from controller.walk.build import plan_walk
+    from robots import SimConfig
+
+    quiet = plan_walk(WalkConfig()).plan
+    noisy = plan_walk(WalkConfig(sim=SimConfig(q_noise_std=0.5, v_noise_std=0.5, noise_seed=3))).plan
+    for a, b in zip(quiet.footsteps, noisy.footsteps, strict=True):
+        np.testing.assert_array_equal(a.position_w, b.position_w)
