@@ -56,6 +56,20 @@ def test_infeasible_gait_is_refused_before_the_controllers_are_built(talos, monk
         build_walk(WalkConfig(robot="talos_legs"), talos)  # a robot that is not the config's
 
 
+def test_plan_refuses_a_com_that_would_fall_faster_than_gravity():
+    """A 0.3 m leg under a 0.17 m stance: eq. 3 asks the CoM to fall at about 22 g (issue 14)."""
+    from reference import WalkerGeometry
+
+    with pytest.raises(InfeasibleGaitError, match="falls slower than g") as err:
+        plan(GaitRequest(), WalkerGeometry(leg_length_left_m=0.3))
+    assert err.value.name == "speed_mps" and "-221 m/s^2" in str(err.value)
+    ok = plan(GaitRequest(), WalkerGeometry(leg_length_left_m=0.3), require_feasible_com=False)
+    assert ok.sample(ok.t0_s + np.linspace(0.0, ok.duration_s, 2001)).com_acc_w[:, 2].min() < -9.81
+    with pytest.raises(InfeasibleGaitError, match="sway across") as err:
+        plan(GaitRequest(step_width_m=1.0), WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88))
+    assert err.value.name == "step_width_m"  # the sway across a wide stance, not the forward speed
+
+
 def test_replace_plan_before_running_extends_the_walk_and_its_log(talos):
     walk = build_walk(WalkConfig(gait=GaitRequest(n_steps=2)), talos)
     n_two = walk.n_ticks
