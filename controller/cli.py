@@ -330,7 +330,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return run(args)
     except KeyboardInterrupt as err:
-        return _fail(EXIT_INTERRUPTED, f"interrupted ({err or 'SIGINT'}) before the walk started", debug)
+        return _fail(EXIT_INTERRUPTED, f"interrupted ({err or 'SIGINT'}) outside the walk loop; any file "
+                                       "already written is complete (written under a temporary name)", debug)
     except OutputError as err:
         return _fail(EXIT_OUTPUT_ERROR, f"{err} (--out)", debug)
     except InvalidParameterError as err:
