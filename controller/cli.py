@@ -164,7 +164,8 @@ def push_force_from_args(force: str | None, direction: str) -> tuple[float, floa
             raise InvalidParameterError("--push-direction", direction, "'x,y,z'") from err
         if d.shape != (3,) or not np.all(np.isfinite(d)) or np.linalg.norm(d) == 0:
             raise InvalidParameterError("--push-direction", direction, "a non-zero finite 'x,y,z'")
-        vec = values[0] * d / np.linalg.norm(d)
+        with np.errstate(over="ignore", invalid="ignore"):  # huge values: refused as non-finite below
+            vec = values[0] * d / np.linalg.norm(d)
     else:
         raise InvalidParameterError("--push-force", force, "a number or 'fx,fy,fz' in N")
     if not np.all(np.isfinite(vec)):

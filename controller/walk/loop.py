@@ -218,49 +218,59 @@ class Walk:
         """The ticks; returns how the walk stopped (exceptions are the caller's)."""
         parts = self.parts
         sim, wbc, fall_detector = parts.sim, parts.wbc, parts.fall_detector
-        split, degradation = self.split_s, self._degradation
+        degradation = self._degradation
+        noisy = parts.config.sim.q_noise_std > 0.0 or parts.config.sim.v_noise_std > 0.0
         cmd: WbcCommand | None = None
-        while self.tick < self.n_ticks:
-            k = self.tick
-            self._stage = "state"
-            state = sim.state()
-            if not (math.isfinite(float(state.q.sum())) and math.isfinite(float(state.v.sum()))):
-                return _Stop("diverged", f"non-finite measured state at t = {k * self.dt_s:.3f} s",
-                             k * self.dt_s)
-            c1 = time.perf_counter()
-            if k % self.mpc_every == 0:
-                self._mpc_period(k, state)
-            c2 = time.perf_counter()
-            if k % self.wbc_every == 0:
-                self._stage = "whole-body QP"
-                cmd = wbc.step(state, self._wbc_refs[k])
-                L = self.log.arrays
-                L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
-                L["wbc_ok"][k] = cmd.ok
-                if degradation.wbc_tick(cmd.ok, k * self.dt_s):
-                    return _Stop("controller_error", degradation.held_reason(), k * self.dt_s)
-            c3 = time.perf_counter()
-            self._stage = "physics"
-            sim.step(cmd.tau)
-            c4 = time.perf_counter()
-            self._stage = "log"
-            self._record(k, state, cmd)
-            c5 = time.perf_counter()
-            split["mpc"] += c2 - c1
-            split["wbc"] += c3 - c2
-            split["physics"] += c4 - c3
-            split["logging"] += c5 - c4
-            self.tick = k + 1
+        t_mpc = t_wbc = t_physics = t_logging = 0.0  # added to the split however the loop ends
+        try:
+            while self.tick < self.n_ticks:
+                k = self.tick
+                self._stage = "state"
+                state = sim.state()
+                if not math.isfinite(state.q.sum() + state.v.sum()):  # NaN, inf, or huge enough to overflow
+                    return _Stop("diverged", f"non-finite measured state at t = {k * self.dt_s:.3f} s",
+                                 k * self.dt_s)
+                c1 = time.perf_counter()
+                if k % self.mpc_every == 0:
+                    self._mpc_period(k, state)
+                c2 = time.perf_counter()
+                if k % self.wbc_every == 0:
+                    self._stage = "whole-body QP"
+                    cmd = wbc.step(state, self._wbc_refs[k])
+                    L = self.log.arrays
+                    L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
+                    L["wbc_ok"][k] = cmd.ok
+                    if degradation.wbc_tick(cmd.ok, k * self.dt_s):
+                        return _Stop("controller_error", degradation.held_reason(), k * self.dt_s)
+                c3 = time.perf_counter()
+                self._stage = "physics"
+                sim.step(cmd.tau)
+                c4 = time.perf_counter()
+                self._stage = "log"
+                self._record(k, state, cmd)
+                c5 = time.perf_counter()
+                t_mpc += c2 - c1
+                t_wbc += c3 - c2
+                t_physics += c4 - c3
+                t_logging += c5 - c4
+                self.tick = k + 1
 
-            status = fall_detector(sim.true_state())  # judged on the truth, not on the noisy sensors
-            if status.fell:
-                return _Stop("fell", status.reason, k * self.dt_s)
-            self._stage = "progress"
-            reporter(k, state)
-            if viewer is not None and k % self._viewer_every == 0:
-                self._stage = "viewer"
-                self._show_live(viewer, k, state)
-        return _Stop("completed", "", math.nan)
+                # the fall is judged on the truth, not on the noisy sensors
+                status = fall_detector(sim.true_state() if noisy else state)
+                if status.fell:
+                    return _Stop("fell", status.reason, k * self.dt_s)
+                self._stage = "progress"
+                reporter(k, state)
+                if viewer is not None and k % self._viewer_every == 0:
+                    self._stage = "viewer"
+                    self._show_live(viewer, k, state)
+            return _Stop("completed", "", math.nan)
+        finally:
+            split = self.split_s
+            split["mpc"] += t_mpc
+            split["wbc"] += t_wbc
+            split["physics"] += t_physics
+            split["logging"] += t_logging
 
     def _mpc_period(self, k: int, state: RobotState) -> None:
         """Hooks, then the MPC solve from the measured CoM and the whole-body references of the period."""
