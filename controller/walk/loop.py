@@ -222,8 +222,10 @@ class Walk:
         noisy = parts.config.sim.q_noise_std > 0.0 or parts.config.sim.v_noise_std > 0.0
         cmd: WbcCommand | None = None
         t_mpc = t_wbc = t_physics = t_logging = 0.0  # added to the split however the loop ends
+        mpc_every, wbc_every = self.mpc_every, self.wbc_every
+        n_ticks = self.n_ticks  # changes only with the plan, i.e. in an MPC period's hooks
         try:
-            while self.tick < self.n_ticks:
+            while self.tick < n_ticks:
                 k = self.tick
                 self._stage = "state"
                 state = sim.state()
@@ -231,10 +233,11 @@ class Walk:
                     return _Stop("diverged", f"non-finite measured state at t = {k * self.dt_s:.3f} s",
                                  k * self.dt_s)
                 c1 = time.perf_counter()
-                if k % self.mpc_every == 0:
+                if k % mpc_every == 0:
                     self._mpc_period(k, state)
+                    n_ticks = self.n_ticks
                 c2 = time.perf_counter()
-                if k % self.wbc_every == 0:
+                if k % wbc_every == 0:
                     self._stage = "whole-body QP"
                     cmd = wbc.step(state, self._wbc_refs[k])
                     L = self.log.arrays
