@@ -1,11 +1,11 @@
 """Benchmark the closed loop: real-time factor of the default Talos walk, with the time split.
 
-Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--memory-steps 200]
-[--json]``. Runs the walk in MuJoCo (simulation included) once per whole-body QP period, in the same process
-one after the other, and prints for each the real-time factor, the per-tick cost of each part (planner, MPC,
-WBC, physics, log, and the rest of the loop: state read, fall check, bookkeeping),
-the MPC and WBC solve medians and p99, and the CPU. Then a long walk of ``--memory-steps`` steps (0 skips it;
-a few minutes for 200) in a process of its own, for its peak resident memory and final error
+Usage: ``python bench/walk.py [--steps 10] [--speed 0.4] [--wbc-periods 0.001,0.002] [--memory-steps N]
+[--full] [--json]``. Runs the walk in MuJoCo (simulation included) once per whole-body QP period, in the
+same process one after the other, and prints for each the real-time factor, the per-tick cost of each part
+(planner, MPC, WBC, physics, log, and the rest of the loop: state read, fall check, bookkeeping), the MPC
+and WBC solve medians and p99, and the CPU. With ``--memory-steps N`` (``--full``: 200), then a long walk
+of N steps (a few minutes for 200) in a process of its own, for its peak resident memory and final error
 (``peak_rss_mb_<N>_steps``, ``final_error_m_<N>_steps``). With ``--json`` the last stdout line is one JSON
 object (keys for the first period; the others under ``by_wbc_period``).
 """
@@ -78,8 +78,9 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--speed", type=float, default=0.4)
     parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
-    parser.add_argument("--memory-steps", type=int, default=200,
-                        help="steps of the long walk whose peak memory is measured (0: skip it)")
+    parser.add_argument("--memory-steps", type=int, default=0,
+                        help="steps of a long walk whose peak memory is measured (0: none; 200: minutes)")
+    parser.add_argument("--full", action="store_true", help="also the 200-step memory walk")
     parser.add_argument("--long-walk-child", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
@@ -91,8 +92,9 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     runs = {p: measure(args.steps, args.speed, p) for p in periods}
     out: dict[str, object] = {**runs[periods[0]], "by_wbc_period": {str(p): r for p, r in runs.items()},
                               "cpu": cpu_model()}
-    if args.memory_steps:
-        out.update(measure_memory(args.memory_steps, args.speed))
+    memory_steps = args.memory_steps or (200 if args.full else 0)
+    if memory_steps:
+        out.update(measure_memory(memory_steps, args.speed))
     if args.json:
         print(json.dumps(out))
     return out

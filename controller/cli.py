@@ -184,6 +184,7 @@ def _robot(name: str):
 
 
 def _config_from_args(args: argparse.Namespace):
+    from controller.mpc import MpcConfig
     from controller.walk import PushConfig, WalkConfig
     from reference import GaitRequest
     from robots import SimConfig
@@ -204,8 +205,6 @@ def _config_from_args(args: argparse.Namespace):
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin
-    from controller.mpc import MpcConfig
-
     if args.constraints is not None:
         mpc_kw["constraint_set"] = args.constraints
     sim = SimConfig(q_noise_std=args.noise, v_noise_std=args.noise, noise_seed=args.seed,
@@ -214,7 +213,9 @@ def _config_from_args(args: argparse.Namespace):
     push = PushConfig()
     if any(force):  # --push-time None: the walk pushes at the middle of the planned walk
         push = PushConfig(force_w=force, start_s=args.push_time, duration_s=args.push_duration)
-    cfg = WalkConfig(robot=args.robot, gait=gait, mpc=replace(MpcConfig(), **mpc_kw), sim=sim, push=push,
+    mpc = MpcConfig()
+    mpc = replace(mpc, problem=replace(mpc.problem, **mpc_kw))
+    cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks)
     return cfg, robot
 
@@ -248,8 +249,8 @@ def _walk(args: argparse.Namespace) -> int:
     cfg, robot = _config_from_args(args)
     g = cfg.gait
     print(f"saddlewalk: {cfg.robot}, {g.n_steps} steps at {g.speed_mps} m/s (step {g.step_length_m} m, "
-          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.constraint_set}, margin {cfg.mpc.mos_margin_m} m",
-          flush=True)
+          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.problem.constraint_set}, "
+          f"margin {cfg.mpc.problem.mos_margin_m} m", flush=True)
     if args.check:
         planned = plan_walk(cfg, robot)
         _probe_out(args.out)

@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from controller.cli import EXIT_BAD_ARGS, EXIT_OK, main
-from controller.mpc import MpcConfig
+from controller.mpc import MpcConfig, MpcProblemConfig
 from controller.walk import PushConfig, WalkConfig
 from reference import GaitRequest, InvalidParameterError
 from robots import SimConfig
@@ -83,7 +83,7 @@ def test_walk_config_accepts_or_names_the_field(field, value):
        margin=NASTY_FLOATS, push_start=NASTY_FLOATS)
 def test_walk_config_of_valid_parts_checks_how_they_combine(gait, margin, push_start):
     try:
-        mpc = MpcConfig(mos_margin_m=margin)
+        mpc = MpcConfig(problem=MpcProblemConfig(mos_margin_m=margin))
         push = PushConfig(force_w=(0.0, 10.0, 0.0), start_s=push_start)
     except InvalidParameterError:
         return  # refused by the part itself (tested with the part)

@@ -132,7 +132,8 @@ def test_com_references_equal_the_solution_at_each_time():
     cfg = MpcConfig()
     for t0 in (0.0, 0.95, 1.337):  # standing, near a switch, off the 0.1 s grid
         s = p.sample(t0)
-        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], mpc_reference_from_plan(p, t0, cfg))
+        ref = mpc_reference_from_plan(p, t0, cfg.problem)
+        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], ref)
         # one control period, and 0.35 s across several knot intervals (each with its own ZMP and omega)
         t = t0 + np.r_[np.arange(10) * 1e-3, np.linspace(0.0, 0.35, 37)]
         assert np.unique(np.searchsorted(sol.t_s, t, side="right")).size >= 3
@@ -231,7 +232,7 @@ def test_walk_config_validates_every_field_on_construction(kwargs, field):
 
 
 def test_walk_config_checks_how_its_parts_combine():
-    from controller.mpc import MpcConfig
+    from controller.mpc import MpcConfig, MpcProblemConfig
     from controller.walk import PushConfig, WalkConfig
     from reference import BosParams, GaitRequest, InvalidParameterError
 
@@ -241,9 +242,9 @@ def test_walk_config_checks_how_its_parts_combine():
     with pytest.raises(InvalidParameterError, match="start_s"):  # a push after the walk ends
         WalkConfig(gait=cfg.gait, push=PushConfig(force_w=(0.0, 50.0, 0.0), start_s=end))
     bos = BosParams(a_m=0.05, e_m=0.05)
-    WalkConfig(bos=bos, mpc=MpcConfig(mos_margin_m=0.03))
+    WalkConfig(bos=bos, mpc=MpcConfig(problem=MpcProblemConfig(mos_margin_m=0.03)))
     with pytest.raises(InvalidParameterError, match="mos_margin_m"):  # no BoS left inside the margin
-        WalkConfig(bos=bos, mpc=MpcConfig(mos_margin_m=0.05))
+        WalkConfig(bos=bos, mpc=MpcConfig(problem=MpcProblemConfig(mos_margin_m=0.05)))
     with pytest.raises(InvalidParameterError, match="n_steps") as err:  # over the memory budget
         WalkConfig(gait=GaitRequest(n_steps=20000))
     assert "max_log_mib" in str(err.value)

@@ -62,7 +62,7 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
     start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
     bos = config.bos if config.bos is not None else BosParams.from_d_h(geometry.d_h_m)
-    check_margin_inside_bos(config.mpc.mos_margin_m, bos, config.gait.step_width_m)
+    check_margin_inside_bos(config.mpc.problem.mos_margin_m, bos, config.gait.step_width_m)
     the_plan = plan(config.gait, geometry, left_foot_w=start.left_foot_w, right_foot_w=start.right_foot_w,
                     com_w=start.com_plan, t0_s=config.settle_s)
     n_ticks = math.ceil((the_plan.t_end_s + config.tail_s) / config.sim.timestep_s)

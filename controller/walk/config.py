@@ -151,7 +151,7 @@ class WalkConfig:
             raise InvalidParameterError("start_s", self.push.start_s,
                                         f"a push start inside the walk, < {end_s:.3f} s (settle, plan, tail)")
         if self.bos is not None:
-            check_margin_inside_bos(self.mpc.mos_margin_m, self.bos, self.gait.step_width_m)
+            check_margin_inside_bos(self.mpc.problem.mos_margin_m, self.bos, self.gait.step_width_m)
         n_ticks = math.ceil(end_s / self.sim.timestep_s)
         dof = MAX_DOF_FOR_BUDGET
         check_log_budget(self.gait.n_steps, n_ticks, dof, dof, dof, self.max_log_mib)

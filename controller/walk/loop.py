@@ -33,7 +33,7 @@ from controller.walk.replay import footprints
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc, WbcCommand, WbcReference
 from reference import Plan, WalkerGeometry, halfplanes_to_polygon
-from reference.bos import BosParams, mos
+from reference.bos import BosParams, mos, xcom
 from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer
 from robots.fall import FallDetector
@@ -284,8 +284,8 @@ class Walk:
         parts, L = self.parts, self.log.arrays
         data = self._data
         pin.centerOfMass(parts.robot.model, data, state.q, state.v)
-        ref = mpc_reference_from_plan(self.plan, k * self.dt_s, parts.config.mpc, bos_params=parts.bos,
-                                      ground_z_m=0.0)
+        ref = mpc_reference_from_plan(self.plan, k * self.dt_s, parts.config.mpc.problem,
+                                      bos_params=parts.bos, ground_z_m=0.0)
         sol = parts.mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
         self._sol = sol
         self._degradation.mpc_solve(sol.fallback, k * self.dt_s)
@@ -330,8 +330,8 @@ class Walk:
         points = np.array([state.left_wrench.cop_w, state.right_wrench.cop_w])
         forces = np.array([state.left_wrench.force_w, state.right_wrench.force_w])
         points = np.where(np.isfinite(points), points, com)  # a foot in the air: a zero force at the CoM
-        xcom = com[:2] + com_vel[:2] / self.log.arrays["omega0_plan_rps"][k]
-        viewer.show(VizFrame(t_s=t, q=state.q, com_w=com, xcom_w=xcom,
+        viewer.show(VizFrame(t_s=t, q=state.q, com_w=com,
+                             xcom_w=xcom(com, com_vel, self.log.arrays["omega0_plan_rps"][k]),
                              bos_polygon_w=polygon if len(polygon) else None,
                              contact_points_w=points, contact_forces_w=forces))
 
@@ -355,8 +355,8 @@ class _StepReporter:
         self.reported += 1
         L = walk.log.arrays
         com, com_vel = walk.measured_com(state)
-        xcom = com[:2] + com_vel[:2] / L["omega0_plan_rps"][k]
-        mos_now = float(mos(xcom[None, :], L["cop_left_plan_w"][k], L["cop_right_plan_w"][k],
+        xcom_w = xcom(com, com_vel, L["omega0_plan_rps"][k])
+        mos_now = float(mos(xcom_w[None, :], L["cop_left_plan_w"][k], L["cop_right_plan_w"][k],
                             walk.parts.bos)[0])
         mpc_us = walk._sol.solve_time_us if walk._sol is not None else math.nan
         self.progress(

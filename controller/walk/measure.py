@@ -8,7 +8,7 @@ import pinocchio as pin
 
 from controller.walk.log import WalkLog
 from reference import WalkerGeometry
-from reference.bos import BosParams, mos
+from reference.bos import BosParams, mos, xcom
 from robots import RobotModel
 
 __all__ = ["fill_measured_fields", "geometry_from_robot", "measured_zmp"]
@@ -65,5 +65,5 @@ def fill_measured_fields(log: WalkLog, robot: RobotModel, ground_z_w_m: float, b
         L["right_foot_w"][k] = data.oMf[robot.right_sole_frame_id].translation
     L["zmp_w"][:n] = measured_zmp(L["wrench_left_w"][:n], L["wrench_right_w"][:n], L["left_foot_w"][:n],
                                   L["right_foot_w"][:n], ground_z_w_m)
-    L["xcom_w"][:n] = L["com_w"][:n, :2] + L["com_vel_w"][:n, :2] / L["omega0_plan_rps"][:n, None]
+    L["xcom_w"][:n] = xcom(L["com_w"][:n], L["com_vel_w"][:n], L["omega0_plan_rps"][:n])
     L["mos_m"][:n] = mos(L["xcom_w"][:n], L["cop_left_plan_w"][:n], L["cop_right_plan_w"][:n], bos)
