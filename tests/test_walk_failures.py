@@ -94,13 +94,10 @@ def test_an_mpc_exception_stops_as_controller_error_with_its_log(tmp_path, monke
     assert summary["ticks_completed"] == 50  # five MPC periods of 10 ticks
     err = capsys.readouterr().err
     assert "injected MPC fault" in err and "Traceback" not in err
-    calls.clear()
+    calls[:] = [1] * 5  # the very first solve fails: nothing completed, the files still say so
     code = main([*TINY, "--out", str(tmp_path), "--debug"])
     assert code == EXIT_CONTROLLER_FAILURE
     assert "Traceback" in capsys.readouterr().err  # --debug shows it
-    calls[:] = [1] * 5  # the very first solve fails: nothing completed, the files still say so
-    code = main([*TINY, "--out", str(tmp_path)])
-    assert code == EXIT_CONTROLLER_FAILURE
     summary = _check_partial_outputs(tmp_path, "controller_error")
     assert summary["ticks_completed"] == 0 and summary["steps_completed"] == 0
 

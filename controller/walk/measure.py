@@ -54,6 +54,8 @@ def fill_measured_fields(log: WalkLog, robot: RobotModel, ground_z_w_m: float, b
     velocity, sole positions, the ZMP on the floor at ``ground_z_w_m`` [m], the XCoM (with the plan's
     omega0) and its MoS against the planned CoP pair's eq. 9 BoS ``bos``."""
     n = log.n
+    if n == 0:  # a walk stopped before its first tick completed: nothing to derive
+        return
     L = log.arrays
     model, data = robot.model, robot.new_data()
     for k in range(n):
