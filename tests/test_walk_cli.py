@@ -31,14 +31,19 @@ def walk4(tmp_path_factory):
     return proc.returncode, out, proc.stdout
 
 
+def _refuse(name: str) -> None:
+    raise ValueError(f"non-strict JSON constant {name}")
+
+
 def test_walk_four_steps_does_not_fall(walk4):
     code, out, stdout = walk4
     assert code == EXIT_OK
     assert stdout.count("step ") >= 4  # a progress line per step
-    summary = json.loads((out / "summary.json").read_text())
+    summary = json.loads((out / "summary.json").read_text(), parse_constant=_refuse)  # strict JSON
     for key in SUMMARY_KEYS:
         assert key in summary
-    assert summary["fell"] is False
+    assert summary["fell"] is False and summary["status"] == "completed" and summary["stop_reason"] == ""
+    assert summary["files"] == ["log.npz", "replay.html", "summary.json", "walk.png"]
     assert summary["steps_completed"] == 4
     # The plan's final CoM is reached within 5 cm (the walking issue's full-run bound is 10 cm).
     assert summary["final_position_error_m"] < 0.05
@@ -85,25 +90,32 @@ def test_walk_plot_and_replay_exist(walk4):
 @pytest.mark.parametrize(
     "argv, needle",
     [
-        (["walk", "--speed", "-0.4"], "speed"),
-        (["walk", "--speed", "nan"], "speed"),
-        (["walk", "--step-width", "0"], "step_width"),
-        (["walk", "--robot", "nao_v9"], "nao_v9"),
-        (["walk", "--constraints", "bogus"], "bogus"),
-        (["walk", "--push-force", "1,2"], "push-force"),
-        (["walk", "--mass-scale", "-1"], "mass_scale"),
-        (["walk", "--noise", "nan"], "noise"),
-        (["walk", "--seed", "-1", "--noise", "0.001"], "noise_seed"),
-        (["walk", "--step-width", "0.01"], "step_width_m"),  # soles would overlap
-        (["walk", "--speed", "5", "--steps", "2"], "speed_mps"),  # CoM would have to fall faster than g
-        (["walk", "--push-force", "50", "--push-duration", "-1"], "duration_s"),
-        (["walk", "--wbc-period", "0.0015"], "wbc_period_s"),
+        (["walk", "--speed", "-0.4"], "invalid --speed -0.4 (speed_mps)"),
+        (["walk", "--speed", "nan"], "--speed"),
+        (["walk", "--step-width", "0"], "--step-width"),
+        (["walk", "--robot", "nao_v9"], "invalid --robot 'nao_v9'"),
+        (["walk", "--constraints", "bogus"], "--constraints 'bogus'"),
+        (["walk", "--push-force", "1,2"], "--push-force"),
+        (["walk", "--mass-scale", "-1"], "--mass-scale"),
+        (["walk", "--noise", "nan"], "--noise"),
+        (["walk", "--seed", "-1", "--noise", "0.001"], "--seed"),
+        (["walk", "--step-width", "0.01"], "--step-width"),  # soles would overlap
+        (["walk", "--step-width", "1.0"], "invalid --step-width 1.0"),  # the sway, not the speed (issue 14)
+        (["walk", "--step-length", "2"], "invalid --step-length 2.0"),  # legs cannot reach: no GeometryError
+        (["walk", "--speed", "5", "--steps", "2"], "--speed"),  # CoM would have to fall faster than g
+        (["walk", "--push-force", "50", "--push-duration", "-1"], "--push-duration"),
+        (["walk", "--push-force", "50", "--push-time", "100"], "--push-time"),  # after the walk ends
+        (["walk", "--wbc-period", "0.0015"], "--wbc-period"),
+        (["walk", "--wbc-period", "1"], "--wbc-period"),  # slower than the MPC
+        (["walk", "--mos-margin", "1"], "--mos-margin"),  # leaves no BoS
+        (["walk", "--steps", "20000"], "--steps"),  # over the log's memory budget
     ],
 )
-def test_bad_arguments_exit_2_naming_the_value(argv, needle, capsys, tmp_path):
+def test_bad_arguments_exit_2_naming_the_flag(argv, needle, capsys, tmp_path):
     code = main([*argv, "--out", str(tmp_path)])
     assert code == EXIT_BAD_ARGS
-    assert needle in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
 
 
 def test_argparse_errors_exit_2():
