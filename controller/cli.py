@@ -61,9 +61,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w = sub.add_parser("walk", help="walk a humanoid in MuJoCo (default: Talos, 0.4 m/s, 10 steps)",
                        epilog=_epilog(), formatter_class=_HelpFormatter)
     w.add_argument("--robot", default="talos", help="robot name (see robots.ROBOT_CONFIGS)")
-    w.add_argument("--speed", type=float, default=0.4, help="forward speed [m/s]")
+    w.add_argument("--speed", type=float, default=None,
+                   help="forward speed [m/s] (default: the robot's, 0.4 for Talos; robots.gait)")
     w.add_argument("--step-length", type=float, default=None,
-                   help="step length [m] (default: the gait request's default)")
+                   help="step length [m] (default: the robot's at that speed; robots.gait)")
     w.add_argument("--step-width", type=float, default=None,
                    help="step width between the soles [m] (default: the robot's nominal foot separation)")
     w.add_argument("--steps", type=int, default=10, help="number of steps")
@@ -186,22 +187,13 @@ def _robot(name: str):
 def _config_from_args(args: argparse.Namespace):
     from controller.mpc import MpcConfig
     from controller.walk import PushConfig, WalkConfig
-    from reference import GaitRequest
     from robots import SimConfig
+    from robots.gait import default_gait
 
     robot = _robot(args.robot)
-    gait_kw: dict[str, object] = {
-        "speed_mps": args.speed,
-        "n_steps": args.steps,
-        "turn_rate_rps": args.turn_rate,
-        "lateral_speed_mps": args.lateral_speed,
-        "step_width_m": args.step_width if args.step_width is not None else robot.foot_separation_m,
-    }
-    if args.step_length is not None:
-        gait_kw["step_length_m"] = args.step_length
-    if args.double_support is not None:
-        gait_kw["double_support_share"] = args.double_support
-    gait = GaitRequest(**gait_kw)
+    gait = default_gait(robot, speed_mps=args.speed, n_steps=args.steps, turn_rate_rps=args.turn_rate,
+                        lateral_speed_mps=args.lateral_speed, step_width_m=args.step_width,
+                        step_length_m=args.step_length, double_support_share=args.double_support)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controller.mpc import Mpc
-from controller.walk.config import WalkConfig, check_log_budget, check_margin_inside_bos
+from controller.walk.config import WalkConfig, check_log_budget, check_margin_inside_bos, for_robot
 from controller.walk.frames import PlanStart, plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
@@ -34,8 +34,9 @@ class PlannedWalk:
     """Everything a walk needs that is checked before anything heavy is built.
 
     Attributes:
-        config: the walk. robot: the controller's model. start: the plan frame and starting stance (from
-            ``robot.q_nominal``). geometry: the walker as the planner sees it. bos: eq. 9 BoS shape.
+        config: the walk, with the robot's defaults filled in (:func:`for_robot`). robot: the controller's
+            model. start: the plan frame and starting stance (from ``robot.q_nominal``). geometry: the
+            walker as the planner sees it. bos: eq. 9 BoS shape.
         plan: the first plan (feasible: :func:`reference.plan` checked it).
     """
 
@@ -59,6 +60,7 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
     elif not isinstance(robot, RobotModel) or robot.name != config.robot:
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
+    config = for_robot(config, robot.config)  # the robot's gains, weights and fall height
     start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
     bos = config.bos if config.bos is not None else BosParams.from_d_h(geometry.d_h_m)
@@ -75,7 +77,7 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     """A :class:`Walk` of ``config`` ready to run: :func:`plan_walk` first (it fails fast), then the sim
     reset to the robot's starting configuration, the MPC, the whole-body QP and the fall detector."""
     planned = plan_walk(config, robot)
-    robot = planned.robot
+    config, robot = planned.config, planned.robot  # the config with the robot's defaults filled in
     sim = Sim(robot, config.sim)
     sim.reset(robot.q_nominal.copy())
     parts = WalkParts(config=config, robot=robot, sim=sim, start=planned.start, geometry=planned.geometry,

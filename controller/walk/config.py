@@ -8,7 +8,8 @@ memory against a stated budget.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields, replace
+from typing import TypeVar
 
 import numpy as np
 
@@ -20,11 +21,13 @@ from reference.bos import BosParams
 from reference.errors import InvalidParameterError
 from reference.planner import planned_duration_s
 from reference.validation import check_finite, check_positive
-from robots import ROBOT_CONFIGS, SimConfig
-from robots.fall import DEFAULT_MIN_BASE_HEIGHT_M
+from robots import ROBOT_CONFIGS, RobotConfig, SimConfig
 
 __all__ = ["MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", "PERIOD_RATIO_TOL", "PushConfig", "WalkConfig",
-           "check_log_budget", "check_margin_inside_bos"]
+           "check_log_budget", "check_margin_inside_bos", "for_robot",
+           "with_robot_defaults"]
+
+_Config = TypeVar("_Config")
 
 #: Tolerance on "a multiple of the physics step" for the controller periods [-].
 PERIOD_RATIO_TOL = 1e-9
@@ -91,10 +94,14 @@ class WalkConfig:
         bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length).
         mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``, WBC <= MPC.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
-        min_base_height_m: fall threshold on the base height above the world origin [m].
+        min_base_height_m: fall threshold on the base height above the world origin [m]; None = the
+            robot's (``RobotConfig.min_base_height_m``).
         max_held_wbc_ticks: the walk stops (``controller_error``) after this many whole-body QP solves in
             a row that failed and held the last command.
         max_log_mib: memory budget of the per-tick log [MiB]; a longer walk is refused up front.
+
+    The robot's ``wbc_overrides`` / ``mpc_overrides`` replace those fields of ``wbc`` / ``mpc`` that are
+    still at their class defaults (:func:`with_robot_defaults`, applied by the walk).
     """
 
     robot: str = "talos"
@@ -108,7 +115,7 @@ class WalkConfig:
     wbc_period_s: float = 0.001
     settle_s: float = 0.3
     tail_s: float = 1.0
-    min_base_height_m: float = DEFAULT_MIN_BASE_HEIGHT_M
+    min_base_height_m: float | None = None
     max_held_wbc_ticks: int = 100
     max_log_mib: float = 2048.0
 
@@ -121,7 +128,8 @@ class WalkConfig:
                 raise InvalidParameterError(name, getattr(self, name), f"a {kind.__name__}")
         if self.bos is not None and not isinstance(self.bos, BosParams):
             raise InvalidParameterError("bos", self.bos, "a BosParams or None")
-        check_positive("min_base_height_m", self.min_base_height_m)
+        if self.min_base_height_m is not None:
+            check_positive("min_base_height_m", self.min_base_height_m)
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
         check_positive("max_log_mib", self.max_log_mib)
@@ -160,3 +168,36 @@ class WalkConfig:
     def walk_duration_s(self) -> float:
         """Simulated time of the walk as planned [s]: settle, the plan, the tail."""
         return self.settle_s + planned_duration_s(self.gait) + self.tail_s
+
+
+def with_robot_defaults(config: _Config, overrides: tuple[tuple[str, float], ...]) -> _Config:
+    """``config`` with each ``(field, value)`` of a robot's overrides applied where the field still holds
+    its class default (a value the user set is kept).
+
+    Raises:
+        InvalidParameterError: an override names a field ``config`` does not have.
+    """
+    defaults = {f.name: f.default for f in fields(config) if f.default is not MISSING}
+    changes = {}
+    for name, value in overrides:
+        if name not in {f.name for f in fields(config)}:
+            raise InvalidParameterError("override", name, f"a field of {type(config).__name__}")
+        if name in defaults and getattr(config, name) == defaults[name]:
+            changes[name] = value
+    return replace(config, **changes) if changes else config
+
+
+def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
+    """``config`` with the robot's defaults filled in: its ``wbc_overrides`` on ``config.wbc``, its
+    ``mpc_overrides`` on ``config.mpc.problem`` or ``config.mpc.solver`` (whichever has the field), each
+    where the user left the class default (:func:`with_robot_defaults`), and its fall height when
+    ``config.min_base_height_m`` is None."""
+    problem_fields = {f.name for f in fields(config.mpc.problem)}
+    problem_overrides = tuple(o for o in robot_config.mpc_overrides if o[0] in problem_fields)
+    solver_overrides = tuple(o for o in robot_config.mpc_overrides if o[0] not in problem_fields)
+    mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
+                  solver=with_robot_defaults(config.mpc.solver, solver_overrides))
+    min_base_height_m = (config.min_base_height_m if config.min_base_height_m is not None
+                         else robot_config.min_base_height_m)
+    return replace(config, mpc=mpc, wbc=with_robot_defaults(config.wbc, robot_config.wbc_overrides),
+                   min_base_height_m=min_base_height_m)
