@@ -10,7 +10,11 @@ Data flow: ``MpcReference`` (``reference``, or ``from_plan`` from a saddle-space
 - ``backends``: one class per QP solver behind ``solve(QpNumbers, WarmStart) -> BackendResult`` (daqp,
   qpOASES, OSQP and HiGHS through casadi.conic, OSQP direct) and the KKT-certified active-set path in
   front of them (``ActiveSetFirst``, on ``active_set``'s dense or banded working-set solves);
-- ``warm_start``: the previous solution moved to the new knots; ``diagnosis``: margins, violations, status.
+- ``warm_start``: the previous solution moved to the new knots; ``diagnosis``: margins, violations, status;
+- step adaptation (``MpcProblemConfig.step_adaptation``): ``footsteps`` (:class:`FootstepReference`,
+  :class:`StepAdaptation`, the per-knot layout), ``step_kernels`` (the layout compiled), ``step_bos`` (the
+  moving eq. 9 diamond and its linearisation), ``step_problem`` (the footstep terms of the QP),
+  ``step_numbers`` (their per-solve numbers and the report against the adapted polygons).
 """
 
 from controller.mpc.backends import BackendResult, QpBackend, make_backend
@@ -22,6 +26,7 @@ from controller.mpc.config import (
     MpcProblemConfig,
     MpcSolverConfig,
 )
+from controller.mpc.footsteps import FootstepReference, StepAdaptation
 from controller.mpc.from_plan import mpc_reference_from_plan
 from controller.mpc.knots import knot_times
 from controller.mpc.mpc import Mpc
@@ -35,6 +40,7 @@ __all__ = [
     "FORMULATIONS",
     "BackendResult",
     "ComReference",
+    "FootstepReference",
     "Mpc",
     "MpcConfig",
     "MpcProblem",
@@ -43,6 +49,7 @@ __all__ = [
     "MpcSolution",
     "MpcSolverConfig",
     "QpBackend",
+    "StepAdaptation",
     "build_problem",
     "knot_times",
     "make_backend",

@@ -9,11 +9,13 @@ omega_k at the knots), with unit-normal half-planes ``a p <= b`` so that ``b - a
 - the ZMP margin of interval k to its support polygon; the terminal XCoM to the last support polygon.
 
 A constraint is violated when it misses by more than ``violation_tol_m`` (the shrunk BoS for the MoS).
+With step adaptation the polygons and the MoS are the adapted ones (:class:`AdaptedSteps`).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,7 +25,27 @@ from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from reference.bos import xcom
 
-__all__ = ["diagnose", "halfplane_margin"]
+__all__ = ["AdaptedSteps", "diagnose", "halfplane_margin"]
+
+
+@dataclass(frozen=True)
+class AdaptedSteps:
+    """What step adaptation changes in the report (``controller.mpc.step_numbers``).
+
+    Attributes:
+        support_a, support_b: the support polygons with the footsteps adapted (K+1, n_s, 2), (K+1, n_s).
+        mos_m: exact MoS of the XCoM at each knot against the adapted eq. 9 BoS (K+1,) [m]; mos_end_m:
+            of xi_{k+1} against knot k's (K,) [m].
+        footsteps_xy_w, footstep_indices, bos_linearisation_error_m: as in :class:`MpcSolution`.
+    """
+
+    support_a: np.ndarray
+    support_b: np.ndarray
+    mos_m: np.ndarray
+    mos_end_m: np.ndarray
+    footsteps_xy_w: np.ndarray
+    footstep_indices: tuple[int, ...]
+    bos_linearisation_error_m: float
 
 
 def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -33,17 +55,22 @@ def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarra
 
 def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w: np.ndarray,
              com_vel_w: np.ndarray, zmp_w: np.ndarray, slacks: dict[str, np.ndarray], margin_m: float,
-             res: BackendResult, t_start_s: float) -> MpcSolution:
+             res: BackendResult, t_start_s: float, adapted: AdaptedSteps | None = None) -> MpcSolution:
     """The :class:`MpcSolution` of the ZMPs ``zmp_w`` (K, 2) [m] and their exact LIP rollout (K+1, 2)
     [m], [m/s] at the LIP frequencies ``omega`` (K+1,) [rad/s]: margins against ``ref``'s polygons, the BoS
     shrunk by ``margin_m`` [m] for the MoS violation; ``slacks`` by QP block name ("s_zmp", "s_mos",
     "s_term"); ``res``: the backend's result (not ``ok``: the ZMPs are the fallback's); ``t_start_s``: the
-    ``perf_counter`` time the solve started [s] (``solve_time_us`` runs to the end of this call)."""
+    ``perf_counter`` time the solve started [s] (``solve_time_us`` runs to the end of this call);
+    ``adapted``: the adapted polygons, BoS margins and footsteps (step adaptation), else the reference's."""
     pc, k = config.problem, config.problem.horizon_knots
     xi = xcom(com_pos_w, com_vel_w, omega, validate=False)  # omega > 0 checked, the rollout is exact
-    mos = halfplane_margin(ref.bos_a, ref.bos_b, xi)
-    mos_end = halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
-    zmp_margin = halfplane_margin(ref.support_a[:k], ref.support_b[:k], zmp_w)
+    if adapted is None:
+        mos = halfplane_margin(ref.bos_a, ref.bos_b, xi)
+        mos_end = halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
+        sup_a, sup_b = ref.support_a, ref.support_b
+    else:
+        mos, mos_end, sup_a, sup_b = adapted.mos_m, adapted.mos_end_m, adapted.support_a, adapted.support_b
+    zmp_margin = halfplane_margin(sup_a[:k], sup_b[:k], zmp_w)
     s_zmp = slacks.get("s_zmp", np.zeros(k))
     s_mos = slacks.get("s_mos", np.zeros(k))
     s_term = slacks.get("s_term", np.zeros(1))
@@ -54,7 +81,7 @@ def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w:
         worst = min(mos[1:].min(), mos_end.min()) if pc.mos_intersample else mos[1:].min()
         viol["mos"] = float(max(0.0, margin_m - worst))
     if pc.has_terminal:
-        term = halfplane_margin(ref.support_a[k:], ref.support_b[k:], xi[k:])
+        term = halfplane_margin(sup_a[k:], sup_b[k:], xi[k:])
         viol["terminal"] = float(max(0.0, -term[0]))
     violated = tuple(name for name, v in viol.items() if v > config.solver.violation_tol_m)
     if not res.ok:
@@ -90,4 +117,7 @@ def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w:
         constraint_set=pc.constraint_set,
         mos_margin_m=float(margin_m),
         reference_time_us=float(ref.build_time_us),
+        **({} if adapted is None else {"footsteps_xy_w": adapted.footsteps_xy_w,
+                                       "footstep_indices": adapted.footstep_indices,
+                                       "bos_linearisation_error_m": adapted.bos_linearisation_error_m}),
     )

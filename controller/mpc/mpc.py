@@ -7,7 +7,9 @@
 daqp, which runs only when that fails, about 1 solve in 100 in the closed-loop walk), pulls the ZMPs into
 their support polygons, rolls the exact LIP out from the measured state and reports margins, slacks and
 status (``controller.mpc.diagnosis``). On a solver failure it returns the shifted previous solution with
-``fallback=True`` (never raises from the solver, never returns silently).
+``fallback=True`` (never raises from the solver, never returns silently). With step adaptation
+(``MpcProblemConfig.step_adaptation``) the footstep parameters are packed and the solution measured against
+the adapted polygons and the exact eq. 9 BoS by ``controller.mpc.step_numbers``.
 """
 
 from __future__ import annotations
@@ -19,12 +21,14 @@ import numpy as np
 
 from controller.mpc.backends import BackendResult, QpBackend, QpNumbers, make_backend
 from controller.mpc.config import MpcConfig
-from controller.mpc.diagnosis import diagnose
+from controller.mpc.diagnosis import AdaptedSteps, diagnose
 from controller.mpc.model import project_into_polygons
 from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
+from controller.mpc.step_numbers import StepNumbers
 from controller.mpc.warm_start import shifted_warm_start
+from reference.bos import xcom
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 
@@ -79,6 +83,8 @@ class Mpc:
         self._zmp_buf.set_arg(1, memoryview(self._z_sol))
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self.backend: QpBackend = make_backend(self.problem, self.config.solver)
+        self._steps = StepNumbers(self.config.problem) if self.config.problem.adapts_steps else None
+        self._a_cols: np.ndarray | None = None
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, lam_a
         self._prev_solution: MpcSolution | None = None
 
@@ -105,12 +111,33 @@ class Mpc:
         if cfg.has_zmp:
             p[sl["support_a"]] = ref.support_a[:k].ravel()
             p[sl["support_b"]] = ref.support_b[:k].ravel()
-        if cfg.has_mos:
+        if cfg.has_mos and self._steps is None:
             p[sl["bos_a"]] = ref.bos_a.ravel()
             p[sl["bos_b"]] = ref.bos_b.ravel()
         if cfg.has_terminal:
             p[sl["term_a"]] = ref.support_a[k].ravel()
             p[sl["term_b"]] = ref.support_b[k].ravel()
+        if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
+            self._steps.pack(p, sl, ref, omega, self._prev_solution, self._rollout)
+
+    def _rollout(self, zmp_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Exact LIP CoM positions and velocities (K+1, 2) under the ZMPs (K, 2) from the packed x0
+        (the QP's own map, compiled)."""
+        self._u_roll[:] = zmp_w.ravel()
+        self._roll()
+        x = self._x_roll.reshape(-1, 4)
+        return x[:, :2].copy(), x[:, 2:].copy()
+
+    def _linearised_bos_rows(self, z: np.ndarray, margin: float, s_mos: np.ndarray) -> np.ndarray:
+        """The QP's linearised eq. 9 rows g_lin at the solution ``z`` (K, 2 or 1, 4) [m]: A z minus the
+        shifted bound u - g(0), minus the margin, plus the slack (``problem``: g_lin - s <= -margin)."""
+        prob = self.problem
+        if self._a_cols is None:
+            self._a_cols = np.repeat(np.arange(prob.n_var), np.diff(prob.a_indptr))
+        rows = prob.rows["mos"]
+        az = np.bincount(prob.a_indices, weights=self._numbers.a_nz * z[self._a_cols], minlength=prob.n_con)
+        g = (az[rows] - self._numbers.upper[rows] - margin).reshape(self.config.problem.horizon_knots, -1, 4)
+        return g + s_mos[:, None, None]
 
     def _check_reference(self, reference: MpcReference) -> None:
         cfg = self.config.problem
@@ -125,6 +152,8 @@ class Mpc:
         if reference.bos_a.shape[1] != cfg.n_bos_rows:
             raise InvalidParameterError("reference.bos_a", reference.bos_a.shape,
                                         f"{cfg.n_bos_rows} rows per knot (config.n_bos_rows)")
+        if self._steps is not None:
+            self._steps.check(reference)
 
     # ------------------------------------------------------------------ solving
     def _backend_solve(self, t_s: np.ndarray) -> BackendResult:
@@ -177,6 +206,10 @@ class Mpc:
             self._zmp_of()
             zmp = self._u_sol.reshape(k, 2).copy()
             slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
+            if "F" in var:
+                slacks["F"] = z[var["F"]].reshape(-1, 2).copy()
+                if "mos" in self.problem.rows:  # the linearised BoS rows at the QP's solution
+                    slacks["g_lin"] = self._linearised_bos_rows(z, margin, slacks["s_mos"])
         else:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], res.status)
@@ -198,12 +231,32 @@ class Mpc:
 
     def _solution(self, zmp: np.ndarray, slacks: dict[str, np.ndarray], ref: MpcReference, omega: np.ndarray,
                   margin: float, res: BackendResult, t_start: float) -> MpcSolution:
-        """Pull the ZMPs into the support polygons, roll the exact LIP out, diagnose and report."""
-        k = self.config.problem.horizon_knots
+        """Pull the ZMPs into the support polygons, roll the exact LIP out, diagnose and report; with step
+        adaptation against the adapted polygons and the exact eq. 9 BoS of the adapted CoPs (the reference
+        positions on a fallback)."""
+        k, steps = self.config.problem.horizon_knots, self._steps
+        sup_a, sup_b, interior = ref.support_a, ref.support_b, ref.zmp_w
+        f_xy = None
+        if steps is not None:
+            f_xy = slacks.pop("F", steps.layout.f_nominal)
+            sup_a, sup_b = steps.support_polygons(ref, f_xy)
+            interior = ref.zmp_w + steps.shift(f_xy)
+        zmp_qp = zmp
         if self.config.problem.has_zmp:
-            zmp = project_into_polygons(zmp, ref.support_a[:k], ref.support_b[:k], ref.zmp_w[:k])
-        self._u_roll[:] = zmp.ravel()
-        self._roll()  # exact LIP rollout from the measured state (the QP's own map, compiled)
-        x = self._x_roll.reshape(k + 1, 4)
-        return diagnose(self.config, ref, omega, x[:, :2].copy(), x[:, 2:].copy(), zmp, slacks, margin, res,
-                        t_start)
+            zmp = project_into_polygons(zmp, sup_a[:k], sup_b[:k], interior[:k])
+        com_pos, com_vel = self._rollout(zmp)  # exact LIP rollout from the measured state
+        if steps is None:
+            return diagnose(self.config, ref, omega, com_pos, com_vel, zmp, slacks, margin, res, t_start)
+        xi = xcom(com_pos, com_vel, omega, validate=False)
+        mos, mos_end, rows = steps.bos_margins(xi, f_xy)
+        g_lin, lin_err = slacks.pop("g_lin", None), 0.0
+        if g_lin is not None:  # checked at the QP's own XCoM (the same unless the ZMP was projected)
+            if zmp is not zmp_qp and not np.array_equal(zmp, zmp_qp):
+                rows = steps.exact_rows(xcom(*self._rollout(zmp_qp), omega, validate=False), f_xy)
+            lin_err = steps.linearisation_error(rows, g_lin)
+        n_free = steps.layout.free.size
+        adapted = AdaptedSteps(support_a=sup_a, support_b=sup_b, mos_m=mos, mos_end_m=mos_end,
+                               footsteps_xy_w=f_xy[:n_free].copy(),
+                               footstep_indices=tuple(ref.footsteps.indices[j] for j in steps.layout.free),
+                               bos_linearisation_error_m=lin_err)
+        return diagnose(self.config, ref, omega, com_pos, com_vel, zmp, slacks, margin, res, t_start, adapted)
