@@ -22,10 +22,12 @@ from reference.plan import ComZmpSample, Plan
 from reference.plan_types import ContactPhase, Footstep, PlanSample
 from reference.planner import plan
 from reference.potential import pendulum_height, potential, potential_gradient
+from reference.replan import replan_steps
 from reference.request import GaitRequest, WalkerGeometry
 from reference.saddle import SaddleFrame, saddle_frame, saddle_point_appendix_a, ss_to_ts, ts_to_ss
 from reference.support import convex_hull, halfplanes_to_polygon, hull_halfplanes, sole_corners
 from reference.swing import clearance_profile, swing_ap_position, swing_ap_position_jet
+from reference.swing_retarget import RetargetedSwing, SwingState, retarget_swing
 
 __all__ = [
     "AMPLITUDE_LAWS",
@@ -39,10 +41,12 @@ __all__ = [
     "InvalidParameterError",
     "Plan",
     "PlanSample",
+    "RetargetedSwing",
     "RobotModelError",
     "SaddleFrame",
     "SaddlewalkError",
     "SolverError",
+    "SwingState",
     "WalkerGeometry",
     "WalkingPath",
     "amplitude_m",
@@ -63,6 +67,8 @@ __all__ = [
     "plan",
     "potential",
     "potential_gradient",
+    "replan_steps",
+    "retarget_swing",
     "saddle_frame",
     "saddle_point_appendix_a",
     "sole_corners",

@@ -11,6 +11,7 @@ import numpy as np
 
 from reference import _kernels as K
 from reference.bos import BosParams, bos_halfplanes_from_cops
+from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory
 from reference.errors import GeometryError, InvalidParameterError
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable, PlanSample
@@ -93,6 +94,8 @@ class Plan:
         cadence_sps: omega_step [steps/s]; step_period_s: 1 / cadence [s].
         amplitude_m: A_y of eq. (5) [m]; omega_rps: pi * cadence [rad/s].
         bos_params: default eq. (9) BoS shape (a = e = d_h / 2, diamond).
+        com_offset: the horizontal CoM offset a re-plan added to eq. (5) (:func:`reference.replan_steps`),
+            None for a plan from :func:`reference.plan`.
     """
 
     request: GaitRequest
@@ -111,6 +114,7 @@ class Plan:
     phase_table: PhaseTable = field(repr=False)
     tracks: tuple[FootTrack, FootTrack] = field(repr=False)  # (left, right)
     com_z_offset_m: float = field(default=0.0, repr=False)
+    com_offset: ComOffset | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -157,7 +161,8 @@ class Plan:
         """CoM jet (3, N, 3) [position, velocity, acceleration] x time x [x, y, z], the ZMP blend beta and
         its rate (N,) and the phase index (N,) at relative times tr (N,) in [0, duration_s] [s].
 
-        In the plane: eq. (5) (ComTrajectory). Height: eq. (3) of the stance pendulum in single support;
+        In the plane: eq. (5) (ComTrajectory), plus a re-plan's ``com_offset``. Height: eq. (3) of the
+        stance pendulum in single support;
         in double support z = (1 - beta) H_a + beta H_b, beta a quintic smoothstep over the phase, H_a, H_b
         the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
         leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
@@ -170,6 +175,8 @@ class Plan:
         tb = self._tables
         n = len(tr)
         xy = self.com_trajectory.jet(tr)
+        if self.com_offset is not None:
+            xy += self.com_offset.jet(tr)
         jet = np.empty((3, n, 3))
         beta, dbeta = np.empty(n), np.empty(n)
         p = np.empty(n, dtype=np.intp)

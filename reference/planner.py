@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from reference.bos import BosParams
+from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory, WalkingPath
 from reference.errors import GeometryError, InvalidParameterError
 from reference.gait_laws import amplitude_m, lip_omega0_rps
@@ -24,7 +25,7 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite
 
-__all__ = ["plan"]
+__all__ = ["assemble_plan", "plan", "side_of_step"]
 
 _EQ7_GRID = 65
 _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
@@ -122,11 +123,9 @@ def plan(
         )
 
     n = r.n_steps
-    first = r.first_swing_side
-    other = "right" if first == "left" else "left"
 
     def side_of(j: int) -> str:
-        return first if j % 2 == 1 else other
+        return side_of_step(r, j)
 
     curvature = r.turn_rate_rps / r.speed_mps
     if abs(curvature) < STRAIGHT_CURVATURE_PM:
@@ -138,8 +137,8 @@ def plan(
         lateral_per_m=r.lateral_speed_mps / r.speed_mps,
     )
     poses: dict[int, np.ndarray] = {
-        -1: left0 if first == "left" else right0,
-        0: right0 if first == "left" else left0,
+        -1: left0 if r.first_swing_side == "left" else right0,
+        0: right0 if r.first_swing_side == "left" else left0,
     }
     for j in range(1, n + 1):
         arc = r.step_length_m * min(j, n - 1)
@@ -179,6 +178,49 @@ def plan(
         offset_duration_s=t_init,
     )
 
+    return assemble_plan(r, geo, poses, lo, td, end, com_traj, amplitude_m=amp, com_z_offset_m=offset_z,
+                         t0_s=t0_s)
+
+
+def side_of_step(request: GaitRequest, j: int) -> str:
+    """Side of footstep j (1..n; -1 and 0 are the initial stance's first-swing and other foot)."""
+    first = request.first_swing_side
+    return first if j % 2 == 1 else ("right" if first == "left" else "left")
+
+
+def assemble_plan(
+    request: GaitRequest,
+    geometry: WalkerGeometry,
+    poses: dict[int, np.ndarray],
+    lo: dict[int, float],
+    td: dict[int, float],
+    end: float,
+    com_traj: ComTrajectory,
+    *,
+    amplitude_m: float,
+    com_z_offset_m: float,
+    t0_s: float,
+    com_offset: ComOffset | None = None,
+) -> Plan:
+    """The plan of given footsteps and timeline: contact phases, foot tracks and the checks of :func:`plan`.
+
+    Args:
+        poses: footstep poses (x [m], y [m], yaw [rad]) by index j: -1, 0 the initial stance (first swing
+            side, other side), 1..n the footsteps.
+        lo, td: lift-off and touchdown of footstep j, relative to t0_s [s]; end: the plan's duration [s].
+        com_traj: the eq. (5) CoM reference; com_offset: an added CoM offset (a re-plan's), or None.
+        amplitude_m, com_z_offset_m, t0_s: as :class:`Plan` holds them.
+
+    Raises:
+        GeometryError, InvalidParameterError: as :func:`plan` (legs too short, soles overlapping).
+    """
+    r, geo = request, geometry
+    legs = np.array([geo.leg_length_left_m, geo.leg_length_right_m])
+    n = r.n_steps
+
+    def side_of(j: int) -> str:
+        return side_of_step(r, j)
+
     phases, table = _phase_table(r, geo, poses, side_of, lo, td, end, legs)
     tracks = tuple(_foot_track(side, r, com_traj, poses, side_of, lo, td, end) for side in ("left", "right"))
     footsteps = tuple(
@@ -195,7 +237,7 @@ def plan(
     initial = tuple(
         Footstep(side=s, position_w=np.array([p[0], p[1], 0.0]), yaw_rad=float(p[2]),
                  t_liftoff_s=t0_s, t_touchdown_s=t0_s, swing_law="")
-        for s, p in (("left", left0), ("right", right0))
+        for s, p in sorted(((side_of(-1), poses[-1]), (side_of(0), poses[0])), key=lambda pair: pair[0])
     )
     result = Plan(
         request=r,
@@ -206,21 +248,20 @@ def plan(
         t0_s=float(t0_s),
         duration_s=float(end),
         cadence_sps=r.cadence_sps,
-        step_period_s=period,
-        amplitude_m=amp,
+        step_period_s=r.step_period_s,
+        amplitude_m=amplitude_m,
         omega_rps=math.pi * r.cadence_sps,
         bos_params=BosParams.from_d_h(float(geo.d_h_m)),
         com_trajectory=com_traj,
         phase_table=table,
         tracks=tracks,
-        com_z_offset_m=offset_z,
+        com_z_offset_m=com_z_offset_m,
+        com_offset=com_offset,
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
     check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
     _check_feet_apart(check, r, geo)
     return result
-
-
 
 
 def _check_feet_apart(s, r: GaitRequest, geo: WalkerGeometry) -> None:

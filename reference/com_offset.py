@@ -1,0 +1,106 @@
+"""A horizontal CoM offset o(t) added to the eq. (5) reference after a re-plan (reference.replan).
+
+When footsteps move, the CoM reference moves with them: o(t) passes through knots (t_i, o_i) with zero
+velocity and acceleration at every knot but the first, one quintic per axis and piece, and holds its last
+value after the last knot. The first piece starts from the state (value, velocity, acceleration) of the
+offset it replaces, so a re-planned CoM reference is C2 at the re-plan time. Before the first knot o = 0
+(the first re-plan of a walk starts from o = 0 at rest).
+
+Times are relative to the plan's t0 [s]; offsets in TS [m].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from reference.errors import InvalidParameterError
+from reference.polynomials import quintic_coefficients, quintic_eval
+
+__all__ = ["ComOffset"]
+
+
+@dataclass(frozen=True, eq=False)
+class ComOffset:
+    """Piecewise-quintic horizontal CoM offset (see the module docstring).
+
+    Attributes:
+        knots_s: piece boundaries (M + 1,), increasing, relative to the plan's t0 [s].
+        coeffs: (M, 2, 6) quintic coefficients of x and y per piece, in the time since its start [m].
+    """
+
+    knots_s: np.ndarray
+    coeffs: np.ndarray
+
+    def __post_init__(self) -> None:
+        knots = np.array(self.knots_s, dtype=float).reshape(-1)
+        coeffs = np.array(self.coeffs, dtype=float).reshape(-1, 2, 6)
+        if knots.size != coeffs.shape[0] + 1 or knots.size < 2 or np.any(np.diff(knots) <= 0.0):
+            raise InvalidParameterError("knots_s", self.knots_s, "M + 1 increasing times for M >= 1 pieces")
+        knots.setflags(write=False)
+        coeffs.setflags(write=False)
+        object.__setattr__(self, "knots_s", knots)
+        object.__setattr__(self, "coeffs", coeffs)
+
+    def state_at(self, t_rel_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Offset (2,) [m], its velocity [m/s] and acceleration [m/s^2] at one relative time [s]."""
+        jet = self.jet(np.array([float(t_rel_s)]))
+        return jet[0, :, 0], jet[1, :, 0], jet[2, :, 0]
+
+    def jet(self, t_rel_s: np.ndarray) -> np.ndarray:
+        """(3, 2, N) [offset, velocity, acceleration] x [x, y] x time at relative times (N,) [s], in the
+        layout of :meth:`reference.com_trajectory.ComTrajectory.jet`."""
+        t = np.asarray(t_rel_s, dtype=float)
+        out = np.zeros((3, 2, t.shape[0]))
+        k = np.searchsorted(self.knots_s, t, side="right") - 1
+        inside = (k >= 0) & (k < self.coeffs.shape[0])
+        after = k >= self.coeffs.shape[0]
+        last = self.coeffs.shape[0] - 1
+        end_value = [quintic_eval(self.coeffs[last, axis], self.knots_s[-1] - self.knots_s[-2])[0]
+                     for axis in (0, 1)]
+        for axis in (0, 1):
+            out[0, axis, after] = end_value[axis]
+        for piece in np.unique(k[inside]):
+            sel = k == piece
+            h = t[sel] - self.knots_s[piece]
+            for axis in (0, 1):
+                p, v, a = quintic_eval(self.coeffs[piece, axis], h)
+                out[0, axis, sel], out[1, axis, sel], out[2, axis, sel] = p, v, a
+        return out
+
+    @classmethod
+    def through(cls, previous: ComOffset | None, t_start_s: float, knots_s: np.ndarray,
+                values_w: np.ndarray) -> ComOffset:
+        """``previous`` (None: zero) up to ``t_start_s`` [s], then quintics from its state there through
+        ``values_w`` (K, 2) [m] at ``knots_s`` (K,) [s] (> t_start_s, increasing), at rest at each knot."""
+        knots = np.asarray(knots_s, dtype=float).reshape(-1)
+        values = np.asarray(values_w, dtype=float).reshape(-1, 2)
+        if knots.size == 0 or knots.size != values.shape[0] or np.any(np.diff(np.r_[t_start_s, knots]) <= 0):
+            raise InvalidParameterError("knots_s", knots_s, f"increasing times after {t_start_s} s, one per "
+                                                            "value")
+        if previous is None:
+            start = (np.zeros(2), np.zeros(2), np.zeros(2))
+            head_knots, head_coeffs = np.zeros(0), np.zeros((0, 2, 6))
+        else:
+            start = previous.state_at(t_start_s)
+            keep = int(np.searchsorted(previous.knots_s, t_start_s, side="left"))
+            # the pieces up to t_start_s (the one containing it cut there); none if it starts later
+            n_head = min(keep, previous.coeffs.shape[0])
+            head_knots = previous.knots_s[:n_head]
+            head_coeffs = previous.coeffs[:n_head]
+            if n_head and t_start_s > previous.knots_s[-1]:
+                # previous ended before t_start_s: hold its end value over a zero-motion piece
+                hold = np.zeros((1, 2, 6))
+                hold[0, :, 0] = start[0]
+                head_knots = previous.knots_s
+                head_coeffs = np.concatenate([previous.coeffs, hold])
+        pieces = []
+        p0, v0, a0 = start
+        t0 = float(t_start_s)
+        for t1, p1 in zip(knots, values, strict=True):
+            pieces.append([quintic_coefficients(p0[axis], v0[axis], a0[axis], p1[axis], 0.0, 0.0, t1 - t0)
+                           for axis in (0, 1)])
+            p0, v0, a0, t0 = p1, np.zeros(2), np.zeros(2), float(t1)
+        return cls(knots_s=np.r_[head_knots, float(t_start_s), knots],
+                   coeffs=np.concatenate([head_coeffs, np.array(pieces)]))

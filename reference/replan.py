@@ -1,0 +1,125 @@
+"""Re-planning the rest of a walk after adapted footsteps: :func:`replan_steps`.
+
+When footsteps ``k..m`` move by delta_k..delta_m (a step-adjusting controller's decision), the rest of the
+walk is planned again from the new stance toward the original goal, with the plan's timeline unchanged:
+
+- the later footsteps i > m move by delta_m w_i, w_i = (n_close - i) / (n_close - m) falling linearly
+  to 0 at the closing stance (the last two footsteps, indices n-2 and n-1, 0-based), so the walk still
+  ends standing where it was commanded; if the closing stance itself moved, the last footstep closes the
+  stance beside it (the only case that changes the goal);
+- the horizontal CoM reference moves with the feet: eq. (5) plus an offset (:class:`reference.com_offset.
+  ComOffset`) that reaches, at the middle of each later double support, the mean displacement of the two
+  feet in contact, C2 from its state at the re-plan time ``t_s`` (so the MPC's reference does not jump);
+- the contact phases, ZMP reference, support polygons, eq. (9) CoP pairs and eq. (3) heights are those of
+  the new footsteps (:func:`reference.planner.assemble_plan`, with :func:`reference.plan`'s checks).
+
+The swing in progress at ``t_s`` is the plan's swing toward the new touchdown from lift-off, which jumps at
+``t_s``: the walk tracks :func:`reference.swing_retarget.retarget_swing` for it instead. The eq. (7) swing
+progress of later steps is evaluated, as in :func:`reference.plan`, with the eq. (5) CoM without offset
+(normalised, it still goes from lift-off to the new touchdown).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from reference.com_offset import ComOffset
+from reference.errors import InvalidParameterError
+from reference.plan import Plan
+from reference.planner import assemble_plan, side_of_step
+from reference.validation import check_finite
+
+__all__ = ["MIN_OFFSET_PIECE_S", "remaining_step_displacements", "replan_steps"]
+
+#: Shortest CoM-offset piece [s]: a mid-double-support knot closer than this to the re-plan time is
+#: skipped (the offset reaches its value at the next knot instead of within a few milliseconds).
+MIN_OFFSET_PIECE_S = 0.05
+
+
+def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarray]) -> np.ndarray:
+    """Displacement (n_steps, 2) [m] of every footstep: the changed ones as given, the later ones by the
+    last change times the linear weight w_i of the module docstring, the earlier ones 0.
+
+    Raises:
+        InvalidParameterError: indices out of range or not consecutive.
+    """
+    idx = sorted(int(i) for i in changes_xy)
+    if not idx or idx[0] < 0 or idx[-1] >= n_steps or idx != list(range(idx[0], idx[-1] + 1)):
+        raise InvalidParameterError("changes_xy", sorted(changes_xy),
+                                    f"consecutive footstep indices in [0, {n_steps - 1}]")
+    delta = np.zeros((n_steps, 2))
+    for i in idx:
+        delta[i] = changes_xy[i]
+    last = idx[-1]
+    close = n_steps - 2  # the closing stance: footsteps n-2 and n-1
+    if last < close:
+        i = np.arange(last + 1, close)
+        delta[last + 1:close] = delta[last] * ((close - i) / (close - last))[:, None]
+    elif last == close:
+        delta[n_steps - 1] = delta[last]
+    return delta
+
+
+def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_s: float) -> Plan:
+    """The plan with footsteps ``positions_xy_w`` (index into ``the_plan.footsteps`` -> new (x, y) [m] in
+    TS) and the rest of the walk re-planned from them toward the original goal (module docstring).
+
+    Args:
+        the_plan: the current plan (possibly re-planned before).
+        positions_xy_w: new positions of consecutive footsteps, none of which has touched down at t_s.
+        t_s: re-plan time [s]; the CoM reference is unchanged before it and C2 at it.
+
+    Raises:
+        InvalidParameterError: a bad index or position, a footstep that has already touched down.
+        GeometryError, InvalidParameterError: the new footsteps fail :func:`reference.plan`'s checks (legs
+            too short, soles overlapping).
+    """
+    if not isinstance(the_plan, Plan):
+        raise InvalidParameterError("the_plan", the_plan, "a reference.Plan")
+    check_finite("t_s", t_s)
+    r = the_plan.request
+    n = r.n_steps
+    changes = {}
+    for i, xy in positions_xy_w.items():
+        arr = np.asarray(xy, dtype=float).reshape(-1)
+        if arr.shape != (2,):
+            raise InvalidParameterError(f"positions_xy_w[{i}]", xy, "(x [m], y [m])")
+        check_finite(f"positions_xy_w[{i}]", arr)
+        if not 0 <= int(i) < n:
+            raise InvalidParameterError("positions_xy_w", sorted(positions_xy_w), f"indices in [0, {n - 1}]")
+        fs = the_plan.footsteps[int(i)]
+        if fs.t_touchdown_s <= t_s:
+            raise InvalidParameterError(f"positions_xy_w[{i}]", xy,
+                                        f"a footstep not yet down at t_s = {t_s} s (touchdown "
+                                        f"{fs.t_touchdown_s} s)")
+        changes[int(i)] = arr - fs.position_w[:2]
+    delta = remaining_step_displacements(n, changes)
+
+    t0 = the_plan.t0_s
+    by_side = {fs.side: fs for fs in the_plan.initial_stance}
+    poses = {j: np.array([*by_side[side_of_step(r, j)].position_w[:2], by_side[side_of_step(r, j)].yaw_rad])
+             for j in (-1, 0)}
+    lo, td = {}, {}
+    for j, fs in enumerate(the_plan.footsteps, start=1):
+        poses[j] = np.array([*(fs.position_w[:2] + delta[j - 1]), fs.yaw_rad])
+        lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
+    end = the_plan.duration_s
+
+    # CoM offset knots: the middle of each double support after a touchdown (the end for the last one),
+    # at the previous offset plus the mean displacement of the two feet then in contact.
+    t_rel = float(t_s) - t0
+    mids = np.array([0.5 * (td[j] + lo[j + 1]) for j in range(1, n)] + [end])
+    mean_delta = 0.5 * (np.vstack([np.zeros(2), delta[:-1]]) + delta)
+    previous = the_plan.com_offset
+    base = (np.zeros((n, 2)) if previous is None
+            else np.array([previous.state_at(t)[0] for t in mids]))
+    keep = mids >= t_rel + MIN_OFFSET_PIECE_S
+    if not keep.any():
+        raise InvalidParameterError("t_s", t_s, f"a time at least {MIN_OFFSET_PIECE_S} s before the plan's "
+                                                f"end {t0 + end} s")
+    offset = ComOffset.through(previous, t_rel, mids[keep], (base + mean_delta)[keep])
+    return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
+                         amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
+                         com_offset=offset)

@@ -1,0 +1,170 @@
+"""Swing retargeting: the rest of a swing re-planned when its touchdown moves mid-swing.
+
+The plan's swing (eq. 7 progress plus the clearance profile, :mod:`reference.swing`) goes from lift-off to
+a touchdown fixed when the plan was made. When the touchdown moves (an adapted footstep) while the foot is
+in the air, :func:`retarget_swing` plans the remaining motion from the foot's state at the switch time t_s
+(position, velocity and acceleration: the current reference, or the measured foot) to the new touchdown:
+
+- horizontally (x, y) and in yaw: one quintic per axis from (p_s, v_s, a_s) at t_s to (p_td, 0, 0) at
+  t_td, so the trajectory is C2 at the switch and lands with zero velocity and acceleration;
+- vertically: z(t) = z_td + z_c(t) + e(t), with z_c the clearance profile of :func:`reference.swing.
+  clearance_profile` over [t_lo, t_td] (the new touchdown time if the timing changed) and e a quintic that
+  takes the start error (z_s - z_td - z_c(t_s), and its rates) to (0, 0, 0) at t_td. Started from the
+  plan's own swing state with unchanged timing, e = 0 and the height profile, hence the clearance, is the
+  plan's exactly; otherwise the correction fades out by touchdown, where z = z_td with zero velocity and
+  acceleration.
+
+Times are absolute [s]; positions in any fixed frame (the walk uses the world frame of the sole origins).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from reference.errors import InvalidParameterError
+from reference.polynomials import quintic_coefficients, quintic_eval
+from reference.swing import clearance_profile
+from reference.validation import check_finite, check_positive
+
+__all__ = ["MIN_RETARGET_DURATION_S", "RetargetedSwing", "SwingState", "retarget_swing"]
+
+#: Shortest remaining swing that may be retargeted [s]: a quintic over less than this needs accelerations
+#: of order (distance / T^2) that no leg gives (10 mm in 20 ms already asks about 150 m/s^2).
+MIN_RETARGET_DURATION_S = 0.02
+
+
+def _vec(name: str, value: object, n: int) -> np.ndarray:
+    arr = np.array(value, dtype=float).reshape(-1)
+    if arr.shape != (n,):
+        raise InvalidParameterError(name, value, f"a {n}-vector")
+    check_finite(name, arr)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class SwingState:
+    """A swing foot's state at one instant: sole position (3,) [m], velocity [m/s], acceleration
+    [m/s^2], and yaw [rad], yaw rate [rad/s], yaw acceleration [rad/s^2] about z."""
+
+    pos_w: np.ndarray
+    vel_w: np.ndarray
+    acc_w: np.ndarray
+    yaw_rad: float = 0.0
+    yaw_rate_rps: float = 0.0
+    yaw_acc_rps2: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("pos_w", "vel_w", "acc_w"):
+            object.__setattr__(self, name, _vec(name, getattr(self, name), 3))
+        for name in ("yaw_rad", "yaw_rate_rps", "yaw_acc_rps2"):
+            check_finite(name, getattr(self, name))
+
+
+@dataclass(frozen=True, eq=False)
+class RetargetedSwing:
+    """The rest of a retargeted swing on [t_switch_s, t_touchdown_s] (see the module docstring).
+
+    Attributes:
+        t_switch_s, t_liftoff_s, t_touchdown_s: switch, lift-off and (new) touchdown times [s].
+        target_w: touchdown sole position (3,) [m]; target_yaw_rad: touchdown yaw [rad] (unwrapped
+            toward the start yaw).
+        swing_height_m: peak of the clearance profile over [t_liftoff_s, t_touchdown_s] [m].
+        coeffs: quintic coefficients (4, 6) in the time since the switch [s]: x, y, yaw, and the height
+            correction e.
+    """
+
+    t_switch_s: float
+    t_liftoff_s: float
+    t_touchdown_s: float
+    target_w: np.ndarray
+    target_yaw_rad: float
+    swing_height_m: float
+    coeffs: np.ndarray
+
+    def _clearance(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Clearance z_c(t) [m] and its first two time derivatives over [t_lo, t_td]."""
+        span = self.t_touchdown_s - self.t_liftoff_s
+        z, dz, ddz = clearance_profile((t - self.t_liftoff_s) / span, self.swing_height_m)
+        return z, dz / span, ddz / span**2
+
+    def sample(self, t_s: float | np.ndarray) -> tuple[np.ndarray, ...]:
+        """Position, velocity, acceleration (N, 3) and yaw, yaw rate, yaw acceleration (N,) at t_s [s],
+        clamped to [t_switch_s, t_touchdown_s] (after touchdown: the target at rest)."""
+        t = np.clip(np.atleast_1d(np.asarray(t_s, dtype=float)), self.t_switch_s, self.t_touchdown_s)
+        h = t - self.t_switch_s
+        n = t.shape[0]
+        pos, vel, acc = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+        for axis in (0, 1):
+            pos[:, axis], vel[:, axis], acc[:, axis] = quintic_eval(self.coeffs[axis], h)
+        zc, dzc, ddzc = self._clearance(t)
+        e, de, dde = quintic_eval(self.coeffs[3], h)
+        pos[:, 2] = self.target_w[2] + zc + e
+        vel[:, 2] = dzc + de
+        acc[:, 2] = ddzc + dde
+        yaw, yaw_rate, yaw_acc = quintic_eval(self.coeffs[2], h)
+        return pos, vel, acc, yaw, yaw_rate, yaw_acc
+
+
+def retarget_swing(
+    state: SwingState,
+    *,
+    t_switch_s: float,
+    t_liftoff_s: float,
+    t_touchdown_s: float,
+    target_w: np.ndarray,
+    target_yaw_rad: float,
+    swing_height_m: float,
+) -> RetargetedSwing:
+    """Re-plan the rest of a swing from ``state`` at ``t_switch_s`` to the touchdown ``target_w``.
+
+    Args:
+        state: the swing foot at the switch (the current reference, or the measured foot).
+        t_switch_s: switch time [s], in [t_liftoff_s, t_touchdown_s - MIN_RETARGET_DURATION_S].
+        t_liftoff_s: the swing's lift-off time [s] (the clearance profile starts there).
+        t_touchdown_s: touchdown time [s] (the plan's, or a new one).
+        target_w: touchdown sole position (3,) [m], on the ground (its z is the ground height).
+        target_yaw_rad: touchdown yaw [rad].
+        swing_height_m: the clearance profile's peak [m] (the plan's ``GaitRequest.swing_height_m``).
+
+    Raises:
+        InvalidParameterError: non-finite input, or a switch outside the swing or too close to touchdown.
+    """
+    if not isinstance(state, SwingState):
+        raise InvalidParameterError("state", state, "a SwingState")
+    for name, value in (("t_switch_s", t_switch_s), ("t_liftoff_s", t_liftoff_s),
+                        ("t_touchdown_s", t_touchdown_s), ("target_yaw_rad", target_yaw_rad)):
+        check_finite(name, value)
+    check_positive("swing_height_m", swing_height_m, allow_zero=True)
+    target = _vec("target_w", target_w, 3)
+    if not t_liftoff_s <= t_switch_s:
+        raise InvalidParameterError("t_switch_s", t_switch_s, f">= the lift-off time {t_liftoff_s} s")
+    remaining = t_touchdown_s - t_switch_s
+    if remaining < MIN_RETARGET_DURATION_S:
+        raise InvalidParameterError(
+            "t_touchdown_s", t_touchdown_s,
+            f"at least {MIN_RETARGET_DURATION_S} s after the switch at {t_switch_s} s",
+        )
+    # The target yaw unwrapped to the start yaw's branch, so the foot turns the short way.
+    yaw_td = state.yaw_rad + math.remainder(float(target_yaw_rad) - state.yaw_rad, 2.0 * math.pi)
+    swing = RetargetedSwing(
+        t_switch_s=float(t_switch_s), t_liftoff_s=float(t_liftoff_s), t_touchdown_s=float(t_touchdown_s),
+        target_w=target, target_yaw_rad=yaw_td, swing_height_m=float(swing_height_m),
+        coeffs=np.zeros((4, 6)),
+    )
+    zc, dzc, ddzc = swing._clearance(np.array([float(t_switch_s)]))
+    p, v, a = state.pos_w, state.vel_w, state.acc_w
+    coeffs = np.array([
+        quintic_coefficients(p[0], v[0], a[0], target[0], 0.0, 0.0, remaining),
+        quintic_coefficients(p[1], v[1], a[1], target[1], 0.0, 0.0, remaining),
+        quintic_coefficients(state.yaw_rad, state.yaw_rate_rps, state.yaw_acc_rps2, yaw_td, 0.0, 0.0,
+                             remaining),
+        quintic_coefficients(p[2] - target[2] - zc[0], v[2] - dzc[0], a[2] - ddzc[0], 0.0, 0.0, 0.0,
+                             remaining),
+    ])
+    coeffs.setflags(write=False)
+    object.__setattr__(swing, "coeffs", coeffs)
+    return swing
