@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from controller.mpc import MpcConfig
+from controller.walk.adaptation import StepAdaptationConfig
 from controller.wbc import WbcConfig
 from reference import GaitRequest
 from reference.bos import BosParams
@@ -53,6 +54,10 @@ class WalkConfig:
         mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
         min_base_height_m: fall threshold on the base height above the world origin [m].
+        step_adaptation: apply adapted footsteps (the step-adjusting MPC's, or those of a ``step_targets``
+            source given to :func:`controller.walk.run_walk`): the rest of the walk is re-planned and the
+            swing in progress retargeted (:mod:`controller.walk.adaptation`). Off: fixed footsteps.
+        adaptation: when an adapted footstep is applied.
     """
 
     robot: str = "talos"
@@ -67,9 +72,13 @@ class WalkConfig:
     settle_s: float = 0.3
     tail_s: float = 1.0
     min_base_height_m: float = DEFAULT_MIN_BASE_HEIGHT_M
+    step_adaptation: bool = False
+    adaptation: StepAdaptationConfig = field(default_factory=StepAdaptationConfig)
 
     def __post_init__(self) -> None:
         check_positive("min_base_height_m", self.min_base_height_m)
+        if not isinstance(self.step_adaptation, bool):
+            raise InvalidParameterError("step_adaptation", self.step_adaptation, "a bool")
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
         for name in ("mpc_period_s", "wbc_period_s"):

@@ -7,12 +7,13 @@ controllers; the plan is a reference, never read back as if it were the state.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 import pinocchio as pin
 
 from controller.mpc import Mpc, mpc_reference_from_plan
+from controller.walk.adaptation import StepAdapter, splice_sample
 from controller.walk.config import WalkConfig
 from controller.walk.log import WalkLog
 from controller.walk.measure import geometry_from_robot, measured_zmp
@@ -39,9 +40,18 @@ def _foot_pose_xy_yaw(data: pin.Data, frame_id: int) -> tuple[float, float, floa
     return float(oMf.translation[0]), float(oMf.translation[1]), yaw
 
 
+#: A source of adapted footsteps: (time [s], current plan) -> {footstep index: new (x, y) [m], plan frame}.
+StepTargets = Callable[[float, Plan], Mapping[int, np.ndarray]]
+
+
 def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = None,
-             viewer: WalkViewer | None = None) -> WalkResult:
-    """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here)."""
+             viewer: WalkViewer | None = None, step_targets: StepTargets | None = None) -> WalkResult:
+    """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here).
+
+    With ``config.step_adaptation``, ``step_targets`` (asked at every MPC period, before the MPC's
+    reference is built) moves footsteps; the walk is re-planned and the swing retargeted
+    (:class:`controller.walk.adaptation.StepAdapter`).
+    """
     robot = load_robot(config.robot)
     sim = Sim(robot, config.sim)
     sim.reset(robot.q_nominal.copy())
@@ -114,9 +124,20 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     if viewer is not None:
         viewer.draw_footsteps(footprints(the_plan, robot))
     wbc_refs: dict[int, WbcReference] = {}
+    adapter = StepAdapter(the_plan, config.adaptation) if config.step_adaptation else None
     for k in range(n_ticks):
         state = sim.state()
 
+        if adapter is not None and step_targets is not None and k % mpc_every == 0:
+            c0 = time.perf_counter()
+            if adapter.update(k * dt, step_targets(k * dt, adapter.plan)) is not None:
+                the_plan = adapter.plan
+                S = splice_sample(S, k, adapter)
+                wbc_table.replace_from(k, S, S.com_w[k:, 2] + ground_z, S.left_foot_pos_w[k:] + foot_offset,
+                                       S.right_foot_pos_w[k:] + foot_offset,
+                                       time_to_next_liftoff(the_plan, "left", t_grid[k:]),
+                                       time_to_next_liftoff(the_plan, "right", t_grid[k:]))
+            split["planner"] += time.perf_counter() - c0
         c1 = time.perf_counter()
         if k % mpc_every == 0:
             pin.centerOfMass(model, data, state.q, state.v)
@@ -189,7 +210,7 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     split["logging"] += time.perf_counter() - c5
     return WalkResult(plan=the_plan, log=log.view(), fell=fell, fall_reason=reason, fall_time_s=t_fall,
                       wall_time_s=wall, time_split_s=split, robot=robot, config=config, bos=bos,
-                      timestep_s=dt)
+                      timestep_s=dt, adaptations=tuple(adapter.history) if adapter is not None else ())
 
 
 def _com_and_velocity(model: pin.Model, data: pin.Data, state: RobotState) -> tuple[np.ndarray, np.ndarray]:

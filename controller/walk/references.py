@@ -33,24 +33,28 @@ def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.nd
 
 class WbcReferenceTable:
     """The plan's part of every tick's whole-body reference, packed once as :meth:`WbcReference.from_packed`
-    takes it (world frame): CoM height [m] and vertical rates, feet, yaws, contacts, lift-off times."""
+    takes it (world frame): CoM height [m] and vertical rates, feet, yaws, contacts, lift-off times.
+    :meth:`replace_from` rewrites the remaining ticks after a re-plan (step adaptation)."""
 
     def __init__(self, S: PlanSample, com_plan_z_w: np.ndarray, left_pos_w: np.ndarray,
                  right_pos_w: np.ndarray, left_liftoff_in_s: np.ndarray,
                  right_liftoff_in_s: np.ndarray) -> None:
-        n = com_plan_z_w.shape[0]
-        columns = {"com_pos_w": np.c_[np.zeros((n, 2)), com_plan_z_w],
-                   "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[:, 2]],
-                   "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[:, 2]],
-                   "left_foot_pos_w": left_pos_w, "right_foot_pos_w": right_pos_w,
-                   "left_liftoff_in_s": left_liftoff_in_s, "right_liftoff_in_s": right_liftoff_in_s}
-        def column(name: str) -> np.ndarray:
-            return columns[name] if name in columns else getattr(S, name)
+        packed = _pack(S, slice(None), com_plan_z_w, left_pos_w, right_pos_w, left_liftoff_in_s,
+                       right_liftoff_in_s)
+        self.vectors_w, self.scalars, self.contacts = packed
 
-        self.vectors_w = np.stack([column(name) for name in WbcReference.PACKED_VECTORS], axis=1)
-        self.scalars = np.stack([column(name) for name in WbcReference.PACKED_SCALARS], axis=1)
-        self.contacts = np.stack([np.asarray(S.left_in_contact, dtype=bool),
-                                  np.asarray(S.right_in_contact, dtype=bool)], axis=1)
+    def replace_from(self, k0: int, S: PlanSample, com_plan_z_w: np.ndarray, left_pos_w: np.ndarray,
+                     right_pos_w: np.ndarray, left_liftoff_in_s: np.ndarray,
+                     right_liftoff_in_s: np.ndarray) -> None:
+        """Rows k0.. from a re-planned walk's sample ``S`` of every tick (the other arguments as the
+        constructor's, for ticks k0..N-1); the horizontal CoM columns are the MPC's and are rewritten by
+        :meth:`references`."""
+        vectors, scalars, contacts = _pack(S, slice(k0, None), com_plan_z_w, left_pos_w, right_pos_w,
+                                           left_liftoff_in_s, right_liftoff_in_s)
+        self.vectors_w[k0:, :, :] = vectors
+        self.vectors_w[k0:, :3, :2] = 0.0
+        self.scalars[k0:] = scalars
+        self.contacts[k0:] = contacts
 
     def references(self, sol: MpcSolution, t_grid: np.ndarray, block: slice, wbc_every: int,
                    log_com_ref_w: np.ndarray) -> dict[int, WbcReference]:
@@ -66,16 +70,26 @@ class WbcReferenceTable:
         return dict(zip(sel.tolist(), refs, strict=True))
 
 
-def _time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:
-    """Time [s] from each ``t_s`` to the next planned lift-off of ``side`` (inf when none is left)."""
-    liftoffs = np.sort([fs.t_liftoff_s for fs in the_plan.footsteps if fs.side == side])
-    if liftoffs.size == 0:
-        return np.full(t_s.shape, np.inf)
-    idx = np.searchsorted(liftoffs, t_s, side="left")
-    out = np.full(t_s.shape, np.inf)
-    has = idx < liftoffs.size
-    out[has] = liftoffs[idx[has]] - t_s[has]
-    return out
+def _pack(S: PlanSample, rows: slice, com_plan_z_w: np.ndarray, left_pos_w: np.ndarray,
+          right_pos_w: np.ndarray, left_liftoff_in_s: np.ndarray, right_liftoff_in_s: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vectors (N, 9, 3), scalars (N, 6), contacts (N, 2)) in :meth:`WbcReference.from_packed`'s layout,
+    from the ``rows`` of ``S`` and the other arrays (already those rows)."""
+    n = com_plan_z_w.shape[0]
+    columns = {"com_pos_w": np.c_[np.zeros((n, 2)), com_plan_z_w],
+               "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[rows, 2]],
+               "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[rows, 2]],
+               "left_foot_pos_w": left_pos_w, "right_foot_pos_w": right_pos_w,
+               "left_liftoff_in_s": left_liftoff_in_s, "right_liftoff_in_s": right_liftoff_in_s}
+
+    def column(name: str) -> np.ndarray:
+        return columns[name] if name in columns else getattr(S, name)[rows]
+
+    vectors = np.stack([column(name) for name in WbcReference.PACKED_VECTORS], axis=1)
+    scalars = np.stack([column(name) for name in WbcReference.PACKED_SCALARS], axis=1)
+    contacts = np.stack([np.asarray(S.left_in_contact[rows], dtype=bool),
+                         np.asarray(S.right_in_contact[rows], dtype=bool)], axis=1)
+    return vectors, scalars, contacts
 
 
 def time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarray:

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controller.walk.adaptation import Adaptation
 from controller.walk.config import WalkConfig
 from reference import Plan
 from reference.bos import BosParams
@@ -16,7 +17,8 @@ __all__ = ["WalkResult"]
 
 @dataclass(frozen=True)
 class WalkResult:
-    """What a walk produced: the plan, the trimmed per-tick log, the fall status and the time split."""
+    """What a walk produced: the plan (the last re-planned one with step adaptation), the trimmed per-tick
+    log, the fall status, the time split and the applied step adaptations (in order)."""
 
     plan: Plan
     log: dict[str, np.ndarray]
@@ -29,3 +31,4 @@ class WalkResult:
     config: WalkConfig
     bos: BosParams
     timestep_s: float
+    adaptations: tuple[Adaptation, ...] = ()

@@ -1,0 +1,171 @@
+"""Step adaptation in the walk: adapted footsteps -> a re-planned walk and a retargeted swing.
+
+Between MPC periods the walk may be given new positions for footsteps that have not touched down (by a
+step-adjusting MPC, or a test). :class:`StepAdapter` turns them into
+
+- a new plan (:func:`reference.replan_steps`): the moved footsteps, the rest of the walk re-planned toward
+  the original goal, contact phases, supports, the eq. (9) CoP pairs and the CoM reference following them
+  (the MPC's reference from the next solve on, the WBC's contact schedule and ramps from the same tick);
+- for a footstep in swing, the rest of its swing (:func:`reference.retarget_swing`) from the foot's current
+  reference state, C2 at the switch, at rest at touchdown, with the plan's clearance; the WBC tracks it
+  until touchdown instead of the plan's swing (which would jump).
+
+:func:`splice_sample` puts the new plan's references on the remaining ticks of the walk's tick grid, with
+each retargeted swing over its window. A re-plan that fails the plan's checks (soles overlapping, legs
+too short) is rejected: the current plan is kept and the rejection counted.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from reference import Plan, PlanSample, replan_steps
+from reference.errors import InvalidParameterError, SaddlewalkError
+from reference.swing_retarget import MIN_RETARGET_DURATION_S, RetargetedSwing, SwingState, retarget_swing
+from reference.validation import check_positive
+
+__all__ = ["Adaptation", "StepAdaptationConfig", "StepAdapter", "splice_sample"]
+
+_LOG = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class StepAdaptationConfig:
+    """When an adapted footstep is applied (SI units).
+
+    Attributes:
+        min_change_m: a footstep is re-planned only when it moves by more than this from the current plan
+            [m] (smaller changes are the MPC's numerical noise; each re-plan costs a plan build).
+        min_time_to_touchdown_s: no footstep in swing is moved later than this before its touchdown [s]
+            (the retargeted swing would need accelerations no leg gives; at least
+            :data:`reference.swing_retarget.MIN_RETARGET_DURATION_S`).
+    """
+
+    min_change_m: float = 0.005
+    min_time_to_touchdown_s: float = 0.08
+
+    def __post_init__(self) -> None:
+        check_positive("min_change_m", self.min_change_m, allow_zero=True)
+        check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
+        if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
+            raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
+                                        f">= {MIN_RETARGET_DURATION_S} s")
+
+
+@dataclass(frozen=True, eq=False)
+class Adaptation:
+    """One applied adaptation.
+
+    Attributes:
+        t_s: when it was applied [s]. plan: the re-planned walk. moved: indices (into ``plan.footsteps``)
+        of the footsteps that were given; positions_xy_w: their new positions (K, 2) [m], plan frame.
+        swing: the retargeted swing of a moved footstep in the air at t_s (plan frame), or None;
+        swing_side: its side ("left"/"right"), or None.
+    """
+
+    t_s: float
+    plan: Plan
+    moved: tuple[int, ...]
+    positions_xy_w: np.ndarray
+    swing: RetargetedSwing | None
+    swing_side: str | None
+
+
+class StepAdapter:
+    """Holds the walk's current plan and the swings retargeted in it (see the module docstring)."""
+
+    def __init__(self, the_plan: Plan, config: StepAdaptationConfig | None = None) -> None:
+        self.plan = the_plan
+        self.config = config or StepAdaptationConfig()
+        self.n_rejected = 0
+        self.history: list[Adaptation] = []
+        self._swings: dict[str, RetargetedSwing] = {}
+
+    def foot_state(self, side: str, t_s: float) -> SwingState:
+        """The reference state of one foot at t_s [s] (plan frame): a retargeted swing over its window,
+        the plan elsewhere."""
+        swing = self._swings.get(side)
+        if swing is not None and swing.t_switch_s <= t_s <= swing.t_touchdown_s:
+            pos, vel, acc, yaw, yaw_rate, yaw_acc = swing.sample(t_s)
+        else:
+            pos, vel, acc, yaw, yaw_rate, yaw_acc = self.plan.sample_foot(side, t_s)
+        return SwingState(pos[0], vel[0], acc[0], float(yaw[0]), float(yaw_rate[0]), float(yaw_acc[0]))
+
+    def swings(self, t_s: float) -> list[tuple[str, RetargetedSwing]]:
+        """The retargeted swings (side, swing) whose touchdown is not before t_s [s]."""
+        return [(side, sw) for side, sw in self._swings.items() if sw.t_touchdown_s >= t_s]
+
+    def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
+        """The targets that may be applied now: footsteps not down, not too close to touchdown if in the
+        air, moved by more than ``min_change_m``; the longest consecutive run from the first of them."""
+        cfg = self.config
+        keep: dict[int, np.ndarray] = {}
+        for i in sorted(targets_xy_w):
+            if not 0 <= i < len(self.plan.footsteps):
+                continue
+            fs = self.plan.footsteps[i]
+            xy = np.asarray(targets_xy_w[i], dtype=float).reshape(2)
+            if fs.t_touchdown_s - t_s < cfg.min_time_to_touchdown_s or not np.isfinite(xy).all():
+                continue
+            keep[i] = xy
+        if not keep:
+            return {}
+        first = min(keep)
+        run = {}
+        for i in range(first, first + len(keep)):
+            if i not in keep:
+                break
+            run[i] = keep[i]
+        moved = any(np.linalg.norm(xy - self.plan.footsteps[i].position_w[:2]) > cfg.min_change_m
+                    for i, xy in run.items())
+        return run if moved else {}
+
+    def update(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> Adaptation | None:
+        """Apply new footstep positions (index into the plan's footsteps -> (x, y) [m], plan frame) at
+        t_s [s]; returns the :class:`Adaptation`, or None when nothing was applied (no admissible change,
+        or a re-plan that failed the plan's checks: counted in ``n_rejected``)."""
+        run = self._admissible(float(t_s), targets_xy_w)
+        if not run:
+            return None
+        try:
+            new = replan_steps(self.plan, run, t_s=float(t_s))
+        except SaddlewalkError as err:
+            self.n_rejected += 1
+            _LOG.warning("step adaptation at t = %.3f s rejected: %s", t_s, err)
+            return None
+        swing, swing_side = None, None
+        for i in run:
+            fs = new.footsteps[i]
+            if fs.t_liftoff_s <= t_s < fs.t_touchdown_s:
+                swing_side = fs.side
+                swing = retarget_swing(
+                    self.foot_state(fs.side, float(t_s)), t_switch_s=float(t_s), t_liftoff_s=fs.t_liftoff_s,
+                    t_touchdown_s=fs.t_touchdown_s, target_w=fs.position_w, target_yaw_rad=fs.yaw_rad,
+                    swing_height_m=new.request.swing_height_m,
+                )
+                self._swings[fs.side] = swing
+        self.plan = new
+        adaptation = Adaptation(t_s=float(t_s), plan=new, moved=tuple(run), swing=swing,
+                                swing_side=swing_side, positions_xy_w=np.array(list(run.values())))
+        self.history.append(adaptation)
+        return adaptation
+
+
+def splice_sample(sample: PlanSample, k0: int, adapter: StepAdapter) -> PlanSample:
+    """``sample`` (on the walk's tick grid ``sample.t_s``) with the adapter's current plan from tick k0 on,
+    and each retargeted swing not yet down over its window (the rows of that foot)."""
+    tail = adapter.plan.sample(sample.t_s[k0:])
+    columns = {f.name: np.concatenate([getattr(sample, f.name)[:k0], getattr(tail, f.name)])
+               for f in fields(PlanSample)}
+    t = columns["t_s"]
+    for side, swing in adapter.swings(float(t[k0]) if k0 < t.size else np.inf):
+        window = k0 + np.flatnonzero((t[k0:] >= swing.t_switch_s) & (t[k0:] <= swing.t_touchdown_s))
+        pos, vel, acc, yaw, yaw_rate, yaw_acc = swing.sample(t[window])
+        for name, value in (("pos_w", pos), ("vel_w", vel), ("acc_w", acc), ("yaw_rad", yaw),
+                            ("yaw_rate_rps", yaw_rate), ("yaw_acc_rps2", yaw_acc)):
+            columns[f"{side}_foot_{name}"][window] = value
+    return PlanSample(**columns)
