@@ -23,7 +23,7 @@ class ForcedMove:
     def __init__(self) -> None:
         self.original = None
 
-    def __call__(self, t_s: float, the_plan) -> dict[int, np.ndarray]:
+    def __call__(self, t_s: float, the_plan, _sol) -> dict[int, np.ndarray]:
         if self.original is None:
             self.original = the_plan
         fs = self.original.footsteps[MOVED_STEP]

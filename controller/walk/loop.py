@@ -12,7 +12,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 import pinocchio as pin
 
-from controller.mpc import Mpc, mpc_reference_from_plan
+from controller.mpc import Mpc, MpcSolution, mpc_reference_from_plan
 from controller.walk.adaptation import StepAdapter, splice_sample
 from controller.walk.config import WalkConfig
 from controller.walk.log import WalkLog
@@ -21,7 +21,7 @@ from controller.walk.references import WbcReferenceTable, time_to_next_liftoff
 from controller.walk.replay import footprints
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc, WbcReference
-from reference import Plan, halfplanes_to_polygon, plan
+from reference import Plan, PlanSample, halfplanes_to_polygon, plan
 from reference.bos import BosParams, mos
 from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer, load_robot
@@ -40,17 +40,18 @@ def _foot_pose_xy_yaw(data: pin.Data, frame_id: int) -> tuple[float, float, floa
     return float(oMf.translation[0]), float(oMf.translation[1]), yaw
 
 
-#: A source of adapted footsteps: (time [s], current plan) -> {footstep index: new (x, y) [m], plan frame}.
-StepTargets = Callable[[float, Plan], Mapping[int, np.ndarray]]
+#: A source of adapted footsteps: (time [s], current plan, this period's MPC solution) -> {footstep index:
+#: new (x, y) [m], plan frame (the world's x, y)}.
+StepTargets = Callable[[float, Plan, MpcSolution], Mapping[int, np.ndarray]]
 
 
 def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = None,
              viewer: WalkViewer | None = None, step_targets: StepTargets | None = None) -> WalkResult:
     """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here).
 
-    With ``config.step_adaptation``, ``step_targets`` (asked at every MPC period, before the MPC's
-    reference is built) moves footsteps; the walk is re-planned and the swing retargeted
-    (:class:`controller.walk.adaptation.StepAdapter`).
+    With ``config.step_adaptation``, ``step_targets`` (asked at every MPC period, after the solve) moves
+    footsteps: the walk is re-planned and the
+    swing in progress retargeted (:class:`controller.walk.adaptation.StepAdapter`) from that tick on.
     """
     robot = load_robot(config.robot)
     sim = Sim(robot, config.sim)
@@ -125,19 +126,10 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
         viewer.draw_footsteps(footprints(the_plan, robot))
     wbc_refs: dict[int, WbcReference] = {}
     adapter = StepAdapter(the_plan, config.adaptation) if config.step_adaptation else None
+    t_adapt = 0.0
     for k in range(n_ticks):
         state = sim.state()
 
-        if adapter is not None and step_targets is not None and k % mpc_every == 0:
-            c0 = time.perf_counter()
-            if adapter.update(k * dt, step_targets(k * dt, adapter.plan)) is not None:
-                the_plan = adapter.plan
-                S = splice_sample(S, k, adapter)
-                wbc_table.replace_from(k, S, S.com_w[k:, 2] + ground_z, S.left_foot_pos_w[k:] + foot_offset,
-                                       S.right_foot_pos_w[k:] + foot_offset,
-                                       time_to_next_liftoff(the_plan, "left", t_grid[k:]),
-                                       time_to_next_liftoff(the_plan, "right", t_grid[k:]))
-            split["planner"] += time.perf_counter() - c0
         c1 = time.perf_counter()
         if k % mpc_every == 0:
             pin.centerOfMass(model, data, state.q, state.v)
@@ -147,6 +139,12 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             L["mpc_ok"][k] = sol.ok
             L["mpc_fallback"][k] = sol.fallback
             block = slice(k, min(k + mpc_every, n_ticks))
+            if adapter is not None and step_targets is not None:
+                c0 = time.perf_counter()
+                if adapter.update(k * dt, step_targets(k * dt, adapter.plan, sol)) is not None:
+                    the_plan = adapter.plan
+                    S = _follow_adaptation(k, S, adapter, wbc_table, ground_z, foot_offset, t_grid)
+                t_adapt += time.perf_counter() - c0
             L["zmp_mpc_w"][block] = sol.zmp[0]
             L["mpc_mos_m"][block] = sol.mos_m.min()
             # The whole-body references of every tick until the next solve: the CoM from one vectorised
@@ -200,7 +198,8 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
             _show_live(viewer, the_plan, bos, k * dt, state.q, com, com[:2] + com_vel[:2] / S.omega0_rps[k],
                        state)
     wall = time.perf_counter() - wall0
-    split["mpc"] += t_mpc
+    split["mpc"] += t_mpc - t_adapt
+    split["planner"] += t_adapt
     split["wbc"] += t_wbc
     split["physics"] += t_physics
     split["logging"] += t_logging
@@ -211,6 +210,21 @@ def run_walk(config: WalkConfig, *, progress: Callable[[str], None] | None = Non
     return WalkResult(plan=the_plan, log=log.view(), fell=fell, fall_reason=reason, fall_time_s=t_fall,
                       wall_time_s=wall, time_split_s=split, robot=robot, config=config, bos=bos,
                       timestep_s=dt, adaptations=tuple(adapter.history) if adapter is not None else ())
+
+
+def _follow_adaptation(k: int, S: PlanSample, adapter: StepAdapter, wbc_table: WbcReferenceTable,
+                       ground_z: float, foot_offset: np.ndarray, t_grid: np.ndarray) -> PlanSample:
+    """The walk's references from tick k on after an adaptation: the tick-grid sample ``S`` spliced with the
+    re-planned walk and the retargeted swing, and the WBC table's rows (feet, heights, contacts and lift-off
+    times, so the contact ramps follow the new plan) rewritten from it; ``t_grid``: the tick times [s].
+    Returns the new sample."""
+    S = splice_sample(S, k, adapter)
+    t_tail = t_grid[k:]
+    wbc_table.replace_from(k, S, S.com_w[k:, 2] + ground_z, S.left_foot_pos_w[k:] + foot_offset,
+                           S.right_foot_pos_w[k:] + foot_offset,
+                           time_to_next_liftoff(adapter.plan, "left", t_tail),
+                           time_to_next_liftoff(adapter.plan, "right", t_tail))
+    return S
 
 
 def _com_and_velocity(model: pin.Model, data: pin.Data, state: RobotState) -> tuple[np.ndarray, np.ndarray]:
