@@ -55,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
     w.add_argument("--quiet", action="store_true", help="no per-step progress lines")
+    w.add_argument("--step-adaptation", action=argparse.BooleanOptionalAction, default=False,
+                   help="move footsteps as the MPC adapts them: re-planned walk, retargeted swing")
     return parser
 
 
@@ -102,7 +104,8 @@ def _config_from_args(args: argparse.Namespace):
     if args.double_support is not None:
         gait_kw["double_support_share"] = args.double_support
     gait = GaitRequest(**gait_kw)
-    cfg = WalkConfig(robot=args.robot, gait=gait, wbc_period_s=args.wbc_period)
+    cfg = WalkConfig(robot=args.robot, gait=gait, wbc_period_s=args.wbc_period,
+                     step_adaptation=args.step_adaptation)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin

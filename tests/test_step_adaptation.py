@@ -1,0 +1,96 @@
+"""The walk's step adapter (controller.walk.adaptation) and its switch (WalkConfig, CLI), without physics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controller.cli import _config_from_args as config_from_args
+from controller.cli import build_parser
+from controller.walk import WalkConfig
+from controller.walk.adaptation import StepAdaptationConfig, StepAdapter, splice_sample
+from reference import GaitRequest, WalkerGeometry, plan
+from reference.errors import InvalidParameterError
+
+GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
+                          sole_width_m=0.13, d_h_m=0.105, mass_kg=90.0, com_height_m=0.88)
+
+
+@pytest.fixture()
+def walk():
+    return plan(GaitRequest(speed_mps=0.4, n_steps=8, step_width_m=0.17), GEOMETRY)
+
+
+def _mid(fs, fraction=0.5):
+    return fs.t_liftoff_s + fraction * (fs.t_touchdown_s - fs.t_liftoff_s)
+
+
+def test_switch_defaults_off_and_parses():
+    assert WalkConfig().step_adaptation is False
+    parser = build_parser()
+    on = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
+    off = config_from_args(parser.parse_args(["walk", "--no-step-adaptation"]))
+    default = config_from_args(parser.parse_args(["walk"]))
+    assert (on.step_adaptation, off.step_adaptation, default.step_adaptation) == (True, False, False)
+    with pytest.raises(InvalidParameterError, match="step_adaptation"):
+        WalkConfig(step_adaptation="yes")
+    with pytest.raises(InvalidParameterError, match="min_time_to_touchdown_s"):
+        StepAdaptationConfig(min_time_to_touchdown_s=0.001)
+
+
+def test_an_adapted_swing_is_retargeted_and_spliced(walk):
+    adapter = StepAdapter(walk)
+    fs = walk.footsteps[2]
+    t = _mid(fs, 0.3)
+    target = fs.position_w[:2] + np.array([0.02, 0.05])
+    a = adapter.update(t, {2: target})
+    assert a is not None and a.moved == (2,) and a.swing_side == fs.side
+    np.testing.assert_allclose(adapter.plan.footsteps[2].position_w[:2], target)
+    # the swing starts from the old reference, lands on the target at the planned touchdown
+    old_pos = walk.sample_foot(fs.side, t)[0][0]
+    np.testing.assert_allclose(a.swing.sample(t)[0][0], old_pos, atol=1e-12)
+    np.testing.assert_allclose(a.swing.sample(fs.t_touchdown_s)[0][0][:2], target, atol=1e-12)
+    # on a tick grid: rows before the switch are the old plan's, the swing's window the retarget's,
+    # after touchdown the new plan's
+    grid = np.arange(walk.t0_s, walk.t_end_s, 0.001)
+    S = walk.sample(grid)
+    k0 = int(np.searchsorted(grid, t))
+    spliced = splice_sample(S, k0, adapter)
+    pos = getattr(spliced, f"{fs.side}_foot_pos_w")
+    np.testing.assert_array_equal(pos[:k0], getattr(S, f"{fs.side}_foot_pos_w")[:k0])
+    k_td = int(np.searchsorted(grid, fs.t_touchdown_s))
+    np.testing.assert_allclose(pos[k0:k_td], a.swing.sample(grid[k0:k_td])[0], atol=1e-12)
+    later = grid[k_td + 5:]
+    np.testing.assert_allclose(spliced.com_w[k_td + 5:], adapter.plan.sample(later).com_w, atol=1e-12)
+    # a later adaptation of the next footstep only keeps the retargeted swing (no jump back to the plan's)
+    t2 = t + 0.05
+    k2 = int(np.searchsorted(grid, t2))
+    nxt = walk.footsteps[3]
+    assert adapter.update(t2, {3: nxt.position_w[:2] + np.array([0.03, 0.0])}) is not None
+    again = splice_sample(spliced, k2, adapter)
+    np.testing.assert_allclose(getattr(again, f"{fs.side}_foot_pos_w")[k2:k_td], pos[k2:k_td], atol=1e-12)
+
+
+def test_what_is_not_applied(walk):
+    cfg = StepAdaptationConfig(min_change_m=0.005, min_time_to_touchdown_s=0.08)
+    adapter = StepAdapter(walk, cfg)
+    fs = walk.footsteps[2]
+    # below the change threshold, too close to touchdown, already down, unknown index: nothing
+    assert adapter.update(_mid(fs), {2: fs.position_w[:2] + np.array([0.004, 0.0])}) is None
+    assert adapter.update(fs.t_touchdown_s - 0.05, {2: fs.position_w[:2] + np.array([0.05, 0.0])}) is None
+    assert adapter.update(fs.t_touchdown_s + 0.01, {2: fs.position_w[:2] + np.array([0.05, 0.0])}) is None
+    assert adapter.update(_mid(fs), {99: np.zeros(2)}) is None
+    assert adapter.plan is walk and adapter.history == []
+    # too close to touchdown for the swing, but the next footstep may still move
+    nxt = walk.footsteps[3]
+    a = adapter.update(fs.t_touchdown_s - 0.05, {2: fs.position_w[:2] + np.array([0.05, 0.0]),
+                                                 3: nxt.position_w[:2] + np.array([0.0, -0.04])})
+    assert a is not None and a.moved == (3,) and a.swing is None
+    np.testing.assert_allclose(adapter.plan.footsteps[2].position_w, fs.position_w)
+
+
+def test_a_rejected_replan_keeps_the_plan(walk):
+    adapter = StepAdapter(walk)
+    fs, stance = walk.footsteps[2], walk.footsteps[1]
+    assert adapter.update(_mid(fs), {2: stance.position_w[:2]}) is None  # onto the stance foot
+    assert adapter.n_rejected == 1 and adapter.plan is walk
