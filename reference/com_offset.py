@@ -12,6 +12,7 @@ Times are relative to the plan's t0 [s]; offsets in TS [m].
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -43,6 +44,11 @@ class ComOffset:
         object.__setattr__(self, "knots_s", knots)
         object.__setattr__(self, "coeffs", coeffs)
 
+    @cached_property
+    def _by_power(self) -> np.ndarray:
+        """The coefficients as (6, 2, M), contiguous: gathered per time by :meth:`jet`."""
+        return np.ascontiguousarray(self.coeffs.transpose(2, 1, 0))
+
     def state_at(self, t_rel_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Offset (2,) [m], its velocity [m/s] and acceleration [m/s^2] at one relative time [s]."""
         jet = self.jet(np.array([float(t_rel_s)]))
@@ -50,23 +56,16 @@ class ComOffset:
 
     def jet(self, t_rel_s: np.ndarray) -> np.ndarray:
         """(3, 2, N) [offset, velocity, acceleration] x [x, y] x time at relative times (N,) [s], in the
-        layout of :meth:`reference.com_trajectory.ComTrajectory.jet`."""
+        layout of :meth:`reference.com_trajectory.ComTrajectory.jet` (zero before the first knot, the end
+        value at rest after the last)."""
         t = np.asarray(t_rel_s, dtype=float)
-        out = np.zeros((3, 2, t.shape[0]))
+        n_pieces = self.coeffs.shape[0]
         k = np.searchsorted(self.knots_s, t, side="right") - 1
-        inside = (k >= 0) & (k < self.coeffs.shape[0])
-        after = k >= self.coeffs.shape[0]
-        last = self.coeffs.shape[0] - 1
-        end_value = [quintic_eval(self.coeffs[last, axis], self.knots_s[-1] - self.knots_s[-2])[0]
-                     for axis in (0, 1)]
-        for axis in (0, 1):
-            out[0, axis, after] = end_value[axis]
-        for piece in np.unique(k[inside]):
-            sel = k == piece
-            h = t[sel] - self.knots_s[piece]
-            for axis in (0, 1):
-                p, v, a = quintic_eval(self.coeffs[piece, axis], h)
-                out[0, axis, sel], out[1, axis, sel], out[2, axis, sel] = p, v, a
+        piece = np.clip(k, 0, n_pieces - 1)
+        h = np.clip(t - self.knots_s[piece], 0.0, (self.knots_s[1:] - self.knots_s[:-1])[piece])
+        out = np.stack(quintic_eval(np.take(self._by_power, piece, axis=2), h))
+        out[:, :, k < 0] = 0.0
+        out[1:, :, k >= n_pieces] = 0.0  # after the last knot: held (h clipped to the piece's end)
         return out
 
     @classmethod
