@@ -26,16 +26,20 @@ from collections.abc import Mapping
 import numpy as np
 
 from reference.com_offset import ComOffset
-from reference.errors import InvalidParameterError
+from reference.errors import GeometryError, InvalidParameterError
 from reference.plan import Plan
 from reference.planner import assemble_plan, side_of_step
 from reference.validation import check_finite
 
-__all__ = ["MIN_OFFSET_PIECE_S", "remaining_step_displacements", "replan_steps"]
+__all__ = ["MIN_OFFSET_PIECE_SHARE", "remaining_step_displacements", "replan_steps"]
 
-#: Shortest CoM-offset piece [s]: a mid-double-support knot closer than this to the re-plan time is
-#: skipped (the offset reaches its value at the next knot instead of within a few milliseconds).
-MIN_OFFSET_PIECE_S = 0.05
+#: Shortest CoM-offset piece, as a share of the step period [-]: a mid-double-support knot closer than
+#: this to the re-plan time is skipped (the offset reaches its value at the next knot). A 5 cm change over
+#: half a 0.625 s period peaks at 5.8 * 0.05 / 0.31^2 = 3 m/s^2; over 50 ms it would be 115 m/s^2.
+MIN_OFFSET_PIECE_SHARE = 0.5
+
+#: Time step of the vertical-acceleration check of a re-planned walk [s].
+_CHECK_DT_S = 0.005
 
 
 def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarray]) -> np.ndarray:
@@ -74,7 +78,7 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     Raises:
         InvalidParameterError: a bad index or position, a footstep that has already touched down.
         GeometryError, InvalidParameterError: the new footsteps fail :func:`reference.plan`'s checks (legs
-            too short, soles overlapping).
+            too short, soles overlapping), or the new CoM height would need z_ddot <= -g after t_s.
     """
     if not isinstance(the_plan, Plan):
         raise InvalidParameterError("the_plan", the_plan, "a reference.Plan")
@@ -115,11 +119,27 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     previous = the_plan.com_offset
     base = (np.zeros((n, 2)) if previous is None
             else np.array([previous.state_at(t)[0] for t in mids]))
-    keep = mids >= t_rel + MIN_OFFSET_PIECE_S
-    if not keep.any():
-        raise InvalidParameterError("t_s", t_s, f"a time at least {MIN_OFFSET_PIECE_S} s before the plan's "
-                                                f"end {t0 + end} s")
+    min_piece = MIN_OFFSET_PIECE_SHARE * the_plan.step_period_s
+    keep = mids >= t_rel + min_piece
+    if not keep.any():  # re-planned in the final stop: the offset comes to rest at the end, or a bit later
+        keep[-1] = True
+        mids[-1] = max(mids[-1], t_rel + min_piece)
     offset = ComOffset.through(previous, t_rel, mids[keep], (base + mean_delta)[keep])
-    return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
-                         amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
-                         com_offset=offset)
+    new = assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
+                        amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
+                        com_offset=offset)
+    _check_vertical_acceleration(new, float(t_s))
+    return new
+
+
+def _check_vertical_acceleration(the_plan: Plan, t_s: float) -> None:
+    """The re-planned CoM height (eq. 3 with the moved feet and CoM) never asks z_ddot <= -g after t_s
+    (the feet could only pull); raises GeometryError otherwise."""
+    t = np.arange(max(t_s, the_plan.t0_s), the_plan.t_end_s, _CHECK_DT_S)
+    if t.size == 0:
+        return
+    z_acc = the_plan.sample_com(t)[2][:, 2]
+    k = int(np.argmin(z_acc))
+    if z_acc[k] <= -the_plan.geometry.gravity_mps2:
+        raise GeometryError(f"the re-planned CoM height asks z_ddot = {z_acc[k]:.3g} m/s^2 <= -g at "
+                            f"t = {t[k]:.3f} s: the moved footsteps are too far for the CoM")
