@@ -26,7 +26,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from reference.com_offset import ComOffset
-from reference.errors import GeometryError, InvalidParameterError
+from reference.errors import InvalidParameterError
 from reference.plan import Plan
 from reference.planner import assemble_plan, side_of_step
 from reference.validation import check_finite
@@ -37,9 +37,6 @@ __all__ = ["MIN_OFFSET_PIECE_SHARE", "remaining_step_displacements", "replan_ste
 #: this to the re-plan time is skipped (the offset reaches its value at the next knot). A 5 cm change over
 #: half a 0.625 s period peaks at 5.8 * 0.05 / 0.31^2 = 3 m/s^2; over 50 ms it would be 115 m/s^2.
 MIN_OFFSET_PIECE_SHARE = 0.5
-
-#: Time step of the vertical-acceleration check of a re-planned walk [s].
-_CHECK_DT_S = 0.005
 
 
 def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarray]) -> np.ndarray:
@@ -78,7 +75,7 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     Raises:
         InvalidParameterError: a bad index or position, a footstep that has already touched down.
         GeometryError, InvalidParameterError: the new footsteps fail :func:`reference.plan`'s checks (legs
-            too short, soles overlapping), or the new CoM height would need z_ddot <= -g after t_s.
+            too short, soles overlapping, a CoM height that would need z_ddot <= -g).
     """
     if not isinstance(the_plan, Plan):
         raise InvalidParameterError("the_plan", the_plan, "a reference.Plan")
@@ -125,21 +122,6 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
         keep[-1] = True
         mids[-1] = max(mids[-1], t_rel + min_piece)
     offset = ComOffset.through(previous, t_rel, mids[keep], (base + mean_delta)[keep])
-    new = assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
-                        amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
-                        com_offset=offset)
-    _check_vertical_acceleration(new, float(t_s))
-    return new
-
-
-def _check_vertical_acceleration(the_plan: Plan, t_s: float) -> None:
-    """The re-planned CoM height (eq. 3 with the moved feet and CoM) never asks z_ddot <= -g after t_s
-    (the feet could only pull); raises GeometryError otherwise."""
-    t = np.arange(max(t_s, the_plan.t0_s), the_plan.t_end_s, _CHECK_DT_S)
-    if t.size == 0:
-        return
-    z_acc = the_plan.sample_com(t)[2][:, 2]
-    k = int(np.argmin(z_acc))
-    if z_acc[k] <= -the_plan.geometry.gravity_mps2:
-        raise GeometryError(f"the re-planned CoM height asks z_ddot = {z_acc[k]:.3g} m/s^2 <= -g at "
-                            f"t = {t[k]:.3f} s: the moved footsteps are too far for the CoM")
+    return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
+                         amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
+                         com_offset=offset)

@@ -8,7 +8,7 @@ import pytest
 from controller.cli import _config_from_args as config_from_args
 from controller.cli import build_parser
 from controller.walk import WalkConfig
-from controller.walk.adaptation import StepAdaptationConfig, StepAdapter, splice_sample
+from controller.walk.adaptation import StepAdaptationConfig, StepAdapter, with_swings
 from reference import GaitRequest, WalkerGeometry, plan
 from reference.errors import InvalidParameterError
 
@@ -28,9 +28,9 @@ def _mid(fs, fraction=0.5):
 def test_switch_defaults_off_and_parses():
     assert WalkConfig().step_adaptation is False
     parser = build_parser()
-    on = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
-    off = config_from_args(parser.parse_args(["walk", "--no-step-adaptation"]))
-    default = config_from_args(parser.parse_args(["walk"]))
+    on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
+    off, _ = config_from_args(parser.parse_args(["walk", "--no-step-adaptation"]))
+    default, _ = config_from_args(parser.parse_args(["walk"]))
     assert (on.step_adaptation, off.step_adaptation, default.step_adaptation) == (True, False, False)
     with pytest.raises(InvalidParameterError, match="step_adaptation"):
         WalkConfig(step_adaptation="yes")
@@ -50,25 +50,25 @@ def test_an_adapted_swing_is_retargeted_and_spliced(walk):
     old_pos = walk.sample_foot(fs.side, t)[0][0]
     np.testing.assert_allclose(a.swing.sample(t)[0][0], old_pos, atol=1e-12)
     np.testing.assert_allclose(a.swing.sample(fs.t_touchdown_s)[0][0][:2], target, atol=1e-12)
-    # on a tick grid: rows before the switch are the old plan's, the swing's window the retarget's,
-    # after touchdown the new plan's
+    # on a tick grid: the retargeted swing over its window, the plan elsewhere
     grid = np.arange(walk.t0_s, walk.t_end_s, 0.001)
-    S = walk.sample(grid)
-    k0 = int(np.searchsorted(grid, t))
-    spliced = splice_sample(S, k0, adapter)
-    pos = getattr(spliced, f"{fs.side}_foot_pos_w")
-    np.testing.assert_array_equal(pos[:k0], getattr(S, f"{fs.side}_foot_pos_w")[:k0])
-    k_td = int(np.searchsorted(grid, fs.t_touchdown_s))
-    np.testing.assert_allclose(pos[k0:k_td], a.swing.sample(grid[k0:k_td])[0], atol=1e-12)
-    later = grid[k_td + 5:]
-    np.testing.assert_allclose(spliced.com_w[k_td + 5:], adapter.plan.sample(later).com_w, atol=1e-12)
-    # a later adaptation of the next footstep only keeps the retargeted swing (no jump back to the plan's)
+    S = adapter.plan.sample(grid)
+    swung = with_swings(S, adapter.swings(t))
+    pos = getattr(swung, f"{fs.side}_foot_pos_w")
+    window = (grid >= t) & (grid <= fs.t_touchdown_s)
+    np.testing.assert_allclose(pos[window], a.swing.sample(grid[window])[0], atol=1e-12)
+    np.testing.assert_array_equal(pos[~window], getattr(S, f"{fs.side}_foot_pos_w")[~window])
+    other = "right" if fs.side == "left" else "left"
+    assert getattr(swung, f"{other}_foot_pos_w") is getattr(S, f"{other}_foot_pos_w")
+    key = f"{fs.side}_foot_pos_w"
+    np.testing.assert_array_equal(getattr(S, key), getattr(adapter.plan.sample(grid), key))  # S untouched
+    # a later adaptation of the next footstep keeps the retargeted swing (no jump back to the plan's)
     t2 = t + 0.05
-    k2 = int(np.searchsorted(grid, t2))
     nxt = walk.footsteps[3]
     assert adapter.update(t2, {3: nxt.position_w[:2] + np.array([0.03, 0.0])}) is not None
-    again = splice_sample(spliced, k2, adapter)
-    np.testing.assert_allclose(getattr(again, f"{fs.side}_foot_pos_w")[k2:k_td], pos[k2:k_td], atol=1e-12)
+    again = with_swings(adapter.plan.sample(grid), adapter.swings(t2))
+    later = (grid >= t2) & window
+    np.testing.assert_allclose(getattr(again, f"{fs.side}_foot_pos_w")[later], pos[later], atol=1e-12)
 
 
 def test_what_is_not_applied(walk):

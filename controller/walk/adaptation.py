@@ -5,21 +5,24 @@ step-adjusting MPC, or a test). :class:`StepAdapter` turns them into
 
 - a new plan (:func:`reference.replan_steps`): the moved footsteps, the rest of the walk re-planned toward
   the original goal, contact phases, supports, the eq. (9) CoP pairs and the CoM reference following them
-  (the MPC's reference from the next solve on, the WBC's contact schedule and ramps from the same tick);
+  (the MPC's reference and the WBC's contact schedule and ramps from the same tick on);
 - for a footstep in swing, the rest of its swing (:func:`reference.retarget_swing`) from the foot's current
   reference state, C2 at the switch, at rest at touchdown, with the plan's clearance; the WBC tracks it
   until touchdown instead of the plan's swing (which would jump).
 
-:func:`splice_sample` puts the new plan's references on the remaining ticks of the walk's tick grid, with
-each retargeted swing over its window. A re-plan that fails the plan's checks (soles overlapping, legs
-too short) is rejected: the current plan is kept and the rejection counted.
+:class:`StepAdaptationHook` does it at every MPC period of a :class:`controller.walk.Walk`, before the
+solve (so with the previous period's MPC solution): the walk then samples the new plan from that tick on,
+:func:`with_swings` putting each retargeted swing over its window. A re-plan that fails the plan's checks
+(soles overlapping, legs too short, a CoM falling faster than g) is rejected: the current plan is kept and
+the rejection counted.
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,9 +31,21 @@ from reference.errors import InvalidParameterError, SaddlewalkError
 from reference.swing_retarget import MIN_RETARGET_DURATION_S, RetargetedSwing, SwingState, retarget_swing
 from reference.validation import check_positive
 
-__all__ = ["Adaptation", "StepAdaptationConfig", "StepAdapter", "splice_sample"]
+if TYPE_CHECKING:
+    from controller.mpc import MpcSolution
+    from controller.walk.loop import Walk
+    from robots import RobotState
+
+__all__ = ["Adaptation", "StepAdaptationConfig", "StepAdaptationHook", "StepAdapter", "StepTargets",
+           "with_swings"]
 
 _LOG = logging.getLogger(__name__)
+
+#: A source of adapted footsteps: (time [s], current plan, the last MPC solution or None) -> {footstep
+#: index: new (x, y) [m] in the plan frame, whose x, y are the world's}.
+StepTargets = Callable[[float, Plan, "MpcSolution | None"], Mapping[int, np.ndarray]]
+
+_FOOT_FIELDS = ("pos_w", "vel_w", "acc_w", "yaw_rad", "yaw_rate_rps", "yaw_acc_rps2")
 
 
 @dataclass(frozen=True)
@@ -155,17 +170,36 @@ class StepAdapter:
         return adaptation
 
 
-def splice_sample(sample: PlanSample, k0: int, adapter: StepAdapter) -> PlanSample:
-    """``sample`` (on the walk's tick grid ``sample.t_s``) with the adapter's current plan from tick k0 on,
-    and each retargeted swing not yet down over its window (the rows of that foot)."""
-    tail = adapter.plan.sample(sample.t_s[k0:])
-    columns = {f.name: np.concatenate([getattr(sample, f.name)[:k0], getattr(tail, f.name)])
-               for f in fields(PlanSample)}
-    t = columns["t_s"]
-    for side, swing in adapter.swings(float(t[k0]) if k0 < t.size else np.inf):
-        window = k0 + np.flatnonzero((t[k0:] >= swing.t_switch_s) & (t[k0:] <= swing.t_touchdown_s))
-        pos, vel, acc, yaw, yaw_rate, yaw_acc = swing.sample(t[window])
-        for name, value in (("pos_w", pos), ("vel_w", vel), ("acc_w", acc), ("yaw_rad", yaw),
-                            ("yaw_rate_rps", yaw_rate), ("yaw_acc_rps2", yaw_acc)):
-            columns[f"{side}_foot_{name}"][window] = value
-    return PlanSample(**columns)
+def with_swings(sample: PlanSample, swings: Sequence[tuple[str, RetargetedSwing]]) -> PlanSample:
+    """``sample`` with each (side, retargeted swing) over its window: that foot's position, velocity,
+    acceleration, yaw and rates replaced (new arrays; ``sample`` is unchanged)."""
+    if not swings:
+        return sample
+    t = sample.t_s
+    columns = {}
+    for side, swing in swings:
+        window = (t >= swing.t_switch_s) & (t <= swing.t_touchdown_s)
+        if not window.any():
+            continue
+        values = swing.sample(t[window])
+        for name, value in zip(_FOOT_FIELDS, values, strict=True):
+            key = f"{side}_foot_{name}"
+            column = columns.setdefault(key, getattr(sample, key).copy())
+            column[window] = value
+    return replace(sample, **columns) if columns else sample
+
+
+class StepAdaptationHook:
+    """The walk's MPC-period hook (:class:`controller.walk.MpcPeriodHook`) of step adaptation: asks
+    ``source`` for footsteps (time [s], current plan, the last MPC solution or None) and, when the adapter
+    applies them, has the walk follow the re-planned walk and the retargeted swings from this tick on."""
+
+    def __init__(self, adapter: StepAdapter, source: StepTargets) -> None:
+        self.adapter = adapter
+        self.source = source
+
+    def __call__(self, walk: Walk, tick: int, state: RobotState) -> None:
+        t_s = tick * walk.dt_s
+        targets = self.source(t_s, self.adapter.plan, walk.solution)
+        if targets and self.adapter.update(t_s, targets) is not None:
+            walk.replace_plan(self.adapter.plan, self.adapter.swings(t_s))
