@@ -25,6 +25,7 @@ from reference.potential import pendulum_height, potential, potential_gradient
 from reference.replan import replan_steps
 from reference.request import GaitRequest, WalkerGeometry
 from reference.saddle import SaddleFrame, saddle_frame, saddle_point_appendix_a, ss_to_ts, ts_to_ss
+from reference.step_limits import StepLimits
 from reference.support import convex_hull, halfplanes_to_polygon, hull_halfplanes, sole_corners
 from reference.swing import clearance_profile, swing_ap_position, swing_ap_position_jet
 from reference.swing_retarget import RetargetedSwing, SwingState, retarget_swing
@@ -46,6 +47,7 @@ __all__ = [
     "SaddleFrame",
     "SaddlewalkError",
     "SolverError",
+    "StepLimits",
     "SwingState",
     "WalkerGeometry",
     "WalkingPath",
