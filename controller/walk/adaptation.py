@@ -28,16 +28,17 @@ import numpy as np
 
 from reference import Plan, PlanSample, replan_steps
 from reference.errors import InvalidParameterError, SaddlewalkError
+from reference.replan import remaining_step_displacements
 from reference.swing_retarget import MIN_RETARGET_DURATION_S, RetargetedSwing, SwingState, retarget_swing
 from reference.validation import check_positive
 
 if TYPE_CHECKING:
-    from controller.mpc import MpcSolution
+    from controller.mpc import MpcReference, MpcSolution
     from controller.walk.loop import Walk
     from robots import RobotState
 
 __all__ = ["Adaptation", "StepAdaptationConfig", "StepAdaptationHook", "StepAdapter", "StepTargets",
-           "with_swings"]
+           "mpc_step_targets", "with_swings"]
 
 _LOG = logging.getLogger(__name__)
 
@@ -99,6 +100,22 @@ class StepAdapter:
         self.n_rejected = 0
         self.history: list[Adaptation] = []
         self._swings: dict[str, RetargetedSwing] = {}
+        self._nominal_xy_w = np.array([fs.position_w[:2] for fs in the_plan.footsteps])
+        self._n_landed = 0
+
+    def nominal_xy_w(self, t_s: float) -> np.ndarray:
+        """The footsteps the walk aims for at t_s [s], (n_steps, 2) [m], plan frame: the original plan's,
+        re-planned at each touchdown of a moved footstep from where it landed toward the original goal
+        (:func:`reference.replan.remaining_step_displacements`). The step-adjusting MPC's footstep cost is
+        anchored to these: to the executed plan, which holds the MPC's own last proposals, it would drift."""
+        steps = self.plan.footsteps
+        while self._n_landed < len(steps) and steps[self._n_landed].t_touchdown_s <= t_s:
+            i = self._n_landed
+            moved = steps[i].position_w[:2] - self._nominal_xy_w[i]
+            if np.any(moved != 0.0):
+                self._nominal_xy_w += remaining_step_displacements(len(steps), {i: moved})
+            self._n_landed += 1
+        return self._nominal_xy_w.copy()
 
     def foot_state(self, side: str, t_s: float) -> SwingState:
         """The reference state of one foot at t_s [s] (plan frame): a retargeted swing over its window,
@@ -189,10 +206,20 @@ def with_swings(sample: PlanSample, swings: Sequence[tuple[str, RetargetedSwing]
     return replace(sample, **columns) if columns else sample
 
 
+def mpc_step_targets(_t_s: float, _plan: Plan, sol: MpcSolution | None) -> dict[int, np.ndarray]:
+    """The step-adjusting MPC's footsteps (``sol.footsteps_xy_w`` by ``sol.footstep_indices``; world x, y
+    = plan x, y); none before the first solve or after a solver fallback."""
+    if sol is None or sol.fallback:
+        return {}
+    return dict(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+
+
 class StepAdaptationHook:
-    """The walk's MPC-period hook (:class:`controller.walk.MpcPeriodHook`) of step adaptation: asks
-    ``source`` for footsteps (time [s], current plan, the last MPC solution or None) and, when the adapter
-    applies them, has the walk follow the re-planned walk and the retargeted swings from this tick on."""
+    """Step adaptation in a :class:`controller.walk.Walk`. As its MPC-period hook
+    (:class:`controller.walk.MpcPeriodHook`): asks ``source`` for footsteps (time [s], current plan, the
+    last MPC solution or None) and, when the adapter applies them, has the walk follow the re-planned walk
+    and the retargeted swings from this tick on. As its MPC-reference hook (:meth:`anchor_footsteps`):
+    anchors the MPC's footstep cost to the walk's nominal footsteps."""
 
     def __init__(self, adapter: StepAdapter, source: StepTargets) -> None:
         self.adapter = adapter
@@ -203,3 +230,12 @@ class StepAdaptationHook:
         targets = self.source(t_s, self.adapter.plan, walk.solution)
         if targets and self.adapter.update(t_s, targets) is not None:
             walk.replace_plan(self.adapter.plan, self.adapter.swings(t_s))
+
+    def anchor_footsteps(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference:
+        """The walk's MPC-reference hook: the footstep cost targets of ``ref`` set to the adapter's
+        :meth:`StepAdapter.nominal_xy_w` (a reference without footsteps is returned as it is)."""
+        if ref.footsteps is None:
+            return ref
+        nominal = self.adapter.nominal_xy_w(tick * walk.dt_s)
+        target = nominal[list(ref.footsteps.indices)] if ref.footsteps.indices else ref.footsteps.target_xy_w
+        return replace(ref, footsteps=replace(ref.footsteps, target_xy_w=target))

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 
 from controller.mpc import Mpc
-from controller.walk.adaptation import StepAdaptationHook, StepAdapter, StepTargets
+from controller.walk.adaptation import StepAdaptationHook, StepAdapter, StepTargets, mpc_step_targets
 from controller.walk.config import WalkConfig
 from controller.walk.frames import plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
@@ -32,9 +32,10 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
                hooks: Sequence[MpcPeriodHook] = (), step_targets: StepTargets | None = None) -> Walk:
     """A :class:`Walk` of ``config`` ready to run: ``robot`` (default: ``load_robot(config.robot)``), the
     plan from its starting configuration (the walk starts after ``config.settle_s`` of standing), the
-    sim reset to it, the MPC, the whole-body QP and the fall detector. With ``config.step_adaptation``
-    and a ``step_targets`` source, a :class:`~controller.walk.adaptation.StepAdaptationHook` follows the
-    ``hooks``."""
+    sim reset to it, the MPC, the whole-body QP and the fall detector. With ``config.step_adaptation``, a
+    :class:`~controller.walk.adaptation.StepAdaptationHook` follows the ``hooks``, moving footsteps as
+    ``step_targets`` says (default: the MPC's adapted footsteps, :func:`~controller.walk.adaptation.
+    mpc_step_targets`)."""
     if not isinstance(config, WalkConfig):
         raise InvalidParameterError("config", type(config).__name__, "a WalkConfig")
     if robot is None:
@@ -57,9 +58,12 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     if push.active:
         t_push = push.start_s if push.start_s is not None else config.settle_s + 0.5 * the_plan.duration_s
         sim.push(np.asarray(push.force_w, float), np.zeros(3), t_push, push.duration_s)
-    if config.step_adaptation and step_targets is not None:
-        hooks = (*hooks, StepAdaptationHook(StepAdapter(the_plan, config.adaptation), step_targets))
-    return Walk(parts, hooks)
+    reference_hooks = ()
+    if config.step_adaptation:
+        source = step_targets if step_targets is not None else mpc_step_targets
+        adaptation = StepAdaptationHook(StepAdapter(the_plan, config.adaptation), source)
+        hooks, reference_hooks = (*hooks, adaptation), (adaptation.anchor_footsteps,)
+    return Walk(parts, hooks, reference_hooks)
 
 
 def run_walk(config: WalkConfig, *, robot: RobotModel | None = None,

@@ -79,6 +79,10 @@ class WalkConfig:
         check_positive("min_base_height_m", self.min_base_height_m)
         if not isinstance(self.step_adaptation, bool):
             raise InvalidParameterError("step_adaptation", self.step_adaptation, "a bool")
+        if self.mpc.step_adaptation is not None and not self.step_adaptation:
+            raise InvalidParameterError("step_adaptation", self.step_adaptation,
+                                        "True when the MPC moves footsteps (mpc.step_adaptation is set): the "
+                                        "walk must follow them")
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
         for name in ("mpc_period_s", "wbc_period_s"):

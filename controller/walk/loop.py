@@ -19,7 +19,7 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from controller.mpc import Mpc, MpcSolution, mpc_reference_from_plan
+from controller.mpc import Mpc, MpcReference, MpcSolution, mpc_reference_from_plan
 from controller.walk.config import WalkConfig
 from controller.walk.frames import PlanStart, PlanToWorld
 from controller.walk.log import WalkLog
@@ -34,7 +34,7 @@ from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer
 from robots.fall import FallDetector
 
-__all__ = ["MpcPeriodHook", "Walk", "WalkParts"]
+__all__ = ["MpcPeriodHook", "MpcReferenceHook", "Walk", "WalkParts"]
 
 
 #: Simulated-time period of the live viewer's frames [s] (25 Hz; the viewer also rate-limits in wall time).
@@ -78,17 +78,27 @@ class MpcPeriodHook(Protocol):
     def __call__(self, walk: Walk, tick: int, state: RobotState) -> None: ...
 
 
+class MpcReferenceHook(Protocol):
+    """Called with the MPC's reference of the period at ``tick`` (built from the plan) before the solve;
+    returns the reference to solve (e.g. with the footstep cost targets set)."""
+
+    def __call__(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference: ...
+
+
 class Walk:
     """One closed-loop walk of :class:`WalkParts`; :meth:`run` it once.
 
     Args:
         parts: the robot, sim, plan and controllers.
         hooks: called at every MPC period (see :class:`MpcPeriodHook`).
+        reference_hooks: applied in order to every MPC reference (see :class:`MpcReferenceHook`).
     """
 
-    def __init__(self, parts: WalkParts, hooks: Sequence[MpcPeriodHook] = ()) -> None:
+    def __init__(self, parts: WalkParts, hooks: Sequence[MpcPeriodHook] = (),
+                 reference_hooks: Sequence[MpcReferenceHook] = ()) -> None:
         self.parts = parts
         self.hooks = tuple(hooks)
+        self.reference_hooks = tuple(reference_hooks)
         cfg, sim = parts.config, parts.sim
         self.dt_s = sim.timestep_s
         self.mpc_every = round(cfg.mpc_period_s / self.dt_s)
@@ -203,6 +213,8 @@ class Walk:
         pin.centerOfMass(parts.robot.model, data, state.q, state.v)
         ref = mpc_reference_from_plan(self.plan, k * self.dt_s, parts.config.mpc, bos_params=parts.bos,
                                       ground_z_m=0.0)
+        for reference_hook in self.reference_hooks:
+            ref = reference_hook(self, k, ref)
         sol = parts.mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
         self._sol = sol
         L["mpc_solve_us"][k] = sol.solve_time_us
