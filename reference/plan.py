@@ -122,6 +122,12 @@ class Plan:
         """End of the plan [s]."""
         return self.t0_s + self.duration_s
 
+    @property
+    def memo(self) -> dict:
+        """Results that depend only on their inputs (a step's eq. (7) profile, a phase's support polygon),
+        shared by this plan and its re-plans (:func:`reference.replan_steps`); do not modify."""
+        return self._cache.setdefault("memo", {})
+
     @cached_property
     def _tables(self) -> _Tables:
         """Gather tables of :meth:`sample`, built on first use (plan() samples the whole plan once)."""
@@ -275,14 +281,19 @@ class Plan:
     def _build_phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         pt = self.phase_table
         geo = self.geometry
+        memo = self.memo  # shared with re-plans: most phases do not change
         a_all, b_all = [], []
         for p in range(len(pt.blend)):
-            corners = [
-                sole_corners(pt.foot_xy[p, k], pt.foot_yaw[p, k], geo.sole_length_m, geo.sole_width_m)
-                for k in range(2)
-                if pt.contact[p, k]
-            ]
-            a, b = hull_halfplanes(np.vstack(corners), n_rows)
+            key = ("support", n_rows, pt.foot_xy[p].tobytes(), pt.foot_yaw[p].tobytes(),
+                   pt.contact[p].tobytes())
+            if key not in memo:
+                corners = [
+                    sole_corners(pt.foot_xy[p, k], pt.foot_yaw[p, k], geo.sole_length_m, geo.sole_width_m)
+                    for k in range(2)
+                    if pt.contact[p, k]
+                ]
+                memo[key] = hull_halfplanes(np.vstack(corners), n_rows)
+            a, b = memo[key]
             a_all.append(a)
             b_all.append(b)
         return np.array(a_all), np.array(b_all)

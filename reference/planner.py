@@ -212,6 +212,7 @@ def assemble_plan(
     t0_s: float,
     com_offset: ComOffset | None = None,
     require_feasible_com: bool = True,
+    memo: dict | None = None,
 ) -> Plan:
     """The plan of given footsteps and timeline: contact phases, foot tracks and the checks of :func:`plan`.
 
@@ -222,6 +223,8 @@ def assemble_plan(
         com_traj: the eq. (5) CoM reference; com_offset: an added CoM offset (a re-plan's), or None.
         amplitude_m, com_z_offset_m, t0_s: as :class:`Plan` holds them.
         require_feasible_com: as :func:`plan`.
+        memo: results that depend only on their inputs (a step's eq. (7) profile, a phase's support
+            polygon), shared by a plan and its re-plans (same request, geometry and CoM trajectory).
 
     Raises:
         GeometryError, InvalidParameterError: as :func:`plan` (legs too short, soles overlapping, a CoM
@@ -235,7 +238,9 @@ def assemble_plan(
         return side_of_step(r, j)
 
     phases, table = _phase_table(r, geo, poses, side_of, lo, td, end, legs)
-    tracks = tuple(_foot_track(side, r, com_traj, poses, side_of, lo, td, end) for side in ("left", "right"))
+    memo = {} if memo is None else memo
+    tracks = tuple(_foot_track(side, r, com_traj, poses, side_of, lo, td, end, memo)
+                   for side in ("left", "right"))
     footsteps = tuple(
         Footstep(
             side=side_of(j),
@@ -270,6 +275,7 @@ def assemble_plan(
         tracks=tracks,
         com_z_offset_m=com_z_offset_m,
         com_offset=com_offset,
+        _cache={"memo": memo},
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
     check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
@@ -390,7 +396,7 @@ def _phase_table(r, geo, poses, side_of, lo, td, end, legs):
     return phases, table
 
 
-def _foot_track(side, r, com_traj, poses, side_of, lo, td, end) -> FootTrack:
+def _foot_track(side, r, com_traj, poses, side_of, lo, td, end, memo: dict) -> FootTrack:
     n = r.n_steps
     steps = [j for j in range(1, n + 1) if side_of(j) == side]
     current = -1 if side_of(-1) == side else 0
@@ -400,7 +406,10 @@ def _foot_track(side, r, com_traj, poses, side_of, lo, td, end) -> FootTrack:
         frm += [poses[current], poses[current]]
         to += [poses[current], poses[j]]
         swing += [False, True]
-        ok, g0, g1 = _eq7_profile(r, com_traj, poses[j - 1], poses[current], poses[j], lo[j], td[j])
+        key = ("eq7", *poses[j - 1], *poses[current], *poses[j], lo[j], td[j])
+        if key not in memo:
+            memo[key] = _eq7_profile(r, com_traj, poses[j - 1], poses[current], poses[j], lo[j], td[j])
+        ok, g0, g1 = memo[key]
         eq7 += [False, ok]
         stance += [poses[j - 1], poses[j - 1]]
         g_lo += [0.0, g0]

@@ -124,4 +124,4 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     offset = ComOffset.through(previous, t_rel, mids[keep], (base + mean_delta)[keep])
     return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
                          amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
-                         com_offset=offset)
+                         com_offset=offset, memo=the_plan.memo)

@@ -39,7 +39,7 @@ def test_switch_defaults_off_and_parses():
 
 
 def test_an_adapted_swing_is_retargeted_and_spliced(walk):
-    adapter = StepAdapter(walk)
+    adapter = StepAdapter(walk, StepAdaptationConfig(max_lead_s=1.0))
     fs = walk.footsteps[2]
     t = _mid(fs, 0.3)
     target = fs.position_w[:2] + np.array([0.02, 0.05])
@@ -72,9 +72,13 @@ def test_an_adapted_swing_is_retargeted_and_spliced(walk):
 
 
 def test_what_is_not_applied(walk):
-    cfg = StepAdaptationConfig(min_change_m=0.005, min_time_to_touchdown_s=0.08)
+    cfg = StepAdaptationConfig(min_change_m=0.005, min_time_to_touchdown_s=0.08, max_lead_s=0.2)
     adapter = StepAdapter(walk, cfg)
     fs = walk.footsteps[2]
+    # by default only a footstep in the air moves: the next one (lifting off later) does not
+    assert StepAdapter(walk).update(_mid(fs), {3: walk.footsteps[3].position_w[:2] + np.array([0.05, 0.0])}) \
+        is None
+    assert adapter.update(_mid(fs), {4: walk.footsteps[4].position_w[:2] + np.array([0.05, 0.0])}) is None
     # below the change threshold, too close to touchdown, already down, unknown index: nothing
     assert adapter.update(_mid(fs), {2: fs.position_w[:2] + np.array([0.004, 0.0])}) is None
     assert adapter.update(fs.t_touchdown_s - 0.05, {2: fs.position_w[:2] + np.array([0.05, 0.0])}) is None

@@ -59,14 +59,21 @@ class StepAdaptationConfig:
         min_time_to_touchdown_s: no footstep in swing is moved later than this before its touchdown [s]
             (the retargeted swing would need accelerations no leg gives; at least
             :data:`reference.swing_retarget.MIN_RETARGET_DURATION_S`).
+        max_lead_s: footsteps are moved from this long before their lift-off on [s]; 0: only once in
+            the air. The step-adjusting MPC keeps later footsteps as its own variables, relative to the
+            plan's, so moving them in the plan earlier changes nothing but the cost of a re-plan
+            (a plan build, the tick references and the MPC's tables: about 25 ms on the development
+            machine) every MPC period.
     """
 
     min_change_m: float = 0.005
     min_time_to_touchdown_s: float = 0.08
+    max_lead_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
+        check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
         if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
             raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
                                         f">= {MIN_RETARGET_DURATION_S} s")
@@ -132,8 +139,9 @@ class StepAdapter:
         return [(side, sw) for side, sw in self._swings.items() if sw.t_touchdown_s >= t_s]
 
     def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
-        """The targets that may be applied now: footsteps not down, not too close to touchdown if in the
-        air, moved by more than ``min_change_m``; the longest consecutive run from the first of them."""
+        """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not
+        too close to touchdown, moved by more than ``min_change_m``; the longest consecutive run from the
+        first of them."""
         cfg = self.config
         keep: dict[int, np.ndarray] = {}
         for i in sorted(targets_xy_w):
@@ -141,7 +149,8 @@ class StepAdapter:
                 continue
             fs = self.plan.footsteps[i]
             xy = np.asarray(targets_xy_w[i], dtype=float).reshape(2)
-            if fs.t_touchdown_s - t_s < cfg.min_time_to_touchdown_s or not np.isfinite(xy).all():
+            if (fs.t_touchdown_s - t_s < cfg.min_time_to_touchdown_s or fs.t_liftoff_s > t_s + cfg.max_lead_s
+                    or not np.isfinite(xy).all()):
                 continue
             keep[i] = xy
         if not keep:
