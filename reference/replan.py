@@ -63,14 +63,20 @@ def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarr
     return delta
 
 
-def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_s: float) -> Plan:
+def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_s: float,
+                 com_displacements_xy: np.ndarray | None = None) -> Plan:
     """The plan with footsteps ``positions_xy_w`` (index into ``the_plan.footsteps`` -> new (x, y) [m] in
     TS) and the rest of the walk re-planned from them toward the original goal (module docstring).
 
     Args:
         the_plan: the current plan (possibly re-planned before).
-        positions_xy_w: new positions of consecutive footsteps, none of which has touched down at t_s.
+        positions_xy_w: new positions of consecutive footsteps, none of which has touched down at t_s
+            (may be empty: only the CoM reference is re-planned).
         t_s: re-plan time [s]; the CoM reference is unchanged before it and C2 at it.
+        com_displacements_xy: (n_steps, 2) [m] the footstep displacements from eq. (5)'s walk (the first
+            plan's footsteps) that the CoM reference follows, when they are not the new footsteps' (a
+            step-adjusting controller's proposals moving every period would otherwise drag the CoM
+            reference along, and the controller's next proposals with it). None: the new footsteps'.
 
     Raises:
         InvalidParameterError: a bad index or position, a footstep that has already touched down.
@@ -96,7 +102,7 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
                                         f"a footstep not yet down at t_s = {t_s} s (touchdown "
                                         f"{fs.t_touchdown_s} s)")
         changes[int(i)] = arr - fs.position_w[:2]
-    delta = remaining_step_displacements(n, changes)
+    delta = remaining_step_displacements(n, changes) if changes else np.zeros((n, 2))
 
     t0 = the_plan.t0_s
     by_side = {fs.side: fs for fs in the_plan.initial_stance}
@@ -109,13 +115,21 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     end = the_plan.duration_s
 
     # CoM offset knots: the middle of each double support after a touchdown (the end for the last one),
-    # at the previous offset plus the mean displacement of the two feet then in contact.
+    # at the mean displacement of the two feet then in contact (the previous offset plus the mean change,
+    # or the mean of com_displacements_xy).
     t_rel = float(t_s) - t0
     mids = np.array([0.5 * (td[j] + lo[j + 1]) for j in range(1, n)] + [end])
-    mean_delta = 0.5 * (np.vstack([np.zeros(2), delta[:-1]]) + delta)
     previous = the_plan.com_offset
-    base = (np.zeros((n, 2)) if previous is None
-            else np.array([previous.state_at(t)[0] for t in mids]))
+    if com_displacements_xy is None:
+        base = (np.zeros((n, 2)) if previous is None
+                else np.array([previous.state_at(t)[0] for t in mids]))
+        follow = delta
+    else:
+        base = np.zeros((n, 2))
+        follow = np.asarray(com_displacements_xy, dtype=float)
+        if follow.shape != (n, 2) or not np.isfinite(follow).all():
+            raise InvalidParameterError("com_displacements_xy", follow.shape, f"finite ({n}, 2) [m]")
+    mean_delta = 0.5 * (np.vstack([np.zeros(2), follow[:-1]]) + follow)
     min_piece = MIN_OFFSET_PIECE_SHARE * the_plan.step_period_s
     keep = mids >= t_rel + min_piece
     if not keep.any():  # re-planned in the final stop: the offset comes to rest at the end, or a bit later

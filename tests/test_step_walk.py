@@ -57,6 +57,7 @@ def test_moved_touchdown_is_tracked_without_a_fall(walks):
     summary = summarize(result)
     assert not result.fell, result.fall_reason
     assert len(result.adaptations) == 1
+    assert result.goal_plan is original and result.plan is result.adaptations[0].plan
     target = original.footsteps[MOVED_STEP].position_w[:2] + MOVE_XY_M
     np.testing.assert_allclose(result.plan.footsteps[MOVED_STEP].position_w[:2], target, atol=1e-12)
     # the sole lands where it was sent (the plan frame's x, y are the world's), within 1 cm

@@ -64,16 +64,23 @@ class StepAdaptationConfig:
             plan's, so moving them in the plan earlier changes nothing but the cost of a re-plan
             (a plan build, the tick references and the MPC's tables: about 25 ms on the development
             machine) every MPC period.
+        com_follow_deadband_m: the CoM reference follows a footstep moved from its nominal position only
+            by the part of the move beyond this [m] (until it lands; then fully). Within it, a
+            step-adjusting MPC's proposals (a few cm from step to step, undisturbed) would drag its own
+            CoM reference and so its next proposals along (measured: +13 cm per step on Talos at
+            0.4 m/s); beyond it (a push), the CoM reference follows the new stance.
     """
 
     min_change_m: float = 0.005
     min_time_to_touchdown_s: float = 0.08
     max_lead_s: float = 0.0
+    com_follow_deadband_m: float = 0.05
 
     def __post_init__(self) -> None:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
         check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
+        check_positive("com_follow_deadband_m", self.com_follow_deadband_m, allow_zero=True)
         if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
             raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
                                         f">= {MIN_RETARGET_DURATION_S} s")
@@ -102,12 +109,15 @@ class StepAdapter:
     """Holds the walk's current plan and the swings retargeted in it (see the module docstring)."""
 
     def __init__(self, the_plan: Plan, config: StepAdaptationConfig | None = None) -> None:
+        self.commanded_plan = the_plan
         self.plan = the_plan
         self.config = config or StepAdaptationConfig()
         self.n_rejected = 0
         self.history: list[Adaptation] = []
         self._swings: dict[str, RetargetedSwing] = {}
-        self._nominal_xy_w = np.array([fs.position_w[:2] for fs in the_plan.footsteps])
+        self._commanded_xy_w = np.array([fs.position_w[:2] for fs in the_plan.footsteps])
+        self._nominal_xy_w = self._commanded_xy_w.copy()
+        self._com_follows = np.zeros_like(self._commanded_xy_w)
         self._n_landed = 0
 
     def nominal_xy_w(self, t_s: float) -> np.ndarray:
@@ -137,6 +147,23 @@ class StepAdapter:
     def swings(self, t_s: float) -> list[tuple[str, RetargetedSwing]]:
         """The retargeted swings (side, swing) whose touchdown is not before t_s [s]."""
         return [(side, sw) for side, sw in self._swings.items() if sw.t_touchdown_s >= t_s]
+
+    def _com_displacements(self, t_s: float, run: Mapping[int, np.ndarray]) -> np.ndarray:
+        """Footstep displacements from the commanded plan (n_steps, 2) [m] that the CoM reference follows:
+        the nominal footsteps' (where moved ones landed), plus the part beyond ``com_follow_deadband_m``
+        of each footstep's move in ``run`` from its nominal, spread to the later footsteps as the move is
+        (:func:`reference.replan.remaining_step_displacements`)."""
+        nominal = self.nominal_xy_w(t_s)
+        follows = nominal - self._commanded_xy_w
+        if not run:
+            return follows
+        band = self.config.com_follow_deadband_m
+        beyond = {}
+        for i, xy in run.items():
+            move = np.asarray(xy, dtype=float) - nominal[i]
+            norm = float(np.linalg.norm(move))
+            beyond[i] = move * max(0.0, 1.0 - band / norm) if norm > 0.0 else move
+        return follows + remaining_step_displacements(len(nominal), beyond)
 
     def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
         """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not
@@ -168,12 +195,17 @@ class StepAdapter:
     def update(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> Adaptation | None:
         """Apply new footstep positions (index into the plan's footsteps -> (x, y) [m], plan frame) at
         t_s [s]; returns the :class:`Adaptation`, or None when nothing was applied (no admissible change,
-        or a re-plan that failed the plan's checks: counted in ``n_rejected``)."""
+        or a re-plan that failed the plan's checks: counted in ``n_rejected``).
+
+        The CoM reference of the re-planned walk follows :meth:`nominal_xy_w` (so it moves once per moved
+        step, when that step lands: then a re-plan is made even without a new footstep); following every
+        proposal would feed a step-adjusting MPC's proposals back into its own CoM reference."""
         run = self._admissible(float(t_s), targets_xy_w)
-        if not run:
+        com_follows = self._com_displacements(float(t_s), run)
+        if not run and np.array_equal(com_follows, self._com_follows):
             return None
         try:
-            new = replan_steps(self.plan, run, t_s=float(t_s))
+            new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows)
         except SaddlewalkError as err:
             self.n_rejected += 1
             _LOG.warning("step adaptation at t = %.3f s rejected: %s", t_s, err)
@@ -190,6 +222,7 @@ class StepAdapter:
                 )
                 self._swings[fs.side] = swing
         self.plan = new
+        self._com_follows = com_follows
         adaptation = Adaptation(t_s=float(t_s), plan=new, moved=tuple(run), swing=swing,
                                 swing_side=swing_side, positions_xy_w=np.array(list(run.values())))
         self.history.append(adaptation)

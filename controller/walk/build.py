@@ -71,9 +71,12 @@ def run_walk(config: WalkConfig, *, robot: RobotModel | None = None,
              hooks: Sequence[MpcPeriodHook] = (), step_targets: StepTargets | None = None) -> WalkResult:
     """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here):
     ``build_walk(config, robot, hooks=hooks, step_targets=step_targets).run(progress=progress,
-    viewer=viewer)``, with the applied step adaptations in ``WalkResult.adaptations``."""
+    viewer=viewer)``, with the applied step adaptations in ``WalkResult.adaptations`` (and the plan before
+    them in ``WalkResult.commanded_plan``)."""
     walk = build_walk(config, robot, hooks=hooks, step_targets=step_targets)
     result = walk.run(progress=progress, viewer=viewer)
-    adaptations = tuple(a for hook in walk.hooks if isinstance(hook, StepAdaptationHook)
-                        for a in hook.adapter.history)
-    return replace(result, adaptations=adaptations) if adaptations else result
+    adapters = [hook.adapter for hook in walk.hooks if isinstance(hook, StepAdaptationHook)]
+    adaptations = tuple(a for adapter in adapters for a in adapter.history)
+    if not adaptations:
+        return result
+    return replace(result, adaptations=adaptations, commanded_plan=adapters[0].commanded_plan)

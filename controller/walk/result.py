@@ -18,7 +18,8 @@ __all__ = ["WalkResult"]
 @dataclass(frozen=True)
 class WalkResult:
     """What a walk produced: the plan (the last re-planned one with step adaptation), the trimmed per-tick
-    log, the fall status, the time split and the applied step adaptations (in order)."""
+    log, the fall status, the time split, the applied step adaptations (in order) and, when there were
+    some, ``commanded_plan``: the plan before them, whose final stance is the commanded goal."""
 
     plan: Plan
     log: dict[str, np.ndarray]
@@ -32,3 +33,9 @@ class WalkResult:
     bos: BosParams
     timestep_s: float
     adaptations: tuple[Adaptation, ...] = ()
+    commanded_plan: Plan | None = None
+
+    @property
+    def goal_plan(self) -> Plan:
+        """The plan whose end is the commanded goal: ``commanded_plan``, or ``plan`` without adaptations."""
+        return self.commanded_plan if self.commanded_plan is not None else self.plan

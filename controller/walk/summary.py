@@ -147,7 +147,7 @@ def summarize(result: WalkResult) -> WalkSummary:
     com = log["com_w"]
     start = np.flatnonzero(walking)[0] if walking.any() else 0
     plan_start = the_plan.sample(t0).com_w[0]
-    plan_end = the_plan.sample(t0 + the_plan.duration_s).com_w[0]
+    plan_end = result.goal_plan.sample(result.goal_plan.t_end_s).com_w[0]  # the commanded goal
     distance = float(np.linalg.norm(com[-1, :2] - com[start, :2]))
     planned_distance = float(np.linalg.norm(plan_end[:2] - plan_start[:2]))
     if result.fell:
