@@ -7,9 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from controller.mpc import MpcConfig, StepAdaptation
 from controller.walk import PushConfig, WalkConfig, geometry_from_robot, run_walk, summarize
-from reference import GaitRequest, StepLimits, plan
+from reference import GaitRequest, plan
 from robots import load_robot
 
 IMPULSE_NS = 30.0
@@ -17,10 +16,6 @@ PUSH_DURATION_S = 0.1
 #: The third footstep (a left swing over the right stance foot); 8 steps leave five after the push.
 PUSHED_STEP = 2
 N_STEPS = 8
-#: Reach of one Talos step in the stance sole frame [m] (conservative: the stance-to-swing sole distance of
-#: 0.40 m forward stays inside the straight-knee reach of the 0.88 m legs).
-TALOS_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.12, max_width_m=0.45,
-                          source="test: conservative Talos numbers")
 
 
 def _config(adaptation: bool) -> WalkConfig:
@@ -30,8 +25,8 @@ def _config(adaptation: bool) -> WalkConfig:
     t_mid_single = 0.5 * (fs.t_liftoff_s + fs.t_touchdown_s)
     push = PushConfig(force_w=(0.0, IMPULSE_NS / PUSH_DURATION_S, 0.0),
                       start_s=t_mid_single - 0.5 * PUSH_DURATION_S, duration_s=PUSH_DURATION_S)
-    mpc = MpcConfig(step_adaptation=StepAdaptation(limits=TALOS_LIMITS) if adaptation else None)
-    return WalkConfig(gait=gait, mpc=mpc, step_adaptation=adaptation, push=push, tail_s=1.0)
+    # with step_adaptation the walk gives the MPC its footstep variables, with Talos' reach
+    return WalkConfig(gait=gait, step_adaptation=adaptation, push=push, tail_s=1.0)
 
 
 @pytest.mark.slow
@@ -47,8 +42,9 @@ def test_lateral_push_survived_with_adaptation_only():
     t = adapted.log["t_s"]
     k = int(np.searchsorted(t, pushed.t_touchdown_s + 0.05))
     assert np.linalg.norm(adapted.log["left_foot_w"][k, :2] - pushed.position_w[:2]) < 0.02
-    # and it still stops at the commanded goal
+    # and it still stops near the commanded goal (the MPC also moves the closing stance by a few cm)
     assert summary.final_position_error_m < 0.05
+    assert adapted.config.mpc.step_adaptation is not None
     fixed = run_walk(_config(False))
     assert fixed.fell
     assert fixed.adaptations == ()

@@ -151,19 +151,19 @@ class StepAdapter:
     def _com_displacements(self, t_s: float, run: Mapping[int, np.ndarray]) -> np.ndarray:
         """Footstep displacements from the commanded plan (n_steps, 2) [m] that the CoM reference follows:
         the nominal footsteps' (where moved ones landed), plus the part beyond ``com_follow_deadband_m``
-        of each footstep's move in ``run`` from its nominal, spread to the later footsteps as the move is
-        (:func:`reference.replan.remaining_step_displacements`)."""
+        of the next footstep's move from its nominal position (``run``'s, or the plan's), spread to the
+        later footsteps as a move is (:func:`reference.replan.remaining_step_displacements`)."""
         nominal = self.nominal_xy_w(t_s)
         follows = nominal - self._commanded_xy_w
-        if not run:
+        i = self._n_landed  # the next footstep to land
+        if i >= len(nominal):
             return follows
+        move = np.asarray(run.get(i, self.plan.footsteps[i].position_w[:2]), dtype=float) - nominal[i]
+        norm = float(np.linalg.norm(move))
         band = self.config.com_follow_deadband_m
-        beyond = {}
-        for i, xy in run.items():
-            move = np.asarray(xy, dtype=float) - nominal[i]
-            norm = float(np.linalg.norm(move))
-            beyond[i] = move * max(0.0, 1.0 - band / norm) if norm > 0.0 else move
-        return follows + remaining_step_displacements(len(nominal), beyond)
+        if norm <= band:
+            return follows
+        return follows + remaining_step_displacements(len(nominal), {i: move * (1.0 - band / norm)})
 
     def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
         """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not

@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from controller.mpc import Mpc
+from controller.mpc import Mpc, StepAdaptation
 from controller.walk.adaptation import StepAdaptationHook, StepAdapter, StepTargets, mpc_step_targets
 from controller.walk.config import WalkConfig
 from controller.walk.frames import plan_start_from_q
@@ -19,10 +19,10 @@ from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc
-from reference import plan
+from reference import StepLimits, plan
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
-from robots import RobotModel, Sim, WalkViewer, load_robot
+from robots import RobotModel, Sim, WalkViewer, load_robot, step_limits
 from robots.fall import FallDetector
 
 __all__ = ["build_walk", "run_walk"]
@@ -35,7 +35,8 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     sim reset to it, the MPC, the whole-body QP and the fall detector. With ``config.step_adaptation``, a
     :class:`~controller.walk.adaptation.StepAdaptationHook` follows the ``hooks``, moving footsteps as
     ``step_targets`` says (default: the MPC's adapted footsteps, :func:`~controller.walk.adaptation.
-    mpc_step_targets`)."""
+    mpc_step_targets`); an MPC config without footstep variables then gets them, with the robot's reach
+    (:func:`robots.step_limits`)."""
     if not isinstance(config, WalkConfig):
         raise InvalidParameterError("config", type(config).__name__, "a WalkConfig")
     if robot is None:
@@ -43,6 +44,9 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     elif not isinstance(robot, RobotModel) or robot.name != config.robot:
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
+    if config.step_adaptation and config.mpc.step_adaptation is None:  # the MPC moves the footsteps
+        limits = _step_limits(robot)
+        config = replace(config, mpc=replace(config.mpc, step_adaptation=StepAdaptation(limits=limits)))
     q0 = robot.q_nominal.copy()
     start = plan_start_from_q(robot, q0)
     geometry = geometry_from_robot(robot)
@@ -64,6 +68,16 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
         adaptation = StepAdaptationHook(StepAdapter(the_plan, config.adaptation), source)
         hooks, reference_hooks = (*hooks, adaptation), (adaptation.anchor_footsteps,)
     return Walk(parts, hooks, reference_hooks)
+
+
+_STEP_LIMITS: dict[str, StepLimits] = {}
+
+
+def _step_limits(robot: RobotModel) -> StepLimits:
+    """:func:`robots.step_limits` of ``robot``, computed once per robot name (a few seconds of leg IK)."""
+    if robot.name not in _STEP_LIMITS:
+        _STEP_LIMITS[robot.name] = step_limits(robot)
+    return _STEP_LIMITS[robot.name]
 
 
 def run_walk(config: WalkConfig, *, robot: RobotModel | None = None,
