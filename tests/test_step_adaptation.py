@@ -98,3 +98,42 @@ def test_a_rejected_replan_keeps_the_plan(walk):
     fs, stance = walk.footsteps[2], walk.footsteps[1]
     assert adapter.update(_mid(fs), {2: stance.position_w[:2]}) is None  # onto the stance foot
     assert adapter.n_rejected == 1 and adapter.plan is walk
+
+
+def test_the_com_reference_follows_moves_beyond_the_dead_band_and_landed_steps(walk):
+    cfg = StepAdaptationConfig(com_follow_deadband_m=0.05)
+    fs = walk.footsteps[2]
+    t = _mid(fs, 0.3)
+    mid_ds = 0.5 * (fs.t_touchdown_s + walk.footsteps[3].t_liftoff_s)  # feet 1 and 2 in contact
+
+    def com_shift(adapter):
+        return adapter.plan.sample_com(mid_ds)[0][0, :2] - walk.sample_com(mid_ds)[0][0, :2]
+
+    small = StepAdapter(walk, cfg)
+    assert small.update(t, {2: fs.position_w[:2] + np.array([0.0, 0.04])}) is not None
+    np.testing.assert_allclose(com_shift(small), 0.0, atol=1e-12)  # within the band: the CoM stays
+    large = StepAdapter(walk, cfg)
+    assert large.update(t, {2: fs.position_w[:2] + np.array([0.0, 0.09])}) is not None
+    np.testing.assert_allclose(com_shift(large), [0.0, 0.5 * 0.04], atol=1e-12)  # half the excess
+    # the same proposal again: nothing to re-plan
+    assert large.update(t + 0.01, {2: fs.position_w[:2] + np.array([0.0, 0.09])}) is None
+    # once the moved footstep has landed, the CoM follows it in full (a CoM-only re-plan), from the next
+    # double support at least half a step period away: feet 2 (moved 4 cm) and 3 (3 cm, its spread share
+    # (6 - 3) / (6 - 2) of 4 cm toward the closing stance)
+    a = small.update(fs.t_touchdown_s + 0.01, {})
+    assert a is not None and a.moved == ()
+    mid_ds = 0.5 * (walk.footsteps[3].t_touchdown_s + walk.footsteps[4].t_liftoff_s)
+    np.testing.assert_allclose(com_shift(small), [0.0, 0.5 * (0.04 + 0.03)], atol=1e-12)
+    landed = small.plan.footsteps[2].position_w[:2]
+    np.testing.assert_allclose(small.nominal_xy_w(fs.t_touchdown_s + 0.01)[2], landed)
+
+
+def test_the_closing_stance_stays_unless_moved_beyond_its_dead_band(walk):
+    adapter = StepAdapter(walk, StepAdaptationConfig(closing_deadband_m=0.05))
+    last = walk.footsteps[-1]
+    t = _mid(last)
+    assert adapter.update(t, {len(walk.footsteps) - 1: last.position_w[:2] + np.array([0.03, 0.0])}) is None
+    a = adapter.update(t, {len(walk.footsteps) - 1: last.position_w[:2] + np.array([0.08, 0.0])})
+    assert a is not None
+    np.testing.assert_allclose(adapter.plan.footsteps[-1].position_w[:2],
+                               last.position_w[:2] + np.array([0.08, 0.0]))

@@ -143,3 +143,21 @@ def test_com_offset_pieces():
     np.testing.assert_allclose(later.state_at(2.8)[0], [0.3, 0.3], atol=1e-12)
     with pytest.raises(InvalidParameterError, match="knots_s"):
         ComOffset.through(None, 1.0, np.array([0.5]), np.array([[0.0, 0.0]]))
+
+
+def test_the_com_reference_can_follow_other_displacements(walk):
+    """com_displacements_xy: the CoM follows given footstep displacements, the footsteps stay put."""
+    n = walk.request.n_steps
+    follow = np.zeros((n, 2))
+    follow[3:6] = [0.0, 0.04]
+    t_s = _mid_swing(walk, 2)
+    new = replan_steps(walk, {}, t_s=t_s, com_displacements_xy=follow)
+    np.testing.assert_array_equal([f.position_w for f in new.footsteps],
+                                  [f.position_w for f in walk.footsteps])
+    for j, expected in ((3, 0.5 * (follow[2] + follow[3])), (4, follow[4]),
+                        (6, 0.5 * (follow[5] + follow[6]))):
+        mid = 0.5 * (walk.footsteps[j].t_touchdown_s + walk.footsteps[j + 1].t_liftoff_s)
+        moved = new.sample_com(mid)[0][0, :2] - walk.sample_com(mid)[0][0, :2]
+        np.testing.assert_allclose(moved, expected, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match="com_displacements_xy"):
+        replan_steps(walk, {}, t_s=t_s, com_displacements_xy=np.zeros((n - 1, 2)))

@@ -69,18 +69,24 @@ class StepAdaptationConfig:
             step-adjusting MPC's proposals (a few cm from step to step, undisturbed) would drag its own
             CoM reference and so its next proposals along (measured: +13 cm per step on Talos at
             0.4 m/s); beyond it (a push), the CoM reference follows the new stance.
+        closing_deadband_m: the closing stance (the last two footsteps, where the walk stops) is moved
+            only when asked to move further than this from its nominal position [m], so that an
+            undisturbed walk stops where it was commanded (the MPC's proposals there differ from the plan
+            by 2-4 cm without a push); a real recovery step is taken in full.
     """
 
     min_change_m: float = 0.005
     min_time_to_touchdown_s: float = 0.08
     max_lead_s: float = 0.0
     com_follow_deadband_m: float = 0.05
+    closing_deadband_m: float = 0.05
 
     def __post_init__(self) -> None:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
         check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
         check_positive("com_follow_deadband_m", self.com_follow_deadband_m, allow_zero=True)
+        check_positive("closing_deadband_m", self.closing_deadband_m, allow_zero=True)
         if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
             raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
                                         f">= {MIN_RETARGET_DURATION_S} s")
@@ -167,18 +173,23 @@ class StepAdapter:
 
     def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
         """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not
-        too close to touchdown, moved by more than ``min_change_m``; the longest consecutive run from the
+        too close to touchdown (the closing stance at its nominal place unless asked beyond
+        ``closing_deadband_m``), moved by more than ``min_change_m``; the longest consecutive run from the
         first of them."""
         cfg = self.config
+        n = len(self.plan.footsteps)
+        nominal = self.nominal_xy_w(t_s)
         keep: dict[int, np.ndarray] = {}
         for i in sorted(targets_xy_w):
-            if not 0 <= i < len(self.plan.footsteps):
+            if not 0 <= i < n:
                 continue
             fs = self.plan.footsteps[i]
             xy = np.asarray(targets_xy_w[i], dtype=float).reshape(2)
             if (fs.t_touchdown_s - t_s < cfg.min_time_to_touchdown_s or fs.t_liftoff_s > t_s + cfg.max_lead_s
                     or not np.isfinite(xy).all()):
                 continue
+            if i >= n - 2 and np.linalg.norm(xy - nominal[i]) <= cfg.closing_deadband_m:
+                xy = nominal[i]  # the closing stance stays where commanded
             keep[i] = xy
         if not keep:
             return {}
