@@ -1,6 +1,7 @@
 """The walking acceptance runs: straight at 0.2/0.4/0.6 m/s, turning, side-stepping, and push recovery.
 
-Usage: ``python bench/walk_matrix.py [--steps 20] [--only straight,turn,side,push] [--json]``.
+Usage: ``python bench/walk_matrix.py [--steps 20] [--only straight,turn,side,push] [--step-adaptation]
+[--json]``.
 Each run is a full closed-loop walk in MuJoCo; prints one line per run (fall, final position error, slip, min
 MoS, real-time factor) and, for pushes at mid single support while walking at 0.4 m/s, the largest lateral and
 forward impulse (0.1 s long) survived with the ZMP-only and the ZMP + MoS constraint sets (bisection).
@@ -64,26 +65,30 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--only", default="straight,turn,side,push")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--step-adaptation", action="store_true",
+                        help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
     args = parser.parse_args(argv)
     which = set(args.only.split(","))
-    out: dict[str, object] = {"cpu": cpu_model()}
-    print(f"walk matrix on {out['cpu']}")
+    adapt = args.step_adaptation
+    out: dict[str, object] = {"cpu": cpu_model(), "step_adaptation": adapt}
+    print(f"walk matrix on {out['cpu']}{', step adaptation' if adapt else ''}")
     if "straight" in which:
         for v in (0.2, 0.4, 0.6):
-            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=args.steps)))
+            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=args.steps), step_adaptation=adapt))
             out[f"straight_{v}"] = r
             print(_line(f"straight {v} m/s, {args.steps} steps", r), flush=True)
     if "turn" in which:
-        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, turn_rate_rps=0.3)))
+        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, turn_rate_rps=0.3), step_adaptation=adapt))
         out["turn_0.3"] = r
         print(_line("turn 0.3 rad/s, 10 steps", r), flush=True)
     if "side" in which:
-        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, lateral_speed_mps=0.1)))
+        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, lateral_speed_mps=0.1), step_adaptation=adapt))
         out["side_0.1"] = r
         print(_line("sideways 0.1 m/s, 10 steps", r), flush=True)
     if "push" in which:
         for cset in ("zmp", "zmp+mos"):
-            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=replace(MpcConfig(), constraint_set=cset))
+            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=replace(MpcConfig(), constraint_set=cset),
+                              step_adaptation=adapt)
             directions = (("lateral", np.array([0.0, 1.0, 0.0])), ("forward", np.array([1.0, 0.0, 0.0])))
             for name, direction in directions:
                 impulse = largest_survived_impulse(base, direction)
