@@ -20,9 +20,11 @@ from controller.walk.summary import cpu_model, summarize
 from reference import GaitRequest
 
 
-def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
+def measure(steps: int, speed: float, wbc_period_s: float,
+            step_adaptation: bool = False) -> dict[str, object]:
     """One walk; its real-time factor, time split per tick and solve-time statistics."""
-    result = run_walk(WalkConfig(gait=GaitRequest(speed_mps=speed, n_steps=steps), wbc_period_s=wbc_period_s))
+    result = run_walk(WalkConfig(gait=GaitRequest(speed_mps=speed, n_steps=steps), wbc_period_s=wbc_period_s,
+                                 step_adaptation=step_adaptation))
     s = summarize(result)
     n_ticks = len(result.log["t_s"])
     per_tick_us = {k: 1e6 * v / n_ticks for k, v in result.time_split_s.items()}
@@ -30,7 +32,8 @@ def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
     per_tick_us["state+loop"] = 1e6 * result.wall_time_s / n_ticks - sum(per_tick_us.values())
     print(f"WBC every {1e3 * wbc_period_s:.0f} ms: real-time factor {s.real_time_factor:.2f}x "
           f"({s.sim_time_s:.2f} s simulated in {s.wall_time_s:.2f} s), fell: {s.fell}, "
-          f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm")
+          f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm"
+          + (f", {len(result.adaptations)} step adaptations" if step_adaptation else ""))
     print(f"  MPC solve median {s.mpc_median_us:.0f} us, p99 {s.mpc_p99_us:.0f} us (every 10 ms)")
     print(f"  WBC tick  median {s.wbc_median_us:.0f} us, p99 {s.wbc_p99_us:.0f} us")
     print("  mean cost per 1 ms tick: " + ", ".join(f"{k} {v:.0f} us" for k, v in per_tick_us.items()),
@@ -38,6 +41,7 @@ def measure(steps: int, speed: float, wbc_period_s: float) -> dict[str, object]:
     return {
         "real_time_factor": s.real_time_factor,
         "fell": s.fell,
+        "step_adaptations": len(result.adaptations),
         "ticks": n_ticks,
         "tick_median_us": 1e6 * result.wall_time_s / n_ticks,
         "mpc_median_us": s.mpc_median_us,
@@ -54,10 +58,13 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--speed", type=float, default=0.4)
     parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--step-adaptation", action="store_true",
+                        help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
     args = parser.parse_args(argv)
     periods = [float(p) for p in args.wbc_periods.split(",")]
-    print(f"default walk: {args.steps} steps at {args.speed} m/s on {cpu_model()}")
-    runs = {p: measure(args.steps, args.speed, p) for p in periods}
+    print(f"default walk: {args.steps} steps at {args.speed} m/s on {cpu_model()}"
+          f"{', step adaptation' if args.step_adaptation else ''}")
+    runs = {p: measure(args.steps, args.speed, p, args.step_adaptation) for p in periods}
     out: dict[str, object] = {**runs[periods[0]], "by_wbc_period": {str(p): r for p, r in runs.items()},
                               "cpu": cpu_model()}
     if args.json:
