@@ -1,6 +1,7 @@
 """The closed-loop walk and what it leaves: configuration, the loop, references, log, summary, plots, replay.
 
-Modules: ``config`` (:class:`WalkConfig`, :class:`PushConfig`), ``build`` (:func:`build_walk`,
+Modules: ``config`` (:class:`WalkConfig`, :class:`PushConfig`), ``adaptation`` (step adaptation:
+:class:`StepAdapter`, :class:`StepAdaptationHook`), ``build`` (:func:`build_walk`,
 :func:`run_walk`), ``loop`` (:class:`Walk`, :class:`WalkParts`, the per-MPC-period :class:`MpcPeriodHook`),
 ``frames`` (:class:`PlanToWorld`, the one place where plan and world frames meet), ``references`` (the plan
 on the tick grid and the controllers' references), ``measure`` (measured ZMP, walker geometry, the log's
@@ -8,19 +9,25 @@ derived fields), ``result`` (:class:`WalkResult`), ``log``, ``summary``, ``plots
 ``outputs`` (:func:`save_outputs`).
 """
 
+from controller.walk.adaptation import Adaptation, StepAdaptationConfig, StepAdaptationHook, StepAdapter
 from controller.walk.build import build_walk, run_walk
 from controller.walk.config import PushConfig, WalkConfig
 from controller.walk.frames import PlanToWorld
-from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
+from controller.walk.loop import MpcPeriodHook, MpcReferenceHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot, measured_zmp
 from controller.walk.outputs import save_outputs
 from controller.walk.result import WalkResult
 from controller.walk.summary import WalkSummary, summarize
 
 __all__ = [
+    "Adaptation",
     "MpcPeriodHook",
+    "MpcReferenceHook",
     "PlanToWorld",
     "PushConfig",
+    "StepAdaptationConfig",
+    "StepAdaptationHook",
+    "StepAdapter",
     "Walk",
     "WalkConfig",
     "WalkParts",
