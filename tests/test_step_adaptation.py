@@ -100,8 +100,8 @@ def test_a_rejected_replan_keeps_the_plan(walk):
     assert adapter.n_rejected == 1 and adapter.plan is walk
 
 
-def test_the_com_reference_follows_moves_beyond_the_dead_band_and_landed_steps(walk):
-    cfg = StepAdaptationConfig(com_follow_deadband_m=0.05)
+def test_the_com_reference_and_the_nominal_follow_moves_beyond_the_dead_band(walk):
+    cfg = StepAdaptationConfig(follow_deadband_m=0.05)
     fs = walk.footsteps[2]
     t = _mid(fs, 0.3)
     mid_ds = 0.5 * (fs.t_touchdown_s + walk.footsteps[3].t_liftoff_s)  # feet 1 and 2 in contact
@@ -109,6 +109,7 @@ def test_the_com_reference_follows_moves_beyond_the_dead_band_and_landed_steps(w
     def com_shift(adapter):
         return adapter.plan.sample_com(mid_ds)[0][0, :2] - walk.sample_com(mid_ds)[0][0, :2]
 
+    commanded = np.array([f.position_w[:2] for f in walk.footsteps])
     small = StepAdapter(walk, cfg)
     assert small.update(t, {2: fs.position_w[:2] + np.array([0.0, 0.04])}) is not None
     np.testing.assert_allclose(com_shift(small), 0.0, atol=1e-12)  # within the band: the CoM stays
@@ -117,15 +118,17 @@ def test_the_com_reference_follows_moves_beyond_the_dead_band_and_landed_steps(w
     np.testing.assert_allclose(com_shift(large), [0.0, 0.5 * 0.04], atol=1e-12)  # half the excess
     # the same proposal again: nothing to re-plan
     assert large.update(t + 0.01, {2: fs.position_w[:2] + np.array([0.0, 0.09])}) is None
-    # once the moved footstep has landed, the CoM follows it in full (a CoM-only re-plan), from the next
-    # double support at least half a step period away: feet 2 (moved 4 cm) and 3 (3 cm, its spread share
-    # (6 - 3) / (6 - 2) of 4 cm toward the closing stance)
-    a = small.update(fs.t_touchdown_s + 0.01, {})
-    assert a is not None and a.moved == ()
-    mid_ds = 0.5 * (walk.footsteps[3].t_touchdown_s + walk.footsteps[4].t_liftoff_s)
-    np.testing.assert_allclose(com_shift(small), [0.0, 0.5 * (0.04 + 0.03)], atol=1e-12)
-    landed = small.plan.footsteps[2].position_w[:2]
-    np.testing.assert_allclose(small.nominal_xy_w(fs.t_touchdown_s + 0.01)[2], landed)
+    # landed: the nominal footsteps (the MPC's targets) take the excess, spread toward the closing stance
+    # (footstep 3 by (6 - 3) / (6 - 2) of it); the CoM already followed it, so no re-plan
+    t_down = fs.t_touchdown_s + 0.01
+    assert large.update(t_down, {}) is None
+    d = large.nominal_xy_w(t_down) - commanded
+    np.testing.assert_allclose(d[2], [0.0, 0.04], atol=1e-12)
+    np.testing.assert_allclose(d[3], [0.0, 0.03], atol=1e-12)
+    np.testing.assert_allclose(d[6:], 0.0, atol=1e-12)
+    # within the band the nominal stays the commanded plan (an MPC's small biases do not add up)
+    assert small.update(t_down, {}) is None
+    np.testing.assert_allclose(small.nominal_xy_w(t_down), commanded, atol=1e-15)
 
 
 def test_the_closing_stance_stays_unless_moved_beyond_its_dead_band(walk):

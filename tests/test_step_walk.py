@@ -56,9 +56,7 @@ def test_moved_touchdown_is_tracked_without_a_fall(walks):
     original, result = walks[True]
     summary = summarize(result)
     assert not result.fell, result.fall_reason
-    # the move, then (once it has landed) the CoM reference re-planned from where it landed
-    assert [a.moved for a in result.adaptations] == [(MOVED_STEP,), ()]
-    assert result.adaptations[1].t_s >= original.footsteps[MOVED_STEP].t_touchdown_s
+    assert [a.moved for a in result.adaptations] == [(MOVED_STEP,)]
     assert result.goal_plan is original and result.plan is result.adaptations[-1].plan
     target = original.footsteps[MOVED_STEP].position_w[:2] + MOVE_XY_M
     np.testing.assert_allclose(result.plan.footsteps[MOVED_STEP].position_w[:2], target, atol=1e-12)

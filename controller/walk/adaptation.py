@@ -64,11 +64,12 @@ class StepAdaptationConfig:
             plan's, so moving them in the plan earlier changes nothing but the cost of a re-plan
             (a plan build, the tick references and the MPC's tables: about 25 ms on the development
             machine) every MPC period.
-        com_follow_deadband_m: the CoM reference follows a footstep moved from its nominal position only
-            by the part of the move beyond this [m] (until it lands; then fully). Within it, a
-            step-adjusting MPC's proposals (a few cm from step to step, undisturbed) would drag its own
-            CoM reference and so its next proposals along (measured: +13 cm per step on Talos at
-            0.4 m/s); beyond it (a push), the CoM reference follows the new stance.
+        follow_deadband_m: the CoM reference and the nominal footsteps (the MPC's footstep targets, see
+            :meth:`StepAdapter.nominal_xy_w`) follow a footstep moved from its nominal position only by
+            the part of the move beyond this [m]. Within it, a step-adjusting MPC's proposals (a few cm
+            from step to step, undisturbed) would drag its own CoM reference and targets, and so its next
+            proposals, along (measured: footsteps up to 20 cm off on Talos at 0.4 m/s); beyond it (a
+            push), the rest of the walk is re-planned from the new stance.
         closing_deadband_m: the closing stance (the last two footsteps, where the walk stops) is moved
             only when asked to move further than this from its nominal position [m], so that an
             undisturbed walk stops where it was commanded (the MPC's proposals there differ from the plan
@@ -78,14 +79,14 @@ class StepAdaptationConfig:
     min_change_m: float = 0.005
     min_time_to_touchdown_s: float = 0.08
     max_lead_s: float = 0.0
-    com_follow_deadband_m: float = 0.05
+    follow_deadband_m: float = 0.05
     closing_deadband_m: float = 0.05
 
     def __post_init__(self) -> None:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
         check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
-        check_positive("com_follow_deadband_m", self.com_follow_deadband_m, allow_zero=True)
+        check_positive("follow_deadband_m", self.follow_deadband_m, allow_zero=True)
         check_positive("closing_deadband_m", self.closing_deadband_m, allow_zero=True)
         if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
             raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
@@ -129,16 +130,24 @@ class StepAdapter:
     def nominal_xy_w(self, t_s: float) -> np.ndarray:
         """The footsteps the walk aims for at t_s [s], (n_steps, 2) [m], plan frame: the original plan's,
         re-planned at each touchdown of a moved footstep from where it landed toward the original goal
-        (:func:`reference.replan.remaining_step_displacements`). The step-adjusting MPC's footstep cost is
-        anchored to these: to the executed plan, which holds the MPC's own last proposals, it would drift."""
+        (:func:`reference.replan.remaining_step_displacements`), by the part of its move beyond
+        ``follow_deadband_m``. The step-adjusting MPC's footstep cost is anchored to these: to the executed
+        plan, which holds the MPC's own last proposals, it would drift, and so it would if every landing
+        re-planned the nominal (a biased MPC's few cm per step would add up to the closing stance)."""
         steps = self.plan.footsteps
         while self._n_landed < len(steps) and steps[self._n_landed].t_touchdown_s <= t_s:
             i = self._n_landed
-            moved = steps[i].position_w[:2] - self._nominal_xy_w[i]
-            if np.any(moved != 0.0):
-                self._nominal_xy_w += remaining_step_displacements(len(steps), {i: moved})
+            beyond = self._beyond_band(steps[i].position_w[:2] - self._nominal_xy_w[i])
+            if np.any(beyond != 0.0):
+                self._nominal_xy_w += remaining_step_displacements(len(steps), {i: beyond})
             self._n_landed += 1
         return self._nominal_xy_w.copy()
+
+    def _beyond_band(self, move_xy: np.ndarray) -> np.ndarray:
+        """The part of a footstep's move (2,) [m] beyond ``follow_deadband_m`` (same direction)."""
+        norm = float(np.linalg.norm(move_xy))
+        band = self.config.follow_deadband_m
+        return move_xy * (1.0 - band / norm) if norm > band else np.zeros(2)
 
     def foot_state(self, side: str, t_s: float) -> SwingState:
         """The reference state of one foot at t_s [s] (plan frame): a retargeted swing over its window,
@@ -156,20 +165,20 @@ class StepAdapter:
 
     def _com_displacements(self, t_s: float, run: Mapping[int, np.ndarray]) -> np.ndarray:
         """Footstep displacements from the commanded plan (n_steps, 2) [m] that the CoM reference follows:
-        the nominal footsteps' (where moved ones landed), plus the part beyond ``com_follow_deadband_m``
-        of the next footstep's move from its nominal position (``run``'s, or the plan's), spread to the
-        later footsteps as a move is (:func:`reference.replan.remaining_step_displacements`)."""
+        the nominal footsteps', plus the part beyond ``follow_deadband_m`` of the next footstep's move
+        from its nominal position (``run``'s, or the plan's), spread to the later footsteps as a move is
+        (:func:`reference.replan.remaining_step_displacements`): the same as the nominal footsteps will
+        be once it lands there."""
         nominal = self.nominal_xy_w(t_s)
         follows = nominal - self._commanded_xy_w
         i = self._n_landed  # the next footstep to land
         if i >= len(nominal):
             return follows
-        move = np.asarray(run.get(i, self.plan.footsteps[i].position_w[:2]), dtype=float) - nominal[i]
-        norm = float(np.linalg.norm(move))
-        band = self.config.com_follow_deadband_m
-        if norm <= band:
+        beyond = self._beyond_band(np.asarray(run.get(i, self.plan.footsteps[i].position_w[:2]), dtype=float)
+                                   - nominal[i])
+        if not np.any(beyond != 0.0):
             return follows
-        return follows + remaining_step_displacements(len(nominal), {i: move * (1.0 - band / norm)})
+        return follows + remaining_step_displacements(len(nominal), {i: beyond})
 
     def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
         """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not
@@ -208,9 +217,10 @@ class StepAdapter:
         t_s [s]; returns the :class:`Adaptation`, or None when nothing was applied (no admissible change,
         or a re-plan that failed the plan's checks: counted in ``n_rejected``).
 
-        The CoM reference of the re-planned walk follows :meth:`nominal_xy_w` (so it moves once per moved
-        step, when that step lands: then a re-plan is made even without a new footstep); following every
-        proposal would feed a step-adjusting MPC's proposals back into its own CoM reference."""
+        The CoM reference of the re-planned walk follows :meth:`nominal_xy_w` and the part of the next
+        footstep's move beyond ``follow_deadband_m`` (a re-plan is made, even without a new footstep, when
+        that changes); following every proposal would feed a step-adjusting MPC's proposals back into its
+        own CoM reference."""
         run = self._admissible(float(t_s), targets_xy_w)
         com_follows = self._com_displacements(float(t_s), run)
         if not run and np.array_equal(com_follows, self._com_follows):
