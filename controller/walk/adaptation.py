@@ -46,6 +46,9 @@ _LOG = logging.getLogger(__name__)
 #: index: new (x, y) [m] in the plan frame, whose x, y are the world's}.
 StepTargets = Callable[[float, Plan, "MpcSolution | None"], Mapping[int, np.ndarray]]
 
+#: Displacements closer than this are the same (round-off of the same sums in another order) [m].
+_SAME_M = 1e-9
+
 _FOOT_FIELDS = ("pos_w", "vel_w", "acc_w", "yaw_rad", "yaw_rate_rps", "yaw_acc_rps2")
 
 
@@ -223,7 +226,7 @@ class StepAdapter:
         own CoM reference."""
         run = self._admissible(float(t_s), targets_xy_w)
         com_follows = self._com_displacements(float(t_s), run)
-        if not run and np.array_equal(com_follows, self._com_follows):
+        if not run and np.allclose(com_follows, self._com_follows, rtol=0.0, atol=_SAME_M):
             return None
         try:
             new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows)
