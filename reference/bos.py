@@ -136,17 +136,30 @@ def mos(
     return _superellipse_sd(xs, ys, params.a_m, np.ascontiguousarray(b, dtype=float), params.p)
 
 
-def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarray) -> np.ndarray:
-    """Extrapolated CoM (capture point), Hof: ``xi = c + c_dot / omega0``; (N, 2) from (N, 2|3) inputs [m]."""
-    com = np.atleast_2d(np.asarray(com_w, dtype=float))[:, :2]
-    vel = np.atleast_2d(np.asarray(com_vel_w, dtype=float))[:, :2]
-    check_finite("com_w", com)
-    check_finite("com_vel_w", vel)
-    omega = np.atleast_1d(np.asarray(omega0_rps, dtype=float))
-    check_finite("omega0_rps", omega)
-    if np.any(omega <= 0.0):
+def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarray, *,
+         validate: bool = True) -> np.ndarray:
+    """Extrapolated CoM (Hof) / DCM / capture point, ``xi = c + c_dot / omega0`` [m]: the one definition.
+
+    Args:
+        com_w: CoM position (..., 2) or (..., 3) [m] (only x and y are used).
+        com_vel_w: CoM velocity, same shape [m/s].
+        omega0_rps: LIP frequency sqrt(g / z) [rad/s], a scalar or one per point (...,).
+        validate: check the inputs (off only for callers whose inputs are validated already, e.g. the
+            MPC's own rollout with its checked omega, the planner's samples).
+
+    Returns:
+        (..., 2) [m]. Raises :class:`InvalidParameterError` for a non-finite input or omega0 <= 0.
+    """
+    omega = np.asarray(omega0_rps, dtype=float)
+    if validate and not omega.min() > 0.0:  # also NaN
         raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0")
-    return com + vel / omega[:, None]
+    xi = (np.asarray(com_w, dtype=float)[..., :2]
+          + np.asarray(com_vel_w, dtype=float)[..., :2] / (omega[..., None] if omega.ndim else omega))
+    if validate and not np.isfinite(xi).all():  # name the culprit
+        check_finite("com_w", com_w)
+        check_finite("com_vel_w", com_vel_w)
+        raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0 giving a finite XCoM")
+    return xi
 
 
 def bos_polygon_vertices(params: BosParams, half_length_m: float, n_vertices: int) -> np.ndarray:

@@ -27,7 +27,7 @@ import numpy as np
 
 from reference.com_offset import ComOffset
 from reference.errors import InvalidParameterError
-from reference.plan import Plan
+from reference.gait_plan import Plan
 from reference.planner import assemble_plan, side_of_step
 from reference.validation import check_finite
 

@@ -20,10 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcProblemConfig
 from controller.mpc.footsteps import FootstepReference
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
+from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
 
@@ -87,7 +88,7 @@ class LipGait:
     step_width_m: float = 0.2
     step_duration_s: float = 0.5
     com_height_m: float = 0.87
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = GRAVITY_MPS2
     sole_length_m: float = 0.2
     sole_width_m: float = 0.1
     bos_a_m: float = 0.05
@@ -170,7 +171,7 @@ class LipGait:
             feet[i] = xy
         return feet
 
-    def mpc_reference(self, t0_s: float, config: MpcConfig,
+    def mpc_reference(self, t0_s: float, config: MpcProblemConfig,
                       moved: dict[int, np.ndarray] | None = None) -> MpcReference:
         """The MPC horizon reference starting at ``t0_s`` with ``config``'s knots and row counts; the
         footsteps in ``moved`` (index -> (x, y) [m]) are where an adapting walker put them (polygons, ZMP

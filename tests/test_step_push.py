@@ -44,7 +44,7 @@ def test_lateral_push_survived_with_adaptation_only():
     assert np.linalg.norm(adapted.log["left_foot_w"][k, :2] - pushed.position_w[:2]) < 0.02
     # and it still stops near the commanded goal (the MPC also moves the closing stance by a few cm)
     assert summary.final_position_error_m < 0.05
-    assert adapted.config.mpc.step_adaptation is not None
+    assert adapted.config.mpc.problem.step_adaptation is not None
     fixed = run_walk(_config(False))
     assert fixed.fell
     assert fixed.adaptations == ()

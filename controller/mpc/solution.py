@@ -8,7 +8,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controller.mpc.model import lip_coefficients
+from controller.mpc.model import lip_flow
 from reference.errors import InvalidParameterError
 
 __all__ = ["ComReference", "MpcSolution"]
@@ -60,7 +60,7 @@ class MpcSolution:
             ``mpc_reference_from_plan``'s, 0 for a reference built otherwise), not in ``solve_time_us``.
         constraint_set: the active constraint set; mos_margin_m: the BoS shrink used [m].
         footsteps_xy_w: (n_adapted, 2) the adapted positions of the footsteps that were variables in this
-            solve (``MpcConfig.step_adaptation``), sole centres in the world frame [m]; (0, 2) when
+            solve (``MpcProblemConfig.step_adaptation``), sole centres in the world frame [m]; (0, 2) when
             adaptation is off (and the reference positions of those footsteps on a fallback).
         footstep_indices: their indices in the plan's footstep list (``FootstepReference.indices``), same
             order; () when adaptation is off.
@@ -109,11 +109,6 @@ class MpcSolution:
         if not (math.isfinite(t) and t_knots[0] - 1e-12 <= t <= t_knots[-1] + 1e-12):
             raise InvalidParameterError("t_s", t_s, f"a time in [{t_knots[0]}, {t_knots[-1]}] s")
         k = min(max(int(t_knots.searchsorted(t, side="right")) - 1, 0), self.zmp.shape[0] - 1)
-        # lip_flow's formula with scalar coefficients (called every control tick)
-        omega = float(self.omega_rps[k])
-        ch, sh_w, w_sh, _ = lip_coefficients(omega, max(t - float(t_knots[k]), 0.0))
-        zmp = self.zmp[k]
-        d = self.com_pos[k] - zmp
-        v = self.com_vel[k]
-        pos = zmp + d * ch + v * sh_w
-        return ComReference(pos_w=pos, vel_w=d * w_sh + v * ch, acc_w=omega**2 * (pos - zmp))
+        pos, vel, acc = lip_flow(self.com_pos[k], self.com_vel[k], self.zmp[k], float(self.omega_rps[k]),
+                                 max(t - float(t_knots[k]), 0.0))
+        return ComReference(pos_w=pos, vel_w=vel, acc_w=acc)

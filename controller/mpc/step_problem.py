@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import casadi as ca
 
-from controller.mpc.config import MpcConfig
+from controller.mpc.config import MpcProblemConfig
 from controller.mpc.step_bos import diamond_linearisation
 
 __all__ = ["bos_rows", "footstep_cost", "footstep_param_shapes", "limit_rows", "support_shift", "trust_rows"]
 
 
-def footstep_param_shapes(config: MpcConfig) -> dict[str, tuple[int, ...]]:
+def footstep_param_shapes(config: MpcProblemConfig) -> dict[str, tuple[int, ...]]:
     """Names and shapes of the footstep parameters (empty without ``config.step_adaptation``)."""
     if config.step_adaptation is None:
         return {}
@@ -75,7 +75,7 @@ def limit_rows(par: dict[str, ca.SX], f: ca.SX, n_f: int) -> list[tuple[ca.SX, c
     return rows
 
 
-def trust_rows(par: dict[str, ca.SX], f: ca.SX, config: MpcConfig) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
+def trust_rows(par: dict[str, ca.SX], f: ca.SX, config: MpcProblemConfig) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
     """Trust region of the linearisation: -delta <= F - F^lin <= delta as rows F - F^lin <= delta and
     F^lin - F <= delta (upper bounds only, as the active-set reuse wants)."""
     delta = config.step_adaptation.max_change_per_solve_m * ca.SX.ones(f.numel())
@@ -83,6 +83,6 @@ def trust_rows(par: dict[str, ca.SX], f: ca.SX, config: MpcConfig) -> list[tuple
             (par["f_lin"] - f, -ca.inf * ca.SX.ones(f.numel()), delta)]
 
 
-def footstep_cost(par: dict[str, ca.SX], f: ca.SX, config: MpcConfig) -> ca.SX:
+def footstep_cost(par: dict[str, ca.SX], f: ca.SX, config: MpcProblemConfig) -> ca.SX:
     """w_footstep sum_s |F_s - target_s|^2."""
     return config.step_adaptation.w_footstep * ca.sumsqr(f - par["f_target"])

@@ -44,9 +44,9 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     elif not isinstance(robot, RobotModel) or robot.name != config.robot:
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
-    if config.step_adaptation and config.mpc.step_adaptation is None:  # the MPC moves the footsteps
-        limits = _step_limits(robot)
-        config = replace(config, mpc=replace(config.mpc, step_adaptation=StepAdaptation(limits=limits)))
+    if config.step_adaptation and config.mpc.problem.step_adaptation is None:  # the MPC moves the footsteps
+        problem = replace(config.mpc.problem, step_adaptation=StepAdaptation(limits=_step_limits(robot)))
+        config = replace(config, mpc=replace(config.mpc, problem=problem))
     q0 = robot.q_nominal.copy()
     start = plan_start_from_q(robot, q0)
     geometry = geometry_from_robot(robot)
