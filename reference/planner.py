@@ -25,7 +25,7 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite
 
-__all__ = ["assemble_plan", "plan", "side_of_step"]
+__all__ = ["assemble_plan", "plan", "planned_duration_s", "side_of_step"]
 
 _EQ7_GRID = 65
 _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
@@ -35,6 +35,10 @@ _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 #: Path curvature [1/m] below which the path is taken as straight (radius > 1e9 m: under 5 um off a
 #: straight line over 100 m).
 STRAIGHT_CURVATURE_PM = 1e-9
+
+#: Highest cadence [steps/s] plan() accepts (humans sprint at about 5; the eq. (5) polynomials overflow
+#: long before a request like 1e300 m/s is refused by physics).
+MAX_CADENCE_SPS = 20.0
 
 #: Height [m] below which a sole counts as on the ground for the overlap check (a swing foot above it
 #: clears the other sole).
@@ -53,6 +57,15 @@ def _pose(name: str, value, default) -> np.ndarray:
 
 def _onehot(side: str) -> np.ndarray:
     return np.array([1.0, 0.0]) if side == "left" else np.array([0.0, 1.0])
+
+
+def planned_duration_s(request: GaitRequest) -> float:
+    """Duration [s] of the plan of ``request`` (as :attr:`Plan.duration_s`), without planning: the initial
+    double support, n - 1 step periods, the last single support and the final double support."""
+    period = request.step_period_s
+    t_init = request.start_duration_s if request.start_duration_s is not None else period
+    t_fin = request.stop_duration_s if request.stop_duration_s is not None else period
+    return t_init + (request.n_steps - 1) * period + (1.0 - request.double_support_share) * period + t_fin
 
 
 def plan(
@@ -105,6 +118,17 @@ def plan(
             f"(need >= sole_width = {geo.sole_width_m} m)"
         )
 
+    leg = min(geo.leg_length_left_m, geo.leg_length_right_m)
+    for field, reach_m in (("step_width_m", 0.5 * r.step_width_m), ("step_length_m", 0.5 * r.step_length_m)):
+        if reach_m >= leg:
+            raise InfeasibleGaitError(field, getattr(r, field),
+                                      f"half of it < the legs' length {leg:.3g} m (legs too short: a CoM "
+                                      "midway between the feet could not reach them)")
+    if r.cadence_sps > MAX_CADENCE_SPS:
+        raise InfeasibleGaitError(
+            "speed_mps", r.speed_mps,
+            f"a cadence speed_mps / step_length_m <= {MAX_CADENCE_SPS:g} steps/s (it is {r.cadence_sps:.4g} "
+            f"with step_length_m = {r.step_length_m:.4g} m): lower the speed or lengthen the step")
     period = r.step_period_s
     t_ds = r.double_support_share * period
     t_ss = period - t_ds
@@ -128,8 +152,9 @@ def plan(
         raise InfeasibleGaitError(
             field, getattr(r, field),
             f"a CoM sway that stays inside the stance: A_y = {amp:.4g} m ({r.amplitude_law}, "
-            f"{r.step_period_s:.3g} s per step) reaches half the step width {half_w} m, so the CoM would "
-            "cross the stance CoP and eq. (7) is singular: shorten the step or raise the speed"
+            f"{r.step_period_s:.3g} s per step) reaches step_width_m / 2 = {half_w} m, so the CoM would "
+            "cross the stance CoP and eq. (7) is singular: shorten the step (step_length_m), raise the speed "
+            "(speed_mps) or widen the stance (step_width_m)"
         )
 
     n = r.n_steps
@@ -278,7 +303,14 @@ def assemble_plan(
         _cache={"memo": memo},
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
-    check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    try:
+        check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    except GeometryError as err:
+        # the reach is lost sideways (a wide stance) or forward (long steps): name the larger one
+        field = "step_width_m" if r.step_width_m >= r.step_length_m else "step_length_m"
+        raise InfeasibleGaitError(field, getattr(r, field),
+                                  f"a gait the legs can reach ({err}): narrow the stance or shorten the "
+                                  "step") from err
     _check_feet_apart(check, r, geo)
     if require_feasible_com:
         _check_com_falls_slower_than_gravity(check, r, geo)

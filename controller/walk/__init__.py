@@ -15,7 +15,7 @@ from controller.walk.config import PushConfig, WalkConfig
 from controller.walk.frames import PlanToWorld
 from controller.walk.loop import MpcPeriodHook, MpcReferenceHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot, measured_zmp
-from controller.walk.outputs import save_outputs
+from controller.walk.outputs import OutputError, prepare_output_dir, save_outputs
 from controller.walk.result import WalkResult
 from controller.walk.summary import WalkSummary, summarize
 
@@ -23,6 +23,7 @@ __all__ = [
     "Adaptation",
     "MpcPeriodHook",
     "MpcReferenceHook",
+    "OutputError",
     "PlanToWorld",
     "PushConfig",
     "StepAdaptationConfig",
@@ -36,6 +37,7 @@ __all__ = [
     "build_walk",
     "geometry_from_robot",
     "measured_zmp",
+    "prepare_output_dir",
     "run_walk",
     "save_outputs",
     "summarize",
