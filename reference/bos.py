@@ -151,7 +151,7 @@ def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarra
         (..., 2) [m]. Raises :class:`InvalidParameterError` for a non-finite input or omega0 <= 0.
     """
     omega = np.asarray(omega0_rps, dtype=float)
-    if validate and not omega.min() > 0.0:  # also NaN
+    if validate and omega.size and not omega.min() > 0.0:  # also NaN; no points: nothing to check
         raise InvalidParameterError("omega0_rps", omega0_rps, "a number > 0")
     xi = (np.asarray(com_w, dtype=float)[..., :2]
           + np.asarray(com_vel_w, dtype=float)[..., :2] / (omega[..., None] if omega.ndim else omega))
