@@ -125,6 +125,7 @@ class StepAdapter:
         self.n_rejected = 0
         self.history: list[Adaptation] = []
         self._swings: dict[str, RetargetedSwing] = {}
+        self._warned: set[int] = set()
         self._commanded_xy_w = np.array([fs.position_w[:2] for fs in the_plan.footsteps])
         self._nominal_xy_w = self._commanded_xy_w.copy()
         self._com_follows = np.zeros_like(self._commanded_xy_w)
@@ -232,7 +233,10 @@ class StepAdapter:
             new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows)
         except SaddlewalkError as err:
             self.n_rejected += 1
-            _LOG.warning("step adaptation at t = %.3f s rejected: %s", t_s, err)
+            first = min(run) if run else -1
+            level = logging.DEBUG if first in self._warned else logging.WARNING  # once per footstep
+            self._warned.add(first)
+            _LOG.log(level, "step adaptation at t = %.3f s rejected (kept the plan): %s", t_s, err)
             return None
         swing, swing_side = None, None
         for i in run:
