@@ -27,10 +27,12 @@ from robots import load_robot
 from robots.gait import default_gait
 
 
-def measure(robot: str, steps: int, speed: float | None, wbc_period_s: float) -> dict[str, object]:
+def measure(robot: str, steps: int, speed: float | None, wbc_period_s: float,
+            step_adaptation: bool = False) -> dict[str, object]:
     """One walk; its real-time factor, time split per tick and solve-time statistics."""
     gait = default_gait(load_robot(robot), speed_mps=speed, n_steps=steps)
-    result = run_walk(WalkConfig(robot=robot, gait=gait, wbc_period_s=wbc_period_s))
+    result = run_walk(WalkConfig(robot=robot, gait=gait, wbc_period_s=wbc_period_s,
+                                 step_adaptation=step_adaptation))
     s = summarize(result)
     n_ticks = len(result.log["t_s"])
     per_tick_us = {k: 1e6 * v / n_ticks for k, v in result.time_split_s.items()}
@@ -39,7 +41,8 @@ def measure(robot: str, steps: int, speed: float | None, wbc_period_s: float) ->
     print(f"{robot}, {gait.speed_mps} m/s, WBC every {1e3 * wbc_period_s:.0f} ms: "
           f"real-time factor {s.real_time_factor:.2f}x "
           f"({s.sim_time_s:.2f} s simulated in {s.wall_time_s:.2f} s), fell: {s.fell}, "
-          f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm")
+          f"final error {100 * s.final_position_error_m:.1f} cm, slip {1000 * s.max_foot_slip_m:.1f} mm"
+          + (f", {len(result.adaptations)} step adaptations" if step_adaptation else ""))
     print(f"  MPC solve median {s.mpc_median_us:.0f} us, p99 {s.mpc_p99_us:.0f} us (every 10 ms)")
     print(f"  WBC tick  median {s.wbc_median_us:.0f} us, p99 {s.wbc_p99_us:.0f} us")
     print("  mean cost per 1 ms tick: " + ", ".join(f"{k} {v:.0f} us" for k, v in per_tick_us.items()),
@@ -49,6 +52,7 @@ def measure(robot: str, steps: int, speed: float | None, wbc_period_s: float) ->
         "speed_mps": gait.speed_mps,
         "real_time_factor": s.real_time_factor,
         "fell": s.fell,
+        "step_adaptations": len(result.adaptations),
         "ticks": n_ticks,
         "tick_median_us": 1e6 * result.wall_time_s / n_ticks,
         "mpc_median_us": s.mpc_median_us,
@@ -93,14 +97,18 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--full", action="store_true", help="also the 200-step memory walk")
     parser.add_argument("--long-walk-child", type=int, default=0, help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--step-adaptation", action="store_true",
+                        help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
     args = parser.parse_args(argv)
     periods = [float(p) for p in args.wbc_periods.split(",")]
     robots = [r for r in args.robots.split(",") if r]
     if args.long_walk_child:
         long_walk_child(robots[0], args.long_walk_child, args.speed)
         return {}
-    print(f"default walks: {args.steps} steps on {cpu_model()}")
-    by_robot = {r: {p: measure(r, args.steps, args.speed, p) for p in periods} for r in robots}
+    print(f"default walks: {args.steps} steps on {cpu_model()}"
+          f"{', step adaptation' if args.step_adaptation else ''}")
+    by_robot = {r: {p: measure(r, args.steps, args.speed, p, args.step_adaptation) for p in periods}
+                for r in robots}
     first = by_robot[robots[0]]
     out: dict[str, object] = {**first[periods[0]], "by_wbc_period": {str(p): r for p, r in first.items()},
                               "by_robot": {r: {str(p): v for p, v in runs.items()}

@@ -1,6 +1,7 @@
 """The walking acceptance runs: straight at 0.2/0.4/0.6 m/s, turning, side-stepping, and push recovery.
 
-Usage: ``python bench/walk_matrix.py [--full] [--only straight,turn,side,push] [--steps N] [--json]``.
+Usage: ``python bench/walk_matrix.py [--full] [--only straight,turn,side,push] [--steps N] [--step-adaptation]
+[--json]``.
 By default (under a minute) one walk: straight at 0.4 m/s, 10 steps. ``--full`` runs the whole matrix (20-step
 straight walks at 0.2 / 0.4 / 0.6 m/s, turning, side-stepping and the push bisections; about half an hour);
 ``--only`` picks groups of it. Each run is a full closed-loop walk in MuJoCo; prints one line per run (fall,
@@ -69,30 +70,33 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--steps", type=int, default=None,
                         help="steps of the straight walks (default: 20 in the matrix, 10 in the quick run)")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--step-adaptation", action="store_true",
+                        help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
     args = parser.parse_args(argv)
+    adapt = args.step_adaptation
     quick = not args.full and args.only is None
     which = {"straight"} if quick else set((args.only or "straight,turn,side,push").split(","))
     speeds = (0.4,) if quick else (0.2, 0.4, 0.6)
     steps = args.steps if args.steps is not None else (10 if quick else 20)
-    out: dict[str, object] = {"cpu": cpu_model()}
-    print(f"walk matrix on {out['cpu']}")
+    out: dict[str, object] = {"cpu": cpu_model(), "step_adaptation": adapt}
+    print(f"walk matrix on {out['cpu']}{', step adaptation' if adapt else ''}")
     if "straight" in which:
         for v in speeds:
-            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=steps)))
+            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=steps), step_adaptation=adapt))
             out[f"straight_{v}"] = r
             print(_line(f"straight {v} m/s, {steps} steps", r), flush=True)
     if "turn" in which:
-        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, turn_rate_rps=0.3)))
+        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, turn_rate_rps=0.3), step_adaptation=adapt))
         out["turn_0.3"] = r
         print(_line("turn 0.3 rad/s, 10 steps", r), flush=True)
     if "side" in which:
-        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, lateral_speed_mps=0.1)))
+        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, lateral_speed_mps=0.1), step_adaptation=adapt))
         out["side_0.1"] = r
         print(_line("sideways 0.1 m/s, 10 steps", r), flush=True)
     if "push" in which:
         for cset in ("zmp", "zmp+mos"):
             mpc = MpcConfig(problem=MpcProblemConfig(constraint_set=cset))
-            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=mpc)
+            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=mpc, step_adaptation=adapt)
             directions = (("lateral", np.array([0.0, 1.0, 0.0])), ("forward", np.array([1.0, 0.0, 0.0])))
             for name, direction in directions:
                 impulse = largest_survived_impulse(base, direction)

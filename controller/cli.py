@@ -99,6 +99,8 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
     w.add_argument("--quiet", action="store_true", help="no per-step progress lines")
+    w.add_argument("--step-adaptation", action=argparse.BooleanOptionalAction, default=False,
+                   help="move footsteps as the MPC adapts them: re-planned walk, retargeted swing")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
@@ -208,7 +210,8 @@ def _config_from_args(args: argparse.Namespace):
     mpc = MpcConfig()
     mpc = replace(mpc, problem=replace(mpc.problem, **mpc_kw))
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
-                     wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks)
+                     wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
+                     step_adaptation=args.step_adaptation)
     return cfg, robot
 
 

@@ -11,6 +11,7 @@ import numpy as np
 
 from reference import _kernels as K
 from reference.bos import BosParams, bos_halfplanes_from_cops, xcom
+from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory
 from reference.errors import GeometryError, InvalidParameterError
 from reference.plan_types import ContactPhase, Footstep, FootTrack, PhaseTable, PlanSample
@@ -93,6 +94,8 @@ class Plan:
         cadence_sps: omega_step [steps/s]; step_period_s: 1 / cadence [s].
         amplitude_m: A_y of eq. (5) [m]; omega_rps: pi * cadence [rad/s].
         bos_params: default eq. (9) BoS shape (a = e = d_h / 2, diamond).
+        com_offset: the horizontal CoM offset a re-plan added to eq. (5) (:func:`reference.replan_steps`),
+            None for a plan from :func:`reference.plan`.
     """
 
     request: GaitRequest
@@ -111,12 +114,19 @@ class Plan:
     phase_table: PhaseTable = field(repr=False)
     tracks: tuple[FootTrack, FootTrack] = field(repr=False)  # (left, right)
     com_z_offset_m: float = field(default=0.0, repr=False)
+    com_offset: ComOffset | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def t_end_s(self) -> float:
         """End of the plan [s]."""
         return self.t0_s + self.duration_s
+
+    @property
+    def memo(self) -> dict:
+        """Results that depend only on their inputs (a step's eq. (7) profile, a phase's support polygon),
+        shared by this plan and its re-plans (:func:`reference.replan_steps`); do not modify."""
+        return self._cache.setdefault("memo", {})
 
     @cached_property
     def _tables(self) -> _Tables:
@@ -157,7 +167,8 @@ class Plan:
         """CoM jet (3, N, 3) [position, velocity, acceleration] x time x [x, y, z], the ZMP blend beta and
         its rate (N,) and the phase index (N,) at relative times tr (N,) in [0, duration_s] [s].
 
-        In the plane: eq. (5) (ComTrajectory). Height: eq. (3) of the stance pendulum in single support;
+        In the plane: eq. (5) (ComTrajectory), plus a re-plan's ``com_offset``. Height: eq. (3) of the
+        stance pendulum in single support;
         in double support z = (1 - beta) H_a + beta H_b, beta a quintic smoothstep over the phase, H_a, H_b
         the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
         leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
@@ -170,6 +181,8 @@ class Plan:
         tb = self._tables
         n = len(tr)
         xy = self.com_trajectory.jet(tr)
+        if self.com_offset is not None:
+            xy += self.com_offset.jet(tr)
         jet = np.empty((3, n, 3))
         beta, dbeta = np.empty(n), np.empty(n)
         p = np.empty(n, dtype=np.intp)
@@ -268,14 +281,19 @@ class Plan:
     def _build_phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         pt = self.phase_table
         geo = self.geometry
+        memo = self.memo  # shared with re-plans: most phases do not change
         a_all, b_all = [], []
         for p in range(len(pt.blend)):
-            corners = [
-                sole_corners(pt.foot_xy[p, k], pt.foot_yaw[p, k], geo.sole_length_m, geo.sole_width_m)
-                for k in range(2)
-                if pt.contact[p, k]
-            ]
-            a, b = hull_halfplanes(np.vstack(corners), n_rows)
+            key = ("support", n_rows, pt.foot_xy[p].tobytes(), pt.foot_yaw[p].tobytes(),
+                   pt.contact[p].tobytes())
+            if key not in memo:
+                corners = [
+                    sole_corners(pt.foot_xy[p, k], pt.foot_yaw[p, k], geo.sole_length_m, geo.sole_width_m)
+                    for k in range(2)
+                    if pt.contact[p, k]
+                ]
+                memo[key] = hull_halfplanes(np.vstack(corners), n_rows)
+            a, b = memo[key]
             a_all.append(a)
             b_all.append(b)
         return np.array(a_all), np.array(b_all)

@@ -9,21 +9,22 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from controller.mpc import Mpc
+from controller.mpc import Mpc, StepAdaptation
+from controller.walk.adaptation import StepAdaptationHook, StepAdapter, StepTargets, mpc_step_targets
 from controller.walk.config import WalkConfig, check_log_budget, check_margin_inside_bos, for_robot
 from controller.walk.frames import PlanStart, plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc
-from reference import Plan, WalkerGeometry, plan
+from reference import Plan, StepLimits, WalkerGeometry, plan
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
-from robots import RobotModel, Sim, WalkViewer, load_robot
+from robots import RobotModel, Sim, WalkViewer, load_robot, step_limits
 from robots.fall import FallDetector
 
 __all__ = ["PlannedWalk", "build_walk", "plan_walk", "run_walk"]
@@ -52,7 +53,9 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
     """Load ``robot`` (default: ``load_robot(config.robot)``) and plan the walk from its starting
     configuration (the walk starts after ``config.settle_s`` of standing), checking what needs the robot:
     the MPC margin against its BoS, the plan's feasibility, the log's memory budget. Cheap: no physics, no
-    controllers (``saddlewalk walk --check`` stops here)."""
+    controllers (``saddlewalk walk --check`` stops here). With ``config.step_adaptation`` and an MPC config
+    without footstep variables, the planned config gives the MPC them, with the robot's reach
+    (:func:`robots.step_limits`)."""
     if not isinstance(config, WalkConfig):
         raise InvalidParameterError("config", type(config).__name__, "a WalkConfig")
     if robot is None:
@@ -61,6 +64,9 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
     config = for_robot(config, robot.config)  # the robot's gains, weights and fall height
+    if config.step_adaptation and config.mpc.problem.step_adaptation is None:  # the MPC moves the footsteps
+        problem = replace(config.mpc.problem, step_adaptation=StepAdaptation(limits=_step_limits(robot)))
+        config = replace(config, mpc=replace(config.mpc, problem=problem))
     start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
     bos = config.bos if config.bos is not None else BosParams.from_d_h(geometry.d_h_m)
@@ -73,9 +79,12 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
 
 
 def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
-               hooks: Sequence[MpcPeriodHook] = ()) -> Walk:
+               hooks: Sequence[MpcPeriodHook] = (), step_targets: StepTargets | None = None) -> Walk:
     """A :class:`Walk` of ``config`` ready to run: :func:`plan_walk` first (it fails fast), then the sim
-    reset to the robot's starting configuration, the MPC, the whole-body QP and the fall detector."""
+    reset to the robot's starting configuration, the MPC, the whole-body QP and the fall detector. With
+    ``config.step_adaptation``, a :class:`~controller.walk.adaptation.StepAdaptationHook` follows the
+    ``hooks``, moving footsteps as ``step_targets`` says (default: the MPC's adapted footsteps,
+    :func:`~controller.walk.adaptation.mpc_step_targets`)."""
     planned = plan_walk(config, robot)
     config, robot = planned.config, planned.robot  # the config with the robot's defaults filled in
     sim = Sim(robot, config.sim)
@@ -87,12 +96,36 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     if push.active:
         t_push = push.start_s if push.start_s is not None else config.settle_s + 0.5 * planned.plan.duration_s
         sim.push(np.asarray(push.force_w, float), np.zeros(3), t_push, push.duration_s)
-    return Walk(parts, hooks)
+    reference_hooks = ()
+    if config.step_adaptation:
+        source = step_targets if step_targets is not None else mpc_step_targets
+        adaptation = StepAdaptationHook(StepAdapter(planned.plan, config.adaptation), source)
+        hooks, reference_hooks = (*hooks, adaptation), (adaptation.anchor_footsteps,)
+    return Walk(parts, hooks, reference_hooks)
+
+
+_STEP_LIMITS: dict[str, StepLimits] = {}
+
+
+def _step_limits(robot: RobotModel) -> StepLimits:
+    """:func:`robots.step_limits` of ``robot``, computed once per robot name (a few seconds of leg IK)."""
+    if robot.name not in _STEP_LIMITS:
+        _STEP_LIMITS[robot.name] = step_limits(robot)
+    return _STEP_LIMITS[robot.name]
 
 
 def run_walk(config: WalkConfig, *, robot: RobotModel | None = None,
              progress: Callable[[str], None] | None = None, viewer: WalkViewer | None = None,
-             notify: Callable[[str], None] | None = None, hooks: Sequence[MpcPeriodHook] = ()) -> WalkResult:
+             notify: Callable[[str], None] | None = None, hooks: Sequence[MpcPeriodHook] = (),
+             step_targets: StepTargets | None = None) -> WalkResult:
     """Walk ``config.gait`` with ``config.robot`` in MuJoCo and return the log (nothing is written here):
-    ``build_walk(config, robot, hooks=hooks).run(progress=progress, viewer=viewer, notify=notify)``."""
-    return build_walk(config, robot, hooks=hooks).run(progress=progress, viewer=viewer, notify=notify)
+    ``build_walk(config, robot, hooks=hooks, step_targets=step_targets).run(progress=progress,
+    viewer=viewer, notify=notify)``, with the applied step adaptations in ``WalkResult.adaptations`` (and
+    the plan before them in ``WalkResult.commanded_plan``)."""
+    walk = build_walk(config, robot, hooks=hooks, step_targets=step_targets)
+    result = walk.run(progress=progress, viewer=viewer, notify=notify)
+    adapters = [hook.adapter for hook in walk.hooks if isinstance(hook, StepAdaptationHook)]
+    adaptations = tuple(a for adapter in adapters for a in adapter.history)
+    if not adaptations:
+        return result
+    return replace(result, adaptations=adaptations, commanded_plan=adapters[0].commanded_plan)

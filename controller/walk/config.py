@@ -14,6 +14,7 @@ from typing import TypeVar
 import numpy as np
 
 from controller.mpc import MpcConfig
+from controller.walk.adaptation import StepAdaptationConfig
 from controller.walk.log import log_bytes_per_tick
 from controller.wbc import WbcConfig
 from reference import GaitRequest
@@ -96,6 +97,10 @@ class WalkConfig:
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
         min_base_height_m: fall threshold on the base height above the world origin [m]; None = the
             robot's (``RobotConfig.min_base_height_m``).
+        step_adaptation: apply adapted footsteps (the step-adjusting MPC's, or those of a ``step_targets``
+            source given to :func:`controller.walk.run_walk`): the rest of the walk is re-planned and the
+            swing in progress retargeted (:mod:`controller.walk.adaptation`). Off: fixed footsteps.
+        adaptation: when an adapted footstep is applied.
         max_held_wbc_ticks: the walk stops (``controller_error``) after this many whole-body QP solves in
             a row that failed and held the last command.
         max_log_mib: memory budget of the per-tick log [MiB]; a longer walk is refused up front.
@@ -116,6 +121,8 @@ class WalkConfig:
     settle_s: float = 0.3
     tail_s: float = 1.0
     min_base_height_m: float | None = None
+    step_adaptation: bool = False
+    adaptation: StepAdaptationConfig = field(default_factory=StepAdaptationConfig)
     max_held_wbc_ticks: int = 100
     max_log_mib: float = 2048.0
 
@@ -130,6 +137,12 @@ class WalkConfig:
             raise InvalidParameterError("bos", self.bos, "a BosParams or None")
         if self.min_base_height_m is not None:
             check_positive("min_base_height_m", self.min_base_height_m)
+        if not isinstance(self.step_adaptation, bool):
+            raise InvalidParameterError("step_adaptation", self.step_adaptation, "a bool")
+        if self.mpc.problem.step_adaptation is not None and not self.step_adaptation:
+            raise InvalidParameterError("step_adaptation", self.step_adaptation,
+                                        "True when the MPC moves footsteps (mpc.problem.step_adaptation is "
+                                        "set): the walk must follow them")
         check_positive("settle_s", self.settle_s, allow_zero=True)
         check_positive("tail_s", self.tail_s, allow_zero=True)
         check_positive("max_log_mib", self.max_log_mib)

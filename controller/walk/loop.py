@@ -22,7 +22,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 import pinocchio as pin
 
-from controller.mpc import Mpc, MpcSolution, mpc_reference_from_plan
+from controller.mpc import Mpc, MpcReference, MpcSolution, mpc_reference_from_plan
 from controller.walk.config import WalkConfig
 from controller.walk.degradation import DegradationMonitor
 from controller.walk.frames import PlanStart, PlanToWorld
@@ -32,14 +32,14 @@ from controller.walk.references import PlanTrack
 from controller.walk.replay import footprints
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc, WbcCommand, WbcReference
-from reference import Plan, WalkerGeometry, halfplanes_to_polygon
+from reference import Plan, RetargetedSwing, WalkerGeometry, halfplanes_to_polygon
 from reference.bos import BosParams, mos, xcom
 from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer
 from robots.fall import FallDetector
 from robots.sim import PhysicsDivergenceError
 
-__all__ = ["MpcPeriodHook", "Walk", "WalkParts"]
+__all__ = ["MpcPeriodHook", "MpcReferenceHook", "Walk", "WalkParts"]
 
 
 #: Simulated-time period of the live viewer's frames [s] (25 Hz; the viewer also rate-limits in wall time).
@@ -107,17 +107,27 @@ class MpcPeriodHook(Protocol):
     def __call__(self, walk: Walk, tick: int, state: RobotState) -> None: ...
 
 
+class MpcReferenceHook(Protocol):
+    """Called with the MPC's reference of the period at ``tick`` (built from the plan) before the solve;
+    returns the reference to solve (e.g. with the footstep cost targets set)."""
+
+    def __call__(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference: ...
+
+
 class Walk:
     """One closed-loop walk of :class:`WalkParts`; :meth:`run` it once.
 
     Args:
         parts: the robot, sim, plan and controllers.
         hooks: called at every MPC period (see :class:`MpcPeriodHook`).
+        reference_hooks: applied in order to every MPC reference (see :class:`MpcReferenceHook`).
     """
 
-    def __init__(self, parts: WalkParts, hooks: Sequence[MpcPeriodHook] = ()) -> None:
+    def __init__(self, parts: WalkParts, hooks: Sequence[MpcPeriodHook] = (),
+                 reference_hooks: Sequence[MpcReferenceHook] = ()) -> None:
         self.parts = parts
         self.hooks = tuple(hooks)
+        self.reference_hooks = tuple(reference_hooks)
         cfg, sim = parts.config, parts.sim
         self.dt_s = sim.timestep_s
         self.mpc_every = round(cfg.mpc_period_s / self.dt_s)
@@ -145,9 +155,16 @@ class Walk:
         """Ticks of the walk with the current plan (its end plus ``config.tail_s`` of standing)."""
         return self.track.tick_end
 
-    def replace_plan(self, new_plan: Plan) -> None:
+    @property
+    def solution(self) -> MpcSolution | None:
+        """The last MPC solution (None before the first solve)."""
+        return self._sol
+
+    def replace_plan(self, new_plan: Plan, swings: Sequence[tuple[str, RetargetedSwing]] = ()) -> None:
         """Follow ``new_plan`` (in the same plan frame) from the current tick on; call it between MPC periods
-        (from a hook, or before :meth:`run`). The walk then ends ``config.tail_s`` after ``new_plan``."""
+        (from a hook, or before :meth:`run`). The walk then ends ``config.tail_s`` after ``new_plan``.
+        ``swings``: (side, retargeted swing) the feet follow instead of the plan over their windows
+        (step adaptation, :mod:`controller.walk.adaptation`)."""
         if not isinstance(new_plan, Plan):
             raise InvalidParameterError("new_plan", type(new_plan).__name__, "a reference.Plan")
         if self.tick % self.mpc_every:
@@ -156,7 +173,7 @@ class Walk:
         c0 = time.perf_counter()
         t_end = new_plan.t0_s + new_plan.duration_s + self.parts.config.tail_s
         n_end = max(int(np.ceil(t_end / self.dt_s)), self.tick + 1)
-        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s)
+        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s, swings)
         self.log.reserve(n_end)
         _write_plan_fields(self.log, self.track)
         self.split_s["planner"] += time.perf_counter() - c0
@@ -286,6 +303,8 @@ class Walk:
         pin.centerOfMass(parts.robot.model, data, state.q, state.v)
         ref = mpc_reference_from_plan(self.plan, k * self.dt_s, parts.config.mpc.problem,
                                       bos_params=parts.bos, ground_z_m=0.0)
+        for reference_hook in self.reference_hooks:
+            ref = reference_hook(self, k, ref)
         sol = parts.mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
         self._sol = sol
         self._degradation.mpc_solve(sol.fallback, k * self.dt_s)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from controller.walk.adaptation import Adaptation
 from controller.walk.config import WalkConfig
 from reference import Plan
 from reference.bos import BosParams
@@ -29,6 +30,8 @@ class WalkResult:
         stop_time_s: simulation time of the stop [s] (NaN when completed).
         error_traceback: the traceback of the exception that stopped it, if any (for ``--debug``).
         wall_time_s: wall time of the loop [s]. time_split_s: its split by part [s].
+        adaptations: the step adaptations applied, in order (``plan`` is then the last re-planned one).
+        commanded_plan: the plan before them (None without adaptations); its final stance is the goal.
     """
 
     plan: Plan
@@ -43,6 +46,13 @@ class WalkResult:
     bos: BosParams
     timestep_s: float
     error_traceback: str = ""
+    adaptations: tuple[Adaptation, ...] = ()
+    commanded_plan: Plan | None = None
+
+    @property
+    def goal_plan(self) -> Plan:
+        """The plan whose end is the commanded goal: ``commanded_plan``, or ``plan`` without adaptations."""
+        return self.commanded_plan if self.commanded_plan is not None else self.plan
 
     @property
     def fell(self) -> bool:

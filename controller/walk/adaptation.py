@@ -1,0 +1,311 @@
+"""Step adaptation in the walk: adapted footsteps -> a re-planned walk and a retargeted swing.
+
+Between MPC periods the walk may be given new positions for footsteps that have not touched down (by a
+step-adjusting MPC, or a test). :class:`StepAdapter` turns them into
+
+- a new plan (:func:`reference.replan_steps`): the moved footsteps, the rest of the walk re-planned toward
+  the original goal, contact phases, supports, the eq. (9) CoP pairs and the CoM reference following them
+  (the MPC's reference and the WBC's contact schedule and ramps from the same tick on);
+- for a footstep in swing, the rest of its swing (:func:`reference.retarget_swing`) from the foot's current
+  reference state, C2 at the switch, at rest at touchdown, with the plan's clearance; the WBC tracks it
+  until touchdown instead of the plan's swing (which would jump).
+
+:class:`StepAdaptationHook` does it at every MPC period of a :class:`controller.walk.Walk`, before the
+solve (so with the previous period's MPC solution): the walk then samples the new plan from that tick on,
+:func:`with_swings` putting each retargeted swing over its window. A re-plan that fails the plan's checks
+(soles overlapping, legs too short, a CoM falling faster than g) is rejected: the current plan is kept and
+the rejection counted.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from reference import Plan, PlanSample, replan_steps
+from reference.errors import InvalidParameterError, SaddlewalkError
+from reference.replan import remaining_step_displacements
+from reference.swing_retarget import MIN_RETARGET_DURATION_S, RetargetedSwing, SwingState, retarget_swing
+from reference.validation import check_positive
+
+if TYPE_CHECKING:
+    from controller.mpc import MpcReference, MpcSolution
+    from controller.walk.loop import Walk
+    from robots import RobotState
+
+__all__ = ["Adaptation", "StepAdaptationConfig", "StepAdaptationHook", "StepAdapter", "StepTargets",
+           "mpc_step_targets", "with_swings"]
+
+_LOG = logging.getLogger(__name__)
+
+#: A source of adapted footsteps: (time [s], current plan, the last MPC solution or None) -> {footstep
+#: index: new (x, y) [m] in the plan frame, whose x, y are the world's}.
+StepTargets = Callable[[float, Plan, "MpcSolution | None"], Mapping[int, np.ndarray]]
+
+#: Displacements closer than this are the same (round-off of the same sums in another order) [m].
+_SAME_M = 1e-9
+
+_FOOT_FIELDS = ("pos_w", "vel_w", "acc_w", "yaw_rad", "yaw_rate_rps", "yaw_acc_rps2")
+
+
+@dataclass(frozen=True)
+class StepAdaptationConfig:
+    """When an adapted footstep is applied (SI units).
+
+    Attributes:
+        min_change_m: a footstep is re-planned only when it moves by more than this from the current plan
+            [m] (smaller changes are the MPC's numerical noise; each re-plan costs a plan build).
+        min_time_to_touchdown_s: no footstep in swing is moved later than this before its touchdown [s]
+            (the retargeted swing would need accelerations no leg gives; at least
+            :data:`reference.swing_retarget.MIN_RETARGET_DURATION_S`).
+        max_lead_s: footsteps are moved from this long before their lift-off on [s]; 0: only once in
+            the air. The step-adjusting MPC keeps later footsteps as its own variables, relative to the
+            plan's, so moving them in the plan earlier changes nothing but the cost of a re-plan
+            (a plan build, the tick references and the MPC's tables: about 25 ms on the development
+            machine) every MPC period.
+        follow_deadband_m: the CoM reference and the nominal footsteps (the MPC's footstep targets, see
+            :meth:`StepAdapter.nominal_xy_w`) follow a footstep moved from its nominal position only by
+            the part of the move beyond this [m]. Within it, a step-adjusting MPC's proposals (a few cm
+            from step to step, undisturbed) would drag its own CoM reference and targets, and so its next
+            proposals, along (measured: footsteps up to 20 cm off on Talos at 0.4 m/s); beyond it (a
+            push), the rest of the walk is re-planned from the new stance.
+        closing_deadband_m: the closing stance (the last two footsteps, where the walk stops) is moved
+            only when asked to move further than this from its nominal position [m], so that an
+            undisturbed walk stops where it was commanded (the MPC's proposals there differ from the plan
+            by 2-4 cm without a push); a real recovery step is taken in full.
+    """
+
+    min_change_m: float = 0.005
+    min_time_to_touchdown_s: float = 0.08
+    max_lead_s: float = 0.0
+    follow_deadband_m: float = 0.05
+    closing_deadband_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        check_positive("min_change_m", self.min_change_m, allow_zero=True)
+        check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
+        check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
+        check_positive("follow_deadband_m", self.follow_deadband_m, allow_zero=True)
+        check_positive("closing_deadband_m", self.closing_deadband_m, allow_zero=True)
+        if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
+            raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
+                                        f">= {MIN_RETARGET_DURATION_S} s")
+
+
+@dataclass(frozen=True, eq=False)
+class Adaptation:
+    """One applied adaptation.
+
+    Attributes:
+        t_s: when it was applied [s]. plan: the re-planned walk. moved: indices (into ``plan.footsteps``)
+        of the footsteps that were given; positions_xy_w: their new positions (K, 2) [m], plan frame.
+        swing: the retargeted swing of a moved footstep in the air at t_s (plan frame), or None;
+        swing_side: its side ("left"/"right"), or None.
+    """
+
+    t_s: float
+    plan: Plan
+    moved: tuple[int, ...]
+    positions_xy_w: np.ndarray
+    swing: RetargetedSwing | None
+    swing_side: str | None
+
+
+class StepAdapter:
+    """Holds the walk's current plan and the swings retargeted in it (see the module docstring)."""
+
+    def __init__(self, the_plan: Plan, config: StepAdaptationConfig | None = None) -> None:
+        self.commanded_plan = the_plan
+        self.plan = the_plan
+        self.config = config or StepAdaptationConfig()
+        self.n_rejected = 0
+        self.history: list[Adaptation] = []
+        self._swings: dict[str, RetargetedSwing] = {}
+        self._warned: set[int] = set()
+        self._commanded_xy_w = np.array([fs.position_w[:2] for fs in the_plan.footsteps])
+        self._nominal_xy_w = self._commanded_xy_w.copy()
+        self._com_follows = np.zeros_like(self._commanded_xy_w)
+        self._n_landed = 0
+
+    def nominal_xy_w(self, t_s: float) -> np.ndarray:
+        """The footsteps the walk aims for at t_s [s], (n_steps, 2) [m], plan frame: the original plan's,
+        re-planned at each touchdown of a moved footstep from where it landed toward the original goal
+        (:func:`reference.replan.remaining_step_displacements`), by the part of its move beyond
+        ``follow_deadband_m``. The step-adjusting MPC's footstep cost is anchored to these: to the executed
+        plan, which holds the MPC's own last proposals, it would drift, and so it would if every landing
+        re-planned the nominal (a biased MPC's few cm per step would add up to the closing stance)."""
+        steps = self.plan.footsteps
+        while self._n_landed < len(steps) and steps[self._n_landed].t_touchdown_s <= t_s:
+            i = self._n_landed
+            beyond = self._beyond_band(steps[i].position_w[:2] - self._nominal_xy_w[i])
+            if np.any(beyond != 0.0):
+                self._nominal_xy_w += remaining_step_displacements(len(steps), {i: beyond})
+            self._n_landed += 1
+        return self._nominal_xy_w.copy()
+
+    def _beyond_band(self, move_xy: np.ndarray) -> np.ndarray:
+        """The part of a footstep's move (2,) [m] beyond ``follow_deadband_m`` (same direction)."""
+        norm = float(np.linalg.norm(move_xy))
+        band = self.config.follow_deadband_m
+        return move_xy * (1.0 - band / norm) if norm > band else np.zeros(2)
+
+    def foot_state(self, side: str, t_s: float) -> SwingState:
+        """The reference state of one foot at t_s [s] (plan frame): a retargeted swing over its window,
+        the plan elsewhere."""
+        swing = self._swings.get(side)
+        if swing is not None and swing.t_switch_s <= t_s <= swing.t_touchdown_s:
+            pos, vel, acc, yaw, yaw_rate, yaw_acc = swing.sample(t_s)
+        else:
+            pos, vel, acc, yaw, yaw_rate, yaw_acc = self.plan.sample_foot(side, t_s)
+        return SwingState(pos[0], vel[0], acc[0], float(yaw[0]), float(yaw_rate[0]), float(yaw_acc[0]))
+
+    def swings(self, t_s: float) -> list[tuple[str, RetargetedSwing]]:
+        """The retargeted swings (side, swing) whose touchdown is not before t_s [s]."""
+        return [(side, sw) for side, sw in self._swings.items() if sw.t_touchdown_s >= t_s]
+
+    def _com_displacements(self, t_s: float, run: Mapping[int, np.ndarray]) -> np.ndarray:
+        """Footstep displacements from the commanded plan (n_steps, 2) [m] that the CoM reference follows:
+        the nominal footsteps', plus the part beyond ``follow_deadband_m`` of the next footstep's move
+        from its nominal position (``run``'s, or the plan's), spread to the later footsteps as a move is
+        (:func:`reference.replan.remaining_step_displacements`): the same as the nominal footsteps will
+        be once it lands there."""
+        nominal = self.nominal_xy_w(t_s)
+        follows = nominal - self._commanded_xy_w
+        i = self._n_landed  # the next footstep to land
+        if i >= len(nominal):
+            return follows
+        beyond = self._beyond_band(np.asarray(run.get(i, self.plan.footsteps[i].position_w[:2]), dtype=float)
+                                   - nominal[i])
+        if not np.any(beyond != 0.0):
+            return follows
+        return follows + remaining_step_displacements(len(nominal), {i: beyond})
+
+    def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
+        """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not
+        too close to touchdown (the closing stance at its nominal place unless asked beyond
+        ``closing_deadband_m``), moved by more than ``min_change_m``; the longest consecutive run from the
+        first of them."""
+        cfg = self.config
+        n = len(self.plan.footsteps)
+        nominal = self.nominal_xy_w(t_s)
+        keep: dict[int, np.ndarray] = {}
+        for i in sorted(targets_xy_w):
+            if not 0 <= i < n:
+                continue
+            fs = self.plan.footsteps[i]
+            xy = np.asarray(targets_xy_w[i], dtype=float).reshape(2)
+            if (fs.t_touchdown_s - t_s < cfg.min_time_to_touchdown_s or fs.t_liftoff_s > t_s + cfg.max_lead_s
+                    or not np.isfinite(xy).all()):
+                continue
+            if i >= n - 2 and np.linalg.norm(xy - nominal[i]) <= cfg.closing_deadband_m:
+                xy = nominal[i]  # the closing stance stays where commanded
+            keep[i] = xy
+        if not keep:
+            return {}
+        first = min(keep)
+        run = {}
+        for i in range(first, first + len(keep)):
+            if i not in keep:
+                break
+            run[i] = keep[i]
+        moved = any(np.linalg.norm(xy - self.plan.footsteps[i].position_w[:2]) > cfg.min_change_m
+                    for i, xy in run.items())
+        return run if moved else {}
+
+    def update(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> Adaptation | None:
+        """Apply new footstep positions (index into the plan's footsteps -> (x, y) [m], plan frame) at
+        t_s [s]; returns the :class:`Adaptation`, or None when nothing was applied (no admissible change,
+        or a re-plan that failed the plan's checks: counted in ``n_rejected``).
+
+        The CoM reference of the re-planned walk follows :meth:`nominal_xy_w` and the part of the next
+        footstep's move beyond ``follow_deadband_m`` (a re-plan is made, even without a new footstep, when
+        that changes); following every proposal would feed a step-adjusting MPC's proposals back into its
+        own CoM reference."""
+        run = self._admissible(float(t_s), targets_xy_w)
+        com_follows = self._com_displacements(float(t_s), run)
+        if not run and np.allclose(com_follows, self._com_follows, rtol=0.0, atol=_SAME_M):
+            return None
+        try:
+            new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows)
+        except SaddlewalkError as err:
+            self.n_rejected += 1
+            first = min(run) if run else -1
+            level = logging.DEBUG if first in self._warned else logging.WARNING  # once per footstep
+            self._warned.add(first)
+            _LOG.log(level, "step adaptation at t = %.3f s rejected (kept the plan): %s", t_s, err)
+            return None
+        swing, swing_side = None, None
+        for i in run:
+            fs = new.footsteps[i]
+            if fs.t_liftoff_s <= t_s < fs.t_touchdown_s:
+                swing_side = fs.side
+                swing = retarget_swing(
+                    self.foot_state(fs.side, float(t_s)), t_switch_s=float(t_s), t_liftoff_s=fs.t_liftoff_s,
+                    t_touchdown_s=fs.t_touchdown_s, target_w=fs.position_w, target_yaw_rad=fs.yaw_rad,
+                    swing_height_m=new.request.swing_height_m,
+                )
+                self._swings[fs.side] = swing
+        self.plan = new
+        self._com_follows = com_follows
+        adaptation = Adaptation(t_s=float(t_s), plan=new, moved=tuple(run), swing=swing,
+                                swing_side=swing_side, positions_xy_w=np.array(list(run.values())))
+        self.history.append(adaptation)
+        return adaptation
+
+
+def with_swings(sample: PlanSample, swings: Sequence[tuple[str, RetargetedSwing]]) -> PlanSample:
+    """``sample`` with each (side, retargeted swing) over its window: that foot's position, velocity,
+    acceleration, yaw and rates replaced (new arrays; ``sample`` is unchanged)."""
+    if not swings:
+        return sample
+    t = sample.t_s
+    columns = {}
+    for side, swing in swings:
+        window = (t >= swing.t_switch_s) & (t <= swing.t_touchdown_s)
+        if not window.any():
+            continue
+        values = swing.sample(t[window])
+        for name, value in zip(_FOOT_FIELDS, values, strict=True):
+            key = f"{side}_foot_{name}"
+            column = columns.setdefault(key, getattr(sample, key).copy())
+            column[window] = value
+    return replace(sample, **columns) if columns else sample
+
+
+def mpc_step_targets(_t_s: float, _plan: Plan, sol: MpcSolution | None) -> dict[int, np.ndarray]:
+    """The step-adjusting MPC's footsteps (``sol.footsteps_xy_w`` by ``sol.footstep_indices``; world x, y
+    = plan x, y); none before the first solve or after a solver fallback."""
+    if sol is None or sol.fallback:
+        return {}
+    return dict(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+
+
+class StepAdaptationHook:
+    """Step adaptation in a :class:`controller.walk.Walk`. As its MPC-period hook
+    (:class:`controller.walk.MpcPeriodHook`): asks ``source`` for footsteps (time [s], current plan, the
+    last MPC solution or None) and, when the adapter applies them, has the walk follow the re-planned walk
+    and the retargeted swings from this tick on. As its MPC-reference hook (:meth:`anchor_footsteps`):
+    anchors the MPC's footstep cost to the walk's nominal footsteps."""
+
+    def __init__(self, adapter: StepAdapter, source: StepTargets) -> None:
+        self.adapter = adapter
+        self.source = source
+
+    def __call__(self, walk: Walk, tick: int, state: RobotState) -> None:
+        t_s = tick * walk.dt_s
+        targets = self.source(t_s, self.adapter.plan, walk.solution)
+        if targets and self.adapter.update(t_s, targets) is not None:
+            walk.replace_plan(self.adapter.plan, self.adapter.swings(t_s))
+
+    def anchor_footsteps(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference:
+        """The walk's MPC-reference hook: the footstep cost targets of ``ref`` set to the adapter's
+        :meth:`StepAdapter.nominal_xy_w` (a reference without footsteps is returned as it is)."""
+        if ref.footsteps is None:
+            return ref
+        nominal = self.adapter.nominal_xy_w(tick * walk.dt_s)
+        target = nominal[list(ref.footsteps.indices)] if ref.footsteps.indices else ref.footsteps.target_xy_w
+        return replace(ref, footsteps=replace(ref.footsteps, target_xy_w=target))
