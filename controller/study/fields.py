@@ -1,0 +1,163 @@
+"""A :class:`controller.walk.WalkConfig` seen as dotted field paths: read, override, flatten, hash.
+
+Paths are resolved through the nested frozen dataclasses (``gait.speed_mps``, ``mpc.constraint_set``,
+``push.force_w``), so a field renamed or added elsewhere only changes the strings of a spec, never this code.
+An override rebuilds the path's dataclasses with :func:`dataclasses.replace`, so every ``__post_init__``
+check runs; its error is re-raised naming the dotted path and the value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any
+
+from reference.errors import InvalidParameterError, SaddlewalkError
+
+__all__ = [
+    "apply_overrides",
+    "config_hash",
+    "field_names",
+    "flatten_config",
+    "get_field",
+    "stable_hash",
+    "with_field",
+]
+
+
+def _fields(obj_or_type: Any) -> dict[str, dataclasses.Field]:
+    return {f.name: f for f in dataclasses.fields(obj_or_type)}
+
+
+def _dataclass_type(hint: Any) -> type | None:
+    """The dataclass in a type hint (``BosParams`` for ``BosParams | None``), or None."""
+    if dataclasses.is_dataclass(hint) and isinstance(hint, type):
+        return hint
+    if typing.get_origin(hint) in (typing.Union, types.UnionType):
+        for arg in typing.get_args(hint):
+            if dataclasses.is_dataclass(arg) and isinstance(arg, type):
+                return arg
+    return None
+
+
+def field_names(config_type: type) -> list[str]:
+    """Every leaf field's dotted path of a dataclass type, nested dataclasses (also optional ones) expanded."""
+    hints = typing.get_type_hints(config_type)
+    names: list[str] = []
+    for name in _fields(config_type):
+        sub = _dataclass_type(hints[name])
+        names.extend(f"{name}.{n}" for n in field_names(sub)) if sub else names.append(name)
+    return names
+
+
+def get_field(config: Any, path: str) -> Any:
+    """The value at dotted ``path`` (an unset optional dataclass reads as its default instance)."""
+    obj = config
+    for i, part in enumerate(path.split(".")):
+        if not dataclasses.is_dataclass(obj) or part not in _fields(obj):
+            raise InvalidParameterError("field", path, _expected_fields(config, path.split(".")[:i]))
+        value = getattr(obj, part)
+        if value is None and i < path.count("."):
+            sub = _dataclass_type(typing.get_type_hints(type(obj))[part])
+            value = sub() if sub is not None else None
+        obj = value
+    return obj
+
+
+def _expected_fields(config: Any, prefix: list[str]) -> str:
+    obj = config
+    for part in prefix:
+        obj = get_field(obj, part)
+    if not dataclasses.is_dataclass(obj):
+        return f"no sub-field: {'.'.join(prefix)} is a plain value"
+    return "one of " + ", ".join(sorted(".".join([*prefix, n]) for n in _fields(obj)))
+
+
+def _coerce(current: Any, value: Any) -> Any:
+    """TOML and JSON give lists and ints: a list for a tuple field becomes a tuple, an int for a float field a
+    float (so ``1`` and ``1.0`` are one configuration, with one hash)."""
+    if isinstance(current, tuple) and isinstance(value, (list, tuple)):
+        if len(current) == len(value):
+            return tuple(_coerce(c, v) for c, v in zip(current, value, strict=True))
+        return tuple(value)
+    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def with_field(config: Any, path: str, value: Any) -> Any:
+    """A copy of ``config`` with dotted ``path`` set to ``value`` (validated by the dataclasses' checks).
+
+    Raises:
+        InvalidParameterError: the path names no field (the message lists the fields there), or the value is
+            rejected by the configuration (named by its dotted path).
+    """
+    get_field(config, path)  # an unknown path fails here, naming the fields that exist
+    return _replace_at(config, path.split("."), value, path)
+
+
+def _replace_at(config: Any, parts: list[str], value: Any, path: str) -> Any:
+    head, rest = parts[0], parts[1:]
+    current = getattr(config, head)
+    if rest:
+        child = current if current is not None else _dataclass_type(typing.get_type_hints(type(config))[head])()
+        new_value = _replace_at(child, rest, value, path)
+    else:
+        new_value = _coerce(current, value)
+        try:
+            return dataclasses.replace(config, **{head: new_value})
+        except InvalidParameterError as err:
+            raise InvalidParameterError(path, value, err.expected) from err
+        except (SaddlewalkError, TypeError, ValueError) as err:
+            raise InvalidParameterError(path, value, f"a value the configuration accepts ({err})") from err
+    try:
+        return dataclasses.replace(config, **{head: new_value})
+    except InvalidParameterError as err:  # a check of the parent that involves the new child
+        raise InvalidParameterError(path, value, f"{err}") from err
+
+
+def apply_overrides(config: Any, overrides: Mapping[str, Any]) -> Any:
+    """``config`` with every ``path: value`` of ``overrides`` applied in order."""
+    for path, value in overrides.items():
+        config = with_field(config, path, value)
+    return config
+
+
+def _leaf_value(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_leaf_value(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def flatten_config(config: Any, prefix: str = "") -> dict[str, Any]:
+    """Every leaf field as ``{dotted path: value}`` (tuples as lists, an unset optional dataclass as None)."""
+    out: dict[str, Any] = {}
+    hints = typing.get_type_hints(type(config))
+    for name in _fields(config):
+        value = getattr(config, name)
+        key = prefix + name
+        if dataclasses.is_dataclass(value):
+            out.update(flatten_config(value, key + "."))
+        elif value is None and _dataclass_type(hints[name]) is not None:
+            out[key] = None
+        else:
+            out[key] = _leaf_value(value)
+    return out
+
+
+def stable_hash(obj: Any) -> str:
+    """16 hex digits of the SHA-256 of ``obj`` as sorted JSON (the same in every process and on every host)."""
+    text = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def config_hash(config: Any) -> str:
+    """A configuration's identity: :func:`stable_hash` of its flattened fields."""
+    return stable_hash(flatten_config(config))

@@ -1,0 +1,62 @@
+"""Each case in its own process: forked from a preloaded fork server, killed at its hard time limit.
+
+A case that segfaults, is killed or overruns takes only its own process with it; the worker that waits for
+it (a local pool process or a Dask worker) reports an error outcome and stays up. The fork server
+(``multiprocessing``'s ``forkserver`` start method) imports the walking stack once per worker, so a case
+costs a fork, not a fresh interpreter.
+
+A daemonic process may not have children (Dask workers are daemonic unless ``distributed.worker.daemon`` is
+False): there the case runs in the worker itself and only the per-footstep timeout applies.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import time
+from multiprocessing.connection import Connection
+
+from controller.study.cases import CaseOutcome, CaseTask, run_case
+
+__all__ = ["HARD_LIMIT_GRACE_S", "PRELOAD_MODULES", "execute"]
+
+#: The case's process is killed this long after its timeout [s] (the walk checks its deadline per footstep).
+HARD_LIMIT_GRACE_S = 5.0
+#: Imported once by each worker's fork server, inherited by every case's process.
+PRELOAD_MODULES = ["controller.study.cases", "controller.walk"]
+
+_CONTEXT = multiprocessing.get_context("forkserver")
+_CONTEXT.set_forkserver_preload(PRELOAD_MODULES)
+
+
+def _child(task: CaseTask, conn: Connection) -> None:
+    conn.send(run_case(task))
+    conn.close()
+
+
+def execute(task: CaseTask) -> CaseOutcome:
+    """Run ``task`` in a child process (or in this one if it is daemonic); never raises for the case's sake."""
+    if multiprocessing.current_process().daemon:
+        return run_case(task)
+    t0 = time.monotonic()
+    recv, send = _CONTEXT.Pipe(duplex=False)
+    proc = _CONTEXT.Process(target=_child, args=(task, send), name=f"case-{task.case_id}")
+    proc.start()
+    send.close()
+    limit_s = task.timeout_s + HARD_LIMIT_GRACE_S
+    outcome: CaseOutcome | None = None
+    try:
+        if not recv.poll(limit_s):
+            proc.kill()
+            proc.join()
+            return CaseOutcome.failed(task, f"timeout: killed after {limit_s:.0f} s", time.monotonic() - t0)
+        try:
+            outcome = recv.recv()
+        except EOFError:
+            outcome = None  # the process died before it could answer
+    finally:
+        recv.close()
+    proc.join()
+    if outcome is None:
+        return CaseOutcome.failed(task, f"crash: the case's process died (exit code {proc.exitcode})",
+                                  time.monotonic() - t0)
+    return outcome
