@@ -46,7 +46,7 @@ def _dataclass_type(hint: Any) -> type | None:
 
 
 def field_names(config_type: type) -> list[str]:
-    """Every leaf field's dotted path of a dataclass type, nested dataclasses (also optional ones) expanded."""
+    """Every leaf field's dotted path of a dataclass type, nested (also optional) dataclasses expanded."""
     hints = typing.get_type_hints(config_type)
     names: list[str] = []
     for name in _fields(config_type):
@@ -105,7 +105,8 @@ def _replace_at(config: Any, parts: list[str], value: Any, path: str) -> Any:
     head, rest = parts[0], parts[1:]
     current = getattr(config, head)
     if rest:
-        child = current if current is not None else _dataclass_type(typing.get_type_hints(type(config))[head])()
+        sub_type = _dataclass_type(typing.get_type_hints(type(config))[head])
+        child = current if current is not None else sub_type()
         new_value = _replace_at(child, rest, value, path)
     else:
         new_value = _coerce(current, value)
@@ -153,7 +154,7 @@ def flatten_config(config: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def stable_hash(obj: Any) -> str:
-    """16 hex digits of the SHA-256 of ``obj`` as sorted JSON (the same in every process and on every host)."""
+    """16 hex digits of the SHA-256 of ``obj`` as sorted JSON (the same in every process and host)."""
     text = json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -34,7 +34,7 @@ def _child(task: CaseTask, conn: Connection) -> None:
 
 
 def execute(task: CaseTask) -> CaseOutcome:
-    """Run ``task`` in a child process (or in this one if it is daemonic); never raises for the case's sake."""
+    """Run ``task`` in a child process (in this one if it is daemonic); never raises for the case's sake."""
     if multiprocessing.current_process().daemon:
         return run_case(task)
     t0 = time.monotonic()

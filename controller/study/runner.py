@@ -72,7 +72,8 @@ class Cell:
             return config_hash(self.config)
         b = self.bisection
         probe = config_hash(b.config_at(0.5 * (b.lo + b.hi)))
-        return stable_hash({"probe": probe, "labels": dict(self.labels), "lo": b.lo, "hi": b.hi, "tol": b.tol})
+        return stable_hash({"probe": probe, "labels": dict(self.labels), "lo": b.lo, "hi": b.hi,
+                            "tol": b.tol})
 
 
 @dataclass(frozen=True)
@@ -151,7 +152,8 @@ class _CellState:
             self.hi = row["bisect_value"]
 
     def summary(self) -> dict[str, Any]:
-        out: dict[str, Any] = {"cell_id": self.cell_id, **{f"cell.{k}": v for k, v in self.cell.labels.items()}}
+        out: dict[str, Any] = {"cell_id": self.cell_id}
+        out.update({f"cell.{k}": v for k, v in self.cell.labels.items()})
         out["status"] = "error" if self.error else "done"
         out["error"] = self.error
         out["n_walks"] = len(self.rows)
@@ -235,7 +237,8 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
                 bar.update()
                 continue
             outputs = str(results_dir / "logs" / case_id) if options.keep_logs else None
-            submit(_Job(state, CaseTask(case_id, config, options.timeout_s, options.case_fn, outputs), value, 1))
+            task = CaseTask(case_id, config, options.timeout_s, options.case_fn, outputs)
+            submit(_Job(state, task, value, 1))
             return
         bar.update(0)
 
@@ -267,5 +270,5 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
         bar.close()
     cell_rows = [s.summary() for s in states]
     write_cells(results_dir, cell_rows)
-    return SweepReport(results_dir, counts["run"], counts["skipped"], counts["fell"], counts["errors"], cell_rows,
-                       time.monotonic() - t0, engine.kind)
+    return SweepReport(results_dir, counts["run"], counts["skipped"], counts["fell"], counts["errors"],
+                       cell_rows, time.monotonic() - t0, engine.kind)
