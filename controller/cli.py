@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from controller.study.cli import add_study_commands
 from reference.errors import InvalidParameterError, SaddlewalkError, SolverError
 
 __all__ = ["build_parser", "main", "push_force_from_args"]
@@ -55,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
     w.add_argument("--quiet", action="store_true", help="no per-step progress lines")
+    add_study_commands(sub)  # sweep, push
     return parser
 
 
@@ -150,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "walk":
             return _walk(args)
+        if hasattr(args, "handler"):
+            return args.handler(args)
     except InvalidParameterError as err:
         print(f"saddlewalk: error: {err}", file=sys.stderr)
         return EXIT_BAD_ARGS

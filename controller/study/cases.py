@@ -29,7 +29,8 @@ class CaseTimeoutError(SaddlewalkError, TimeoutError):
 
 @dataclass(frozen=True)
 class CaseTask:
-    """What a worker runs: ``case_fn(config, deadline, outputs_dir)`` within ``timeout_s`` [s] of wall time.
+    """What a worker runs: ``case_fn(config, deadline, outputs_dir)`` within ``timeout_s`` [s] of wall time;
+    its process is killed ``kill_grace_s`` [s] later if it has not returned by then.
 
     ``case_fn`` must be a module-level function (it is pickled by reference to reach other processes).
     """
@@ -39,6 +40,7 @@ class CaseTask:
     timeout_s: float
     case_fn: CaseFunction
     outputs_dir: str | None = None
+    kill_grace_s: float = 5.0
 
 
 @dataclass(frozen=True)

@@ -17,10 +17,8 @@ from multiprocessing.connection import Connection
 
 from controller.study.cases import CaseOutcome, CaseTask, run_case
 
-__all__ = ["HARD_LIMIT_GRACE_S", "PRELOAD_MODULES", "execute"]
+__all__ = ["PRELOAD_MODULES", "execute"]
 
-#: The case's process is killed this long after its timeout [s] (the walk checks its deadline per footstep).
-HARD_LIMIT_GRACE_S = 5.0
 #: Imported once by each worker's fork server, inherited by every case's process.
 PRELOAD_MODULES = ["controller.study.cases", "controller.walk"]
 
@@ -34,7 +32,7 @@ def _child(task: CaseTask, conn: Connection) -> None:
 
 
 def execute(task: CaseTask) -> CaseOutcome:
-    """Run ``task`` in a child process (in this one if it is daemonic); never raises for the case's sake."""
+    """Run ``task`` in a child process (in this one if it is daemonic); never raises for the case."""
     if multiprocessing.current_process().daemon:
         return run_case(task)
     t0 = time.monotonic()
@@ -42,7 +40,7 @@ def execute(task: CaseTask) -> CaseOutcome:
     proc = _CONTEXT.Process(target=_child, args=(task, send), name=f"case-{task.case_id}")
     proc.start()
     send.close()
-    limit_s = task.timeout_s + HARD_LIMIT_GRACE_S
+    limit_s = task.timeout_s + task.kill_grace_s
     outcome: CaseOutcome | None = None
     try:
         if not recv.poll(limit_s):

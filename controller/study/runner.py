@@ -78,13 +78,15 @@ class Cell:
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How cases run: ``timeout_s`` [s] per case, ``retries`` after a crash, timeout or lost worker,
+    """How cases run: ``timeout_s`` [s] per case (checked by the walk at every footstep; its process is
+    killed ``kill_grace_s`` [s] later), ``retries`` after a failure (crash, timeout, lost worker),
     ``keep_logs`` (each run's log and plot under ``RESULTS/logs/<case_id>``), the case function."""
 
     timeout_s: float = 900.0
     retries: int = 1
     keep_logs: bool = False
     case_fn: CaseFunction = run_walk_case
+    kill_grace_s: float = 5.0
 
     def __post_init__(self) -> None:
         if not (isinstance(self.timeout_s, (int, float)) and self.timeout_s > 0):
@@ -199,7 +201,7 @@ def _outcome(future: Future, job: _Job) -> CaseOutcome:
         return CaseOutcome.failed(job.task, f"lost worker: {type(err).__name__}: {err}", float("nan"))
 
 
-def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options: RunOptions = RunOptions(), *,
+def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options: RunOptions | None = None, *,
               progress: bool = True, on_row: Callable[[dict[str, Any]], None] | None = None) -> SweepReport:
     """Run every cell on ``engine``, writing each finished case's row to ``results_dir`` as it finishes.
 
@@ -210,6 +212,7 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
     from tqdm.auto import tqdm
 
     t0 = time.monotonic()
+    options = options or RunOptions()
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     finished = finished_rows(results_dir)
@@ -237,7 +240,8 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
                 bar.update()
                 continue
             outputs = str(results_dir / "logs" / case_id) if options.keep_logs else None
-            task = CaseTask(case_id, config, options.timeout_s, options.case_fn, outputs)
+            task = CaseTask(case_id, config, options.timeout_s, options.case_fn, outputs,
+                            options.kill_grace_s)
             submit(_Job(state, task, value, 1))
             return
         bar.update(0)
