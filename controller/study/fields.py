@@ -91,42 +91,76 @@ def _coerce(current: Any, value: Any) -> Any:
 
 
 def with_field(config: Any, path: str, value: Any) -> Any:
-    """A copy of ``config`` with dotted ``path`` set to ``value`` (validated by the dataclasses' checks).
-
-    Raises:
-        InvalidParameterError: the path names no field (the message lists the fields there), or the value is
-            rejected by the configuration (named by its dotted path).
-    """
-    get_field(config, path)  # an unknown path fails here, naming the fields that exist
-    return _replace_at(config, path.split("."), value, path)
-
-
-def _replace_at(config: Any, parts: list[str], value: Any, path: str) -> Any:
-    head, rest = parts[0], parts[1:]
-    current = getattr(config, head)
-    if rest:
-        sub_type = _dataclass_type(typing.get_type_hints(type(config))[head])
-        child = current if current is not None else sub_type()
-        new_value = _replace_at(child, rest, value, path)
-    else:
-        new_value = _coerce(current, value)
-        try:
-            return dataclasses.replace(config, **{head: new_value})
-        except InvalidParameterError as err:
-            raise InvalidParameterError(path, value, err.expected) from err
-        except (SaddlewalkError, TypeError, ValueError) as err:
-            raise InvalidParameterError(path, value, f"a value the configuration accepts ({err})") from err
-    try:
-        return dataclasses.replace(config, **{head: new_value})
-    except InvalidParameterError as err:  # a check of the parent that involves the new child
-        raise InvalidParameterError(path, value, f"{err}") from err
+    """A copy of ``config`` with dotted ``path`` set to ``value``; see :func:`apply_overrides`."""
+    return apply_overrides(config, {path: value})
 
 
 def apply_overrides(config: Any, overrides: Mapping[str, Any]) -> Any:
-    """``config`` with every ``path: value`` of ``overrides`` applied in order."""
+    """``config`` with every ``path: value`` of ``overrides`` set, each nested dataclass rebuilt once with
+    :func:`dataclasses.replace` (so every ``__post_init__`` check runs on the new values together).
+
+    A field whose default is None and whose value is what ``__post_init__`` derives from the others (the
+    gait's step length from its speed) is derived again from the new values, unless it is overridden too.
+
+    Raises:
+        InvalidParameterError: a path names no field (the message lists the fields there), or the
+            configuration rejects a value (named by its dotted path).
+    """
+    tree: dict[str, Any] = {}
     for path, value in overrides.items():
-        config = with_field(config, path, value)
-    return config
+        get_field(config, path)  # an unknown path fails here, naming the fields that exist
+        node = tree
+        *heads, leaf = path.split(".")
+        for head in heads:
+            node = node.setdefault(head, {})
+        node[leaf] = _Leaf(path, value)
+    return _apply_tree(config, tree, "")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Leaf:
+    path: str
+    value: Any
+
+
+def _apply_tree(config: Any, tree: dict[str, Any], prefix: str) -> Any:
+    hints = typing.get_type_hints(type(config))
+    changes: dict[str, Any] = {}
+    for head, node in tree.items():
+        current = getattr(config, head)
+        if isinstance(node, _Leaf):
+            changes[head] = _coerce(current, node.value)
+        else:
+            child = current if current is not None else _dataclass_type(hints[head])()
+            changes[head] = _apply_tree(child, node, f"{prefix}{head}.")
+    try:
+        return dataclasses.replace(config, **_derived_fields(config, changes), **changes)
+    except InvalidParameterError as err:
+        if err.name.startswith(prefix) and err.name.count(".") > prefix.count("."):
+            raise  # already named by its dotted path (a nested dataclass)
+        leaf = tree.get(err.name)
+        value = leaf.value if isinstance(leaf, _Leaf) else err.value
+        raise InvalidParameterError(f"{prefix}{err.name}", value, err.expected) from err
+    except (SaddlewalkError, TypeError, ValueError) as err:
+        where = prefix.rstrip(".") or type(config).__name__
+        raise InvalidParameterError(where, {k: getattr(n, "value", n) for k, n in tree.items()},
+                                    f"values the configuration accepts ({err})") from err
+
+
+def _derived_fields(config: Any, changes: Mapping[str, Any]) -> dict[str, None]:
+    """The None-default fields of ``config`` not in ``changes`` that hold the value ``__post_init__`` derives:
+    reset to None so that they follow the changed fields."""
+    derived: dict[str, None] = {}
+    for f in dataclasses.fields(config):
+        if f.name in changes or f.default is not None or getattr(config, f.name) is None:
+            continue
+        try:
+            again = getattr(dataclasses.replace(config, **{f.name: None}), f.name)
+        except (SaddlewalkError, TypeError, ValueError):
+            continue
+        if again == getattr(config, f.name):
+            derived[f.name] = None
+    return derived
 
 
 def _leaf_value(value: Any) -> Any:
@@ -138,7 +172,8 @@ def _leaf_value(value: Any) -> Any:
 
 
 def flatten_config(config: Any, prefix: str = "") -> dict[str, Any]:
-    """Every leaf field as ``{dotted path: value}`` (tuples as lists, an unset optional dataclass as None)."""
+    """Every leaf field as ``{dotted path: value}`` (tuples as lists; an unset optional dataclass gives its
+    fields' paths with None)."""
     out: dict[str, Any] = {}
     hints = typing.get_type_hints(type(config))
     for name in _fields(config):
@@ -146,8 +181,8 @@ def flatten_config(config: Any, prefix: str = "") -> dict[str, Any]:
         key = prefix + name
         if dataclasses.is_dataclass(value):
             out.update(flatten_config(value, key + "."))
-        elif value is None and _dataclass_type(hints[name]) is not None:
-            out[key] = None
+        elif value is None and (sub := _dataclass_type(hints[name])) is not None:
+            out.update(dict.fromkeys((f"{key}.{n}" for n in field_names(sub)), None))  # unset: same columns
         else:
             out[key] = _leaf_value(value)
     return out

@@ -258,7 +258,8 @@ def build_cells(spec: SweepSpec, base_config: Any = None) -> list[Cell]:
     """
     from controller.walk import WalkConfig
 
-    base = apply_overrides(base_config if base_config is not None else WalkConfig(), dict(spec.base))
+    start = base_config if base_config is not None else WalkConfig()
+    base = apply_overrides(start, dict(spec.base))
     for axis in spec.axes:
         get_field(base, axis.path)
     groups: Sequence[tuple[tuple[str, Any], ...]] = spec.cases or ((),)
@@ -266,7 +267,7 @@ def build_cells(spec: SweepSpec, base_config: Any = None) -> list[Cell]:
     for point in itertools.product(*(axis.values for axis in spec.axes)):
         for group in groups:
             overrides = {**dict(zip((a.path for a in spec.axes), point, strict=True)), **dict(group)}
-            config = apply_overrides(base, overrides)
+            config = apply_overrides(start, {**dict(spec.base), **overrides})  # all at once: see fields
             _check_robot(config, "robot")
             cells.append(_cell(spec.bisect, overrides, config))
     return cells
