@@ -32,6 +32,12 @@ class Engine:
         self.executor, self.kind, self.workers, self.address = executor, kind, workers, address
         self.generation = 0  # counts the local pools that replaced a broken one
 
+    @property
+    def max_in_flight(self) -> int:
+        """Cases submitted at once: one per local worker (so a broken pool loses only running cases); twice
+        the cluster's threads on Dask (so no worker waits for the driver)."""
+        return self.workers if self.kind == "local" else 2 * self.workers
+
     def submit(self, fn: Callable[[Any], Any], arg: Any) -> Future:
         return self.executor.submit(fn, arg)
 

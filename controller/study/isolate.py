@@ -27,7 +27,11 @@ _CONTEXT.set_forkserver_preload(PRELOAD_MODULES)
 
 
 def _child(task: CaseTask, conn: Connection) -> None:
-    conn.send(run_case(task))
+    outcome = run_case(task)
+    try:
+        conn.send(outcome)
+    except BrokenPipeError:  # nobody waits any more: its worker was killed (a rerun will run it)
+        return
     conn.close()
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Future, wait
 from dataclasses import dataclass, field, replace
@@ -220,15 +221,22 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
     total = sum(c.bisection.iterations if c.bisection else 1 for c in cells)
     counts = {"run": 0, "skipped": 0, "fell": 0, "errors": 0}
     in_flight: dict[Future, _Job] = {}
+    ready: deque[_Job] = deque()  # at most engine.max_in_flight are submitted: a broken pool loses no more
     bar = tqdm(total=total, unit="walk", disable=not progress, dynamic_ncols=True)
 
     def submit(job: _Job) -> None:
-        try:
-            future = engine.submit(execute, job.task)
-        except BrokenExecutor:
-            engine.renew(engine.generation)
-            future = engine.submit(execute, job.task)
-        in_flight[future] = replace(job, generation=engine.generation)
+        ready.append(job)
+        drain()
+
+    def drain() -> None:
+        while ready and len(in_flight) < engine.max_in_flight:
+            job = ready.popleft()
+            try:
+                future = engine.submit(execute, job.task)
+            except BrokenExecutor:
+                engine.renew(engine.generation)
+                future = engine.submit(execute, job.task)
+            in_flight[future] = replace(job, generation=engine.generation)
 
     def advance(state: _CellState) -> None:
         while (probe := state.next_probe()) is not None:
@@ -270,6 +278,7 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
                 bar.update()
                 bar.set_postfix(fell=counts["fell"], errors=counts["errors"], skipped=counts["skipped"])
                 advance(job.state)
+            drain()
     finally:
         bar.close()
     cell_rows = [s.summary() for s in states]
