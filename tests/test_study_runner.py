@@ -42,18 +42,16 @@ def test_failures_are_retried_once_then_recorded_and_a_rerun_skips_finished_case
     results = tmp_path / "results"
     with open_engine(workers=2) as engine:
         report = run_cells(cells, results, engine, _options(), progress=False)
-    assert (report.n_run, report.n_skipped, report.n_fell, report.n_errors) == (4, 0, 1, 1)
-    rows = {r["case_id"]: r for r in load_cases(results).to_pylist()}
-    assert set(rows) == set(ids)
-    ok, fell, crash_once, crash_always = (rows[i] for i in ids)
-    assert (ok["status"], ok["fell"], ok["attempts"], ok["survived"]) == ("done", False, 1, True)
-    assert (fell["status"], fell["fell"], fell["survived"]) == ("done", True, False)
-    assert (crash_once["status"], crash_once["attempts"]) == ("done", 2)
-    assert crash_always["status"] == "error" and crash_always["attempts"] == 2
-    assert "crash" in crash_always["error"] and "-9" in crash_always["error"]
-    assert [len(fakes.runs(i)) for i in ids] == [1, 1, 2, 2]  # only the crashed cases ran again
-
-    with open_engine(workers=2) as engine:
+        assert (report.n_run, report.n_skipped, report.n_fell, report.n_errors) == (4, 0, 1, 1)
+        rows = {r["case_id"]: r for r in load_cases(results).to_pylist()}
+        assert set(rows) == set(ids)
+        ok, fell, crash_once, crash_always = (rows[i] for i in ids)
+        assert (ok["status"], ok["fell"], ok["attempts"], ok["survived"]) == ("done", False, 1, True)
+        assert (fell["status"], fell["fell"], fell["survived"]) == ("done", True, False)
+        assert (crash_once["status"], crash_once["attempts"]) == ("done", 2)
+        assert crash_always["status"] == "error" and crash_always["attempts"] == 2
+        assert "crash" in crash_always["error"] and "-9" in crash_always["error"]
+        assert [len(fakes.runs(i)) for i in ids] == [1, 1, 2, 2]  # only the crashed cases ran again
         again = run_cells(cells, results, engine, _options(), progress=False)
     assert (again.n_run, again.n_skipped) == (1, 3)  # only the error row is run again
     assert [len(fakes.runs(i)) for i in ids] == [1, 1, 2, 4]

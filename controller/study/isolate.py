@@ -1,9 +1,10 @@
-"""Each case in its own process: forked from a preloaded fork server, killed at its hard time limit.
+"""Each case in its own process: forked, killed at its hard time limit.
 
 A case that segfaults, is killed or overruns takes only its own process with it; the worker that waits for
-it (a local pool process or a Dask worker) reports an error outcome and stays up. The fork server
-(``multiprocessing``'s ``forkserver`` start method) imports the walking stack once per worker, so a case
-costs a fork, not a fresh interpreter.
+it (a local pool process or a Dask worker) reports an error outcome and stays up. A single-threaded worker
+(a local pool process) forks itself; a threaded one (a Dask worker) forks from a fork server
+(``multiprocessing``'s ``forkserver``, which imports the walking stack once per worker), since forking a
+threaded process is unsafe. Either way a case costs a fork, not a fresh interpreter.
 
 A daemonic process may not have children (Dask workers are daemonic unless ``distributed.worker.daemon`` is
 False): there the case runs in the worker itself and only the per-footstep timeout applies.
@@ -12,6 +13,7 @@ False): there the case runs in the worker itself and only the per-footstep timeo
 from __future__ import annotations
 
 import multiprocessing
+import threading
 import time
 from multiprocessing.connection import Connection
 
@@ -22,8 +24,12 @@ __all__ = ["PRELOAD_MODULES", "execute"]
 #: Imported once by each worker's fork server, inherited by every case's process.
 PRELOAD_MODULES = ["controller.study.cases", "controller.walk"]
 
-_CONTEXT = multiprocessing.get_context("forkserver")
-_CONTEXT.set_forkserver_preload(PRELOAD_MODULES)
+_FORKSERVER = multiprocessing.get_context("forkserver")
+_FORKSERVER.set_forkserver_preload(PRELOAD_MODULES)
+
+
+def _context() -> multiprocessing.context.BaseContext:
+    return multiprocessing.get_context("fork") if threading.active_count() == 1 else _FORKSERVER
 
 
 def _child(task: CaseTask, conn: Connection) -> None:
@@ -40,8 +46,9 @@ def execute(task: CaseTask) -> CaseOutcome:
     if multiprocessing.current_process().daemon:
         return run_case(task)
     t0 = time.monotonic()
-    recv, send = _CONTEXT.Pipe(duplex=False)
-    proc = _CONTEXT.Process(target=_child, args=(task, send), name=f"case-{task.case_id}")
+    context = _context()
+    recv, send = context.Pipe(duplex=False)
+    proc = context.Process(target=_child, args=(task, send), name=f"case-{task.case_id}")
     proc.start()
     send.close()
     limit_s = task.timeout_s + task.kill_grace_s
