@@ -4,7 +4,9 @@ Behaviour is chosen by the configuration, so that it travels to any worker proce
 ``gait.speed_mps >= FALL_SPEED_MPS`` or with a push of more than ``FATAL_PUSH_N`` (any direction);
 ``sim.noise_seed`` picks a failure: CRASH_ONCE_SEED kills its own process on its first attempt,
 CRASH_ALWAYS_SEED on every attempt, HANG_SEED sleeps past any deadline. ``gait.swing_height_m`` * 10 is how
-long it runs [s]. Every execution leaves a file in ``$SADDLEWALK_FAKE_DIR`` (to count runs and find pids).
+long it runs [s]. Every execution leaves a file in its marker folder (to count runs): ``RESULTS/markers``
+when it is given an outputs folder (``RESULTS/logs/<case_id>``, with ``keep_logs``: that reaches processes
+started before the test), else ``$SADDLEWALK_FAKE_DIR``.
 """
 
 from __future__ import annotations
@@ -23,7 +25,11 @@ CRASH_ONCE_SEED, CRASH_ALWAYS_SEED, HANG_SEED = 101, 102, 103
 ENV_DIR = "SADDLEWALK_FAKE_DIR"
 
 
-def marker_dir() -> Path:
+def marker_dir(outputs_dir: Path | None = None) -> Path:
+    if outputs_dir is not None:
+        folder = Path(outputs_dir).parents[1] / "markers"
+        folder.mkdir(exist_ok=True)
+        return folder
     return Path(os.environ[ENV_DIR])
 
 
@@ -35,7 +41,7 @@ def runs(case_id: str | None = None) -> list[Path]:
 def fake_case(config: Any, deadline_monotonic_s: float, outputs_dir: Path | None) -> dict[str, Any]:
     from controller.study.fields import config_hash
 
-    folder = marker_dir()
+    folder = marker_dir(outputs_dir)
     case_id = config_hash(config)
     (folder / f"run-{case_id}-{uuid.uuid4().hex[:8]}").write_text(str(os.getpid()))
     (folder / f"started-{config.sim.noise_seed}-{os.getpid()}").touch()
