@@ -56,6 +56,10 @@ def plot_push_polar(cases: pd.DataFrame, cells: pd.DataFrame, path: Path, *, val
         ax.plot(theta, np.append(sel.to_numpy(), sel.iloc[0]), "o-")
         ax.set_title(f"{panel}\nlargest survived push {unit}", fontsize=10)
         ax.set_rlim(0, 1.1 * rmax if rmax > 0 else 1.0)
+        ax.set_theta_zero_location("N")  # forward up
+        if "cell.direction_deg" in cells:  # relative to the stance foot: outward to the right
+            ax.set_theta_direction(-1)
+            ax.set_thetagrids([0, 90, 180, 270], ["forward", "outward", "backward", "inward"])
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -74,7 +78,10 @@ def plot_fall_heatmap(cases: pd.DataFrame, x: str, y: str, path: Path) -> Path:
     frame = cases.assign(failed=(cases["fell"].fillna(True).astype(bool)) | (cases["status"] != "done"))
     table = frame.pivot_table(index=y, columns=x, values="failed", aggfunc="mean")
     plt, fig, ax = _figure(figsize=(6, 4.5))
-    im = ax.imshow(table.to_numpy(float), origin="lower", vmin=0, vmax=1, cmap="Reds", aspect="auto")
+    cmap = matplotlib_colormap("Reds")
+    cmap.set_bad("lightgrey")  # no case with these values
+    im = ax.imshow(np.ma.masked_invalid(table.to_numpy(float)), origin="lower", vmin=0, vmax=1, cmap=cmap,
+                   aspect="auto")
     ax.set_xticks(range(len(table.columns)), [_tick(v) for v in table.columns])
     ax.set_yticks(range(len(table.index)), [_tick(v) for v in table.index])
     ax.set_xlabel(x)
@@ -105,17 +112,21 @@ def plot_mos_vs_margin(cases: pd.DataFrame, path: Path) -> Path:
     return path
 
 
-def _varying(cases: pd.DataFrame, skip: tuple[str, ...] = ()) -> list[str]:
-    config_cols = [c for c in cases.columns if "." in c and not c.startswith(("cell.", "time_split_s."))
-                   and c not in skip]
-    return [c for c in config_cols if cases[c].map(repr).nunique() > 1]
+def _varying(frame: pd.DataFrame, columns: list[str]) -> list[str]:
+    return [c for c in columns if c in frame and frame[c].map(repr).nunique() > 1]
+
+
+def matplotlib_colormap(name: str):
+    import matplotlib
+
+    return matplotlib.colormaps[name].copy()
 
 
 def plot_results(results_dir: Path, out_dir: Path | None = None, *, x: str | None = None,
                  y: str | None = None) -> list[Path]:
     """Every standard figure the results support; returns the PNG paths (in ``out_dir``, default RESULTS).
 
-    The heatmap uses ``x`` and ``y`` (default: the first two config fields that vary, besides the push).
+    The heatmap uses ``x`` and ``y`` (default: the first two swept fields of the spec).
     """
     results_dir = Path(results_dir)
     out_dir = Path(out_dir) if out_dir is not None else results_dir
@@ -128,11 +139,12 @@ def plot_results(results_dir: Path, out_dir: Path | None = None, *, x: str | Non
     if "bisect_survived" in cells and cells["bisect_survived"].notna().any():
         unit = "[m/s]" if "cell.direction_deg" in cells else ""
         paths.append(plot_push_polar(cases, cells, out_dir / "push_polar.png", unit=unit))
-    varying = _varying(cases, skip=("push.force_w", "push.start_s"))
-    if x is None and y is None and len(varying) >= 2:
-        x, y = varying[0], varying[1]
+    swept = _varying(cells, [c for c in cells.columns if c.startswith("cell.")])  # the spec's axes
+    swept = [c[len("cell."):] for c in swept if c[len("cell."):] in cases]
+    if x is None and y is None and len(swept) >= 2:
+        x, y = swept[0], swept[1]
     if x is not None and y is not None:
         paths.append(plot_fall_heatmap(cases, x, y, out_dir / "fall_rate.png"))
-    if MARGIN in varying and "min_mos_m" in cases:
+    if _varying(cases, [MARGIN]) and "min_mos_m" in cases:
         paths.append(plot_mos_vs_margin(cases, out_dir / "mos_vs_margin.png"))
     return paths
