@@ -23,6 +23,7 @@ speed_mps = { start = 0.2, stop = 0.6, step = 0.2 }
 [[cases]]
 "gait.turn_rate_rps" = 0.0
 [[cases]]
+name = "turning"
 "gait.turn_rate_rps" = 0.3
 """
 
@@ -38,6 +39,7 @@ def test_toml_spec_is_the_cartesian_product_times_the_cases(tmp_path: Path) -> N
     assert margins == [0.0, 0.01, 0.02] and speeds == [0.2, 0.4, 0.6]  # ranges include stop, no 0.6000001
     assert {c.config.gait.n_steps for c in cells} == {4}
     assert {c.config.gait.turn_rate_rps for c in cells} == {0.0, 0.3}
+    assert {c.labels["case"] for c in cells} == {"case 0", "turning"}
     assert len({c.cell_id for c in cells}) == len(cells)
 
 

@@ -96,7 +96,7 @@ def _spec_from_args(args: argparse.Namespace):
     axes = {a.path: list(a.values) for a in spec.axes}
     axes.update(dict(parse_assignment(a, option="--axis") for a in args.axis))
     data["axes"] = axes
-    data["cases"] = [dict(c) for c in spec.cases]
+    data["cases"] = [{"name": n, **dict(c)} for n, c in zip(spec.case_names, spec.cases, strict=True)]
     data.update(name=spec.name, timeout_s=args.timeout or spec.timeout_s,
                 retries=spec.retries if args.retries is None else args.retries)
     if args.bisect is not None:

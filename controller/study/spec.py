@@ -10,6 +10,7 @@ Format (every key a dotted :class:`controller.walk.WalkConfig` path, quoted, or 
     "mpc.mos_margin_m" = { start = 0.0, stop = 0.02, num = 3 }     # inclusive linspace
     "gait.speed_mps" = { start = 0.2, stop = 0.6, step = 0.2 }     # stop included
     [[cases]]                           # explicit cases, each crossed with the axes
+    name = "turn"                       # optional: the case's name (column cell.case)
     "gait.turn_rate_rps" = 0.3
     [bisect]                            # per cell: the largest value that survives
     field = "push.force_w"
@@ -81,6 +82,7 @@ class SweepSpec:
     base: tuple[tuple[str, Any], ...] = ()
     axes: tuple[Axis, ...] = ()
     cases: tuple[tuple[tuple[str, Any], ...], ...] = ()
+    case_names: tuple[str, ...] = ()
     bisect: BisectSpec | None = None
     name: str = "sweep"
     timeout_s: float = 900.0
@@ -184,8 +186,10 @@ def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
     retries = data.get("retries", SweepSpec.retries)
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise InvalidParameterError("retries", retries, "an integer >= 0")
-    return SweepSpec(base, axes, tuple(tuple(_flatten(c).items()) for c in cases), bisect,
-                     str(data.get("name", SweepSpec.name)), timeout_s, retries)
+    names = tuple(str(c.get("name", f"case {i}")) for i, c in enumerate(cases))
+    groups = tuple(tuple(_flatten({k: v for k, v in c.items() if k != "name"}).items()) for c in cases)
+    return SweepSpec(base, axes, groups, names, bisect, str(data.get("name", SweepSpec.name)), timeout_s,
+                     retries)
 
 
 def load_spec(path: Path) -> SweepSpec:
@@ -263,13 +267,15 @@ def build_cells(spec: SweepSpec, base_config: Any = None) -> list[Cell]:
     for axis in spec.axes:
         get_field(base, axis.path)
     groups: Sequence[tuple[tuple[str, Any], ...]] = spec.cases or ((),)
+    names: Sequence[str | None] = spec.case_names or (None,) * len(groups)
     cells: list[Cell] = []
     for point in itertools.product(*(axis.values for axis in spec.axes)):
-        for group in groups:
+        for name, group in zip(names, groups, strict=True):
             overrides = {**dict(zip((a.path for a in spec.axes), point, strict=True)), **dict(group)}
             config = apply_overrides(start, {**dict(spec.base), **overrides})  # all at once: see fields
             _check_robot(config, "robot")
-            cells.append(_cell(spec.bisect, overrides, config))
+            labels = {**({"case": name} if name is not None else {}), **overrides}
+            cells.append(_cell(spec.bisect, labels, config))
     return cells
 
 

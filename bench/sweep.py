@@ -1,0 +1,75 @@
+"""Sweep machinery speed: 16 short walks on 2 local worker processes against the same walks one after another.
+
+Usage: ``python bench/sweep.py [--cases 16] [--workers 2] [--json]``. The serial run calls the case function
+in this process, one case after another; the parallel run is ``controller.study.run_cells`` on a fresh local
+pool (its start-up included). ``overhead_s_per_case`` is the parallel run's wall time beyond the walks
+themselves, per case: (parallel_s * workers - sum of the cases' own times) / cases. Timings depend on the
+machine's load: compare within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import _bench  # noqa: F401  (must come first: fixes sys.path)
+
+from controller.study.cases import run_walk_case
+from controller.study.engines import open_engine
+from controller.study.runner import RunOptions, run_cells
+from controller.study.spec import build_cells, spec_from_mapping
+from controller.walk.summary import cpu_model
+
+#: 16 short walks (2 steps, 0.2 s of standing after): constraint set x MoS margin x speed x noise seed.
+SPEC = {
+    "base": {"gait.n_steps": 2, "tail_s": 0.2, "sim.q_noise_std": 1e-4, "sim.v_noise_std": 1e-4},
+    "axes": {"mpc.constraint_set": ["zmp", "zmp+mos"], "mpc.mos_margin_m": [0.0, 0.01],
+             "gait.speed_mps": [0.3, 0.4], "sim.noise_seed": [0, 1]},
+}
+
+
+def main(argv: list[str] | None = None) -> dict[str, object]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cases", type=int, default=16, help="how many of the spec's cases (at most 16)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    cells = build_cells(spec_from_mapping(SPEC))[: args.cases]
+    print(f"sweep bench on {cpu_model()}: {len(cells)} walks, serial then {args.workers} workers", flush=True)
+    t0 = time.perf_counter()
+    serial = [run_walk_case(c.config, math.inf, None) for c in cells]
+    serial_s = time.perf_counter() - t0
+    rows: list[dict] = []
+    with tempfile.TemporaryDirectory() as tmp, open_engine(workers=args.workers) as engine:
+        t1 = time.perf_counter()
+        report = run_cells(cells, Path(tmp) / "results", engine, RunOptions(), progress=False,
+                           on_row=rows.append)
+        parallel_s = time.perf_counter() - t1
+    if report.n_errors:
+        raise SystemExit(f"{report.n_errors} cases failed: {[r['error'] for r in rows if r['error']]}")
+    parallel_fell = {r["case_id"]: r["fell"] for r in rows}
+    same = sum(s["fell"] == parallel_fell[c.cell_id] for s, c in zip(serial, cells, strict=True))
+    case_s = sum(r["case_wall_s"] for r in rows)
+    out = {
+        "cases": len(cells),
+        "workers": args.workers,
+        "serial_s": round(serial_s, 2),
+        "parallel_s": round(parallel_s, 2),
+        "speedup": round(serial_s / parallel_s, 2),
+        "overhead_s_per_case": round((parallel_s * args.workers - case_s) / len(cells), 3),
+        "same_outcomes": same == len(cells),
+        "cpu": cpu_model(),
+    }
+    print(f"  serial {serial_s:.1f} s, {args.workers} workers {parallel_s:.1f} s: speedup {out['speedup']}x, "
+          f"overhead {out['overhead_s_per_case']} s per case (the cases' own time {case_s:.1f} s)")
+    if args.json:
+        print(json.dumps(out))
+    return out
+
+
+if __name__ == "__main__":
+    main()
