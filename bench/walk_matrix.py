@@ -1,95 +1,106 @@
-"""The walking acceptance runs: straight at 0.2/0.4/0.6 m/s, turning, side-stepping, and push recovery.
+"""The walking acceptance runs and the push-recovery bisection, run through the sweep machinery.
 
-Usage: ``python bench/walk_matrix.py [--steps 20] [--only straight,turn,side,push] [--json]``.
-Each run is a full closed-loop walk in MuJoCo; prints one line per run (fall, final position error, slip, min
-MoS, real-time factor) and, for pushes at mid single support while walking at 0.4 m/s, the largest lateral and
-forward impulse (0.1 s long) survived with the ZMP-only and the ZMP + MoS constraint sets (bisection).
+Usage: ``python bench/walk_matrix.py [--steps 20] [--only straight,turn,side,mismatch,push] [--workers N |
+--scheduler tcp://HOST:PORT] [--out DIR] [--json]``. The runs are the cases of ``bench/walk_matrix.toml``
+(``--steps`` sets the straight walks' length); one line each (fall, steps, final position error, slip, min
+MoS, real-time factor). The push part bisects the largest 0.1 s push at mid single support of the fourth
+step while walking at 0.4 m/s, inward (to the left, the old "lateral") and forward, with the ``zmp`` and the
+``zmp + mos`` constraint sets, to 2.5 N s (``controller.study.push``). Rows go to ``--out`` (default: a
+temporary folder; a given folder is resumed).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import tempfile
 from dataclasses import replace
+from pathlib import Path
 
 import _bench  # noqa: F401  (must come first: fixes sys.path)
-import numpy as np
 
-from controller.mpc import MpcConfig
-from controller.walk import PushConfig, WalkConfig, geometry_from_robot, run_walk
-from controller.walk.summary import cpu_model, summarize
-from reference import GaitRequest, plan
+from controller.study.engines import open_engine
+from controller.study.push import PushProtocol, run_push_study
+from controller.study.results import load_cases
+from controller.study.runner import RunOptions, run_cells
+from controller.study.spec import build_cells, load_spec
+from controller.walk import WalkConfig
+from controller.walk.summary import cpu_model
 from robots import load_robot
 
+SPEC = Path(__file__).resolve().parent / "walk_matrix.toml"
+GROUPS = ("straight", "turn", "side", "mismatch", "push")
 PUSH_DURATION_S = 0.1
+PUSH_MAX_N, PUSH_TOL_NS = 800.0, 2.5
 
 
-def _run(cfg: WalkConfig) -> dict[str, object]:
-    s = summarize(run_walk(cfg))
-    return {"fell": s.fell, "reason": s.fall_reason, "steps": s.steps_completed,
-            "final_error_m": s.final_position_error_m, "slip_m": s.max_foot_slip_m,
-            "min_mos_m": s.min_mos_m, "rtf": s.real_time_factor, "distance_m": s.distance_m}
+def _line(name: str, r: dict) -> str:
+    return (f"  {name:<20} fell={r['fell']!s:<5} steps={r['steps_completed']:>2}/{r['steps_planned']:<2} "
+            f"final_err={100 * (r['final_position_error_m'] or float('nan')):5.1f} cm "
+            f"slip={1000 * r['max_foot_slip_m']:5.1f} mm minMoS={100 * r['min_mos_m']:+5.1f} cm "
+            f"rtf={r['real_time_factor']:.2f}x")
 
 
-def _line(name: str, r: dict[str, object]) -> str:
-    return (f"  {name:<28} fell={r['fell']!s:<5} steps={r['steps']:>2} "
-            f"final_err={100 * r['final_error_m']:5.1f} cm slip={1000 * r['slip_m']:5.1f} mm "
-            f"minMoS={100 * r['min_mos_m']:+5.1f} cm rtf={r['rtf']:.2f}x")
+def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine) -> dict[str, object]:
+    spec = load_spec(SPEC)
+    chosen = [i for i, name in enumerate(spec.case_names) if name.split("_")[0] in which]
+    if not chosen:
+        return {}
+    spec = replace(spec, base=(*spec.base, ("gait.n_steps", args.steps)),  # a case's own n_steps wins
+                   cases=tuple(spec.cases[i] for i in chosen),
+                   case_names=tuple(spec.case_names[i] for i in chosen))
+    cells = build_cells(spec)
+    report = run_cells(cells, out_dir / "walks", engine, RunOptions(timeout_s=spec.timeout_s))
+    rows = {r["case_id"]: r for r in load_cases(out_dir / "walks").to_pylist()}
+    out: dict[str, object] = {}
+    for cell in cells:
+        row, name = rows[cell.cell_id], cell.labels["case"]
+        if row["status"] != "done":
+            print(f"  {name:<20} ERROR {row['error']}")
+            out[name] = {"error": row["error"]}
+            continue
+        print(_line(name, row), flush=True)
+        out[name] = {k: row[k] for k in ("fell", "fall_reason", "steps_completed", "final_position_error_m",
+                                         "max_foot_slip_m", "min_mos_m", "real_time_factor", "distance_m")}
+    out["walks_errors"] = report.n_errors
+    return out
 
 
-def mid_single_support_time(cfg: WalkConfig, step_index: int) -> float:
-    """Time [s] at the middle of the single support of footstep ``step_index`` (walk clock)."""
-    robot = load_robot(cfg.robot)
-    p = plan(cfg.gait, geometry_from_robot(robot), t0_s=cfg.settle_s)
-    fs = p.footsteps[step_index]
-    return 0.5 * (fs.t_liftoff_s + fs.t_touchdown_s)
-
-
-def largest_survived_impulse(base: WalkConfig, direction: np.ndarray, *, lo_n: float = 0.0,
-                             hi_n: float = 800.0, iterations: int = 5) -> float:
-    """Bisection on the push force [N] (0.1 s at mid single support); returns the survived impulse [N s]."""
-    t_push = mid_single_support_time(base, 3)
-    for _ in range(iterations):
-        mid = 0.5 * (lo_n + hi_n)
-        force = tuple(float(f) for f in mid * direction)
-        r = _run(replace(base, push=PushConfig(force_w=force, start_s=t_push, duration_s=PUSH_DURATION_S)))
-        print(f"    {mid:6.1f} N for {PUSH_DURATION_S} s at t = {t_push:.3f} s: "
-              f"{'fell' if r['fell'] else 'survived'}", flush=True)
-        lo_n, hi_n = (mid, hi_n) if not r["fell"] else (lo_n, mid)
-    return lo_n * PUSH_DURATION_S
+def _pushes(out_dir: Path, engine) -> dict[str, object]:
+    mass_kg = load_robot("talos").mass_kg
+    protocol = PushProtocol(directions=("inward", "forward"), phases=("ss50",), step_index=3, steps_after=4,
+                            duration_s=PUSH_DURATION_S, max_dv_mps=PUSH_MAX_N * PUSH_DURATION_S / mass_kg,
+                            tol_dv_mps=PUSH_TOL_NS / mass_kg)
+    variants = {cs: {"mpc.constraint_set": cs} for cs in ("zmp", "zmp+mos")}
+    results, _ = run_push_study(WalkConfig(), protocol, out_dir / "push", engine, variants=variants)
+    out: dict[str, object] = {}
+    for r in results:
+        name = {"inward": "lateral", "forward": "forward"}[r.direction]
+        out[f"push_{name}_{r.variant}_Ns"] = r.impulse_ns
+        shown = "error" if r.impulse_ns is None else f"{r.impulse_ns:5.1f} N s"
+        print(f"  push {name:<8} {r.variant:<8} largest survived impulse {shown} ({r.direction}, "
+              f"dv {r.dv_mps if r.dv_mps is None else round(r.dv_mps, 3)} m/s)", flush=True)
+    return out
 
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20)
-    parser.add_argument("--only", default="straight,turn,side,push")
+    parser.add_argument("--steps", type=int, default=20, help="steps of the straight walks")
+    parser.add_argument("--only", default=",".join(GROUPS))
+    parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--scheduler", default=None)
+    parser.add_argument("--out", type=Path, default=None, help="results folder (resumed if it exists)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     which = set(args.only.split(","))
     out: dict[str, object] = {"cpu": cpu_model()}
     print(f"walk matrix on {out['cpu']}")
-    if "straight" in which:
-        for v in (0.2, 0.4, 0.6):
-            r = _run(WalkConfig(gait=GaitRequest(speed_mps=v, n_steps=args.steps)))
-            out[f"straight_{v}"] = r
-            print(_line(f"straight {v} m/s, {args.steps} steps", r), flush=True)
-    if "turn" in which:
-        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, turn_rate_rps=0.3)))
-        out["turn_0.3"] = r
-        print(_line("turn 0.3 rad/s, 10 steps", r), flush=True)
-    if "side" in which:
-        r = _run(WalkConfig(gait=GaitRequest(n_steps=10, lateral_speed_mps=0.1)))
-        out["side_0.1"] = r
-        print(_line("sideways 0.1 m/s, 10 steps", r), flush=True)
-    if "push" in which:
-        for cset in ("zmp", "zmp+mos"):
-            base = WalkConfig(gait=GaitRequest(n_steps=8), mpc=replace(MpcConfig(), constraint_set=cset))
-            directions = (("lateral", np.array([0.0, 1.0, 0.0])), ("forward", np.array([1.0, 0.0, 0.0])))
-            for name, direction in directions:
-                impulse = largest_survived_impulse(base, direction)
-                out[f"push_{name}_{cset}_Ns"] = impulse
-                print(f"  push {name:<8} {cset:<8} largest survived impulse {impulse:5.1f} N s "
-                      f"({impulse / PUSH_DURATION_S:.0f} N for {PUSH_DURATION_S} s)", flush=True)
+    engine = open_engine(workers=args.workers, scheduler=args.scheduler)
+    with tempfile.TemporaryDirectory() as tmp, engine as eng:
+        out_dir = args.out if args.out is not None else Path(tmp)
+        out.update(_walks(args, which, out_dir, eng))
+        if "push" in which:
+            out.update(_pushes(out_dir, eng))
     if args.json:
         print(json.dumps(out))
     return out
