@@ -1,8 +1,9 @@
 """Shared by the bench scripts; import it first (``import _bench``).
 
 ``python bench/<script>.py`` puts bench/ first on ``sys.path``, where ``bench/reference.py`` would shadow the
-``reference`` package: importing this module drops bench/ from the path. It also holds the helpers every
-script prints with: the CPU model and median / p99 of a sample of timings.
+``reference`` package: importing this module imports the package first, with bench/ moved to the end of the
+path (where the children of a process pool, which re-import the script, still find this module). It also
+holds the helpers every script prints with: the CPU model and median / p99 of a sample of timings.
 """
 
 from __future__ import annotations
@@ -12,6 +13,10 @@ from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+import reference  # noqa: E402, F401  (the package, imported before bench/ is on the path again)
+
+# bench/ back at the end: a process pool's child re-imports the script (spawn), which imports this module
+sys.path.append(str(_HERE))
 # the scenario helpers shared with the tests (an exact LIP gait, WBC standing scenes) live in tests/
 sys.path.append(str(_HERE.parent / "tests"))
 
