@@ -1,10 +1,10 @@
 """Sweep machinery speed: 16 short walks on 2 local worker processes against the same walks one after another.
 
-Usage: ``python bench/sweep.py [--cases 16] [--workers 2] [--json]``. The serial run calls the case function
-in this process, one case after another; the parallel run is ``controller.study.run_cells`` on a fresh local
-pool (its start-up included). ``overhead_s_per_case`` is the parallel run's wall time beyond the walks
-themselves, per case: (parallel_s * workers - sum of the cases' own times) / cases. Timings depend on the
-machine's load: compare within one run.
+Usage: ``python bench/sweep.py [--cases 16] [--workers 2 | --scheduler tcp://HOST:PORT] [--json]``. The serial
+run calls the case function in this process, one case after another; the parallel run is
+``controller.study.run_cells`` on a fresh local pool (its start-up included), or on a Dask cluster.
+``overhead_s_per_case`` is the parallel run's wall time beyond the walks themselves, per case: (parallel_s *
+workers - sum of the cases' own times) / cases. Timings depend on the machine's load: compare within one run.
 """
 
 from __future__ import annotations
@@ -36,15 +36,18 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=16, help="how many of the spec's cases (at most 16)")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--scheduler", default=None, help="run the parallel part on this Dask scheduler")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     cells = build_cells(spec_from_mapping(SPEC))[: args.cases]
-    print(f"sweep bench on {cpu_model()}: {len(cells)} walks, serial then {args.workers} workers", flush=True)
+    print(f"sweep bench on {cpu_model()}: {len(cells)} walks, serial then in parallel", flush=True)
     t0 = time.perf_counter()
     serial = [run_walk_case(c.config, math.inf, None) for c in cells]
     serial_s = time.perf_counter() - t0
     rows: list[dict] = []
-    with tempfile.TemporaryDirectory() as tmp, open_engine(workers=args.workers) as engine:
+    engine_cm = open_engine(workers=None if args.scheduler else args.workers, scheduler=args.scheduler)
+    with tempfile.TemporaryDirectory() as tmp, engine_cm as engine:
+        workers = engine.workers
         t1 = time.perf_counter()
         report = run_cells(cells, Path(tmp) / "results", engine, RunOptions(), progress=False,
                            on_row=rows.append)
@@ -56,16 +59,18 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     case_s = sum(r["case_wall_s"] for r in rows)
     out = {
         "cases": len(cells),
-        "workers": args.workers,
+        "workers": workers,
+        "engine": engine.kind,
         "serial_s": round(serial_s, 2),
         "parallel_s": round(parallel_s, 2),
         "speedup": round(serial_s / parallel_s, 2),
-        "overhead_s_per_case": round((parallel_s * args.workers - case_s) / len(cells), 3),
+        "overhead_s_per_case": round((parallel_s * workers - case_s) / len(cells), 3),
         "same_outcomes": same == len(cells),
         "cpu": cpu_model(),
     }
-    print(f"  serial {serial_s:.1f} s, {args.workers} workers {parallel_s:.1f} s: speedup {out['speedup']}x, "
-          f"overhead {out['overhead_s_per_case']} s per case (the cases' own time {case_s:.1f} s)")
+    print(f"  serial {serial_s:.1f} s, {workers} workers ({engine.kind}) {parallel_s:.1f} s: speedup "
+          f"{out['speedup']}x, overhead {out['overhead_s_per_case']} s per case (the cases' own time "
+          f"{case_s:.1f} s)")
     if args.json:
         print(json.dumps(out))
     return out

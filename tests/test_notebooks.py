@@ -144,3 +144,30 @@ def test_walking_talos_numbers(talos_walk: nbformat.NotebookNode) -> None:
     assert slip_mm < 10.0
     (load,) = _number(r"total F_z / \(m g\) = ([\d.]+)", _text(_tagged(talos_walk)["figure-feet"]))
     assert abs(load - 1.0) < 0.02  # standing at the end: the soles carry the robot's weight
+
+
+@pytest.fixture(scope="module")
+def constraint_study() -> nbformat.NotebookNode:
+    return _execute("04_constraint_study.ipynb")
+
+
+def test_constraint_study_loads_the_sweep_and_draws_each_figure(
+        constraint_study: nbformat.NotebookNode) -> None:
+    _assert_ran_cleanly(constraint_study)
+    for tag in ("figure-mos-margin", "figure-push-polar"):
+        _assert_one_figure(constraint_study, tag)
+
+
+def test_constraint_study_numbers(constraint_study: nbformat.NotebookNode) -> None:
+    cells = _tagged(constraint_study)
+    data = _text(cells["check-data"])
+    walks, fell, errors = _number(r"margin sweep: (\d+) walks, (\d+) fell, (\d+) errors", data)
+    assert walks == 6 and errors == 0 and fell == 0  # 2 sets x 3 margins; undisturbed 4-step walks stand
+    n_cells, push_walks, push_errors = _number(r"push study: (\d+) cells, (\d+) walks, (\d+) errors", data)
+    assert n_cells == 8 and push_errors == 0
+    assert push_walks == 8 * 3  # 3 probes per bisection: 0.8 m/s / 2**3 = 0.1 m/s
+    check = _text(cells["check-push"])
+    assert "bisection brackets consistent: True" in check
+    dv = [float(v) for v in re.findall(r"(?:zmp|zmp\+mos) ([\d.]+) m/s", check)]
+    assert len(dv) == 8 and all(0.0 <= v <= 0.8 for v in dv)
+    assert _html(cells["table"]).count("<tr>") == 2 + 4  # two header rows, one row per direction
