@@ -67,10 +67,10 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     adaptation = _has_adaptation(base)
     variants: dict[str, dict[str, object]] = {}
     for cs in CONSTRAINT_SETS:
-        fixed = {"mpc.constraint_set": cs, **({ADAPTATION_FIELD: False} if adaptation else {})}
+        fixed = {"mpc.problem.constraint_set": cs, **({ADAPTATION_FIELD: False} if adaptation else {})}
         variants[f"{cs} fixed"] = fixed
         if adaptation:
-            variants[f"{cs} adapted"] = {"mpc.constraint_set": cs, ADAPTATION_FIELD: True}
+            variants[f"{cs} adapted"] = {"mpc.problem.constraint_set": cs, ADAPTATION_FIELD: True}
     out_dir = args.out / ("quick" if args.quick else "full")
     with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:
         print(f"push study on {cpu_model()}: {len(variants)} variants x {len(protocol.directions)} "

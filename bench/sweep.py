@@ -27,7 +27,7 @@ from controller.walk.summary import cpu_model
 #: 16 short walks (2 steps, 0.2 s of standing after): constraint set x MoS margin x speed x noise seed.
 SPEC = {
     "base": {"gait.n_steps": 2, "tail_s": 0.2, "sim.q_noise_std": 1e-4, "sim.v_noise_std": 1e-4},
-    "axes": {"mpc.constraint_set": ["zmp", "zmp+mos"], "mpc.mos_margin_m": [0.0, 0.01],
+    "axes": {"mpc.problem.constraint_set": ["zmp", "zmp+mos"], "mpc.problem.mos_margin_m": [0.0, 0.01],
              "gait.speed_mps": [0.3, 0.4], "sim.noise_seed": [0, 1]},
 }
 

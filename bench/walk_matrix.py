@@ -1,8 +1,10 @@
 """The walking acceptance runs and the push-recovery bisection, run through the sweep machinery.
 
-Usage: ``python bench/walk_matrix.py [--steps 20] [--only straight,turn,side,mismatch,push] [--workers N |
---scheduler tcp://HOST:PORT] [--out DIR] [--json]``. The runs are the cases of ``bench/walk_matrix.toml``
-(``--steps`` sets the straight walks' length); one line each (fall, steps, final position error, slip, min
+Usage: ``python bench/walk_matrix.py [--full] [--only straight,turn,side,mismatch,push] [--steps N]
+[--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]``. By default (under a minute) one walk:
+straight at 0.4 m/s, 10 steps. ``--full`` runs the whole matrix (about half an hour on one core), ``--only``
+picks groups of it. The runs are the cases of ``bench/walk_matrix.toml`` (``--steps`` sets the straight walks'
+length, default 20 in the matrix); one line each (fall, steps, final position error, slip, min
 MoS, real-time factor). The push part bisects the largest 0.1 s push at mid single support of the fourth
 step while walking at 0.4 m/s, inward (to the left, the old "lateral") and forward, with the ``zmp`` and the
 ``zmp + mos`` constraint sets, to 2.5 N s (``controller.study.push``). Rows go to ``--out`` (default: a
@@ -30,6 +32,7 @@ from robots import load_robot
 
 SPEC = Path(__file__).resolve().parent / "walk_matrix.toml"
 GROUPS = ("straight", "turn", "side", "mismatch", "push")
+QUICK_CASE, QUICK_STEPS = "straight_0.4", 10
 PUSH_DURATION_S = 0.1
 PUSH_MAX_N, PUSH_TOL_NS = 800.0, 2.5
 
@@ -43,7 +46,8 @@ def _line(name: str, r: dict) -> str:
 
 def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine) -> dict[str, object]:
     spec = load_spec(SPEC)
-    chosen = [i for i, name in enumerate(spec.case_names) if name.split("_")[0] in which]
+    chosen = [i for i, name in enumerate(spec.case_names)
+              if name.split("_")[0] in which and (not args.quick or name == QUICK_CASE)]
     if not chosen:
         return {}
     spec = replace(spec, base=(*spec.base, ("gait.n_steps", args.steps)),  # a case's own n_steps wins
@@ -71,7 +75,7 @@ def _pushes(out_dir: Path, engine) -> dict[str, object]:
     protocol = PushProtocol(directions=("inward", "forward"), phases=("ss50",), step_index=3, steps_after=4,
                             duration_s=PUSH_DURATION_S, max_dv_mps=PUSH_MAX_N * PUSH_DURATION_S / mass_kg,
                             tol_dv_mps=PUSH_TOL_NS / mass_kg)
-    variants = {cs: {"mpc.constraint_set": cs} for cs in ("zmp", "zmp+mos")}
+    variants = {cs: {"mpc.problem.constraint_set": cs} for cs in ("zmp", "zmp+mos")}
     results, _ = run_push_study(WalkConfig(), protocol, out_dir / "push", engine, variants=variants)
     out: dict[str, object] = {}
     for r in results:
@@ -85,14 +89,19 @@ def _pushes(out_dir: Path, engine) -> dict[str, object]:
 
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20, help="steps of the straight walks")
-    parser.add_argument("--only", default=",".join(GROUPS))
+    parser.add_argument("--full", action="store_true", help="the whole matrix (about half an hour)")
+    parser.add_argument("--only", default=None, help="groups of the matrix: " + ",".join(GROUPS))
+    parser.add_argument("--steps", type=int, default=None,
+                        help="steps of the straight walks (default: 20 in the matrix, 10 in the quick run)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--scheduler", default=None)
     parser.add_argument("--out", type=Path, default=None, help="results folder (resumed if it exists)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
-    which = set(args.only.split(","))
+    args.quick = not args.full and args.only is None
+    which = {"straight"} if args.quick else set((args.only or ",".join(GROUPS)).split(","))
+    if args.steps is None:
+        args.steps = QUICK_STEPS if args.quick else 20
     out: dict[str, object] = {"cpu": cpu_model()}
     print(f"walk matrix on {out['cpu']}")
     engine = open_engine(workers=args.workers, scheduler=args.scheduler)

@@ -18,7 +18,7 @@ from controller.walk import WalkConfig
 
 BAD_SPEC = """
 [axes]
-"mpc.constraint_set" = ["zmp", "zmp+mos"]
+"mpc.problem.constraint_set" = ["zmp", "zmp+mos"]
 "gait.speed_mps" = [0.3, -0.4]
 """
 
@@ -34,7 +34,7 @@ def test_a_bad_spec_exits_2_naming_field_and_value_before_any_case(tmp_path: Pat
 @pytest.mark.parametrize("args", [
     ["sweep", "run", "--axis", "gait.sped=0.3"],
     ["sweep", "run", "--axis", "gait.speed_mps"],
-    ["sweep", "run", "--set", "mpc.constraint_set=zmp,zmp+mos"],
+    ["sweep", "run", "--set", "mpc.problem.constraint_set=zmp,zmp+mos"],
     ["sweep", "run", "--bisect", "push.force_w=0:800"],
     ["sweep", "run", "--workers", "0"],
     ["sweep", "run", "--scheduler", "localhost:8786"],
@@ -57,7 +57,7 @@ def test_sweep_plot_draws_the_standard_figures(tmp_path: Path, monkeypatch: pyte
     monkeypatch.setenv(fakes.ENV_DIR, str(tmp_path))
     base = apply_overrides(WalkConfig(), {"gait.swing_height_m": 0.0})
     options = RunOptions(timeout_s=60.0, case_fn=fakes.fake_case)
-    grid = [Cell({}, apply_overrides(base, {"mpc.constraint_set": cs, "mpc.mos_margin_m": m,
+    grid = [Cell({}, apply_overrides(base, {"mpc.problem.constraint_set": cs, "mpc.problem.mos_margin_m": m,
                                             "gait.speed_mps": v}))
             for cs in ("zmp", "zmp+mos") for m in (0.0, 0.01) for v in (0.4, 0.5)]
     protocol = PushProtocol(directions=("outward", "forward", "inward", "backward"), phases=("ss45",),
@@ -65,8 +65,8 @@ def test_sweep_plot_draws_the_standard_figures(tmp_path: Path, monkeypatch: pyte
     with open_engine(workers=2) as engine:
         run_cells(grid, tmp_path / "grid", engine, options, progress=False)
         run_push_study(base, protocol, tmp_path / "push", engine, options, progress=False,
-                       variants={"zmp": {"mpc.constraint_set": "zmp"}, "zmp+mos": {}})
-    axes = ["--x", "mpc.mos_margin_m", "--y", "gait.speed_mps"]
+                       variants={"zmp": {"mpc.problem.constraint_set": "zmp"}, "zmp+mos": {}})
+    axes = ["--x", "mpc.problem.mos_margin_m", "--y", "gait.speed_mps"]
     assert main(["sweep", "plot", str(tmp_path / "grid"), *axes]) == 0
     assert _is_a_picture(tmp_path / "grid" / "fall_rate.png")
     assert _is_a_picture(tmp_path / "grid" / "mos_vs_margin.png")

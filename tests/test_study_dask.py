@@ -45,8 +45,8 @@ def _rows(folder: Path) -> dict[str, dict]:
 def test_a_sweep_through_the_scheduler_gives_the_rows_of_a_local_run(cluster: LocalCluster,
                                                                      tmp_path: Path) -> None:
     args = ["sweep", "run", "--set", "gait.n_steps=2", "--set", "tail_s=0.2", "--quiet",
-            "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.constraint_set=zmp,zmp+mos",
-            "--axis", "mpc.mos_margin_m=0.0,0.02"]
+            "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.problem.constraint_set=zmp,zmp+mos",
+            "--axis", "mpc.problem.mos_margin_m=0.0,0.02"]
     assert main([*args, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask")]) == 0
     assert main([*args, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
     on_dask, local = _rows(tmp_path / "dask"), _rows(tmp_path / "local")

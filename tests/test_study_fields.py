@@ -20,7 +20,8 @@ from reference.errors import InvalidParameterError
 
 def test_every_leaf_field_is_named_by_its_dotted_path() -> None:
     names = field_names(WalkConfig)
-    wanted = {"robot", "gait.speed_mps", "mpc.constraint_set", "push.force_w", "sim.friction", "bos.p"}
+    wanted = {"robot", "gait.speed_mps", "mpc.problem.constraint_set", "push.force_w", "sim.friction",
+              "bos.p"}
     assert wanted <= set(names)
     # every name can be read back, and the flat view has exactly these keys
     config = WalkConfig()
@@ -31,10 +32,10 @@ def test_every_leaf_field_is_named_by_its_dotted_path() -> None:
 
 def test_override_rebuilds_the_nested_dataclasses() -> None:
     config = apply_overrides(WalkConfig(), {"gait.speed_mps": 0.3, "push.force_w": [0, 100, 0],
-                                             "mpc.constraint_set": "zmp", "bos.p": 2.0})
+                                             "mpc.problem.constraint_set": "zmp", "bos.p": 2.0})
     assert config.gait == GaitRequest(speed_mps=0.3)
     assert config.push == PushConfig(force_w=(0.0, 100.0, 0.0))
-    assert config.mpc.constraint_set == "zmp"
+    assert config.mpc.problem.constraint_set == "zmp"
     assert config.bos == BosParams(p=2.0)  # an unset optional dataclass starts from its defaults
     assert WalkConfig().gait.speed_mps == 0.4  # the original is untouched (frozen, replaced)
 
@@ -43,7 +44,7 @@ def test_override_rebuilds_the_nested_dataclasses() -> None:
     ("gait.sped_mps", 0.3, "field='gait.sped_mps'"),
     ("gait.speed_mps.x", 0.3, "field='gait.speed_mps.x'"),
     ("gait.speed_mps", -0.4, "gait.speed_mps=-0.4"),
-    ("mpc.constraint_set", "zmp+foo", "mpc.constraint_set='zmp+foo'"),
+    ("mpc.problem.constraint_set", "zmp+foo", "mpc.problem.constraint_set='zmp+foo'"),
     ("push.force_w", [1.0, 2.0], "push.force_w=[1.0, 2.0]"),
     ("wbc_period_s", 0.0015, "wbc_period_s=0.0015"),
     ("sim.noise_seed", 1.5, "sim.noise_seed=1.5"),

@@ -80,7 +80,7 @@ def test_bad_protocols_name_the_field(kw: dict, named: str) -> None:
 def test_variants_are_validated_before_anything_runs() -> None:
     with pytest.raises(InvalidParameterError, match="step_adaptation"):
         push_cells(WalkConfig(), PushProtocol(), {"adapted": {"step_adaptation": True}})
-    cells = push_cells(WalkConfig(), PushProtocol(), {"zmp": {"mpc.constraint_set": "zmp"}})
+    cells = push_cells(WalkConfig(), PushProtocol(), {"zmp": {"mpc.problem.constraint_set": "zmp"}})
     assert len(cells) == len(DIRECTIONS) * 4
 
 
@@ -91,8 +91,9 @@ def test_the_study_bisects_each_cell_in_parallel(tmp_path: Path, monkeypatch: py
     base = apply_overrides(WalkConfig(), {"gait.swing_height_m": 0.0})
     options = RunOptions(timeout_s=60.0, case_fn=fakes.fake_case)
     with open_engine(workers=2) as engine:
-        results, report = run_push_study(base, protocol, tmp_path / "r", engine, options,
-                                         variants={"zmp": {"mpc.constraint_set": "zmp"}}, progress=False)
+        variants = {"zmp": {"mpc.problem.constraint_set": "zmp"}}
+        results, report = run_push_study(base, protocol, tmp_path / "r", engine, options, variants=variants,
+                                         progress=False)
     threshold_mps = fakes.FATAL_PUSH_N * protocol.duration_s / MASS_KG  # the fake falls above 123.4 N
     assert len(results) == 4 and report.n_errors == 0
     for r in results:

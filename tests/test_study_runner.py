@@ -111,12 +111,12 @@ def test_bisection_finds_the_survival_threshold(fake_dir: Path, tmp_path: Path) 
 
 
 def test_rows_hold_every_config_field_summary_key_and_run_facts(fake_dir: Path, tmp_path: Path) -> None:
-    cell = _cell(**{"mpc.mos_margin_m": 0.02})
+    cell = _cell(**{"mpc.problem.mos_margin_m": 0.02})
     with open_engine(workers=1) as engine:
         run_cells([cell], tmp_path / "r", engine, _options(keep_logs=True), progress=False)
     (row,) = load_cases(tmp_path / "r").to_pylist()
     assert set(field_names(WalkConfig)) <= set(row)
-    assert row["mpc.mos_margin_m"] == 0.02 and row["push.force_w"] == [0.0, 0.0, 0.0]
+    assert row["mpc.problem.mos_margin_m"] == 0.02 and row["push.force_w"] == [0.0, 0.0, 0.0]
     assert row["min_mos_m"] == pytest.approx(-0.01) and row["time_split_s.fake"] == 0.1
     assert row["case_id"] == config_hash(cell.config) and row["host"]
     assert row["case_wall_s"] > 0 and row["error"] == ""

@@ -16,8 +16,8 @@ timeout_s = 120
 [base]
 "gait.n_steps" = 4
 [axes]
-"mpc.constraint_set" = ["zmp", "zmp+mos"]
-"mpc.mos_margin_m" = { start = 0.0, stop = 0.02, num = 3 }
+"mpc.problem.constraint_set" = ["zmp", "zmp+mos"]
+"mpc.problem.mos_margin_m" = { start = 0.0, stop = 0.02, num = 3 }
 [axes.gait]
 speed_mps = { start = 0.2, stop = 0.6, step = 0.2 }
 [[cases]]
@@ -34,7 +34,7 @@ def test_toml_spec_is_the_cartesian_product_times_the_cases(tmp_path: Path) -> N
     assert spec.name == "demo" and spec.timeout_s == 120
     cells = build_cells(spec)
     assert len(cells) == spec.n_cells == 2 * 3 * 3 * 2
-    margins = sorted({c.config.mpc.mos_margin_m for c in cells})
+    margins = sorted({c.config.mpc.problem.mos_margin_m for c in cells})
     speeds = sorted({c.config.gait.speed_mps for c in cells})
     assert margins == [0.0, 0.01, 0.02] and speeds == [0.2, 0.4, 0.6]  # ranges include stop, no 0.6000001
     assert {c.config.gait.n_steps for c in cells} == {4}
@@ -44,7 +44,7 @@ def test_toml_spec_is_the_cartesian_product_times_the_cases(tmp_path: Path) -> N
 
 
 def test_bisection_cell_probes_a_vector_field_along_its_direction() -> None:
-    spec = spec_from_mapping({"axes": {"mpc.constraint_set": ["zmp", "zmp+mos"]},
+    spec = spec_from_mapping({"axes": {"mpc.problem.constraint_set": ["zmp", "zmp+mos"]},
                               "bisect": {"field": "push.force_w", "direction": [0, 2, 0], "lo": 0, "hi": 800,
                                          "tol": 25}})
     cells = build_cells(spec)
@@ -55,8 +55,8 @@ def test_bisection_cell_probes_a_vector_field_along_its_direction() -> None:
 
 
 def test_command_line_assignments() -> None:
-    assert parse_assignment("mpc.constraint_set=zmp,zmp+mos", option="--axis") == (
-        "mpc.constraint_set", ["zmp", "zmp+mos"])
+    assert parse_assignment("mpc.problem.constraint_set=zmp,zmp+mos", option="--axis") == (
+        "mpc.problem.constraint_set", ["zmp", "zmp+mos"])
     assert parse_assignment("gait.speed_mps=0.2:0.6:0.2", option="--axis") == (
         "gait.speed_mps", [0.2, 0.4, 0.6])
     assert parse_assignment("push.force_w=[0,100,0],[0,200,0]", option="--axis") == (
@@ -72,7 +72,7 @@ def test_command_line_assignments() -> None:
     ({"axes": {"gait.speed_mps": [0.3, -0.4]}}, "gait.speed_mps=-0.4"),
     ({"axes": {"gait.speed_mps": {"start": 0.2, "stop": 0.6}}}, "axes.gait.speed_mps"),
     ({"base": {"robot": "nao"}}, "robot='nao'"),
-    ({"base": {"mpc.constraint_set": "mos"}}, "mpc.constraint_set='mos'"),
+    ({"base": {"mpc.problem.constraint_set": "mos"}}, "mpc.problem.constraint_set='mos'"),
     ({"cases": [{"sim.friction": -1.0}]}, "sim.friction"),
     ({"axez": {}}, "spec key='axez'"),
     ({"bisect": {"field": "gait.speed_mps", "lo": 0.1, "hi": 1.0, "tol": 0.1, "direction": [1, 0]}},

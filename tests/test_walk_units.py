@@ -68,8 +68,8 @@ def test_foot_slip_measures_drift_after_landing():
     assert slips[0] == pytest.approx(0.004, abs=1e-9)
 
 
-def test_walk_log_preallocates_every_field_and_trims_to_ticks_run():
-    log = WalkLog(n_max=5, nq=3, nv=2, nu=1)
+def test_walk_log_preallocates_every_field_grows_and_trims_to_ticks_run():
+    log = WalkLog(capacity=5, nq=3, nv=2, nu=1)
     assert set(log.arrays) == set(LOG_FIELDS)
     assert log.arrays["q"].shape == (5, 3) and log.arrays["tau"].shape == (5, 1)
     assert np.all(np.isnan(log.arrays["v"]))  # never silently zero
@@ -78,6 +78,12 @@ def test_walk_log_preallocates_every_field_and_trims_to_ticks_run():
     view = log.view()
     np.testing.assert_array_equal(view["t_s"], [0.0, 0.001])
     assert all(a.shape[0] == 2 for a in view.values())
+    log.reserve(3)  # within capacity: nothing moves
+    assert log.capacity == 5
+    log.reserve(9)
+    assert log.capacity == 9 and all(a.shape[0] == 9 for a in log.arrays.values())
+    np.testing.assert_array_equal(log.arrays["t_s"][:2], [0.0, 0.001])  # rows kept
+    assert np.all(np.isnan(log.arrays["t_s"][2:]))  # new rows NaN
 
 
 def test_time_to_next_liftoff_counts_down_to_each_planned_liftoff():
@@ -126,7 +132,8 @@ def test_com_references_equal_the_solution_at_each_time():
     cfg = MpcConfig()
     for t0 in (0.0, 0.95, 1.337):  # standing, near a switch, off the 0.1 s grid
         s = p.sample(t0)
-        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], mpc_reference_from_plan(p, t0, cfg))
+        ref = mpc_reference_from_plan(p, t0, cfg.problem)
+        sol = Mpc(cfg).solve(s.com_w[0, :2] + 0.01, s.com_vel_w[0, :2], ref)
         # one control period, and 0.35 s across several knot intervals (each with its own ZMP and omega)
         t = t0 + np.r_[np.arange(10) * 1e-3, np.linspace(0.0, 0.35, 37)]
         assert np.unique(np.searchsorted(sol.t_s, t, side="right")).size >= 3

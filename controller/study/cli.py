@@ -39,7 +39,7 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                      help="fixed override, e.g. gait.n_steps=4 (repeatable)")
     run.add_argument("--axis", action="append", default=[], metavar="PATH=V1,V2|START:STOP:STEP",
-                     help="swept field, e.g. mpc.constraint_set=zmp,zmp+mos (repeatable)")
+                     help="swept field, e.g. mpc.problem.constraint_set=zmp,zmp+mos (repeatable)")
     run.add_argument("--bisect", default=None, metavar="PATH=LO:HI:TOL",
                      help="per cell, the largest survivable value of PATH")
     run.add_argument("--bisect-direction", default=None, metavar="X,Y,Z",
@@ -165,7 +165,7 @@ def _push(args: argparse.Namespace) -> int:
     protocol = PushProtocol(directions=directions, phases=phases, duration_s=args.duration,
                             max_dv_mps=args.max_dv, tol_dv_mps=args.tol_dv)
     base = apply_overrides(WalkConfig(gait=GaitRequest(speed_mps=args.speed)), _overrides(args.set, "--set"))
-    variants = {cs: {"mpc.constraint_set": cs} for cs in names(args.constraints)}
+    variants = {cs: {"mpc.problem.constraint_set": cs} for cs in names(args.constraints)}
     options = RunOptions(timeout_s=args.timeout or 900.0, retries=1 if args.retries is None else args.retries,
                          keep_logs=args.keep_logs)
     with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:

@@ -1,6 +1,6 @@
 """A :class:`controller.walk.WalkConfig` seen as dotted field paths: read, override, flatten, hash.
 
-Paths are resolved through the nested frozen dataclasses (``gait.speed_mps``, ``mpc.constraint_set``,
+Paths are resolved through the nested frozen dataclasses (``gait.speed_mps``, ``mpc.problem.constraint_set``,
 ``push.force_w``), so a field renamed or added elsewhere only changes the strings of a spec, never this code.
 An override rebuilds the path's dataclasses with :func:`dataclasses.replace`, so every ``__post_init__``
 check runs; its error is re-raised naming the dotted path and the value.

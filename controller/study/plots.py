@@ -14,8 +14,8 @@ from reference.errors import InvalidParameterError
 
 __all__ = ["plot_fall_heatmap", "plot_mos_vs_margin", "plot_push_polar", "plot_results"]
 
-CONSTRAINTS = "mpc.constraint_set"
-MARGIN = "mpc.mos_margin_m"
+CONSTRAINTS = "mpc.problem.constraint_set"
+MARGIN = "mpc.problem.mos_margin_m"
 
 
 def _figure(**kw):

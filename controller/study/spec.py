@@ -6,8 +6,8 @@ Format (every key a dotted :class:`controller.walk.WalkConfig` path, quoted, or 
     [base]                              # overrides of the default configuration, for every case
     "gait.n_steps" = 4
     [axes]                              # the cartesian product of these
-    "mpc.constraint_set" = ["zmp", "zmp+mos"]
-    "mpc.mos_margin_m" = { start = 0.0, stop = 0.02, num = 3 }     # inclusive linspace
+    "mpc.problem.constraint_set" = ["zmp", "zmp+mos"]
+    "mpc.problem.mos_margin_m" = { start = 0.0, stop = 0.02, num = 3 }     # inclusive linspace
     "gait.speed_mps" = { start = 0.2, stop = 0.6, step = 0.2 }     # stop included
     [[cases]]                           # explicit cases, each crossed with the axes
     name = "turn"                       # optional: the case's name (column cell.case)

@@ -1,0 +1,93 @@
+"""The MPC's report on a planned ZMP sequence: margins, violations, status, as an :class:`MpcSolution`.
+
+Given the exact LIP rollout of the ZMPs from the measured state (CoM c_k, XCoM xi_k = c_k + c_dot_k /
+omega_k at the knots), with unit-normal half-planes ``a p <= b`` so that ``b - a p`` is a signed distance:
+
+- MoS_k = min_i (b_i - a_i xi_k) against the unshrunk BoS of knot k (positive inside);
+- the XCoM path over interval k is the segment xi_k -> xi_{k+1} (the LIP with a constant ZMP), so its
+  margin to the BoS of knot k is min(MoS_k, margin of xi_{k+1} to that BoS);
+- the ZMP margin of interval k to its support polygon; the terminal XCoM to the last support polygon.
+
+A constraint is violated when it misses by more than ``violation_tol_m`` (the shrunk BoS for the MoS).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from controller.mpc.backends.base import BackendResult
+from controller.mpc.config import MpcConfig
+from controller.mpc.reference import MpcReference
+from controller.mpc.solution import MpcSolution
+from reference.bos import xcom
+
+__all__ = ["diagnose", "halfplane_margin"]
+
+
+def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """min_i (b_i - a_i . p) per point: (N, R, 2), (N, R), (N, 2) -> (N,) [m] (unit normals)."""
+    return np.min(b - np.einsum("nrj,nj->nr", a, pts), axis=1)
+
+
+def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w: np.ndarray,
+             com_vel_w: np.ndarray, zmp_w: np.ndarray, slacks: dict[str, np.ndarray], margin_m: float,
+             res: BackendResult, t_start_s: float) -> MpcSolution:
+    """The :class:`MpcSolution` of the ZMPs ``zmp_w`` (K, 2) [m] and their exact LIP rollout (K+1, 2)
+    [m], [m/s] at the LIP frequencies ``omega`` (K+1,) [rad/s]: margins against ``ref``'s polygons, the BoS
+    shrunk by ``margin_m`` [m] for the MoS violation; ``slacks`` by QP block name ("s_zmp", "s_mos",
+    "s_term"); ``res``: the backend's result (not ``ok``: the ZMPs are the fallback's); ``t_start_s``: the
+    ``perf_counter`` time the solve started [s] (``solve_time_us`` runs to the end of this call)."""
+    pc, k = config.problem, config.problem.horizon_knots
+    xi = xcom(com_pos_w, com_vel_w, omega, validate=False)  # omega > 0 checked, the rollout is exact
+    mos = halfplane_margin(ref.bos_a, ref.bos_b, xi)
+    mos_end = halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
+    zmp_margin = halfplane_margin(ref.support_a[:k], ref.support_b[:k], zmp_w)
+    s_zmp = slacks.get("s_zmp", np.zeros(k))
+    s_mos = slacks.get("s_mos", np.zeros(k))
+    s_term = slacks.get("s_term", np.zeros(1))
+    viol: dict[str, float] = {}
+    if pc.has_zmp:  # the ZMP itself is inside after the projection; report what the optimiser wanted
+        viol["zmp"] = float(max(0.0, -zmp_margin.min(), s_zmp.max()))
+    if pc.has_mos:
+        worst = min(mos[1:].min(), mos_end.min()) if pc.mos_intersample else mos[1:].min()
+        viol["mos"] = float(max(0.0, margin_m - worst))
+    if pc.has_terminal:
+        term = halfplane_margin(ref.support_a[k:], ref.support_b[k:], xi[k:])
+        viol["terminal"] = float(max(0.0, -term[0]))
+    violated = tuple(name for name, v in viol.items() if v > config.solver.violation_tol_m)
+    if not res.ok:
+        status = f"failed:{res.status}"
+    elif violated:
+        status = "violated:" + ",".join(violated)
+    elif "inaccurate" in str(res.status).lower():
+        status = "solved_inaccurate"
+    else:
+        status = "solved"
+    return MpcSolution(
+        t_s=ref.t_s.copy(),
+        omega_rps=omega.copy(),
+        com_pos=com_pos_w,
+        com_vel=com_vel_w,
+        com_acc=omega[:k, None] ** 2 * (com_pos_w[:k] - zmp_w),
+        zmp=zmp_w,
+        xcom=xi,
+        mos_m=mos,
+        mos_interval_m=np.minimum(mos[:k], mos_end),
+        zmp_margin_m=zmp_margin,
+        slack_zmp=s_zmp,
+        slack_mos=s_mos,
+        slack_terminal=float(s_term[0]),
+        max_violation_m=max(viol.values(), default=0.0),
+        violated=violated,
+        status=status,
+        solver_status=str(res.status),
+        ok=res.ok and not violated,
+        fallback=not res.ok,
+        solve_time_us=(time.perf_counter() - t_start_s) * 1e6,
+        iterations=res.iterations,
+        constraint_set=pc.constraint_set,
+        mos_margin_m=float(margin_m),
+        reference_time_us=float(ref.build_time_us),
+    )
