@@ -61,5 +61,5 @@ def fake_case(config: Any, deadline_monotonic_s: float, outputs_dir: Path | None
         outputs_dir.mkdir(parents=True, exist_ok=True)
         (outputs_dir / "summary.json").write_text("{}")
     return {"fell": fell, "fall_reason": "fake" if fell else "", "steps_completed": 1 if fell else n,
-            "steps_planned": n, "min_mos_m": 0.01 - config.mpc.mos_margin_m, "wall_time_s": 0.0,
+            "steps_planned": n, "min_mos_m": 0.01 - config.mpc.problem.mos_margin_m, "wall_time_s": 0.0,
             "time_split_s": {"fake": 0.1}, "cpu": "fake"}
