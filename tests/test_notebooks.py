@@ -170,4 +170,6 @@ def test_constraint_study_numbers(constraint_study: nbformat.NotebookNode) -> No
     assert "bisection brackets consistent: True" in check
     dv = [float(v) for v in re.findall(r"(?:zmp|zmp\+mos) ([\d.]+) m/s", check)]
     assert len(dv) == 8 and all(0.0 <= v <= 0.8 for v in dv)
-    assert _html(cells["table"]).count("<tr>") == 2 + 4  # two header rows, one row per direction
+    table = _html(cells["table"])
+    headers = ("outward", "inward", "forward", "backward", "zmp", "zmp+mos")  # one row per direction
+    assert all(f"<th>{h}</th>" in table for h in headers)

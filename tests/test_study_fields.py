@@ -74,3 +74,11 @@ def test_hash_identifies_the_configuration() -> None:
     assert config_hash(a) != config_hash(WalkConfig())
     assert config_hash(WalkConfig()) == config_hash(WalkConfig(gait=GaitRequest(step_length_m=0.25)))
     assert len(config_hash(a)) == 16
+
+
+def test_every_public_name_of_the_study_package_resolves() -> None:
+    import controller.study as study
+
+    assert study.__all__ and all(getattr(study, name) is not None for name in study.__all__)
+    with pytest.raises(AttributeError):
+        study.no_such_name  # noqa: B018
