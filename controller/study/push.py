@@ -181,6 +181,7 @@ def _results(report: SweepReport) -> list[PushResult]:
     out = []
     for c in report.cells:
         dv = c.get("bisect_survived")
+        dv = None if dv is None else round(dv, 9)  # bisection midpoints: 0.30000000000000004 -> 0.3
         out.append(PushResult(c["cell.variant"], c["cell.direction"], c["cell.phase"], dv,
                               None if dv is None else dv * c["cell.mass_kg"], c["error"]))
     return out
