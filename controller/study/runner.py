@@ -252,7 +252,6 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
                             options.kill_grace_s)
             submit(_Job(state, task, value, 1))
             return
-        bar.update(0)
 
     try:
         for state in states:
@@ -262,7 +261,7 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
             for future in done:
                 job = in_flight.pop(future)
                 outcome = _outcome(future, job)
-                if isinstance(future.exception(), BrokenExecutor):
+                if not future.cancelled() and isinstance(future.exception(), BrokenExecutor):
                     engine.renew(job.generation)
                 if outcome.status != "done" and job.attempt <= options.retries:
                     submit(_Job(job.state, job.task, job.value, job.attempt + 1))
