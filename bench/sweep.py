@@ -5,6 +5,8 @@ run calls the case function in this process, one case after another; the paralle
 ``controller.study.run_cells`` on a fresh local pool (its start-up included), or on a Dask cluster.
 ``overhead_s_per_case`` is the parallel run's wall time beyond the walks themselves, per case: (parallel_s *
 workers - sum of the cases' own times) / cases. Timings depend on the machine's load: compare within one run.
+``--sleep S`` replaces each walk by S seconds of sleep (no CPU), which measures the machinery alone (fork,
+pickling, Parquet rows) on a machine whose cores are busy with other work.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -32,24 +35,36 @@ SPEC = {
 }
 
 
+SLEEP_ENV = "SADDLEWALK_BENCH_SLEEP_S"
+
+
+def sleep_case(config: object, deadline_monotonic_s: float, outputs_dir: Path | None) -> dict[str, object]:
+    """A stand-in case: sleeps $SADDLEWALK_BENCH_SLEEP_S seconds (set from --sleep, inherited by the pool)."""
+    time.sleep(float(os.environ[SLEEP_ENV]))
+    return {"fell": False, "steps_completed": 2, "steps_planned": 2}
+
+
 def main(argv: list[str] | None = None) -> dict[str, object]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=16, help="how many of the spec's cases (at most 16)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--scheduler", default=None, help="run the parallel part on this Dask scheduler")
+    parser.add_argument("--sleep", type=float, default=None, help="sleep S s per case instead of walking")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    os.environ[SLEEP_ENV] = str(args.sleep or 0.0)
+    case_fn = run_walk_case if args.sleep is None else sleep_case
     cells = build_cells(spec_from_mapping(SPEC))[: args.cases]
     print(f"sweep bench on {cpu_model()}: {len(cells)} walks, serial then in parallel", flush=True)
     t0 = time.perf_counter()
-    serial = [run_walk_case(c.config, math.inf, None) for c in cells]
+    serial = [case_fn(c.config, math.inf, None) for c in cells]
     serial_s = time.perf_counter() - t0
     rows: list[dict] = []
     engine_cm = open_engine(workers=None if args.scheduler else args.workers, scheduler=args.scheduler)
     with tempfile.TemporaryDirectory() as tmp, engine_cm as engine:
         workers = engine.workers
         t1 = time.perf_counter()
-        report = run_cells(cells, Path(tmp) / "results", engine, RunOptions(), progress=False,
+        report = run_cells(cells, Path(tmp) / "results", engine, RunOptions(case_fn=case_fn), progress=False,
                            on_row=rows.append)
         parallel_s = time.perf_counter() - t1
     if report.n_errors:
@@ -59,6 +74,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     case_s = sum(r["case_wall_s"] for r in rows)
     out = {
         "cases": len(cells),
+        "case": "walk" if args.sleep is None else f"sleep {args.sleep} s",
         "workers": workers,
         "engine": engine.kind,
         "serial_s": round(serial_s, 2),

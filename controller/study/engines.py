@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from contextlib import contextmanager
@@ -54,8 +55,14 @@ class Engine:
 
 
 def _local_pool(workers: int) -> ProcessPoolExecutor:
-    # spawn: the pool's processes start clean (no copy of the driver's threads), and import little
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    """A pool whose processes are forked from this one while it has no other thread (so they start at once,
+    with the walking stack already imported); spawned where fork is missing or threads already run."""
+    fork_ok = "fork" in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+    pool = ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("fork" if fork_ok else "spawn"))
+    for future in [pool.submit(os.getpid) for _ in range(workers)]:
+        future.result()  # start the processes now, before the driver starts threads (progress bar, ...)
+    return pool
 
 
 def default_workers() -> int:
