@@ -1,14 +1,16 @@
 """Robot models (Pinocchio, example-robot-data) and the MuJoCo physics test bed."""
 
-from robots.config import ROBOT_CONFIGS, RobotConfig
+from robots.config import ROBOT_CONFIGS, GaitDefaults, RobotConfig, SoleRectangle
 from robots.contacts import measure_contacts
 from robots.fall import FallDetector, FallStatus, detect_fall
+from robots.gait import default_gait
 from robots.mapping import StateMapping, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz, rotation_from_quat_xyzw
 from robots.model import RobotModel, SoleBox, load_robot
 from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
 from robots.sim import Push, Sim, SimConfig
 from robots.standing import StandingPd, build_standing_pd
 from robots.state import ContactWrench, RobotState
+from robots.step_limits import step_limits
 from robots.viz import Footprint, ReplayFrames, ViewerStyle, VizFrame, WalkViewer, write_replay
 
 __all__ = [
@@ -17,6 +19,7 @@ __all__ = [
     "FallDetector",
     "FallStatus",
     "Footprint",
+    "GaitDefaults",
     "MjBuildConfig",
     "MjRobot",
     "Push",
@@ -27,6 +30,7 @@ __all__ = [
     "Sim",
     "SimConfig",
     "SoleBox",
+    "SoleRectangle",
     "StandingPd",
     "StateMapping",
     "ViewerStyle",
@@ -34,11 +38,13 @@ __all__ = [
     "WalkViewer",
     "build_mujoco",
     "build_standing_pd",
+    "default_gait",
     "detect_fall",
     "load_robot",
     "measure_contacts",
     "quat_wxyz_to_xyzw",
     "quat_xyzw_to_wxyz",
     "rotation_from_quat_xyzw",
+    "step_limits",
     "write_replay",
 ]
