@@ -37,6 +37,10 @@ from reference.errors import InvalidParameterError
 CONSTRAINT_SETS = ("zmp", "zmp+mos")
 DEFAULT_SET = "zmp+mos"
 ADAPTATION_FIELD = "step_adaptation"
+NO_ADAPTATION_NOTE = (f"WalkConfig has no boolean field {ADAPTATION_FIELD!r}: push_dv_mps (adapted steps) "
+                      "is null; push_dv_fixed_mps is the walk as it is. The MPC's StepAdaptation "
+                      "(mpc.problem.step_adaptation) can be passed as a variant override to "
+                      "controller.study.push.run_push_study")
 
 
 def _has_adaptation(base: WalkConfig) -> bool:
@@ -86,8 +90,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         "push_dv_mps": by_set[DEFAULT_SET]["push_dv_mps"],
         "push_dv_fixed_mps": by_set[DEFAULT_SET]["push_dv_fixed_mps"],
         "push_dv_by_constraints": by_set,
-        "note": "" if adaptation else (f"WalkConfig has no field {ADAPTATION_FIELD!r} yet: push_dv_mps (with "
-                                       "step adaptation) is null; push_dv_fixed_mps is the walk as it is"),
+        "note": "" if adaptation else NO_ADAPTATION_NOTE,
         "protocol": {"speed_mps": 0.4, "duration_s": protocol.duration_s, "phases": list(protocol.phases),
                      "directions": list(protocol.directions), "tol_dv_mps": protocol.tol_dv_mps,
                      "max_dv_mps": protocol.max_dv_mps, "quick": args.quick},

@@ -45,6 +45,11 @@ def _dataclass_type(hint: Any) -> type | None:
     return None
 
 
+def _default_constructible(cls: type) -> bool:
+    return all(f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+               for f in dataclasses.fields(cls) if f.init)
+
+
 def field_names(config_type: type) -> list[str]:
     """Every leaf field's dotted path of a dataclass type, nested (also optional) dataclasses expanded."""
     hints = typing.get_type_hints(config_type)
@@ -64,6 +69,8 @@ def get_field(config: Any, path: str) -> Any:
         value = getattr(obj, part)
         if value is None and i < path.count("."):
             sub = _dataclass_type(typing.get_type_hints(type(obj))[part])
+            if sub is not None and not _default_constructible(sub):
+                return None  # unset, and no defaults to read (e.g. a StepAdaptation needs its limits)
             value = sub() if sub is not None else None
         obj = value
     return obj
@@ -131,7 +138,11 @@ def _apply_tree(config: Any, tree: dict[str, Any], prefix: str) -> Any:
         if isinstance(node, _Leaf):
             changes[head] = _coerce(current, node.value)
         else:
-            child = current if current is not None else _dataclass_type(hints[head])()
+            sub_type = _dataclass_type(hints[head])
+            if current is None and not _default_constructible(sub_type):
+                raise InvalidParameterError(f"{prefix}{head}", None, f"a {sub_type.__name__} set as a whole "
+                                            "before its fields (it has required fields)")
+            child = current if current is not None else sub_type()
             changes[head] = _apply_tree(child, node, f"{prefix}{head}.")
     try:
         return dataclasses.replace(config, **_derived_fields(config, changes), **changes)
