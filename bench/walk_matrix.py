@@ -1,11 +1,11 @@
 """The walking acceptance runs and the push-recovery bisection, run through the sweep machinery.
 
 Usage: ``python bench/walk_matrix.py [--full] [--only straight,turn,side,mismatch,push] [--steps N]
-[--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]``. By default (under a minute) one walk:
-straight at 0.4 m/s, 10 steps. ``--full`` runs the whole matrix (about half an hour on one core), ``--only``
-picks groups of it. The runs are the cases of ``bench/walk_matrix.toml`` (``--steps`` sets the straight walks'
-length, default 20 in the matrix); one line each (fall, steps, final position error, slip, min
-MoS, real-time factor). The push part bisects the largest 0.1 s push at mid single support of the fourth
+[--step-adaptation] [--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]``. By default (under a
+minute) one walk: straight at 0.4 m/s, 10 steps. ``--full`` runs the whole matrix (about half an hour on one
+core), ``--only`` picks groups of it. The runs are the cases of ``bench/walk_matrix.toml`` (``--steps`` sets
+the straight walks' length, default 20 in the matrix); one line each (fall, steps, final position error, slip,
+min MoS, real-time factor). The push part bisects the largest 0.1 s push at mid single support of the fourth
 step while walking at 0.4 m/s, inward (to the left, the old "lateral") and forward, with the ``zmp`` and the
 ``zmp + mos`` constraint sets, to 2.5 N s (``controller.study.push``). Rows go to ``--out`` (default: a
 temporary folder; a given folder is resumed).
@@ -50,7 +50,8 @@ def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine) -> 
               if name.split("_")[0] in which and (not args.quick or name == QUICK_CASE)]
     if not chosen:
         return {}
-    spec = replace(spec, base=(*spec.base, ("gait.n_steps", args.steps)),  # a case's own n_steps wins
+    base = (*spec.base, ("gait.n_steps", args.steps), ("step_adaptation", args.step_adaptation))
+    spec = replace(spec, base=base,  # a case's own n_steps wins
                    cases=tuple(spec.cases[i] for i in chosen),
                    case_names=tuple(spec.case_names[i] for i in chosen))
     cells = build_cells(spec)
@@ -70,13 +71,14 @@ def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine) -> 
     return out
 
 
-def _pushes(out_dir: Path, engine) -> dict[str, object]:
+def _pushes(out_dir: Path, engine, step_adaptation: bool) -> dict[str, object]:
     mass_kg = load_robot("talos").mass_kg
     protocol = PushProtocol(directions=("inward", "forward"), phases=("ss50",), step_index=3, steps_after=4,
                             duration_s=PUSH_DURATION_S, max_dv_mps=PUSH_MAX_N * PUSH_DURATION_S / mass_kg,
                             tol_dv_mps=PUSH_TOL_NS / mass_kg)
     variants = {cs: {"mpc.problem.constraint_set": cs} for cs in ("zmp", "zmp+mos")}
-    results, _ = run_push_study(WalkConfig(), protocol, out_dir / "push", engine, variants=variants)
+    base = WalkConfig(step_adaptation=step_adaptation)
+    results, _ = run_push_study(base, protocol, out_dir / "push", engine, variants=variants)
     out: dict[str, object] = {}
     for r in results:
         name = {"inward": "lateral", "forward": "forward"}[r.direction]
@@ -97,19 +99,21 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--scheduler", default=None)
     parser.add_argument("--out", type=Path, default=None, help="results folder (resumed if it exists)")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--step-adaptation", action="store_true",
+                        help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
     args = parser.parse_args(argv)
     args.quick = not args.full and args.only is None
     which = {"straight"} if args.quick else set((args.only or ",".join(GROUPS)).split(","))
     if args.steps is None:
         args.steps = QUICK_STEPS if args.quick else 20
-    out: dict[str, object] = {"cpu": cpu_model()}
-    print(f"walk matrix on {out['cpu']}")
+    out: dict[str, object] = {"cpu": cpu_model(), "step_adaptation": args.step_adaptation}
+    print(f"walk matrix on {out['cpu']}{', step adaptation' if args.step_adaptation else ''}")
     engine = open_engine(workers=args.workers, scheduler=args.scheduler)
     with tempfile.TemporaryDirectory() as tmp, engine as eng:
         out_dir = args.out if args.out is not None else Path(tmp)
         out.update(_walks(args, which, out_dir, eng))
         if "push" in which:
-            out.update(_pushes(out_dir, eng))
+            out.update(_pushes(out_dir, eng, args.step_adaptation))
     if args.json:
         print(json.dumps(out))
     return out

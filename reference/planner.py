@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from reference.bos import BosParams
+from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory, WalkingPath
 from reference.errors import GeometryError, InfeasibleGaitError, InvalidParameterError
 from reference.gait_laws import amplitude_m, lip_omega0_rps
@@ -24,7 +25,7 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite
 
-__all__ = ["plan"]
+__all__ = ["assemble_plan", "plan", "planned_duration_s", "side_of_step"]
 
 _EQ7_GRID = 65
 _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
@@ -34,6 +35,10 @@ _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 #: Path curvature [1/m] below which the path is taken as straight (radius > 1e9 m: under 5 um off a
 #: straight line over 100 m).
 STRAIGHT_CURVATURE_PM = 1e-9
+
+#: Highest cadence [steps/s] plan() accepts (humans sprint at about 5; the eq. (5) polynomials overflow
+#: long before a request like 1e300 m/s is refused by physics).
+MAX_CADENCE_SPS = 20.0
 
 #: Height [m] below which a sole counts as on the ground for the overlap check (a swing foot above it
 #: clears the other sole).
@@ -52,6 +57,15 @@ def _pose(name: str, value, default) -> np.ndarray:
 
 def _onehot(side: str) -> np.ndarray:
     return np.array([1.0, 0.0]) if side == "left" else np.array([0.0, 1.0])
+
+
+def planned_duration_s(request: GaitRequest) -> float:
+    """Duration [s] of the plan of ``request`` (as :attr:`Plan.duration_s`), without planning: the initial
+    double support, n - 1 step periods, the last single support and the final double support."""
+    period = request.step_period_s
+    t_init = request.start_duration_s if request.start_duration_s is not None else period
+    t_fin = request.stop_duration_s if request.stop_duration_s is not None else period
+    return t_init + (request.n_steps - 1) * period + (1.0 - request.double_support_share) * period + t_fin
 
 
 def plan(
@@ -104,6 +118,17 @@ def plan(
             f"(need >= sole_width = {geo.sole_width_m} m)"
         )
 
+    leg = min(geo.leg_length_left_m, geo.leg_length_right_m)
+    for field, reach_m in (("step_width_m", 0.5 * r.step_width_m), ("step_length_m", 0.5 * r.step_length_m)):
+        if reach_m >= leg:
+            raise InfeasibleGaitError(field, getattr(r, field),
+                                      f"half of it < the legs' length {leg:.3g} m (legs too short: a CoM "
+                                      "midway between the feet could not reach them)")
+    if r.cadence_sps > MAX_CADENCE_SPS:
+        raise InfeasibleGaitError(
+            "speed_mps", r.speed_mps,
+            f"a cadence speed_mps / step_length_m <= {MAX_CADENCE_SPS:g} steps/s (it is {r.cadence_sps:.4g} "
+            f"with step_length_m = {r.step_length_m:.4g} m): lower the speed or lengthen the step")
     period = r.step_period_s
     t_ds = r.double_support_share * period
     t_ss = period - t_ds
@@ -127,16 +152,15 @@ def plan(
         raise InfeasibleGaitError(
             field, getattr(r, field),
             f"a CoM sway that stays inside the stance: A_y = {amp:.4g} m ({r.amplitude_law}, "
-            f"{r.step_period_s:.3g} s per step) reaches half the step width {half_w} m, so the CoM would "
-            "cross the stance CoP and eq. (7) is singular: shorten the step or raise the speed"
+            f"{r.step_period_s:.3g} s per step) reaches step_width_m / 2 = {half_w} m, so the CoM would "
+            "cross the stance CoP and eq. (7) is singular: shorten the step (step_length_m), raise the speed "
+            "(speed_mps) or widen the stance (step_width_m)"
         )
 
     n = r.n_steps
-    first = r.first_swing_side
-    other = "right" if first == "left" else "left"
 
     def side_of(j: int) -> str:
-        return first if j % 2 == 1 else other
+        return side_of_step(r, j)
 
     curvature = r.turn_rate_rps / r.speed_mps
     if abs(curvature) < STRAIGHT_CURVATURE_PM:
@@ -148,8 +172,8 @@ def plan(
         lateral_per_m=r.lateral_speed_mps / r.speed_mps,
     )
     poses: dict[int, np.ndarray] = {
-        -1: left0 if first == "left" else right0,
-        0: right0 if first == "left" else left0,
+        -1: left0 if r.first_swing_side == "left" else right0,
+        0: right0 if r.first_swing_side == "left" else left0,
     }
     for j in range(1, n + 1):
         arc = r.step_length_m * min(j, n - 1)
@@ -189,8 +213,59 @@ def plan(
         offset_duration_s=t_init,
     )
 
+    return assemble_plan(r, geo, poses, lo, td, end, com_traj, amplitude_m=amp, com_z_offset_m=offset_z,
+                         t0_s=t0_s, require_feasible_com=require_feasible_com)
+
+
+def side_of_step(request: GaitRequest, j: int) -> str:
+    """Side of footstep j (1..n; -1 and 0 are the initial stance's first-swing and other foot)."""
+    first = request.first_swing_side
+    return first if j % 2 == 1 else ("right" if first == "left" else "left")
+
+
+def assemble_plan(
+    request: GaitRequest,
+    geometry: WalkerGeometry,
+    poses: dict[int, np.ndarray],
+    lo: dict[int, float],
+    td: dict[int, float],
+    end: float,
+    com_traj: ComTrajectory,
+    *,
+    amplitude_m: float,
+    com_z_offset_m: float,
+    t0_s: float,
+    com_offset: ComOffset | None = None,
+    require_feasible_com: bool = True,
+    memo: dict | None = None,
+) -> Plan:
+    """The plan of given footsteps and timeline: contact phases, foot tracks and the checks of :func:`plan`.
+
+    Args:
+        poses: footstep poses (x [m], y [m], yaw [rad]) by index j: -1, 0 the initial stance (first swing
+            side, other side), 1..n the footsteps.
+        lo, td: lift-off and touchdown of footstep j, relative to t0_s [s]; end: the plan's duration [s].
+        com_traj: the eq. (5) CoM reference; com_offset: an added CoM offset (a re-plan's), or None.
+        amplitude_m, com_z_offset_m, t0_s: as :class:`Plan` holds them.
+        require_feasible_com: as :func:`plan`.
+        memo: results that depend only on their inputs (a step's eq. (7) profile, a phase's support
+            polygon), shared by a plan and its re-plans (same request, geometry and CoM trajectory).
+
+    Raises:
+        GeometryError, InvalidParameterError: as :func:`plan` (legs too short, soles overlapping, a CoM
+            that would have to fall faster than g).
+    """
+    r, geo = request, geometry
+    legs = np.array([geo.leg_length_left_m, geo.leg_length_right_m])
+    n = r.n_steps
+
+    def side_of(j: int) -> str:
+        return side_of_step(r, j)
+
     phases, table = _phase_table(r, geo, poses, side_of, lo, td, end, legs)
-    tracks = tuple(_foot_track(side, r, com_traj, poses, side_of, lo, td, end) for side in ("left", "right"))
+    memo = {} if memo is None else memo
+    tracks = tuple(_foot_track(side, r, com_traj, poses, side_of, lo, td, end, memo)
+                   for side in ("left", "right"))
     footsteps = tuple(
         Footstep(
             side=side_of(j),
@@ -205,7 +280,7 @@ def plan(
     initial = tuple(
         Footstep(side=s, position_w=np.array([p[0], p[1], 0.0]), yaw_rad=float(p[2]),
                  t_liftoff_s=t0_s, t_touchdown_s=t0_s, swing_law="")
-        for s, p in (("left", left0), ("right", right0))
+        for s, p in sorted(((side_of(-1), poses[-1]), (side_of(0), poses[0])), key=lambda pair: pair[0])
     )
     result = Plan(
         request=r,
@@ -216,17 +291,26 @@ def plan(
         t0_s=float(t0_s),
         duration_s=float(end),
         cadence_sps=r.cadence_sps,
-        step_period_s=period,
-        amplitude_m=amp,
+        step_period_s=r.step_period_s,
+        amplitude_m=amplitude_m,
         omega_rps=math.pi * r.cadence_sps,
         bos_params=BosParams.from_d_h(float(geo.d_h_m)),
         com_trajectory=com_traj,
         phase_table=table,
         tracks=tracks,
-        com_z_offset_m=offset_z,
+        com_z_offset_m=com_z_offset_m,
+        com_offset=com_offset,
+        _cache={"memo": memo},
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.
-    check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    try:
+        check = result.sample(np.linspace(t0_s, t0_s + end, int(end / _VALIDATION_DT_S) + 2))
+    except GeometryError as err:
+        # the reach is lost sideways (a wide stance) or forward (long steps): name the larger one
+        field = "step_width_m" if r.step_width_m >= r.step_length_m else "step_length_m"
+        raise InfeasibleGaitError(field, getattr(r, field),
+                                  f"a gait the legs can reach ({err}): narrow the stance or shorten the "
+                                  "step") from err
     _check_feet_apart(check, r, geo)
     if require_feasible_com:
         _check_com_falls_slower_than_gravity(check, r, geo)
@@ -261,8 +345,6 @@ def _check_com_falls_slower_than_gravity(s, r: GaitRequest, geo: WalkerGeometry)
         "speed_mps", r.speed_mps,
         f"a gait whose CoM falls slower than g ({where}; at {r.cadence_sps:.3g} steps/s, CoM speed "
         f"{forward:.3g} m/s): lower the speed or shorten the step{heel}")
-
-
 
 
 def _check_feet_apart(s, r: GaitRequest, geo: WalkerGeometry) -> None:
@@ -346,7 +428,7 @@ def _phase_table(r, geo, poses, side_of, lo, td, end, legs):
     return phases, table
 
 
-def _foot_track(side, r, com_traj, poses, side_of, lo, td, end) -> FootTrack:
+def _foot_track(side, r, com_traj, poses, side_of, lo, td, end, memo: dict) -> FootTrack:
     n = r.n_steps
     steps = [j for j in range(1, n + 1) if side_of(j) == side]
     current = -1 if side_of(-1) == side else 0
@@ -356,7 +438,10 @@ def _foot_track(side, r, com_traj, poses, side_of, lo, td, end) -> FootTrack:
         frm += [poses[current], poses[current]]
         to += [poses[current], poses[j]]
         swing += [False, True]
-        ok, g0, g1 = _eq7_profile(r, com_traj, poses[j - 1], poses[current], poses[j], lo[j], td[j])
+        key = ("eq7", *poses[j - 1], *poses[current], *poses[j], lo[j], td[j])
+        if key not in memo:
+            memo[key] = _eq7_profile(r, com_traj, poses[j - 1], poses[current], poses[j], lo[j], td[j])
+        ok, g0, g1 = memo[key]
         eq7 += [False, ok]
         stance += [poses[j - 1], poses[j - 1]]
         g_lo += [0.0, g0]

@@ -1,5 +1,5 @@
 """``saddlewalk sweep run|plot`` and ``saddlewalk push``: registered on the main parser by
-:func:`add_study_commands`; each subcommand sets ``handler`` (returns the exit code).
+:func:`add_study_commands`; each subcommand sets ``run`` (returns the exit code).
 
 Exit codes: 0 every case ran (falls are results, not failures), 1 some cases ended as error rows, 2 bad
 arguments or spec (before any case runs).
@@ -46,14 +46,14 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
                      help="for a vector field (push.force_w): the probed value times this direction")
     run.add_argument("--out", type=Path, required=True, help="results folder (a rerun resumes it)")
     _engine_options(run)
-    run.set_defaults(handler=_sweep_run)
+    run.set_defaults(run=_sweep_run)
     plot = sweep_sub.add_parser("plot", help="draw the standard figures of a results folder",
                                 formatter_class=fmt)
     plot.add_argument("results", type=Path, help="results folder of a sweep or push study")
     plot.add_argument("--x", default=None, help="heatmap x axis (a dotted config field)")
     plot.add_argument("--y", default=None, help="heatmap y axis (a dotted config field)")
     plot.add_argument("--out", type=Path, default=None, help="figure folder (default: the results folder)")
-    plot.set_defaults(handler=_sweep_plot)
+    plot.set_defaults(run=_sweep_plot)
 
     push = sub.add_parser("push", help="largest survivable push by direction and phase (bisection)",
                           formatter_class=fmt)
@@ -73,7 +73,7 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
     push.add_argument("--out", type=Path, default=Path("out/push"), help="results folder (resumable)")
     push.add_argument("--json", action="store_true", help="print the results as one JSON line")
     _engine_options(push)
-    push.set_defaults(handler=_push)
+    push.set_defaults(run=_push)
 
 
 def _overrides(items: list[str], option: str) -> dict[str, Any]:

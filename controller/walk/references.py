@@ -3,13 +3,16 @@ frame) and the MPC's CoM flow merged into it for the whole-body QP (:meth:`PlanT
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from controller.mpc import MpcSolution
 from controller.mpc.model import lip_flow
+from controller.walk.adaptation import with_swings
 from controller.walk.frames import PlanToWorld
 from controller.wbc import WbcReference
-from reference import Plan, PlanSample
+from reference import Plan, PlanSample, RetargetedSwing
 
 __all__ = ["PlanTrack", "com_references", "time_to_next_liftoff"]
 
@@ -39,7 +42,8 @@ def time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarr
 
 
 class PlanTrack:
-    """``plan`` sampled (vectorised, once) at the ticks ``tick0 .. tick0 + n - 1`` of period ``dt_s``.
+    """``plan`` sampled (vectorised, once) at the ticks ``tick0 .. tick0 + n - 1`` of period ``dt_s``, with
+    the ``swings`` retargeted in it (side, :class:`reference.RetargetedSwing`) over their windows.
 
     Attributes:
         plan: the plan. frame: its transform to the world. tick0: first tick. t_s: (n,) tick times [s].
@@ -52,12 +56,13 @@ class PlanTrack:
     lift-off times. :meth:`wbc_references` adds the MPC's horizontal CoM.
     """
 
-    def __init__(self, plan: Plan, frame: PlanToWorld, tick0: int, n: int, dt_s: float) -> None:
+    def __init__(self, plan: Plan, frame: PlanToWorld, tick0: int, n: int, dt_s: float,
+                 swings: Sequence[tuple[str, RetargetedSwing]] = ()) -> None:
         self.plan = plan
         self.frame = frame
         self.tick0 = int(tick0)
         self.t_s = np.arange(self.tick0, self.tick0 + n) * dt_s
-        S = plan.sample(self.t_s)
+        S = with_swings(plan.sample(self.t_s), swings)
         self.sample: PlanSample = S
         self.com_w = frame.point_to_world(S.com_w)
         self.left_sole_w = frame.sole_frame_to_world(S.left_foot_pos_w)
