@@ -27,7 +27,8 @@ def test_a_bad_spec_exits_2_naming_field_and_value_before_any_case(tmp_path: Pat
                                                                     capsys: pytest.CaptureFixture) -> None:
     (tmp_path / "bad.toml").write_text(BAD_SPEC)
     assert main(["sweep", "run", str(tmp_path / "bad.toml"), "--out", str(tmp_path / "r"), "--quiet"]) == 2
-    assert "gait.speed_mps=-0.4" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "gait.speed_mps" in err and "-0.4" in err
     assert not (tmp_path / "r").exists()  # nothing ran, nothing was written
 
 

@@ -78,8 +78,8 @@ def test_bad_protocols_name_the_field(kw: dict, named: str) -> None:
 
 
 def test_variants_are_validated_before_anything_runs() -> None:
-    with pytest.raises(InvalidParameterError, match="step_adaptation"):
-        push_cells(WalkConfig(), PushProtocol(), {"adapted": {"step_adaptation": True}})
+    with pytest.raises(InvalidParameterError, match="step_adaptaton"):
+        push_cells(WalkConfig(), PushProtocol(), {"adapted": {"step_adaptaton": True}})
     cells = push_cells(WalkConfig(), PushProtocol(), {"zmp": {"mpc.problem.constraint_set": "zmp"}})
     assert len(cells) == len(DIRECTIONS) * 4
 
