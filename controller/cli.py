@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from controller.study.cli import add_study_commands
 from reference.errors import InvalidParameterError, SaddlewalkError, SolverError
 
 __all__ = ["EXIT_CODES", "build_parser", "main", "push_force_from_args"]
@@ -118,6 +119,7 @@ def build_parser() -> argparse.ArgumentParser:
                                      epilog=_epilog(), formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     _add_walk_parser(sub)
+    add_study_commands(sub)  # sweep, push
     return parser
 
 
