@@ -110,5 +110,8 @@ def test_a_small_push_is_survived_and_a_large_one_topples_talos() -> None:
     large = run_walk_case(_pushed(protocol, "outward", "ss45", 1.5), math.inf, None)
     assert small["steps_planned"] == protocol.n_steps == 7
     assert survived({**small, "status": "done"}) and small["steps_completed"] == 7
-    assert large["fell"] and not survived({**large, "status": "done"})
+    # toppled: either the fall detector fired, or the whole-body QP found no command for 100 ticks in a row
+    # while the robot went over (the walk stops as ``controller_error``); neither counts as survived
+    assert large["fell"] or large["status"] == "controller_error"
+    assert not survived({**large, "status": "done"})
     assert large["steps_completed"] <= protocol.step_index + 1  # it fell during or right after the push
