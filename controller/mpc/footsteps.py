@@ -20,7 +20,9 @@ placement relative to it, as a re-plan from the adapted stance would); earlier o
 - trust region (hard): |F_s - F_s^lin|_inf <= max_change_per_solve_m, with F^lin inside the reach limits,
   so the linearised BoS is only used near its expansion point.
 - cost: w_footstep |F_s - target_s|^2 (the plan's footsteps, or eq. 7 with the measured CoM; whatever
-  ``FootstepReference.target_xy_w`` holds); the ZMP reference moves with the footsteps it belongs to.
+  ``FootstepReference.target_xy_w`` holds). The ZMP-tracking reference stays the plan's (like the CoM
+  reference): moving it with the footsteps let them trade ZMP-rate and tracking residuals for footstep
+  cost, a bias of 1-2 cm on an exactly tracked gait; now only the constraints move the footsteps.
 """
 
 from __future__ import annotations

@@ -198,7 +198,7 @@ def build_problem(mpc_config: MpcConfig) -> MpcProblem:
     f_var = z[var["F"]] if n_f else None
     slack_start = var["F"].stop if n_f else var["U"].stop
 
-    def shift(k: int) -> ca.SX:  # displacement of knot k's support and ZMP reference by the footsteps
+    def shift(k: int) -> ca.SX:  # displacement of knot k's support by the footsteps
         return support_shift(par, f_var, k, n_f) if n_f else ca.SX.zeros(2)
 
     def step(k: int, c: ca.SX, v: ca.SX, u: ca.SX) -> tuple[ca.SX, ca.SX]:  # exact LIP map, interval k
@@ -319,7 +319,7 @@ def build_problem(mpc_config: MpcConfig) -> MpcProblem:
     prev = par["zmp_prev"]
     for k in range(k_n):
         u = zmp(k)
-        cost += (config.w_zmp * ca.sumsqr(u - row2("zmp_ref", k) - shift(k))
+        cost += (config.w_zmp * ca.sumsqr(u - row2("zmp_ref", k))
                  + config.w_zmp_rate * ca.sumsqr(u - prev))
         prev = u
     if n_f:

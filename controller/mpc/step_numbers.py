@@ -117,7 +117,7 @@ class StepNumbers:
         return a, b
 
     def shift(self, f_xy_w: np.ndarray) -> np.ndarray:
-        """Displacement (K+1, 2) of each knot's support and ZMP reference with the footsteps at ``f_xy_w``."""
+        """Displacement (K+1, 2) of each knot's support with the footsteps at ``f_xy_w``."""
         lay = self.layout
         return lay.support_w @ (f_xy_w - lay.f_nominal)
 

@@ -3,8 +3,8 @@
 F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per solve, from
 ``footsteps.knot_layout``; shapes in :func:`footstep_param_shapes`), and the terms they give:
 
-- support shift of knot k: sum_s w_ks (F_s - F_s^nom); the ZMP row is S_k (p_k - shift_k) <= s_k and the
-  ZMP reference moves by the same shift (``footsteps`` module docstring).
+- support shift of knot k: sum_s w_ks (F_s - F_s^nom); the ZMP row is S_k (p_k - shift_k) <= s_k (the ZMP
+  cost's reference does not move: ``footsteps`` module docstring).
 - eq. 9 BoS of knot j tested at xi_k: CoPs c_i = c_i^fixed + sum_s w_is F_s, linearised about
   (xi_k^lin, c_i(F^lin)) (``step_bos``): g0 + G_xi (xi_k - xi_k^lin) + G_1 (c1 - c1^lin) + G_2 (c2 - c2^lin).
 - reach rows of slot s (hard; F alone is always feasible for them): L_s (F_s - base_s) <= l_s with
@@ -41,7 +41,7 @@ def _slot(vec: ca.SX, s: int) -> ca.SX:
 
 
 def support_shift(par: dict[str, ca.SX], f: ca.SX, k: int, n_f: int) -> ca.SX:
-    """Displacement (2,) of knot k's support polygon (and ZMP reference) from its nominal place."""
+    """Displacement (2,) of knot k's support polygon from its nominal place."""
     w = par["support_w"][k * n_f : (k + 1) * n_f]
     return sum((w[s] * (_slot(f, s) - _slot(par["f_nominal"], s)) for s in range(n_f)), ca.SX.zeros(2))
 
