@@ -84,7 +84,6 @@ class Mpc:
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self.backend: QpBackend = make_backend(self.problem, self.config.solver)
         self._steps = StepNumbers(self.config.problem) if self.config.problem.adapts_steps else None
-        self._a_cols: np.ndarray | None = None
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, lam_a
         self._prev_solution: MpcSolution | None = None
 
@@ -127,17 +126,6 @@ class Mpc:
         self._roll()
         x = self._x_roll.reshape(-1, 4)
         return x[:, :2].copy(), x[:, 2:].copy()
-
-    def _linearised_bos_rows(self, z: np.ndarray, margin: float, s_mos: np.ndarray) -> np.ndarray:
-        """The QP's linearised eq. 9 rows g_lin at the solution ``z`` (K, 2 or 1, 4) [m]: A z minus the
-        shifted bound u - g(0), minus the margin, plus the slack (``problem``: g_lin - s <= -margin)."""
-        prob = self.problem
-        if self._a_cols is None:
-            self._a_cols = np.repeat(np.arange(prob.n_var), np.diff(prob.a_indptr))
-        rows = prob.rows["mos"]
-        az = np.bincount(prob.a_indices, weights=self._numbers.a_nz * z[self._a_cols], minlength=prob.n_con)
-        g = (az[rows] - self._numbers.upper[rows] - margin).reshape(self.config.problem.horizon_knots, -1, 4)
-        return g + s_mos[:, None, None]
 
     def _check_reference(self, reference: MpcReference) -> None:
         cfg = self.config.problem
@@ -208,8 +196,6 @@ class Mpc:
             slacks = {n: np.maximum(z[var[n]], 0.0) for n in ("s_zmp", "s_mos", "s_term") if n in var}
             if "F" in var:
                 slacks["F"] = z[var["F"]].reshape(-1, 2).copy()
-                if "mos" in self.problem.rows:  # the linearised BoS rows at the QP's solution
-                    slacks["g_lin"] = self._linearised_bos_rows(z, margin, slacks["s_mos"])
         else:
             _LOG.warning("MPC solve failed at t=%.3f s (%s); using the shifted previous solution",
                          reference.t_s[0], res.status)
@@ -249,11 +235,12 @@ class Mpc:
             return diagnose(self.config, ref, omega, com_pos, com_vel, zmp, slacks, margin, res, t_start)
         xi = xcom(com_pos, com_vel, omega, validate=False)
         mos, mos_end, rows = steps.bos_margins(xi, f_xy)
-        g_lin, lin_err = slacks.pop("g_lin", None), 0.0
-        if g_lin is not None:  # checked at the QP's own XCoM (the same unless the ZMP was projected)
+        lin_err = 0.0
+        if res.ok and "mos" in self.problem.rows:  # at the QP's own XCoM (the same unless projected)
             if zmp is not zmp_qp and not np.array_equal(zmp, zmp_qp):
                 rows = steps.exact_rows(xcom(*self._rollout(zmp_qp), omega, validate=False), f_xy)
-            lin_err = steps.linearisation_error(rows, g_lin)
+            lin_err = steps.linearisation_error(rows, self.problem, self._numbers, self._z_sol, margin,
+                                                slacks["s_mos"])
         n_free = steps.layout.free.size
         adapted = AdaptedSteps(support_a=sup_a, support_b=sup_b, mos_m=mos, mos_end_m=mos_end,
                                footsteps_xy_w=f_xy[:n_free].copy(),

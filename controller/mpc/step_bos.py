@@ -21,18 +21,18 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["diamond_distances", "diamond_linearisation", "diamond_rows"]
+__all__ = ["MIN_COP_DISTANCE_M", "diamond_distances", "diamond_linearisation", "diamond_rows"]
 
 _ROWS = ((1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0))
 #: CoPs closer than this [m] are held apart in the formula (the diamond is undefined for coincident CoPs;
-#: feet never come this close).
-_MIN_COP_DISTANCE_M = 1e-3
+#: feet never come this close; ``step_kernels.diamond_rows_into`` holds them apart alike).
+MIN_COP_DISTANCE_M = 1e-3
 
 
 def diamond_rows(xi: ca.SX, c1: ca.SX, c2: ca.SX, a: ca.SX, e: ca.SX) -> ca.SX:
     """The 4 signed edge distances g (4,) [m] of ``xi`` (2,) to the diamond of (c1, c2) (module docstring)."""
     d = c2 - c1
-    length = ca.fmax(ca.norm_2(d), _MIN_COP_DISTANCE_M)
+    length = ca.fmax(ca.norm_2(d), MIN_COP_DISTANCE_M)
     u = d / length
     v = ca.vertcat(u[1], -u[0])
     r = xi - 0.5 * (c1 + c2)

@@ -1,8 +1,10 @@
-"""Compiled (numba) per-knot loop of the footstep layout (``controller.mpc.footsteps.knot_layout``).
+"""Compiled (numba) loops of the footstep variables' per-solve work: the layout
+(``controller.mpc.footsteps.knot_layout``), the exact eq. 9 rows and the linearisation check of the report
+(``controller.mpc.step_numbers``).
 
 One pass over the K+1 knots instead of some fifty small numpy calls (which cost more in call overhead
-than in arithmetic at K = 16). The single implementation of the layout's per-knot part; cached on disk
-(``cache=True``). Arguments are float64 / int64 arrays, C-contiguous.
+than in arithmetic at K = 16). The single numeric implementation of each; cached on disk (``cache=True``).
+Arguments are float64 / int64 arrays, C-contiguous.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["footstep_table", "knot_rows"]
+__all__ = ["bos_linearisation_error", "diamond_rows_into", "footstep_table", "knot_rows"]
 
 
 @njit(cache=True)
@@ -134,3 +136,57 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
             cop_fixed[k, i, 0], cop_fixed[k, i, 1] = offset[row, 0], offset[row, 1]
             if slot[row] >= 0:
                 cop_w[k, i, slot[row]] = 1.0
+
+
+@njit(cache=True)
+def diamond_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m: float, e_m: float,
+                      min_cop_distance_m: float, out: np.ndarray) -> None:
+    """The exact eq. 9 rows g (N, 4) [m] of the points ``xi`` (N, 2) against the diamonds of the CoP pairs
+    ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of ``controller.mpc.step_bos.diamond_rows``
+    (its single numeric twin, same operations), rows (s_x, s_y) = (+, +), (+, -), (-, +), (-, -)."""
+    for n in range(xi.shape[0]):
+        dx, dy = cop_2[n, 0] - cop_1[n, 0], cop_2[n, 1] - cop_1[n, 1]
+        length = max(math.sqrt(dx * dx + dy * dy), min_cop_distance_m)
+        ux, uy = dx / length, dy / length
+        rx = xi[n, 0] - 0.5 * (cop_1[n, 0] + cop_2[n, 0])
+        ry = xi[n, 1] - 0.5 * (cop_1[n, 1] + cop_2[n, 1])
+        b = 0.5 * length + e_m
+        along, across = rx * ux + ry * uy, rx * uy + ry * -ux
+        scale = 1.0 / math.sqrt(1.0 / a_m**2 + 1.0 / b**2)
+        for r in range(4):
+            sx = 1.0 if r < 2 else -1.0
+            sy = 1.0 if r % 2 == 0 else -1.0
+            out[n, r] = (sx * across / a_m + sy * along / b - 1.0) * scale
+
+
+@njit(cache=True)
+def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: np.ndarray, z: np.ndarray,
+                            upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
+                            margin_m: float, s_mos: np.ndarray, exact: np.ndarray, depth_m: float,
+                            work: np.ndarray) -> float:
+    """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
+    rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``.
+
+    g_lin = (A z)_r - u_r - margin + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start`` (A in CSC:
+    ``a_indptr``, ``a_indices``, ``a_nz``; knot k + 1's XCoM against the BoS of knot k + 1, then of knot k);
+    ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
+    n_rows = work.size
+    work[:] = 0.0
+    for col in range(z.size):
+        zc = z[col]
+        for idx in range(a_indptr[col], a_indptr[col + 1]):
+            r = a_indices[idx] - row_start
+            if 0 <= r < n_rows:
+                work[r] += a_nz[idx] * zc
+    err = 0.0
+    for k in range(n_knots):
+        for j in range(n_per_knot):
+            e_row = 1 + k if j == 0 else n_knots + 1 + k
+            worst = max(max(exact[e_row, 0], exact[e_row, 1]), max(exact[e_row, 2], exact[e_row, 3]))
+            if -worst < -depth_m:
+                continue
+            for i in range(4):
+                r = (k * n_per_knot + j) * 4 + i
+                g_lin = work[r] - upper[row_start + r] - margin_m + s_mos[k]
+                err = max(err, abs(exact[e_row, i] - g_lin))
+    return err

@@ -14,11 +14,14 @@ from collections.abc import Callable
 
 import numpy as np
 
+from controller.mpc.backends.base import QpNumbers
 from controller.mpc.config import MpcProblemConfig
 from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
+from controller.mpc.problem import MpcProblem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
-from controller.mpc.step_bos import diamond_distances
+from controller.mpc.step_bos import MIN_COP_DISTANCE_M
+from controller.mpc.step_kernels import bos_linearisation_error, diamond_rows_into
 from reference.errors import InvalidParameterError
 
 __all__ = ["LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
@@ -39,14 +42,9 @@ class StepNumbers:
         k = config.horizon_knots
         n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
         self._knots = np.concatenate([np.arange(k + 1), np.arange(k)])
-        self._check_in = [np.zeros((n, 2)) for _ in range(3)] + [np.zeros(1), np.zeros(1)]
-        self._check_out = [np.zeros((n, 4))]  # column-major (4, n)
-        mapped = diamond_distances().map(n, [False, False, False, True, True], [False])
-        self._check_buf, self._check = mapped.buffer()
-        for i, arr in enumerate(self._check_in):
-            self._check_buf.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(self._check_out):
-            self._check_buf.set_res(i, memoryview(arr))
+        self._xi_pts, self._cop_1, self._cop_2 = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        self._rows = np.zeros((n, 4))
+        self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
@@ -131,12 +129,11 @@ class StepNumbers:
         the BoS of knots 0..K-1, with the footsteps at ``f_xy_w``."""
         k, knots = self.config.horizon_knots, self._knots
         cops = self.cops(f_xy_w)
-        inp = self._check_in
-        inp[0][: k + 1], inp[0][k + 1 :] = xi, xi[1:]
-        inp[1][:], inp[2][:] = cops[knots, 0], cops[knots, 1]
-        inp[3][0], inp[4][0] = self._shape
-        self._check()
-        return self._check_out[0].copy()
+        self._xi_pts[: k + 1], self._xi_pts[k + 1 :] = xi, xi[1:]
+        self._cop_1[:], self._cop_2[:] = cops[knots, 0], cops[knots, 1]
+        a_m, e_m = self._shape.tolist()
+        diamond_rows_into(self._xi_pts, self._cop_1, self._cop_2, a_m, e_m, MIN_COP_DISTANCE_M, self._rows)
+        return self._rows.copy()
 
     def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
@@ -146,11 +143,14 @@ class StepNumbers:
         mos_all = -rows.max(axis=1)
         return mos_all[: k + 1], mos_all[k + 1 :], rows
 
-    def linearisation_error(self, rows: np.ndarray, g_lin: np.ndarray) -> float:
+    def linearisation_error(self, rows: np.ndarray, problem: MpcProblem, numbers: QpNumbers, z: np.ndarray,
+                            margin_m: float, s_mos: np.ndarray) -> float:
         """Largest |g - g_lin| [m] between exact rows (:meth:`exact_rows` at the QP's solution) and the QP's
-        linearised rows there, ``g_lin`` (K, 2 or 1, 4): xi_k against the BoS of knot k, then of knot
-        k - 1; at points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M`."""
-        k = self.config.horizon_knots
-        exact = np.stack([rows[1 : k + 1], rows[k + 1 :]], axis=1)[:, : g_lin.shape[1]]  # (K, 2|1, 4)
-        near = -exact.max(axis=2, keepdims=True) >= -LINEARISATION_CHECK_DEPTH_M
-        return float(np.abs(exact - g_lin)[np.broadcast_to(near, exact.shape)].max(initial=0.0))
+        linearised rows there: A z minus the shifted bound u - g(0), minus the margin ``margin_m``, plus the
+        slack ``s_mos`` (K,) (``problem``: g_lin - s <= -margin; A and u of ``numbers``, ``z`` the QP's
+        solution): xi_k against the BoS of knot k, then of knot k - 1; at points with MoS >=
+        -:data:`LINEARISATION_CHECK_DEPTH_M` (compiled: ``step_kernels.bos_linearisation_error``)."""
+        return float(bos_linearisation_error(
+            problem.a_indptr, problem.a_indices, numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
+            self.config.horizon_knots, 2 if self.config.mos_intersample else 1, float(margin_m), s_mos, rows,
+            LINEARISATION_CHECK_DEPTH_M, self._lin_work))
