@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controller.mpc.step_kernels import footstep_table, knot_rows
+from controller.mpc.step_kernels import clip_into_limits, footstep_table, knot_rows
 from reference.errors import InvalidParameterError
 from reference.request import SIDES
 from reference.step_limits import StepLimits
@@ -224,14 +224,8 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
 
 def clip_to_limits(layout: KnotLayout, f_xy_w: np.ndarray) -> np.ndarray:
     """``f_xy_w`` (n_f, 2) moved into the reach limits of ``layout``, slot by slot (each slot's base foot is
-    fixed or an earlier slot, already clipped): the box in the base foot's frame, coordinate-wise."""
+    fixed or an earlier slot, already clipped): the box in the base foot's frame, coordinate-wise
+    (compiled: :func:`controller.mpc.step_kernels.clip_into_limits`)."""
     out = np.array(f_xy_w, dtype=float)
-    for s in range(out.shape[0]):
-        base = layout.limit_fixed[s] + layout.limit_w[s] @ out
-        ax, ay = layout.limit_a[s, 0], layout.limit_a[s, 2]
-        lim_b = layout.limit_b[s].tolist()
-        dx, dy = (out[s] - base) @ ax, (out[s] - base) @ ay
-        dx = min(max(float(dx), -lim_b[1]), lim_b[0])
-        dy = min(max(float(dy), -lim_b[3]), lim_b[2])
-        out[s] = base + dx * ax + dy * ay
+    clip_into_limits(layout.limit_fixed, layout.limit_w, layout.limit_a, layout.limit_b, out)
     return out

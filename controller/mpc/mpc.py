@@ -225,7 +225,7 @@ class Mpc:
         f_xy = None
         if steps is not None:
             f_xy = slacks.pop("F", steps.layout.f_nominal)
-            sup_a, sup_b = steps.support_polygons(ref, f_xy)
+            sup_a, sup_b = steps.support_polygons(f_xy)
             interior = ref.zmp_w + steps.shift(f_xy)
         zmp_qp = zmp
         if self.config.problem.has_zmp:

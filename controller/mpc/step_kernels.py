@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["bos_linearisation_error", "diamond_rows_into", "footstep_table", "knot_rows"]
+__all__ = ["bos_linearisation_error", "clip_into_limits", "diamond_rows_into", "footstep_table", "knot_rows"]
 
 
 @njit(cache=True)
@@ -190,3 +190,25 @@ def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: n
                 g_lin = work[r] - upper[row_start + r] - margin_m + s_mos[k]
                 err = max(err, abs(exact[e_row, i] - g_lin))
     return err
+
+
+@njit(cache=True)
+def clip_into_limits(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                     f_xy_w: np.ndarray) -> None:
+    """Move ``f_xy_w`` (n_f, 2) into the reach limits in place, slot by slot (each slot's base foot is fixed
+    or an earlier slot, already clipped): the box in the base foot's frame, coordinate-wise
+    (``controller.mpc.footsteps.clip_to_limits``; layout arrays as in its ``KnotLayout``)."""
+    n_f = f_xy_w.shape[0]
+    for s in range(n_f):
+        bx, by = limit_fixed[s, 0], limit_fixed[s, 1]
+        wx, wy = 0.0, 0.0
+        for t in range(n_f):
+            wx += limit_w[s, t] * f_xy_w[t, 0]
+            wy += limit_w[s, t] * f_xy_w[t, 1]
+        bx, by = bx + wx, by + wy
+        ax0, ax1, ay0, ay1 = limit_a[s, 0, 0], limit_a[s, 0, 1], limit_a[s, 2, 0], limit_a[s, 2, 1]
+        rx, ry = f_xy_w[s, 0] - bx, f_xy_w[s, 1] - by
+        dx = min(max(rx * ax0 + ry * ax1, -limit_b[s, 1]), limit_b[s, 0])
+        dy = min(max(rx * ay0 + ry * ay1, -limit_b[s, 3]), limit_b[s, 2])
+        f_xy_w[s, 0] = bx + dx * ax0 + dy * ay0
+        f_xy_w[s, 1] = by + dx * ax1 + dy * ay1

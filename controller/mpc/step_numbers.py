@@ -46,6 +46,7 @@ class StepNumbers:
         self._rows = np.zeros((n, 4))
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
+        self._nominal_support: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
         self._shape = np.zeros(2)
@@ -74,7 +75,7 @@ class StepNumbers:
             for s, i in enumerate(plan_idx):
                 if i in done:
                     f_lin[s] = done[i]
-            held = np.clip(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0, k - 1)
+            held = np.minimum(np.maximum(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0), k - 1)
             pos, vel = rollout(prev.zmp[held])
             xi_lin = pos + vel / omega[:, None]
         f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
@@ -86,8 +87,8 @@ class StepNumbers:
                   "limit_fixed": lay.limit_fixed, "limit_w": lay.limit_w}
         for name, value in values.items():
             p[slices[name]] = np.ravel(value)
+        self._nominal_support = sup_a, sup_b = self._nominal_polygons(ref)
         if cfg.has_zmp or cfg.has_terminal:
-            sup_a, sup_b = self.support_polygons(ref)
             if cfg.has_zmp:
                 p[slices["support_a"]] = sup_a[:k].ravel()
                 p[slices["support_b"]] = sup_b[:k].ravel()
@@ -95,11 +96,10 @@ class StepNumbers:
                 p[slices["term_a"]] = sup_a[k].ravel()
                 p[slices["term_b"]] = sup_b[k].ravel()
 
-    def support_polygons(self, ref: MpcReference, f_xy_w: np.ndarray | None = None,
-                         ) -> tuple[np.ndarray, np.ndarray]:
-        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at ``f_xy_w``
-        (n_f, 2) (default: the nominal ones): the reference's where every foot is fixed, the sliding
-        sole (8 rows, padded by repetition) elsewhere."""
+    def _nominal_polygons(self, ref: MpcReference) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at their nominal places:
+        the reference's where every foot is fixed, the sliding sole (8 rows, padded by repetition)
+        elsewhere."""
         lay = self.layout
         n_s = self.config.n_support_rows
         var = lay.support_variable
@@ -110,9 +110,16 @@ class StepNumbers:
         else:  # padded with repeated rows
             pad = np.arange(n_s) % 8
             a[var], b[var] = lay.support_a[var][:, pad], lay.support_b[var][:, pad]
-        if f_xy_w is not None:
-            b += np.einsum("krj,kj->kr", a, self.shift(f_xy_w))
         return a, b
+
+    def support_polygons(self, f_xy_w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the last packed reference's knots with the
+        footsteps at ``f_xy_w`` (n_f, 2) (default: the nominal ones; those are kept from :meth:`pack`, the
+        normals do not move with the footsteps, only the offsets; do not write into them)."""
+        a, b = self._nominal_support
+        if f_xy_w is None:
+            return a, b
+        return a, b + np.einsum("krj,kj->kr", a, self.shift(f_xy_w))
 
     def shift(self, f_xy_w: np.ndarray) -> np.ndarray:
         """Displacement (K+1, 2) of each knot's support and ZMP reference with the footsteps at ``f_xy_w``."""
