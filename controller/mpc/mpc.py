@@ -225,8 +225,9 @@ class Mpc:
         f_xy = None
         if steps is not None:
             f_xy = slacks.pop("F", steps.layout.f_nominal)
-            sup_a, sup_b = steps.support_polygons(f_xy)
-            interior = ref.zmp_w + steps.shift(f_xy)
+            shift = steps.shift(f_xy)
+            sup_a, sup_b = steps.support_polygons(shift)
+            interior = ref.zmp_w + shift
         zmp_qp = zmp
         if self.config.problem.has_zmp:
             zmp = project_into_polygons(zmp, sup_a[:k], sup_b[:k], interior[:k])

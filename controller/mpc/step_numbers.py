@@ -67,12 +67,13 @@ class StepNumbers:
         fs = ref.footsteps
         lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation)
         self.layout = lay
-        plan_idx = [fs.indices[j] for j in lay.free]
         f_lin = lay.f_nominal.copy()
-        xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
-        if prev is not None:
+        if prev is None:
+            xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+        else:
             done = dict(zip(prev.footstep_indices, prev.footsteps_xy_w, strict=True))
-            for s, i in enumerate(plan_idx):
+            for s, j in enumerate(lay.free.tolist()):
+                i = fs.indices[j]
                 if i in done:
                     f_lin[s] = done[i]
             held = np.minimum(np.maximum(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0), k - 1)
@@ -112,14 +113,15 @@ class StepNumbers:
             a[var], b[var] = lay.support_a[var][:, pad], lay.support_b[var][:, pad]
         return a, b
 
-    def support_polygons(self, f_xy_w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def support_polygons(self, shift_w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Support polygons (K+1, n_s, 2), (K+1, n_s) of the last packed reference's knots with the
-        footsteps at ``f_xy_w`` (n_f, 2) (default: the nominal ones; those are kept from :meth:`pack`, the
-        normals do not move with the footsteps, only the offsets; do not write into them)."""
+        footsteps moved so that the knots' supports shift by ``shift_w`` (K+1, 2) [m] (:meth:`shift`;
+        default: none, the nominal polygons, kept from :meth:`pack`; the normals do not move with the
+        footsteps, only the offsets; do not write into them)."""
         a, b = self._nominal_support
-        if f_xy_w is None:
+        if shift_w is None:
             return a, b
-        return a, b + np.einsum("krj,kj->kr", a, self.shift(f_xy_w))
+        return a, b + np.einsum("krj,kj->kr", a, shift_w)
 
     def shift(self, f_xy_w: np.ndarray) -> np.ndarray:
         """Displacement (K+1, 2) of each knot's support and ZMP reference with the footsteps at ``f_xy_w``."""
