@@ -1,5 +1,6 @@
 """The eq. 9 BoS (reconstruction, diamond p = 1) of a CoP pair that moves with the footstep variables, and
-its linearisation, written once in CasADi (used symbolically in the QP and numerically for the report).
+its linearisation, in CasADi (used symbolically in the QP; the report's exact rows are its compiled numeric
+twin, ``step_kernels.diamond_rows_into``, equal to rounding).
 
 Diamond of the pair (c1, c2), NOTES.md: u = (c2 - c1)/L, L = |c2 - c1|, v = (u_y, -u_x), centre
 m = (c1 + c2)/2, half-length b = L/2 + e, half-width a. With r = xi - m the four rows (s_x, s_y = +-1)
