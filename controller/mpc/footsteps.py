@@ -39,6 +39,8 @@ __all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits"
 
 #: Offset of a never-active limit row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
+#: Normals of a slot's reach rows before they are turned into its base foot's frame.
+_LIMIT_ROWS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -180,7 +182,7 @@ class KnotLayout:
 
 
 def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, adaptation: StepAdaptation,
-                ) -> KnotLayout:
+                out: KnotLayout | None = None) -> KnotLayout:
     """The :class:`KnotLayout` of the knots ``t_s`` (K+1,) [s] (module docstring).
 
     Compiled: :func:`controller.mpc.step_kernels.footstep_table` (placements, variables, reach rows of
@@ -193,6 +195,9 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     Args:
         ref: the footsteps; t_s: knot times; zmp_ref_w: (K+1, 2) the reference ZMP (gives beta).
         adaptation: the number of slots, the limits, the freeze time.
+        out: a layout of the same K and n_f whose arrays are refilled and returned in the new layout (e.g.
+            views into the MPC's parameter vector, so that the packing writes nothing twice); default: new
+            arrays.
     """
     n_f, n = adaptation.n_footsteps, ref.n_footsteps
     n_k = t_s.size
@@ -200,10 +205,22 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     xy, yaw, offset = np.empty((n + 2, 2)), np.empty(n + 2), np.empty((n + 2, 2))
     slot, side_of = np.empty(n + 2, dtype=np.int64), np.empty(n + 2, dtype=np.int64)
     latest, free = np.empty((n + 1, 2), dtype=np.int64), np.empty(n_f, dtype=np.int64)
-    f_nominal, f_target = np.zeros((n_f, 2)), np.zeros((n_f, 2))
-    limit_a = np.tile(np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]), (n_f, 1, 1))
-    limit_b, limit_fixed = np.full((n_f, 4), INACTIVE_ROW_M), np.zeros((n_f, 2))
-    limit_w = np.zeros((n_f, n_f))
+    if out is None:
+        f_nominal, f_target = np.zeros((n_f, 2)), np.zeros((n_f, 2))
+        limit_a, limit_b = np.empty((n_f, 4, 2)), np.empty((n_f, 4))
+        limit_fixed, limit_w = np.zeros((n_f, 2)), np.zeros((n_f, n_f))
+        variable = np.zeros(n_k, dtype=np.bool_)
+        sup_a, sup_b = np.zeros((n_k, 8, 2)), np.zeros((n_k, 8))
+        sup_w, cop_fixed, cop_w = np.zeros((n_k, n_f)), np.zeros((n_k, 2, 2)), np.zeros((n_k, 2, n_f))
+    else:
+        f_nominal, f_target, limit_a, limit_b = out.f_nominal, out.f_target, out.limit_a, out.limit_b
+        limit_fixed, limit_w, variable = out.limit_fixed, out.limit_w, out.support_variable
+        sup_a, sup_b, sup_w = out.support_a, out.support_b, out.support_w
+        cop_fixed, cop_w = out.cop_fixed, out.cop_w
+        for arr in (f_nominal, f_target, limit_fixed, limit_w, sup_w, cop_w):  # the kernels add into these
+            arr.fill(0.0)
+    limit_a[:] = _LIMIT_ROWS
+    limit_b.fill(INACTIVE_ROW_M)
     lim = adaptation.limits
     numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
                         lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])
@@ -211,9 +228,6 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
                        ref.t_touchdown_s, ref.target_xy_w, float(t_s[0]), adaptation.min_time_to_touchdown_s,
                        numbers, xy, yaw, offset, slot, side_of, latest, free, f_nominal, f_target, limit_a,
                        limit_b, limit_fixed, limit_w)
-    variable = np.zeros(n_k, dtype=np.bool_)
-    sup_a, sup_b = np.zeros((n_k, 8, 2)), np.zeros((n_k, 8))
-    sup_w, cop_fixed, cop_w = np.zeros((n_k, n_f)), np.zeros((n_k, 2, 2)), np.zeros((n_k, 2, n_f))
     knot_rows(np.ascontiguousarray(t_s, dtype=float), np.ascontiguousarray(zmp_ref_w, dtype=float), xy, yaw,
               offset, slot, side_of, latest, ref.t_liftoff_s, ref.t_touchdown_s, 0.5 * ref.sole_length_m,
               0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, cop_fixed, cop_w)

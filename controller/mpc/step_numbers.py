@@ -22,6 +22,7 @@ from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
 from controller.mpc.step_kernels import bos_linearisation_error, diamond_rows_into
+from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
 
 __all__ = ["LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
@@ -46,6 +47,7 @@ class StepNumbers:
         self._rows = np.zeros((n, 4))
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
+        self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
         self._nominal_support: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
@@ -65,7 +67,9 @@ class StepNumbers:
         MPC's own compiled map): it gives the XCoM expansion point."""
         cfg, k = self.config, self.config.horizon_knots
         fs = ref.footsteps
-        lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation)
+        if self._in_params is None or self._in_params[0] is not p:
+            self._in_params = p, self._layout_in(p, slices)
+        lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1])  # written into p
         self.layout = lay
         f_lin = lay.f_nominal.copy()
         if prev is None:
@@ -82,12 +86,8 @@ class StepNumbers:
         f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
         self.f_lin, self.xi_lin = f_lin, xi_lin
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
-        values = {"f_nominal": lay.f_nominal, "f_target": lay.f_target, "support_w": lay.support_w,
-                  "cop_fixed": lay.cop_fixed, "cop_w": lay.cop_w, "f_lin": f_lin, "xi_lin": xi_lin,
-                  "bos_shape": self._shape, "limit_a": lay.limit_a, "limit_b": lay.limit_b,
-                  "limit_fixed": lay.limit_fixed, "limit_w": lay.limit_w}
-        for name, value in values.items():
-            p[slices[name]] = np.ravel(value)
+        for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin), ("bos_shape", self._shape)):
+            p[slices[name]] = value.ravel()
         self._nominal_support = sup_a, sup_b = self._nominal_polygons(ref)
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
@@ -96,6 +96,16 @@ class StepNumbers:
             if cfg.has_terminal:
                 p[slices["term_a"]] = sup_a[k].ravel()
                 p[slices["term_b"]] = sup_b[k].ravel()
+
+    def _layout_in(self, p: np.ndarray, slices: dict[str, slice]) -> KnotLayout:
+        """A :class:`KnotLayout` whose parameter arrays are views into ``p`` (its own arrays for the rest)."""
+        shapes = footstep_param_shapes(self.config)
+        in_p = ("f_nominal", "f_target", "support_w", "cop_fixed", "cop_w", "limit_a", "limit_b",
+                "limit_fixed", "limit_w")
+        view = {name: p[slices[name]].reshape(shapes[name]) for name in in_p}
+        n_k = self.config.horizon_knots + 1
+        return KnotLayout(free=np.zeros(0, dtype=np.int64), support_variable=np.zeros(n_k, dtype=np.bool_),
+                          support_a=np.zeros((n_k, 8, 2)), support_b=np.zeros((n_k, 8)), **view)
 
     def _nominal_polygons(self, ref: MpcReference) -> tuple[np.ndarray, np.ndarray]:
         """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at their nominal places:
