@@ -10,17 +10,21 @@ a reference, never read back as if it were the state.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
 import time
-from collections.abc import Callable, Sequence
+import traceback
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
 
-from controller.mpc import Mpc, MpcSolution, mpc_reference_from_plan
+from controller.mpc import Mpc, MpcReference, MpcSolution, mpc_reference_from_plan
 from controller.walk.config import WalkConfig
+from controller.walk.degradation import DegradationMonitor
 from controller.walk.frames import PlanStart, PlanToWorld
 from controller.walk.log import WalkLog
 from controller.walk.measure import fill_measured_fields
@@ -28,19 +32,44 @@ from controller.walk.references import PlanTrack
 from controller.walk.replay import footprints
 from controller.walk.result import WalkResult
 from controller.wbc import Wbc, WbcCommand, WbcReference
-from reference import Plan, WalkerGeometry, halfplanes_to_polygon
+from reference import Plan, RetargetedSwing, WalkerGeometry, halfplanes_to_polygon
 from reference.bos import BosParams, mos, xcom
 from reference.errors import InvalidParameterError
 from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer
 from robots.fall import FallDetector
+from robots.sim import PhysicsDivergenceError
 
-__all__ = ["MpcPeriodHook", "Walk", "WalkParts"]
+__all__ = ["MpcPeriodHook", "MpcReferenceHook", "Walk", "WalkParts"]
 
 
 #: Simulated-time period of the live viewer's frames [s] (25 Hz; the viewer also rate-limits in wall time).
 VIEWER_PERIOD_S = 0.04
 
 _SPLIT_KEYS = ("planner", "mpc", "wbc", "physics", "logging")
+
+_LOG = logging.getLogger("controller.walk")
+
+
+class _Stop(NamedTuple):
+    status: str
+    reason: str
+    time_s: float
+
+
+class _DropRecords(logging.Filter):
+    def filter(self, record: logging.LogRecord) -> bool:
+        return False
+
+
+@contextlib.contextmanager
+def _quiet_mpc_fallback_warnings() -> Iterator[None]:
+    """The MPC warns at every failed solve; in a walk the DegradationMonitor reports them, rate-limited."""
+    logger, flt = logging.getLogger("controller.mpc.mpc"), _DropRecords()
+    logger.addFilter(flt)
+    try:
+        yield
+    finally:
+        logger.removeFilter(flt)
 
 
 @dataclass(frozen=True)
@@ -78,17 +107,27 @@ class MpcPeriodHook(Protocol):
     def __call__(self, walk: Walk, tick: int, state: RobotState) -> None: ...
 
 
+class MpcReferenceHook(Protocol):
+    """Called with the MPC's reference of the period at ``tick`` (built from the plan) before the solve;
+    returns the reference to solve (e.g. with the footstep cost targets set)."""
+
+    def __call__(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference: ...
+
+
 class Walk:
     """One closed-loop walk of :class:`WalkParts`; :meth:`run` it once.
 
     Args:
         parts: the robot, sim, plan and controllers.
         hooks: called at every MPC period (see :class:`MpcPeriodHook`).
+        reference_hooks: applied in order to every MPC reference (see :class:`MpcReferenceHook`).
     """
 
-    def __init__(self, parts: WalkParts, hooks: Sequence[MpcPeriodHook] = ()) -> None:
+    def __init__(self, parts: WalkParts, hooks: Sequence[MpcPeriodHook] = (),
+                 reference_hooks: Sequence[MpcReferenceHook] = ()) -> None:
         self.parts = parts
         self.hooks = tuple(hooks)
+        self.reference_hooks = tuple(reference_hooks)
         cfg, sim = parts.config, parts.sim
         self.dt_s = sim.timestep_s
         self.mpc_every = round(cfg.mpc_period_s / self.dt_s)
@@ -100,6 +139,8 @@ class Walk:
         self._sol: MpcSolution | None = None
         self._wbc_refs: dict[int, WbcReference] = {}
         self._ran = False
+        self._stage = "start"
+        self._degradation = DegradationMonitor(_LOG.warning, parts.config.max_held_wbc_ticks)
         self.track: PlanTrack
         self.replace_plan(parts.plan)
 
@@ -114,9 +155,16 @@ class Walk:
         """Ticks of the walk with the current plan (its end plus ``config.tail_s`` of standing)."""
         return self.track.tick_end
 
-    def replace_plan(self, new_plan: Plan) -> None:
+    @property
+    def solution(self) -> MpcSolution | None:
+        """The last MPC solution (None before the first solve)."""
+        return self._sol
+
+    def replace_plan(self, new_plan: Plan, swings: Sequence[tuple[str, RetargetedSwing]] = ()) -> None:
         """Follow ``new_plan`` (in the same plan frame) from the current tick on; call it between MPC periods
-        (from a hook, or before :meth:`run`). The walk then ends ``config.tail_s`` after ``new_plan``."""
+        (from a hook, or before :meth:`run`). The walk then ends ``config.tail_s`` after ``new_plan``.
+        ``swings``: (side, retargeted swing) the feet follow instead of the plan over their windows
+        (step adaptation, :mod:`controller.walk.adaptation`)."""
         if not isinstance(new_plan, Plan):
             raise InvalidParameterError("new_plan", type(new_plan).__name__, "a reference.Plan")
         if self.tick % self.mpc_every:
@@ -125,79 +173,141 @@ class Walk:
         c0 = time.perf_counter()
         t_end = new_plan.t0_s + new_plan.duration_s + self.parts.config.tail_s
         n_end = max(int(np.ceil(t_end / self.dt_s)), self.tick + 1)
-        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s)
+        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s, swings)
         self.log.reserve(n_end)
         _write_plan_fields(self.log, self.track)
         self.split_s["planner"] += time.perf_counter() - c0
 
     # -- the loop ----------------------------------------------------------------------------------
     def run(self, *, progress: Callable[[str], None] | None = None,
-            viewer: WalkViewer | None = None) -> WalkResult:
-        """Walk to the end of the plan (or a fall) and return the log (nothing is written here)."""
+            viewer: WalkViewer | None = None, notify: Callable[[str], None] | None = None) -> WalkResult:
+        """Walk to the end of the plan and return the log (nothing is written here).
+
+        The walk stops early, keeping the log of every completed tick, when the robot falls (judged on
+        the true state), on SIGINT / ``KeyboardInterrupt`` (``interrupted``), when the physics diverges or
+        its state turns non-finite (``diverged``), when a component raises or the whole-body QP holds its
+        command for ``config.max_held_wbc_ticks`` solves in a row (``controller_error``).
+
+        Args:
+            progress: receives a line per step (and the fall).
+            viewer: a live viewer, updated every :data:`VIEWER_PERIOD_S` of simulated time.
+            notify: receives degradation notices (held WBC commands, MPC fallbacks), rate-limited in
+                simulated time; default: the ``controller.walk`` logger's warnings.
+        """
         if self._ran:
             raise InvalidParameterError("walk", "already run", "a new Walk (build_walk) for each run")
         self._ran = True
         parts = self.parts
-        sim, wbc, fall_detector = parts.sim, parts.wbc, parts.fall_detector
         split = self.split_s
+        self._degradation = DegradationMonitor(notify if notify is not None else _LOG.warning,
+                                               parts.config.max_held_wbc_ticks)
         reporter = _StepReporter(progress, self)
-        viewer_every = max(1, round(VIEWER_PERIOD_S / self.dt_s))
+        self._viewer_every = max(1, round(VIEWER_PERIOD_S / self.dt_s))
         if viewer is not None:
             viewer.draw_footsteps(footprints(self.plan, parts.robot))
-        fell, reason, t_fall = False, "", float("nan")
-        cmd: WbcCommand | None = None
+        stop = _Stop("completed", "", math.nan)
+        trace = ""
         wall0 = time.perf_counter()
-        while self.tick < self.n_ticks:
-            k = self.tick
-            state = sim.state()
-            c1 = time.perf_counter()
-            if k % self.mpc_every == 0:
-                self._mpc_period(k, state)
-            c2 = time.perf_counter()
-            if k % self.wbc_every == 0:
-                cmd = wbc.step(state, self._wbc_refs[k])
-                self.log.arrays["wbc_solve_us"][k] = (cmd.solve_time_us + cmd.pinocchio_time_us
-                                                      + cmd.assembly_time_us)
-                self.log.arrays["wbc_ok"][k] = cmd.ok
-            c3 = time.perf_counter()
-            sim.step(cmd.tau)
-            c4 = time.perf_counter()
-            self._record(k, state, cmd)
-            c5 = time.perf_counter()
-            split["mpc"] += c2 - c1
-            split["wbc"] += c3 - c2
-            split["physics"] += c4 - c3
-            split["logging"] += c5 - c4
-            self.tick = k + 1
-
-            status = fall_detector(state)
-            if status.fell:
-                fell, reason, t_fall = True, status.reason, k * self.dt_s
-                if progress:
-                    progress(f"t={t_fall:6.2f} s  FELL: {reason}")
-                break
-            reporter(k, state)
-            if viewer is not None and k % viewer_every == 0:
-                self._show_live(viewer, k, state)
+        with _quiet_mpc_fallback_warnings():
+            try:
+                stop = self._loop(reporter, viewer)
+            except KeyboardInterrupt as err:
+                stop = _Stop("interrupted", str(err) or "SIGINT (Ctrl-C)", self.tick * self.dt_s)
+            except PhysicsDivergenceError as err:
+                stop, trace = _Stop("diverged", str(err), self.tick * self.dt_s), traceback.format_exc()
+            except Exception as err:  # any component: report it with the log so far, never lose the walk
+                stop = _Stop("controller_error", f"{self._stage}: {type(err).__name__}: {err}",
+                             self.tick * self.dt_s)
+                trace = traceback.format_exc()
         wall = time.perf_counter() - wall0
+        if stop.status == "fell" and progress:
+            progress(f"t={stop.time_s:6.2f} s  FELL: {stop.reason}")
+        self._degradation.flush(self.tick * self.dt_s)
         c6 = time.perf_counter()
         fill_measured_fields(self.log, parts.robot, parts.frame.ground_z_w_m, parts.bos)
         split["logging"] += time.perf_counter() - c6
-        return WalkResult(plan=self.plan, log=self.log.view(), fell=fell, fall_reason=reason,
-                          fall_time_s=t_fall, wall_time_s=wall, time_split_s=dict(split), robot=parts.robot,
-                          config=parts.config, bos=parts.bos, timestep_s=self.dt_s)
+        return WalkResult(plan=self.plan, log=self.log.view(), status=stop.status, reason=stop.reason,
+                          stop_time_s=stop.time_s, wall_time_s=wall, time_split_s=dict(split),
+                          robot=parts.robot, config=parts.config, bos=parts.bos, timestep_s=self.dt_s,
+                          error_traceback=trace)
+
+    def _loop(self, reporter: _StepReporter, viewer: WalkViewer | None) -> _Stop:
+        """The ticks; returns how the walk stopped (exceptions are the caller's)."""
+        parts = self.parts
+        sim, wbc, fall_detector = parts.sim, parts.wbc, parts.fall_detector
+        degradation = self._degradation
+        noisy = parts.config.sim.q_noise_std > 0.0 or parts.config.sim.v_noise_std > 0.0
+        cmd: WbcCommand | None = None
+        t_mpc = t_wbc = t_physics = t_logging = 0.0  # added to the split however the loop ends
+        mpc_every, wbc_every = self.mpc_every, self.wbc_every
+        n_ticks = self.n_ticks  # changes only with the plan, i.e. in an MPC period's hooks
+        try:
+            while self.tick < n_ticks:
+                k = self.tick
+                self._stage = "state"
+                state = sim.state()
+                if not math.isfinite(state.q.sum() + state.v.sum()):  # NaN, inf, or huge enough to overflow
+                    return _Stop("diverged", f"non-finite measured state at t = {k * self.dt_s:.3f} s",
+                                 k * self.dt_s)
+                c1 = time.perf_counter()
+                if k % mpc_every == 0:
+                    self._mpc_period(k, state)
+                    n_ticks = self.n_ticks
+                c2 = time.perf_counter()
+                if k % wbc_every == 0:
+                    self._stage = "whole-body QP"
+                    cmd = wbc.step(state, self._wbc_refs[k])
+                    L = self.log.arrays
+                    L["wbc_solve_us"][k] = cmd.solve_time_us + cmd.pinocchio_time_us + cmd.assembly_time_us
+                    L["wbc_ok"][k] = cmd.ok
+                    if degradation.wbc_tick(cmd.ok, k * self.dt_s):
+                        return _Stop("controller_error", degradation.held_reason(), k * self.dt_s)
+                c3 = time.perf_counter()
+                self._stage = "physics"
+                sim.step(cmd.tau)
+                c4 = time.perf_counter()
+                self._stage = "log"
+                self._record(k, state, cmd)
+                c5 = time.perf_counter()
+                t_mpc += c2 - c1
+                t_wbc += c3 - c2
+                t_physics += c4 - c3
+                t_logging += c5 - c4
+                self.tick = k + 1
+
+                # the fall is judged on the truth, not on the noisy sensors
+                status = fall_detector(sim.true_state() if noisy else state)
+                if status.fell:
+                    return _Stop("fell", status.reason, k * self.dt_s)
+                self._stage = "progress"
+                reporter(k, state)
+                if viewer is not None and k % self._viewer_every == 0:
+                    self._stage = "viewer"
+                    self._show_live(viewer, k, state)
+            return _Stop("completed", "", math.nan)
+        finally:
+            split = self.split_s
+            split["mpc"] += t_mpc
+            split["wbc"] += t_wbc
+            split["physics"] += t_physics
+            split["logging"] += t_logging
 
     def _mpc_period(self, k: int, state: RobotState) -> None:
         """Hooks, then the MPC solve from the measured CoM and the whole-body references of the period."""
+        self._stage = "hook"
         for hook in self.hooks:
             hook(self, k, state)
+        self._stage = "MPC"
         parts, L = self.parts, self.log.arrays
         data = self._data
         pin.centerOfMass(parts.robot.model, data, state.q, state.v)
         ref = mpc_reference_from_plan(self.plan, k * self.dt_s, parts.config.mpc.problem,
                                       bos_params=parts.bos, ground_z_m=0.0)
+        for reference_hook in self.reference_hooks:
+            ref = reference_hook(self, k, ref)
         sol = parts.mpc.solve(data.com[0][:2].copy(), data.vcom[0][:2].copy(), ref)
         self._sol = sol
+        self._degradation.mpc_solve(sol.fallback, k * self.dt_s)
         L["mpc_solve_us"][k] = sol.solve_time_us
         L["mpc_ok"][k] = sol.ok
         L["mpc_fallback"][k] = sol.fallback
@@ -207,6 +317,7 @@ class Walk:
         L["mpc_mos_m"][block] = sol.mos_m.min()
         # The whole-body references of every tick until the next solve: the CoM from one vectorised LIP
         # flow of the MPC's solution, the rest from the plan's track, validated at once.
+        self._stage = "whole-body references"
         self._wbc_refs, L["com_ref_w"][block] = self.track.wbc_references(sol, ticks, self.wbc_every)
 
     def _record(self, k: int, state: RobotState, cmd: WbcCommand) -> None:
