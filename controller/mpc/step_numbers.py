@@ -14,11 +14,15 @@ from collections.abc import Callable
 
 import numpy as np
 
+from controller.mpc.backends.base import QpNumbers
 from controller.mpc.config import MpcProblemConfig
 from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
+from controller.mpc.problem import MpcProblem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
-from controller.mpc.step_bos import diamond_distances
+from controller.mpc.step_bos import MIN_COP_DISTANCE_M
+from controller.mpc.step_kernels import bos_linearisation_error, diamond_rows_into
+from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
 
 __all__ = ["LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
@@ -39,15 +43,12 @@ class StepNumbers:
         k = config.horizon_knots
         n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
         self._knots = np.concatenate([np.arange(k + 1), np.arange(k)])
-        self._check_in = [np.zeros((n, 2)) for _ in range(3)] + [np.zeros(1), np.zeros(1)]
-        self._check_out = [np.zeros((n, 4))]  # column-major (4, n)
-        mapped = diamond_distances().map(n, [False, False, False, True, True], [False])
-        self._check_buf, self._check = mapped.buffer()
-        for i, arr in enumerate(self._check_in):
-            self._check_buf.set_arg(i, memoryview(arr))
-        for i, arr in enumerate(self._check_out):
-            self._check_buf.set_res(i, memoryview(arr))
+        self._xi_pts, self._cop_1, self._cop_2 = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        self._rows = np.zeros((n, 4))
+        self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
+        self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
+        self._nominal_support: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
         self._shape = np.zeros(2)
@@ -66,30 +67,29 @@ class StepNumbers:
         MPC's own compiled map): it gives the XCoM expansion point."""
         cfg, k = self.config, self.config.horizon_knots
         fs = ref.footsteps
-        lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation)
+        if self._in_params is None or self._in_params[0] is not p:
+            self._in_params = p, self._layout_in(p, slices)
+        lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1])  # written into p
         self.layout = lay
-        plan_idx = [fs.indices[j] for j in lay.free]
         f_lin = lay.f_nominal.copy()
-        xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
-        if prev is not None:
+        if prev is None:
+            xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+        else:
             done = dict(zip(prev.footstep_indices, prev.footsteps_xy_w, strict=True))
-            for s, i in enumerate(plan_idx):
+            for s, j in enumerate(lay.free.tolist()):
+                i = fs.indices[j]
                 if i in done:
                     f_lin[s] = done[i]
-            held = np.clip(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0, k - 1)
+            held = np.minimum(np.maximum(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0), k - 1)
             pos, vel = rollout(prev.zmp[held])
             xi_lin = pos + vel / omega[:, None]
         f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
         self.f_lin, self.xi_lin = f_lin, xi_lin
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
-        values = {"f_nominal": lay.f_nominal, "f_target": lay.f_target, "support_w": lay.support_w,
-                  "cop_fixed": lay.cop_fixed, "cop_w": lay.cop_w, "f_lin": f_lin, "xi_lin": xi_lin,
-                  "bos_shape": self._shape, "limit_a": lay.limit_a, "limit_b": lay.limit_b,
-                  "limit_fixed": lay.limit_fixed, "limit_w": lay.limit_w}
-        for name, value in values.items():
-            p[slices[name]] = np.ravel(value)
+        for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin), ("bos_shape", self._shape)):
+            p[slices[name]] = value.ravel()
+        self._nominal_support = sup_a, sup_b = self._nominal_polygons(ref)
         if cfg.has_zmp or cfg.has_terminal:
-            sup_a, sup_b = self.support_polygons(ref)
             if cfg.has_zmp:
                 p[slices["support_a"]] = sup_a[:k].ravel()
                 p[slices["support_b"]] = sup_b[:k].ravel()
@@ -97,11 +97,20 @@ class StepNumbers:
                 p[slices["term_a"]] = sup_a[k].ravel()
                 p[slices["term_b"]] = sup_b[k].ravel()
 
-    def support_polygons(self, ref: MpcReference, f_xy_w: np.ndarray | None = None,
-                         ) -> tuple[np.ndarray, np.ndarray]:
-        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at ``f_xy_w``
-        (n_f, 2) (default: the nominal ones): the reference's where every foot is fixed, the sliding
-        sole (8 rows, padded by repetition) elsewhere."""
+    def _layout_in(self, p: np.ndarray, slices: dict[str, slice]) -> KnotLayout:
+        """A :class:`KnotLayout` whose parameter arrays are views into ``p`` (its own arrays for the rest)."""
+        shapes = footstep_param_shapes(self.config)
+        in_p = ("f_nominal", "f_target", "support_w", "cop_fixed", "cop_w", "limit_a", "limit_b",
+                "limit_fixed", "limit_w")
+        view = {name: p[slices[name]].reshape(shapes[name]) for name in in_p}
+        n_k = self.config.horizon_knots + 1
+        return KnotLayout(free=np.zeros(0, dtype=np.int64), support_variable=np.zeros(n_k, dtype=np.bool_),
+                          support_a=np.zeros((n_k, 8, 2)), support_b=np.zeros((n_k, 8)), **view)
+
+    def _nominal_polygons(self, ref: MpcReference) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at their nominal places:
+        the reference's where every foot is fixed, the sliding sole (8 rows, padded by repetition)
+        elsewhere."""
         lay = self.layout
         n_s = self.config.n_support_rows
         var = lay.support_variable
@@ -112,9 +121,17 @@ class StepNumbers:
         else:  # padded with repeated rows
             pad = np.arange(n_s) % 8
             a[var], b[var] = lay.support_a[var][:, pad], lay.support_b[var][:, pad]
-        if f_xy_w is not None:
-            b += np.einsum("krj,kj->kr", a, self.shift(f_xy_w))
         return a, b
+
+    def support_polygons(self, shift_w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the last packed reference's knots with the
+        footsteps moved so that the knots' supports shift by ``shift_w`` (K+1, 2) [m] (:meth:`shift`;
+        default: none, the nominal polygons, kept from :meth:`pack`; the normals do not move with the
+        footsteps, only the offsets; do not write into them)."""
+        a, b = self._nominal_support
+        if shift_w is None:
+            return a, b
+        return a, b + np.einsum("krj,kj->kr", a, shift_w)
 
     def shift(self, f_xy_w: np.ndarray) -> np.ndarray:
         """Displacement (K+1, 2) of each knot's support with the footsteps at ``f_xy_w``."""
@@ -131,12 +148,11 @@ class StepNumbers:
         the BoS of knots 0..K-1, with the footsteps at ``f_xy_w``."""
         k, knots = self.config.horizon_knots, self._knots
         cops = self.cops(f_xy_w)
-        inp = self._check_in
-        inp[0][: k + 1], inp[0][k + 1 :] = xi, xi[1:]
-        inp[1][:], inp[2][:] = cops[knots, 0], cops[knots, 1]
-        inp[3][0], inp[4][0] = self._shape
-        self._check()
-        return self._check_out[0].copy()
+        self._xi_pts[: k + 1], self._xi_pts[k + 1 :] = xi, xi[1:]
+        self._cop_1[:], self._cop_2[:] = cops[knots, 0], cops[knots, 1]
+        a_m, e_m = self._shape.tolist()
+        diamond_rows_into(self._xi_pts, self._cop_1, self._cop_2, a_m, e_m, MIN_COP_DISTANCE_M, self._rows)
+        return self._rows.copy()
 
     def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
@@ -146,11 +162,14 @@ class StepNumbers:
         mos_all = -rows.max(axis=1)
         return mos_all[: k + 1], mos_all[k + 1 :], rows
 
-    def linearisation_error(self, rows: np.ndarray, g_lin: np.ndarray) -> float:
+    def linearisation_error(self, rows: np.ndarray, problem: MpcProblem, numbers: QpNumbers, z: np.ndarray,
+                            margin_m: float, s_mos: np.ndarray) -> float:
         """Largest |g - g_lin| [m] between exact rows (:meth:`exact_rows` at the QP's solution) and the QP's
-        linearised rows there, ``g_lin`` (K, 2 or 1, 4): xi_k against the BoS of knot k, then of knot
-        k - 1; at points with MoS >= -:data:`LINEARISATION_CHECK_DEPTH_M`."""
-        k = self.config.horizon_knots
-        exact = np.stack([rows[1 : k + 1], rows[k + 1 :]], axis=1)[:, : g_lin.shape[1]]  # (K, 2|1, 4)
-        near = -exact.max(axis=2, keepdims=True) >= -LINEARISATION_CHECK_DEPTH_M
-        return float(np.abs(exact - g_lin)[np.broadcast_to(near, exact.shape)].max(initial=0.0))
+        linearised rows there: A z minus the shifted bound u - g(0), minus the margin ``margin_m``, plus the
+        slack ``s_mos`` (K,) (``problem``: g_lin - s <= -margin; A and u of ``numbers``, ``z`` the QP's
+        solution): xi_k against the BoS of knot k, then of knot k - 1; at points with MoS >=
+        -:data:`LINEARISATION_CHECK_DEPTH_M` (compiled: ``step_kernels.bos_linearisation_error``)."""
+        return float(bos_linearisation_error(
+            problem.a_indptr, problem.a_indices, numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
+            self.config.horizon_knots, 2 if self.config.mos_intersample else 1, float(margin_m), s_mos, rows,
+            LINEARISATION_CHECK_DEPTH_M, self._lin_work))
