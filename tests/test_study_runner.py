@@ -60,12 +60,14 @@ def test_failures_are_retried_once_then_recorded_and_a_rerun_skips_finished_case
 def test_a_hung_case_is_killed_at_its_time_limit(fake_dir: Path, tmp_path: Path) -> None:
     cells = [_cell(**{"sim.noise_seed": fakes.HANG_SEED}), _cell()]
     with open_engine(workers=2) as engine:
-        options = _options(timeout_s=0.5, kill_grace_s=0.5, retries=0)
+        # a limit of 2 + 1 s: far below the hung fake's hour, far above what the quick fake needs (fork, an
+        # import, a file) even on a machine several times slower than ours
+        options = _options(timeout_s=2.0, kill_grace_s=1.0, retries=0)
         report = run_cells(cells, tmp_path / "r", engine, options, progress=False)
     rows = {r["case_id"]: r for r in load_cases(tmp_path / "r").to_pylist()}
     hung = rows[cells[0].cell_id]
     assert hung["status"] == "error" and hung["error"].startswith("timeout")
-    assert hung["case_wall_s"] < 60  # killed after 0.5 + 0.5 s, not after the fake's hour
+    assert hung["case_wall_s"] < 60  # killed after 2 + 1 s, not after the fake's hour
     assert rows[cells[1].cell_id]["status"] == "done" and report.n_errors == 1
 
 
