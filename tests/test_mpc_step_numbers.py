@@ -1,0 +1,111 @@
+"""The footstep MPC's per-solve numbers (``controller.mpc.step_numbers``, compiled) against their plain
+numpy / CasADi formulas on recorded closed-loop solves on the exact LIP (undisturbed walk and a lateral
+kick): the expansion point and the nominal polygons written into the QP's parameters, the adapted support
+polygons the ZMPs are pulled into, the rollout and the exact eq. 9 margins of the report.
+
+Tolerance 1e-12 m: the compiled loops do the same arithmetic in another order (no fused operations), so
+they may differ from the numpy formulas by rounding (a few 1e-16 m on numbers of order 1 m), and a
+difference of that size in the expansion point moves the QP's solution by as little.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from lip_gait import LipGait
+
+from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcSolution, StepAdaptation
+from controller.mpc.diagnosis import halfplane_margin
+from controller.mpc.footsteps import clip_to_limits
+from controller.mpc.model import lip_flow, lip_rollout, project_into_polygons
+from controller.mpc.step_bos import diamond_distances
+from reference import StepLimits
+
+GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+ADAPT = StepAdaptation(limits=StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
+                                         max_width_m=0.45), w_footstep=100.0)
+PERIOD_S = 0.01
+TOL_M = 1e-12
+ROWS = diamond_distances().map(2 * 16 + 1)
+
+
+def _expected_expansion_point(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, omega: np.ndarray,
+                              prev: MpcSolution | None) -> tuple[np.ndarray, np.ndarray]:
+    """f_lin (n_f, 2) and xi_lin (K+1, 2) from the formulas of ``step_numbers``' module docstring."""
+    lay, k = mpc._steps.layout, mpc.config.problem.horizon_knots
+    f_lin = lay.f_nominal.copy()
+    if prev is None:
+        return clip_to_limits(lay, f_lin), ref.com_pos_w + ref.com_vel_w / omega[:, None]
+    done = dict(zip(prev.footstep_indices, prev.footsteps_xy_w, strict=True))
+    for s, j in enumerate(lay.free):
+        f_lin[s] = done.get(ref.footsteps.indices[j], f_lin[s])
+    held = np.clip(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0, k - 1)
+    c, cd = lip_rollout(pos, vel, prev.zmp[held], omega[:k], np.diff(ref.t_s))
+    return clip_to_limits(lay, f_lin), c + cd / omega[:, None]
+
+
+def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolution | None,
+                 sol: MpcSolution) -> None:
+    cfg = mpc.config.problem
+    k, lay = cfg.horizon_knots, mpc._steps.layout
+    omega = ref.omega_rps(cfg.gravity_mps2)
+    p, sl = mpc._p, mpc.problem.params.slices
+    # the packing: expansion point and nominal polygons (the reference's, the sliding sole where variable)
+    f_lin, xi_lin = _expected_expansion_point(mpc, ref, pos, vel, omega, prev)
+    np.testing.assert_allclose(p[sl["f_lin"]], f_lin.ravel(), rtol=0, atol=TOL_M)
+    np.testing.assert_allclose(p[sl["xi_lin"]], xi_lin.ravel(), rtol=0, atol=TOL_M)
+    var = lay.support_variable
+    sup_a, sup_b = ref.support_a.copy(), ref.support_b.copy()
+    sup_a[var], sup_b[var] = lay.support_a[var], lay.support_b[var]
+    assert np.array_equal(p[sl["support_a"]], sup_a[:k].ravel())
+    assert np.array_equal(p[sl["support_b"]], sup_b[:k].ravel())
+    # the report: the QP's ZMPs pulled into the polygons moved with the footsteps F
+    f_xy = mpc._z_sol[mpc.problem.var["F"]].reshape(-1, 2)
+    shift = lay.support_w @ (f_xy - lay.f_nominal)
+    moved_b = sup_b + np.einsum("krj,kj->kr", sup_a, shift)
+    zmp_qp = mpc._u_sol.reshape(k, 2)
+    zmp = project_into_polygons(zmp_qp, sup_a[:k], moved_b[:k], (ref.zmp_w + shift)[:k])
+    np.testing.assert_allclose(sol.zmp, zmp, rtol=0, atol=TOL_M)
+    np.testing.assert_allclose(sol.zmp_margin_m, halfplane_margin(sup_a[:k], moved_b[:k], sol.zmp),
+                               rtol=0, atol=TOL_M)
+    c, cd = lip_rollout(pos, vel, sol.zmp, omega[:k], np.diff(ref.t_s))
+    np.testing.assert_allclose(sol.com_pos, c, rtol=0, atol=TOL_M)
+    np.testing.assert_allclose(sol.com_vel, cd, rtol=0, atol=TOL_M)
+    xi = c + cd / omega[:, None]
+    np.testing.assert_allclose(sol.xcom, xi, rtol=0, atol=TOL_M)
+    # exact eq. 9 margins of the adapted CoPs (CasADi's symbolic rows): knots 0..K, then xi_{k+1} in BoS k
+    cops = lay.cop_fixed + lay.cop_w @ f_xy
+    knots = np.concatenate([np.arange(k + 1), np.arange(k)])
+    pts = np.vstack([xi, xi[1:]])
+    g = np.asarray(ROWS(pts.T, cops[knots, 0].T, cops[knots, 1].T, GAIT.bos_a_m, GAIT.bos_e_m)).T
+    mos = -g.max(axis=1)
+    np.testing.assert_allclose(sol.mos_m, mos[: k + 1], rtol=0, atol=TOL_M)
+    np.testing.assert_allclose(sol.mos_interval_m, np.minimum(mos[:k], mos[k + 1 :]), rtol=0, atol=TOL_M)
+    np.testing.assert_array_equal(sol.footsteps_xy_w, f_xy[: lay.free.size])
+
+
+@pytest.mark.parametrize("kick_mps", [(0.0, 0.0), (0.0, -0.5)], ids=["walk", "lateral-kick"])
+def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps: tuple[float, float]) -> None:
+    """150 closed-loop solves each (the kick at 2.2 s mid stance moves the footsteps by decimetres and
+    projects ZMPs): every packed and reported number equals its formula to 1e-12 m."""
+    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT)))
+    s0 = GAIT.sample(1.7)
+    pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
+    moved: dict[int, np.ndarray] = {}
+    prev, projected, max_move = None, 0, 0.0
+    for j in range(150):
+        t = 1.7 + j * PERIOD_S
+        if abs(t - 2.2) < 1e-9:
+            vel = vel + np.asarray(kick_mps)
+        ref = GAIT.mpc_reference(t, mpc.config.problem, moved)
+        sol = mpc.solve(pos, vel, ref)
+        assert not sol.fallback
+        _check_solve(mpc, ref, pos, vel, prev, sol)
+        projected += not np.array_equal(sol.zmp, mpc._u_sol.reshape(-1, 2))
+        planned = GAIT.footsteps_w[list(sol.footstep_indices)]
+        max_move = max(max_move, np.abs(sol.footsteps_xy_w - planned).max())
+        moved.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+        prev = sol
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+    if kick_mps != (0.0, 0.0):  # the recorded solves did exercise the projection and the moving footsteps
+        assert projected > 0 and max_move > 0.1
