@@ -34,6 +34,7 @@ class AdaptedSteps:
 
     Attributes:
         support_a, support_b: the support polygons with the footsteps adapted (K+1, n_s, 2), (K+1, n_s).
+        xcom_w: the XCoM of the rollout (K+1, 2) [m] (computed for the margins).
         mos_m: exact MoS of the XCoM at each knot against the adapted eq. 9 BoS (K+1,) [m]; mos_end_m:
             of xi_{k+1} against knot k's (K,) [m].
         footsteps_xy_w, footstep_indices, bos_linearisation_error_m: as in :class:`MpcSolution`.
@@ -41,6 +42,7 @@ class AdaptedSteps:
 
     support_a: np.ndarray
     support_b: np.ndarray
+    xcom_w: np.ndarray
     mos_m: np.ndarray
     mos_end_m: np.ndarray
     footsteps_xy_w: np.ndarray
@@ -63,13 +65,14 @@ def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w:
     ``perf_counter`` time the solve started [s] (``solve_time_us`` runs to the end of this call);
     ``adapted``: the adapted polygons, BoS margins and footsteps (step adaptation), else the reference's."""
     pc, k = config.problem, config.problem.horizon_knots
-    xi = xcom(com_pos_w, com_vel_w, omega, validate=False)  # omega > 0 checked, the rollout is exact
     if adapted is None:
+        xi = xcom(com_pos_w, com_vel_w, omega, validate=False)  # omega > 0 checked, the rollout is exact
         mos = halfplane_margin(ref.bos_a, ref.bos_b, xi)
         mos_end = halfplane_margin(ref.bos_a[:k], ref.bos_b[:k], xi[1:])
         sup_a, sup_b = ref.support_a, ref.support_b
     else:
-        mos, mos_end, sup_a, sup_b = adapted.mos_m, adapted.mos_end_m, adapted.support_a, adapted.support_b
+        xi, mos, mos_end = adapted.xcom_w, adapted.mos_m, adapted.mos_end_m
+        sup_a, sup_b = adapted.support_a, adapted.support_b
     zmp_margin = halfplane_margin(sup_a[:k], sup_b[:k], zmp_w)
     s_zmp = slacks.get("s_zmp", np.zeros(k))
     s_mos = slacks.get("s_mos", np.zeros(k))

@@ -39,10 +39,6 @@ from reference.validation import check_finite, check_positive
 
 __all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits", "knot_layout"]
 
-#: Offset of a never-active limit row (slots without a free footstep) [m].
-INACTIVE_ROW_M = 1.0e3
-#: Normals of a slot's reach rows before they are turned into its base foot's frame.
-_LIMIT_ROWS = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -207,22 +203,18 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     xy, yaw, offset = np.empty((n + 2, 2)), np.empty(n + 2), np.empty((n + 2, 2))
     slot, side_of = np.empty(n + 2, dtype=np.int64), np.empty(n + 2, dtype=np.int64)
     latest, free = np.empty((n + 1, 2), dtype=np.int64), np.empty(n_f, dtype=np.int64)
-    if out is None:
-        f_nominal, f_target = np.zeros((n_f, 2)), np.zeros((n_f, 2))
+    if out is None:  # the kernels overwrite every entry
+        f_nominal, f_target = np.empty((n_f, 2)), np.empty((n_f, 2))
         limit_a, limit_b = np.empty((n_f, 4, 2)), np.empty((n_f, 4))
-        limit_fixed, limit_w = np.zeros((n_f, 2)), np.zeros((n_f, n_f))
-        variable = np.zeros(n_k, dtype=np.bool_)
-        sup_a, sup_b = np.zeros((n_k, 8, 2)), np.zeros((n_k, 8))
-        sup_w, cop_fixed, cop_w = np.zeros((n_k, n_f)), np.zeros((n_k, 2, 2)), np.zeros((n_k, 2, n_f))
+        limit_fixed, limit_w = np.empty((n_f, 2)), np.empty((n_f, n_f))
+        variable = np.empty(n_k, dtype=np.bool_)
+        sup_a, sup_b = np.empty((n_k, 8, 2)), np.empty((n_k, 8))
+        sup_w, cop_fixed, cop_w = np.empty((n_k, n_f)), np.empty((n_k, 2, 2)), np.empty((n_k, 2, n_f))
     else:
         f_nominal, f_target, limit_a, limit_b = out.f_nominal, out.f_target, out.limit_a, out.limit_b
         limit_fixed, limit_w, variable = out.limit_fixed, out.limit_w, out.support_variable
         sup_a, sup_b, sup_w = out.support_a, out.support_b, out.support_w
         cop_fixed, cop_w = out.cop_fixed, out.cop_w
-        for arr in (f_nominal, f_target, limit_fixed, limit_w, sup_w, cop_w):  # the kernels add into these
-            arr.fill(0.0)
-    limit_a[:] = _LIMIT_ROWS
-    limit_b.fill(INACTIVE_ROW_M)
     lim = adaptation.limits
     numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
                         lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])

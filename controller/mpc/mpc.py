@@ -225,9 +225,7 @@ class Mpc:
         f_xy = None
         if steps is not None:
             f_xy = slacks.pop("F", steps.layout.f_nominal)
-            shift = steps.shift(f_xy)
-            sup_a, sup_b = steps.support_polygons(shift)
-            interior = ref.zmp_w + shift
+            sup_a, sup_b, interior = steps.moved_support_polygons(f_xy, ref.zmp_w)
         zmp_qp = zmp
         if self.config.problem.has_zmp:
             zmp = project_into_polygons(zmp, sup_a[:k], sup_b[:k], interior[:k])
@@ -243,7 +241,7 @@ class Mpc:
             lin_err = steps.linearisation_error(rows, self.problem, self._numbers, self._z_sol, margin,
                                                 slacks["s_mos"])
         n_free = steps.layout.free.size
-        adapted = AdaptedSteps(support_a=sup_a, support_b=sup_b, mos_m=mos, mos_end_m=mos_end,
+        adapted = AdaptedSteps(support_a=sup_a, support_b=sup_b, xcom_w=xi, mos_m=mos, mos_end_m=mos_end,
                                footsteps_xy_w=f_xy[:n_free].copy(),
                                footstep_indices=tuple(ref.footsteps.indices[j] for j in steps.layout.free),
                                bos_linearisation_error_m=lin_err)

@@ -14,7 +14,11 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["bos_linearisation_error", "clip_into_limits", "diamond_rows_into", "footstep_table", "knot_rows"]
+__all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
+           "clip_into_limits", "diamond_rows_into", "footstep_table", "knot_rows", "nominal_polygons_into"]
+
+#: Offset of a never-active reach row (slots without a free footstep) [m].
+INACTIVE_ROW_M = 1.0e3
 
 
 @njit(cache=True)
@@ -25,10 +29,16 @@ def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.nda
                    free: np.ndarray, f_nominal: np.ndarray, f_target: np.ndarray, limit_a: np.ndarray,
                    limit_b: np.ndarray, limit_fixed: np.ndarray, limit_w: np.ndarray) -> int:
     """The placement table of :func:`knot_rows` and the slots' reach rows; returns the number m of
-    variables (``free[:m]``: their footstep indices). Outputs: ``limit_b`` pre-filled with the inactive
-    offset, ``limit_w`` / ``limit_fixed`` / ``f_*`` zeroed; ``limits`` = (max_forward, max_backward,
-    max_width, min_width, clearance, sole_length, sole_width) [m] (``reference.StepLimits``)."""
+    variables (``free[:m]``: their footstep indices). Every output is overwritten (slots without a
+    variable: zero weights and positions, axis-aligned rows at :data:`INACTIVE_ROW_M`); ``limits`` =
+    (max_forward, max_backward, max_width, min_width, clearance, sole_length, sole_width) [m]
+    (``reference.StepLimits``)."""
     n, n_f = xy_w.shape[0], free.size
+    f_nominal[:], f_target[:], limit_fixed[:], limit_w[:] = 0.0, 0.0, 0.0, 0.0
+    limit_b[:] = INACTIVE_ROW_M
+    for s in range(n_f):  # the reach rows' normals before they are turned into the base foot's frame
+        limit_a[s, 0, 0], limit_a[s, 0, 1], limit_a[s, 1, 0], limit_a[s, 1, 1] = 1.0, 0.0, -1.0, 0.0
+        limit_a[s, 2, 0], limit_a[s, 2, 1], limit_a[s, 3, 0], limit_a[s, 3, 1] = 0.0, 1.0, 0.0, -1.0
     for i in range(2):
         xy[i, 0], xy[i, 1], yaw[i], side_of[i] = feet_xy_w[i, 0], feet_xy_w[i, 1], feet_yaw_rad[i], i
     m = 0
@@ -80,8 +90,8 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
               t_touchdown: np.ndarray, half_length_m: float, half_width_m: float, support_a: np.ndarray,
               support_b: np.ndarray, support_w: np.ndarray, variable: np.ndarray, cop_fixed: np.ndarray,
               cop_w: np.ndarray) -> None:
-    """Fill the per-knot arrays of a :class:`~controller.mpc.footsteps.KnotLayout` (outputs zeroed by the
-    caller): the contact schedule from the footstep times, the sliding sole (8 rows) at the nominal
+    """Fill the per-knot arrays of a :class:`~controller.mpc.footsteps.KnotLayout` (every output is
+    overwritten): the contact schedule from the footstep times, the sliding sole (8 rows) at the nominal
     positions with its slot weights, and the BoS CoP pair (fixed part, slot weights).
 
     Table rows: 0, 1 the current left / right foot, 2 + j footstep j; ``xy`` nominal positions, ``yaw``,
@@ -90,6 +100,7 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
     """
     n = t_liftoff.size
     hl, hw = half_length_m, half_width_m
+    support_w[:], cop_w[:] = 0.0, 0.0
     for k in range(t_s.size):
         t = t_s[k]
         n_lo = np.searchsorted(t_liftoff, t, side="right")
@@ -212,3 +223,64 @@ def clip_into_limits(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.n
         dy = min(max(rx * ay0 + ry * ay1, -limit_b[s, 3]), limit_b[s, 2])
         f_xy_w[s, 0] = bx + dx * ax0 + dy * ay0
         f_xy_w[s, 1] = by + dx * ax1 + dy * ay1
+
+
+@njit(cache=True)
+def nominal_polygons_into(ref_a: np.ndarray, ref_b: np.ndarray, variable: np.ndarray, sole_a: np.ndarray,
+                          sole_b: np.ndarray, a_out: np.ndarray, b_out: np.ndarray) -> None:
+    """Support polygons (K+1, n_s, 2), (K+1, n_s) with the footsteps at their nominal places, into
+    ``a_out``, ``b_out``: the reference's (``ref_a``, ``ref_b``) at knots whose feet are all fixed, the
+    sliding sole (``sole_a``, ``sole_b``: (K+1, 8, 2), (K+1, 8); rows repeated to n_s) where ``variable``
+    (``StepNumbers.support_polygons``)."""
+    n_s = a_out.shape[1]
+    for k in range(a_out.shape[0]):
+        for r in range(n_s):
+            if variable[k]:
+                j = r % 8
+                a_out[k, r, 0], a_out[k, r, 1], b_out[k, r] = sole_a[k, j, 0], sole_a[k, j, 1], sole_b[k, j]
+            else:
+                a_out[k, r, 0], a_out[k, r, 1], b_out[k, r] = ref_a[k, r, 0], ref_a[k, r, 1], ref_b[k, r]
+
+
+@njit(cache=True)
+def adapted_supports_into(support_w: np.ndarray, f_xy_w: np.ndarray, f_nominal: np.ndarray, a: np.ndarray,
+                          b: np.ndarray, zmp_ref_w: np.ndarray, b_out: np.ndarray,
+                          interior_out: np.ndarray) -> None:
+    """The knots' support polygons with the footsteps at ``f_xy_w`` (n_f, 2): each knot's shift
+    d_k = sum_s w_ks (F_s - F_s^nom) (``support_w`` (K+1, n_f)) moves the offsets of its nominal rows
+    ``a`` (K+1, n_s, 2), ``b`` (K+1, n_s) to ``b_out`` = b + a d_k (the normals stay), and the ZMP
+    reference ``zmp_ref_w`` (K+1, 2) to ``interior_out`` = zmp_ref + d_k (a point inside the moved
+    polygon, for the projection)."""
+    for k in range(a.shape[0]):
+        dx, dy = 0.0, 0.0
+        for s in range(f_xy_w.shape[0]):
+            dx += support_w[k, s] * (f_xy_w[s, 0] - f_nominal[s, 0])
+            dy += support_w[k, s] * (f_xy_w[s, 1] - f_nominal[s, 1])
+        interior_out[k, 0], interior_out[k, 1] = zmp_ref_w[k, 0] + dx, zmp_ref_w[k, 1] + dy
+        for r in range(a.shape[1]):
+            b_out[k, r] = b[k, r] + (a[k, r, 0] * dx + a[k, r, 1] * dy)
+
+
+@njit(cache=True)
+def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float,
+                  e_m: float, min_cop_distance_m: float, xi_pts: np.ndarray, cop_1: np.ndarray,
+                  cop_2: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
+    """Exact eq. 9 rows (2K+1, 4) and MoS (2K+1,) [m] of the XCoM ``xi`` (K+1, 2) with the footsteps at
+    ``f_xy_w`` (n_f, 2): points xi_0..xi_K against their knots' BoS, then xi_1..xi_K against the BoS of
+    knots 0..K-1; each knot's CoP pair c_i = cop_fixed[k, i] + sum_s cop_w[k, i, s] F_s. ``xi_pts``,
+    ``cop_1``, ``cop_2`` (2K+1, 2) receive the points and pairs; the rows are :func:`diamond_rows_into`'s,
+    MoS = -max of the 4 rows."""
+    k_last = xi.shape[0] - 1
+    for n in range(rows.shape[0]):
+        knot, point = (n, n) if n <= k_last else (n - k_last - 1, n - k_last)
+        xi_pts[n, 0], xi_pts[n, 1] = xi[point, 0], xi[point, 1]
+        for i in range(2):
+            cx, cy = 0.0, 0.0
+            for s in range(f_xy_w.shape[0]):
+                cx += cop_w[knot, i, s] * f_xy_w[s, 0]
+                cy += cop_w[knot, i, s] * f_xy_w[s, 1]
+            cop = cop_1 if i == 0 else cop_2
+            cop[n, 0], cop[n, 1] = cop_fixed[knot, i, 0] + cx, cop_fixed[knot, i, 1] + cy
+    diamond_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, min_cop_distance_m, rows)
+    for n in range(rows.shape[0]):
+        mos[n] = -max(max(rows[n, 0], rows[n, 1]), max(rows[n, 2], rows[n, 3]))

@@ -21,7 +21,12 @@ from controller.mpc.problem import MpcProblem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
-from controller.mpc.step_kernels import bos_linearisation_error, diamond_rows_into
+from controller.mpc.step_kernels import (
+    adapted_supports_into,
+    bos_linearisation_error,
+    bos_rows_into,
+    nominal_polygons_into,
+)
 from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
 
@@ -42,13 +47,13 @@ class StepNumbers:
         self.config, self.adaptation = config, config.step_adaptation
         k = config.horizon_knots
         n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
-        self._knots = np.concatenate([np.arange(k + 1), np.arange(k)])
         self._xi_pts, self._cop_1, self._cop_2 = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
         self._rows = np.zeros((n, 4))
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
         self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
-        self._nominal_support: tuple[np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0))
+        n_s = config.n_support_rows
+        self._nominal_support = np.zeros((k + 1, n_s, 2)), np.zeros((k + 1, n_s))  # refilled by pack
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
         self._shape = np.zeros(2)
@@ -88,7 +93,9 @@ class StepNumbers:
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
         for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin), ("bos_shape", self._shape)):
             p[slices[name]] = value.ravel()
-        self._nominal_support = sup_a, sup_b = self._nominal_polygons(ref)
+        sup_a, sup_b = self._nominal_support
+        nominal_polygons_into(ref.support_a, ref.support_b, lay.support_variable, lay.support_a,
+                              lay.support_b, sup_a, sup_b)
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
                 p[slices["support_a"]] = sup_a[:k].ravel()
@@ -107,60 +114,42 @@ class StepNumbers:
         return KnotLayout(free=np.zeros(0, dtype=np.int64), support_variable=np.zeros(n_k, dtype=np.bool_),
                           support_a=np.zeros((n_k, 8, 2)), support_b=np.zeros((n_k, 8)), **view)
 
-    def _nominal_polygons(self, ref: MpcReference) -> tuple[np.ndarray, np.ndarray]:
-        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the knots with the footsteps at their nominal places:
-        the reference's where every foot is fixed, the sliding sole (8 rows, padded by repetition)
-        elsewhere."""
-        lay = self.layout
-        n_s = self.config.n_support_rows
-        var = lay.support_variable
-        a = ref.support_a.copy()
-        b = ref.support_b.copy()
-        if n_s == 8:
-            a[var], b[var] = lay.support_a[var], lay.support_b[var]
-        else:  # padded with repeated rows
-            pad = np.arange(n_s) % 8
-            a[var], b[var] = lay.support_a[var][:, pad], lay.support_b[var][:, pad]
-        return a, b
+    def support_polygons(self) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the last packed reference's knots with the footsteps
+        at their nominal places (as written into the QP's parameters; do not write into them): the
+        reference's where every foot is fixed, the sliding sole (8 rows, padded by repetition) elsewhere."""
+        return self._nominal_support
 
-    def support_polygons(self, shift_w: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Support polygons (K+1, n_s, 2), (K+1, n_s) of the last packed reference's knots with the
-        footsteps moved so that the knots' supports shift by ``shift_w`` (K+1, 2) [m] (:meth:`shift`;
-        default: none, the nominal polygons, kept from :meth:`pack`; the normals do not move with the
-        footsteps, only the offsets; do not write into them)."""
+    def moved_support_polygons(self, f_xy_w: np.ndarray, zmp_ref_w: np.ndarray
+                               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`support_polygons` with the footsteps at ``f_xy_w`` (n_f, 2) [m]: each knot's support moves
+        by d_k = sum_s w_ks (F_s - F_s^nom) (its offsets move, its normals stay); third, the ZMP reference
+        ``zmp_ref_w`` (K+1, 2) moved by d_k, a point inside the moved polygon. Compiled:
+        :func:`controller.mpc.step_kernels.adapted_supports_into`."""
         a, b = self._nominal_support
-        if shift_w is None:
-            return a, b
-        return a, b + np.einsum("krj,kj->kr", a, shift_w)
-
-    def shift(self, f_xy_w: np.ndarray) -> np.ndarray:
-        """Displacement (K+1, 2) of each knot's support with the footsteps at ``f_xy_w``."""
         lay = self.layout
-        return lay.support_w @ (f_xy_w - lay.f_nominal)
-
-    def cops(self, f_xy_w: np.ndarray) -> np.ndarray:
-        """The knots' CoP pairs (K+1, 2, 2) [m] with the footsteps at ``f_xy_w`` (n_f, 2)."""
-        lay = self.layout
-        return lay.cop_fixed + lay.cop_w @ f_xy_w
+        b_moved, interior = np.empty_like(b), np.empty((a.shape[0], 2))
+        adapted_supports_into(lay.support_w, np.ascontiguousarray(f_xy_w, dtype=float), lay.f_nominal, a, b,
+                              zmp_ref_w, b_moved, interior)
+        return a, b_moved, interior
 
     def exact_rows(self, xi: np.ndarray, f_xy_w: np.ndarray) -> np.ndarray:
         """Exact eq. 9 rows g (2K+1, 4) [m]: xi_0..xi_K against their knots' BoS, then xi_1..xi_K against
-        the BoS of knots 0..K-1, with the footsteps at ``f_xy_w``."""
-        k, knots = self.config.horizon_knots, self._knots
-        cops = self.cops(f_xy_w)
-        self._xi_pts[: k + 1], self._xi_pts[k + 1 :] = xi, xi[1:]
-        self._cop_1[:], self._cop_2[:] = cops[knots, 0], cops[knots, 1]
-        a_m, e_m = self._shape.tolist()
-        diamond_rows_into(self._xi_pts, self._cop_1, self._cop_2, a_m, e_m, MIN_COP_DISTANCE_M, self._rows)
-        return self._rows.copy()
+        the BoS of knots 0..K-1, with the footsteps at ``f_xy_w`` (:meth:`bos_margins`)."""
+        return self.bos_margins(xi, f_xy_w)[2]
 
     def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
-        (K+1,), of xi_{k+1} against knot k's BoS (K,) [m], and the rows (:meth:`exact_rows`)."""
-        k = self.config.horizon_knots
-        rows = self.exact_rows(xi, f_xy_w)
-        mos_all = -rows.max(axis=1)
-        return mos_all[: k + 1], mos_all[k + 1 :], rows
+        (K+1,), of xi_{k+1} against knot k's BoS (K,) [m], and the rows (2K+1, 4) (:meth:`exact_rows`;
+        the knots' CoP pairs affine in the footsteps, compiled:
+        :func:`controller.mpc.step_kernels.bos_rows_into`)."""
+        k, lay = self.config.horizon_knots, self.layout
+        mos_all = np.empty(2 * k + 1)
+        a_m, e_m = self._shape.tolist()
+        bos_rows_into(np.ascontiguousarray(xi, dtype=float), lay.cop_fixed, lay.cop_w,
+                      np.ascontiguousarray(f_xy_w, dtype=float), a_m, e_m, MIN_COP_DISTANCE_M, self._xi_pts,
+                      self._cop_1, self._cop_2, self._rows, mos_all)
+        return mos_all[: k + 1], mos_all[k + 1 :], self._rows.copy()
 
     def linearisation_error(self, rows: np.ndarray, problem: MpcProblem, numbers: QpNumbers, z: np.ndarray,
                             margin_m: float, s_mos: np.ndarray) -> float:
