@@ -1,7 +1,8 @@
 """The footstep MPC's per-solve numbers (``controller.mpc.step_numbers``, compiled) against their plain
 numpy / CasADi formulas on recorded closed-loop solves on the exact LIP (undisturbed walk and a lateral
-kick): the expansion point and the nominal polygons written into the QP's parameters, the adapted support
-polygons the ZMPs are pulled into, the rollout and the exact eq. 9 margins of the report.
+kick): the expansion point, its eq. 9 linearisation (CasADi's derivatives) and the nominal polygons
+written into the QP's parameters, the adapted support polygons the ZMPs are pulled into, the rollout and
+the exact eq. 9 margins of the report.
 
 Tolerance 1e-12 m: the compiled loops do the same arithmetic in another order (no fused operations), so
 they may differ from the numpy formulas by rounding (a few 1e-16 m on numbers of order 1 m), and a
@@ -18,7 +19,8 @@ from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcSolution, StepAd
 from controller.mpc.diagnosis import halfplane_margin
 from controller.mpc.footsteps import clip_to_limits
 from controller.mpc.model import lip_flow, lip_rollout, project_into_polygons
-from controller.mpc.step_bos import diamond_distances
+from controller.mpc.step_bos import MIN_COP_DISTANCE_M, diamond_distances, diamond_linearisation
+from controller.mpc.step_kernels import diamond_linearisations_into
 from reference import StepLimits
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
@@ -27,6 +29,31 @@ ADAPT = StepAdaptation(limits=StepLimits(max_forward_m=0.4, max_backward_m=0.2, 
 PERIOD_S = 0.01
 TOL_M = 1e-12
 ROWS = diamond_distances().map(2 * 16 + 1)
+LIN = diamond_linearisation()
+
+
+def _casadi_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float,
+                          e_m: float) -> np.ndarray:
+    """(4, 7): g0, dg/dxi, dg/dc1, dg/dc2 by CasADi's automatic differentiation of the symbolic rows."""
+    return np.hstack([np.asarray(v) for v in LIN(xi, c1, c2, a_m, e_m)])
+
+
+def test_compiled_bos_linearisation_is_casadis() -> None:
+    """The QP's expansion of the eq. 9 rows (``step_kernels.diamond_linearisations_into``, derivatives by
+    hand) equals CasADi's derivatives of the symbolic rows to 1e-12 at random points and CoP pairs, also
+    with the CoPs closer than ``MIN_COP_DISTANCE_M`` (the held distance; measured: 2.3e-13 there, where
+    the derivatives scale with 1 / 1 mm)."""
+    rng = np.random.default_rng(4)
+    for case in range(400):
+        xi, c1 = rng.uniform(-0.5, 0.5, (2, 2))
+        step = rng.uniform(-0.4, 0.4, 2) if case % 8 else rng.uniform(-0.6, 0.6, 2) * MIN_COP_DISTANCE_M
+        cops = np.array([[c1, c1 + step]] * 2)  # knots 0, 1 (fixed CoPs): xi_lin[1] against knot 1's BoS
+        a_m, e_m = rng.uniform(0.03, 0.15), rng.uniform(0.0, 0.2)
+        out = np.empty((1, 1, 4, 7))
+        diamond_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
+                                    MIN_COP_DISTANCE_M, out)
+        want = _casadi_linearisation(xi, *cops[1], a_m, e_m)
+        np.testing.assert_allclose(out[0, 0], want, rtol=0, atol=TOL_M)
 
 
 def _expected_expansion_point(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, omega: np.ndarray,
@@ -59,6 +86,12 @@ def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolut
     sup_a[var], sup_b[var] = lay.support_a[var], lay.support_b[var]
     assert np.array_equal(p[sl["support_a"]], sup_a[:k].ravel())
     assert np.array_equal(p[sl["support_b"]], sup_b[:k].ravel())
+    cops_lin = lay.cop_fixed + lay.cop_w @ f_lin  # the BoS expansion at (xi_lin_k, CoPs of knot j = k, k - 1)
+    lin = p[sl["bos_lin"]].reshape(k, 2, 4, 7)
+    for kk in range(1, k + 1):
+        for jj, j in enumerate((kk, kk - 1)):
+            want = _casadi_linearisation(xi_lin[kk], *cops_lin[j], GAIT.bos_a_m, GAIT.bos_e_m)
+            np.testing.assert_allclose(lin[kk - 1, jj], want, rtol=0, atol=TOL_M)
     # the report: the QP's ZMPs pulled into the polygons moved with the footsteps F
     f_xy = mpc._z_sol[mpc.problem.var["F"]].reshape(-1, 2)
     shift = lay.support_w @ (f_xy - lay.f_nominal)

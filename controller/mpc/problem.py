@@ -269,7 +269,8 @@ def build_problem(mpc_config: MpcConfig) -> MpcProblem:
             xi = c + v / par["omega"][k]
             for j in (k, k - 1) if config.mos_intersample else (k,):
                 if n_f:  # the moving eq. 9 BoS, linearised (step_problem.bos_rows): g_lin <= -margin
-                    rows.append((bos_rows(par, f_var, xi, k, j, n_f) - slack("s_mos", k - 1),
+                    rows.append((bos_rows(par, f_var, xi, k, j, n_f, 2 if config.mos_intersample else 1)
+                                 - slack("s_mos", k - 1),
                                  ca.SX.ones(nb) * minus_inf, -par["margin"] * ca.SX.ones(nb)))
                     continue
                 a, b = halfplanes("bos_a", "bos_b", j, nb)

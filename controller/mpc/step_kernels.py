@@ -15,7 +15,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
-           "clip_into_limits", "diamond_rows_into", "footstep_table", "knot_rows", "nominal_polygons_into"]
+           "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "footstep_table",
+           "knot_rows", "nominal_polygons_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -150,24 +151,88 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
 
 
 @njit(cache=True)
+def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, a_m: float,
+             e_m: float, min_cop_distance_m: float, g: np.ndarray, jac: np.ndarray) -> None:
+    """The 4 eq. 9 rows g of one point against the diamond of one CoP pair (the formula of
+    ``controller.mpc.step_bos.diamond_rows``, same operations) and, unless ``jac`` is empty, their
+    Jacobian (4, 6) in (xi, c1, c2) (by hand; ``step_bos.diamond_linearisation`` is CasADi's of the same
+    rows). With d = c2 - c1, L = max(|d|, min), u = d / L, v = (u_y, -u_x), r = xi - (c1 + c2) / 2,
+    b = L / 2 + e, S = (1/a^2 + 1/b^2)^(-1/2) and N = s_x (r.v)/a + s_y (r.u)/b - 1, g = N S:
+    dg/dxi = S (s_x v/a + s_y u/b); dg/dd = S dN/dd + N (S^3/b^3) db/dd with du/dd = (I - u dL/dd')/L,
+    dL/dd = u (0 where L is held at the minimum), db/dd = dL/dd / 2; dg/dc1 = -dg/dxi/2 - dg/dd and
+    dg/dc2 = -dg/dxi/2 + dg/dd."""
+    dx, dy = c2_x - c1_x, c2_y - c1_y
+    raw = math.sqrt(dx * dx + dy * dy)
+    length = max(raw, min_cop_distance_m)
+    ux, uy = dx / length, dy / length
+    rx = xi_x - 0.5 * (c1_x + c2_x)
+    ry = xi_y - 0.5 * (c1_y + c2_y)
+    b = 0.5 * length + e_m
+    along, across = rx * ux + ry * uy, rx * uy + ry * -ux
+    scale = 1.0 / math.sqrt(1.0 / a_m**2 + 1.0 / b**2)
+    lx, ly = (ux, uy) if raw > min_cop_distance_m else (0.0, 0.0)  # dL/dd
+    # du/dd (rows: u_x, u_y; columns: d_x, d_y)
+    uxx, uxy = (1.0 - ux * lx) / length, -ux * ly / length
+    uyx, uyy = -uy * lx / length, (1.0 - uy * ly) / length
+    along_x, along_y = rx * uxx + ry * uyx, rx * uxy + ry * uyy  # d(r.u)/dd at fixed r
+    across_x, across_y = rx * uyx - ry * uxx, rx * uyy - ry * uxy  # d(r.v)/dd
+    ds_db = scale**3 / b**3
+    for r in range(4):
+        sx = 1.0 if r < 2 else -1.0
+        sy = 1.0 if r % 2 == 0 else -1.0
+        n_r = sx * across / a_m + sy * along / b - 1.0
+        g[r] = n_r * scale
+        if jac.size == 0:
+            continue
+        gx, gy = scale * (sx * uy / a_m + sy * ux / b), scale * (-sx * ux / a_m + sy * uy / b)
+        dn_x = sx * across_x / a_m + sy * (along_x / b - along / b**2 * 0.5 * lx)
+        dn_y = sx * across_y / a_m + sy * (along_y / b - along / b**2 * 0.5 * ly)
+        gd_x = scale * dn_x + n_r * ds_db * 0.5 * lx
+        gd_y = scale * dn_y + n_r * ds_db * 0.5 * ly
+        jac[r, 0], jac[r, 1] = gx, gy
+        jac[r, 2], jac[r, 3] = -0.5 * gx - gd_x, -0.5 * gy - gd_y
+        jac[r, 4], jac[r, 5] = -0.5 * gx + gd_x, -0.5 * gy + gd_y
+
+
+@njit(cache=True)
 def diamond_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m: float, e_m: float,
                       min_cop_distance_m: float, out: np.ndarray) -> None:
     """The exact eq. 9 rows g (N, 4) [m] of the points ``xi`` (N, 2) against the diamonds of the CoP pairs
     ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of ``controller.mpc.step_bos.diamond_rows``
     (its single numeric twin, same operations), rows (s_x, s_y) = (+, +), (+, -), (-, +), (-, -)."""
+    no_jac = np.empty((0, 6))
     for n in range(xi.shape[0]):
-        dx, dy = cop_2[n, 0] - cop_1[n, 0], cop_2[n, 1] - cop_1[n, 1]
-        length = max(math.sqrt(dx * dx + dy * dy), min_cop_distance_m)
-        ux, uy = dx / length, dy / length
-        rx = xi[n, 0] - 0.5 * (cop_1[n, 0] + cop_2[n, 0])
-        ry = xi[n, 1] - 0.5 * (cop_1[n, 1] + cop_2[n, 1])
-        b = 0.5 * length + e_m
-        along, across = rx * ux + ry * uy, rx * uy + ry * -ux
-        scale = 1.0 / math.sqrt(1.0 / a_m**2 + 1.0 / b**2)
-        for r in range(4):
-            sx = 1.0 if r < 2 else -1.0
-            sy = 1.0 if r % 2 == 0 else -1.0
-            out[n, r] = (sx * across / a_m + sy * along / b - 1.0) * scale
+        _diamond(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], a_m, e_m,
+                 min_cop_distance_m, out[n], no_jac)
+
+
+@njit(cache=True)
+def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray,
+                                f_lin: np.ndarray, a_m: float, e_m: float, min_cop_distance_m: float,
+                                out: np.ndarray) -> None:
+    """The QP's expansion of its eq. 9 rows (``controller.mpc.step_problem.bos_rows``): for each knot
+    k = 1..K and each BoS it is tested against (j = k, then k - 1 with ``out.shape[1]`` == 2), the rows g0
+    and their Jacobians at xi_lin[k] (K+1, 2) and knot j's CoP pair with the footsteps at ``f_lin``
+    (n_f, 2) (c_i = cop_fixed[j, i] + sum_s cop_w[j, i, s] F_s), into ``out`` (K, n_per, 4, 7): per row
+    g0, dg/dxi (2), dg/dc1 (2), dg/dc2 (2) (:func:`_diamond`)."""
+    jac = np.empty((4, 6))
+    g = np.empty(4)
+    cop = np.empty((2, 2))
+    for k in range(out.shape[0]):
+        for jj in range(out.shape[1]):
+            j = k + 1 - jj
+            for i in range(2):
+                cx, cy = 0.0, 0.0
+                for s in range(f_lin.shape[0]):
+                    cx += cop_w[j, i, s] * f_lin[s, 0]
+                    cy += cop_w[j, i, s] * f_lin[s, 1]
+                cop[i, 0], cop[i, 1] = cop_fixed[j, i, 0] + cx, cop_fixed[j, i, 1] + cy
+            _diamond(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m, e_m,
+                     min_cop_distance_m, g, jac)
+            for r in range(4):
+                out[k, jj, r, 0] = g[r]
+                for c in range(6):
+                    out[k, jj, r, 1 + c] = jac[r, c]
 
 
 @njit(cache=True)

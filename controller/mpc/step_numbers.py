@@ -25,6 +25,7 @@ from controller.mpc.step_kernels import (
     adapted_supports_into,
     bos_linearisation_error,
     bos_rows_into,
+    diamond_linearisations_into,
     nominal_polygons_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
@@ -52,6 +53,7 @@ class StepNumbers:
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
         self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
+        self._bos_lin = np.zeros(0)  # the view of the linearisation in p
         n_s = config.n_support_rows
         self._nominal_support = np.zeros((k + 1, n_s, 2)), np.zeros((k + 1, n_s))  # refilled by pack
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
@@ -74,6 +76,7 @@ class StepNumbers:
         fs = ref.footsteps
         if self._in_params is None or self._in_params[0] is not p:
             self._in_params = p, self._layout_in(p, slices)
+            self._bos_lin = p[slices["bos_lin"]].reshape(footstep_param_shapes(cfg)["bos_lin"])
         lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1])  # written into p
         self.layout = lay
         f_lin = lay.f_nominal.copy()
@@ -91,8 +94,11 @@ class StepNumbers:
         f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
         self.f_lin, self.xi_lin = f_lin, xi_lin
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
-        for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin), ("bos_shape", self._shape)):
+        for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin)):
             p[slices[name]] = value.ravel()
+        if cfg.has_mos:
+            diamond_linearisations_into(xi_lin, lay.cop_fixed, lay.cop_w, f_lin, fs.bos_a_m, fs.bos_e_m,
+                                        MIN_COP_DISTANCE_M, self._bos_lin)
         sup_a, sup_b = self._nominal_support
         nominal_polygons_into(ref.support_a, ref.support_b, lay.support_variable, lay.support_a,
                               lay.support_b, sup_a, sup_b)
