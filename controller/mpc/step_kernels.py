@@ -15,8 +15,8 @@ import numpy as np
 from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
-           "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "footstep_table",
-           "knot_rows", "nominal_polygons_into"]
+           "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
+           "footstep_table", "knot_rows", "nominal_polygons_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -349,3 +349,19 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
     diamond_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, min_cop_distance_m, rows)
     for n in range(rows.shape[0]):
         mos[n] = -max(max(rows[n, 0], rows[n, 1]), max(rows[n, 2], rows[n, 3]))
+
+
+@njit(cache=True)
+def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                   xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
+                   min_cop_distance_m: float, with_bos: bool, ref_a: np.ndarray, ref_b: np.ndarray,
+                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, f_lin: np.ndarray,
+                   bos_lin: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray) -> None:
+    """The packing's per-solve numbers after the layout, in one call (``StepNumbers.pack``): ``f_lin``
+    (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the eq. 9 expansion about
+    (``xi_lin``, ``f_lin``) into ``bos_lin`` (:func:`diamond_linearisations_into`; with ``with_bos``) and
+    the nominal support polygons into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`)."""
+    clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
+    if with_bos:
+        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bos_lin)
+    nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)

@@ -16,7 +16,7 @@ import numpy as np
 
 from controller.mpc.backends.base import QpNumbers
 from controller.mpc.config import MpcProblemConfig
-from controller.mpc.footsteps import KnotLayout, clip_to_limits, knot_layout
+from controller.mpc.footsteps import KnotLayout, knot_layout
 from controller.mpc.problem import MpcProblem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
@@ -25,8 +25,7 @@ from controller.mpc.step_kernels import (
     adapted_supports_into,
     bos_linearisation_error,
     bos_rows_into,
-    diamond_linearisations_into,
-    nominal_polygons_into,
+    expansion_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
@@ -53,7 +52,7 @@ class StepNumbers:
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
         self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
-        self._bos_lin = np.zeros(0)  # the view of the linearisation in p
+        self._views: tuple[np.ndarray, ...] = ()  # f_lin, xi_lin, bos_lin: views into p
         n_s = config.n_support_rows
         self._nominal_support = np.zeros((k + 1, n_s, 2)), np.zeros((k + 1, n_s))  # refilled by pack
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
@@ -76,10 +75,12 @@ class StepNumbers:
         fs = ref.footsteps
         if self._in_params is None or self._in_params[0] is not p:
             self._in_params = p, self._layout_in(p, slices)
-            self._bos_lin = p[slices["bos_lin"]].reshape(footstep_param_shapes(cfg)["bos_lin"])
+            shapes = footstep_param_shapes(cfg)
+            self._views = tuple(p[slices[n]].reshape(shapes[n]) for n in ("f_lin", "xi_lin", "bos_lin"))
         lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1])  # written into p
         self.layout = lay
-        f_lin = lay.f_nominal.copy()
+        f_lin, xi_lin_p, bos_lin = self._views  # written in place
+        f_lin[:] = lay.f_nominal
         if prev is None:
             xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
         else:
@@ -91,17 +92,16 @@ class StepNumbers:
             held = np.minimum(np.maximum(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0), k - 1)
             pos, vel = rollout(prev.zmp[held])
             xi_lin = pos + vel / omega[:, None]
-        f_lin = clip_to_limits(lay, f_lin)  # the trust region around it then meets the limits
-        self.f_lin, self.xi_lin = f_lin, xi_lin
+        xi_lin_p[:] = xi_lin
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
-        for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin)):
-            p[slices[name]] = value.ravel()
-        if cfg.has_mos:
-            diamond_linearisations_into(xi_lin, lay.cop_fixed, lay.cop_w, f_lin, fs.bos_a_m, fs.bos_e_m,
-                                        MIN_COP_DISTANCE_M, self._bos_lin)
         sup_a, sup_b = self._nominal_support
-        nominal_polygons_into(ref.support_a, ref.support_b, lay.support_variable, lay.support_a,
-                              lay.support_b, sup_a, sup_b)
+        # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
+        # about it and the nominal support polygons, in one compiled call
+        expansion_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, xi_lin, lay.cop_fixed,
+                       lay.cop_w, fs.bos_a_m, fs.bos_e_m, MIN_COP_DISTANCE_M, cfg.has_mos, ref.support_a,
+                       ref.support_b, lay.support_variable, lay.support_a, lay.support_b, f_lin, bos_lin,
+                       sup_a, sup_b)
+        self.f_lin, self.xi_lin = f_lin.copy(), xi_lin
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
                 p[slices["support_a"]] = sup_a[:k].ravel()
