@@ -96,6 +96,9 @@ class Plan:
         bos_params: default eq. (9) BoS shape (a = e = d_h / 2, diamond).
         com_offset: the horizontal CoM offset a re-plan added to eq. (5) (:func:`reference.replan_steps`),
             None for a plan from :func:`reference.plan`.
+        height_offset: the horizontal offset from eq. (5) of the CoM at which the eq. (3) heights are
+            evaluated, when it is not ``com_offset``: a re-plan's feet displacement, which the CoM
+            reference follows only in part (:func:`reference.replan_steps`). None: ``com_offset``.
     """
 
     request: GaitRequest
@@ -115,6 +118,7 @@ class Plan:
     tracks: tuple[FootTrack, FootTrack] = field(repr=False)  # (left, right)
     com_z_offset_m: float = field(default=0.0, repr=False)
     com_offset: ComOffset | None = field(default=None, repr=False)
+    height_offset: ComOffset | None = field(default=None, repr=False)
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
@@ -168,7 +172,8 @@ class Plan:
         its rate (N,) and the phase index (N,) at relative times tr (N,) in [0, duration_s] [s].
 
         In the plane: eq. (5) (ComTrajectory), plus a re-plan's ``com_offset``. Height: eq. (3) of the
-        stance pendulum in single support;
+        stance pendulum in single support, of the CoM placed by ``height_offset`` when given (the eq. (5)
+        CoM moved with the feet, see :func:`reference.replan_steps`);
         in double support z = (1 - beta) H_a + beta H_b, beta a quintic smoothstep over the phase, H_a, H_b
         the eq. (3) heights of the trailing and leading pendula (the mean of both at the start and end), the
         leading one extended by eq. (8). This smooths eq. (2)'s switch at the saddle line, so z is C2.
@@ -181,15 +186,20 @@ class Plan:
         tb = self._tables
         n = len(tr)
         xy = self.com_trajectory.jet(tr)
+        xy_height = xy
+        if self.height_offset is not None and self.height_offset is not self.com_offset:
+            xy_height = xy + self.height_offset.jet(tr)
         if self.com_offset is not None:
             xy += self.com_offset.jet(tr)
         jet = np.empty((3, n, 3))
         beta, dbeta = np.empty(n), np.empty(n)
         p = np.empty(n, dtype=np.intp)
         min_h2, max_r2, min_leg = K.height_jet(
-            tr, xy, tb.bounds, tb.phase, float(self.geometry.d_h_m), float(self.com_z_offset_m),
+            tr, xy_height, tb.bounds, tb.phase, float(self.geometry.d_h_m), float(self.com_z_offset_m),
             float(self.com_trajectory.offset_duration_s), jet, beta, dbeta, p,
         )
+        if xy_height is not xy:  # the kernel wrote the height's CoM into the planar part
+            jet[:, :, :2] = xy.transpose(0, 2, 1)
         if not min_h2 > 0.0:
             raise GeometryError(
                 f"legs too short to reach the stance: CoM {math.sqrt(max_r2):.3g} m from a CoP with a "

@@ -236,6 +236,7 @@ def assemble_plan(
     com_z_offset_m: float,
     t0_s: float,
     com_offset: ComOffset | None = None,
+    height_offset: ComOffset | None = None,
     require_feasible_com: bool = True,
     memo: dict | None = None,
 ) -> Plan:
@@ -245,7 +246,9 @@ def assemble_plan(
         poses: footstep poses (x [m], y [m], yaw [rad]) by index j: -1, 0 the initial stance (first swing
             side, other side), 1..n the footsteps.
         lo, td: lift-off and touchdown of footstep j, relative to t0_s [s]; end: the plan's duration [s].
-        com_traj: the eq. (5) CoM reference; com_offset: an added CoM offset (a re-plan's), or None.
+        com_traj: the eq. (5) CoM reference; com_offset: an added CoM offset (a re-plan's), or None;
+            height_offset: the offset of the CoM the eq. (3) heights are evaluated at, if not com_offset
+            (:attr:`Plan.height_offset`).
         amplitude_m, com_z_offset_m, t0_s: as :class:`Plan` holds them.
         require_feasible_com: as :func:`plan`.
         memo: results that depend only on their inputs (a step's eq. (7) profile, a phase's support
@@ -300,6 +303,7 @@ def assemble_plan(
         tracks=tracks,
         com_z_offset_m=com_z_offset_m,
         com_offset=com_offset,
+        height_offset=height_offset,
         _cache={"memo": memo},
     )
     # Reach check over the whole plan: raises GeometryError if a contact leg cannot reach the CoM.

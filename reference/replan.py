@@ -11,7 +11,16 @@ walk is planned again from the new stance toward the original goal, with the pla
   ComOffset`) that reaches, at the middle of each later double support, the mean displacement of the two
   feet in contact, C2 from its state at the re-plan time ``t_s`` (so the MPC's reference does not jump);
 - the contact phases, ZMP reference, support polygons, eq. (9) CoP pairs and eq. (3) heights are those of
-  the new footsteps (:func:`reference.planner.assemble_plan`, with :func:`reference.plan`'s checks).
+  the new footsteps (:func:`reference.planner.assemble_plan`, with :func:`reference.plan`'s checks);
+- the eq. (3) heights are those of the CoM moved with the feet (the same knots, reaching the feet's mean
+  displacement; :attr:`reference.Plan.height_offset`), even where the CoM reference follows only part of
+  the move (``com_displacements_xy``): the height is a property of the steps, not of where the reference
+  lags inside them. Evaluated at a CoM left behind, the pendulum of a footstep moved 6 cm forward is 1-2
+  cm lower than the trailing one at touchdown, and the 0.1 s double-support blend of the two pendula at
+  0.6 m/s turns that into z_ddot = -15 m/s^2 < -g (every re-plan of an undisturbed 0.6 m/s Talos walk
+  was refused so); of the CoM moved with the feet it is -3.9 m/s^2 (the plan's own: -3.5). C2 at ``t_s``
+  (the height offset starts from the previous one's state; in single support only the stance pendulum,
+  which does not move, counts).
 
 The swing in progress at ``t_s`` is the plan's swing toward the new touchdown from lift-off, which jumps at
 ``t_s``: the walk tracks :func:`reference.swing_retarget.retarget_swing` for it instead. The eq. (7) swing
@@ -121,21 +130,42 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     mids = np.array([0.5 * (td[j] + lo[j + 1]) for j in range(1, n)] + [end])
     previous = the_plan.com_offset
     if com_displacements_xy is None:
-        base = (np.zeros((n, 2)) if previous is None
-                else np.array([previous.state_at(t)[0] for t in mids]))
+        base = _values_at(previous, mids)
         follow = delta
     else:
         base = np.zeros((n, 2))
         follow = np.asarray(com_displacements_xy, dtype=float)
         if follow.shape != (n, 2) or not np.isfinite(follow).all():
             raise InvalidParameterError("com_displacements_xy", follow.shape, f"finite ({n}, 2) [m]")
-    mean_delta = 0.5 * (np.vstack([np.zeros(2), follow[:-1]]) + follow)
     min_piece = MIN_OFFSET_PIECE_SHARE * the_plan.step_period_s
     keep = mids >= t_rel + min_piece
     if not keep.any():  # re-planned in the final stop: the offset comes to rest at the end, or a bit later
         keep[-1] = True
         mids[-1] = max(mids[-1], t_rel + min_piece)
-    offset = ComOffset.through(previous, t_rel, mids[keep], (base + mean_delta)[keep])
+    offset = ComOffset.through(previous, t_rel, mids[keep], (base + _mean_in_contact(follow))[keep])
+    # The eq. (3) heights: of the CoM moved with the feet (by their full displacement), whatever part of it
+    # the CoM reference follows (module docstring).
+    previous_height = the_plan.height_offset if the_plan.height_offset is not None else previous
+    if com_displacements_xy is None and previous_height is previous:
+        height = offset  # the CoM reference follows the feet: the same offset
+    elif not np.any(delta != 0.0):
+        height = previous_height  # no footstep moved: the heights stay
+    else:
+        height = ComOffset.through(previous_height, t_rel, mids[keep],
+                                   (_values_at(previous_height, mids) + _mean_in_contact(delta))[keep])
     return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
                          amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
-                         com_offset=offset, memo=the_plan.memo)
+                         com_offset=offset, height_offset=height, memo=the_plan.memo)
+
+
+def _values_at(offset: ComOffset | None, t_rel_s: np.ndarray) -> np.ndarray:
+    """The offset's values (N, 2) [m] at relative times (N,) [s] (0 for None)."""
+    if offset is None:
+        return np.zeros((len(t_rel_s), 2))
+    return np.array([offset.state_at(t)[0] for t in t_rel_s])
+
+
+def _mean_in_contact(displacements_xy: np.ndarray) -> np.ndarray:
+    """(n_steps, 2) [m]: the mean displacement of the two feet in contact at the middle of the double
+    support after each touchdown (footsteps i - 1 and i, 0-based; the initial stance does not move)."""
+    return 0.5 * (np.vstack([np.zeros(2), displacements_xy[:-1]]) + displacements_xy)

@@ -161,3 +161,34 @@ def test_the_com_reference_can_follow_other_displacements(walk):
         np.testing.assert_allclose(moved, expected, atol=1e-12)
     with pytest.raises(InvalidParameterError, match="com_displacements_xy"):
         replan_steps(walk, {}, t_s=t_s, com_displacements_xy=np.zeros((n - 1, 2)))
+
+
+def test_a_step_moved_under_a_still_com_reference_keeps_a_feasible_height():
+    """Issue 12: at 0.6 m/s (0.30 m steps, 0.1 s double supports) a footstep moved by (6, -3) cm, what the
+    step-adjusting MPC proposes undisturbed, under a CoM reference that does not follow it (the walk's dead
+    band): the eq. (3) heights are those of the CoM moved with the feet, the same as when the reference
+    follows them, so the re-plan is not refused (before: the pendula of a CoM 6 cm off its place between
+    the feet, blended over 0.1 s, asked z_ddot = -15.2 m/s^2 < -g), and z is C2 at the re-plan time."""
+    fast = plan(GaitRequest(speed_mps=0.6, step_length_m=0.30, n_steps=12, step_width_m=0.17), GEOMETRY)
+    i = 4
+    t_s = _mid_swing(fast, i)
+    target = {i: fast.footsteps[i].position_w[:2] + np.array([0.06, -0.03])}
+    still = replan_steps(fast, target, t_s=t_s, com_displacements_xy=np.zeros((12, 2)))
+    following = replan_steps(fast, target, t_s=t_s)
+    t = np.linspace(fast.t0_s, fast.t_end_s, 4001)
+    a, b, c = fast.sample(t), still.sample(t), following.sample(t)
+    np.testing.assert_allclose(b.com_w[:, :2], a.com_w[:, :2], atol=1e-12)  # the reference stays
+    for name in ("com_w", "com_vel_w", "com_acc_w"):  # the heights are the feet's
+        np.testing.assert_allclose(getattr(b, name)[:, 2], getattr(c, name)[:, 2], atol=1e-9, err_msg=name)
+    assert b.com_acc_w[:, 2].min() > -0.5 * GEOMETRY.gravity_mps2  # -3.9 m/s^2 (nominal -3.5)
+    before, after = fast.sample(t_s), still.sample(t_s)
+    for name in ("com_w", "com_vel_w", "com_acc_w"):
+        np.testing.assert_allclose(getattr(after, name), getattr(before, name), atol=1e-12, err_msg=name)
+    # the reference following only part of it: the same heights
+    part = np.zeros((12, 2))
+    part[i:] = 0.5 * (target[i] - fast.footsteps[i].position_w[:2])
+    half = replan_steps(fast, target, t_s=t_s, com_displacements_xy=part).sample(t)
+    np.testing.assert_allclose(half.com_w[:, 2], c.com_w[:, 2], atol=1e-9)
+    # a re-plan that moves no footstep keeps the heights
+    again = replan_steps(still, {}, t_s=t_s + 0.05, com_displacements_xy=part).sample(t)
+    np.testing.assert_allclose(again.com_w[:, 2], b.com_w[:, 2], atol=1e-12)
