@@ -156,8 +156,9 @@ def sole_corners(center: np.ndarray, yaw: float) -> np.ndarray:
 # ---------------------------------------------------------------- the QP
 def test_pinned_footsteps_reproduce_the_fixed_footstep_mpc() -> None:
     """With a huge footstep weight the footsteps stay put and the MPC is the fixed-footstep one: the layout
-    rebuilds the reference's support polygons and BoS from the footstep times (single support here)."""
-    pinned = StepAdaptation(limits=LIMITS, w_footstep=1e7)
+    rebuilds the reference's support polygons and BoS from the footstep times (single support here), and
+    without the relaxation to the reference's own MoS (which the fixed MPC does not have) the rows too."""
+    pinned = StepAdaptation(limits=LIMITS, w_footstep=1e7, mos_from_reference=False)
     for cs in ("zmp", "zmp+mos", "zmp+mos+terminal"):
         fixed, adapt = config(constraint_set=cs), config(constraint_set=cs, step_adaptation=pinned)
         for t in (0.37, 1.23, 2.21):
@@ -222,15 +223,20 @@ def test_exactly_tracked_gait_keeps_the_planned_footsteps() -> None:
     """Unbiased: on the exact LIP gait, undisturbed, with no constraint active (``zmp``: the ZMP reference
     is at the sole centres), the proposals are the plan's footsteps to solver accuracy, from the first
     solve on (measured: 2e-13 m; 11-15 mm when the ZMP-tracking reference moved with the footsteps, which
-    let them trade the ZMP-rate cost for footstep cost). With ``zmp+mos`` the footsteps do move: this
-    gait's XCoM path leaves its eq. 9 BoS between knots (the fixed-footstep MPC's ``mos_interval_m`` is
-    at the margin), so it is not a feasible point of that QP."""
-    run = closed_loop(config(step_adaptation=ADAPT, constraint_set="zmp"), (0.0, 0.0), t_start_s=0.0,
-                      t_end_s=1.6)
-    assert all(sol.status == "solved" for sol in run.solutions)
-    shift = [np.abs(sol.footsteps_xy_w - GAIT.footsteps_w[list(sol.footstep_indices)]).max()
-             for sol in run.solutions]
-    assert len(shift) == len(run.solutions) and max(shift) < 1e-3
+    let them trade the ZMP-rate cost for footstep cost). With ``zmp+mos`` this gait's XCoM path leaves its
+    eq. 9 BoS between knots (the fixed-footstep MPC's ``mos_interval_m`` is at the margin): against the
+    BoS as it is the footsteps move (more than 1 cm), against the BoS relaxed to the reference's own MoS
+    (``mos_from_reference``, the default) they stay the plan's."""
+    def largest_shift(adaptation: StepAdaptation, constraint_set: str) -> float:
+        run = closed_loop(config(step_adaptation=adaptation, constraint_set=constraint_set), (0.0, 0.0),
+                          t_start_s=0.0, t_end_s=1.6)
+        assert not any(sol.fallback for sol in run.solutions)
+        return max(np.abs(sol.footsteps_xy_w - GAIT.footsteps_w[list(sol.footstep_indices)]).max()
+                   for sol in run.solutions)
+
+    assert largest_shift(ADAPT, "zmp") < 1e-3
+    assert largest_shift(ADAPT, "zmp+mos") < 1e-3
+    assert largest_shift(dataclasses.replace(ADAPT, mos_from_reference=False), "zmp+mos") > 1e-2
     fixed = closed_loop(config(constraint_set="zmp+mos"), (0.0, 0.0), t_start_s=0.0, t_end_s=1.6)
     assert min(sol.mos_interval_m.min() for sol in fixed.solutions) < fixed.solutions[0].mos_margin_m + 1e-6
 
@@ -254,8 +260,9 @@ def test_bos_linearisation_error_in_closed_loop() -> None:
     5 cm outside their BoS) is below 1 mm in undisturbed walking, and below 12 cm at any solve of a
     0.5 m/s kick, 1 mm from the eighth solve (70 ms) after it on except in a solve where a new footstep
     becomes a variable (its expansion point is its plan position, and the trust region lets it move 5 cm
-    at once): below 5 mm there (measured: 47 mm in the solves of the kick, whose plan moves far from the
-    expansion point; 0.8 mm 60 ms after; 2.9 mm when the next footstep enters, 0.21 s after)."""
+    at once): below 2 cm there (measured: 47 mm in the solves of the kick, whose plan moves far from the
+    expansion point; 0.8 mm 60 ms after; 14.7 mm when the next footstep enters, 0.21 s after, 2.9 mm
+    without the relaxation to the reference's own MoS, ``mos_from_reference``)."""
     nominal = closed_loop(config(step_adaptation=ADAPT), (0.0, 0.0), t_end_s=3.0)
     assert max(s.bos_linearisation_error_m for s in nominal.solutions) < 1e-3
     for kick in ((0.0, -0.5), (-0.5, 0.0)):
@@ -266,7 +273,7 @@ def test_bos_linearisation_error_in_closed_loop() -> None:
                                       for p, s in zip(run.solutions[:-1], run.solutions[1:], strict=True)])
         late = run.t_s >= PUSH_T_S + 0.065
         assert err[late & ~entered].max() < 0.001
-        assert err[late & entered].max(initial=0.0) < 0.005
+        assert err[late & entered].max(initial=0.0) < 0.02
 
 
 def test_adaptation_needs_footsteps_and_the_diamond() -> None:

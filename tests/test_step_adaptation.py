@@ -2,18 +2,29 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from controller.cli import _config_from_args as config_from_args
 from controller.cli import build_parser
+from controller.mpc import MpcProblemConfig, StepAdaptation, mpc_reference_from_plan
+from controller.mpc.footsteps import knot_layout
 from controller.walk import WalkConfig
-from controller.walk.adaptation import StepAdaptationConfig, StepAdapter, with_swings
-from reference import GaitRequest, WalkerGeometry, plan
+from controller.walk.adaptation import (
+    StepAdaptationConfig,
+    StepAdaptationHook,
+    StepAdapter,
+    mpc_step_targets,
+    with_swings,
+)
+from reference import GaitRequest, StepLimits, WalkerGeometry, plan
 from reference.errors import InvalidParameterError
 
 GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
                           sole_width_m=0.13, d_h_m=0.105, mass_kg=90.0, com_height_m=0.88)
+LIMITS = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.14, max_width_m=0.7)
 
 
 @pytest.fixture()
@@ -93,11 +104,31 @@ def test_what_is_not_applied(walk):
     np.testing.assert_allclose(adapter.plan.footsteps[2].position_w, fs.position_w)
 
 
-def test_a_rejected_replan_keeps_the_plan(walk):
+def test_a_rejected_replan_keeps_the_plan_and_freezes_the_footstep_in_the_mpc(walk):
+    """Issue 12: after a refused re-plan neither the walk nor the MPC moves that footstep until it lands
+    (before, the MPC kept planning its ZMPs on the refused position)."""
     adapter = StepAdapter(walk)
     fs, stance = walk.footsteps[2], walk.footsteps[1]
-    assert adapter.update(_mid(fs), {2: stance.position_w[:2]}) is None  # onto the stance foot
+    t = _mid(fs, 0.3)
+    assert adapter.update(t, {2: stance.position_w[:2]}) is None  # onto the stance foot
     assert adapter.n_rejected == 1 and adapter.plan is walk
+    assert adapter.frozen(t) == {2}
+    # a feasible proposal for it later in the same swing is not applied either
+    assert adapter.update(_mid(fs, 0.5), {2: fs.position_w[:2] + np.array([0.03, 0.0])}) is None
+    # the MPC's reference has it frozen, so it is no variable of the MPC: the next two are
+    problem = MpcProblemConfig(step_adaptation=StepAdaptation(limits=LIMITS))
+    hook = StepAdaptationHook(adapter, mpc_step_targets)
+    tick = round(_mid(fs, 0.5) / 0.001)
+    ref = hook.anchor_footsteps(SimpleNamespace(dt_s=0.001), tick,
+                                mpc_reference_from_plan(walk, tick * 0.001, problem))
+    assert ref.footsteps.indices[:3] == (2, 3, 4)
+    assert ref.footsteps.frozen.tolist()[:3] == [True, False, False]
+    lay = knot_layout(ref.footsteps, ref.t_s, ref.zmp_w, problem.step_adaptation)
+    assert [ref.footsteps.indices[j] for j in lay.free] == [3, 4]
+    # once it has landed it is no longer frozen, and the next footstep moves
+    nxt = walk.footsteps[3]
+    assert adapter.frozen(fs.t_touchdown_s) == set()
+    assert adapter.update(_mid(nxt), {3: nxt.position_w[:2] + np.array([0.03, 0.0])}) is not None
 
 
 def test_the_com_reference_and_the_nominal_follow_moves_beyond_the_dead_band(walk):

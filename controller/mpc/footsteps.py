@@ -2,9 +2,10 @@
 (:class:`StepAdaptation`), and where each knot's support and eq. 9 BoS stand (:func:`knot_layout`).
 
 The (x, y) of the next ``n_footsteps`` footsteps that are still free (touchdown more than
-``min_time_to_touchdown_s`` ahead) are variables F_s (slot s); their yaw stays the plan's, so every
-constraint stays linear. Footsteps after the last variable move rigidly with it (they keep their planned
-placement relative to it, as a re-plan from the adapted stance would); earlier ones are fixed:
+``min_time_to_touchdown_s`` ahead, not ``FootstepReference.frozen``) are variables F_s (slot s); their yaw
+stays the plan's, so every constraint stays linear. Footsteps after the last variable move rigidly with it
+(they keep their planned placement relative to it, as a re-plan from the adapted stance would); earlier ones
+are fixed:
 
 - ZMP: the support of knot k is the sole rectangle that slides from the trailing foot a to the leading
   foot b, (1 - beta) R_a (+) beta R_b translated to (1 - beta) p_a + beta p_b (Minkowski sum; with the yaws
@@ -66,6 +67,12 @@ class StepAdaptation:
             its reference position (the swing foot cannot be redirected that late) [s].
         max_change_per_solve_m: trust region of the BoS linearisation: each footstep coordinate moves by at
             most this from its linearisation point (the previous solution) in one solve [m].
+        mos_from_reference: each eq. 9 row of a knot is relaxed by what the reference's own XCoM
+            (c + c_dot / omega of the reference, footsteps at the reference's places) misses the shrunk BoS
+            by, so that the reference is feasible and only the XCoM's departure from it moves the feet.
+            The planned gait's XCoM leaves the thin double-support diamond by 2-5 cm (README, eq. 9): on a
+            tracked gait that moved every footstep 3-10 cm longer than planned, and an undisturbed 0.6 m/s
+            Talos walk fell with it. False: the BoS as it is.
     """
 
     limits: StepLimits
@@ -73,6 +80,7 @@ class StepAdaptation:
     w_footstep: float = 10.0
     min_time_to_touchdown_s: float = 0.1
     max_change_per_solve_m: float = 0.05
+    mos_from_reference: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -83,6 +91,8 @@ class StepAdaptation:
         check_positive("w_footstep", self.w_footstep)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
         check_positive("max_change_per_solve_m", self.max_change_per_solve_m)
+        if not isinstance(self.mos_from_reference, bool):
+            raise InvalidParameterError("mos_from_reference", self.mos_from_reference, "a bool")
 
 
 @dataclass(frozen=True)
@@ -98,6 +108,8 @@ class FootstepReference:
             (n,) [s] with t_liftoff_s[j] < t_touchdown_s[j] <= t_liftoff_s[j + 1].
         indices: (n,) their indices in the plan's footstep list (reported back in ``MpcSolution``).
         target_xy_w: (n, 2) the cost reference of each footstep [m] (default ``xy_w``).
+        frozen: (n,) bool, footsteps that are not variables whatever their time (they stay at ``xy_w``):
+            those the walk will not move, e.g. after a refused re-plan (default: none).
         sole_length_m, sole_width_m: the sole rectangle, centred on the footstep [m].
         bos_a_m, bos_e_m: eq. 9 diamond (p = 1) half-width and extension beyond the CoPs [m]
             (``reference.BosParams.a_m``, ``e_m``), the same as the reference's BoS.
@@ -116,6 +128,7 @@ class FootstepReference:
     bos_a_m: float
     bos_e_m: float
     target_xy_w: np.ndarray | None = field(default=None)
+    frozen: np.ndarray | None = field(default=None)
     side_index: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -129,6 +142,11 @@ class FootstepReference:
         _set(self, "t_touchdown_s", _frozen("t_touchdown_s", self.t_touchdown_s, (n,)))
         target = self.xy_w if self.target_xy_w is None else self.target_xy_w
         _set(self, "target_xy_w", _frozen("target_xy_w", target, (n, 2)))
+        frozen = np.zeros(n, dtype=np.bool_) if self.frozen is None else np.array(self.frozen)
+        if frozen.shape != (n,) or frozen.dtype != np.bool_:
+            raise InvalidParameterError("frozen", self.frozen, f"{n} bools")
+        frozen.setflags(write=False)
+        _set(self, "frozen", frozen)
         _set(self, "sides", tuple(self.sides))
         _set(self, "indices", tuple(int(i) for i in self.indices))
         for side in self.sides:
@@ -227,9 +245,9 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
                         lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])
     m = footstep_table(ref.feet_xy_w, ref.feet_yaw_rad, ref.xy_w, ref.yaw_rad, ref.side_index,
-                       ref.t_touchdown_s, ref.target_xy_w, float(t_s[0]), adaptation.min_time_to_touchdown_s,
-                       numbers, xy, yaw, offset, slot, side_of, latest, free, f_nominal, f_target, limit_a,
-                       limit_b, limit_fixed, limit_w)
+                       ref.t_touchdown_s, ref.frozen, ref.target_xy_w, float(t_s[0]),
+                       adaptation.min_time_to_touchdown_s, numbers, xy, yaw, offset, slot, side_of, latest,
+                       free, f_nominal, f_target, limit_a, limit_b, limit_fixed, limit_w)
     knot_rows(np.ascontiguousarray(t_s, dtype=float), np.ascontiguousarray(zmp_ref_w, dtype=float), xy, yaw,
               offset, slot, side_of, latest, ref.t_liftoff_s, ref.t_touchdown_s, 0.5 * ref.sole_length_m,
               0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, cop_fixed, cop_w)

@@ -267,10 +267,12 @@ def build_problem(mpc_config: MpcConfig) -> MpcProblem:
         for k in range(1, k_n + 1):
             c, v = state(k)
             xi = c + v / par["omega"][k]
-            for j in (k, k - 1) if config.mos_intersample else (k,):
-                if n_f:  # the moving eq. 9 BoS, linearised (step_problem.bos_rows): g_lin <= -margin
+            n_per = 2 if config.mos_intersample else 1
+            for jj, j in enumerate((k, k - 1)[:n_per]):
+                if n_f:  # the moving eq. 9 BoS, linearised (step_problem.bos_rows): g_lin <= -margin + relax
+                    at = 4 * ((k - 1) * n_per + jj)
                     rows.append((bos_rows(par, f_var, xi, k, j, n_f) - slack("s_mos", k - 1),
-                                 ca.SX.ones(nb) * minus_inf, -par["margin"] * ca.SX.ones(nb)))
+                                 ca.SX.ones(nb) * minus_inf, par["mos_relax"][at : at + 4] - par["margin"]))
                     continue
                 a, b = halfplanes("bos_a", "bos_b", j, nb)
                 rows.append((a @ xi - slack("s_mos", k - 1), ca.SX.ones(nb) * minus_inf, b - par["margin"]))

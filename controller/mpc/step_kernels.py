@@ -19,13 +19,15 @@ __all__ = ["bos_linearisation_error", "clip_into_limits", "diamond_rows_into", "
 
 @njit(cache=True)
 def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarray, yaw_rad: np.ndarray,
-                   side: np.ndarray, t_touchdown: np.ndarray, target_xy_w: np.ndarray, t0_s: float,
+                   side: np.ndarray, t_touchdown: np.ndarray, frozen: np.ndarray, target_xy_w: np.ndarray,
+                   t0_s: float,
                    min_time_to_touchdown_s: float, limits: np.ndarray, xy: np.ndarray, yaw: np.ndarray,
                    offset: np.ndarray, slot: np.ndarray, side_of: np.ndarray, latest: np.ndarray,
                    free: np.ndarray, f_nominal: np.ndarray, f_target: np.ndarray, limit_a: np.ndarray,
                    limit_b: np.ndarray, limit_fixed: np.ndarray, limit_w: np.ndarray) -> int:
     """The placement table of :func:`knot_rows` and the slots' reach rows; returns the number m of
-    variables (``free[:m]``: their footstep indices). Outputs: ``limit_b`` pre-filled with the inactive
+    variables (``free[:m]``: their footstep indices; the next ones landing later than the freeze time and
+    not ``frozen``). Outputs: ``limit_b`` pre-filled with the inactive
     offset, ``limit_w`` / ``limit_fixed`` / ``f_*`` zeroed; ``limits`` = (max_forward, max_backward,
     max_width, min_width, clearance, sole_length, sole_width) [m] (``reference.StepLimits``)."""
     n, n_f = xy_w.shape[0], free.size
@@ -34,7 +36,7 @@ def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.nda
     m = 0
     for j in range(n):
         xy[2 + j, 0], xy[2 + j, 1], yaw[2 + j], side_of[2 + j] = xy_w[j, 0], xy_w[j, 1], yaw_rad[j], side[j]
-        if m < n_f and t_touchdown[j] - t0_s > min_time_to_touchdown_s:
+        if m < n_f and not frozen[j] and t_touchdown[j] - t0_s > min_time_to_touchdown_s:
             free[m] = j
             m += 1
     for r in range(n + 2):
@@ -162,12 +164,13 @@ def diamond_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m:
 @njit(cache=True)
 def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: np.ndarray, z: np.ndarray,
                             upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
-                            margin_m: float, s_mos: np.ndarray, exact: np.ndarray, depth_m: float,
+                            bound_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray, depth_m: float,
                             work: np.ndarray) -> float:
     """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
     rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``.
 
-    g_lin = (A z)_r - u_r - margin + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start`` (A in CSC:
+    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound_m
+    (K, n_per_knot, 4) the margin less each row's relaxation, ``StepNumbers.mos_relax`` (A in CSC:
     ``a_indptr``, ``a_indices``, ``a_nz``; knot k + 1's XCoM against the BoS of knot k + 1, then of knot k);
     ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
     n_rows = work.size
@@ -187,7 +190,7 @@ def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: n
                 continue
             for i in range(4):
                 r = (k * n_per_knot + j) * 4 + i
-                g_lin = work[r] - upper[row_start + r] - margin_m + s_mos[k]
+                g_lin = work[r] - upper[row_start + r] - bound_m[k, j, i] + s_mos[k]
                 err = max(err, abs(exact[e_row, i] - g_lin))
     return err
 

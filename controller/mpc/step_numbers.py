@@ -52,6 +52,7 @@ class StepNumbers:
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
         self._shape = np.zeros(2)
+        self.mos_relax = np.zeros((k, 2 if config.mos_intersample else 1, 4))
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -88,6 +89,8 @@ class StepNumbers:
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
         for name, value in (("f_lin", f_lin), ("xi_lin", xi_lin), ("bos_shape", self._shape)):
             p[slices[name]] = value.ravel()
+        self.mos_relax = self._relaxation(ref, omega, float(p[slices["margin"]][0]))
+        p[slices["mos_relax"]] = self.mos_relax.ravel()
         self._nominal_support = sup_a, sup_b = self._nominal_polygons(ref)
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
@@ -96,6 +99,20 @@ class StepNumbers:
             if cfg.has_terminal:
                 p[slices["term_a"]] = sup_a[k].ravel()
                 p[slices["term_b"]] = sup_b[k].ravel()
+
+    def _relaxation(self, ref: MpcReference, omega: np.ndarray, margin_m: float) -> np.ndarray:
+        """(K, n_per, 4) [m]: by how much the reference's own XCoM c + c_dot / omega is beyond each edge of
+        the BoS shrunk by ``margin_m`` at each knot k = 1..K (against its own BoS, then knot k - 1's), with
+        the footsteps at the reference's places; 0 where it is inside, and everywhere without
+        ``StepAdaptation.mos_from_reference``."""
+        k = self.config.horizon_knots
+        n_per = 2 if self.config.mos_intersample else 1
+        if not (self.adaptation.mos_from_reference and self.config.has_mos):
+            return np.zeros((k, n_per, 4))
+        xi_ref = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+        beyond = self.exact_rows(xi_ref, self.layout.f_nominal) + margin_m
+        pairs = np.stack((beyond[1 : k + 1], beyond[k + 1 :]), axis=1)[:, :n_per]
+        return np.maximum(pairs, 0.0)
 
     def _layout_in(self, p: np.ndarray, slices: dict[str, slice]) -> KnotLayout:
         """A :class:`KnotLayout` whose parameter arrays are views into ``p`` (its own arrays for the rest)."""
@@ -165,11 +182,13 @@ class StepNumbers:
     def linearisation_error(self, rows: np.ndarray, problem: MpcProblem, numbers: QpNumbers, z: np.ndarray,
                             margin_m: float, s_mos: np.ndarray) -> float:
         """Largest |g - g_lin| [m] between exact rows (:meth:`exact_rows` at the QP's solution) and the QP's
-        linearised rows there: A z minus the shifted bound u - g(0), minus the margin ``margin_m``, plus the
-        slack ``s_mos`` (K,) (``problem``: g_lin - s <= -margin; A and u of ``numbers``, ``z`` the QP's
+        linearised rows there: A z minus the shifted bound u - g(0), minus the margin ``margin_m`` less the
+        packed relaxation, plus the slack ``s_mos`` (K,) (``problem``: g_lin - s <= -margin + relax; A and u
+        of ``numbers``, ``z`` the QP's
         solution): xi_k against the BoS of knot k, then of knot k - 1; at points with MoS >=
         -:data:`LINEARISATION_CHECK_DEPTH_M` (compiled: ``step_kernels.bos_linearisation_error``)."""
         return float(bos_linearisation_error(
             problem.a_indptr, problem.a_indices, numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
-            self.config.horizon_knots, 2 if self.config.mos_intersample else 1, float(margin_m), s_mos, rows,
-            LINEARISATION_CHECK_DEPTH_M, self._lin_work))
+            self.config.horizon_knots, 2 if self.config.mos_intersample else 1,
+            np.ascontiguousarray(margin_m - self.mos_relax), s_mos, rows, LINEARISATION_CHECK_DEPTH_M,
+            self._lin_work))

@@ -11,6 +11,8 @@ F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per 
   base_s = fixed_s + sum_s' W_ss' F_s' (the foot it is placed from).
 - trust region rows |F - F^lin| <= max_change_per_solve_m (hard; F^lin inside the reach limits).
 - cost w_footstep |F_s - target_s|^2.
+- relaxation of each eq. 9 row of knot k (against its own BoS, then knot k - 1's): g_lin - s_k <= -margin +
+  relax (``StepAdaptation.mos_from_reference``; 0 otherwise).
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def footstep_param_shapes(config: MpcProblemConfig) -> dict[str, tuple[int, ...]
         "f_nominal": (n_f, 2), "f_target": (n_f, 2), "support_w": (k + 1, n_f),
         "cop_fixed": (k + 1, 2, 2), "cop_w": (k + 1, 2, n_f), "f_lin": (n_f, 2), "xi_lin": (k + 1, 2),
         "bos_shape": (2,), "limit_a": (n_f, 4, 2), "limit_b": (n_f, 4), "limit_fixed": (n_f, 2),
-        "limit_w": (n_f, n_f),
+        "limit_w": (n_f, n_f), "mos_relax": (k, 2 if config.mos_intersample else 1, 4),
     }
 
 

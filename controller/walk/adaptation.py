@@ -13,8 +13,10 @@ step-adjusting MPC, or a test). :class:`StepAdapter` turns them into
 :class:`StepAdaptationHook` does it at every MPC period of a :class:`controller.walk.Walk`, before the
 solve (so with the previous period's MPC solution): the walk then samples the new plan from that tick on,
 :func:`with_swings` putting each retargeted swing over its window. A re-plan that fails the plan's checks
-(soles overlapping, legs too short, a CoM falling faster than g) is rejected: the current plan is kept and
-the rejection counted.
+(soles overlapping, legs too short, a CoM falling faster than g) is rejected: the current plan is kept, the
+rejection counted, and the footsteps it would have moved are frozen where the plan has them until they
+land (:meth:`StepAdapter.frozen`): the MPC's reference marks them ``FootstepReference.frozen``, so the MPC
+no longer plans its ZMPs and BoS on positions the walk will not take (either both adapt, or neither).
 """
 
 from __future__ import annotations
@@ -130,6 +132,14 @@ class StepAdapter:
         self._nominal_xy_w = self._commanded_xy_w.copy()
         self._com_follows = np.zeros_like(self._commanded_xy_w)
         self._n_landed = 0
+        self._frozen: set[int] = set()
+
+    def frozen(self, t_s: float) -> set[int]:
+        """Indices of the footsteps whose re-plan was refused and that have not landed by t_s [s]: the walk
+        keeps them where the plan has them, so the MPC must too."""
+        steps = self.plan.footsteps
+        self._frozen = {i for i in self._frozen if steps[i].t_touchdown_s > t_s}
+        return set(self._frozen)
 
     def nominal_xy_w(self, t_s: float) -> np.ndarray:
         """The footsteps the walk aims for at t_s [s], (n_steps, 2) [m], plan frame: the original plan's,
@@ -186,15 +196,16 @@ class StepAdapter:
 
     def _admissible(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> dict[int, np.ndarray]:
         """The targets that may be applied now: footsteps lifting off within ``max_lead_s``, not down, not
-        too close to touchdown (the closing stance at its nominal place unless asked beyond
-        ``closing_deadband_m``), moved by more than ``min_change_m``; the longest consecutive run from the
-        first of them."""
+        frozen by a refused re-plan, not too close to touchdown (the closing stance at its nominal place
+        unless asked beyond ``closing_deadband_m``), moved by more than ``min_change_m``; the longest
+        consecutive run from the first of them."""
         cfg = self.config
         n = len(self.plan.footsteps)
         nominal = self.nominal_xy_w(t_s)
+        frozen = self.frozen(t_s)
         keep: dict[int, np.ndarray] = {}
         for i in sorted(targets_xy_w):
-            if not 0 <= i < n:
+            if not 0 <= i < n or i in frozen:
                 continue
             fs = self.plan.footsteps[i]
             xy = np.asarray(targets_xy_w[i], dtype=float).reshape(2)
@@ -233,6 +244,7 @@ class StepAdapter:
             new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows)
         except SaddlewalkError as err:
             self.n_rejected += 1
+            self._frozen.update(run)
             first = min(run) if run else -1
             level = logging.DEBUG if first in self._warned else logging.WARNING  # once per footstep
             self._warned.add(first)
@@ -303,9 +315,14 @@ class StepAdaptationHook:
 
     def anchor_footsteps(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference:
         """The walk's MPC-reference hook: the footstep cost targets of ``ref`` set to the adapter's
-        :meth:`StepAdapter.nominal_xy_w` (a reference without footsteps is returned as it is)."""
+        :meth:`StepAdapter.nominal_xy_w`, and the footsteps the walk will not move
+        (:meth:`StepAdapter.frozen`) frozen (a reference without footsteps is returned as it is)."""
         if ref.footsteps is None:
             return ref
-        nominal = self.adapter.nominal_xy_w(tick * walk.dt_s)
-        target = nominal[list(ref.footsteps.indices)] if ref.footsteps.indices else ref.footsteps.target_xy_w
-        return replace(ref, footsteps=replace(ref.footsteps, target_xy_w=target))
+        t_s = tick * walk.dt_s
+        nominal = self.adapter.nominal_xy_w(t_s)
+        indices = list(ref.footsteps.indices)
+        target = nominal[indices] if indices else ref.footsteps.target_xy_w
+        frozen = self.adapter.frozen(t_s)
+        pinned = np.array([i in frozen for i in indices], dtype=np.bool_)
+        return replace(ref, footsteps=replace(ref.footsteps, target_xy_w=target, frozen=pinned))
