@@ -1,14 +1,17 @@
 """The walking acceptance runs and the push-recovery bisection, run through the sweep machinery.
 
 Usage: ``python bench/walk_matrix.py [--full] [--only straight,turn,side,mismatch,push] [--steps N]
-[--step-adaptation] [--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]``. By default (under a
-minute) one walk: straight at 0.4 m/s, 10 steps. ``--full`` runs the whole matrix (about half an hour on one
-core), ``--only`` picks groups of it. The runs are the cases of ``bench/walk_matrix.toml`` (``--steps`` sets
-the straight walks' length, default 20 in the matrix); one line each (fall, steps, final position error, slip,
-min MoS, real-time factor). The push part bisects the largest 0.1 s push at mid single support of the fourth
-step while walking at 0.4 m/s, inward (to the left, the old "lateral") and forward, with the ``zmp`` and the
-``zmp + mos`` constraint sets, to 2.5 N s (``controller.study.push``). Rows go to ``--out`` (default: a
-temporary folder; a given folder is resumed).
+[--variants fixed,adapt | --step-adaptation] [--workers N | --scheduler tcp://HOST:PORT] [--out DIR]
+[--json]``. By default (under a minute) one walk: straight at 0.4 m/s, 10 steps. ``--full`` runs the whole
+matrix (about half an hour on one core per variant), ``--only`` picks groups of it. The runs are the cases
+of ``bench/walk_matrix.toml`` (``--steps`` sets the length of the straight, turning and sideways walks,
+default 20 in the matrix); one line each (fall, steps, final position error, slip, min MoS, real-time
+factor), for each variant: ``fixed`` footsteps (default) and/or ``adapt``, step adaptation on
+(``WalkConfig.step_adaptation``; ``--step-adaptation`` is ``--variants adapt``). The push part (with the
+first variant) bisects the largest 0.1 s push at mid single support of the fourth step while walking at 0.4
+m/s, inward (to the left, the old "lateral") and forward, with the ``zmp`` and the ``zmp + mos`` constraint
+sets, to 2.5 N s (``controller.study.push``). Rows go to ``--out`` (default: a temporary folder; a given
+folder is resumed; one subfolder per variant when there are several).
 """
 
 from __future__ import annotations
@@ -44,13 +47,17 @@ def _line(name: str, r: dict) -> str:
             f"rtf={r['real_time_factor']:.2f}x")
 
 
-def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine) -> dict[str, object]:
+VARIANTS = {"fixed": False, "adapt": True}  # name -> WalkConfig.step_adaptation
+
+
+def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine,
+           step_adaptation: bool) -> dict[str, object]:
     spec = load_spec(SPEC)
     chosen = [i for i, name in enumerate(spec.case_names)
               if name.split("_")[0] in which and (not args.quick or name == QUICK_CASE)]
     if not chosen:
         return {}
-    base = (*spec.base, ("gait.n_steps", args.steps), ("step_adaptation", args.step_adaptation))
+    base = (*spec.base, ("gait.n_steps", args.steps), ("step_adaptation", step_adaptation))
     spec = replace(spec, base=base,  # a case's own n_steps wins
                    cases=tuple(spec.cases[i] for i in chosen),
                    case_names=tuple(spec.case_names[i] for i in chosen))
@@ -100,20 +107,29 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--out", type=Path, default=None, help="results folder (resumed if it exists)")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--step-adaptation", action="store_true",
-                        help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
+                        help="the MPC moves the footsteps (WalkConfig.step_adaptation): --variants adapt")
+    parser.add_argument("--variants", default=None,
+                        help="fixed and/or adapt, comma-separated (default fixed; the push part: the first)")
     args = parser.parse_args(argv)
+    names = (args.variants or ("adapt" if args.step_adaptation else "fixed")).split(",")
+    if not names or any(name not in VARIANTS for name in names):
+        parser.error(f"--variants {args.variants!r}: expected a comma-separated subset of "
+                     f"{','.join(VARIANTS)}")
     args.quick = not args.full and args.only is None
     which = {"straight"} if args.quick else set((args.only or ",".join(GROUPS)).split(","))
     if args.steps is None:
         args.steps = QUICK_STEPS if args.quick else 20
-    out: dict[str, object] = {"cpu": cpu_model(), "step_adaptation": args.step_adaptation}
-    print(f"walk matrix on {out['cpu']}{', step adaptation' if args.step_adaptation else ''}")
+    out: dict[str, object] = {"cpu": cpu_model(), "step_adaptation": VARIANTS[names[0]], "variants": names}
+    print(f"walk matrix on {out['cpu']}")
     engine = open_engine(workers=args.workers, scheduler=args.scheduler)
     with tempfile.TemporaryDirectory() as tmp, engine as eng:
         out_dir = args.out if args.out is not None else Path(tmp)
-        out.update(_walks(args, which, out_dir, eng))
+        for name in names:
+            print(f" {name}: step adaptation {'on' if VARIANTS[name] else 'off'}")
+            walks = _walks(args, which, out_dir / name if len(names) > 1 else out_dir, eng, VARIANTS[name])
+            out.update(walks if len(names) == 1 else {f"{name}/{k}": v for k, v in walks.items()})
         if "push" in which:
-            out.update(_pushes(out_dir, eng, args.step_adaptation))
+            out.update(_pushes(out_dir, eng, VARIANTS[names[0]]))
     if args.json:
         print(json.dumps(out))
     return out

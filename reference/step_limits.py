@@ -9,7 +9,12 @@ right) the swing sole centre d = R(yaw_stance)^T (p_swing - p_stance) must satis
 d_y >= min_width_m > 0 is the no-crossing condition. The sole-overlap test of the planner (separating
 axes) is made linear with the yaw fixed: the soles are apart along the stance y axis if
 d_y >= w_st/2 + l/2 |sin(dyaw)| + w/2 |cos(dyaw)| + sole_clearance_m (the support radii of both
-rectangles on that axis), so the effective lower bound is the larger of the two (``min_lateral_m``).
+rectangles on that axis), so the effective lower bound is the larger of the two (``min_lateral_m``);
+where the planned step is apart only along the stance x axis (the short inner steps of side-stepping:
+0.108 m across, 0.25 m ahead at 0.1 m/s), the MPC keeps them apart that way instead,
+|d_x| >= l_st/2 + l/2 |cos(dyaw)| + w/2 |sin(dyaw)| + sole_clearance_m, with d_y >= min_width_m
+(``controller.mpc.step_kernels.footstep_table``). The separating axis is chosen from the planned step, so
+the planned step is always feasible.
 """
 
 from __future__ import annotations

@@ -10,12 +10,15 @@ length d needs a reach of d/2 from each hip, and a lateral step of width W chang
 reach by (W - W_0)/2 (W_0 the nominal foot separation):
 
     max_forward = max_backward = 2 f min(reach_fwd, reach_back),
-    max_width = W_0 + 2 f reach_out,   min_width = max(W_0 - 2 f reach_in, sole_width + clearance),
+    max_width = W_0 + 2 f reach_out,   min_width = max(W_0 - 2 f reach_in, clearance),
 
 with f = ``reach_fraction`` (default 0.9: the last 10 % of the reach straightens the knee, where the
 whole-body QP loses authority). Both legs are solved and the smaller reach is kept. The reach is what this
 clamped iteration finds, a lower bound of the true one (an iterate stuck at a joint limit can stall it);
-collisions between the legs are not modelled (the sole-overlap bound of ``StepLimits`` covers the feet).
+collisions between the legs are not modelled. min_width is only the no-crossing bound: the sole-overlap
+bound of ``StepLimits`` (along y, or along x for a planned step apart only that way) covers the feet, so
+the short inner steps of side-stepping, 0.108 m across, stay feasible (with the sole width + clearance
+here, 0.14 m, they were not).
 Checked for Talos (leg-length bound: 0.28-0.31 m in every direction); for iCub it finds only 3-10 cm,
 not looked into.
 """
@@ -98,10 +101,9 @@ def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9,
                           leg_reach_m(robot, "right", np.array([dx, -dy_left])))
     f, w0 = reach_fraction, robot.foot_separation_m
     length = 2.0 * f * min(reach["fwd"], reach["back"])
-    sole_width = 2.0 * robot.sole_half_width_m
     return StepLimits(
         max_forward_m=length, max_backward_m=length,
-        min_width_m=max(w0 - 2.0 * f * reach["in"], sole_width + sole_clearance_m),
+        min_width_m=max(w0 - 2.0 * f * reach["in"], sole_clearance_m),
         max_width_m=w0 + 2.0 * f * reach["out"], sole_clearance_m=sole_clearance_m,
         source=(f"{robot.name}: leg IK at the nominal posture within the joint limits; reach forward "
                 f"{reach['fwd']:.3f} m, backward {reach['back']:.3f} m, outward {reach['out']:.3f} m, inward "

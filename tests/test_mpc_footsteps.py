@@ -307,3 +307,38 @@ def test_qp_forms_and_solvers_agree_with_adaptation(overrides: dict) -> None:
     np.testing.assert_allclose(got.zmp, want.zmp, atol=1e-5)
     np.testing.assert_allclose(got.footsteps_xy_w, want.footsteps_xy_w, atol=1e-6)
     assert np.abs(want.footsteps_xy_w - ref.footsteps.xy_w[:2]).max() > 0.02  # it did move them
+
+
+def _soles_overlap(p: np.ndarray, q: np.ndarray, length_m: float, width_m: float) -> bool:
+    """Two yaw-0 sole rectangles centred at p and q overlap (axis-aligned: apart along x or y)."""
+    return abs(p[0] - q[0]) < length_m and abs(p[1] - q[1]) < width_m
+
+
+def test_the_sole_overlap_row_keeps_a_side_step_feasible() -> None:
+    """Issue 12: side-stepping's inner step is 0.108 m across (less than the soles' 0.14 m lateral bound) and
+    0.25 m ahead: its soles are apart along x only. The overlap row is the planner's separating-axis test
+    along the axis the planned step is apart on, so the planned step is inside the reach rows (before:
+    the lateral bound pushed it 3 cm out), and every point of the rows keeps the soles apart."""
+    limits = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.01, max_width_m=0.7)
+    length, width = 0.21, 0.13
+    left, inner = np.array([0.0, 0.148]), np.array([0.25, 0.04])  # a right step from the left foot
+    fs = FootstepReference(
+        feet_xy_w=[left, [-0.25, -0.085]], feet_yaw_rad=[0.0, 0.0], xy_w=[inner, [0.5, 0.272]],
+        yaw_rad=[0.0, 0.0], sides=("right", "left"), t_liftoff_s=[0.5, 1.0], t_touchdown_s=[0.9, 1.4],
+        indices=(0, 1), sole_length_m=length, sole_width_m=width, bos_a_m=0.05, bos_e_m=0.05)
+    adaptation = StepAdaptation(limits=limits)
+    lay = knot_layout(fs, np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)), adaptation)
+    a, b = lay.limit_a[0], lay.limit_b[0]
+    assert np.all(a @ (inner - left) <= b + 1e-12)  # the planned step is feasible
+    assert b[1] == pytest.approx(-(length + limits.sole_clearance_m))  # d_x >= 0.22 m
+    assert b[3] == pytest.approx(-limits.min_width_m)
+    rng = np.random.default_rng(3)
+    points = left + rng.uniform([-0.6, -0.8], [0.6, 0.1], (4000, 2))
+    inside = [p for p in points if np.all(a @ (p - left) <= b)]
+    assert len(inside) > 100
+    assert not any(_soles_overlap(p, left, length, width) for p in inside)
+    # an ordinary step (0.17 m across) keeps the lateral row: shorter steps than the soles stay possible
+    lay = knot_layout(dataclasses.replace(fs, xy_w=np.array([[0.25, -0.022], [0.5, 0.148]])),
+                      np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)), adaptation)
+    assert lay.limit_b[0, 1] == pytest.approx(limits.max_backward_m)
+    assert lay.limit_b[0, 3] == pytest.approx(-limits.min_lateral_m(length, width, 0.0))

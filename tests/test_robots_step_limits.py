@@ -20,7 +20,9 @@ def test_talos_step_limits_are_derived_and_consistent(talos) -> None:
     assert isinstance(lim, StepLimits) and "talos" in lim.source
     # a 0.25 m default step (0.4 m/s) and the 0.17 m stance fit inside; the reach is below a leg length
     assert 0.3 < lim.max_forward_m < talos.com_height_m
-    assert lim.min_width_m == pytest.approx(2 * talos.sole_half_width_m + lim.sole_clearance_m)
+    # the kinematic minimum is below the no-crossing bound (the sole-overlap row keeps the feet apart)
+    assert lim.min_width_m == pytest.approx(lim.sole_clearance_m)
+    assert lim.min_lateral_m(0.21, 0.13, 0.0) == pytest.approx(0.13 + lim.sole_clearance_m)
     assert talos.foot_separation_m + 0.1 < lim.max_width_m < 2 * talos.com_height_m
     # the formula of the module docstring, from the reach of the legs
     fwd = min(leg_reach_m(talos, s, [1.0, 0.0]) for s in ("left", "right"))

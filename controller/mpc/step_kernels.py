@@ -66,9 +66,23 @@ def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.nda
         for r in range(4):
             limit_a[s, r, 0], limit_a[s, r, 1] = rows[r]
         dyaw = yaw[2 + j] - yaw[base]
-        overlap_free = hw + hl * abs(math.sin(dyaw)) + hw * abs(math.cos(dyaw)) + limits[4]
+        cd, sd = abs(math.cos(dyaw)), abs(math.sin(dyaw))
+        apart_y = hw + hl * sd + hw * cd + limits[4]  # StepLimits.min_lateral_m's overlap term
+        apart_x = hl + hl * cd + hw * sd + limits[4]
         limit_b[s, 0], limit_b[s, 1], limit_b[s, 2] = limits[0], limits[1], limits[2]
-        limit_b[s, 3] = -max(limits[3], overlap_free)  # StepLimits.min_lateral_m
+        # the planner's separating-axis test, linear: the soles apart along the base's y axis, or along its
+        # x axis where the planned step is apart only that way (side-stepping's short inner steps)
+        dx = xy[2 + j, 0] - xy[base, 0]
+        dy = xy[2 + j, 1] - xy[base, 1]
+        along, across = c * dx + sn * dy, toward * (-sn * dx + c * dy)
+        if across < apart_y and abs(along) - apart_x > across - apart_y:
+            limit_b[s, 3] = -limits[3]  # no crossing only
+            if along >= 0.0:
+                limit_b[s, 1] = -apart_x  # d_x >= apart_x
+            else:
+                limit_b[s, 0] = -apart_x  # d_x <= -apart_x
+        else:
+            limit_b[s, 3] = -max(limits[3], apart_y)  # StepLimits.min_lateral_m
         if slot[base] >= 0:
             limit_w[s, slot[base]] = 1.0
         else:
