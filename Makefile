@@ -4,6 +4,9 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# one pytest worker per core; a module's tests stay on one worker, the slow ones start first
+# (tests/conftest.py). `make test XDIST=` runs the suite in one process.
+XDIST ?= -n auto --dist loadgroup --no-loadscope-reorder
 
 .PHONY: walk test lint bench clean
 
@@ -19,7 +22,7 @@ walk: $(STAMP)
 test: $(STAMP)
 	bash .ci/ensure_chromium.sh
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q $(PYTEST_ARGS)
+	$(PY) -m pytest -q $(XDIST) $(PYTEST_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -16,6 +16,8 @@ from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcSolution, MpcSol
 from controller.mpc.model import lip_flow
 from reference.bos import xcom
 
+pytestmark = pytest.mark.slow  # started first under xdist (tests/conftest.py)
+
 # Talos-like: 0.16 m step width, 0.2 x 0.13 m soles, 0.5 s steps; BoS a = 0.10 m, e = 0.15 m
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 # narrower, quicker steps for the push study: there the plan's own XCoM grazes the BoS

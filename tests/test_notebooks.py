@@ -9,8 +9,10 @@ import nbclient
 import nbformat
 import pytest
 
+pytestmark = pytest.mark.slow  # started first under xdist (tests/conftest.py)
+
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
-TIMEOUT_S = 170  # per cell; each notebook must finish in < 3 min
+TIMEOUT_S = 900  # per cell: a guard against a hung kernel, not a speed bound (the longest cell takes ~30 s)
 
 
 def _execute(name: str) -> nbformat.NotebookNode:

@@ -15,7 +15,7 @@ from test_viz_browser import CHROMIUM, DIFF_LEVEL, ROBOT_BOX, _screenshot, _walk
 from robots import load_robot
 from robots.viz import write_replay
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed")
+pytestmark = [pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed"), pytest.mark.slow]
 
 
 @pytest.mark.parametrize("name", ["g1"])

@@ -71,6 +71,7 @@ def test_a_hung_case_is_killed_at_its_time_limit(fake_dir: Path, tmp_path: Path)
     assert rows[cells[1].cell_id]["status"] == "done" and report.n_errors == 1
 
 
+@pytest.mark.slow
 def test_a_killed_pool_process_loses_only_the_cases_in_flight(fake_dir: Path, tmp_path: Path) -> None:
     cells = [_cell(**{"gait.swing_height_m": 0.05, "sim.noise_seed": i}) for i in range(6)]
     killed: list[int] = []

@@ -29,9 +29,11 @@ WIDTH, HEIGHT = 800, 600
 ROBOT_BOX = (slice(150, 420), slice(330, 480))  # rows, columns (Talos spans ~165-400, 355-455)
 DIFF_LEVEL = 40  # per-channel difference [0-255] that counts a pixel as changed
 
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="chromium not installed (bash .ci/ensure_chromium.sh installs it)"
-)
+pytestmark = [
+    pytest.mark.skipif(CHROMIUM is None,
+                       reason="chromium not installed (bash .ci/ensure_chromium.sh installs it)"),
+    pytest.mark.slow,
+]
 
 
 @pytest.fixture(scope="module")

@@ -35,6 +35,7 @@ def _refuse(name: str) -> None:
     raise ValueError(f"non-strict JSON constant {name}")
 
 
+@pytest.mark.slow
 def test_walk_four_steps_does_not_fall(walk4):
     code, out, stdout = walk4
     assert code == EXIT_OK
