@@ -30,6 +30,8 @@ from reference import StepLimits, bos_halfplanes_from_cops, convex_hull, halfpla
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
 
+pytestmark = pytest.mark.slow  # started first under xdist (tests/conftest.py)
+
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
 ADAPT = StepAdaptation(limits=LIMITS, w_footstep=100.0)
@@ -159,11 +161,14 @@ def test_pinned_footsteps_reproduce_the_fixed_footstep_mpc() -> None:
     rebuilds the reference's support polygons and BoS from the footstep times (single support here)."""
     pinned = StepAdaptation(limits=LIMITS, w_footstep=1e7)
     for cs in ("zmp", "zmp+mos", "zmp+mos+terminal"):
-        fixed, adapt = config(constraint_set=cs), config(constraint_set=cs, step_adaptation=pinned)
+        adapt = config(constraint_set=cs, step_adaptation=pinned)
+        mpc_fixed, mpc_adapt = Mpc(config(constraint_set=cs)), Mpc(adapt)  # built once: reset per solve
         for t in (0.37, 1.23, 2.21):
             ref = GAIT.mpc_reference(t, adapt.problem)
             args = (ref.com_pos_w[0] + [0.0, 0.01], ref.com_vel_w[0])
-            a, b = Mpc(fixed).solve(*args, ref), Mpc(adapt).solve(*args, ref)
+            mpc_fixed.reset()
+            mpc_adapt.reset()
+            a, b = mpc_fixed.solve(*args, ref), mpc_adapt.solve(*args, ref)
             assert not a.fallback and not b.fallback
             np.testing.assert_allclose(b.zmp, a.zmp, atol=2e-5)
             np.testing.assert_allclose(b.mos_m, a.mos_m, atol=2e-5)

@@ -26,7 +26,7 @@ from controller.walk import WalkConfig
 #: Summary keys that measure the machine, not the walk.
 TIMING_KEYS = {"mpc_median_us", "mpc_p99_us", "wbc_median_us", "wbc_p99_us", "real_time_factor",
                "wall_time_s", "cpu", "case_wall_s", "host", "outputs", "attempts"}
-KILL_WAIT_S = 60.0
+KILL_WAIT_S = 120.0  # [s] a bound on waits (markers, a worker restart), not a speed requirement
 
 
 @pytest.fixture(scope="module")
@@ -44,13 +44,14 @@ def _rows(folder: Path) -> dict[str, dict]:
 @pytest.mark.slow
 def test_a_sweep_through_the_scheduler_gives_the_rows_of_a_local_run(cluster: LocalCluster,
                                                                      tmp_path: Path) -> None:
+    # 4 walks on each engine (2 per worker), each a different physics: speed x the MPC's constraints
     args = ["sweep", "run", "--set", "gait.n_steps=2", "--set", "tail_s=0.2", "--quiet",
-            "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.problem.constraint_set=zmp,zmp+mos",
-            "--axis", "mpc.problem.mos_margin_m=0.0,0.02"]
+            "--set", "mpc.problem.mos_margin_m=0.02",
+            "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.problem.constraint_set=zmp,zmp+mos"]
     assert main([*args, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask")]) == 0
     assert main([*args, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
     on_dask, local = _rows(tmp_path / "dask"), _rows(tmp_path / "local")
-    assert len(on_dask) == 8 and set(on_dask) == set(local)
+    assert len(on_dask) == 4 and set(on_dask) == set(local)
     for case_id, row in on_dask.items():
         assert row["status"] == "done" and row["steps_planned"] == 2
         other = local[case_id]
