@@ -4,6 +4,7 @@
 """
 
 import os
+import resource
 
 import pytest
 from hypothesis import settings
@@ -38,3 +39,22 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     items[:] = [item for g in ordered for item in groups[g]]
     for item in items:
         item.add_marker(pytest.mark.xdist_group(_group(item)))
+
+
+def _cpu_s() -> float:
+    """CPU time [s] of this process and of its reaped children (pools, kernels, browsers), user + system."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None):  # type: ignore[no-untyped-def]
+    """With ``SADDLEWALK_CPU_LOG=FILE``, append ``worker<TAB>cpu_s<TAB>test`` per test (setup, call and
+    teardown): the suite's cost by worker, independent of how loaded the machine is."""
+    log = os.environ.get("SADDLEWALK_CPU_LOG")
+    before = _cpu_s()
+    yield
+    if log:
+        worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
+        with open(log, "a", encoding="utf-8") as f:
+            f.write(f"{worker}\t{_cpu_s() - before:.3f}\t{item.nodeid}\n")
