@@ -158,8 +158,9 @@ def sole_corners(center: np.ndarray, yaw: float) -> np.ndarray:
 # ---------------------------------------------------------------- the QP
 def test_pinned_footsteps_reproduce_the_fixed_footstep_mpc() -> None:
     """With a huge footstep weight the footsteps stay put and the MPC is the fixed-footstep one: the layout
-    rebuilds the reference's support polygons and BoS from the footstep times (single support here)."""
-    pinned = StepAdaptation(limits=LIMITS, w_footstep=1e7)
+    rebuilds the reference's support polygons and BoS from the footstep times (single support here), and
+    without the relaxation to the reference's own MoS (which the fixed MPC does not have) the rows too."""
+    pinned = StepAdaptation(limits=LIMITS, w_footstep=1e7, mos_from_reference=False)
     for cs in ("zmp", "zmp+mos", "zmp+mos+terminal"):
         adapt = config(constraint_set=cs, step_adaptation=pinned)
         mpc_fixed, mpc_adapt = Mpc(config(constraint_set=cs)), Mpc(adapt)  # built once: reset per solve
@@ -227,15 +228,20 @@ def test_exactly_tracked_gait_keeps_the_planned_footsteps() -> None:
     """Unbiased: on the exact LIP gait, undisturbed, with no constraint active (``zmp``: the ZMP reference
     is at the sole centres), the proposals are the plan's footsteps to solver accuracy, from the first
     solve on (measured: 2e-13 m; 11-15 mm when the ZMP-tracking reference moved with the footsteps, which
-    let them trade the ZMP-rate cost for footstep cost). With ``zmp+mos`` the footsteps do move: this
-    gait's XCoM path leaves its eq. 9 BoS between knots (the fixed-footstep MPC's ``mos_interval_m`` is
-    at the margin), so it is not a feasible point of that QP."""
-    run = closed_loop(config(step_adaptation=ADAPT, constraint_set="zmp"), (0.0, 0.0), t_start_s=0.0,
-                      t_end_s=1.6)
-    assert all(sol.status == "solved" for sol in run.solutions)
-    shift = [np.abs(sol.footsteps_xy_w - GAIT.footsteps_w[list(sol.footstep_indices)]).max()
-             for sol in run.solutions]
-    assert len(shift) == len(run.solutions) and max(shift) < 1e-3
+    let them trade the ZMP-rate cost for footstep cost). With ``zmp+mos`` this gait's XCoM path leaves its
+    eq. 9 BoS between knots (the fixed-footstep MPC's ``mos_interval_m`` is at the margin): against the
+    BoS as it is the footsteps move (more than 1 cm), against the BoS relaxed to the reference's own MoS
+    (``mos_from_reference``, the default) they stay the plan's."""
+    def largest_shift(adaptation: StepAdaptation, constraint_set: str) -> float:
+        run = closed_loop(config(step_adaptation=adaptation, constraint_set=constraint_set), (0.0, 0.0),
+                          t_start_s=0.0, t_end_s=1.6)
+        assert not any(sol.fallback for sol in run.solutions)
+        return max(np.abs(sol.footsteps_xy_w - GAIT.footsteps_w[list(sol.footstep_indices)]).max()
+                   for sol in run.solutions)
+
+    assert largest_shift(ADAPT, "zmp") < 1e-3
+    assert largest_shift(ADAPT, "zmp+mos") < 1e-3
+    assert largest_shift(dataclasses.replace(ADAPT, mos_from_reference=False), "zmp+mos") > 1e-2
     fixed = closed_loop(config(constraint_set="zmp+mos"), (0.0, 0.0), t_start_s=0.0, t_end_s=1.6)
     assert min(sol.mos_interval_m.min() for sol in fixed.solutions) < fixed.solutions[0].mos_margin_m + 1e-6
 
@@ -259,8 +265,9 @@ def test_bos_linearisation_error_in_closed_loop() -> None:
     5 cm outside their BoS) is below 1 mm in undisturbed walking, and below 12 cm at any solve of a
     0.5 m/s kick, 1 mm from the eighth solve (70 ms) after it on except in a solve where a new footstep
     becomes a variable (its expansion point is its plan position, and the trust region lets it move 5 cm
-    at once): below 5 mm there (measured: 47 mm in the solves of the kick, whose plan moves far from the
-    expansion point; 0.8 mm 60 ms after; 2.9 mm when the next footstep enters, 0.21 s after)."""
+    at once): below 2 cm there (measured: 47 mm in the solves of the kick, whose plan moves far from the
+    expansion point; 0.8 mm 60 ms after; 14.7 mm when the next footstep enters, 0.21 s after, 2.9 mm
+    without the relaxation to the reference's own MoS, ``mos_from_reference``)."""
     nominal = closed_loop(config(step_adaptation=ADAPT), (0.0, 0.0), t_end_s=3.0)
     assert max(s.bos_linearisation_error_m for s in nominal.solutions) < 1e-3
     for kick in ((0.0, -0.5), (-0.5, 0.0)):
@@ -271,7 +278,7 @@ def test_bos_linearisation_error_in_closed_loop() -> None:
                                       for p, s in zip(run.solutions[:-1], run.solutions[1:], strict=True)])
         late = run.t_s >= PUSH_T_S + 0.065
         assert err[late & ~entered].max() < 0.001
-        assert err[late & entered].max(initial=0.0) < 0.005
+        assert err[late & entered].max(initial=0.0) < 0.02
 
 
 def test_adaptation_needs_footsteps_and_the_diamond() -> None:
@@ -305,3 +312,38 @@ def test_qp_forms_and_solvers_agree_with_adaptation(overrides: dict) -> None:
     np.testing.assert_allclose(got.zmp, want.zmp, atol=1e-5)
     np.testing.assert_allclose(got.footsteps_xy_w, want.footsteps_xy_w, atol=1e-6)
     assert np.abs(want.footsteps_xy_w - ref.footsteps.xy_w[:2]).max() > 0.02  # it did move them
+
+
+def _soles_overlap(p: np.ndarray, q: np.ndarray, length_m: float, width_m: float) -> bool:
+    """Two yaw-0 sole rectangles centred at p and q overlap (axis-aligned: apart along x or y)."""
+    return abs(p[0] - q[0]) < length_m and abs(p[1] - q[1]) < width_m
+
+
+def test_the_sole_overlap_row_keeps_a_side_step_feasible() -> None:
+    """Issue 12: side-stepping's inner step is 0.108 m across (less than the soles' 0.14 m lateral bound) and
+    0.25 m ahead: its soles are apart along x only. The overlap row is the planner's separating-axis test
+    along the axis the planned step is apart on, so the planned step is inside the reach rows (before:
+    the lateral bound pushed it 3 cm out), and every point of the rows keeps the soles apart."""
+    limits = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.01, max_width_m=0.7)
+    length, width = 0.21, 0.13
+    left, inner = np.array([0.0, 0.148]), np.array([0.25, 0.04])  # a right step from the left foot
+    fs = FootstepReference(
+        feet_xy_w=[left, [-0.25, -0.085]], feet_yaw_rad=[0.0, 0.0], xy_w=[inner, [0.5, 0.272]],
+        yaw_rad=[0.0, 0.0], sides=("right", "left"), t_liftoff_s=[0.5, 1.0], t_touchdown_s=[0.9, 1.4],
+        indices=(0, 1), sole_length_m=length, sole_width_m=width, bos_a_m=0.05, bos_e_m=0.05)
+    adaptation = StepAdaptation(limits=limits)
+    lay = knot_layout(fs, np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)), adaptation)
+    a, b = lay.limit_a[0], lay.limit_b[0]
+    assert np.all(a @ (inner - left) <= b + 1e-12)  # the planned step is feasible
+    assert b[1] == pytest.approx(-(length + limits.sole_clearance_m))  # d_x >= 0.22 m
+    assert b[3] == pytest.approx(-limits.min_width_m)
+    rng = np.random.default_rng(3)
+    points = left + rng.uniform([-0.6, -0.8], [0.6, 0.1], (4000, 2))
+    inside = [p for p in points if np.all(a @ (p - left) <= b)]
+    assert len(inside) > 100
+    assert not any(_soles_overlap(p, left, length, width) for p in inside)
+    # an ordinary step (0.17 m across) keeps the lateral row: shorter steps than the soles stay possible
+    lay = knot_layout(dataclasses.replace(fs, xy_w=np.array([[0.25, -0.022], [0.5, 0.148]])),
+                      np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)), adaptation)
+    assert lay.limit_b[0, 1] == pytest.approx(limits.max_backward_m)
+    assert lay.limit_b[0, 3] == pytest.approx(-limits.min_lateral_m(length, width, 0.0))
