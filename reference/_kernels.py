@@ -7,8 +7,9 @@ numba): the kernels return the extreme value that the caller checks, raising our
 
 Layouts (the caller packs them once per plan):
 
-- ``com_prm`` (COM_PRM_SIZE,): the planar CoM trajectory, see the ``P_*`` indices and
-  :meth:`reference.com_trajectory.ComTrajectory.kernel_params`.
+- ``com_prm`` (COM_PRM_SIZE + 2 K,): the planar CoM trajectory, see the ``P_*`` indices and
+  :meth:`reference.com_trajectory.ComTrajectory.kernel_params`; after the COM_PRM_SIZE header, the K
+  progress knots' speeds [m/s] and then their arc lengths [m].
 - ``phase`` (P, 15) per contact phase: t_a, duration, blend (0/1), foot x (left, right), foot y (2), legs
   (2), eq. (8) pitch (2), w_a (2), w_b - w_a (2); ``bounds`` (P + 1,) phase starts and the end [s].
 - ``seg`` (S, 16) per foot segment: t_lo, duration, swing (0/1), eq7 (0/1), from x, y, yaw, delta x, y,
@@ -26,7 +27,7 @@ from numba import njit
 __all__ = ["COM_PRM_SIZE", "com_planar_jet", "foot_jet", "height_jet"]
 
 # com_prm indices
-P_SPEED, P_RAMP_DUR, P_RAMP_UP, P_RAMP_DOWN = 0, 1, 2, 3
+P_KNOT0, P_KNOT_DT, P_N_KNOTS = 0, 1, 2  # first progress knot [s], knot spacing [s], K
 P_FIRST_APEX, P_LAST_APEX, P_END, P_APEX, P_OMEGA = 4, 5, 6, 7, 8
 P_OX, P_OY, P_C0, P_S0, P_YAW0, P_CURV, P_LAT = 9, 10, 11, 12, 13, 14, 15
 P_HAS_OFFSET, P_OFF_X, P_OFF_Y, P_OFF_DUR = 16, 17, 18, 19
@@ -55,40 +56,45 @@ def _quintic(c: np.ndarray, i0: int, t: float) -> tuple[float, float, float]:
     return p, v, a
 
 
+@njit(inline="always", **_JIT)
+def _progress_at(t: float, prm: np.ndarray) -> tuple[float, float, float]:
+    """Arc length s(t) [m], speed [m/s] and acceleration [m/s^2] along the path at t relative to t0 [s].
+
+    Knots t_k = t_0 + k T (k = 0..K-1) with speeds v_k and arc lengths s_k; between two knots the speed is a
+    quintic smoothstep from v_k to v_k+1: s = s_k + T (v_k tau + (v_k+1 - v_k) I(tau)), I(tau) = 2.5 tau^4 -
+    3 tau^5 + tau^6 the integral of S, so s_k+1 = s_k + T (v_k + v_k+1) / 2 and the acceleration is 0 at every
+    knot (C2). At rest (s = 0) before the first knot and (s = s_K-1) after the last one.
+    """
+    t0, dt = prm[P_KNOT0], prm[P_KNOT_DT]
+    n_knots = int(prm[P_N_KNOTS])
+    u = (t - t0) / dt
+    if u <= 0.0:
+        return 0.0, 0.0, 0.0
+    if u >= n_knots - 1:
+        return prm[COM_PRM_SIZE + 2 * n_knots - 1], 0.0, 0.0
+    i = min(int(u), n_knots - 2)
+    tau = u - i
+    v0 = prm[COM_PRM_SIZE + i]
+    dv = prm[COM_PRM_SIZE + i + 1] - v0
+    sm, dsm, _ = _smoothstep5(tau)
+    t2 = tau * tau
+    s = prm[COM_PRM_SIZE + n_knots + i] + dt * (v0 * tau + dv * (t2 * t2 * (2.5 - 3.0 * tau + t2)))
+    return s, v0 + dv * sm, dv * dsm / dt
+
+
 @njit(**_JIT)
 def planar_com_at(t: float, prm: np.ndarray) -> tuple[float, float, float, float, float, float]:
     """Planar CoM (x, y, vx, vy, ax, ay) in TS at one time t in [0, end] relative to t0 [s].
 
-    Progress s(t) along the path: a quintic-smoothstep speed ramp up (v tr I(tau), v S, v S'/tr), cruise at v,
-    the mirror ramp down. Lateral y: eq. (5) y = A_y cos(omega (t - t_apex)) between the first and last
-    apexes, quintics before and after. Then c = B(s) + (l + y) N with l = lateral_per_m s and, on a curve,
+    Progress s(t) along the path: :func:`_progress_at`. Lateral y: eq. (5) y = A_y cos(omega (t - t_apex))
+    between the first and last apexes, quintics before and after. Then c = B(s) + (l + y) N with
+    l = lateral_per_m s and, on a curve,
     c_dot = [(1 - k l) s_dot - k y s_dot] T + [lam s_dot + y_dot] N and
     c_ddot = [-2 k lam s_dot^2 + (1 - k l) s_ddot - k (2 y_dot s_dot + y s_ddot)] T
              + [k (1 - k l) s_dot^2 + lam s_ddot + y_ddot - k^2 y s_dot^2] N (dT/ds = k N, dN/ds = -k T);
     finally the initial offset blended out by a smoothstep.
     """
-    v, tr = prm[P_SPEED], prm[P_RAMP_DUR]
-    up, dn = prm[P_RAMP_UP], prm[P_RAMP_DOWN]
-    cruise_lo = up + tr
-    s = v * (min(max(t, cruise_lo), dn) - cruise_lo)
-    if t >= cruise_lo:
-        s += 0.5 * v * tr
-        ds, dds = v, 0.0
-    elif t <= up:
-        ds, dds = 0.0, 0.0
-    else:  # ramp up: I(tau) = 2.5 tau^4 - 3 tau^5 + tau^6 = integral of S
-        tau = (t - up) / tr
-        sm, dsm, _ = _smoothstep5(tau)
-        t2 = tau * tau
-        s += v * tr * (t2 * t2 * (2.5 - 3.0 * tau + t2))
-        ds, dds = v * sm, v * dsm / tr
-    if t > dn:  # ramp down: v tr (tau - I(tau)), v (1 - S), -v S'/tr
-        tau = min((t - dn) / tr, 1.0)
-        sm, dsm, _ = _smoothstep5(tau)
-        t2 = tau * tau
-        s += v * tr * tau - v * tr * (t2 * t2 * (2.5 - 3.0 * tau + t2))
-        ds -= v * sm
-        dds -= v * dsm / tr
+    s, ds, dds = _progress_at(t, prm)
     if t < prm[P_FIRST_APEX]:
         y, dy, ddy = _quintic(prm, P_Y_START, max(t, 0.0))
     elif t > prm[P_LAST_APEX]:
@@ -113,7 +119,8 @@ def planar_com_at(t: float, prm: np.ndarray) -> tuple[float, float, float, float
         psi = prm[P_YAW0] + k * s
         c, sn = math.cos(psi), math.sin(psi)
         along = math.sin(k * s) / k
-        across = (1.0 - math.cos(k * s)) / k
+        half = math.sin(0.5 * k * s)
+        across = 2.0 * half * half / k  # (1 - cos(k s)) / k without its cancellation at small k s
         one_kl = 1.0 - k * lam * s
         ds2 = ds * ds
         vel_t = (one_kl - k * y) * ds

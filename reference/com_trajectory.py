@@ -6,9 +6,14 @@ support and the saddle crossing (y = 0) at mid double support. The generalisatio
 
 - a walking path with heading psi(s) = psi0 + kappa s (kappa = turn_rate / v, constant curvature) and a
   side-stepping offset l(s) = (v_lat / v) s along the path normal n(s); eq. (5)'s y is measured along n;
-- progress s(t): a quintic-smoothstep speed ramp 0 -> v over one step period centred on the first
-  mid-stance, constant v, and the mirror ramp to rest centred on the last mid-stance; the ramps cover
-  half a step length each, so the CoM crosses every saddle midpoint at mid double support;
+- progress s(t): a speed given at the mid double supports (knots one step period T apart, the first in
+  the initial double support half a double support before the first lift-off) and a quintic smoothstep
+  between two knots (:func:`progress_knot_speeds_mps`): 0 at the first knot, v_j = v min(1, j / N_up,
+  (n - j) / N_down) at knot j, 0 at knot n. The footstep j is v_j T ahead of footstep j - 1 (the step
+  length d_SL v_j / v, growing to d_SL over the first N_up steps and shrinking over the last N_down: the
+  request's ramp steps), and between two knots the CoM covers T (v_j-1 + v_j) / 2, so it crosses every
+  saddle midpoint at mid double support. N_up = N_down = 1 is one smoothstep ramp 0 -> v over the first
+  step period and its mirror over the last (each covering half a step length);
 - y(t): quintic from rest at the midpoint to the first apex (matching the cosine's position, velocity and
   acceleration there), the cosine between the first and last apexes, and a quintic back to rest;
 - an optional initial offset (the measured CoM) blended out with a quintic smoothstep over the start.
@@ -24,7 +29,19 @@ import numpy as np
 from reference import _kernels as K
 from reference.polynomials import quintic_coefficients
 
-__all__ = ["ComTrajectory", "WalkingPath"]
+__all__ = ["ComTrajectory", "WalkingPath", "progress_knot_speeds_mps"]
+
+
+def progress_knot_speeds_mps(speed_mps: float, n_steps: int, ramp_up_steps: int, ramp_down_steps: int
+                             ) -> np.ndarray:
+    """Speeds [m/s] at the n_steps + 1 progress knots (mid double supports, the first in the initial double
+    support, the last in the final one): v_0 = v_n = 0 and v_j = v min(1, j / ramp_up_steps, (n - j) /
+    ramp_down_steps). Step j's length is v_j T (T the step period), the n-th closing the stance; a walk too
+    short for both ramps peaks below v."""
+    j = np.arange(n_steps + 1, dtype=float)
+    share = np.minimum(np.minimum(j / ramp_up_steps, (n_steps - j) / ramp_down_steps), 1.0)
+    share[0] = share[-1] = 0.0
+    return speed_mps * share
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,8 +101,10 @@ class ComTrajectory:
     Attributes:
         path: the walking path.
         speed_mps: v in steady walking [m/s].
-        ramp_up_start_s, ramp_down_start_s: start of the speed ramps [s]; each lasts ramp_duration_s.
-        ramp_duration_s: one step period [s].
+        knot0_s: the first progress knot [s] (mid of the initial double support's last T_ds, where the
+            speed-up starts); knot_dt_s: the knot spacing, one step period [s].
+        knot_speeds_mps: path speed at the knots (K,) [m/s] (:func:`progress_knot_speeds_mps`);
+        knot_progress_m: arc length at the knots (K,) [m].
         y_start_coeffs, y_end_coeffs: quintics of y before the first apex / after the last one.
         first_apex_s, last_apex_s, end_s: times of the first and last apexes and of the end of motion [s].
         apex_m: signed y at the first apex (+A_y toward a left stance foot) [m].
@@ -96,9 +115,10 @@ class ComTrajectory:
 
     path: WalkingPath
     speed_mps: float
-    ramp_up_start_s: float
-    ramp_down_start_s: float
-    ramp_duration_s: float
+    knot0_s: float
+    knot_dt_s: float
+    knot_speeds_mps: np.ndarray
+    knot_progress_m: np.ndarray
     y_start_coeffs: np.ndarray
     y_end_coeffs: np.ndarray
     first_apex_s: float
@@ -122,9 +142,14 @@ class ComTrajectory:
         apex_m: float,
         offset_w: np.ndarray,
         offset_duration_s: float,
+        ramp_up_steps: int = 1,
+        ramp_down_steps: int = 1,
     ) -> ComTrajectory:
-        """Assemble the pieces; the first apex is at mid single support of step 1 [s]."""
+        """Assemble the pieces; the first apex is at mid single support of step 1 [s]; the progress knots
+        are the mid double supports (:func:`progress_knot_speeds_mps` with the ramp steps)."""
         omega = np.pi / step_period_s
+        speeds = progress_knot_speeds_mps(speed_mps, n_steps, ramp_up_steps, ramp_down_steps)
+        progress = np.concatenate([[0.0], np.cumsum(0.5 * step_period_s * (speeds[1:] + speeds[:-1]))])
         last_apex = first_apex_s + (n_steps - 1) * step_period_s
         apex_last = apex_m * np.cos(omega * (last_apex - first_apex_s))
         y_start = quintic_coefficients(0.0, 0.0, 0.0, apex_m, 0.0, -(omega**2) * apex_m, first_apex_s)
@@ -134,9 +159,10 @@ class ComTrajectory:
         return cls(
             path=path,
             speed_mps=speed_mps,
-            ramp_up_start_s=first_apex_s - 0.5 * step_period_s,
-            ramp_down_start_s=last_apex - 0.5 * step_period_s,
-            ramp_duration_s=step_period_s,
+            knot0_s=first_apex_s - 0.5 * step_period_s,
+            knot_dt_s=step_period_s,
+            knot_speeds_mps=speeds,
+            knot_progress_m=progress,
             y_start_coeffs=y_start,
             y_end_coeffs=y_end,
             first_apex_s=first_apex_s,
@@ -151,15 +177,22 @@ class ComTrajectory:
     @property
     def final_progress_m(self) -> float:
         """Arc length at rest after the stop [m]."""
-        return self.speed_mps * (self.ramp_down_start_s - self.ramp_up_start_s)
+        return float(self.knot_progress_m[-1])
+
+    @property
+    def knot_times_s(self) -> np.ndarray:
+        """Times of the progress knots (K,) [s]: where the path speed's smoothsteps join."""
+        return self.knot0_s + self.knot_dt_s * np.arange(len(self.knot_speeds_mps))
 
     @cached_property
     def kernel_params(self) -> np.ndarray:
         """The trajectory packed for the compiled kernels (reference._kernels, ``P_*`` layout), built once."""
         path = self.path
-        prm = np.zeros(K.COM_PRM_SIZE)
-        prm[K.P_SPEED], prm[K.P_RAMP_DUR] = self.speed_mps, self.ramp_duration_s
-        prm[K.P_RAMP_UP], prm[K.P_RAMP_DOWN] = self.ramp_up_start_s, self.ramp_down_start_s
+        n_knots = len(self.knot_speeds_mps)
+        prm = np.zeros(K.COM_PRM_SIZE + 2 * n_knots)
+        prm[K.P_KNOT0], prm[K.P_KNOT_DT], prm[K.P_N_KNOTS] = self.knot0_s, self.knot_dt_s, n_knots
+        prm[K.COM_PRM_SIZE:K.COM_PRM_SIZE + n_knots] = self.knot_speeds_mps
+        prm[K.COM_PRM_SIZE + n_knots:] = self.knot_progress_m
         prm[K.P_FIRST_APEX], prm[K.P_LAST_APEX] = self.first_apex_s, self.last_apex_s
         prm[K.P_END] = self.end_s
         prm[K.P_APEX], prm[K.P_OMEGA] = self.apex_m, self.omega_rps

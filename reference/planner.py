@@ -4,7 +4,9 @@ Timeline (T = d_SL / v, T_ds = share T, T_ss = T - T_ds): an initial double supp
 default one period), then steps j = 1..n each with a single support of T_ss followed by a double support
 of T_ds, the last one replaced by the final double support (default one period) that brings the CoM back
 to the midpoint of the closed stance at rest. Footsteps along the path at arc length j d_SL
-(j = 1..n-1); the n-th footstep closes the stance beside footstep n-1.
+(j = 1..n-1) with the default single-step ramps; with ``ramp_up_steps`` N the first N steps grow as
+d_SL j / N (and the last ``ramp_down_steps`` shrink alike) at the same cadence, the CoM's speed ramping
+with them (:mod:`reference.com_trajectory`); the n-th footstep closes the stance beside footstep n-1.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 from reference.bos import BosParams
 from reference.com_offset import ComOffset
-from reference.com_trajectory import ComTrajectory, WalkingPath
+from reference.com_trajectory import ComTrajectory, WalkingPath, progress_knot_speeds_mps
 from reference.errors import GeometryError, InfeasibleGaitError, InvalidParameterError
 from reference.gait_laws import amplitude_m, lip_omega0_rps
 from reference.gait_plan import Plan
@@ -175,8 +177,11 @@ def plan(
         -1: left0 if r.first_swing_side == "left" else right0,
         0: right0 if r.first_swing_side == "left" else left0,
     }
+    # footstep j is v_j T ahead of j - 1 (d_SL at full speed; shorter in the ramps), the n-th beside n - 1
+    knot_speeds = progress_knot_speeds_mps(r.speed_mps, n, r.ramp_up_steps, r.ramp_down_steps)
+    arcs = np.cumsum(period * knot_speeds[:n])
     for j in range(1, n + 1):
-        arc = r.step_length_m * min(j, n - 1)
+        arc = float(arcs[min(j, n - 1)])
         pos, _, _ = path.point(np.array([arc]))
         _, nor = path.frames(np.array([arc]))
         xy = pos[0] + _SIDE_SIGN[side_of(j)] * half_w * nor[0]
@@ -211,6 +216,8 @@ def plan(
         apex_m=_SIDE_SIGN[side_of(0)] * amp,
         offset_w=offset_xy,
         offset_duration_s=t_init,
+        ramp_up_steps=r.ramp_up_steps,
+        ramp_down_steps=r.ramp_down_steps,
     )
 
     return assemble_plan(r, geo, poses, lo, td, end, com_traj, amplitude_m=amp, com_z_offset_m=offset_z,

@@ -45,6 +45,14 @@ class GaitRequest:
         heel_strike_pitch_rad: foot pitch theta at touchdown for eq. (8) [rad]; 0 for a flat-foot robot.
         start_duration_s: initial double support (weight shift) [s]; None = one step period.
         stop_duration_s: final double support (back to the midpoint) [s]; None = one step period.
+        ramp_up_steps: N_up >= 1, the steps over which the walk speeds up from rest: at the same cadence
+            the step length grows as d_SL j / N_up (j = 1..N_up) and the CoM's speed ramps from 0 to v over
+            N_up step periods, each period one smoothstep from v (j - 1) / N_up to v j / N_up, so the
+            planned CoM acceleration peaks at 1.875 v / (N_up T) instead of 1.875 v / T
+            (:func:`reference.com_trajectory.progress_knot_speeds_mps`). 1 (default): full-length steps
+            from the first one.
+        ramp_down_steps: N_down >= 1, the same for the stop: the last N_down steps before the closing
+            one shrink as d_SL (n - j) / N_down.
     """
 
     speed_mps: float = 0.4
@@ -60,6 +68,8 @@ class GaitRequest:
     heel_strike_pitch_rad: float = 0.0
     start_duration_s: float | None = None
     stop_duration_s: float | None = None
+    ramp_up_steps: int = 1
+    ramp_down_steps: int = 1
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps)
@@ -72,6 +82,10 @@ class GaitRequest:
         integer = isinstance(self.n_steps, (int, np.integer)) and not isinstance(self.n_steps, bool)
         if not integer or self.n_steps < 2:
             raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 2")
+        for name in ("ramp_up_steps", "ramp_down_steps"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+                raise InvalidParameterError(name, value, "an integer >= 1")
         check_in_range("double_support_share", self.double_support_share, 0.0, 1.0, closed=False)
         check_real("turn_rate_rps", self.turn_rate_rps)
         check_real("lateral_speed_mps", self.lateral_speed_mps)

@@ -65,6 +65,9 @@ class GaitDefaults:
         step_length_range_per_l: (min, max) default step length / l [-] (Talos: 0.10 and 0.30 m).
         swing_height_per_l: swing clearance / l [-] (Talos: 0.05 m).
         step_width_m: lateral distance between the soles [m]; ``None`` = the nominal foot separation.
+        ramp_steps: steps of the start's speed-up and of the stop's slow-down (the request's
+            ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
+            a one-step start at speed needs more.
     """
 
     froude_number: float = 0.02
@@ -73,9 +76,12 @@ class GaitDefaults:
     step_length_range_per_l: tuple[float, float] = (0.114, 0.341)
     swing_height_per_l: float = 0.057
     step_width_m: float | None = None
+    ramp_steps: int = 1
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
+        if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
+            raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
         if self.speed_mps is not None:
             check_positive("speed_mps", self.speed_mps)
         check_positive("cadence_per_root_g_over_l", self.cadence_per_root_g_over_l)

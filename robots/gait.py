@@ -45,6 +45,8 @@ def default_gait(robot: RobotModel, **overrides: Any) -> GaitRequest:
         "step_length_m": default_step_length_m(robot, speed),
         "step_width_m": gait.step_width_m if gait.step_width_m is not None else robot.foot_separation_m,
         "swing_height_m": round(gait.swing_height_per_l * robot.com_height_m, _ROUND_DIGITS),
+        "ramp_up_steps": gait.ramp_steps,
+        "ramp_down_steps": gait.ramp_steps,
     }
     kw.update(given)
     return GaitRequest(**kw)

@@ -29,11 +29,9 @@ def _fd(f, t):
 
 def _away_from_junctions(traj, t):
     """Times t (N,) at least 4 FD steps from the trajectory's C2 junctions (ramps, apexes, offset, end)."""
-    junctions = np.array([
-        traj.ramp_up_start_s, traj.ramp_up_start_s + traj.ramp_duration_s, traj.ramp_down_start_s,
-        traj.ramp_down_start_s + traj.ramp_duration_s, traj.first_apex_s, traj.last_apex_s,
-        traj.offset_duration_s, traj.end_s, 0.0,
-    ])
+    junctions = np.concatenate([traj.knot_times_s, [
+        traj.first_apex_s, traj.last_apex_s, traj.offset_duration_s, traj.end_s, 0.0,
+    ]])
     return np.abs(t[:, None] - junctions[None, :]).min(axis=1) > 4.0 * FD_STEP_S
 
 
@@ -108,21 +106,31 @@ def test_height_kernel_reports_an_unreachable_com_as_nan_and_its_extremes():
 
 # --- eq. (5): planar CoM jet on a curved, side-stepping path with an initial offset ------------------------
 
-def _trajectory(curvature_pm, lateral_per_m, offset):
+def _trajectory(curvature_pm, lateral_per_m, offset, ramp_steps=(1, 1)):
     path = WalkingPath(np.array([0.3, -0.2]), 0.4, curvature_pm, lateral_per_m)
     return ComTrajectory.build(
         path=path, speed_mps=0.4, step_period_s=0.6, first_apex_s=0.9, n_steps=5, end_s=4.2, apex_m=0.04,
-        offset_w=np.array(offset), offset_duration_s=0.7,
+        offset_w=np.array(offset), offset_duration_s=0.7, ramp_up_steps=ramp_steps[0],
+        ramp_down_steps=ramp_steps[1],
     )
+
+
+def _progress_numpy(traj, t):
+    """s(t): between knots k and k+1 (T apart) the speed v_k + (v_k+1 - v_k) S(tau), integrated step by step
+    from rest (np.cumsum of the knots' exact increments T (v_k + v_k+1) / 2), written out independently of
+    the kernel's packed layout; with one ramp step each way: v T I(tau) up, v t cruise, the mirror down."""
+    v_k, dt = traj.knot_speeds_mps, traj.knot_dt_s
+    u = (t - traj.knot0_s) / dt
+    k = np.clip(np.floor(u).astype(int), 0, len(v_k) - 2)
+    tau = np.clip(u - k, 0.0, 1.0)
+    s_k = np.concatenate([[0.0], np.cumsum(0.5 * dt * (v_k[1:] + v_k[:-1]))])
+    return s_k[k] + dt * (v_k[k] * tau + (v_k[k + 1] - v_k[k]) * smoothstep5_integral(tau))
 
 
 def _planar_numpy(traj, t):
     """c(t) = P(s(t)) + y(t) N(s(t)) with s the ramped progress and y eq. (5) / the quintics, written out
     with WalkingPath.point, smoothstep5_integral and quintic_eval; plus the blended-out offset."""
-    v, tr, up, dn = traj.speed_mps, traj.ramp_duration_s, traj.ramp_up_start_s, traj.ramp_down_start_s
-    s = v * tr * smoothstep5_integral((t - up) / tr) + v * (np.clip(t, up + tr, dn) - up - tr)
-    tau_dn = np.clip((t - dn) / tr, 0.0, 1.0)
-    s += v * tr * (tau_dn - smoothstep5_integral(tau_dn))
+    s = _progress_numpy(traj, t)
     y = traj.apex_m * np.cos(traj.omega_rps * (t - traj.first_apex_s))
     before, after = t < traj.first_apex_s, t > traj.last_apex_s
     y[before] = quintic_eval(traj.y_start_coeffs, np.maximum(t[before], 0.0))[0]
@@ -136,9 +144,10 @@ def _planar_numpy(traj, t):
 @given(
     curvature_pm=st.sampled_from([0.0, 0.5, -1.2]), lateral_per_m=st.floats(-0.2, 0.2),
     offset=st.tuples(st.floats(-0.05, 0.05), st.floats(-0.05, 0.05)), t0=st.floats(0.0, 4.0),
+    ramp_steps=st.sampled_from([(1, 1), (3, 2), (4, 4)]),
 )
-def test_planar_kernel_is_eq5_on_the_path_and_its_rates(curvature_pm, lateral_per_m, offset, t0):
-    traj = _trajectory(curvature_pm, lateral_per_m, offset)
+def test_planar_kernel_is_eq5_on_the_path_and_its_rates(curvature_pm, lateral_per_m, offset, t0, ramp_steps):
+    traj = _trajectory(curvature_pm, lateral_per_m, offset, ramp_steps)
     t = t0 + np.linspace(-0.05, 0.05, 5)
     t = t[_away_from_junctions(traj, t)]
     assert len(t) >= 2

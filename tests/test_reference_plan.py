@@ -141,7 +141,7 @@ def test_default_steady_state_is_eq5():
     """Between the first and last apexes: x = v t + c, y = A_y cos(omega t + phi); z = eq. (3) in SS."""
     p = DEFAULT
     ct = p.com_trajectory
-    t = np.linspace(ct.ramp_up_start_s + ct.ramp_duration_s, ct.ramp_down_start_s, 500) + p.t0_s
+    t = np.linspace(ct.knot_times_s[1], ct.knot_times_s[-2], 500) + p.t0_s
     s = p.sample(t)
     np.testing.assert_allclose(np.diff(s.com_w[:, 0]) / np.diff(t), p.request.speed_mps, rtol=1e-12)
     phase = p.omega_rps * (t - p.t0_s - ct.first_apex_s)
@@ -157,13 +157,50 @@ def test_default_steady_state_is_eq5():
         np.testing.assert_allclose(smp.zmp_ref_w, np.broadcast_to(cop, (5, 2)), atol=1e-15)
 
 
-def test_com_crosses_saddle_midpoint_at_mid_double_support():
-    p = DEFAULT
+RAMPED = plan(GaitRequest(n_steps=9, ramp_up_steps=3, ramp_down_steps=2, lateral_speed_mps=0.05), GEO)
+
+
+@pytest.mark.parametrize("p", [DEFAULT, RAMPED], ids=["default", "ramped"])
+def test_com_crosses_saddle_midpoint_at_mid_double_support(p):
     for ph in p.phases[1:-1]:
         if ph.support == "double":
             s = p.sample(0.5 * (ph.t_start_s + ph.t_end_s))
             mid = 0.5 * (s.left_foot_pos_w[0, :2] + s.right_foot_pos_w[0, :2])
             np.testing.assert_allclose(s.com_w[0, :2], mid, atol=1e-12)
+
+
+def test_speed_ramp_over_several_steps():
+    """Ramp steps N_up = 3, N_down = 2: at the same cadence the step lengths along the path are d_SL j / 3
+    (j = 1..3), d_SL in cruise, d_SL (n - j) / 2 at the end (then the closing step); the planned CoM
+    speed-up peaks at 1.875 v / (N T) (the smoothstep's peak rate over a v / N speed change in one
+    period), not the 1.875 v / T of a one-step ramp; the acceleration is continuous across every knot
+    (C2) and the CoM ends at rest over the closed stance."""
+    r, d = RAMPED.request, RAMPED.request.step_length_m
+    share = np.array([1 / 3, 2 / 3, 1, 1, 1, 1, 1, 0.5, 0.0])
+    straight = plan(GaitRequest(n_steps=9, ramp_up_steps=3, ramp_down_steps=2), GEO)
+    xs = np.array([f.position_w[0] for f in straight.footsteps])
+    np.testing.assert_allclose(np.diff(np.r_[0.0, xs]), share * d, atol=1e-12)
+    t = np.linspace(straight.t0_s, straight.t_end_s, 20001)
+    acc = straight.sample(t).com_acc_w[:, 0]
+    one = plan(GaitRequest(n_steps=9), GEO).sample(t).com_acc_w[:, 0]
+    period = r.step_period_s
+    assert np.abs(one).max() == pytest.approx(1.875 * r.speed_mps / period, rel=1e-3)
+    assert acc.max() == pytest.approx(1.875 * r.speed_mps / (3 * period), rel=1e-3)  # speed-up, 3 steps
+    assert -acc.min() == pytest.approx(1.875 * r.speed_mps / (2 * period), rel=1e-3)  # slow-down, 2 steps
+    ct = straight.com_trajectory
+    for tk in ct.knot_times_s:
+        a = straight.sample(np.array([tk - 1e-7, tk + 1e-7])).com_acc_w[:, 0]
+        assert a[0] == pytest.approx(a[1], abs=1e-4)
+    end = straight.sample(straight.t_end_s)
+    np.testing.assert_allclose(end.com_vel_w[0], 0.0, atol=1e-12)
+    closed = 0.5 * (straight.footsteps[-1].position_w[:2] + straight.footsteps[-2].position_w[:2])
+    np.testing.assert_allclose(end.com_w[0, :2], closed, atol=1e-9)
+
+
+def test_ramp_steps_must_be_positive_integers():
+    for bad in (0, 1.5, True):
+        with pytest.raises(InvalidParameterError, match="ramp_up_steps"):
+            GaitRequest(ramp_up_steps=bad)
 
 
 def test_turning_yaw_and_side_stepping():
