@@ -42,7 +42,7 @@ EXIT_CODES = {"completed": EXIT_OK, "fell": EXIT_FELL, "controller_error": EXIT_
 #: The flag that sets each configuration field (errors name the flag the user typed).
 FIELD_FLAGS = {
     "robot": "--robot", "speed_mps": "--speed", "ramp_up_steps": "--ramp-steps",
-    "ramp_down_steps": "--ramp-steps", "step_length_m": "--step-length",
+    "ramp_down_steps": "--ramp-steps", "swing_law": "--swing-law", "step_length_m": "--step-length",
     "step_width_m": "--step-width", "n_steps": "--steps", "double_support_share": "--double-support",
     "turn_rate_rps": "--turn-rate",
     "lateral_speed_mps": "--lateral-speed", "mos_margin_m": "--mos-margin", "constraint_set": "--constraints",
@@ -74,6 +74,8 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--ramp-steps", type=int, default=None,
                    help="steps over which the walk speeds up from rest and slows down to the stop, the step "
                         "length growing to --step-length (default: the robot's; 1 for Talos)")
+    w.add_argument("--swing-law", default=None,
+                   help="swing-foot progress: eq7 or minimum_jerk (default: the robot's; eq7 for Talos)")
     w.add_argument("--turn-rate", type=float, default=0.0, help="turn rate [rad/s]")
     w.add_argument("--lateral-speed", type=float, default=0.0, help="side-stepping speed [m/s], left > 0")
     w.add_argument("--mos-margin", type=float, default=None, help="MoS margin of the MPC BoS constraint [m]")
@@ -202,7 +204,8 @@ def _config_from_args(args: argparse.Namespace):
     gait = default_gait(robot, speed_mps=args.speed, n_steps=args.steps, turn_rate_rps=args.turn_rate,
                         lateral_speed_mps=args.lateral_speed, step_width_m=args.step_width,
                         step_length_m=args.step_length, double_support_share=args.double_support,
-                        ramp_up_steps=args.ramp_steps, ramp_down_steps=args.ramp_steps)
+                        ramp_up_steps=args.ramp_steps, ramp_down_steps=args.ramp_steps,
+                        swing_law=args.swing_law)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin

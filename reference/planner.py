@@ -483,6 +483,8 @@ def _eq7_profile(r, com_traj, stance, start, target, t_lo, t_td) -> tuple[bool, 
     the plan therefore uses its normalised progress (g - g_lo)/(g_td - g_lo), time-warped by a quintic
     smoothstep (zero speed and acceleration at both ends), along the segment from lift-off to touchdown.
     """
+    if r.swing_law == "minimum_jerk":
+        return False, 0.0, 1.0
     t = np.linspace(t_lo, t_td, _EQ7_GRID)
     com, _, _ = com_traj.evaluate(t)
     c, s = math.cos(stance[2]), math.sin(stance[2])

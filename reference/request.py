@@ -15,6 +15,8 @@ from reference.validation import check_in_range, check_positive, check_real
 __all__ = ["SIDES", "GaitRequest", "WalkerGeometry"]
 
 SIDES = ("left", "right")
+#: Swing-foot progress laws of :attr:`GaitRequest.swing_law`.
+SWING_LAWS = ("eq7", "minimum_jerk")
 
 DEFAULT_CADENCE_SPS = 1.6
 """Cadence [steps/s] behind the default step length (96 steps/min; Talos walks it at 0.2-0.5 m/s)."""
@@ -53,6 +55,10 @@ class GaitRequest:
             from the first one.
         ramp_down_steps: N_down >= 1, the same for the stop: the last N_down steps before the closing
             one shrink as d_SL (n - j) / N_down.
+        swing_law: ``"eq7"`` (default): the swing foot's progress follows the CoM by eq. (7) where that is
+            monotone (else the minimum-jerk fallback); ``"minimum_jerk"``: the minimum-jerk progress S(tau)
+            for every swing (eq. (7)'s progress bunches the travel where the CoM crosses the stance foot:
+            peak foot accelerations 2-3x the minimum-jerk ones at the same step).
     """
 
     speed_mps: float = 0.4
@@ -70,6 +76,7 @@ class GaitRequest:
     stop_duration_s: float | None = None
     ramp_up_steps: int = 1
     ramp_down_steps: int = 1
+    swing_law: str = "eq7"
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps)
@@ -92,6 +99,8 @@ class GaitRequest:
         check_positive("swing_height_m", self.swing_height_m, allow_zero=True)
         if self.amplitude_law not in AMPLITUDE_LAWS:
             raise InvalidParameterError("amplitude_law", self.amplitude_law, f"one of {AMPLITUDE_LAWS}")
+        if self.swing_law not in SWING_LAWS:
+            raise InvalidParameterError("swing_law", self.swing_law, f"one of {SWING_LAWS}")
         if self.first_swing_side not in SIDES:
             raise InvalidParameterError("first_swing_side", self.first_swing_side, f"one of {SIDES}")
         check_in_range("heel_strike_pitch_rad", self.heel_strike_pitch_rad, -math.pi / 2, math.pi / 2)

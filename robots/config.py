@@ -68,6 +68,7 @@ class GaitDefaults:
         ramp_steps: steps of the start's speed-up and of the stop's slow-down (the request's
             ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
             a one-step start at speed needs more.
+        swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
     """
 
     froude_number: float = 0.02
@@ -77,6 +78,7 @@ class GaitDefaults:
     swing_height_per_l: float = 0.057
     step_width_m: float | None = None
     ramp_steps: int = 1
+    swing_law: str = "eq7"
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)

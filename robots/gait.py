@@ -47,6 +47,7 @@ def default_gait(robot: RobotModel, **overrides: Any) -> GaitRequest:
         "swing_height_m": round(gait.swing_height_per_l * robot.com_height_m, _ROUND_DIGITS),
         "ramp_up_steps": gait.ramp_steps,
         "ramp_down_steps": gait.ramp_steps,
+        "swing_law": gait.swing_law,
     }
     kw.update(given)
     return GaitRequest(**kw)

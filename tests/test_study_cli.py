@@ -42,6 +42,7 @@ def test_a_bad_spec_exits_2_naming_field_and_value_before_any_case(tmp_path: Pat
     ["push", "--directions", "sideways"],
     ["push", "--phases", "ss150"],
     ["push", "--set", "step_adaptaton=true"],
+    ["push", "--robot", "atlas"],
 ])
 def test_bad_arguments_exit_2(args: list[str], tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert main([*args, "--out", str(tmp_path / "r"), "--quiet"]) == 2
@@ -89,3 +90,21 @@ def test_push_command_prints_a_table_json_and_a_polar_plot(tmp_path: Path,
     assert all(v in (0.0, 0.3) for v in worst.values())  # one probe (0.3 m/s) per cell, to 0.3 m/s
     assert any(line.startswith("zmp+mos") and "outward" in line for line in lines)
     assert (out / "push_polar.png").exists()
+
+
+def test_push_study_walks_the_chosen_robot_at_its_own_gait() -> None:
+    """``saddlewalk push --robot g1``: the pushed walk is the G1's default gait (its track, step length,
+    swing height and ramp), not Talos' 0.4 m/s at 0.17 m; ``--speed`` changes only the speed (the step
+    length follows it); ``--set`` still wins."""
+    from controller.study.cli import push_base_config
+    from robots import load_robot
+    from robots.gait import default_gait
+
+    g1 = load_robot("g1")
+    base = push_base_config("g1", None, {})
+    assert base.robot == "g1" and base.gait == default_gait(g1)
+    assert base.gait.step_width_m == pytest.approx(0.18)
+    assert base.gait.ramp_up_steps == g1.config.gait.ramp_steps
+    slow = push_base_config("g1", 0.25, {"gait.swing_height_m": 0.03})
+    assert slow.gait.speed_mps == 0.25 and slow.gait.swing_height_m == 0.03
+    assert slow.gait.step_length_m == default_gait(g1, speed_mps=0.25).step_length_m < base.gait.step_length_m

@@ -64,7 +64,10 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
                       help="comma-separated ssNN (NN %% of single support) or ds; "
                            "standard = ss20,ss45,ss70,ds")
     push.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
-    push.add_argument("--speed", type=float, default=0.4, help="walking speed [m/s]")
+    push.add_argument("--robot", default="talos",
+                      help="robot name (robots.ROBOT_CONFIGS); the walk is its default gait (robots.gait)")
+    push.add_argument("--speed", type=float, default=None,
+                      help="walking speed [m/s] (default: the robot's, 0.4 for Talos)")
     push.add_argument("--constraints", default="zmp+mos", help="MPC constraint sets, comma-separated")
     push.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                       help="config override for every walk, e.g. step_adaptation=true (repeatable)")
@@ -141,9 +144,22 @@ def _sweep_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def push_base_config(robot: str, speed_mps: float | None, overrides: dict[str, Any]) -> Any:
+    """The walk a push study pushes: ``robot``'s default gait (``robots.gait``) at ``speed_mps`` (None: the
+    robot's speed), its MPC / whole-body defaults applied by the walk, then the ``--set`` overrides."""
+    from controller.study.fields import apply_overrides
+    from controller.walk import WalkConfig
+    from robots import ROBOT_CONFIGS, load_robot
+    from robots.gait import default_gait
+
+    if robot not in ROBOT_CONFIGS:
+        raise InvalidParameterError("--robot", robot, f"one of {sorted(ROBOT_CONFIGS)}")
+    gait = default_gait(load_robot(robot), speed_mps=speed_mps)
+    return apply_overrides(WalkConfig(robot=robot, gait=gait), overrides)
+
+
 def _push(args: argparse.Namespace) -> int:
     from controller.study.engines import open_engine
-    from controller.study.fields import apply_overrides
     from controller.study.plots import plot_results
     from controller.study.push import (
         DIRECTIONS,
@@ -154,8 +170,6 @@ def _push(args: argparse.Namespace) -> int:
         worst_by_direction,
     )
     from controller.study.runner import RunOptions
-    from controller.walk import WalkConfig
-    from reference import GaitRequest
 
     def names(text: str) -> tuple[str, ...]:
         return tuple(n.strip() for n in text.split(",") if n.strip())
@@ -164,7 +178,7 @@ def _push(args: argparse.Namespace) -> int:
     phases = PHASES if args.phases == "standard" else names(args.phases)
     protocol = PushProtocol(directions=directions, phases=phases, duration_s=args.duration,
                             max_dv_mps=args.max_dv, tol_dv_mps=args.tol_dv)
-    base = apply_overrides(WalkConfig(gait=GaitRequest(speed_mps=args.speed)), _overrides(args.set, "--set"))
+    base = push_base_config(args.robot, args.speed, _overrides(args.set, "--set"))
     variants = {cs: {"mpc.problem.constraint_set": cs} for cs in names(args.constraints)}
     options = RunOptions(timeout_s=args.timeout or 900.0, retries=1 if args.retries is None else args.retries,
                          keep_logs=args.keep_logs)
