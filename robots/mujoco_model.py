@@ -64,7 +64,7 @@ class MjRobot:
 
     Attributes:
         model: compiled ``mujoco.MjModel``.
-        base_body_id: body id of the floating base (``base_link``).
+        base_body_id: body id of the floating base (Talos' ``base_link``, the G1's ``pelvis``).
         floor_geom_id: geom id of the floor plane.
         left_sole_geom_id / right_sole_geom_id: geom ids of the sole boxes.
         left_sole_body_id / right_sole_body_id: body ids of the sole frames (Pinocchio sole frames).

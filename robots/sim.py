@@ -172,10 +172,11 @@ class Sim:
         point_body_m: np.ndarray = (0.0, 0.0, 0.0),
         start_s: float | None = None,
         duration_s: float | None = None,
-        body: str = "base_link",
+        body: str | None = None,
     ) -> Push:
         """Schedule a force ``force_w`` [N] (world axes) at ``point_body_m`` [m] (body frame) on ``body``
-        during ``[start_s, start_s + duration_s)`` [s]; ``start_s`` >= 0, ``None`` means now.
+        (``None``: the floating base's body, whatever the robot calls it) during ``[start_s, start_s +
+        duration_s)`` [s]; ``start_s`` >= 0, ``None`` means now.
         ``duration_s`` is required (it has no sensible default)."""
         force = np.asarray(force_w, dtype=float)
         point = np.asarray(point_body_m, dtype=float)
@@ -188,7 +189,8 @@ class Sim:
         if duration_s is None:
             raise InvalidParameterError("duration_s", duration_s, "a duration > 0 [s]")
         check_positive("duration_s", duration_s)
-        body_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body)
+        body_id = (self.mj.base_body_id if body is None
+                   else mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body))
         if body_id < 0:
             names = [self.model.body(i).name for i in range(1, self.model.nbody)]
             raise InvalidParameterError("body", body, f"one of {names}")

@@ -377,3 +377,21 @@ def test_talos_side_stepping_and_turning_keep_the_soles_apart(kw):
                            sole_width_m=0.13)
     p = plan(GaitRequest(n_steps=10, step_width_m=0.17, **kw), talos)
     assert len(p.footsteps) == 10
+
+
+def test_minimum_jerk_swing_law():
+    """swing_law="minimum_jerk": every swing is the minimum-jerk S(tau) from lift-off to touchdown, so the
+    foot's peak horizontal acceleration is 10 / sqrt(3) |d| / T_ss^2 (d its travel), below eq. (7)'s."""
+    r = GaitRequest(n_steps=6, swing_law="minimum_jerk")
+    p, eq7 = plan(r, GEO), plan(GaitRequest(n_steps=6), GEO)
+    assert {f.swing_law for f in p.footsteps} == {"minimum_jerk"}
+    f = p.footsteps[2]
+    t = np.linspace(f.t_liftoff_s, f.t_touchdown_s, 4001)
+    pos, _, acc = p.sample_foot(f.side, t)[:3]
+    travel = np.linalg.norm(pos[-1, :2] - pos[0, :2])
+    peak = np.linalg.norm(acc[:, :2], axis=1).max()
+    swing_s = f.t_touchdown_s - f.t_liftoff_s
+    assert peak == pytest.approx(10 / math.sqrt(3) * travel / swing_s**2, rel=1e-4)
+    assert peak < np.linalg.norm(eq7.sample_foot(f.side, t)[2][:, :2], axis=1).max()
+    with pytest.raises(InvalidParameterError, match="swing_law"):
+        GaitRequest(swing_law="cubic")

@@ -194,3 +194,22 @@ def test_contact_time_constant_reaches_every_mujoco_geom(g1) -> None:
     mj = build_mujoco(g1)
     np.testing.assert_allclose(mj.model.geom_solref[:, 0], ROBOT_CONFIGS["g1"].contact_time_constant_s)
     assert mj.model.geom_contype[mj.left_sole_geom_id] == 0  # the added sole boxes are filtered like the rest
+
+
+@pytest.mark.parametrize("name", ["g1", "icub"])
+def test_a_push_lands_on_the_floating_base_of_any_robot(name) -> None:
+    """``Sim.push`` without a body pushes the floating base, whatever its name (the G1's is ``pelvis``; the
+    default was Talos' ``base_link``): during the push MuJoCo's applied force is on that body alone, after
+    it on none."""
+    robot = load_robot(name)
+    sim = Sim(robot)
+    sim.reset(robot.q_nominal)
+    push = sim.push([10.0, -4.0, 0.0], start_s=0.0, duration_s=0.005)
+    assert sim.model.body(push.body_id).name == {"g1": "pelvis", "icub": "base_link"}[name]
+    sim.step(np.zeros(robot.nu))
+    applied = sim.data.xfrc_applied
+    np.testing.assert_allclose(applied[sim.mj.base_body_id, :3], [10.0, -4.0, 0.0], atol=1e-12)
+    assert np.count_nonzero(np.delete(applied, sim.mj.base_body_id, axis=0)) == 0
+    for _ in range(10):
+        sim.step(np.zeros(robot.nu))
+    assert np.count_nonzero(sim.data.xfrc_applied) == 0
