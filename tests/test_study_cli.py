@@ -43,6 +43,7 @@ def test_a_bad_spec_exits_2_naming_field_and_value_before_any_case(tmp_path: Pat
     ["push", "--phases", "ss150"],
     ["push", "--set", "step_adaptaton=true"],
     ["push", "--robot", "atlas"],
+    ["push", "--step-index", "0"],
 ])
 def test_bad_arguments_exit_2(args: list[str], tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     assert main([*args, "--out", str(tmp_path / "r"), "--quiet"]) == 2

@@ -64,6 +64,10 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
                       help="comma-separated ssNN (NN %% of single support) or ds; "
                            "standard = ss20,ss45,ss70,ds")
     push.add_argument("--duration", type=float, default=0.1, help="push duration [s]")
+    push.add_argument("--step-index", type=int, default=2,
+                      help="index of the pushed step, >= 1 (the walk has step-index + 1 + steps-after steps)")
+    push.add_argument("--steps-after", type=int, default=4,
+                      help="steps the walk must take after the pushed one to survive")
     push.add_argument("--robot", default="talos",
                       help="robot name (robots.ROBOT_CONFIGS); the walk is its default gait (robots.gait)")
     push.add_argument("--speed", type=float, default=None,
@@ -177,6 +181,7 @@ def _push(args: argparse.Namespace) -> int:
     directions = tuple(DIRECTIONS) if args.directions == "all" else names(args.directions)
     phases = PHASES if args.phases == "standard" else names(args.phases)
     protocol = PushProtocol(directions=directions, phases=phases, duration_s=args.duration,
+                            step_index=args.step_index, steps_after=args.steps_after,
                             max_dv_mps=args.max_dv, tol_dv_mps=args.tol_dv)
     base = push_base_config(args.robot, args.speed, _overrides(args.set, "--set"))
     variants = {cs: {"mpc.problem.constraint_set": cs} for cs in names(args.constraints)}
