@@ -12,7 +12,7 @@ from reference.errors import InvalidParameterError
 from reference.gait_laws import AMPLITUDE_LAWS
 from reference.validation import check_in_range, check_positive, check_real
 
-__all__ = ["SIDES", "GaitRequest", "WalkerGeometry"]
+__all__ = ["SIDES", "SWING_LAWS", "GaitRequest", "WalkerGeometry"]
 
 SIDES = ("left", "right")
 #: Swing-foot progress laws of :attr:`GaitRequest.swing_law`.

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from reference.errors import InvalidParameterError
+from reference.request import SWING_LAWS
 from reference.validation import check_finite, check_positive
 
 __all__ = ["ROBOT_CONFIGS", "GaitDefaults", "RobotConfig", "SoleRectangle"]
@@ -84,6 +85,8 @@ class GaitDefaults:
         check_positive("froude_number", self.froude_number)
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
             raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
+        if self.swing_law not in SWING_LAWS:
+            raise InvalidParameterError("swing_law", self.swing_law, f"one of {SWING_LAWS}")
         if self.speed_mps is not None:
             check_positive("speed_mps", self.speed_mps)
         check_positive("cadence_per_root_g_over_l", self.cadence_per_root_g_over_l)

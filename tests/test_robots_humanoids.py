@@ -213,3 +213,23 @@ def test_a_push_lands_on_the_floating_base_of_any_robot(name) -> None:
     for _ in range(10):
         sim.step(np.zeros(robot.nu))
     assert np.count_nonzero(sim.data.xfrc_applied) == 0
+
+
+def test_gait_defaults_ramp_and_swing_law_reach_the_request() -> None:
+    """A robot's ``GaitDefaults.ramp_steps`` / ``swing_law`` become its default request's ramp steps and swing
+    law (an explicit override wins); bad values are refused by name."""
+    import dataclasses
+
+    from robots.config import GaitDefaults
+
+    g1 = load_robot("g1")
+    cfg = dataclasses.replace(g1.config, gait=dataclasses.replace(g1.config.gait, ramp_steps=3,
+                                                                   swing_law="minimum_jerk"))
+    robot = dataclasses.replace(g1, config=cfg)
+    gait = default_gait(robot)
+    assert (gait.ramp_up_steps, gait.ramp_down_steps, gait.swing_law) == (3, 3, "minimum_jerk")
+    assert default_gait(robot, ramp_up_steps=1).ramp_up_steps == 1
+    with pytest.raises(InvalidParameterError, match="ramp_steps"):
+        GaitDefaults(ramp_steps=0)
+    with pytest.raises(InvalidParameterError, match="swing_law"):
+        GaitDefaults(swing_law="spline")

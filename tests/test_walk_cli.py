@@ -109,6 +109,8 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--wbc-period", "1"], "--wbc-period"),  # slower than the MPC
         (["walk", "--mos-margin", "1"], "--mos-margin"),  # leaves no BoS
         (["walk", "--steps", "20000"], "--steps"),  # over the log's memory budget
+        (["walk", "--ramp-steps", "0"], "invalid --ramp-steps 0"),
+        (["walk", "--swing-law", "spline"], "invalid --swing-law 'spline'"),
     ],
 )
 def test_bad_arguments_exit_2_naming_the_flag(argv, needle, capsys, tmp_path):
