@@ -123,3 +123,15 @@ def test_rows_hold_every_config_field_summary_key_and_run_facts(fake_dir: Path, 
     assert row["case_id"] == config_hash(cell.config) and row["host"]
     assert row["case_wall_s"] > 0 and row["error"] == ""
     assert Path(row["outputs"], "summary.json").exists()
+
+
+def test_a_walk_that_stops_on_a_controller_failure_did_not_survive() -> None:
+    """Every planned step taken is not enough: a walk whose final stop ends in a controller failure (held
+    whole-body commands) did not finish standing; a completed one, or a fake without a walk status, did."""
+    from controller.study.runner import survived
+
+    row = {"status": "done", "fell": False, "steps_completed": 4, "steps_planned": 4}
+    assert survived({**row, "walk_status": "completed"}) and survived(row)
+    assert not survived({**row, "walk_status": "controller_error"})
+    assert not survived({**row, "walk_status": "completed", "steps_completed": 3})
+    assert not survived({**row, "walk_status": "completed", "status": "error"})

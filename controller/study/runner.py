@@ -29,8 +29,10 @@ __all__ = ["Bisection", "Cell", "RunOptions", "SweepReport", "run_cells", "survi
 
 
 def survived(row: Mapping[str, Any]) -> bool:
-    """A walk survived when it ran, did not fall and completed every planned step (finishing standing)."""
+    """A walk survived when it ran, did not fall, completed every planned step and finished standing: its own
+    status (``walk_status``, the summary's) ``completed``, not a controller failure in the final stop."""
     return (row.get("status") == "done" and not row.get("fell")
+            and row.get("walk_status") in (None, "completed")
             and (row.get("steps_completed") or 0) >= (row.get("steps_planned") or 0))
 
 
@@ -189,6 +191,7 @@ def _row(job: _Job, outcome: CaseOutcome) -> dict[str, Any]:
     row["bisect_iteration"] = job.state.iteration if cell.bisection else None
     row.update(flatten_config(job.task.config))
     row.update(outcome.summary or {})
+    row["walk_status"] = (outcome.summary or {}).get("status")  # the walk's; "status" is the case's below
     row.update(status=outcome.status, error=outcome.error, attempts=job.attempt, case_wall_s=outcome.wall_s,
                host=outcome.host, outputs=outcome.outputs)
     row["survived"] = survived(row)
