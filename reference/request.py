@@ -12,9 +12,11 @@ from reference.errors import InvalidParameterError
 from reference.gait_laws import AMPLITUDE_LAWS
 from reference.validation import check_in_range, check_positive, check_real
 
-__all__ = ["SIDES", "GaitRequest", "WalkerGeometry"]
+__all__ = ["SIDES", "SWING_LAWS", "GaitRequest", "WalkerGeometry"]
 
 SIDES = ("left", "right")
+#: Swing-foot progress laws of :attr:`GaitRequest.swing_law`.
+SWING_LAWS = ("eq7", "minimum_jerk")
 
 DEFAULT_CADENCE_SPS = 1.6
 """Cadence [steps/s] behind the default step length (96 steps/min; Talos walks it at 0.2-0.5 m/s)."""
@@ -45,6 +47,18 @@ class GaitRequest:
         heel_strike_pitch_rad: foot pitch theta at touchdown for eq. (8) [rad]; 0 for a flat-foot robot.
         start_duration_s: initial double support (weight shift) [s]; None = one step period.
         stop_duration_s: final double support (back to the midpoint) [s]; None = one step period.
+        ramp_up_steps: N_up >= 1, the steps over which the walk speeds up from rest: at the same cadence
+            the step length grows as d_SL j / N_up (j = 1..N_up) and the CoM's speed ramps from 0 to v over
+            N_up step periods, each period one smoothstep from v (j - 1) / N_up to v j / N_up, so the
+            planned CoM acceleration peaks at 1.875 v / (N_up T) instead of 1.875 v / T
+            (:func:`reference.com_trajectory.progress_knot_speeds_mps`). 1 (default): full-length steps
+            from the first one.
+        ramp_down_steps: N_down >= 1, the same for the stop: the last N_down steps before the closing
+            one shrink as d_SL (n - j) / N_down.
+        swing_law: ``"eq7"`` (default): the swing foot's progress follows the CoM by eq. (7) where that is
+            monotone (else the minimum-jerk fallback); ``"minimum_jerk"``: the minimum-jerk progress S(tau)
+            for every swing (eq. (7)'s progress bunches the travel where the CoM crosses the stance foot:
+            peak foot accelerations 2-3x the minimum-jerk ones at the same step).
     """
 
     speed_mps: float = 0.4
@@ -60,6 +74,9 @@ class GaitRequest:
     heel_strike_pitch_rad: float = 0.0
     start_duration_s: float | None = None
     stop_duration_s: float | None = None
+    ramp_up_steps: int = 1
+    ramp_down_steps: int = 1
+    swing_law: str = "eq7"
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps)
@@ -72,12 +89,18 @@ class GaitRequest:
         integer = isinstance(self.n_steps, (int, np.integer)) and not isinstance(self.n_steps, bool)
         if not integer or self.n_steps < 2:
             raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 2")
+        for name in ("ramp_up_steps", "ramp_down_steps"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+                raise InvalidParameterError(name, value, "an integer >= 1")
         check_in_range("double_support_share", self.double_support_share, 0.0, 1.0, closed=False)
         check_real("turn_rate_rps", self.turn_rate_rps)
         check_real("lateral_speed_mps", self.lateral_speed_mps)
         check_positive("swing_height_m", self.swing_height_m, allow_zero=True)
         if self.amplitude_law not in AMPLITUDE_LAWS:
             raise InvalidParameterError("amplitude_law", self.amplitude_law, f"one of {AMPLITUDE_LAWS}")
+        if self.swing_law not in SWING_LAWS:
+            raise InvalidParameterError("swing_law", self.swing_law, f"one of {SWING_LAWS}")
         if self.first_swing_side not in SIDES:
             raise InvalidParameterError("first_swing_side", self.first_swing_side, f"one of {SIDES}")
         check_in_range("heel_strike_pitch_rad", self.heel_strike_pitch_rad, -math.pi / 2, math.pi / 2)

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from reference.errors import InvalidParameterError
+from reference.request import SWING_LAWS
 from reference.validation import check_finite, check_positive
 
 __all__ = ["ROBOT_CONFIGS", "GaitDefaults", "RobotConfig", "SoleRectangle"]
@@ -65,6 +66,10 @@ class GaitDefaults:
         step_length_range_per_l: (min, max) default step length / l [-] (Talos: 0.10 and 0.30 m).
         swing_height_per_l: swing clearance / l [-] (Talos: 0.05 m).
         step_width_m: lateral distance between the soles [m]; ``None`` = the nominal foot separation.
+        ramp_steps: steps of the start's speed-up and of the stop's slow-down (the request's
+            ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
+            a one-step start at speed needs more.
+        swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
     """
 
     froude_number: float = 0.02
@@ -73,9 +78,15 @@ class GaitDefaults:
     step_length_range_per_l: tuple[float, float] = (0.114, 0.341)
     swing_height_per_l: float = 0.057
     step_width_m: float | None = None
+    ramp_steps: int = 1
+    swing_law: str = "eq7"
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
+        if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
+            raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
+        if self.swing_law not in SWING_LAWS:
+            raise InvalidParameterError("swing_law", self.swing_law, f"one of {SWING_LAWS}")
         if self.speed_mps is not None:
             check_positive("speed_mps", self.speed_mps)
         check_positive("cadence_per_root_g_over_l", self.cadence_per_root_g_over_l)

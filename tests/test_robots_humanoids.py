@@ -194,3 +194,42 @@ def test_contact_time_constant_reaches_every_mujoco_geom(g1) -> None:
     mj = build_mujoco(g1)
     np.testing.assert_allclose(mj.model.geom_solref[:, 0], ROBOT_CONFIGS["g1"].contact_time_constant_s)
     assert mj.model.geom_contype[mj.left_sole_geom_id] == 0  # the added sole boxes are filtered like the rest
+
+
+@pytest.mark.parametrize("name", ["g1", "icub"])
+def test_a_push_lands_on_the_floating_base_of_any_robot(name) -> None:
+    """``Sim.push`` without a body pushes the floating base, whatever its name (the G1's is ``pelvis``; the
+    default was Talos' ``base_link``): during the push MuJoCo's applied force is on that body alone, after
+    it on none."""
+    robot = load_robot(name)
+    sim = Sim(robot)
+    sim.reset(robot.q_nominal)
+    push = sim.push([10.0, -4.0, 0.0], start_s=0.0, duration_s=0.005)
+    assert sim.model.body(push.body_id).name == {"g1": "pelvis", "icub": "base_link"}[name]
+    sim.step(np.zeros(robot.nu))
+    applied = sim.data.xfrc_applied
+    np.testing.assert_allclose(applied[sim.mj.base_body_id, :3], [10.0, -4.0, 0.0], atol=1e-12)
+    assert np.count_nonzero(np.delete(applied, sim.mj.base_body_id, axis=0)) == 0
+    for _ in range(10):
+        sim.step(np.zeros(robot.nu))
+    assert np.count_nonzero(sim.data.xfrc_applied) == 0
+
+
+def test_gait_defaults_ramp_and_swing_law_reach_the_request() -> None:
+    """A robot's ``GaitDefaults.ramp_steps`` / ``swing_law`` become its default request's ramp steps and swing
+    law (an explicit override wins); bad values are refused by name."""
+    import dataclasses
+
+    from robots.config import GaitDefaults
+
+    g1 = load_robot("g1")
+    cfg = dataclasses.replace(g1.config, gait=dataclasses.replace(g1.config.gait, ramp_steps=3,
+                                                                   swing_law="minimum_jerk"))
+    robot = dataclasses.replace(g1, config=cfg)
+    gait = default_gait(robot)
+    assert (gait.ramp_up_steps, gait.ramp_down_steps, gait.swing_law) == (3, 3, "minimum_jerk")
+    assert default_gait(robot, ramp_up_steps=1).ramp_up_steps == 1
+    with pytest.raises(InvalidParameterError, match="ramp_steps"):
+        GaitDefaults(ramp_steps=0)
+    with pytest.raises(InvalidParameterError, match="swing_law"):
+        GaitDefaults(swing_law="spline")
