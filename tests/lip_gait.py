@@ -119,6 +119,11 @@ class LipGait:
         i = np.arange(self.n_steps + 1)
         return np.stack([i * self.step_length_m, np.where(i % 2 == 0, 0.5, -0.5) * self.step_width_m], axis=1)
 
+    @property
+    def contact_times_s(self) -> np.ndarray:
+        """The contact switches iT, i = 1..N [s] (each a lift-off and a touchdown at once)."""
+        return self.step_duration_s * np.arange(1, self.n_steps + 1)
+
     def _zmp_segments(self) -> tuple[np.ndarray, np.ndarray]:
         feet = self.footsteps_w
         final = 0.5 * (feet[-1] + feet[-2])
@@ -147,8 +152,8 @@ class LipGait:
         w, t_step, n = self.omega_rps, self.step_duration_s, self.n_steps
         zmp_seg, _ = self._zmp_segments()
         xi_b, c_b = self._segment_states()
-        seg = np.minimum((t // t_step).astype(int), n)
-        tau = t - seg * t_step
+        seg = np.minimum(np.floor(t / t_step + 1e-9).astype(int), n)  # a knot on a switch: the new step
+        tau = np.maximum(t - seg * t_step, 0.0)
         p = zmp_seg[seg]
         c_i = c_b[seg]
         # after the last step: xi = final ZMP, so the "next boundary" term uses xi itself with T -> tau
@@ -176,7 +181,7 @@ class LipGait:
         """The MPC horizon reference starting at ``t0_s`` with ``config``'s knots and row counts; the
         footsteps in ``moved`` (index -> (x, y) [m]) are where an adapting walker put them (polygons, ZMP
         reference and footstep reference follow; the CoM reference stays the nominal one)."""
-        t = knot_times(t0_s, config)
+        t = knot_times(t0_s, config, self.contact_times_s)
         s = self.sample(t)
         feet = self._feet(moved)
         n = self.n_steps

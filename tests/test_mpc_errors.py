@@ -94,6 +94,14 @@ def test_knot_times() -> None:
     np.testing.assert_allclose(rel, 0.234 + 0.1 * np.arange(17))
     with pytest.raises(InvalidParameterError, match="t0_s"):
         knot_times(math.nan, MpcProblemConfig())
+    # contact events as knots, the grid point within dt/2 of each taken out; none closer than min_first to t0
+    events = np.array([0.2371, 0.425, 0.56, 1.04])
+    got = knot_times(0.234, MpcProblemConfig(horizon_knots=8), events)
+    np.testing.assert_allclose(got, [0.234, 0.3, 0.425, 0.5, 0.56, 0.7, 0.8, 0.9, 1.04], atol=1e-12)
+    assert got[2] == 0.425 and got[8] == 1.04  # exactly the event times
+    np.testing.assert_array_equal(knot_times(0.234, MpcProblemConfig(), np.zeros(0)), grid)
+    with pytest.raises(InvalidParameterError, match="contact_times_s"):
+        knot_times(0.234, MpcProblemConfig(), np.array([0.5, 0.4]))
 
 
 def test_public_api_is_exported() -> None:

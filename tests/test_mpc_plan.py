@@ -19,7 +19,7 @@ def test_reference_from_plan_samples_the_plan_at_the_knots(the_plan: Plan) -> No
     cfg = MpcConfig()
     ref = mpc_reference_from_plan(the_plan, 1.234, cfg.problem)
     s = the_plan.sample(ref.t_s)
-    assert ref.t_s[0] == 1.234 and ref.t_s[1] == pytest.approx(1.3) and ref.n_knots == 16
+    assert ref.t_s[0] == 1.234 and ref.n_knots == 16
     np.testing.assert_array_equal(ref.com_pos_w, s.com_w[:, :2])
     np.testing.assert_array_equal(ref.zmp_w, s.zmp_ref_w)
     omega = ref.omega_rps(GRAVITY_MPS2)
@@ -28,6 +28,30 @@ def test_reference_from_plan_samples_the_plan_at_the_knots(the_plan: Plan) -> No
     margin = np.min(ref.support_b - np.einsum("krj,kj->kr", ref.support_a, ref.zmp_w), axis=1)
     assert margin.min() >= -1e-9
     assert ref.bos_a.shape == (17, cfg.problem.n_bos_rows, 2)
+
+
+@pytest.mark.parametrize("t0_s", [0.0, 1.234, 1.249, 1.2499, 2.0, 3.31])
+def test_contact_knots_put_every_interval_in_one_contact_phase(the_plan: Plan, t0_s: float) -> None:
+    """Default ``"contacts"`` alignment: every contact event of the horizon is a knot, taking the phase
+    after it (so the eq. 9 BoS of its interval is the new one); every interval lies in one phase; the other
+    knots are grid points at least dt/2 from any event; the first interval is at least min_first long (an
+    event closer than that to t0 is not a knot)."""
+    cfg = MpcProblemConfig()
+    ref = mpc_reference_from_plan(the_plan, t0_s, cfg)
+    t = ref.t_s
+    events = np.array([ph.t_start_s for ph in the_plan.phases[1:]])
+    inside = events[(events > t[0] + cfg.min_first_interval_s) & (events <= t[-1])]
+    assert inside.size >= 2  # 1.6 s holds a lift-off and a touchdown
+    assert np.abs(t[:, None] - inside[None, :]).min(axis=0).max() <= 1e-12
+    phase = the_plan.sample_com_zmp(t).phase_index
+    before_next = the_plan.sample_com_zmp(np.nextafter(t[1:], -np.inf)).phase_index
+    np.testing.assert_array_equal(phase[1:-1], before_next[1:])  # knot k's phase holds until t_{k+1}
+    if not np.any((events > t[0]) & (events < t[1])):  # else an event closer than min_first to t0
+        assert phase[0] == before_next[0]
+    grid = t[1:][np.abs(t[1:, None] - events[None, :]).min(axis=1) > 1e-12]
+    np.testing.assert_allclose(grid / cfg.dt_s, np.round(grid / cfg.dt_s), atol=1e-9)
+    assert np.abs(grid[:, None] - events[None, :]).min() >= 0.5 * cfg.dt_s - 1e-9
+    assert t[1] - t[0] >= cfg.min_first_interval_s - 1e-12
 
 
 def test_mpc_follows_the_plan_on_the_lip(the_plan: Plan) -> None:

@@ -32,9 +32,11 @@ FORMULATIONS: tuple[str, ...] = ("auto", "sparse", "condensed")
 #: Constraint sets for constraint studies; each adds to the previous one.
 CONSTRAINT_SETS: tuple[str, ...] = ("none", "zmp", "zmp+mos", "zmp+mos+terminal")
 
-#: ``"grid"``: knots on the global grid k*dt (first interval shorter, knots stay on the plan's contact
-#: switches when step times are multiples of dt); ``"relative"``: knots at t0 + k*dt.
-KNOT_ALIGNMENTS: tuple[str, ...] = ("grid", "relative")
+#: ``"contacts"``: the global grid k*dt with the plan's contact events (lift-offs, touchdowns) as knots, the
+#: grid point nearest each taken out (every interval in one contact phase, ``knots.knot_times``); ``"grid"``:
+#: knots on the global grid k*dt (first interval shorter, knots stay on the plan's contact switches only when
+#: step times are multiples of dt); ``"relative"``: knots at t0 + k*dt.
+KNOT_ALIGNMENTS: tuple[str, ...] = ("contacts", "grid", "relative")
 
 #: ``"casadi:<plugin>"``: the QP matrices through ``casadi.conic`` called on zero-copy buffers (daqp: dual
 #: active set, needs the positive definite Hessian that ``slack_quadratic_weight`` gives; qpOASES: hot
@@ -63,7 +65,9 @@ class MpcProblemConfig:
     Attributes:
         horizon_knots: number K of ZMP intervals in the horizon (K+1 state knots).
         dt_s: nominal knot spacing [s]; the horizon is K*dt_s (default 1.6 s).
-        knot_alignment: one of :data:`KNOT_ALIGNMENTS` (used by ``mpc_reference_from_plan``).
+        knot_alignment: one of :data:`KNOT_ALIGNMENTS` (used by ``mpc_reference_from_plan``); the default
+            ``"contacts"`` puts knots on the contact events, so the eq. 9 BoS and the support polygon of
+            each interval are those of the one contact phase it lies in.
         min_first_interval_s: with grid alignment, the first knot after t0 is at least this far [s].
         constraint_set: one of :data:`CONSTRAINT_SETS`.
         mos_margin_m: the eq. 9 BoS is shrunk by this margin for the XCoM constraint [m]; may be changed
@@ -89,7 +93,7 @@ class MpcProblemConfig:
 
     horizon_knots: int = 16
     dt_s: float = 0.1
-    knot_alignment: str = "grid"
+    knot_alignment: str = "contacts"
     min_first_interval_s: float = 0.005
     constraint_set: str = "zmp+mos"
     mos_margin_m: float = 0.01

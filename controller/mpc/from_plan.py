@@ -1,7 +1,8 @@
 """Bridge from the saddle-space planner (``reference.Plan``) to the MPC's own :class:`MpcReference`.
 
-The knots after t_0 lie on a global grid (``knot_times``), so consecutive solves share all of them (9
-solves in 10 at dt = 0.1 s, replanned every 10 ms) or all but one. Their rows (CoM, ZMP reference,
+The knots after t_0 lie on a global grid (``knot_times``; by default with the plan's contact events as
+knots), so consecutive solves share all of them (9 solves in 10 at dt = 0.1 s, replanned every 10 ms) or
+all but one. Their rows (CoM, ZMP reference,
 height, polygons) are sampled, validated and normalised once per plan and sampling setup and kept
 (``_KnotRows``); each call samples only knot 0 and the knots it has not seen, in one lean
 ``Plan.sample_com_zmp`` call; the polygons are
@@ -164,6 +165,29 @@ def _plan_footsteps(plan: Any, bos_params: Any) -> _PlanFootsteps:
     return per_plan[key]
 
 
+def _contact_times(plan: Any) -> np.ndarray:
+    """The plan's contact events (every phase start after the first) [s], sorted; each nudged up to the
+    first time the plan reports the new phase at (a phase is [start, end)), so that a knot put on it
+    (``knot_times``, ``"contacts"``) takes the phase that follows the event."""
+    try:
+        per_plan = _CACHES.get(plan)
+        if per_plan is None:
+            per_plan = _CACHES[plan] = {}
+    except TypeError:
+        per_plan = {}
+    if "contacts" not in per_plan:
+        starts = np.array([ph.t_start_s for ph in plan.phases[1:]], dtype=float)
+        if starts.size:
+            want = np.arange(1, starts.size + 1)
+            for _ in range(4):  # rounding of t - t0 in the plan's lookup: at most a few ulps
+                late = plan.sample_com_zmp(starts).phase_index < want
+                if not late.any():
+                    break
+                starts[late] = np.nextafter(starts[late], np.inf)
+        per_plan["contacts"] = np.maximum.accumulate(starts)
+    return per_plan["contacts"]
+
+
 def _knot_rows(plan: Any, config: MpcProblemConfig, bos_params: Any, ground_z_m: float) -> _KnotRows:
     key = (config.n_support_rows, config.n_bos_rows, bos_params, float(ground_z_m))
     try:
@@ -207,10 +231,11 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcProblemConfig, *, 
     acceleration (omega^2 = (g + z_ddot) / z), the support polygon of each knot's contact phase and the
     eq. 9 BoS (reconstruction, ``plan.bos_halfplanes``) of its CoP pair. Times after the plan's end are
     clamped by the plan (standing). With ``config.step_adaptation``, also the plan's footsteps around the
-    horizon (:class:`FootstepReference`; the BoS must be the p = 1 diamond). Grid knots already sampled
+    horizon (:class:`FootstepReference`; the BoS must be the p = 1 diamond). With the ``"contacts"`` knot
+    alignment (default) the plan's lift-offs and touchdowns are knots (``knot_times``), each on the first
+    time the plan reports the phase after it. Grid knots already sampled
     by an earlier call with the same plan and setup are reused (see the module docstring); the first call
-    samples all knots in one call, exactly as ``plan.sample_with_halfplanes`` at ``knot_times(t_s,
-    config)``.
+    samples all knots in one call, exactly as ``plan.sample_with_halfplanes`` at those knots.
 
     Args:
         plan: the planner's ``Plan``.
@@ -224,7 +249,7 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcProblemConfig, *, 
     """
     t_start = time.perf_counter()
     check_problem_config(config)
-    t = knot_times(t_s, config)
+    t = knot_times(t_s, config, _contact_times(plan) if config.knot_alignment == "contacts" else None)
     cache = _knot_rows(plan, config, bos_params, ground_z_m)
     steps = _plan_footsteps(plan, bos_params).at(t) if config.step_adaptation is not None else None
     rows = cache.rows_at(t)
