@@ -101,6 +101,33 @@ def test_lateral_push_mos_constraint_keeps_xcom_inside_zmp_only_does_not(push_t_
     assert res["zmp"] < -0.01, res  # ... which ZMP-only constraints let happen
 
 
+# Talos' eq. 9 diamond (a = e = d_h / 2 = 5.25 cm) and 0.43 s steps: the switches (each a lift-off and a
+# touchdown at once) fall between the 0.1 s grid points, except at 4.3 s
+OFF_GRID_GAIT = LipGait(n_steps=8, step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.0525, bos_e_m=0.0525,
+                        step_duration_s=0.43)
+
+
+@pytest.mark.parametrize("alignment", ["contacts", "grid"])
+def test_mos_at_every_liftoff_instant_of_a_tracked_gait(alignment: str) -> None:
+    """Issue 12: the XCoM at the instant the eq. 9 BoS switches to the next CoP pair is inside the new BoS
+    by the margin (to the solver tolerance), with knots on the contact events (default). The plant is the
+    model (exact LIP), the switch a knot, so nothing but the solver separates the state there from the
+    planned one. On the plain 0.1 s grid the new BoS is only enforced from the next grid point, up to 0.1
+    s after the switch, and the XCoM enters it late: the MoS at the switch is -1 to -4 cm."""
+    cfg = MpcConfig(problem=MpcProblemConfig(mos_margin_m=0.01, knot_alignment=alignment))
+    gait = OFF_GRID_GAIT
+    run = closed_loop(cfg, gait.duration_s, gait=gait)
+    switch = gait.contact_times_s[:-1]  # the last one starts the final double support
+    at = np.abs(run.t_s[:, None] - switch[None, :]).argmin(axis=0)
+    np.testing.assert_allclose(run.t_s[at], switch, atol=1e-9)  # the 10 ms ticks hit every switch
+    mos_at_switch = run.measured_mos_m[at]
+    if alignment == "contacts":
+        assert mos_at_switch.min() >= cfg.problem.mos_margin_m - TOL_M, mos_at_switch
+        assert all(not sol.violated for sol in run.solutions)
+    else:
+        assert mos_at_switch.min() < -0.01, mos_at_switch
+
+
 def test_raising_the_margin_raises_the_minimum_mos() -> None:
     mins = []
     for margin in (0.0, 0.01, 0.02):
