@@ -13,7 +13,10 @@ ZMP offsets from the XCoM (p_k = xi_k + v_k, a prestabilised parametrisation). T
 - MoS:      M_k xi_k - s_mos_k <= m_k - margin,  xi_k = c_k + v_k / omega_k   (eq. 9 BoS), k = 1..K
             and, with ``mos_intersample``, also M_{k-1} xi_k <= m_{k-1} - margin: over an interval with a
             constant ZMP the XCoM moves on the straight segment xi_k -> xi_{k+1} (xi - p scales by
-            e^{omega t}), so with both ends in the interval's (convex) BoS the whole segment is inside.
+            e^{omega t}), so with both ends in the interval's (convex) BoS the whole segment is inside;
+            with the knots on the contact events (``knots.knot_times``, default) each interval has one
+            BoS, so at a lift-off knot the XCoM is in both the double-support BoS and the single-support
+            one (eq. 9 holds in continuous time, the lift-off instant included).
 - terminal: S_K xi_K - s_T <= s_K (DCM at the end inside the final support polygon)
 - s >= 0. One slack per knot and constraint type: the exact penalty weight times the largest violation.
 
