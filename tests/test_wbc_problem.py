@@ -12,6 +12,7 @@ from wbc_scenarios import standing_pose, standing_reference
 
 from controller.wbc import Wbc, WbcCommand, WbcConfig, WbcReference
 from controller.wbc.cone import cone_violation
+from controller.wbc.wbc import RELAXED_STATUS
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 from robots import ContactWrench, RobotState, load_robot
 
@@ -177,6 +178,33 @@ def test_failed_solve_holds_last_good_command_and_counts(robot, pose):
     np.testing.assert_array_equal(cmd.tau, good.tau)
     again = wbc.step(_state(robot, t_s=0.002), standing_reference(pose))
     assert again.ok and again.n_failures == 1
+
+
+def test_infeasible_joint_dampers_are_relaxed_before_holding(robot, pose):
+    """Leg joints beyond their speed limits (as after a touchdown impact in a push recovery): the
+    velocity dampers ask for decelerations that the stance contacts and the torque limits cannot give, so
+    the tick is infeasible; solved again without the dampers it gives a fresh command (torques inside
+    their limits, the floating-base dynamics held) instead of the stale one, which is what
+    relax_joint_limits_on_failure=False still does."""
+    rng = np.random.default_rng(1)
+    v = np.zeros(robot.nv)
+    v_max = robot.model.velocityLimit[6:18]
+    v[6:18] = rng.choice([-1.0, 1.0], 12) * rng.uniform(1.2, 2.5, 12) * v_max
+    fast = RobotState(0.001, robot.q_nominal.copy(), v, _contact(True), _contact(True), 0)
+    commands = {}
+    for relax in (True, False):
+        wbc = Wbc(robot, WbcConfig(relax_joint_limits_on_failure=relax))
+        good = wbc.step(_state(robot), standing_reference(pose))
+        commands[relax] = (good, wbc.step(fast, standing_reference(pose)), wbc)
+    good, cmd, wbc = commands[True]
+    assert cmd.ok and cmd.status == RELAXED_STATUS and wbc.n_relaxed == 1 and wbc.n_failures == 0
+    assert not np.array_equal(cmd.tau, good.tau)
+    assert np.all(np.abs(cmd.tau) <= robot.tau_max + 1e-6)
+    assert cmd.dynamics_residual < 1e-6
+    assert np.max(np.abs(cmd.v_dot[6:])) <= wbc.config.max_joint_acceleration + 1e-6
+    good, held, wbc = commands[False]
+    assert not held.ok and "primal infeasible" in held.status and wbc.n_relaxed == 0
+    np.testing.assert_array_equal(held.tau, good.tau)
 
 
 def test_first_tick_failure_raises_solver_error(robot, pose):

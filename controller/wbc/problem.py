@@ -306,6 +306,19 @@ class WbcProblemBuilder:
             self._offsets, self.A, self.l, self.u, self.P, self.q,
         )  # fmt: skip
 
+    def relax_joint_limits(self) -> None:
+        """Widen the joint rows of the assembled tick to the acceleration cap ``+-max_joint_acceleration``:
+        the position and velocity dampers (a look-ahead that keeps each joint off its stops) are dropped
+        for this tick. After a push a leg can reach a stop (a wide recovery step at the hip roll limit)
+        where the damper's deceleration, the stance feet's contact rows and the torque limits cannot all
+        hold: the QP is then infeasible, and giving up the look-ahead for a tick is better than holding a
+        stale command (MuJoCo's joint limits still stop the joint). The next :meth:`assemble` restores
+        them."""
+        cap = float(self._gains[6])
+        rows = self.layout.joints
+        self.l[rows] = -cap
+        self.u[rows] = cap
+
     def set_scaling(self, scaling: QpScaling) -> None:
         """Use a fixed equilibration (controller.wbc.scaling) for :meth:`gather`'s scaled arrays."""
         self._p_factor, self._a_factor = scaling.entry_factors(

@@ -65,6 +65,9 @@ class WbcConfig:
         joint_position_horizon_s: look-ahead of the joint position limit (velocity damper) [s].
         joint_velocity_horizon_s: time to reach the joint velocity limit [s].
         max_joint_acceleration: absolute bound on any actuated joint acceleration [rad/s^2].
+        relax_joint_limits_on_failure: when a tick's QP fails, solve it again with the joint rows widened
+            to +-max_joint_acceleration (the position and velocity dampers dropped for that tick) before
+            holding the last good command (``controller.wbc.wbc.RELAXED_STATUS``).
         osqp_eps_abs: OSQP absolute tolerance [-].
         osqp_eps_rel: OSQP relative tolerance [-].
         osqp_max_iter: OSQP iteration cap per warm-started tick [-].
@@ -108,6 +111,7 @@ class WbcConfig:
     joint_position_horizon_s: float = 0.1
     joint_velocity_horizon_s: float = 0.05
     max_joint_acceleration: float = 1000.0
+    relax_joint_limits_on_failure: bool = True
     osqp_eps_abs: float = 1e-4
     osqp_eps_rel: float = 1e-4
     osqp_max_iter: int = 400

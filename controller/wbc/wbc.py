@@ -33,7 +33,11 @@ from controller.wbc.terms import WbcTerms, compute_terms
 from controller.wbc.types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
-__all__ = ["Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
+__all__ = ["RELAXED_STATUS", "Wbc", "WbcCommand", "WbcConfig", "WbcReference"]
+
+#: ``WbcCommand.status`` of a tick solved only with the joint-limit dampers relaxed to the acceleration
+#: cap (``WbcConfig.relax_joint_limits_on_failure``): a fresh command (``ok``), counted in ``Wbc.n_relaxed``.
+RELAXED_STATUS = "solved (joint-limit dampers relaxed)"
 
 
 def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> np.ndarray:
@@ -154,6 +158,7 @@ class Wbc:
         self._last_x: np.ndarray | None = None
         self._last_y: np.ndarray | None = None
         self._n_failures = 0
+        self._n_relaxed = 0
 
     # ------------------------------------------------------------------ problem
     def _check_state(self, state: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -286,6 +291,26 @@ class Wbc:
             b.gather_matrices()
             self._solver.update(b.scaled_Px, b.scaled_q, b.scaled_Ax, b.scaled_l, b.scaled_u)
             self._solver.warm_start(self._last_x, self._last_y)
+        first = self._osqp_solve()
+        if first.solved or self._last_good is None or not self.config.relax_joint_limits_on_failure:
+            return first
+        # Graceful degradation: the same tick without the joint-limit dampers (their look-ahead is what
+        # makes a tick infeasible at a stop after a push; WbcProblemBuilder.relax_joint_limits), rather
+        # than the last good command, which is stale within a few ticks of a push.
+        b.relax_joint_limits()
+        b.scale()
+        b.clip_bounds()
+        b.gather_matrices()
+        self._solver.update(b.scaled_Px, b.scaled_q, b.scaled_Ax, b.scaled_l, b.scaled_u)
+        self._solver.warm_start(self._last_x, self._last_y)
+        relaxed = self._osqp_solve()
+        if not relaxed.solved:
+            return first
+        self._n_relaxed += 1
+        return relaxed._replace(status=RELAXED_STATUS, iterations=first.iterations + relaxed.iterations)
+
+    def _osqp_solve(self) -> _TickSolution:
+        """OSQP on the scaled QP as updated, then the working set its multipliers name, KKT-certified."""
         res = self._solver.solve()
         if self._last_good is None:
             self._solver.update_settings(max_iter=int(self.config.osqp_max_iter))
@@ -311,6 +336,12 @@ class Wbc:
         """Failed solves since construction."""
         return self._n_failures
 
+    @property
+    def n_relaxed(self) -> int:
+        """Ticks solved only with the joint-limit dampers relaxed (:data:`RELAXED_STATUS`) since
+        construction."""
+        return self._n_relaxed
+
     def step(self, state: Any, ref: WbcReference) -> WbcCommand:
         """Solve one tick: ``state`` is a ``robots.RobotState`` (Pinocchio q with quaternion xyzw, v with the
         base twist in the base frame, measured contacts), ``ref`` the references at ``state.t_s``.
@@ -334,7 +365,7 @@ class Wbc:
             tau, v_dot, w_left, w_right, residual = self._torques_from_solution(
                 terms, self.builder.unscale_x(res.x)
             )
-            status = "solved"
+            status = res.status
         else:
             self._n_failures += 1
             if self._last_good is None:
