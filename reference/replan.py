@@ -6,7 +6,10 @@ walk is planned again from the new stance toward the original goal, with the pla
 - the later footsteps i > m move by delta_m w_i, w_i = (n_close - i) / (n_close - m) falling linearly
   to 0 at the closing stance (the last two footsteps, indices n-2 and n-1, 0-based), so the walk still
   ends standing where it was commanded; if the closing stance itself moved, the last footstep closes the
-  stance beside it (the only case that changes the goal);
+  stance beside it (the only case that changes the goal, with the next one);
+- a later footstep that the fade would bring sideways closer than 1 cm to the sole before it (a large
+  lateral recovery step: the fade narrows every other stance) is moved out to that gap
+  (:data:`MIN_STANCE_CLEARANCE_M`; this can move the closing stance sideways);
 - the horizontal CoM reference moves with the feet: eq. (5) plus an offset (:class:`reference.com_offset.
   ComOffset`) that reaches, at the middle of each later double support, the mean displacement of the two
   feet in contact, C2 from its state at the re-plan time ``t_s`` (so the MPC's reference does not jump);
@@ -31,12 +34,16 @@ from reference.gait_plan import Plan
 from reference.planner import assemble_plan, side_of_step
 from reference.validation import check_finite
 
-__all__ = ["MIN_OFFSET_PIECE_SHARE", "remaining_step_displacements", "replan_steps"]
+__all__ = ["MIN_OFFSET_PIECE_SHARE", "MIN_STANCE_CLEARANCE_M", "remaining_step_displacements", "replan_steps"]
 
 #: Shortest CoM-offset piece, as a share of the step period [-]: a mid-double-support knot closer than
 #: this to the re-plan time is skipped (the offset reaches its value at the next knot). A 5 cm change over
 #: half a 0.625 s period peaks at 5.8 * 0.05 / 0.31^2 = 3 m/s^2; over 50 ms it would be 115 m/s^2.
 MIN_OFFSET_PIECE_SHARE = 0.5
+
+#: Least lateral clearance between the soles of a re-planned stance after the moved footsteps [m] (the 1 cm
+#: of the step limits' no-overlap rows, ``reference.StepLimits.sole_clearance_m``).
+MIN_STANCE_CLEARANCE_M = 0.01
 
 
 def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarray]) -> np.ndarray:
@@ -103,6 +110,8 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
                                         f"{fs.t_touchdown_s} s)")
         changes[int(i)] = arr - fs.position_w[:2]
     delta = remaining_step_displacements(n, changes) if changes else np.zeros((n, 2))
+    if changes:
+        _keep_stance_widths(the_plan, delta, max(changes))
 
     t0 = the_plan.t0_s
     by_side = {fs.side: fs for fs in the_plan.initial_stance}
@@ -139,3 +148,27 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
                          amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
                          com_offset=offset, memo=the_plan.memo)
+
+
+def _keep_stance_widths(the_plan: Plan, delta: np.ndarray, last: int) -> None:
+    """Widen, in place, the displacements ``delta`` (n_steps, 2) [m] of the footsteps after ``last`` so that
+    no stance after it is narrower than :data:`MIN_STANCE_CLEARANCE_M` between the soles (or than planned,
+    if that is narrower). The linear fade of :func:`remaining_step_displacements` moves each later footstep
+    less than the one before, which narrows every other stance by the difference: a recovery step 35 cm to
+    the left faded over three steps put the next left sole over the right one, the re-plan was refused and
+    the walk kept a plan it could not follow. Footstep j is pushed sideways, along the left axis of the
+    stance of footsteps j - 1 and j (their mean yaw), to that gap."""
+    steps = the_plan.footsteps
+    least = the_plan.geometry.sole_width_m + MIN_STANCE_CLEARANCE_M
+    for j in range(last + 1, len(steps)):
+        a, b = steps[j - 1], steps[j]
+        if a.side == b.side:
+            continue
+        yaw = 0.5 * (a.yaw_rad + b.yaw_rad)  # the stance's heading (a turning walk's steps are along it)
+        left_a = np.array([-np.sin(yaw), np.cos(yaw)])
+        sign = 1.0 if b.side == "left" else -1.0  # b's side of a
+        gap_old = sign * float((b.position_w[:2] - a.position_w[:2]) @ left_a)
+        gap_new = gap_old + sign * float((delta[j] - delta[j - 1]) @ left_a)
+        gap_min = min(gap_old, least)
+        if gap_new < gap_min:
+            delta[j] += sign * (gap_min - gap_new) * left_a

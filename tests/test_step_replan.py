@@ -8,7 +8,7 @@ import pytest
 from reference import GaitRequest, WalkerGeometry, plan, replan_steps
 from reference.com_offset import ComOffset
 from reference.errors import InvalidParameterError
-from reference.replan import remaining_step_displacements
+from reference.replan import MIN_STANCE_CLEARANCE_M, remaining_step_displacements
 
 #: Finite-difference step [s] (round-off 4 eps |c| / h^2 < 1e-5 m/s^2 for |c| < 3 m).
 H_S = 1e-5
@@ -161,3 +161,27 @@ def test_the_com_reference_can_follow_other_displacements(walk):
         np.testing.assert_allclose(moved, expected, atol=1e-12)
     with pytest.raises(InvalidParameterError, match="com_displacements_xy"):
         replan_steps(walk, {}, t_s=t_s, com_displacements_xy=np.zeros((n - 1, 2)))
+
+
+def test_a_wide_recovery_step_keeps_the_later_soles_apart(walk):
+    """A recovery step 35 cm outward (the swing foot's side): the linear fade alone would move the next
+    footstep of that side further out than the one between them, so that stance would overlap (the
+    planner refused the re-plan); the later soles keep at least the step limits' 1 cm lateral gap, and the
+    moved footstep and the fade of that side stay as they were."""
+    i = 4
+    fs = walk.footsteps[i]
+    left = np.array([-np.sin(fs.yaw_rad), np.cos(fs.yaw_rad)]) * (1.0 if fs.side == "left" else -1.0)
+    target = fs.position_w[:2] + 0.35 * left
+    new = replan_steps(walk, {i: target}, t_s=_mid_swing(walk, i))
+    steps = new.footsteps
+    np.testing.assert_allclose(steps[i].position_w[:2], target, atol=1e-15)
+    least = GEOMETRY.sole_width_m + MIN_STANCE_CLEARANCE_M
+    for a, b in zip(steps[i:-1], steps[i + 1:], strict=True):
+        yaw = 0.5 * (a.yaw_rad + b.yaw_rad)
+        axis = np.array([-np.sin(yaw), np.cos(yaw)]) * (1.0 if b.side == "left" else -1.0)
+        assert (b.position_w[:2] - a.position_w[:2]) @ axis >= least - 1e-12
+    d = np.array([f.position_w[:2] for f in steps]) - np.array([f.position_w[:2] for f in walk.footsteps])
+    # the next footstep (the other side: the fade widens that stance) keeps the linear fade, the one after
+    # it is moved out at least as far as the fade says
+    np.testing.assert_allclose(d[i + 1], 0.35 * left * (8 - i - 1) / (8 - i), atol=1e-12)
+    assert d[i + 2] @ left >= 0.35 * (8 - i - 2) / (8 - i) - 1e-12
