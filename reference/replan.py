@@ -80,7 +80,7 @@ def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarr
 
 
 def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_s: float,
-                 com_displacements_xy: np.ndarray | None = None) -> Plan:
+                 com_displacements_xy: np.ndarray | None = None, require_feasible_com: bool = True) -> Plan:
     """The plan with footsteps ``positions_xy_w`` (index into ``the_plan.footsteps`` -> new (x, y) [m] in
     TS) and the rest of the walk re-planned from them toward the original goal (module docstring).
 
@@ -93,6 +93,9 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
             plan's footsteps) that the CoM reference follows, when they are not the new footsteps' (a
             step-adjusting controller's proposals moving every period would otherwise drag the CoM
             reference along, and the controller's next proposals with it). None: the new footsteps'.
+        require_feasible_com: refuse eq. (3) heights that would need z_ddot <= -g (as :func:`reference.plan`);
+            False accepts them (a wide recovery step after a push: refusing keeps a plan the push made
+            impossible; the MPC's LIP clips such a fall, ``controller.mpc.from_plan``).
 
     Raises:
         InvalidParameterError: a bad index or position, a footstep that has already touched down.
@@ -164,7 +167,8 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
                                    (_values_at(previous_height, mids) + _mean_in_contact(delta))[keep])
     return assemble_plan(r, the_plan.geometry, poses, lo, td, end, the_plan.com_trajectory,
                          amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
-                         com_offset=offset, height_offset=height, memo=the_plan.memo)
+                         com_offset=offset, height_offset=height, memo=the_plan.memo,
+                         require_feasible_com=require_feasible_com)
 
 
 def _values_at(offset: ComOffset | None, t_rel_s: np.ndarray) -> np.ndarray:

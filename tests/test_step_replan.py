@@ -214,3 +214,35 @@ def test_a_wide_recovery_step_keeps_the_later_soles_apart(walk):
     # it is moved out at least as far as the fade says
     np.testing.assert_allclose(d[i + 1], 0.35 * left * (8 - i - 1) / (8 - i), atol=1e-12)
     assert d[i + 2] @ left >= 0.35 * (8 - i - 2) / (8 - i) - 1e-12
+
+
+def test_a_wide_recovery_step_whose_heights_fall_faster_than_g_is_applied_and_clipped_in_the_lip():
+    """A recovery step moved 30 cm outward late in its swing (70 %): the eq. (3) heights of the widened
+    stance, reached by the height offset over what is left of the swing, ask z_ddot < -g: the planner's
+    check refuses that (the walk then kept a plan the push had made impossible, and fell); with
+    require_feasible_com=False the re-plan is made, and the MPC's LIP
+    takes the fall as a CoM carried by 10 % of its weight (the feet's horizontal force falls with their
+    normal force), equal to the plan's z_ddot wherever that is above the floor."""
+    from controller.mpc import MpcProblemConfig
+    from controller.mpc.from_plan import MIN_SUPPORTED_WEIGHT_SHARE, mpc_reference_from_plan
+    from reference.errors import SaddlewalkError
+
+    walk = plan(GaitRequest(speed_mps=0.4, n_steps=7, step_width_m=0.17), GEOMETRY)
+    i = 2
+    fs = walk.footsteps[i]
+    target = {i: fs.position_w[:2] + np.array([0.0, 0.30 if fs.side == "left" else -0.30])}
+    t_s = _mid_swing(walk, i, 0.7)
+    with pytest.raises(SaddlewalkError, match="than g"):
+        replan_steps(walk, target, t_s=t_s)
+    new = replan_steps(walk, target, t_s=t_s, require_feasible_com=False)
+    g = GEOMETRY.gravity_mps2
+    t = np.linspace(t_s, new.t_end_s, 2001)
+    z_ddot = new.sample(t).com_acc_w[:, 2]
+    assert z_ddot.min() < -g  # what the check refused
+    config = MpcProblemConfig()
+    floor = -(1.0 - MIN_SUPPORTED_WEIGHT_SHARE) * g
+    for t_k in np.arange(t_s, fs.t_touchdown_s + 0.3, 0.01):
+        ref = mpc_reference_from_plan(new, float(t_k), config)
+        plan_z_ddot = new.sample(ref.t_s).com_acc_w[:, 2]
+        np.testing.assert_allclose(ref.com_z_ddot_mps2, np.maximum(plan_z_ddot, floor), atol=1e-12)
+        assert np.all(np.isfinite(ref.omega_rps(g)))

@@ -28,6 +28,20 @@ __all__ = ["mpc_reference_from_plan"]
 _CACHES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+#: The least share of its weight the feet are taken to carry in the MPC's LIP [-]: a plan's CoM height that
+#: asks to fall faster than (1 - this) g (a re-plan's eq. 3 heights at a wide recovery step, which the walk
+#: applies rather than keep a plan the push made impossible) is clipped there. The LIP's horizontal
+#: acceleration omega^2 (c - p) = (g + z_ddot) / z (c - p) is the feet's horizontal force over the mass,
+#: which falls with their normal force (friction and the ZMP both scale with it): a CoM carried by 10 % of
+#: its weight is nearly ballistic, as the LIP then says, instead of an error (omega^2 <= 0).
+MIN_SUPPORTED_WEIGHT_SHARE = 0.1
+
+
+def supported_z_ddot_floor(gravity_mps2: float) -> float:
+    """The least CoM z acceleration the MPC's LIP is given [m/s^2]: -(1 - MIN_SUPPORTED_WEIGHT_SHARE) g."""
+    return -(1.0 - MIN_SUPPORTED_WEIGHT_SHARE) * float(gravity_mps2)
+
+
 class _KnotRows:
     """Validated per-knot rows of one plan and sampling setup, packed one row per knot (W,): CoM (x, y)
     [m], velocity [m/s], ZMP reference [m], height above the ground [m], its acceleration [m/s^2], then
@@ -38,6 +52,7 @@ class _KnotRows:
 
     def __init__(self, plan: Any, config: MpcProblemConfig, bos_params: Any, ground_z_m: float) -> None:
         self.plan, self.ground_z_m = plan, float(ground_z_m)
+        self.min_z_ddot = supported_z_ddot_floor(config.gravity_mps2)
         self.n_s, self.n_b = n_s, n_b = config.n_support_rows, config.n_bos_rows
         o = self._STATE
         self.cols = {"support_a": slice(o, o + 2 * n_s), "support_b": slice(o + 2 * n_s, o + 3 * n_s),
@@ -70,7 +85,7 @@ class _KnotRows:
         out[:, 2:4] = s.com_vel_w[:, :2]
         out[:, 4:6] = s.zmp_ref_w
         out[:, 6] = s.com_w[:, 2] - self.ground_z_m
-        out[:, 7] = s.com_acc_w[:, 2]
+        np.maximum(s.com_acc_w[:, 2], self.min_z_ddot, out=out[:, 7])
         out[:, self._STATE:] = self.poly[p]
         state = out[:, :self._STATE]
         if not (np.isfinite(state).all() and (state[:, 6] > 0.0).all() and self.poly_valid[p].all()):
@@ -190,7 +205,8 @@ def _reference_from_sample(plan: Any, t: np.ndarray, config: MpcProblemConfig, b
         com_vel_w=np.asarray(s.com_vel_w)[:, :2],
         zmp_w=np.asarray(s.zmp_ref_w),
         com_z_m=np.asarray(s.com_w)[:, 2] - ground_z_m,
-        com_z_ddot_mps2=np.asarray(s.com_acc_w)[:, 2],
+        com_z_ddot_mps2=np.maximum(np.asarray(s.com_acc_w)[:, 2],
+                                   supported_z_ddot_floor(config.gravity_mps2)),
         support_a=sup_a,
         support_b=sup_b,
         bos_a=bos_a,

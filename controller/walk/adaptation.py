@@ -13,8 +13,8 @@ step-adjusting MPC, or a test). :class:`StepAdapter` turns them into
 :class:`StepAdaptationHook` does it at every MPC period of a :class:`controller.walk.Walk`, before the
 solve (so with the previous period's MPC solution): the walk then samples the new plan from that tick on,
 :func:`with_swings` putting each retargeted swing over its window. A re-plan that fails the plan's checks
-(soles overlapping, legs too short, a CoM falling faster than g) is rejected: the current plan is kept and
-the rejection counted.
+(soles overlapping, legs too short; a CoM falling faster than g only with
+``StepAdaptationConfig.refuse_falling_com``) is rejected: the current plan is kept and the rejection counted.
 """
 
 from __future__ import annotations
@@ -77,6 +77,13 @@ class StepAdaptationConfig:
             only when asked to move further than this from its nominal position [m], so that an
             undisturbed walk stops where it was commanded (the MPC's proposals there differ from the plan
             by 2-4 cm without a push); a real recovery step is taken in full.
+        refuse_falling_com: refuse a re-plan whose eq. (3) CoM heights would need z_ddot <= -g. Off by
+            default: a recovery step 30 cm outward after a 0.45 m/s push widens the stance so much that
+            the eq. (3) pendula, blended over the 0.125 s double support, ask -11 to -12 m/s^2 at its
+            touchdown; refusing kept the plan the push had made impossible (the walk fell), while the
+            MPC's LIP takes such a fall as a CoM carried by 10 % of its weight
+            (``controller.mpc.from_plan.MIN_SUPPORTED_WEIGHT_SHARE``) and the whole-body QP tracks the
+            height as its unilateral contacts allow.
     """
 
     min_change_m: float = 0.005
@@ -84,6 +91,7 @@ class StepAdaptationConfig:
     max_lead_s: float = 0.0
     follow_deadband_m: float = 0.05
     closing_deadband_m: float = 0.05
+    refuse_falling_com: bool = False
 
     def __post_init__(self) -> None:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
@@ -230,7 +238,8 @@ class StepAdapter:
         if not run and np.allclose(com_follows, self._com_follows, rtol=0.0, atol=_SAME_M):
             return None
         try:
-            new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows)
+            new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows,
+                               require_feasible_com=self.config.refuse_falling_com)
         except SaddlewalkError as err:
             self.n_rejected += 1
             first = min(run) if run else -1
