@@ -1,11 +1,16 @@
 """Push recovery study (issue 12): the largest survivable 0.1 s push on Talos walking at 0.4 m/s.
 
-Usage: ``python bench/push.py [--quick] [--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]``.
+Usage: ``python bench/push.py [--quick] [--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]
+[--directions D,..] [--phases P,..] [--tol-dv DV] [--max-dv DV] [--sets zmp,zmp+mos] [--no-fixed]
+[--no-adapted] [--targets]``.
 Protocol (``controller.study.push``): 7-step walks pushed during the third step, at 20 / 45 / 70 % of its
 single support and at mid double support, in eight directions relative to the stance foot; bisection in
 velocity change dv = impulse / mass to 0.02 m/s; the worst phase counts. Each constraint set (``zmp``,
 ``zmp+mos``) runs with fixed footsteps and, when ``WalkConfig.step_adaptation`` exists, with step adaptation.
-``--quick`` (4 directions, one phase, to 0.1 m/s) checks the machinery in a few minutes. A study, not a
+``--quick`` (4 directions, one phase, to 0.1 m/s) checks the machinery in a few minutes. The options after
+``--json`` run a part of the study (say which in a report). ``--targets`` walks each cell once, at issue 12's
+target velocity change of its direction (:data:`TARGETS_DV_MPS`), instead of bisecting: JSON
+``push_targets_met`` (by constraint set and footsteps, direction: survived at every phase). A study, not a
 timing: exempt from the one-minute rule; it prints its own run time. Results are resumable (``--out``).
 """
 
@@ -26,9 +31,11 @@ from controller.study.push import (
     PHASES,
     PushProtocol,
     format_push_table,
+    push_config,
     run_push_study,
     worst_by_direction,
 )
+from controller.study.runner import Cell, run_cells
 from controller.walk import WalkConfig
 from controller.walk.summary import cpu_model
 from reference import GaitRequest
@@ -41,6 +48,51 @@ NO_ADAPTATION_NOTE = (f"WalkConfig has no boolean field {ADAPTATION_FIELD!r}: pu
                       "is null; push_dv_fixed_mps is the walk as it is. The MPC's StepAdaptation "
                       "(mpc.problem.step_adaptation) can be passed as a variant override to "
                       "controller.study.push.run_push_study")
+
+
+#: Issue 12's targets: the survivable velocity change [m/s] by direction (worst phase counted).
+TARGETS_DV_MPS = {"outward": 0.45, "inward": 0.30, "forward": 0.60, "backward": 0.60}
+
+
+def _csv(text: str) -> tuple[str, ...]:
+    return tuple(part.strip() for part in text.split(",") if part.strip())
+
+
+def _target_cells(base: WalkConfig, protocol: PushProtocol,
+                  variants: dict[str, dict[str, object]]) -> list[Cell]:
+    """One walk per variant x direction x phase, pushed at the direction's target dv."""
+    from controller.study.fields import apply_overrides
+    from robots import load_robot
+
+    base = with_field(base, "gait.n_steps", protocol.n_steps)
+    mass_kg = load_robot(base.robot).mass_kg
+    cells = []
+    for variant, overrides in variants.items():
+        config = apply_overrides(base, overrides)
+        for direction in protocol.directions:
+            if direction not in TARGETS_DV_MPS:
+                raise InvalidParameterError("--directions", direction,
+                                            f"one of {tuple(TARGETS_DV_MPS)} with --targets")
+            dv = TARGETS_DV_MPS[direction]
+            for phase in protocol.phases:
+                pushed = push_config(config, protocol, direction, phase, dv, mass_kg=mass_kg)
+                labels = {"variant": variant, "direction": direction, "phase": phase, "dv_mps": dv}
+                cells.append(Cell(labels, config=pushed))
+    return cells
+
+
+def _targets_met(report_cells: list[dict[str, object]]) -> dict[str, dict[str, object]]:
+    """variant -> direction -> {"dv_mps", "survived_phases", "failed_phases", "met"}."""
+    out: dict[str, dict[str, object]] = {}
+    for c in report_cells:
+        fresh = {"dv_mps": c["cell.dv_mps"], "survived_phases": [], "failed_phases": []}
+        entry = out.setdefault(str(c["cell.variant"]), {}).setdefault(str(c["cell.direction"]), fresh)
+        key = "survived_phases" if c.get("survived") else "failed_phases"
+        entry[key].append(c["cell.phase"])  # type: ignore[union-attr]
+    for by_dir in out.values():
+        for entry in by_dir.values():
+            entry["met"] = not entry["failed_phases"]  # type: ignore[index]
+    return out
 
 
 def _has_adaptation(base: WalkConfig) -> bool:
@@ -60,6 +112,15 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--scheduler", default=None)
     parser.add_argument("--out", type=Path, default=Path("out/bench_push"))
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--directions", type=_csv, default=None, help="a part of the study: these directions")
+    parser.add_argument("--phases", type=_csv, default=None, help="these phases (ssNN, ds)")
+    parser.add_argument("--tol-dv", type=float, default=None, help="bisection tolerance [m/s]")
+    parser.add_argument("--max-dv", type=float, default=None, help="bisection upper end [m/s]")
+    parser.add_argument("--sets", type=_csv, default=CONSTRAINT_SETS, help="constraint sets")
+    parser.add_argument("--no-fixed", action="store_true", help="skip the fixed-footstep variants")
+    parser.add_argument("--no-adapted", action="store_true", help="skip the step-adaptation variants")
+    parser.add_argument("--targets", action="store_true",
+                        help="one walk per cell at issue 12's target dv of its direction (no bisection)")
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     if args.quick:
@@ -67,15 +128,27 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
                                 max_dv_mps=0.8, tol_dv_mps=0.1)
     else:
         protocol = PushProtocol(directions=tuple(DIRECTIONS), phases=PHASES, duration_s=0.1)
+    part = {k: v for k, v in (("directions", args.directions), ("phases", args.phases),
+                              ("tol_dv_mps", args.tol_dv), ("max_dv_mps", args.max_dv)) if v is not None}
+    if part:
+        protocol = PushProtocol(**{**protocol.__dict__, **part})
     base = WalkConfig(gait=GaitRequest(speed_mps=0.4))
     adaptation = _has_adaptation(base)
+    sets = tuple(cs for cs in CONSTRAINT_SETS if cs in args.sets)
+    if not sets or len(sets) != len(args.sets):
+        raise InvalidParameterError("--sets", args.sets, f"some of {CONSTRAINT_SETS}")
     variants: dict[str, dict[str, object]] = {}
-    for cs in CONSTRAINT_SETS:
+    for cs in sets:
         fixed = {"mpc.problem.constraint_set": cs, **({ADAPTATION_FIELD: False} if adaptation else {})}
-        variants[f"{cs} fixed"] = fixed
-        if adaptation:
+        if not args.no_fixed:
+            variants[f"{cs} fixed"] = fixed
+        if adaptation and not args.no_adapted:
             variants[f"{cs} adapted"] = {"mpc.problem.constraint_set": cs, ADAPTATION_FIELD: True}
-    out_dir = args.out / ("quick" if args.quick else "full")
+    if not variants:
+        raise InvalidParameterError("--no-fixed / --no-adapted", "both", "at least one kind of footsteps")
+    out_dir = args.out / ("quick" if args.quick else "targets" if args.targets else "full")
+    if args.targets:
+        return _run_targets(args, base, protocol, variants, out_dir, t0)
     with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:
         print(f"push study on {cpu_model()}: {len(variants)} variants x {len(protocol.directions)} "
               f"directions x {len(protocol.phases)} phases, {engine.workers} workers ({engine.kind}) -> "
@@ -83,17 +156,20 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         results, report = run_push_study(base, protocol, out_dir, engine, variants=variants)
     print(format_push_table(results, protocol.phases))
     figures = plot_results(out_dir)
-    by_set = {cs: {"push_dv_mps": worst_by_direction(results, f"{cs} adapted") if adaptation else None,
-                   "push_dv_fixed_mps": worst_by_direction(results, f"{cs} fixed")} for cs in CONSTRAINT_SETS}
+    ran = {r.variant for r in results}
+    by_set = {cs: {key: worst_by_direction(results, f"{cs} {kind}") if f"{cs} {kind}" in ran else None
+                   for key, kind in (("push_dv_mps", "adapted"), ("push_dv_fixed_mps", "fixed"))}
+              for cs in sets}
     run_time_s = time.perf_counter() - t0
+    default = by_set.get(DEFAULT_SET, {})
     out: dict[str, object] = {
-        "push_dv_mps": by_set[DEFAULT_SET]["push_dv_mps"],
-        "push_dv_fixed_mps": by_set[DEFAULT_SET]["push_dv_fixed_mps"],
+        "push_dv_mps": default.get("push_dv_mps"),
+        "push_dv_fixed_mps": default.get("push_dv_fixed_mps"),
         "push_dv_by_constraints": by_set,
         "note": "" if adaptation else NO_ADAPTATION_NOTE,
         "protocol": {"speed_mps": 0.4, "duration_s": protocol.duration_s, "phases": list(protocol.phases),
                      "directions": list(protocol.directions), "tol_dv_mps": protocol.tol_dv_mps,
-                     "max_dv_mps": protocol.max_dv_mps, "quick": args.quick},
+                     "max_dv_mps": protocol.max_dv_mps, "quick": args.quick, "variants": list(variants)},
         "walks_run": report.n_run,
         "walks_reused": report.n_skipped,
         "errors": report.n_errors,
@@ -104,6 +180,34 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     print(f"run time {run_time_s:.0f} s ({report.n_run} walks run, {report.n_skipped} reused from {out_dir})")
     if out["note"]:
         print(f"note: {out['note']}")
+    if args.json:
+        print(json.dumps(out))
+    return out
+
+
+def _run_targets(args: argparse.Namespace, base: WalkConfig, protocol: PushProtocol,
+                 variants: dict[str, dict[str, object]], out_dir: Path, t0: float) -> dict[str, object]:
+    """``--targets``: one walk per cell at its direction's target dv; prints and returns what survived."""
+    cells = _target_cells(base, protocol, variants)
+    with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:
+        print(f"push targets on {cpu_model()}: {len(cells)} walks ({len(variants)} variants x "
+              f"{len(protocol.directions)} directions x {len(protocol.phases)} phases), {engine.workers} "
+              f"workers ({engine.kind}) -> {out_dir}", flush=True)
+        report = run_cells(cells, out_dir, engine)
+    met = _targets_met(report.cells)
+    for variant, by_dir in met.items():
+        for direction, entry in by_dir.items():
+            print(f"{variant:16s} {direction:9s} dv {entry['dv_mps']:.2f} m/s: "
+                  f"{'met' if entry['met'] else 'NOT met'} (fell at {entry['failed_phases'] or 'none'})")
+    run_time_s = time.perf_counter() - t0
+    out: dict[str, object] = {
+        "push_targets_met": met, "targets_dv_mps": TARGETS_DV_MPS,
+        "protocol": {"speed_mps": 0.4, "duration_s": protocol.duration_s, "phases": list(protocol.phases),
+                     "directions": list(protocol.directions), "variants": list(variants)},
+        "walks_run": report.n_run, "walks_reused": report.n_skipped, "errors": report.n_errors,
+        "run_time_s": round(run_time_s, 1), "cpu": cpu_model(),
+    }
+    print(f"run time {run_time_s:.0f} s ({report.n_run} walks run, {report.n_skipped} reused from {out_dir})")
     if args.json:
         print(json.dumps(out))
     return out
