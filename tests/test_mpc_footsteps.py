@@ -54,7 +54,9 @@ class Run:
 
 
 def closed_loop(cfg: MpcConfig, push_vel_mps: tuple[float, float], t_start_s: float = 1.7,
-                t_end_s: float = 4.5) -> Run:
+                t_end_s: float = 4.5, stop_err_m: float = np.inf) -> Run:
+    """The exact LIP under the MPC from ``t_start_s`` to ``t_end_s``, or until the CoM is ``stop_err_m``
+    off the plan (a diverged LIP only diverges further: no need to simulate it to the end)."""
     mpc = Mpc(cfg)
     s0 = GAIT.sample(t_start_s)
     pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
@@ -71,6 +73,8 @@ def closed_loop(cfg: MpcConfig, push_vel_mps: tuple[float, float], t_start_s: fl
         err.append(np.linalg.norm(pos - ref.com_pos_w[0]))
         sols.append(sol)
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+        if err[-1] > stop_err_m:
+            break
     return Run(np.array(ts), np.array(err), sols, moved, vel)
 
 
@@ -184,10 +188,9 @@ def test_kick_that_topples_fixed_footsteps_is_recovered_by_stepping(
     """A 0.1 s-scale kick mid stance: with fixed footsteps the XCoM leaves every support the walk will
     have and the CoM diverges (metres off); with the next two footsteps free the MPC steps and the CoM
     returns to the plan: bounded, back within 2 cm and slow, with every ZMP inside its moved polygon."""
-    runs = {name: closed_loop(config(step_adaptation=ad), push_vel_mps)
-            for name, ad in (("fixed", None), ("adapt", ADAPT))}
-    assert runs["fixed"].com_err_m.max() > 2.0  # toppled: the LIP diverges
-    adapt = runs["adapt"]
+    fixed = closed_loop(config(), push_vel_mps, stop_err_m=2.0)
+    assert fixed.com_err_m.max() > 2.0  # toppled: the LIP diverges (the run stops there)
+    adapt = closed_loop(config(step_adaptation=ADAPT), push_vel_mps)
     assert adapt.com_err_m.max() < 0.3
     assert adapt.com_err_m[-1] < 0.02
     assert np.linalg.norm(adapt.final_vel_mps - GAIT.sample(adapt.t_s[-1])["com_vel_w"][0]) < 0.1
