@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
+from unittest import mock
 
 import nbclient
 import nbformat
@@ -13,6 +15,9 @@ pytestmark = pytest.mark.slow  # started first under xdist (tests/conftest.py)
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 TIMEOUT_S = 900  # per cell: a guard against a hung kernel, not a speed bound (the longest cell takes ~30 s)
+#: The notebooks' test mode, read by the kernel: notebook 02 runs only the kick magnitudes its checks read,
+#: the weakest of each claim (0.1, 0.2, 0.3 m/s: 24 of its 40 kick runs; 0.3 m/s already topples, 0.4 too).
+QUICK_ENV = {"SADDLEWALK_NOTEBOOK_QUICK": "1"}
 
 
 def _execute(name: str) -> nbformat.NotebookNode:
@@ -20,7 +25,8 @@ def _execute(name: str) -> nbformat.NotebookNode:
     client = nbclient.NotebookClient(
         nb, kernel_name="python3", timeout=TIMEOUT_S, resources={"metadata": {"path": str(NOTEBOOKS)}}
     )
-    client.execute()  # raises CellExecutionError on the first failing cell
+    with mock.patch.dict(os.environ, QUICK_ENV):  # the kernel inherits this process's environment
+        client.execute()  # raises CellExecutionError on the first failing cell
     return nb
 
 
