@@ -163,7 +163,7 @@ class RobotConfig:
     gait: GaitDefaults = GaitDefaults()
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
-    mpc_overrides: tuple[tuple[str, float], ...] = ()
+    mpc_overrides: tuple[tuple[str, float | str], ...] = ()
 
     def __post_init__(self) -> None:
         if self.box_urdf_file is None and self.sole is None:
@@ -230,6 +230,10 @@ _ICUB_COMMON = {
     # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The base frame
     # (root_link) has x backward: the pelvis task, which wants x forward, is off; the chest task holds.
     "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.0)),
+    # MPC knots on the regular grid: with knots on the contact events (the MPC's default since
+    # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
+    # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
+    "mpc_overrides": (("knot_alignment", "grid"),),
 }
 
 # Unitree G1 (example-robot-data's g1_description, 29 joints, no SRDF). Each foot carries four 5 mm
@@ -274,7 +278,10 @@ _G1_COMMON = {
     "wbc_overrides": (("cop_margin_m", 0.005), ("osqp_max_iter", 4000)),
     # with Talos' CoM weight (10) the MPC's CoM falls behind the plan by 1 cm per 2 steps and the walk
     # falls at step 9; 30 holds it (20 steps, 0.0 cm final error)
-    "mpc_overrides": (("w_com_pos", 30.0),),
+    # MPC knots on the regular grid: with knots on the contact events (the MPC's default since
+    # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
+    # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
+    "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "grid")),
 }
 
 ROBOT_CONFIGS: dict[str, RobotConfig] = {
