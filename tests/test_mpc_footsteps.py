@@ -293,6 +293,9 @@ def test_adaptation_needs_footsteps_and_the_diamond() -> None:
         MpcProblemConfig(step_adaptation=ADAPT, n_bos_rows=8)
     with pytest.raises(InvalidParameterError, match="n_footsteps"):
         StepAdaptation(limits=LIMITS, n_footsteps=0)
+    for depth in (0.0, -0.01, float("nan")):
+        with pytest.raises(InvalidParameterError, match="steer_depth_m"):
+            StepAdaptation(limits=LIMITS, steer_depth_m=depth)
     with pytest.raises(InvalidParameterError, match="max_width_m"):
         StepLimits(max_forward_m=0.3, max_backward_m=0.1, min_width_m=0.3, max_width_m=0.2)
     with pytest.raises(InvalidParameterError, match="t_touchdown_s"):

@@ -11,6 +11,9 @@ difference of that size in the expansion point moves the QP's solution by as lit
 
 from __future__ import annotations
 
+import dataclasses
+
+import casadi as ca
 import numpy as np
 import pytest
 from lip_gait import LipGait
@@ -38,6 +41,65 @@ def _casadi_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: f
     return np.hstack([np.asarray(v) for v in LIN(xi, c1, c2, a_m, e_m)])
 
 
+def _held_axis_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float,
+                             e_m: float) -> np.ndarray:
+    """(4, 7) as :func:`_casadi_linearisation` with the pair's axis u held at its value at (c1, c2): the CoPs
+    move the diamond's centre and half-length b = |c2 - c1| / 2 + e only (CasADi, from the eq. 9 rows)."""
+    x, p1, p2 = ca.SX.sym("xi", 2), ca.SX.sym("c1", 2), ca.SX.sym("c2", 2)
+    u = (c2 - c1) / np.linalg.norm(c2 - c1)
+    v = np.array([u[1], -u[0]])
+    r = x - 0.5 * (p1 + p2)
+    b = 0.5 * ca.norm_2(p2 - p1) + e_m
+    scale = 1.0 / ca.sqrt(1.0 / a_m**2 + 1.0 / b**2)
+    g = ca.vertcat(*[(sx * ca.dot(r, v) / a_m + sy * ca.dot(r, u) / b - 1.0) * scale
+                     for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1))])
+    f = ca.Function("held", [x, p1, p2], [g, ca.jacobian(g, x), ca.jacobian(g, p1), ca.jacobian(g, p2)])
+    return np.hstack([np.asarray(m) for m in f(xi, c1, c2)])
+
+
+def _steered_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float, e_m: float,
+                           w: float) -> np.ndarray:
+    """The expansion the QP gets with steering weight w: the turn of the axis scaled by w (the Jacobian is
+    affine in that part: held axis + w (exact - held))."""
+    held = _held_axis_linearisation(xi, c1, c2, a_m, e_m)
+    return held + w * (_casadi_linearisation(xi, c1, c2, a_m, e_m) - held)
+
+
+def test_outside_rows_do_not_turn_the_pair() -> None:
+    """``StepAdaptation.steer_depth_m``: a test whose XCoM expansion point is inside its shrunk BoS by the
+    depth or more gets the exact Jacobian; one on or beyond the edge gets the held-axis one (CasADi's, to
+    1e-12), linear in between. What the held axis means: a touchdown c2 moved across the pair (along v)
+    moves the diamond by half of it and does not turn it (dg/dc2 . v = -dg/dxi . v / 2); the exact rows
+    add the turn, which for a point 0.3 m across a Talos-sized diagonal pair (a = 5.25 cm, a 0.25 m step
+    0.17 m wide) halves that gradient (measured: -0.233 against -0.484 per m)."""
+    a_m, e_m, depth = 0.0525, 0.05, 0.01
+    c1, c2 = np.array([0.0, 0.085]), np.array([0.25, -0.085])
+    u = (c2 - c1) / np.linalg.norm(c2 - c1)
+    mid = 0.5 * (c1 + c2)
+    cases = {"inside": mid + 0.02 * u, "edge": None, "across": mid + 0.3 * np.array([u[1], -u[0]])}
+    bound = np.zeros((1, 1, 4))
+    for name, xi in cases.items():
+        if xi is None:  # a point whose worst row is -depth / 2: half way
+            g0 = _casadi_linearisation(mid, c1, c2, a_m, e_m)[:, 0]
+            bound[:] = -g0.max() - 0.5 * depth
+            xi = mid
+        else:
+            bound[:] = 0.0
+        out, steer = np.empty((1, 1, 4, 7)), np.empty((1, 1))
+        diamond_linearisations_into(np.array([xi, xi]), np.array([[c1, c2]] * 2), np.zeros((2, 2, 1)),
+                                    np.zeros((1, 2)), a_m, e_m, MIN_COP_DISTANCE_M, bound, depth, steer, out)
+        want_w = {"inside": 1.0, "edge": 0.5, "across": 0.0}[name]
+        assert steer[0, 0] == pytest.approx(want_w, abs=1e-12)
+        np.testing.assert_allclose(out[0, 0], _steered_linearisation(xi, c1, c2, a_m, e_m, want_w), rtol=0,
+                                   atol=TOL_M)
+    exact = _casadi_linearisation(cases["across"], c1, c2, a_m, e_m)
+    held = _held_axis_linearisation(cases["across"], c1, c2, a_m, e_m)
+    worst, v = int(np.argmax(exact[:, 0])), np.array([u[1], -u[0]])
+    assert held[worst, 5:7] @ v == pytest.approx(-0.5 * held[worst, 1:3] @ v, abs=1e-12)
+    assert exact[worst, 5:7] @ v == pytest.approx(-0.233, abs=1e-3)
+    assert held[worst, 5:7] @ v == pytest.approx(-0.484, abs=1e-3)
+
+
 def test_compiled_bos_linearisation_is_casadis() -> None:
     """The QP's expansion of the eq. 9 rows (``step_kernels.diamond_linearisations_into``, derivatives by
     hand) equals CasADi's derivatives of the symbolic rows to 1e-12 at random points and CoP pairs, also
@@ -49,9 +111,10 @@ def test_compiled_bos_linearisation_is_casadis() -> None:
         step = rng.uniform(-0.4, 0.4, 2) if case % 8 else rng.uniform(-0.6, 0.6, 2) * MIN_COP_DISTANCE_M
         cops = np.array([[c1, c1 + step]] * 2)  # knots 0, 1 (fixed CoPs): xi_lin[1] against knot 1's BoS
         a_m, e_m = rng.uniform(0.03, 0.15), rng.uniform(0.0, 0.2)
-        out = np.empty((1, 1, 4, 7))
+        out, steer = np.empty((1, 1, 4, 7)), np.empty((1, 1))
         diamond_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
-                                    MIN_COP_DISTANCE_M, out)
+                                    MIN_COP_DISTANCE_M, np.zeros((1, 1, 4)), 0.0, steer, out)
+        assert steer[0, 0] == 1.0
         want = _casadi_linearisation(xi, *cops[1], a_m, e_m)
         np.testing.assert_allclose(out[0, 0], want, rtol=0, atol=TOL_M)
 
@@ -88,9 +151,18 @@ def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolut
     assert np.array_equal(p[sl["support_b"]], sup_b[:k].ravel())
     cops_lin = lay.cop_fixed + lay.cop_w @ f_lin  # the BoS expansion at (xi_lin_k, CoPs of knot j = k, k - 1)
     lin = p[sl["bos_lin"]].reshape(k, 2, 4, 7)
+    bound = p[sl["margin"]][0] - p[sl["mos_relax"]].reshape(k, 2, 4)
+    depth = mpc.config.problem.step_adaptation.steer_depth_m
     for kk in range(1, k + 1):
         for jj, j in enumerate((kk, kk - 1)):
             want = _casadi_linearisation(xi_lin[kk], *cops_lin[j], GAIT.bos_a_m, GAIT.bos_e_m)
+            # the axis' turn scaled by the steering weight of the test's violation (StepAdaptation)
+            # (to 1e-12 m / depth: the weight divides the rows' rounding by the 1 cm depth)
+            w = 1.0 if depth is None else float(np.clip(-(want[:, 0] + bound[kk - 1, jj]).max() / depth,
+                                                         0.0, 1.0))
+            assert mpc._steps.steer[kk - 1, jj] == pytest.approx(w, abs=TOL_M / (depth or 1.0))
+            want = _steered_linearisation(xi_lin[kk], *cops_lin[j], GAIT.bos_a_m, GAIT.bos_e_m,
+                                          float(mpc._steps.steer[kk - 1, jj]))
             np.testing.assert_allclose(lin[kk - 1, jj], want, rtol=0, atol=TOL_M)
     # the report: the QP's ZMPs pulled into the polygons moved with the footsteps F
     f_xy = mpc._z_sol[mpc.problem.var["F"]].reshape(-1, 2)
@@ -120,8 +192,13 @@ def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolut
 @pytest.mark.parametrize("kick_mps", [(0.0, 0.0), (0.0, -0.5)], ids=["walk", "lateral-kick"])
 def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps: tuple[float, float]) -> None:
     """150 closed-loop solves each (the kick at 2.2 s mid stance moves the footsteps by decimetres and
-    projects ZMPs): every packed and reported number equals its formula to 1e-12 m."""
-    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT)))
+    projects ZMPs): every packed and reported number equals its formula to 1e-12 m. The kicked run holds
+    the axis of the pairs whose XCoM is outside (``StepAdaptation.steer_depth_m`` = 1 cm), so that both
+    expansions are checked; it exercises the held axis (some weights below 1)."""
+    depth = None if kick_mps == (0.0, 0.0) else 0.01
+    adapt = dataclasses.replace(ADAPT, steer_depth_m=depth)
+    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
+    held = 0
     s0 = GAIT.sample(1.7)
     pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
     moved: dict[int, np.ndarray] = {}
@@ -134,6 +211,7 @@ def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps:
         sol = mpc.solve(pos, vel, ref)
         assert not sol.fallback
         _check_solve(mpc, ref, pos, vel, prev, sol)
+        held += int((mpc._steps.steer < 1.0).sum())
         projected += not np.array_equal(sol.zmp, mpc._u_sol.reshape(-1, 2))
         planned = GAIT.footsteps_w[list(sol.footstep_indices)]
         max_move = max(max_move, np.abs(sol.footsteps_xy_w - planned).max())
@@ -141,4 +219,6 @@ def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps:
         prev = sol
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
     if kick_mps != (0.0, 0.0):  # the recorded solves did exercise the projection and the moving footsteps
-        assert projected > 0 and max_move > 0.1
+        assert projected > 0 and max_move > 0.1 and held > 0
+    else:
+        assert held == 0

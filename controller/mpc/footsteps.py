@@ -69,6 +69,20 @@ class StepAdaptation:
             The planned gait's XCoM leaves the thin double-support diamond by 2-5 cm (README, eq. 9): on a
             tracked gait that moved every footstep 3-10 cm longer than planned, and an undisturbed 0.6 m/s
             Talos walk fell with it. False: the BoS as it is.
+        steer_depth_m: how far inside its BoS an eq. 9 test's XCoM must be for its rows to turn the CoP
+            pair [m]; None (default): everywhere, the exact first-order expansion. The rows' CoP Jacobian
+            has two parts: the pair moving the diamond's centre and half-length, and the pair turning
+            its axis u (the du/dc terms, times the lever arm |xi - m|). With v the test's worst row plus
+            the margin less its relaxation at the expansion point (v <= 0: the XCoM inside the shrunk
+            BoS), the turn is scaled by w = clip(-v / depth, 0, 1): exact from the depth inside on, the
+            axis held from the edge out (``StepNumbers.steer``; the rows' values and XCoM gradient stay
+            exact). Measured on Talos (README, push protocol (c)), 0.01: after an inward 0.30 m/s push
+            at 20 % of single support the exact rows of the thin diamond (2 a = 0.105 m across its pair)
+            cover the XCoM by turning the pair toward it (the footsteps 23 cm forward and 27 cm back)
+            and the robot falls, the held axis moves the next footstep 32-36 cm out and 3 cm back and
+            the walk completes; but over the 16 at-target cells it survives 3 against 8, the outward
+            and forward pushes falling in the closing stance after a recovery like ``zmp``'s. Not on by
+            default for that.
     """
 
     limits: StepLimits
@@ -77,6 +91,7 @@ class StepAdaptation:
     min_time_to_touchdown_s: float = 0.1
     max_change_per_solve_m: float = 0.05
     mos_from_reference: bool = True
+    steer_depth_m: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -87,6 +102,8 @@ class StepAdaptation:
         check_positive("w_footstep", self.w_footstep)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
         check_positive("max_change_per_solve_m", self.max_change_per_solve_m)
+        if self.steer_depth_m is not None:
+            check_positive("steer_depth_m", self.steer_depth_m)
         if not isinstance(self.mos_from_reference, bool):
             raise InvalidParameterError("mos_from_reference", self.mos_from_reference, "a bool")
 

@@ -167,7 +167,7 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
 
 @njit(cache=True)
 def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, a_m: float,
-             e_m: float, min_cop_distance_m: float, g: np.ndarray, jac: np.ndarray) -> None:
+             e_m: float, min_cop_distance_m: float, turn: float, g: np.ndarray, jac: np.ndarray) -> None:
     """The 4 eq. 9 rows g of one point against the diamond of one CoP pair (the formula of
     ``controller.mpc.step_bos.diamond_rows``, same operations) and, unless ``jac`` is empty, their
     Jacobian (4, 6) in (xi, c1, c2) (by hand; ``step_bos.diamond_linearisation`` is CasADi's of the same
@@ -175,7 +175,8 @@ def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2
     b = L / 2 + e, S = (1/a^2 + 1/b^2)^(-1/2) and N = s_x (r.v)/a + s_y (r.u)/b - 1, g = N S:
     dg/dxi = S (s_x v/a + s_y u/b); dg/dd = S dN/dd + N (S^3/b^3) db/dd with du/dd = (I - u dL/dd')/L,
     dL/dd = u (0 where L is held at the minimum), db/dd = dL/dd / 2; dg/dc1 = -dg/dxi/2 - dg/dd and
-    dg/dc2 = -dg/dxi/2 + dg/dd."""
+    dg/dc2 = -dg/dxi/2 + dg/dd. ``turn`` scales the part of dg/dd that turns the axis u (the du/dd terms;
+    1: the exact Jacobian, 0: the axis held, the CoPs moving the diamond's centre and length only)."""
     dx, dy = c2_x - c1_x, c2_y - c1_y
     raw = math.sqrt(dx * dx + dy * dy)
     length = max(raw, min_cop_distance_m)
@@ -189,8 +190,8 @@ def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2
     # du/dd (rows: u_x, u_y; columns: d_x, d_y)
     uxx, uxy = (1.0 - ux * lx) / length, -ux * ly / length
     uyx, uyy = -uy * lx / length, (1.0 - uy * ly) / length
-    along_x, along_y = rx * uxx + ry * uyx, rx * uxy + ry * uyy  # d(r.u)/dd at fixed r
-    across_x, across_y = rx * uyx - ry * uxx, rx * uyy - ry * uxy  # d(r.v)/dd
+    along_x, along_y = turn * (rx * uxx + ry * uyx), turn * (rx * uxy + ry * uyy)  # d(r.u)/dd at fixed r
+    across_x, across_y = turn * (rx * uyx - ry * uxx), turn * (rx * uyy - ry * uxy)  # d(r.v)/dd
     ds_db = scale**3 / b**3
     for r in range(4):
         sx = 1.0 if r < 2 else -1.0
@@ -218,18 +219,26 @@ def diamond_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m:
     no_jac = np.empty((0, 6))
     for n in range(xi.shape[0]):
         _diamond(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], a_m, e_m,
-                 min_cop_distance_m, out[n], no_jac)
+                 min_cop_distance_m, 1.0, out[n], no_jac)
 
 
 @njit(cache=True)
 def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray,
                                 f_lin: np.ndarray, a_m: float, e_m: float, min_cop_distance_m: float,
+                                bound_m: np.ndarray, steer_depth_m: float, steer: np.ndarray,
                                 out: np.ndarray) -> None:
     """The QP's expansion of its eq. 9 rows (``controller.mpc.step_problem.bos_rows``): for each knot
     k = 1..K and each BoS it is tested against (j = k, then k - 1 with ``out.shape[1]`` == 2), the rows g0
     and their Jacobians at xi_lin[k] (K+1, 2) and knot j's CoP pair with the footsteps at ``f_lin``
     (n_f, 2) (c_i = cop_fixed[j, i] + sum_s cop_w[j, i, s] F_s), into ``out`` (K, n_per, 4, 7): per row
-    g0, dg/dxi (2), dg/dc1 (2), dg/dc2 (2) (:func:`_diamond`)."""
+    g0, dg/dxi (2), dg/dc1 (2), dg/dc2 (2) (:func:`_diamond`; the turn scaled by w).
+
+    w = clip(-v / ``steer_depth_m``, 0, 1) (into ``steer`` (K, n_per); 1 with a depth <= 0) with
+    v = max_r (g0_r + bound_r) the test's violation at the expansion point (``bound_m`` (K, n_per, 4): the
+    margin less the row's relaxation, so that g_lin <= -bound is the QP's row) scales the part of the CoP
+    Jacobian that turns the pair's axis (:func:`_diamond`'s ``turn``): the exact expansion from the depth
+    inside on, the axis held (the CoPs moving the diamond's centre and length only) from the edge out
+    (``StepAdaptation.steer_depth_m``)."""
     jac = np.empty((4, 6))
     g = np.empty(4)
     cop = np.empty((2, 2))
@@ -243,7 +252,15 @@ def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w
                     cy += cop_w[j, i, s] * f_lin[s, 1]
                 cop[i, 0], cop[i, 1] = cop_fixed[j, i, 0] + cx, cop_fixed[j, i, 1] + cy
             _diamond(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m, e_m,
-                     min_cop_distance_m, g, jac)
+                     min_cop_distance_m, 1.0, g, jac)
+            violation = -math.inf
+            for r in range(4):
+                violation = max(violation, g[r] + bound_m[k, jj, r])
+            w = min(max(-violation / steer_depth_m, 0.0), 1.0) if steer_depth_m > 0.0 else 1.0
+            steer[k, jj] = w
+            if w < 1.0:  # the same rows, the axis' turn scaled by w
+                _diamond(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m,
+                         e_m, min_cop_distance_m, w, g, jac)
             for r in range(4):
                 out[k, jj, r, 0] = g[r]
                 for c in range(6):
@@ -254,9 +271,11 @@ def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w
 def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: np.ndarray, z: np.ndarray,
                             upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
                             bound_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray, depth_m: float,
-                            work: np.ndarray) -> float:
+                            steer: np.ndarray, work: np.ndarray) -> float:
     """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
-    rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``.
+    rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``, over the
+    tests whose rows are the full first-order expansion (``steer`` (K, n_per_knot) == 1: the others are
+    deliberately not, :func:`diamond_linearisations_into`).
 
     g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound_m
     (K, n_per_knot, 4) the margin less each row's relaxation, ``StepNumbers.mos_relax`` (A in CSC:
@@ -275,7 +294,7 @@ def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: n
         for j in range(n_per_knot):
             e_row = 1 + k if j == 0 else n_knots + 1 + k
             worst = max(max(exact[e_row, 0], exact[e_row, 1]), max(exact[e_row, 2], exact[e_row, 3]))
-            if -worst < -depth_m:
+            if -worst < -depth_m or steer[k, j] < 1.0:
                 continue
             for i in range(4):
                 r = (k * n_per_knot + j) * 4 + i
@@ -371,13 +390,16 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
                    min_cop_distance_m: float, with_bos: bool, ref_a: np.ndarray, ref_b: np.ndarray,
-                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, f_lin: np.ndarray,
-                   bos_lin: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray) -> None:
+                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, bound_m: np.ndarray,
+                   steer_depth_m: float, steer: np.ndarray, f_lin: np.ndarray, bos_lin: np.ndarray,
+                   sup_a: np.ndarray, sup_b: np.ndarray) -> None:
     """The packing's per-solve numbers after the layout, in one call (``StepNumbers.pack``): ``f_lin``
     (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the eq. 9 expansion about
-    (``xi_lin``, ``f_lin``) into ``bos_lin`` (:func:`diamond_linearisations_into`; with ``with_bos``) and
+    (``xi_lin``, ``f_lin``) into ``bos_lin`` and its steering weights into ``steer``
+    (:func:`diamond_linearisations_into`; with ``with_bos``) and
     the nominal support polygons into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     if with_bos:
-        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bos_lin)
+        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound_m,
+                                    steer_depth_m, steer, bos_lin)
     nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)

@@ -59,6 +59,11 @@ class StepNumbers:
         self.xi_lin = np.zeros((k + 1, 2))
         self._shape = np.zeros(2)
         self.mos_relax = np.zeros((k, 2 if config.mos_intersample else 1, 4))
+        #: (K, n_per) weight of the turn of each eq. 9 test's CoP pair in the last packed QP's rows
+        #: (``StepAdaptation.steer_depth_m``; 1: the exact expansion; 1 everywhere without MoS rows).
+        self.steer = np.ones_like(self.mos_relax[:, :, 0])
+        depth = self.adaptation.steer_depth_m
+        self._steer_depth_m = 0.0 if depth is None else float(depth)  # the kernel's "off"
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -95,15 +100,17 @@ class StepNumbers:
             xi_lin = pos + vel / omega[:, None]
         xi_lin_p[:] = xi_lin
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
-        self.mos_relax = self._relaxation(ref, omega, float(p[slices["margin"]][0]))
+        margin_m = float(p[slices["margin"]][0])
+        self.mos_relax = self._relaxation(ref, omega, margin_m)
         p[slices["mos_relax"]] = self.mos_relax.ravel()
         sup_a, sup_b = self._nominal_support
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
         # about it and the nominal support polygons, in one compiled call
         expansion_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, xi_lin, lay.cop_fixed,
                        lay.cop_w, fs.bos_a_m, fs.bos_e_m, MIN_COP_DISTANCE_M, cfg.has_mos, ref.support_a,
-                       ref.support_b, lay.support_variable, lay.support_a, lay.support_b, f_lin, bos_lin,
-                       sup_a, sup_b)
+                       ref.support_b, lay.support_variable, lay.support_a, lay.support_b,
+                       margin_m - self.mos_relax, self._steer_depth_m,
+                       self.steer, f_lin, bos_lin, sup_a, sup_b)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
@@ -181,9 +188,11 @@ class StepNumbers:
         packed relaxation, plus the slack ``s_mos`` (K,) (``problem``: g_lin - s <= -margin + relax; A and u
         of ``numbers``, ``z`` the QP's
         solution): xi_k against the BoS of knot k, then of knot k - 1; at points with MoS >=
-        -:data:`LINEARISATION_CHECK_DEPTH_M` (compiled: ``step_kernels.bos_linearisation_error``)."""
+        -:data:`LINEARISATION_CHECK_DEPTH_M` whose test has the exact expansion (:attr:`steer` == 1, not
+        the held axis of ``StepAdaptation.steer_depth_m``; compiled:
+        ``step_kernels.bos_linearisation_error``)."""
         return float(bos_linearisation_error(
             problem.a_indptr, problem.a_indices, numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
             self.config.horizon_knots, 2 if self.config.mos_intersample else 1,
             np.ascontiguousarray(margin_m - self.mos_relax), s_mos, rows, LINEARISATION_CHECK_DEPTH_M,
-            self._lin_work))
+            self.steer, self._lin_work))

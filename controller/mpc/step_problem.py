@@ -9,7 +9,9 @@ F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per 
   (xi_k^lin, c_i(F^lin)) (``step_bos``): g0 + G_xi (xi_k - xi_k^lin) + G_1 (c1 - c1^lin) + G_2 (c2 - c2^lin),
   with g0 and the G's numbers of the expansion point (parameter ``bos_lin``, packed by ``step_numbers``:
   ``step_kernels.diamond_linearisations_into``, equal to CasADi's ``step_bos.diamond_linearisation``
-  to rounding), so that the QP's graph does not differentiate the diamond at every evaluation.
+  to rounding), so that the QP's graph does not differentiate the diamond at every evaluation. The part
+  of G_1, G_2 that turns the pair's axis is scaled down where the XCoM is not inside the BoS, with
+  ``StepAdaptation.steer_depth_m`` (off by default).
 - reach rows of slot s (hard; F alone is always feasible for them): L_s (F_s - base_s) <= l_s with
   base_s = fixed_s + sum_s' W_ss' F_s' (the foot it is placed from).
 - trust region rows |F - F^lin| <= max_change_per_solve_m (hard; F^lin inside the reach limits).
