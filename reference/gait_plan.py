@@ -289,11 +289,16 @@ class Plan:
         return self._cache[key]
 
     def _build_phase_polygons(self, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
+        return self._support_rows(n_rows, range(len(self.phase_table.blend)))
+
+    def _support_rows(self, n_rows: int, phases) -> tuple[np.ndarray, np.ndarray]:
+        """Support polygons of the ``phases`` (indices), each built once in :attr:`memo`: A (N, n_rows, 2),
+        b (N, n_rows)."""
         pt = self.phase_table
         geo = self.geometry
         memo = self.memo  # shared with re-plans: most phases do not change
         a_all, b_all = [], []
-        for p in range(len(pt.blend)):
+        for p in phases:
             key = ("support", n_rows, pt.foot_xy[p].tobytes(), pt.foot_yaw[p].tobytes(),
                    pt.contact[p].tobytes())
             if key not in memo:
@@ -306,7 +311,7 @@ class Plan:
             a, b = memo[key]
             a_all.append(a)
             b_all.append(b)
-        return np.array(a_all), np.array(b_all)
+        return np.array(a_all).reshape(-1, n_rows, 2), np.array(b_all).reshape(-1, n_rows)
 
     def support_halfplanes(self, t_s: float | np.ndarray, n_rows: int = 8) -> tuple[np.ndarray, np.ndarray]:
         """ZMP support polygon at t_s as ``A x <= b`` in TS: A (N, n_rows, 2), b (N, n_rows).
@@ -361,14 +366,47 @@ class Plan:
         bos_a, bos_b = self._bos_tables(bos_params, n_bos_rows)
         return sup_a, sup_b, bos_a, bos_b
 
+    def phase_halfplanes_of(
+        self, phases: np.ndarray, *, n_support_rows: int = 8, bos_params: BosParams | None = None,
+        n_bos_rows: int = 8,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The rows of :meth:`phase_halfplanes` of the contact phases ``phases`` (indices into
+        :attr:`phases`) only, the same numbers bit for bit, built without the others (a re-plan's
+        consumer that needs the phases of one horizon: ``controller.mpc.from_plan``)."""
+        _check_n_rows(n_support_rows)
+        _check_n_rows(n_bos_rows)
+        idx = np.asarray(phases, dtype=np.int64).reshape(-1)
+        n_phases = len(self.phase_table.blend)
+        if idx.size and not (0 <= idx.min() and idx.max() < n_phases):
+            raise InvalidParameterError("phases", phases, f"indices in [0, {n_phases - 1}]")
+        sup_a, sup_b = self._support_rows(int(n_support_rows), idx.tolist())
+        bos_a, bos_b = self._bos_rows(bos_params, int(n_bos_rows), idx.tolist())
+        return sup_a, sup_b, bos_a, bos_b
+
     def _bos_tables(self, params: BosParams | None, n_rows: int) -> tuple[np.ndarray, np.ndarray]:
         """Eq. (9) BoS half-planes of every phase's CoP pair, built once per (params, row count)."""
+        key = ("bos", params or self.bos_params, int(n_rows))
+        if key not in self._cache:
+            self._cache[key] = self._bos_rows(params, int(n_rows), range(len(self.phase_table.cop_left)))
+        return self._cache[key]
+
+    def _bos_rows(self, params: BosParams | None, n_rows: int, phases) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. (9) BoS half-planes of the ``phases`` (indices): each phase's rows are those of its CoP pair,
+        kept in :attr:`memo` (shared with re-plans, whose phases before the re-plan keep their CoPs): the
+        pairs not seen yet are computed in one :func:`reference.bos.bos_halfplanes_from_cops` call.
+        A (N, n_rows, 2), b (N, n_rows)."""
         pt = self.phase_table
         params = params or self.bos_params
-        key = ("bos", params, int(n_rows))
-        if key not in self._cache:
-            self._cache[key] = bos_halfplanes_from_cops(pt.cop_left, pt.cop_right, params, n_rows)
-        return self._cache[key]
+        memo = self.memo
+        keys = [("bos", params, n_rows, pt.cop_left[p].tobytes(), pt.cop_right[p].tobytes()) for p in phases]
+        new = [j for j, k in enumerate(keys) if k not in memo]
+        if new:
+            sel = [phases[j] for j in new]
+            a_new, b_new = bos_halfplanes_from_cops(pt.cop_left[sel], pt.cop_right[sel], params, n_rows)
+            for i, j in enumerate(new):
+                memo[keys[j]] = a_new[i], b_new[i]
+        return (np.array([memo[k][0] for k in keys]).reshape(-1, n_rows, 2),
+                np.array([memo[k][1] for k in keys]).reshape(-1, n_rows))
 
     def summary(self) -> str:
         """Human-readable table of the plan."""

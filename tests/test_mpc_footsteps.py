@@ -350,3 +350,38 @@ def test_the_sole_overlap_row_keeps_a_side_step_feasible() -> None:
                       np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)), adaptation)
     assert lay.limit_b[0, 1] == pytest.approx(limits.max_backward_m)
     assert lay.limit_b[0, 3] == pytest.approx(-limits.min_lateral_m(length, width, 0.0))
+
+
+def test_footstep_targets_replaced_as_dataclasses_replace_does() -> None:
+    """``FootstepReference.with_targets`` and ``MpcReference.with_footsteps`` (the walk's step-adaptation
+    hook, every MPC period) give what ``dataclasses.replace`` gives, field for field, checking only the new
+    values; a bad one raises naming it."""
+    from dataclasses import fields, replace
+
+    from controller.mpc import MpcProblemConfig, mpc_reference_from_plan
+    from reference import GaitRequest, WalkerGeometry, plan
+
+    cfg = MpcProblemConfig(step_adaptation=StepAdaptation(limits=LIMITS))
+    ref = mpc_reference_from_plan(plan(GaitRequest(), WalkerGeometry()), 1.3, cfg)
+    fs = ref.footsteps
+    n = fs.n_footsteps
+    assert n >= 2
+    target = fs.xy_w + 0.01
+    frozen = np.arange(n) == 0
+    want = replace(ref, footsteps=replace(fs, target_xy_w=target, frozen=frozen))
+    got = ref.with_footsteps(fs.with_targets(target, frozen))
+    for f in fields(want):
+        a, b = getattr(got, f.name), getattr(want, f.name)
+        if f.name != "footsteps":
+            np.testing.assert_array_equal(a, b, err_msg=f.name)
+    for f in fields(want.footsteps):
+        np.testing.assert_array_equal(getattr(got.footsteps, f.name), getattr(want.footsteps, f.name),
+                                      err_msg=f.name)
+    assert not got.footsteps.target_xy_w.flags.writeable and not got.footsteps.frozen.flags.writeable
+    assert fs.frozen.sum() == 0 and got.footsteps is not fs  # the original is unchanged
+    with pytest.raises(InvalidParameterError, match="frozen"):
+        fs.with_targets(target, np.zeros(n + 1, dtype=bool))
+    with pytest.raises(InvalidParameterError, match="target_xy_w"):
+        fs.with_targets(np.full((n, 2), np.nan), frozen)
+    with pytest.raises(InvalidParameterError, match="footsteps"):
+        ref.with_footsteps("not a footstep reference")

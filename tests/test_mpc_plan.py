@@ -109,3 +109,66 @@ def test_invalid_plan_sample_raises_named_error(the_plan: Plan) -> None:
     with pytest.raises(InvalidParameterError, match="MpcProblemConfig") as err:
         mpc_reference_from_plan(the_plan, 0.5, MpcConfig())  # the whole config, not its problem part
     assert err.value.name == "config"
+
+
+def _replan_of(base: Plan, shift_xy: tuple[float, float] = (0.03, 0.02)) -> tuple[Plan, float]:
+    """``base`` with its fourth footstep moved by ``shift_xy`` [m] at mid-swing, and the re-plan time [s]."""
+    from reference import replan_steps
+
+    fs = base.footsteps[3]
+    t_s = 0.5 * (fs.t_liftoff_s + fs.t_touchdown_s)
+    return replan_steps(base, {3: fs.position_w[:2] + np.array(shift_xy)}, t_s=t_s), t_s
+
+
+def test_phase_rows_of_a_replan_are_its_full_tables_bit_for_bit() -> None:
+    """A re-plan's per-phase rows (``Plan.phase_halfplanes_of``, built lazily through the memo it shares
+    with the plan it came from, whose tables were all built) are exactly the rows of the same re-plan of an
+    untouched plan, built at once; and the BoS rows are those of ``bos_halfplanes_from_cops`` on its CoPs."""
+    from reference.bos import bos_halfplanes_from_cops
+    from reference.errors import InvalidParameterError
+
+    used = plan(GaitRequest(), WalkerGeometry())
+    used.phase_halfplanes(n_support_rows=8, n_bos_rows=4)  # fills the memo the re-plan shares
+    lazy, _ = _replan_of(used)
+    full, _ = _replan_of(plan(GaitRequest(), WalkerGeometry()))
+    tables = full.phase_halfplanes(n_support_rows=8, n_bos_rows=4)
+    n_phases = len(full.phases)
+    for idx in (np.arange(n_phases), np.array([n_phases - 1, 2, 2, 7]), np.zeros(0, dtype=int)):
+        rows = lazy.phase_halfplanes_of(idx, n_support_rows=8, n_bos_rows=4)
+        for got, want in zip(rows, tables, strict=True):
+            np.testing.assert_array_equal(got, want[idx])
+    pt = full.phase_table
+    direct = bos_halfplanes_from_cops(pt.cop_left, pt.cop_right, full.bos_params, 4)
+    np.testing.assert_array_equal(tables[2], direct[0])
+    np.testing.assert_array_equal(tables[3], direct[1])
+    with pytest.raises(InvalidParameterError, match="phases"):
+        lazy.phase_halfplanes_of([n_phases], n_support_rows=8, n_bos_rows=4)
+
+
+def test_references_of_a_replan_match_its_checked_construction() -> None:
+    """After a re-plan the MPC reference builds only the phases its horizons reach; each reference still
+    equals the checked construction from ``sample_with_halfplanes`` at its knots to rounding, with step
+    adaptation its footsteps too; a footstep reference is shared by the calls with the same footsteps."""
+    from controller.mpc import StepAdaptation
+    from controller.mpc.from_plan import _reference_from_sample
+    from reference import StepLimits
+
+    base = plan(GaitRequest(), WalkerGeometry())
+    limits = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
+    cfg = MpcProblemConfig(step_adaptation=StepAdaptation(limits=limits))
+    new, t_s = _replan_of(base)
+    seen = {}
+    for t in np.arange(t_s, new.t_end_s + 0.3, 0.01):
+        ref = mpc_reference_from_plan(new, t, cfg)
+        fresh = _reference_from_sample(new, ref.t_s, cfg, None, 0.0, ref.footsteps)
+        for name in ("t_s", "com_pos_w", "com_vel_w", "zmp_w", "com_z_m", "com_z_ddot_mps2", "support_a",
+                     "support_b", "bos_a", "bos_b"):
+            np.testing.assert_allclose(getattr(ref, name), getattr(fresh, name), rtol=0.0, atol=1e-12,
+                                       err_msg=name)
+        fs = ref.footsteps
+        i = fs.indices[0] if fs.indices else len(new.footsteps)
+        assert seen.setdefault(fs.indices, fs) is fs  # built once per cut
+        np.testing.assert_array_equal(fs.xy_w, np.reshape([new.footsteps[j].position_w[:2]
+                                                           for j in fs.indices], (-1, 2)))
+        assert all(new.footsteps[j].t_touchdown_s <= t for j in range(i))
+    assert len(seen) > 5

@@ -163,6 +163,22 @@ class FootstepReference:
         """Number n of footsteps given."""
         return len(self.sides)
 
+    def with_targets(self, target_xy_w: np.ndarray, frozen: np.ndarray) -> FootstepReference:
+        """This reference with new cost targets ``target_xy_w`` (n, 2) [m] and ``frozen`` (n,) bools, checked
+        as ``__post_init__`` checks them; the other fields are this instance's, already checked (what
+        ``dataclasses.replace`` gives, without validating them again: the walk's step-adaptation hook
+        calls this at every MPC period)."""
+        n = len(self.sides)
+        pinned = np.array(frozen)
+        if pinned.shape != (n,) or pinned.dtype != np.bool_:
+            raise InvalidParameterError("frozen", frozen, f"{n} bools")
+        pinned.setflags(write=False)
+        obj = object.__new__(type(self))
+        obj.__dict__.update(self.__dict__)
+        object.__setattr__(obj, "target_xy_w", _frozen("target_xy_w", target_xy_w, (n, 2)))
+        object.__setattr__(obj, "frozen", pinned)
+        return obj
+
 
 @dataclass(frozen=True)
 class KnotLayout:

@@ -6,7 +6,8 @@ all but one. Their rows (CoM, ZMP reference,
 height, polygons) are sampled, validated and normalised once per plan and sampling setup and kept
 (``_KnotRows``); each call samples only knot 0 and the knots it has not seen, in one lean
 ``Plan.sample_com_zmp`` call; the polygons are
-normalised once per contact phase (``Plan.phase_halfplanes``).
+normalised once per contact phase, when a horizon first reaches it (``Plan.phase_halfplanes_of``: a
+re-plan's first reference builds the phases of one horizon, not the whole walk's).
 """
 
 from __future__ import annotations
@@ -60,27 +61,41 @@ class _KnotRows:
                      "bos_a": slice(o + 3 * n_s, o + 3 * n_s + 2 * n_b),
                      "bos_b": slice(o + 3 * n_s + 2 * n_b, o + 3 * (n_s + n_b))}
         self.width = o + 3 * (n_s + n_b)
-        tables = plan.phase_halfplanes(n_support_rows=n_s, bos_params=bos_params, n_bos_rows=n_b)
-        n_phases = tables[0].shape[0]
-        poly = np.empty((n_phases, self.width - o))
-        valid = np.ones(n_phases, dtype=bool)
+        self.bos_params = bos_params
+        n_phases = len(plan.phases)
+        self.poly = np.empty((n_phases, self.width - o))  # rows of the phases in self.built
+        self.poly_valid = np.ones(n_phases, dtype=bool)
+        self.built = np.zeros(n_phases, dtype=bool)
+        self.t = np.zeros(0)  # the grid knots of the last call (knots 1..K)
+        self.rows = np.zeros((0, self.width))
+
+    def _build(self, phases: np.ndarray) -> None:
+        """Normalise the polygons of the ``phases`` not built yet (``Plan.phase_halfplanes_of``): only the
+        phases the horizons reach are built, not a whole re-plan's."""
+        new = np.unique(phases[~self.built[phases]])
+        if not new.size:
+            return
+        o, n_s, n_b = self._STATE, self.n_s, self.n_b
+        tables = self.plan.phase_halfplanes_of(new, n_support_rows=n_s, bos_params=self.bos_params,
+                                               n_bos_rows=n_b)
+        poly = np.empty((new.size, self.width - o))
+        valid = np.ones(new.size, dtype=bool)
         for a, b, a_name, b_name in ((*tables[:2], "support_a", "support_b"),
                                      (*tables[2:], "bos_a", "bos_b")):
             norm = np.linalg.norm(a, axis=2)
             valid &= np.all(norm > 1e-12, axis=1) & np.isfinite(a).all(axis=(1, 2)) & np.isfinite(b).all(1)
             with np.errstate(divide="ignore", invalid="ignore"):  # invalid phases are never used
                 poly[:, self.cols[a_name].start - o:self.cols[a_name].stop - o] = (
-                    a / norm[..., None]).reshape(n_phases, -1)
+                    a / norm[..., None]).reshape(new.size, -1)
                 poly[:, self.cols[b_name].start - o:self.cols[b_name].stop - o] = b / norm
-        self.poly, self.poly_valid = poly, valid
-        self.t = np.zeros(0)  # the grid knots of the last call (knots 1..K)
-        self.rows = np.zeros((0, self.width))
+        self.poly[new], self.poly_valid[new], self.built[new] = poly, valid, True
 
     def sample(self, t: np.ndarray | float) -> np.ndarray | None:
         """Rows (N, W) at the times t [s] in one plan call; None if they would not make a valid
         :class:`MpcReference` (non-finite values, heights <= 0, zero normals)."""
         s = self.plan.sample_com_zmp(t)
         p = s.phase_index
+        self._build(p)
         out = np.empty((p.size, self.width))
         out[:, 0:2] = s.com_w[:, :2]
         out[:, 2:4] = s.com_vel_w[:, :2]
@@ -147,11 +162,21 @@ class _PlanFootsteps:
         geo = plan.geometry
         self.fixed = {"sole_length_m": geo.sole_length_m, "sole_width_m": geo.sole_width_m,
                       "bos_a_m": bos.a_m, "bos_e_m": bos.e_m}
+        self._cut: dict[tuple[int, int], FootstepReference] = {}  # (landed, last) -> its reference
 
     def at(self, t: np.ndarray) -> FootstepReference:
-        """The feet at t[0] and the footsteps that land after it and lift off before t[-1] [s]."""
+        """The feet at t[0] and the footsteps that land after it and lift off before t[-1] [s]: a function
+        of the two footstep counts only, so built (and checked) once per pair and shared (it is immutable)."""
         landed = int(np.searchsorted(self.t_td, t[0], side="right"))
         last = max(int(np.searchsorted(self.t_lo, t[-1], side="right")), landed)
+        cut = self._cut.get((landed, last))
+        if cut is None:
+            cut = self._cut[landed, last] = self._reference(landed, last)
+        return cut
+
+    def _reference(self, landed: int, last: int) -> FootstepReference:
+        """The :class:`FootstepReference` of the feet placed by the first ``landed`` footsteps and the
+        footsteps ``landed .. last - 1``."""
         feet, yaw = np.empty((2, 2)), np.empty(2)
         for i, side in enumerate(("left", "right")):
             mine = [j for j in range(landed) if self.sides[j] == side]

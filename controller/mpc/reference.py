@@ -102,6 +102,16 @@ class MpcReference:
             object.__setattr__(obj, name, value)
         return obj
 
+    def with_footsteps(self, footsteps: FootstepReference | None) -> MpcReference:
+        """This reference with ``footsteps`` in place of its own (``dataclasses.replace`` without checking
+        and normalising the other fields again: they are this instance's, already checked)."""
+        if footsteps is not None and not isinstance(footsteps, FootstepReference):
+            raise InvalidParameterError("footsteps", type(footsteps).__name__, "a FootstepReference")
+        obj = object.__new__(type(self))
+        obj.__dict__.update(self.__dict__)
+        object.__setattr__(obj, "footsteps", footsteps)
+        return obj
+
     @property
     def n_knots(self) -> int:
         """Number K of intervals (K+1 knots)."""

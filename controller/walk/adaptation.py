@@ -335,4 +335,4 @@ class StepAdaptationHook:
         target = nominal[indices] if indices else ref.footsteps.target_xy_w
         frozen = self.adapter.frozen(t_s)
         pinned = np.array([i in frozen for i in indices], dtype=np.bool_)
-        return replace(ref, footsteps=replace(ref.footsteps, target_xy_w=target, frozen=pinned))
+        return ref.with_footsteps(ref.footsteps.with_targets(target, pinned))

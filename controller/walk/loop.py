@@ -251,7 +251,7 @@ class Walk:
                                  k * self.dt_s)
                 c1 = time.perf_counter()
                 if k % mpc_every == 0:
-                    self._mpc_period(k, state)
+                    c1 += self._mpc_period(k, state)  # the hooks' time is the planner's, not the MPC's
                     n_ticks = self.n_ticks
                 c2 = time.perf_counter()
                 if k % wbc_every == 0:
@@ -292,11 +292,16 @@ class Walk:
             split["physics"] += t_physics
             split["logging"] += t_logging
 
-    def _mpc_period(self, k: int, state: RobotState) -> None:
-        """Hooks, then the MPC solve from the measured CoM and the whole-body references of the period."""
+    def _mpc_period(self, k: int, state: RobotState) -> float:
+        """Hooks, then the MPC solve from the measured CoM and the whole-body references of the period.
+        Returns the hooks' wall time [s], added to the ``"planner"`` split (what they do is re-planning:
+        step adaptation; a :meth:`replace_plan` among them is not counted twice)."""
         self._stage = "hook"
+        h0, planner_s = time.perf_counter(), self.split_s["planner"]
         for hook in self.hooks:
             hook(self, k, state)
+        hooks_s = time.perf_counter() - h0
+        self.split_s["planner"] = planner_s + hooks_s
         self._stage = "MPC"
         parts, L = self.parts, self.log.arrays
         data = self._data
@@ -319,6 +324,7 @@ class Walk:
         # flow of the MPC's solution, the rest from the plan's track, validated at once.
         self._stage = "whole-body references"
         self._wbc_refs, L["com_ref_w"][block] = self.track.wbc_references(sol, ticks, self.wbc_every)
+        return hooks_s
 
     def _record(self, k: int, state: RobotState, cmd: WbcCommand) -> None:
         """Measured quantities only (from ``state``); the CoM and the derived ones come after the loop."""
