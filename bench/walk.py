@@ -1,14 +1,16 @@
 """Benchmark the closed loop: real-time factor of each robot's default walk, with the time split.
 
 Usage: ``python bench/walk.py [--robots talos,g1,icub] [--steps 10] [--speed S] [--wbc-periods 0.001,0.002]
-[--memory-steps N] [--full] [--json]``. ``--speed`` defaults to each robot's own (``robots.gait``: 0.4 m/s
-for Talos). Runs the walk in MuJoCo (simulation included) once per robot and whole-body QP period, one
-after the other, and prints for each the real-time factor, the per-tick cost of each part (planner, MPC,
-WBC, physics, log, and the rest of the loop: state read, fall check, bookkeeping), the MPC and WBC solve
-medians and p99, and the CPU. With ``--memory-steps N`` (``--full``: 200), then a long walk of the first
-robot, N steps (a few minutes for 200), in a process of its own, for its peak resident memory and final
-error (``peak_rss_mb_<N>_steps``, ``final_error_m_<N>_steps``). With ``--json`` the last stdout line is one
-JSON object (keys for the first robot's first period; the others under ``by_wbc_period`` and ``by_robot``).
+[--memory-steps N] [--full] [--json] [--step-adaptation]``. ``--speed`` defaults to each robot's own
+(``robots.gait``: 0.4 m/s for Talos). Runs the walk in MuJoCo (simulation included) once per robot and
+whole-body QP period, one after the other, and prints for each the real-time factor, the per-tick cost of each
+part (planner: the plan sampled on the tick grid and, with ``--step-adaptation``, the re-plans of the
+MPC-period hooks; MPC: its reference, solve and the period's whole-body references; WBC, physics, log, and the
+rest of the loop: state read, fall check, bookkeeping), the MPC and WBC solve medians and p99, and the CPU.
+With ``--memory-steps N`` (``--full``: 200), then a long walk of the first robot, N steps (a few minutes for
+200), in a process of its own, for its peak resident memory and final error (``peak_rss_mb_<N>_steps``,
+``final_error_m_<N>_steps``). With ``--json`` the last stdout line is one JSON object (keys for the first
+robot's first period; the others under ``by_wbc_period`` and ``by_robot``).
 """
 
 from __future__ import annotations

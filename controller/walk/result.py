@@ -29,7 +29,10 @@ class WalkResult:
         status: one of :data:`STATUSES`. reason: why it stopped (empty when completed).
         stop_time_s: simulation time of the stop [s] (NaN when completed).
         error_traceback: the traceback of the exception that stopped it, if any (for ``--debug``).
-        wall_time_s: wall time of the loop [s]. time_split_s: its split by part [s].
+        wall_time_s: wall time of the loop [s]. time_split_s: its split by part [s]: ``planner`` (the plan
+            sampled on the tick grid, and the MPC-period hooks: step adaptation's re-plans), ``mpc`` (the
+            MPC's reference, its solve, the period's whole-body references), ``wbc``, ``physics``,
+            ``logging``; the rest of ``wall_time_s`` is the state read, the fall check and the loop itself.
         adaptations: the step adaptations applied, in order (``plan`` is then the last re-planned one).
         commanded_plan: the plan before them (None without adaptations); its final stance is the goal.
     """
