@@ -247,7 +247,9 @@ class StepAdapter:
         own CoM reference."""
         run = self._admissible(float(t_s), targets_xy_w)
         com_follows = self._com_displacements(float(t_s), run)
-        if not run and np.allclose(com_follows, self._com_follows, rtol=0.0, atol=_SAME_M):
+        # |difference| <= _SAME_M everywhere (np.allclose with rtol = 0 for these finite displacements,
+        # without its generality: this runs every MPC period)
+        if not run and (np.abs(com_follows - self._com_follows) <= _SAME_M).all():
             return None
         try:
             new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows,
