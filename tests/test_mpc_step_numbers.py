@@ -142,3 +142,27 @@ def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps:
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
     if kick_mps != (0.0, 0.0):  # the recorded solves did exercise the projection and the moving footsteps
         assert projected > 0 and max_move > 0.1
+
+
+def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
+    """``Mpc`` with step adaptation compiles (or loads) every footstep kernel at construction
+    (``step_numbers.warm_up``), with the argument types of the walk's solves: 30 solves on a plan's
+    references, their footstep targets set as the walk's hook sets them, add no compiled signature."""
+    from controller.mpc import mpc_reference_from_plan
+    from controller.mpc import step_kernels as sk
+    from reference import GaitRequest, WalkerGeometry, plan
+
+    kernels = (sk.footstep_table, sk.knot_rows, sk.expansion_into, sk.adapted_supports_into, sk.bos_rows_into,
+               sk.bos_linearisation_error)
+    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT)))
+    built = [list(kernel.signatures) for kernel in kernels]
+    assert all(built)
+    the_plan = plan(GaitRequest(), WalkerGeometry())
+    t0 = the_plan.footsteps[1].t_liftoff_s
+    for j in range(30):
+        ref = mpc_reference_from_plan(the_plan, t0 + j * PERIOD_S, mpc.config.problem)
+        fs = ref.footsteps
+        ref = ref.with_footsteps(fs.with_targets(fs.xy_w + 0.01, np.zeros(fs.n_footsteps, dtype=bool)))
+        sol = mpc.solve(ref.com_pos_w[0] + 0.002, ref.com_vel_w[0], ref)
+        assert not sol.fallback, sol.status  # solved: every kernel of a solve ran
+    assert [list(kernel.signatures) for kernel in kernels] == built

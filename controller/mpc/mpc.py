@@ -26,7 +26,7 @@ from controller.mpc.model import project_into_polygons
 from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
-from controller.mpc.step_numbers import StepNumbers
+from controller.mpc.step_numbers import StepNumbers, warm_up
 from controller.mpc.warm_start import shifted_warm_start
 from reference.bos import xcom
 from reference.errors import InvalidParameterError
@@ -84,6 +84,8 @@ class Mpc:
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self.backend: QpBackend = make_backend(self.problem, self.config.solver)
         self._steps = StepNumbers(self.config.problem) if self.config.problem.adapts_steps else None
+        if self._steps is not None:
+            warm_up(self.config.problem, self.problem, self._numbers)  # its kernels, not in the first solve
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, lam_a
         self._prev_solution: MpcSolution | None = None
 

@@ -187,3 +187,34 @@ class StepNumbers:
             self.config.horizon_knots, 2 if self.config.mos_intersample else 1,
             np.ascontiguousarray(margin_m - self.mos_relax), s_mos, rows, LINEARISATION_CHECK_DEPTH_M,
             self._lin_work))
+
+
+def _unused_rollout(zmp_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    raise AssertionError("warm_up packs without a previous solution: no rollout")  # pragma: no cover
+
+
+def warm_up(config: MpcProblemConfig, problem: MpcProblem, numbers: QpNumbers) -> None:
+    """Compile (first run) or load from the on-disk cache every footstep kernel now, not in the first
+    control period (the first solve of a walk paid for it: 0.1-0.2 s from the cache, about 30 s after a fresh
+    install).
+    Runs a throwaway :class:`StepNumbers` of ``config`` through a solve's calls (pack, adapted polygons, exact
+    eq. 9 rows, linearisation error) on the reference of a default plan, with the layouts a solve passes;
+    nothing of ``problem`` or ``numbers`` is written (``numbers`` is only read)."""
+    from controller.mpc.from_plan import mpc_reference_from_plan
+    from reference import GaitRequest, WalkerGeometry, plan
+
+    the_plan = plan(GaitRequest(), WalkerGeometry())
+    ref = mpc_reference_from_plan(the_plan, the_plan.footsteps[0].t_liftoff_s, config)
+    steps = StepNumbers(config)
+    p, slices = np.zeros(problem.params.size), problem.params.slices
+    p[slices["margin"]] = config.mos_margin_m
+    omega = ref.omega_rps(config.gravity_mps2)
+    steps.pack(p, slices, ref, omega, None, _unused_rollout)
+    f_xy = steps.layout.f_nominal.copy()
+    steps.moved_support_polygons(f_xy, ref.zmp_w)
+    xi = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+    rows = steps.exact_rows(xi, f_xy)
+    if "mos" in problem.rows:
+        k = config.horizon_knots
+        steps.linearisation_error(rows, problem, numbers, np.zeros(problem.n_var), config.mos_margin_m,
+                                  np.zeros(k))
