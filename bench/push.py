@@ -2,7 +2,7 @@
 
 Usage: ``python bench/push.py [--quick] [--workers N | --scheduler tcp://HOST:PORT] [--out DIR] [--json]
 [--directions D,..] [--phases P,..] [--tol-dv DV] [--max-dv DV] [--sets zmp,zmp+mos] [--no-fixed]
-[--no-adapted] [--targets]``.
+[--no-adapted] [--targets] [--set PATH=VALUE ..]``.
 Protocol (``controller.study.push``): 7-step walks pushed during the third step, at 20 / 45 / 70 % of its
 single support and at mid double support, in eight directions relative to the stance foot; bisection in
 velocity change dv = impulse / mass to 0.02 m/s; the worst phase counts. Each constraint set (``zmp``,
@@ -24,7 +24,7 @@ from pathlib import Path
 import _bench  # noqa: F401  (must come first: fixes sys.path)
 
 from controller.study.engines import open_engine
-from controller.study.fields import with_field
+from controller.study.fields import apply_overrides, with_field
 from controller.study.plots import plot_results
 from controller.study.push import (
     DIRECTIONS,
@@ -36,6 +36,7 @@ from controller.study.push import (
     worst_by_direction,
 )
 from controller.study.runner import Cell, run_cells
+from controller.study.spec import parse_overrides
 from controller.walk import WalkConfig
 from controller.walk.summary import cpu_model
 from reference import GaitRequest
@@ -61,7 +62,6 @@ def _csv(text: str) -> tuple[str, ...]:
 def _target_cells(base: WalkConfig, protocol: PushProtocol,
                   variants: dict[str, dict[str, object]]) -> list[Cell]:
     """One walk per variant x direction x phase, pushed at the direction's target dv."""
-    from controller.study.fields import apply_overrides
     from robots import load_robot
 
     base = with_field(base, "gait.n_steps", protocol.n_steps)
@@ -119,6 +119,9 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--sets", type=_csv, default=CONSTRAINT_SETS, help="constraint sets")
     parser.add_argument("--no-fixed", action="store_true", help="skip the fixed-footstep variants")
     parser.add_argument("--no-adapted", action="store_true", help="skip the step-adaptation variants")
+    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                        help="config override of every walk, e.g. adaptation.timing.enabled=true "
+                             "(repeatable)")
     parser.add_argument("--targets", action="store_true",
                         help="one walk per cell at issue 12's target dv of its direction (no bisection)")
     args = parser.parse_args(argv)
@@ -132,7 +135,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
                               ("tol_dv_mps", args.tol_dv), ("max_dv_mps", args.max_dv)) if v is not None}
     if part:
         protocol = PushProtocol(**{**protocol.__dict__, **part})
-    base = WalkConfig(gait=GaitRequest(speed_mps=0.4))
+    overrides = parse_overrides(args.set, option="--set")
+    base = apply_overrides(WalkConfig(gait=GaitRequest(speed_mps=0.4)), overrides)
     adaptation = _has_adaptation(base)
     sets = tuple(cs for cs in CONSTRAINT_SETS if cs in args.sets)
     if not sets or len(sets) != len(args.sets):

@@ -108,6 +108,9 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--quiet", action="store_true", help="no per-step progress lines")
     w.add_argument("--step-adaptation", action=argparse.BooleanOptionalAction, default=False,
                    help="move footsteps as the MPC adapts them: re-planned walk, retargeted swing")
+    w.add_argument("--step-timing", action=argparse.BooleanOptionalAction, default=False,
+                   help="with --step-adaptation: also move the touchdown of the swing in progress after a "
+                        "push (controller.walk.timing)")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
@@ -196,7 +199,7 @@ def _robot(name: str):
 
 def _config_from_args(args: argparse.Namespace):
     from controller.mpc import MpcConfig
-    from controller.walk import PushConfig, WalkConfig
+    from controller.walk import PushConfig, StepAdaptationConfig, StepTimingConfig, WalkConfig
     from robots import SimConfig
     from robots.gait import default_gait
 
@@ -219,9 +222,12 @@ def _config_from_args(args: argparse.Namespace):
         push = PushConfig(force_w=force, start_s=args.push_time, duration_s=args.push_duration)
     mpc = MpcConfig()
     mpc = replace(mpc, problem=replace(mpc.problem, **mpc_kw))
+    if args.step_timing and not args.step_adaptation:
+        raise InvalidParameterError("--step-timing", True, "used with --step-adaptation")
+    adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing))
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
-                     step_adaptation=args.step_adaptation)
+                     step_adaptation=args.step_adaptation, adaptation=adaptation)
     return cfg, robot
 
 

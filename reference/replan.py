@@ -1,7 +1,9 @@
 """Re-planning the rest of a walk after adapted footsteps: :func:`replan_steps`.
 
 When footsteps ``k..m`` move by delta_k..delta_m (a step-adjusting controller's decision), the rest of the
-walk is planned again from the new stance toward the original goal, with the plan's timeline unchanged:
+walk is planned again from the new stance toward the original goal, with the plan's timeline unchanged
+(except the touchdowns given in ``touchdowns_s``, step timing: each moves inside its step, the double
+support after it absorbing the change):
 
 - the later footsteps i > m move by delta_m w_i, w_i = (n_close - i) / (n_close - m) falling linearly
   to 0 at the closing stance (the last two footsteps, indices n-2 and n-1, 0-based), so the walk still
@@ -80,7 +82,8 @@ def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarr
 
 
 def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_s: float,
-                 com_displacements_xy: np.ndarray | None = None, require_feasible_com: bool = True) -> Plan:
+                 com_displacements_xy: np.ndarray | None = None, require_feasible_com: bool = True,
+                 touchdowns_s: Mapping[int, float] | None = None) -> Plan:
     """The plan with footsteps ``positions_xy_w`` (index into ``the_plan.footsteps`` -> new (x, y) [m] in
     TS) and the rest of the walk re-planned from them toward the original goal (module docstring).
 
@@ -96,9 +99,14 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
         require_feasible_com: refuse eq. (3) heights that would need z_ddot <= -g (as :func:`reference.plan`);
             False accepts them (a wide recovery step after a push: refusing keeps a plan the push made
             impossible; the MPC's LIP clips such a fall, ``controller.mpc.from_plan``).
+        touchdowns_s: new touchdown times [s] (absolute) of footsteps not yet down (step timing,
+            :mod:`controller.walk.timing`): each in (max(t_s, its lift-off), the next footstep's lift-off),
+            the double support after it absorbing the change, so every other contact event, the eq. (5)
+            CoM reference and the plan's end stay where they were. None: the plan's timeline.
 
     Raises:
-        InvalidParameterError: a bad index or position, a footstep that has already touched down.
+        InvalidParameterError: a bad index or position, a footstep that has already touched down, a new
+            touchdown outside its window.
         GeometryError, InvalidParameterError: the new footsteps fail :func:`reference.plan`'s checks (legs
             too short, soles overlapping, a CoM height that would need z_ddot <= -g).
     """
@@ -134,6 +142,8 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
         poses[j] = np.array([*(fs.position_w[:2] + delta[j - 1]), fs.yaw_rad])
         lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
     end = the_plan.duration_s
+    for i, t_new in (touchdowns_s or {}).items():
+        _retime(the_plan, int(i), float(t_new), float(t_s), td)
 
     # CoM offset knots: the middle of each double support after a touchdown (the end for the last one),
     # at the mean displacement of the two feet then in contact (the previous offset plus the mean change,
@@ -169,6 +179,29 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
                          amplitude_m=the_plan.amplitude_m, com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0,
                          com_offset=offset, height_offset=height, memo=the_plan.memo,
                          require_feasible_com=require_feasible_com)
+
+
+def _retime(the_plan: Plan, i: int, t_new_s: float, t_s: float, td: dict[int, float]) -> None:
+    """Set, in place, the touchdown of footstep ``i`` (0-based; ``td`` is keyed 1-based and relative to
+    the plan's t0) to ``t_new_s`` [s], absolute, after checking it lies after the re-plan time and its
+    lift-off and before the next footstep's lift-off (a double support of positive length remains)."""
+    n = len(the_plan.footsteps)
+    check_finite(f"touchdowns_s[{i}]", t_new_s)
+    if not 0 <= i < n:
+        raise InvalidParameterError("touchdowns_s", i, f"a footstep index in [0, {n - 1}]")
+    fs = the_plan.footsteps[i]
+    if fs.t_touchdown_s <= t_s:
+        raise InvalidParameterError(f"touchdowns_s[{i}]", t_new_s,
+                                    f"a footstep not yet down at t_s = {t_s} s (touchdown "
+                                    f"{fs.t_touchdown_s} s)")
+    t0 = the_plan.t0_s
+    upper = the_plan.footsteps[i + 1].t_liftoff_s if i + 1 < n else t0 + the_plan.duration_s
+    lower = max(t_s, fs.t_liftoff_s)
+    if not lower < t_new_s < upper:
+        raise InvalidParameterError(f"touchdowns_s[{i}]", t_new_s,
+                                    f"a time in ({lower}, {upper}) s: after the re-plan time and the "
+                                    "lift-off, before the next lift-off")
+    td[i + 1] = t_new_s - t0
 
 
 def _values_at(offset: ComOffset | None, t_rel_s: np.ndarray) -> np.ndarray:

@@ -84,15 +84,9 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
 
 
 def _overrides(items: list[str], option: str) -> dict[str, Any]:
-    from controller.study.spec import parse_assignment
+    from controller.study.spec import parse_overrides
 
-    out = {}
-    for item in items:
-        path, values = parse_assignment(item, option=option)
-        if len(values) != 1:
-            raise InvalidParameterError(option, item, "PATH=VALUE (one value)")
-        out[path] = values[0]
-    return out
+    return parse_overrides(items, option=option)
 
 
 def _spec_from_args(args: argparse.Namespace):

@@ -44,7 +44,7 @@ from controller.study.runner import Bisection, Cell
 from reference.errors import InvalidParameterError
 
 __all__ = ["Axis", "BisectSpec", "SweepSpec", "build_cells", "load_spec", "parse_assignment",
-           "spec_from_mapping"]
+           "parse_overrides", "spec_from_mapping"]
 
 _SPEC_KEYS = ("name", "timeout_s", "retries", "base", "axes", "cases", "bisect")
 _RANGE_KEYS = {"start", "stop", "num", "step"}
@@ -228,6 +228,17 @@ def _literal(token: str) -> Any:
         return _null(tomllib.loads(f"v = {token}")["v"])
     except tomllib.TOMLDecodeError:
         return _null(token)
+
+
+def parse_overrides(items: list[str], *, option: str) -> dict[str, Any]:
+    """``PATH=VALUE`` items (a CLI's repeated ``option``) as {dotted path: value}, one value each."""
+    out = {}
+    for item in items:
+        path, values = parse_assignment(item, option=option)
+        if len(values) != 1:
+            raise InvalidParameterError(option, item, "PATH=VALUE (one value)")
+        out[path] = values[0]
+    return out
 
 
 def parse_assignment(text: str, *, option: str) -> tuple[str, list[Any]]:

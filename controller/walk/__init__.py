@@ -18,6 +18,7 @@ from controller.walk.measure import geometry_from_robot, measured_zmp
 from controller.walk.outputs import OutputError, prepare_output_dir, save_outputs
 from controller.walk.result import WalkResult
 from controller.walk.summary import WalkSummary, summarize
+from controller.walk.timing import StepTiming, StepTimingConfig, TimingChoice, choose_touchdown
 
 __all__ = [
     "Adaptation",
@@ -29,12 +30,16 @@ __all__ = [
     "StepAdaptationConfig",
     "StepAdaptationHook",
     "StepAdapter",
+    "StepTiming",
+    "StepTimingConfig",
+    "TimingChoice",
     "Walk",
     "WalkConfig",
     "WalkParts",
     "WalkResult",
     "WalkSummary",
     "build_walk",
+    "choose_touchdown",
     "geometry_from_robot",
     "measured_zmp",
     "prepare_output_dir",

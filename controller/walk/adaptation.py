@@ -24,11 +24,12 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.walk.timing import StepTiming, StepTimingConfig
 from reference import Plan, PlanSample, replan_steps
 from reference.errors import InvalidParameterError, SaddlewalkError
 from reference.replan import remaining_step_displacements
@@ -87,6 +88,8 @@ class StepAdaptationConfig:
             MPC's LIP takes such a fall as a CoM carried by 10 % of its weight
             (``controller.mpc.from_plan.MIN_SUPPORTED_WEIGHT_SHARE``) and the whole-body QP tracks the
             height as its unilateral contacts allow.
+        timing: step timing (:mod:`controller.walk.timing`): the touchdown of the swing in progress moved
+            after a push (off by default).
     """
 
     min_change_m: float = 0.005
@@ -95,6 +98,7 @@ class StepAdaptationConfig:
     follow_deadband_m: float = 0.05
     closing_deadband_m: float = 0.05
     refuse_falling_com: bool = False
+    timing: StepTimingConfig = field(default_factory=StepTimingConfig)
 
     def __post_init__(self) -> None:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
@@ -102,6 +106,8 @@ class StepAdaptationConfig:
         check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
         check_positive("follow_deadband_m", self.follow_deadband_m, allow_zero=True)
         check_positive("closing_deadband_m", self.closing_deadband_m, allow_zero=True)
+        if not isinstance(self.timing, StepTimingConfig):
+            raise InvalidParameterError("timing", self.timing, "a StepTimingConfig")
         if self.min_time_to_touchdown_s < MIN_RETARGET_DURATION_S:
             raise InvalidParameterError("min_time_to_touchdown_s", self.min_time_to_touchdown_s,
                                         f">= {MIN_RETARGET_DURATION_S} s")
@@ -114,8 +120,9 @@ class Adaptation:
     Attributes:
         t_s: when it was applied [s]. plan: the re-planned walk. moved: indices (into ``plan.footsteps``)
         of the footsteps that were given; positions_xy_w: their new positions (K, 2) [m], plan frame.
-        swing: the retargeted swing of a moved footstep in the air at t_s (plan frame), or None;
-        swing_side: its side ("left"/"right"), or None.
+        swing: the retargeted swing of a moved or retimed footstep in the air at t_s (plan frame), or
+        None; swing_side: its side ("left"/"right"), or None. retimed: (index, new touchdown [s]) of the
+        footsteps step timing moved in time (:mod:`controller.walk.timing`).
     """
 
     t_s: float
@@ -124,6 +131,7 @@ class Adaptation:
     positions_xy_w: np.ndarray
     swing: RetargetedSwing | None
     swing_side: str | None
+    retimed: tuple[tuple[int, float], ...] = ()
 
 
 class StepAdapter:
@@ -236,10 +244,12 @@ class StepAdapter:
                     for i, xy in run.items())
         return run if moved else {}
 
-    def update(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray]) -> Adaptation | None:
-        """Apply new footstep positions (index into the plan's footsteps -> (x, y) [m], plan frame) at
-        t_s [s]; returns the :class:`Adaptation`, or None when nothing was applied (no admissible change,
-        or a re-plan that failed the plan's checks: counted in ``n_rejected``).
+    def update(self, t_s: float, targets_xy_w: Mapping[int, np.ndarray],
+               touchdowns_s: Mapping[int, float] | None = None) -> Adaptation | None:
+        """Apply new footstep positions (index into the plan's footsteps -> (x, y) [m], plan frame) and
+        new touchdown times (index -> t [s], step timing; :func:`reference.replan_steps` ``touchdowns_s``)
+        at t_s [s]; returns the :class:`Adaptation`, or None when nothing was applied (no admissible
+        change, or a re-plan that failed the plan's checks: counted in ``n_rejected``).
 
         The CoM reference of the re-planned walk follows :meth:`nominal_xy_w` and the part of the next
         footstep's move beyond ``follow_deadband_m`` (a re-plan is made, even without a new footstep, when
@@ -247,11 +257,13 @@ class StepAdapter:
         own CoM reference."""
         run = self._admissible(float(t_s), targets_xy_w)
         com_follows = self._com_displacements(float(t_s), run)
-        if not run and np.allclose(com_follows, self._com_follows, rtol=0.0, atol=_SAME_M):
+        touchdowns = dict(touchdowns_s or {})
+        if not run and not touchdowns and np.allclose(com_follows, self._com_follows, rtol=0.0, atol=_SAME_M):
             return None
         try:
             new = replan_steps(self.plan, run, t_s=float(t_s), com_displacements_xy=com_follows,
-                               require_feasible_com=self.config.refuse_falling_com)
+                               require_feasible_com=self.config.refuse_falling_com,
+                               touchdowns_s=touchdowns or None)
         except SaddlewalkError as err:
             self.n_rejected += 1
             self._frozen.update(run)
@@ -261,7 +273,7 @@ class StepAdapter:
             _LOG.log(level, "step adaptation at t = %.3f s rejected (kept the plan): %s", t_s, err)
             return None
         swing, swing_side = None, None
-        for i in run:
+        for i in sorted(set(run) | set(touchdowns)):
             fs = new.footsteps[i]
             if fs.t_liftoff_s <= t_s < fs.t_touchdown_s:
                 swing_side = fs.side
@@ -274,7 +286,8 @@ class StepAdapter:
         self.plan = new
         self._com_follows = com_follows
         adaptation = Adaptation(t_s=float(t_s), plan=new, moved=tuple(run), swing=swing,
-                                swing_side=swing_side, positions_xy_w=np.array(list(run.values())))
+                                swing_side=swing_side, positions_xy_w=np.array(list(run.values())),
+                                retimed=tuple(sorted(touchdowns.items())))
         self.history.append(adaptation)
         return adaptation
 
@@ -311,16 +324,19 @@ class StepAdaptationHook:
     (:class:`controller.walk.MpcPeriodHook`): asks ``source`` for footsteps (time [s], current plan, the
     last MPC solution or None) and, when the adapter applies them, has the walk follow the re-planned walk
     and the retargeted swings from this tick on. As its MPC-reference hook (:meth:`anchor_footsteps`):
-    anchors the MPC's footstep cost to the walk's nominal footsteps."""
+    anchors the MPC's footstep cost to the walk's nominal footsteps. With ``timing``
+    (:class:`controller.walk.timing.StepTiming`), the touchdown of the swing in progress may move too."""
 
-    def __init__(self, adapter: StepAdapter, source: StepTargets) -> None:
+    def __init__(self, adapter: StepAdapter, source: StepTargets, timing: StepTiming | None = None) -> None:
         self.adapter = adapter
         self.source = source
+        self.timing = timing
 
     def __call__(self, walk: Walk, tick: int, state: RobotState) -> None:
         t_s = tick * walk.dt_s
         targets = self.source(t_s, self.adapter.plan, walk.solution)
-        if targets and self.adapter.update(t_s, targets) is not None:
+        touchdowns = self.timing.touchdowns(walk, t_s, self.adapter.plan, state) if self.timing else {}
+        if (targets or touchdowns) and self.adapter.update(t_s, targets, touchdowns) is not None:
             walk.replace_plan(self.adapter.plan, self.adapter.swings(t_s))
 
     def anchor_footsteps(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference:

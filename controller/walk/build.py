@@ -20,6 +20,7 @@ from controller.walk.frames import PlanStart, plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
 from controller.walk.result import WalkResult
+from controller.walk.timing import StepTiming
 from controller.wbc import Wbc
 from reference import Plan, StepLimits, WalkerGeometry, plan
 from reference.bos import BosParams
@@ -99,9 +100,22 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     reference_hooks = ()
     if config.step_adaptation:
         source = step_targets if step_targets is not None else mpc_step_targets
-        adaptation = StepAdaptationHook(StepAdapter(planned.plan, config.adaptation), source)
+        adaptation = StepAdaptationHook(StepAdapter(planned.plan, config.adaptation), source,
+                                        _step_timing(config))
         hooks, reference_hooks = (*hooks, adaptation), (adaptation.anchor_footsteps,)
     return Walk(parts, hooks, reference_hooks)
+
+
+def _step_timing(config: WalkConfig) -> StepTiming | None:
+    """The walk's :class:`~controller.walk.timing.StepTiming` (``config.adaptation.timing.enabled``), with the
+    MPC's reach, trust region and the later of the MPC's and the walk's freezes; None when off."""
+    timing = config.adaptation.timing
+    steps = config.mpc.problem.step_adaptation
+    if not timing.enabled or steps is None:
+        return None
+    freeze = max(steps.min_time_to_touchdown_s, config.adaptation.min_time_to_touchdown_s)
+    return StepTiming(timing, steps.limits, freeze_s=freeze,
+                      max_change_per_solve_m=steps.max_change_per_solve_m)
 
 
 _STEP_LIMITS: dict[str, StepLimits] = {}

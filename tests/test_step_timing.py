@@ -1,0 +1,156 @@
+"""Step timing (controller.walk.timing): the capture-point choice of a touchdown, the re-planned contact
+schedule and the retimed swing, without physics."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from controller.cli import _config_from_args as config_from_args
+from controller.cli import build_parser
+from controller.walk import StepTimingConfig, choose_touchdown
+from controller.walk.adaptation import StepAdaptationConfig, StepAdapter
+from reference import GaitRequest, StepLimits, WalkerGeometry, plan, replan_steps
+from reference.errors import InvalidParameterError
+
+GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
+                          sole_width_m=0.13, d_h_m=0.105, mass_kg=90.0, com_height_m=0.88)
+LIMITS = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.14, max_width_m=0.7)
+CONFIG = StepTimingConfig(enabled=True)
+OMEGA = math.sqrt(9.81 / 0.88)
+
+
+@pytest.fixture()
+def walk():
+    return plan(GaitRequest(speed_mps=0.4, n_steps=8, step_width_m=0.17), GEOMETRY)
+
+
+def _choose(t_before_td: float, xcom_error_xy, config: StepTimingConfig = CONFIG):
+    """The choice for a left swing landing at T0 = 1 s at (0.2, 0.2) from a right stance at the origin,
+    ``t_before_td`` before T0, the planned DCM at (0.1, 0.05) and the measured one off by the error."""
+    xi_r = np.array([0.1, 0.05])
+    return choose_touchdown(
+        config, t_s=1.0 - t_before_td, omega_rps=OMEGA, xcom_measured_xy=xi_r + np.asarray(xcom_error_xy),
+        xcom_plan_xy=xi_r, stance_xy=np.zeros(2), stance_yaw_rad=0.0, swing_left=True,
+        footstep_xy=np.array([0.2, 0.2]), t_touchdown_s=1.0, t_earliest_s=1.0 - t_before_td + 0.1,
+        t_latest_s=1.075, freeze_s=0.1, mpc_period_s=0.01, max_change_per_solve_m=0.05, limits=LIMITS)
+
+
+def test_an_undisturbed_swing_keeps_its_touchdown():
+    for before in (0.3, 0.12, 0.09, 0.05):
+        choice = _choose(before, [0.0, 0.01])
+        assert not choice.retimed and choice.t_touchdown_s == 1.0
+
+
+def test_a_late_outward_push_lengthens_the_swing_to_keep_the_footstep_free():
+    # 90 ms before the touchdown (inside the MPC's 0.1 s freeze), the DCM 6 cm outward of the plan's
+    choice = _choose(0.09, [0.0, 0.06])
+    k0 = int(np.argmin(np.abs(choice.candidates_s - 1.0)))
+    # frozen at T0, the capture step misses by the LIP-propagated DCM error
+    assert choice.cost_m[k0] == pytest.approx(0.06 * math.exp(OMEGA * 0.09), rel=1e-12)
+    # clipped to the window: the latest candidate is next lift-off - min double support
+    np.testing.assert_allclose(choice.candidates_s, [1.0, 1.075])
+    assert choice.retimed and choice.t_touchdown_s == pytest.approx(1.075)
+    assert choice.cost_m[1] == pytest.approx(0.0, abs=1e-12)  # free again: the whole capture step reachable
+
+
+def test_a_push_beyond_the_reach_takes_the_earlier_touchdown():
+    # a forward DCM error so large that the lengthened swing's capture step is far out of reach: landing
+    # early, where the plan has the foot, misses the least
+    tight = StepLimits(max_forward_m=0.25, max_backward_m=0.2, min_width_m=0.14, max_width_m=0.4)
+    choice = choose_touchdown(
+        CONFIG, t_s=0.8, omega_rps=OMEGA, xcom_measured_xy=np.array([0.4, 0.05]),
+        xcom_plan_xy=np.array([0.1, 0.05]), stance_xy=np.zeros(2), stance_yaw_rad=0.0, swing_left=True,
+        footstep_xy=np.array([0.2, 0.2]), t_touchdown_s=1.0, t_earliest_s=0.9, t_latest_s=1.075,
+        freeze_s=0.1, mpc_period_s=0.01, max_change_per_solve_m=0.05, limits=tight)
+    assert choice.retimed and choice.t_touchdown_s == pytest.approx(0.9)
+    assert np.all(choice.cost_m[0] < choice.cost_m[1:] - CONFIG.min_gain_m)
+
+
+def test_replanned_contact_schedule_after_a_retime(walk):
+    i, shift = 2, 0.075
+    fs = walk.footsteps[i]
+    t = fs.t_liftoff_s + 0.4
+    # (the eq. (3) pendula blended over the 50 ms double support ask z_ddot < -g: accepted, as the walk's
+    # re-plans are, StepAdaptationConfig.refuse_falling_com)
+    new = replan_steps(walk, {}, t_s=t, touchdowns_s={i: fs.t_touchdown_s + shift},
+                       require_feasible_com=False)
+    assert new.footsteps[i].t_touchdown_s == pytest.approx(fs.t_touchdown_s + shift, abs=1e-12)
+    # every other contact event stays
+    for j, (a, b) in enumerate(zip(walk.footsteps, new.footsteps, strict=True)):
+        assert b.t_liftoff_s == a.t_liftoff_s
+        if j != i:
+            assert b.t_touchdown_s == a.t_touchdown_s
+    # phases contiguous, covering the plan; the pushed single support longer, the double support after it
+    # shorter by the shift, both positive
+    phases = new.phases
+    assert phases[0].t_start_s == walk.phases[0].t_start_s and phases[-1].t_end_s == walk.phases[-1].t_end_s
+    for a, b in itertools.pairwise(phases):
+        assert b.t_start_s == pytest.approx(a.t_end_s, abs=1e-12)
+    old_ds = walk.footsteps[i + 1].t_liftoff_s - fs.t_touchdown_s
+    new_ds = new.footsteps[i + 1].t_liftoff_s - new.footsteps[i].t_touchdown_s
+    assert new_ds == pytest.approx(old_ds - shift, abs=1e-12)
+    assert new_ds >= CONFIG.min_double_support_s - 1e-12
+    durations = np.array([p.t_end_s - p.t_start_s for p in phases])
+    assert durations.min() == pytest.approx(new_ds, abs=1e-12)  # no phase shorter than the bound
+    k = next(k for k, p in enumerate(phases) if abs(p.t_end_s - new.footsteps[i].t_touchdown_s) < 1e-12)
+    assert phases[k].support == ("right" if fs.side == "left" else "left")  # the stance foot's
+    assert durations[k] == pytest.approx(fs.t_touchdown_s - fs.t_liftoff_s + shift, abs=1e-12)
+    assert phases[k + 1].support == "double" and durations[k + 1] == pytest.approx(new_ds, abs=1e-12)
+    with pytest.raises(InvalidParameterError, match=r"touchdowns_s\[2\]"):
+        replan_steps(walk, {}, t_s=t, touchdowns_s={i: walk.footsteps[i + 1].t_liftoff_s + 0.01},
+                     require_feasible_com=False)
+    with pytest.raises(InvalidParameterError, match=r"touchdowns_s\[2\]"):
+        replan_steps(walk, {}, t_s=t, touchdowns_s={i: t - 0.01}, require_feasible_com=False)
+
+
+def test_the_retimed_swing_is_c2_and_lands_at_rest_at_the_new_touchdown(walk):
+    adapter = StepAdapter(walk, StepAdaptationConfig())
+    i, shift = 2, 0.075
+    fs = walk.footsteps[i]
+    t = fs.t_touchdown_s - 0.09
+    target = fs.position_w[:2] + np.array([0.0, 0.06])
+    before = adapter.foot_state(fs.side, t)
+    a = adapter.update(t, {}, {i: fs.t_touchdown_s + shift})  # timing alone (the footstep is frozen)
+    assert a is not None and a.retimed == ((i, fs.t_touchdown_s + shift),) and a.swing_side == fs.side
+    td = a.plan.footsteps[i].t_touchdown_s
+    assert a.swing.t_touchdown_s == td
+    # C2 at the switch: the new swing starts from the old reference's position, velocity, acceleration
+    p, v, acc = (x[0] for x in a.swing.sample(t)[:3])
+    np.testing.assert_allclose(p, before.pos_w, atol=1e-12)
+    np.testing.assert_allclose(v, before.vel_w, atol=1e-9)
+    np.testing.assert_allclose(acc, before.acc_w, atol=1e-7)
+    # finite differences of the sampled position agree with its velocity and acceleration over the swing
+    h = 1e-4
+    grid = np.arange(t + h, td - h, 0.005)
+    pos = lambda s: a.swing.sample(s)[0]  # noqa: E731
+    _, vel, accel = a.swing.sample(grid)[:3]
+    np.testing.assert_allclose((pos(grid + h) - pos(grid - h)) / (2 * h), vel, atol=1e-5)
+    np.testing.assert_allclose((pos(grid + h) - 2 * pos(grid) + pos(grid - h)) / h**2, accel, atol=1e-3)
+    # lands on the footstep at the new touchdown, at rest (one-sided difference over the last ms: O(h^2))
+    p_td = pos(td)[0]
+    np.testing.assert_allclose(p_td[:2], fs.position_w[:2], atol=1e-12)
+    assert p_td[2] == pytest.approx(fs.position_w[2], abs=1e-12)
+    hh = 1e-3
+    assert np.linalg.norm((pos(td) - pos(td - hh))[0] / hh) < 1e-3
+    np.testing.assert_allclose(a.swing.sample(td)[1][0], 0.0, atol=1e-12)
+    # a later move of the same footstep keeps the new timing
+    b = adapter.update(t + 0.01, {i: target})
+    assert b is not None and b.plan.footsteps[i].t_touchdown_s == td
+
+
+def test_switch_defaults_off_and_parses():
+    assert StepAdaptationConfig().timing.enabled is False
+    parser = build_parser()
+    on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--step-timing"]))
+    default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
+    assert on.adaptation.timing.enabled and not default.adaptation.timing.enabled
+    with pytest.raises(InvalidParameterError, match="--step-timing"):
+        config_from_args(parser.parse_args(["walk", "--step-timing"]))
+    with pytest.raises(InvalidParameterError, match="candidates_s"):
+        StepTimingConfig(candidates_s=())
+    with pytest.raises(InvalidParameterError, match="min_double_support_s"):
+        StepTimingConfig(min_double_support_s=-0.01)
