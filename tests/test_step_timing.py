@@ -154,3 +154,37 @@ def test_switch_defaults_off_and_parses():
         StepTimingConfig(candidates_s=())
     with pytest.raises(InvalidParameterError, match="min_double_support_s"):
         StepTimingConfig(min_double_support_s=-0.01)
+
+
+def _lip_captured(xi0, t0, t_td, stance, foot, omega, half_sole, dt=1e-3, after_s=1.0):
+    """Euler-integrated LIP DCM (d xi / dt = omega (xi - cop)): the CoP at the stance sole centre until the
+    touchdown t_td, then on the new foot as near the DCM as its sole allows (the best a capture step can
+    do). True when the DCM ends within the sole (captured), False when it leaves it (diverges)."""
+    xi = np.array(xi0, dtype=float)
+    for _ in range(round((t_td - t0) / dt)):
+        xi += dt * omega * (xi - stance)
+    for _ in range(round(after_s / dt)):
+        xi += dt * omega * (xi - np.clip(xi, foot - half_sole, foot + half_sole))
+    return bool(np.all(np.abs(xi - foot) <= half_sole + 1e-9))
+
+
+def test_in_the_lip_the_later_touchdown_captures_a_push_the_frozen_step_does_not():
+    # left swing from a right stance at the origin, planned footstep (0.2, 0.2) at T0 = 1 s, the planned
+    # DCM 3 cm inside it at T0; 90 ms before T0 (the footstep frozen) the DCM is 8 cm outward of the plan's
+    stance, foot = np.zeros(2), np.array([0.2, 0.2])
+    half_sole = np.array([0.105, 0.065])
+    t, t0 = 0.91, 1.0
+    xi_r = stance + (np.array([0.2, 0.17]) - stance) * math.exp(-OMEGA * (t0 - t))
+    xi_m = xi_r + np.array([0.0, 0.08])
+    choice = choose_touchdown(
+        CONFIG, t_s=t, omega_rps=OMEGA, xcom_measured_xy=xi_m, xcom_plan_xy=xi_r, stance_xy=stance,
+        stance_yaw_rad=0.0, swing_left=True, footstep_xy=foot, t_touchdown_s=t0, t_earliest_s=t + 0.1,
+        t_latest_s=1.075, freeze_s=0.1, mpc_period_s=0.01, max_change_per_solve_m=0.05, limits=LIMITS)
+    assert choice.retimed and choice.t_touchdown_s == pytest.approx(1.075)
+    # the planned touchdown, the foot where the plan has it: the DCM lands outside the sole and diverges
+    assert not _lip_captured(xi_m, t, t0, stance, foot, OMEGA, half_sole)
+    # the later one, the foot where the criterion's capture step is (keeping the plan's DCM offset)
+    t_new = choice.t_touchdown_s
+    planned = stance + (xi_r - stance) * math.exp(OMEGA * (t0 - t))
+    wanted = foot + stance + (xi_m - stance) * math.exp(OMEGA * (t_new - t)) - planned
+    assert _lip_captured(xi_m, t, t_new, stance, wanted, OMEGA, half_sole)

@@ -18,20 +18,21 @@ asks the footstep
 
     f*(T) = f + [p + (xi_m - p) e^{omega (T - t)}] - [p + (xi_r - p) e^{omega (T0 - t)}],
 
-xi_m the measured DCM, xi_r the plan's, at t. Where the foot can land by T: nowhere but f when T is
-within ``freeze_s`` (+ ``min_free_s``) of t (the MPC no longer moves the footstep); otherwise f*(T)
-clipped to the MPC's trust region over the solves left before the freeze (``max_change_per_solve_m``
-per MPC period, each coordinate) and to the step's reach (``reference.StepLimits`` in the stance sole
-frame). The cost of a candidate is the distance [m] from f*(T) to that landing point: the part of the
-capture step the foot cannot take. The candidate touchdowns are T0 + ``candidates_s`` clipped to the
-swing's window [t + ``min_remaining_s``, next lift-off - ``min_double_support_s``]; the nearest to T0
-among those within 1 cm of the least cost is taken, when it saves at least ``min_gain_m`` over T0 (an
-undisturbed walk, whose DCM follows the plan's to a few cm, is never retimed). Each footstep is retimed
-at most once, and only once the MPC is about to stop moving it (its touchdown within ``freeze_s +
-min_free_s`` and one MPC period): before that the MPC's footstep variables answer a push, and early in a
-swing the LIP criterion, blind to the stance foot's CoP range and to the MPC's later steps, compares
-capture steps of 70-80 cm that none of the candidates reaches (measured: a retime of the step after an
-outward 0.45 m/s push, 0.5 s before its touchdown, that made the walk fall a step earlier).
+xi_m the measured DCM, xi_r the plan's, at t. Where the foot can land by T: nowhere but f when T is within
+``freeze_s`` (+ ``min_free_s``) of t (the MPC no longer moves the footstep); otherwise f*(T) clipped to the
+MPC's trust region over the solves left before the freeze (``max_change_per_solve_m`` per MPC period, each
+coordinate), to what the swing leg can add to its path in the time left (``max_extra_foot_speed_mps`` (T -
+t), each coordinate) and to the step's reach (``reference.StepLimits`` in the stance sole frame). The cost
+of a candidate is the distance [m] from f*(T) to that landing point: the part of the capture step the foot
+cannot take. The candidate touchdowns are T0 + ``candidates_s`` clipped to the swing's window [t +
+``min_remaining_s``, next lift-off - ``min_double_support_s``]; the nearest to T0 among those within 1 cm of
+the least cost is taken, when it saves at least ``min_gain_m`` over T0 (an undisturbed walk, whose DCM
+follows the plan's to a few cm, is never retimed). Each footstep is retimed at most once, and only once the
+MPC is about to stop moving it (its touchdown within ``freeze_s + min_free_s`` and one MPC period): before
+that the MPC's footstep variables answer a push, and early in a swing the LIP criterion, blind to the stance
+foot's CoP range and to the MPC's later steps, compares capture steps of 70-80 cm that none of the
+candidates reaches (measured: a retime of the step after an outward 0.45 m/s push, 0.5 s before its
+touchdown, that made the walk fall a step earlier).
 """
 
 from __future__ import annotations
@@ -75,6 +76,10 @@ class StepTimingConfig:
             the MPC's freeze [s] (a solve or two to see the push and move the foot).
         min_gain_m: retime only when the capture-point cost falls by at least this [m] (above the few cm by
             which an undisturbed walk's DCM differs from the plan's).
+        max_extra_foot_speed_mps: a footstep moves from the plan's by at most this times the time left to
+            its touchdown [m/s]: what the swing leg can add to its planned path. Measured on Talos: a move of
+            37 cm in the 275 ms before the touchdown was followed (README, push protocol), one of 27 cm in
+            190 ms after a retime was not (the foot landed 200 ms late and the walk fell).
     """
 
     enabled: bool = False
@@ -83,6 +88,7 @@ class StepTimingConfig:
     min_remaining_s: float = 0.1
     min_free_s: float = 0.02
     min_gain_m: float = 0.05
+    max_extra_foot_speed_mps: float = 1.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -96,6 +102,7 @@ class StepTimingConfig:
         check_positive("min_remaining_s", self.min_remaining_s)
         check_positive("min_free_s", self.min_free_s, allow_zero=True)
         check_positive("min_gain_m", self.min_gain_m, allow_zero=True)
+        check_positive("max_extra_foot_speed_mps", self.max_extra_foot_speed_mps)
 
 
 @dataclass(frozen=True)
@@ -151,7 +158,7 @@ def choose_touchdown(config: StepTimingConfig, *, t_s: float, omega_rps: float, 
         if solves < 0:
             land = f
         else:
-            reach = max_change_per_solve_m * (solves + 1)
+            reach = min(max_change_per_solve_m * (solves + 1), config.max_extra_foot_speed_mps * (t_td - t_s))
             land = np.clip(wanted, f - reach, f + reach)
             d = rot.T @ (land - p)
             d[0] = np.clip(d[0], -limits.max_backward_m, limits.max_forward_m)
