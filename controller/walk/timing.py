@@ -176,7 +176,8 @@ def choose_touchdown(config: StepTimingConfig, *, t_s: float, omega_rps: float, 
 
 class StepTiming:
     """Step timing in a walk: at each MPC period, :meth:`touchdowns` proposes a new touchdown for the
-    footstep in swing (:func:`choose_touchdown`), at most once per footstep.
+    footstep in swing (:func:`choose_touchdown`), at most once per footstep (a proposal whose re-plan the
+    walk refuses is not retried; ``retimed`` holds every proposal made).
 
     Args:
         config: the tuning. limits: the reach of one step; freeze_s: the MPC's (and the walk's) freeze
