@@ -41,20 +41,30 @@ def _casadi_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: f
     return np.hstack([np.asarray(v) for v in LIN(xi, c1, c2, a_m, e_m)])
 
 
-def _held_axis_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float,
-                             e_m: float) -> np.ndarray:
-    """(4, 7) as :func:`_casadi_linearisation` with the pair's axis u held at its value at (c1, c2): the CoPs
-    move the diamond's centre and half-length b = |c2 - c1| / 2 + e only (CasADi, from the eq. 9 rows)."""
-    x, p1, p2 = ca.SX.sym("xi", 2), ca.SX.sym("c1", 2), ca.SX.sym("c2", 2)
-    u = (c2 - c1) / np.linalg.norm(c2 - c1)
-    v = np.array([u[1], -u[0]])
+def _held_axis_rows() -> ca.Function:
+    """(xi, c1, c2, u, a, e) -> g0, dg/dxi, dg/dc1, dg/dc2 of the eq. 9 rows with the pair's axis u an input
+    (not differentiated): built once, evaluated at every recorded solve."""
+    x, p1, p2, u = (ca.SX.sym(n, 2) for n in ("xi", "c1", "c2", "u"))
+    a_m, e_m = ca.SX.sym("a"), ca.SX.sym("e")
+    v = ca.vertcat(u[1], -u[0])
     r = x - 0.5 * (p1 + p2)
     b = 0.5 * ca.norm_2(p2 - p1) + e_m
     scale = 1.0 / ca.sqrt(1.0 / a_m**2 + 1.0 / b**2)
     g = ca.vertcat(*[(sx * ca.dot(r, v) / a_m + sy * ca.dot(r, u) / b - 1.0) * scale
                      for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1))])
-    f = ca.Function("held", [x, p1, p2], [g, ca.jacobian(g, x), ca.jacobian(g, p1), ca.jacobian(g, p2)])
-    return np.hstack([np.asarray(m) for m in f(xi, c1, c2)])
+    return ca.Function("held", [x, p1, p2, u, a_m, e_m], [g, ca.jacobian(g, x), ca.jacobian(g, p1),
+                                                          ca.jacobian(g, p2)])
+
+
+HELD = _held_axis_rows()
+
+
+def _held_axis_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float,
+                             e_m: float) -> np.ndarray:
+    """(4, 7) as :func:`_casadi_linearisation` with the pair's axis u held at its value at (c1, c2): the CoPs
+    move the diamond's centre and half-length b = |c2 - c1| / 2 + e only (CasADi, from the eq. 9 rows)."""
+    u = (c2 - c1) / np.linalg.norm(c2 - c1)
+    return np.hstack([np.asarray(m) for m in HELD(xi, c1, c2, u, a_m, e_m)])
 
 
 def _steered_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float, e_m: float,
