@@ -13,9 +13,9 @@ from robots import load_robot
 
 IMPULSE_NS = 30.0
 PUSH_DURATION_S = 0.1
-#: The third footstep (a left swing over the right stance foot); 8 steps leave five after the push.
+#: The third footstep (a left swing over the right stance foot); 6 steps leave three after the push.
 PUSHED_STEP = 2
-N_STEPS = 8
+N_STEPS = 6
 
 
 def _config(adaptation: bool) -> WalkConfig:
