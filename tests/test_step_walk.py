@@ -36,7 +36,9 @@ class ForcedMove:
 def walks():
     results = {}
     for adaptation in (True, False):
-        cfg = WalkConfig(gait=GaitRequest(speed_mps=0.4, n_steps=6, step_width_m=0.17),
+        # with adaptation off only the moved step's landing is checked: the walk ends two steps after it
+        n_steps = 6 if adaptation else MOVED_STEP + 2
+        cfg = WalkConfig(gait=GaitRequest(speed_mps=0.4, n_steps=n_steps, step_width_m=0.17),
                          step_adaptation=adaptation, tail_s=0.8)
         source = ForcedMove()
         result = run_walk(cfg, step_targets=source)
