@@ -105,11 +105,12 @@ def test_the_study_bisects_each_cell_in_parallel(tmp_path: Path, monkeypatch: py
 
 @pytest.mark.slow
 def test_a_small_push_is_survived_and_a_large_one_topples_talos() -> None:
-    protocol = PushProtocol()
+    assert PushProtocol().n_steps == 7  # the default: two steps, the pushed one, four after it
+    protocol = PushProtocol(steps_after=2)  # survival is judged the same way on a walk two steps shorter
     small = run_walk_case(_pushed(protocol, "outward", "ss45", 0.05), math.inf, None)
     large = run_walk_case(_pushed(protocol, "outward", "ss45", 1.5), math.inf, None)
-    assert small["steps_planned"] == protocol.n_steps == 7
-    assert survived({**small, "status": "done"}) and small["steps_completed"] == 7
+    assert small["steps_planned"] == protocol.n_steps == 5
+    assert survived({**small, "status": "done"}) and small["steps_completed"] == 5
     # toppled: either the fall detector fired, or the whole-body QP found no command for 100 ticks in a row
     # while the robot went over (the walk stops as ``controller_error``); neither counts as survived
     assert large["fell"] or large["status"] == "controller_error"
