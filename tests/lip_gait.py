@@ -190,15 +190,16 @@ class LipGait:
         ns, nb = config.n_support_rows, config.n_bos_rows
         sup_a, sup_b = np.zeros((t.size, ns, 2)), np.zeros((t.size, ns))
         bos_a, bos_b = np.zeros((t.size, nb, 2)), np.zeros((t.size, nb))
-        for j, seg in enumerate(s["segment"]):
+        for seg in np.unique(s["segment"]):  # the knots of one step share its polygons: built once
             if seg < n:
                 corners, pair = self._sole_corners(feet[seg]), (feet[seg], feet[seg + 1])
             else:
                 corners = np.vstack([self._sole_corners(feet[n - 1]), self._sole_corners(feet[n])])
                 pair = (feet[n - 1], feet[n])
-            sup_a[j], sup_b[j] = polygon_halfplanes(corners, ns)
+            knots = s["segment"] == seg
+            sup_a[knots], sup_b[knots] = polygon_halfplanes(corners, ns)
             right, left = sorted(pair, key=lambda f: f[1])
-            bos_a[j], bos_b[j] = diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb)
+            bos_a[knots], bos_b[knots] = diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb)
         return MpcReference(
             t_s=t, com_pos_w=s["com_pos_w"], com_vel_w=s["com_vel_w"], zmp_w=s["zmp_w"],
             com_z_m=np.full(t.size, self.com_height_m), com_z_ddot_mps2=np.zeros(t.size),
