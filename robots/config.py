@@ -121,6 +121,9 @@ class RobotConfig:
         right_hand_frame: a frame on the right hand; optional.
         torso_frame: the frame whose orientation the whole-body QP's torso task controls; ``None`` = the
             floating base (a robot without a torso joint).
+        pelvis_frame: the frame whose orientation the whole-body QP's pelvis task controls; ``None`` = the
+            floating base's own frame (a robot whose base frame is not x forward, z up at the nominal
+            posture names an ``upright_frames`` frame on it: iCub's root_link has x backward).
         sole: the sole rectangles, for a URDF without box soles; ``None`` = boxes from ``box_urdf_file``.
         posture_joints_rad: ``(joint, angle [rad])`` set on top of the SRDF posture (or of zero).
         level_soles: after the posture, move the leg joints (damped least squares) so that both soles
@@ -154,6 +157,7 @@ class RobotConfig:
     left_hand_frame: str | None = None
     right_hand_frame: str | None = None
     torso_frame: str | None = None
+    pelvis_frame: str | None = None
     sole: SoleRectangle | None = None
     posture_joints_rad: tuple[tuple[str, float], ...] = ()
     level_soles: bool = False
@@ -218,7 +222,8 @@ _ICUB_COMMON = {
     "left_hand_frame": "l_hand",
     "right_hand_frame": "r_hand",
     "torso_frame": "chest_upright",
-    "upright_frames": (("chest_upright", "chest"),),
+    "pelvis_frame": "root_upright",
+    "upright_frames": (("chest_upright", "chest"), ("root_upright", "root_link")),
     "sole": SoleRectangle(left_parent_frame="l_sole", right_parent_frame="r_sole",
                           center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
     "level_soles": True,
@@ -227,9 +232,10 @@ _ICUB_COMMON = {
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
                          step_width_m=0.15),
     "min_base_height_m": 0.35,
-    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The base frame
-    # (root_link) has x backward: the pelvis task, which wants x forward, is off; the chest task holds.
-    "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.0)),
+    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The pelvis task acts
+    # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled
+    # 5-10 degrees in roll and pitch and the 20-step walk fell at step 7
+    "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.1), ("com_weight", 100.0)),
     # MPC knots on the regular grid: with knots on the contact events (the MPC's default since
     # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
     # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)

@@ -76,6 +76,24 @@ def test_nominal_posture_is_level_with_the_com_over_the_feet(name) -> None:
     assert torso.rotation[0, 0] > 0.99
 
 
+def test_pelvis_task_acts_on_the_upright_frame_on_icubs_base(icub) -> None:
+    # iCub's root_link has x backward at the nominal posture; the pelvis task's frame is the upright one
+    # added on it, with the soles' heading (x forward, z up), and the G1 keeps its base frame
+    from controller.wbc.tasks.defaults import base_frame, default_tasks
+
+    data = icub.new_data()
+    pin.framesForwardKinematics(icub.model, data, icub.q_nominal)
+    root = data.oMf[icub.model.getFrameId(base_frame(icub.model))].rotation
+    upright = data.oMf[icub.model.getFrameId(ROBOT_CONFIGS["icub"].pelvis_frame)].rotation
+    assert root[0, 0] < -0.99  # the base frame points backward
+    np.testing.assert_allclose(upright[:, 2], [0.0, 0.0, 1.0], atol=1e-6)
+    assert upright[0, 0] > 0.99
+    frames = {getattr(task, "frame", None) for task in default_tasks(icub)}
+    assert ROBOT_CONFIGS["icub"].pelvis_frame in frames
+    g1 = load_robot("g1")
+    assert base_frame(g1.model) in {getattr(task, "frame", None) for task in default_tasks(g1)}
+
+
 @pytest.mark.parametrize("name", HUMANOIDS)
 def test_mujoco_agrees_with_pinocchio(name) -> None:
     icub = load_robot(name)

@@ -31,7 +31,8 @@ def base_frame(model: pin.Model) -> str:
 def default_tasks(
     robot: Any, config: WbcConfig | None = None, *, torso_frame: str | None = None
 ) -> tuple[WbcTask, ...]:
-    """CoM, torso and pelvis orientation, angular-momentum damping, both swing feet, posture toward the
+    """CoM, torso and pelvis orientation (the pelvis task on ``robot.config.pelvis_frame``, else the base
+    frame), angular-momentum damping, both swing feet, posture toward the
     robot's nominal posture (closed form), and both soles' stance rows, with the weights and gains of
     ``config`` (default :class:`WbcConfig`).
 
@@ -42,7 +43,7 @@ def default_tasks(
             None too, the base frame (:func:`base_frame`).
     """
     cfg = config if config is not None else WbcConfig()
-    base = base_frame(robot.model)
+    base = getattr(getattr(robot, "config", None), "pelvis_frame", None) or base_frame(robot.model)
     if torso_frame is None:
         torso_frame = getattr(getattr(robot, "config", None), "torso_frame", None)
     torso = torso_frame if torso_frame is not None else base
