@@ -36,16 +36,18 @@ progress of later steps is evaluated, as in :func:`reference.plan`, with the eq.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from reference.com_offset import ComOffset
 from reference.errors import InvalidParameterError
 from reference.gait_plan import Plan
-from reference.planner import assemble_plan, side_of_step
+from reference.planner import assemble_plan, plan, side_of_step
 from reference.validation import check_finite
 
-__all__ = ["MIN_OFFSET_PIECE_SHARE", "MIN_STANCE_CLEARANCE_M", "remaining_step_displacements", "replan_steps"]
+__all__ = ["MIN_OFFSET_PIECE_SHARE", "MIN_STANCE_CLEARANCE_M", "ExtendedWalk", "extend_walk",
+           "remaining_step_displacements", "replan_steps", "return_displacements", "return_per_step_m"]
 
 #: Shortest CoM-offset piece, as a share of the step period [-]: a mid-double-support knot closer than
 #: this to the re-plan time is skipped (the offset reaches its value at the next knot). A 5 cm change over
@@ -83,7 +85,8 @@ def remaining_step_displacements(n_steps: int, changes_xy: Mapping[int, np.ndarr
 
 def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_s: float,
                  com_displacements_xy: np.ndarray | None = None, require_feasible_com: bool = True,
-                 touchdowns_s: Mapping[int, float] | None = None) -> Plan:
+                 touchdowns_s: Mapping[int, float] | None = None,
+                 height_displacements_xy: np.ndarray | None = None) -> Plan:
     """The plan with footsteps ``positions_xy_w`` (index into ``the_plan.footsteps`` -> new (x, y) [m] in
     TS) and the rest of the walk re-planned from them toward the original goal (module docstring).
 
@@ -103,6 +106,10 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
             :mod:`controller.walk.timing`): each in (max(t_s, its lift-off), the next footstep's lift-off),
             the double support after it absorbing the change, so every other contact event, the eq. (5)
             CoM reference and the plan's end stay where they were. None: the plan's timeline.
+        height_displacements_xy: (n_steps, 2) [m] the displacements of the new footsteps from eq. (5)'s walk
+            that the eq. (3) heights' CoM follows, when the previous height offset does not describe the
+            plan's footsteps (a walk lengthened by :func:`extend_walk`, whose eq. (5) walk is a new one).
+            None: the previous height offset plus the footsteps' move.
 
     Raises:
         InvalidParameterError: a bad index or position, a footstep that has already touched down, a new
@@ -168,7 +175,12 @@ def replan_steps(the_plan: Plan, positions_xy_w: Mapping[int, np.ndarray], *, t_
     # The eq. (3) heights: of the CoM moved with the feet (by their full displacement), whatever part of it
     # the CoM reference follows (module docstring).
     previous_height = the_plan.height_offset if the_plan.height_offset is not None else previous
-    if com_displacements_xy is None and previous_height is previous:
+    if height_displacements_xy is not None:
+        moved = np.asarray(height_displacements_xy, dtype=float)
+        if moved.shape != (n, 2) or not np.isfinite(moved).all():
+            raise InvalidParameterError("height_displacements_xy", moved.shape, f"finite ({n}, 2) [m]")
+        height = ComOffset.through(previous_height, t_rel, mids[keep], _mean_in_contact(moved)[keep])
+    elif com_displacements_xy is None and previous_height is previous:
         height = offset  # the CoM reference follows the feet: the same offset
     elif not np.any(delta != 0.0):
         height = previous_height  # no footstep moved: the heights stay
@@ -239,3 +251,123 @@ def _keep_stance_widths(the_plan: Plan, delta: np.ndarray, last: int) -> None:
         gap_min = min(gap_old, least)
         if gap_new < gap_min:
             delta[j] += sign * (gap_min - gap_new) * left_a
+
+
+@dataclass(frozen=True, eq=False)
+class ExtendedWalk:
+    """A walk lengthened by recovery steps (:func:`extend_walk`).
+
+    Attributes:
+        plan: the plan with the added footsteps: from the first footstep of the closing stance on, the
+            footsteps of the longer request's walk (a re-plan then moves them toward the goal,
+            :func:`replan_steps`); the footsteps before, the timeline and the CoM offsets are the given
+            plan's.
+        nominal_xy_w: (n_steps + n_extra, 2) [m] the footsteps of the eq. (5) walk of the longer request
+            (plan frame): what the CoM reference's offset is measured from.
+    """
+
+    plan: Plan
+    nominal_xy_w: np.ndarray
+
+
+def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float) -> ExtendedWalk:
+    """``the_plan`` with ``n_extra`` footsteps appended after its closing stance (recovery steps after a
+    large push, :class:`controller.walk.adaptation.StepAdaptationConfig` ``max_recovery_steps``).
+
+    The request becomes ``n_steps + n_extra`` steps: the eq. (5) CoM reference is that request's from the
+    same start (the same up to the last ``ramp_down_steps`` + 1 steps of the shorter one, so the CoM
+    reference keeps its state at ``t_s``), the timeline goes on by one step period per added step, the
+    closing stance and the added footsteps are the longer walk's (which goes on past the goal: the
+    caller re-plans them). The CoM and height offsets are the given plan's: a re-plan
+    (:func:`replan_steps` with displacements from the returned ``nominal_xy_w``, the eq. (5) walk) moves
+    them.
+
+    Raises:
+        InvalidParameterError: ``n_extra`` < 1, or ``t_s`` after the two eq. (5) references part (the walk
+            is already stopping: too late to lengthen it).
+    """
+    if not isinstance(the_plan, Plan):
+        raise InvalidParameterError("the_plan", the_plan, "a reference.Plan")
+    if isinstance(n_extra, bool) or not isinstance(n_extra, int) or n_extra < 1:
+        raise InvalidParameterError("n_extra", n_extra, "an int >= 1")
+    check_finite("t_s", t_s)
+    r = the_plan.request
+    n, t0 = r.n_steps, the_plan.t0_s
+    longer = replace(r, n_steps=n + n_extra)
+    by_side = {fs.side: fs for fs in the_plan.initial_stance}
+    start = the_plan.sample(t0).com_w[0]  # the CoM the walk started from (the offsets are blended out)
+    nominal = plan(longer, the_plan.geometry,
+                   left_foot_w=np.array([*by_side["left"].position_w[:2], by_side["left"].yaw_rad]),
+                   right_foot_w=np.array([*by_side["right"].position_w[:2], by_side["right"].yaw_rad]),
+                   com_w=start, t0_s=t0, require_feasible_com=False)
+    t_rel = float(t_s) - t0
+    a, b = the_plan.com_trajectory.jet(np.array([t_rel])), nominal.com_trajectory.jet(np.array([t_rel]))
+    if not np.allclose(a, b, rtol=0.0, atol=1e-9):
+        raise InvalidParameterError("t_s", t_s, f"a time before the eq. (5) CoM reference of the {n}-step "
+                                                "walk starts to stop (too late to lengthen the walk)")
+    poses = {j: np.array([*by_side[side_of_step(r, j)].position_w[:2], by_side[side_of_step(r, j)].yaw_rad])
+             for j in (-1, 0)}
+    lo, td = {}, {}
+    for j, fs in enumerate(the_plan.footsteps, start=1):
+        poses[j] = np.array([*fs.position_w[:2], fs.yaw_rad])
+        lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
+    for j in range(n - 1, n + n_extra + 1):  # the closing stance and the added steps: the longer walk's
+        fs = nominal.footsteps[j - 1]
+        poses[j] = np.array([*fs.position_w[:2], fs.yaw_rad])
+        if j > n:
+            lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
+    extended = assemble_plan(longer, the_plan.geometry, poses, lo, td, nominal.duration_s,
+                             nominal.com_trajectory, amplitude_m=the_plan.amplitude_m,
+                             com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0, com_offset=the_plan.com_offset,
+                             height_offset=the_plan.height_offset, require_feasible_com=False)
+    return ExtendedWalk(plan=extended, nominal_xy_w=np.array([fs.position_w[:2] for fs in nominal.footsteps]))
+
+
+def return_displacements(sides: tuple[str, ...], i: int, displacement_xy: np.ndarray,
+                         yaw_rad: float) -> np.ndarray:
+    """Displacements (n, 2) [m] of footsteps i + 1 .. n - 1 (0-based; sides: of the n footsteps) that bring
+    a walk displaced by ``displacement_xy`` at footstep ``i`` back to its goal, 0 at the closing stance
+    (footsteps n - 2, n - 1), without ever narrowing a stance (recovery steps, :func:`extend_walk`).
+
+    Along the walk (yaw ``yaw_rad``) the displacement falls linearly, as in
+    :func:`remaining_step_displacements`. Across it, it falls only at the steps of the foot on the side the
+    walk returns to (the right foot when the walk is displaced to the left) up to the first footstep of
+    the closing stance, linearly over them, and each step of the other foot keeps the previous step's
+    value: every stance is the nominal width or
+    wider by one return (a linear fade narrows every other stance by the change per step, which put a sole
+    over the other after a 35 cm recovery step). Footsteps up to ``i`` are 0.
+
+    Raises:
+        InvalidParameterError: ``i`` not before the closing stance.
+    """
+    n = len(sides)
+    if not 0 <= i < n - 2:
+        raise InvalidParameterError("i", i, f"a footstep index in [0, {n - 3}] (before the closing stance)")
+    d = np.asarray(displacement_xy, dtype=float).reshape(2)
+    fwd = np.array([np.cos(yaw_rad), np.sin(yaw_rad)])
+    left = np.array([-fwd[1], fwd[0]])
+    along, across = float(d @ fwd), float(d @ left)
+    close = n - 2
+    j = np.arange(n)
+    w_along = np.where(j > i, np.clip((close - j) / (close - i), 0.0, 1.0), 0.0)
+    returning = "right" if across > 0.0 else "left"
+    # the returning foot's steps up to the first of the closing stance, so that both closing footsteps are 0
+    leads = [k for k in range(i + 1, close + 1) if sides[k] == returning] or [n - 1]
+    w_across = np.zeros(n)
+    w = 1.0
+    for k in range(i + 1, n):
+        if k in leads:
+            w = 1.0 - (leads.index(k) + 1) / len(leads)
+        elif k > leads[-1]:
+            w = 0.0
+        w_across[k] = w
+    return np.outer(w_along * along, fwd) + np.outer(w_across * across, left)
+
+
+def return_per_step_m(sides: tuple[str, ...], i: int, displacement_xy: np.ndarray, yaw_rad: float) -> float:
+    """The largest change [m] of :func:`return_displacements` from one footstep to the next, footstep
+    ``i`` (displaced by ``displacement_xy``) included: how much a stance differs from the nominal one on
+    the way back."""
+    d = return_displacements(sides, i, displacement_xy, yaw_rad)
+    d[i] = np.asarray(displacement_xy, dtype=float).reshape(2)
+    return float(np.linalg.norm(np.diff(d[i:], axis=0), axis=1).max())

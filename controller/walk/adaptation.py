@@ -32,7 +32,12 @@ import numpy as np
 from controller.walk.timing import StepTiming, StepTimingConfig
 from reference import Plan, PlanSample, replan_steps
 from reference.errors import InvalidParameterError, SaddlewalkError
-from reference.replan import remaining_step_displacements
+from reference.replan import (
+    extend_walk,
+    remaining_step_displacements,
+    return_displacements,
+    return_per_step_m,
+)
 from reference.swing_retarget import MIN_RETARGET_DURATION_S, RetargetedSwing, SwingState, retarget_swing
 from reference.validation import check_positive
 
@@ -90,6 +95,15 @@ class StepAdaptationConfig:
             height as its unilateral contacts allow.
         timing: step timing (:mod:`controller.walk.timing`): the touchdown of the swing in progress moved
             after a push (off by default).
+        max_recovery_steps: at most this many footsteps are added to the walk after large recovery steps
+            (0: none, the walk keeps its planned number of steps). When a footstep lands so far from the
+            footstep the walk aimed for that returning to the goal in the steps left would move the later
+            footsteps by more than ``max_return_per_step_m`` per step, steps are added (stepping toward
+            the goal, :func:`reference.replan.extend_walk`) so that the final stop is taken from a
+            nominal stance at the commanded goal, rather than from a stance widened or lengthened by the
+            return (issue 12, failure (b) of the README's push section).
+        max_return_per_step_m: the largest move toward the goal per step, from one footstep to the next
+            of the re-planned walk, before recovery steps are added [m] (> 0).
     """
 
     min_change_m: float = 0.005
@@ -99,8 +113,14 @@ class StepAdaptationConfig:
     closing_deadband_m: float = 0.05
     refuse_falling_com: bool = False
     timing: StepTimingConfig = field(default_factory=StepTimingConfig)
+    max_recovery_steps: int = 0
+    max_return_per_step_m: float = 0.1
 
     def __post_init__(self) -> None:
+        if (isinstance(self.max_recovery_steps, bool) or not isinstance(self.max_recovery_steps, int)
+                or self.max_recovery_steps < 0):
+            raise InvalidParameterError("max_recovery_steps", self.max_recovery_steps, "an int >= 0")
+        check_positive("max_return_per_step_m", self.max_return_per_step_m)
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
         check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
@@ -150,12 +170,21 @@ class StepAdapter:
         self._com_follows = np.zeros_like(self._commanded_xy_w)
         self._n_landed = 0
         self._frozen: set[int] = set()
+        #: the footsteps of the walk to the commanded goal (the commanded plan's, then, for recovery steps,
+        #: the closing stance's footprint of their side); _commanded_xy_w is the eq. (5) walk's
+        self._goal_xy_w = self._commanded_xy_w.copy()
+        self.n_recovery_steps = 0
 
     def frozen(self, t_s: float) -> set[int]:
         """Indices of the footsteps whose re-plan was refused and that have not landed by t_s [s]: the walk
-        keeps them where the plan has them, so the MPC must too."""
+        keeps them where the plan has them, so the MPC must too. After recovery steps
+        (``max_recovery_steps``) the closing stance is among them: the lengthened walk exists to stop from
+        a nominal stance at the goal (the MPC otherwise moved the last footstep of the 11-step walk after
+        an outward 0.45 m/s push 53 cm out, and the robot stopped 25 cm beside the goal)."""
         steps = self.plan.footsteps
         self._frozen = {i for i in self._frozen if steps[i].t_touchdown_s > t_s}
+        if self.n_recovery_steps:  # a lengthened walk stops at the goal: its closing stance is not moved
+            self._frozen |= {i for i in (len(steps) - 2, len(steps) - 1) if steps[i].t_touchdown_s > t_s}
         return set(self._frozen)
 
     def nominal_xy_w(self, t_s: float) -> np.ndarray:
@@ -165,14 +194,76 @@ class StepAdapter:
         ``follow_deadband_m``. The step-adjusting MPC's footstep cost is anchored to these: to the executed
         plan, which holds the MPC's own last proposals, it would drift, and so it would if every landing
         re-planned the nominal (a biased MPC's few cm per step would add up to the closing stance)."""
-        steps = self.plan.footsteps
-        while self._n_landed < len(steps) and steps[self._n_landed].t_touchdown_s <= t_s:
+        # the plan may get longer inside the loop (recovery steps)
+        while (self._n_landed < len(self.plan.footsteps)
+               and self.plan.footsteps[self._n_landed].t_touchdown_s <= t_s):
             i = self._n_landed
+            steps = self.plan.footsteps
             beyond = self._beyond_band(steps[i].position_w[:2] - self._nominal_xy_w[i])
             if np.any(beyond != 0.0):
                 self._nominal_xy_w += remaining_step_displacements(len(steps), {i: beyond})
+                self._add_recovery_steps(i, float(t_s))
             self._n_landed += 1
         return self._nominal_xy_w.copy()
+
+    def recovery_steps_needed(self, i: int) -> int:
+        """How many footsteps to add after footstep ``i`` landed: the fewest with which its displacement
+        from the walk to the goal, brought back by :func:`reference.replan.return_displacements`, changes
+        the stance by at most ``max_return_per_step_m`` per step (0 when the plan's steps left do it),
+        within what is left of ``max_recovery_steps`` (all of it when even that is not enough)."""
+        cfg = self.config
+        steps = self.plan.footsteps
+        left = cfg.max_recovery_steps - self.n_recovery_steps
+        if left <= 0 or i >= len(steps) - 2:
+            return 0
+        away = self._nominal_xy_w[i] - self._goal_xy_w[i]
+        sides = tuple(fs.side for fs in steps)
+        other = {"left": "right", "right": "left"}
+        for k in range(left + 1):
+            longer = sides + tuple(other[sides[-1]] if m % 2 == 0 else sides[-1] for m in range(k))
+            if return_per_step_m(longer, i, away, steps[i].yaw_rad) <= cfg.max_return_per_step_m:
+                return k
+        return left
+
+    def _add_recovery_steps(self, i: int, t_s: float) -> None:
+        """Lengthen the walk after footstep ``i`` landed (:meth:`recovery_steps_needed`): the plan with the
+        added footsteps (:func:`reference.replan.extend_walk`), the footsteps after ``i`` not yet lifted
+        off re-planned on the walk to the goal, footstep ``i``'s displacement brought back by
+        :func:`reference.replan.return_displacements` over the longer walk, and the CoM reference following
+        them. A lengthening that fails the plan's checks (or comes after the eq. (5) reference began to
+        stop) is not made (logged)."""
+        k = self.recovery_steps_needed(i)
+        if k == 0:
+            return
+        try:
+            ext = extend_walk(self.plan, k, t_s=t_s)
+            n = len(ext.plan.footsteps)
+            goal = np.vstack([self._goal_xy_w, np.zeros((k, 2))])
+            for j in range(n - k, n):
+                goal[j] = goal[j - 2]  # the closing stance's footprint of footstep j's side
+            nominal = np.vstack([self._nominal_xy_w, np.zeros((k, 2))])
+            back = return_displacements(tuple(fs.side for fs in ext.plan.footsteps), i,
+                                        self._nominal_xy_w[i] - self._goal_xy_w[i],
+                                        ext.plan.footsteps[i].yaw_rad)
+            nominal[i + 1:] = goal[i + 1:] + back[i + 1:]
+            first = next(j for j in range(i + 1, n) if ext.plan.footsteps[j].t_liftoff_s > t_s)
+            run = {j: nominal[j] for j in range(first, n)}
+            placed = np.array([run[j] if j in run else fs.position_w[:2]
+                               for j, fs in enumerate(ext.plan.footsteps)])
+            follows = nominal - ext.nominal_xy_w
+            new = replan_steps(ext.plan, run, t_s=t_s, com_displacements_xy=follows,
+                               require_feasible_com=self.config.refuse_falling_com,
+                               height_displacements_xy=placed - ext.nominal_xy_w)
+        except SaddlewalkError as err:
+            _LOG.warning("recovery steps after footstep %d at t = %.3f s not added: %s", i, t_s, err)
+            return
+        _LOG.info("%d recovery steps added after footstep %d at t = %.3f s", k, i, t_s)
+        self.plan = new
+        self.n_recovery_steps += k
+        self._goal_xy_w, self._nominal_xy_w, self._commanded_xy_w = goal, nominal, ext.nominal_xy_w.copy()
+        self._com_follows = follows
+        self.history.append(Adaptation(t_s=t_s, plan=new, moved=tuple(run), swing=None, swing_side=None,
+                                       positions_xy_w=np.array(list(run.values()))))
 
     def _beyond_band(self, move_xy: np.ndarray) -> np.ndarray:
         """The part of a footstep's move (2,) [m] beyond ``follow_deadband_m`` (same direction)."""
@@ -338,7 +429,9 @@ class StepAdaptationHook:
         t_s = tick * walk.dt_s
         targets = self.source(t_s, self.adapter.plan, walk.solution)
         touchdowns = self.timing.touchdowns(walk, t_s, self.adapter.plan, state) if self.timing else {}
-        if (targets or touchdowns) and self.adapter.update(t_s, targets, touchdowns) is not None:
+        applied = bool(targets or touchdowns) and self.adapter.update(t_s, targets, touchdowns) is not None
+        # recovery steps lengthen the plan when a landing is noticed, with or without an update
+        if applied or (self.adapter.n_recovery_steps and self.adapter.plan is not walk.plan):
             walk.replace_plan(self.adapter.plan, self.adapter.swings(t_s))
 
     def anchor_footsteps(self, walk: Walk, tick: int, ref: MpcReference) -> MpcReference:
