@@ -1,0 +1,156 @@
+"""Recovery steps after a large push (StepAdaptationConfig.max_recovery_steps, reference.replan.extend_walk):
+the walk is lengthened so that its final stop is taken from a nominal stance at the commanded goal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controller.walk.adaptation import StepAdaptationConfig, StepAdapter
+from reference import GaitRequest, StepLimits, WalkerGeometry, plan
+from reference.errors import InvalidParameterError
+from reference.replan import MIN_STANCE_CLEARANCE_M, extend_walk, return_displacements, return_per_step_m
+
+GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
+                          sole_width_m=0.13, d_h_m=0.105, mass_kg=90.0, com_height_m=0.88)
+#: Talos' reach (README: the pushed step at the 0.14 m minimum width, the next one at the 0.70 m maximum)
+LIMITS = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.14, max_width_m=0.7)
+PUSHED = 2  # the push protocol's pushed step (0-based), a 7-step walk
+
+
+@pytest.fixture()
+def walk():
+    return plan(GaitRequest(speed_mps=0.4, n_steps=7, step_width_m=0.17), GEOMETRY, t0_s=1.0)
+
+
+def _land(the_plan, move_xy, config):
+    """An adapter whose pushed step is moved by ``move_xy`` [m] in mid swing and has then landed."""
+    adapter = StepAdapter(the_plan, config)
+    fs = the_plan.footsteps[PUSHED]
+    adapter.update(0.5 * (fs.t_liftoff_s + fs.t_touchdown_s),
+                   {PUSHED: fs.position_w[:2] + np.asarray(move_xy)})
+    t_landed = fs.t_touchdown_s + 0.01
+    adapter.nominal_xy_w(t_landed)  # the landing is noticed: recovery steps are added here
+    return adapter, t_landed
+
+
+def _outward(the_plan, metres):
+    side = 1.0 if the_plan.footsteps[PUSHED].side == "left" else -1.0
+    return np.array([0.0, side * metres])
+
+
+def test_a_large_outward_recovery_step_lengthens_the_walk_to_an_admissible_stop_at_the_goal(walk):
+    cfg = StepAdaptationConfig(max_recovery_steps=4)
+    adapter, t_landed = _land(walk, _outward(walk, 0.40), cfg)
+    new = adapter.plan
+    # 0.35 m beyond the 5 cm dead band, back by <= 0.1 m per step: 4 returning steps of the right foot
+    # need 4 more footsteps than the 7-step walk has
+    assert adapter.n_recovery_steps == 4 and len(new.footsteps) == 11
+    # the closing stance is the commanded one, footprint by footprint
+    goal = {fs.side: fs.position_w[:2] for fs in walk.footsteps[-2:]}
+    for fs in new.footsteps[-2:]:
+        np.testing.assert_allclose(fs.position_w[:2], goal[fs.side], atol=1e-12)
+    # the CoM reference ends at the commanded goal, and is continuous where the walk was lengthened
+    np.testing.assert_allclose(new.sample(new.t_end_s).com_w[0], walk.sample(walk.t_end_s).com_w[0],
+                               atol=1e-9)
+    before = adapter.history[-2].plan.sample(np.array([t_landed]))
+    after = new.sample(np.array([t_landed]))
+    np.testing.assert_allclose(after.com_w, before.com_w, atol=1e-9)
+    np.testing.assert_allclose(after.com_vel_w, before.com_vel_w, atol=1e-6)
+    # every step after the pushed one is within the step limits, the soles >= 1 cm apart, and no stance
+    # differs from the nominal 0.17 m x 0.25 m one by more than the 0.1 m return per step
+    steps = new.footsteps
+    for a, b in zip(steps[PUSHED:-1], steps[PUSHED + 1:], strict=True):
+        d = b.position_w[:2] - a.position_w[:2]
+        sign = 1.0 if b.side == "left" else -1.0
+        ahead, toward = float(d[0]), sign * float(d[1])  # straight walk: yaw 0
+        assert -LIMITS.max_backward_m <= ahead <= LIMITS.max_forward_m
+        assert LIMITS.min_width_m <= toward <= LIMITS.max_width_m
+        assert toward - GEOMETRY.sole_width_m >= MIN_STANCE_CLEARANCE_M - 1e-12
+    nominal = [fs.position_w[:2] for fs in walk.footsteps]
+    for j in range(PUSHED + 2, 7):
+        stance = steps[j].position_w[:2] - steps[j - 1].position_w[:2]
+        assert np.linalg.norm(stance - (nominal[j] - nominal[j - 1])) <= cfg.max_return_per_step_m + 1e-9
+    # and the MPC may not move the closing stance of the lengthened walk
+    assert adapter.frozen(t_landed) == {9, 10}
+
+
+def test_a_return_the_steps_left_can_make_adds_no_step_and_the_same_plan(walk):
+    # 12 cm out (7 cm beyond the dead band): back in 3 steps by < 0.1 m each
+    on, t_landed = _land(walk, _outward(walk, 0.12), StepAdaptationConfig(max_recovery_steps=4))
+    off, _ = _land(walk, _outward(walk, 0.12), StepAdaptationConfig())
+    assert on.n_recovery_steps == 0 and len(on.plan.footsteps) == 7 and on.frozen(t_landed) == set()
+    t = np.linspace(walk.t0_s, walk.t_end_s, 801)
+    a, b = on.plan.sample(t), off.plan.sample(t)
+    for name in ("com_w", "com_vel_w", "left_foot_pos_w", "right_foot_pos_w", "zmp_ref_w"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    np.testing.assert_array_equal(on.nominal_xy_w(t_landed), off.nominal_xy_w(t_landed))
+
+
+def test_the_number_of_added_steps_is_bounded(walk):
+    adapter, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig(max_recovery_steps=1))
+    assert adapter.n_recovery_steps == 1 and len(adapter.plan.footsteps) == 8
+    goal = {fs.side: fs.position_w[:2] for fs in walk.footsteps[-2:]}
+    for fs in adapter.plan.footsteps[-2:]:
+        np.testing.assert_allclose(fs.position_w[:2], goal[fs.side], atol=1e-12)
+    off, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig())
+    assert off.n_recovery_steps == 0 and len(off.plan.footsteps) == 7
+
+
+def test_return_displacements_never_narrow_a_stance_and_end_at_zero():
+    sides = tuple("left" if j % 2 == 0 else "right" for j in range(11))
+    d = np.array([0.05, 0.35])  # displaced left and forward at footstep 2 (a left step)
+    back = return_displacements(sides, 2, d, 0.0)
+    np.testing.assert_array_equal(back[:3], 0.0)
+    np.testing.assert_array_equal(back[-2:], 0.0)
+    full = back.copy()
+    full[2] = d
+    for j in range(3, 11):
+        change = full[j - 1, 1] - full[j, 1]  # how much narrower the stance (j-1, j) is than nominal ...
+        narrower = change if sides[j] == "left" else -change  # ... counted toward the left foot's side
+        assert narrower <= 1e-12
+    # the right foot's 4 steps up to the closing stance return 0.35 / 4 across, the 8 steps 0.05 / 7 along
+    assert return_per_step_m(sides, 2, d, 0.0) == pytest.approx(np.hypot(0.35 / 4, 0.05 / 7), abs=1e-12)
+    with pytest.raises(InvalidParameterError, match="i="):
+        return_displacements(sides, 9, d, 0.0)
+
+
+def test_bad_inputs_raise(walk):
+    for bad in (-1, True, 1.5):
+        with pytest.raises(InvalidParameterError, match="max_recovery_steps"):
+            StepAdaptationConfig(max_recovery_steps=bad)
+    with pytest.raises(InvalidParameterError, match="max_return_per_step_m"):
+        StepAdaptationConfig(max_return_per_step_m=0.0)
+    with pytest.raises(InvalidParameterError, match="n_extra"):
+        extend_walk(walk, 0, t_s=2.0)
+    # in the last step the eq. (5) reference is already stopping: too late to lengthen the walk
+    with pytest.raises(InvalidParameterError, match="t_s"):
+        extend_walk(walk, 2, t_s=walk.footsteps[-1].t_liftoff_s)
+
+
+@pytest.mark.slow
+def test_recovery_steps_decide_a_talos_walk_pushed_outward_at_the_issue_12_target():
+    """The push protocol's outward 0.45 m/s push at 20 % of the third step's single support (``zmp``, step
+    adaptation): the 7-step walk takes all its steps and falls in the closing stance; with recovery steps
+    it takes 4 more and stops standing at the goal (3.6 mm measured; 2 cm is a fraction of the 17 cm
+    stance, far below the 25 cm of a closing stance left free to the MPC)."""
+    from controller.study.fields import apply_overrides, with_field
+    from controller.study.push import PushProtocol, push_config
+    from controller.walk import WalkConfig, run_walk
+    from controller.walk.summary import summarize
+    from robots import load_robot
+
+    protocol = PushProtocol()
+    base = apply_overrides(with_field(WalkConfig(gait=GaitRequest(speed_mps=0.4)), "gait.n_steps",
+                                      protocol.n_steps),
+                           {"mpc.problem.constraint_set": "zmp", "step_adaptation": True})
+    mass = load_robot(base.robot).mass_kg
+    outcomes = {}
+    for steps in (0, 4):
+        cfg = push_config(apply_overrides(base, {"adaptation.max_recovery_steps": steps}), protocol,
+                          "outward", "ss20", 0.45, mass_kg=mass)
+        outcomes[steps] = summarize(run_walk(cfg))
+    assert outcomes[0].status == "fell" and outcomes[0].steps_completed == 7
+    assert outcomes[4].status == "completed"
+    assert outcomes[4].steps_completed == outcomes[4].steps_planned == 11
+    assert outcomes[4].final_position_error_m < 0.02
