@@ -111,6 +111,11 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--step-timing", action=argparse.BooleanOptionalAction, default=False,
                    help="with --step-adaptation: also move the touchdown of the swing in progress after a "
                         "push (controller.walk.timing)")
+    w.add_argument("--recovery-steps", type=int, default=None, metavar="N",
+                   help="with --step-adaptation: add at most N steps to the walk after a large recovery "
+                        "step, "
+                        "so that it stops from a nominal stance at the goal (StepAdaptationConfig."
+                        "max_recovery_steps; default: that field's)")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
@@ -224,7 +229,10 @@ def _config_from_args(args: argparse.Namespace):
     mpc = replace(mpc, problem=replace(mpc.problem, **mpc_kw))
     if args.step_timing and not args.step_adaptation:
         raise InvalidParameterError("--step-timing", True, "used with --step-adaptation")
-    adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing))
+    if args.recovery_steps is not None and not args.step_adaptation:
+        raise InvalidParameterError("--recovery-steps", args.recovery_steps, "used with --step-adaptation")
+    recovery = {} if args.recovery_steps is None else {"max_recovery_steps": args.recovery_steps}
+    adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing), **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
                      step_adaptation=args.step_adaptation, adaptation=adaptation)

@@ -154,3 +154,16 @@ def test_recovery_steps_decide_a_talos_walk_pushed_outward_at_the_issue_12_targe
     assert outcomes[4].status == "completed"
     assert outcomes[4].steps_completed == outcomes[4].steps_planned == 11
     assert outcomes[4].final_position_error_m < 0.02
+
+
+def test_the_cli_switch():
+    from controller.cli import _config_from_args as config_from_args
+    from controller.cli import build_parser
+
+    parser = build_parser()
+    on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3"]))
+    default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
+    assert on.adaptation.max_recovery_steps == 3
+    assert default.adaptation.max_recovery_steps == StepAdaptationConfig().max_recovery_steps
+    with pytest.raises(InvalidParameterError, match="--recovery-steps"):
+        config_from_args(parser.parse_args(["walk", "--recovery-steps", "3"]))
