@@ -324,13 +324,17 @@ def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float) -> ExtendedWalk:
 
 
 def return_displacements(sides: tuple[str, ...], i: int, displacement_xy: np.ndarray,
-                         yaw_rad: float) -> np.ndarray:
+                         yaw_rad: float, *, along_close: int | None = None) -> np.ndarray:
     """Displacements (n, 2) [m] of footsteps i + 1 .. n - 1 (0-based; sides: of the n footsteps) that bring
     a walk displaced by ``displacement_xy`` at footstep ``i`` back to its goal, 0 at the closing stance
     (footsteps n - 2, n - 1), without ever narrowing a stance (recovery steps, :func:`extend_walk`).
 
     Along the walk (yaw ``yaw_rad``) the displacement falls linearly, as in
-    :func:`remaining_step_displacements`. Across it, it falls only at the steps of the foot on the side the
+    :func:`remaining_step_displacements`, to 0 at footstep ``along_close`` (default: the closing stance;
+    a lengthened walk passes the index of its shorter walk's: a walk pushed ahead is then at its goal by
+    then and steps in place, instead of stepping back to it: a first version did, and all three
+    forward pushes at issue 12's target fell in the lengthened walk).
+    Across it, it falls only at the steps of the foot on the side the
     walk returns to (the right foot when the walk is displaced to the left) up to the first footstep of
     the closing stance, linearly over them, and each step of the other foot keeps the previous step's
     value: every stance is the nominal width or
@@ -348,8 +352,11 @@ def return_displacements(sides: tuple[str, ...], i: int, displacement_xy: np.nda
     left = np.array([-fwd[1], fwd[0]])
     along, across = float(d @ fwd), float(d @ left)
     close = n - 2
+    ahead = close if along_close is None else int(along_close)
+    if not i < ahead <= close:
+        raise InvalidParameterError("along_close", along_close, f"a footstep index in [{i + 1}, {close}]")
     j = np.arange(n)
-    w_along = np.where(j > i, np.clip((close - j) / (close - i), 0.0, 1.0), 0.0)
+    w_along = np.where(j > i, np.clip((ahead - j) / (ahead - i), 0.0, 1.0), 0.0)
     returning = "right" if across > 0.0 else "left"
     # the returning foot's steps up to the first of the closing stance, so that both closing footsteps are 0
     leads = [k for k in range(i + 1, close + 1) if sides[k] == returning] or [n - 1]
@@ -365,9 +372,11 @@ def return_displacements(sides: tuple[str, ...], i: int, displacement_xy: np.nda
 
 
 def return_per_step_m(sides: tuple[str, ...], i: int, displacement_xy: np.ndarray, yaw_rad: float) -> float:
-    """The largest change [m] of :func:`return_displacements` from one footstep to the next, footstep
-    ``i`` (displaced by ``displacement_xy``) included: how much a stance differs from the nominal one on
-    the way back."""
-    d = return_displacements(sides, i, displacement_xy, yaw_rad)
-    d[i] = np.asarray(displacement_xy, dtype=float).reshape(2)
+    """The largest change [m] across the walk of :func:`return_displacements` from one footstep to the
+    next, footstep ``i`` (displaced by ``displacement_xy``) included: how much wider than nominal a stance
+    gets on the way back (along the walk the return does not depend on the walk's length)."""
+    left = np.array([-np.sin(yaw_rad), np.cos(yaw_rad)])
+    across = float(np.asarray(displacement_xy, dtype=float).reshape(2) @ left) * left
+    d = return_displacements(sides, i, across, yaw_rad)
+    d[i] = across
     return float(np.linalg.norm(np.diff(d[i:], axis=0), axis=1).max())

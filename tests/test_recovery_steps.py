@@ -109,10 +109,17 @@ def test_return_displacements_never_narrow_a_stance_and_end_at_zero():
         change = full[j - 1, 1] - full[j, 1]  # how much narrower the stance (j-1, j) is than nominal ...
         narrower = change if sides[j] == "left" else -change  # ... counted toward the left foot's side
         assert narrower <= 1e-12
-    # the right foot's 4 steps up to the closing stance return 0.35 / 4 across, the 8 steps 0.05 / 7 along
-    assert return_per_step_m(sides, 2, d, 0.0) == pytest.approx(np.hypot(0.35 / 4, 0.05 / 7), abs=1e-12)
+    # the right foot's 4 steps up to the closing stance return 0.35 / 4 each across (the criterion), the 7
+    # footsteps to the closing stance 0.05 / 7 each along; along, to an earlier footstep if asked
+    assert return_per_step_m(sides, 2, d, 0.0) == pytest.approx(0.35 / 4, abs=1e-12)
+    np.testing.assert_allclose(np.diff(full[2:10, 0]), -0.05 / 7, atol=1e-12)
+    early = return_displacements(sides, 2, d, 0.0, along_close=6)
+    np.testing.assert_allclose(early[:, 1], back[:, 1], atol=0.0)
+    np.testing.assert_allclose(early[3:, 0], 0.05 * np.clip((6 - np.arange(3, 11)) / 4, 0, 1), atol=1e-12)
     with pytest.raises(InvalidParameterError, match="i="):
         return_displacements(sides, 9, d, 0.0)
+    with pytest.raises(InvalidParameterError, match="along_close"):
+        return_displacements(sides, 2, d, 0.0, along_close=2)
 
 
 def test_bad_inputs_raise(walk):

@@ -8,7 +8,11 @@ step-adjusting MPC, or a test). :class:`StepAdapter` turns them into
   (the MPC's reference and the WBC's contact schedule and ramps from the same tick on);
 - for a footstep in swing, the rest of its swing (:func:`reference.retarget_swing`) from the foot's current
   reference state, C2 at the switch, at rest at touchdown, with the plan's clearance; the WBC tracks it
-  until touchdown instead of the plan's swing (which would jump).
+  until touchdown instead of the plan's swing (which would jump);
+- after a large recovery step (``StepAdaptationConfig.max_recovery_steps``, off by default), a longer walk:
+  steps appended (:func:`reference.replan.extend_walk`) so that the return to the goal changes no stance by
+  more than ``max_return_per_step_m`` per step and the final stop is taken from a nominal stance at the
+  commanded goal, its closing stance frozen in the MPC (:meth:`StepAdapter.frozen`).
 
 :class:`StepAdaptationHook` does it at every MPC period of a :class:`controller.walk.Walk`, before the
 solve (so with the previous period's MPC solution): the walk then samples the new plan from that tick on,
@@ -216,7 +220,7 @@ class StepAdapter:
         left = cfg.max_recovery_steps - self.n_recovery_steps
         if left <= 0 or i >= len(steps) - 2:
             return 0
-        away = self._nominal_xy_w[i] - self._goal_xy_w[i]
+        away = steps[i].position_w[:2] - self._goal_xy_w[i]  # where it landed (the dead band included)
         sides = tuple(fs.side for fs in steps)
         other = {"left": "right", "right": "left"}
         for k in range(left + 1):
@@ -243,8 +247,9 @@ class StepAdapter:
                 goal[j] = goal[j - 2]  # the closing stance's footprint of footstep j's side
             nominal = np.vstack([self._nominal_xy_w, np.zeros((k, 2))])
             back = return_displacements(tuple(fs.side for fs in ext.plan.footsteps), i,
-                                        self._nominal_xy_w[i] - self._goal_xy_w[i],
-                                        ext.plan.footsteps[i].yaw_rad)
+                                        ext.plan.footsteps[i].position_w[:2] - self._goal_xy_w[i],
+                                        ext.plan.footsteps[i].yaw_rad,
+                                        along_close=len(self.commanded_plan.footsteps) - 2)
             nominal[i + 1:] = goal[i + 1:] + back[i + 1:]
             first = next(j for j in range(i + 1, n) if ext.plan.footsteps[j].t_liftoff_s > t_s)
             run = {j: nominal[j] for j in range(first, n)}
