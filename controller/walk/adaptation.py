@@ -106,6 +106,9 @@ class StepAdaptationConfig:
             the goal, :func:`reference.replan.extend_walk`) so that the final stop is taken from a
             nominal stance at the commanded goal, rather than from a stance widened or lengthened by the
             return (issue 12, failure (b) of the README's push section).
+            Off by default: at issue 12's targets (README, push section) it meets the outward one with
+            ``zmp`` (ss20 fell 7/7 -> completed 11/11, outward walks 25 cm -> 4 mm from the goal) but
+            loses the outward ss45 walk with ``zmp+mos`` (completed 7/7 -> fell 11/11).
         max_return_per_step_m: the largest move toward the goal per step, from one footstep to the next
             of the re-planned walk, before recovery steps are added [m] (> 0).
     """
