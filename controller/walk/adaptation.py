@@ -36,6 +36,7 @@ import numpy as np
 from controller.walk.timing import StepTiming, StepTimingConfig
 from reference import Plan, PlanSample, replan_steps
 from reference.errors import InvalidParameterError, SaddlewalkError
+from reference.planner import side_of_step
 from reference.replan import (
     extend_walk,
     remaining_step_displacements,
@@ -224,10 +225,9 @@ class StepAdapter:
         if left <= 0 or i >= len(steps) - 2:
             return 0
         away = steps[i].position_w[:2] - self._goal_xy_w[i]  # where it landed (the dead band included)
-        sides = tuple(fs.side for fs in steps)
-        other = {"left": "right", "right": "left"}
-        for k in range(left + 1):
-            longer = sides + tuple(other[sides[-1]] if m % 2 == 0 else sides[-1] for m in range(k))
+        sides, n = tuple(fs.side for fs in steps), len(steps)
+        for k in range(left + 1):  # footsteps n + 1 .. n + k on the planner's alternation
+            longer = sides + tuple(side_of_step(self.plan.request, j) for j in range(n + 1, n + k + 1))
             if return_per_step_m(longer, i, away, steps[i].yaw_rad) <= cfg.max_return_per_step_m:
                 return k
         return left
