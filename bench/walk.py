@@ -1,7 +1,9 @@
 """Benchmark the closed loop: real-time factor of each robot's default walk, with the time split.
 
 Usage: ``python bench/walk.py [--robots talos,g1,icub] [--steps 10] [--speed S] [--wbc-periods 0.001,0.002]
-[--memory-steps N] [--full] [--json] [--step-adaptation]``. ``--speed`` defaults to each robot's own
+[--memory-steps N] [--full] [--json] [--step-adaptation]``. By default each robot once at the 1 ms WBC
+(about a minute); ``--full`` adds the 2 ms WBC period and the 200-step memory walk.
+``--speed`` defaults to each robot's own
 (``robots.gait``: 0.4 m/s for Talos). Runs the walk in MuJoCo (simulation included) once per robot and
 whole-body QP period, one after the other, and prints for each the real-time factor, the per-tick cost of each
 part (planner: the plan sampled on the tick grid and, with ``--step-adaptation``, the re-plans of the
@@ -93,7 +95,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--robots", default="talos,g1,icub", help="comma-separated robot names")
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--speed", type=float, default=None, help="[m/s]; default: each robot's")
-    parser.add_argument("--wbc-periods", default="0.001,0.002", help="comma-separated WBC periods [s]")
+    parser.add_argument("--wbc-periods", default=None,
+                        help="comma-separated WBC periods [s] (default 0.001; --full: 0.001,0.002)")
     parser.add_argument("--memory-steps", type=int, default=0,
                         help="steps of a long walk whose peak memory is measured (0: none; 200: minutes)")
     parser.add_argument("--full", action="store_true", help="also the 200-step memory walk")
@@ -102,7 +105,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--step-adaptation", action="store_true",
                         help="the MPC moves the footsteps (WalkConfig.step_adaptation)")
     args = parser.parse_args(argv)
-    periods = [float(p) for p in args.wbc_periods.split(",")]
+    periods = [float(p) for p in (args.wbc_periods or ("0.001,0.002" if args.full else "0.001")).split(",")]
     robots = [r for r in args.robots.split(",") if r]
     if args.long_walk_child:
         long_walk_child(robots[0], args.long_walk_child, args.speed)
