@@ -37,7 +37,8 @@ class AdaptedSteps:
         xcom_w: the XCoM of the rollout (K+1, 2) [m] (computed for the margins).
         mos_m: exact MoS of the XCoM at each knot against the adapted eq. 9 BoS (K+1,) [m]; mos_end_m:
             of xi_{k+1} against knot k's (K,) [m].
-        footsteps_xy_w, footstep_indices, bos_linearisation_error_m: as in :class:`MpcSolution`.
+        footsteps_xy_w, footstep_indices, bos_linearisation_error_m, mos_infeasible_tests,
+            mos_least_violation_m: as in :class:`MpcSolution`.
     """
 
     support_a: np.ndarray
@@ -48,6 +49,8 @@ class AdaptedSteps:
     footsteps_xy_w: np.ndarray
     footstep_indices: tuple[int, ...]
     bos_linearisation_error_m: float
+    mos_infeasible_tests: int = 0
+    mos_least_violation_m: float = 0.0
 
 
 def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -122,5 +125,7 @@ def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w:
         reference_time_us=float(ref.build_time_us),
         **({} if adapted is None else {"footsteps_xy_w": adapted.footsteps_xy_w,
                                        "footstep_indices": adapted.footstep_indices,
-                                       "bos_linearisation_error_m": adapted.bos_linearisation_error_m}),
+                                       "bos_linearisation_error_m": adapted.bos_linearisation_error_m,
+                                       "mos_infeasible_tests": adapted.mos_infeasible_tests,
+                                       "mos_least_violation_m": adapted.mos_least_violation_m}),
     )

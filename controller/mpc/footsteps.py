@@ -38,8 +38,11 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits", "knot_layout"]
+__all__ = ["MOS_FEASIBILITY_MODES", "FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits",
+           "knot_layout"]
 
+#: ``StepAdaptation.mos_feasibility``'s values.
+MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
 
 
 def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -83,6 +86,23 @@ class StepAdaptation:
             the walk completes; but over the 16 at-target cells it survives 3 against 8, the outward
             and forward pushes falling in the closing stance after a recovery like ``zmp``'s. Not on by
             default for that.
+        mos_feasibility: what the eq. 9 rows of a test (an XCoM against a CoP pair that moves with the
+            footstep variables) demand when no reachable footstep puts the XCoM inside the pair's BoS
+            (``step_kernels.least_violations_into``: v*, the least violation of the exact rows at the
+            expansion XCoM over the reach boxes of the pair's footsteps, the other footsteps at the
+            expansion point). "off" (default): the rows as they are (the slack's gradient then pulls the
+            footsteps toward whatever lowers the violation to first order); "report": v* computed and
+            reported (``MpcSolution.mos_infeasible_tests``, ``mos_least_violation_m``), the QP unchanged;
+            "relax": every row of such a test relaxed by v*, so the rows ask for the best reachable
+            placement and no more; "drop" (default): such a test's rows switched off (relaxed by
+            :data:`~controller.mpc.step_kernels.INACTIVE_ROW_M`, counted in ``mos_infeasible_tests``),
+            the MPC there is ``zmp``'s. Tests whose pair moves with no footstep keep their rows (the
+            ZMPs' to meet). Measured on Talos (README, push protocol (c); 0.4 m/s, one walk per cell at
+            issue 12's 16 target cells, ``zmp+mos`` adapted): after an inward 0.30 m/s push at ss20 every
+            solve has infeasible tests, but at the far knots (5-15 of 16: the XCoM rolled out under the
+            previous ZMPs diverges; v* 1.4 cm to 38 m), not the pushed step's pair, and their slack pulled
+            the next footstep 74 cm back; cells survived: "off" 7/16, "relax" 9/16, "drop" 10/16 (``zmp``:
+            11/16); the undisturbed 20-step walk is the same to 0.05 mm ("off" and "drop").
     """
 
     limits: StepLimits
@@ -92,6 +112,7 @@ class StepAdaptation:
     max_change_per_solve_m: float = 0.05
     mos_from_reference: bool = True
     steer_depth_m: float | None = None
+    mos_feasibility: str = "drop"
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -104,6 +125,9 @@ class StepAdaptation:
         check_positive("max_change_per_solve_m", self.max_change_per_solve_m)
         if self.steer_depth_m is not None:
             check_positive("steer_depth_m", self.steer_depth_m)
+        if self.mos_feasibility not in MOS_FEASIBILITY_MODES:
+            raise InvalidParameterError("mos_feasibility", self.mos_feasibility,
+                                        f"one of {MOS_FEASIBILITY_MODES}")
         if not isinstance(self.mos_from_reference, bool):
             raise InvalidParameterError("mos_from_reference", self.mos_from_reference, "a bool")
 

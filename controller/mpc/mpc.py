@@ -246,5 +246,7 @@ class Mpc:
         adapted = AdaptedSteps(support_a=sup_a, support_b=sup_b, xcom_w=xi, mos_m=mos, mos_end_m=mos_end,
                                footsteps_xy_w=f_xy[:n_free].copy(),
                                footstep_indices=tuple(ref.footsteps.indices[j] for j in steps.layout.free),
-                               bos_linearisation_error_m=lin_err)
+                               bos_linearisation_error_m=lin_err,
+                               mos_infeasible_tests=int(np.count_nonzero(steps.least_violation)),
+                               mos_least_violation_m=float(steps.least_violation.max(initial=0.0)))
         return diagnose(self.config, ref, omega, com_pos, com_vel, zmp, slacks, margin, res, t_start, adapted)

@@ -68,6 +68,10 @@ class MpcSolution:
             solution: the exact eq. 9 diamond of the adapted CoPs against its linearisation in the QP
             (``controller.mpc.step_bos``), at XCoM points inside or at most 5 cm outside their BoS
             (``step_numbers.LINEARISATION_CHECK_DEPTH_M``) [m]; 0 without adaptation (exact BoS).
+        mos_infeasible_tests: with ``StepAdaptation.mos_feasibility`` not "off", the number of eq. 9 tests
+            (a knot's XCoM against one CoP pair) of this solve whose pair moves with the footsteps and
+            whose rows no reachable footstep meets at the expansion XCoM (relaxed or dropped unless
+            "report"); 0 otherwise. mos_least_violation_m: the largest such least violation [m].
     """
 
     t_s: np.ndarray
@@ -97,6 +101,8 @@ class MpcSolution:
     footsteps_xy_w: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     footstep_indices: tuple[int, ...] = ()
     bos_linearisation_error_m: float = 0.0
+    mos_infeasible_tests: int = 0
+    mos_least_violation_m: float = 0.0
 
     def com_reference_at(self, t_s: float) -> ComReference:
         """CoM position, velocity, acceleration at time ``t_s`` [s] from the exact LIP flow (``lip_flow``).

@@ -16,7 +16,7 @@ from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "footstep_table", "knot_rows", "nominal_polygons_into"]
+           "footstep_table", "knot_rows", "least_violations_into", "nominal_polygons_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -403,3 +403,137 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
         diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound_m,
                                     steer_depth_m, steer, bos_lin)
     nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)
+
+
+@njit(cache=True)
+def _place(theta: np.ndarray, involved: np.ndarray, f_lin: np.ndarray, limit_fixed: np.ndarray,
+           limit_w: np.ndarray, limit_a: np.ndarray, f_out: np.ndarray) -> None:
+    """Footsteps ``f_out`` (n_f, 2): slot s with ``involved[s]`` = i >= 0 at its base foot plus
+    theta[2 i] along the reach rows' forward axis and theta[2 i + 1] along their swing-side axis (the base
+    foot: fixed, or an earlier slot as just placed), the others at ``f_lin``."""
+    for s in range(f_lin.shape[0]):
+        i = involved[s]
+        if i < 0:
+            f_out[s, 0], f_out[s, 1] = f_lin[s, 0], f_lin[s, 1]
+            continue
+        bx, by = limit_fixed[s, 0], limit_fixed[s, 1]
+        for t in range(s):
+            bx += limit_w[s, t] * f_out[t, 0]
+            by += limit_w[s, t] * f_out[t, 1]
+        dx, dy = theta[2 * i], theta[2 * i + 1]
+        f_out[s, 0] = bx + dx * limit_a[s, 0, 0] + dy * limit_a[s, 2, 0]
+        f_out[s, 1] = by + dx * limit_a[s, 0, 1] + dy * limit_a[s, 2, 1]
+
+
+@njit(cache=True)
+def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.ndarray, j: int,
+                    f_xy: np.ndarray, a_m: float, e_m: float, min_cop_distance_m: float, bound: np.ndarray,
+                    g: np.ndarray, c: np.ndarray, no_jac: np.ndarray) -> float:
+    """max_r (g_r + bound_r) of the point xi against knot j's CoP pair with the footsteps at ``f_xy``
+    (``g`` (4,), ``c`` (4,), ``no_jac`` (0, 6): work arrays)."""
+    for i in range(2):
+        cx, cy = cop_fixed[j, i, 0], cop_fixed[j, i, 1]
+        for s in range(f_xy.shape[0]):
+            cx += cop_w[j, i, s] * f_xy[s, 0]
+            cy += cop_w[j, i, s] * f_xy[s, 1]
+        c[2 * i], c[2 * i + 1] = cx, cy
+    _diamond(xi_x, xi_y, c[0], c[1], c[2], c[3], a_m, e_m, min_cop_distance_m, 1.0, g, no_jac)
+    worst = -math.inf
+    for r in range(4):
+        worst = max(worst, g[r] + bound[r])
+    return worst
+
+
+@njit(cache=True)
+def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
+                          limit_fixed: np.ndarray, limit_w: np.ndarray,
+                          limit_a: np.ndarray, limit_b: np.ndarray, a_m: float, e_m: float,
+                          min_cop_distance_m: float, bound_m: np.ndarray, n_grid: int, n_refine: int,
+                          out: np.ndarray) -> None:
+    """The least violation v* (K, n_per) [m] of each eq. 9 test over the reachable footsteps, into ``out``
+    (``StepAdaptation.mos_feasibility``): v* = max(0, min_F max_r (g_r(xi_lin[k + 1], c(F)) + bound_r)),
+    the exact rows (:func:`_diamond`) of knot k + 1's expansion XCoM against the BoS of knot j = k + 1 - jj
+    (as :func:`diamond_linearisations_into`), ``bound_m`` (K, n_per, 4) the margin less each row's
+    relaxation, F over the reach box of every slot the pair depends on (``limit_a``, ``limit_b`` in the
+    frame of the foot it is placed from, as :func:`clip_into_limits`; a slot placed from another slot of
+    the pair is placed from that slot's candidate), the other slots at ``f_lin``.
+
+    0 where the expansion point itself is inside (the rows are feasible at F = ``f_lin``, which must be
+    inside the reach limits: :func:`clip_into_limits`) and where the pair moves with no footstep (its
+    rows are the ZMPs' to meet, as with fixed footsteps). Otherwise the minimum over an ``n_grid`` per
+    coordinate grid of the boxes (f_lin included), refined by ``n_refine`` halvings of a compass search
+    (each coordinate +-h, clipped into the box; at most 8 sweeps per dimension and halving), stopping at the
+    first candidate with v <= 0: an upper
+    bound of the true minimum, equal to it where the grid or the search reaches it."""
+    n_f = f_lin.shape[0]
+    involved = np.empty(n_f, dtype=np.int64)
+    lo, hi = np.empty(2 * n_f), np.empty(2 * n_f)
+    theta, best, trial = np.empty(2 * n_f), np.empty(2 * n_f), np.empty(2 * n_f)
+    f_try, g, c, no_jac = np.empty((n_f, 2)), np.empty(4), np.empty(4), np.empty((0, 6))
+    for k in range(out.shape[0]):
+        for jj in range(out.shape[1]):
+            j = k + 1 - jj
+            out[k, jj] = 0.0
+            xi_x, xi_y = xi_lin[k + 1, 0], xi_lin[k + 1, 1]
+            bound = bound_m[k, jj]
+            worst = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_lin, a_m, e_m, min_cop_distance_m,
+                                    bound, g, c, no_jac)
+            if worst <= 0.0:
+                continue
+            n_inv = 0
+            for s in range(n_f):
+                involved[s] = -1
+                if cop_w[j, 0, s] != 0.0 or cop_w[j, 1, s] != 0.0:
+                    involved[s] = n_inv
+                    lo[2 * n_inv], hi[2 * n_inv] = -limit_b[s, 1], limit_b[s, 0]
+                    lo[2 * n_inv + 1], hi[2 * n_inv + 1] = -limit_b[s, 3], limit_b[s, 2]
+                    n_inv += 1
+            if n_inv == 0:
+                continue
+            n_dim = 2 * n_inv
+            n_total = n_grid**n_dim
+            v_best = worst  # F = f_lin
+            for s in range(n_f):
+                i = involved[s]
+                if i >= 0:  # f_lin in the box coordinates of its base foot (placed from f_lin)
+                    bx, by = limit_fixed[s, 0], limit_fixed[s, 1]
+                    for t in range(s):
+                        bx += limit_w[s, t] * f_lin[t, 0]
+                        by += limit_w[s, t] * f_lin[t, 1]
+                    rx, ry = f_lin[s, 0] - bx, f_lin[s, 1] - by
+                    best[2 * i] = rx * limit_a[s, 0, 0] + ry * limit_a[s, 0, 1]
+                    best[2 * i + 1] = rx * limit_a[s, 2, 0] + ry * limit_a[s, 2, 1]
+            for idx in range(n_total):
+                rest = idx
+                for d in range(n_dim):
+                    step = rest % n_grid
+                    rest //= n_grid
+                    theta[d] = lo[d] + (hi[d] - lo[d]) * step / (n_grid - 1)
+                _place(theta, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
+                v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, min_cop_distance_m,
+                                    bound, g, c, no_jac)
+                if v < v_best:
+                    v_best = v
+                    best[:n_dim] = theta[:n_dim]
+                    if v_best <= 0.0:
+                        break
+            h = 0.5 / (n_grid - 1)
+            for _ in range(n_refine):
+                if v_best <= 0.0:
+                    break
+                improved, n_moves = True, 0
+                while improved and v_best > 0.0 and n_moves < 8 * n_dim:
+                    improved, n_moves = False, n_moves + 1
+                    for d in range(n_dim):
+                        for sign in (-1.0, 1.0):
+                            trial[:n_dim] = best[:n_dim]
+                            trial[d] = min(max(best[d] + sign * h * (hi[d] - lo[d]), lo[d]), hi[d])
+                            _place(trial, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
+                            v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m,
+                                                min_cop_distance_m, bound, g, c, no_jac)
+                            if v < v_best - 1e-12:
+                                v_best = v
+                                best[:n_dim] = trial[:n_dim]
+                                improved = True
+                h *= 0.5
+            out[k, jj] = max(v_best, 0.0)

@@ -22,20 +22,28 @@ from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
 from controller.mpc.step_kernels import (
+    INACTIVE_ROW_M,
     adapted_supports_into,
     bos_linearisation_error,
     bos_rows_into,
+    clip_into_limits,
     expansion_into,
+    least_violations_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
 
-__all__ = ["LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
+__all__ = ["FEASIBILITY_GRID", "FEASIBILITY_REFINE", "LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
 
 #: The linearisation error is reported for XCoM points inside their BoS or outside it by at most this [m].
 #: Farther out (predicted XCoMs diverging after a push, late in the horizon) the edge lines' rotation
 #: times the lever arm dominates; such points are reported as violations (``mos_m``) anyway.
 LINEARISATION_CHECK_DEPTH_M = 0.05
+
+#: Points per coordinate of the reach box and halvings of the compass search that refines the best one,
+#: in the search for an eq. 9 test's least violation (``StepAdaptation.mos_feasibility``; a pair with both
+#: footsteps variable: 5^4 = 625 candidates, searched only where the expansion point is infeasible).
+FEASIBILITY_GRID, FEASIBILITY_REFINE = 5, 10
 
 
 class StepNumbers:
@@ -64,6 +72,9 @@ class StepNumbers:
         self.steer = np.ones_like(self.mos_relax[:, :, 0])
         depth = self.adaptation.steer_depth_m
         self._steer_depth_m = 0.0 if depth is None else float(depth)  # the kernel's "off"
+        #: (K, n_per) least violation v* [m] of each eq. 9 test over the reachable footsteps in the last
+        #: packed QP (``StepAdaptation.mos_feasibility``; 0 where feasible, and everywhere when "off").
+        self.least_violation = np.zeros_like(self.steer)
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -102,6 +113,9 @@ class StepNumbers:
         self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
         margin_m = float(p[slices["margin"]][0])
         self.mos_relax = self._relaxation(ref, omega, margin_m)
+        if cfg.has_mos and self.adaptation.mos_feasibility != "off":
+            clip_into_limits(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, f_lin)  # as below
+            self._feasibility(lay, f_lin, xi_lin, margin_m)
         p[slices["mos_relax"]] = self.mos_relax.ravel()
         sup_a, sup_b = self._nominal_support
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
@@ -119,6 +133,23 @@ class StepNumbers:
             if cfg.has_terminal:
                 p[slices["term_a"]] = sup_a[k].ravel()
                 p[slices["term_b"]] = sup_b[k].ravel()
+
+    def _feasibility(self, lay: KnotLayout, f_lin: np.ndarray, xi_lin: np.ndarray, margin_m: float) -> None:
+        """``StepAdaptation.mos_feasibility``: each eq. 9 test's least violation over the reachable
+        footsteps into :attr:`least_violation` (compiled: ``step_kernels.least_violations_into``, about the
+        expansion point: ``f_lin`` inside the reach limits, ``xi_lin``), and with "relax" / "drop" the
+        rows of the tests where it is > 0 relaxed by it / switched off, in ``mos_relax``."""
+        a_m, e_m = self._shape.tolist()
+        least_violations_into(xi_lin, lay.cop_fixed, lay.cop_w, f_lin, lay.limit_fixed, lay.limit_w,
+                              lay.limit_a, lay.limit_b, a_m, e_m, MIN_COP_DISTANCE_M,
+                              np.ascontiguousarray(margin_m - self.mos_relax), FEASIBILITY_GRID,
+                              FEASIBILITY_REFINE, self.least_violation)
+        mode = self.adaptation.mos_feasibility
+        if mode == "report":
+            return
+        infeasible = self.least_violation > 0.0
+        extra = self.least_violation if mode == "relax" else np.where(infeasible, INACTIVE_ROW_M, 0.0)
+        self.mos_relax = self.mos_relax + extra[:, :, None]
 
     def _relaxation(self, ref: MpcReference, omega: np.ndarray, margin_m: float) -> np.ndarray:
         """(K, n_per, 4) [m]: by how much the reference's own XCoM c + c_dot / omega is beyond each edge of

@@ -17,7 +17,9 @@ F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per 
 - trust region rows |F - F^lin| <= max_change_per_solve_m (hard; F^lin inside the reach limits).
 - cost w_footstep |F_s - target_s|^2.
 - relaxation of each eq. 9 row of knot k (against its own BoS, then knot k - 1's): g_lin - s_k <= -margin +
-  relax (``StepAdaptation.mos_from_reference``; 0 otherwise).
+  relax (``StepAdaptation.mos_from_reference``; 0 otherwise), plus, with
+  ``StepAdaptation.mos_feasibility``, the test's least violation over the reachable footsteps ("relax")
+  or a never-active offset where that is > 0 ("drop").
 """
 
 from __future__ import annotations
