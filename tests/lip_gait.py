@@ -16,6 +16,7 @@ equal legs so the saddle point is the midpoint: |x_S|/a + |y_S|/b <= 1, b = |l -
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -72,6 +73,11 @@ def diamond_bos_halfplanes(
     return a[idx], b[idx]
 
 
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
 @dataclass(frozen=True)
 class LipGait:
     """Straight LIP walk (see module docstring). Lengths [m], durations [s].
@@ -113,11 +119,12 @@ class LipGait:
         """Time of the last touchdown N T [s] (after it the walker stands on both feet)."""
         return self.n_steps * self.step_duration_s
 
-    @property
+    @cached_property
     def footsteps_w(self) -> np.ndarray:
-        """CoPs p_0..p_N (N+1, 2) [m]; even indices are left feet."""
+        """CoPs p_0..p_N (N+1, 2) [m]; even indices are left feet (read-only: computed once)."""
         i = np.arange(self.n_steps + 1)
-        return np.stack([i * self.step_length_m, np.where(i % 2 == 0, 0.5, -0.5) * self.step_width_m], axis=1)
+        y = np.where(i % 2 == 0, 0.5, -0.5) * self.step_width_m
+        return _read_only(np.stack([i * self.step_length_m, y], axis=1))
 
     @property
     def contact_times_s(self) -> np.ndarray:
@@ -129,8 +136,9 @@ class LipGait:
         final = 0.5 * (feet[-1] + feet[-2])
         return np.vstack([feet[:-1], final]), final
 
+    @cached_property
     def _segment_states(self) -> tuple[np.ndarray, np.ndarray]:
-        """DCM at each step boundary (N+1, 2) and CoM at each step start (N+1, 2)."""
+        """DCM at each step boundary (N+1, 2) and CoM at each step start (N+1, 2) (computed once)."""
         w, t_step = self.omega_rps, self.step_duration_s
         zmp, final = self._zmp_segments()
         n = self.n_steps
@@ -144,14 +152,14 @@ class LipGait:
         c[0] = (p0[0] - 0.5 * self.step_length_m, 0.0)
         for i in range(n):
             c[i + 1] = zmp[i] + (c[i] - zmp[i]) * decay + (xi[i + 1] - zmp[i]) * decay * np.sinh(w * t_step)
-        return xi, c
+        return _read_only(xi), _read_only(c)
 
     def sample(self, t_s: np.ndarray) -> dict[str, np.ndarray]:
         """CoM pos/vel (N, 2), ZMP (N, 2), stance index (N,) at times ``t_s`` (t < 0 clamps to 0)."""
         t = np.clip(np.atleast_1d(np.asarray(t_s, dtype=float)), 0.0, None)
         w, t_step, n = self.omega_rps, self.step_duration_s, self.n_steps
         zmp_seg, _ = self._zmp_segments()
-        xi_b, c_b = self._segment_states()
+        xi_b, c_b = self._segment_states
         seg = np.minimum(np.floor(t / t_step + 1e-9).astype(int), n)  # a knot on a switch: the new step
         tau = np.maximum(t - seg * t_step, 0.0)
         p = zmp_seg[seg]
@@ -164,6 +172,18 @@ class LipGait:
         pos = p + (c_i - p) * e_m + (xi_next - p) * decay_t * sh
         vel = -w * (c_i - p) * e_m + w * (xi_next - p) * decay_t * ch
         return {"com_pos_w": pos, "com_vel_w": vel, "zmp_w": p, "segment": seg}
+
+    @lru_cache(maxsize=4096)  # noqa: B019 (the gaits are few, hashable module constants)
+    def _step_rows(self, stance: tuple[float, float], nxt: tuple[float, float], single: bool, ns: int,
+                   nb: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Support (the ``stance`` sole, or in the final double support the hull of both soles) and BoS
+        (the pair) half-planes of one step: read-only, computed once per step and footstep positions."""
+        feet = np.array([stance, nxt])
+        corners = self._sole_corners(feet[0]) if single else np.vstack([self._sole_corners(f) for f in feet])
+        right, left = sorted(feet, key=lambda f: f[1])
+        rows = (*polygon_halfplanes(corners, ns),
+                *diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb))
+        return tuple(_read_only(r) for r in rows)
 
     def _sole_corners(self, cop: np.ndarray) -> np.ndarray:
         hl, hw = 0.5 * self.sole_length_m, 0.5 * self.sole_width_m
@@ -191,15 +211,10 @@ class LipGait:
         sup_a, sup_b = np.zeros((t.size, ns, 2)), np.zeros((t.size, ns))
         bos_a, bos_b = np.zeros((t.size, nb, 2)), np.zeros((t.size, nb))
         for seg in np.unique(s["segment"]):  # the knots of one step share its polygons: built once
-            if seg < n:
-                corners, pair = self._sole_corners(feet[seg]), (feet[seg], feet[seg + 1])
-            else:
-                corners = np.vstack([self._sole_corners(feet[n - 1]), self._sole_corners(feet[n])])
-                pair = (feet[n - 1], feet[n])
+            pair = (feet[seg], feet[seg + 1]) if seg < n else (feet[n - 1], feet[n])
             knots = s["segment"] == seg
-            sup_a[knots], sup_b[knots] = polygon_halfplanes(corners, ns)
-            right, left = sorted(pair, key=lambda f: f[1])
-            bos_a[knots], bos_b[knots] = diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb)
+            sup_a[knots], sup_b[knots], bos_a[knots], bos_b[knots] = self._step_rows(
+                tuple(map(float, pair[0])), tuple(map(float, pair[1])), bool(seg < n), ns, nb)
         return MpcReference(
             t_s=t, com_pos_w=s["com_pos_w"], com_vel_w=s["com_vel_w"], zmp_w=s["zmp_w"],
             com_z_m=np.full(t.size, self.com_height_m), com_z_ddot_mps2=np.zeros(t.size),

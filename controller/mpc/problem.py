@@ -27,7 +27,8 @@ itself, the exact discretisation has a closed form, and no extra state is needed
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -171,10 +172,28 @@ class MpcProblem:
         return p_full, q, a, lo, up
 
 
+#: Problems kept per process (least recently used first out): a walk, a study case or a test building an
+#: Mpc for a configuration already built reuses its QP instead of rebuilding it (0.3-0.6 s of CasADi each).
+PROBLEM_CACHE_SIZE = 32
+
+
+@lru_cache(maxsize=PROBLEM_CACHE_SIZE)
 def build_problem(mpc_config: MpcConfig) -> MpcProblem:
-    """Build the parametric QP for ``mpc_config`` (CasADi SX; done once per Mpc): the problem part's
-    horizon, weights and constraints in the solver part's formulation (condensed or sparse, slack bounds
-    as rows or as variable bounds)."""
+    """The parametric QP for ``mpc_config`` (CasADi SX): the problem part's horizon, weights and constraints
+    in the solver part's formulation (condensed or sparse, slack bounds as rows or as variable bounds).
+    Built once per configuration and process (equal configurations share it: its arrays are read-only, and
+    every Mpc evaluates its functions into buffers of its own)."""
+    problem = _build_problem(mpc_config)
+    for f in fields(problem):
+        value = getattr(problem, f.name)
+        for array in (value,) if isinstance(value, np.ndarray) else (
+                (value.data, value.indices, value.indptr) if sp.issparse(value) else ()):
+            array.setflags(write=False)
+    return problem
+
+
+def _build_problem(mpc_config: MpcConfig) -> MpcProblem:
+    """A fresh :func:`build_problem`."""
     config = mpc_config.problem
     k_n, ns, nb = config.horizon_knots, config.n_support_rows, config.n_bos_rows
     layout = ParamLayout(config)
