@@ -12,6 +12,7 @@ difference of that size in the expansion point moves the QP's solution by as lit
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import casadi as ca
 import numpy as np
@@ -35,10 +36,26 @@ ROWS = diamond_distances().map(2 * 16 + 1)
 LIN = diamond_linearisation()
 
 
+@functools.cache
+def _mapped(f: ca.Function, n: int) -> ca.Function:
+    return f.map(n)
+
+
+def _side_by_side(f: ca.Function, points: tuple[np.ndarray, ...], scalars: tuple[float, ...]) -> np.ndarray:
+    """The (4, m_i) outputs of ``f`` side by side, (4, 7), at one point ((2,) arrays), or (n, 4, 7) at n
+    stacked points ((n, 2) arrays; one mapped CasADi call evaluating ``f`` at each)."""
+    stacked = [np.atleast_2d(p) for p in points]
+    n = stacked[0].shape[0]
+    outs = _mapped(f, n)(*[p.T for p in stacked], *scalars)
+    rows = np.concatenate([np.asarray(o).reshape(4, n, -1).transpose(1, 0, 2) for o in outs], axis=2)
+    return rows if np.ndim(points[0]) == 2 else rows[0]
+
+
 def _casadi_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float,
                           e_m: float) -> np.ndarray:
-    """(4, 7): g0, dg/dxi, dg/dc1, dg/dc2 by CasADi's automatic differentiation of the symbolic rows."""
-    return np.hstack([np.asarray(v) for v in LIN(xi, c1, c2, a_m, e_m)])
+    """(4, 7): g0, dg/dxi, dg/dc1, dg/dc2 by CasADi's automatic differentiation of the symbolic rows
+    ((n, 4, 7) for n stacked points and pairs)."""
+    return _side_by_side(LIN, (xi, c1, c2), (a_m, e_m))
 
 
 def _held_axis_rows() -> ca.Function:
@@ -63,16 +80,21 @@ def _held_axis_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m
                              e_m: float) -> np.ndarray:
     """(4, 7) as :func:`_casadi_linearisation` with the pair's axis u held at its value at (c1, c2): the CoPs
     move the diamond's centre and half-length b = |c2 - c1| / 2 + e only (CasADi, from the eq. 9 rows)."""
-    u = (c2 - c1) / np.linalg.norm(c2 - c1)
-    return np.hstack([np.asarray(m) for m in HELD(xi, c1, c2, u, a_m, e_m)])
+    u = (c2 - c1) / np.linalg.norm(c2 - c1, axis=-1, keepdims=True)
+    return _side_by_side(HELD, (xi, c1, c2, u), (a_m, e_m))
+
+
+def _steered(held: np.ndarray, exact: np.ndarray, w: float) -> np.ndarray:
+    """The expansion the QP gets with steering weight w from the held-axis and the exact ones: the turn of
+    the axis scaled by w (the Jacobian is affine in that part: held axis + w (exact - held))."""
+    return held + w * (exact - held)
 
 
 def _steered_linearisation(xi: np.ndarray, c1: np.ndarray, c2: np.ndarray, a_m: float, e_m: float,
                            w: float) -> np.ndarray:
-    """The expansion the QP gets with steering weight w: the turn of the axis scaled by w (the Jacobian is
-    affine in that part: held axis + w (exact - held))."""
-    held = _held_axis_linearisation(xi, c1, c2, a_m, e_m)
-    return held + w * (_casadi_linearisation(xi, c1, c2, a_m, e_m) - held)
+    """:func:`_steered` at (xi, c1, c2)."""
+    points = (xi, c1, c2, a_m, e_m)
+    return _steered(_held_axis_linearisation(*points), _casadi_linearisation(*points), w)
 
 
 def test_outside_rows_do_not_turn_the_pair() -> None:
@@ -163,16 +185,21 @@ def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolut
     lin = p[sl["bos_lin"]].reshape(k, 2, 4, 7)
     bound = p[sl["margin"]][0] - p[sl["mos_relax"]].reshape(k, 2, 4)
     depth = mpc.config.problem.step_adaptation.steer_depth_m
+    # every test (knot kk = 1..K against the BoS of knots j = kk, kk - 1) in one mapped CasADi call each
+    at_k = np.repeat(np.arange(1, k + 1), 2)
+    of_j = np.column_stack([np.arange(1, k + 1), np.arange(k)]).ravel()
+    points = (xi_lin[at_k], cops_lin[of_j, 0], cops_lin[of_j, 1], GAIT.bos_a_m, GAIT.bos_e_m)
+    exact = _casadi_linearisation(*points).reshape(k, 2, 4, 7)
+    held = _held_axis_linearisation(*points).reshape(k, 2, 4, 7)
     for kk in range(1, k + 1):
-        for jj, j in enumerate((kk, kk - 1)):
-            want = _casadi_linearisation(xi_lin[kk], *cops_lin[j], GAIT.bos_a_m, GAIT.bos_e_m)
+        for jj in range(2):
+            want = exact[kk - 1, jj]
             # the axis' turn scaled by the steering weight of the test's violation (StepAdaptation)
             # (to 1e-12 m / depth: the weight divides the rows' rounding by the 1 cm depth)
             w = 1.0 if depth is None else float(np.clip(-(want[:, 0] + bound[kk - 1, jj]).max() / depth,
                                                          0.0, 1.0))
             assert mpc._steps.steer[kk - 1, jj] == pytest.approx(w, abs=TOL_M / (depth or 1.0))
-            want = _steered_linearisation(xi_lin[kk], *cops_lin[j], GAIT.bos_a_m, GAIT.bos_e_m,
-                                          float(mpc._steps.steer[kk - 1, jj]))
+            want = _steered(held[kk - 1, jj], want, float(mpc._steps.steer[kk - 1, jj]))
             np.testing.assert_allclose(lin[kk - 1, jj], want, rtol=0, atol=TOL_M)
     # the report: the QP's ZMPs pulled into the polygons moved with the footsteps F
     f_xy = mpc._z_sol[mpc.problem.var["F"]].reshape(-1, 2)
