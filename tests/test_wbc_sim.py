@@ -47,8 +47,14 @@ def _max_slip(foot_w: np.ndarray) -> float:
     return float(np.max(np.linalg.norm((foot_w - foot_w[0])[:, :2], axis=1)))
 
 
+def _standing(pose):
+    """The constant standing reference, as a function of time (built once: the WBC does not change it)."""
+    ref = standing_reference(pose)
+    return lambda t: ref
+
+
 def test_stands_ten_seconds_without_drift_or_slip(robot, pose):
-    res = _run(robot, lambda t: standing_reference(pose), 10.0)
+    res = _run(robot, _standing(pose), 10.0)
     assert not res.fell and res.t_s[-1] >= 9.99
     assert res.n_failures == 0
     assert _max_displacement(res.base_w) < 5e-3
@@ -61,8 +67,10 @@ def test_stands_ten_seconds_without_drift_or_slip(robot, pose):
 
 @pytest.mark.parametrize(("amplitude_m", "axis"), [(0.05, 1), (0.03, 2)], ids=["lateral", "vertical"])
 def test_tracks_com_sinusoid_within_10_mm(robot, pose, amplitude_m, axis):
+    """A 0.5 Hz CoM sinusoid, after its 1 s envelope one full period at the full amplitude (its crest at
+    1.5 s and its trough at 2.5 s), tracked to 10 mm with the soles in place."""
     sway = ComSinusoid(amplitude_m, 0.5, axis=axis, ramp_s=1.0)
-    res = _run(robot, lambda t: standing_reference(pose, com_offset=sway.sample(t)), 4.0)
+    res = _run(robot, lambda t: standing_reference(pose, com_offset=sway.sample(t)), 3.0)
     assert not res.fell and res.n_failures == 0
     # the reference really moved by the full amplitude after the envelope
     offsets = res.com_ref_w[res.t_s > 1.0, axis] - pose.com_w[axis]
@@ -102,7 +110,7 @@ def test_balances_on_one_foot_for_five_seconds(robot, pose):
 
 @pytest.mark.parametrize("direction", [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], ids=["forward", "lateral"])
 def test_push_40n_for_100ms_does_not_topple(robot, pose, direction):
-    res = _run(robot, lambda t: standing_reference(pose), 3.0, push=40.0 * np.array(direction))
+    res = _run(robot, _standing(pose), 3.0, push=40.0 * np.array(direction))
     assert not res.fell and res.t_s[-1] >= 2.99
     assert np.all(res.left_in_contact[-500:]) and np.all(res.right_in_contact[-500:])
     # the push is felt (the CoM moves) and rejected (the CoM comes back)
@@ -134,7 +142,8 @@ def _torque_jump_at_liftoff(robot, pose, ramp_s):
     sim = Sim(robot, SimConfig(timestep_s=1e-3))
     sim.reset(robot.q_nominal)
     wbc = Wbc(robot, WbcConfig(contact_ramp_s=ramp_s))
-    res = run_closed_loop(robot, sim, wbc, _lift_and_lower(pose, liftoff_s=liftoff_s, touchdown_s=10.0), 1.5)
+    res = run_closed_loop(robot, sim, wbc, _lift_and_lower(pose, liftoff_s=liftoff_s, touchdown_s=10.0),
+                          liftoff_s + 0.15)  # the window and 50 ms more
     assert not res.fell and res.n_failures == 0
     window = (res.t_s > liftoff_s - 0.01) & (res.t_s < liftoff_s + 0.1)
     return float(np.max(np.abs(np.diff(res.tau[window], axis=0)))), res
