@@ -19,7 +19,16 @@ $(STAMP): pyproject.toml
 walk: $(STAMP)
 	$(VENV)/bin/saddlewalk walk $(ARGS)
 
-test: $(STAMP)
+# numba's on-disk kernel cache, compiled once before the pytest workers start (controller/walk/warm.py);
+# again only when a kernel file changes
+KERNELS := controller/wbc/kernels.py controller/mpc/step_kernels.py reference/_kernels.py robots/contacts.py
+KERNEL_STAMP := $(VENV)/.kernels-warm
+
+$(KERNEL_STAMP): $(STAMP) $(KERNELS)
+	$(PY) -m controller.walk.warm
+	touch $(KERNEL_STAMP)
+
+test: $(STAMP) $(KERNEL_STAMP)
 	bash .ci/ensure_chromium.sh
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q $(XDIST) $(PYTEST_ARGS)
