@@ -5,13 +5,13 @@ from robots.contacts import measure_contacts
 from robots.fall import FallDetector, FallStatus, detect_fall
 from robots.gait import default_gait
 from robots.mapping import StateMapping, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz, rotation_from_quat_xyzw
+from robots.meshcat_frames import Footprint, ReplayFrames, VizFrame
 from robots.model import RobotModel, SoleBox, load_robot
 from robots.mujoco_model import MjBuildConfig, MjRobot, build_mujoco
 from robots.sim import Push, Sim, SimConfig
 from robots.standing import StandingPd, build_standing_pd
 from robots.state import ContactWrench, RobotState
 from robots.step_limits import step_limits
-from robots.viz import Footprint, ReplayFrames, ViewerStyle, VizFrame, WalkViewer, write_replay
 
 __all__ = [
     "ROBOT_CONFIGS",
@@ -48,3 +48,16 @@ __all__ = [
     "step_limits",
     "write_replay",
 ]
+
+#: Names of :mod:`robots.viz`, imported on first use: meshcat (and IPython, zmq, tornado behind it) costs
+#: about 0.25 s of CPU at start-up, which a process that never draws (a pool worker, a CLI run with
+#: ``--no-replay``) need not pay.
+_VIZ_NAMES = ("ViewerStyle", "WalkViewer", "write_replay")
+
+
+def __getattr__(name: str) -> object:
+    if name in _VIZ_NAMES:
+        from robots import viz
+
+        return getattr(viz, name)
+    raise AttributeError(f"module 'robots' has no attribute {name!r}")

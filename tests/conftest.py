@@ -3,8 +3,13 @@
 ``HYPOTHESIS_PROFILE=explore pytest ...`` runs them with fresh random examples (more of them) instead.
 """
 
+import hashlib
 import os
 import resource
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
@@ -24,6 +29,44 @@ def _group(item: pytest.Item) -> str:
     module = item.path.stem
     notebook = [name for name in NOTEBOOK_FIXTURES if name in getattr(item, "fixturenames", ())]
     return f"{module}:{notebook[0]}" if module == "test_notebooks" and notebook else module
+
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The modules whose numba kernels are cached on disk (``cache=True``); tests/warm_kernels.py warms them all.
+KERNEL_SOURCES = ("controller/wbc/kernels.py", "controller/mpc/step_kernels.py", "reference/_kernels.py",
+                  "robots/contacts.py")
+
+
+def _kernel_stamp() -> str:
+    """What numba's cache is valid for: the kernels' sources (numba's own test: modification time and size),
+    this Python and this numba."""
+    parts = [sys.version, metadata.version("numba"), os.environ.get("NUMBA_CACHE_DIR", "")]
+    for name in KERNEL_SOURCES:
+        st = (ROOT / name).stat()
+        parts.append(f"{name}:{st.st_mtime_ns}:{st.st_size}")
+    return hashlib.sha256("\n".join(parts).encode()).hexdigest()
+
+
+def _warm_kernels() -> None:
+    """Compile numba's kernels once, both halves at once (tests/warm_kernels.py), unless a previous run did
+    for these sources: else every process that needs a kernel before it is cached compiles it itself."""
+    cache = Path(os.environ.get("NUMBA_CACHE_DIR") or ROOT / "controller" / "wbc" / "__pycache__")
+    stamp_file, stamp = cache / "saddlewalk-warm-kernels.stamp", _kernel_stamp()
+    if stamp_file.is_file() and stamp_file.read_text() == stamp:
+        return
+    from warm_kernels import PARTS
+
+    script = str(ROOT / "tests" / "warm_kernels.py")
+    procs = [subprocess.Popen([sys.executable, script, part]) for part in PARTS]
+    if all(p.wait() == 0 for p in procs):
+        cache.mkdir(parents=True, exist_ok=True)
+        stamp_file.write_text(stamp)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """In the main process (not in the xdist workers, started after this): warm numba's cache."""
+    if not hasattr(config, "workerinput") and not config.option.collectonly:
+        _warm_kernels()
 
 
 @pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the groups (``--dist loadgroup``)

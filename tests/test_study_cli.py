@@ -80,9 +80,13 @@ def test_sweep_plot_draws_the_standard_figures(tmp_path: Path, monkeypatch: pyte
 @pytest.mark.slow
 def test_push_command_prints_a_table_json_and_a_polar_plot(tmp_path: Path,
                                                            capsys: pytest.CaptureFixture) -> None:
+    """``saddlewalk push`` runs real walks on 2 workers and prints the table, the JSON line and the polar
+    plot: one probe per cell (0.3 m/s), on 4-step walks (the pushed third step and one after it, the
+    shortest the protocol allows: the command's output is the point here, survival is judged in
+    tests/test_study_push.py)."""
     out = tmp_path / "push"
     code = main(["push", "--directions", "outward,forward", "--phases", "ss45", "--max-dv", "0.6", "--tol-dv",
-                 "0.3", "--workers", "2", "--out", str(out), "--json", "--quiet"])
+                 "0.3", "--steps-after", "1", "--workers", "2", "--out", str(out), "--json", "--quiet"])
     assert code == 0
     lines = capsys.readouterr().out.splitlines()
     result = json.loads(lines[-1])

@@ -1,7 +1,8 @@
 """Receding-horizon LIP MPC with ZMP and eq. 9 margin-of-stability (XCoM-in-BoS) soft constraints.
 
 ``Mpc(config).solve(com_pos_w, com_vel_w, reference)`` packs the parameters of the QP built once by
-:func:`controller.mpc.problem.build_problem`, evaluates its numbers into fixed buffers
+:func:`controller.mpc.problem.build_problem` (once per process for equal configurations:
+:func:`controller.mpc.problem.shared_problem`), evaluates its numbers into fixed buffers
 (:class:`controller.mpc.backends.QpNumbers`), hands them to the configured backend
 (:func:`controller.mpc.backends.make_backend`: by default the KKT-certified active-set path in front of
 daqp, which runs only when that fails, about 1 solve in 100 in the closed-loop walk), pulls the ZMPs into
@@ -23,7 +24,7 @@ from controller.mpc.backends import BackendResult, QpBackend, QpNumbers, make_ba
 from controller.mpc.config import MpcConfig
 from controller.mpc.diagnosis import AdaptedSteps, diagnose
 from controller.mpc.model import project_into_polygons
-from controller.mpc.problem import MpcProblem, build_problem
+from controller.mpc.problem import MpcProblem, shared_problem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.step_numbers import StepNumbers, warm_up
@@ -60,7 +61,7 @@ class Mpc:
         self.config = MpcConfig() if config is None else config
         if not isinstance(self.config, MpcConfig):
             raise InvalidParameterError("config", config, "an MpcConfig")
-        self.problem: MpcProblem = build_problem(self.config)
+        self.problem: MpcProblem = shared_problem(self.config)
         self._p = np.zeros(self.problem.params.size)
         f = self.problem.numbers
         outs = [np.zeros(f.numel_out(i)) for i in range(f.n_out())]

@@ -27,7 +27,8 @@ itself, the exact discretisation has a closed form, and no extra state is needed
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, fields
 
 import casadi as ca
 import numpy as np
@@ -44,7 +45,7 @@ from controller.mpc.step_problem import (
     trust_rows,
 )
 
-__all__ = ["MpcProblem", "ParamLayout", "build_problem"]
+__all__ = ["MpcProblem", "ParamLayout", "build_problem", "shared_problem"]
 
 
 class ParamLayout:
@@ -412,3 +413,21 @@ def _to_csc(m: ca.DM) -> sp.csc_matrix:
     s = m.sparsity()
     data = np.array(m.nonzeros(), dtype=float)
     return sp.csc_matrix((data, np.array(s.row()), np.array(s.colind())), shape=(s.size1(), s.size2()))
+
+
+def _read_only(value: object) -> None:
+    arrays = (value.data, value.indices, value.indptr) if sp.issparse(value) else (value,)
+    for arr in arrays:
+        if isinstance(arr, np.ndarray):
+            arr.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=16)
+def shared_problem(mpc_config: MpcConfig) -> MpcProblem:
+    """:func:`build_problem` of ``mpc_config``, built once per process and shared by every :class:`Mpc` of an
+    equal configuration (building costs about 0.3 s; a study or a notebook builds many equal ones). Its arrays
+    are read-only, so that no user of the shared problem can change it under the others (writing raises)."""
+    problem = build_problem(mpc_config)
+    for f in fields(problem):
+        _read_only(getattr(problem, f.name))
+    return problem

@@ -14,6 +14,7 @@ of the double support just before it (whose stance foot is the one the step will
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -105,12 +106,20 @@ class PushCase:
     stance_side: str
 
 
-def _timing(config: Any, protocol: PushProtocol, direction: str, phase: str) -> PushCase:
+@functools.lru_cache(maxsize=8)
+def _walker_geometry(robot: str) -> Any:
+    """The planner's :class:`reference.WalkerGeometry` of a robot (by name), loaded once per process: every
+    probe of a bisection plans its push with it (loading the robot each time cost 0.1 s a probe)."""
     from controller.walk import geometry_from_robot
-    from reference import plan
     from robots import load_robot
 
-    the_plan = plan(config.gait, geometry_from_robot(load_robot(config.robot)), t0_s=config.settle_s)
+    return geometry_from_robot(load_robot(robot))
+
+
+def _timing(config: Any, protocol: PushProtocol, direction: str, phase: str) -> PushCase:
+    from reference import plan
+
+    the_plan = plan(config.gait, _walker_geometry(config.robot), t0_s=config.settle_s)
     steps = the_plan.footsteps
     fs = steps[protocol.step_index]
     stance_side = "right" if fs.side == "left" else "left"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -25,8 +26,11 @@ from controller.wbc import Wbc
 from reference import Plan, StepLimits, WalkerGeometry, plan
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
-from robots import RobotModel, Sim, WalkViewer, load_robot, step_limits
+from robots import RobotModel, Sim, load_robot, step_limits
 from robots.fall import FallDetector
+
+if TYPE_CHECKING:  # meshcat is imported only where a viewer is drawn (robots.__getattr__)
+    from robots import WalkViewer
 
 __all__ = ["PlannedWalk", "build_walk", "plan_walk", "run_walk"]
 

@@ -17,7 +17,7 @@ import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -35,9 +35,12 @@ from controller.wbc import Wbc, WbcCommand, WbcReference
 from reference import Plan, RetargetedSwing, WalkerGeometry, halfplanes_to_polygon
 from reference.bos import BosParams, mos, xcom
 from reference.errors import InvalidParameterError
-from robots import RobotModel, RobotState, Sim, VizFrame, WalkViewer
+from robots import RobotModel, RobotState, Sim, VizFrame
 from robots.fall import FallDetector
 from robots.sim import PhysicsDivergenceError
+
+if TYPE_CHECKING:  # meshcat is imported only where a viewer is drawn (robots.__getattr__)
+    from robots import WalkViewer
 
 __all__ = ["MpcPeriodHook", "MpcReferenceHook", "Walk", "WalkParts"]
 

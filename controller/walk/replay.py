@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from reference import Plan, halfplanes_to_polygon
-from robots import Footprint, ReplayFrames, RobotModel, write_replay
+from robots import Footprint, ReplayFrames, RobotModel
 from robots.meshcat_frames import subsample_indices
 
 if TYPE_CHECKING:
@@ -41,6 +41,7 @@ def replay_frames_from_log(result: WalkResult, fps: float) -> ReplayFrames:
 
 def write_walk_replay(result: WalkResult, path: Path, fps: float = 30.0) -> Path:
     """Write the offline HTML replay of ``result`` to ``path``."""
+    from robots import write_replay
 
     return write_replay(path, result.robot, replay_frames_from_log(result, fps),
                         footprints(result.plan, result.robot), fps=fps)
