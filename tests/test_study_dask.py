@@ -29,10 +29,17 @@ TIMING_KEYS = {"mpc_median_us", "mpc_p99_us", "wbc_median_us", "wbc_p99_us", "re
 KILL_WAIT_S = 120.0  # [s] a bound on waits (markers, a worker restart), not a speed requirement
 
 
+#: Dask settings of the test cluster. Non-daemonic workers may fork each case into its own process (hard
+#: timeouts: controller.study.isolate). The rest silences what only watches a cluster (the workers' stack
+#: sampler, the 20 ms event-loop tick, the 0.5 s resource monitor): idle, the cluster (scheduler, nannies,
+#: two workers) cost 0.17 s of CPU per second of wall time with them, 0.05 s without; nothing here is timed.
+CLUSTER_CONFIG = {"distributed.worker.daemon": False, "distributed.worker.profile.enabled": False,
+                  "distributed.admin.tick.interval": "1s", "distributed.admin.system-monitor.interval": "5s"}
+
+
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[LocalCluster]:
-    # non-daemonic workers may fork each case into its own process (hard timeouts): controller.study.isolate
-    with dask.config.set({"distributed.worker.daemon": False}), LocalCluster(
+    with dask.config.set(CLUSTER_CONFIG), LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None) as c:
         yield c
 
