@@ -40,10 +40,11 @@ def warm_mpc_and_planner() -> None:
     """The planner's kernels (one plan) and the footstep MPC's (built with step adaptation: ``Mpc`` warms
     them up at construction, ``controller.mpc.step_numbers.warm_up``)."""
     from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
-    from reference import GaitRequest, StepLimits, WalkerGeometry, plan
+    from reference import GaitRequest, WalkerGeometry, plan
+    from robots import load_robot, step_limits
 
     plan(GaitRequest(), WalkerGeometry())
-    limits = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
+    limits = step_limits(load_robot("talos"))  # the reach a Talos walk's MPC is given
     Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=StepAdaptation(limits=limits))))
 
 
