@@ -44,6 +44,7 @@ def _line(name: str, r: dict) -> str:
     return (f"  {name:<20} fell={r['fell']!s:<5} steps={r['steps_completed']:>2}/{r['steps_planned']:<2} "
             f"final_err={100 * (r['final_position_error_m'] or float('nan')):5.1f} cm "
             f"slip={1000 * r['max_foot_slip_m']:5.1f} mm minMoS={100 * r['min_mos_m']:+5.1f} cm "
+            f"(SS {100 * r['min_mos_single_support_m']:+5.1f} cm) "
             f"rtf={r['real_time_factor']:.2f}x")
 
 
@@ -73,7 +74,8 @@ def _walks(args: argparse.Namespace, which: set[str], out_dir: Path, engine,
             continue
         print(_line(name, row), flush=True)
         out[name] = {k: row[k] for k in ("fell", "fall_reason", "steps_completed", "final_position_error_m",
-                                         "max_foot_slip_m", "min_mos_m", "real_time_factor", "distance_m")}
+                                         "max_foot_slip_m", "min_mos_m", "min_mos_single_support_m",
+                                         "real_time_factor", "distance_m")}
     out["walks_errors"] = report.n_errors
     return out
 

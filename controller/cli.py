@@ -49,10 +49,21 @@ FIELD_FLAGS = {
     "force_w": "--push-force", "start_s": "--push-time", "duration_s": "--push-duration",
     "noise_seed": "--seed", "q_noise_std": "--noise", "v_noise_std": "--noise", "mass_scale": "--mass-scale",
     "friction": "--friction", "wbc_period_s": "--wbc-period", "max_held_wbc_ticks": "--max-held-wbc-ticks",
+    "start_liftoff_mos_m": "--start-mos",
 }
 
 # an option value that starts with '-' and is a number or a vector ('-1,0,0', '-.5', '-inf')
 _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def _margin_or_off(text: str) -> float | str:
+    """``--start-mos``: a margin [m] or ``off``."""
+    if text.strip().lower() == "off":
+        return "off"
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a margin in m or 'off', not {text!r}") from None
 
 
 def _epilog() -> str:
@@ -76,6 +87,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
                         "length growing to --step-length (default: the robot's; 1 for Talos)")
     w.add_argument("--swing-law", default=None,
                    help="swing-foot progress: eq7 or minimum_jerk (default: the robot's; eq7 for Talos)")
+    w.add_argument("--start-mos", type=_margin_or_off, default=None,
+                   help="eq. 9 MoS [m] of the plan's XCoM at the first lift-off, given by leaning the CoM "
+                        "forward before it, or 'off' for the start from rest (default: the robot's; 0.01 "
+                        "for Talos)")
     w.add_argument("--turn-rate", type=float, default=0.0, help="turn rate [rad/s]")
     w.add_argument("--lateral-speed", type=float, default=0.0, help="side-stepping speed [m/s], left > 0")
     w.add_argument("--mos-margin", type=float, default=None, help="MoS margin of the MPC BoS constraint [m]")
@@ -213,7 +228,10 @@ def _config_from_args(args: argparse.Namespace):
                         lateral_speed_mps=args.lateral_speed, step_width_m=args.step_width,
                         step_length_m=args.step_length, double_support_share=args.double_support,
                         ramp_up_steps=args.ramp_steps, ramp_down_steps=args.ramp_steps,
-                        swing_law=args.swing_law)
+                        swing_law=args.swing_law,
+                        start_liftoff_mos_m=None if args.start_mos == "off" else args.start_mos)
+    if args.start_mos == "off":
+        gait = replace(gait, start_liftoff_mos_m=None)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin

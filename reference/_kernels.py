@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["COM_PRM_SIZE", "com_planar_jet", "foot_jet", "height_jet"]
+__all__ = ["COM_PRM_SIZE", "com_planar_jet", "foot_jet", "height_jet", "progress_jet"]
 
 # com_prm indices
 P_KNOT0, P_KNOT_DT, P_N_KNOTS = 0, 1, 2  # first progress knot [s], knot spacing [s], K
@@ -32,7 +32,8 @@ P_FIRST_APEX, P_LAST_APEX, P_END, P_APEX, P_OMEGA = 4, 5, 6, 7, 8
 P_OX, P_OY, P_C0, P_S0, P_YAW0, P_CURV, P_LAT = 9, 10, 11, 12, 13, 14, 15
 P_HAS_OFFSET, P_OFF_X, P_OFF_Y, P_OFF_DUR = 16, 17, 18, 19
 P_Y_START, P_Y_END = 20, 26  # 6 quintic coefficients each
-COM_PRM_SIZE = 32
+P_LEAN_AMP, P_LEAN_T0, P_LEAN_DUR = 32, 33, 34  # the start's forward lean: bump height [m], start, length [s]
+COM_PRM_SIZE = 35
 
 _JIT = {"cache": True, "error_model": "numpy"}  # numpy semantics: no ZeroDivisionError checks in the loops
 
@@ -57,14 +58,20 @@ def _quintic(c: np.ndarray, i0: int, t: float) -> tuple[float, float, float]:
 
 
 @njit(inline="always", **_JIT)
-def _progress_at(t: float, prm: np.ndarray) -> tuple[float, float, float]:
-    """Arc length s(t) [m], speed [m/s] and acceleration [m/s^2] along the path at t relative to t0 [s].
+def _bump3(tau: float) -> tuple[float, float, float]:
+    """B(tau) = 64 tau^3 (1 - tau)^3 (B(1/2) = 1) and its first two derivatives, 0 outside (0, 1): a bump
+    whose value, slope and curvature vanish at both ends (C2 when added to a C2 curve)."""
+    if tau <= 0.0 or tau >= 1.0:
+        return 0.0, 0.0, 0.0
+    u = 1.0 - tau
+    tu = tau * u
+    w = 1.0 - 2.0 * tau
+    return 64.0 * tu * tu * tu, 192.0 * tu * tu * w, 384.0 * tu * (w * w - tu)
 
-    Knots t_k = t_0 + k T (k = 0..K-1) with speeds v_k and arc lengths s_k; between two knots the speed is a
-    quintic smoothstep from v_k to v_k+1: s = s_k + T (v_k tau + (v_k+1 - v_k) I(tau)), I(tau) = 2.5 tau^4 -
-    3 tau^5 + tau^6 the integral of S, so s_k+1 = s_k + T (v_k + v_k+1) / 2 and the acceleration is 0 at every
-    knot (C2). At rest (s = 0) before the first knot and (s = s_K-1) after the last one.
-    """
+
+@njit(inline="always", **_JIT)
+def _knot_progress_at(t: float, prm: np.ndarray) -> tuple[float, float, float]:
+    """The knots' part of :func:`_progress_at` (without the start's lean)."""
     t0, dt = prm[P_KNOT0], prm[P_KNOT_DT]
     n_knots = int(prm[P_N_KNOTS])
     u = (t - t0) / dt
@@ -80,6 +87,28 @@ def _progress_at(t: float, prm: np.ndarray) -> tuple[float, float, float]:
     t2 = tau * tau
     s = prm[COM_PRM_SIZE + n_knots + i] + dt * (v0 * tau + dv * (t2 * t2 * (2.5 - 3.0 * tau + t2)))
     return s, v0 + dv * sm, dv * dsm / dt
+
+
+@njit(inline="always", **_JIT)
+def _progress_at(t: float, prm: np.ndarray) -> tuple[float, float, float]:
+    """Arc length s(t) [m], speed [m/s] and acceleration [m/s^2] along the path at t relative to t0 [s].
+
+    Knots t_k = t_0 + k T (k = 0..K-1) with speeds v_k and arc lengths s_k; between two knots the speed is a
+    quintic smoothstep from v_k to v_k+1: s = s_k + T (v_k tau + (v_k+1 - v_k) I(tau)), I(tau) = 2.5 tau^4 -
+    3 tau^5 + tau^6 the integral of S, so s_k+1 = s_k + T (v_k + v_k+1) / 2 and the acceleration is 0 at every
+    knot (C2). At rest (s = 0) before the first knot and (s = s_K-1) after the last one. Plus the start's
+    forward lean, when its height A is not 0: A B((t - t_a) / D) (:func:`_bump3`) over [t_a, t_a + D], which
+    ends at the second knot, so the knots' arc lengths and speeds are unchanged.
+    """
+    s, ds, dds = _knot_progress_at(t, prm)
+    amp = prm[P_LEAN_AMP]
+    if amp != 0.0:
+        dur = prm[P_LEAN_DUR]
+        b, db, ddb = _bump3((t - prm[P_LEAN_T0]) / dur)
+        s += amp * b
+        ds += amp * db / dur
+        dds += amp * ddb / (dur * dur)
+    return s, ds, dds
 
 
 @njit(**_JIT)
@@ -152,6 +181,14 @@ def com_planar_jet(t: np.ndarray, prm: np.ndarray, out: np.ndarray) -> None:
         out[0, 0, i], out[0, 1, i] = x, y
         out[1, 0, i], out[1, 1, i] = vx, vy
         out[2, 0, i], out[2, 1, i] = ax, ay
+
+
+@njit(**_JIT)
+def progress_jet(t: np.ndarray, prm: np.ndarray, out: np.ndarray) -> None:
+    """Path progress (:func:`_progress_at`) at times t (N,) [s] into out (3, N): arc length [m], speed
+    [m/s], acceleration [m/s^2]."""
+    for i in range(t.shape[0]):
+        out[0, i], out[1, i], out[2, i] = _progress_at(t[i], prm)
 
 
 @njit(inline="always", **_JIT)

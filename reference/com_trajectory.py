@@ -16,7 +16,12 @@ support and the saddle crossing (y = 0) at mid double support. The generalisatio
   step period and its mirror over the last (each covering half a step length);
 - y(t): quintic from rest at the midpoint to the first apex (matching the cosine's position, velocity and
   acceleration there), the cosine between the first and last apexes, and a quintic back to rest;
-- an optional initial offset (the measured CoM) blended out with a quintic smoothstep over the start.
+- an optional initial offset (the measured CoM) blended out with a quintic smoothstep over the start;
+- an optional forward lean at the start (``GaitRequest.start_liftoff_mos_m``): A B((t - t_a) / D) added to
+  s(t), B(tau) = 64 tau^3 (1 - tau)^3 a bump with zero value, slope and curvature at both ends, over a window
+  that ends at the second knot (the first saddle crossing), so the footsteps, the knots and everything after
+  the first step are unchanged. It gives the CoM forward speed before the first lift-off, where eq. (5)'s
+  start from rest has none: see :func:`reference.planner.plan`.
 """
 
 from __future__ import annotations
@@ -111,6 +116,8 @@ class ComTrajectory:
         omega_rps: eq. (5) frequency [rad/s].
         offset_w: initial CoM offset from the nominal start (2,) [m], blended out over offset_duration_s.
         offset_duration_s: blending time of the offset [s].
+        lean_m: height A of the start's forward lean along the path [m] (0: none).
+        lean_start_s, lean_duration_s: its window [t_a, t_a + D] [s].
     """
 
     path: WalkingPath
@@ -128,6 +135,9 @@ class ComTrajectory:
     omega_rps: float
     offset_w: np.ndarray
     offset_duration_s: float
+    lean_m: float = 0.0
+    lean_start_s: float = 0.0
+    lean_duration_s: float = 1.0
 
     @classmethod
     def build(
@@ -204,6 +214,8 @@ class ComTrajectory:
         prm[K.P_OFF_DUR] = self.offset_duration_s
         prm[K.P_Y_START:K.P_Y_START + 6] = self.y_start_coeffs
         prm[K.P_Y_END:K.P_Y_END + 6] = self.y_end_coeffs
+        prm[K.P_LEAN_AMP], prm[K.P_LEAN_T0] = self.lean_m, self.lean_start_s
+        prm[K.P_LEAN_DUR] = self.lean_duration_s
         return prm
 
     def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -218,6 +230,14 @@ class ComTrajectory:
         t = np.minimum(np.maximum(np.atleast_1d(np.asarray(t, dtype=float)), 0.0), self.end_s)
         jet = self.jet(t).transpose(0, 2, 1).copy()
         return jet[0], jet[1], jet[2]
+
+    def progress(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path progress s(t) [m], its speed [m/s] and acceleration [m/s^2], each (N,), at times t (N,)
+        relative to t0 [s] (the knots' smoothsteps plus the start's lean)."""
+        t = np.minimum(np.maximum(np.atleast_1d(np.asarray(t, dtype=float)), 0.0), self.end_s)
+        out = np.empty((3, len(t)))
+        K.progress_jet(np.ascontiguousarray(t), self.kernel_params, out)
+        return out[0], out[1], out[2]
 
     def jet(self, t: np.ndarray) -> np.ndarray:
         """:meth:`evaluate` as one (3, 2, N) array [position, velocity, acceleration] x [x, y] x time, for a

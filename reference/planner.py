@@ -12,10 +12,11 @@ with them (:mod:`reference.com_trajectory`); the n-th footstep closes the stance
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
-from reference.bos import BosParams
+from reference.bos import BosParams, mos
 from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory, WalkingPath, progress_knot_speeds_mps
 from reference.errors import GeometryError, InfeasibleGaitError, InvalidParameterError
@@ -27,7 +28,7 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite
 
-__all__ = ["assemble_plan", "plan", "planned_duration_s", "side_of_step"]
+__all__ = ["assemble_plan", "plan", "planned_duration_s", "side_of_step", "start_lean"]
 
 _EQ7_GRID = 65
 _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
@@ -37,6 +38,15 @@ _SIDE_SIGN = {"left": 1.0, "right": -1.0}
 #: Path curvature [1/m] below which the path is taken as straight (radius > 1e9 m: under 5 um off a
 #: straight line over 100 m).
 STRAIGHT_CURVATURE_PM = 1e-9
+
+#: Start lean (:func:`start_lean`): the window's lead before the lift-off, as a share of the lift-off to
+#: knot time, tau / (1 - tau) at the bump's steepest point tau = (3 - sqrt 3) / 6; the scan's points over
+#: [0, half a step], the bisection's halvings (2^-40 of a scan interval: far below a micrometre) and the
+#: samples of the window checked for backward motion.
+_LEAN_LEAD = (3.0 - math.sqrt(3.0)) / (3.0 + math.sqrt(3.0))
+_LEAN_SCAN = 48
+_LEAN_BISECTIONS = 40
+_LEAN_CHECK_SAMPLES = 401
 
 #: Highest cadence [steps/s] plan() accepts (humans sprint at about 5; the eq. (5) polynomials overflow
 #: long before a request like 1e300 m/s is refused by physics).
@@ -220,8 +230,82 @@ def plan(
         ramp_down_steps=r.ramp_down_steps,
     )
 
-    return assemble_plan(r, geo, poses, lo, td, end, com_traj, amplitude_m=amp, com_z_offset_m=offset_z,
-                         t0_s=t0_s, require_feasible_com=require_feasible_com)
+    def assemble(traj: ComTrajectory) -> Plan:
+        return assemble_plan(r, geo, poses, lo, td, end, traj, amplitude_m=amp, com_z_offset_m=offset_z,
+                             t0_s=t0_s, require_feasible_com=require_feasible_com)
+
+    first = assemble(com_traj)
+    if r.start_liftoff_mos_m is None:
+        return first
+    leaned = start_lean(first, float(r.start_liftoff_mos_m))
+    return first if leaned is com_traj else assemble(leaned)
+
+
+def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
+    """The CoM trajectory of ``first`` with the least forward lean A >= 0 that puts the plan's XCoM
+    ``margin_m`` inside the eq. (9) BoS of the first single support at its lift-off (the request's
+    ``start_liftoff_mos_m``); the trajectory itself when it already is (A = 0).
+
+    Eq. (5) starts the walk from rest, so at the first lift-off the CoM has no forward speed and its XCoM,
+    a few cm toward the stance foot, lies beside the narrow stance end of the diamond spanned by the stance
+    CoP and the first touchdown (Talos at 0.4 m/s: MoS -1.7 cm; every later lift-off has +0.6 cm). The lean
+    is A B((t - t_a) / D) added to the path progress (:mod:`reference.com_trajectory`), over a window that
+    ends at the second progress knot (mid double support after the first step) and starts before the
+    lift-off at t_a = t_lo - 0.268 (knot - t_lo), so that the lift-off falls where the bump's slope B' is
+    largest (tau = (3 - sqrt 3) / 6): the lean gives the most forward speed at the lift-off for the least
+    displacement, and is gone, with its speed and acceleration, when the CoM crosses the first saddle
+    midpoint. The margin is a function of A along a line of XCoMs: the least A is found by a scan over
+    [0, half a step] and bisection (the XCoM's omega0 held at the unleaned plan's; the lean changes the eq.
+    (3) height at the lift-off by well under a millimetre).
+
+    Raises:
+        InfeasibleGaitError (``start_liftoff_mos_m``): no lean up to half a step gives the margin, or the
+            lean needed would make the CoM move backward.
+    """
+    traj = first.com_trajectory
+    knots = traj.knot_times_s
+    fs = first.footsteps[0]
+    t_lo = fs.t_liftoff_s - first.t0_s
+    knot_s = float(knots[1])
+    t_a = max(0.0, t_lo - _LEAN_LEAD * (knot_s - t_lo))
+    duration = knot_s - t_a
+    at_lo = first.sample(first.t0_s + t_lo)
+    in_ss = first.sample(first.t0_s + 0.5 * (t_lo + fs.t_touchdown_s - first.t0_s))  # the first SS's pair
+    cop_l, cop_r, omega0 = in_ss.cop_left_w, in_ss.cop_right_w, float(at_lo.omega0_rps[0])
+    t_eval = np.array([t_lo])
+
+    def traj_xcom(lean_m: float) -> np.ndarray:
+        c, v, _ = replace(traj, lean_m=lean_m, lean_start_s=t_a, lean_duration_s=duration).evaluate(t_eval)
+        return c + v / omega0
+
+    shift = at_lo.xcom_w - traj_xcom(0.0)  # what the plan adds to the trajectory (offsets): constant in A
+
+    def margin_of(lean_m: float) -> float:
+        return float(mos(traj_xcom(lean_m) + shift, cop_l, cop_r, first.bos_params)[0])
+
+    if margin_of(0.0) >= margin_m:
+        return traj
+    leans = np.linspace(0.0, 0.5 * first.request.step_length_m, _LEAN_SCAN + 1)
+    margins = np.array([margin_of(a) for a in leans])
+    hit = np.flatnonzero(margins >= margin_m)
+    if hit.size == 0:
+        raise InfeasibleGaitError(
+            "start_liftoff_mos_m", margin_m,
+            f"a margin the start can give: at most {margins.max():.3g} m at the first lift-off with the CoM "
+            f"leaning up to half a step ({leans[-1]:.3g} m) forward; lower it (or lengthen the step)")
+    lo_m, hi_m = float(leans[hit[0] - 1]), float(leans[hit[0]])
+    for _ in range(_LEAN_BISECTIONS):
+        mid = 0.5 * (lo_m + hi_m)
+        lo_m, hi_m = (lo_m, mid) if margin_of(mid) >= margin_m else (mid, hi_m)
+    leaned = replace(traj, lean_m=hi_m, lean_start_s=t_a, lean_duration_s=duration)
+    window = np.linspace(t_a, knot_s, _LEAN_CHECK_SAMPLES)
+    speed = leaned.progress(window)[1]
+    if speed.min() < 0.0:
+        raise InfeasibleGaitError(
+            "start_liftoff_mos_m", margin_m,
+            f"a lean that keeps the CoM moving forward (the {hi_m:.3g} m lean this margin needs makes it "
+            f"move back at {speed.min():.3g} m/s): lower it, or lengthen start_duration_s")
+    return leaned
 
 
 def side_of_step(request: GaitRequest, j: int) -> str:

@@ -59,6 +59,11 @@ class GaitRequest:
             monotone (else the minimum-jerk fallback); ``"minimum_jerk"``: the minimum-jerk progress S(tau)
             for every swing (eq. (7)'s progress bunches the travel where the CoM crosses the stance foot:
             peak foot accelerations 2-3x the minimum-jerk ones at the same step).
+        start_liftoff_mos_m: ``None`` (default): the CoM starts from rest as eq. (5) has it, with no forward
+            speed at the first lift-off, where the plan's XCoM can lie outside the first single support's
+            eq. (9) BoS (-1.7 cm for Talos at 0.4 m/s). A margin [m]: the initial double support leans the
+            CoM forward along the path by the least amount that puts the plan's XCoM this far inside that
+            BoS at the first lift-off (:func:`reference.planner.plan`).
     """
 
     speed_mps: float = 0.4
@@ -77,6 +82,7 @@ class GaitRequest:
     ramp_up_steps: int = 1
     ramp_down_steps: int = 1
     swing_law: str = "eq7"
+    start_liftoff_mos_m: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps)
@@ -108,6 +114,8 @@ class GaitRequest:
             value = getattr(self, name)
             if value is not None:
                 check_positive(name, value)
+        if self.start_liftoff_mos_m is not None:
+            check_real("start_liftoff_mos_m", self.start_liftoff_mos_m)
         yaw_per_step = abs(self.turn_rate_rps) * self.step_period_s
         if yaw_per_step > _MAX_YAW_PER_STEP_RAD:
             raise InvalidParameterError(

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from reference.errors import InvalidParameterError
 from reference.request import SWING_LAWS
-from reference.validation import check_finite, check_positive
+from reference.validation import check_finite, check_positive, check_real
 
 __all__ = ["ROBOT_CONFIGS", "GaitDefaults", "RobotConfig", "SoleRectangle"]
 
@@ -70,6 +70,9 @@ class GaitDefaults:
             ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
             a one-step start at speed needs more.
         swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
+        start_liftoff_mos_m: the request's ``start_liftoff_mos_m`` [m]: the eq. (9) MoS of the plan's XCoM at
+            the first lift-off, given by leaning the CoM forward in the initial double support; ``None`` =
+            the start from rest, with no lean.
     """
 
     froude_number: float = 0.02
@@ -80,9 +83,12 @@ class GaitDefaults:
     step_width_m: float | None = None
     ramp_steps: int = 1
     swing_law: str = "eq7"
+    start_liftoff_mos_m: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
+        if self.start_liftoff_mos_m is not None:
+            check_real("start_liftoff_mos_m", self.start_liftoff_mos_m)
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
             raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
         if self.swing_law not in SWING_LAWS:
@@ -200,7 +206,9 @@ _TALOS_COMMON = {
     "left_hand_frame": "gripper_left_base_link",
     "right_hand_frame": "gripper_right_base_link",
     "torso_frame": "torso_2_link",
-    "gait": GaitDefaults(speed_mps=0.4),
+    # the plan's XCoM 1 cm inside the first single support's eq. 9 BoS at its lift-off (the MPC's margin):
+    # the start from rest has -1.7 cm there at 0.4 m/s (reference.planner.start_lean)
+    "gait": GaitDefaults(speed_mps=0.4, start_liftoff_mos_m=0.01),
 }
 
 # iCub (example-robot-data's icub_description: the reduced URDF has the neck fixed, 29 joints left).

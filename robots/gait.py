@@ -48,6 +48,7 @@ def default_gait(robot: RobotModel, **overrides: Any) -> GaitRequest:
         "ramp_up_steps": gait.ramp_steps,
         "ramp_down_steps": gait.ramp_steps,
         "swing_law": gait.swing_law,
+        "start_liftoff_mos_m": gait.start_liftoff_mos_m,
     }
     kw.update(given)
     return GaitRequest(**kw)

@@ -53,6 +53,7 @@ class WalkSummary:
     com_rms_error_m: float
     com_tracking_rms_m: float
     min_mos_m: float
+    min_mos_single_support_m: float
     max_foot_slip_m: float
     max_torque_ratio: float
     mpc_median_us: float
@@ -87,7 +88,8 @@ class WalkSummary:
                            "in steady walking"),
             ("CoM RMS error vs plan", f"{self.com_rms_error_m * 1000:.1f} mm"),
             ("CoM RMS error vs MPC ref", f"{self.com_tracking_rms_m * 1000:.1f} mm"),
-            ("min MoS (measured XCoM)", f"{self.min_mos_m * 100:+.1f} cm"),
+            ("min MoS (measured XCoM)", f"{self.min_mos_m * 100:+.1f} cm "
+                                        f"({self.min_mos_single_support_m * 100:+.1f} cm in single support)"),
             ("max foot slip per stance", f"{self.max_foot_slip_m * 1000:.1f} mm"),
             ("max |torque| / limit", f"{self.max_torque_ratio:.2f}"),
             ("MPC solve median / p99", f"{self.mpc_median_us:.0f} / {self.mpc_p99_us:.0f} us "
@@ -222,6 +224,7 @@ def summarize(result: WalkResult) -> WalkSummary:
         com_rms_error_m=_rms(err_plan),
         com_tracking_rms_m=_rms(err_ref),
         min_mos_m=_finite_min(log["mos_m"][walking]),
+        min_mos_single_support_m=_finite_min(log["mos_m"][walking & (planned.sum(axis=1) == 1)]),
         max_foot_slip_m=float(slips.max()) if slips.size else 0.0,
         max_torque_ratio=ratio,
         mpc_median_us=_pct(mpc_us, 50),
