@@ -10,7 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from reference import _kernels as K
-from reference.bos import BosParams, bos_halfplanes_from_cops, xcom
+from reference.bos import BosParams, bos_halfplanes_from_cops, mos, xcom
 from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory
 from reference.errors import GeometryError, InvalidParameterError
@@ -408,6 +408,14 @@ class Plan:
         return (np.array([memo[k][0] for k in keys]).reshape(-1, n_rows, 2),
                 np.array([memo[k][1] for k in keys]).reshape(-1, n_rows))
 
+    def liftoff_mos_m(self, step: int = 0) -> float:
+        """Eq. (9) MoS [m] of the plan's XCoM at the lift-off of footstep ``step`` (0-based), against the
+        BoS of the single support that begins there (stance CoP and the touchdown), positive inside."""
+        fs = self.footsteps[step]
+        at_lo = self.sample(fs.t_liftoff_s)
+        in_ss = self.sample(0.5 * (fs.t_liftoff_s + fs.t_touchdown_s))
+        return float(mos(at_lo.xcom_w, in_ss.cop_left_w, in_ss.cop_right_w, self.bos_params)[0])
+
     def summary(self) -> str:
         """Human-readable table of the plan."""
         r = self.request
@@ -417,6 +425,9 @@ class Plan:
             f"cadence omega_step = {self.cadence_sps:.3f} steps/s ({60 * self.cadence_sps:.1f} steps/min), "
             f"step period {self.step_period_s:.3f} s, omega = {self.omega_rps:.3f} rad/s",
             f"A_y ({r.amplitude_law}) = {100 * self.amplitude_m:.2f} cm, duration {self.duration_s:.3f} s",
+            f"start lean {100 * self.com_trajectory.lean_m:.2f} cm: the XCoM "
+            f"{100 * self.liftoff_mos_m():+.2f} cm inside the eq. (9) BoS at the first lift-off "
+            f"(asked: {r.start_liftoff_mos_m} m)",
             f"{'#':>3} {'side':>5} {'x [m]':>8} {'y [m]':>8} {'yaw [deg]':>9} {'liftoff [s]':>11} "
             f"{'touchdown [s]':>13} {'swing':>12}",
         ]

@@ -237,8 +237,21 @@ def plan(
     first = assemble(com_traj)
     if r.start_liftoff_mos_m is None:
         return first
-    leaned = start_lean(first, float(r.start_liftoff_mos_m))
-    return first if leaned is com_traj else assemble(leaned)
+    margin = float(r.start_liftoff_mos_m)
+    widest = first.bos_params.a_m  # the diamond's half-width: no point is that far inside it
+    if margin >= widest:
+        raise InfeasibleGaitError("start_liftoff_mos_m", margin,
+                                  f"a margin < the eq. (9) BoS half-width a = {widest:.3g} m")
+    lean = start_lean(first, margin)
+    if lean is com_traj:
+        return first
+    try:
+        return assemble(lean)
+    except InfeasibleGaitError as err:  # the lean's speed asks more of eq. (3) than the start from rest
+        raise InfeasibleGaitError(
+            "start_liftoff_mos_m", margin,
+            f"a start lean the gait allows ({100 * lean.lean_m:.3g} cm forward: {err}); lower it, or None "
+            "(--start-mos off) for the start from rest") from err
 
 
 def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
@@ -258,9 +271,11 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     [0, half a step] and bisection (the XCoM's omega0 held at the unleaned plan's; the lean changes the eq.
     (3) height at the lift-off by well under a millimetre).
 
-    Raises:
-        InfeasibleGaitError (``start_liftoff_mos_m``): no lean up to half a step gives the margin, or the
-            lean needed would make the CoM move backward.
+    Best effort where the margin cannot be had (a wide stance with a long double support): the lean of the
+    scan with the largest margin, and never more than keeps the CoM moving forward along the path (the
+    progress speed v(t) + A B'(tau) / D is linear in A at each t, so the leans that keep it >= 0 are an
+    interval [0, A_max], found by bisection). The lean and the margin it gives are in
+    :meth:`Plan.summary`.
     """
     traj = first.com_trajectory
     knots = traj.knot_times_s
@@ -273,9 +288,13 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     in_ss = first.sample(first.t0_s + 0.5 * (t_lo + fs.t_touchdown_s - first.t0_s))  # the first SS's pair
     cop_l, cop_r, omega0 = in_ss.cop_left_w, in_ss.cop_right_w, float(at_lo.omega0_rps[0])
     t_eval = np.array([t_lo])
+    window = np.linspace(t_a, knot_s, _LEAN_CHECK_SAMPLES)
+
+    def leaned(lean_m: float) -> ComTrajectory:
+        return replace(traj, lean_m=lean_m, lean_start_s=t_a, lean_duration_s=duration)
 
     def traj_xcom(lean_m: float) -> np.ndarray:
-        c, v, _ = replace(traj, lean_m=lean_m, lean_start_s=t_a, lean_duration_s=duration).evaluate(t_eval)
+        c, v, _ = leaned(lean_m).evaluate(t_eval)
         return c + v / omega0
 
     shift = at_lo.xcom_w - traj_xcom(0.0)  # what the plan adds to the trajectory (offsets): constant in A
@@ -283,29 +302,29 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     def margin_of(lean_m: float) -> float:
         return float(mos(traj_xcom(lean_m) + shift, cop_l, cop_r, first.bos_params)[0])
 
+    def forward(lean_m: float) -> bool:
+        return bool(leaned(lean_m).progress(window)[1].min() >= 0.0)
+
     if margin_of(0.0) >= margin_m:
         return traj
     leans = np.linspace(0.0, 0.5 * first.request.step_length_m, _LEAN_SCAN + 1)
     margins = np.array([margin_of(a) for a in leans])
     hit = np.flatnonzero(margins >= margin_m)
-    if hit.size == 0:
-        raise InfeasibleGaitError(
-            "start_liftoff_mos_m", margin_m,
-            f"a margin the start can give: at most {margins.max():.3g} m at the first lift-off with the CoM "
-            f"leaning up to half a step ({leans[-1]:.3g} m) forward; lower it (or lengthen the step)")
-    lo_m, hi_m = float(leans[hit[0] - 1]), float(leans[hit[0]])
-    for _ in range(_LEAN_BISECTIONS):
-        mid = 0.5 * (lo_m + hi_m)
-        lo_m, hi_m = (lo_m, mid) if margin_of(mid) >= margin_m else (mid, hi_m)
-    leaned = replace(traj, lean_m=hi_m, lean_start_s=t_a, lean_duration_s=duration)
-    window = np.linspace(t_a, knot_s, _LEAN_CHECK_SAMPLES)
-    speed = leaned.progress(window)[1]
-    if speed.min() < 0.0:
-        raise InfeasibleGaitError(
-            "start_liftoff_mos_m", margin_m,
-            f"a lean that keeps the CoM moving forward (the {hi_m:.3g} m lean this margin needs makes it "
-            f"move back at {speed.min():.3g} m/s): lower it, or lengthen start_duration_s")
-    return leaned
+    if hit.size:
+        lo_m, hi_m = float(leans[hit[0] - 1]), float(leans[hit[0]])
+        for _ in range(_LEAN_BISECTIONS):
+            mid = 0.5 * (lo_m + hi_m)
+            lo_m, hi_m = (lo_m, mid) if margin_of(mid) >= margin_m else (mid, hi_m)
+        lean = hi_m
+    else:
+        lean = float(leans[int(np.argmax(margins))])
+    if not forward(lean):
+        lo_m, hi_m = 0.0, lean
+        for _ in range(_LEAN_BISECTIONS):
+            mid = 0.5 * (lo_m + hi_m)
+            lo_m, hi_m = (mid, hi_m) if forward(mid) else (lo_m, mid)
+        lean = lo_m
+    return traj if lean == 0.0 else leaned(lean)
 
 
 def side_of_step(request: GaitRequest, j: int) -> str:

@@ -59,11 +59,11 @@ class GaitRequest:
             monotone (else the minimum-jerk fallback); ``"minimum_jerk"``: the minimum-jerk progress S(tau)
             for every swing (eq. (7)'s progress bunches the travel where the CoM crosses the stance foot:
             peak foot accelerations 2-3x the minimum-jerk ones at the same step).
-        start_liftoff_mos_m: ``None`` (default): the CoM starts from rest as eq. (5) has it, with no forward
-            speed at the first lift-off, where the plan's XCoM can lie outside the first single support's
-            eq. (9) BoS (-1.7 cm for Talos at 0.4 m/s). A margin [m]: the initial double support leans the
-            CoM forward along the path by the least amount that puts the plan's XCoM this far inside that
-            BoS at the first lift-off (:func:`reference.planner.plan`).
+        start_liftoff_mos_m: the eq. (9) MoS [m] of the plan's XCoM at the first lift-off, against the first
+            single support's BoS (default 0.01, the MPC's margin): the initial double support leans the CoM
+            forward along the path by the least amount that gives it (:func:`reference.planner.plan`).
+            ``None``: the CoM starts from rest as eq. (5) has it, with no forward speed at the first
+            lift-off, where the plan's XCoM lies outside that BoS at speed (-1.7 cm for Talos at 0.4 m/s).
     """
 
     speed_mps: float = 0.4
@@ -82,7 +82,7 @@ class GaitRequest:
     ramp_up_steps: int = 1
     ramp_down_steps: int = 1
     swing_law: str = "eq7"
-    start_liftoff_mos_m: float | None = None
+    start_liftoff_mos_m: float | None = 0.01
 
     def __post_init__(self) -> None:
         check_positive("speed_mps", self.speed_mps)

@@ -72,7 +72,7 @@ class GaitDefaults:
         swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
         start_liftoff_mos_m: the request's ``start_liftoff_mos_m`` [m]: the eq. (9) MoS of the plan's XCoM at
             the first lift-off, given by leaning the CoM forward in the initial double support; ``None`` =
-            the start from rest, with no lean.
+            the start from rest, with no lean (the G1 and iCub, whose walks were tuned before the lean).
     """
 
     froude_number: float = 0.02
@@ -206,8 +206,8 @@ _TALOS_COMMON = {
     "left_hand_frame": "gripper_left_base_link",
     "right_hand_frame": "gripper_right_base_link",
     "torso_frame": "torso_2_link",
-    # the plan's XCoM 1 cm inside the first single support's eq. 9 BoS at its lift-off (the MPC's margin):
-    # the start from rest has -1.7 cm there at 0.4 m/s (reference.planner.start_lean)
+    # the plan's XCoM 1 cm inside the first single support's eq. 9 BoS at its lift-off (the MPC's margin,
+    # GaitRequest's default): the start from rest has -1.7 cm there at 0.4 m/s (reference.planner.start_lean)
     "gait": GaitDefaults(speed_mps=0.4, start_liftoff_mos_m=0.01),
 }
 

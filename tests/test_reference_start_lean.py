@@ -21,23 +21,24 @@ MARGIN_TOL_M = 3e-4
 
 
 def liftoff_mos_m(p, lean_m: float | None = None) -> float:
-    """The plan's eq. (9) MoS at the first lift-off against the first single support's CoP pair; with
-    ``lean_m``, of the same plan's trajectory with that lean instead (omega0 and offsets of the plan)."""
+    """The plan's eq. (9) MoS at the first lift-off against the first single support's CoP pair (as
+    ``Plan.liftoff_mos_m``); with ``lean_m``, of the same plan's trajectory with that lean instead (omega0
+    and offsets of the plan)."""
+    if lean_m is None:
+        return p.liftoff_mos_m()
     fs = p.footsteps[0]
     at_lo = p.sample(fs.t_liftoff_s)
     in_ss = p.sample(0.5 * (fs.t_liftoff_s + fs.t_touchdown_s))
-    xcom_w = at_lo.xcom_w
-    if lean_m is not None:
-        traj = p.com_trajectory
-        t = np.array([fs.t_liftoff_s - p.t0_s])
-        c0, v0, _ = traj.evaluate(t)
-        c1, v1, _ = replace(traj, lean_m=lean_m).evaluate(t)
-        xcom_w = xcom_w + (c1 - c0) + (v1 - v0) / at_lo.omega0_rps[0]
+    traj = p.com_trajectory
+    t = np.array([fs.t_liftoff_s - p.t0_s])
+    c0, v0, _ = traj.evaluate(t)
+    c1, v1, _ = replace(traj, lean_m=lean_m).evaluate(t)
+    xcom_w = at_lo.xcom_w + (c1 - c0) + (v1 - v0) / at_lo.omega0_rps[0]
     return float(mos(xcom_w, in_ss.cop_left_w, in_ss.cop_right_w, p.bos_params)[0])
 
 
 def test_talos_start_from_rest_is_outside_the_bos_and_the_lean_puts_it_at_the_margin():
-    plain = plan(GaitRequest(speed_mps=0.4), GEO)
+    plain = plan(GaitRequest(speed_mps=0.4, start_liftoff_mos_m=None), GEO)
     leaned = plan(GaitRequest(speed_mps=0.4, start_liftoff_mos_m=0.01), GEO)
     assert liftoff_mos_m(plain) < -0.01  # -1.7 cm: the reason for the lean
     assert liftoff_mos_m(leaned) == pytest.approx(0.01, abs=MARGIN_TOL_M)
@@ -56,7 +57,7 @@ def test_lean_gives_the_margin_with_the_least_lean_and_changes_nothing_else(spee
                                                                             first):
     kw = dict(speed_mps=speed, turn_rate_rps=turn, lateral_speed_mps=lateral, n_steps=4,
               first_swing_side=first)
-    plain = plan(GaitRequest(**kw), GEO)
+    plain = plan(GaitRequest(**kw, start_liftoff_mos_m=None), GEO)
     leaned = plan(GaitRequest(**kw, start_liftoff_mos_m=margin), GEO)
     lean = leaned.com_trajectory.lean_m
     got = liftoff_mos_m(leaned)
@@ -107,7 +108,7 @@ def test_lean_trajectory_is_c2_by_finite_differences():
 
 
 def test_no_lean_when_the_start_from_rest_already_has_the_margin():
-    plain = plan(GaitRequest(speed_mps=0.2), GEO)
+    plain = plan(GaitRequest(speed_mps=0.2, start_liftoff_mos_m=None), GEO)
     assert liftoff_mos_m(plain) > 0.0  # +0.2 cm at 0.2 m/s
     same = plan(GaitRequest(speed_mps=0.2, start_liftoff_mos_m=0.0), GEO)
     assert same.com_trajectory.lean_m == 0.0
@@ -116,9 +117,31 @@ def test_no_lean_when_the_start_from_rest_already_has_the_margin():
 def test_bad_margins_name_the_field():
     with pytest.raises(InvalidParameterError, match="start_liftoff_mos_m"):
         GaitRequest(start_liftoff_mos_m=float("nan"))
-    # the diamond is 5 cm wide at most (a = 0.05 m): no lean gives a 6 cm margin
+    # the diamond's half-width a bounds every margin (its centre is a b / sqrt(a^2 + b^2) < a inside)
     with pytest.raises(InfeasibleGaitError, match="start_liftoff_mos_m"):
-        plan(GaitRequest(start_liftoff_mos_m=0.06), GEO)
+        plan(GaitRequest(start_liftoff_mos_m=GEO.d_h_m / 2), GEO)
+
+
+def test_an_unreachable_margin_gets_the_best_lean_on_the_scan():
+    """A wide stance with a long double support (0.21 m/s, 0.42 m steps, 0.27 m wide, 57 % double support):
+    the start from rest has 0.94 cm, short of the 1 cm asked, and any lean only lowers it (the XCoM moves
+    toward the diamond's narrow end): the best effort is no lean, the plan of the start from rest."""
+    kw = dict(speed_mps=0.2141, step_length_m=0.4206, step_width_m=0.2703, double_support_share=0.5669,
+              turn_rate_rps=0.1033, lateral_speed_mps=-0.055, n_steps=4, first_swing_side="right")
+    best = plan(GaitRequest(**kw, start_liftoff_mos_m=0.01), GEO)
+    plain = plan(GaitRequest(**kw, start_liftoff_mos_m=None), GEO)
+    got = liftoff_mos_m(best)
+    assert got == liftoff_mos_m(plain) < 0.01
+    # the lean's window as documented: it ends at the second progress knot, and the lift-off t_lo is
+    # (3 - sqrt 3) / 6 of the way into it
+    traj = best.com_trajectory
+    t_lo, knot = best.footsteps[0].t_liftoff_s - best.t0_s, float(traj.knot_times_s[1])
+    tau = (3.0 - np.sqrt(3.0)) / 6.0
+    t_a = t_lo - tau / (1.0 - tau) * (knot - t_lo)
+    windowed = replace(best, com_trajectory=replace(traj, lean_start_s=t_a, lean_duration_s=knot - t_a))
+    leans = np.linspace(0.0, 0.5 * best.request.step_length_m, 49)[1:]  # the scan's own grid
+    assert max(liftoff_mos_m(windowed, a) for a in leans) < got
+    assert best.com_trajectory.lean_m == 0.0 and "start lean 0.00 cm" in best.summary()
 
 
 @pytest.mark.parametrize(("value", "needle"), [("abc", "--start-mos"), ("0.06", "--start-mos")])
