@@ -143,6 +143,9 @@ class RobotConfig:
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
             MPC's class defaults for this robot (a field set explicitly by the user is kept).
+        step_reach_base_follows_pendulum: the step reach (:func:`robots.step_limits`, the footstep MPC's
+            box) found with the base lowered to eq. 3's pendulum height rather than at its nominal one (a
+            robot whose nominal knee is almost straight: iCub).
     """
 
     name: str
@@ -168,6 +171,7 @@ class RobotConfig:
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
     mpc_overrides: tuple[tuple[str, float | str], ...] = ()
+    step_reach_base_follows_pendulum: bool = False
 
     def __post_init__(self) -> None:
         if self.box_urdf_file is None and self.sole is None:
@@ -226,6 +230,10 @@ _ICUB_COMMON = {
     "upright_frames": (("chest_upright", "chest"), ("root_upright", "root_link")),
     "sole": SoleRectangle(left_parent_frame="l_sole", right_parent_frame="r_sole",
                           center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
+    # the SRDF stance (0.21 m) narrowed to the 0.15 m track by the hip roll: started from the SRDF's, the
+    # plan's first single support stands on the wide stance and its CoM there needs a ZMP up to 4 cm
+    # inside the 6 cm sole's inner edge (LIP ZMP c - c_ddot / omega^2 of the plan)
+    "posture_joints_rad": (("l_hip_roll", 0.022), ("r_hip_roll", 0.022)),
     "level_soles": True,
     # Talos' dimensionless cadence (2.2 steps/s here) saturates iCub's ankles (24 N m pitch, 11 N m roll):
     # 1.7 steps/s at Fr 0.02 in 0.18 m steps, on a 0.15 m track (the SRDF stance is 0.21 m wide).

@@ -13,7 +13,13 @@ reach by (W - W_0)/2 (W_0 the nominal foot separation):
     max_width = W_0 + 2 f reach_out,   min_width = max(W_0 - 2 f reach_in, clearance),
 
 with f = ``reach_fraction`` (default 0.9: the last 10 % of the reach straightens the knee, where the
-whole-body QP loses authority). Both legs are solved and the smaller reach is kept. The reach is what this
+whole-body QP loses authority). With ``base_follows_pendulum`` the base is not held at its nominal height
+but lowered as the planner's CoM is at that stance, by eq. 3's pendulum height: a sole moved by u from
+its place at ``q_nominal``, with r0 the horizontal vector from that place to the CoM and L the nominal CoM
+height (the planner's pendulum length), drops the base by sqrt(L^2 - |r0|^2) - sqrt(L^2 - |r0 - u|^2)
+(negative: raised). A robot whose nominal knee is almost straight (iCub: 0.2 rad) reaches little at the
+nominal height, while its walk's CoM dips as eq. 3 says. Both legs are solved and the smaller reach is
+kept. The reach is what this
 clamped iteration finds, a lower bound of the true one (an iterate stuck at a joint limit can stall it);
 collisions between the legs are not modelled. min_width is only the no-crossing bound: the sole-overlap
 bound of ``StepLimits`` (along y, or along x for a planned step apart only that way) covers the feet, so
@@ -53,15 +59,35 @@ def _leg_dofs(robot: RobotModel, side: str) -> np.ndarray:
     return np.array(sorted(dofs), dtype=np.int64)
 
 
+def _pendulum_drop_m(robot: RobotModel, data: pin.Data, side: str, offset_xy_m: np.ndarray) -> float:
+    """How far eq. 3's pendulum height falls [m] when the ``side`` sole moves by ``offset_xy_m`` from its
+    place at ``q_nominal`` (module docstring; negative: it rises)."""
+    q = robot.q_nominal
+    pin.framesForwardKinematics(robot.model, data, q)
+    r0 = pin.centerOfMass(robot.model, data, q)[:2] - data.oMf[robot.sole_frame_id(side)].translation[:2]
+    length = robot.com_height_m
+    r1 = r0 - np.asarray(offset_xy_m, dtype=float)
+    h2 = length**2 - float(r1 @ r1)
+    if h2 <= 0.0:
+        return np.inf  # out of the pendulum's reach: not reachable
+    return float(np.sqrt(length**2 - r0 @ r0) - np.sqrt(h2))
+
+
 def _reachable(robot: RobotModel, data: pin.Data, side: str, dofs: np.ndarray,
-               offset_xy_m: np.ndarray) -> bool:
+               offset_xy_m: np.ndarray, base_follows_pendulum: bool = False) -> bool:
     """Whether the leg reaches its nominal sole pose moved by ``offset_xy_m`` (world x, y) [m], sole flat,
-    base at the nominal posture, within the joint limits (damped least squares, clamped iterates)."""
+    base at the nominal posture (lowered by :func:`_pendulum_drop_m` with ``base_follows_pendulum``), within
+    the joint limits (damped least squares, clamped iterates)."""
     model, frame = robot.model, robot.sole_frame_id(side)
     q = robot.q_nominal.copy()
     pin.framesForwardKinematics(model, data, q)
     target = pin.SE3(data.oMf[frame].rotation.copy(),
                      data.oMf[frame].translation + np.array([offset_xy_m[0], offset_xy_m[1], 0.0]))
+    if base_follows_pendulum:
+        drop = _pendulum_drop_m(robot, data, side, offset_xy_m)
+        if not np.isfinite(drop):
+            return False
+        q[2] -= drop  # the free flyer's world z
     q_idx = np.array([model.joints[j].idx_q for j in range(2, model.njoints)
                       if model.joints[j].idx_v in set(dofs.tolist())], dtype=np.int64)
     for _ in range(_IK_ITERATIONS):
@@ -78,34 +104,43 @@ def _reachable(robot: RobotModel, data: pin.Data, side: str, dofs: np.ndarray,
     return False
 
 
-def leg_reach_m(robot: RobotModel, side: str, direction_xy: np.ndarray) -> float:
+def leg_reach_m(robot: RobotModel, side: str, direction_xy: np.ndarray, *,
+                base_follows_pendulum: bool = False) -> float:
     """Largest horizontal displacement [m] of the ``side`` sole along the unit ``direction_xy`` (world) that
-    the leg reaches with the base at the nominal posture (module docstring), by bisection to 1 mm."""
+    the leg reaches with the base at the nominal posture, or at eq. 3's height with
+    ``base_follows_pendulum`` (module docstring), by bisection to 1 mm."""
     data = robot.new_data()
     dofs = _leg_dofs(robot, side)
     u = np.asarray(direction_xy, dtype=float) / np.linalg.norm(direction_xy)
     lo, hi = 0.0, _MAX_REACH_M
     while hi - lo > _BISECTION_TOL_M:
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if _reachable(robot, data, side, dofs, mid * u) else (lo, mid)
+        reached = _reachable(robot, data, side, dofs, mid * u, base_follows_pendulum)
+        lo, hi = (mid, hi) if reached else (lo, mid)
     return lo
 
 
-def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9,
-                sole_clearance_m: float = 0.01) -> StepLimits:
-    """:class:`reference.StepLimits` of ``robot`` (module docstring: how the numbers are obtained)."""
+def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9, sole_clearance_m: float = 0.01,
+                base_follows_pendulum: bool | None = None) -> StepLimits:
+    """:class:`reference.StepLimits` of ``robot`` (module docstring: how the numbers are obtained);
+    ``base_follows_pendulum`` None = the robot's ``RobotConfig.step_reach_base_follows_pendulum``."""
+    if base_follows_pendulum is None:
+        base_follows_pendulum = robot.config.step_reach_base_follows_pendulum
     reach = {}
     for name, (dx, dy_left) in {"fwd": (1.0, 0.0), "back": (-1.0, 0.0), "out": (0.0, 1.0),
                                 "in": (0.0, -1.0)}.items():
-        reach[name] = min(leg_reach_m(robot, "left", np.array([dx, dy_left])),
-                          leg_reach_m(robot, "right", np.array([dx, -dy_left])))
+        reach[name] = min(leg_reach_m(robot, side, np.array([dx, dy_left if side == "left" else -dy_left]),
+                                      base_follows_pendulum=base_follows_pendulum)
+                          for side in ("left", "right"))
     f, w0 = reach_fraction, robot.foot_separation_m
     length = 2.0 * f * min(reach["fwd"], reach["back"])
     return StepLimits(
         max_forward_m=length, max_backward_m=length,
         min_width_m=max(w0 - 2.0 * f * reach["in"], sole_clearance_m),
         max_width_m=w0 + 2.0 * f * reach["out"], sole_clearance_m=sole_clearance_m,
-        source=(f"{robot.name}: leg IK at the nominal posture within the joint limits; reach forward "
+        source=(f"{robot.name}: leg IK at the nominal posture"
+                f"{' with the base at eq. 3 height' if base_follows_pendulum else ''} within the joint "
+                f"limits; reach forward "
                 f"{reach['fwd']:.3f} m, backward {reach['back']:.3f} m, outward {reach['out']:.3f} m, inward "
                 f"{reach['in']:.3f} m; x{f} (robots.step_limits)"),
     )

@@ -39,3 +39,41 @@ def test_reach_is_the_edge_of_what_the_leg_ik_reaches(talos, side: str, directio
     assert _reachable(talos, data, side, dofs, (reach - 1e-3) * u)
     assert not _reachable(talos, data, side, dofs, (reach + 5e-3) * u)
     assert dofs.size == 6  # hip (3), knee, ankle (2)
+
+
+def test_talos_default_reach_keeps_the_base_at_its_nominal_height(talos) -> None:
+    """Talos' config leaves ``step_reach_base_follows_pendulum`` off: the limits of the fixed base."""
+    assert not talos.config.step_reach_base_follows_pendulum
+    assert step_limits(talos) == step_limits(talos, base_follows_pendulum=False)
+
+
+def test_pendulum_drop_is_eq3_height_difference(talos) -> None:
+    """The base drop of a displaced sole is eq. 3's height at the nominal stance less the one at the new
+    stance (pendulum length: the nominal CoM height), zero for no displacement, larger farther out."""
+    import pinocchio as pin
+
+    from robots.step_limits import _pendulum_drop_m
+
+    data = talos.new_data()
+    assert _pendulum_drop_m(talos, data, "left", np.zeros(2)) == pytest.approx(0.0, abs=1e-12)
+    pin.framesForwardKinematics(talos.model, data, talos.q_nominal)
+    r0 = (pin.centerOfMass(talos.model, data, talos.q_nominal)[:2]
+          - data.oMf[talos.sole_frame_id("left")].translation[:2])
+    u = np.array([0.2, 0.05])
+    length = talos.com_height_m
+    expected = np.sqrt(length**2 - r0 @ r0) - np.sqrt(length**2 - (r0 - u) @ (r0 - u))
+    assert _pendulum_drop_m(talos, data, "left", u) == pytest.approx(expected, abs=1e-12)
+    assert 0.0 < _pendulum_drop_m(talos, data, "left", np.array([0.1, 0.0])) < expected
+    assert _pendulum_drop_m(talos, data, "left", np.array([length + 0.2, 0.0])) == np.inf
+
+
+def test_a_lowered_base_reaches_farther_along_the_step(talos) -> None:
+    """Lowering the base as eq. 3 does bends the knee less for the same sole move: the forward and backward
+    reach grow, and the bisection edge holds as for the fixed base (reachable 1 mm inside, not 5 mm out)."""
+    data, dofs = talos.new_data(), _leg_dofs(talos, "left")
+    for direction in (np.array([1.0, 0.0]), np.array([-1.0, 0.0])):
+        fixed = leg_reach_m(talos, "left", direction)
+        lowered = leg_reach_m(talos, "left", direction, base_follows_pendulum=True)
+        assert lowered > fixed + 0.05
+        assert _reachable(talos, data, "left", dofs, (lowered - 1e-3) * direction, True)
+        assert not _reachable(talos, data, "left", dofs, (lowered + 5e-3) * direction, True)
