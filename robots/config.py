@@ -70,6 +70,10 @@ class GaitDefaults:
             ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
             a one-step start at speed needs more.
         swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
+        double_support_share: the request's ``double_support_share`` (of each step period, in (0, 1));
+            ``None`` = the request's default (0.2). A longer double support shifts the planned CoM further
+            over the stance sole before lift-off: on a narrow sole the plan's single support then needs
+            no ZMP outside the sole (its LIP ZMP c - c_ddot / omega^2 stays inside).
     """
 
     froude_number: float = 0.02
@@ -80,9 +84,13 @@ class GaitDefaults:
     step_width_m: float | None = None
     ramp_steps: int = 1
     swing_law: str = "eq7"
+    double_support_share: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
+        if self.double_support_share is not None and not 0.0 < self.double_support_share < 1.0:
+            raise InvalidParameterError("double_support_share", self.double_support_share,
+                                        "a share in (0, 1)")
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
             raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
         if self.swing_law not in SWING_LAWS:
@@ -143,9 +151,9 @@ class RobotConfig:
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
             MPC's class defaults for this robot (a field set explicitly by the user is kept).
-        step_reach_base_follows_pendulum: the step reach (:func:`robots.step_limits`, the footstep MPC's
-            box) found with the base lowered to eq. 3's pendulum height rather than at its nominal one (a
-            robot whose nominal knee is almost straight: iCub).
+        step_limits_options: ``(keyword, value)`` pairs for :func:`robots.step_limits` (the reach box of
+            the footstep MPC, ``--step-adaptation``), e.g. ``base_follows_pendulum`` for a robot whose
+            nominal knee is almost straight (iCub).
     """
 
     name: str
@@ -171,7 +179,7 @@ class RobotConfig:
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
     mpc_overrides: tuple[tuple[str, float | str], ...] = ()
-    step_reach_base_follows_pendulum: bool = False
+    step_limits_options: tuple[tuple[str, bool | float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.box_urdf_file is None and self.sole is None:
@@ -248,6 +256,9 @@ _ICUB_COMMON = {
     # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
     # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
     "mpc_overrides": (("knot_alignment", "grid"),),
+    # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
+    # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3)
+    "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
 }
 
 # Unitree G1 (example-robot-data's g1_description, 29 joints, no SRDF). Each foot carries four 5 mm

@@ -9,7 +9,8 @@ backward, outward and inward. At touchdown the pelvis is about midway between th
 length d needs a reach of d/2 from each hip, and a lateral step of width W changes each leg's lateral
 reach by (W - W_0)/2 (W_0 the nominal foot separation):
 
-    max_forward = max_backward = 2 f min(reach_fwd, reach_back),
+    max_forward = max_backward = 2 f min(reach_fwd, reach_back)   (f (reach_fwd + reach_back) with
+                                                                    ``step_from_both_reaches``),
     max_width = W_0 + 2 f reach_out,   min_width = max(W_0 - 2 f reach_in, clearance),
 
 with f = ``reach_fraction`` (default 0.9: the last 10 % of the reach straightens the knee, where the
@@ -18,8 +19,11 @@ but lowered as the planner's CoM is at that stance, by eq. 3's pendulum height: 
 its place at ``q_nominal``, with r0 the horizontal vector from that place to the CoM and L the nominal CoM
 height (the planner's pendulum length), drops the base by sqrt(L^2 - |r0|^2) - sqrt(L^2 - |r0 - u|^2)
 (negative: raised). A robot whose nominal knee is almost straight (iCub: 0.2 rad) reaches little at the
-nominal height, while its walk's CoM dips as eq. 3 says. Both legs are solved and the smaller reach is
-kept. The reach is what this
+nominal height, while its walk's CoM dips as eq. 3 says. With ``step_from_both_reaches`` a step is the
+leading leg's forward reach plus the trailing leg's backward one, the pelvis between the feet where the
+legs put it rather than midway (iCub's hips are 1.8 cm ahead of its ankles at ``q_nominal``, so its
+backward reach is the smaller one; in its walks the pelvis leans ahead of the rear foot by up to 12 cm).
+Both legs are solved and the smaller reach is kept. The reach is what this
 clamped iteration finds, a lower bound of the true one (an iterate stuck at a joint limit can stall it);
 collisions between the legs are not modelled. min_width is only the no-crossing bound: the sole-overlap
 bound of ``StepLimits`` (along y, or along x for a planned step apart only that way) covers the feet, so
@@ -121,11 +125,8 @@ def leg_reach_m(robot: RobotModel, side: str, direction_xy: np.ndarray, *,
 
 
 def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9, sole_clearance_m: float = 0.01,
-                base_follows_pendulum: bool | None = None) -> StepLimits:
-    """:class:`reference.StepLimits` of ``robot`` (module docstring: how the numbers are obtained);
-    ``base_follows_pendulum`` None = the robot's ``RobotConfig.step_reach_base_follows_pendulum``."""
-    if base_follows_pendulum is None:
-        base_follows_pendulum = robot.config.step_reach_base_follows_pendulum
+                base_follows_pendulum: bool = False, step_from_both_reaches: bool = False) -> StepLimits:
+    """:class:`reference.StepLimits` of ``robot`` (module docstring: how the numbers are obtained)."""
     reach = {}
     for name, (dx, dy_left) in {"fwd": (1.0, 0.0), "back": (-1.0, 0.0), "out": (0.0, 1.0),
                                 "in": (0.0, -1.0)}.items():
@@ -133,14 +134,16 @@ def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9, sole_clearanc
                                       base_follows_pendulum=base_follows_pendulum)
                           for side in ("left", "right"))
     f, w0 = reach_fraction, robot.foot_separation_m
-    length = 2.0 * f * min(reach["fwd"], reach["back"])
+    length = (f * (reach["fwd"] + reach["back"]) if step_from_both_reaches
+              else 2.0 * f * min(reach["fwd"], reach["back"]))
     return StepLimits(
         max_forward_m=length, max_backward_m=length,
         min_width_m=max(w0 - 2.0 * f * reach["in"], sole_clearance_m),
         max_width_m=w0 + 2.0 * f * reach["out"], sole_clearance_m=sole_clearance_m,
         source=(f"{robot.name}: leg IK at the nominal posture"
                 f"{' with the base at eq. 3 height' if base_follows_pendulum else ''} within the joint "
-                f"limits; reach forward "
+                f"limits{', step = forward + backward reach' if step_from_both_reaches else ''}; "
+                f"reach forward "
                 f"{reach['fwd']:.3f} m, backward {reach['back']:.3f} m, outward {reach['out']:.3f} m, inward "
                 f"{reach['in']:.3f} m; x{f} (robots.step_limits)"),
     )

@@ -41,10 +41,15 @@ def test_reach_is_the_edge_of_what_the_leg_ik_reaches(talos, side: str, directio
     assert dofs.size == 6  # hip (3), knee, ankle (2)
 
 
-def test_talos_default_reach_keeps_the_base_at_its_nominal_height(talos) -> None:
-    """Talos' config leaves ``step_reach_base_follows_pendulum`` off: the limits of the fixed base."""
-    assert not talos.config.step_reach_base_follows_pendulum
-    assert step_limits(talos) == step_limits(talos, base_follows_pendulum=False)
+def test_step_from_both_reaches_adds_them(talos) -> None:
+    """Talos' config gives no step_limits_options; ``step_from_both_reaches``: f (forward + backward)."""
+    assert talos.config.step_limits_options == ()
+    lim = step_limits(talos, step_from_both_reaches=True)
+    fwd = min(leg_reach_m(talos, s, [1.0, 0.0]) for s in ("left", "right"))
+    back = min(leg_reach_m(talos, s, [-1.0, 0.0]) for s in ("left", "right"))
+    assert lim.max_forward_m == pytest.approx(0.9 * (fwd + back), abs=1e-9) == lim.max_backward_m
+    base = step_limits(talos)
+    assert (lim.min_width_m, lim.max_width_m) == (base.min_width_m, base.max_width_m)
 
 
 def test_pendulum_drop_is_eq3_height_difference(talos) -> None:
@@ -77,3 +82,20 @@ def test_a_lowered_base_reaches_farther_along_the_step(talos) -> None:
         assert lowered > fixed + 0.05
         assert _reachable(talos, data, "left", dofs, (lowered - 1e-3) * direction, True)
         assert not _reachable(talos, data, "left", dofs, (lowered + 5e-3) * direction, True)
+
+
+def test_icub_reach_holds_its_own_gait() -> None:
+    """iCub's almost straight nominal knee reaches 6.9 cm steps at the nominal height, less than its 0.18 m
+    default step (the footstep MPC then shortened every step and the walk fell); with its config's options
+    (base at eq. 3 height, a step from both legs' reach) its default step and track are inside the box,
+    with room for adaptation."""
+    from robots.gait import default_gait
+
+    icub = load_robot("icub")
+    gait = default_gait(icub)
+    fixed = step_limits(icub)
+    assert fixed.max_forward_m < 0.5 * gait.step_length_m
+    lim = step_limits(icub, **dict(icub.config.step_limits_options))
+    assert lim.max_forward_m > gait.step_length_m + 0.05
+    assert lim.min_lateral_m(2 * icub.sole_half_length_m, 2 * icub.sole_half_width_m, 0.0) < gait.step_width_m
+    assert gait.step_width_m + 0.1 < lim.max_width_m < 2 * icub.com_height_m

@@ -126,9 +126,10 @@ _STEP_LIMITS: dict[str, StepLimits] = {}
 
 
 def _step_limits(robot: RobotModel) -> StepLimits:
-    """:func:`robots.step_limits` of ``robot``, computed once per robot name (a few seconds of leg IK)."""
+    """:func:`robots.step_limits` of ``robot`` with its config's ``step_limits_options``, computed once per
+    robot name (a few seconds of leg IK)."""
     if robot.name not in _STEP_LIMITS:
-        _STEP_LIMITS[robot.name] = step_limits(robot)
+        _STEP_LIMITS[robot.name] = step_limits(robot, **dict(robot.config.step_limits_options))
     return _STEP_LIMITS[robot.name]
 
 
