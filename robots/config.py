@@ -70,10 +70,6 @@ class GaitDefaults:
             ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
             a one-step start at speed needs more.
         swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
-        double_support_share: the request's ``double_support_share`` (of each step period, in (0, 1));
-            ``None`` = the request's default (0.2). A longer double support shifts the planned CoM further
-            over the stance sole before lift-off: on a narrow sole the plan's single support then needs
-            no ZMP outside the sole (its LIP ZMP c - c_ddot / omega^2 stays inside).
     """
 
     froude_number: float = 0.02
@@ -84,13 +80,9 @@ class GaitDefaults:
     step_width_m: float | None = None
     ramp_steps: int = 1
     swing_law: str = "eq7"
-    double_support_share: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
-        if self.double_support_share is not None and not 0.0 < self.double_support_share < 1.0:
-            raise InvalidParameterError("double_support_share", self.double_support_share,
-                                        "a share in (0, 1)")
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
             raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
         if self.swing_law not in SWING_LAWS:

@@ -49,7 +49,5 @@ def default_gait(robot: RobotModel, **overrides: Any) -> GaitRequest:
         "ramp_down_steps": gait.ramp_steps,
         "swing_law": gait.swing_law,
     }
-    if gait.double_support_share is not None:
-        kw["double_support_share"] = gait.double_support_share
     kw.update(given)
     return GaitRequest(**kw)
