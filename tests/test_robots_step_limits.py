@@ -99,3 +99,9 @@ def test_icub_reach_holds_its_own_gait() -> None:
     assert lim.max_forward_m > gait.step_length_m + 0.05
     assert lim.min_lateral_m(2 * icub.sole_half_length_m, 2 * icub.sole_half_width_m, 0.0) < gait.step_width_m
     assert gait.step_width_m + 0.1 < lim.max_width_m < 2 * icub.com_height_m
+    # the walk's footstep MPC is given this box (controller.walk.build.plan_walk with step adaptation)
+    from controller.walk import WalkConfig
+    from controller.walk.build import plan_walk
+
+    planned = plan_walk(WalkConfig(robot="icub", gait=gait, step_adaptation=True), icub)
+    assert planned.config.mpc.problem.step_adaptation.limits == lim
