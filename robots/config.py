@@ -232,7 +232,8 @@ _ICUB_COMMON = {
                           center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
     # the SRDF stance (0.21 m) narrowed to the 0.15 m track by the hip roll: started from the SRDF's, the
     # plan's first single support stands on the wide stance and its CoM there needs a ZMP up to 4 cm
-    # inside the 6 cm sole's inner edge (LIP ZMP c - c_ddot / omega^2 of the plan)
+    # inside the 6 cm sole's inner edge (LIP ZMP c - c_ddot / omega^2 of the plan); the adapting MPC moved
+    # that first footstep 15 cm outward. Narrowed, the adapted 20-step walks complete (README, iCub rows)
     "posture_joints_rad": (("l_hip_roll", 0.022), ("r_hip_roll", 0.022)),
     "level_soles": True,
     # Talos' dimensionless cadence (2.2 steps/s here) saturates iCub's ankles (24 N m pitch, 11 N m roll):
@@ -249,7 +250,8 @@ _ICUB_COMMON = {
     # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
     "mpc_overrides": (("knot_alignment", "grid"),),
     # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
-    # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3)
+    # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
+    # the base at eq. 3's height and a step from both legs' reach: 0.279 m, widths 0.110-0.363 m
     "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
 }
 
