@@ -29,8 +29,9 @@ collisions between the legs are not modelled. min_width is only the no-crossing 
 bound of ``StepLimits`` (along y, or along x for a planned step apart only that way) covers the feet, so
 the short inner steps of side-stepping, 0.108 m across, stay feasible (with the sole width + clearance
 here, 0.14 m, they were not).
-Checked for Talos (leg-length bound: 0.28-0.31 m in every direction); for iCub it finds only 3-10 cm,
-not looked into.
+Checked for Talos (leg-length bound: 0.28-0.31 m in every direction). For iCub at the nominal height it
+finds 3.8-7.4 cm (its knee is 0.2 rad from straight, where the leg's length ends); with both options (its
+``RobotConfig.step_limits_options``) 0.279 m steps and 0.110-0.363 m widths.
 """
 
 from __future__ import annotations
