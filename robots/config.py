@@ -149,6 +149,9 @@ class RobotConfig:
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
             MPC's class defaults for this robot (a field set explicitly by the user is kept).
+        step_limits_options: ``(keyword, value)`` pairs for :func:`robots.step_limits` (the reach box of
+            the footstep MPC, ``--step-adaptation``), e.g. ``base_follows_pendulum`` for a robot whose
+            nominal knee is almost straight (iCub).
     """
 
     name: str
@@ -174,6 +177,7 @@ class RobotConfig:
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
     mpc_overrides: tuple[tuple[str, float | str], ...] = ()
+    step_limits_options: tuple[tuple[str, bool | float], ...] = ()
 
     def __post_init__(self) -> None:
         if self.box_urdf_file is None and self.sole is None:
@@ -234,6 +238,11 @@ _ICUB_COMMON = {
     "upright_frames": (("chest_upright", "chest"), ("root_upright", "root_link")),
     "sole": SoleRectangle(left_parent_frame="l_sole", right_parent_frame="r_sole",
                           center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
+    # the SRDF stance (0.21 m) narrowed to the 0.15 m track by the hip roll: started from the SRDF's, the
+    # plan's first single support stands on the wide stance and its CoM there needs a ZMP up to 4 cm
+    # inside the 6 cm sole's inner edge (LIP ZMP c - c_ddot / omega^2 of the plan); the adapting MPC moved
+    # that first footstep 15 cm outward. Narrowed, the adapted 20-step walks complete (README, iCub rows)
+    "posture_joints_rad": (("l_hip_roll", 0.022), ("r_hip_roll", 0.022)),
     "level_soles": True,
     # Talos' dimensionless cadence (2.2 steps/s here) saturates iCub's ankles (24 N m pitch, 11 N m roll):
     # 1.7 steps/s at Fr 0.02 in 0.18 m steps, on a 0.15 m track (the SRDF stance is 0.21 m wide).
@@ -248,6 +257,10 @@ _ICUB_COMMON = {
     # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
     # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
     "mpc_overrides": (("knot_alignment", "grid"),),
+    # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
+    # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
+    # the base at eq. 3's height and a step from both legs' reach: 0.279 m, widths 0.110-0.363 m
+    "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
 }
 
 # Unitree G1 (example-robot-data's g1_description, 29 joints, no SRDF). Each foot carries four 5 mm

@@ -39,3 +39,69 @@ def test_reach_is_the_edge_of_what_the_leg_ik_reaches(talos, side: str, directio
     assert _reachable(talos, data, side, dofs, (reach - 1e-3) * u)
     assert not _reachable(talos, data, side, dofs, (reach + 5e-3) * u)
     assert dofs.size == 6  # hip (3), knee, ankle (2)
+
+
+def test_step_from_both_reaches_adds_them(talos) -> None:
+    """Talos' config gives no step_limits_options; ``step_from_both_reaches``: f (forward + backward)."""
+    assert talos.config.step_limits_options == ()
+    lim = step_limits(talos, step_from_both_reaches=True)
+    fwd = min(leg_reach_m(talos, s, [1.0, 0.0]) for s in ("left", "right"))
+    back = min(leg_reach_m(talos, s, [-1.0, 0.0]) for s in ("left", "right"))
+    assert lim.max_forward_m == pytest.approx(0.9 * (fwd + back), abs=1e-9) == lim.max_backward_m
+    base = step_limits(talos)
+    assert (lim.min_width_m, lim.max_width_m) == (base.min_width_m, base.max_width_m)
+
+
+def test_pendulum_drop_is_eq3_height_difference(talos) -> None:
+    """The base drop of a displaced sole is eq. 3's height at the nominal stance less the one at the new
+    stance (pendulum length: the nominal CoM height), zero for no displacement, larger farther out."""
+    import pinocchio as pin
+
+    from robots.step_limits import _pendulum_drop_m
+
+    data = talos.new_data()
+    assert _pendulum_drop_m(talos, data, "left", np.zeros(2)) == pytest.approx(0.0, abs=1e-12)
+    pin.framesForwardKinematics(talos.model, data, talos.q_nominal)
+    r0 = (pin.centerOfMass(talos.model, data, talos.q_nominal)[:2]
+          - data.oMf[talos.sole_frame_id("left")].translation[:2])
+    u = np.array([0.2, 0.05])
+    length = talos.com_height_m
+    expected = np.sqrt(length**2 - r0 @ r0) - np.sqrt(length**2 - (r0 - u) @ (r0 - u))
+    assert _pendulum_drop_m(talos, data, "left", u) == pytest.approx(expected, abs=1e-12)
+    assert 0.0 < _pendulum_drop_m(talos, data, "left", np.array([0.1, 0.0])) < expected
+    assert _pendulum_drop_m(talos, data, "left", np.array([length + 0.2, 0.0])) == np.inf
+
+
+def test_a_lowered_base_reaches_farther_along_the_step(talos) -> None:
+    """Lowering the base as eq. 3 does bends the knee less for the same sole move: the forward and backward
+    reach grow, and the bisection edge holds as for the fixed base (reachable 1 mm inside, not 5 mm out)."""
+    data, dofs = talos.new_data(), _leg_dofs(talos, "left")
+    for direction in (np.array([1.0, 0.0]), np.array([-1.0, 0.0])):
+        fixed = leg_reach_m(talos, "left", direction)
+        lowered = leg_reach_m(talos, "left", direction, base_follows_pendulum=True)
+        assert lowered > fixed + 0.05
+        assert _reachable(talos, data, "left", dofs, (lowered - 1e-3) * direction, True)
+        assert not _reachable(talos, data, "left", dofs, (lowered + 5e-3) * direction, True)
+
+
+def test_icub_reach_holds_its_own_gait() -> None:
+    """iCub's almost straight nominal knee reaches 6.9 cm steps at the nominal height, less than its 0.18 m
+    default step (the footstep MPC then shortened every step and the walk fell); with its config's options
+    (base at eq. 3 height, a step from both legs' reach) its default step and track are inside the box,
+    with room for adaptation."""
+    from robots.gait import default_gait
+
+    icub = load_robot("icub")
+    gait = default_gait(icub)
+    fixed = step_limits(icub)
+    assert fixed.max_forward_m < 0.5 * gait.step_length_m
+    lim = step_limits(icub, **dict(icub.config.step_limits_options))
+    assert lim.max_forward_m > gait.step_length_m + 0.05
+    assert lim.min_lateral_m(2 * icub.sole_half_length_m, 2 * icub.sole_half_width_m, 0.0) < gait.step_width_m
+    assert gait.step_width_m + 0.1 < lim.max_width_m < 2 * icub.com_height_m
+    # the walk's footstep MPC is given this box (controller.walk.build.plan_walk with step adaptation)
+    from controller.walk import WalkConfig
+    from controller.walk.build import plan_walk
+
+    planned = plan_walk(WalkConfig(robot="icub", gait=gait, step_adaptation=True), icub)
+    assert planned.config.mpc.problem.step_adaptation.limits == lim
