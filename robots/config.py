@@ -69,6 +69,8 @@ class GaitDefaults:
         ramp_steps: steps of the start's speed-up and of the stop's slow-down (the request's
             ``ramp_up_steps`` / ``ramp_down_steps``): a robot whose sole cannot give the CoM acceleration of
             a one-step start at speed needs more.
+        ramp_down_steps: the stop's own number of steps when set (the request's ``ramp_down_steps``);
+            ``None`` = ``ramp_steps``.
         swing_law: the request's ``swing_law`` (``"eq7"`` or ``"minimum_jerk"``).
         start_liftoff_mos_m: the request's ``start_liftoff_mos_m`` [m]: the eq. (9) MoS of the plan's XCoM at
             the first lift-off, given by leaning the CoM forward in the initial double support; ``None`` =
@@ -82,6 +84,7 @@ class GaitDefaults:
     swing_height_per_l: float = 0.057
     step_width_m: float | None = None
     ramp_steps: int = 1
+    ramp_down_steps: int | None = None
     swing_law: str = "eq7"
     start_liftoff_mos_m: float | None = None
 
@@ -91,6 +94,9 @@ class GaitDefaults:
             check_real("start_liftoff_mos_m", self.start_liftoff_mos_m)
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
             raise InvalidParameterError("ramp_steps", self.ramp_steps, "an integer >= 1")
+        down = self.ramp_down_steps
+        if down is not None and (not isinstance(down, int) or isinstance(down, bool) or down < 1):
+            raise InvalidParameterError("ramp_down_steps", down, "an integer >= 1 or None")
         if self.swing_law not in SWING_LAWS:
             raise InvalidParameterError("swing_law", self.swing_law, f"one of {SWING_LAWS}")
         if self.speed_mps is not None:

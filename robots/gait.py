@@ -46,7 +46,7 @@ def default_gait(robot: RobotModel, **overrides: Any) -> GaitRequest:
         "step_width_m": gait.step_width_m if gait.step_width_m is not None else robot.foot_separation_m,
         "swing_height_m": round(gait.swing_height_per_l * robot.com_height_m, _ROUND_DIGITS),
         "ramp_up_steps": gait.ramp_steps,
-        "ramp_down_steps": gait.ramp_steps,
+        "ramp_down_steps": gait.ramp_steps if gait.ramp_down_steps is None else gait.ramp_down_steps,
         "swing_law": gait.swing_law,
         "start_liftoff_mos_m": gait.start_liftoff_mos_m,
     }
