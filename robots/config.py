@@ -276,18 +276,23 @@ _G1_COMMON = {
     "joint_armature_kg_m2": 0.01,  # the order of Unitree's published rotor inertias (0.004-0.025)
     "contact_time_constant_s": 0.005,
     # as for iCub: 1.44 steps/s at Fr 0.02 in 0.25 m steps (Talos' 0.479 gives 1.8 steps/s and falls at
-    # step 3), on a 0.18 m track (the levelled stance is 0.24 m wide on 5 cm wide soles)
+    # step 3), on a 0.18 m track (the levelled stance is 0.24 m wide on 5 cm wide soles). The minimum-jerk
+    # swing (issue 15): with eq. 7's the 20-step side-step at 0.05 m/s fell at step 13 and the 20-step
+    # turn at 0.3 rad/s at step 11 (14 with this swing alone; both pass with the knots below)
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.18),
+                         step_width_m=0.18, swing_law="minimum_jerk"),
     "min_base_height_m": 0.45,
     # 2.5 cm half-width soles
     "wbc_overrides": (("cop_margin_m", 0.005), ("osqp_max_iter", 4000)),
     # with Talos' CoM weight (10) the MPC's CoM falls behind the plan by 1 cm per 2 steps and the walk
     # falls at step 9; 30 holds it (20 steps, 0.0 cm final error)
-    # MPC knots on the regular grid: with knots on the contact events (the MPC's default since
-    # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
-    # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
-    "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "grid")),
+    # MPC knots at t0 + k dt ("relative"): on the global grid ("grid") the first interval shrinks from
+    # 0.1 s to 5 ms between two grid points and the first knot's ZMP ran heel -> toe corner and back once
+    # per 0.1 s in single support (measured on the 20-step turn, which fell at step 14 with the
+    # minimum-jerk swing; with "relative" it completes). With knots on the contact events ("contacts",
+    # the MPC's default) the default 4-step walk falls (the base sinks below the fall height: not
+    # investigated)
+    "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "relative")),
 }
 
 ROBOT_CONFIGS: dict[str, RobotConfig] = {

@@ -241,11 +241,12 @@ def test_gait_defaults_ramp_and_swing_law_reach_the_request() -> None:
     from robots.config import GaitDefaults
 
     g1 = load_robot("g1")
+    other = "eq7" if g1.config.gait.swing_law == "minimum_jerk" else "minimum_jerk"  # not the G1's own
     cfg = dataclasses.replace(g1.config, gait=dataclasses.replace(g1.config.gait, ramp_steps=3,
-                                                                   swing_law="minimum_jerk"))
+                                                                   swing_law=other))
     robot = dataclasses.replace(g1, config=cfg)
     gait = default_gait(robot)
-    assert (gait.ramp_up_steps, gait.ramp_down_steps, gait.swing_law) == (3, 3, "minimum_jerk")
+    assert (gait.ramp_up_steps, gait.ramp_down_steps, gait.swing_law) == (3, 3, other)
     assert default_gait(robot, ramp_up_steps=1).ramp_up_steps == 1
     with pytest.raises(InvalidParameterError, match="ramp_steps"):
         GaitDefaults(ramp_steps=0)
