@@ -289,7 +289,8 @@ _G1_COMMON = {
     # MPC knots at t0 + k dt ("relative"): on the global grid ("grid") the first interval shrinks from
     # 0.1 s to 5 ms between two grid points and the first knot's ZMP ran heel -> toe corner and back once
     # per 0.1 s in single support (measured on the 20-step turn, which fell at step 14 with the
-    # minimum-jerk swing; with "relative" it completes). With knots on the contact events ("contacts",
+    # minimum-jerk swing; with "relative" it completes, but with eq. 7's swing "relative" falls at step 5:
+    # only the two together, README). With knots on the contact events ("contacts",
     # the MPC's default) the default 4-step walk falls (the base sinks below the fall height: not
     # investigated)
     "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "relative")),
