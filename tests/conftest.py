@@ -7,15 +7,27 @@ import os
 import resource
 
 import pytest
+import tqdm
 from hypothesis import settings
 
 settings.register_profile("saddlewalk", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, max_examples=200, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "saddlewalk"))
 
+#: No tqdm monitor thread: every sweep's bar (``run_cells``, even with ``progress=False``) would start one,
+#: and a worker with a second thread spawns its later local pools instead of forking them
+#: (``controller.study.engines._local_pool``): a fresh interpreter importing the stack, about 2.3 s of CPU
+#: per pool process instead of a fork. The monitor only shortens the refresh of stalled bars.
+tqdm.tqdm.monitor_interval = 0
+
 
 #: Module-scoped fixtures of tests/test_notebooks.py, one notebook each: a worker group per notebook.
 NOTEBOOK_FIXTURES = ("saddle_space", "mpc_study", "talos_walk", "constraint_study")
+
+
+#: Groups that leave threads in their worker (a Dask client's IO loop and offload pool): started last, so
+#: that no local pool is opened after them (a process with threads spawns its pool instead of forking it).
+LAST_GROUPS = frozenset({"test_study_dask"})
 
 
 def _group(item: pytest.Item) -> str:
@@ -30,12 +42,14 @@ def _group(item: pytest.Item) -> str:
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Group the tests for ``pytest -n N --dist loadgroup`` and put the groups holding a ``slow`` test
     first (in collection order otherwise), so the long physics runs start at once on every worker and the
-    short tests fill the end. Serial runs see the same tests in the same relative order within a group."""
+    short tests fill the end; the ``LAST_GROUPS`` come after all others. Serial runs see the same tests
+    in the same relative order within a group."""
     groups: dict[str, list[pytest.Item]] = {}
     for item in items:
         groups.setdefault(_group(item), []).append(item)
     heavy = {g for g, members in groups.items() if any(m.get_closest_marker("slow") for m in members)}
-    ordered = [g for g in groups if g in heavy] + [g for g in groups if g not in heavy]
+    rank = {g: 2 if g in LAST_GROUPS else 0 if g in heavy else 1 for g in groups}
+    ordered = sorted(groups, key=rank.__getitem__)  # stable: collection order within a rank
     items[:] = [item for g in ordered for item in groups[g]]
     for item in items:
         item.add_marker(pytest.mark.xdist_group(_group(item)))

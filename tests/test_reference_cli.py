@@ -1,7 +1,9 @@
-"""``python -m reference`` and ``bench/reference.py --json`` run and print what they promise."""
+"""``python -m reference`` and ``bench/reference.py --json`` (a script in a process of its own, as benches are
+run) run and print what they promise."""
 
 import json
 import pathlib
+import runpy
 import subprocess
 import sys
 
@@ -10,9 +12,12 @@ from reference import GaitRequest
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def test_module_prints_plan_summary():
-    out = subprocess.run([sys.executable, "-m", "reference"], capture_output=True, text=True, check=True,
-                         cwd=ROOT, timeout=60).stdout
+def test_module_prints_plan_summary(capsys, monkeypatch):
+    """``python -m reference``'s ``__main__`` run in this process (runpy: the same module code; a fresh
+    interpreter would add about 2 s of imports and kernel loads and test nothing more)."""
+    monkeypatch.setattr(sys, "argv", ["python -m reference"])
+    runpy.run_module("reference", run_name="__main__", alter_sys=True)
+    out = capsys.readouterr().out
     r = GaitRequest()
     assert f"{60 * r.cadence_sps:.1f} steps/min" in out
     assert "A_y (lip_periodic)" in out

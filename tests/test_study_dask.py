@@ -37,6 +37,26 @@ CLUSTER_CONFIG = {"distributed.worker.daemon": False, "distributed.worker.profil
                   "distributed.admin.tick.interval": "1s", "distributed.admin.system-monitor.interval": "5s"}
 
 
+def _rows(folder: Path) -> dict[str, dict]:
+    return {r["case_id"]: r for r in load_cases(folder).to_pylist()}
+
+
+#: 4 walks on each engine (2 per worker), each a different physics: speed x the MPC's constraints
+SWEEP_ARGS = ["sweep", "run", "--set", "gait.n_steps=2", "--set", "tail_s=0.2", "--quiet",
+              "--set", "mpc.problem.mos_margin_m=0.02",
+              "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.problem.constraint_set=zmp,zmp+mos"]
+
+
+@pytest.fixture(scope="module")
+def local_rows(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
+    """The sweep on a local pool of 2 processes, run before the cluster starts: a Dask client leaves
+    threads in this process (its IO loop, its offload pool), and a process with threads spawns its pool
+    instead of forking it (``controller.study.engines._local_pool``), a fresh interpreter per worker."""
+    out = tmp_path_factory.mktemp("local")
+    assert main([*SWEEP_ARGS, "--workers", "2", "--out", str(out)]) == 0
+    return _rows(out)
+
+
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[LocalCluster]:
     with dask.config.set(CLUSTER_CONFIG), LocalCluster(
@@ -44,20 +64,12 @@ def cluster() -> Iterator[LocalCluster]:
         yield c
 
 
-def _rows(folder: Path) -> dict[str, dict]:
-    return {r["case_id"]: r for r in load_cases(folder).to_pylist()}
-
-
 @pytest.mark.slow
-def test_a_sweep_through_the_scheduler_gives_the_rows_of_a_local_run(cluster: LocalCluster,
+def test_a_sweep_through_the_scheduler_gives_the_rows_of_a_local_run(local_rows: dict[str, dict],
+                                                                     cluster: LocalCluster,
                                                                      tmp_path: Path) -> None:
-    # 4 walks on each engine (2 per worker), each a different physics: speed x the MPC's constraints
-    args = ["sweep", "run", "--set", "gait.n_steps=2", "--set", "tail_s=0.2", "--quiet",
-            "--set", "mpc.problem.mos_margin_m=0.02",
-            "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.problem.constraint_set=zmp,zmp+mos"]
-    assert main([*args, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask")]) == 0
-    assert main([*args, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
-    on_dask, local = _rows(tmp_path / "dask"), _rows(tmp_path / "local")
+    assert main([*SWEEP_ARGS, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask")]) == 0
+    on_dask, local = _rows(tmp_path / "dask"), local_rows
     assert len(on_dask) == 4 and set(on_dask) == set(local)
     for case_id, row in on_dask.items():
         assert row["status"] == "done" and row["steps_planned"] == 2

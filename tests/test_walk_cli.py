@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
@@ -21,14 +23,17 @@ SUMMARY_KEYS = ("fell", "steps_completed", "distance_m", "planned_distance_m", "
 
 @pytest.fixture(scope="module")
 def walk4(tmp_path_factory):
-    """The installed console script, in its own process, as a user runs it."""
+    """``saddlewalk walk --steps 4`` through the CLI's ``main`` in this process (the exit code it returns
+    and what it prints). The installed console script in a process of its own is run by
+    tests/test_walk_failures.py (its exit code and files on SIGINT and SIGTERM) and by
+    test_the_console_script_exits_2_naming_the_flag; a
+    process here would only add a fresh interpreter's imports and kernel loads (about 3 s of CPU)."""
     out = tmp_path_factory.mktemp("walk4")
-    script = Path(sys.executable).with_name("saddlewalk")
-    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "controller"]
-    proc = subprocess.run([*cmd, "walk", "--steps", "4", "--out", str(out)], capture_output=True, text=True,
-                          timeout=900, check=False)
-    assert "summary" in proc.stdout, proc.stderr[-2000:]
-    return proc.returncode, out, proc.stdout
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(["walk", "--steps", "4", "--out", str(out)])
+    assert "summary" in stdout.getvalue(), stderr.getvalue()[-2000:]
+    return code, out, stdout.getvalue()
 
 
 def _refuse(name: str) -> None:
@@ -119,6 +124,18 @@ def test_bad_arguments_exit_2_naming_the_flag(argv, needle, capsys, tmp_path):
     assert code == EXIT_BAD_ARGS
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err
+
+
+def test_the_console_script_exits_2_naming_the_flag():
+    """The installed ``saddlewalk`` (or ``python -m controller``) in a process of its own: the process's exit
+    status is the CLI's code for bad input, and stderr names the flag, without a traceback."""
+    script = Path(sys.executable).with_name("saddlewalk")
+    cmd = [str(script)] if script.exists() else [sys.executable, "-m", "controller"]
+    proc = subprocess.run([*cmd, "walk", "--speed", "-0.4", "--steps", "4"], capture_output=True, text=True,
+                          timeout=300, check=False)
+    assert proc.returncode == EXIT_BAD_ARGS, proc.stderr[-2000:]
+    assert "invalid --speed -0.4 (speed_mps)" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.stdout == ""
 
 
 def test_argparse_errors_exit_2():
