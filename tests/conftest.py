@@ -72,3 +72,14 @@ def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None):  #
         worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
         with open(log, "a", encoding="utf-8") as f:
             f.write(f"{worker}\t{_cpu_s() - before:.3f}\t{item.nodeid}\n")
+
+
+@pytest.fixture(scope="session")
+def kernels_loaded() -> None:
+    """This worker with the numba kernels loaded from the disk cache (``controller.walk.warm``'s two groups):
+    for the tests whose local pools fork real walks from this process, so that every case inherits the
+    loaded kernels instead of loading them itself (about 1.2 s of CPU per forked case)."""
+    from controller.walk.warm import warm_mpc_and_planner, warm_wbc
+
+    warm_wbc()
+    warm_mpc_and_planner()

@@ -78,7 +78,7 @@ def test_sweep_plot_draws_the_standard_figures(tmp_path: Path, monkeypatch: pyte
 
 
 @pytest.mark.slow
-def test_push_command_prints_a_table_json_and_a_polar_plot(tmp_path: Path,
+def test_push_command_prints_a_table_json_and_a_polar_plot(kernels_loaded: None, tmp_path: Path,
                                                            capsys: pytest.CaptureFixture) -> None:
     """``saddlewalk push`` runs real walks on 2 workers and prints the table, the JSON line and the polar
     plot: one probe per cell (0.3 m/s), on 4-step walks (the pushed third step and one after it, the

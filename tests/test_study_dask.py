@@ -48,7 +48,7 @@ SWEEP_ARGS = ["sweep", "run", "--set", "gait.n_steps=2", "--set", "tail_s=0.2", 
 
 
 @pytest.fixture(scope="module")
-def local_rows(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
+def local_rows(kernels_loaded: None, tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
     """The sweep on a local pool of 2 processes, run before the cluster starts: a Dask client leaves
     threads in this process (its IO loop, its offload pool), and a process with threads spawns its pool
     instead of forking it (``controller.study.engines._local_pool``), a fresh interpreter per worker."""
