@@ -7,6 +7,10 @@ STAMP := $(VENV)/.installed
 # one pytest worker per core; a module's tests stay on one worker, the slow ones start first
 # (tests/conftest.py). `make test XDIST=` runs the suite in one process.
 XDIST ?= -n auto --dist loadgroup --no-loadscope-reorder
+# Byte code is cached in __pycache__ even where the environment sets PYTHONDONTWRITEBYTECODE: without it
+# every pytest worker re-rewrites the test modules' asserts (about 4 s of CPU per worker) and every fresh
+# interpreter (notebook kernel, CLI process, pool worker) recompiles the project's modules.
+unexport PYTHONDONTWRITEBYTECODE
 
 .PHONY: walk test lint bench clean
 
