@@ -14,8 +14,9 @@ settings.register_profile("saddlewalk", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, max_examples=200, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "saddlewalk"))
 
-#: No tqdm monitor thread: every sweep's bar (``run_cells``, even with ``progress=False``) would start one,
-#: and a worker with a second thread spawns its later local pools instead of forking them
+#: No tqdm monitor thread: any tqdm bar would start one (the sweep's own, ``run_cells``, no longer does:
+#: tests/test_study_runner.py), and a worker with a second thread spawns its later local pools instead of
+#: forking them
 #: (``controller.study.engines._local_pool``): a fresh interpreter importing the stack, about 2.3 s of CPU
 #: per pool process instead of a fork. The monitor only shortens the refresh of stalled bars.
 tqdm.tqdm.monitor_interval = 0

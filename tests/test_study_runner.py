@@ -136,3 +136,20 @@ def test_a_walk_that_stops_on_a_controller_failure_did_not_survive() -> None:
     assert not survived({**row, "walk_status": "controller_error"})
     assert not survived({**row, "walk_status": "completed", "steps_completed": 3})
     assert not survived({**row, "walk_status": "completed", "status": "error"})
+
+
+def test_a_sweep_with_its_progress_bar_leaves_no_monitor_thread(fake_dir: Path, tmp_path: Path,
+                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """tqdm's monitor thread would outlive the bar, and a process with a second thread spawns its next local
+    pool instead of forking it (``engines._local_pool``): the runner's bar starts none, with tqdm's own
+    default interval (which tests/conftest.py switches off for every other bar)."""
+    import threading
+
+    import tqdm
+    from tqdm._monitor import TMonitor
+
+    monkeypatch.setattr(tqdm.tqdm, "monitor_interval", 10)
+    with open_engine(workers=1) as engine:
+        report = run_cells([_cell()], tmp_path / "r", engine, _options(), progress=True)
+    assert report.n_run == 1
+    assert not any(isinstance(t, TMonitor) and t.is_alive() for t in threading.enumerate())

@@ -215,6 +215,13 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
     """
     from tqdm.auto import tqdm
 
+    class Bar(tqdm):
+        """No monitor thread: tqdm's would outlive the bar, and a process with a second thread spawns its
+        next local pool (a replacement after a lost worker, the next sweep's) instead of forking it
+        (``engines._local_pool``): about 2 s of CPU per pool process. The bar refreshes at every walk."""
+
+        monitor_interval = 0
+
     t0 = time.monotonic()
     options = options or RunOptions()
     results_dir = Path(results_dir)
@@ -225,7 +232,7 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
     counts = {"run": 0, "skipped": 0, "fell": 0, "errors": 0}
     in_flight: dict[Future, _Job] = {}
     ready: deque[_Job] = deque()  # at most engine.max_in_flight are submitted: a broken pool loses no more
-    bar = tqdm(total=total, unit="walk", disable=not progress, dynamic_ncols=True)
+    bar = Bar(total=total, unit="walk", disable=not progress, dynamic_ncols=True, miniters=1)
 
     def submit(job: _Job) -> None:
         ready.append(job)
