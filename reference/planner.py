@@ -16,6 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from reference import _kernels as _K
 from reference.bos import BosParams, mos
 from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory, WalkingPath, progress_knot_speeds_mps
@@ -41,10 +42,13 @@ STRAIGHT_CURVATURE_PM = 1e-9
 
 #: Start lean (:func:`start_lean`): the window's lead before the lift-off, as a share of the lift-off to
 #: knot time, tau / (1 - tau) at the bump's steepest point tau = (3 - sqrt 3) / 6; the scan's points over
-#: [0, half a step], the bisection's halvings (2^-40 of a scan interval: far below a micrometre) and the
-#: samples of the window checked for backward motion.
+#: [0, half a step]; the refinements of the first crossing, each a grid of 64 intervals over the last
+#: (64^-3 of a scan interval: under 0.01 um for a 0.25 m step); the bisection's halvings of the backward
+#: motion's cap and the samples of the window it checks.
 _LEAN_LEAD = (3.0 - math.sqrt(3.0)) / (3.0 + math.sqrt(3.0))
 _LEAN_SCAN = 48
+_LEAN_REFINEMENTS = 3
+_LEAN_REFINE_POINTS = 64
 _LEAN_BISECTIONS = 40
 _LEAN_CHECK_SAMPLES = 401
 
@@ -268,8 +272,8 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     largest (tau = (3 - sqrt 3) / 6): the lean gives the most forward speed at the lift-off for the least
     displacement, and is gone, with its speed and acceleration, when the CoM crosses the first saddle
     midpoint. The margin is a function of A along a line of XCoMs: the least A is found by a scan over
-    [0, half a step] and bisection (the XCoM's omega0 held at the unleaned plan's; the lean changes the eq.
-    (3) height at the lift-off by well under a millimetre).
+    [0, half a step] and three finer grids about the first crossing (the XCoM's omega0 held at the
+    unleaned plan's; the lean changes the eq. (3) height at the lift-off by well under a millimetre).
 
     Best effort where the margin cannot be had (a wide stance with a long double support): the lean of the
     scan with the largest margin, and never more than keeps the CoM moving forward along the path (the
@@ -293,28 +297,38 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     def leaned(lean_m: float) -> ComTrajectory:
         return replace(traj, lean_m=lean_m, lean_start_s=t_a, lean_duration_s=duration)
 
-    def traj_xcom(lean_m: float) -> np.ndarray:
-        c, v, _ = leaned(lean_m).evaluate(t_eval)
-        return c + v / omega0
+    prm = leaned(0.0).kernel_params.copy()
+    jet = np.empty((3, 2, 1))
 
-    shift = at_lo.xcom_w - traj_xcom(0.0)  # what the plan adds to the trajectory (offsets): constant in A
+    def traj_xcoms(leans: np.ndarray) -> np.ndarray:
+        """XCoMs (N, 2) of the trajectory at the lift-off with each lean (the compiled eq. (5) kernel on a
+        copy of the packed trajectory, its lean height changed)."""
+        out = np.empty((len(leans), 2))
+        for i, lean_m in enumerate(leans):
+            prm[_K.P_LEAN_AMP] = lean_m
+            _K.com_planar_jet(t_eval, prm, jet)
+            out[i] = jet[0, :, 0] + jet[1, :, 0] / omega0
+        return out
 
-    def margin_of(lean_m: float) -> float:
-        return float(mos(traj_xcom(lean_m) + shift, cop_l, cop_r, first.bos_params)[0])
+    shift = at_lo.xcom_w[0] - traj_xcoms(np.zeros(1))[0]  # what the plan adds (offsets): constant in A
+
+    def margins_of(leans: np.ndarray) -> np.ndarray:
+        return mos(traj_xcoms(leans) + shift, cop_l, cop_r, first.bos_params)
 
     def forward(lean_m: float) -> bool:
         return bool(leaned(lean_m).progress(window)[1].min() >= 0.0)
 
-    if margin_of(0.0) >= margin_m:
+    if margins_of(np.zeros(1))[0] >= margin_m:
         return traj
     leans = np.linspace(0.0, 0.5 * first.request.step_length_m, _LEAN_SCAN + 1)
-    margins = np.array([margin_of(a) for a in leans])
+    margins = margins_of(leans)
     hit = np.flatnonzero(margins >= margin_m)
     if hit.size:
         lo_m, hi_m = float(leans[hit[0] - 1]), float(leans[hit[0]])
-        for _ in range(_LEAN_BISECTIONS):
-            mid = 0.5 * (lo_m + hi_m)
-            lo_m, hi_m = (lo_m, mid) if margin_of(mid) >= margin_m else (mid, hi_m)
+        for _ in range(_LEAN_REFINEMENTS):  # the first crossing, to (1 / 64)^3 of a scan interval
+            grid = np.linspace(lo_m, hi_m, _LEAN_REFINE_POINTS + 1)
+            j = int(np.flatnonzero(margins_of(grid) >= margin_m)[0])  # grid[0] misses, grid[-1] gives it
+            lo_m, hi_m = float(grid[j - 1]), float(grid[j])
         lean = hi_m
     else:
         lean = float(leans[int(np.argmax(margins))])
