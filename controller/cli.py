@@ -228,10 +228,9 @@ def _config_from_args(args: argparse.Namespace):
                         lateral_speed_mps=args.lateral_speed, step_width_m=args.step_width,
                         step_length_m=args.step_length, double_support_share=args.double_support,
                         ramp_up_steps=args.ramp_steps, ramp_down_steps=args.ramp_steps,
-                        swing_law=args.swing_law,
-                        start_liftoff_mos_m=None if args.start_mos == "off" else args.start_mos)
-    if args.start_mos == "off":
-        gait = replace(gait, start_liftoff_mos_m=None)
+                        swing_law=args.swing_law)
+    if args.start_mos is not None:  # a margin, or "off": the start from rest (None in the request)
+        gait = replace(gait, start_liftoff_mos_m=None if args.start_mos == "off" else args.start_mos)
     mpc_kw: dict[str, object] = {}
     if args.mos_margin is not None:
         mpc_kw["mos_margin_m"] = args.mos_margin

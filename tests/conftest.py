@@ -7,20 +7,11 @@ import os
 import resource
 
 import pytest
-import tqdm
 from hypothesis import settings
 
 settings.register_profile("saddlewalk", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, max_examples=200, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "saddlewalk"))
-
-#: No tqdm monitor thread: any tqdm bar would start one (the sweep's own, ``run_cells``, no longer does:
-#: tests/test_study_runner.py), and a worker with a second thread spawns its later local pools instead of
-#: forking them
-#: (``controller.study.engines._local_pool``): a fresh interpreter importing the stack, about 2.3 s of CPU
-#: per pool process instead of a fork. The monitor only shortens the refresh of stalled bars.
-tqdm.tqdm.monitor_interval = 0
-
 
 #: Module-scoped fixtures of tests/test_notebooks.py, one notebook each: a worker group per notebook.
 NOTEBOOK_FIXTURES = ("saddle_space", "mpc_study", "talos_walk", "constraint_study")

@@ -141,8 +141,8 @@ def test_a_walk_that_stops_on_a_controller_failure_did_not_survive() -> None:
 def test_a_sweep_with_its_progress_bar_leaves_no_monitor_thread(fake_dir: Path, tmp_path: Path,
                                                                  monkeypatch: pytest.MonkeyPatch) -> None:
     """tqdm's monitor thread would outlive the bar, and a process with a second thread spawns its next local
-    pool instead of forking it (``engines._local_pool``): the runner's bar starts none, with tqdm's own
-    default interval (which tests/conftest.py switches off for every other bar)."""
+    pool instead of forking it (``engines._local_pool``): the runner's bar starts none, even with tqdm's
+    default monitor interval set explicitly."""
     import threading
 
     import tqdm

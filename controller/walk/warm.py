@@ -37,14 +37,14 @@ def warm_wbc() -> None:
 
 
 def warm_mpc_and_planner() -> None:
-    """The planner's kernels (one plan, with the start's lean: its progress kernel too) and the footstep
-    MPC's (built with step adaptation: ``Mpc`` warms them up at construction,
+    """The planner's kernels (one default plan, whose start lean uses the progress kernel too) and the
+    footstep MPC's (built with step adaptation: ``Mpc`` warms them up at construction,
     ``controller.mpc.step_numbers.warm_up``)."""
     from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
     from reference import GaitRequest, WalkerGeometry, plan
     from robots import load_robot, step_limits
 
-    plan(GaitRequest(start_liftoff_mos_m=0.01), WalkerGeometry())
+    plan(GaitRequest(), WalkerGeometry())
     limits = step_limits(load_robot("talos"))  # the reach a Talos walk's MPC is given
     Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=StepAdaptation(limits=limits))))
 
