@@ -4,6 +4,8 @@ Pinocchio, standing under the whole-body QP and a short walk each."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -128,6 +130,15 @@ def test_default_gait_follows_the_froude_rule(icub) -> None:
     assert default_gait(icub, speed_mps=0.2).speed_mps == pytest.approx(0.2)
     talos = default_gait(load_robot("talos"))
     assert (talos.speed_mps, talos.step_length_m, talos.swing_height_m) == (0.4, 0.25, 0.05)
+    # the start lean and the stop's ramp come from the config: Talos leans (1 cm), iCub starts from rest;
+    # a config's own ramp_down_steps wins over ramp_steps for the stop only
+    assert (talos.start_liftoff_mos_m, default_gait(icub).start_liftoff_mos_m) == (0.01, None)
+    gait_cfg = dataclasses.replace(ROBOT_CONFIGS["icub"].gait, ramp_steps=2, ramp_down_steps=3)
+    config = dataclasses.replace(icub.config, gait=gait_cfg)
+    slow_stop = default_gait(dataclasses.replace(icub, config=config))
+    assert (slow_stop.ramp_up_steps, slow_stop.ramp_down_steps) == (2, 3)
+    with pytest.raises(InvalidParameterError, match="ramp_down_steps"):
+        dataclasses.replace(gait_cfg, ramp_down_steps=0)
 
 
 def test_bad_sole_parent_is_named() -> None:
