@@ -5,6 +5,7 @@
 
 import os
 import resource
+import time
 
 import pytest
 from hypothesis import settings
@@ -55,15 +56,16 @@ def _cpu_s() -> float:
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item: pytest.Item, nextitem: pytest.Item | None):  # type: ignore[no-untyped-def]
-    """With ``SADDLEWALK_CPU_LOG=FILE``, append ``worker<TAB>cpu_s<TAB>test`` per test (setup, call and
-    teardown): the suite's cost by worker, independent of how loaded the machine is."""
+    """With ``SADDLEWALK_CPU_LOG=FILE``, append ``worker<TAB>cpu_s<TAB>test<TAB>start<TAB>end`` per test
+    (setup, call and teardown; start and end in Unix seconds): the suite's cost by worker, independent of
+    how loaded the machine is, and when each test ran (where a worker waited)."""
     log = os.environ.get("SADDLEWALK_CPU_LOG")
-    before = _cpu_s()
+    before, start = _cpu_s(), time.time()
     yield
     if log:
         worker = os.environ.get("PYTEST_XDIST_WORKER", "main")
         with open(log, "a", encoding="utf-8") as f:
-            f.write(f"{worker}\t{_cpu_s() - before:.3f}\t{item.nodeid}\n")
+            f.write(f"{worker}\t{_cpu_s() - before:.3f}\t{item.nodeid}\t{start:.3f}\t{time.time():.3f}\n")
 
 
 @pytest.fixture(scope="session")
