@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+import msgpack
 import umsgpack
 from meshcat.servers.tree import SceneTree, find_node
 from meshcat.servers.zmqserver import ZMQWebSocketBridge
@@ -22,6 +23,14 @@ from reference.errors import InvalidParameterError, SaddlewalkError
 __all__ = ["StaticSceneWindow"]
 
 FloatPrecision = Literal["double", "single"]
+
+
+def _ext_type(obj: Any) -> msgpack.ExtType:
+    """msgpack's form of the extension values meshcat's ``lower()`` gives (its typed arrays are
+    ``umsgpack.Ext``): the C packer then writes the bytes meshcat's ``umsgpack.packb`` writes."""
+    if isinstance(obj, umsgpack.Ext):
+        return msgpack.ExtType(obj.type, obj.data)
+    raise TypeError(f"meshcat command holds a {type(obj).__name__}, which msgpack cannot pack")
 
 
 class _ReplyCapture:
@@ -74,7 +83,8 @@ class StaticSceneWindow:
     def send(self, command: Any) -> None:
         """Apply one meshcat command (``SetObject``, ``SetTransform``, ``SetAnimation``, ...)."""
         data = command.lower()
-        packed = umsgpack.packb(data, force_float_precision=self._float_precision)
+        packed = msgpack.packb(data, use_single_float=self._float_precision == "single",
+                               default=_ext_type)
         reply = self._handle([data["type"].encode("utf-8"), data["path"].encode("utf-8"), packed])
         if reply != b"ok":
             raise SaddlewalkError(f"meshcat rejected {data['type']} at {data['path']!r}: {reply!r}")

@@ -110,7 +110,11 @@ class ViewerStyle:
 
 def load_visual_model(robot: Any) -> pin.GeometryModel:
     """The robot's visual geometry: ``robot.visual_model`` if present (Pinocchio ``RobotWrapper``),
-    else built from ``robot.urdf_path`` and ``robot.mesh_dirs`` (``robots.RobotModel``)."""
+    else built from ``robot.urdf_path`` and ``robot.mesh_dirs`` (``robots.RobotModel``).
+
+    A built one is a copy of the one this process built first for the same URDF, mesh dirs and
+    kinematic tree (the meshes are read once per process: Talos 0.6 s, the G1 1.3 s of CPU); the copy
+    shares the read-only meshes, and what a caller changes in it stays in it."""
     visual = getattr(robot, "visual_model", None)
     if isinstance(visual, pin.GeometryModel):
         return visual
@@ -120,13 +124,22 @@ def load_visual_model(robot: Any) -> pin.GeometryModel:
     # ``package://PKG/x`` resolves to ``<dir>/PKG/x``: search each mesh dir and its parent, so a dir
     # given as the package itself (``.../share/example-robot-data``) also resolves.
     dirs = [Path(d) for d in robot.mesh_dirs]
-    package_dirs = list(dict.fromkeys(str(p) for d in dirs for p in (d, d.parent)))
-    try:
-        return pin.buildGeomFromUrdf(
-            robot.model, str(urdf), pin.GeometryType.VISUAL, package_dirs=package_dirs
-        )
-    except (RuntimeError, ValueError) as exc:
-        raise RobotModelError(f"cannot load the visual meshes of {str(urdf)!r}: {exc}") from exc
+    package_dirs = tuple(dict.fromkeys(str(p) for d in dirs for p in (d, d.parent)))
+    model = robot.model
+    key = (str(urdf), package_dirs, tuple(model.names), tuple(f.name for f in model.frames))
+    if key not in _VISUAL_MODELS:
+        try:
+            _VISUAL_MODELS[key] = pin.buildGeomFromUrdf(
+                model, str(urdf), pin.GeometryType.VISUAL, package_dirs=list(package_dirs)
+            )
+        except (RuntimeError, ValueError) as exc:
+            raise RobotModelError(f"cannot load the visual meshes of {str(urdf)!r}: {exc}") from exc
+    return _VISUAL_MODELS[key].copy()
+
+
+#: :func:`load_visual_model`'s built models, by URDF, mesh dirs and the kinematic tree's joint and frame
+#: names (a reduced model has other joints, so its own entry).
+_VISUAL_MODELS: dict[tuple, pin.GeometryModel] = {}
 
 
 class _LiveSink:
