@@ -14,21 +14,15 @@ settings.register_profile("saddlewalk", derandomize=True, print_blob=True)
 settings.register_profile("explore", derandomize=False, max_examples=200, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "saddlewalk"))
 
-#: Module-scoped fixtures of tests/test_notebooks.py, one notebook each: a worker group per notebook.
-NOTEBOOK_FIXTURES = ("saddle_space", "mpc_study", "talos_walk", "constraint_study")
-
-
 #: Groups that leave threads in their worker (a Dask client's IO loop and offload pool): started last, so
 #: that no local pool is opened after them (a process with threads spawns its pool instead of forking it).
 LAST_GROUPS = frozenset({"test_study_dask"})
 
 
 def _group(item: pytest.Item) -> str:
-    """The xdist group of a test: its module (its module-scoped fixtures are built once, on one worker),
-    or, in tests/test_notebooks.py, its notebook."""
-    module = item.path.stem
-    notebook = [name for name in NOTEBOOK_FIXTURES if name in getattr(item, "fixturenames", ())]
-    return f"{module}:{notebook[0]}" if module == "test_notebooks" and notebook else module
+    """The xdist group of a test: its module (its module-scoped fixtures are built once, on one worker;
+    tests/test_notebooks.py runs all the notebooks in one kernel)."""
+    return item.path.stem
 
 
 @pytest.hookimpl(tryfirst=True)  # before xdist's own hook reads the groups (``--dist loadgroup``)

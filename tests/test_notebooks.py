@@ -1,4 +1,10 @@
-"""Execute the notebooks with nbclient (kernel python3, cwd notebooks/) and check their outputs."""
+"""Execute the notebooks with nbclient (kernel python3, cwd notebooks/) and check their outputs.
+
+All five run in one kernel, one after the other, each from a cleared namespace (``%reset -f``, matplotlib's
+figures closed and its settings restored between them): each still runs top to bottom in a real Jupyter
+kernel, and a name it does not define itself is undefined there, but the kernel's start, the imports and
+the numba kernels' loading are paid once instead of five times (about 3 s of CPU per notebook).
+"""
 
 from __future__ import annotations
 
@@ -18,16 +24,37 @@ TIMEOUT_S = 900  # per cell: a guard against a hung kernel, not a speed bound (t
 #: The notebooks' test mode, read by the kernel: notebook 02 runs only the kick magnitudes its checks read,
 #: the weakest of each claim (0.1, 0.2, 0.3 m/s: 24 of its 40 kick runs; 0.3 m/s already topples, 0.4 too).
 QUICK_ENV = {"SADDLEWALK_NOTEBOOK_QUICK": "1"}
+NAMES = ("01_saddle_space.ipynb", "02_mpc_constraint_study.ipynb", "03_walking_talos.ipynb",
+         "04_constraint_study.ipynb", "05_other_robots.ipynb")
+#: Run before each notebook: nothing of the one before it is left but the imported modules.
+CLEAN_SLATE = """\
+import matplotlib
+import matplotlib.pyplot
+matplotlib.pyplot.close("all")
+matplotlib.rc_file_defaults()
+%reset -f"""
 
 
-def _execute(name: str) -> nbformat.NotebookNode:
-    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
-    client = nbclient.NotebookClient(
-        nb, kernel_name="python3", timeout=TIMEOUT_S, resources={"metadata": {"path": str(NOTEBOOKS)}}
-    )
+def _execute_all(names: tuple[str, ...]) -> dict[str, nbformat.NotebookNode]:
+    """Each notebook of ``names`` executed in one kernel after a :data:`CLEAN_SLATE` cell, its outputs in
+    its own cells. A failing cell does not stop the others (each notebook's test reads its own errors)."""
+    notebooks = {name: nbformat.read(NOTEBOOKS / name, as_version=4) for name in names}
+    joined = nbformat.v4.new_notebook()
+    for nb in notebooks.values():
+        joined.cells.append(nbformat.v4.new_code_cell(CLEAN_SLATE))
+        joined.cells.extend(nb.cells)
+    client = nbclient.NotebookClient(joined, kernel_name="python3", timeout=TIMEOUT_S, allow_errors=True,
+                                     resources={"metadata": {"path": str(NOTEBOOKS)}})
     with mock.patch.dict(os.environ, QUICK_ENV):  # the kernel inherits this process's environment
-        client.execute()  # raises CellExecutionError on the first failing cell
-    return nb
+        client.execute()
+    clean = [c for c in joined.cells if c.source == CLEAN_SLATE]
+    assert all(not c.outputs for c in clean), [c.outputs for c in clean]
+    return notebooks  # the joined notebook holds the same cell objects: executed in place
+
+
+@pytest.fixture(scope="module")
+def executed() -> dict[str, nbformat.NotebookNode]:
+    return _execute_all(NAMES)
 
 
 def _tagged(nb: nbformat.NotebookNode) -> dict[str, nbformat.NotebookNode]:
@@ -45,7 +72,7 @@ def _html(cell: nbformat.NotebookNode) -> str:
 def _assert_ran_cleanly(nb: nbformat.NotebookNode) -> None:
     """Every code cell ran, none left an error output."""
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == "error"]
-    assert not errors, [f"{e.ename}: {e.evalue}" for e in errors]
+    assert not errors, [f"{e.ename}: {e.evalue}\n" + "\n".join(e.traceback[-3:]) for e in errors]
     assert all(c.execution_count is not None for c in nb.cells if c.cell_type == "code")
 
 
@@ -64,8 +91,8 @@ def _number(pattern: str, text: str) -> tuple[float, ...]:
 
 
 @pytest.fixture(scope="module")
-def saddle_space() -> nbformat.NotebookNode:
-    return _execute("01_saddle_space.ipynb")
+def saddle_space(executed: dict[str, nbformat.NotebookNode]) -> nbformat.NotebookNode:
+    return executed["01_saddle_space.ipynb"]
 
 
 def test_saddle_space_runs_without_errors(saddle_space: nbformat.NotebookNode) -> None:
@@ -94,8 +121,8 @@ def test_saddle_space_numbers(saddle_space: nbformat.NotebookNode) -> None:
 
 
 @pytest.fixture(scope="module")
-def mpc_study() -> nbformat.NotebookNode:
-    return _execute("02_mpc_constraint_study.ipynb")
+def mpc_study(executed: dict[str, nbformat.NotebookNode]) -> nbformat.NotebookNode:
+    return executed["02_mpc_constraint_study.ipynb"]
 
 
 MPC_STUDY_FIGURES = ["figure-nominal", "figure-margin", "figure-kick", "figure-kick-trace"]
@@ -127,8 +154,8 @@ def test_mpc_constraint_study_numbers(mpc_study: nbformat.NotebookNode) -> None:
 
 
 @pytest.fixture(scope="module")
-def talos_walk() -> nbformat.NotebookNode:
-    return _execute("03_walking_talos.ipynb")
+def talos_walk(executed: dict[str, nbformat.NotebookNode]) -> nbformat.NotebookNode:
+    return executed["03_walking_talos.ipynb"]
 
 
 def test_walking_talos_runs_and_draws_each_figure(talos_walk: nbformat.NotebookNode) -> None:
@@ -155,8 +182,8 @@ def test_walking_talos_numbers(talos_walk: nbformat.NotebookNode) -> None:
 
 
 @pytest.fixture(scope="module")
-def constraint_study() -> nbformat.NotebookNode:
-    return _execute("04_constraint_study.ipynb")
+def constraint_study(executed: dict[str, nbformat.NotebookNode]) -> nbformat.NotebookNode:
+    return executed["04_constraint_study.ipynb"]
 
 
 def test_constraint_study_loads_the_sweep_and_draws_each_figure(
@@ -181,3 +208,16 @@ def test_constraint_study_numbers(constraint_study: nbformat.NotebookNode) -> No
     table = _html(cells["table"])
     headers = ("outward", "inward", "forward", "backward", "zmp", "zmp+mos")  # one row per direction
     assert all(f"<th>{h}</th>" in table for h in headers)
+
+
+def test_other_robots_notebook(executed: dict[str, nbformat.NotebookNode]) -> None:
+    nb = executed["05_other_robots.ipynb"]
+    _assert_ran_cleanly(nb)
+    cells = _tagged(nb)
+    (froude,) = _number(r"g1 .*Froude ([0-9.]+)", _text(cells["robots"]))
+    assert froude == pytest.approx(0.02, abs=0.002)
+    error_cm, slip_mm = _number(r"final position error: ([0-9.]+) cm, max foot slip: ([0-9.]+) mm",
+                                _text(cells["walk"]))
+    assert error_cm <= 3.0 and slip_mm <= 5.0
+    images = [o for o in cells["figure"].outputs if "image/png" in o.get("data", {})]
+    assert len(images) == 1 and len(images[0]["data"]["image/png"]) > 10_000

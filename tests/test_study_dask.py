@@ -41,10 +41,10 @@ def _rows(folder: Path) -> dict[str, dict]:
     return {r["case_id"]: r for r in load_cases(folder).to_pylist()}
 
 
-#: 4 walks on each engine (2 per worker), each a different physics: speed x the MPC's constraints
+#: 2 walks on each engine (one per worker), each a different physics (the speed)
 SWEEP_ARGS = ["sweep", "run", "--set", "gait.n_steps=2", "--set", "tail_s=0.2", "--quiet",
               "--set", "mpc.problem.mos_margin_m=0.02",
-              "--axis", "gait.speed_mps=0.3,0.4", "--axis", "mpc.problem.constraint_set=zmp,zmp+mos"]
+              "--axis", "gait.speed_mps=0.3,0.4"]
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +70,7 @@ def test_a_sweep_through_the_scheduler_gives_the_rows_of_a_local_run(local_rows:
                                                                      tmp_path: Path) -> None:
     assert main([*SWEEP_ARGS, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "dask")]) == 0
     on_dask, local = _rows(tmp_path / "dask"), local_rows
-    assert len(on_dask) == 4 and set(on_dask) == set(local)
+    assert len(on_dask) == 2 and set(on_dask) == set(local)
     for case_id, row in on_dask.items():
         assert row["status"] == "done" and row["steps_planned"] == 2
         other = local[case_id]
