@@ -86,7 +86,9 @@ class LipGait:
         n_steps: single-support steps N; step_length_m, step_width_m (CoP to CoP), step_duration_s;
         com_height_m: constant CoM height (omega = sqrt(g / z)); gravity_mps2;
         sole_length_m, sole_width_m: sole rectangle centred on the CoP;
-        bos_a_m, bos_e_m: eq. 9 diamond half-width across and extension beyond the CoPs.
+        bos_a_m, bos_e_m: eq. 9 diamond half-width across and extension beyond the CoPs;
+        closing_step_m: length of the last step (p_N ahead of p_{N-1}; 0: the closing foot alongside, as a
+            walk stops); None: ``step_length_m``.
     """
 
     n_steps: int = 10
@@ -99,10 +101,13 @@ class LipGait:
     sole_width_m: float = 0.1
     bos_a_m: float = 0.05
     bos_e_m: float = 0.05
+    closing_step_m: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
             raise InvalidParameterError("n_steps", self.n_steps, "an integer >= 1")
+        if self.closing_step_m is not None:
+            check_positive("closing_step_m", self.closing_step_m, allow_zero=True)
         for name in ("step_length_m", "bos_e_m"):
             check_positive(name, getattr(self, name), allow_zero=True)
         for name in ("step_width_m", "step_duration_s", "com_height_m", "gravity_mps2", "sole_length_m",
@@ -124,7 +129,10 @@ class LipGait:
         """CoPs p_0..p_N (N+1, 2) [m]; even indices are left feet (read-only: computed once)."""
         i = np.arange(self.n_steps + 1)
         y = np.where(i % 2 == 0, 0.5, -0.5) * self.step_width_m
-        return _read_only(np.stack([i * self.step_length_m, y], axis=1))
+        x = i * self.step_length_m
+        if self.closing_step_m is not None:
+            x[-1] = x[-2] + self.closing_step_m
+        return _read_only(np.stack([x, y], axis=1))
 
     @property
     def contact_times_s(self) -> np.ndarray:

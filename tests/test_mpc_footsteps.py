@@ -12,6 +12,8 @@ import dataclasses
 import casadi as ca
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 from lip_gait import LipGait
 
 from controller.mpc import (
@@ -26,7 +28,9 @@ from controller.mpc import (
 from controller.mpc.footsteps import knot_layout
 from controller.mpc.model import lip_flow
 from controller.mpc.step_bos import diamond_distances, diamond_linearisation, diamond_rows
+from controller.mpc.step_kernels import midpoint_regions_into
 from reference import StepLimits, bos_halfplanes_from_cops, convex_hull, halfplanes_to_polygon
+from reference import sole_corners as rotated_sole
 from reference.bos import BosParams
 from reference.errors import InvalidParameterError
 
@@ -153,6 +157,72 @@ def test_sliding_sole_is_the_minkowski_mix_inside_the_hull() -> None:
         assert lay.support_w[2, 0] == pytest.approx(beta_want)  # slot 0 is the leading foot (0.5, 0.1)
 
 
+def _inside_hull(points: np.ndarray, corners: np.ndarray, tol_m: float) -> bool:
+    """Every point (M, 2) is inside the convex hull of ``corners`` (N, 2) to ``tol_m``."""
+    hull = convex_hull(corners)
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1)[:, None]
+    return bool(np.all(points @ normals.T <= np.sum(normals * hull, axis=1) + tol_m))
+
+
+SOLE_M = (0.156, 0.06)  # a small humanoid's sole (length, width): the midpoint rectangle matters most there
+
+
+@settings(max_examples=150, deadline=None)
+@given(ahead=st.floats(-0.12, 0.12), across=st.floats(0.07, 0.3), turn=st.floats(-0.4, 0.4),
+       lin=st.lists(st.floats(-0.05, 0.05), min_size=4, max_size=4),
+       frac=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4))
+@example(ahead=0.0, across=0.15, turn=0.0, lin=[0.0] * 4, frac=[1.0, 1.0, -1.0, -1.0])
+@example(ahead=0.0, across=0.15, turn=0.0, lin=[0.01, -0.01, 0.0, 0.0], frac=[-1.0, -1.0, 1.0, 1.0])
+def test_midpoint_region_stays_inside_the_soles_hull(ahead: float, across: float, turn: float,
+                                                     lin: list[float], frac: list[float]) -> None:
+    """``double_support_region = "midpoint"``: the rectangle about the feet's midpoint (half-sizes from the
+    trust region about the expansion point, ``step_kernels.midpoint_regions_into``) is inside the convex
+    hull of the two soles for every footstep the trust region allows (random feet, yaws, expansion points
+    and footsteps in the box). A left step from the fixed right foot (one variable foot), then a right step
+    (both variable); side by side (|ahead| + |lin| <= 1 cm, 0.15 m apart, aligned), the one-variable
+    double support takes the rectangle, hw + d_min / 2 >= 7.5 cm across instead of the sole's 3 cm."""
+    length, width = SOLE_M
+    c, s = np.cos(turn), np.sin(turn)
+    right = np.array([0.0, -0.5 * across])
+    first = right + np.array([ahead, across])
+    second = first + np.array([[c, -s], [s, c]]) @ np.array([0.5 * ahead, -across])
+    yaws = (0.0, turn, 0.5 * turn)  # right, first, second
+    fs = FootstepReference(
+        feet_xy_w=[[-0.2, 0.5 * across], right], feet_yaw_rad=[0.0, 0.0], xy_w=[first, second],
+        yaw_rad=yaws[1:], sides=("left", "right"), t_liftoff_s=[0.1, 0.6], t_touchdown_s=[0.4, 0.9],
+        indices=(0, 1), sole_length_m=length, sole_width_m=width, bos_a_m=0.05, bos_e_m=0.05)
+    adapt = StepAdaptation(limits=LIMITS)
+    t = np.array([0.0, 0.2, 0.45, 0.5, 1.0, 1.1])  # double support on (right, first), then (first, second)
+    pairs = {2: (right, first, 0, 1), 3: (right, first, 0, 1), 4: (first, second, 1, 2),
+             5: (first, second, 1, 2)}
+    zmp = np.tile(right, (t.size, 1))
+    for k, (p, q, _, _) in pairs.items():
+        zmp[k] = 0.5 * (p + q)
+    lay = knot_layout(fs, t, zmp, adapt)
+    assert np.array_equal(lay.double_support, [True, False, True, True, True, True])
+    delta = adapt.max_change_per_solve_m
+    f_lin = lay.f_nominal + np.reshape(lin, (2, 2))
+    f = f_lin + delta * np.reshape(frac, (2, 2))  # a footstep the trust region allows
+    taken = midpoint_regions_into(lay.double_support, lay.support_variable, lay.cop_fixed, lay.cop_w, f_lin,
+                                  lay.f_nominal, zmp, delta, 0.5 * length, 0.5 * width, lay.support_a,
+                                  lay.support_b, lay.support_w)
+    feet = lay.cop_fixed + lay.cop_w @ f  # (K+1, 2 feet, 2) where the QP's footsteps put them
+    for k, (_, _, i, j) in pairs.items():
+        b = lay.support_b[k] + lay.support_a[k] @ (lay.support_w[k] @ (f - lay.f_nominal))
+        region = halfplanes_to_polygon(lay.support_a[k], b)
+        assert region.shape[0] >= 4
+        soles = np.vstack([rotated_sole(feet[k, 0], yaws[i] if i else 0.0, length, width),
+                           rotated_sole(feet[k, 1], yaws[j], length, width)])
+        assert _inside_hull(region, soles, 1e-9)
+    side_by_side = abs(turn) <= 0.05 and abs(ahead) + max(map(abs, lin[:2])) <= 0.01 \
+        and across - max(map(abs, lin[:2])) >= 0.15
+    if side_by_side:
+        assert taken >= 2
+        width_across = np.ptp(halfplanes_to_polygon(lay.support_a[2], lay.support_b[2])[:, 1])
+        assert width_across >= 0.15 - 1e-9  # 2 (hw + d_min / 2), d_min >= 0.15 - 1 cm - 5 cm
+
+
 def sole_corners(center: np.ndarray, yaw: float) -> np.ndarray:
     from reference import sole_corners as corners
 
@@ -248,6 +318,45 @@ def test_exactly_tracked_gait_keeps_the_planned_footsteps() -> None:
     fixed = closed_loop(config(constraint_set="zmp+mos"), (0.0, 0.0), t_start_s=0.0, t_end_s=1.6)
     assert min(sol.mos_interval_m.min() for sol in fixed.solutions) < fixed.solutions[0].mos_margin_m + 1e-6
 
+
+#: A small humanoid's walk that stops with the closing foot alongside (0.15 m track, 0.156 x 0.06 m soles,
+#: 0.3 s steps, CoM at 0.477 m) and its reach.
+CLOSING_GAIT = LipGait(n_steps=6, step_length_m=0.18, step_width_m=0.15, step_duration_s=0.3,
+                       com_height_m=0.477, sole_length_m=SOLE_M[0], sole_width_m=SOLE_M[1],
+                       closing_step_m=0.0)
+CLOSING_LIMITS = StepLimits(max_forward_m=0.279, max_backward_m=0.279, min_width_m=0.11, max_width_m=0.363)
+
+
+@pytest.mark.parametrize("region", ["sliding_sole", "midpoint"])
+def test_closing_stance_keeps_the_closing_foot_with_the_midpoint_region(region: str) -> None:
+    """A 0.14 m/s kick toward the swing side at the start of the last swing (XCoM 0.14 / omega = 3.1 cm off)
+    must be stopped in the closing stance, the feet side by side 0.15 m apart. With the sliding sole the
+    closing double support's ZMP may go only hw = 3 cm from the midpoint, so the MPC moves the closing
+    foot outward (measured 5.2 cm by its freeze 0.1 s before touchdown); the midpoint rectangle spans
+    hw + d_min / 2 = 8 cm (d_min = 0.15 - 0.05 m trust region), no constraint binds and the footstep
+    stays at its target (to 1 mm: the QP's tolerance, the footstep cost pulls it back otherwise)."""
+    gait, n = CLOSING_GAIT, CLOSING_GAIT.n_steps
+    cfg = config(step_adaptation=StepAdaptation(limits=CLOSING_LIMITS, double_support_region=region))
+    mpc = Mpc(cfg)
+    t0 = gait.duration_s - gait.step_duration_s + 0.01
+    s0 = gait.sample(t0)
+    pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0] + np.array([0.0, 0.14])  # the swing (left) side
+    moved: dict[int, np.ndarray] = {}
+    taken = 0
+    for j in range(19):  # until the closing footstep is frozen (0.1 s before its touchdown)
+        ref = gait.mpc_reference(t0 + j * PERIOD_S, cfg.problem, moved)
+        sol = mpc.solve(pos, vel, ref)
+        assert n in sol.footstep_indices
+        moved.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+        taken += mpc._steps.midpoint_knots
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+    outward = moved[n][1] - gait.footsteps_w[n][1]
+    if region == "midpoint":
+        assert taken > 0
+        assert np.abs(moved[n] - gait.footsteps_w[n]).max() < 1e-3
+    else:
+        assert taken == 0
+        assert outward > 0.03
 
 def test_footstep_limits_hold_at_every_solve_under_random_kicks() -> None:
     """Property over seeded random kicks (up to 0.8 m/s, any direction, also too strong to recover):

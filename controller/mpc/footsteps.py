@@ -38,11 +38,14 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["MOS_FEASIBILITY_MODES", "FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits",
-           "knot_layout"]
+__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "FootstepReference", "KnotLayout",
+           "StepAdaptation", "clip_to_limits", "knot_layout"]
 
 #: ``StepAdaptation.mos_feasibility``'s values.
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
+
+#: ``StepAdaptation.double_support_region``'s values.
+DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
 
 
 def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -103,6 +106,15 @@ class StepAdaptation:
             previous ZMPs diverges; v* 1.4 cm to 38 m), not the pushed step's pair, and their slack pulled
             the next footstep 74 cm back; cells survived: "off" 7/16, "relax" 9/16, "drop" 10/16 (``zmp``:
             11/16); the undisturbed 20-step walk is the same to 0.05 mm ("off" and "drop").
+        double_support_region: the ZMP support of a double-support knot with a variable foot.
+            "sliding_sole": the sole rectangle sliding from the trailing to the leading foot (module
+            docstring), one sole wide. "midpoint" (default): where it is larger, the rectangle about the
+            feet's midpoint that stays inside the two soles' hull for every footstep of the trust region
+            (``step_kernels.midpoint_regions_into``): with the feet side by side (e.g. iCub's closing stance,
+            0.15 m apart, one variable foot) hw + d_min / 2 = 8 cm across instead of the sole's 3 cm; a
+            step apart along the sole (walking at speed) the sliding sole. With the sliding sole the MPC had
+            the ZMP only +-3 cm about the closing stance's midpoint and moved the closing foot 21 cm outward
+            to stop the CoM, and iCub's last stance slipped 8-15 mm (README, MPC section).
     """
 
     limits: StepLimits
@@ -113,6 +125,7 @@ class StepAdaptation:
     mos_from_reference: bool = True
     steer_depth_m: float | None = None
     mos_feasibility: str = "drop"
+    double_support_region: str = "midpoint"
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -128,6 +141,9 @@ class StepAdaptation:
         if self.mos_feasibility not in MOS_FEASIBILITY_MODES:
             raise InvalidParameterError("mos_feasibility", self.mos_feasibility,
                                         f"one of {MOS_FEASIBILITY_MODES}")
+        if self.double_support_region not in DOUBLE_SUPPORT_REGIONS:
+            raise InvalidParameterError("double_support_region", self.double_support_region,
+                                        f"one of {DOUBLE_SUPPORT_REGIONS}")
         if not isinstance(self.mos_from_reference, bool):
             raise InvalidParameterError("mos_from_reference", self.mos_from_reference, "a bool")
 
@@ -230,8 +246,10 @@ class KnotLayout:
         f_nominal: (n_f, 2) the reference positions of the slots' footsteps (0 for empty slots) [m].
         f_target: (n_f, 2) their cost references [m].
         support_variable: (K+1,) bool, the knot's support involves a variable footstep.
+        double_support: (K+1,) bool, the knot is in double support on two distinct feet (its CoP pair).
         support_a, support_b: (K+1, 8, 2), (K+1, 8) the sliding sole at F = f_nominal (unit normals);
-            meaningful where support_variable.
+            meaningful where support_variable (``StepNumbers.pack`` turns double-support ones into the
+            midpoint rectangle where ``StepAdaptation.double_support_region`` says so).
         support_w: (K+1, n_f) weight of each slot in the knot's support centre (0 where not variable).
         cop_fixed: (K+1, 2, 2) fixed part of the knot's two CoPs [m]; cop_w: (K+1, 2, n_f) their weights.
         limit_a: (n_f, 4, 2) reach rows of each slot (stance frame axes); limit_b: (n_f, 4) [m];
@@ -243,6 +261,7 @@ class KnotLayout:
     f_nominal: np.ndarray
     f_target: np.ndarray
     support_variable: np.ndarray
+    double_support: np.ndarray
     support_a: np.ndarray
     support_b: np.ndarray
     support_w: np.ndarray
@@ -282,12 +301,13 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
         f_nominal, f_target = np.empty((n_f, 2)), np.empty((n_f, 2))
         limit_a, limit_b = np.empty((n_f, 4, 2)), np.empty((n_f, 4))
         limit_fixed, limit_w = np.empty((n_f, 2)), np.empty((n_f, n_f))
-        variable = np.empty(n_k, dtype=np.bool_)
+        variable, double = np.empty(n_k, dtype=np.bool_), np.empty(n_k, dtype=np.bool_)
         sup_a, sup_b = np.empty((n_k, 8, 2)), np.empty((n_k, 8))
         sup_w, cop_fixed, cop_w = np.empty((n_k, n_f)), np.empty((n_k, 2, 2)), np.empty((n_k, 2, n_f))
     else:
         f_nominal, f_target, limit_a, limit_b = out.f_nominal, out.f_target, out.limit_a, out.limit_b
         limit_fixed, limit_w, variable = out.limit_fixed, out.limit_w, out.support_variable
+        double = out.double_support
         sup_a, sup_b, sup_w = out.support_a, out.support_b, out.support_w
         cop_fixed, cop_w = out.cop_fixed, out.cop_w
     lim = adaptation.limits
@@ -299,8 +319,9 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
                        free, f_nominal, f_target, limit_a, limit_b, limit_fixed, limit_w)
     knot_rows(np.ascontiguousarray(t_s, dtype=float), np.ascontiguousarray(zmp_ref_w, dtype=float), xy, yaw,
               offset, slot, side_of, latest, ref.t_liftoff_s, ref.t_touchdown_s, 0.5 * ref.sole_length_m,
-              0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, cop_fixed, cop_w)
+              0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, double, cop_fixed, cop_w)
     return KnotLayout(free=free[:m], f_nominal=f_nominal, f_target=f_target, support_variable=variable,
+                      double_support=double,
                       support_a=sup_a, support_b=sup_b, support_w=sup_w, cop_fixed=cop_fixed, cop_w=cop_w,
                       limit_a=limit_a, limit_b=limit_b, limit_fixed=limit_fixed, limit_w=limit_w)
 

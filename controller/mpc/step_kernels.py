@@ -16,7 +16,8 @@ from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "footstep_table", "knot_rows", "least_violations_into", "nominal_polygons_into"]
+           "footstep_table", "knot_rows", "least_violations_into", "midpoint_regions_into",
+           "nominal_polygons_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -104,11 +105,13 @@ def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.nda
 def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.ndarray, offset: np.ndarray,
               slot: np.ndarray, side_of: np.ndarray, latest: np.ndarray, t_liftoff: np.ndarray,
               t_touchdown: np.ndarray, half_length_m: float, half_width_m: float, support_a: np.ndarray,
-              support_b: np.ndarray, support_w: np.ndarray, variable: np.ndarray, cop_fixed: np.ndarray,
-              cop_w: np.ndarray) -> None:
+              support_b: np.ndarray, support_w: np.ndarray, variable: np.ndarray, double_support: np.ndarray,
+              cop_fixed: np.ndarray, cop_w: np.ndarray) -> None:
     """Fill the per-knot arrays of a :class:`~controller.mpc.footsteps.KnotLayout` (every output is
     overwritten): the contact schedule from the footstep times, the sliding sole (8 rows) at the nominal
-    positions with its slot weights, and the BoS CoP pair (fixed part, slot weights).
+    positions with its slot weights, whether the knot is in double support on two distinct feet
+    (``double_support``; its BoS CoP pair is then the two feet) and the BoS CoP pair (fixed part, slot
+    weights).
 
     Table rows: 0, 1 the current left / right foot, 2 + j footstep j; ``xy`` nominal positions, ``yaw``,
     ``offset`` / ``slot`` (position = offset + F_slot, slot -1: fixed), ``side_of`` (0 left, 1 right),
@@ -156,6 +159,7 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
         if slot[b] >= 0:
             support_w[k, slot[b]] += beta
         variable[k] = slot[a] >= 0 or slot[b] >= 0
+        double_support[k] = not swinging and a != b
         c1 = stance if swinging else a_ds
         c2 = 2 + j_sw if swinging else b_ds
         for i in range(2):
@@ -387,22 +391,105 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
 
 
 @njit(cache=True)
+def midpoint_regions_into(double_support: np.ndarray, variable: np.ndarray, cop_fixed: np.ndarray,
+                          cop_w: np.ndarray, f_lin: np.ndarray, f_nominal: np.ndarray, zmp_ref_w: np.ndarray,
+                          max_change_m: float, half_length_m: float, half_width_m: float,
+                          support_a: np.ndarray, support_b: np.ndarray, support_w: np.ndarray) -> int:
+    """Replace the sliding sole of the double-support knots with a variable foot by the midpoint rectangle
+    where that is the larger region (``StepAdaptation.double_support_region = "midpoint"``); returns how many
+    knots took it. Every footstep the QP may return lies in the trust region |F - f_lin|_inf <= delta
+    (``max_change_m``, hard rows), so the rectangle holds for all of them:
+
+    Frame: the mean yaw psi of the two feet (their yaws are fixed), u its x axis, v its y axis. Each sole
+    (half-sizes hl, hw), turned by +-phi = +-|psi_b - psi_a| / 2 from it, contains the psi-aligned rectangle
+    of half-sizes (k hl, k hw) about its centre, k = min(1, hl / (hl cos phi + hw sin phi),
+    hw / (hl sin phi + hw cos phi)) (its corners (+-k hl, +-k hw) turned by phi stay inside). Two equal
+    aligned rectangles R at p_a, p_b = p_a + (e u + d v) span R (+) [p_a, p_b], which contains the rectangle
+    about the midpoint of half-sizes L = k hl - |e| / 2 >= 0, W = k hw + |d| / 2: its corner
+    (s_x L, s_y W) is in R + m + s (e u + d v) for s = s_y sign(d) / 2. The difference p_b - p_a is affine in
+    F with weights w_b - w_a (``cop_w`` of the knot's pair: the two feet in double support), so over the
+    trust region |e| <= |e_lin| + delta sum_s |w_bs - w_as| (|u_x| + |u_y|) =: e_max and
+    |d| >= |d_lin| - the same =: d_min (e_lin, d_lin at ``f_lin``, inside the reach limits); with L, W of
+    e_max, d_min the rectangle is inside the two soles' hull for every footstep the QP may return. Its
+    centre, the feet's midpoint, is affine in F (``support_w`` = the pair's weights / 2), its 4 edges have
+    fixed normals: written into rows 0-3 of the knot and repeated in rows 4-7. Taken where L > 0, its area
+    4 L W exceeds the sole's 4 hl hw, and it contains the ZMP reference (``zmp_ref_w`` (K+1, 2), so the
+    reference stays feasible and the moved reference stays an interior point): side by side (the closing
+    stance, side-stepping) it is wider than the sole by d_min / 2 on each side; with the feet a step apart
+    along the sole (e_max > 2 k hl) the sliding sole stays."""
+    hl, hw = half_length_m, half_width_m
+    n_f = f_lin.shape[0]
+    taken = 0
+    for k in range(double_support.size):
+        if not (double_support[k] and variable[k]):
+            continue
+        psi_a = math.atan2(support_a[k, 0, 1], support_a[k, 0, 0])  # the sliding sole's rows 0 and 4: the
+        psi_b = math.atan2(support_a[k, 4, 1], support_a[k, 4, 0])  # x axes of feet a and b
+        turn = (psi_b - psi_a + math.pi) % (2.0 * math.pi) - math.pi
+        phi = 0.5 * abs(turn)
+        cp, sp = math.cos(phi), math.sin(phi)
+        shrink = min(1.0, hl / (hl * cp + hw * sp), hw / (hl * sp + hw * cp))
+        psi = psi_a + 0.5 * turn
+        ux, uy = math.cos(psi), math.sin(psi)
+        rel_x = cop_fixed[k, 1, 0] - cop_fixed[k, 0, 0]
+        rel_y = cop_fixed[k, 1, 1] - cop_fixed[k, 0, 1]
+        mid_x = 0.5 * (cop_fixed[k, 0, 0] + cop_fixed[k, 1, 0])
+        mid_y = 0.5 * (cop_fixed[k, 0, 1] + cop_fixed[k, 1, 1])
+        moving = 0.0
+        for s in range(n_f):
+            dw = cop_w[k, 1, s] - cop_w[k, 0, s]
+            rel_x += dw * f_lin[s, 0]
+            rel_y += dw * f_lin[s, 1]
+            moving += abs(dw)
+            mw = 0.5 * (cop_w[k, 0, s] + cop_w[k, 1, s])
+            mid_x += mw * f_nominal[s, 0]
+            mid_y += mw * f_nominal[s, 1]
+        spread = max_change_m * moving * (abs(ux) + abs(uy))
+        e_max = abs(ux * rel_x + uy * rel_y) + spread
+        d_min = max(abs(-uy * rel_x + ux * rel_y) - spread, 0.0)
+        half_l, half_w = shrink * hl - 0.5 * e_max, shrink * hw + 0.5 * d_min
+        if half_l <= 0.0 or half_l * half_w <= hl * hw:
+            continue
+        zx, zy = zmp_ref_w[k, 0] - mid_x, zmp_ref_w[k, 1] - mid_y
+        if abs(ux * zx + uy * zy) > half_l or abs(-uy * zx + ux * zy) > half_w:
+            continue
+        for r in range(8):
+            sign = 1.0 if r % 2 == 0 else -1.0
+            nx, ny = (sign * ux, sign * uy) if r % 4 < 2 else (-sign * uy, sign * ux)
+            support_a[k, r, 0], support_a[k, r, 1] = nx, ny
+            support_b[k, r] = (half_l if r % 4 < 2 else half_w) + nx * mid_x + ny * mid_y
+        for s in range(n_f):
+            support_w[k, s] = 0.5 * (cop_w[k, 0, s] + cop_w[k, 1, s])
+        taken += 1
+    return taken
+
+
+@njit(cache=True)
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
                    min_cop_distance_m: float, with_bos: bool, ref_a: np.ndarray, ref_b: np.ndarray,
                    variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, bound_m: np.ndarray,
                    steer_depth_m: float, steer: np.ndarray, f_lin: np.ndarray, bos_lin: np.ndarray,
-                   sup_a: np.ndarray, sup_b: np.ndarray) -> None:
+                   sup_a: np.ndarray, sup_b: np.ndarray, midpoint: bool, double_support: np.ndarray,
+                   f_nominal: np.ndarray, zmp_ref_w: np.ndarray, max_change_m: float, half_length_m: float,
+                   half_width_m: float, support_w: np.ndarray) -> int:
     """The packing's per-solve numbers after the layout, in one call (``StepNumbers.pack``): ``f_lin``
     (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the eq. 9 expansion about
     (``xi_lin``, ``f_lin``) into ``bos_lin`` and its steering weights into ``steer``
-    (:func:`diamond_linearisations_into`; with ``with_bos``) and
-    the nominal support polygons into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`)."""
+    (:func:`diamond_linearisations_into`; with ``with_bos``), with ``midpoint`` the double-support knots'
+    midpoint rectangles about the trust region of ``f_lin`` into the layout's ``sole_a``, ``sole_b``,
+    ``support_w`` (:func:`midpoint_regions_into`; returns how many knots took one, else 0) and the
+    nominal support polygons into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     if with_bos:
         diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound_m,
                                     steer_depth_m, steer, bos_lin)
+    taken = 0
+    if midpoint:
+        taken = midpoint_regions_into(double_support, variable, cop_fixed, cop_w, f_lin, f_nominal, zmp_ref_w,
+                                      max_change_m, half_length_m, half_width_m, sole_a, sole_b, support_w)
     nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)
+    return taken
 
 
 @njit(cache=True)

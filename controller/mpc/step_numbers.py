@@ -75,6 +75,9 @@ class StepNumbers:
         #: (K, n_per) least violation v* [m] of each eq. 9 test over the reachable footsteps in the last
         #: packed QP (``StepAdaptation.mos_feasibility``; 0 where feasible, and everywhere when "off").
         self.least_violation = np.zeros_like(self.steer)
+        #: knots of the last packed QP whose double-support region is the midpoint rectangle
+        #: (``StepAdaptation.double_support_region``; ``step_kernels.midpoint_regions_into``).
+        self.midpoint_knots = 0
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -119,12 +122,17 @@ class StepNumbers:
         p[slices["mos_relax"]] = self.mos_relax.ravel()
         sup_a, sup_b = self._nominal_support
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
-        # about it and the nominal support polygons, in one compiled call
-        expansion_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, xi_lin, lay.cop_fixed,
-                       lay.cop_w, fs.bos_a_m, fs.bos_e_m, MIN_COP_DISTANCE_M, cfg.has_mos, ref.support_a,
-                       ref.support_b, lay.support_variable, lay.support_a, lay.support_b,
-                       margin_m - self.mos_relax, self._steer_depth_m,
-                       self.steer, f_lin, bos_lin, sup_a, sup_b)
+        # about it, the double-support regions about its trust region and the nominal support polygons, in
+        # one compiled call
+        ad = self.adaptation
+        self.midpoint_knots = expansion_into(
+            lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, xi_lin, lay.cop_fixed, lay.cop_w,
+            fs.bos_a_m, fs.bos_e_m, MIN_COP_DISTANCE_M, cfg.has_mos, ref.support_a, ref.support_b,
+            lay.support_variable, lay.support_a, lay.support_b, margin_m - self.mos_relax,
+            self._steer_depth_m, self.steer, f_lin, bos_lin, sup_a, sup_b,
+            ad.double_support_region == "midpoint", lay.double_support, lay.f_nominal,
+            np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m,
+            0.5 * fs.sole_length_m, 0.5 * fs.sole_width_m, lay.support_w)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
@@ -173,12 +181,14 @@ class StepNumbers:
         view = {name: p[slices[name]].reshape(shapes[name]) for name in in_p}
         n_k = self.config.horizon_knots + 1
         return KnotLayout(free=np.zeros(0, dtype=np.int64), support_variable=np.zeros(n_k, dtype=np.bool_),
+                          double_support=np.zeros(n_k, dtype=np.bool_),
                           support_a=np.zeros((n_k, 8, 2)), support_b=np.zeros((n_k, 8)), **view)
 
     def support_polygons(self) -> tuple[np.ndarray, np.ndarray]:
         """Support polygons (K+1, n_s, 2), (K+1, n_s) of the last packed reference's knots with the footsteps
         at their nominal places (as written into the QP's parameters; do not write into them): the
-        reference's where every foot is fixed, the sliding sole (8 rows, padded by repetition) elsewhere."""
+        reference's where every foot is fixed, the sliding sole or the midpoint rectangle of a double support
+        (``StepAdaptation.double_support_region``; 8 rows, padded by repetition) elsewhere."""
         return self._nominal_support
 
     def moved_support_polygons(self, f_xy_w: np.ndarray, zmp_ref_w: np.ndarray
