@@ -11,8 +11,13 @@ are fixed:
   foot b, (1 - beta) R_a (+) beta R_b translated to (1 - beta) p_a + beta p_b (Minkowski sum; with the yaws
   fixed its 8 half-planes have fixed normals and offsets affine in the foot positions). It is a subset of
   the convex hull of both soles, and beta is where the plan's ZMP reference lies between them (0 in single
-  support, 0 -> 1 across a double support): A_k (p_k - sum_s w_ks (F_s - F_s^plan)) <= b_k. Knots whose
-  feet are all fixed keep the reference's polygon (the hull in double support).
+  support, 0 -> 1 across a double support): A_k (p_k - sum_s w_ks (F_s - F_s^plan)) <= b_k. In double
+  support it is only one sole wide; with ``StepAdaptation.double_support_region = "midpoint"`` (default)
+  a double-support knot takes instead, where that is larger, the rectangle about the feet's midpoint
+  (weights 1/2, 1/2) whose half-sizes k hl - e_max / 2, k hw + d_min / 2 bound the feet's offset along
+  and across their mean yaw over the trust region, so it is inside the soles' hull for every footstep
+  the QP may return (``step_kernels.midpoint_regions_into``, packed per solve about the expansion point).
+  Knots whose feet are all fixed keep the reference's polygon (the hull in double support).
 - eq. 9 BoS of the knot's CoP pair (c1, c2), each affine in F (single support: stance CoP and the swing
   foot's touchdown; double support: both feet): the diamond is nonlinear in (c1, c2) and is linearised in
   ``controller.mpc.step_bos`` about the previous solution.
@@ -108,13 +113,15 @@ class StepAdaptation:
             11/16); the undisturbed 20-step walk is the same to 0.05 mm ("off" and "drop").
         double_support_region: the ZMP support of a double-support knot with a variable foot.
             "sliding_sole": the sole rectangle sliding from the trailing to the leading foot (module
-            docstring), one sole wide. "midpoint" (default): where it is larger, the rectangle about the
+            docstring), one sole wide. "midpoint" (default): where it is the larger, the rectangle about the
             feet's midpoint that stays inside the two soles' hull for every footstep of the trust region
-            (``step_kernels.midpoint_regions_into``): with the feet side by side (e.g. iCub's closing stance,
-            0.15 m apart, one variable foot) hw + d_min / 2 = 8 cm across instead of the sole's 3 cm; a
-            step apart along the sole (walking at speed) the sliding sole. With the sliding sole the MPC had
-            the ZMP only +-3 cm about the closing stance's midpoint and moved the closing foot 21 cm outward
-            to stop the CoM, and iCub's last stance slipped 8-15 mm (README, MPC section).
+            (``step_kernels.midpoint_regions_into``; chosen per knot and solve): with the feet side by side
+            (the closing stance, side-stepping) it is wider than the sole by d_min / 2 on each side (a 6 cm
+            sole, feet 0.15 m apart, one variable foot: 8 cm from the midpoint instead of 3 cm); a step
+            apart along the sole (walking at speed) the sliding sole stays. Measured (README, MPC
+            section): with the sliding sole the adapting MPC of a small humanoid moved the closing foot
+            21 cm outward to stop the CoM and its last stance slipped 8-15 mm; with the midpoint rectangle
+            it stays within 1 cm and the slip is that of the other stances.
     """
 
     limits: StepLimits
