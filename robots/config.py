@@ -251,9 +251,12 @@ _ICUB_COMMON = {
     "posture_joints_rad": (("l_hip_roll", 0.022), ("r_hip_roll", 0.022)),
     "level_soles": True,
     # Talos' dimensionless cadence (2.2 steps/s here) saturates iCub's ankles (24 N m pitch, 11 N m roll):
-    # 1.7 steps/s at Fr 0.02 in 0.18 m steps, on a 0.15 m track (the SRDF stance is 0.21 m wide).
+    # 1.7 steps/s at Fr 0.02 in 0.18 m steps, on a 0.15 m track (the SRDF stance is 0.21 m wide). A two-step
+    # stop: with one, the adapted 0.05 m/s side-step's CoM was 3 cm behind its plan at the last lift-off
+    # (the MPC's ZMP on the stance sole's edge in the step before) and its closing step went 21 cm out to
+    # catch it, 14.3 mm slip; with two, 4.5 mm and the closing foot in place (README, iCub rows)
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.15),
+                         step_width_m=0.15, ramp_down_steps=2),
     "min_base_height_m": 0.35,
     # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The pelvis task acts
     # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled
