@@ -405,6 +405,8 @@ def test_adaptation_needs_footsteps_and_the_diamond() -> None:
     for depth in (0.0, -0.01, float("nan")):
         with pytest.raises(InvalidParameterError, match="steer_depth_m"):
             StepAdaptation(limits=LIMITS, steer_depth_m=depth)
+    with pytest.raises(InvalidParameterError, match=r"double_support_region.*'hull'"):
+        StepAdaptation(limits=LIMITS, double_support_region="hull")
     with pytest.raises(InvalidParameterError, match="max_width_m"):
         StepLimits(max_forward_m=0.3, max_backward_m=0.1, min_width_m=0.3, max_width_m=0.2)
     with pytest.raises(InvalidParameterError, match="t_touchdown_s"):
