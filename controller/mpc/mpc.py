@@ -119,14 +119,19 @@ class Mpc:
             p[sl["term_a"]] = ref.support_a[k].ravel()
             p[sl["term_b"]] = ref.support_b[k].ravel()
         if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
-            self._steps.pack(p, sl, ref, omega, self._prev_solution, self._rollout)
+            self._steps.pack(p, sl, ref, omega, self._prev_solution, self._states)
+
+    def _states(self, zmp_w: np.ndarray) -> np.ndarray:
+        """Exact LIP states (c_x, c_y, v_x, v_y) (K+1, 4) under the ZMPs (K, 2) from the packed x0 (the QP's
+        own map, compiled), in a buffer that the next call overwrites."""
+        self._u_roll[:] = zmp_w.ravel()
+        self._roll()
+        return self._x_roll.reshape(-1, 4)
 
     def _rollout(self, zmp_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Exact LIP CoM positions and velocities (K+1, 2) under the ZMPs (K, 2) from the packed x0
-        (the QP's own map, compiled)."""
-        self._u_roll[:] = zmp_w.ravel()
-        self._roll()
-        x = self._x_roll.reshape(-1, 4)
+        (:meth:`_states`)."""
+        x = self._states(zmp_w)
         return x[:, :2].copy(), x[:, 2:].copy()
 
     def _check_reference(self, reference: MpcReference) -> None:

@@ -16,7 +16,8 @@ from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "footstep_table", "knot_rows", "least_violations_into", "nominal_polygons_into"]
+           "feasibility_into", "footstep_table", "held_zmps_into", "knot_rows", "least_violations_into",
+           "nominal_polygons_into", "relaxation_into", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -270,15 +271,16 @@ def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w
 @njit(cache=True)
 def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: np.ndarray, z: np.ndarray,
                             upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
-                            bound_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray, depth_m: float,
-                            steer: np.ndarray, work: np.ndarray) -> float:
+                            margin_m: float, relax_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray,
+                            depth_m: float, steer: np.ndarray, work: np.ndarray) -> float:
     """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
     rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``, over the
     tests whose rows are the full first-order expansion (``steer`` (K, n_per_knot) == 1: the others are
     deliberately not, :func:`diamond_linearisations_into`).
 
-    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound_m
-    (K, n_per_knot, 4) the margin less each row's relaxation, ``StepNumbers.mos_relax`` (A in CSC:
+    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound the
+    margin ``margin_m`` less each row's relaxation ``relax_m`` (K, n_per_knot, 4), ``StepNumbers.mos_relax``
+    (A in CSC:
     ``a_indptr``, ``a_indices``, ``a_nz``; knot k + 1's XCoM against the BoS of knot k + 1, then of knot k);
     ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
     n_rows = work.size
@@ -298,7 +300,7 @@ def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: n
                 continue
             for i in range(4):
                 r = (k * n_per_knot + j) * 4 + i
-                g_lin = work[r] - upper[row_start + r] - bound_m[k, j, i] + s_mos[k]
+                g_lin = work[r] - upper[row_start + r] - (margin_m - relax_m[k, j, i]) + s_mos[k]
                 err = max(err, abs(exact[e_row, i] - g_lin))
     return err
 
@@ -362,6 +364,20 @@ def adapted_supports_into(support_w: np.ndarray, f_xy_w: np.ndarray, f_nominal: 
 
 
 @njit(cache=True)
+def _pair_cops(cop_fixed: np.ndarray, cop_w: np.ndarray, knot: int, f_xy_w: np.ndarray, cop_1: np.ndarray,
+               cop_2: np.ndarray) -> None:
+    """Knot ``knot``'s CoP pair with the footsteps at ``f_xy_w`` (n_f, 2) into ``cop_1``, ``cop_2`` (2,):
+    c_i = cop_fixed[knot, i] + sum_s cop_w[knot, i, s] F_s (the sum first)."""
+    for i in range(2):
+        cx, cy = 0.0, 0.0
+        for s in range(f_xy_w.shape[0]):
+            cx += cop_w[knot, i, s] * f_xy_w[s, 0]
+            cy += cop_w[knot, i, s] * f_xy_w[s, 1]
+        cop = cop_1 if i == 0 else cop_2
+        cop[0], cop[1] = cop_fixed[knot, i, 0] + cx, cop_fixed[knot, i, 1] + cy
+
+
+@njit(cache=True)
 def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float,
                   e_m: float, min_cop_distance_m: float, xi_pts: np.ndarray, cop_1: np.ndarray,
                   cop_2: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
@@ -374,13 +390,7 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
     for n in range(rows.shape[0]):
         knot, point = (n, n) if n <= k_last else (n - k_last - 1, n - k_last)
         xi_pts[n, 0], xi_pts[n, 1] = xi[point, 0], xi[point, 1]
-        for i in range(2):
-            cx, cy = 0.0, 0.0
-            for s in range(f_xy_w.shape[0]):
-                cx += cop_w[knot, i, s] * f_xy_w[s, 0]
-                cy += cop_w[knot, i, s] * f_xy_w[s, 1]
-            cop = cop_1 if i == 0 else cop_2
-            cop[n, 0], cop[n, 1] = cop_fixed[knot, i, 0] + cx, cop_fixed[knot, i, 1] + cy
+        _pair_cops(cop_fixed, cop_w, knot, f_xy_w, cop_1[n], cop_2[n])
     diamond_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, min_cop_distance_m, rows)
     for n in range(rows.shape[0]):
         mos[n] = -max(max(rows[n, 0], rows[n, 1]), max(rows[n, 2], rows[n, 3]))
@@ -537,3 +547,74 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                                 improved = True
                 h *= 0.5
             out[k, jj] = max(v_best, 0.0)
+
+
+@njit(cache=True)
+def held_zmps_into(t_old_s: np.ndarray, t_new_s: np.ndarray, zmp_old_w: np.ndarray, out: np.ndarray) -> None:
+    """The previous solution's ZMPs shifted in time, into ``out`` (K, 2): at each new knot t_new_s[k] the ZMP
+    of the old interval holding it, i = clip(searchsorted(t_old_s, t_new_s[k], "right") - 1, 0, K - 1) (the
+    last one held; ``StepNumbers.pack``'s expansion rollout)."""
+    k_n = out.shape[0]
+    for k in range(k_n):
+        i = min(max(np.searchsorted(t_old_s, t_new_s[k], side="right") - 1, 0), k_n - 1)
+        out[k, 0], out[k, 1] = zmp_old_w[i, 0], zmp_old_w[i, 1]
+
+
+@njit(cache=True)
+def xcom_into(states: np.ndarray, omega_rps: np.ndarray, out: np.ndarray) -> None:
+    """The XCoM xi = c + c_dot / omega (``reference.bos.xcom``, Hof's extrapolated CoM) of the LIP states
+    ``states`` (K+1, 4) = (c_x, c_y, v_x, v_y) at the frequencies ``omega_rps`` (K+1,), into ``out``
+    (K+1, 2)."""
+    for k in range(out.shape[0]):
+        out[k, 0] = states[k, 0] + states[k, 2] / omega_rps[k]
+        out[k, 1] = states[k, 1] + states[k, 3] / omega_rps[k]
+
+
+@njit(cache=True)
+def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray,
+                    cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float, e_m: float,
+                    min_cop_distance_m: float, margin_m: float, from_reference: bool, relax: np.ndarray,
+                    bound: np.ndarray) -> None:
+    """The eq. 9 rows' relaxation relative to the reference (``StepAdaptation.mos_from_reference``) into
+    ``relax`` (K, n_per, 4) [m], and the rows' bounds ``bound`` = margin - relax (g_lin <= -bound):
+    relax[k - 1, jj] = max(g(xi_k) + margin, 0) for knots k = 1..K against the BoS of knot k - jj, with
+    xi = c + c_dot / omega the reference's own XCoM (``com_pos_w``, ``com_vel_w`` (K+1, 2), ``omega_rps``
+    (K+1,)) and g the exact rows (:func:`_diamond`) of the knot's CoP pair with the footsteps at ``f_xy_w``
+    (the reference's places; the pair as :func:`bos_rows_into` sums it); 0 everywhere without
+    ``from_reference``."""
+    c1, c2, g, no_jac = np.empty(2), np.empty(2), np.empty(4), np.empty((0, 6))
+    for k in range(relax.shape[0]):
+        xi_x = com_pos_w[k + 1, 0] + com_vel_w[k + 1, 0] / omega_rps[k + 1]
+        xi_y = com_pos_w[k + 1, 1] + com_vel_w[k + 1, 1] / omega_rps[k + 1]
+        for jj in range(relax.shape[1]):
+            if from_reference:
+                _pair_cops(cop_fixed, cop_w, k + 1 - jj, f_xy_w, c1, c2)
+                _diamond(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, min_cop_distance_m, 1.0, g, no_jac)
+            for r in range(4):
+                relax[k, jj, r] = max(g[r] + margin_m, 0.0) if from_reference else 0.0
+                bound[k, jj, r] = margin_m - relax[k, jj, r]
+
+
+@njit(cache=True)
+def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
+                     limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                     a_m: float, e_m: float, min_cop_distance_m: float, margin_m: float, mode: int,
+                     n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
+                     least: np.ndarray) -> None:
+    """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
+    (:func:`clip_into_limits`), each eq. 9 test's least violation v* at the rows' bounds ``bound`` (K, n_per,
+    4) into ``least`` (K, n_per) (:func:`least_violations_into`), and with ``mode`` 1 ("relax") / 2 ("drop")
+    the rows of each test with v* > 0 relaxed by v* / :data:`INACTIVE_ROW_M` in ``relax`` (K, n_per, 4),
+    their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged)."""
+    clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
+    least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
+                          min_cop_distance_m, bound, n_grid, n_refine, least)
+    if mode == 0:
+        return
+    for k in range(relax.shape[0]):
+        for jj in range(relax.shape[1]):
+            v = least[k, jj]
+            extra = v if mode == 1 else (INACTIVE_ROW_M if v > 0.0 else 0.0)
+            for r in range(4):
+                relax[k, jj, r] = relax[k, jj, r] + extra
+                bound[k, jj, r] = margin_m - relax[k, jj, r]

@@ -22,13 +22,14 @@ from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
 from controller.mpc.step_kernels import (
-    INACTIVE_ROW_M,
     adapted_supports_into,
     bos_linearisation_error,
     bos_rows_into,
-    clip_into_limits,
     expansion_into,
-    least_violations_into,
+    feasibility_into,
+    held_zmps_into,
+    relaxation_into,
+    xcom_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
@@ -45,6 +46,9 @@ LINEARISATION_CHECK_DEPTH_M = 0.05
 #: footsteps variable: 5^4 = 625 candidates, searched only where the expansion point is infeasible).
 FEASIBILITY_GRID, FEASIBILITY_REFINE = 5, 10
 
+#: ``StepAdaptation.mos_feasibility`` as ``step_kernels.feasibility_into``'s mode ("off": not called).
+_FEASIBILITY_MODE = {"report": 0, "relax": 1, "drop": 2}
+
 
 class StepNumbers:
     """The footstep part of one MPC's per-solve work (built once per :class:`controller.mpc.Mpc`)."""
@@ -60,13 +64,17 @@ class StepNumbers:
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
         self.layout: KnotLayout | None = None
         self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
-        self._views: tuple[np.ndarray, ...] = ()  # f_lin, xi_lin, bos_lin: views into p
+        self._views: tuple[np.ndarray, ...] = ()  # f_lin, xi_lin, bos_lin, mos_relax: views into p
+        self._zmp_held = np.zeros((k, 2))  # the previous solution's ZMPs at the new knots
         n_s = config.n_support_rows
         self._nominal_support = np.zeros((k + 1, n_s, 2)), np.zeros((k + 1, n_s))  # refilled by pack
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
-        self._shape = np.zeros(2)
+        self._shape = (0.0, 0.0)  # the eq. 9 diamond's (a, e) [m] of the last packed reference
+        #: (K, n_per, 4) [m] the eq. 9 rows' relaxation packed into the QP (a view into its parameters once
+        #: packed): from the reference (``StepAdaptation.mos_from_reference``) and the feasibility search
         self.mos_relax = np.zeros((k, 2 if config.mos_intersample else 1, 4))
+        self._bound = np.zeros_like(self.mos_relax)  # the rows' bounds, margin - mos_relax
         #: (K, n_per) weight of the turn of each eq. 9 test's CoP pair in the last packed QP's rows
         #: (``StepAdaptation.steer_depth_m``; 1: the exact expansion; 1 everywhere without MoS rows).
         self.steer = np.ones_like(self.mos_relax[:, :, 0])
@@ -84,48 +92,43 @@ class StepNumbers:
 
     def pack(self, p: np.ndarray, slices: dict[str, slice], ref: MpcReference, omega: np.ndarray,
              prev: MpcSolution | None,
-             rollout: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]) -> None:
+             rollout: Callable[[np.ndarray], np.ndarray]) -> None:
         """Write the footstep parameters (and the moved support polygons) into ``p``. ``rollout`` maps ZMPs
-        (K, 2) [m] to the exact LIP CoM positions and velocities (K+1, 2) from the measured state (the
-        MPC's own compiled map): it gives the XCoM expansion point."""
+        (K, 2) [m] to the exact LIP states (c_x, c_y, v_x, v_y) (K+1, 4) from the measured state (the
+        MPC's own compiled map, ``Mpc._states``): it gives the XCoM expansion point."""
         cfg, k = self.config, self.config.horizon_knots
         fs = ref.footsteps
         if self._in_params is None or self._in_params[0] is not p:
             self._in_params = p, self._layout_in(p, slices)
             shapes = footstep_param_shapes(cfg)
-            self._views = tuple(p[slices[n]].reshape(shapes[n]) for n in ("f_lin", "xi_lin", "bos_lin"))
+            names = ("f_lin", "xi_lin", "bos_lin", "mos_relax")
+            self._views = tuple(p[slices[n]].reshape(shapes[n]) for n in names)
         lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1])  # written into p
         self.layout = lay
-        f_lin, xi_lin_p, bos_lin = self._views  # written in place
+        f_lin, xi_lin, bos_lin, self.mos_relax = self._views  # written in place
         f_lin[:] = lay.f_nominal
         if prev is None:
-            xi_lin = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+            xi_lin[:] = ref.com_pos_w + ref.com_vel_w / omega[:, None]
         else:
-            done = dict(zip(prev.footstep_indices, prev.footsteps_xy_w, strict=True))
             for s, j in enumerate(lay.free.tolist()):
                 i = fs.indices[j]
-                if i in done:
-                    f_lin[s] = done[i]
-            held = np.minimum(np.maximum(np.searchsorted(prev.t_s, ref.t_s[:k], side="right") - 1, 0), k - 1)
-            pos, vel = rollout(prev.zmp[held])
-            xi_lin = pos + vel / omega[:, None]
-        xi_lin_p[:] = xi_lin
-        self._shape[:] = (fs.bos_a_m, fs.bos_e_m)
+                if i in prev.footstep_indices:
+                    f_lin[s] = prev.footsteps_xy_w[prev.footstep_indices.index(i)]
+            held_zmps_into(prev.t_s, ref.t_s, prev.zmp, self._zmp_held)
+            xcom_into(rollout(self._zmp_held), omega, xi_lin)
+        self._shape = (float(fs.bos_a_m), float(fs.bos_e_m))
         margin_m = float(p[slices["margin"]][0])
-        self.mos_relax = self._relaxation(ref, omega, margin_m)
+        self._relaxation(ref, omega, margin_m)
         if cfg.has_mos and self.adaptation.mos_feasibility != "off":
-            clip_into_limits(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, f_lin)  # as below
             self._feasibility(lay, f_lin, xi_lin, margin_m)
-        p[slices["mos_relax"]] = self.mos_relax.ravel()
         sup_a, sup_b = self._nominal_support
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
         # about it and the nominal support polygons, in one compiled call
         expansion_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, xi_lin, lay.cop_fixed,
                        lay.cop_w, fs.bos_a_m, fs.bos_e_m, MIN_COP_DISTANCE_M, cfg.has_mos, ref.support_a,
                        ref.support_b, lay.support_variable, lay.support_a, lay.support_b,
-                       margin_m - self.mos_relax, self._steer_depth_m,
-                       self.steer, f_lin, bos_lin, sup_a, sup_b)
-        self.f_lin, self.xi_lin = f_lin.copy(), xi_lin
+                       self._bound, self._steer_depth_m, self.steer, f_lin, bos_lin, sup_a, sup_b)
+        self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
                 p[slices["support_a"]] = sup_a[:k].ravel()
@@ -135,35 +138,28 @@ class StepNumbers:
                 p[slices["term_b"]] = sup_b[k].ravel()
 
     def _feasibility(self, lay: KnotLayout, f_lin: np.ndarray, xi_lin: np.ndarray, margin_m: float) -> None:
-        """``StepAdaptation.mos_feasibility``: each eq. 9 test's least violation over the reachable
-        footsteps into :attr:`least_violation` (compiled: ``step_kernels.least_violations_into``, about the
-        expansion point: ``f_lin`` inside the reach limits, ``xi_lin``), and with "relax" / "drop" the
-        rows of the tests where it is > 0 relaxed by it / switched off, in ``mos_relax``."""
-        a_m, e_m = self._shape.tolist()
-        least_violations_into(xi_lin, lay.cop_fixed, lay.cop_w, f_lin, lay.limit_fixed, lay.limit_w,
-                              lay.limit_a, lay.limit_b, a_m, e_m, MIN_COP_DISTANCE_M,
-                              np.ascontiguousarray(margin_m - self.mos_relax), FEASIBILITY_GRID,
-                              FEASIBILITY_REFINE, self.least_violation)
-        mode = self.adaptation.mos_feasibility
-        if mode == "report":
-            return
-        infeasible = self.least_violation > 0.0
-        extra = self.least_violation if mode == "relax" else np.where(infeasible, INACTIVE_ROW_M, 0.0)
-        self.mos_relax = self.mos_relax + extra[:, :, None]
+        """``StepAdaptation.mos_feasibility``: ``f_lin`` moved into the reach limits, each eq. 9 test's least
+        violation over the reachable footsteps into :attr:`least_violation` (about the expansion point:
+        ``f_lin``, ``xi_lin``), and with "relax" / "drop" the rows of the tests where it is > 0 relaxed by
+        it / switched off, in ``mos_relax`` and the rows' bounds (compiled, one call:
+        ``step_kernels.feasibility_into``)."""
+        a_m, e_m = self._shape
+        feasibility_into(xi_lin, lay.cop_fixed, lay.cop_w, f_lin, lay.limit_fixed, lay.limit_w, lay.limit_a,
+                         lay.limit_b, a_m, e_m, MIN_COP_DISTANCE_M, margin_m,
+                         _FEASIBILITY_MODE[self.adaptation.mos_feasibility], FEASIBILITY_GRID,
+                         FEASIBILITY_REFINE, self.mos_relax, self._bound, self.least_violation)
 
-    def _relaxation(self, ref: MpcReference, omega: np.ndarray, margin_m: float) -> np.ndarray:
-        """(K, n_per, 4) [m]: by how much the reference's own XCoM c + c_dot / omega is beyond each edge of
-        the BoS shrunk by ``margin_m`` at each knot k = 1..K (against its own BoS, then knot k - 1's), with
-        the footsteps at the reference's places; 0 where it is inside, and everywhere without
-        ``StepAdaptation.mos_from_reference``."""
-        k = self.config.horizon_knots
-        n_per = 2 if self.config.mos_intersample else 1
-        if not (self.adaptation.mos_from_reference and self.config.has_mos):
-            return np.zeros((k, n_per, 4))
-        xi_ref = ref.com_pos_w + ref.com_vel_w / omega[:, None]
-        beyond = self.exact_rows(xi_ref, self.layout.f_nominal) + margin_m
-        pairs = np.stack((beyond[1 : k + 1], beyond[k + 1 :]), axis=1)[:, :n_per]
-        return np.maximum(pairs, 0.0)
+    def _relaxation(self, ref: MpcReference, omega: np.ndarray, margin_m: float) -> None:
+        """Into ``mos_relax`` (K, n_per, 4) [m]: by how much the reference's own XCoM c + c_dot / omega is
+        beyond each edge of the BoS shrunk by ``margin_m`` at each knot k = 1..K (against its own BoS, then
+        knot k - 1's), with the footsteps at the reference's places; 0 where it is inside, and everywhere
+        without ``StepAdaptation.mos_from_reference``; and the rows' bounds margin - relaxation (compiled:
+        ``step_kernels.relaxation_into``)."""
+        a_m, e_m = self._shape
+        lay = self.layout
+        from_reference = self.adaptation.mos_from_reference and self.config.has_mos
+        relaxation_into(ref.com_pos_w, ref.com_vel_w, omega, lay.cop_fixed, lay.cop_w, lay.f_nominal, a_m,
+                        e_m, MIN_COP_DISTANCE_M, margin_m, from_reference, self.mos_relax, self._bound)
 
     def _layout_in(self, p: np.ndarray, slices: dict[str, slice]) -> KnotLayout:
         """A :class:`KnotLayout` whose parameter arrays are views into ``p`` (its own arrays for the rest)."""
@@ -206,7 +202,7 @@ class StepNumbers:
         :func:`controller.mpc.step_kernels.bos_rows_into`)."""
         k, lay = self.config.horizon_knots, self.layout
         mos_all = np.empty(2 * k + 1)
-        a_m, e_m = self._shape.tolist()
+        a_m, e_m = self._shape
         bos_rows_into(np.ascontiguousarray(xi, dtype=float), lay.cop_fixed, lay.cop_w,
                       np.ascontiguousarray(f_xy_w, dtype=float), a_m, e_m, MIN_COP_DISTANCE_M, self._xi_pts,
                       self._cop_1, self._cop_2, self._rows, mos_all)
@@ -225,11 +221,10 @@ class StepNumbers:
         return float(bos_linearisation_error(
             problem.a_indptr, problem.a_indices, numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
             self.config.horizon_knots, 2 if self.config.mos_intersample else 1,
-            np.ascontiguousarray(margin_m - self.mos_relax), s_mos, rows, LINEARISATION_CHECK_DEPTH_M,
-            self.steer, self._lin_work))
+            margin_m, self.mos_relax, s_mos, rows, LINEARISATION_CHECK_DEPTH_M, self.steer, self._lin_work))
 
 
-def _unused_rollout(zmp_w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _unused_rollout(zmp_w: np.ndarray) -> np.ndarray:
     raise AssertionError("warm_up packs without a previous solution: no rollout")  # pragma: no cover
 
 
@@ -237,8 +232,9 @@ def warm_up(config: MpcProblemConfig, problem: MpcProblem, numbers: QpNumbers) -
     """Compile (first run) or load from the on-disk cache every footstep kernel now, not in the first
     control period (the first solve of a walk paid for it: 0.1-0.2 s from the cache, about 30 s after a fresh
     install).
-    Runs a throwaway :class:`StepNumbers` of ``config`` through a solve's calls (pack, adapted polygons, exact
-    eq. 9 rows, linearisation error) on the reference of a default plan, with the layouts a solve passes;
+    Runs a throwaway :class:`StepNumbers` of ``config`` through a solve's calls (pack, its expansion rollout
+    from a previous solution, adapted polygons, exact eq. 9 rows, linearisation error) on the reference of a
+    default plan, with the layouts a solve passes;
     nothing of ``problem`` or ``numbers`` is written (``numbers`` is only read)."""
     from controller.mpc.from_plan import mpc_reference_from_plan
     from reference import GaitRequest, WalkerGeometry, plan
@@ -250,11 +246,14 @@ def warm_up(config: MpcProblemConfig, problem: MpcProblem, numbers: QpNumbers) -
     p[slices["margin"]] = config.mos_margin_m
     omega = ref.omega_rps(config.gravity_mps2)
     steps.pack(p, slices, ref, omega, None, _unused_rollout)
+    k = config.horizon_knots
+    # pack's expansion rollout from a previous solution (whose knot times and ZMPs are copies, writeable)
+    held_zmps_into(ref.t_s.copy(), ref.t_s, ref.zmp_w[:k].copy(), steps._zmp_held)
+    xcom_into(np.zeros((k + 1, 4)), omega, steps._views[1])
     f_xy = steps.layout.f_nominal.copy()
     steps.moved_support_polygons(f_xy, ref.zmp_w)
     xi = ref.com_pos_w + ref.com_vel_w / omega[:, None]
     rows = steps.exact_rows(xi, f_xy)
     if "mos" in problem.rows:
-        k = config.horizon_knots
         steps.linearisation_error(rows, problem, numbers, np.zeros(problem.n_var), config.mos_margin_m,
                                   np.zeros(k))
