@@ -26,6 +26,7 @@ from controller.mpc.model import project_into_polygons
 from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
+from controller.mpc.step_kernels import xcom_into
 from controller.mpc.step_numbers import StepNumbers, warm_up
 from controller.mpc.warm_start import shifted_warm_start
 from reference.bos import xcom
@@ -109,17 +110,18 @@ class Mpc:
         p[sl["zmp_ref"]] = ref.zmp_w[:k].ravel()
         p[sl["zmp_prev"]] = zmp_prev
         p[sl["margin"]] = margin
+        if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
+            self._steps.pack(p, sl, ref, omega, self._prev_solution, self._states)
+            return
         if cfg.has_zmp:
             p[sl["support_a"]] = ref.support_a[:k].ravel()
             p[sl["support_b"]] = ref.support_b[:k].ravel()
-        if cfg.has_mos and self._steps is None:
+        if cfg.has_mos:
             p[sl["bos_a"]] = ref.bos_a.ravel()
             p[sl["bos_b"]] = ref.bos_b.ravel()
         if cfg.has_terminal:
             p[sl["term_a"]] = ref.support_a[k].ravel()
             p[sl["term_b"]] = ref.support_b[k].ravel()
-        if self._steps is not None:  # footstep parameters; the moved polygons replace the reference's
-            self._steps.pack(p, sl, ref, omega, self._prev_solution, self._states)
 
     def _states(self, zmp_w: np.ndarray) -> np.ndarray:
         """Exact LIP states (c_x, c_y, v_x, v_y) (K+1, 4) under the ZMPs (K, 2) from the packed x0 (the QP's
@@ -236,22 +238,24 @@ class Mpc:
         zmp_qp = zmp
         if self.config.problem.has_zmp:
             zmp = project_into_polygons(zmp, sup_a[:k], sup_b[:k], interior[:k])
-        com_pos, com_vel = self._rollout(zmp)  # exact LIP rollout from the measured state
+        states = self._states(zmp)  # exact LIP rollout from the measured state
+        com_pos, com_vel = states[:, :2].copy(), states[:, 2:].copy()
         if steps is None:
             return diagnose(self.config, ref, omega, com_pos, com_vel, zmp, slacks, margin, res, t_start)
-        xi = xcom(com_pos, com_vel, omega, validate=False)
+        xi = np.empty((k + 1, 2))
+        xcom_into(states, omega, xi)
         mos, mos_end, rows = steps.bos_margins(xi, f_xy)
         lin_err = 0.0
         if res.ok and "mos" in self.problem.rows:  # at the QP's own XCoM (the same unless projected)
-            if zmp is not zmp_qp and not np.array_equal(zmp, zmp_qp):
+            if zmp is not zmp_qp and (zmp != zmp_qp).any():
                 rows = steps.exact_rows(xcom(*self._rollout(zmp_qp), omega, validate=False), f_xy)
             lin_err = steps.linearisation_error(rows, self.problem, self._numbers, self._z_sol, margin,
                                                 slacks["s_mos"])
-        n_free = steps.layout.free.size
+        free = steps.layout.free.tolist()
         adapted = AdaptedSteps(support_a=sup_a, support_b=sup_b, xcom_w=xi, mos_m=mos, mos_end_m=mos_end,
-                               footsteps_xy_w=f_xy[:n_free].copy(),
-                               footstep_indices=tuple(ref.footsteps.indices[j] for j in steps.layout.free),
+                               footsteps_xy_w=f_xy[: len(free)].copy(),
+                               footstep_indices=tuple(ref.footsteps.indices[j] for j in free),
                                bos_linearisation_error_m=lin_err,
-                               mos_infeasible_tests=int(np.count_nonzero(steps.least_violation)),
-                               mos_least_violation_m=float(steps.least_violation.max(initial=0.0)))
+                               mos_infeasible_tests=steps.mos_infeasible_tests,
+                               mos_least_violation_m=steps.mos_least_violation_m)
         return diagnose(self.config, ref, omega, com_pos, com_vel, zmp, slacks, margin, res, t_start, adapted)

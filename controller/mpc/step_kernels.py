@@ -269,8 +269,8 @@ def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w
 
 
 @njit(cache=True)
-def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: np.ndarray, z: np.ndarray,
-                            upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
+def bos_linearisation_error(nz_index: np.ndarray, nz_row: np.ndarray, nz_col: np.ndarray, a_nz: np.ndarray,
+                            z: np.ndarray, upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
                             margin_m: float, relax_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray,
                             depth_m: float, steer: np.ndarray, work: np.ndarray) -> float:
     """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
@@ -280,17 +280,12 @@ def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: n
 
     g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound the
     margin ``margin_m`` less each row's relaxation ``relax_m`` (K, n_per_knot, 4), ``StepNumbers.mos_relax``
-    (A in CSC:
-    ``a_indptr``, ``a_indices``, ``a_nz``; knot k + 1's XCoM against the BoS of knot k + 1, then of knot k);
-    ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
-    n_rows = work.size
+    (knot k + 1's XCoM against the BoS of knot k + 1, then of knot k). A's nonzeros ``a_nz`` in CSC order;
+    those of the MoS rows (a fixed pattern) at ``nz_index``, in CSC order, their rows from ``row_start``
+    ``nz_row`` and columns ``nz_col``; ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
     work[:] = 0.0
-    for col in range(z.size):
-        zc = z[col]
-        for idx in range(a_indptr[col], a_indptr[col + 1]):
-            r = a_indices[idx] - row_start
-            if 0 <= r < n_rows:
-                work[r] += a_nz[idx] * zc
+    for t in range(nz_index.size):
+        work[nz_row[t]] += a_nz[nz_index[t]] * z[nz_col[t]]
     err = 0.0
     for k in range(n_knots):
         for j in range(n_per_knot):
@@ -600,21 +595,26 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
                      limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                      a_m: float, e_m: float, min_cop_distance_m: float, margin_m: float, mode: int,
                      n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
-                     least: np.ndarray) -> None:
+                     least: np.ndarray) -> tuple[int, float]:
     """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
     (:func:`clip_into_limits`), each eq. 9 test's least violation v* at the rows' bounds ``bound`` (K, n_per,
     4) into ``least`` (K, n_per) (:func:`least_violations_into`), and with ``mode`` 1 ("relax") / 2 ("drop")
     the rows of each test with v* > 0 relaxed by v* / :data:`INACTIVE_ROW_M` in ``relax`` (K, n_per, 4),
-    their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged)."""
+    their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged). Returns the number of tests
+    with v* != 0 and the largest v* (0 if none)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
                           min_cop_distance_m, bound, n_grid, n_refine, least)
-    if mode == 0:
-        return
+    n_infeasible, worst = 0, 0.0
     for k in range(relax.shape[0]):
         for jj in range(relax.shape[1]):
             v = least[k, jj]
+            n_infeasible += v != 0.0
+            worst = max(worst, v)
+            if mode == 0:
+                continue
             extra = v if mode == 1 else (INACTIVE_ROW_M if v > 0.0 else 0.0)
             for r in range(4):
                 relax[k, jj, r] = relax[k, jj, r] + extra
                 bound[k, jj, r] = margin_m - relax[k, jj, r]
+    return n_infeasible, worst

@@ -62,6 +62,8 @@ class StepNumbers:
         self._xi_pts, self._cop_1, self._cop_2 = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
         self._rows = np.zeros((n, 4))
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
+        #: (problem, the nonzeros of its MoS rows: _block_nonzeros), for the linearisation error
+        self._mos_nonzeros: tuple[MpcProblem, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.layout: KnotLayout | None = None
         self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
         self._views: tuple[np.ndarray, ...] = ()  # f_lin, xi_lin, bos_lin, mos_relax: views into p
@@ -83,6 +85,8 @@ class StepNumbers:
         #: (K, n_per) least violation v* [m] of each eq. 9 test over the reachable footsteps in the last
         #: packed QP (``StepAdaptation.mos_feasibility``; 0 where feasible, and everywhere when "off").
         self.least_violation = np.zeros_like(self.steer)
+        #: the number of tests with a least violation > 0 and the largest one [m], in the last packed QP
+        self.mos_infeasible_tests, self.mos_least_violation_m = 0, 0.0
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -144,10 +148,11 @@ class StepNumbers:
         it / switched off, in ``mos_relax`` and the rows' bounds (compiled, one call:
         ``step_kernels.feasibility_into``)."""
         a_m, e_m = self._shape
-        feasibility_into(xi_lin, lay.cop_fixed, lay.cop_w, f_lin, lay.limit_fixed, lay.limit_w, lay.limit_a,
-                         lay.limit_b, a_m, e_m, MIN_COP_DISTANCE_M, margin_m,
-                         _FEASIBILITY_MODE[self.adaptation.mos_feasibility], FEASIBILITY_GRID,
-                         FEASIBILITY_REFINE, self.mos_relax, self._bound, self.least_violation)
+        n_infeasible, worst = feasibility_into(
+            xi_lin, lay.cop_fixed, lay.cop_w, f_lin, lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b,
+            a_m, e_m, MIN_COP_DISTANCE_M, margin_m, _FEASIBILITY_MODE[self.adaptation.mos_feasibility],
+            FEASIBILITY_GRID, FEASIBILITY_REFINE, self.mos_relax, self._bound, self.least_violation)
+        self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
 
     def _relaxation(self, ref: MpcReference, omega: np.ndarray, margin_m: float) -> None:
         """Into ``mos_relax`` (K, n_per, 4) [m]: by how much the reference's own XCoM c + c_dot / omega is
@@ -218,10 +223,20 @@ class StepNumbers:
         -:data:`LINEARISATION_CHECK_DEPTH_M` whose test has the exact expansion (:attr:`steer` == 1, not
         the held axis of ``StepAdaptation.steer_depth_m``; compiled:
         ``step_kernels.bos_linearisation_error``)."""
+        if self._mos_nonzeros is None or self._mos_nonzeros[0] is not problem:
+            self._mos_nonzeros = problem, *_block_nonzeros(problem, problem.rows["mos"])
         return float(bos_linearisation_error(
-            problem.a_indptr, problem.a_indices, numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
+            *self._mos_nonzeros[1:], numbers.a_nz, z, numbers.upper, problem.rows["mos"].start,
             self.config.horizon_knots, 2 if self.config.mos_intersample else 1,
             margin_m, self.mos_relax, s_mos, rows, LINEARISATION_CHECK_DEPTH_M, self.steer, self._lin_work))
+
+
+def _block_nonzeros(problem: MpcProblem, rows: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The nonzeros of A (fixed CSC pattern) in the rows ``rows``: their indices into A's nonzero values (in
+    CSC order), their rows from ``rows.start`` and their columns (int64 each)."""
+    index = np.flatnonzero((problem.a_indices >= rows.start) & (problem.a_indices < rows.stop))
+    cols = np.repeat(np.arange(problem.n_var, dtype=np.int64), np.diff(problem.a_indptr))
+    return index.astype(np.int64), problem.a_indices[index] - rows.start, cols[index]
 
 
 def _unused_rollout(zmp_w: np.ndarray) -> np.ndarray:
