@@ -28,6 +28,7 @@ are fixed:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,8 +39,8 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["MOS_FEASIBILITY_MODES", "FootstepReference", "KnotLayout", "StepAdaptation", "clip_to_limits",
-           "knot_layout"]
+__all__ = ["MOS_FEASIBILITY_MODES", "FootstepReference", "KnotLayout", "PlacementTable", "StepAdaptation",
+           "clip_to_limits", "fill_knot_layout", "knot_layout"]
 
 #: ``StepAdaptation.mos_feasibility``'s values.
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
@@ -254,16 +255,39 @@ class KnotLayout:
     limit_w: np.ndarray
 
 
+@dataclass(frozen=True)
+class PlacementTable:
+    """Work arrays of :func:`fill_knot_layout` for n footsteps and n_f slots (every entry overwritten by each
+    fill; ``step_kernels.footstep_table``'s outputs, ``knot_rows``' inputs). Rows 0, 1: the current left /
+    right foot, 2 + j: footstep j; ``xy`` (n+2, 2) nominal positions, ``yaw`` (n+2,), ``offset`` (n+2, 2) /
+    ``slot`` (n+2,) (position = offset + F_slot, slot -1: fixed), ``side_of`` (n+2,) (0 left, 1 right),
+    ``latest`` (n+1, 2) the row of each side's foot once footsteps 0..m-1 have landed, ``free`` (n_f,) the
+    footstep indices of the variables (the first m)."""
+
+    xy: np.ndarray
+    yaw: np.ndarray
+    offset: np.ndarray
+    slot: np.ndarray
+    side_of: np.ndarray
+    latest: np.ndarray
+    free: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int, n_f: int) -> PlacementTable:
+        """Uninitialised arrays for ``n`` footsteps and ``n_f`` slots."""
+        return cls(xy=np.empty((n + 2, 2)), yaw=np.empty(n + 2), offset=np.empty((n + 2, 2)),
+                   slot=np.empty(n + 2, dtype=np.int64), side_of=np.empty(n + 2, dtype=np.int64),
+                   latest=np.empty((n + 1, 2), dtype=np.int64), free=np.empty(n_f, dtype=np.int64))
+
+    @property
+    def n_footsteps(self) -> int:
+        """The number n of footsteps it holds."""
+        return self.yaw.size - 2
+
+
 def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, adaptation: StepAdaptation,
                 out: KnotLayout | None = None) -> KnotLayout:
-    """The :class:`KnotLayout` of the knots ``t_s`` (K+1,) [s] (module docstring).
-
-    Compiled: :func:`controller.mpc.step_kernels.footstep_table` (placements, variables, reach rows of
-    each slot against the foot it is placed from) and ``knot_rows`` (per knot). Contact schedule from
-    the footstep times: at time t, footstep j swings on [t_liftoff_j, t_touchdown_j)
-    (single support on the latest foot of the other side; BoS pair: that foot and footstep j), otherwise
-    both latest feet stand (double support; BoS pair: both). A knot's support applies to its interval and
-    is taken at its start, like the reference's polygons.
+    """The :class:`KnotLayout` of the knots ``t_s`` (K+1,) [s] (module docstring; :func:`fill_knot_layout`).
 
     Args:
         ref: the footsteps; t_s: knot times; zmp_ref_w: (K+1, 2) the reference ZMP (gives beta).
@@ -272,24 +296,42 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
             views into the MPC's parameter vector, so that the packing writes nothing twice); default: new
             arrays.
     """
-    n_f, n = adaptation.n_footsteps, ref.n_footsteps
-    n_k = t_s.size
-    # placement table: rows 0, 1 = the current left / right foot, rows 2 + j = footstep j
-    xy, yaw, offset = np.empty((n + 2, 2)), np.empty(n + 2), np.empty((n + 2, 2))
-    slot, side_of = np.empty(n + 2, dtype=np.int64), np.empty(n + 2, dtype=np.int64)
-    latest, free = np.empty((n + 1, 2), dtype=np.int64), np.empty(n_f, dtype=np.int64)
+    n_f, n_k = adaptation.n_footsteps, t_s.size
+    table = PlacementTable.empty(ref.n_footsteps, n_f)
     if out is None:  # the kernels overwrite every entry
-        f_nominal, f_target = np.empty((n_f, 2)), np.empty((n_f, 2))
-        limit_a, limit_b = np.empty((n_f, 4, 2)), np.empty((n_f, 4))
-        limit_fixed, limit_w = np.empty((n_f, 2)), np.empty((n_f, n_f))
-        variable = np.empty(n_k, dtype=np.bool_)
-        sup_a, sup_b = np.empty((n_k, 8, 2)), np.empty((n_k, 8))
-        sup_w, cop_fixed, cop_w = np.empty((n_k, n_f)), np.empty((n_k, 2, 2)), np.empty((n_k, 2, n_f))
-    else:
-        f_nominal, f_target, limit_a, limit_b = out.f_nominal, out.f_target, out.limit_a, out.limit_b
-        limit_fixed, limit_w, variable = out.limit_fixed, out.limit_w, out.support_variable
-        sup_a, sup_b, sup_w = out.support_a, out.support_b, out.support_w
-        cop_fixed, cop_w = out.cop_fixed, out.cop_w
+        out = KnotLayout(free=table.free, f_nominal=np.empty((n_f, 2)), f_target=np.empty((n_f, 2)),
+                         support_variable=np.empty(n_k, dtype=np.bool_), support_a=np.empty((n_k, 8, 2)),
+                         support_b=np.empty((n_k, 8)), support_w=np.empty((n_k, n_f)),
+                         cop_fixed=np.empty((n_k, 2, 2)), cop_w=np.empty((n_k, 2, n_f)),
+                         limit_a=np.empty((n_f, 4, 2)), limit_b=np.empty((n_f, 4)),
+                         limit_fixed=np.empty((n_f, 2)), limit_w=np.empty((n_f, n_f)))
+    m = fill_knot_layout(ref, t_s, zmp_ref_w, adaptation, out, table)
+    return dataclasses.replace(out, free=table.free[:m])
+
+
+def fill_knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray,
+                     adaptation: StepAdaptation, out: KnotLayout, table: PlacementTable) -> int:
+    """Refill the arrays of ``out`` (a layout of the same K and n_f; all but ``free``) and ``table`` (of
+    ``ref``'s n footsteps) for the knots ``t_s`` (K+1,) [s]; returns the number m of variables, whose
+    footstep indices are ``table.free[:m]`` (:func:`knot_layout` makes the :class:`KnotLayout`; the MPC's
+    packing keeps one per m, sharing these arrays).
+
+    Compiled: :func:`controller.mpc.step_kernels.footstep_table` (placements, variables, reach rows of
+    each slot against the foot it is placed from) and ``knot_rows`` (per knot). Contact schedule from
+    the footstep times: at time t, footstep j swings on [t_liftoff_j, t_touchdown_j)
+    (single support on the latest foot of the other side; BoS pair: that foot and footstep j), otherwise
+    both latest feet stand (double support; BoS pair: both). A knot's support applies to its interval and
+    is taken at its start, like the reference's polygons.
+    """
+    if table.n_footsteps != ref.n_footsteps or table.free.size != adaptation.n_footsteps:
+        raise InvalidParameterError("table", f"{table.n_footsteps} footsteps, {table.free.size} slots",
+                                    f"{ref.n_footsteps} footsteps, {adaptation.n_footsteps} slots")
+    xy, yaw, offset, slot, side_of = table.xy, table.yaw, table.offset, table.slot, table.side_of
+    latest, free = table.latest, table.free
+    f_nominal, f_target, limit_a, limit_b = out.f_nominal, out.f_target, out.limit_a, out.limit_b
+    limit_fixed, limit_w, variable = out.limit_fixed, out.limit_w, out.support_variable
+    sup_a, sup_b, sup_w = out.support_a, out.support_b, out.support_w
+    cop_fixed, cop_w = out.cop_fixed, out.cop_w
     lim = adaptation.limits
     numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
                         lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])
@@ -300,9 +342,7 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
     knot_rows(np.ascontiguousarray(t_s, dtype=float), np.ascontiguousarray(zmp_ref_w, dtype=float), xy, yaw,
               offset, slot, side_of, latest, ref.t_liftoff_s, ref.t_touchdown_s, 0.5 * ref.sole_length_m,
               0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, cop_fixed, cop_w)
-    return KnotLayout(free=free[:m], f_nominal=f_nominal, f_target=f_target, support_variable=variable,
-                      support_a=sup_a, support_b=sup_b, support_w=sup_w, cop_fixed=cop_fixed, cop_w=cop_w,
-                      limit_a=limit_a, limit_b=limit_b, limit_fixed=limit_fixed, limit_w=limit_w)
+    return int(m)
 
 
 def clip_to_limits(layout: KnotLayout, f_xy_w: np.ndarray) -> np.ndarray:

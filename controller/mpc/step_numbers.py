@@ -10,13 +10,14 @@ re-linearised every control period.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
 
 from controller.mpc.backends.base import QpNumbers
 from controller.mpc.config import MpcProblemConfig
-from controller.mpc.footsteps import KnotLayout, knot_layout
+from controller.mpc.footsteps import KnotLayout, PlacementTable, fill_knot_layout
 from controller.mpc.problem import MpcProblem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
@@ -66,6 +67,10 @@ class StepNumbers:
         self._mos_nonzeros: tuple[MpcProblem, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.layout: KnotLayout | None = None
         self._in_params: tuple[np.ndarray, KnotLayout] | None = None  # (p, the layout written into it)
+        #: the placement table of the last packed reference's footsteps and, for each number m of variables,
+        #: the layout of the arrays in p with its free footsteps table.free[:m] (refilled by each pack)
+        self._table: PlacementTable | None = None
+        self._layouts: tuple[KnotLayout, ...] = ()
         self._views: tuple[np.ndarray, ...] = ()  # f_lin, xi_lin, bos_lin, mos_relax: views into p
         self._zmp_held = np.zeros((k, 2))  # the previous solution's ZMPs at the new knots
         n_s = config.n_support_rows
@@ -107,7 +112,15 @@ class StepNumbers:
             shapes = footstep_param_shapes(cfg)
             names = ("f_lin", "xi_lin", "bos_lin", "mos_relax")
             self._views = tuple(p[slices[n]].reshape(shapes[n]) for n in names)
-        lay = knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1])  # written into p
+            self._table = None
+        if self._table is None or self._table.n_footsteps != fs.n_footsteps:
+            n_f = self.adaptation.n_footsteps
+            self._table = PlacementTable.empty(fs.n_footsteps, n_f)
+            self._layouts = tuple(dataclasses.replace(self._in_params[1], free=self._table.free[:m])
+                                  for m in range(n_f + 1))
+        # the layout, written into p
+        lay = self._layouts[fill_knot_layout(fs, ref.t_s, ref.zmp_w, self.adaptation, self._in_params[1],
+                                             self._table)]
         self.layout = lay
         f_lin, xi_lin, bos_lin, self.mos_relax = self._views  # written in place
         f_lin[:] = lay.f_nominal
