@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controller.mpc.step_kernels import clip_into_limits, footstep_table, knot_rows
+from controller.mpc.step_kernels import clip_into_limits, layout_into
 from reference.errors import InvalidParameterError
 from reference.request import SIDES
 from reference.step_limits import StepLimits
@@ -316,8 +316,9 @@ def fill_knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndar
     footstep indices are ``table.free[:m]`` (:func:`knot_layout` makes the :class:`KnotLayout`; the MPC's
     packing keeps one per m, sharing these arrays).
 
-    Compiled: :func:`controller.mpc.step_kernels.footstep_table` (placements, variables, reach rows of
-    each slot against the foot it is placed from) and ``knot_rows`` (per knot). Contact schedule from
+    Compiled, one call (``step_kernels.layout_into``): :func:`controller.mpc.step_kernels.footstep_table`
+    (placements, variables, reach rows of each slot against the foot it is placed from) and ``knot_rows``
+    (per knot). Contact schedule from
     the footstep times: at time t, footstep j swings on [t_liftoff_j, t_touchdown_j)
     (single support on the latest foot of the other side; BoS pair: that foot and footstep j), otherwise
     both latest feet stand (double support; BoS pair: both). A knot's support applies to its interval and
@@ -326,22 +327,16 @@ def fill_knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndar
     if table.n_footsteps != ref.n_footsteps or table.free.size != adaptation.n_footsteps:
         raise InvalidParameterError("table", f"{table.n_footsteps} footsteps, {table.free.size} slots",
                                     f"{ref.n_footsteps} footsteps, {adaptation.n_footsteps} slots")
-    xy, yaw, offset, slot, side_of = table.xy, table.yaw, table.offset, table.slot, table.side_of
-    latest, free = table.latest, table.free
-    f_nominal, f_target, limit_a, limit_b = out.f_nominal, out.f_target, out.limit_a, out.limit_b
-    limit_fixed, limit_w, variable = out.limit_fixed, out.limit_w, out.support_variable
-    sup_a, sup_b, sup_w = out.support_a, out.support_b, out.support_w
-    cop_fixed, cop_w = out.cop_fixed, out.cop_w
-    lim = adaptation.limits
+    tab, lim = table, adaptation.limits
     numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
                         lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])
-    m = footstep_table(ref.feet_xy_w, ref.feet_yaw_rad, ref.xy_w, ref.yaw_rad, ref.side_index,
-                       ref.t_touchdown_s, ref.frozen, ref.target_xy_w, float(t_s[0]),
-                       adaptation.min_time_to_touchdown_s, numbers, xy, yaw, offset, slot, side_of, latest,
-                       free, f_nominal, f_target, limit_a, limit_b, limit_fixed, limit_w)
-    knot_rows(np.ascontiguousarray(t_s, dtype=float), np.ascontiguousarray(zmp_ref_w, dtype=float), xy, yaw,
-              offset, slot, side_of, latest, ref.t_liftoff_s, ref.t_touchdown_s, 0.5 * ref.sole_length_m,
-              0.5 * ref.sole_width_m, sup_a, sup_b, sup_w, variable, cop_fixed, cop_w)
+    m = layout_into(ref.feet_xy_w, ref.feet_yaw_rad, ref.xy_w, ref.yaw_rad, ref.side_index, ref.t_liftoff_s,
+                    ref.t_touchdown_s, ref.frozen, ref.target_xy_w, adaptation.min_time_to_touchdown_s,
+                    numbers, np.ascontiguousarray(t_s, dtype=float),
+                    np.ascontiguousarray(zmp_ref_w, dtype=float), tab.xy, tab.yaw, tab.offset, tab.slot,
+                    tab.side_of, tab.latest, tab.free, out.f_nominal, out.f_target, out.limit_a, out.limit_b,
+                    out.limit_fixed, out.limit_w, out.support_a, out.support_b, out.support_w,
+                    out.support_variable, out.cop_fixed, out.cop_w)
     return int(m)
 
 

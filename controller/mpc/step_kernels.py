@@ -16,7 +16,8 @@ from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "feasibility_into", "footstep_table", "held_zmps_into", "knot_rows", "least_violations_into",
+           "feasibility_into", "footstep_table", "held_zmps_into", "knot_rows", "layout_into",
+           "least_violations_into",
            "nominal_polygons_into", "relaxation_into", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
@@ -164,6 +165,27 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
             cop_fixed[k, i, 0], cop_fixed[k, i, 1] = offset[row, 0], offset[row, 1]
             if slot[row] >= 0:
                 cop_w[k, i, slot[row]] = 1.0
+
+
+@njit(cache=True)
+def layout_into(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarray, yaw_rad: np.ndarray,
+                side: np.ndarray, t_liftoff: np.ndarray, t_touchdown: np.ndarray, frozen: np.ndarray,
+                target_xy_w: np.ndarray, min_time_to_touchdown_s: float, limits: np.ndarray, t_s: np.ndarray,
+                zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.ndarray, offset: np.ndarray, slot: np.ndarray,
+                side_of: np.ndarray, latest: np.ndarray, free: np.ndarray, f_nominal: np.ndarray,
+                f_target: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray, limit_fixed: np.ndarray,
+                limit_w: np.ndarray, support_a: np.ndarray, support_b: np.ndarray, support_w: np.ndarray,
+                variable: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray) -> int:
+    """A :class:`~controller.mpc.footsteps.KnotLayout` in one call (``footsteps.fill_knot_layout``): the
+    placement table and the slots' reach rows (:func:`footstep_table`, at the first knot's time t_s[0]),
+    then the per-knot rows (:func:`knot_rows`, with the sole's half length and width ``limits[5:7] / 2``);
+    returns the number m of variables."""
+    m = footstep_table(feet_xy_w, feet_yaw_rad, xy_w, yaw_rad, side, t_touchdown, frozen, target_xy_w,
+                       t_s[0], min_time_to_touchdown_s, limits, xy, yaw, offset, slot, side_of, latest, free,
+                       f_nominal, f_target, limit_a, limit_b, limit_fixed, limit_w)
+    knot_rows(t_s, zmp_ref_w, xy, yaw, offset, slot, side_of, latest, t_liftoff, t_touchdown, 0.5 * limits[5],
+              0.5 * limits[6], support_a, support_b, support_w, variable, cop_fixed, cop_w)
+    return m
 
 
 @njit(cache=True)
