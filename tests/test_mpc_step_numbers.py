@@ -24,7 +24,7 @@ from controller.mpc.diagnosis import halfplane_margin
 from controller.mpc.footsteps import clip_to_limits
 from controller.mpc.model import lip_flow, lip_rollout, project_into_polygons
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M, diamond_distances, diamond_linearisation
-from controller.mpc.step_kernels import diamond_linearisations_into
+from controller.mpc.step_kernels import INACTIVE_ROW_M, diamond_linearisations_into
 from reference import StepLimits
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
@@ -224,6 +224,20 @@ def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolut
     np.testing.assert_allclose(sol.mos_m, mos[: k + 1], rtol=0, atol=TOL_M)
     np.testing.assert_allclose(sol.mos_interval_m, np.minimum(mos[:k], mos[k + 1 :]), rtol=0, atol=TOL_M)
     np.testing.assert_array_equal(sol.footsteps_xy_w, f_xy[: lay.free.size])
+    # the packed relaxation (StepAdaptation.mos_from_reference): the reference's own XCoM against the BoS of
+    # the footsteps at their nominal places, beyond the margin; plus "drop"'s offset on the tests that the
+    # feasibility search found infeasible (v* > 0: the count and the largest v* reported)
+    assert cfg.step_adaptation.mos_from_reference and cfg.step_adaptation.mos_feasibility == "drop"
+    cops_nom = lay.cop_fixed + lay.cop_w @ lay.f_nominal
+    xi_ref = ref.com_pos_w + ref.com_vel_w / omega[:, None]
+    g_ref = np.asarray(ROWS(np.vstack([xi_ref, xi_ref[1:]]).T, cops_nom[knots, 0].T, cops_nom[knots, 1].T,
+                            GAIT.bos_a_m, GAIT.bos_e_m)).T
+    relax = np.maximum(np.stack((g_ref[1 : k + 1], g_ref[k + 1 :]), axis=1) + p[sl["margin"]][0], 0.0)
+    least = mpc._steps.least_violation
+    relax += np.where(least > 0.0, INACTIVE_ROW_M, 0.0)[:, :, None]
+    np.testing.assert_allclose(p[sl["mos_relax"]].reshape(k, 2, 4), relax, rtol=0, atol=TOL_M)
+    assert sol.mos_infeasible_tests == np.count_nonzero(least)
+    assert sol.mos_least_violation_m == least.max(initial=0.0)
 
 
 @pytest.mark.parametrize("kick_mps", [(0.0, 0.0), (0.0, -0.5)], ids=["walk", "lateral-kick"])
