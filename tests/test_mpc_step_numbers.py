@@ -284,8 +284,7 @@ def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
     from reference import GaitRequest, WalkerGeometry, plan
 
     kernels = (sk.layout_into, sk.expansion_into, sk.adapted_supports_into, sk.bos_rows_into,
-               sk.bos_linearisation_error, sk.feasibility_into, sk.relaxation_into, sk.held_zmps_into,
-               sk.xcom_into)
+               sk.bos_linearisation_error, sk.held_zmps_into, sk.xcom_into)
     mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT)))
     built = [list(kernel.signatures) for kernel in kernels]
     assert all(built)

@@ -415,21 +415,38 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
 
 @njit(cache=True)
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                   com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray, f_nominal: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
-                   min_cop_distance_m: float, with_bos: bool, ref_a: np.ndarray, ref_b: np.ndarray,
-                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, bound_m: np.ndarray,
-                   steer_depth_m: float, steer: np.ndarray, f_lin: np.ndarray, bos_lin: np.ndarray,
-                   sup_a: np.ndarray, sup_b: np.ndarray) -> None:
-    """The packing's per-solve numbers after the layout, in one call (``StepNumbers.pack``): ``f_lin``
-    (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the eq. 9 expansion about
-    (``xi_lin``, ``f_lin``) into ``bos_lin`` and its steering weights into ``steer``
-    (:func:`diamond_linearisations_into`; with ``with_bos``) and
-    the nominal support polygons into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`)."""
+                   min_cop_distance_m: float, margin_m: float, with_bos: bool, from_reference: bool,
+                   feasibility_mode: int, n_grid: int, n_refine: int, ref_a: np.ndarray, ref_b: np.ndarray,
+                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, steer_depth_m: float,
+                   relax: np.ndarray, bound: np.ndarray, least: np.ndarray, steer: np.ndarray,
+                   f_lin: np.ndarray, bos_lin: np.ndarray, sup_a: np.ndarray,
+                   sup_b: np.ndarray) -> tuple[int, float]:
+    """The packing's per-solve numbers after the layout and the expansion point, in one call
+    (``StepNumbers.pack``): the eq. 9 rows' relaxation relative to the reference and their bounds into
+    ``relax``, ``bound`` (:func:`relaxation_into`, with ``from_reference``: the reference's
+    ``com_pos_w``, ``com_vel_w``, ``omega_rps``, footsteps at ``f_nominal``); with ``feasibility_mode`` >= 0
+    (``StepAdaptation.mos_feasibility``: 0 "report", 1 "relax", 2 "drop"; -1 "off") the feasibility search
+    about (``xi_lin``, ``f_lin``) and its row update (:func:`feasibility_into`, into ``least``, ``relax``,
+    ``bound``); ``f_lin`` (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the
+    eq. 9 expansion about (``xi_lin``, ``f_lin``) at the bounds into ``bos_lin`` and its steering weights
+    into ``steer`` (:func:`diamond_linearisations_into`; with ``with_bos``) and the nominal support polygons
+    into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`). Returns the feasibility search's number of
+    infeasible tests and largest least violation (0, 0.0 without it)."""
+    relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m,
+                    min_cop_distance_m, margin_m, from_reference, relax, bound)
+    n_infeasible, worst = 0, 0.0
+    if feasibility_mode >= 0:
+        n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,
+                                               limit_a, limit_b, a_m, e_m, min_cop_distance_m, margin_m,
+                                               feasibility_mode, n_grid, n_refine, relax, bound, least)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     if with_bos:
-        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound_m,
+        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound,
                                     steer_depth_m, steer, bos_lin)
     nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)
+    return n_infeasible, worst
 
 
 @njit(cache=True)

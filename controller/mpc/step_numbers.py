@@ -27,9 +27,7 @@ from controller.mpc.step_kernels import (
     bos_linearisation_error,
     bos_rows_into,
     expansion_into,
-    feasibility_into,
     held_zmps_into,
-    relaxation_into,
     xcom_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
@@ -47,8 +45,8 @@ LINEARISATION_CHECK_DEPTH_M = 0.05
 #: footsteps variable: 5^4 = 625 candidates, searched only where the expansion point is infeasible).
 FEASIBILITY_GRID, FEASIBILITY_REFINE = 5, 10
 
-#: ``StepAdaptation.mos_feasibility`` as ``step_kernels.feasibility_into``'s mode ("off": not called).
-_FEASIBILITY_MODE = {"report": 0, "relax": 1, "drop": 2}
+#: ``StepAdaptation.mos_feasibility`` as ``step_kernels.expansion_into``'s mode (-1: no search).
+_FEASIBILITY_MODE = {"off": -1, "report": 0, "relax": 1, "drop": 2}
 
 
 class StepNumbers:
@@ -133,18 +131,24 @@ class StepNumbers:
                     f_lin[s] = prev.footsteps_xy_w[prev.footstep_indices.index(i)]
             held_zmps_into(prev.t_s, ref.t_s, prev.zmp, self._zmp_held)
             xcom_into(rollout(self._zmp_held), omega, xi_lin)
-        self._shape = (float(fs.bos_a_m), float(fs.bos_e_m))
-        margin_m = float(p[slices["margin"]][0])
-        self._relaxation(ref, omega, margin_m)
-        if cfg.has_mos and self.adaptation.mos_feasibility != "off":
-            self._feasibility(lay, f_lin, xi_lin, margin_m)
-        sup_a, sup_b = self._nominal_support
+        a_m, e_m = self._shape = (float(fs.bos_a_m), float(fs.bos_e_m))
+        # in one compiled call: the eq. 9 rows' relaxation relative to the reference (by how much the
+        # reference's own XCoM c + c_dot / omega is beyond each edge of the BoS shrunk by the margin,
+        # footsteps at the reference's places: StepAdaptation.mos_from_reference) and their bounds; the
+        # feasibility search (StepAdaptation.mos_feasibility: each test's least violation over the reachable
+        # footsteps about the expansion point, the rows of the infeasible ones relaxed by it / switched off);
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
-        # about it and the nominal support polygons, in one compiled call
-        expansion_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, xi_lin, lay.cop_fixed,
-                       lay.cop_w, fs.bos_a_m, fs.bos_e_m, MIN_COP_DISTANCE_M, cfg.has_mos, ref.support_a,
-                       ref.support_b, lay.support_variable, lay.support_a, lay.support_b,
-                       self._bound, self._steer_depth_m, self.steer, f_lin, bos_lin, sup_a, sup_b)
+        # about it and the nominal support polygons
+        sup_a, sup_b = self._nominal_support
+        feasibility = _FEASIBILITY_MODE[self.adaptation.mos_feasibility] if cfg.has_mos else -1
+        n_infeasible, worst = expansion_into(
+            lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, ref.com_pos_w, ref.com_vel_w, omega,
+            lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, MIN_COP_DISTANCE_M,
+            float(p[slices["margin"]][0]), cfg.has_mos, self.adaptation.mos_from_reference and cfg.has_mos,
+            feasibility, FEASIBILITY_GRID, FEASIBILITY_REFINE, ref.support_a, ref.support_b,
+            lay.support_variable, lay.support_a, lay.support_b, self._steer_depth_m, self.mos_relax,
+            self._bound, self.least_violation, self.steer, f_lin, bos_lin, sup_a, sup_b)
+        self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:
             if cfg.has_zmp:
@@ -153,31 +157,6 @@ class StepNumbers:
             if cfg.has_terminal:
                 p[slices["term_a"]] = sup_a[k].ravel()
                 p[slices["term_b"]] = sup_b[k].ravel()
-
-    def _feasibility(self, lay: KnotLayout, f_lin: np.ndarray, xi_lin: np.ndarray, margin_m: float) -> None:
-        """``StepAdaptation.mos_feasibility``: ``f_lin`` moved into the reach limits, each eq. 9 test's least
-        violation over the reachable footsteps into :attr:`least_violation` (about the expansion point:
-        ``f_lin``, ``xi_lin``), and with "relax" / "drop" the rows of the tests where it is > 0 relaxed by
-        it / switched off, in ``mos_relax`` and the rows' bounds (compiled, one call:
-        ``step_kernels.feasibility_into``)."""
-        a_m, e_m = self._shape
-        n_infeasible, worst = feasibility_into(
-            xi_lin, lay.cop_fixed, lay.cop_w, f_lin, lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b,
-            a_m, e_m, MIN_COP_DISTANCE_M, margin_m, _FEASIBILITY_MODE[self.adaptation.mos_feasibility],
-            FEASIBILITY_GRID, FEASIBILITY_REFINE, self.mos_relax, self._bound, self.least_violation)
-        self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
-
-    def _relaxation(self, ref: MpcReference, omega: np.ndarray, margin_m: float) -> None:
-        """Into ``mos_relax`` (K, n_per, 4) [m]: by how much the reference's own XCoM c + c_dot / omega is
-        beyond each edge of the BoS shrunk by ``margin_m`` at each knot k = 1..K (against its own BoS, then
-        knot k - 1's), with the footsteps at the reference's places; 0 where it is inside, and everywhere
-        without ``StepAdaptation.mos_from_reference``; and the rows' bounds margin - relaxation (compiled:
-        ``step_kernels.relaxation_into``)."""
-        a_m, e_m = self._shape
-        lay = self.layout
-        from_reference = self.adaptation.mos_from_reference and self.config.has_mos
-        relaxation_into(ref.com_pos_w, ref.com_vel_w, omega, lay.cop_fixed, lay.cop_w, lay.f_nominal, a_m,
-                        e_m, MIN_COP_DISTANCE_M, margin_m, from_reference, self.mos_relax, self._bound)
 
     def _layout_in(self, p: np.ndarray, slices: dict[str, slice]) -> KnotLayout:
         """A :class:`KnotLayout` whose parameter arrays are views into ``p`` (its own arrays for the rest)."""
