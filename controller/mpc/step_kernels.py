@@ -1,5 +1,6 @@
 """Compiled (numba) loops of the footstep variables' per-solve work: the layout
-(``controller.mpc.footsteps.knot_layout``), the exact eq. 9 rows and the linearisation check of the report
+(``controller.mpc.footsteps.fill_knot_layout``), the packing's expansion point (held ZMPs, XCoM), eq. 9
+relaxation, feasibility search and expansion, the exact eq. 9 rows and the linearisation check of the report
 (``controller.mpc.step_numbers``).
 
 One pass over the K+1 knots instead of some fifty small numpy calls (which cost more in call overhead
@@ -17,8 +18,7 @@ from numba import njit
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
            "feasibility_into", "footstep_table", "held_zmps_into", "knot_rows", "layout_into",
-           "least_violations_into",
-           "nominal_polygons_into", "relaxation_into", "xcom_into"]
+           "least_violations_into", "nominal_polygons_into", "relaxation_into", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
