@@ -23,7 +23,7 @@ from controller.mpc import (
     MpcSolverConfig,
     StepAdaptation,
 )
-from controller.mpc.footsteps import knot_layout
+from controller.mpc.footsteps import PlacementTable, fill_knot_layout, knot_layout
 from controller.mpc.model import lip_flow
 from controller.mpc.step_bos import diamond_distances, diamond_linearisation, diamond_rows
 from reference import StepLimits, bos_halfplanes_from_cops, convex_hull, halfplanes_to_polygon
@@ -151,6 +151,39 @@ def test_sliding_sole_is_the_minkowski_mix_inside_the_hull() -> None:
         normals = np.stack([h_edges[:, 1], -h_edges[:, 0]], axis=1)
         assert np.all(np.einsum("ej,vj->ve", normals, poly) <= np.sum(normals * hull, axis=1) + 1e-9)
         assert lay.support_w[2, 0] == pytest.approx(beta_want)  # slot 0 is the leading foot (0.5, 0.1)
+
+
+def test_a_layout_refilled_in_place_equals_a_fresh_one() -> None:
+    """``fill_knot_layout`` (the MPC's packing keeps the layout's arrays and the placement table between
+    solves) overwrites every entry: refilled for the references of the LIP walk one after another, starting
+    from arrays of NaN (the footstep count and the number of variables changing on the way: every third
+    reference with all but its last footstep frozen), each layout
+    equals a fresh ``knot_layout`` exactly; a table of another footstep count is refused, naming it."""
+    cfg = MpcProblemConfig(step_adaptation=ADAPT)
+    ref = GAIT.mpc_reference(0.0, cfg)
+    out = knot_layout(ref.footsteps, ref.t_s, ref.zmp_w, ADAPT)
+    for f in dataclasses.fields(out):  # free: the table's (below)
+        arr = getattr(out, f.name)
+        arr[...] = {np.dtype(np.bool_): True, np.dtype(np.int64): -7}.get(arr.dtype, np.nan)
+    table, counts, variables = None, set(), set()
+    for j, t in enumerate(np.arange(0.0, GAIT.duration_s - 1.0, 0.23)):
+        fs = GAIT.mpc_reference(float(t), cfg).footsteps
+        if j % 3 == 2:  # all but the last footstep frozen: at most one variable
+            fs = fs.with_targets(fs.target_xy_w, np.arange(fs.n_footsteps) < fs.n_footsteps - 1)
+        ref = GAIT.mpc_reference(float(t), cfg).with_footsteps(fs)
+        if table is None or table.n_footsteps != fs.n_footsteps:
+            table = PlacementTable.empty(fs.n_footsteps, ADAPT.n_footsteps)
+            table.xy[...] = np.nan
+        m = fill_knot_layout(fs, ref.t_s, ref.zmp_w, ADAPT, out, table)
+        fresh = knot_layout(fs, ref.t_s, ref.zmp_w, ADAPT)
+        for f in dataclasses.fields(out):
+            got = table.free[:m] if f.name == "free" else getattr(out, f.name)
+            assert np.array_equal(got, getattr(fresh, f.name)), (t, f.name)
+        counts.add(fs.n_footsteps)
+        variables.add(m)
+    assert len(counts) > 1 and len(variables) > 1  # both changed on the way
+    with pytest.raises(InvalidParameterError, match="table"):
+        fill_knot_layout(fs, ref.t_s, ref.zmp_w, ADAPT, out, PlacementTable.empty(fs.n_footsteps + 1, 2))
 
 
 def sole_corners(center: np.ndarray, yaw: float) -> np.ndarray:
