@@ -1,5 +1,6 @@
 """Compiled (numba) loops of the footstep variables' per-solve work: the layout
-(``controller.mpc.footsteps.knot_layout``), the exact eq. 9 rows and the linearisation check of the report
+(``controller.mpc.footsteps.fill_knot_layout``), the packing's expansion point (held ZMPs, XCoM), eq. 9
+relaxation, feasibility search and expansion, the exact eq. 9 rows and the linearisation check of the report
 (``controller.mpc.step_numbers``).
 
 One pass over the K+1 knots instead of some fifty small numpy calls (which cost more in call overhead
@@ -16,8 +17,9 @@ from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "footstep_table", "knot_rows", "least_violations_into", "midpoint_regions_into",
-           "nominal_polygons_into"]
+           "feasibility_into", "footstep_table", "held_zmps_into", "knot_rows", "layout_into",
+           "least_violations_into", "midpoint_regions_into", "nominal_polygons_into", "relaxation_into",
+           "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -170,6 +172,28 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
 
 
 @njit(cache=True)
+def layout_into(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarray, yaw_rad: np.ndarray,
+                side: np.ndarray, t_liftoff: np.ndarray, t_touchdown: np.ndarray, frozen: np.ndarray,
+                target_xy_w: np.ndarray, min_time_to_touchdown_s: float, limits: np.ndarray, t_s: np.ndarray,
+                zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.ndarray, offset: np.ndarray, slot: np.ndarray,
+                side_of: np.ndarray, latest: np.ndarray, free: np.ndarray, f_nominal: np.ndarray,
+                f_target: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray, limit_fixed: np.ndarray,
+                limit_w: np.ndarray, support_a: np.ndarray, support_b: np.ndarray, support_w: np.ndarray,
+                variable: np.ndarray, double_support: np.ndarray, cop_fixed: np.ndarray,
+                cop_w: np.ndarray) -> int:
+    """A :class:`~controller.mpc.footsteps.KnotLayout` in one call (``footsteps.fill_knot_layout``): the
+    placement table and the slots' reach rows (:func:`footstep_table`, at the first knot's time t_s[0]),
+    then the per-knot rows (:func:`knot_rows`, with the sole's half length and width ``limits[5:7] / 2``);
+    returns the number m of variables."""
+    m = footstep_table(feet_xy_w, feet_yaw_rad, xy_w, yaw_rad, side, t_touchdown, frozen, target_xy_w,
+                       t_s[0], min_time_to_touchdown_s, limits, xy, yaw, offset, slot, side_of, latest, free,
+                       f_nominal, f_target, limit_a, limit_b, limit_fixed, limit_w)
+    knot_rows(t_s, zmp_ref_w, xy, yaw, offset, slot, side_of, latest, t_liftoff, t_touchdown, 0.5 * limits[5],
+              0.5 * limits[6], support_a, support_b, support_w, variable, double_support, cop_fixed, cop_w)
+    return m
+
+
+@njit(cache=True)
 def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, a_m: float,
              e_m: float, min_cop_distance_m: float, turn: float, g: np.ndarray, jac: np.ndarray) -> None:
     """The 4 eq. 9 rows g of one point against the diamond of one CoP pair (the formula of
@@ -272,27 +296,23 @@ def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w
 
 
 @njit(cache=True)
-def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: np.ndarray, z: np.ndarray,
-                            upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
-                            bound_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray, depth_m: float,
-                            steer: np.ndarray, work: np.ndarray) -> float:
+def bos_linearisation_error(nz_index: np.ndarray, nz_row: np.ndarray, nz_col: np.ndarray, a_nz: np.ndarray,
+                            z: np.ndarray, upper: np.ndarray, row_start: int, n_knots: int, n_per_knot: int,
+                            margin_m: float, relax_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray,
+                            depth_m: float, steer: np.ndarray, work: np.ndarray) -> float:
     """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
     rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``, over the
     tests whose rows are the full first-order expansion (``steer`` (K, n_per_knot) == 1: the others are
     deliberately not, :func:`diamond_linearisations_into`).
 
-    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound_m
-    (K, n_per_knot, 4) the margin less each row's relaxation, ``StepNumbers.mos_relax`` (A in CSC:
-    ``a_indptr``, ``a_indices``, ``a_nz``; knot k + 1's XCoM against the BoS of knot k + 1, then of knot k);
-    ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
-    n_rows = work.size
+    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound the
+    margin ``margin_m`` less each row's relaxation ``relax_m`` (K, n_per_knot, 4), ``StepNumbers.mos_relax``
+    (knot k + 1's XCoM against the BoS of knot k + 1, then of knot k). A's nonzeros ``a_nz`` in CSC order;
+    those of the MoS rows (a fixed pattern) at ``nz_index``, in CSC order, their rows from ``row_start``
+    ``nz_row`` and columns ``nz_col``; ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
     work[:] = 0.0
-    for col in range(z.size):
-        zc = z[col]
-        for idx in range(a_indptr[col], a_indptr[col + 1]):
-            r = a_indices[idx] - row_start
-            if 0 <= r < n_rows:
-                work[r] += a_nz[idx] * zc
+    for t in range(nz_index.size):
+        work[nz_row[t]] += a_nz[nz_index[t]] * z[nz_col[t]]
     err = 0.0
     for k in range(n_knots):
         for j in range(n_per_knot):
@@ -302,7 +322,7 @@ def bos_linearisation_error(a_indptr: np.ndarray, a_indices: np.ndarray, a_nz: n
                 continue
             for i in range(4):
                 r = (k * n_per_knot + j) * 4 + i
-                g_lin = work[r] - upper[row_start + r] - bound_m[k, j, i] + s_mos[k]
+                g_lin = work[r] - upper[row_start + r] - (margin_m - relax_m[k, j, i]) + s_mos[k]
                 err = max(err, abs(exact[e_row, i] - g_lin))
     return err
 
@@ -366,6 +386,20 @@ def adapted_supports_into(support_w: np.ndarray, f_xy_w: np.ndarray, f_nominal: 
 
 
 @njit(cache=True)
+def _pair_cops(cop_fixed: np.ndarray, cop_w: np.ndarray, knot: int, f_xy_w: np.ndarray, cop_1: np.ndarray,
+               cop_2: np.ndarray) -> None:
+    """Knot ``knot``'s CoP pair with the footsteps at ``f_xy_w`` (n_f, 2) into ``cop_1``, ``cop_2`` (2,):
+    c_i = cop_fixed[knot, i] + sum_s cop_w[knot, i, s] F_s (the sum first)."""
+    for i in range(2):
+        cx, cy = 0.0, 0.0
+        for s in range(f_xy_w.shape[0]):
+            cx += cop_w[knot, i, s] * f_xy_w[s, 0]
+            cy += cop_w[knot, i, s] * f_xy_w[s, 1]
+        cop = cop_1 if i == 0 else cop_2
+        cop[0], cop[1] = cop_fixed[knot, i, 0] + cx, cop_fixed[knot, i, 1] + cy
+
+
+@njit(cache=True)
 def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float,
                   e_m: float, min_cop_distance_m: float, xi_pts: np.ndarray, cop_1: np.ndarray,
                   cop_2: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
@@ -378,13 +412,7 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
     for n in range(rows.shape[0]):
         knot, point = (n, n) if n <= k_last else (n - k_last - 1, n - k_last)
         xi_pts[n, 0], xi_pts[n, 1] = xi[point, 0], xi[point, 1]
-        for i in range(2):
-            cx, cy = 0.0, 0.0
-            for s in range(f_xy_w.shape[0]):
-                cx += cop_w[knot, i, s] * f_xy_w[s, 0]
-                cy += cop_w[knot, i, s] * f_xy_w[s, 1]
-            cop = cop_1 if i == 0 else cop_2
-            cop[n, 0], cop[n, 1] = cop_fixed[knot, i, 0] + cx, cop_fixed[knot, i, 1] + cy
+        _pair_cops(cop_fixed, cop_w, knot, f_xy_w, cop_1[n], cop_2[n])
     diamond_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, min_cop_distance_m, rows)
     for n in range(rows.shape[0]):
         mos[n] = -max(max(rows[n, 0], rows[n, 1]), max(rows[n, 2], rows[n, 3]))
@@ -466,30 +494,47 @@ def midpoint_regions_into(double_support: np.ndarray, variable: np.ndarray, cop_
 
 @njit(cache=True)
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                   com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray, f_nominal: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
-                   min_cop_distance_m: float, with_bos: bool, ref_a: np.ndarray, ref_b: np.ndarray,
-                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, bound_m: np.ndarray,
-                   steer_depth_m: float, steer: np.ndarray, f_lin: np.ndarray, bos_lin: np.ndarray,
-                   sup_a: np.ndarray, sup_b: np.ndarray, midpoint: bool, double_support: np.ndarray,
-                   f_nominal: np.ndarray, zmp_ref_w: np.ndarray, max_change_m: float, half_length_m: float,
-                   half_width_m: float, support_w: np.ndarray) -> int:
-    """The packing's per-solve numbers after the layout, in one call (``StepNumbers.pack``): ``f_lin``
-    (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the eq. 9 expansion about
-    (``xi_lin``, ``f_lin``) into ``bos_lin`` and its steering weights into ``steer``
-    (:func:`diamond_linearisations_into`; with ``with_bos``), with ``midpoint`` the double-support knots'
-    midpoint rectangles about the trust region of ``f_lin`` into the layout's ``sole_a``, ``sole_b``,
-    ``support_w`` (:func:`midpoint_regions_into`; returns how many knots took one, else 0) and the
-    nominal support polygons into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`)."""
+                   min_cop_distance_m: float, margin_m: float, with_bos: bool, from_reference: bool,
+                   feasibility_mode: int, n_grid: int, n_refine: int, ref_a: np.ndarray, ref_b: np.ndarray,
+                   variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, steer_depth_m: float,
+                   relax: np.ndarray, bound: np.ndarray, least: np.ndarray, steer: np.ndarray,
+                   f_lin: np.ndarray, bos_lin: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray,
+                   midpoint: bool, double_support: np.ndarray, zmp_ref_w: np.ndarray, max_change_m: float,
+                   half_length_m: float, half_width_m: float,
+                   support_w: np.ndarray) -> tuple[int, float, int]:
+    """The packing's per-solve numbers after the layout and the expansion point, in one call
+    (``StepNumbers.pack``): the eq. 9 rows' relaxation relative to the reference and their bounds into
+    ``relax``, ``bound`` (:func:`relaxation_into`, with ``from_reference``: the reference's
+    ``com_pos_w``, ``com_vel_w``, ``omega_rps``, footsteps at ``f_nominal``); with ``feasibility_mode`` >= 0
+    (``StepAdaptation.mos_feasibility``: 0 "report", 1 "relax", 2 "drop"; -1 "off") the feasibility search
+    about (``xi_lin``, ``f_lin``) and its row update (:func:`feasibility_into`, into ``least``, ``relax``,
+    ``bound``); ``f_lin`` (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the
+    eq. 9 expansion about (``xi_lin``, ``f_lin``) at the bounds into ``bos_lin`` and its steering weights
+    into ``steer`` (:func:`diamond_linearisations_into`; with ``with_bos``), with ``midpoint`` the
+    double-support knots' midpoint rectangles about the trust region of ``f_lin`` into the layout's
+    ``sole_a``, ``sole_b``, ``support_w`` (:func:`midpoint_regions_into`) and the nominal support polygons
+    into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`). Returns the feasibility search's number of
+    infeasible tests and largest least violation (0, 0.0 without it) and how many knots took a midpoint
+    rectangle (0 without ``midpoint``)."""
+    relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m,
+                    min_cop_distance_m, margin_m, from_reference, relax, bound)
+    n_infeasible, worst = 0, 0.0
+    if feasibility_mode >= 0:
+        n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,
+                                               limit_a, limit_b, a_m, e_m, min_cop_distance_m, margin_m,
+                                               feasibility_mode, n_grid, n_refine, relax, bound, least)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     if with_bos:
-        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound_m,
+        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound,
                                     steer_depth_m, steer, bos_lin)
     taken = 0
     if midpoint:
         taken = midpoint_regions_into(double_support, variable, cop_fixed, cop_w, f_lin, f_nominal, zmp_ref_w,
                                       max_change_m, half_length_m, half_width_m, sole_a, sole_b, support_w)
     nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)
-    return taken
+    return n_infeasible, worst, taken
 
 
 @njit(cache=True)
@@ -624,3 +669,79 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                                 improved = True
                 h *= 0.5
             out[k, jj] = max(v_best, 0.0)
+
+
+@njit(cache=True)
+def held_zmps_into(t_old_s: np.ndarray, t_new_s: np.ndarray, zmp_old_w: np.ndarray, out: np.ndarray) -> None:
+    """The previous solution's ZMPs shifted in time, into ``out`` (K, 2): at each new knot t_new_s[k] the ZMP
+    of the old interval holding it, i = clip(searchsorted(t_old_s, t_new_s[k], "right") - 1, 0, K - 1) (the
+    last one held; ``StepNumbers.pack``'s expansion rollout)."""
+    k_n = out.shape[0]
+    for k in range(k_n):
+        i = min(max(np.searchsorted(t_old_s, t_new_s[k], side="right") - 1, 0), k_n - 1)
+        out[k, 0], out[k, 1] = zmp_old_w[i, 0], zmp_old_w[i, 1]
+
+
+@njit(cache=True)
+def xcom_into(states: np.ndarray, omega_rps: np.ndarray, out: np.ndarray) -> None:
+    """The XCoM xi = c + c_dot / omega (``reference.bos.xcom``, Hof's extrapolated CoM) of the LIP states
+    ``states`` (K+1, 4) = (c_x, c_y, v_x, v_y) at the frequencies ``omega_rps`` (K+1,), into ``out``
+    (K+1, 2)."""
+    for k in range(out.shape[0]):
+        out[k, 0] = states[k, 0] + states[k, 2] / omega_rps[k]
+        out[k, 1] = states[k, 1] + states[k, 3] / omega_rps[k]
+
+
+@njit(cache=True)
+def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray,
+                    cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float, e_m: float,
+                    min_cop_distance_m: float, margin_m: float, from_reference: bool, relax: np.ndarray,
+                    bound: np.ndarray) -> None:
+    """The eq. 9 rows' relaxation relative to the reference (``StepAdaptation.mos_from_reference``) into
+    ``relax`` (K, n_per, 4) [m], and the rows' bounds ``bound`` = margin - relax (g_lin <= -bound):
+    relax[k - 1, jj] = max(g(xi_k) + margin, 0) for knots k = 1..K against the BoS of knot k - jj, with
+    xi = c + c_dot / omega the reference's own XCoM (``com_pos_w``, ``com_vel_w`` (K+1, 2), ``omega_rps``
+    (K+1,)) and g the exact rows (:func:`_diamond`) of the knot's CoP pair with the footsteps at ``f_xy_w``
+    (the reference's places; the pair as :func:`bos_rows_into` sums it); 0 everywhere without
+    ``from_reference``."""
+    c1, c2, g, no_jac = np.empty(2), np.empty(2), np.empty(4), np.empty((0, 6))
+    for k in range(relax.shape[0]):
+        xi_x = com_pos_w[k + 1, 0] + com_vel_w[k + 1, 0] / omega_rps[k + 1]
+        xi_y = com_pos_w[k + 1, 1] + com_vel_w[k + 1, 1] / omega_rps[k + 1]
+        for jj in range(relax.shape[1]):
+            if from_reference:
+                _pair_cops(cop_fixed, cop_w, k + 1 - jj, f_xy_w, c1, c2)
+                _diamond(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, min_cop_distance_m, 1.0, g, no_jac)
+            for r in range(4):
+                relax[k, jj, r] = max(g[r] + margin_m, 0.0) if from_reference else 0.0
+                bound[k, jj, r] = margin_m - relax[k, jj, r]
+
+
+@njit(cache=True)
+def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
+                     limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                     a_m: float, e_m: float, min_cop_distance_m: float, margin_m: float, mode: int,
+                     n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
+                     least: np.ndarray) -> tuple[int, float]:
+    """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
+    (:func:`clip_into_limits`), each eq. 9 test's least violation v* at the rows' bounds ``bound`` (K, n_per,
+    4) into ``least`` (K, n_per) (:func:`least_violations_into`), and with ``mode`` 1 ("relax") / 2 ("drop")
+    the rows of each test with v* > 0 relaxed by v* / :data:`INACTIVE_ROW_M` in ``relax`` (K, n_per, 4),
+    their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged). Returns the number of tests
+    with v* != 0 and the largest v* (0 if none)."""
+    clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
+    least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
+                          min_cop_distance_m, bound, n_grid, n_refine, least)
+    n_infeasible, worst = 0, 0.0
+    for k in range(relax.shape[0]):
+        for jj in range(relax.shape[1]):
+            v = least[k, jj]
+            n_infeasible += v != 0.0
+            worst = max(worst, v)
+            if mode == 0:
+                continue
+            extra = v if mode == 1 else (INACTIVE_ROW_M if v > 0.0 else 0.0)
+            for r in range(4):
+                relax[k, jj, r] = relax[k, jj, r] + extra
+                bound[k, jj, r] = margin_m - relax[k, jj, r]
+    return n_infeasible, worst
