@@ -8,7 +8,7 @@ SRDF posture (Talos) is read as it is; a URDF without box soles gets its sole re
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from reference.errors import InvalidParameterError
 from reference.request import SWING_LAWS
@@ -158,6 +158,10 @@ class RobotConfig:
         step_limits_options: ``(keyword, value)`` pairs for :func:`robots.step_limits` (the reach box of
             the footstep MPC, ``--step-adaptation``), e.g. ``base_follows_pendulum`` for a robot whose
             nominal knee is almost straight (iCub).
+        swing_zmp_gain_s2: the swing leg's momentum in the MPC's LIP [s^2]: the effective ZMP is moved by
+            this gain times the planned swing foot's horizontal acceleration
+            (``controller.walk.swing_zmp``); 0 = the plain LIP. Fitted on walk logs (the ZMP the CoM's
+            acceleration implies minus the measured one, against the swing foot's acceleration).
     """
 
     name: str
@@ -184,8 +188,10 @@ class RobotConfig:
     wbc_overrides: tuple[tuple[str, float], ...] = ()
     mpc_overrides: tuple[tuple[str, float | str], ...] = ()
     step_limits_options: tuple[tuple[str, bool | float], ...] = ()
+    swing_zmp_gain_s2: float = 0.0
 
     def __post_init__(self) -> None:
+        check_finite("swing_zmp_gain_s2", self.swing_zmp_gain_s2)
         if self.box_urdf_file is None and self.sole is None:
             raise InvalidParameterError(
                 "sole", None, f"a SoleRectangle for robot {self.name!r}: it names no box_urdf_file")
@@ -323,6 +329,22 @@ _G1_COMMON = {
     "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "relative")),
 }
 
+# The G1 at a brisk speed (issue 15: Froude number 0.06, 0.63 m/s in 0.304 m steps at 2.07 steps/s; its
+# default speed). With the G1's own settings the MPC does not walk this plan even on the exact LIP
+# (bench/lip_walk.py: the relative knots, with a 0.097 s double support inside one 0.1 s interval, and the
+# eq. 9 rows diverge; knots on the contact events without the eq. 9 rows track it to 2.2 / 0.9 cm), and on
+# the robot the swing leg's momentum moved the CoM's effective ZMP 7 cm (RMS) from the MPC's: the swing
+# ZMP shift (controller/walk/swing_zmp.py, gain fitted on the logs: -4.7 to -5.6 mm per m/s^2), the CoM
+# weight 300 and a 3-step ramp (from rest to 0.63 m/s in one step needs 2.45 m/s^2, the sole gives 1.3)
+# walk 20 steps (README). Not the G1's default: its 20-step turn falls at step 13 with these settings.
+_G1_BRISK = {
+    **_G1_COMMON,
+    "gait": replace(_G1_COMMON["gait"], froude_number=0.06, ramp_steps=3),
+    "wbc_overrides": (*_G1_COMMON["wbc_overrides"], ("com_weight", 300.0)),
+    "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "contacts"), ("constraint_set", "zmp")),
+    "swing_zmp_gain_s2": -0.005,
+}
+
 ROBOT_CONFIGS: dict[str, RobotConfig] = {
     "talos": RobotConfig(
         name="talos",
@@ -347,5 +369,6 @@ ROBOT_CONFIGS: dict[str, RobotConfig] = {
     "icub_full": RobotConfig(name="icub_full", **_ICUB_COMMON),
     "g1": RobotConfig(name="g1", locked_joints=_G1_ARMS, **_G1_COMMON),
     "g1_full": RobotConfig(name="g1_full", **_G1_COMMON),
+    "g1_brisk": RobotConfig(name="g1_brisk", locked_joints=_G1_ARMS, **_G1_BRISK),
 }
 """Registry of known robots, keyed by :attr:`RobotConfig.name`."""

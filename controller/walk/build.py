@@ -21,6 +21,7 @@ from controller.walk.frames import PlanStart, plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
 from controller.walk.result import WalkResult
+from controller.walk.swing_zmp import SwingZmpShift
 from controller.walk.timing import StepTiming
 from controller.wbc import Wbc
 from reference import Plan, StepLimits, WalkerGeometry, plan
@@ -101,12 +102,13 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     if push.active:
         t_push = push.start_s if push.start_s is not None else config.settle_s + 0.5 * planned.plan.duration_s
         sim.push(np.asarray(push.force_w, float), np.zeros(3), t_push, push.duration_s)
-    reference_hooks = ()
+    gain = robot.config.swing_zmp_gain_s2  # the swing leg's momentum in the MPC's LIP (0: off)
+    reference_hooks: tuple = (SwingZmpShift(gain),) if gain != 0.0 else ()
     if config.step_adaptation:
         source = step_targets if step_targets is not None else mpc_step_targets
         adaptation = StepAdaptationHook(StepAdapter(planned.plan, config.adaptation), source,
                                         _step_timing(config))
-        hooks, reference_hooks = (*hooks, adaptation), (adaptation.anchor_footsteps,)
+        hooks, reference_hooks = (*hooks, adaptation), (*reference_hooks, adaptation.anchor_footsteps)
     return Walk(parts, hooks, reference_hooks)
 
 
