@@ -1,16 +1,16 @@
 """The swing leg's momentum in the MPC's LIP: the effective ZMP moved by the planned swing-foot acceleration.
 
-The MPC's LIP (``controller.mpc.model``) takes the CoM's horizontal acceleration from the ZMP alone,
-c_ddot = omega^2 (c - p). The whole robot obeys the centroidal form, c_ddot = omega^2 (c - p - d) with
-d = L_dot x e_z / (m (g + z_ddot)) the ZMP shift that the centroidal angular momentum's rate L_dot gives (the
-ZMP equation with the angular momentum kept, e.g. Sardain and Bessonnet 2004, eq. 14; Kajita et al.
-2003, eq. 3). A fast swing leg makes that rate large: on the G1 at 0.63 m/s (a 0.30 m swing in 0.39 s)
-the CoM moved as a ZMP 7 cm (RMS) from the one the MPC chose, while the whole-body QP held the contact ZMP
-where the MPC put it, and the walk fell at step 3. The shift follows the swing foot's planned
-acceleration: regressed on walk logs, d_x = k a_x with k = -4.7 to -5.6 mm / (m/s^2) (R^2 0.55-0.86, at
-0.36 and 0.63 m/s). :func:`shift_for_swing` gives the MPC that LIP: its ZMP variable becomes the effective
-ZMP u = p + d, so the support rows that bind the contact ZMP p = u - d are moved by d (A u <= b + A d),
-and the ZMP reference with them; d is k times the swing foot's planned horizontal acceleration at the
+The MPC's LIP (``controller.mpc.model``) takes the CoM's horizontal acceleration from the ZMP alone, c_ddot
+= omega^2 (c - p). The whole robot obeys the centroidal form, c_ddot = omega^2 (c - p - d) with d =
+(L_dot_y, -L_dot_x) / (m (g + z_ddot)) the ZMP shift that the rate L_dot of the centroidal angular momentum
+gives (the ZMP equation with the angular momentum kept, as in Sardain and Bessonnet, IEEE T-SMC A 34(5),
+2004; the MPC's LIP, like the paper's pendulum, sets L_dot = 0). A fast swing leg makes that rate large: on
+the G1 at 0.63 m/s (a 0.30 m swing in 0.39 s) the CoM moved as a ZMP 7 cm (RMS) from the one the MPC chose,
+with the contact ZMP inside the sole, and the walk fell at step 3. The shift follows the swing foot's
+planned acceleration: regressed on walk logs, d_x = k a_x with k = -4.7 to -5.6 mm / (m/s^2) (R^2 0.55-0.86,
+at 0.36 and 0.63 m/s). :func:`shift_for_swing` gives the MPC that LIP: its ZMP variable becomes the
+effective ZMP u = p + d, so the support rows that bind the contact ZMP p = u - d are moved by d (A u <= b +
+A d), and the ZMP reference with them; d is k times the swing foot's planned horizontal acceleration at the
 middle of each knot interval (zero in double support). The gain is the robot's
 (``RobotConfig.swing_zmp_gain_s2``); 0 leaves the reference as it is.
 """
