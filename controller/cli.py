@@ -280,13 +280,15 @@ def _stderr(line: str) -> None:
 def _walk(args: argparse.Namespace) -> int:
     from controller.walk import build_walk, prepare_output_dir, save_outputs
     from controller.walk.build import plan_walk
+    from controller.walk.config import for_robot
     from controller.walk.summary import summarize
 
     cfg, robot = _config_from_args(args)
     g = cfg.gait
+    problem = for_robot(cfg, robot.config).mpc.problem  # what the walk solves, with the robot's overrides
     print(f"saddlewalk: {cfg.robot}, {g.n_steps} steps at {g.speed_mps} m/s (step {g.step_length_m} m, "
-          f"width {g.step_width_m:.3f} m), MPC {cfg.mpc.problem.constraint_set}, "
-          f"margin {cfg.mpc.problem.mos_margin_m} m", flush=True)
+          f"width {g.step_width_m:.3f} m), MPC {problem.constraint_set}, "
+          f"margin {problem.mos_margin_m} m", flush=True)
     if args.check:
         planned = plan_walk(cfg, robot)
         _probe_out(args.out)
