@@ -8,7 +8,7 @@ SRDF posture (Talos) is read as it is; a URDF without box soles gets its sole re
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from reference.errors import InvalidParameterError
 from reference.request import SWING_LAWS
@@ -312,36 +312,24 @@ _G1_COMMON = {
     # step 3), on a 0.18 m track (the levelled stance is 0.24 m wide on 5 cm wide soles). The minimum-jerk
     # swing (issue 15): with eq. 7's the 20-step side-step at 0.05 m/s fell at step 13 and the 20-step
     # turn at 0.3 rad/s at step 11 (14 with this swing alone; both pass with the knots below)
+    # 3-step ramps (issue 15, Fr 0.06): from rest to 0.63 m/s in one step needs 2.45 m/s^2, the sole gives 1.3
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.18, swing_law="minimum_jerk"),
+                         step_width_m=0.18, swing_law="minimum_jerk", ramp_steps=3),
     "min_base_height_m": 0.45,
-    # 2.5 cm half-width soles
-    "wbc_overrides": (("cop_margin_m", 0.005), ("osqp_max_iter", 4000)),
+    # 2.5 cm half-width soles. The CoM weight 300 (issue 15, Fr 0.06; Talos' 10 before): with 10 the 0.63 m/s
+    # walk falls at step 6 of 20, with 300 it walks 20 (with the swing ZMP shift below)
+    "wbc_overrides": (("cop_margin_m", 0.005), ("osqp_max_iter", 4000), ("com_weight", 300.0)),
     # with Talos' CoM weight (10) the MPC's CoM falls behind the plan by 1 cm per 2 steps and the walk
-    # falls at step 9; 30 holds it (20 steps, 0.0 cm final error)
-    # MPC knots at t0 + k dt ("relative"): on the global grid ("grid") the first interval shrinks from
-    # 0.1 s to 5 ms between two grid points and the first knot's ZMP ran heel -> toe corner and back once
-    # per 0.1 s in single support (measured on the 20-step turn, which fell at step 14 with the
-    # minimum-jerk swing; with "relative" it completes, but with eq. 7's swing "relative" falls at step 5:
-    # only the two together, README). With knots on the contact events ("contacts",
-    # the MPC's default) the default 4-step walk falls (the base sinks below the fall height: not
-    # investigated)
-    "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "relative")),
-}
-
-# The G1 at a brisk speed (issue 15: Froude number 0.06, 0.63 m/s in 0.304 m steps at 2.07 steps/s; its
-# default speed). With the G1's own settings the MPC does not walk this plan even on the exact LIP
-# (bench/lip_walk.py: the relative knots, with a 0.097 s double support inside one 0.1 s interval, and the
-# eq. 9 rows diverge; knots on the contact events without the eq. 9 rows track it to 2.2 / 0.9 cm), and on
-# the robot the swing leg's momentum moved the CoM's effective ZMP 7 cm (RMS) from the MPC's: the swing
-# ZMP shift (controller/walk/swing_zmp.py, gain fitted on the logs: -4.7 to -5.6 mm per m/s^2), the CoM
-# weight 300 and a 3-step ramp (from rest to 0.63 m/s in one step needs 2.45 m/s^2, the sole gives 1.3)
-# walk 20 steps (README). Not the G1's default: its 20-step turn falls at step 13 with these settings.
-_G1_BRISK = {
-    **_G1_COMMON,
-    "gait": replace(_G1_COMMON["gait"], froude_number=0.06, ramp_steps=3),
-    "wbc_overrides": (*_G1_COMMON["wbc_overrides"], ("com_weight", 300.0)),
+    # falls at step 9; 30 holds it (20 steps, 0.0 cm final error).
+    # Issue 15, Froude number 0.06 (0.63 m/s in 0.304 m steps at 2.07 steps/s, a 0.097 s double support): the
+    # MPC's knots on the contact events (the MPC's default) without the eq. 9 rows ("zmp"). With the knots at
+    # t0 + k dt ("relative", before) and the eq. 9 rows the MPC does not walk this plan even on the exact LIP
+    # (bench/lip_walk.py: the CoM leaves the plan by 0.5 m within 2.5 s; contact knots without the rows: 2.2 /
+    # 0.9 cm). The 20-step turn and side-steps at 0.36 m/s pass with these settings too (README)
     "mpc_overrides": (("w_com_pos", 30.0), ("knot_alignment", "contacts"), ("constraint_set", "zmp")),
+    # the swing leg's momentum in the MPC's LIP (controller/walk/swing_zmp.py): on the robot at 0.63 m/s it
+    # moved the CoM's effective ZMP 6.8 cm (RMS) from the MPC's; fitted on the logs, -4.7 to -5.6 mm per
+    # m/s^2 of swing-foot acceleration (R^2 0.55-0.86); without it the walk falls at step 11 of 20
     "swing_zmp_gain_s2": -0.005,
 }
 
@@ -369,6 +357,5 @@ ROBOT_CONFIGS: dict[str, RobotConfig] = {
     "icub_full": RobotConfig(name="icub_full", **_ICUB_COMMON),
     "g1": RobotConfig(name="g1", locked_joints=_G1_ARMS, **_G1_COMMON),
     "g1_full": RobotConfig(name="g1_full", **_G1_COMMON),
-    "g1_brisk": RobotConfig(name="g1_brisk", locked_joints=_G1_ARMS, **_G1_BRISK),
 }
 """Registry of known robots, keyed by :attr:`RobotConfig.name`."""

@@ -14,7 +14,7 @@ from reference import GaitRequest, WalkerGeometry, plan
 from reference.errors import InvalidParameterError
 from robots import ROBOT_CONFIGS
 
-GAIN_S2 = -0.005  # the G1's (robots/config.py g1_brisk)
+GAIN_S2 = -0.005  # the G1's (robots/config.py)
 
 
 @pytest.fixture(scope="module")
@@ -61,5 +61,5 @@ def test_zero_gain_leaves_the_reference_and_bad_gains_are_named(walk_plan) -> No
             SwingZmpShift(bad)
         with pytest.raises(InvalidParameterError, match="swing_zmp_gain_s2"):
             ROBOT_CONFIGS["g1"].__class__(**{**ROBOT_CONFIGS["g1"].__dict__, "swing_zmp_gain_s2": bad})
-    # only the brisk G1 shifts: every other robot's walk is the plain LIP's
-    assert {n for n, c in ROBOT_CONFIGS.items() if c.swing_zmp_gain_s2 != 0.0} == {"g1_brisk"}
+    # only the G1 shifts: every other robot's walk is the plain LIP's
+    assert {n for n, c in ROBOT_CONFIGS.items() if c.swing_zmp_gain_s2 != 0.0} == {"g1", "g1_full"}
