@@ -311,7 +311,8 @@ _G1_COMMON = {
     # as for iCub: 1.44 steps/s at Fr 0.02 in 0.25 m steps (Talos' 0.479 gives 1.8 steps/s and falls at
     # step 3), on a 0.18 m track (the levelled stance is 0.24 m wide on 5 cm wide soles). The minimum-jerk
     # swing (issue 15): with eq. 7's the 20-step side-step at 0.05 m/s fell at step 13 and the 20-step
-    # turn at 0.3 rad/s at step 11 (14 with this swing alone; both pass with the knots below)
+    # turn at 0.3 rad/s at step 11 (14 with this swing alone; both passed with the knots at t0 + k dt
+    # and pass with this round's settings below)
     # 3-step ramps (issue 15, Fr 0.06): from rest to 0.63 m/s in one step needs 2.45 m/s^2, the sole gives 1.3
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
                          step_width_m=0.18, swing_law="minimum_jerk", ramp_steps=3),
