@@ -216,8 +216,12 @@ def test_other_robots_notebook(executed: dict[str, nbformat.NotebookNode]) -> No
     cells = _tagged(nb)
     (froude,) = _number(r"g1 .*Froude ([0-9.]+)", _text(cells["robots"]))
     assert froude == pytest.approx(0.02, abs=0.002)
-    error_cm, slip_mm = _number(r"final position error: ([0-9.]+) cm, max foot slip: ([0-9.]+) mm",
-                                _text(cells["walk"]))
+    # the G1's 4-step walk in MuJoCo, its own config (issue 15; test_robots_humanoids.py walks iCub's)
+    walk = _text(cells["walk"])
+    assert "fell: False" in walk
+    done, planned = _number(r"steps: (\d+) / (\d+)", walk)
+    assert done == planned == 4
+    error_cm, slip_mm = _number(r"final position error: ([0-9.]+) cm, max foot slip: ([0-9.]+) mm", walk)
     assert error_cm <= 3.0 and slip_mm <= 5.0
     images = [o for o in cells["figure"].outputs if "image/png" in o.get("data", {})]
     assert len(images) == 1 and len(images[0]["data"]["image/png"]) > 10_000

@@ -172,7 +172,8 @@ def test_stands_under_the_whole_body_qp(name) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", HUMANOIDS)
+# the G1's 4-step walk, the same checks: notebook 05 (tests/test_notebooks.py)
+@pytest.mark.parametrize("name", ["icub"])
 def test_walks_four_steps_in_mujoco(name) -> None:
     robot = load_robot(name)
     result = run_walk(WalkConfig(robot=name, gait=default_gait(robot, n_steps=4)))
