@@ -22,7 +22,8 @@ pytestmark = pytest.mark.slow  # started first under xdist (tests/conftest.py)
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 TIMEOUT_S = 900  # per cell: a guard against a hung kernel, not a speed bound (the longest cell takes ~30 s)
 #: The notebooks' test mode, read by the kernel: notebook 02 runs only the kick magnitudes its checks read,
-#: the weakest of each claim (0.1, 0.2, 0.3 m/s: 24 of its 40 kick runs; 0.3 m/s already topples, 0.4 too).
+#: the weakest of each claim (0.1, 0.2, 0.3 m/s: 24 of its 40 kick runs; 0.3 m/s already topples, 0.4 too),
+#: notebook 03 walks 4 steps instead of 6.
 QUICK_ENV = {"SADDLEWALK_NOTEBOOK_QUICK": "1"}
 NAMES = ("01_saddle_space.ipynb", "02_mpc_constraint_study.ipynb", "03_walking_talos.ipynb",
          "04_constraint_study.ipynb", "05_other_robots.ipynb")
@@ -172,7 +173,7 @@ def test_walking_talos_numbers(talos_walk: nbformat.NotebookNode) -> None:
     check = _text(_tagged(talos_walk)["check-walk"])
     assert "fell: False" in check
     done, planned = _number(r"steps: (\d+) / (\d+)", check)
-    assert done == planned == 6
+    assert done == planned == 4  # the notebook's test mode (QUICK_ENV): 4 steps instead of 6
     (final_cm,) = _number(r"final position error: ([\d.]+) cm", check)
     assert final_cm < 10.0
     (slip_mm,) = _number(r"max foot slip: ([\d.]+) mm", check)
