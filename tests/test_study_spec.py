@@ -90,3 +90,22 @@ def test_invalid_toml_is_reported_with_the_file(tmp_path: Path) -> None:
     (tmp_path / "bad.toml").write_text("[axes\n")
     with pytest.raises(InvalidParameterError, match=r"bad\.toml"):
         load_spec(tmp_path / "bad.toml")
+
+
+def test_a_field_the_robot_overrides_cannot_be_studied_at_its_class_default() -> None:
+    """The walk fills in a robot's ``mpc_overrides`` where a field holds its class default: a cell asking
+    the G1 (whose config sets ``constraint_set = "zmp"``) for the default ``"zmp+mos"`` would run ``"zmp"``
+    under the ``zmp+mos`` label. It is refused, naming the path and what would run; Talos (no override) and
+    the G1's own value are built as asked."""
+    from controller.study.cli import push_base_config
+    from controller.study.push import PushProtocol, push_cells
+
+    axis = {"mpc.problem.constraint_set": ["zmp", "zmp+mos"]}
+    with pytest.raises(InvalidParameterError, match=r"mpc.problem.constraint_set.*'zmp\+mos'.*run 'zmp'"):
+        build_cells(spec_from_mapping({"axes": axis, "base": {"robot": "g1"}}))
+    assert len(build_cells(spec_from_mapping({"axes": axis, "base": {"robot": "talos"}}))) == 2
+    g1 = push_base_config("g1", None, {})
+    with pytest.raises(InvalidParameterError, match=r"mpc\.problem\.constraint_set"):
+        push_cells(g1, PushProtocol(), {"zmp+mos": {"mpc.problem.constraint_set": "zmp+mos"}})
+    cells = push_cells(g1, PushProtocol(), {"zmp": {"mpc.problem.constraint_set": "zmp"}})
+    assert {c.labels["variant"] for c in cells} == {"zmp"}

@@ -72,7 +72,8 @@ def add_study_commands(sub: argparse._SubParsersAction) -> None:
                       help="robot name (robots.ROBOT_CONFIGS); the walk is its default gait (robots.gait)")
     push.add_argument("--speed", type=float, default=None,
                       help="walking speed [m/s] (default: the robot's, 0.4 for Talos)")
-    push.add_argument("--constraints", default="zmp+mos", help="MPC constraint sets, comma-separated")
+    push.add_argument("--constraints", default=None,
+                      help="MPC constraint sets, comma-separated (default: the robot's own)")
     push.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                       help="config override for every walk, e.g. step_adaptation=true (repeatable)")
     push.add_argument("--max-dv", type=float, default=1.5, help="bisection upper end, velocity change [m/s]")
@@ -178,6 +179,11 @@ def _push(args: argparse.Namespace) -> int:
                             step_index=args.step_index, steps_after=args.steps_after,
                             max_dv_mps=args.max_dv, tol_dv_mps=args.tol_dv)
     base = push_base_config(args.robot, args.speed, _overrides(args.set, "--set"))
+    if args.constraints is None:  # the robot's own constraint set (its RobotConfig may replace the default)
+        from controller.walk.config import for_robot
+        from robots import ROBOT_CONFIGS
+
+        args.constraints = for_robot(base, ROBOT_CONFIGS[args.robot]).mpc.problem.constraint_set
     variants = {cs: {"mpc.problem.constraint_set": cs} for cs in names(args.constraints)}
     options = RunOptions(timeout_s=args.timeout or 900.0, retries=1 if args.retries is None else args.retries,
                          keep_logs=args.keep_logs)

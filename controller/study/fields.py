@@ -208,3 +208,26 @@ def stable_hash(obj: Any) -> str:
 def config_hash(config: Any) -> str:
     """A configuration's identity: :func:`stable_hash` of its flattened fields."""
     return stable_hash(flatten_config(config))
+
+
+def check_kept_by_robot(config: Any, overrides: Mapping[str, Any]) -> None:
+    """Raise if the walk would not run ``config`` (a ``WalkConfig``) with ``overrides`` as set: the walk
+    fills in the robot's ``RobotConfig.mpc_overrides`` / ``wbc_overrides`` where a field holds its class
+    default (:func:`controller.walk.config.for_robot`), so a study cell asking for that default on a robot
+    that overrides the field (``mpc.problem.constraint_set = "zmp+mos"`` on a robot whose config sets
+    ``"zmp"``) would run the robot's value under the requested label.
+
+    Raises:
+        InvalidParameterError: naming the dotted path, the requested value and what would run instead.
+    """
+    from controller.walk.config import for_robot
+    from robots import ROBOT_CONFIGS
+
+    effective = for_robot(config, ROBOT_CONFIGS[config.robot])
+    for path in overrides:
+        requested, runs = get_field(config, path), get_field(effective, path)
+        if requested != runs:
+            raise InvalidParameterError(
+                path, requested, f"a value the {config.robot}'s own defaults do not replace: its RobotConfig "
+                f"sets it where the field holds its class default, so this walk would run {runs!r} "
+                "(a field its config replaces cannot be studied at the class default)")

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from controller.study.engines import Engine
-from controller.study.fields import apply_overrides, with_field
+from controller.study.fields import apply_overrides, check_kept_by_robot, with_field
 from controller.study.runner import Bisection, Cell, RunOptions, SweepReport, run_cells
 from reference.errors import InvalidParameterError
 
@@ -160,6 +160,7 @@ def push_cells(base: Any, protocol: PushProtocol, variants: Mapping[str, Mapping
     cells = []
     for variant, overrides in (variants or {"default": {}}).items():
         config = apply_overrides(base, overrides)
+        check_kept_by_robot(config, overrides)
         for direction in protocol.directions:
             for phase in protocol.phases:
                 def config_at(dv: float, _c: Any = config, _d: str = direction, _p: str = phase) -> Any:

@@ -39,7 +39,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from controller.study.fields import apply_overrides, get_field, with_field
+from controller.study.fields import apply_overrides, check_kept_by_robot, get_field, with_field
 from controller.study.runner import Bisection, Cell
 from reference.errors import InvalidParameterError
 
@@ -285,6 +285,7 @@ def build_cells(spec: SweepSpec, base_config: Any = None) -> list[Cell]:
             overrides = {**dict(zip((a.path for a in spec.axes), point, strict=True)), **dict(group)}
             config = apply_overrides(start, {**dict(spec.base), **overrides})  # all at once: see fields
             _check_robot(config, "robot")
+            check_kept_by_robot(config, overrides)
             labels = {**({"case": name} if name is not None else {}), **overrides}
             cells.append(_cell(spec.bisect, labels, config))
     return cells
