@@ -75,7 +75,14 @@ def _screenshot(url: str, out: Path, profile: Path) -> np.ndarray:
     return np.asarray(Image.open(out).convert("RGB"))
 
 
-def _walk(robot, n: int = 26, dt_s: float = 0.04) -> ReplayFrames:  # type: ignore[no-untyped-def]
+#: Frames of the replay walked: two, the fewest a replay takes. Chromium draws every frame of a playing
+#: animation in software (SwiftShader), 0.3-1 s of CPU each with the robot's meshes, in renderer and GPU
+#: processes that getrusage does not see: the 26-frame replay cost 9-48 s of CPU per page, two frames 6-18 s
+#: (a cpuacct cgroup, one page after another); the last frame is what the screenshot checks either way.
+REPLAY_FRAMES = 2
+
+
+def _walk(robot, n: int = REPLAY_FRAMES, dt_s: float = 0.04) -> ReplayFrames:  # type: ignore[no-untyped-def]
     t = np.arange(n) * dt_s
     q = np.tile(robot.q_nominal, (n, 1))
     q[:, 0] = 0.2 * t
