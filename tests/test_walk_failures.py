@@ -168,10 +168,8 @@ def _console_command() -> list[str]:
 @pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
 def test_a_signal_to_a_running_walk_leaves_a_loadable_partial_log(sig, reason, tmp_path):
     """The walk is signalled after its first step line (the loop is running), in its own process."""
-    # the 2 ms whole-body QP: what is tested is the stop, not the control (less CPU to the first step)
-    args = ["walk", "--steps", "20", "--no-replay", "--wbc-period", "0.002", "--out", str(tmp_path)]
-    proc = subprocess.Popen([*_console_command(), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen([*_console_command(), "walk", "--steps", "20", "--no-replay", "--out",
+                             str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         for line in proc.stdout:
             if line.startswith("step "):
