@@ -112,6 +112,20 @@ class MpcReference:
         object.__setattr__(obj, "footsteps", footsteps)
         return obj
 
+    def with_zmp_shift(self, shift_w: np.ndarray) -> MpcReference:
+        """This reference with its ZMP reference and support polygons moved by ``shift_w`` (K+1, 2) [m] per
+        knot (``zmp_w + d``, ``support_b + A d``: the unit normals stay), the other fields this instance's,
+        not checked and normalised again (``controller.walk.swing_zmp``, every MPC period)."""
+        shift = _as_array("shift_w", shift_w, self.zmp_w.shape)
+        obj = object.__new__(type(self))
+        obj.__dict__.update(self.__dict__)
+        zmp = self.zmp_w + shift
+        support_b = self.support_b + np.einsum("kij,kj->ki", self.support_a, shift)
+        for name, value in (("zmp_w", zmp), ("support_b", support_b)):
+            value.setflags(write=False)
+            object.__setattr__(obj, name, value)
+        return obj
+
     @property
     def n_knots(self) -> int:
         """Number K of intervals (K+1 knots)."""

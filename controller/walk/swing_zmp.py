@@ -17,7 +17,7 @@ middle of each knot interval (zero in double support). The gain is the robot's
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,8 +48,7 @@ def shift_for_swing(plan: Plan, ref: MpcReference, gain_s2: float) -> MpcReferen
     check_finite("swing_zmp_gain_s2", gain_s2)
     t = ref.t_s
     shift = swing_zmp_shift_m(plan, np.r_[0.5 * (t[:-1] + t[1:]), t[-1]], gain_s2)
-    return replace(ref, zmp_w=ref.zmp_w + shift,
-                   support_b=ref.support_b + np.einsum("kij,kj->ki", ref.support_a, shift))
+    return ref.with_zmp_shift(shift)
 
 
 @dataclass(frozen=True)
