@@ -179,12 +179,13 @@ def _push(args: argparse.Namespace) -> int:
                             step_index=args.step_index, steps_after=args.steps_after,
                             max_dv_mps=args.max_dv, tol_dv_mps=args.tol_dv)
     base = push_base_config(args.robot, args.speed, _overrides(args.set, "--set"))
-    if args.constraints is None:  # the robot's own constraint set (its RobotConfig may replace the default)
+    constraints = args.constraints
+    if constraints is None:  # the robot's own constraint set (its RobotConfig may replace the default)
         from controller.walk.config import for_robot
         from robots import ROBOT_CONFIGS
 
-        args.constraints = for_robot(base, ROBOT_CONFIGS[args.robot]).mpc.problem.constraint_set
-    variants = {cs: {"mpc.problem.constraint_set": cs} for cs in names(args.constraints)}
+        constraints = for_robot(base, ROBOT_CONFIGS[args.robot]).mpc.problem.constraint_set
+    variants = {cs: {"mpc.problem.constraint_set": cs} for cs in names(constraints)}
     options = RunOptions(timeout_s=args.timeout or 900.0, retries=1 if args.retries is None else args.retries,
                          keep_logs=args.keep_logs)
     with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:
