@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import osqp
 
+from controller.osqp_interrupt import raise_if_interrupted
 from controller.wbc.problem import QpMatrices
 
 __all__ = ["OsqpResult", "PatternOsqp"]
@@ -63,7 +64,8 @@ class PatternOsqp:
         self._wrapper.warm_start(x=x, y=y)
 
     def solve(self) -> OsqpResult:
-        """Solve (warm-started from the previous solution) and check the status."""
+        """Solve (warm-started from the previous solution) and check the status; a SIGINT caught by OSQP
+        during the solve is raised as ``KeyboardInterrupt`` (:mod:`controller.osqp_interrupt`)."""
         if self._ext is None:
             res = self._wrapper.solve(raise_error=False)
             status_val, status, iterations, x, y = (
@@ -75,5 +77,6 @@ class PatternOsqp:
             solution = self._ext.solution
             status_val, status, iterations = info.status_val, info.status, info.iter
             x, y = np.array(solution.x), np.array(solution.y)
+        raise_if_interrupted(status_val)
         solved = status_val == _SOLVED and np.isfinite(x @ x)
         return OsqpResult(bool(solved), str(status), int(iterations), x, y)
