@@ -16,6 +16,7 @@ __all__ = [
     "RobotModelError",
     "SaddlewalkError",
     "SolverError",
+    "raise_if_interrupted",
 ]
 
 
@@ -54,3 +55,18 @@ class RobotModelError(SaddlewalkError, LookupError):
 
 class SolverError(SaddlewalkError, RuntimeError):
     """A numerical solver failed in a way that has no reported fallback."""
+
+
+def raise_if_interrupted(interrupted: bool) -> None:
+    """Give a Ctrl-C that a solver caught back to Python: ``KeyboardInterrupt("SIGINT")`` if ``interrupted``.
+
+    The ``osqp`` wheels are built with OSQP's interrupt listener: for the length of a ``solve()`` OSQP
+    replaces the process's SIGINT handler with its own, which stops the iterations and returns the status
+    ``interrupted`` (``OSQP_SIGINT``), then puts Python's handler back. A SIGINT that lands inside a solve
+    therefore never reaches Python: the caller would see one unsolved QP (a held whole-body command, an MPC
+    fallback) and a walk would go on as if Ctrl-C had not been pressed. Every direct OSQP call (the
+    whole-body QP's ``controller.wbc.osqp.PatternOsqp``, the MPC's ``osqp`` backend) passes its status
+    through here. (CasADi's ``osqp`` plugin does not catch the signal: Python raises it after the call.)
+    """
+    if interrupted:
+        raise KeyboardInterrupt("SIGINT")

@@ -167,9 +167,12 @@ def _console_command() -> list[str]:
 @pytest.mark.slow
 @pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
 def test_a_signal_to_a_running_walk_leaves_a_loadable_partial_log(sig, reason, tmp_path):
-    """The walk is signalled after its first step line (the loop is running), in its own process."""
-    proc = subprocess.Popen([*_console_command(), "walk", "--steps", "20", "--no-replay", "--out",
-                             str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    """The walk is signalled after its first step line (the loop is running), in its own process. The
+    whole-body QP every 2 ms halves the walk's cost here; its OSQP solves still take SIGINT from Python
+    for their length (``reference.errors.raise_if_interrupted``: the signal must come back from them)."""
+    proc = subprocess.Popen([*_console_command(), "walk", "--steps", "20", "--wbc-period", "0.002",
+                             "--no-replay", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         for line in proc.stdout:
             if line.startswith("step "):

@@ -101,9 +101,10 @@ def test_infeasible_problem_is_reported_not_solved():
 
 def test_a_sigint_during_an_osqp_solve_is_raised_not_swallowed():
     """OSQP swaps in its own SIGINT handler for the length of a solve and returns ``interrupted``; the
-    solve must give Ctrl-C back as ``KeyboardInterrupt`` (else a walk signalled then runs on). The QP
-    never terminates by itself (termination never checked, 1e9 iterations), so the signal, sent 0.2 s
-    after the solve is entered, lands inside it; without the check the solve returns at once, unsolved."""
+    solve must give Ctrl-C back as ``KeyboardInterrupt`` (``reference.errors.raise_if_interrupted``; else
+    a walk signalled then runs on). The QP never terminates by itself (termination never checked, 1e9
+    iterations), so the signal, sent 0.2 s after the solve is entered, lands inside it; without the check
+    the solve returns at once, unsolved."""
     mats = QpMatrices(P=sp.csc_matrix(np.eye(2)), q=np.ones(2), A=sp.csc_matrix(np.eye(2)),
                       l=-np.ones(2), u=np.ones(2), layout=None)
     solver = PatternOsqp(mats, verbose=False, max_iter=10**9, check_termination=0)

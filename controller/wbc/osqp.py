@@ -14,12 +14,13 @@ from dataclasses import dataclass
 import numpy as np
 import osqp
 
-from controller.osqp_interrupt import raise_if_interrupted
 from controller.wbc.problem import QpMatrices
+from reference.errors import raise_if_interrupted
 
 __all__ = ["OsqpResult", "PatternOsqp"]
 
 _SOLVED = osqp.SolverStatus.OSQP_SOLVED
+_INTERRUPTED = osqp.SolverStatus.OSQP_SIGINT
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ class PatternOsqp:
 
     def solve(self) -> OsqpResult:
         """Solve (warm-started from the previous solution) and check the status; a SIGINT caught by OSQP
-        during the solve is raised as ``KeyboardInterrupt`` (:mod:`controller.osqp_interrupt`)."""
+        during the solve is raised as ``KeyboardInterrupt`` (``reference.errors.raise_if_interrupted``)."""
         if self._ext is None:
             res = self._wrapper.solve(raise_error=False)
             status_val, status, iterations, x, y = (
@@ -77,6 +78,6 @@ class PatternOsqp:
             solution = self._ext.solution
             status_val, status, iterations = info.status_val, info.status, info.iter
             x, y = np.array(solution.x), np.array(solution.y)
-        raise_if_interrupted(status_val)
+        raise_if_interrupted(status_val == _INTERRUPTED)
         solved = status_val == _SOLVED and np.isfinite(x @ x)
         return OsqpResult(bool(solved), str(status), int(iterations), x, y)

@@ -9,11 +9,12 @@ import scipy.sparse as sp
 from controller.mpc.backends.base import BackendResult, QpNumbers, WarmStart
 from controller.mpc.config import MpcSolverConfig
 from controller.mpc.problem import MpcProblem
-from controller.osqp_interrupt import raise_if_interrupted
+from reference.errors import raise_if_interrupted
 
 __all__ = ["OsqpBackend"]
 
 _USABLE = (osqp.SolverStatus.OSQP_SOLVED, osqp.SolverStatus.OSQP_SOLVED_INACCURATE)
+_INTERRUPTED = osqp.SolverStatus.OSQP_SIGINT
 
 
 class OsqpBackend:
@@ -41,7 +42,7 @@ class OsqpBackend:
 
     def solve(self, numbers: QpNumbers, warm: WarmStart | None) -> BackendResult:
         """One OSQP solve (usable: solved or solved-inaccurate with a finite x); a SIGINT caught by OSQP
-        during the solve is raised as ``KeyboardInterrupt`` (:mod:`controller.osqp_interrupt`)."""
+        during the solve is raised as ``KeyboardInterrupt`` (``reference.errors.raise_if_interrupted``)."""
         if self._solver is None:
             self._solver = self._setup(numbers)
         elif self.problem.condensed:
@@ -52,7 +53,7 @@ class OsqpBackend:
         if warm is not None:
             self._solver.warm_start(x=warm.z, y=warm.lam_a)
         res = self._solver.solve(raise_error=False)
-        raise_if_interrupted(res.info.status_val)
+        raise_if_interrupted(res.info.status_val == _INTERRUPTED)
         ok = res.info.status_val in _USABLE and res.x is not None and bool(np.all(np.isfinite(res.x)))
         return BackendResult(status=res.info.status, ok=ok, z=res.x, lam_a=res.y, lam_x=None,
                              iterations=int(res.info.iter))
