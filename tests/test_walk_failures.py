@@ -159,17 +159,27 @@ def test_prepare_output_dir_removes_an_older_run_and_our_temporary_files(tmp_pat
     assert made.is_dir() and not list(made.iterdir())
 
 
+#: Runs argv[1:] with SIGINT at its default action: a process started with SIGINT ignored (a background
+#: job of a non-interactive shell, e.g. ``make test &``) passes that on to its children, and a Python started
+#: so keeps ignoring it (it installs its KeyboardInterrupt handler only over the default action), as a
+#: background job should; the test needs a walk that Ctrl-C reaches, wherever the suite was started from.
+_SIGINT_DEFAULT = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+                   "os.execv(sys.argv[1], sys.argv[1:])")
+
+
 def _console_command() -> list[str]:
     script = Path(sys.executable).with_name("saddlewalk")
-    return [str(script)] if script.exists() else [sys.executable, "-m", "controller"]
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "controller"]
+    return [sys.executable, "-c", _SIGINT_DEFAULT, *command]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sig, reason", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
 def test_a_signal_to_a_running_walk_leaves_a_loadable_partial_log(sig, reason, tmp_path):
-    """The walk is signalled after its first step line (the loop is running), in its own process. The
-    whole-body QP every 2 ms halves the walk's cost here; its OSQP solves still take SIGINT from Python
-    for their length (``reference.errors.raise_if_interrupted``: the signal must come back from them)."""
+    """The walk is signalled after its first step line (the loop is running), in its own process (SIGINT
+    at its default action: :data:`_SIGINT_DEFAULT`). The whole-body QP every 2 ms halves the walk's cost
+    here; its OSQP solves still catch SIGINT for their length (``reference.errors.raise_if_interrupted``
+    gives it back)."""
     proc = subprocess.Popen([*_console_command(), "walk", "--steps", "20", "--wbc-period", "0.002",
                              "--no-replay", "--out", str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
