@@ -155,6 +155,9 @@ class RobotConfig:
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
             MPC's class defaults for this robot (a field set explicitly by the user is kept).
+        adapted_mpc_overrides: ``(field, value)`` pairs that replace or extend ``mpc_overrides`` in a walk
+            whose MPC moves the footsteps (``WalkConfig.step_adaptation``), e.g. the eq. 9 rows kept for
+            foot placement on a robot whose fixed-footstep walks drop them (iCub).
         step_limits_options: ``(keyword, value)`` pairs for :func:`robots.step_limits` (the reach box of
             the footstep MPC, ``--step-adaptation``), e.g. ``base_follows_pendulum`` for a robot whose
             nominal knee is almost straight (iCub).
@@ -187,6 +190,7 @@ class RobotConfig:
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
     mpc_overrides: tuple[tuple[str, float | str], ...] = ()
+    adapted_mpc_overrides: tuple[tuple[str, float | str], ...] = ()
     step_limits_options: tuple[tuple[str, bool | float], ...] = ()
     swing_zmp_gain_s2: float = 0.0
 
@@ -260,22 +264,37 @@ _ICUB_COMMON = {
     # 1.7 steps/s at Fr 0.02 in 0.18 m steps, on a 0.15 m track (the SRDF stance is 0.21 m wide). A two-step
     # stop: with one, the adapted 0.05 m/s side-step's CoM was 3 cm behind its plan at the last lift-off
     # (the MPC's ZMP on the stance sole's edge in the step before) and its closing step went 21 cm out to
-    # catch it, 14.3 mm slip; with two, 4.5 mm and the closing foot in place (README, iCub rows)
+    # catch it, 14.3 mm slip; with two, 4.5 mm and the closing foot in place (README, iCub rows).
+    # Issue 15, Fr 0.06 (0.53 m/s in 0.215 m steps at 2.5 steps/s): the minimum-jerk swing and a 3-step
+    # start, with the MPC settings and the swing ZMP shift below. With eq. 7's swing the swing foot lags
+    # its reference by up to 36 mm and lands 80-140 ms late (20 steps fall at step 6); with eq. 7 and the
+    # foot weight 300 it lands on time but the 30 N m stance knee saturates (step 7). With a 1-step start:
+    # step 4 of 20
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.15, ramp_down_steps=2),
+                         step_width_m=0.15, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk"),
     "min_base_height_m": 0.35,
     # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The pelvis task acts
     # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled
     # 5-10 degrees in roll and pitch and the 20-step walk fell at step 7
     "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.1), ("com_weight", 100.0)),
-    # MPC knots on the regular grid: with knots on the contact events (the MPC's default since
-    # controller/mpc/knots.py's "contacts" alignment) the default 4-step walk falls (the base sinks
-    # below the fall height: not investigated), with "grid" it completes (tests/test_robots_humanoids.py)
-    "mpc_overrides": (("knot_alignment", "grid"),),
+    # Issue 15, Fr 0.06: the MPC's knots on the contact events (the MPC's default; the 0.081 s double
+    # support is shorter than one 0.1 s grid interval) without the eq. 9 rows ("zmp"): with the grid and
+    # the rows the MPC diverges on the exact LIP (bench/lip_walk.py --robot icub --speed 0.53: the CoM 0.5 m
+    # off the plan in 2.2 s); contact knots and "zmp" track it to 2.3 / 0.8 cm (with the rows: 5.1 / 2.1 cm,
+    # and the walk falls at step 3: the plan's XCoM leaves the small diamond in 771 of 934 solves).
+    # (Before, the grid: with contact knots and the config before, the 4-step walk's base sank; with this
+    # config the 4-step walk completes, tests/test_robots_humanoids.py)
+    "mpc_overrides": (("constraint_set", "zmp"),),
+    # with step adaptation the eq. 9 rows stay: without them the footstep MPC zig-zags the side-step's
+    # footsteps (-84 / +93 mm at steps 6-7 of the 0.05 m/s side-step) and it falls at step 15 of 20
+    "adapted_mpc_overrides": (("constraint_set", "zmp+mos"),),
     # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
     # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
     # the base at eq. 3's height and a step from both legs' reach: 0.279 m, widths 0.110-0.363 m
     "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
+    # the swing leg's momentum in the MPC's LIP (controller/walk/swing_zmp.py), fitted on iCub's own logs:
+    # -4.9 / -5.0 mm per m/s^2 at 0.53 / 0.31 m/s (R^2 0.94 / 0.89); without it 0.53 m/s falls at step 7
+    "swing_zmp_gain_s2": -0.005,
 }
 
 # Unitree G1 (example-robot-data's g1_description, 29 joints, no SRDF). Each foot carries four 5 mm

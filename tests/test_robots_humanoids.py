@@ -264,3 +264,23 @@ def test_gait_defaults_ramp_and_swing_law_reach_the_request() -> None:
         GaitDefaults(ramp_steps=0)
     with pytest.raises(InvalidParameterError, match="swing_law"):
         GaitDefaults(swing_law="spline")
+
+
+def test_adapted_mpc_overrides_apply_only_when_the_mpc_moves_the_footsteps() -> None:
+    """iCub's ``adapted_mpc_overrides`` replace its ``mpc_overrides`` in walks with step adaptation only: its
+    fixed-footstep MPC has no eq. 9 rows (``zmp``), its footstep MPC keeps them (``zmp+mos``); a value the
+    user set is kept in both; a robot without them (the G1) solves the same problem either way."""
+    from controller.walk.config import for_robot
+
+    icub = ROBOT_CONFIGS["icub"]
+    fixed = for_robot(WalkConfig(robot="icub"), icub).mpc.problem
+    adapted = for_robot(WalkConfig(robot="icub", step_adaptation=True), icub).mpc.problem
+    assert (fixed.constraint_set, adapted.constraint_set) == ("zmp", "zmp+mos")
+    assert dataclasses.replace(adapted, constraint_set="zmp") == fixed  # nothing else differs
+    mine = WalkConfig(robot="icub", step_adaptation=True)
+    mine = dataclasses.replace(mine, mpc=dataclasses.replace(
+        mine.mpc, problem=dataclasses.replace(mine.mpc.problem, constraint_set="none")))
+    assert for_robot(mine, icub).mpc.problem.constraint_set == "none"
+    g1 = ROBOT_CONFIGS["g1"]
+    assert (for_robot(WalkConfig(robot="g1"), g1).mpc.problem
+            == for_robot(WalkConfig(robot="g1", step_adaptation=True), g1).mpc.problem)

@@ -202,12 +202,16 @@ def with_robot_defaults(config: _Config, overrides: tuple[tuple[str, float], ...
 
 def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     """``config`` with the robot's defaults filled in: its ``wbc_overrides`` on ``config.wbc``, its
-    ``mpc_overrides`` on ``config.mpc.problem`` or ``config.mpc.solver`` (whichever has the field), each
-    where the user left the class default (:func:`with_robot_defaults`), and its fall height when
-    ``config.min_base_height_m`` is None."""
+    ``mpc_overrides`` (with ``config.step_adaptation``, updated by its ``adapted_mpc_overrides``) on
+    ``config.mpc.problem`` or ``config.mpc.solver`` (whichever has the field), each where the user left the
+    class default (:func:`with_robot_defaults`), and its fall height when ``config.min_base_height_m`` is
+    None."""
+    mpc_overrides = dict(robot_config.mpc_overrides)
+    if config.step_adaptation:
+        mpc_overrides.update(robot_config.adapted_mpc_overrides)
     problem_fields = {f.name for f in fields(config.mpc.problem)}
-    problem_overrides = tuple(o for o in robot_config.mpc_overrides if o[0] in problem_fields)
-    solver_overrides = tuple(o for o in robot_config.mpc_overrides if o[0] not in problem_fields)
+    problem_overrides = tuple(o for o in mpc_overrides.items() if o[0] in problem_fields)
+    solver_overrides = tuple(o for o in mpc_overrides.items() if o[0] not in problem_fields)
     mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
                   solver=with_robot_defaults(config.mpc.solver, solver_overrides))
     min_base_height_m = (config.min_base_height_m if config.min_base_height_m is not None
