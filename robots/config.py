@@ -279,9 +279,10 @@ _ICUB_COMMON = {
     "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.1), ("com_weight", 100.0)),
     # Issue 15, Fr 0.06: the MPC's knots on the contact events (the MPC's default; the 0.081 s double
     # support is shorter than one 0.1 s grid interval) without the eq. 9 rows ("zmp"): with the grid and
-    # the rows the MPC diverges on the exact LIP (bench/lip_walk.py --robot icub --speed 0.53: the CoM 0.5 m
-    # off the plan in 2.2 s); contact knots and "zmp" track it to 2.3 / 0.8 cm (with the rows: 5.1 / 2.1 cm,
-    # and the walk falls at step 3: the plan's XCoM leaves the small diamond in 771 of 934 solves).
+    # the rows the MPC diverges on the exact LIP (bench/lip_walk.py --robot icub --speed 0.53 --steps 20: the
+    # CoM 0.5 m off the plan 3.2 s into it); contact knots and "zmp" track it to 2.3 / 0.8 cm (with the rows:
+    # 5.0 / 1.8 cm, and the walk falls at step 3: the plan's XCoM leaves the small diamond in 771 of 934
+    # solves).
     # (Before, the grid: with contact knots and the config before, the 4-step walk's base sank; with this
     # config the 4-step walk completes, tests/test_robots_humanoids.py)
     "mpc_overrides": (("constraint_set", "zmp"),),
