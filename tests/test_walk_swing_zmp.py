@@ -61,5 +61,6 @@ def test_zero_gain_leaves_the_reference_and_bad_gains_are_named(walk_plan) -> No
             SwingZmpShift(bad)
         with pytest.raises(InvalidParameterError, match="swing_zmp_gain_s2"):
             ROBOT_CONFIGS["g1"].__class__(**{**ROBOT_CONFIGS["g1"].__dict__, "swing_zmp_gain_s2": bad})
-    # only the G1 shifts: every other robot's walk is the plain LIP's
-    assert {n for n, c in ROBOT_CONFIGS.items() if c.swing_zmp_gain_s2 != 0.0} == {"g1", "g1_full"}
+    # the G1 and iCub shift (their brisk walks need it); Talos' walk is the plain LIP's
+    assert ({n for n, c in ROBOT_CONFIGS.items() if c.swing_zmp_gain_s2 != 0.0}
+            == {"g1", "g1_full", "icub", "icub_full"})
