@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["FrameTerms", "WbcTerms", "compute_terms"]
+__all__ = ["FrameTerms", "TermsReader", "WbcTerms", "compute_terms"]
 
 
 class FrameTerms(NamedTuple):
@@ -25,7 +25,8 @@ class FrameTerms(NamedTuple):
         placement_w: pose of the frame in the world (``oMf``).
         jacobian_local: (6, nv) twist Jacobian in the frame itself, [linear; angular] (``None`` for the
             tasks' frames, ``WbcTerms.frames``, like the other ``*_local`` fields; the ``*_lwa`` fields
-            are ``None`` for a stance sole, whose swing task is off).
+            are ``None`` for a stance sole, whose swing task is off, and in the whole-body QP the LOCAL
+            drift and velocity are ``None`` for a swinging sole, whose contact rows are off).
         jacobian_lwa: (6, nv) Jacobian in the frame's origin with world-aligned axes (LOCAL_WORLD_ALIGNED).
         drift_local: spatial acceleration at ``v_dot = 0`` in the frame (``Jdot_local v``) [m/s^2, rad/s^2].
         drift_classical_lwa: classical acceleration at ``v_dot = 0``, world axes [m/s^2, rad/s^2].
@@ -92,22 +93,83 @@ _LOCAL = pin.ReferenceFrame.LOCAL
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def _frame_terms(model: pin.Model, data: pin.Data, frame_id: int, *, local: bool, lwa: bool) -> FrameTerms:
-    """One frame's terms, straight from Pinocchio (numpy on 3-vectors costs more than these calls).
+class TermsReader:
+    """:func:`compute_terms` bound to one model and ``data``: the arrays ``data`` keeps in place (M, h, the
+    CoM, its Jacobian, Ag, the centroidal momentum and its drift) are viewed once here instead of fetched
+    from Pinocchio at every tick (each fetch is a Python call); the numbers are the same.
 
-    ``local=False`` leaves the LOCAL-frame fields ``None``, ``lwa=False`` the world-aligned ones.
+    Args: as :func:`compute_terms` (``frame_ids`` pairs each task frame's name with its Pinocchio id).
     """
-    return FrameTerms(
-        placement_w=data.oMf[frame_id],  # a reference into data, like every array here
-        jacobian_local=pin.getFrameJacobian(model, data, frame_id, _LOCAL) if local else None,
-        jacobian_lwa=pin.getFrameJacobian(model, data, frame_id, _LWA) if lwa else None,
-        drift_local=pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector if local else None,
-        drift_classical_lwa=pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector
-        if lwa
-        else None,
-        velocity_local=pin.getFrameVelocity(model, data, frame_id, _LOCAL).vector if local else None,
-        velocity_lwa=pin.getFrameVelocity(model, data, frame_id, _LWA).vector if lwa else None,
-    )
+
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        *,
+        left_sole_id: int,
+        right_sole_id: int,
+        frame_ids: tuple[tuple[str, int], ...],
+        total_mass_kg: float,
+    ) -> None:
+        self.model, self.data = model, data
+        self._sole_ids = (int(left_sole_id), int(right_sole_id))
+        self._frame_ids = tuple((str(name), int(fid)) for name, fid in frame_ids)
+        self._mass_kg = float(total_mass_kg)
+        self._zero_v = _zeros(model.nv)
+        dhg = data.dhg.vector  # views into data, written in place by every pass
+        self._dhg_linear, self._dhg_angular = dhg[:3], dhg[3:]
+        self._fixed = (data.M, data.nle, data.com[0], data.vcom[0], data.Jcom, data.hg.angular, data.Ag[3:])
+
+    def _frame(self, frame_id: int, *, local: bool, local_rates: bool, lwa: bool) -> FrameTerms:
+        """One frame's terms, straight from Pinocchio (numpy on 3-vectors costs more than these calls).
+
+        The first Jacobian writes the frame's placement ``data.oMf[frame_id]`` (``oMi * placement``, the
+        expression of ``updateFramePlacements``), so the placement is read after it.
+        """
+        model, data = self.model, self.data
+        jacobian_local = pin.getFrameJacobian(model, data, frame_id, _LOCAL) if local else None
+        jacobian_lwa = pin.getFrameJacobian(model, data, frame_id, _LWA) if lwa else None
+        return FrameTerms(
+            data.oMf[frame_id],  # a reference into data, like every array here
+            jacobian_local,
+            jacobian_lwa,
+            pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector if local_rates else None,
+            pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector if lwa else None,
+            pin.getFrameVelocity(model, data, frame_id, _LOCAL).vector if local_rates else None,
+            pin.getFrameVelocity(model, data, frame_id, _LWA).vector if lwa else None,
+        )
+
+    def __call__(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        *,
+        sole_lwa: tuple[bool, bool] = (True, True),
+        sole_local_rates: tuple[bool, bool] = (True, True),
+    ) -> WbcTerms:
+        """Pinocchio's two passes at ``(q, v)`` and the terms (see :func:`compute_terms`)."""
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, q, v)
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, self._zero_v)
+        mass_matrix, nonlinear, com, com_vel, com_jacobian, momentum, momentum_jacobian = self._fixed
+        left_id, right_id = self._sole_ids
+        frame = self._frame
+        return WbcTerms(
+            mass_matrix,
+            nonlinear,
+            com,
+            com_vel,
+            com_jacobian,
+            self._dhg_linear / self._mass_kg,
+            momentum,
+            momentum_jacobian,
+            self._dhg_angular,
+            frame(left_id, local=True, local_rates=sole_local_rates[0], lwa=sole_lwa[0]),
+            frame(right_id, local=True, local_rates=sole_local_rates[1], lwa=sole_lwa[1]),
+            {name: frame(fid, local=False, local_rates=False, lwa=True) for name, fid in self._frame_ids},
+            q,
+            v,
+        )
 
 
 def compute_terms(
@@ -121,31 +183,20 @@ def compute_terms(
     frame_ids: tuple[tuple[str, int], ...],
     total_mass_kg: float,
     sole_lwa: tuple[bool, bool] = (True, True),
+    sole_local_rates: tuple[bool, bool] = (True, True),
 ) -> WbcTerms:
     """Run Pinocchio's two passes at ``(q, v)`` and collect the terms (frame ids are Pinocchio frame ids;
-    ``frame_ids`` pairs each task frame's name with its id, giving ``WbcTerms.frames``).
+    ``frame_ids`` pairs each task frame's name with its id, giving ``WbcTerms.frames``). A control loop
+    keeps one :class:`TermsReader` instead (the same terms, without looking ``data``'s arrays up again).
 
     The arrays are views into ``data`` (no copies): they hold until the next call with the same ``data``.
     ``sole_lwa`` says for which sole (left, right) the world-aligned fields are needed (a swing foot's task);
-    a stance foot only needs the LOCAL ones (its contact rows).
+    a stance foot only needs the LOCAL ones (its contact rows). ``sole_local_rates`` says for which sole the
+    LOCAL velocity and drift are needed (a stance foot's contact rows; a swinging sole's rows are inactive
+    and only its LOCAL Jacobian, a torque-row coefficient, is used); the others are ``None``.
     """
-    pin.computeAllTerms(model, data, q, v)
-    pin.computeCentroidalMomentumTimeVariation(model, data, q, v, _zeros(model.nv))
-    pin.updateFramePlacements(model, data)
-    dhg = data.dhg.vector
-    return WbcTerms(
-        mass_matrix=data.M,
-        nonlinear=data.nle,
-        com_w=data.com[0],
-        com_vel_w=data.vcom[0],
-        com_jacobian_w=data.Jcom,
-        com_drift_w=dhg[:3] / total_mass_kg,
-        angular_momentum_w=data.hg.angular,
-        angular_momentum_jacobian=data.Ag[3:],
-        angular_momentum_drift=dhg[3:],
-        left_sole=_frame_terms(model, data, left_sole_id, local=True, lwa=sole_lwa[0]),
-        right_sole=_frame_terms(model, data, right_sole_id, local=True, lwa=sole_lwa[1]),
-        frames={name: _frame_terms(model, data, fid, local=False, lwa=True) for name, fid in frame_ids},
-        q=q,
-        v=v,
-    )
+    reader = TermsReader(
+        model, data, left_sole_id=left_sole_id, right_sole_id=right_sole_id, frame_ids=frame_ids,
+        total_mass_kg=total_mass_kg,
+    )  # fmt: skip
+    return reader(q, v, sole_lwa=sole_lwa, sole_local_rates=sole_local_rates)

@@ -29,7 +29,7 @@ from controller.wbc.osqp import PatternOsqp
 from controller.wbc.problem import QpMatrices, WbcProblemBuilder
 from controller.wbc.tasks import FootContacts, TaskStack, WbcTask, default_tasks
 from controller.wbc.tasks.base import SIDES
-from controller.wbc.terms import WbcTerms, compute_terms
+from controller.wbc.terms import TermsReader, WbcTerms
 from controller.wbc.types import WbcCommand, WbcConfig, WbcReference
 from reference.errors import InvalidParameterError, RobotModelError, SolverError
 
@@ -115,6 +115,10 @@ class Wbc:
                 raise RobotModelError(f"task frame {name!r} is not a frame of the model")
         self._frame_ids = tuple((name, int(model.getFrameId(name))) for name in frame_names)
         self._mass_kg = float(pin.computeTotalMass(model))
+        self._terms = TermsReader(
+            model, self.data, left_sole_id=self._left_id, right_sole_id=self._right_id,
+            frame_ids=self._frame_ids, total_mass_kg=self._mass_kg,
+        )  # fmt: skip
         q_min = _joint_slice(robot.q_min, nq, self.na, "q_min")
         q_max = _joint_slice(robot.q_max, nq, self.na, "q_max")
         v_max = _joint_slice(robot.v_max, nv, self.na, "v_max")
@@ -198,17 +202,11 @@ class Wbc:
         )
         self._statuses = {"left": left, "right": right}
         t0 = time.perf_counter_ns()
-        terms = compute_terms(
-            self.model,
-            self.data,
-            q,
-            v,
-            left_sole_id=self._left_id,
-            right_sole_id=self._right_id,
-            frame_ids=self._frame_ids,
-            total_mass_kg=self._mass_kg,
-            sole_lwa=(not left.is_contact, not right.is_contact),
-        )
+        left_contact, right_contact = left.is_contact, right.is_contact
+        terms = self._terms(
+            q, v, sole_lwa=(not left_contact, not right_contact),
+            sole_local_rates=(left_contact, right_contact),
+        )  # fmt: skip
         self._pin_us = (time.perf_counter_ns() - t0) * 1e-3
         normal = self._normal_bounds
         anchors = self._anchors
@@ -346,8 +344,9 @@ class Wbc:
         """Solve one tick: ``state`` is a ``robots.RobotState`` (Pinocchio q with quaternion xyzw, v with the
         base twist in the base frame, measured contacts), ``ref`` the references at ``state.t_s``.
 
-        Timing: ``pinocchio_time_us`` is :func:`compute_terms`, ``solve_time_us`` OSQP's update and solve,
-        ``assembly_time_us`` everything else (checks, tasks, matrices, torques, command).
+        Timing: ``pinocchio_time_us`` is the Pinocchio terms (:class:`controller.wbc.terms.TermsReader`),
+        ``solve_time_us`` OSQP's update and solve, ``assembly_time_us`` everything else (checks, tasks,
+        matrices, torques, command).
 
         Raises:
             InvalidParameterError: NaN/inf or wrongly shaped state or reference.
