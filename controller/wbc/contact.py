@@ -69,6 +69,7 @@ class FootContactScheduler:
         self._last_t_s: float | None = None
         self._airborne_since_liftoff = False
         self._needs_anchor = initially_in_contact
+        self._status: ContactStatus | None = None  # the last status returned, reused while it holds
 
     @property
     def phase(self) -> ContactRampPhase:
@@ -119,10 +120,22 @@ class FootContactScheduler:
                     self._phase = ContactRampPhase.SWING
                     self._airborne_since_liftoff = not measured_contact
         is_contact = self._phase is not ContactRampPhase.SWING
-        return ContactStatus(
+        load = self._load if is_contact else 0.0
+        touched_down = touched_down and is_contact
+        last = self._status
+        if (
+            last is not None
+            and last.phase is self._phase
+            and last.load == load
+            and last.touched_down == touched_down
+            and last.descending == descending
+        ):
+            return last  # the same status as the last tick's (frozen: sharing it is safe, and cheaper)
+        self._status = status = ContactStatus(
             phase=self._phase,
-            load=self._load if is_contact else 0.0,
+            load=load,
             is_contact=is_contact,
-            touched_down=touched_down and is_contact,
+            touched_down=touched_down,
             descending=descending,
         )
+        return status

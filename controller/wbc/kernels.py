@@ -11,7 +11,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["assemble_qp", "scale_qp", "torques_from_solution", "warm_up", "working_set_kkt_solve"]
+__all__ = [
+    "assemble_qp",
+    "check_state",
+    "scale_qp",
+    "torques_from_solution",
+    "warm_up",
+    "working_set_kkt_solve",
+]
 
 
 @njit(cache=True, fastmath={"reassoc", "contract"})
@@ -519,6 +526,26 @@ def scale_qp(
         equality[r] = l[r] == u[r]
 
 
+@njit(cache=True)
+def check_state(q: np.ndarray, v: np.ndarray, quat_tol: float) -> int:
+    """0 when ``q`` and ``v`` are finite (their sums of squares too: no overflow) and ``q[3:7]``'s squared
+    norm is within ``quat_tol`` of 1; else 1 (q), 2 (v) or 3 (the quaternion)."""
+    s = 0.0
+    for x in q:
+        s += x * x
+    if not np.isfinite(s):
+        return 1
+    s = 0.0
+    for x in v:
+        s += x * x
+    if not np.isfinite(s):
+        return 2
+    s = q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]
+    if abs(s - 1.0) > quat_tol:
+        return 3
+    return 0
+
+
 def warm_up() -> None:
     """Compile (first run) or load from the on-disk cache (later runs, ~0.2 s) every kernel, so that no
     control tick pays for it. numba specialises on the arguments' types (dtype, dimensions, memory
@@ -545,6 +572,7 @@ def warm_up() -> None:
     assemble_qp(eye_nv, z(nv), z((6, nv)), z((6, nv)), z((n_cost + 12, nv)), z(n_cost + 12), np.ones(n_cost),
                 np.ones(nv), z(na), z(na), z(na), np.ones(7), limits, limits, z(nv), z(nv), z(4), True, False,
                 offsets, z((m, n)), z(m), z(m), z((n, n)), z(n))
+    check_state(np.ones(n), z(nv), 2e-3)
     scale_qp(z((n, n)), z(n), z((m, n)), z(m), z(m), np.ones((n, n)), np.ones((m, n)),
              np.array([0], dtype=np.int64), np.ones(n), np.ones(m), z((n, n)), z(n), z((m, n)), z(m), z(m),
              z(m, dtype=np.bool_))

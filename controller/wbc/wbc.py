@@ -14,6 +14,7 @@ checked every tick; a failed solve holds the last good command and is counted (`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any, NamedTuple
@@ -24,7 +25,7 @@ import pinocchio as pin
 from controller.wbc.active_set import WorkingSet, WorkingSetResult
 from controller.wbc.cone import rectangle_wrench_cone
 from controller.wbc.contact import ContactStatus, FootContactScheduler
-from controller.wbc.kernels import torques_from_solution, warm_up
+from controller.wbc.kernels import check_state, torques_from_solution, warm_up
 from controller.wbc.osqp import PatternOsqp
 from controller.wbc.problem import QpMatrices, WbcProblemBuilder
 from controller.wbc.tasks import FootContacts, TaskStack, WbcTask, default_tasks
@@ -48,6 +49,18 @@ def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> n
     if arr.size == n_joints:
         return arr.copy()
     raise RobotModelError(f"{name} has {arr.size} entries; expected {n_full} or {n_joints}")
+
+
+_COMMAND_FIELDS = tuple(f.name for f in dataclasses.fields(WbcCommand))
+
+
+def _command(*values: Any) -> WbcCommand:
+    """A :class:`WbcCommand` from its fields in declaration order, built without the frozen dataclass's
+    per-field ``object.__setattr__`` (the same object: its ``__init__`` checks nothing); 1 us per tick
+    instead of 3."""
+    cmd = object.__new__(WbcCommand)
+    cmd.__dict__.update(zip(_COMMAND_FIELDS, values, strict=True))
+    return cmd
 
 
 class _TickSolution(NamedTuple):
@@ -168,15 +181,15 @@ class Wbc:
     def _check_state(self, state: Any) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(state.q, dtype=float)
         v = np.asarray(state.v, dtype=float)
-        if q.shape != (self.model.nq,) or not math.isfinite(float(q @ q)):
+        bad = 1 if q.shape != (self.model.nq,) else 2 if v.shape != (self.nv,) else check_state(q, v, 2e-3)
+        if bad == 1:
             raise InvalidParameterError(
                 "state.q", state.q, f"{self.model.nq} finite numbers (quaternion xyzw)"
             )
-        if v.shape != (self.nv,) or not math.isfinite(float(v @ v)):
+        if bad == 2:
             raise InvalidParameterError("state.v", state.v, f"{self.nv} finite numbers")
-        quat = q[3:7]
-        if abs(float(quat @ quat) - 1.0) > 2e-3:
-            raise InvalidParameterError("state.q[3:7]", quat, "a unit quaternion (xyzw)")
+        if bad == 3:
+            raise InvalidParameterError("state.q[3:7]", q[3:7], "a unit quaternion (xyzw)")
         if not math.isfinite(state.t_s):
             raise InvalidParameterError("state.t_s", state.t_s, "a finite time [s]")
         return q, v
@@ -374,23 +387,11 @@ class Wbc:
             residual = held.dynamics_residual
             status = f"held last good command: {res.status}"
         assembly_us = (time.perf_counter_ns() - t_start) * 1e-3 - solve_us - self._pin_us
-        cmd = WbcCommand(
-            tau=tau,
-            v_dot=v_dot,
-            wrench_left=w_left,
-            wrench_right=w_right,
-            status=status,
-            ok=solved,
-            solve_time_us=solve_us,
-            pinocchio_time_us=self._pin_us,
-            assembly_time_us=assembly_us,
-            dynamics_residual=residual,
-            n_failures=self._n_failures,
-            left_load=self._statuses["left"].load,
-            right_load=self._statuses["right"].load,
-            iterations=res.iterations,
-            working_set_reused=res.working_set_reused,
-        )
+        cmd = _command(
+            tau, v_dot, w_left, w_right, status, solved, solve_us, self._pin_us, assembly_us, residual,
+            self._n_failures, self._statuses["left"].load, self._statuses["right"].load, res.iterations,
+            res.working_set_reused,
+        )  # fmt: skip
         if solved:
             self._last_good = cmd
         return cmd
