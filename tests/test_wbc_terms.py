@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from controller.wbc.tasks import base_frame
-from controller.wbc.terms import compute_terms
+from controller.wbc.terms import TermsReader, compute_terms
 from robots import load_robot
 
 FRAMES = ("torso", "base")
@@ -105,3 +105,50 @@ def test_reused_data_gives_the_terms_of_a_fresh_data(robot):
             np.testing.assert_allclose(
                 getattr(t_reused, side).drift_local, getattr(t_fresh, side).drift_local, atol=1e-9
             )
+
+
+def test_reader_equals_pinocchio_getters_over_reused_calls(robot):
+    """A TermsReader reused across states (its views and buffers kept) gives each frame's Pinocchio getters
+    (``getFrameJacobian``, ``getFrameVelocity``, ``getFrameAcceleration``, classical acceleration): the
+    same expressions, so equal to rounding (bit for bit here), and no field left from an earlier state."""
+    model, data = robot.model, robot.new_data()
+    frame_ids = (
+        ("torso", model.getFrameId(robot.config.torso_frame)),
+        ("base", model.getFrameId(base_frame(model))),
+    )
+    reader = TermsReader(model, data, left_sole_id=robot.left_sole_frame_id,
+                         right_sole_id=robot.right_sole_frame_id, frame_ids=frame_ids,
+                         total_mass_kg=robot.mass_kg)  # fmt: skip
+    check = robot.new_data()
+    local, lwa = pin.ReferenceFrame.LOCAL, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for seed in range(4):
+        q, v, _ = _random_state(robot, seed)
+        t = reader(q, v, sole_lwa=(seed % 2 == 0, True), sole_local_rates=(True, seed % 2 == 1))
+        pin.computeAllTerms(model, check, q, v)
+        pin.computeCentroidalMomentumTimeVariation(model, check, q, v, np.zeros(model.nv))
+        pin.updateFramePlacements(model, check)
+        frames = [(robot.left_sole_frame_id, t.left_sole), (robot.right_sole_frame_id, t.right_sole)]
+        frames += [(fid, t.frames[name]) for name, fid in frame_ids]
+        for fid, fr in frames:
+            expected = {
+                "placement": check.oMf[fid].homogeneous,
+                "jacobian_local": pin.getFrameJacobian(model, check, fid, local),
+                "jacobian_lwa": pin.getFrameJacobian(model, check, fid, lwa),
+                "drift_local": pin.getFrameAcceleration(model, check, fid, local).vector,
+                "drift_classical_lwa": pin.getFrameClassicalAcceleration(model, check, fid, lwa).vector,
+                "velocity_local": pin.getFrameVelocity(model, check, fid, local).vector,
+                "velocity_lwa": pin.getFrameVelocity(model, check, fid, lwa).vector,
+            }
+            got = {key: getattr(fr, key) for key in expected if key != "placement"}
+            got["placement"] = fr.placement_w.homogeneous
+            for key, want in expected.items():
+                if got[key] is None:
+                    continue
+                np.testing.assert_allclose(got[key], want, rtol=0, atol=1e-12 * (1 + np.abs(want).max()),
+                                           err_msg=f"frame {fid} {key} seed {seed}")  # fmt: skip
+        # the fields a sole was not asked for are None
+        assert (t.left_sole.jacobian_lwa is None) == (seed % 2 == 1)
+        assert (t.right_sole.velocity_local is None) == (seed % 2 == 0)
+        for name in ("mass_matrix", "nonlinear", "com_drift_w", "angular_momentum_drift"):
+            fresh = _terms(robot, robot.new_data(), q, v)
+            np.testing.assert_array_equal(getattr(t, name), getattr(fresh, name))

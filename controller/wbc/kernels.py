@@ -14,7 +14,9 @@ from numba import njit
 __all__ = [
     "assemble_qp",
     "check_state",
+    "frame_terms",
     "scale_qp",
+    "stack_targets",
     "torques_from_solution",
     "warm_up",
     "working_set_kkt_solve",
@@ -527,6 +529,120 @@ def scale_qp(
 
 
 @njit(cache=True)
+def _rotate(r: np.ndarray, x: np.ndarray, out: np.ndarray, transpose: bool) -> None:
+    """``out = R x`` or ``R^T x`` (3x3), summed in the order of Pinocchio's Eigen products (measured bit
+    for bit): ``R^T x`` and the first two rows of ``R x`` left to right, the third row of ``R x`` as
+    ``a0 + (a1 + a2)`` (Eigen's packet of two rows, then its unrolled scalar remainder)."""
+    for i in range(3):
+        if transpose:
+            a0, a1, a2 = r[0, i] * x[0], r[1, i] * x[1], r[2, i] * x[2]
+        else:
+            a0, a1, a2 = r[i, 0] * x[0], r[i, 1] * x[1], r[i, 2] * x[2]
+        out[i] = (a0 + a1) + a2 if transpose or i < 2 else a0 + (a1 + a2)
+
+
+@njit(cache=True)
+def _cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@njit(cache=True)
+def frame_terms(
+    joint_jacobians: np.ndarray,
+    columns: np.ndarray,
+    frame_rotation: np.ndarray,
+    frame_translation: np.ndarray,
+    joint_rotation: np.ndarray,
+    joint_velocity: np.ndarray,
+    joint_acceleration: np.ndarray,
+    placement: np.ndarray,
+    local: bool,
+    local_rates: bool,
+    lwa: bool,
+    jacobian_local_out: np.ndarray,
+    jacobian_lwa_out: np.ndarray,
+    rates_out: np.ndarray,
+) -> None:
+    """One frame's Jacobians and rates from Pinocchio's joint-level results, as Pinocchio's
+    ``getFrameJacobian`` / ``getFrameVelocity`` / ``getFrameAcceleration`` /
+    ``getFrameClassicalAcceleration`` compute them (the same expressions in the same order: equal bit
+    for bit to those calls on the robots here; a test checks them to rounding).
+
+    Inputs: ``joint_jacobians`` (6, nv) world-frame joint Jacobians (``data.J``); ``columns`` the dofs
+    supporting the frame's parent joint (the other columns of the outputs stay as they are: zero);
+    the frame's world pose (``data.oMf``: rotation, translation); the parent joint's world rotation
+    (``data.oMi``), spatial velocity and acceleration at ``v_dot = 0`` in the joint frame (``data.v``,
+    ``data.a``); ``placement`` (4, 3) the frame in its joint, rotation rows then translation.
+
+    Outputs: with ``local`` the LOCAL Jacobian, with ``lwa`` the LOCAL_WORLD_ALIGNED one (both (6, nv),
+    [linear; angular]); ``rates_out`` rows: with ``local_rates`` 0 the LOCAL velocity and 1 the LOCAL
+    acceleration (``Jdot v``), with ``lwa`` 2 the world-aligned velocity and 3 the world-aligned classical
+    acceleration.
+    """
+    t = np.empty(3)
+    c = np.empty(3)
+    o = np.empty(3)
+    p = frame_translation
+    for k in range(columns.shape[0]):
+        col = columns[k]
+        w = joint_jacobians[3:6, col]
+        _cross(p, w, c)
+        for i in range(3):
+            t[i] = joint_jacobians[i, col] - c[i]  # linear part at the frame origin, world axes
+        if lwa:
+            for i in range(3):
+                jacobian_lwa_out[i, col] = t[i]
+                jacobian_lwa_out[3 + i, col] = w[i]
+        if local:  # oMf.actInv: R^T (v - p x w), R^T w
+            _rotate(frame_rotation, t, o, True)
+            jacobian_local_out[0:3, col] = o
+            _rotate(frame_rotation, w, o, True)
+            jacobian_local_out[3:6, col] = o
+    rot_p = placement[0:3]
+    p_p = placement[3]
+    for row, motion in ((0, joint_velocity), (1, joint_acceleration)):
+        lin = motion[0:3]
+        ang = motion[3:6]
+        out = rates_out[row]
+        if local_rates:  # placement.actInv(motion)
+            _cross(p_p, ang, c)
+            for i in range(3):
+                t[i] = lin[i] - c[i]
+            _rotate(rot_p, t, o, True)
+            out[0:3] = o
+            _rotate(rot_p, ang, o, True)
+            out[3:6] = o
+        if lwa:  # (R_joint (lin + ang x p_p), R_joint ang)
+            out = rates_out[row + 2]
+            _cross(ang, p_p, c)
+            for i in range(3):
+                t[i] = lin[i] + c[i]
+            _rotate(joint_rotation, t, o, False)
+            out[0:3] = o
+            _rotate(joint_rotation, ang, o, False)
+            out[3:6] = o
+    if lwa:  # classical acceleration: + omega x v, world-aligned
+        acc = rates_out[3]
+        vel = rates_out[2]
+        _cross(vel[3:6], vel[0:3], c)
+        for i in range(3):
+            acc[i] += c[i]
+
+
+@njit(cache=True)
+def stack_targets(parts: np.ndarray, gains: np.ndarray, target_out: np.ndarray) -> None:
+    """``b = ((g0 p0 + g1 p1) + g2 p2) + g3 p3`` per row (column) of the (4, n) ``parts`` and ``gains``:
+    the task stack's ``a_ff + kp e + kd e_dot - Jdot v`` with parts ``[e, e_dot, Jdot v, a_ff]`` and gains
+    ``[kp, kd, -1, 1]``, summed in the order of numpy's ``(parts * gains).sum(axis=0)``."""
+    for i in range(target_out.shape[0]):
+        target_out[i] = (
+            (parts[0, i] * gains[0, i] + parts[1, i] * gains[1, i]) + parts[2, i] * gains[2, i]
+        ) + parts[3, i] * gains[3, i]
+
+
+@njit(cache=True)
 def check_state(q: np.ndarray, v: np.ndarray, quat_tol: float) -> int:
     """0 when ``q`` and ``v`` are finite (their sums of squares too: no overflow) and ``q[3:7]``'s squared
     norm is within ``quat_tol`` of 1; else 1 (q), 2 (v) or 3 (the quaternion)."""
@@ -573,6 +689,10 @@ def warm_up() -> None:
                 np.ones(nv), z(na), z(na), z(na), np.ones(7), limits, limits, z(nv), z(nv), z(4), True, False,
                 offsets, z((m, n)), z(m), z(m), z((n, n)), z(n))
     check_state(np.ones(n), z(nv), 2e-3)
+    jac, rot = np.asfortranarray(z((6, nv))), np.asfortranarray(eye3)  # Pinocchio's layouts: column-major
+    frame_terms(jac, np.arange(nv), rot, z(3), rot, z(6), z(6), z((4, 3)), True, True, True, z((6, nv)),
+                z((6, nv)), z((4, 6)))
+    stack_targets(z((4, n_cost)), z((4, n_cost)), z(n_cost))
     scale_qp(z((n, n)), z(n), z((m, n)), z(m), z(m), np.ones((n, n)), np.ones((m, n)),
              np.array([0], dtype=np.int64), np.ones(n), np.ones(m), z((n, n)), z(n), z((m, n)), z(m), z(m),
              z(m, dtype=np.bool_))

@@ -14,6 +14,9 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from controller.wbc.kernels import frame_terms
+from reference.errors import RobotModelError
+
 __all__ = ["FrameTerms", "TermsReader", "WbcTerms", "compute_terms"]
 
 
@@ -89,16 +92,33 @@ def _zeros(n: int) -> np.ndarray:
     return z
 
 
-_LOCAL = pin.ReferenceFrame.LOCAL
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+class _FrameSlot(NamedTuple):
+    """One frame read by :class:`TermsReader`: the inputs of :func:`controller.wbc.kernels.frame_terms`
+    (views into ``data``, written in place by Pinocchio's passes, and constants), its output buffers and
+    the :class:`FrameTerms` over them, one per combination of the optional fields."""
+
+    inputs: tuple
+    jacobian_local: np.ndarray
+    jacobian_lwa: np.ndarray
+    rates: np.ndarray
+    terms: dict[tuple[bool, bool], FrameTerms]  # by (local_rates, lwa)
 
 
 class TermsReader:
-    """:func:`compute_terms` bound to one model and ``data``: the arrays ``data`` keeps in place (M, h, the
-    CoM, its Jacobian, Ag, the centroidal momentum and its drift) are viewed once here instead of fetched
-    from Pinocchio at every tick (each fetch is a Python call); the numbers are the same.
+    """:func:`compute_terms` bound to one model and ``data``, for a control loop.
+
+    The arrays ``data`` keeps in place (M, h, the CoM, its Jacobian, Ag, the centroidal momentum and its
+    drift, the joint Jacobians, each joint's pose, velocity and acceleration, each frame's pose) are viewed
+    once here, and each frame's Jacobians and rates are computed by one compiled call
+    (:func:`controller.wbc.kernels.frame_terms`, Pinocchio's expressions) into buffers kept here, instead of
+    half a dozen Pinocchio getters per frame per tick each returning new arrays. The terms are those of the
+    getters (bit for bit on the robots here; ``tests/test_wbc_terms.py`` checks them to rounding). Every
+    array of the returned terms is overwritten by the next call.
 
     Args: as :func:`compute_terms` (``frame_ids`` pairs each task frame's name with its Pinocchio id).
+
+    Raises:
+        RobotModelError: a model with mimic joints (its Jacobians have extra columns; not supported).
     """
 
     def __init__(
@@ -111,33 +131,50 @@ class TermsReader:
         frame_ids: tuple[tuple[str, int], ...],
         total_mass_kg: float,
     ) -> None:
+        if model.nvExtended != model.nv:
+            raise RobotModelError("the whole-body QP's terms do not support mimic joints")
         self.model, self.data = model, data
-        self._sole_ids = (int(left_sole_id), int(right_sole_id))
-        self._frame_ids = tuple((str(name), int(fid)) for name, fid in frame_ids)
         self._mass_kg = float(total_mass_kg)
         self._zero_v = _zeros(model.nv)
         dhg = data.dhg.vector  # views into data, written in place by every pass
         self._dhg_linear, self._dhg_angular = dhg[:3], dhg[3:]
         self._fixed = (data.M, data.nle, data.com[0], data.vcom[0], data.Jcom, data.hg.angular, data.Ag[3:])
+        dof_joint = np.zeros(model.nv, dtype=np.int64)
+        for j in range(1, model.njoints):
+            dof_joint[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] = j
+        self._dof_joint = dof_joint
+        self._soles = (self._slot(int(left_sole_id), local=True), self._slot(int(right_sole_id), local=True))
+        self._frame_slots = tuple((str(name), self._slot(int(fid), local=False)) for name, fid in frame_ids)
 
-    def _frame(self, frame_id: int, *, local: bool, local_rates: bool, lwa: bool) -> FrameTerms:
-        """One frame's terms, straight from Pinocchio (numpy on 3-vectors costs more than these calls).
-
-        The first Jacobian writes the frame's placement ``data.oMf[frame_id]`` (``oMi * placement``, the
-        expression of ``updateFramePlacements``), so the placement is read after it.
-        """
+    def _slot(self, frame_id: int, *, local: bool) -> _FrameSlot:
+        """The inputs, buffers and terms of one frame (``local``: its LOCAL Jacobian too, a sole's)."""
         model, data = self.model, self.data
-        jacobian_local = pin.getFrameJacobian(model, data, frame_id, _LOCAL) if local else None
-        jacobian_lwa = pin.getFrameJacobian(model, data, frame_id, _LWA) if lwa else None
-        return FrameTerms(
-            data.oMf[frame_id],  # a reference into data, like every array here
-            jacobian_local,
-            jacobian_lwa,
-            pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector if local_rates else None,
-            pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector if lwa else None,
-            pin.getFrameVelocity(model, data, frame_id, _LOCAL).vector if local_rates else None,
-            pin.getFrameVelocity(model, data, frame_id, _LWA).vector if lwa else None,
-        )
+        frame = model.frames[frame_id]
+        joint = int(frame.parentJoint)
+        supports = set(model.supports[joint])
+        columns = np.array([c for c in range(model.nv) if self._dof_joint[c] in supports], dtype=np.int64)
+        placement = np.vstack((frame.placement.rotation, frame.placement.translation))
+        pose = data.oMf[frame_id]  # a reference into data (its arrays are views)
+        inputs = (
+            data.J, columns, pose.rotation, pose.translation, data.oMi[joint].rotation,
+            data.v[joint].vector, data.a[joint].vector, placement,
+        )  # fmt: skip
+        nv = model.nv
+        jacobian_local, jacobian_lwa, rates = np.zeros((6, nv)), np.zeros((6, nv)), np.zeros((4, 6))
+        terms = {
+            (local_rates, lwa): FrameTerms(
+                pose,
+                jacobian_local if local else None,
+                jacobian_lwa if lwa else None,
+                rates[1] if local_rates else None,
+                rates[3] if lwa else None,
+                rates[0] if local_rates else None,
+                rates[2] if lwa else None,
+            )
+            for local_rates in (False, True)
+            for lwa in (False, True)
+        }
+        return _FrameSlot(inputs, jacobian_local, jacobian_lwa, rates, terms)
 
     def __call__(
         self,
@@ -151,9 +188,18 @@ class TermsReader:
         model, data = self.model, self.data
         pin.computeAllTerms(model, data, q, v)
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, self._zero_v)
+        pin.updateFramePlacements(model, data)
+        soles = []
+        for slot, lwa, local_rates in zip(self._soles, sole_lwa, sole_local_rates, strict=True):
+            lwa, local_rates = bool(lwa), bool(local_rates)
+            frame_terms(*slot.inputs, True, local_rates, lwa, slot.jacobian_local, slot.jacobian_lwa,
+                        slot.rates)  # fmt: skip
+            soles.append(slot.terms[local_rates, lwa])
+        frames = {}
+        for name, slot in self._frame_slots:
+            frame_terms(*slot.inputs, False, False, True, slot.jacobian_local, slot.jacobian_lwa, slot.rates)
+            frames[name] = slot.terms[False, True]
         mass_matrix, nonlinear, com, com_vel, com_jacobian, momentum, momentum_jacobian = self._fixed
-        left_id, right_id = self._sole_ids
-        frame = self._frame
         return WbcTerms(
             mass_matrix,
             nonlinear,
@@ -164,9 +210,9 @@ class TermsReader:
             momentum,
             momentum_jacobian,
             self._dhg_angular,
-            frame(left_id, local=True, local_rates=sole_local_rates[0], lwa=sole_lwa[0]),
-            frame(right_id, local=True, local_rates=sole_local_rates[1], lwa=sole_lwa[1]),
-            {name: frame(fid, local=False, local_rates=False, lwa=True) for name, fid in self._frame_ids},
+            soles[0],
+            soles[1],
+            frames,
             q,
             v,
         )

@@ -4,7 +4,7 @@
 order (their square-root weights repeated per row), then each sole's stance rows (:class:`ContactTask`),
 with the first row of each recorded; a closed-form :class:`PostureTask` adds no rows (the kernel adds its
 cost directly). :class:`RowStack` then evaluates ``b = a_ff + kp e + kd e_dot - Jdot v`` of all rows at
-once: a handful of vectorised numpy calls instead of a dozen per task.
+once: a handful of numpy calls and a compiled kernel instead of a dozen numpy calls per task.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from controller.wbc.kernels import stack_targets
 from controller.wbc.tasks.base import SIDES, FootContacts, PdRows, WbcTask
 from controller.wbc.tasks.posture import PostureTask
 from reference.errors import InvalidParameterError
@@ -51,6 +52,7 @@ class RowStack:
         self.jacobian = np.zeros((self.n_rows, nv))
         self.target = np.zeros(self.n_rows)
         self._parts = np.zeros((4, self.n_rows))
+        self._parts_flat = self._parts.reshape(-1)  # a view
 
     def evaluate(self, blocks: list[PdRows]) -> None:
         """Fill :attr:`jacobian` (n_rows, nv) and :attr:`target` (n_rows,) from one block per size."""
@@ -59,10 +61,8 @@ class RowStack:
         feedforward = [
             zero if ff is None else ff for ff, zero in zip(feedforwards, self._ff_zeros, strict=True)
         ]
-        parts = self._parts
-        np.concatenate(errors + rates + drifts + tuple(feedforward), out=parts.reshape(-1))
-        parts *= self._gains
-        parts.sum(axis=0, out=self.target)
+        np.concatenate(errors + rates + drifts + tuple(feedforward), out=self._parts_flat)
+        stack_targets(self._parts, self._gains, self.target)  # compiled: one call, not two numpy ones
 
 
 class TaskStack:

@@ -17,7 +17,6 @@ from controller.wbc.tasks.base import (
     rotation_error_w,
     yaw_rotation,
     zero_rows,
-    zeros,
 )
 from reference.validation import check_positive
 
@@ -66,17 +65,17 @@ class SwingFootTask(WbcTask):
             return zero_rows(6, terms.mass_matrix.shape[0])
         pos, vel, acc, yaw, yaw_rate = self._read_ref(ref)
         placement = frame.placement_w
-        error = np.concatenate(
-            (pos - placement.translation, rotation_error_w(yaw_rotation(yaw), placement.rotation))
-        )
-        rate_ref = np.array((vel[0], vel[1], vel[2], 0.0, 0.0, yaw_rate))
+        # 6-vectors filled in place (fewer numpy calls than concatenating 3-vectors; the same numbers)
+        error = np.empty(6)
+        np.subtract(pos, placement.translation, out=error[:3])
+        error[3:] = rotation_error_w(yaw_rotation(yaw), placement.rotation)
+        rate_ref = np.zeros(6)
+        rate_ref[:3] = vel
+        rate_ref[5] = yaw_rate
         if status.descending:
             error[2] = 0.0
             rate_ref[2] = -self.late_touchdown_descent_mps
-        return PdRows(
-            frame.jacobian_lwa,
-            error,
-            rate_ref - frame.velocity_lwa,
-            np.concatenate((acc, zeros(3))),
-            frame.drift_classical_lwa,
-        )
+        feedforward = np.zeros(6)
+        feedforward[:3] = acc
+        rate_ref -= frame.velocity_lwa
+        return PdRows(frame.jacobian_lwa, error, rate_ref, feedforward, frame.drift_classical_lwa)
