@@ -97,6 +97,7 @@ class _FrameSlot(NamedTuple):
     (views into ``data``, written in place by Pinocchio's passes, and constants), its output buffers and
     the :class:`FrameTerms` over them, one per combination of the optional fields."""
 
+    frame_id: int
     inputs: tuple
     jacobian_local: np.ndarray
     jacobian_lwa: np.ndarray
@@ -174,7 +175,7 @@ class TermsReader:
             for local_rates in (False, True)
             for lwa in (False, True)
         }
-        return _FrameSlot(inputs, jacobian_local, jacobian_lwa, rates, terms)
+        return _FrameSlot(frame_id, inputs, jacobian_local, jacobian_lwa, rates, terms)
 
     def __call__(
         self,
@@ -188,15 +189,18 @@ class TermsReader:
         model, data = self.model, self.data
         pin.computeAllTerms(model, data, q, v)
         pin.computeCentroidalMomentumTimeVariation(model, data, q, v, self._zero_v)
-        pin.updateFramePlacements(model, data)
+        # each frame's pose (the expression of updateFramePlacements, for the frames read here only)
+        update_placement = pin.updateFramePlacement
         soles = []
         for slot, lwa, local_rates in zip(self._soles, sole_lwa, sole_local_rates, strict=True):
             lwa, local_rates = bool(lwa), bool(local_rates)
+            update_placement(model, data, slot.frame_id)
             frame_terms(*slot.inputs, True, local_rates, lwa, slot.jacobian_local, slot.jacobian_lwa,
                         slot.rates)  # fmt: skip
             soles.append(slot.terms[local_rates, lwa])
         frames = {}
         for name, slot in self._frame_slots:
+            update_placement(model, data, slot.frame_id)
             frame_terms(*slot.inputs, False, False, True, slot.jacobian_local, slot.jacobian_lwa, slot.rates)
             frames[name] = slot.terms[False, True]
         mass_matrix, nonlinear, com, com_vel, com_jacobian, momentum, momentum_jacobian = self._fixed
