@@ -1,9 +1,11 @@
-"""Compiled (numba) loops of the whole-body QP tick: the working-set KKT solve and the torque recovery.
+"""Compiled (numba) loops of the whole-body QP tick: the state check, each frame's Jacobians and rates, the
+task stack's targets, the QP's assembly and scaling, the working-set KKT solve and the torque recovery.
 
-Each function is the single implementation of its step (the Python classes in controller.wbc.active_set
-and controller.wbc call them); they loop over rows instead of chaining a dozen small numpy calls, which at
-nv = 38 cost more in call overhead than in arithmetic. Compiled on first use and cached on disk
-(``cache=True``). Arguments are float64 / bool / int8 arrays, C-contiguous.
+Each function is the single implementation of its step (the Python classes in controller.wbc.terms,
+controller.wbc.tasks.stack, controller.wbc.problem, controller.wbc.active_set and controller.wbc call them);
+they loop over rows instead of chaining a dozen small numpy calls, which at nv = 38 cost more in call
+overhead than in arithmetic. Compiled on first use and cached on disk (``cache=True``). Arguments are float64
+/ bool / int8 arrays, C-contiguous (Pinocchio's matrices, column-major, where named).
 """
 
 from __future__ import annotations

@@ -3,8 +3,10 @@
 Two passes per tick: ``computeAllTerms(q, v)`` (M, h = C v + g, joint Jacobians, Jcom, centroidal matrix
 Ag) and ``computeCentroidalMomentumTimeVariation(q, v, 0)`` (the drift of the centroidal momentum
 ``dAg v`` and, as a side effect, every body's acceleration at ``v_dot = 0`` which gives each frame's
-``Jdot v``). Pinocchio's conventions: ``q`` has the base quaternion in xyzw order, ``v`` has the base twist
-in the base frame.
+``Jdot v``); then each frame's pose and, in one compiled call per frame
+(:func:`controller.wbc.kernels.frame_terms`), its Jacobians, velocity and drift from those passes' joint
+results. Pinocchio's conventions: ``q`` has the base quaternion in xyzw order, ``v`` has the base twist in the
+base frame.
 """
 
 from __future__ import annotations
