@@ -156,7 +156,7 @@ class TermsReader:
         joint = int(frame.parentJoint)
         supports = set(model.supports[joint])
         columns = np.array([c for c in range(model.nv) if self._dof_joint[c] in supports], dtype=np.int64)
-        placement = np.vstack((frame.placement.rotation, frame.placement.translation))
+        placement = np.ascontiguousarray(np.vstack((frame.placement.rotation, frame.placement.translation)))
         pose = data.oMf[frame_id]  # a reference into data (its arrays are views)
         inputs = (
             data.J, columns, pose.rotation, pose.translation, data.oMi[joint].rotation,
