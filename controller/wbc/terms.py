@@ -134,7 +134,7 @@ class TermsReader:
         frame_ids: tuple[tuple[str, int], ...],
         total_mass_kg: float,
     ) -> None:
-        if model.nvExtended != model.nv:
+        if getattr(model, "nvExtended", model.nv) != model.nv:  # (Pinocchio >= 3.4 has mimic joints)
             raise RobotModelError("the whole-body QP's terms do not support mimic joints")
         self.model, self.data = model, data
         self._mass_kg = float(total_mass_kg)
