@@ -3,8 +3,10 @@
 Two passes per tick: ``computeAllTerms(q, v)`` (M, h = C v + g, joint Jacobians, Jcom, centroidal matrix
 Ag) and ``computeCentroidalMomentumTimeVariation(q, v, 0)`` (the drift of the centroidal momentum
 ``dAg v`` and, as a side effect, every body's acceleration at ``v_dot = 0`` which gives each frame's
-``Jdot v``). Pinocchio's conventions: ``q`` has the base quaternion in xyzw order, ``v`` has the base twist
-in the base frame.
+``Jdot v``); then each frame's pose and, in one compiled call per frame
+(:func:`controller.wbc.kernels.frame_terms`), its Jacobians, velocity and drift from those passes' joint
+results. Pinocchio's conventions: ``q`` has the base quaternion in xyzw order, ``v`` has the base twist in the
+base frame.
 """
 
 from __future__ import annotations
@@ -14,7 +16,10 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["FrameTerms", "WbcTerms", "compute_terms"]
+from controller.wbc.kernels import frame_terms
+from reference.errors import RobotModelError
+
+__all__ = ["FrameTerms", "TermsReader", "WbcTerms", "compute_terms"]
 
 
 class FrameTerms(NamedTuple):
@@ -25,7 +30,8 @@ class FrameTerms(NamedTuple):
         placement_w: pose of the frame in the world (``oMf``).
         jacobian_local: (6, nv) twist Jacobian in the frame itself, [linear; angular] (``None`` for the
             tasks' frames, ``WbcTerms.frames``, like the other ``*_local`` fields; the ``*_lwa`` fields
-            are ``None`` for a stance sole, whose swing task is off).
+            are ``None`` for a stance sole, whose swing task is off, and in the whole-body QP the LOCAL
+            drift and velocity are ``None`` for a swinging sole, whose contact rows are off).
         jacobian_lwa: (6, nv) Jacobian in the frame's origin with world-aligned axes (LOCAL_WORLD_ALIGNED).
         drift_local: spatial acceleration at ``v_dot = 0`` in the frame (``Jdot_local v``) [m/s^2, rad/s^2].
         drift_classical_lwa: classical acceleration at ``v_dot = 0``, world axes [m/s^2, rad/s^2].
@@ -88,26 +94,134 @@ def _zeros(n: int) -> np.ndarray:
     return z
 
 
-_LOCAL = pin.ReferenceFrame.LOCAL
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+class _FrameSlot(NamedTuple):
+    """One frame read by :class:`TermsReader`: the inputs of :func:`controller.wbc.kernels.frame_terms`
+    (views into ``data``, written in place by Pinocchio's passes, and constants), its output buffers and
+    the :class:`FrameTerms` over them, one per combination of the optional fields."""
+
+    frame_id: int
+    inputs: tuple
+    jacobian_local: np.ndarray
+    jacobian_lwa: np.ndarray
+    rates: np.ndarray
+    terms: dict[tuple[bool, bool], FrameTerms]  # by (local_rates, lwa)
 
 
-def _frame_terms(model: pin.Model, data: pin.Data, frame_id: int, *, local: bool, lwa: bool) -> FrameTerms:
-    """One frame's terms, straight from Pinocchio (numpy on 3-vectors costs more than these calls).
+class TermsReader:
+    """:func:`compute_terms` bound to one model and ``data``, for a control loop.
 
-    ``local=False`` leaves the LOCAL-frame fields ``None``, ``lwa=False`` the world-aligned ones.
+    The arrays ``data`` keeps in place (M, h, the CoM, its Jacobian, Ag, the centroidal momentum and its
+    drift, the joint Jacobians, each joint's pose, velocity and acceleration, each frame's pose) are viewed
+    once here, and each frame's Jacobians and rates are computed by one compiled call
+    (:func:`controller.wbc.kernels.frame_terms`, Pinocchio's expressions) into buffers kept here, instead of
+    half a dozen Pinocchio getters per frame per tick each returning new arrays. The terms are those of the
+    getters (bit for bit on the robots here; ``tests/test_wbc_terms.py`` checks them to rounding). Every
+    array of the returned terms is overwritten by the next call.
+
+    Args: as :func:`compute_terms` (``frame_ids`` pairs each task frame's name with its Pinocchio id).
+
+    Raises:
+        RobotModelError: a model with mimic joints (its Jacobians have extra columns; not supported).
     """
-    return FrameTerms(
-        placement_w=data.oMf[frame_id],  # a reference into data, like every array here
-        jacobian_local=pin.getFrameJacobian(model, data, frame_id, _LOCAL) if local else None,
-        jacobian_lwa=pin.getFrameJacobian(model, data, frame_id, _LWA) if lwa else None,
-        drift_local=pin.getFrameAcceleration(model, data, frame_id, _LOCAL).vector if local else None,
-        drift_classical_lwa=pin.getFrameClassicalAcceleration(model, data, frame_id, _LWA).vector
-        if lwa
-        else None,
-        velocity_local=pin.getFrameVelocity(model, data, frame_id, _LOCAL).vector if local else None,
-        velocity_lwa=pin.getFrameVelocity(model, data, frame_id, _LWA).vector if lwa else None,
-    )
+
+    def __init__(
+        self,
+        model: pin.Model,
+        data: pin.Data,
+        *,
+        left_sole_id: int,
+        right_sole_id: int,
+        frame_ids: tuple[tuple[str, int], ...],
+        total_mass_kg: float,
+    ) -> None:
+        if getattr(model, "nvExtended", model.nv) != model.nv:  # (Pinocchio >= 3.4 has mimic joints)
+            raise RobotModelError("the whole-body QP's terms do not support mimic joints")
+        self.model, self.data = model, data
+        self._mass_kg = float(total_mass_kg)
+        self._zero_v = _zeros(model.nv)
+        dhg = data.dhg.vector  # views into data, written in place by every pass
+        self._dhg_linear, self._dhg_angular = dhg[:3], dhg[3:]
+        self._fixed = (data.M, data.nle, data.com[0], data.vcom[0], data.Jcom, data.hg.angular, data.Ag[3:])
+        dof_joint = np.zeros(model.nv, dtype=np.int64)
+        for j in range(1, model.njoints):
+            dof_joint[model.idx_vs[j] : model.idx_vs[j] + model.nvs[j]] = j
+        self._dof_joint = dof_joint
+        self._soles = (self._slot(int(left_sole_id), local=True), self._slot(int(right_sole_id), local=True))
+        self._frame_slots = tuple((str(name), self._slot(int(fid), local=False)) for name, fid in frame_ids)
+
+    def _slot(self, frame_id: int, *, local: bool) -> _FrameSlot:
+        """The inputs, buffers and terms of one frame (``local``: its LOCAL Jacobian too, a sole's)."""
+        model, data = self.model, self.data
+        frame = model.frames[frame_id]
+        joint = int(frame.parentJoint)
+        supports = set(model.supports[joint])
+        columns = np.array([c for c in range(model.nv) if self._dof_joint[c] in supports], dtype=np.int64)
+        placement = np.ascontiguousarray(np.vstack((frame.placement.rotation, frame.placement.translation)))
+        pose = data.oMf[frame_id]  # a reference into data (its arrays are views)
+        inputs = (
+            data.J, columns, pose.rotation, pose.translation, data.oMi[joint].rotation,
+            data.v[joint].vector, data.a[joint].vector, placement,
+        )  # fmt: skip
+        nv = model.nv
+        jacobian_local, jacobian_lwa, rates = np.zeros((6, nv)), np.zeros((6, nv)), np.zeros((4, 6))
+        terms = {
+            (local_rates, lwa): FrameTerms(
+                pose,
+                jacobian_local if local else None,
+                jacobian_lwa if lwa else None,
+                rates[1] if local_rates else None,
+                rates[3] if lwa else None,
+                rates[0] if local_rates else None,
+                rates[2] if lwa else None,
+            )
+            for local_rates in (False, True)
+            for lwa in (False, True)
+        }
+        return _FrameSlot(frame_id, inputs, jacobian_local, jacobian_lwa, rates, terms)
+
+    def __call__(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        *,
+        sole_lwa: tuple[bool, bool] = (True, True),
+        sole_local_rates: tuple[bool, bool] = (True, True),
+    ) -> WbcTerms:
+        """Pinocchio's two passes at ``(q, v)`` and the terms (see :func:`compute_terms`)."""
+        model, data = self.model, self.data
+        pin.computeAllTerms(model, data, q, v)
+        pin.computeCentroidalMomentumTimeVariation(model, data, q, v, self._zero_v)
+        # each frame's pose (the expression of updateFramePlacements, for the frames read here only)
+        update_placement = pin.updateFramePlacement
+        soles = []
+        for slot, lwa, local_rates in zip(self._soles, sole_lwa, sole_local_rates, strict=True):
+            lwa, local_rates = bool(lwa), bool(local_rates)
+            update_placement(model, data, slot.frame_id)
+            frame_terms(*slot.inputs, True, local_rates, lwa, slot.jacobian_local, slot.jacobian_lwa,
+                        slot.rates)  # fmt: skip
+            soles.append(slot.terms[local_rates, lwa])
+        frames = {}
+        for name, slot in self._frame_slots:
+            update_placement(model, data, slot.frame_id)
+            frame_terms(*slot.inputs, False, False, True, slot.jacobian_local, slot.jacobian_lwa, slot.rates)
+            frames[name] = slot.terms[False, True]
+        mass_matrix, nonlinear, com, com_vel, com_jacobian, momentum, momentum_jacobian = self._fixed
+        return WbcTerms(
+            mass_matrix,
+            nonlinear,
+            com,
+            com_vel,
+            com_jacobian,
+            self._dhg_linear / self._mass_kg,
+            momentum,
+            momentum_jacobian,
+            self._dhg_angular,
+            soles[0],
+            soles[1],
+            frames,
+            q,
+            v,
+        )
 
 
 def compute_terms(
@@ -121,31 +235,20 @@ def compute_terms(
     frame_ids: tuple[tuple[str, int], ...],
     total_mass_kg: float,
     sole_lwa: tuple[bool, bool] = (True, True),
+    sole_local_rates: tuple[bool, bool] = (True, True),
 ) -> WbcTerms:
     """Run Pinocchio's two passes at ``(q, v)`` and collect the terms (frame ids are Pinocchio frame ids;
-    ``frame_ids`` pairs each task frame's name with its id, giving ``WbcTerms.frames``).
+    ``frame_ids`` pairs each task frame's name with its id, giving ``WbcTerms.frames``). A control loop
+    keeps one :class:`TermsReader` instead (the same terms, without looking ``data``'s arrays up again).
 
     The arrays are views into ``data`` (no copies): they hold until the next call with the same ``data``.
     ``sole_lwa`` says for which sole (left, right) the world-aligned fields are needed (a swing foot's task);
-    a stance foot only needs the LOCAL ones (its contact rows).
+    a stance foot only needs the LOCAL ones (its contact rows). ``sole_local_rates`` says for which sole the
+    LOCAL velocity and drift are needed (a stance foot's contact rows; a swinging sole's rows are inactive
+    and only its LOCAL Jacobian, a torque-row coefficient, is used); the others are ``None``.
     """
-    pin.computeAllTerms(model, data, q, v)
-    pin.computeCentroidalMomentumTimeVariation(model, data, q, v, _zeros(model.nv))
-    pin.updateFramePlacements(model, data)
-    dhg = data.dhg.vector
-    return WbcTerms(
-        mass_matrix=data.M,
-        nonlinear=data.nle,
-        com_w=data.com[0],
-        com_vel_w=data.vcom[0],
-        com_jacobian_w=data.Jcom,
-        com_drift_w=dhg[:3] / total_mass_kg,
-        angular_momentum_w=data.hg.angular,
-        angular_momentum_jacobian=data.Ag[3:],
-        angular_momentum_drift=dhg[3:],
-        left_sole=_frame_terms(model, data, left_sole_id, local=True, lwa=sole_lwa[0]),
-        right_sole=_frame_terms(model, data, right_sole_id, local=True, lwa=sole_lwa[1]),
-        frames={name: _frame_terms(model, data, fid, local=False, lwa=True) for name, fid in frame_ids},
-        q=q,
-        v=v,
-    )
+    reader = TermsReader(
+        model, data, left_sole_id=left_sole_id, right_sole_id=right_sole_id, frame_ids=frame_ids,
+        total_mass_kg=total_mass_kg,
+    )  # fmt: skip
+    return reader(q, v, sole_lwa=sole_lwa, sole_local_rates=sole_local_rates)
