@@ -13,6 +13,7 @@ from controller.cli import _config_from_args as config_from_args
 from controller.cli import build_parser
 from controller.walk import StepTimingConfig, choose_touchdown
 from controller.walk.adaptation import StepAdaptationConfig, StepAdapter
+from controller.walk.timing import gait_offset_xcom
 from reference import GaitRequest, StepLimits, WalkerGeometry, plan, replan_steps
 from reference.errors import InvalidParameterError
 
@@ -68,6 +69,32 @@ def test_a_push_beyond_the_reach_takes_the_earlier_touchdown():
         freeze_s=0.1, mpc_period_s=0.01, max_change_per_solve_m=0.05, limits=tight)
     assert choice.retimed and choice.t_touchdown_s == pytest.approx(0.9)
     assert np.all(choice.cost_m[0] < choice.cost_m[1:] - CONFIG.min_gain_m)
+
+
+def test_the_gait_offset_reference_keeps_the_commanded_dcm_offset_from_a_moved_footstep(walk):
+    # the DCM that the LIP about the stance sole carries to the footstep's touchdown is the commanded
+    # plan's there (undisturbed), and moves with the footstep by exactly its move (re-planned), whatever
+    # the re-plan did to the CoM reference
+    i, move = 3, np.array([0.12, -0.2])
+    fs, stance = walk.footsteps[i], walk.footsteps[i - 1].position_w[:2]
+    t = fs.t_touchdown_s - 0.1
+    grow = math.exp(OMEGA * (fs.t_touchdown_s - t))
+    xi_c = walk.sample(np.array([fs.t_touchdown_s])).xcom_w[0]
+    xi = gait_offset_xcom(walk, i, fs, stance, OMEGA, t, n_steps=8)
+    np.testing.assert_allclose(stance + (xi - stance) * grow, xi_c, rtol=0, atol=1e-12)
+    moved = replan_steps(walk, {i: fs.position_w[:2] + move}, t_s=fs.t_liftoff_s + 0.1,
+                         require_feasible_com=False)
+    xi = gait_offset_xcom(walk, i, moved.footsteps[i], stance, OMEGA, t, n_steps=8)
+    np.testing.assert_allclose(stance + (xi - stance) * grow, xi_c + move, rtol=0, atol=1e-12)
+    # a footstep appended by recovery steps (index >= 8) takes the last walking footstep of its side
+    # before the commanded closing stance (footsteps 6, 7): 4 (left) for the even ones, 5 (right) for the odd
+    for extra, ref in ((8, 4), (9, 5), (6, 4)):
+        r = walk.footsteps[ref]
+        b = walk.sample(np.array([r.t_touchdown_s])).xcom_w[0] - r.position_w[:2]
+        xi = gait_offset_xcom(walk, extra, fs, stance, OMEGA, t, n_steps=10)
+        np.testing.assert_allclose(stance + (xi - stance) * grow, fs.position_w[:2] + b, rtol=0, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match="dcm_reference"):
+        StepTimingConfig(dcm_reference="measured")
 
 
 def test_replanned_contact_schedule_after_a_retime(walk):

@@ -436,7 +436,8 @@ class StepAdaptationHook:
     def __call__(self, walk: Walk, tick: int, state: RobotState) -> None:
         t_s = tick * walk.dt_s
         targets = self.source(t_s, self.adapter.plan, walk.solution)
-        touchdowns = self.timing.touchdowns(walk, t_s, self.adapter.plan, state) if self.timing else {}
+        touchdowns = (self.timing.touchdowns(walk, t_s, self.adapter.plan, state, self.adapter.commanded_plan)
+                      if self.timing else {})
         applied = bool(targets or touchdowns) and self.adapter.update(t_s, targets, touchdowns) is not None
         # recovery steps lengthen the plan when a landing is noticed, with or without an update
         if applied or (self.adapter.n_recovery_steps and self.adapter.plan is not walk.plan):

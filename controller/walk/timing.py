@@ -45,7 +45,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from reference import Plan, StepLimits
+from reference import Footstep, Plan, StepLimits
 from reference.errors import InvalidParameterError
 from reference.validation import check_finite, check_positive
 
@@ -53,9 +53,12 @@ if TYPE_CHECKING:
     from controller.walk.loop import Walk
     from robots import RobotState
 
-__all__ = ["StepTiming", "StepTimingConfig", "TimingChoice", "choose_touchdown"]
+__all__ = ["DCM_REFERENCES", "StepTiming", "StepTimingConfig", "TimingChoice", "choose_touchdown"]
 
 _LOG = logging.getLogger(__name__)
+
+#: The DCM references of :class:`StepTimingConfig` ``dcm_reference``.
+DCM_REFERENCES = ("gait_offset", "plan")
 
 #: Candidates whose costs differ by less than this are equally good [m]; the one nearest the plan's
 #: touchdown is taken.
@@ -69,6 +72,16 @@ class StepTimingConfig:
     Attributes:
         enabled: retime the swing in progress after a push (needs ``WalkConfig.step_adaptation``). Off:
             the walk is bit-identical to one without step timing.
+        dcm_reference: the DCM offset the capture step keeps at touchdown. "plan" (default): the current
+            plan's DCM at T0 less its footstep. After a re-plan that DCM is not a walk's, its CoM offset
+            being a C2 blend toward the moved feet (measured: 0.48 m behind the stance foot after the
+            MPC stepped 0.76 m back from a backward 0.6 m/s push, which asked the foot 0.27 m forward of
+            the MPC's and lengthened the step). "gait_offset": the commanded gait's, b = xi_ref(T0) -
+            f_ref of the same footstep in the plan before any adaptation (in the footstep's yaw frame),
+            so f*(T) = xi_m(T) - b (the DCM-offset form of the capture step, Khadiv et al. 2016, with
+            tau = e^{omega T}; :func:`gait_offset_xcom`). Not the default: at issue 12's 32 target cells
+            it survives 12 / 16 with ``zmp`` (against 11) but 8 / 16 with ``zmp+mos`` (against 11;
+            README, push protocol (a)).
         candidates_s: touchdown shifts tried [s], relative to the plan's touchdown (0 is always tried).
         min_double_support_s: the double support left after a later touchdown [s].
         min_remaining_s: the swing left before an earlier touchdown [s].
@@ -83,6 +96,7 @@ class StepTimingConfig:
     """
 
     enabled: bool = False
+    dcm_reference: str = "plan"
     candidates_s: tuple[float, ...] = (-0.1, 0.0, 0.1)
     min_double_support_s: float = 0.05
     min_remaining_s: float = 0.1
@@ -93,6 +107,8 @@ class StepTimingConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
             raise InvalidParameterError("enabled", self.enabled, "a bool")
+        if self.dcm_reference not in DCM_REFERENCES:
+            raise InvalidParameterError("dcm_reference", self.dcm_reference, f"one of {DCM_REFERENCES}")
         cands = tuple(float(c) for c in self.candidates_s)
         if not cands or not all(math.isfinite(c) for c in cands):
             raise InvalidParameterError("candidates_s", self.candidates_s,
@@ -196,8 +212,11 @@ class StepTiming:
         self.max_change_per_solve_m = float(max_change_per_solve_m)
         self.retimed: dict[int, TimingChoice] = {}
 
-    def touchdowns(self, walk: Walk, t_s: float, the_plan: Plan, state: RobotState) -> Mapping[int, float]:
-        """{footstep index: new touchdown [s]} for the footstep in swing at t_s [s], or {}."""
+    def touchdowns(self, walk: Walk, t_s: float, the_plan: Plan, state: RobotState,
+                   commanded: Plan | None = None) -> Mapping[int, float]:
+        """{footstep index: new touchdown [s]} for the footstep in swing at t_s [s], or {}; ``commanded``:
+        the plan before any adaptation, whose DCM offsets ``dcm_reference="gait_offset"`` keeps (default:
+        the walk's first plan)."""
         steps = the_plan.footsteps
         swing = [i for i, fs in enumerate(steps) if fs.t_liftoff_s <= t_s < fs.t_touchdown_s]
         if not swing or swing[0] in self.retimed or swing[0] + 1 >= len(steps):
@@ -212,9 +231,13 @@ class StepTiming:
         sample = the_plan.sample(np.array([t_s]))
         omega = float(sample.omega0_rps[0])
         com, com_vel = walk.measured_com(state)
+        xcom_plan = sample.xcom_w[0]
+        if cfg.dcm_reference == "gait_offset":
+            xcom_plan = gait_offset_xcom(commanded if commanded is not None else walk.parts.plan, i, fs,
+                                         stance.position_w[:2], omega, t_s, n_steps=len(steps))
         choice = choose_touchdown(
             cfg, t_s=t_s, omega_rps=omega, xcom_measured_xy=com[:2] + com_vel[:2] / omega,
-            xcom_plan_xy=sample.xcom_w[0], stance_xy=stance.position_w[:2], stance_yaw_rad=stance.yaw_rad,
+            xcom_plan_xy=xcom_plan, stance_xy=stance.position_w[:2], stance_yaw_rad=stance.yaw_rad,
             swing_left=fs.side == "left", footstep_xy=fs.position_w[:2], t_touchdown_s=fs.t_touchdown_s,
             t_earliest_s=max(t_s + cfg.min_remaining_s, fs.t_liftoff_s + cfg.min_remaining_s),
             t_latest_s=steps[i + 1].t_liftoff_s - cfg.min_double_support_s, freeze_s=self.freeze_s,
@@ -228,3 +251,26 @@ class StepTiming:
                   fs.t_touchdown_s, choice.t_touchdown_s, np.round(choice.cost_m, 3),
                   np.round(choice.candidates_s, 3))
         return {i: choice.t_touchdown_s}
+
+
+def gait_offset_xcom(commanded: Plan, i: int, footstep: Footstep, stance_xy: np.ndarray, omega_rps: float,
+                     t_s: float, *, n_steps: int) -> np.ndarray:
+    """The DCM at t_s [s] (2,) [m] that reaches, by the LIP about the stance sole centre (module
+    docstring), ``footstep`` plus the commanded gait's DCM offset at its touchdown T0: xi_r = p + (f + b -
+    p) e^{-omega (T0 - t)}, b = R(yaw) R(yaw_c)^T (xi_c(T0_c) - f_c) of footstep ``i`` of ``commanded`` (the
+    plan before adaptation; in a walk of ``n_steps`` lengthened by recovery steps, a footstep from the
+    commanded closing stance on takes the last walking footstep of its side there). With it
+    :func:`choose_touchdown`'s capture step is f*(T) = xi_m(T) - b, independent of where a re-plan's CoM
+    reference is."""
+    steps = commanded.footsteps
+    n = len(steps)
+    j = i
+    if n_steps > n and j >= n - 2:  # recovery steps: the same side's last footstep before the closing stance
+        j = n - 3 - ((n - 3 - i) % 2)
+    ref = steps[max(j, 0)]
+    b_w = commanded.sample(np.array([ref.t_touchdown_s])).xcom_w[0] - ref.position_w[:2]
+    turn = footstep.yaw_rad - ref.yaw_rad
+    c, s = math.cos(turn), math.sin(turn)
+    b = np.array([c * b_w[0] - s * b_w[1], s * b_w[0] + c * b_w[1]])
+    p = np.asarray(stance_xy, dtype=float)
+    return p + (footstep.position_w[:2] + b - p) * math.exp(-omega_rps * (footstep.t_touchdown_s - t_s))
