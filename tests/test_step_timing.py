@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from controller.cli import _config_from_args as config_from_args
 from controller.cli import build_parser
 from controller.walk import StepTimingConfig, choose_touchdown
 from controller.walk.adaptation import StepAdaptationConfig, StepAdapter
-from controller.walk.timing import gait_offset_xcom
+from controller.walk.timing import StepTiming, gait_offset_xcom
 from reference import GaitRequest, StepLimits, WalkerGeometry, plan, replan_steps
 from reference.errors import InvalidParameterError
 
@@ -95,6 +96,32 @@ def test_the_gait_offset_reference_keeps_the_commanded_dcm_offset_from_a_moved_f
         np.testing.assert_allclose(stance + (xi - stance) * grow, fs.position_w[:2] + b, rtol=0, atol=1e-12)
     with pytest.raises(InvalidParameterError, match="dcm_reference"):
         StepTimingConfig(dcm_reference="measured")
+
+
+def test_no_retime_is_decided_within_min_time_to_touchdown(walk):
+    # the walk's StepTiming on a plan whose measured DCM is 10 cm outward (left, the swing side) of the
+    # plan's, 90 ms before the left footstep's touchdown: retimed to the latest candidate without the bound
+    # or with a shorter one, not at all when that is within min_time_to_touchdown_s of the touchdown
+    i = 2
+    fs = walk.footsteps[i]
+
+    def stub(t_s: float) -> SimpleNamespace:
+        s = walk.sample(np.array([t_s]))
+        omega = float(s.omega0_rps[0])
+        vel = s.com_vel_w[0] + np.array([0.0, 0.1 * omega, 0.0])
+        return SimpleNamespace(parts=SimpleNamespace(config=SimpleNamespace(mpc_period_s=0.01), plan=walk),
+                               measured_com=lambda _state: (s.com_w[0], vel))
+
+    for before, bound, retimed in ((0.09, 0.0, True), (0.09, 0.08, True), (0.09, 0.1, False)):
+        timing = StepTiming(StepTimingConfig(enabled=True, min_time_to_touchdown_s=bound), LIMITS,
+                            freeze_s=0.1, max_change_per_solve_m=0.05)
+        t = fs.t_touchdown_s - before
+        out = timing.touchdowns(stub(t), t, walk, None)
+        assert (i in out) is retimed, (before, bound)
+        if retimed:
+            assert out[i] == pytest.approx(walk.footsteps[i + 1].t_liftoff_s - CONFIG.min_double_support_s)
+    with pytest.raises(InvalidParameterError, match="min_time_to_touchdown_s"):
+        StepTimingConfig(min_time_to_touchdown_s=-0.1)
 
 
 def test_replanned_contact_schedule_after_a_retime(walk):

@@ -93,6 +93,11 @@ class StepTimingConfig:
             its touchdown [m/s]: what the swing leg can add to its planned path. Measured on Talos: a move of
             37 cm in the 275 ms before the touchdown was followed (README, push protocol), one of 27 cm in
             190 ms after a retime was not (the foot landed 200 ms late and the walk fell).
+        min_time_to_touchdown_s: no retime is decided later than this before the planned touchdown [s]
+            (0: up to the touchdown). Measured with ``dcm_reference="gait_offset"`` after an outward 0.45 m/s
+            push at 20 % of single support: the pushed step, moved 53 cm out, was retimed +75 ms 15 ms
+            before its touchdown (the LIP criterion waiting for the DCM to come to a foot already too far
+            out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
     """
 
     enabled: bool = False
@@ -103,6 +108,7 @@ class StepTimingConfig:
     min_free_s: float = 0.02
     min_gain_m: float = 0.05
     max_extra_foot_speed_mps: float = 1.0
+    min_time_to_touchdown_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -119,6 +125,7 @@ class StepTimingConfig:
         check_positive("min_free_s", self.min_free_s, allow_zero=True)
         check_positive("min_gain_m", self.min_gain_m, allow_zero=True)
         check_positive("max_extra_foot_speed_mps", self.max_extra_foot_speed_mps)
+        check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
 
 
 @dataclass(frozen=True)
@@ -227,6 +234,8 @@ class StepTiming:
         period = walk.parts.config.mpc_period_s
         if fs.t_touchdown_s - t_s > self.freeze_s + cfg.min_free_s + period:
             return {}  # the MPC still moves this footstep: its position, not its timing, answers a push
+        if fs.t_touchdown_s - t_s < cfg.min_time_to_touchdown_s:
+            return {}  # the foot is landing: too late to hold it in the air (or bring it down) for the LIP
         stance = steps[i - 1] if i > 0 else next(s for s in the_plan.initial_stance if s.side != fs.side)
         sample = the_plan.sample(np.array([t_s]))
         omega = float(sample.omega0_rps[0])
