@@ -80,8 +80,8 @@ class StepTimingConfig:
             f_ref of the same footstep in the plan before any adaptation (in the footstep's yaw frame),
             so f*(T) = xi_m(T) - b (the DCM-offset form of the capture step, Khadiv et al. 2016, with
             tau = e^{omega T}; :func:`gait_offset_xcom`). Not the default: at issue 12's 32 target cells
-            it survives 12 / 16 with ``zmp`` (against 11) but 8 / 16 with ``zmp+mos`` (against 11;
-            README, push protocol (a)).
+            it survives 12 / 16 with ``zmp`` (against 11; 13 / 16 with ``min_time_to_touchdown_s`` = 0.1
+            s) but 8 / 16 with ``zmp+mos`` (against 11; README, push protocol (a)).
         candidates_s: touchdown shifts tried [s], relative to the plan's touchdown (0 is always tried).
         min_double_support_s: the double support left after a later touchdown [s].
         min_remaining_s: the swing left before an earlier touchdown [s].
