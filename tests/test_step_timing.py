@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from controller.cli import _config_from_args as config_from_args
 from controller.cli import build_parser
 from controller.walk import StepTimingConfig, choose_touchdown
 from controller.walk.adaptation import StepAdaptationConfig, StepAdapter
+from controller.walk.timing import StepTiming, gait_offset_xcom
 from reference import GaitRequest, StepLimits, WalkerGeometry, plan, replan_steps
 from reference.errors import InvalidParameterError
 
@@ -68,6 +70,58 @@ def test_a_push_beyond_the_reach_takes_the_earlier_touchdown():
         freeze_s=0.1, mpc_period_s=0.01, max_change_per_solve_m=0.05, limits=tight)
     assert choice.retimed and choice.t_touchdown_s == pytest.approx(0.9)
     assert np.all(choice.cost_m[0] < choice.cost_m[1:] - CONFIG.min_gain_m)
+
+
+def test_the_gait_offset_reference_keeps_the_commanded_dcm_offset_from_a_moved_footstep(walk):
+    # the DCM that the LIP about the stance sole carries to the footstep's touchdown is the commanded
+    # plan's there (undisturbed), and moves with the footstep by exactly its move (re-planned), whatever
+    # the re-plan did to the CoM reference
+    i, move = 3, np.array([0.12, -0.2])
+    fs, stance = walk.footsteps[i], walk.footsteps[i - 1].position_w[:2]
+    t = fs.t_touchdown_s - 0.1
+    grow = math.exp(OMEGA * (fs.t_touchdown_s - t))
+    xi_c = walk.sample(np.array([fs.t_touchdown_s])).xcom_w[0]
+    xi = gait_offset_xcom(walk, i, fs, stance, OMEGA, t, n_steps=8)
+    np.testing.assert_allclose(stance + (xi - stance) * grow, xi_c, rtol=0, atol=1e-12)
+    moved = replan_steps(walk, {i: fs.position_w[:2] + move}, t_s=fs.t_liftoff_s + 0.1,
+                         require_feasible_com=False)
+    xi = gait_offset_xcom(walk, i, moved.footsteps[i], stance, OMEGA, t, n_steps=8)
+    np.testing.assert_allclose(stance + (xi - stance) * grow, xi_c + move, rtol=0, atol=1e-12)
+    # a footstep appended by recovery steps (index >= 8) takes the last walking footstep of its side
+    # before the commanded closing stance (footsteps 6, 7): 4 (left) for the even ones, 5 (right) for the odd
+    for extra, ref in ((8, 4), (9, 5), (6, 4)):
+        r = walk.footsteps[ref]
+        b = walk.sample(np.array([r.t_touchdown_s])).xcom_w[0] - r.position_w[:2]
+        xi = gait_offset_xcom(walk, extra, fs, stance, OMEGA, t, n_steps=10)
+        np.testing.assert_allclose(stance + (xi - stance) * grow, fs.position_w[:2] + b, rtol=0, atol=1e-12)
+    with pytest.raises(InvalidParameterError, match="dcm_reference"):
+        StepTimingConfig(dcm_reference="measured")
+
+
+def test_no_retime_is_decided_within_min_time_to_touchdown(walk):
+    # the walk's StepTiming on a plan whose measured DCM is 10 cm outward (left, the swing side) of the
+    # plan's, 90 ms before the left footstep's touchdown: retimed to the latest candidate without the bound
+    # or with a shorter one, not at all when that is within min_time_to_touchdown_s of the touchdown
+    i = 2
+    fs = walk.footsteps[i]
+
+    def stub(t_s: float) -> SimpleNamespace:
+        s = walk.sample(np.array([t_s]))
+        omega = float(s.omega0_rps[0])
+        vel = s.com_vel_w[0] + np.array([0.0, 0.1 * omega, 0.0])
+        return SimpleNamespace(parts=SimpleNamespace(config=SimpleNamespace(mpc_period_s=0.01), plan=walk),
+                               measured_com=lambda _state: (s.com_w[0], vel))
+
+    for before, bound, retimed in ((0.09, 0.0, True), (0.09, 0.08, True), (0.09, 0.1, False)):
+        timing = StepTiming(StepTimingConfig(enabled=True, min_time_to_touchdown_s=bound), LIMITS,
+                            freeze_s=0.1, max_change_per_solve_m=0.05)
+        t = fs.t_touchdown_s - before
+        out = timing.touchdowns(stub(t), t, walk, None)
+        assert (i in out) is retimed, (before, bound)
+        if retimed:
+            assert out[i] == pytest.approx(walk.footsteps[i + 1].t_liftoff_s - CONFIG.min_double_support_s)
+    with pytest.raises(InvalidParameterError, match="min_time_to_touchdown_s"):
+        StepTimingConfig(min_time_to_touchdown_s=-0.1)
 
 
 def test_replanned_contact_schedule_after_a_retime(walk):
