@@ -303,8 +303,7 @@ class Plan:
                    pt.contact[p].tobytes())
             if key not in memo:
                 corners = [
-                    sole_corners(pt.foot_xy[p, k], pt.foot_yaw[p, k], geo.sole_length_m, geo.sole_width_m,
-                                 geo.support_toe_trim_m, geo.support_margin_m)
+                    sole_corners(pt.foot_xy[p, k], pt.foot_yaw[p, k], geo.sole_length_m, geo.sole_width_m)
                     for k in range(2)
                     if pt.contact[p, k]
                 ]

@@ -157,11 +157,6 @@ class WalkerGeometry:
         gravity_mps2: g [m/s^2].
         com_height_m: nominal CoM height above the soles [m] (omega0 of the LIP amplitude law);
             None = mean pendulum length.
-        support_toe_trim_m: the ZMP support polygons' soles (:meth:`Plan.support_halfplanes`, the MPC's
-            ZMP rows) shortened at the toe by this much [m]: the front of the sole that the ankle's torque
-            cannot carry the weight on (the sole itself, the BoS and d_h are unchanged); 0 = the sole.
-        support_margin_m: the ZMP support polygons' soles shrunk by this much on every edge [m] (the
-            whole-body QP's CoP margin, which keeps its contact CoP that far inside the sole); 0 = the sole.
     """
 
     leg_length_left_m: float = 0.87
@@ -172,8 +167,6 @@ class WalkerGeometry:
     mass_kg: float = 93.0
     gravity_mps2: float = GRAVITY_MPS2
     com_height_m: float | None = None
-    support_toe_trim_m: float = 0.0
-    support_margin_m: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("leg_length_left_m", "leg_length_right_m", "sole_length_m", "sole_width_m",
@@ -185,14 +178,6 @@ class WalkerGeometry:
         if self.com_height_m is None:
             object.__setattr__(self, "com_height_m", 0.5 * (self.leg_length_left_m + self.leg_length_right_m))
         check_positive("com_height_m", self.com_height_m)
-        for name in ("support_toe_trim_m", "support_margin_m"):
-            check_positive(name, getattr(self, name), allow_zero=True)
-        if (self.support_toe_trim_m + 2.0 * self.support_margin_m >= self.sole_length_m
-                or 2.0 * self.support_margin_m >= self.sole_width_m):
-            raise InvalidParameterError(
-                "support_toe_trim_m", (self.support_toe_trim_m, self.support_margin_m),
-                f"a toe trim and margin that leave some of the {self.sole_length_m} x "
-                f"{self.sole_width_m} m sole")
 
     def leg_length_m(self, side: str) -> float:
         """Pendulum length of ``side`` ("left" or "right") [m]."""

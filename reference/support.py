@@ -9,20 +9,11 @@ from reference.errors import InvalidParameterError
 __all__ = ["convex_hull", "halfplanes_to_polygon", "hull_halfplanes", "sole_corners"]
 
 
-def sole_corners(center_w: np.ndarray, yaw_rad: float, length_m: float, width_m: float,
-                 toe_trim_m: float = 0.0, margin_m: float = 0.0) -> np.ndarray:
-    """Corners (4, 2) in TS [m] of a sole rectangle centred at center_w (x, y), rotated by yaw_rad; with
-    ``margin_m`` > 0 every edge moved inward by that much [m], and with ``toe_trim_m`` > 0 the front (toe)
-    edge by that much more."""
-    front, back, half_width = 0.5 * length_m - toe_trim_m - margin_m, margin_m - 0.5 * length_m, 0.5 * width_m
-    if toe_trim_m < 0.0 or margin_m < 0.0 or front <= back or margin_m >= half_width:
-        raise InvalidParameterError("toe_trim_m", (toe_trim_m, margin_m),
-                                    f"a toe trim and margin >= 0 [m] that leave some of the {length_m} x "
-                                    f"{width_m} m sole")
+def sole_corners(center_w: np.ndarray, yaw_rad: float, length_m: float, width_m: float) -> np.ndarray:
+    """Corners (4, 2) in TS [m] of a sole rectangle centred at center_w (x, y), rotated by yaw_rad."""
     c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    local = np.array([[front, 1], [back, 1], [back, -1], [front, -1]], dtype=float)
-    local[:, 1] *= half_width - margin_m
-    return np.asarray(center_w, dtype=float)[:2] + local @ np.array([[c, s], [-s, c]])
+    half = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=float) * [0.5 * length_m, 0.5 * width_m]
+    return np.asarray(center_w, dtype=float)[:2] + half @ np.array([[c, s], [-s, c]])
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:

@@ -165,15 +165,6 @@ class RobotConfig:
             this gain times the planned swing foot's horizontal acceleration
             (``controller.walk.swing_zmp``); 0 = the plain LIP. Fitted on walk logs (the ZMP the CoM's
             acceleration implies minus the measured one, against the swing foot's acceleration).
-        support_toe_trim_m: the MPC's ZMP support polygon with each sole's toe edge moved back by this
-            much [m] (``reference.WalkerGeometry.support_toe_trim_m``): the sole ahead of what the ankle
-            pitch torque limit carries at the robot's weight; 0 = the whole sole.
-        support_margin_m: the MPC's ZMP support polygon with each sole shrunk by this much on every edge
-            [m] (``reference.WalkerGeometry.support_margin_m``), e.g. the whole-body QP's CoP margin; 0 = the
-            sole.
-        swing_height_lead_s: the whole-body QP's swing-foot height reference (z position, velocity,
-            acceleration) taken this far ahead in the plan [s], the horizontal kept
-            (``controller.walk.references``): for a swing foot that lags its height and lands late; 0 = none.
     """
 
     name: str
@@ -202,15 +193,9 @@ class RobotConfig:
     adapted_mpc_overrides: tuple[tuple[str, float | str], ...] = ()
     step_limits_options: tuple[tuple[str, bool | float], ...] = ()
     swing_zmp_gain_s2: float = 0.0
-    support_toe_trim_m: float = 0.0
-    support_margin_m: float = 0.0
-    swing_height_lead_s: float = 0.0
 
     def __post_init__(self) -> None:
         check_finite("swing_zmp_gain_s2", self.swing_zmp_gain_s2)
-        check_positive("support_toe_trim_m", self.support_toe_trim_m, allow_zero=True)
-        check_positive("support_margin_m", self.support_margin_m, allow_zero=True)
-        check_positive("swing_height_lead_s", self.swing_height_lead_s, allow_zero=True)
         if self.box_urdf_file is None and self.sole is None:
             raise InvalidParameterError(
                 "sole", None, f"a SoleRectangle for robot {self.name!r}: it names no box_urdf_file")

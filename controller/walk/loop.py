@@ -176,8 +176,7 @@ class Walk:
         c0 = time.perf_counter()
         t_end = new_plan.t0_s + new_plan.duration_s + self.parts.config.tail_s
         n_end = max(int(np.ceil(t_end / self.dt_s)), self.tick + 1)
-        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s, swings,
-                               self.parts.robot.config.swing_height_lead_s)
+        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s, swings)
         self.log.reserve(n_end)
         _write_plan_fields(self.log, self.track)
         self.split_s["planner"] += time.perf_counter() - c0

@@ -15,8 +15,7 @@ __all__ = ["fill_measured_fields", "geometry_from_robot", "measured_zmp"]
 
 
 def geometry_from_robot(robot: RobotModel) -> WalkerGeometry:
-    """Pendulum lengths = nominal CoM height above the soles; d_h = half the sole length (eq. 8 note); the
-    support polygon's toe trim and margin of the robot's config."""
+    """Pendulum lengths = nominal CoM height above the soles; d_h = half the sole length (eq. 8 note)."""
     sole_length = 2.0 * robot.sole_half_length_m
     return WalkerGeometry(
         leg_length_left_m=robot.com_height_m,
@@ -26,8 +25,6 @@ def geometry_from_robot(robot: RobotModel) -> WalkerGeometry:
         d_h_m=0.5 * sole_length,
         mass_kg=robot.mass_kg,
         com_height_m=robot.com_height_m,
-        support_toe_trim_m=robot.config.support_toe_trim_m,
-        support_margin_m=robot.config.support_margin_m,
     )
 
 

@@ -41,26 +41,6 @@ def time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarr
     return out
 
 
-def _led_swing_heights(plan: Plan, frame: PlanToWorld, t_s: np.ndarray,
-                       swings: Sequence[tuple[str, RetargetedSwing]], S: PlanSample,
-                       columns: dict[str, np.ndarray], lead_s: float) -> dict[str, np.ndarray]:
-    """The feet's whole-body references with their height (z position, velocity, acceleration) taken
-    ``lead_s`` [s] ahead in the plan, the horizontal kept: a swing foot whose tracking lags its height
-    reaches the floor by the planned touchdown (the plan is clamped at its end)."""
-    ahead = with_swings(plan.sample(t_s + lead_s), swings)
-    out = {}
-    for side in ("left", "right"):
-        pos = columns[f"{side}_foot_pos_w"].copy()
-        pos[:, 2] = frame.sole_frame_to_world(getattr(ahead, f"{side}_foot_pos_w"))[:, 2]
-        out[f"{side}_foot_pos_w"] = pos
-        for rate in ("vel", "acc"):
-            name = f"{side}_foot_{rate}_w"
-            value = np.array(getattr(S, name), dtype=float, copy=True)
-            value[:, 2] = getattr(ahead, name)[:, 2]
-            out[name] = value
-    return out
-
-
 class PlanTrack:
     """``plan`` sampled (vectorised, once) at the ticks ``tick0 .. tick0 + n - 1`` of period ``dt_s``, with
     the ``swings`` retargeted in it (side, :class:`reference.RetargetedSwing`) over their windows.
@@ -77,8 +57,7 @@ class PlanTrack:
     """
 
     def __init__(self, plan: Plan, frame: PlanToWorld, tick0: int, n: int, dt_s: float,
-                 swings: Sequence[tuple[str, RetargetedSwing]] = (),
-                 swing_height_lead_s: float = 0.0) -> None:
+                 swings: Sequence[tuple[str, RetargetedSwing]] = ()) -> None:
         self.plan = plan
         self.frame = frame
         self.tick0 = int(tick0)
@@ -94,8 +73,6 @@ class PlanTrack:
                    "left_foot_pos_w": self.left_sole_w, "right_foot_pos_w": self.right_sole_w,
                    "left_liftoff_in_s": time_to_next_liftoff(plan, "left", self.t_s),
                    "right_liftoff_in_s": time_to_next_liftoff(plan, "right", self.t_s)}
-        if swing_height_lead_s > 0.0:
-            columns.update(_led_swing_heights(plan, frame, self.t_s, swings, S, columns, swing_height_lead_s))
 
         def column(name: str) -> np.ndarray:
             return columns[name] if name in columns else getattr(S, name)
