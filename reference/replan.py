@@ -41,6 +41,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from reference.com_offset import ComOffset
+from reference.com_trajectory import ComTrajectory
 from reference.errors import InvalidParameterError
 from reference.gait_plan import Plan
 from reference.planner import assemble_plan, plan, side_of_step
@@ -270,7 +271,7 @@ class ExtendedWalk:
     nominal_xy_w: np.ndarray
 
 
-def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float) -> ExtendedWalk:
+def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float, in_place: bool = False) -> ExtendedWalk:
     """``the_plan`` with ``n_extra`` footsteps appended after its closing stance (recovery steps after a
     large push, :class:`controller.walk.adaptation.StepAdaptationConfig` ``max_recovery_steps``).
 
@@ -281,6 +282,14 @@ def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float) -> ExtendedWalk:
     caller re-plans them). The CoM and height offsets are the given plan's: a re-plan
     (:func:`replan_steps` with displacements from the returned ``nominal_xy_w``, the eq. (5) walk) moves
     them.
+
+    With ``in_place`` the added steps are steps in place at the goal instead: the eq. (5) reference is the
+    given plan's along the walk (its progress knots padded with ``n_extra`` knots at rest, so it comes to
+    rest at the given plan's goal when that walk would have), with the longer request's sway across it
+    (it goes on swaying over the added steps), and the eq. (5) walk's closing stance and added footsteps
+    are footprints at the goal (the path point where the progress stops). The CoM offset then has only
+    the return to cancel, not the longer walk's progress, which it cannot (at rest at every knot, it let
+    the reference surge +0.4 / -0.3 m/s and run 20 cm past the goal: README, push section, failure (b)).
 
     Raises:
         InvalidParameterError: ``n_extra`` < 1, or ``t_s`` after the two eq. (5) references part (the walk
@@ -300,8 +309,13 @@ def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float) -> ExtendedWalk:
                    left_foot_w=np.array([*by_side["left"].position_w[:2], by_side["left"].yaw_rad]),
                    right_foot_w=np.array([*by_side["right"].position_w[:2], by_side["right"].yaw_rad]),
                    com_w=start, t0_s=t0, require_feasible_com=False)
+    traj = nominal.com_trajectory
+    nominal_xy = np.array([fs.position_w[:2] for fs in nominal.footsteps])
+    nominal_yaw = np.array([fs.yaw_rad for fs in nominal.footsteps])
+    if in_place:
+        traj, nominal_xy, nominal_yaw = _stopped_reference(the_plan, nominal, n_extra)
     t_rel = float(t_s) - t0
-    a, b = the_plan.com_trajectory.jet(np.array([t_rel])), nominal.com_trajectory.jet(np.array([t_rel]))
+    a, b = the_plan.com_trajectory.jet(np.array([t_rel])), traj.jet(np.array([t_rel]))
     if not np.allclose(a, b, rtol=0.0, atol=1e-9):
         raise InvalidParameterError("t_s", t_s, f"a time before the eq. (5) CoM reference of the {n}-step "
                                                 "walk starts to stop (too late to lengthen the walk)")
@@ -313,14 +327,37 @@ def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float) -> ExtendedWalk:
         lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
     for j in range(n - 1, n + n_extra + 1):  # the closing stance and the added steps: the longer walk's
         fs = nominal.footsteps[j - 1]
-        poses[j] = np.array([*fs.position_w[:2], fs.yaw_rad])
+        poses[j] = np.array([*nominal_xy[j - 1], nominal_yaw[j - 1]])
         if j > n:
             lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
     extended = assemble_plan(longer, the_plan.geometry, poses, lo, td, nominal.duration_s,
-                             nominal.com_trajectory, amplitude_m=the_plan.amplitude_m,
+                             traj, amplitude_m=the_plan.amplitude_m,
                              com_z_offset_m=the_plan.com_z_offset_m, t0_s=t0, com_offset=the_plan.com_offset,
                              height_offset=the_plan.height_offset, require_feasible_com=False)
-    return ExtendedWalk(plan=extended, nominal_xy_w=np.array([fs.position_w[:2] for fs in nominal.footsteps]))
+    return ExtendedWalk(plan=extended, nominal_xy_w=nominal_xy)
+
+
+def _stopped_reference(the_plan: Plan, nominal: Plan, n_extra: int
+                       ) -> tuple[ComTrajectory, np.ndarray, np.ndarray]:
+    """:func:`extend_walk`'s ``in_place`` eq. (5) walk: the longer walk's reference (``nominal``) with
+    ``the_plan``'s progress knots padded by ``n_extra`` knots at rest, and its footsteps (n + n_extra, 2)
+    [m] and yaws [rad]: the longer walk's where the progress is the same, footprints at the stop's path
+    point from the given walk's closing stance on (footstep j on the path at the arc where footstep j is
+    placed, half the step width to its side, as :func:`reference.plan` places them)."""
+    short, traj = the_plan.com_trajectory, nominal.com_trajectory
+    speeds = np.r_[short.knot_speeds_mps, np.zeros(n_extra)]
+    progress = np.r_[short.knot_progress_m, np.full(n_extra, short.knot_progress_m[-1])]
+    stopped = replace(traj, knot_speeds_mps=speeds, knot_progress_m=progress)
+    r = nominal.request
+    period = the_plan.step_period_s
+    arcs = np.cumsum(period * speeds[:-1])  # footstep j (1-based) at arcs[min(j, N - 1)], as the planner
+    n_all = len(nominal.footsteps)
+    idx = np.minimum(np.arange(1, n_all + 1), n_all - 1)
+    pos, _, _ = stopped.path.point(arcs[idx])
+    _, nor = stopped.path.frames(arcs[idx])
+    sign = np.array([1.0 if side_of_step(r, j) == "left" else -1.0 for j in range(1, n_all + 1)])
+    xy = pos + (0.5 * r.step_width_m * sign)[:, None] * nor
+    return stopped, xy, np.asarray(stopped.path.heading(arcs[idx]), dtype=float)
 
 
 def return_displacements(sides: tuple[str, ...], i: int, displacement_xy: np.ndarray,

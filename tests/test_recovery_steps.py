@@ -87,6 +87,37 @@ def test_a_return_the_steps_left_can_make_adds_no_step_and_the_same_plan(walk):
     np.testing.assert_array_equal(on.nominal_xy_w(t_landed), off.nominal_xy_w(t_landed))
 
 
+@pytest.mark.parametrize("metres", [0.40, 0.30])
+def test_recovery_steps_in_place_bring_the_com_reference_to_rest_at_the_goal(walk, metres):
+    """With ``recovery_in_place`` the lengthened walk's eq. (5) walk steps in place at the goal: its CoM
+    reference never runs past the goal nor back (the longer request's, pulled back by the CoM offset,
+    reaches 1.593 m against the 1.5 m goal and -0.35 m/s here), ends at rest at the goal, and is the same
+    as without it up to the landing (continuous there)."""
+    base, _ = _land(walk, _outward(walk, metres), StepAdaptationConfig(max_recovery_steps=4))
+    adapter, t_landed = _land(walk, _outward(walk, metres),
+                              StepAdaptationConfig(max_recovery_steps=4, recovery_in_place=True))
+    new = adapter.plan
+    assert adapter.n_recovery_steps == base.n_recovery_steps > 0
+    goal = walk.sample(walk.t_end_s).com_w[0]
+    t = np.linspace(t_landed, new.t_end_s, 801)
+    s = new.sample(t)
+    np.testing.assert_allclose(s.com_w[-1, :2], goal[:2], atol=0.01)
+    np.testing.assert_allclose(s.com_vel_w[-1], 0.0, atol=1e-9)
+    # along the walk (+x): no overshoot of the goal (1 mm) and no stepping back (1 mm/s)
+    assert s.com_w[:, 0].max() <= goal[0] + 1e-3
+    assert s.com_vel_w[:, 0].min() >= -1e-3
+    # the footsteps across the walk as without it, the added ones at the goal along it, and the reference
+    # up to the landing unchanged
+    for a, b in zip(new.footsteps, base.plan.footsteps, strict=True):
+        np.testing.assert_allclose(a.position_w[1], b.position_w[1], atol=1e-12)
+    np.testing.assert_allclose([fs.position_w[0] for fs in new.footsteps[5:]],
+                               walk.footsteps[-1].position_w[0], atol=1e-12)
+    before = new.sample(np.array([t_landed - 0.2, t_landed]))
+    old = base.plan.sample(np.array([t_landed - 0.2, t_landed]))
+    np.testing.assert_allclose(before.com_w, old.com_w, atol=1e-9)
+    np.testing.assert_allclose(before.com_vel_w, old.com_vel_w, atol=1e-6)
+
+
 def test_the_number_of_added_steps_is_bounded(walk):
     adapter, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig(max_recovery_steps=1))
     assert adapter.n_recovery_steps == 1 and len(adapter.plan.footsteps) == 8
@@ -170,7 +201,12 @@ def test_the_cli_switch():
     parser = build_parser()
     on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3"]))
     default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
-    assert on.adaptation.max_recovery_steps == 3
+    assert on.adaptation.max_recovery_steps == 3 and not on.adaptation.recovery_in_place
+    still, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3",
+                                                   "--recovery-in-place"]))
+    assert still.adaptation.recovery_in_place and still.adaptation.max_recovery_steps == 3
+    with pytest.raises(InvalidParameterError, match="--recovery-in-place"):
+        config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-in-place"]))
     assert default.adaptation.max_recovery_steps == StepAdaptationConfig().max_recovery_steps
     with pytest.raises(InvalidParameterError, match="--recovery-steps"):
         config_from_args(parser.parse_args(["walk", "--recovery-steps", "3"]))

@@ -112,6 +112,10 @@ class StepAdaptationConfig:
             loses the outward ss45 walk with ``zmp+mos`` (completed 7/7 -> fell 11/11).
         max_return_per_step_m: the largest move toward the goal per step, from one footstep to the next
             of the re-planned walk, before recovery steps are added [m] (> 0).
+        recovery_in_place: the recovery steps' eq. (5) walk steps in place at the goal
+            (:func:`reference.replan.extend_walk` ``in_place``): the lengthened walk's CoM reference comes
+            to rest at the goal with its added steps, instead of following the longer request on and
+            being pulled back by the CoM offset (README, push section, failure (b)).
     """
 
     min_change_m: float = 0.005
@@ -123,6 +127,7 @@ class StepAdaptationConfig:
     timing: StepTimingConfig = field(default_factory=StepTimingConfig)
     max_recovery_steps: int = 0
     max_return_per_step_m: float = 0.1
+    recovery_in_place: bool = False
 
     def __post_init__(self) -> None:
         if (isinstance(self.max_recovery_steps, bool) or not isinstance(self.max_recovery_steps, int)
@@ -243,7 +248,7 @@ class StepAdapter:
         if k == 0:
             return
         try:
-            ext = extend_walk(self.plan, k, t_s=t_s)
+            ext = extend_walk(self.plan, k, t_s=t_s, in_place=self.config.recovery_in_place)
             n = len(ext.plan.footsteps)
             goal = np.vstack([self._goal_xy_w, np.zeros((k, 2))])
             for j in range(n - k, n):
