@@ -118,6 +118,27 @@ def test_recovery_steps_in_place_bring_the_com_reference_to_rest_at_the_goal(wal
     np.testing.assert_allclose(before.com_vel_w, old.com_vel_w, atol=1e-6)
 
 
+@pytest.mark.parametrize("extra", [{}, {"turn_rate_rps": 0.3}, {"ramp_down_steps": 2}])
+def test_extend_walk_in_place_stops_where_the_shorter_walk_stops(extra):
+    """``extend_walk(in_place=True)``: the added footsteps are the shorter walk's closing footprints (a
+    turning walk's included) and the eq. (5) reference ends at rest at its goal, also when lengthened twice;
+    the longer request's would go on 0.75 m."""
+    short = plan(GaitRequest(speed_mps=0.4, n_steps=7, step_width_m=0.17, **extra), GEOMETRY, t0_s=1.0)
+    t = short.footsteps[2].t_touchdown_s + 0.01
+    goal = short.sample(short.t_end_s).com_w[0]
+    closing = {fs.side: fs for fs in short.footsteps[-2:]}
+    once = extend_walk(short, 3, t_s=t, in_place=True).plan
+    for longer in (once, extend_walk(once, 1, t_s=t, in_place=True).plan):
+        for fs in longer.footsteps[5:]:
+            np.testing.assert_allclose(fs.position_w[:2], closing[fs.side].position_w[:2], atol=1e-12)
+            assert fs.yaw_rad == pytest.approx(closing[fs.side].yaw_rad, abs=1e-12)
+        end = longer.sample(longer.t_end_s)
+        np.testing.assert_allclose(end.com_w[0], goal, atol=1e-9)
+        np.testing.assert_allclose(end.com_vel_w[0], 0.0, atol=1e-9)
+    moving = extend_walk(short, 3, t_s=t).plan
+    assert np.linalg.norm(moving.sample(moving.t_end_s).com_w[0, :2] - goal[:2]) > 0.5
+
+
 def test_the_number_of_added_steps_is_bounded(walk):
     adapter, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig(max_recovery_steps=1))
     assert adapter.n_recovery_steps == 1 and len(adapter.plan.footsteps) == 8
