@@ -87,6 +87,58 @@ def test_a_return_the_steps_left_can_make_adds_no_step_and_the_same_plan(walk):
     np.testing.assert_array_equal(on.nominal_xy_w(t_landed), off.nominal_xy_w(t_landed))
 
 
+@pytest.mark.parametrize("metres", [0.40, 0.30])
+def test_recovery_steps_in_place_bring_the_com_reference_to_rest_at_the_goal(walk, metres):
+    """With ``recovery_in_place`` the lengthened walk's eq. (5) walk steps in place at the goal: its CoM
+    reference never runs past the goal nor back (the longer request's, pulled back by the CoM offset,
+    reaches 1.593 m against the 1.5 m goal and -0.35 m/s here), ends at rest at the goal, and is the same
+    as without it up to the landing (continuous there)."""
+    base, _ = _land(walk, _outward(walk, metres), StepAdaptationConfig(max_recovery_steps=4))
+    adapter, t_landed = _land(walk, _outward(walk, metres),
+                              StepAdaptationConfig(max_recovery_steps=4, recovery_in_place=True))
+    new = adapter.plan
+    assert adapter.n_recovery_steps == base.n_recovery_steps > 0
+    goal = walk.sample(walk.t_end_s).com_w[0]
+    t = np.linspace(t_landed, new.t_end_s, 801)
+    s = new.sample(t)
+    np.testing.assert_allclose(s.com_w[-1, :2], goal[:2], atol=0.01)
+    np.testing.assert_allclose(s.com_vel_w[-1], 0.0, atol=1e-9)
+    # along the walk (+x): no overshoot of the goal (1 mm) and no stepping back (1 mm/s)
+    assert s.com_w[:, 0].max() <= goal[0] + 1e-3
+    assert s.com_vel_w[:, 0].min() >= -1e-3
+    # the footsteps across the walk as without it, the added ones at the goal along it, and the reference
+    # up to the landing unchanged
+    for a, b in zip(new.footsteps, base.plan.footsteps, strict=True):
+        np.testing.assert_allclose(a.position_w[1], b.position_w[1], atol=1e-12)
+    np.testing.assert_allclose([fs.position_w[0] for fs in new.footsteps[5:]],
+                               walk.footsteps[-1].position_w[0], atol=1e-12)
+    before = new.sample(np.array([t_landed - 0.2, t_landed]))
+    old = base.plan.sample(np.array([t_landed - 0.2, t_landed]))
+    np.testing.assert_allclose(before.com_w, old.com_w, atol=1e-9)
+    np.testing.assert_allclose(before.com_vel_w, old.com_vel_w, atol=1e-6)
+
+
+@pytest.mark.parametrize("extra", [{}, {"turn_rate_rps": 0.3}, {"ramp_down_steps": 2}])
+def test_extend_walk_in_place_stops_where_the_shorter_walk_stops(extra):
+    """``extend_walk(in_place=True)``: the added footsteps are the shorter walk's closing footprints (a
+    turning walk's included) and the eq. (5) reference ends at rest at its goal, also when lengthened twice;
+    the longer request's would go on 0.75 m."""
+    short = plan(GaitRequest(speed_mps=0.4, n_steps=7, step_width_m=0.17, **extra), GEOMETRY, t0_s=1.0)
+    t = short.footsteps[2].t_touchdown_s + 0.01
+    goal = short.sample(short.t_end_s).com_w[0]
+    closing = {fs.side: fs for fs in short.footsteps[-2:]}
+    once = extend_walk(short, 3, t_s=t, in_place=True).plan
+    for longer in (once, extend_walk(once, 1, t_s=t, in_place=True).plan):
+        for fs in longer.footsteps[5:]:
+            np.testing.assert_allclose(fs.position_w[:2], closing[fs.side].position_w[:2], atol=1e-12)
+            assert fs.yaw_rad == pytest.approx(closing[fs.side].yaw_rad, abs=1e-12)
+        end = longer.sample(longer.t_end_s)
+        np.testing.assert_allclose(end.com_w[0], goal, atol=1e-9)
+        np.testing.assert_allclose(end.com_vel_w[0], 0.0, atol=1e-9)
+    moving = extend_walk(short, 3, t_s=t).plan
+    assert np.linalg.norm(moving.sample(moving.t_end_s).com_w[0, :2] - goal[:2]) > 0.5
+
+
 def test_the_number_of_added_steps_is_bounded(walk):
     adapter, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig(max_recovery_steps=1))
     assert adapter.n_recovery_steps == 1 and len(adapter.plan.footsteps) == 8
@@ -170,7 +222,12 @@ def test_the_cli_switch():
     parser = build_parser()
     on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3"]))
     default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
-    assert on.adaptation.max_recovery_steps == 3
+    assert on.adaptation.max_recovery_steps == 3 and not on.adaptation.recovery_in_place
+    still, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3",
+                                                   "--recovery-in-place"]))
+    assert still.adaptation.recovery_in_place and still.adaptation.max_recovery_steps == 3
+    with pytest.raises(InvalidParameterError, match="--recovery-in-place"):
+        config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-in-place"]))
     assert default.adaptation.max_recovery_steps == StepAdaptationConfig().max_recovery_steps
     with pytest.raises(InvalidParameterError, match="--recovery-steps"):
         config_from_args(parser.parse_args(["walk", "--recovery-steps", "3"]))
