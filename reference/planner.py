@@ -29,7 +29,8 @@ from reference.request import GaitRequest, WalkerGeometry
 from reference.swing import SINGULAR_ML_DISTANCE_M, swing_ap_position
 from reference.validation import check_finite
 
-__all__ = ["assemble_plan", "plan", "planned_duration_s", "side_of_step", "start_lean"]
+__all__ = ["assemble_plan", "footstep_pose_on_path", "plan", "planned_duration_s", "side_of_step",
+           "start_lean"]
 
 _EQ7_GRID = 65
 _EQ7_MIN_ML_DISTANCE_M = 5.0 * SINGULAR_ML_DISTANCE_M
@@ -195,11 +196,7 @@ def plan(
     knot_speeds = progress_knot_speeds_mps(r.speed_mps, n, r.ramp_up_steps, r.ramp_down_steps)
     arcs = np.cumsum(period * knot_speeds[:n])
     for j in range(1, n + 1):
-        arc = float(arcs[min(j, n - 1)])
-        pos, _, _ = path.point(np.array([arc]))
-        _, nor = path.frames(np.array([arc]))
-        xy = pos[0] + _SIDE_SIGN[side_of(j)] * half_w * nor[0]
-        poses[j] = np.array([xy[0], xy[1], float(path.heading(arc))])
+        poses[j] = footstep_pose_on_path(path, float(arcs[min(j, n - 1)]), side_of(j), half_w)
 
     lo = {j: t_init + (j - 1) * period for j in range(1, n + 1)}
     td = {j: lo[j] + t_ss for j in range(1, n + 1)}
@@ -339,6 +336,15 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
             lo_m, hi_m = (mid, hi_m) if forward(mid) else (lo_m, mid)
         lean = lo_m
     return traj if lean == 0.0 else leaned(lean)
+
+
+def footstep_pose_on_path(path: WalkingPath, arc_m: float, side: str, half_width_m: float) -> np.ndarray:
+    """A footstep's pose ``[x, y, yaw]`` [m, rad]: on the walking path at arc length ``arc_m``, half the step
+    width to its ``side`` along the path's normal, yawed along the path (how :func:`plan` places them)."""
+    pos, _, _ = path.point(np.array([arc_m]))
+    _, nor = path.frames(np.array([arc_m]))
+    xy = pos[0] + _SIDE_SIGN[side] * half_width_m * nor[0]
+    return np.array([xy[0], xy[1], float(path.heading(arc_m))])
 
 
 def side_of_step(request: GaitRequest, j: int) -> str:

@@ -44,7 +44,7 @@ from reference.com_offset import ComOffset
 from reference.com_trajectory import ComTrajectory
 from reference.errors import InvalidParameterError
 from reference.gait_plan import Plan
-from reference.planner import assemble_plan, plan, side_of_step
+from reference.planner import assemble_plan, footstep_pose_on_path, plan, side_of_step
 from reference.validation import check_finite
 
 __all__ = ["MIN_OFFSET_PIECE_SHARE", "MIN_STANCE_CLEARANCE_M", "ExtendedWalk", "extend_walk",
@@ -352,12 +352,9 @@ def _stopped_reference(the_plan: Plan, nominal: Plan, n_extra: int
     period = the_plan.step_period_s
     arcs = np.cumsum(period * speeds[:-1])  # footstep j (1-based) at arcs[min(j, N - 1)], as the planner
     n_all = len(nominal.footsteps)
-    idx = np.minimum(np.arange(1, n_all + 1), n_all - 1)
-    pos, _, _ = stopped.path.point(arcs[idx])
-    _, nor = stopped.path.frames(arcs[idx])
-    sign = np.array([1.0 if side_of_step(r, j) == "left" else -1.0 for j in range(1, n_all + 1)])
-    xy = pos + (0.5 * r.step_width_m * sign)[:, None] * nor
-    return stopped, xy, np.asarray(stopped.path.heading(arcs[idx]), dtype=float)
+    poses = np.array([footstep_pose_on_path(stopped.path, float(arcs[min(j, n_all - 1)]), side_of_step(r, j),
+                                            0.5 * r.step_width_m) for j in range(1, n_all + 1)])
+    return stopped, poses[:, :2], poses[:, 2]
 
 
 def return_displacements(sides: tuple[str, ...], i: int, displacement_xy: np.ndarray,

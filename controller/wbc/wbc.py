@@ -14,7 +14,6 @@ checked every tick; a failed solve holds the last good command and is counted (`
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from typing import Any, NamedTuple
@@ -49,18 +48,6 @@ def _joint_slice(values: np.ndarray, n_full: int, n_joints: int, name: str) -> n
     if arr.size == n_joints:
         return arr.copy()
     raise RobotModelError(f"{name} has {arr.size} entries; expected {n_full} or {n_joints}")
-
-
-_COMMAND_FIELDS = tuple(f.name for f in dataclasses.fields(WbcCommand))
-
-
-def _command(*values: Any) -> WbcCommand:
-    """A :class:`WbcCommand` from its fields in declaration order, built without the frozen dataclass's
-    per-field ``object.__setattr__`` (the same object: its ``__init__`` checks nothing); 1 us per tick
-    instead of 3."""
-    cmd = object.__new__(WbcCommand)
-    cmd.__dict__.update(zip(_COMMAND_FIELDS, values, strict=True))
-    return cmd
 
 
 class _TickSolution(NamedTuple):
@@ -387,11 +374,23 @@ class Wbc:
             residual = held.dynamics_residual
             status = f"held last good command: {res.status}"
         assembly_us = (time.perf_counter_ns() - t_start) * 1e-3 - solve_us - self._pin_us
-        cmd = _command(
-            tau, v_dot, w_left, w_right, status, solved, solve_us, self._pin_us, assembly_us, residual,
-            self._n_failures, self._statuses["left"].load, self._statuses["right"].load, res.iterations,
-            res.working_set_reused,
-        )  # fmt: skip
+        cmd = WbcCommand(
+            tau=tau,
+            v_dot=v_dot,
+            wrench_left=w_left,
+            wrench_right=w_right,
+            status=status,
+            ok=solved,
+            solve_time_us=solve_us,
+            pinocchio_time_us=self._pin_us,
+            assembly_time_us=assembly_us,
+            dynamics_residual=residual,
+            n_failures=self._n_failures,
+            left_load=self._statuses["left"].load,
+            right_load=self._statuses["right"].load,
+            iterations=res.iterations,
+            working_set_reused=res.working_set_reused,
+        )
         if solved:
             self._last_good = cmd
         return cmd
