@@ -279,9 +279,10 @@ def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float, in_place: bool = Fa
     same start (the same up to the last ``ramp_down_steps`` + 1 steps of the shorter one, so the CoM
     reference keeps its state at ``t_s``), the timeline goes on by one step period per added step, the
     closing stance and the added footsteps are the longer walk's (which goes on past the goal: the
-    caller re-plans them). The CoM and height offsets are the given plan's: a re-plan
-    (:func:`replan_steps` with displacements from the returned ``nominal_xy_w``, the eq. (5) walk) moves
-    them.
+    caller re-plans them), moved across the walk as the given plan's closing footstep of their side is
+    (so that a footstep moved sideways before them does not cross them). The CoM and height offsets are
+    the given plan's: a re-plan (:func:`replan_steps` with displacements from the returned
+    ``nominal_xy_w``, the eq. (5) walk) moves them.
 
     With ``in_place`` the added steps are steps in place at the goal instead: the eq. (5) reference is the
     given plan's along the walk (its progress knots padded with ``n_extra`` knots at rest, so it comes to
@@ -325,9 +326,19 @@ def extend_walk(the_plan: Plan, n_extra: int, *, t_s: float, in_place: bool = Fa
     for j, fs in enumerate(the_plan.footsteps, start=1):
         poses[j] = np.array([*fs.position_w[:2], fs.yaw_rad])
         lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
-    for j in range(n - 1, n + n_extra + 1):  # the closing stance and the added steps: the longer walk's
+    # the closing stance and the added steps: the longer walk's, moved across the walk as the given plan's
+    # closing footstep of their side is (a re-plan's stance widening, or a recovery step's return): the
+    # plan checked here is what the caller re-plans from, and with the nominal closing stance beside a
+    # footstep moved 10-40 cm sideways the soles crossed (refused, the walk not lengthened; README, push
+    # protocol)
+    across = {}
+    for j in (n - 2, n - 1):
+        fs, yaw = the_plan.footsteps[j], nominal_yaw[j]
+        left = np.array([-np.sin(yaw), np.cos(yaw)])
+        across[fs.side] = float((fs.position_w[:2] - nominal_xy[j]) @ left) * left
+    for j in range(n - 1, n + n_extra + 1):
         fs = nominal.footsteps[j - 1]
-        poses[j] = np.array([*nominal_xy[j - 1], nominal_yaw[j - 1]])
+        poses[j] = np.array([*(nominal_xy[j - 1] + across[fs.side]), nominal_yaw[j - 1]])
         if j > n:
             lo[j], td[j] = fs.t_liftoff_s - t0, fs.t_touchdown_s - t0
     extended = assemble_plan(longer, the_plan.geometry, poses, lo, td, nominal.duration_s,

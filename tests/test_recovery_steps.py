@@ -3,13 +3,21 @@ the walk is lengthened so that its final stop is taken from a nominal stance at 
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
 from controller.walk.adaptation import StepAdaptationConfig, StepAdapter
 from reference import GaitRequest, StepLimits, WalkerGeometry, plan
 from reference.errors import InvalidParameterError
-from reference.replan import MIN_STANCE_CLEARANCE_M, extend_walk, return_displacements, return_per_step_m
+from reference.replan import (
+    MIN_STANCE_CLEARANCE_M,
+    extend_walk,
+    replan_steps,
+    return_displacements,
+    return_per_step_m,
+)
 
 GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
                           sole_width_m=0.13, d_h_m=0.105, mass_kg=90.0, com_height_m=0.88)
@@ -137,6 +145,46 @@ def test_extend_walk_in_place_stops_where_the_shorter_walk_stops(extra):
         np.testing.assert_allclose(end.com_vel_w[0], 0.0, atol=1e-9)
     moving = extend_walk(short, 3, t_s=t).plan
     assert np.linalg.norm(moving.sample(moving.t_end_s).com_w[0, :2] - goal[:2]) > 0.5
+
+
+@pytest.mark.parametrize("out_m", [0.45, 0.55])
+def test_extend_walk_after_a_wide_step_keeps_every_stance_apart(walk, out_m):
+    """Footstep 3 moved 45 / 55 cm outward (a re-plan widened the later stances: footstep 4 lands 10-27 cm
+    right of its place): the walk lengthened in place keeps the closing stance and the added footsteps
+    moved across as the given closing footstep of their side is, so no two soles come closer than 1 cm
+    sideways (before, the nominal closing stance crossed footstep 4 and the lengthening was refused)."""
+    fs = walk.footsteps[3]
+    side = 1.0 if fs.side == "left" else -1.0
+    moved = replan_steps(walk, {3: fs.position_w[:2] + np.array([0.0, side * out_m])},
+                         t_s=0.5 * (fs.t_liftoff_s + fs.t_touchdown_s), require_feasible_com=False)
+    ext = extend_walk(moved, 4, t_s=fs.t_touchdown_s + 0.01, in_place=True).plan
+    steps = ext.footsteps
+    least = GEOMETRY.sole_width_m + MIN_STANCE_CLEARANCE_M
+    for a, b in itertools.pairwise(steps[3:]):
+        gap = (b.position_w[1] - a.position_w[1]) * (1.0 if b.side == "left" else -1.0)
+        assert gap >= least - 1e-9
+    closing = {f.side: f.position_w[:2] for f in moved.footsteps[-2:]}
+    for f in steps[5:]:
+        np.testing.assert_allclose(f.position_w[:2], closing[f.side], atol=1e-12)
+
+
+def test_a_walk_lengthened_once_is_lengthened_again_after_its_former_closing_stance(walk):
+    """After 2 steps were added, the commanded walk's closing footstep (5) moved 40 cm out and landed: the
+    walk is lengthened again (before, the return along the walk was asked to end at footstep 5 itself and
+    the lengthening was refused: ``along_close``), and it still ends at the commanded goal."""
+    cfg = StepAdaptationConfig(max_recovery_steps=8)
+    adapter, _ = _land(walk, _outward(walk, 0.25), cfg)
+    n_first = adapter.n_recovery_steps
+    assert n_first >= 1
+    fs = adapter.plan.footsteps[5]
+    side = 1.0 if fs.side == "left" else -1.0
+    adapter.update(0.5 * (fs.t_liftoff_s + fs.t_touchdown_s),
+                   {5: fs.position_w[:2] + np.array([0.0, side * 0.4])})
+    adapter.nominal_xy_w(fs.t_touchdown_s + 0.01)
+    assert adapter.n_recovery_steps > n_first
+    goal = {f.side: f.position_w[:2] for f in walk.footsteps[-2:]}
+    for f in adapter.plan.footsteps[-2:]:
+        np.testing.assert_allclose(f.position_w[:2], goal[f.side], atol=1e-12)
 
 
 def test_the_number_of_added_steps_is_bounded(walk):

@@ -22,7 +22,12 @@ are fixed:
   foot's touchdown; double support: both feet): the diamond is nonlinear in (c1, c2) and is linearised in
   ``controller.mpc.step_bos`` about the previous solution.
 - reach: each free footstep against the foot it is placed from (:class:`reference.StepLimits`, linear
-  with the yaw fixed).
+  with the yaw fixed). Where the planned step's soles are apart only along the base foot's x (the short
+  inner steps of side-stepping, a stance the re-plan widened to the 1 cm gap), d_x is kept at least the
+  planned one, not only the soles' length: the planner tests the swings too, which pass the sole below
+  1 cm near lift-off and touchdown 2-7 % of their travel closer than at touchdown (eq. 7's progress
+  there), and it refused every placement 0.22 m ahead with less than the lateral bound in the inward-pushed
+  plans measured (README, push protocol); the planned step is one it accepted.
 - trust region (hard): |F_s - F_s^lin|_inf <= max_change_per_solve_m, with F^lin inside the reach limits,
   so the linearised BoS is only used near its expansion point.
 - cost: w_footstep |F_s - target_s|^2 (the plan's footsteps, or eq. 7 with the measured CoM; whatever

@@ -257,7 +257,9 @@ class StepAdapter:
             back = return_displacements(tuple(fs.side for fs in ext.plan.footsteps), i,
                                         ext.plan.footsteps[i].position_w[:2] - self._goal_xy_w[i],
                                         ext.plan.footsteps[i].yaw_rad,
-                                        along_close=len(self.commanded_plan.footsteps) - 2)
+                                        # the shorter walk's closing stance, or the next footstep
+                                        # when footstep i is that stance (a second lengthening)
+                                        along_close=max(len(self.commanded_plan.footsteps) - 2, i + 1))
             nominal[i + 1:] = goal[i + 1:] + back[i + 1:]
             first = next(j for j in range(i + 1, n) if ext.plan.footsteps[j].t_liftoff_s > t_s)
             run = {j: nominal[j] for j in range(first, n)}
