@@ -485,7 +485,11 @@ def test_the_sole_overlap_row_keeps_a_side_step_feasible() -> None:
     lay = knot_layout(fs, np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)), adaptation)
     a, b = lay.limit_a[0], lay.limit_b[0]
     assert np.all(a @ (inner - left) <= b + 1e-12)  # the planned step is feasible
-    assert b[1] == pytest.approx(-0.25)  # d_x >= the planned 0.25 m (> the soles' 0.22 m)
+    assert b[1] == pytest.approx(-(length + limits.sole_clearance_m))  # d_x >= 0.22 m ("sole", default)
+    planned = knot_layout(fs, np.linspace(0.6, 2.1, 16), np.tile(left, (16, 1)),
+                          dataclasses.replace(adaptation, x_row_floor="planned"))
+    assert planned.limit_b[0, 1] == pytest.approx(-0.25)  # d_x >= the planned 0.25 m (> the soles' 0.22 m)
+    assert np.all(planned.limit_b[0, [0, 2, 3]] == b[[0, 2, 3]])
     assert b[3] == pytest.approx(-limits.min_width_m)
     rng = np.random.default_rng(3)
     points = left + rng.uniform([-0.6, -0.8], [0.6, 0.1], (4000, 2))
@@ -500,32 +504,36 @@ def test_the_sole_overlap_row_keeps_a_side_step_feasible() -> None:
 
 
 def _layout_of_one_step(base_xy: np.ndarray, step_xy: np.ndarray, turn: float = 0.0,
-                        limits: StepLimits = LIMITS) -> tuple[np.ndarray, np.ndarray]:
-    """The reach rows (4, 2), (4,) of a left step ``step_xy`` from the right foot at ``base_xy`` (yaw 0)."""
+                        limits: StepLimits = LIMITS, floor: str = "planned") -> tuple[np.ndarray, np.ndarray]:
+    """The reach rows (4, 2), (4,) of a left step ``step_xy`` from the right foot at ``base_xy`` (yaw 0),
+    with ``StepAdaptation.x_row_floor = floor``."""
     fs = FootstepReference(
         feet_xy_w=[base_xy + np.array([-0.25, 0.17]), base_xy], feet_yaw_rad=[0.0, 0.0],
         xy_w=[step_xy, step_xy + np.array([0.25, -0.17])], yaw_rad=[turn, turn], sides=("left", "right"),
         t_liftoff_s=[0.5, 1.0], t_touchdown_s=[0.9, 1.4], indices=(0, 1), sole_length_m=0.21,
         sole_width_m=0.13, bos_a_m=0.05, bos_e_m=0.05)
-    lay = knot_layout(fs, np.linspace(0.6, 2.1, 16), np.tile(base_xy, (16, 1)), StepAdaptation(limits=limits))
+    lay = knot_layout(fs, np.linspace(0.6, 2.1, 16), np.tile(base_xy, (16, 1)),
+                      StepAdaptation(limits=limits, x_row_floor=floor))
     return lay.limit_a[0], lay.limit_b[0]
 
 
 @settings(max_examples=60, deadline=None)
-@given(ahead=st.floats(-0.45, 0.45), across=st.floats(0.02, 0.4), turn=st.floats(-0.3, 0.3))
+@given(ahead=st.floats(-0.45, 0.45), across=st.floats(0.02, 0.4), turn=st.floats(-0.3, 0.3),
+       floor=st.sampled_from(("sole", "planned")))
 def test_the_reach_rows_keep_the_planned_step_and_its_separation(ahead: float, across: float,
-                                                                 turn: float) -> None:
+                                                                 turn: float, floor: str) -> None:
     """For any planned step: it satisfies its rows, every point of the rows keeps the soles apart at its
     yaw (``StepLimits.min_lateral_m`` along y, the sole lengths along x), and where the rows keep the
-    soles apart along x they keep the step at least as far along x as planned (the planner's swings pass
-    the sole closer than at touchdown: the placement must not come closer than the one it accepted)."""
+    soles apart along x they keep it on the planned side, and with ``x_row_floor = "planned"`` at least as
+    far along x as planned (the planner's swings pass the sole closer than at touchdown: the placement must
+    not come closer than the one it accepted)."""
     limits = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.01, max_width_m=0.7)
     lateral = limits.min_lateral_m(0.21, 0.13, turn)
     apart_x = 0.105 * (1.0 + abs(np.cos(turn))) + 0.065 * abs(np.sin(turn)) + limits.sole_clearance_m
     assume(across >= lateral or abs(ahead) >= apart_x)  # a plan's step: its soles apart
     base = np.array([0.3, -0.1])
     step = base + np.array([ahead, across])
-    a, b = _layout_of_one_step(base, step, turn, limits)
+    a, b = _layout_of_one_step(base, step, turn, limits, floor)
     d = step - base
     assert np.all(a @ d <= b + 1e-12)
     rng = np.random.default_rng(0)
@@ -533,8 +541,9 @@ def test_the_reach_rows_keep_the_planned_step_and_its_separation(ahead: float, a
         if not np.all(a @ p <= b):
             continue
         assert p[1] >= lateral - 1e-12 or abs(p[0]) >= apart_x - 1e-12
-        if p[1] < lateral - 1e-12:  # apart along x only: not closer along x than planned
-            assert abs(p[0]) >= abs(d[0]) - 1e-12 and np.sign(p[0]) == np.sign(d[0])
+        if p[1] < lateral - 1e-12:  # apart along x only: on the planned side, and not closer than planned
+            floor_x = max(apart_x, abs(d[0])) if floor == "planned" else apart_x
+            assert abs(p[0]) >= floor_x - 1e-12 and np.sign(p[0]) == np.sign(d[0])
 
 
 def test_the_x_row_removes_placements_the_replanner_refuses() -> None:
@@ -542,7 +551,7 @@ def test_the_x_row_removes_placements_the_replanner_refuses() -> None:
     stance foot along x only: 0.29 m ahead, 0.09 m across; the re-planner accepted it): the MPC row is d_x
     >= 0.29 m, and the placements the former row d_x >= 0.22 m (the soles' length + 1 cm) added, 0.22 m
     ahead and 2-12 cm across, are all refused by the re-planner (the next swing passes the sole below
-    1 cm), while the planned one is accepted."""
+    1 cm), while the planned one is accepted (``x_row_floor = "planned"``; an unknown floor is refused)."""
     from reference import GaitRequest, WalkerGeometry, plan
     from reference.errors import SaddlewalkError
     from reference.replan import replan_steps
@@ -565,6 +574,8 @@ def test_the_x_row_removes_placements_the_replanner_refuses() -> None:
             return False
         return True
 
+    with pytest.raises(InvalidParameterError, match="x_row_floor"):
+        StepAdaptation(limits=limits, x_row_floor="swing")
     assert accepted(np.array([0.29, 0.09]))
     for dy in (0.02, 0.06, 0.12):
         d = np.array([0.22, dy])

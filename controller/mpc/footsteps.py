@@ -24,10 +24,11 @@ are fixed:
 - reach: each free footstep against the foot it is placed from (:class:`reference.StepLimits`, linear
   with the yaw fixed). Where the planned step's soles are apart only along the base foot's x (the short
   inner steps of side-stepping, a stance the re-plan widened to the 1 cm gap), d_x is kept at least the
-  planned one, not only the soles' length: the planner tests the swings too, which pass the sole below
-  1 cm near lift-off and touchdown 2-7 % of their travel closer than at touchdown (eq. 7's progress
-  there), and it refused every placement 0.22 m ahead with less than the lateral bound in the inward-pushed
-  plans measured (README, push protocol); the planned step is one it accepted.
+  soles' length (``StepAdaptation.x_row_floor`` "sole", default) or at least the planned d_x ("planned").
+  The planner tests the swings too, which pass the sole below 1 cm near lift-off and touchdown 2-7 % of
+  their travel closer than at touchdown (eq. 7's progress there), and it refused every placement 0.22 m
+  ahead with less than the lateral bound in the inward-pushed plans measured (README, push protocol); the
+  planned step is one it accepted.
 - trust region (hard): |F_s - F_s^lin|_inf <= max_change_per_solve_m, with F^lin inside the reach limits,
   so the linearised BoS is only used near its expansion point.
 - cost: w_footstep |F_s - target_s|^2 (the plan's footsteps, or eq. 7 with the measured CoM; whatever
@@ -49,14 +50,17 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "FootstepReference", "KnotLayout",
-           "PlacementTable", "StepAdaptation", "clip_to_limits", "fill_knot_layout", "knot_layout"]
+__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "X_ROW_FLOORS", "FootstepReference",
+           "KnotLayout", "PlacementTable", "StepAdaptation", "clip_to_limits", "fill_knot_layout",
+           "knot_layout"]
 
 #: ``StepAdaptation.mos_feasibility``'s values.
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
 
 #: ``StepAdaptation.double_support_region``'s values.
 DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
+#: ``StepAdaptation.x_row_floor`` values.
+X_ROW_FLOORS = ("sole", "planned")
 
 
 def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -128,6 +132,15 @@ class StepAdaptation:
             section): with the sliding sole the adapting MPC of a small humanoid moved the closing foot
             21 cm outward to stop the CoM and its last stance slipped 8-15 mm; with the midpoint rectangle
             it stays within 1 cm and the slip is that of the other stances.
+        x_row_floor: the x row's bound where a planned step's soles are apart only along the base foot's
+            x (module docstring, reach). "sole" (default): |d_x| >= the soles' support radii + the
+            clearance (0.22 m on Talos). "planned": |d_x| >= max(that, the planned |d_x|), a placement the
+            re-planner accepted (it tests the swings too, which pass the stance sole low and closer than
+            at touchdown). Measured on Talos (README, push protocol, "Footsteps the re-planner refused";
+            one walk per cell at issue 12's 16 target cells): ``zmp+mos`` 10 -> 11 / 16 with the default
+            walk, 11 -> 12 with the best push configuration, and the undisturbed side-stepping walk's 8
+            refused re-plans -> 0; but it binds in the undisturbed turning and side-stepping walks and
+            lowers their single-support MoS from -0.1 / -1.3 cm to -2.0 / -3.1 cm, so it is off.
     """
 
     limits: StepLimits
@@ -139,6 +152,7 @@ class StepAdaptation:
     steer_depth_m: float | None = None
     mos_feasibility: str = "drop"
     double_support_region: str = "midpoint"
+    x_row_floor: str = "sole"
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -154,6 +168,8 @@ class StepAdaptation:
         if self.mos_feasibility not in MOS_FEASIBILITY_MODES:
             raise InvalidParameterError("mos_feasibility", self.mos_feasibility,
                                         f"one of {MOS_FEASIBILITY_MODES}")
+        if self.x_row_floor not in X_ROW_FLOORS:
+            raise InvalidParameterError("x_row_floor", self.x_row_floor, f"one of {X_ROW_FLOORS}")
         if self.double_support_region not in DOUBLE_SUPPORT_REGIONS:
             raise InvalidParameterError("double_support_region", self.double_support_region,
                                         f"one of {DOUBLE_SUPPORT_REGIONS}")
@@ -361,7 +377,8 @@ def fill_knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndar
                                     f"{ref.n_footsteps} footsteps, {adaptation.n_footsteps} slots")
     tab, lim = table, adaptation.limits
     numbers = np.array([lim.max_forward_m, lim.max_backward_m, lim.max_width_m, lim.min_width_m,
-                        lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m])
+                        lim.sole_clearance_m, ref.sole_length_m, ref.sole_width_m,
+                        1.0 if adaptation.x_row_floor == "planned" else 0.0])
     m = layout_into(ref.feet_xy_w, ref.feet_yaw_rad, ref.xy_w, ref.yaw_rad, ref.side_index, ref.t_liftoff_s,
                     ref.t_touchdown_s, ref.frozen, ref.target_xy_w, adaptation.min_time_to_touchdown_s,
                     numbers, np.ascontiguousarray(t_s, dtype=float),

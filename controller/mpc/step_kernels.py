@@ -85,17 +85,18 @@ def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.nda
         limit_b[s, 0], limit_b[s, 1], limit_b[s, 2] = limits[0], limits[1], limits[2]
         # the planner's separating-axis test, linear: the soles apart along the base's y axis, or along its
         # x axis where the planned step is apart only that way (side-stepping's short inner steps), and
-        # then no closer along x than planned (the planner tests the swings too, which pass the sole low
-        # and closer than at touchdown: controller.mpc.footsteps, "reach")
+        # with x_row_floor "planned" no closer along x than planned (the planner tests the swings too,
+        # which pass the sole low and closer than at touchdown: controller.mpc.footsteps, "reach")
         dx = xy[2 + j, 0] - xy[base, 0]
         dy = xy[2 + j, 1] - xy[base, 1]
         along, across = c * dx + sn * dy, toward * (-sn * dx + c * dy)
         if across < apart_y and abs(along) - apart_x > across - apart_y:
             limit_b[s, 3] = -limits[3]  # no crossing only
+            floor_x = max(apart_x, abs(along)) if limits[7] > 0.0 else apart_x  # StepAdaptation.x_row_floor
             if along >= 0.0:
-                limit_b[s, 1] = -max(apart_x, along)  # d_x >= max(apart_x, planned d_x)
+                limit_b[s, 1] = -floor_x  # d_x >= apart_x ("sole"), or >= max(apart_x, planned d_x)
             else:
-                limit_b[s, 0] = -max(apart_x, -along)  # d_x <= min(-apart_x, planned d_x)
+                limit_b[s, 0] = -floor_x  # d_x <= -apart_x, or <= min(-apart_x, planned d_x)
         else:
             limit_b[s, 3] = -max(limits[3], apart_y)  # StepLimits.min_lateral_m
         if slot[base] >= 0:
