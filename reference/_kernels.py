@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["COM_PRM_SIZE", "com_planar_jet", "foot_jet", "height_jet", "progress_jet"]
+__all__ = ["COM_PRM_SIZE", "com_planar_jet", "foot_jet", "height_jet", "offset_jet", "progress_jet"]
 
 # com_prm indices
 P_KNOT0, P_KNOT_DT, P_N_KNOTS = 0, 1, 2  # first progress knot [s], knot spacing [s], K
@@ -202,6 +202,32 @@ def _bisect_right(a: np.ndarray, x: float) -> int:
         else:
             lo = mid + 1
     return lo
+
+
+@njit(**_JIT)
+def offset_jet(t: np.ndarray, knots: np.ndarray, coeffs: np.ndarray, out: np.ndarray) -> None:
+    """A re-plan's piecewise-quintic CoM offset (:class:`reference.com_offset.ComOffset`) at relative times
+    t (N,) [s] into out (3, 2, N) [offset, velocity, acceleration] x [x, y]: piece boundaries ``knots``
+    (M + 1,), ``coeffs`` (M * 2 * 6,) the (M, 2, 6) coefficients flat; zero before the first knot, the
+    end value at rest after the last (the time clipped into its piece, as ``np.clip`` does)."""
+    m = knots.shape[0] - 1
+    for i in range(t.shape[0]):
+        k = _bisect_right(knots, t[i]) - 1
+        piece = min(max(k, 0), m - 1)
+        h = t[i] - knots[piece]
+        if h < 0.0:
+            h = 0.0
+        d = knots[piece + 1] - knots[piece]
+        if h > d:
+            h = d
+        for axis in range(2):
+            if k < 0:
+                p, v, a = 0.0, 0.0, 0.0
+            else:
+                p, v, a = _quintic(coeffs, (2 * piece + axis) * 6, h)
+                if k >= m:
+                    v, a = 0.0, 0.0
+            out[0, axis, i], out[1, axis, i], out[2, axis, i] = p, v, a
 
 
 @njit(**_JIT)

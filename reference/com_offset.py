@@ -16,10 +16,11 @@ from functools import cached_property
 
 import numpy as np
 
+from reference import _kernels as K
 from reference.errors import InvalidParameterError
-from reference.polynomials import quintic_coefficients, quintic_eval
+from reference.polynomials import quintic_coefficients
 
-__all__ = ["ComOffset"]
+__all__ = ["ComOffset", "warm_up"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,9 +46,9 @@ class ComOffset:
         object.__setattr__(self, "coeffs", coeffs)
 
     @cached_property
-    def _by_power(self) -> np.ndarray:
-        """The coefficients as (6, 2, M), contiguous: gathered per time by :meth:`jet`."""
-        return np.ascontiguousarray(self.coeffs.transpose(2, 1, 0))
+    def _flat_coeffs(self) -> np.ndarray:
+        """The (M, 2, 6) coefficients flat (C order), as :func:`reference._kernels.offset_jet` reads them."""
+        return self.coeffs.reshape(-1)
 
     def state_at(self, t_rel_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Offset (2,) [m], its velocity [m/s] and acceleration [m/s^2] at one relative time [s]."""
@@ -57,15 +58,13 @@ class ComOffset:
     def jet(self, t_rel_s: np.ndarray) -> np.ndarray:
         """(3, 2, N) [offset, velocity, acceleration] x [x, y] x time at relative times (N,) [s], in the
         layout of :meth:`reference.com_trajectory.ComTrajectory.jet` (zero before the first knot, the end
-        value at rest after the last)."""
-        t = np.asarray(t_rel_s, dtype=float)
-        n_pieces = self.coeffs.shape[0]
-        k = np.searchsorted(self.knots_s, t, side="right") - 1
-        piece = np.clip(k, 0, n_pieces - 1)
-        h = np.clip(t - self.knots_s[piece], 0.0, (self.knots_s[1:] - self.knots_s[:-1])[piece])
-        out = np.stack(quintic_eval(np.take(self._by_power, piece, axis=2), h))
-        out[:, :, k < 0] = 0.0
-        out[1:, :, k >= n_pieces] = 0.0  # after the last knot: held (h clipped to the piece's end)
+        value at rest after the last), by the compiled kernel :func:`reference._kernels.offset_jet` (the
+        numbers of :func:`reference.polynomials.quintic_eval` per piece, bit for bit)."""
+        t = np.ascontiguousarray(t_rel_s, dtype=float)
+        if t.ndim != 1:
+            raise InvalidParameterError("t_rel_s", t_rel_s, "a 1-D array of times [s]")
+        out = np.empty((3, 2, t.size))
+        K.offset_jet(t, self.knots_s, self._flat_coeffs, out)
         return out
 
     @classmethod
@@ -103,3 +102,10 @@ class ComOffset:
             p0, v0, a0, t0 = p1, np.zeros(2), np.zeros(2), float(t1)
         return cls(knots_s=np.r_[head_knots, float(t_start_s), knots],
                    coeffs=np.concatenate([head_coeffs, np.array(pieces)]))
+
+
+def warm_up() -> None:
+    """Load :func:`reference._kernels.offset_jet` from numba's on-disk cache (or compile it) now: a walk's
+    first re-plan makes the first offset, inside its timed loop (``controller.walk.adaptation.StepAdapter``
+    calls this when it is built)."""
+    ComOffset(knots_s=np.array([0.0, 1.0]), coeffs=np.zeros((1, 2, 6))).jet(np.zeros(1))

@@ -104,6 +104,38 @@ def test_knot_times() -> None:
         knot_times(0.234, MpcProblemConfig(), np.array([0.5, 0.4]))
 
 
+
+def _contact_knots_numpy(t0: float, config: MpcProblemConfig, events: np.ndarray) -> np.ndarray:
+    """knot_times' "contacts" grid spelt in numpy: the global grid from the first point min_first after
+    t0, the points within dt/2 of an event dropped, the events up to the last point kept merged in."""
+    dt, k = config.dt_s, config.horizon_knots
+    j = math.ceil((t0 + config.min_first_interval_s) / dt - 1e-9)
+    grid = dt * (j + np.arange(2 * k + 2))
+    window = events[np.searchsorted(events, grid[0] - dt):np.searchsorted(events, grid[-1] + dt)]
+    if window.size:
+        grid = grid[np.abs(grid[:, None] - window[None, :]).min(axis=1) >= 0.5 * dt - 1e-9 * dt]
+    lo = t0 + config.min_first_interval_s - 1e-9 * dt
+    return np.concatenate(([t0], np.union1d(grid, window[(window >= lo) & (window <= grid[-1])])[:k]))
+
+
+def test_contact_knots_are_the_grid_merged_with_the_events_bit_for_bit() -> None:
+    """The compiled "contacts" knots equal the numpy spelling of their definition exactly (they are the
+    MPC's knot times: a last-bit change would change every walk), on events off the grid, on it (0.1 s
+    multiples, which replace their grid point) and repeated; unsorted or non-finite events are refused."""
+    rng = np.random.default_rng(7)
+    config = MpcProblemConfig()
+    for trial in range(200):
+        events = np.sort(rng.uniform(0.0, 4.0, rng.integers(1, 40)))
+        if trial % 2:
+            events = np.sort(np.r_[np.round(events[::2], 1), events[::3]])
+        t0 = float(rng.uniform(-0.2, 4.0))
+        got = knot_times(t0, config, events)
+        assert got.shape == (config.horizon_knots + 1,)
+        np.testing.assert_array_equal(got, _contact_knots_numpy(t0, config, events))
+    for bad in (np.array([0.5, np.nan]), np.array([[0.5]])):
+        with pytest.raises(InvalidParameterError, match="contact_times_s"):
+            knot_times(0.234, config, bad)
+
 def test_public_api_is_exported() -> None:
     for name in mpc_module.__all__:
         assert hasattr(mpc_module, name), name

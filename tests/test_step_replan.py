@@ -8,6 +8,7 @@ import pytest
 from reference import GaitRequest, WalkerGeometry, plan, replan_steps
 from reference.com_offset import ComOffset
 from reference.errors import InvalidParameterError
+from reference.polynomials import quintic_eval
 from reference.replan import MIN_STANCE_CLEARANCE_M, remaining_step_displacements
 
 #: Finite-difference step [s] (round-off 4 eps |c| / h^2 < 1e-5 m/s^2 for |c| < 3 m).
@@ -144,6 +145,29 @@ def test_com_offset_pieces():
     with pytest.raises(InvalidParameterError, match="knots_s"):
         ComOffset.through(None, 1.0, np.array([0.5]), np.array([[0.0, 0.0]]))
 
+
+
+def test_com_offset_jet_is_its_quintics_bit_for_bit():
+    """The compiled jet is each piece's quintic (reference.polynomials.quintic_eval) at the time since its
+    start, bit for bit (the walk's CoM reference after a re-plan), zero before the first knot and the end
+    value at rest after the last."""
+    rng = np.random.default_rng(5)
+    knots = np.array([0.4, 0.55, 0.9, 1.3])
+    offset = ComOffset(knots_s=knots, coeffs=rng.normal(size=(3, 2, 6)))
+    t = np.r_[rng.uniform(0.0, 1.6, 60), knots]
+    jet = offset.jet(t)
+    piece = np.clip(np.searchsorted(knots, t, side="right") - 1, 0, 2)
+    h = np.minimum(t - knots[piece], np.diff(knots)[piece])
+    for axis in (0, 1):
+        expected = np.array(quintic_eval(offset.coeffs[piece, axis].T, h))
+        inside = (t >= knots[0]) & (t < knots[-1])
+        np.testing.assert_array_equal(jet[:, axis, inside], expected[:, inside])
+        np.testing.assert_array_equal(jet[:, axis, t < knots[0]], 0.0)
+        after = t >= knots[-1]
+        np.testing.assert_array_equal(jet[0, axis, after], expected[0, after])
+        np.testing.assert_array_equal(jet[1:, axis, after], 0.0)
+    with pytest.raises(InvalidParameterError, match="t_rel_s"):
+        offset.jet(np.zeros((2, 2)))
 
 def test_the_com_reference_can_follow_other_displacements(walk):
     """com_displacements_xy: the CoM follows given footstep displacements, the footsteps stay put."""

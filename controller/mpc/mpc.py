@@ -22,6 +22,7 @@ import numpy as np
 from controller.mpc.backends import BackendResult, QpBackend, QpNumbers, make_backend
 from controller.mpc.config import MpcConfig
 from controller.mpc.diagnosis import AdaptedSteps, diagnose
+from controller.mpc.knots import warm_up as warm_up_knots
 from controller.mpc.model import project_into_polygons
 from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
@@ -85,6 +86,7 @@ class Mpc:
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self.backend: QpBackend = make_backend(self.problem, self.config.solver)
         self._steps = StepNumbers(self.config.problem) if self.config.problem.adapts_steps else None
+        warm_up_knots()  # the knot grid's kernel, not in the first solve
         if self._steps is not None:
             warm_up(self.config.problem, self.problem, self._numbers)  # its kernels, not in the first solve
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, lam_a

@@ -35,6 +35,7 @@ import numpy as np
 
 from controller.walk.timing import StepTiming, StepTimingConfig
 from reference import Plan, PlanSample, replan_steps
+from reference.com_offset import warm_up as warm_up_com_offset
 from reference.errors import InvalidParameterError, SaddlewalkError
 from reference.planner import side_of_step
 from reference.replan import (
@@ -187,6 +188,7 @@ class StepAdapter:
         #: the closing stance's footprint of their side); _commanded_xy_w is the eq. (5) walk's
         self._goal_xy_w = self._commanded_xy_w.copy()
         self.n_recovery_steps = 0
+        warm_up_com_offset()  # its re-plans' CoM offset kernel, not in the walk's first re-plan
 
     def frozen(self, t_s: float) -> set[int]:
         """Indices of the footsteps whose re-plan was refused and that have not landed by t_s [s]: the walk
