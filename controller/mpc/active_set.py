@@ -18,13 +18,15 @@ MPC's condensed form: rows with an upper bound only (l = -inf) and variables wit
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numba import njit
 from scipy.linalg import lapack
 
-__all__ = ["ActiveSet", "BandedKkt", "KktCheck", "repair_active_set", "solve_on_active_set"]
+__all__ = ["ActiveSet", "BandedKkt", "KktCheck", "repair_active_set", "solve_on_active_set", "warm_up"]
 
 
 @dataclass(frozen=True)
@@ -168,62 +170,173 @@ class _DenseKkt:
         return lam @ self.a
 
     def solve(self, rows: np.ndarray, free: np.ndarray, rhs: np.ndarray) -> np.ndarray | None:
-        n_f, n_w = free.size, rows.size
-        a_wf = self.a[rows[:, None], free]
-        kkt = np.zeros((n_f + n_w, n_f + n_w))
-        kkt[:n_f, :n_f] = self.h[free[:, None], free]
-        kkt[n_f:, :n_f] = a_wf
-        kkt[:n_f, n_f:] = a_wf.T
+        kkt = _dense_kkt_matrix(self.h, self.a, rows, free)  # [H_FF A_WF'; A_WF 0], one compiled gather
         _, _, sol, info = lapack.dgesv(kkt, rhs)  # LU with partial pivoting
         return None if info != 0 else sol
 
 
 def _check(kkt: BandedKkt | _DenseKkt, g: np.ndarray, u: np.ndarray, lbx: np.ndarray, active: ActiveSet,
            tol_primal: float, tol_dual: float, eq_rows: np.ndarray) -> KktCheck | None:
-    """Solve on ``active`` (plus the equality rows) and measure the KKT conditions; None if singular."""
-    n = g.size
+    """Solve on ``active`` (plus the equality rows) and measure the KKT conditions; None if singular.
+
+    The products with H and A are ``kkt``'s (BLAS or sparse); the index work around them (the right-hand
+    side, scattering the solution, the residuals, the worst multiplier and violation) is three compiled
+    calls (:func:`_kkt_rhs`, :func:`_kkt_scatter`, :func:`_kkt_measure`) instead of some thirty numpy ones,
+    the same numbers bit for bit."""
     rows = np.concatenate([eq_rows, active.rows]) if eq_rows.size else active.rows
     fixed = active.bounds
-    free = active.free(n)
+    free, z, rhs, shifted = _kkt_rhs(g, u, lbx, rows, fixed)
     n_f, n_w = free.size, rows.size
     if n_w > n_f:
         return None
-    z = lbx.copy()
-    z[free] = 0.0
-    rhs = np.empty(n_f + n_w)
-    rhs[:n_f] = -g[free]
-    rhs[n_f:] = u[rows]
-    if np.any(z[fixed] != 0.0):
+    if shifted:  # variables fixed away from 0
         rhs[:n_f] -= kkt.h_dot(z)[free]
         rhs[n_f:] -= kkt.a_dot(z)[rows]
     sol = kkt.solve(rows, free, rhs)
-    if sol is None or not np.isfinite(sol).all():  # singular: a dependent working set
+    if sol is None:
         return None
-    z[free] = sol[:n_f]
-    lam = np.zeros(u.size)
-    lam[rows] = sol[n_f:]  # H z + g + A_W' lam = mu (bound multipliers, >= 0 at lower bounds)
-    grad = kkt.h_dot(z) + g + kkt.at_dot(lam)
-    mu = grad[fixed]
-    lam_w = sol[n_f + eq_rows.size :]
+    lam = _kkt_scatter(sol, free, rows, z, u.size)  # H z + g + A_W' lam = mu (bound multipliers >= 0)
+    if lam is None:  # singular: a dependent working set
+        return None
+    measured = _kkt_measure(kkt.h_dot(z), g, kkt.at_dot(lam), u, kkt.a_dot(z), z, lbx, sol, free, fixed,
+                            eq_rows, tol_primal, tol_dual)
+    mu, worst_row_dual, worst_bound_dual, worst_row, worst_bound, row_gap, bound_gap, stationary = measured
+    return KktCheck(z=z, lam_w=sol[n_f + eq_rows.size :], lam_eq=sol[n_f : n_f + eq_rows.size], mu=mu,
+                    worst_row_dual=worst_row_dual, worst_bound_dual=worst_bound_dual,
+                    worst_row_primal=worst_row, worst_bound_primal=worst_bound, row_gap=row_gap,
+                    bound_gap=bound_gap, stationary=stationary)
 
-    def worst_low(values: np.ndarray, tol: float) -> int:
-        if not values.size:
-            return -1
-        i = int(np.argmin(values))
-        return i if values[i] < -tol else -1
 
-    stationary = not n_f or np.abs(grad[free]).max() <= tol_dual * (1.0 + np.abs(g).max())
-    viol = u - kkt.a_dot(z)
-    viol[eq_rows] = np.inf  # held by construction (they are in every working set)
-    below = z - lbx
-    below[fixed] = np.inf
-    worst_row, worst_bound = worst_low(viol, tol_primal), worst_low(below, tol_primal)
-    return KktCheck(z=z, lam_w=lam_w, lam_eq=sol[n_f : n_f + eq_rows.size], mu=mu,
-                    worst_row_dual=worst_low(lam_w, tol_dual), worst_bound_dual=worst_low(mu, tol_dual),
-                    worst_row_primal=worst_row, worst_bound_primal=worst_bound,
-                    row_gap=float(viol[worst_row]) if worst_row >= 0 else 0.0,
-                    bound_gap=float(below[worst_bound]) if worst_bound >= 0 else 0.0,
-                    stationary=bool(stationary))
+@njit(cache=True)
+def _kkt_rhs(g: np.ndarray, u: np.ndarray, lbx: np.ndarray, rows: np.ndarray,
+             fixed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """The free variables (those not in ``fixed``, ascending), z (lbx on the fixed ones, 0 on the free),
+    the right-hand side [-g_F; u_W] of the working-set KKT system and whether a fixed z is nonzero (its
+    column then moves to the right-hand side, by the caller: ``_check``'s docstring system)."""
+    n = g.shape[0]
+    is_free = np.ones(n, dtype=np.bool_)
+    for i in fixed:
+        is_free[i] = False
+    n_f = 0
+    for i in range(n):
+        n_f += is_free[i]
+    free = np.empty(n_f, dtype=np.int64)
+    z = lbx.copy()
+    rhs = np.empty(n_f + rows.shape[0])
+    j = 0
+    for i in range(n):
+        if is_free[i]:
+            free[j] = i
+            z[i] = 0.0
+            rhs[j] = -g[i]
+            j += 1
+    for r in range(rows.shape[0]):
+        rhs[n_f + r] = u[rows[r]]
+    shifted = False
+    for i in fixed:
+        if z[i] != 0.0:
+            shifted = True
+    return free, z, rhs, shifted
+
+
+@njit(cache=True)
+def _dense_kkt_matrix(h: np.ndarray, a: np.ndarray, rows: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """[H_FF A_WF'; A_WF 0] of the free variables and working rows (dense)."""
+    n_f, n_w = free.shape[0], rows.shape[0]
+    kkt = np.zeros((n_f + n_w, n_f + n_w))
+    for i in range(n_f):
+        for j in range(n_f):
+            kkt[i, j] = h[free[i], free[j]]
+    for r in range(n_w):
+        for j in range(n_f):
+            v = a[rows[r], free[j]]
+            kkt[n_f + r, j] = v
+            kkt[j, n_f + r] = v
+    return kkt
+
+
+@njit(cache=True)
+def _kkt_scatter(sol: np.ndarray, free: np.ndarray, rows: np.ndarray, z: np.ndarray,
+                 m: int) -> np.ndarray | None:
+    """z on the free variables from the KKT solution (in place) and the row multipliers lam (m,), zero
+    off the working rows; None if the solution is not finite (a singular system)."""
+    for i in range(sol.shape[0]):
+        if not math.isfinite(sol[i]):
+            return None
+    n_f = free.shape[0]
+    for j in range(n_f):
+        z[free[j]] = sol[j]
+    lam = np.zeros(m)
+    for r in range(rows.shape[0]):
+        lam[rows[r]] = sol[n_f + r]
+    return lam
+
+
+@njit(inline="always", cache=True)
+def _worst_low(values: np.ndarray, tol: float) -> int:
+    """Index of the smallest value (np.argmin: the first one, or the first NaN) if it is below -tol, else
+    -1 (also when empty)."""
+    if values.shape[0] == 0:
+        return -1
+    i = 0
+    for j in range(values.shape[0]):
+        if math.isnan(values[j]):
+            i = j
+            break
+        if values[j] < values[i]:
+            i = j
+    return i if values[i] < -tol else -1
+
+
+@njit(inline="always", cache=True)
+def _abs_max(values: np.ndarray, index: np.ndarray) -> float:
+    """max |values[index]| (np.max: NaN if any is NaN); ``index`` non-empty."""
+    out = abs(values[index[0]])
+    for i in index:
+        x = abs(values[i])
+        if math.isnan(x):
+            return x
+        if x > out:
+            out = x
+    return out
+
+
+@njit(cache=True)
+def _kkt_measure(hz: np.ndarray, g: np.ndarray, at_lam: np.ndarray, u: np.ndarray, az: np.ndarray,
+                 z: np.ndarray, lbx: np.ndarray, sol: np.ndarray, free: np.ndarray, fixed: np.ndarray,
+                 eq_rows: np.ndarray, tol_primal: float, tol_dual: float
+                 ) -> tuple[np.ndarray, int, int, int, int, float, float, bool]:
+    """The KKT measures of a working-set solution from grad = (H z + g) + A' lam and A z: the fixed
+    bounds' multipliers mu = grad[fixed], the worst working-row and bound multipliers (below -tol_dual),
+    the worst row u - A z and bound z - lbx violations (below -tol_primal; the equality rows and the fixed
+    bounds excluded), their gaps (0 if none) and the stationarity of the free variables,
+    max |grad_F| <= tol_dual (1 + max |g|)."""
+    n, m = g.shape[0], u.shape[0]
+    grad = np.empty(n)
+    for i in range(n):
+        grad[i] = hz[i] + g[i] + at_lam[i]
+    mu = np.empty(fixed.shape[0])
+    for j in range(fixed.shape[0]):
+        mu[j] = grad[fixed[j]]
+    stationary = True
+    if free.shape[0]:
+        all_vars = np.arange(n)
+        stationary = _abs_max(grad, free) <= tol_dual * (1.0 + _abs_max(g, all_vars))
+    viol = np.empty(m)
+    for r in range(m):
+        viol[r] = u[r] - az[r]
+    for r in eq_rows:
+        viol[r] = np.inf  # held by construction (they are in every working set)
+    below = np.empty(n)
+    for i in range(n):
+        below[i] = z[i] - lbx[i]
+    for i in fixed:
+        below[i] = np.inf
+    worst_row, worst_bound = _worst_low(viol, tol_primal), _worst_low(below, tol_primal)
+    n_f, n_eq = free.shape[0], eq_rows.shape[0]
+    return (mu, _worst_low(sol[n_f + n_eq:], tol_dual), _worst_low(mu, tol_dual), worst_row, worst_bound,
+            viol[worst_row] if worst_row >= 0 else 0.0, below[worst_bound] if worst_bound >= 0 else 0.0,
+            stationary)
 
 
 def _multipliers(check: KktCheck, active: ActiveSet, eq_rows: np.ndarray, m: int,
@@ -336,3 +449,13 @@ def repair_active_set(
         else:
             bounds = np.sort(np.append(bounds, check.worst_bound_primal))
     return None
+
+
+def warm_up() -> None:
+    """Load the working-set kernels from numba's on-disk cache (or compile them) now, not in the first
+    control period (:class:`controller.mpc.Mpc` calls this when it is built): a two-variable QP, one row
+    active and one variable fixed at its bound, solved once."""
+    h, a = np.eye(2), np.array([[1.0, 1.0]])
+    i64 = np.int64
+    _check(_DenseKkt(h, a), np.array([-1.0, 0.5]), np.array([0.5]), np.array([-np.inf, 0.0]),
+           ActiveSet(np.array([0], i64), np.array([1], i64)), 1e-9, 1e-9, np.zeros(0, i64))

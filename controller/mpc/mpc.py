@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from controller.mpc.active_set import warm_up as warm_up_active_set
 from controller.mpc.backends import BackendResult, QpBackend, QpNumbers, make_backend
 from controller.mpc.config import MpcConfig
 from controller.mpc.diagnosis import AdaptedSteps, diagnose
@@ -86,7 +87,8 @@ class Mpc:
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self.backend: QpBackend = make_backend(self.problem, self.config.solver)
         self._steps = StepNumbers(self.config.problem) if self.config.problem.adapts_steps else None
-        warm_up_knots()  # the knot grid's kernel, not in the first solve
+        warm_up_knots()  # the knot grid's and the working-set kernels, not in the first solve
+        warm_up_active_set()
         if self._steps is not None:
             warm_up(self.config.problem, self.problem, self._numbers)  # its kernels, not in the first solve
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, lam_a
