@@ -176,9 +176,9 @@ class Walk:
         c0 = time.perf_counter()
         t_end = new_plan.t0_s + new_plan.duration_s + self.parts.config.tail_s
         n_end = max(int(np.ceil(t_end / self.dt_s)), self.tick + 1)
-        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s, swings)
-        self.log.reserve(n_end)
-        _write_plan_fields(self.log, self.track)
+        self.log.reserve(n_end)  # before the track, which writes its plan fields into the log's rows
+        self.track = PlanTrack(new_plan, self.parts.frame, self.tick, n_end - self.tick, self.dt_s, swings,
+                               log=self.log)
         self.split_s["planner"] += time.perf_counter() - c0
 
     # -- the loop ----------------------------------------------------------------------------------
@@ -393,18 +393,3 @@ class _StepReporter:
             f"wbc={L['wbc_solve_us'][k - k % walk.wbc_every]:5.0f} us"
         )
 
-
-def _write_plan_fields(log: WalkLog, track: PlanTrack) -> None:
-    """The plan's references in the log rows of ``track``'s ticks (world frame)."""
-    L, S = log.arrays, track.sample
-    rows = slice(track.tick0, track.tick_end)
-    L["t_s"][rows] = track.t_s
-    L["com_plan_w"][rows] = track.com_w
-    L["zmp_plan_w"][rows] = S.zmp_ref_w
-    L["left_foot_plan_w"][rows] = track.left_sole_w
-    L["right_foot_plan_w"][rows] = track.right_sole_w
-    L["contact_planned"][rows, 0] = S.left_in_contact
-    L["contact_planned"][rows, 1] = S.right_in_contact
-    L["cop_left_plan_w"][rows] = S.cop_left_w
-    L["cop_right_plan_w"][rows] = S.cop_right_w
-    L["omega0_plan_rps"][rows] = S.omega0_rps

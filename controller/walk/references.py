@@ -11,8 +11,9 @@ from controller.mpc import MpcSolution
 from controller.mpc.model import lip_flow
 from controller.walk.adaptation import with_swings
 from controller.walk.frames import PlanToWorld
+from controller.walk.log import WalkLog
 from controller.wbc import WbcReference
-from reference import Plan, PlanSample, RetargetedSwing
+from reference import Plan, RetargetedSwing
 
 __all__ = ["PlanTrack", "com_references", "time_to_next_liftoff"]
 
@@ -42,57 +43,89 @@ def time_to_next_liftoff(the_plan: Plan, side: str, t_s: np.ndarray) -> np.ndarr
 
 
 class PlanTrack:
-    """``plan`` sampled (vectorised, once) at the ticks ``tick0 .. tick0 + n - 1`` of period ``dt_s``, with
-    the ``swings`` retargeted in it (side, :class:`reference.RetargetedSwing`) over their windows.
+    """``plan`` on the ticks ``tick0 .. tick0 + n - 1`` of period ``dt_s``, with the ``swings`` retargeted in
+    it (side, :class:`reference.RetargetedSwing`) over their windows, sampled (vectorised) a block of at
+    least :attr:`BLOCK_TICKS` ticks at a time as the walk reaches them, not all at once: a re-plan replaces
+    the track long before its end (38 re-plans in the 10-step Talos walk with step adaptation each sampled
+    the whole rest of the walk). Every sample is elementwise in time, so a tick's numbers are the same
+    whichever block it is sampled in.
 
     Attributes:
         plan: the plan. frame: its transform to the world. tick0: first tick. t_s: (n,) tick times [s].
-        sample: the :class:`PlanSample` at ``t_s`` (plan frame, as the planner gives it).
-        com_w: (n, 3) planned CoM, world [m]. left_sole_w, right_sole_w: (n, 3) planned sole frames'
-            origins, world [m] (what the whole-body QP tracks).
 
-    The plan's part of every tick's whole-body reference is packed once here, as
-    :meth:`WbcReference.from_packed` takes it: CoM height and its vertical rates, feet, yaws, contacts,
-    lift-off times. :meth:`wbc_references` adds the MPC's horizontal CoM.
+    The plan's part of every tick's whole-body reference is packed here, as :meth:`WbcReference.from_packed`
+    takes it: CoM height and its vertical rates, feet, yaws, contacts, lift-off times;
+    :meth:`wbc_references` adds the MPC's horizontal CoM. With ``log``, each block's plan references (world
+    frame) are written into its rows (the :class:`controller.walk.log.WalkLog` fields ``t_s``,
+    ``com_plan_w``, ``zmp_plan_w``, the feet, planned contacts, CoP pair, ``omega0_plan_rps``).
     """
 
+    #: Ticks sampled at least per block [-] (0.25 s at 1 kHz: one plan call per 25 MPC periods).
+    BLOCK_TICKS = 250
+
     def __init__(self, plan: Plan, frame: PlanToWorld, tick0: int, n: int, dt_s: float,
-                 swings: Sequence[tuple[str, RetargetedSwing]] = ()) -> None:
+                 swings: Sequence[tuple[str, RetargetedSwing]] = (), log: WalkLog | None = None) -> None:
         self.plan = plan
         self.frame = frame
         self.tick0 = int(tick0)
         self.t_s = np.arange(self.tick0, self.tick0 + n) * dt_s
-        S = with_swings(plan.sample(self.t_s), swings)
-        self.sample: PlanSample = S
-        self.com_w = frame.point_to_world(S.com_w)
-        self.left_sole_w = frame.sole_frame_to_world(S.left_foot_pos_w)
-        self.right_sole_w = frame.sole_frame_to_world(S.right_foot_pos_w)
-        columns = {"com_pos_w": np.c_[np.zeros((n, 2)), self.com_w[:, 2]],
-                   "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[:, 2]],
-                   "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[:, 2]],
-                   "left_foot_pos_w": self.left_sole_w, "right_foot_pos_w": self.right_sole_w,
-                   "left_liftoff_in_s": time_to_next_liftoff(plan, "left", self.t_s),
-                   "right_liftoff_in_s": time_to_next_liftoff(plan, "right", self.t_s)}
-
-        def column(name: str) -> np.ndarray:
-            return columns[name] if name in columns else getattr(S, name)
-
-        self._vectors_w = np.stack([column(name) for name in WbcReference.PACKED_VECTORS], axis=1)
-        self._scalars = np.stack([column(name) for name in WbcReference.PACKED_SCALARS], axis=1)
-        self._contacts = np.stack([np.asarray(S.left_in_contact, dtype=bool),
-                                   np.asarray(S.right_in_contact, dtype=bool)], axis=1)
+        self._swings = tuple(swings)
+        self._log = log
+        self._vectors_w = np.empty((n, len(WbcReference.PACKED_VECTORS), 3))
+        self._scalars = np.empty((n, len(WbcReference.PACKED_SCALARS)))
+        self._contacts = np.empty((n, 2), dtype=bool)
+        self._sampled = 0  # rows [0, _sampled) are sampled
 
     @property
     def tick_end(self) -> int:
         """One past the last tick sampled."""
         return self.tick0 + self.t_s.shape[0]
 
+    def _sample_to(self, row: int) -> None:
+        """Sample the rows up to ``row`` (exclusive), at least :attr:`BLOCK_TICKS` of them (or to the end)."""
+        lo = self._sampled
+        if row <= lo:
+            return
+        hi = min(max(row, lo + self.BLOCK_TICKS), self.t_s.shape[0])
+        t = self.t_s[lo:hi]
+        S = with_swings(self.plan.sample(t), self._swings)
+        frame, n = self.frame, hi - lo
+        com_w = frame.point_to_world(S.com_w)
+        left_sole_w = frame.sole_frame_to_world(S.left_foot_pos_w)
+        right_sole_w = frame.sole_frame_to_world(S.right_foot_pos_w)
+        columns = {"com_pos_w": np.c_[np.zeros((n, 2)), com_w[:, 2]],
+                   "com_vel_w": np.c_[np.zeros((n, 2)), S.com_vel_w[:, 2]],
+                   "com_acc_w": np.c_[np.zeros((n, 2)), S.com_acc_w[:, 2]],
+                   "left_foot_pos_w": left_sole_w, "right_foot_pos_w": right_sole_w,
+                   "left_liftoff_in_s": time_to_next_liftoff(self.plan, "left", t),
+                   "right_liftoff_in_s": time_to_next_liftoff(self.plan, "right", t)}
+        for i, name in enumerate(WbcReference.PACKED_VECTORS):
+            self._vectors_w[lo:hi, i] = columns[name] if name in columns else getattr(S, name)
+        for i, name in enumerate(WbcReference.PACKED_SCALARS):
+            self._scalars[lo:hi, i] = columns[name] if name in columns else getattr(S, name)
+        self._contacts[lo:hi, 0] = S.left_in_contact
+        self._contacts[lo:hi, 1] = S.right_in_contact
+        if self._log is not None:
+            L, rows = self._log.arrays, slice(self.tick0 + lo, self.tick0 + hi)
+            L["t_s"][rows] = t
+            L["com_plan_w"][rows] = com_w
+            L["zmp_plan_w"][rows] = S.zmp_ref_w
+            L["left_foot_plan_w"][rows] = left_sole_w
+            L["right_foot_plan_w"][rows] = right_sole_w
+            L["contact_planned"][rows, 0] = S.left_in_contact
+            L["contact_planned"][rows, 1] = S.right_in_contact
+            L["cop_left_plan_w"][rows] = S.cop_left_w
+            L["cop_right_plan_w"][rows] = S.cop_right_w
+            L["omega0_plan_rps"][rows] = S.omega0_rps
+        self._sampled = hi
+
     def wbc_references(self, sol: MpcSolution, ticks: range, wbc_every: int
                        ) -> tuple[dict[int, WbcReference], np.ndarray]:
         """The whole-body references of the ``ticks`` (a range inside this track) on the WBC period, keyed by
         tick, and the CoM reference (len(ticks), 3) of every one of them, world [m]: horizontal from the
-        exact LIP flow of ``sol``, height from the plan."""
+        exact LIP flow of ``sol``, height from the plan (sampled to the ticks' end, with their log rows)."""
         block = slice(ticks.start - self.tick0, ticks.stop - self.tick0)
+        self._sample_to(block.stop)
         v = self._vectors_w
         v[block, 0, :2], v[block, 1, :2], v[block, 2, :2] = com_references(sol, self.t_s[block])
         every = np.arange(ticks.start, ticks.stop)
