@@ -454,8 +454,11 @@ def repair_active_set(
 def warm_up() -> None:
     """Load the working-set kernels from numba's on-disk cache (or compile them) now, not in the first
     control period (:class:`controller.mpc.Mpc` calls this when it is built): a two-variable QP, one row
-    active and one variable fixed at its bound, solved once."""
+    active and one variable fixed at its bound, solved once, its lower bounds read-only as an
+    :class:`controller.mpc.problem.MpcProblem`'s are (numba compiles a read-only array's kernel apart)."""
     h, a = np.eye(2), np.array([[1.0, 1.0]])
+    lbx = np.array([-np.inf, 0.0])
+    lbx.setflags(write=False)
     i64 = np.int64
-    _check(_DenseKkt(h, a), np.array([-1.0, 0.5]), np.array([0.5]), np.array([-np.inf, 0.0]),
+    _check(_DenseKkt(h, a), np.array([-1.0, 0.5]), np.array([0.5]), lbx,
            ActiveSet(np.array([0], i64), np.array([1], i64)), 1e-9, 1e-9, np.zeros(0, i64))

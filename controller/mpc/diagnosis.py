@@ -77,9 +77,9 @@ def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w:
         xi, mos, mos_end = adapted.xcom_w, adapted.mos_m, adapted.mos_end_m
         sup_a, sup_b = adapted.support_a, adapted.support_b
     zmp_margin = halfplane_margin(sup_a[:k], sup_b[:k], zmp_w)
-    s_zmp = slacks.get("s_zmp", np.zeros(k))
-    s_mos = slacks.get("s_mos", np.zeros(k))
-    s_term = slacks.get("s_term", np.zeros(1))
+    s_zmp = slacks["s_zmp"] if "s_zmp" in slacks else np.zeros(k)
+    s_mos = slacks["s_mos"] if "s_mos" in slacks else np.zeros(k)
+    s_term = slacks["s_term"] if "s_term" in slacks else np.zeros(1)
     viol: dict[str, float] = {}
     if pc.has_zmp:  # the ZMP itself is inside after the projection; report what the optimiser wanted
         viol["zmp"] = float(max(0.0, -zmp_margin.min(), s_zmp.max()))

@@ -34,6 +34,7 @@ are fixed:
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,10 +56,16 @@ DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
 
 
 def _frozen(name: str, value: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    arr = np.array(value, dtype=float).reshape(shape) if np.size(value) == int(np.prod(shape)) else None
-    if arr is None:
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        check_finite(name, value)  # names the value that is not a number
+        raise
+    if arr.size != math.prod(shape):
         raise InvalidParameterError(name, f"array of shape {np.shape(value)}", f"shape {shape}")
-    check_finite(name, arr)
+    arr = arr.reshape(shape)
+    if not np.isfinite(arr).all():
+        check_finite(name, arr)  # raises, naming the value
     arr.setflags(write=False)
     return arr
 

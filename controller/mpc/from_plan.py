@@ -72,9 +72,10 @@ class _KnotRows:
     def _build(self, phases: np.ndarray) -> None:
         """Normalise the polygons of the ``phases`` not built yet (``Plan.phase_halfplanes_of``): only the
         phases the horizons reach are built, not a whole re-plan's."""
-        new = np.unique(phases[~self.built[phases]])
-        if not new.size:
+        built = self.built[phases]
+        if built.all():  # the usual case: every phase of the horizon seen before
             return
+        new = np.unique(phases[~built])
         o, n_s, n_b = self._STATE, self.n_s, self.n_b
         tables = self.plan.phase_halfplanes_of(new, n_support_rows=n_s, bos_params=self.bos_params,
                                                n_bos_rows=n_b)
@@ -114,7 +115,7 @@ class _KnotRows:
         grid, old = t[1:], self.t
         i = int(np.searchsorted(old, grid[0])) if old.size else 0
         shared = old.size - i if i < old.size else 0
-        if shared and not np.array_equal(old[i:], grid[:shared]):
+        if shared and not (old.size - i == shared and (old[i:] == grid[:shared]).all()):
             shared = 0
         if shared == 0:  # nothing to reuse: everything in one call
             rows = self.sample(t)

@@ -15,6 +15,7 @@ the adapted polygons and the exact eq. 9 BoS by ``controller.mpc.step_numbers``.
 from __future__ import annotations
 
 import logging
+import math
 import time
 
 import numpy as np
@@ -44,7 +45,8 @@ def _vec2(name: str, value: np.ndarray) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (2,):
         raise InvalidParameterError(name, value, "an array of shape (2,)")
-    check_finite(name, arr)
+    if not (math.isfinite(arr[0]) and math.isfinite(arr[1])):
+        check_finite(name, arr)  # raises, naming the value
     return arr
 
 

@@ -249,7 +249,8 @@ class Walk:
                 k = self.tick
                 self._stage = "state"
                 state = sim.state()
-                if not math.isfinite(state.q.sum() + state.v.sum()):  # NaN, inf, or huge enough to overflow
+                # NaN, inf, or huge enough to overflow (np.add.reduce: ndarray.sum without its Python wrapper)
+                if not math.isfinite(np.add.reduce(state.q) + np.add.reduce(state.v)):
                     return _Stop("diverged", f"non-finite measured state at t = {k * self.dt_s:.3f} s",
                                  k * self.dt_s)
                 c1 = time.perf_counter()

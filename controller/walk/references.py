@@ -25,7 +25,8 @@ def com_references(sol: MpcSolution, t_s: np.ndarray) -> tuple[np.ndarray, np.nd
     (constant ZMP p_k, omega_k, h = t - t_k), evaluated for all times at once.
     """
     t_s = np.asarray(t_s, dtype=float)
-    k = np.clip(np.searchsorted(sol.t_s, t_s, side="right") - 1, 0, sol.zmp.shape[0] - 1)
+    k = np.searchsorted(sol.t_s, t_s, side="right") - 1
+    np.minimum(np.maximum(k, 0, out=k), sol.zmp.shape[0] - 1, out=k)  # np.clip without its Python wrapper
     h = np.maximum(t_s - sol.t_s[k], 0.0)
     return lip_flow(sol.com_pos[k], sol.com_vel[k], sol.zmp[k], sol.omega_rps[k], h)
 

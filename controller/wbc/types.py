@@ -315,12 +315,13 @@ class WbcReference:
         rows = values.tolist()
         both = flags.tolist()
         out = []
-        new, vector_names, scalar_names = object.__new__, _REFERENCE_VECTORS, _REFERENCE_SCALARS_AND_LIFTOFFS
+        n_v = len(_REFERENCE_VECTORS)
+        vector_rows = list(vectors.reshape(-1, 3))  # the n * 9 row views in one call
+        new, names = object.__new__, _REFERENCE_VECTORS + _REFERENCE_SCALARS_AND_LIFTOFFS
         for i in range(n):
             obj = new(cls)
             d = obj.__dict__
-            d.update(zip(vector_names, vectors[i], strict=True))
-            d.update(zip(scalar_names, rows[i], strict=True))
+            d.update(zip(names, vector_rows[n_v * i : n_v * (i + 1)] + rows[i], strict=True))
             d["left_contact"], d["right_contact"] = both[i]
             d["torso_yaw_rad"] = None
             out.append(obj)
