@@ -81,8 +81,11 @@ def test_replace_plan_before_running_extends_the_walk_and_its_log(talos):
     assert walk.plan is longer
     assert walk.n_ticks == int(np.ceil((longer.t_end_s + cfg.tail_s) / walk.dt_s))
     assert walk.n_ticks > n_two and walk.log.capacity == walk.n_ticks
-    # the log's plan rows are the new plan's, in the world frame (sole frames above its floor)
+    # the log's plan rows are the new plan's, in the world frame (sole frames above its floor), written as
+    # the walk reaches them (the track samples blocks of ticks)
     k = walk.n_ticks - 1
+    assert np.isnan(walk.log.arrays["com_plan_w"][k]).all()
+    walk.track.sample_to(walk.n_ticks)
     s = longer.sample(k * walk.dt_s)
     frame = walk.parts.frame
     np.testing.assert_allclose(walk.log.arrays["com_plan_w"][k], frame.point_to_world(s.com_w[0]), atol=1e-12)

@@ -82,12 +82,13 @@ class PlanTrack:
         """One past the last tick sampled."""
         return self.tick0 + self.t_s.shape[0]
 
-    def _sample_to(self, row: int) -> None:
-        """Sample the rows up to ``row`` (exclusive), at least :attr:`BLOCK_TICKS` of them (or to the end)."""
+    def sample_to(self, tick: int) -> None:
+        """Sample the ticks before ``tick`` not sampled yet, at least :attr:`BLOCK_TICKS` of them (or to the
+        end), with their log rows (:meth:`wbc_references` does, for the ticks it is asked for)."""
         lo = self._sampled
-        if row <= lo:
+        if tick - self.tick0 <= lo:
             return
-        hi = min(max(row, lo + self.BLOCK_TICKS), self.t_s.shape[0])
+        hi = min(max(tick - self.tick0, lo + self.BLOCK_TICKS), self.t_s.shape[0])
         t = self.t_s[lo:hi]
         S = with_swings(self.plan.sample(t), self._swings)
         frame, n = self.frame, hi - lo
@@ -126,7 +127,7 @@ class PlanTrack:
         tick, and the CoM reference (len(ticks), 3) of every one of them, world [m]: horizontal from the
         exact LIP flow of ``sol``, height from the plan (sampled to the ticks' end, with their log rows)."""
         block = slice(ticks.start - self.tick0, ticks.stop - self.tick0)
-        self._sample_to(block.stop)
+        self.sample_to(ticks.stop)
         v = self._vectors_w
         v[block, 0, :2], v[block, 1, :2], v[block, 2, :2] = com_references(sol, self.t_s[block])
         every = np.arange(ticks.start, ticks.stop)
