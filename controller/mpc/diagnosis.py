@@ -55,7 +55,7 @@ class AdaptedSteps:
 
 def halfplane_margin(a: np.ndarray, b: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """min_i (b_i - a_i . p) per point: (N, R, 2), (N, R), (N, 2) -> (N,) [m] (unit normals)."""
-    return np.min(b - np.einsum("nrj,nj->nr", a, pts), axis=1)
+    return (b - np.einsum("nrj,nj->nr", a, pts)).min(axis=1)
 
 
 def diagnose(config: MpcConfig, ref: MpcReference, omega: np.ndarray, com_pos_w: np.ndarray,

@@ -111,7 +111,7 @@ def project_into_polygons(
     """
     g_pt = np.einsum("krj,kj->kr", a, points_w) - b  # > 0: violated
     out = points_w.copy()
-    if not np.any(g_pt > 0.0):
+    if not (g_pt > 0.0).any():
         return out
     g_in = np.einsum("krj,kj->kr", a, interior_w) - b
     need = np.any(g_pt > 0.0, axis=1) & np.all(g_in < 0.0, axis=1)

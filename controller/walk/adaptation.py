@@ -313,7 +313,7 @@ class StepAdapter:
             return follows
         beyond = self._beyond_band(np.asarray(run.get(i, self.plan.footsteps[i].position_w[:2]), dtype=float)
                                    - nominal[i])
-        if not np.any(beyond != 0.0):
+        if not (beyond != 0.0).any():
             return follows
         return follows + remaining_step_displacements(len(nominal), {i: beyond})
 
