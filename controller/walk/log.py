@@ -45,8 +45,8 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
 }
 
 
-#: Floats per tick held by the plan sampled on the tick grid (``PlanTrack``: the PlanSample, its world copies
-#: and the packed whole-body references), for the memory estimate.
+#: Floats per tick held by the plan on the tick grid, for the memory estimate: an upper bound (``PlanTrack``
+#: packs ~35 a tick of whole-body references and samples the plan in blocks; this held the whole PlanSample).
 PLAN_TRACK_FLOATS_PER_TICK = 100
 
 _FIXED_SIZES = {"scalar": 1, "2": 2, "3": 3, "6": 6}
