@@ -12,6 +12,7 @@ re-plan's first reference builds the phases of one horizon, not the whole walk's
 
 from __future__ import annotations
 
+import bisect
 import time
 import weakref
 from typing import Any
@@ -159,6 +160,7 @@ class _PlanFootsteps:
         self.sides = tuple(f.side for f in steps)
         self.t_lo = np.array([f.t_liftoff_s for f in steps], dtype=float)
         self.t_td = np.array([f.t_touchdown_s for f in steps], dtype=float)
+        self._lo_list, self._td_list = self.t_lo.tolist(), self.t_td.tolist()  # for bisect: no numpy call
         self.initial = {f.side: f for f in plan.initial_stance}
         geo = plan.geometry
         self.fixed = {"sole_length_m": geo.sole_length_m, "sole_width_m": geo.sole_width_m,
@@ -168,8 +170,8 @@ class _PlanFootsteps:
     def at(self, t: np.ndarray) -> FootstepReference:
         """The feet at t[0] and the footsteps that land after it and lift off before t[-1] [s]: a function
         of the two footstep counts only, so built (and checked) once per pair and shared (it is immutable)."""
-        landed = int(np.searchsorted(self.t_td, t[0], side="right"))
-        last = max(int(np.searchsorted(self.t_lo, t[-1], side="right")), landed)
+        landed = bisect.bisect_right(self._td_list, t[0])  # np.searchsorted(side="right") on the sorted times
+        last = max(bisect.bisect_right(self._lo_list, t[-1]), landed)
         cut = self._cut.get((landed, last))
         if cut is None:
             cut = self._cut[landed, last] = self._reference(landed, last)
