@@ -25,7 +25,8 @@ walk: $(STAMP)
 
 # numba's on-disk kernel cache, compiled once before the pytest workers start (controller/walk/warm.py);
 # again only when a kernel file changes
-KERNELS := controller/wbc/kernels.py controller/mpc/step_kernels.py reference/_kernels.py robots/contacts.py
+KERNELS := controller/wbc/kernels.py controller/mpc/step_kernels.py controller/mpc/knots.py \
+	controller/mpc/active_set.py reference/_kernels.py robots/contacts.py
 KERNEL_STAMP := $(VENV)/.kernels-warm
 
 $(KERNEL_STAMP): $(STAMP) $(KERNELS)

@@ -37,14 +37,16 @@ def warm_wbc() -> None:
 
 
 def warm_mpc_and_planner() -> None:
-    """The planner's kernels (one default plan, whose start lean uses the progress kernel too) and the
-    footstep MPC's (built with step adaptation: ``Mpc`` warms them up at construction,
-    ``controller.mpc.step_numbers.warm_up``)."""
+    """The planner's kernels (one default plan, whose start lean uses the progress kernel too, and a
+    re-plan's CoM offset) and the footstep MPC's (built with step adaptation: ``Mpc`` warms them up at
+    construction, ``controller.mpc.step_numbers.warm_up``, with the knot grid's and the working set's)."""
     from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
     from reference import GaitRequest, WalkerGeometry, plan
+    from reference.com_offset import warm_up as warm_up_com_offset
     from robots import load_robot, step_limits
 
     plan(GaitRequest(), WalkerGeometry())
+    warm_up_com_offset()
     limits = step_limits(load_robot("talos"))  # the reach a Talos walk's MPC is given
     Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=StepAdaptation(limits=limits))))
 
