@@ -12,6 +12,7 @@ re-plan's first reference builds the phases of one horizon, not the whole walk's
 
 from __future__ import annotations
 
+import bisect
 import time
 import weakref
 from typing import Any
@@ -72,9 +73,10 @@ class _KnotRows:
     def _build(self, phases: np.ndarray) -> None:
         """Normalise the polygons of the ``phases`` not built yet (``Plan.phase_halfplanes_of``): only the
         phases the horizons reach are built, not a whole re-plan's."""
-        new = np.unique(phases[~self.built[phases]])
-        if not new.size:
+        built = self.built[phases]
+        if built.all():  # the usual case: every phase of the horizon seen before
             return
+        new = np.unique(phases[~built])
         o, n_s, n_b = self._STATE, self.n_s, self.n_b
         tables = self.plan.phase_halfplanes_of(new, n_support_rows=n_s, bos_params=self.bos_params,
                                                n_bos_rows=n_b)
@@ -114,7 +116,7 @@ class _KnotRows:
         grid, old = t[1:], self.t
         i = int(np.searchsorted(old, grid[0])) if old.size else 0
         shared = old.size - i if i < old.size else 0
-        if shared and not np.array_equal(old[i:], grid[:shared]):
+        if shared and not (old.size - i == shared and (old[i:] == grid[:shared]).all()):
             shared = 0
         if shared == 0:  # nothing to reuse: everything in one call
             rows = self.sample(t)
@@ -158,6 +160,7 @@ class _PlanFootsteps:
         self.sides = tuple(f.side for f in steps)
         self.t_lo = np.array([f.t_liftoff_s for f in steps], dtype=float)
         self.t_td = np.array([f.t_touchdown_s for f in steps], dtype=float)
+        self._lo_list, self._td_list = self.t_lo.tolist(), self.t_td.tolist()  # for bisect: no numpy call
         self.initial = {f.side: f for f in plan.initial_stance}
         geo = plan.geometry
         self.fixed = {"sole_length_m": geo.sole_length_m, "sole_width_m": geo.sole_width_m,
@@ -167,8 +170,8 @@ class _PlanFootsteps:
     def at(self, t: np.ndarray) -> FootstepReference:
         """The feet at t[0] and the footsteps that land after it and lift off before t[-1] [s]: a function
         of the two footstep counts only, so built (and checked) once per pair and shared (it is immutable)."""
-        landed = int(np.searchsorted(self.t_td, t[0], side="right"))
-        last = max(int(np.searchsorted(self.t_lo, t[-1], side="right")), landed)
+        landed = bisect.bisect_right(self._td_list, t[0])  # np.searchsorted(side="right") on the sorted times
+        last = max(bisect.bisect_right(self._lo_list, t[-1]), landed)
         cut = self._cut.get((landed, last))
         if cut is None:
             cut = self._cut[landed, last] = self._reference(landed, last)

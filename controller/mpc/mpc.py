@@ -15,13 +15,16 @@ the adapted polygons and the exact eq. 9 BoS by ``controller.mpc.step_numbers``.
 from __future__ import annotations
 
 import logging
+import math
 import time
 
 import numpy as np
 
+from controller.mpc.active_set import warm_up as warm_up_active_set
 from controller.mpc.backends import BackendResult, QpBackend, QpNumbers, make_backend
 from controller.mpc.config import MpcConfig
 from controller.mpc.diagnosis import AdaptedSteps, diagnose
+from controller.mpc.knots import warm_up as warm_up_knots
 from controller.mpc.model import project_into_polygons
 from controller.mpc.problem import MpcProblem, build_problem
 from controller.mpc.reference import MpcReference
@@ -42,7 +45,8 @@ def _vec2(name: str, value: np.ndarray) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape != (2,):
         raise InvalidParameterError(name, value, "an array of shape (2,)")
-    check_finite(name, arr)
+    if not (math.isfinite(arr[0]) and math.isfinite(arr[1])):
+        check_finite(name, arr)  # raises, naming the value
     return arr
 
 
@@ -85,6 +89,8 @@ class Mpc:
         self._zmp_buf.set_res(0, memoryview(self._u_sol))
         self.backend: QpBackend = make_backend(self.problem, self.config.solver)
         self._steps = StepNumbers(self.config.problem) if self.config.problem.adapts_steps else None
+        warm_up_knots()  # the knot grid's and the working-set kernels, not in the first solve
+        warm_up_active_set()
         if self._steps is not None:
             warm_up(self.config.problem, self.problem, self._numbers)  # its kernels, not in the first solve
         self._prev: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # t_s, z, lam_a
