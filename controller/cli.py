@@ -131,9 +131,9 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
                         "step, "
                         "so that it stops from a nominal stance at the goal (StepAdaptationConfig."
                         "max_recovery_steps; default: that field's)")
-    w.add_argument("--recovery-in-place", action="store_true",
-                   help="with --recovery-steps: the added steps step in place at the goal, the CoM "
-                        "reference at rest there (StepAdaptationConfig.recovery_in_place)")
+    w.add_argument("--recovery-in-place", action=argparse.BooleanOptionalAction, default=None,
+                   help="with --step-adaptation: the added recovery steps step in place at the goal, the CoM "
+                        "reference at rest there (StepAdaptationConfig.recovery_in_place; default: on)")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
@@ -251,10 +251,11 @@ def _config_from_args(args: argparse.Namespace):
         raise InvalidParameterError("--step-timing", True, "used with --step-adaptation")
     if args.recovery_steps is not None and not args.step_adaptation:
         raise InvalidParameterError("--recovery-steps", args.recovery_steps, "used with --step-adaptation")
-    if args.recovery_in_place and args.recovery_steps is None:
-        raise InvalidParameterError("--recovery-in-place", True, "used with --recovery-steps")
-    recovery = {} if args.recovery_steps is None else {"max_recovery_steps": args.recovery_steps,
-                                                       "recovery_in_place": args.recovery_in_place}
+    if args.recovery_in_place is not None and not args.step_adaptation:
+        raise InvalidParameterError("--recovery-in-place", args.recovery_in_place,
+                                    "used with --step-adaptation")
+    given = {"max_recovery_steps": args.recovery_steps, "recovery_in_place": args.recovery_in_place}
+    recovery = {k: v for k, v in given.items() if v is not None}  # the rest: StepAdaptationConfig's defaults
     adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing), **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,

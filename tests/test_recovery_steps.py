@@ -193,7 +193,7 @@ def test_the_number_of_added_steps_is_bounded(walk):
     goal = {fs.side: fs.position_w[:2] for fs in walk.footsteps[-2:]}
     for fs in adapter.plan.footsteps[-2:]:
         np.testing.assert_allclose(fs.position_w[:2], goal[fs.side], atol=1e-12)
-    off, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig())
+    off, _ = _land(walk, _outward(walk, 0.40), StepAdaptationConfig(max_recovery_steps=0))
     assert off.n_recovery_steps == 0 and len(off.plan.footsteps) == 7
 
 
@@ -270,12 +270,13 @@ def test_the_cli_switch():
     parser = build_parser()
     on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3"]))
     default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
-    assert on.adaptation.max_recovery_steps == 3 and not on.adaptation.recovery_in_place
-    still, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "3",
-                                                   "--recovery-in-place"]))
-    assert still.adaptation.recovery_in_place and still.adaptation.max_recovery_steps == 3
+    assert on.adaptation.max_recovery_steps == 3 and on.adaptation.recovery_in_place  # the default: in place
+    off, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-steps", "0",
+                                                 "--no-recovery-in-place"]))
+    assert off.adaptation.max_recovery_steps == 0 and not off.adaptation.recovery_in_place
     with pytest.raises(InvalidParameterError, match="--recovery-in-place"):
-        config_from_args(parser.parse_args(["walk", "--step-adaptation", "--recovery-in-place"]))
-    assert default.adaptation.max_recovery_steps == StepAdaptationConfig().max_recovery_steps
+        config_from_args(parser.parse_args(["walk", "--recovery-in-place"]))
+    assert default.adaptation == StepAdaptationConfig()  # the defaults: 4 recovery steps, in place
+    assert default.adaptation.max_recovery_steps == 4 and default.adaptation.recovery_in_place
     with pytest.raises(InvalidParameterError, match="--recovery-steps"):
         config_from_args(parser.parse_args(["walk", "--recovery-steps", "3"]))

@@ -34,7 +34,10 @@ def test_lateral_push_survived_with_adaptation_only():
     adapted = run_walk(_config(True))
     summary = summarize(adapted)
     assert not adapted.fell, adapted.fall_reason
-    assert summary.steps_completed == N_STEPS
+    # every planned step taken, and the recovery steps added after the large outward step (at most 4:
+    # StepAdaptationConfig.max_recovery_steps, the default)
+    assert summary.steps_completed == summary.steps_planned
+    assert N_STEPS <= summary.steps_planned <= N_STEPS + 4
     # the pushed step was moved outward (toward the push) by the MPC and the walk followed it
     pushed = adapted.plan.footsteps[PUSHED_STEP]
     planned = adapted.goal_plan.footsteps[PUSHED_STEP]

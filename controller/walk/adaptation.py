@@ -108,15 +108,18 @@ class StepAdaptationConfig:
             the goal, :func:`reference.replan.extend_walk`) so that the final stop is taken from a
             nominal stance at the commanded goal, rather than from a stance widened or lengthened by the
             return (issue 12, failure (b) of the README's push section).
-            Off by default: at issue 12's targets (README, push section) it meets the outward one with
-            ``zmp`` (ss20 fell 7/7 -> completed 11/11, outward walks 25 cm -> 4 mm from the goal) but
-            loses the outward ss45 walk with ``zmp+mos`` (completed 7/7 -> fell 11/11).
+            Default 4 (0 before session 10): alone, at issue 12's targets (README, push section) it met
+            the outward one with ``zmp`` (ss20 fell 7/7 -> completed 11/11, outward walks 25 cm -> 4 mm
+            from the goal) but lost the outward ss45 walk with ``zmp+mos`` (completed 7/7 -> fell 11/11);
+            with ``recovery_in_place`` (both the defaults since session 10) both sets survive more cells
+            (``zmp`` 11 -> 12 / 16, ``zmp+mos`` 10 -> 12; README, push protocol, "Defaults"). An
+            undisturbed walk adds no step, so it is the same walk either way.
         max_return_per_step_m: the largest move toward the goal per step, from one footstep to the next
             of the re-planned walk, before recovery steps are added [m] (> 0).
         recovery_in_place: the recovery steps' eq. (5) walk steps in place at the goal
             (:func:`reference.replan.extend_walk` ``in_place``): the lengthened walk's CoM reference comes
             to rest at the goal with its added steps, instead of following the longer request on and
-            being pulled back by the CoM offset (README, push section, failure (b)).
+            being pulled back by the CoM offset (README, push section, failure (b)). On by default.
     """
 
     min_change_m: float = 0.005
@@ -126,9 +129,9 @@ class StepAdaptationConfig:
     closing_deadband_m: float = 0.05
     refuse_falling_com: bool = False
     timing: StepTimingConfig = field(default_factory=StepTimingConfig)
-    max_recovery_steps: int = 0
+    max_recovery_steps: int = 4
     max_return_per_step_m: float = 0.1
-    recovery_in_place: bool = False
+    recovery_in_place: bool = True
 
     def __post_init__(self) -> None:
         if (isinstance(self.max_recovery_steps, bool) or not isinstance(self.max_recovery_steps, int)
