@@ -121,8 +121,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--viz", action="store_true", help="live meshcat viewer")
     w.add_argument("--no-replay", action="store_true", help="skip writing replay.html")
     w.add_argument("--quiet", action="store_true", help="no per-step progress lines")
-    w.add_argument("--step-adaptation", action=argparse.BooleanOptionalAction, default=False,
-                   help="move footsteps as the MPC adapts them: re-planned walk, retargeted swing")
+    w.add_argument("--step-adaptation", action=argparse.BooleanOptionalAction, default=None,
+                   help="move footsteps as the MPC adapts them: re-planned walk, retargeted swing (default: "
+                        "the robot's at that speed, robots.gait.default_step_adaptation; fixed for Talos and "
+                        "the G1, adapted for iCub from Froude number 0.03)")
     w.add_argument("--step-timing", action=argparse.BooleanOptionalAction, default=False,
                    help="with --step-adaptation: also move the touchdown of the swing in progress after a "
                         "push (controller.walk.timing)")
@@ -224,7 +226,7 @@ def _config_from_args(args: argparse.Namespace):
     from controller.mpc import MpcConfig
     from controller.walk import PushConfig, StepAdaptationConfig, StepTimingConfig, WalkConfig
     from robots import SimConfig
-    from robots.gait import default_gait
+    from robots.gait import default_gait, default_step_adaptation
 
     robot = _robot(args.robot)
     gait = default_gait(robot, speed_mps=args.speed, n_steps=args.steps, turn_rate_rps=args.turn_rate,
@@ -247,9 +249,11 @@ def _config_from_args(args: argparse.Namespace):
         push = PushConfig(force_w=force, start_s=args.push_time, duration_s=args.push_duration)
     mpc = MpcConfig()
     mpc = replace(mpc, problem=replace(mpc.problem, **mpc_kw))
-    if args.step_timing and not args.step_adaptation:
+    adapt = (args.step_adaptation if args.step_adaptation is not None
+             else default_step_adaptation(robot, gait.speed_mps))
+    if args.step_timing and not adapt:
         raise InvalidParameterError("--step-timing", True, "used with --step-adaptation")
-    if args.recovery_steps is not None and not args.step_adaptation:
+    if args.recovery_steps is not None and not adapt:
         raise InvalidParameterError("--recovery-steps", args.recovery_steps, "used with --step-adaptation")
     if args.recovery_in_place and args.recovery_steps is None:
         raise InvalidParameterError("--recovery-in-place", True, "used with --recovery-steps")
@@ -258,7 +262,7 @@ def _config_from_args(args: argparse.Namespace):
     adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing), **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
-                     step_adaptation=args.step_adaptation, adaptation=adaptation)
+                     step_adaptation=adapt, adaptation=adaptation)
     return cfg, robot
 
 

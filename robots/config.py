@@ -75,6 +75,9 @@ class GaitDefaults:
         start_liftoff_mos_m: the request's ``start_liftoff_mos_m`` [m]: the eq. (9) MoS of the plan's XCoM at
             the first lift-off, given by leaning the CoM forward in the initial double support; ``None`` =
             the start from rest, with no lean (the G1 and iCub, whose walks were tuned before the lean).
+        step_adaptation_from_froude: walks at this Froude number v^2 / (g l) or above adapt their footsteps
+            by default (``saddlewalk walk`` without ``--[no-]step-adaptation``,
+            :func:`robots.gait.default_step_adaptation`); ``None``: fixed footsteps at every speed.
     """
 
     froude_number: float = 0.02
@@ -87,9 +90,12 @@ class GaitDefaults:
     ramp_down_steps: int | None = None
     swing_law: str = "eq7"
     start_liftoff_mos_m: float | None = None
+    step_adaptation_from_froude: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
+        if self.step_adaptation_from_froude is not None:
+            check_positive("step_adaptation_from_froude", self.step_adaptation_from_froude)
         if self.start_liftoff_mos_m is not None:
             check_real("start_liftoff_mos_m", self.start_liftoff_mos_m)
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
@@ -151,6 +157,10 @@ class RobotConfig:
         contact_time_constant_s: MuJoCo contact time constant of the robot-floor contacts [s] (``solref``
             [0], damping ratio 1); ``None`` = MuJoCo's 0.02 s. A soft contact sinks by about g tc^2 (4 mm at
             0.02 s) and lets a narrow sole rock on its edges (the G1's 5 cm sole rolls 0.07 rad in stance).
+        controller_joint_limits_rad: ``(joint, lower, upper)`` [rad] (``None``: the URDF's): the position
+            range the controller keeps a joint in (``RobotModel.q_min`` / ``q_max``: the whole-body QP's
+            joint-limit dampers, the footstep reach's IK), inside the URDF's; the test bed keeps the URDF's.
+            E.g. a knee kept bent: iCub's URDF lets it pass straight into 0.40 rad of hyperextension.
         gait: default gait numbers (:class:`GaitDefaults`).
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
@@ -186,6 +196,7 @@ class RobotConfig:
     upright_frames: tuple[tuple[str, str], ...] = ()
     joint_armature_kg_m2: float = 0.0
     contact_time_constant_s: float | None = None
+    controller_joint_limits_rad: tuple[tuple[str, float | None, float | None], ...] = ()
     gait: GaitDefaults = GaitDefaults()
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
@@ -270,8 +281,18 @@ _ICUB_COMMON = {
     # its reference by up to 36 mm and lands 80-140 ms late (20 steps fall at step 6); with eq. 7 and the
     # foot weight 300 it lands on time but the 30 N m stance knee saturates (step 7). With a 1-step start:
     # step 4 of 20
+    # Brisk walks (Fr >= 0.03, 0.374 m/s) adapt their footsteps by default: with the bent knee below they
+    # complete at 0.45-0.55 m/s adapted, 20 and 30 steps; with fixed footsteps 0.45-0.55 m/s fall at
+    # steps 6-13 (README, iCub rows)
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.15, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk"),
+                         step_width_m=0.15, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk",
+                         step_adaptation_from_froude=0.03),
+    # The knees kept 0.05 rad bent (the URDF allows 0.40 rad of hyperextension): the whole-body QP swung
+    # the foot forward by straightening the swing knee through 0 to +0.24 rad, where the leg has no
+    # vertical authority; the foot rose 8 mm of its 27 mm clearance and landed 60-130 ms late (0.50 m/s
+    # adapted, step 8 of 20). Bent, 0.45-0.55 m/s adapted complete; -0.03 / -0.04 / -0.06 rad complete
+    # them too, -0.07 / -0.10 fall at 0.55 m/s (README, iCub rows)
+    "controller_joint_limits_rad": (("l_knee", None, -0.05), ("r_knee", None, -0.05)),
     "min_base_height_m": 0.35,
     # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The pelvis task acts
     # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled

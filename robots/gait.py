@@ -9,7 +9,8 @@ from typing import Any
 from reference import GaitRequest
 from robots.model import RobotModel
 
-__all__ = ["GRAVITY_MPS2", "default_gait", "default_speed_mps", "default_step_length_m"]
+__all__ = ["GRAVITY_MPS2", "default_gait", "default_speed_mps", "default_step_adaptation",
+           "default_step_length_m", "froude_number"]
 
 GRAVITY_MPS2 = 9.81
 #: Defaults are rounded to this [m, m/s]: a millimetre (Talos' 0.2501 m step is its 0.25 m).
@@ -22,6 +23,18 @@ def default_speed_mps(robot: RobotModel) -> float:
     if gait.speed_mps is not None:
         return gait.speed_mps
     return round(math.sqrt(gait.froude_number * GRAVITY_MPS2 * robot.com_height_m), 2)
+
+
+def froude_number(robot: RobotModel, speed_mps: float) -> float:
+    """v^2 / (g l) of ``speed_mps`` [m/s] for the robot's CoM height l [-]."""
+    return speed_mps**2 / (GRAVITY_MPS2 * robot.com_height_m)
+
+
+def default_step_adaptation(robot: RobotModel, speed_mps: float) -> bool:
+    """Whether a walk at ``speed_mps`` [m/s] adapts its footsteps by default: at or above the config's
+    ``GaitDefaults.step_adaptation_from_froude`` (never when that is None)."""
+    threshold = robot.config.gait.step_adaptation_from_froude
+    return threshold is not None and froude_number(robot, speed_mps) >= threshold
 
 
 def default_step_length_m(robot: RobotModel, speed_mps: float) -> float:

@@ -65,7 +65,8 @@ class RobotModel:
             is at ``z = sole_center_offset_m[2] - sole_half_height_m`` in the sole frame.
         q_nominal: (nq,) nominal posture (SRDF and/or the config's joint values, levelled if the config
             asks); base height chosen so the sole boxes' bottoms touch z = 0.
-        q_min / q_max: (nq,) joint position limits (free-flyer entries ±inf).
+        q_min / q_max: (nq,) joint position limits of the controller (free-flyer entries ±inf): the URDF's,
+            narrowed by ``RobotConfig.controller_joint_limits_rad`` (the MuJoCo test bed keeps the URDF's).
         v_max: (nv,) velocity limits [rad/s] (free-flyer entries inf).
         tau_max: (nv - 6,) torque limits of the actuated joints [N m].
         mass_kg: total mass [kg].
@@ -198,6 +199,7 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
                 f"{[f for f in frame_names if 'sole' in f or 'foot' in f] or frame_names}"
             )
     left_id = int(model.getFrameId(config.left_sole_frame))
+    q_min, q_max = _controller_joint_limits(model, config, q_nominal)
     right_id = int(model.getFrameId(config.right_sole_frame))
     if config.level_soles:
         q_nominal = level_standing_posture(model, q_nominal, left_id, right_id)
@@ -254,8 +256,8 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
         left_sole_box=left_box,
         right_sole_box=right_box,
         q_nominal=q_nominal,
-        q_min=np.array(model.lowerPositionLimit, dtype=float),
-        q_max=np.array(model.upperPositionLimit, dtype=float),
+        q_min=q_min,
+        q_max=q_max,
         v_max=np.array(model.velocityLimit, dtype=float),
         tau_max=np.array(model.effortLimit[6:], dtype=float),
         mass_kg=float(pin.computeTotalMass(model)),
@@ -266,6 +268,28 @@ def load_robot(name: str | RobotConfig = "talos") -> RobotModel:
             (j, float(q_full[full.joints[full.getJointId(j)].idx_q])) for j in config.locked_joints
         ),
     )
+
+
+def _controller_joint_limits(model: pin.Model, config: RobotConfig,
+                             q_nominal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(q_min, q_max) [rad]: the model's position limits narrowed by ``config.controller_joint_limits_rad``
+    (each (joint, lower or None, upper or None) within the URDF's range and around ``q_nominal``)."""
+    q_min = np.array(model.lowerPositionLimit, dtype=float)
+    q_max = np.array(model.upperPositionLimit, dtype=float)
+    for joint, lower, upper in config.controller_joint_limits_rad:
+        if not model.existJointName(joint):
+            actuated = [model.names[j] for j in range(2, model.njoints)]
+            raise RobotModelError(f"controller_joint_limits_rad: joint {joint!r} not in robot "
+                                  f"{config.name!r} (actuated: {actuated})")
+        iq = model.joints[model.getJointId(joint)].idx_q
+        lo = q_min[iq] if lower is None else float(lower)
+        hi = q_max[iq] if upper is None else float(upper)
+        if not q_min[iq] <= lo < hi <= q_max[iq] or not lo <= q_nominal[iq] <= hi:
+            raise RobotModelError(
+                f"controller_joint_limits_rad: {joint!r} range ({lower}, {upper}) rad must lie inside the "
+                f"URDF's [{q_min[iq]:.3f}, {q_max[iq]:.3f}] and hold the nominal {q_nominal[iq]:.3f}")
+        q_min[iq], q_max[iq] = lo, hi
+    return q_min, q_max
 
 
 def urdf_text_for_dynamics(urdf_path: Path) -> str:

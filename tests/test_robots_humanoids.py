@@ -16,7 +16,7 @@ from controller.walk.config import with_robot_defaults
 from controller.wbc import WbcConfig
 from reference.errors import InvalidParameterError, RobotModelError
 from robots import ROBOT_CONFIGS, Sim, StateMapping, build_mujoco, load_robot
-from robots.gait import default_gait
+from robots.gait import default_gait, default_step_adaptation, froude_number
 
 HUMANOIDS = ("icub", "g1")
 
@@ -139,6 +139,40 @@ def test_default_gait_follows_the_froude_rule(icub) -> None:
     assert (slow_stop.ramp_up_steps, slow_stop.ramp_down_steps) == (2, 3)
     with pytest.raises(InvalidParameterError, match="ramp_down_steps"):
         dataclasses.replace(gait_cfg, ramp_down_steps=0)
+
+
+def test_icubs_knees_are_kept_bent_by_the_controller_only(icub) -> None:
+    """The config's controller range (knees <= -0.05 rad) is the RobotModel's q_max, inside the URDF's
+    0.40 rad, which the Pinocchio model and the MuJoCo test bed keep; bad ranges are refused by name."""
+    model = icub.model
+    for joint in ("l_knee", "r_knee"):
+        iq = model.joints[model.getJointId(joint)].idx_q
+        assert icub.q_max[iq] == pytest.approx(-0.05)
+        assert model.upperPositionLimit[iq] == pytest.approx(0.4014, abs=1e-4)  # the URDF's, untouched
+        assert icub.q_min[iq] == model.lowerPositionLimit[iq]
+        assert icub.q_min[iq] < icub.q_nominal[iq] < icub.q_max[iq]
+    others = [i for i in range(7, icub.nq) if icub.q_max[i] != model.upperPositionLimit[i]]
+    assert len(others) == 2  # the two knees and nothing else
+    cfg = ROBOT_CONFIGS["icub"]
+    with pytest.raises(RobotModelError, match="no_knee"):
+        load_robot(dataclasses.replace(cfg, controller_joint_limits_rad=(("no_knee", None, -0.05),)))
+    with pytest.raises(RobotModelError, match=r"l_knee.*nominal"):  # the nominal -0.2 rad outside the range
+        load_robot(dataclasses.replace(cfg, controller_joint_limits_rad=(("l_knee", None, -0.3),)))
+
+
+def test_brisk_walks_adapt_footsteps_by_default(icub, g1) -> None:
+    """iCub adapts its footsteps from Froude number 0.03 on (0.374 m/s at l = 0.478 m), unless told not
+    to; the G1 (no threshold) walks on fixed footsteps at every speed."""
+    from controller.cli import _config_from_args, build_parser
+
+    assert froude_number(icub, 0.53) == pytest.approx(0.53**2 / (9.81 * icub.com_height_m))
+    assert [default_step_adaptation(icub, v) for v in (0.31, 0.37, 0.38, 0.53)] == [False, False, True, True]
+    assert not default_step_adaptation(g1, 0.63)
+    parser = build_parser()
+    adapted = [_config_from_args(parser.parse_args(["walk", "--robot", "icub", *extra]))[0].step_adaptation
+               for extra in ((), ("--speed", "0.5"), ("--speed", "0.5", "--no-step-adaptation"),
+                             ("--step-adaptation",))]
+    assert adapted == [False, True, False, True]
 
 
 def test_bad_sole_parent_is_named() -> None:
