@@ -312,7 +312,8 @@ _ICUB_COMMON = {
     "adapted_mpc_overrides": (("constraint_set", "zmp+mos"),),
     # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
     # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
-    # the base at eq. 3's height and a step from both legs' reach: 0.279 m, widths 0.110-0.363 m
+    # the base at eq. 3's height and a step from both legs' reach: 0.275 m, widths 0.111-0.363 m (0.279 m
+    # before the knees were kept bent)
     "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
     # the swing leg's momentum in the MPC's LIP (controller/walk/swing_zmp.py), fitted on iCub's own logs:
     # -4.9 / -5.0 mm per m/s^2 at 0.53 / 0.31 m/s (R^2 0.94 / 0.89); without it 0.53 m/s falls at step 7

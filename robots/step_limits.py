@@ -31,7 +31,8 @@ the short inner steps of side-stepping, 0.108 m across, stay feasible (with the 
 here, 0.14 m, they were not).
 Checked for Talos (leg-length bound: 0.28-0.31 m in every direction). For iCub at the nominal height it
 finds 3.8-7.4 cm (its knee is 0.2 rad from straight, where the leg's length ends); with both options (its
-``RobotConfig.step_limits_options``) 0.279 m steps and 0.110-0.363 m widths.
+``RobotConfig.step_limits_options``) 0.275 m steps and 0.111-0.363 m widths (its knees kept bent by
+``controller_joint_limits_rad``).
 """
 
 from __future__ import annotations
