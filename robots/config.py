@@ -313,8 +313,10 @@ _ICUB_COMMON = {
     # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
     # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
     # the base at eq. 3's height and a step from both legs' reach: 0.275 m, widths 0.111-0.363 m (0.279 m
-    # before the knees were kept bent)
-    "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
+    # before the knees were kept bent); the base never raised above the nominal: widths 0.045-0.363 m (with
+    # 0.111 m the adapted 0.074 m/s side-step, whose plan steps 0.107 m across, fell at step 6 of 20)
+    "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True),
+                            ("base_never_raised", True)),
     # the swing leg's momentum in the MPC's LIP (controller/walk/swing_zmp.py), fitted on iCub's own logs:
     # -4.9 / -5.0 mm per m/s^2 at 0.53 / 0.31 m/s (R^2 0.94 / 0.89); without it 0.53 m/s falls at step 7
     "swing_zmp_gain_s2": -0.005,

@@ -19,7 +19,11 @@ but lowered as the planner's CoM is at that stance, by eq. 3's pendulum height: 
 its place at ``q_nominal``, with r0 the horizontal vector from that place to the CoM and L the nominal CoM
 height (the planner's pendulum length), drops the base by sqrt(L^2 - |r0|^2) - sqrt(L^2 - |r0 - u|^2)
 (negative: raised). A robot whose nominal knee is almost straight (iCub: 0.2 rad) reaches little at the
-nominal height, while its walk's CoM dips as eq. 3 says. With ``step_from_both_reaches`` a step is the
+nominal height, while its walk's CoM dips as eq. 3 says. With ``base_never_raised`` too a negative drop is 0:
+a sole moved toward the CoM (inward) is reached with the base at the nominal height, not raised (eq. 3
+raises it 3 mm for iCub's sole 2 cm inward, and its knee, kept bent, then ends the inward reach at 2.1 cm,
+a 0.111 m minimum width against the 0.107 m inner steps of its 0.074 m/s side-step, which its fixed-footstep
+walks place; not raised: 5.9 cm). With ``step_from_both_reaches`` a step is the
 leading leg's forward reach plus the trailing leg's backward one, the pelvis between the feet where the
 legs put it rather than midway (iCub's hips are 1.8 cm ahead of its ankles at ``q_nominal``, so its
 backward reach is the smaller one; in its walks the pelvis leans ahead of the rear foot by up to 12 cm).
@@ -30,8 +34,8 @@ bound of ``StepLimits`` (along y, or along x for a planned step apart only that 
 the short inner steps of side-stepping, 0.108 m across, stay feasible (with the sole width + clearance
 here, 0.14 m, they were not).
 Checked for Talos (leg-length bound: 0.28-0.31 m in every direction). For iCub at the nominal height it
-finds 3.8-7.4 cm (its knee is 0.2 rad from straight, where the leg's length ends); with both options (its
-``RobotConfig.step_limits_options``) 0.275 m steps and 0.111-0.363 m widths (its knees kept bent by
+finds 3.8-7.4 cm (its knee is 0.2 rad from straight, where the leg's length ends); with its three options (its
+``RobotConfig.step_limits_options``) 0.275 m steps and 0.045-0.363 m widths (its knees kept bent by
 ``controller_joint_limits_rad``).
 """
 
@@ -80,10 +84,12 @@ def _pendulum_drop_m(robot: RobotModel, data: pin.Data, side: str, offset_xy_m: 
 
 
 def _reachable(robot: RobotModel, data: pin.Data, side: str, dofs: np.ndarray,
-               offset_xy_m: np.ndarray, base_follows_pendulum: bool = False) -> bool:
+               offset_xy_m: np.ndarray, base_follows_pendulum: bool = False,
+               base_never_raised: bool = False) -> bool:
     """Whether the leg reaches its nominal sole pose moved by ``offset_xy_m`` (world x, y) [m], sole flat,
     base at the nominal posture (lowered by :func:`_pendulum_drop_m` with ``base_follows_pendulum``), within
-    the joint limits (damped least squares, clamped iterates)."""
+    the joint limits (damped least squares, clamped iterates); with ``base_never_raised`` a negative drop is
+    taken as 0."""
     model, frame = robot.model, robot.sole_frame_id(side)
     q = robot.q_nominal.copy()
     pin.framesForwardKinematics(model, data, q)
@@ -93,6 +99,8 @@ def _reachable(robot: RobotModel, data: pin.Data, side: str, dofs: np.ndarray,
         drop = _pendulum_drop_m(robot, data, side, offset_xy_m)
         if not np.isfinite(drop):
             return False
+        if base_never_raised:
+            drop = max(drop, 0.0)
         q[2] -= drop  # the free flyer's world z
     q_idx = np.array([model.joints[j].idx_q for j in range(2, model.njoints)
                       if model.joints[j].idx_v in set(dofs.tolist())], dtype=np.int64)
@@ -111,7 +119,7 @@ def _reachable(robot: RobotModel, data: pin.Data, side: str, dofs: np.ndarray,
 
 
 def leg_reach_m(robot: RobotModel, side: str, direction_xy: np.ndarray, *,
-                base_follows_pendulum: bool = False) -> float:
+                base_follows_pendulum: bool = False, base_never_raised: bool = False) -> float:
     """Largest horizontal displacement [m] of the ``side`` sole along the unit ``direction_xy`` (world) that
     the leg reaches with the base at the nominal posture, or at eq. 3's height with
     ``base_follows_pendulum`` (module docstring), by bisection to 1 mm."""
@@ -121,19 +129,21 @@ def leg_reach_m(robot: RobotModel, side: str, direction_xy: np.ndarray, *,
     lo, hi = 0.0, _MAX_REACH_M
     while hi - lo > _BISECTION_TOL_M:
         mid = 0.5 * (lo + hi)
-        reached = _reachable(robot, data, side, dofs, mid * u, base_follows_pendulum)
+        reached = _reachable(robot, data, side, dofs, mid * u, base_follows_pendulum, base_never_raised)
         lo, hi = (mid, hi) if reached else (lo, mid)
     return lo
 
 
 def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9, sole_clearance_m: float = 0.01,
-                base_follows_pendulum: bool = False, step_from_both_reaches: bool = False) -> StepLimits:
+                base_follows_pendulum: bool = False, step_from_both_reaches: bool = False,
+                base_never_raised: bool = False) -> StepLimits:
     """:class:`reference.StepLimits` of ``robot`` (module docstring: how the numbers are obtained)."""
     reach = {}
     for name, (dx, dy_left) in {"fwd": (1.0, 0.0), "back": (-1.0, 0.0), "out": (0.0, 1.0),
                                 "in": (0.0, -1.0)}.items():
         reach[name] = min(leg_reach_m(robot, side, np.array([dx, dy_left if side == "left" else -dy_left]),
-                                      base_follows_pendulum=base_follows_pendulum)
+                                      base_follows_pendulum=base_follows_pendulum,
+                                      base_never_raised=base_never_raised)
                           for side in ("left", "right"))
     f, w0 = reach_fraction, robot.foot_separation_m
     length = (f * (reach["fwd"] + reach["back"]) if step_from_both_reaches
@@ -143,8 +153,9 @@ def step_limits(robot: RobotModel, *, reach_fraction: float = 0.9, sole_clearanc
         min_width_m=max(w0 - 2.0 * f * reach["in"], sole_clearance_m),
         max_width_m=w0 + 2.0 * f * reach["out"], sole_clearance_m=sole_clearance_m,
         source=(f"{robot.name}: leg IK at the nominal posture"
-                f"{' with the base at eq. 3 height' if base_follows_pendulum else ''} within the joint "
-                f"limits{', step = forward + backward reach' if step_from_both_reaches else ''}; "
+                f"{' with the base at eq. 3 height' if base_follows_pendulum else ''}"
+                f"{' (never raised)' if base_follows_pendulum and base_never_raised else ''} within the "
+                f"joint limits{', step = forward + backward reach' if step_from_both_reaches else ''}; "
                 f"reach forward "
                 f"{reach['fwd']:.3f} m, backward {reach['back']:.3f} m, outward {reach['out']:.3f} m, inward "
                 f"{reach['in']:.3f} m; x{f} (robots.step_limits)"),

@@ -105,3 +105,12 @@ def test_icub_reach_holds_its_own_gait() -> None:
 
     planned = plan_walk(WalkConfig(robot="icub", gait=gait, step_adaptation=True), icub)
     assert planned.config.mpc.problem.step_adaptation.limits == lim
+    # the 0.074 m/s side-step's inner steps are inside the box with the base never raised for an inward
+    # sole, outside it with the base raised as eq. 3 says (the bent knee then ends the inward reach)
+    side = plan_walk(WalkConfig(robot="icub", gait=default_gait(icub, lateral_speed_mps=0.074)), icub).plan
+    y = np.array([fs.position_w[1] for fs in side.footsteps])
+    inner = float(np.abs(np.diff(y)).min())
+    assert 0.10 < inner < 0.11
+    raised = step_limits(icub, base_follows_pendulum=True, step_from_both_reaches=True)
+    assert lim.min_width_m < inner - 0.05 and raised.min_width_m > inner
+    assert raised.max_forward_m == lim.max_forward_m and raised.max_width_m == lim.max_width_m
