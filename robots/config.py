@@ -265,7 +265,8 @@ _ICUB_COMMON = {
     "upright_frames": (("chest_upright", "chest"), ("root_upright", "root_link")),
     "sole": SoleRectangle(left_parent_frame="l_sole", right_parent_frame="r_sole",
                           center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
-    # the SRDF stance (0.21 m) narrowed to the 0.15 m track by the hip roll: started from the SRDF's, the
+    # the SRDF stance (0.21 m) narrowed to 0.15 m by the hip roll (the track before the 0.12 m below): started
+    # from the SRDF's, the
     # plan's first single support stands on the wide stance and its CoM there needs a ZMP up to 4 cm
     # inside the 6 cm sole's inner edge (LIP ZMP c - c_ddot / omega^2 of the plan); the adapting MPC moved
     # that first footstep 15 cm outward. Narrowed, the adapted 20-step walks complete (README, iCub rows)
@@ -283,9 +284,11 @@ _ICUB_COMMON = {
     # step 4 of 20
     # Brisk walks (Fr >= 0.03, 0.374 m/s) adapt their footsteps by default: with the bent knee below they
     # complete at 0.45-0.55 m/s adapted, 20 and 30 steps; with fixed footsteps 0.45-0.55 m/s fall at
-    # steps 6-13 (README, iCub rows)
+    # steps 6-13 (README, iCub rows). A 0.12 m track (0.15 m before): on 0.15 m the 0.074 m/s side-step's
+    # plan asks a LIP ZMP up to 6.4 cm inside the stance sole's centre (half width 3 cm) and its fixed
+    # footsteps fell at step 9 of 20; on 0.12 m it completes, and so does every iCub row (README)
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.15, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk",
+                         step_width_m=0.12, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk",
                          step_adaptation_from_froude=0.03),
     # The knees kept 0.05 rad bent (the URDF allows 0.40 rad of hyperextension): the whole-body QP swung
     # the foot forward by straightening the swing knee through 0 to +0.24 rad, where the leg has no
@@ -314,7 +317,8 @@ _ICUB_COMMON = {
     # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
     # the base at eq. 3's height and a step from both legs' reach: 0.275 m, widths 0.111-0.363 m (0.279 m
     # before the knees were kept bent); the base never raised above the nominal: widths 0.045-0.363 m (with
-    # 0.111 m the adapted 0.074 m/s side-step, whose plan steps 0.107 m across, fell at step 6 of 20)
+    # 0.111 m the adapted 0.074 m/s side-step, whose plan steps 0.107 m across on the 0.15 m track, fell at
+    # step 6 of 20, and on the 0.12 m track, 0.077 m across, the adapted 0.05 m/s side-step at step 6)
     "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True),
                             ("base_never_raised", True)),
     # the swing leg's momentum in the MPC's LIP (controller/walk/swing_zmp.py), fitted on iCub's own logs:

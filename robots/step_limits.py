@@ -22,8 +22,8 @@ height (the planner's pendulum length), drops the base by sqrt(L^2 - |r0|^2) - s
 nominal height, while its walk's CoM dips as eq. 3 says. With ``base_never_raised`` too a negative drop is 0:
 a sole moved toward the CoM (inward) is reached with the base at the nominal height, not raised (eq. 3
 raises it 3 mm for iCub's sole 2 cm inward, and its knee, kept bent, then ends the inward reach at 2.1 cm,
-a 0.111 m minimum width against the 0.107 m inner steps of its 0.074 m/s side-step, which its fixed-footstep
-walks place; not raised: 5.9 cm). With ``step_from_both_reaches`` a step is the
+a 0.111 m minimum width against the 0.077 m inner steps of its 0.074 m/s side-step on its 0.12 m track,
+which its fixed-footstep walks place; not raised: 5.9 cm). With ``step_from_both_reaches`` a step is the
 leading leg's forward reach plus the trailing leg's backward one, the pelvis between the feet where the
 legs put it rather than midway (iCub's hips are 1.8 cm ahead of its ankles at ``q_nominal``, so its
 backward reach is the smaller one; in its walks the pelvis leans ahead of the rear foot by up to 12 cm).

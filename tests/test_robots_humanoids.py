@@ -126,7 +126,7 @@ def test_default_gait_follows_the_froude_rule(icub) -> None:
     gait = default_gait(icub)
     froude = gait.speed_mps**2 / (9.81 * icub.com_height_m)
     assert froude == pytest.approx(ROBOT_CONFIGS["icub"].gait.froude_number, rel=0.05)  # speed to 1 cm/s
-    assert gait.step_width_m == pytest.approx(0.15)
+    assert gait.step_width_m == pytest.approx(0.12)
     assert default_gait(icub, speed_mps=0.2).speed_mps == pytest.approx(0.2)
     talos = default_gait(load_robot("talos"))
     assert (talos.speed_mps, talos.step_length_m, talos.swing_height_m) == (0.4, 0.25, 0.05)

@@ -110,7 +110,7 @@ def test_icub_reach_holds_its_own_gait() -> None:
     side = plan_walk(WalkConfig(robot="icub", gait=default_gait(icub, lateral_speed_mps=0.074)), icub).plan
     y = np.array([fs.position_w[1] for fs in side.footsteps])
     inner = float(np.abs(np.diff(y)).min())
-    assert 0.10 < inner < 0.11
+    assert 0.07 < inner < 0.08  # the 0.12 m track less the 0.043 m lateral step
     raised = step_limits(icub, base_follows_pendulum=True, step_from_both_reaches=True)
-    assert lim.min_width_m < inner - 0.05 and raised.min_width_m > inner
+    assert lim.min_width_m < inner - 0.03 and raised.min_width_m > inner + 0.03
     assert raised.max_forward_m == lim.max_forward_m and raised.max_width_m == lim.max_width_m
