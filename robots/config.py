@@ -75,6 +75,9 @@ class GaitDefaults:
         start_liftoff_mos_m: the request's ``start_liftoff_mos_m`` [m]: the eq. (9) MoS of the plan's XCoM at
             the first lift-off, given by leaning the CoM forward in the initial double support; ``None`` =
             the start from rest, with no lean (the G1 and iCub, whose walks were tuned before the lean).
+        step_adaptation_from_froude: walks at this Froude number v^2 / (g l) or above adapt their footsteps
+            by default (``saddlewalk walk`` without ``--[no-]step-adaptation``,
+            :func:`robots.gait.default_step_adaptation`); ``None``: fixed footsteps at every speed.
     """
 
     froude_number: float = 0.02
@@ -87,9 +90,12 @@ class GaitDefaults:
     ramp_down_steps: int | None = None
     swing_law: str = "eq7"
     start_liftoff_mos_m: float | None = None
+    step_adaptation_from_froude: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("froude_number", self.froude_number)
+        if self.step_adaptation_from_froude is not None:
+            check_positive("step_adaptation_from_froude", self.step_adaptation_from_froude)
         if self.start_liftoff_mos_m is not None:
             check_real("start_liftoff_mos_m", self.start_liftoff_mos_m)
         if not isinstance(self.ramp_steps, int) or isinstance(self.ramp_steps, bool) or self.ramp_steps < 1:
@@ -151,6 +157,10 @@ class RobotConfig:
         contact_time_constant_s: MuJoCo contact time constant of the robot-floor contacts [s] (``solref``
             [0], damping ratio 1); ``None`` = MuJoCo's 0.02 s. A soft contact sinks by about g tc^2 (4 mm at
             0.02 s) and lets a narrow sole rock on its edges (the G1's 5 cm sole rolls 0.07 rad in stance).
+        controller_joint_limits_rad: ``(joint, lower, upper)`` [rad] (``None``: the URDF's): the position
+            range the controller keeps a joint in (``RobotModel.q_min`` / ``q_max``: the whole-body QP's
+            joint-limit dampers, the footstep reach's IK), inside the URDF's; the test bed keeps the URDF's.
+            E.g. a knee kept bent: iCub's URDF lets it pass straight into 0.40 rad of hyperextension.
         gait: default gait numbers (:class:`GaitDefaults`).
         min_base_height_m: a base below this height above the floor counts as a fall [m].
         wbc_overrides / mpc_overrides: ``(field, value)`` pairs that replace the whole-body QP's /
@@ -186,6 +196,7 @@ class RobotConfig:
     upright_frames: tuple[tuple[str, str], ...] = ()
     joint_armature_kg_m2: float = 0.0
     contact_time_constant_s: float | None = None
+    controller_joint_limits_rad: tuple[tuple[str, float | None, float | None], ...] = ()
     gait: GaitDefaults = GaitDefaults()
     min_base_height_m: float = 0.6
     wbc_overrides: tuple[tuple[str, float], ...] = ()
@@ -254,7 +265,8 @@ _ICUB_COMMON = {
     "upright_frames": (("chest_upright", "chest"), ("root_upright", "root_link")),
     "sole": SoleRectangle(left_parent_frame="l_sole", right_parent_frame="r_sole",
                           center_in_parent_m=(0.049, 0.0, 0.0), length_m=0.156, width_m=0.060),
-    # the SRDF stance (0.21 m) narrowed to the 0.15 m track by the hip roll: started from the SRDF's, the
+    # the SRDF stance (0.21 m) narrowed to 0.15 m by the hip roll (the track before the 0.12 m below): started
+    # from the SRDF's, the
     # plan's first single support stands on the wide stance and its CoM there needs a ZMP up to 4 cm
     # inside the 6 cm sole's inner edge (LIP ZMP c - c_ddot / omega^2 of the plan); the adapting MPC moved
     # that first footstep 15 cm outward. Narrowed, the adapted 20-step walks complete (README, iCub rows)
@@ -270,8 +282,20 @@ _ICUB_COMMON = {
     # its reference by up to 36 mm and lands 80-140 ms late (20 steps fall at step 6); with eq. 7 and the
     # foot weight 300 it lands on time but the 30 N m stance knee saturates (step 7). With a 1-step start:
     # step 4 of 20
+    # Brisk walks (Fr >= 0.03, 0.374 m/s) adapt their footsteps by default: with the bent knee below they
+    # complete at 0.45-0.55 m/s adapted, 20 and 30 steps; with fixed footsteps 0.45-0.55 m/s fall at
+    # steps 6-13 (README, iCub rows). A 0.12 m track (0.15 m before): on 0.15 m the 0.074 m/s side-step's
+    # plan asks a LIP ZMP up to 6.4 cm inside the stance sole's centre (half width 3 cm) and its fixed
+    # footsteps fell at step 9 of 20; on 0.12 m it completes, and so does every iCub row (README)
     "gait": GaitDefaults(cadence_per_root_g_over_l=0.379, step_length_range_per_l=(0.114, 0.45),
-                         step_width_m=0.15, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk"),
+                         step_width_m=0.12, ramp_steps=3, ramp_down_steps=2, swing_law="minimum_jerk",
+                         step_adaptation_from_froude=0.03),
+    # The knees kept 0.05 rad bent (the URDF allows 0.40 rad of hyperextension): the whole-body QP swung
+    # the foot forward by straightening the swing knee through 0 to +0.24 rad, where the leg has no
+    # vertical authority; the foot rose 8 mm of its 27 mm clearance and landed 60-130 ms late (0.50 m/s
+    # adapted, step 8 of 20). Bent, 0.45-0.55 m/s adapted complete; -0.03 / -0.04 / -0.06 rad complete
+    # them too, -0.07 / -0.10 fall at 0.55 m/s (README, iCub rows)
+    "controller_joint_limits_rad": (("l_knee", None, -0.05), ("r_knee", None, -0.05)),
     "min_base_height_m": 0.35,
     # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it. The pelvis task acts
     # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled
@@ -291,8 +315,12 @@ _ICUB_COMMON = {
     "adapted_mpc_overrides": (("constraint_set", "zmp+mos"),),
     # the footstep MPC's reach (--step-adaptation): at the nominal height the almost straight knee (0.2 rad)
     # gives 6.9 cm steps (0.18 m planned: the MPC shortened every step and the walk fell at step 3); with
-    # the base at eq. 3's height and a step from both legs' reach: 0.279 m, widths 0.110-0.363 m
-    "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True)),
+    # the base at eq. 3's height and a step from both legs' reach: 0.275 m, widths 0.111-0.363 m (0.279 m
+    # before the knees were kept bent); the base never raised above the nominal: widths 0.045-0.363 m (with
+    # 0.111 m the adapted 0.074 m/s side-step, whose plan steps 0.107 m across on the 0.15 m track, fell at
+    # step 6 of 20, and on the 0.12 m track, 0.077 m across, the adapted 0.05 m/s side-step at step 6)
+    "step_limits_options": (("base_follows_pendulum", True), ("step_from_both_reaches", True),
+                            ("base_never_raised", True)),
     # the swing leg's momentum in the MPC's LIP (controller/walk/swing_zmp.py), fitted on iCub's own logs:
     # -4.9 / -5.0 mm per m/s^2 at 0.53 / 0.31 m/s (R^2 0.94 / 0.89); without it 0.53 m/s falls at step 7
     "swing_zmp_gain_s2": -0.005,
