@@ -255,7 +255,7 @@ def _config_from_args(args: argparse.Namespace):
         raise InvalidParameterError("--step-timing", True, "used with --step-adaptation")
     if args.recovery_steps is not None and not adapt:
         raise InvalidParameterError("--recovery-steps", args.recovery_steps, "used with --step-adaptation")
-    if args.recovery_in_place is not None and not args.step_adaptation:
+    if args.recovery_in_place is not None and not adapt:
         raise InvalidParameterError("--recovery-in-place", args.recovery_in_place,
                                     "used with --step-adaptation")
     given = {"max_recovery_steps": args.recovery_steps, "recovery_in_place": args.recovery_in_place}
