@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controller.mpc.step_kernels import clip_into_limits, layout_into
+from controller.mpc.step_kernels import clip_into_limits, fade_rows_into, layout_into
 from reference.errors import InvalidParameterError
 from reference.request import SIDES
 from reference.step_limits import StepLimits
@@ -148,6 +148,15 @@ class StepAdaptation:
             walk, 11 -> 12 with the best push configuration, and the undisturbed side-stepping walk's 8
             refused re-plans -> 0; but it binds in the undisturbed turning and side-stepping walks and
             lowers their single-support MoS from -0.1 / -1.3 cm to -2.0 / -3.1 cm, so it is off.
+        fade_reach: the reach rows of the footstep N after the last variable F_m at the place the
+            re-planner gives it (``reference.replan.remaining_step_displacements``: plan_N + w (F_m - plan_m),
+            w = (c - i_N) / (c - i_m) with c the closing stance's first footstep, 0 when N is it), from F_m:
+            linear in F_m (``step_kernels.fade_rows_into``; the packing relaxes them to the expansion point
+            where F_m's own reach box does not meet them, ``fade_clip_into``). The MPC's supports and eq. 9
+            pairs keep N moving rigidly with F_m; only these rows see the fade. Not modelled: the
+            re-planner's move of a later footstep out to the 1 cm gap (``MIN_STANCE_CLEARANCE_M``) and the
+            lengthening of a walk by recovery steps (both after the re-plan). False (default): no such rows
+            (the QP as before, to the bit).
     """
 
     limits: StepLimits
@@ -160,6 +169,7 @@ class StepAdaptation:
     mos_feasibility: str = "drop"
     double_support_region: str = "midpoint"
     x_row_floor: str = "sole"
+    fade_reach: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -180,8 +190,9 @@ class StepAdaptation:
         if self.double_support_region not in DOUBLE_SUPPORT_REGIONS:
             raise InvalidParameterError("double_support_region", self.double_support_region,
                                         f"one of {DOUBLE_SUPPORT_REGIONS}")
-        if not isinstance(self.mos_from_reference, bool):
-            raise InvalidParameterError("mos_from_reference", self.mos_from_reference, "a bool")
+        for name in ("mos_from_reference", "fade_reach"):
+            if not isinstance(getattr(self, name), bool):
+                raise InvalidParameterError(name, getattr(self, name), "a bool")
 
 
 @dataclass(frozen=True)
@@ -202,6 +213,8 @@ class FootstepReference:
         sole_length_m, sole_width_m: the sole rectangle, centred on the footstep [m].
         bos_a_m, bos_e_m: eq. 9 diamond (p = 1) half-width and extension beyond the CoPs [m]
             (``reference.BosParams.a_m``, ``e_m``), the same as the reference's BoS.
+        n_plan_footsteps: the plan's number of footsteps (its closing stance: the last two), which
+            ``StepAdaptation.fade_reach`` needs (default None: unknown).
     """
 
     feet_xy_w: np.ndarray
@@ -218,6 +231,7 @@ class FootstepReference:
     bos_e_m: float
     target_xy_w: np.ndarray | None = field(default=None)
     frozen: np.ndarray | None = field(default=None)
+    n_plan_footsteps: int | None = None
     side_index: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -244,6 +258,10 @@ class FootstepReference:
         _set(self, "side_index", np.array([SIDES.index(s) for s in self.sides], dtype=np.int64))  # 0 left
         if len(self.indices) != n:
             raise InvalidParameterError("indices", self.indices, f"{n} plan footstep indices")
+        total = self.n_plan_footsteps
+        if total is not None and (isinstance(total, bool) or not isinstance(total, int)
+                                  or (n and total <= self.indices[-1])):
+            raise InvalidParameterError("n_plan_footsteps", total, "an int above every footstep index")
         if n and not (np.all(self.t_touchdown_s > self.t_liftoff_s)
                       and np.all(self.t_liftoff_s[1:] >= self.t_touchdown_s[:-1])):
             raise InvalidParameterError("t_touchdown_s", self.t_touchdown_s,
@@ -291,6 +309,9 @@ class KnotLayout:
         limit_a: (n_f, 4, 2) reach rows of each slot (stance frame axes); limit_b: (n_f, 4) [m];
             limit_fixed: (n_f, 2) the fixed part of the foot each slot is placed from [m];
             limit_w: (n_f, n_f) weight of slot s' in that foot of slot s.
+        fade_a, fade_b, fade_fixed, fade_w: (4, 2), (4,), (2,), (n_f,) the rows of
+            ``StepAdaptation.fade_reach``, fade_a (fade_fixed + sum_s fade_w[s] F_s) <= fade_b
+            (``step_kernels.fade_rows_into``); None without it.
     """
 
     free: np.ndarray
@@ -307,6 +328,10 @@ class KnotLayout:
     limit_b: np.ndarray
     limit_fixed: np.ndarray
     limit_w: np.ndarray
+    fade_a: np.ndarray | None = None
+    fade_b: np.ndarray | None = None
+    fade_fixed: np.ndarray | None = None
+    fade_w: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -360,6 +385,9 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
                          cop_fixed=np.empty((n_k, 2, 2)), cop_w=np.empty((n_k, 2, n_f)),
                          limit_a=np.empty((n_f, 4, 2)), limit_b=np.empty((n_f, 4)),
                          limit_fixed=np.empty((n_f, 2)), limit_w=np.empty((n_f, n_f)))
+        if adaptation.fade_reach:
+            out = dataclasses.replace(out, fade_a=np.empty((4, 2)), fade_b=np.empty(4),
+                                      fade_fixed=np.empty(2), fade_w=np.empty(n_f))
     m = fill_knot_layout(ref, t_s, zmp_ref_w, adaptation, out, table)
     return dataclasses.replace(out, free=table.free[:m])
 
@@ -393,6 +421,16 @@ def fill_knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndar
                     tab.side_of, tab.latest, tab.free, out.f_nominal, out.f_target, out.limit_a, out.limit_b,
                     out.limit_fixed, out.limit_w, out.support_a, out.support_b, out.support_w,
                     out.support_variable, out.double_support, out.cop_fixed, out.cop_w)
+    if adaptation.fade_reach:
+        if ref.n_plan_footsteps is None:
+            raise InvalidParameterError("footsteps.n_plan_footsteps", None,
+                                        "the plan's footstep count (StepAdaptation.fade_reach is on)")
+        if out.fade_a is None:
+            raise InvalidParameterError("out.fade_a", None,
+                                        "the fade rows' arrays (StepAdaptation.fade_reach is on)")
+        fade_rows_into(tab.xy, tab.yaw, tab.side_of, tab.latest, tab.free, int(m),
+                       np.array(ref.indices, dtype=np.int64), int(ref.n_plan_footsteps), numbers, out.fade_a,
+                       out.fade_b, out.fade_fixed, out.fade_w)
     return int(m)
 
 

@@ -191,7 +191,7 @@ class _PlanFootsteps:
         return FootstepReference(
             feet_xy_w=feet, feet_yaw_rad=yaw, xy_w=self.xy[sel], yaw_rad=self.yaw[sel], sides=self.sides[sel],
             t_liftoff_s=self.t_lo[sel], t_touchdown_s=self.t_td[sel], indices=tuple(range(landed, last)),
-            **self.fixed,
+            n_plan_footsteps=len(self.sides), **self.fixed,
         )
 
 

@@ -38,6 +38,7 @@ from controller.mpc.config import MpcConfig, MpcProblemConfig
 from controller.mpc.model import lip_coefficients
 from controller.mpc.step_problem import (
     bos_rows,
+    fade_rows,
     footstep_cost,
     footstep_param_shapes,
     limit_rows,
@@ -307,6 +308,8 @@ def _build_problem(mpc_config: MpcConfig) -> MpcProblem:
                            par["term_b"])]
     if n_f:
         blocks["step"] = limit_rows(par, f_var, n_f) + trust_rows(par, f_var, config)
+        if config.step_adaptation.fade_reach:
+            blocks["step"] += fade_rows(par, f_var, n_f)
     n_slack = start - slack_start
     lbx = np.full(start, -np.inf)
     if n_slack and mpc_config.solver.slack_rows:

@@ -17,9 +17,9 @@ from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "feasibility_into", "footstep_table", "held_zmps_into", "knot_rows", "layout_into",
-           "least_violations_into", "midpoint_regions_into", "nominal_polygons_into", "relaxation_into",
-           "xcom_into"]
+           "fade_clip_into", "fade_rows_into", "feasibility_into", "footstep_table", "held_zmps_into",
+           "knot_rows", "layout_into", "least_violations_into", "midpoint_regions_into",
+           "nominal_polygons_into", "relaxation_into", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -67,43 +67,121 @@ def footstep_table(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.nda
     for j in range(n):
         latest[j + 1, 0], latest[j + 1, 1] = latest[j, 0], latest[j, 1]
         latest[j + 1, side_of[2 + j]] = 2 + j
-    hl, hw = 0.5 * limits[5], 0.5 * limits[6]
     for s in range(m):
         j = free[s]
         f_nominal[s, 0], f_nominal[s, 1] = xy_w[j, 0], xy_w[j, 1]
         f_target[s, 0], f_target[s, 1] = target_xy_w[j, 0], target_xy_w[j, 1]
         base = latest[j, 1 - side_of[2 + j]]
-        c, sn = math.cos(yaw[base]), math.sin(yaw[base])
-        toward = 1.0 if side_of[2 + j] == 0 else -1.0  # the swing side of the base foot
-        rows = ((c, sn), (-c, -sn), (-toward * sn, toward * c), (toward * sn, -toward * c))
-        for r in range(4):
-            limit_a[s, r, 0], limit_a[s, r, 1] = rows[r]
-        dyaw = yaw[2 + j] - yaw[base]
-        cd, sd = abs(math.cos(dyaw)), abs(math.sin(dyaw))
-        apart_y = hw + hl * sd + hw * cd + limits[4]  # StepLimits.min_lateral_m's overlap term
-        apart_x = hl + hl * cd + hw * sd + limits[4]
-        limit_b[s, 0], limit_b[s, 1], limit_b[s, 2] = limits[0], limits[1], limits[2]
-        # the planner's separating-axis test, linear: the soles apart along the base's y axis, or along its
-        # x axis where the planned step is apart only that way (side-stepping's short inner steps), and
-        # with x_row_floor "planned" no closer along x than planned (the planner tests the swings too,
-        # which pass the sole low and closer than at touchdown: controller.mpc.footsteps, "reach")
-        dx = xy[2 + j, 0] - xy[base, 0]
-        dy = xy[2 + j, 1] - xy[base, 1]
-        along, across = c * dx + sn * dy, toward * (-sn * dx + c * dy)
-        if across < apart_y and abs(along) - apart_x > across - apart_y:
-            limit_b[s, 3] = -limits[3]  # no crossing only
-            floor_x = max(apart_x, abs(along)) if limits[7] > 0.0 else apart_x  # StepAdaptation.x_row_floor
-            if along >= 0.0:
-                limit_b[s, 1] = -floor_x  # d_x >= apart_x ("sole"), or >= max(apart_x, planned d_x)
-            else:
-                limit_b[s, 0] = -floor_x  # d_x <= -apart_x, or <= min(-apart_x, planned d_x)
-        else:
-            limit_b[s, 3] = -max(limits[3], apart_y)  # StepLimits.min_lateral_m
+        _reach_rows(xy, yaw, side_of, 2 + j, base, limits, limit_a[s], limit_b[s])
         if slot[base] >= 0:
             limit_w[s, slot[base]] = 1.0
         else:
             limit_fixed[s, 0], limit_fixed[s, 1] = xy[base, 0], xy[base, 1]
     return m
+
+
+@njit(cache=True)
+def _reach_rows(xy: np.ndarray, yaw: np.ndarray, side_of: np.ndarray, row: int, base: int, limits: np.ndarray,
+                a_out: np.ndarray, b_out: np.ndarray) -> None:
+    """The 4 reach rows a_out (4, 2), b_out (4,) of the table's footstep ``row`` placed from the foot
+    ``base`` (``reference.StepLimits`` with the yaw fixed: a_out (p_row - p_base) <= b_out; ``limits`` as in
+    :func:`footstep_table`), from their planned placement (which chooses the separating axis)."""
+    hl, hw = 0.5 * limits[5], 0.5 * limits[6]
+    c, sn = math.cos(yaw[base]), math.sin(yaw[base])
+    toward = 1.0 if side_of[row] == 0 else -1.0  # the swing side of the base foot
+    rows = ((c, sn), (-c, -sn), (-toward * sn, toward * c), (toward * sn, -toward * c))
+    for r in range(4):
+        a_out[r, 0], a_out[r, 1] = rows[r]
+    dyaw = yaw[row] - yaw[base]
+    cd, sd = abs(math.cos(dyaw)), abs(math.sin(dyaw))
+    apart_y = hw + hl * sd + hw * cd + limits[4]  # StepLimits.min_lateral_m's overlap term
+    apart_x = hl + hl * cd + hw * sd + limits[4]
+    b_out[0], b_out[1], b_out[2] = limits[0], limits[1], limits[2]
+    # the planner's separating-axis test, linear: the soles apart along the base's y axis, or along its
+    # x axis where the planned step is apart only that way (side-stepping's short inner steps), and
+    # with x_row_floor "planned" no closer along x than planned (the planner tests the swings too,
+    # which pass the sole low and closer than at touchdown: controller.mpc.footsteps, "reach")
+    dx = xy[row, 0] - xy[base, 0]
+    dy = xy[row, 1] - xy[base, 1]
+    along, across = c * dx + sn * dy, toward * (-sn * dx + c * dy)
+    if across < apart_y and abs(along) - apart_x > across - apart_y:
+        b_out[3] = -limits[3]  # no crossing only
+        floor_x = max(apart_x, abs(along)) if limits[7] > 0.0 else apart_x  # StepAdaptation.x_row_floor
+        if along >= 0.0:
+            b_out[1] = -floor_x  # d_x >= apart_x ("sole"), or >= max(apart_x, planned d_x)
+        else:
+            b_out[0] = -floor_x  # d_x <= -apart_x, or <= min(-apart_x, planned d_x)
+    else:
+        b_out[3] = -max(limits[3], apart_y)  # StepLimits.min_lateral_m
+
+
+@njit(cache=True)
+def fade_rows_into(xy: np.ndarray, yaw: np.ndarray, side_of: np.ndarray, latest: np.ndarray,
+                   free: np.ndarray, m: int, indices: np.ndarray, n_plan: int, limits: np.ndarray,
+                   fade_a: np.ndarray, fade_b: np.ndarray, fade_fixed: np.ndarray,
+                   fade_w: np.ndarray) -> None:
+    """``StepAdaptation.fade_reach``: the reach rows (``fade_a`` (4, 2), ``fade_b`` (4,)) of the footstep N
+    after the last variable F_m (footstep ``free[m - 1]`` of the placement table of :func:`footstep_table`)
+    at the place the re-planner gives it, plan_N + w (F_m - plan_m), from F_m:
+    fade_a (fade_fixed + sum_s fade_w[s] F_s) <= fade_b with fade_fixed = plan_N - w plan_m and
+    fade_w[m - 1] = w - 1. w is ``reference.replan.remaining_step_displacements``' linear weight
+    (c - i_N) / (c - i_m), c = ``n_plan`` - 2 the closing stance's first footstep, i the plan indices
+    (``indices``, the reference's): 0 when N is the closing stance (F_m within a step of a fixed footstep).
+    No row (every output inactive: zero weights, offsets :data:`INACTIVE_ROW_M`) without a variable, when N
+    is not in the reference, when F_m is the closing stance or after it (w = 1: N moves with F_m, the row is
+    the planned step's, a constant) or when N is not placed from F_m (sides not alternating)."""
+    fade_fixed[:], fade_w[:] = 0.0, 0.0
+    fade_b[:] = INACTIVE_ROW_M
+    fade_a[0, 0], fade_a[0, 1], fade_a[1, 0], fade_a[1, 1] = 1.0, 0.0, -1.0, 0.0
+    fade_a[2, 0], fade_a[2, 1], fade_a[3, 0], fade_a[3, 1] = 0.0, 1.0, 0.0, -1.0
+    n = xy.shape[0] - 2
+    if m == 0:
+        return
+    j_m = free[m - 1]
+    j_n = j_m + 1
+    close = n_plan - 2
+    if j_n >= n or indices[j_m] >= close or latest[j_n, 1 - side_of[2 + j_n]] != 2 + j_m:
+        return
+    w = max(close - indices[j_n], 0) / (close - indices[j_m])
+    _reach_rows(xy, yaw, side_of, 2 + j_n, 2 + j_m, limits, fade_a, fade_b)
+    fade_fixed[0] = xy[2 + j_n, 0] - w * xy[2 + j_m, 0]
+    fade_fixed[1] = xy[2 + j_n, 1] - w * xy[2 + j_m, 1]
+    fade_w[m - 1] = w - 1.0
+
+
+@njit(cache=True)
+def fade_clip_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
+                   fade_a: np.ndarray, fade_b: np.ndarray, fade_fixed: np.ndarray, fade_w: np.ndarray,
+                   f_xy_w: np.ndarray, n_rounds: int) -> None:
+    """Move ``f_xy_w`` (n_f, 2) toward the reach limits and the rows of :func:`fade_rows_into` in place,
+    then relax each of those rows to its value there where it is still above its bound (so that the QP's
+    trust region around ``f_xy_w`` meets every hard row). ``n_rounds`` alternating projections
+    (:func:`clip_into_limits`, then the slot of the fade rows into their box, the box of N's base frame
+    scaled by 1 / (1 - w)), ending with :func:`clip_into_limits`: the intersection of two convex sets when
+    it is not empty (exact after one round when both frames have one yaw); when it is empty (F_m's own box,
+    from an earlier footstep moved far, does not meet the fade box) the rows are relaxed to where f_xy_w
+    is, so they forbid only moving further from the fade box."""
+    s = -1
+    for t in range(fade_w.size):
+        if fade_w[t] != 0.0:
+            s = t
+    if s < 0:
+        return
+    coef = fade_w[s]
+    ax0, ax1, ay0, ay1 = fade_a[0, 0], fade_a[0, 1], fade_a[2, 0], fade_a[2, 1]
+    for _ in range(n_rounds):
+        clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_xy_w)
+        x0 = fade_fixed[0] + coef * f_xy_w[s, 0]
+        x1 = fade_fixed[1] + coef * f_xy_w[s, 1]
+        da = min(max(x0 * ax0 + x1 * ax1, -fade_b[1]), fade_b[0])
+        db = min(max(x0 * ay0 + x1 * ay1, -fade_b[3]), fade_b[2])
+        f_xy_w[s, 0] = (da * ax0 + db * ay0 - fade_fixed[0]) / coef
+        f_xy_w[s, 1] = (da * ax1 + db * ay1 - fade_fixed[1]) / coef
+    clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_xy_w)
+    x0 = fade_fixed[0] + coef * f_xy_w[s, 0]
+    x1 = fade_fixed[1] + coef * f_xy_w[s, 1]
+    for r in range(4):
+        fade_b[r] = max(fade_b[r], fade_a[r, 0] * x0 + fade_a[r, 1] * x1)
 
 
 @njit(cache=True)

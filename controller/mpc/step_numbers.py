@@ -27,13 +27,15 @@ from controller.mpc.step_kernels import (
     bos_linearisation_error,
     bos_rows_into,
     expansion_into,
+    fade_clip_into,
     held_zmps_into,
     xcom_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
 from reference.errors import InvalidParameterError
 
-__all__ = ["FEASIBILITY_GRID", "FEASIBILITY_REFINE", "LINEARISATION_CHECK_DEPTH_M", "StepNumbers"]
+__all__ = ["FADE_CLIP_ROUNDS", "FEASIBILITY_GRID", "FEASIBILITY_REFINE", "LINEARISATION_CHECK_DEPTH_M",
+           "StepNumbers"]
 
 #: The linearisation error is reported for XCoM points inside their BoS or outside it by at most this [m].
 #: Farther out (predicted XCoMs diverging after a push, late in the horizon) the edge lines' rotation
@@ -44,6 +46,11 @@ LINEARISATION_CHECK_DEPTH_M = 0.05
 #: in the search for an eq. 9 test's least violation (``StepAdaptation.mos_feasibility``; a pair with both
 #: footsteps variable: 5^4 = 625 candidates, searched only where the expansion point is infeasible).
 FEASIBILITY_GRID, FEASIBILITY_REFINE = 5, 10
+
+#: Alternating projections of the expansion point between the reach boxes and the rows of
+#: ``StepAdaptation.fade_reach`` (``step_kernels.fade_clip_into``; exact after one where both frames share a
+#: yaw, and within 1e-4 of a 0.25 m box after 8 at the yaw differences of a 0.3 rad/s turn).
+FADE_CLIP_ROUNDS = 8
 
 #: ``StepAdaptation.mos_feasibility`` as ``step_kernels.expansion_into``'s mode (-1: no search).
 _FEASIBILITY_MODE = {"off": -1, "report": 0, "relax": 1, "drop": 2}
@@ -145,6 +152,9 @@ class StepNumbers:
         sup_a, sup_b = self._nominal_support
         feasibility = _FEASIBILITY_MODE[self.adaptation.mos_feasibility] if cfg.has_mos else -1
         ad = self.adaptation
+        if ad.fade_reach:  # f_lin toward the fade rows too, which are relaxed to it where it cannot meet them
+            fade_clip_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, lay.fade_a, lay.fade_b,
+                           lay.fade_fixed, lay.fade_w, f_lin, FADE_CLIP_ROUNDS)
         n_infeasible, worst, self.midpoint_knots = expansion_into(
             lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, ref.com_pos_w, ref.com_vel_w, omega,
             lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, MIN_COP_DISTANCE_M,
@@ -169,7 +179,8 @@ class StepNumbers:
         """A :class:`KnotLayout` whose parameter arrays are views into ``p`` (its own arrays for the rest)."""
         shapes = footstep_param_shapes(self.config)
         in_p = ("f_nominal", "f_target", "support_w", "cop_fixed", "cop_w", "limit_a", "limit_b",
-                "limit_fixed", "limit_w")
+                "limit_fixed", "limit_w") + (("fade_a", "fade_b", "fade_fixed", "fade_w")
+                                             if self.adaptation.fade_reach else ())
         view = {name: p[slices[name]].reshape(shapes[name]) for name in in_p}
         n_k = self.config.horizon_knots + 1
         return KnotLayout(free=np.zeros(0, dtype=np.int64), support_variable=np.zeros(n_k, dtype=np.bool_),

@@ -15,6 +15,8 @@ F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per 
 - reach rows of slot s (hard; F alone is always feasible for them): L_s (F_s - base_s) <= l_s with
   base_s = fixed_s + sum_s' W_ss' F_s' (the foot it is placed from).
 - trust region rows |F - F^lin| <= max_change_per_solve_m (hard; F^lin inside the reach limits).
+- with ``StepAdaptation.fade_reach``: the reach rows of the footstep after the last variable at its
+  re-planned place (hard; relaxed to F^lin where F^lin cannot meet them, ``step_kernels.fade_clip_into``).
 - cost w_footstep |F_s - target_s|^2.
 - relaxation of each eq. 9 row of knot k (against its own BoS, then knot k - 1's): g_lin - s_k <= -margin +
   relax (``StepAdaptation.mos_from_reference``; 0 otherwise), plus, with
@@ -28,7 +30,8 @@ import casadi as ca
 
 from controller.mpc.config import MpcProblemConfig
 
-__all__ = ["bos_rows", "footstep_cost", "footstep_param_shapes", "limit_rows", "support_shift", "trust_rows"]
+__all__ = ["bos_rows", "fade_rows", "footstep_cost", "footstep_param_shapes", "limit_rows", "support_shift",
+           "trust_rows"]
 
 
 def footstep_param_shapes(config: MpcProblemConfig) -> dict[str, tuple[int, ...]]:
@@ -42,6 +45,8 @@ def footstep_param_shapes(config: MpcProblemConfig) -> dict[str, tuple[int, ...]
         "cop_fixed": (k + 1, 2, 2), "cop_w": (k + 1, 2, n_f), "f_lin": (n_f, 2), "xi_lin": (k + 1, 2),
         "bos_lin": (k, n_per, 4, 7), "limit_a": (n_f, 4, 2), "limit_b": (n_f, 4), "limit_fixed": (n_f, 2),
         "limit_w": (n_f, n_f), "mos_relax": (k, n_per, 4),
+        **({"fade_a": (4, 2), "fade_b": (4,), "fade_fixed": (2,), "fade_w": (n_f,)}
+           if config.step_adaptation.fade_reach else {}),
     }
 
 
@@ -84,6 +89,15 @@ def limit_rows(par: dict[str, ca.SX], f: ca.SX, n_f: int) -> list[tuple[ca.SX, c
         a = ca.reshape(par["limit_a"][8 * s : 8 * s + 8], 2, 4).T
         rows.append((a @ (_slot(f, s) - base), ca.SX.ones(4) * -ca.inf, par["limit_b"][4 * s : 4 * s + 4]))
     return rows
+
+
+def fade_rows(par: dict[str, ca.SX], f: ca.SX, n_f: int) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
+    """``StepAdaptation.fade_reach``'s rows (expression, -inf, upper): the reach of the footstep after the
+    last variable at its re-planned place, L (fixed + sum_s w_s F_s) <= l
+    (``step_kernels.fade_rows_into``)."""
+    at = par["fade_fixed"] + sum((par["fade_w"][s] * _slot(f, s) for s in range(n_f)), ca.SX.zeros(2))
+    a = ca.reshape(par["fade_a"], 2, 4).T
+    return [(a @ at, ca.SX.ones(4) * -ca.inf, par["fade_b"])]
 
 
 def trust_rows(par: dict[str, ca.SX], f: ca.SX, config: MpcProblemConfig) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
