@@ -125,3 +125,36 @@ def test_the_expansion_point_is_moved_into_the_fade_rows_or_they_are_relaxed_to_
         assert np.array_equal(b, bound) == meets
         if not meets:
             assert np.isclose(value - b, 0.0, atol=1e-12).any()
+
+
+def test_off_packs_main_s_parameters_and_on_adds_four_rows_that_the_solution_meets() -> None:
+    """One MPC solve on the measured case's reference (footsteps 3, 4 free, the closing stance next), the
+    CoM pushed 0.6 m/s backward: off, the parameter vector is the one with the rows less their 16 trailing
+    entries (the fade rows' parameters are appended last; the expansion point equal to 1e-12 m: it is
+    clipped more often on), and the QP has 4 rows fewer; on, solved (no fallback; soft rows violated
+    by the push), the footsteps meet the rows (1e-6 m, the solver's tolerance; one solve moves them by at most
+    the 5 cm trust region, so the rows do not bind yet)."""
+    from controller.mpc import Mpc, MpcConfig
+
+    walk = plan(GaitRequest(speed_mps=0.4, n_steps=7, step_width_m=0.17), GEO, t0_s=1.0)
+    t = walk.footsteps[3].t_liftoff_s - 0.2
+    sols, params, n_con = [], [], []
+    for fade in (False, True):
+        adapt = StepAdaptation(limits=LIMITS, fade_reach=fade)
+        cfg = MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt))
+        mpc = Mpc(cfg)
+        ref = mpc_reference_from_plan(walk, t, cfg.problem)
+        sols.append(mpc.solve(ref.com_pos_w[0], ref.com_vel_w[0] + np.array([-0.6, 0.0]), ref))
+        params.append(mpc._p.copy())
+        n_con.append(mpc.problem.n_con)
+        lay = mpc._steps.layout if fade else None
+    assert n_con[1] == n_con[0] + 4 and params[1].size == params[0].size + 16
+    f_lin = mpc.problem.params.slices["f_lin"]
+    head = params[1][: params[0].size]
+    keep = np.ones(params[0].size, dtype=bool)
+    keep[f_lin] = False
+    assert np.array_equal(params[0][keep], head[keep])
+    assert np.allclose(params[0][f_lin], head[f_lin], rtol=0.0, atol=1e-12)
+    on = sols[1]
+    assert not on.fallback and list(on.footstep_indices) == [3, 4]
+    assert np.all(_row_value(lay, np.asarray(on.footsteps_xy_w)) <= 1e-6)
