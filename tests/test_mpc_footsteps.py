@@ -166,8 +166,10 @@ def test_a_layout_refilled_in_place_equals_a_fresh_one() -> None:
     cfg = MpcProblemConfig(step_adaptation=ADAPT)
     ref = GAIT.mpc_reference(0.0, cfg)
     out = knot_layout(ref.footsteps, ref.t_s, ref.zmp_w, ADAPT)
-    for f in dataclasses.fields(out):  # free: the table's (below)
+    for f in dataclasses.fields(out):  # free: the table's (below); the fade rows' arrays: None (off)
         arr = getattr(out, f.name)
+        if arr is None:
+            continue
         arr[...] = {np.dtype(np.bool_): True, np.dtype(np.int64): -7}.get(arr.dtype, np.nan)
     table, counts, variables = None, set(), set()
     for j, t in enumerate(np.arange(0.0, GAIT.duration_s - 1.0, 0.23)):
