@@ -297,14 +297,12 @@ _ICUB_COMMON = {
     # them too, -0.07 / -0.10 fall at 0.55 m/s (README, iCub rows)
     "controller_joint_limits_rad": (("l_knee", None, -0.05), ("r_knee", None, -0.05)),
     "min_base_height_m": 0.35,
-    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it; 4 mm (8 mm before): after a
-    # sideways push the adapting MPC's ZMP sat 1 cm inside the stance sole's inner edge, the CoP stayed on the
-    # margin's edge and the lateral sway grew step by step to the reach box's 0.363 m width (issue 15's
-    # push protocol, adapted: outward / inward 0.10 / 0.10 -> 0.16 / 0.14 m/s; 2 mm: 0.40 / 0.18 but 5.6 mm
-    # slip at 0.45 m/s; README, iCub push). The pelvis task acts
+    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it; 4 mm (branch icubpush) raised
+    # the adapted sideways push survival 0.10 / 0.10 -> 0.16 / 0.14 m/s but the adapted 0.31 m/s turn then
+    # slipped 5.1 mm, above issue 15's 5 mm, so 8 mm stays (README, iCub push). The pelvis task acts
     # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled
     # 5-10 degrees in roll and pitch and the 20-step walk fell at step 7
-    "wbc_overrides": (("cop_margin_m", 0.004), ("base_weight", 0.1), ("com_weight", 100.0)),
+    "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.1), ("com_weight", 100.0)),
     # Issue 15, Fr 0.06: the MPC's knots on the contact events (the MPC's default; the 0.081 s double
     # support is shorter than one 0.1 s grid interval) without the eq. 9 rows ("zmp"): with the grid and
     # the rows the MPC diverges on the exact LIP (bench/lip_walk.py --robot icub --speed 0.53 --steps 20: the

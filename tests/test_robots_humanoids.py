@@ -116,7 +116,7 @@ def test_mujoco_agrees_with_pinocchio(name) -> None:
 
 def test_robot_overrides_keep_what_the_user_set() -> None:
     overrides = ROBOT_CONFIGS["icub"].wbc_overrides
-    assert with_robot_defaults(WbcConfig(), overrides).cop_margin_m == pytest.approx(0.004)
+    assert with_robot_defaults(WbcConfig(), overrides).cop_margin_m == pytest.approx(0.008)
     assert with_robot_defaults(WbcConfig(cop_margin_m=0.02), overrides).cop_margin_m == pytest.approx(0.02)
     with pytest.raises(InvalidParameterError, match="no_such_field"):
         with_robot_defaults(WbcConfig(), (("no_such_field", 1.0),))
