@@ -297,9 +297,9 @@ _ICUB_COMMON = {
     # them too, -0.07 / -0.10 fall at 0.55 m/s (README, iCub rows)
     "controller_joint_limits_rad": (("l_knee", None, -0.05), ("r_knee", None, -0.05)),
     "min_base_height_m": 0.35,
-    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it; 4 mm (branch icubpush) raised
-    # the adapted sideways push survival 0.10 / 0.10 -> 0.16 / 0.14 m/s but the adapted 0.31 m/s turn then
-    # slipped 5.1 mm, above issue 15's 5 mm, so 8 mm stays (README, iCub push). The pelvis task acts
+    # 3 cm half-width soles: the Talos CoP margin (15 mm) would leave half of it; 4 mm (branch icubpush)
+    # raised the adapted sideways push survival 0.10 / 0.10 -> 0.16 / 0.14 m/s but the adapted 0.31 m/s turn
+    # then slipped 5.1 mm, above issue 15's 5 mm, so 8 mm stays (README, iCub push). The pelvis task acts
     # on root_upright (root_link has x backward); with the task off (base_weight 0) the pelvis wobbled
     # 5-10 degrees in roll and pitch and the 20-step walk fell at step 7
     "wbc_overrides": (("cop_margin_m", 0.008), ("base_weight", 0.1), ("com_weight", 100.0)),
