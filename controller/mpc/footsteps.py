@@ -51,12 +51,15 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "X_ROW_FLOORS", "FootstepReference",
-           "KnotLayout", "PlacementTable", "StepAdaptation", "clip_to_limits", "fill_knot_layout",
-           "knot_layout"]
+__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "MOS_TEST_SCOPES", "X_ROW_FLOORS",
+           "FootstepReference", "KnotLayout", "PlacementTable", "StepAdaptation", "clip_to_limits",
+           "fill_knot_layout", "knot_layout"]
 
 #: ``StepAdaptation.mos_feasibility``'s values.
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
+
+#: ``StepAdaptation.mos_tests``' values.
+MOS_TEST_SCOPES = ("all", "capture")
 
 #: ``StepAdaptation.double_support_region``'s values.
 DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
@@ -157,6 +160,24 @@ class StepAdaptation:
             re-planner's move of a later footstep out to the 1 cm gap (``MIN_STANCE_CLEARANCE_M``) and the
             lengthening of a walk by recovery steps (both after the re-plan). False (default): no such rows
             (the QP as before, to the bit).
+        mos_tests: which eq. 9 tests (a knot's XCoM against its CoP pair) keep their rows. "all" (default):
+            every one (``mos_feasibility`` aside). "capture": only the tests that describe the capture
+            decision of this solve, the others switched off like "drop" (``step_kernels.capture_scope_into``,
+            counted in ``StepNumbers.mos_scoped_tests``): (1) the pair must be the stance CoP (fixed) and the
+            touchdown of the first free footstep, eq. 9's own pair, or a pair with no variable at all; a
+            pair whose stance is itself a footstep not yet landed (the single support on the step being
+            placed, its double support, and the footsteps that move rigidly with the last variable) is
+            planned on a landing the next solves will see measured, about an XCoM rolled out under the
+            previous ZMPs; (2) the expansion XCoM must be outside the knot's support polygon shrunk by the
+            MoS margin: inside it, it is capturable without a step (Koolen et al. 2012: the ZMP can be put
+            on it), while the diamond (2a = 0.105 m across its pair on Talos, its tip e - margin = 4.25 cm
+            beyond a CoP, the heel 10.5 cm) would move the footsteps to cover it. Measured on Talos (README,
+            push protocol, "eq. 9 tests that describe a capture"): after a 0.6 m/s backward push at ss45,
+            with "all", 399 of the 599 active eq. 9 tests on moving pairs in 2.6-3.3 s are pairs with a
+            variable stance, and they move the step being placed 51 cm behind the stance (5 cm per solve),
+            the XCoM rolled back with it, and the robot falls walking backward; at issue 12's 16 target
+            cells ``zmp+mos`` adapted survives 13 against 12 and backward ss45 and ds (``zmp`` survives
+            them), but it lowers the undisturbed walks' single-support MoS by 0.4-2.3 cm, so it is off.
     """
 
     limits: StepLimits
@@ -170,6 +191,7 @@ class StepAdaptation:
     double_support_region: str = "midpoint"
     x_row_floor: str = "sole"
     fade_reach: bool = False
+    mos_tests: str = "all"
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -185,6 +207,8 @@ class StepAdaptation:
         if self.mos_feasibility not in MOS_FEASIBILITY_MODES:
             raise InvalidParameterError("mos_feasibility", self.mos_feasibility,
                                         f"one of {MOS_FEASIBILITY_MODES}")
+        if self.mos_tests not in MOS_TEST_SCOPES:
+            raise InvalidParameterError("mos_tests", self.mos_tests, f"one of {MOS_TEST_SCOPES}")
         if self.x_row_floor not in X_ROW_FLOORS:
             raise InvalidParameterError("x_row_floor", self.x_row_floor, f"one of {X_ROW_FLOORS}")
         if self.double_support_region not in DOUBLE_SUPPORT_REGIONS:

@@ -16,9 +16,9 @@ import numpy as np
 from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
-           "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into", "expansion_into",
-           "fade_clip_into", "fade_rows_into", "feasibility_into", "footstep_table", "held_zmps_into",
-           "knot_rows", "layout_into", "least_violations_into", "midpoint_regions_into",
+           "capture_scope_into", "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into",
+           "expansion_into", "fade_clip_into", "fade_rows_into", "feasibility_into", "footstep_table",
+           "held_zmps_into", "knot_rows", "layout_into", "least_violations_into", "midpoint_regions_into",
            "nominal_polygons_into", "relaxation_into", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
@@ -574,6 +574,52 @@ def midpoint_regions_into(double_support: np.ndarray, variable: np.ndarray, cop_
 
 
 @njit(cache=True)
+def capture_scope_into(xi_lin: np.ndarray, cop_w: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray,
+                       support_w: np.ndarray, f_lin: np.ndarray, f_nominal: np.ndarray, margin_m: float,
+                       relax: np.ndarray, bound: np.ndarray) -> int:
+    """``StepAdaptation.mos_tests = "capture"``: the rows of every eq. 9 test (the XCoM ``xi_lin`` (K+1, 2)
+    of knot k against knot j's CoP pair, j = k, k - 1: ``relax``, ``bound`` (K, n_per, 4) at [k - 1, k - j])
+    that is not a capture test switched off (``relax`` += :data:`INACTIVE_ROW_M`, ``bound`` = margin -
+    relax): (1) a pair whose two CoPs move with the footstep variables, or one with a variable after the
+    first (``cop_w`` (K+1, 2, n_f): the stance is a footstep that has not landed), or (2) an XCoM inside
+    knot j's support polygon shrunk by ``margin_m`` (``sup_a``, ``sup_b`` (K+1, n_s, 2), (K+1, n_s), unit
+    normals, at the nominal footsteps, moved by d_j = sum_s w_js (F_s^lin - F_s^nom): ``support_w``,
+    ``f_lin``, ``f_nominal``). Tests already off are left alone. Returns how many it switched off."""
+    n_f = cop_w.shape[2]
+    count = 0
+    for k in range(1, relax.shape[0] + 1):
+        for jj in range(relax.shape[1]):
+            if relax[k - 1, jj, 0] >= 0.5 * INACTIVE_ROW_M:
+                continue
+            j = k - jj
+            n_moving, later = 0, False
+            for i in range(2):
+                moving = False
+                for s in range(n_f):
+                    if cop_w[j, i, s] != 0.0:
+                        moving = True
+                        later = later or s > 0
+                n_moving += moving
+            off = later or n_moving == 2
+            if not off:
+                dx, dy = 0.0, 0.0
+                for s in range(n_f):
+                    dx += support_w[j, s] * (f_lin[s, 0] - f_nominal[s, 0])
+                    dy += support_w[j, s] * (f_lin[s, 1] - f_nominal[s, 1])
+                worst = -math.inf
+                for r in range(sup_a.shape[1]):
+                    worst = max(worst, sup_a[j, r, 0] * (xi_lin[k, 0] - dx)
+                                + sup_a[j, r, 1] * (xi_lin[k, 1] - dy) - sup_b[j, r])
+                off = worst <= -margin_m
+            if off:
+                count += 1
+                for r in range(4):
+                    relax[k - 1, jj, r] += INACTIVE_ROW_M
+                    bound[k - 1, jj, r] = margin_m - relax[k - 1, jj, r]
+    return count
+
+
+@njit(cache=True)
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                    com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray, f_nominal: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
@@ -584,7 +630,7 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
                    f_lin: np.ndarray, bos_lin: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray,
                    midpoint: bool, double_support: np.ndarray, zmp_ref_w: np.ndarray, max_change_m: float,
                    half_length_m: float, half_width_m: float,
-                   support_w: np.ndarray) -> tuple[int, float, int]:
+                   support_w: np.ndarray, capture_scope: bool) -> tuple[int, float, int, int]:
     """The packing's per-solve numbers after the layout and the expansion point, in one call
     (``StepNumbers.pack``): the eq. 9 rows' relaxation relative to the reference and their bounds into
     ``relax``, ``bound`` (:func:`relaxation_into`, with ``from_reference``: the reference's
@@ -596,9 +642,12 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     into ``steer`` (:func:`diamond_linearisations_into`; with ``with_bos``), with ``midpoint`` the
     double-support knots' midpoint rectangles about the trust region of ``f_lin`` into the layout's
     ``sole_a``, ``sole_b``, ``support_w`` (:func:`midpoint_regions_into`) and the nominal support polygons
-    into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`). Returns the feasibility search's number of
-    infeasible tests and largest least violation (0, 0.0 without it) and how many knots took a midpoint
-    rectangle (0 without ``midpoint``)."""
+    into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`), and with ``capture_scope``
+    (``StepAdaptation.mos_tests = "capture"``) the rows of the tests that are not capture tests switched off
+    before the expansion (:func:`capture_scope_into`, against those polygons). Returns the feasibility
+    search's number of infeasible tests and largest least violation (0, 0.0 without it), how many knots took
+    a midpoint rectangle (0 without ``midpoint``) and how many tests ``capture_scope`` switched off (0
+    without it)."""
     relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m,
                     min_cop_distance_m, margin_m, from_reference, relax, bound)
     n_infeasible, worst = 0, 0.0
@@ -607,15 +656,19 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
                                                limit_a, limit_b, a_m, e_m, min_cop_distance_m, margin_m,
                                                feasibility_mode, n_grid, n_refine, relax, bound, least)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
-    if with_bos:
-        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound,
-                                    steer_depth_m, steer, bos_lin)
     taken = 0
     if midpoint:
         taken = midpoint_regions_into(double_support, variable, cop_fixed, cop_w, f_lin, f_nominal, zmp_ref_w,
                                       max_change_m, half_length_m, half_width_m, sole_a, sole_b, support_w)
     nominal_polygons_into(ref_a, ref_b, variable, sole_a, sole_b, sup_a, sup_b)
-    return n_infeasible, worst, taken
+    n_scoped = 0
+    if with_bos and capture_scope:
+        n_scoped = capture_scope_into(xi_lin, cop_w, sup_a, sup_b, support_w, f_lin, f_nominal, margin_m,
+                                      relax, bound)
+    if with_bos:  # after the polygons and the scope (the steering weights read the bounds)
+        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound,
+                                    steer_depth_m, steer, bos_lin)
+    return n_infeasible, worst, taken, n_scoped
 
 
 @njit(cache=True)

@@ -100,6 +100,9 @@ class StepNumbers:
         self.midpoint_knots = 0
         #: the number of tests with a least violation > 0 and the largest one [m], in the last packed QP
         self.mos_infeasible_tests, self.mos_least_violation_m = 0, 0.0
+        #: the number of eq. 9 tests of the last packed QP that ``StepAdaptation.mos_tests = "capture"``
+        #: switched off (not capture tests; ``step_kernels.capture_scope_into``), 0 with "all"
+        self.mos_scoped_tests = 0
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -155,7 +158,7 @@ class StepNumbers:
         if ad.fade_reach:  # f_lin toward the fade rows too, which are relaxed to it where it cannot meet them
             fade_clip_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, lay.fade_a, lay.fade_b,
                            lay.fade_fixed, lay.fade_w, f_lin, FADE_CLIP_ROUNDS)
-        n_infeasible, worst, self.midpoint_knots = expansion_into(
+        n_infeasible, worst, self.midpoint_knots, self.mos_scoped_tests = expansion_into(
             lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, ref.com_pos_w, ref.com_vel_w, omega,
             lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, MIN_COP_DISTANCE_M,
             float(p[slices["margin"]][0]), cfg.has_mos, self.adaptation.mos_from_reference and cfg.has_mos,
@@ -164,7 +167,7 @@ class StepNumbers:
             self._bound, self.least_violation, self.steer, f_lin, bos_lin, sup_a, sup_b,
             ad.double_support_region == "midpoint", lay.double_support,
             np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m, 0.5 * fs.sole_length_m,
-            0.5 * fs.sole_width_m, lay.support_w)
+            0.5 * fs.sole_width_m, lay.support_w, ad.mos_tests == "capture" and cfg.has_mos)
         self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:

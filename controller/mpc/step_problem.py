@@ -21,7 +21,8 @@ F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per 
 - relaxation of each eq. 9 row of knot k (against its own BoS, then knot k - 1's): g_lin - s_k <= -margin +
   relax (``StepAdaptation.mos_from_reference``; 0 otherwise), plus, with
   ``StepAdaptation.mos_feasibility``, the test's least violation over the reachable footsteps ("relax")
-  or a never-active offset where that is > 0 ("drop").
+  or a never-active offset where that is > 0 ("drop"), and the same offset for the tests that are not capture
+  tests with ``StepAdaptation.mos_tests = "capture"``.
 """
 
 from __future__ import annotations

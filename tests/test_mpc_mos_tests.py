@@ -1,0 +1,90 @@
+"""``StepAdaptation.mos_tests = "capture"``: which eq. 9 tests keep their rows
+(``controller.mpc.step_kernels.capture_scope_into``), on hand-built one-knot cases.
+
+The case: one knot in single support on a Talos-sized sole (0.21 x 0.13 m, centre at the origin, yaw 0)
+whose polygon is the knot's support, the MoS margin 1 cm, two footstep slots. A test is a capture test
+when its pair is (fixed stance CoP, the first slot's touchdown) or has no variable, and its XCoM is
+outside the support shrunk by the margin.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from controller.mpc import StepAdaptation
+from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into
+from reference import StepLimits
+from reference.errors import InvalidParameterError
+
+HALF_LENGTH_M, HALF_WIDTH_M, MARGIN_M = 0.105, 0.065, 0.01
+#: the relaxation a row has before the scope (from the reference, mos_from_reference) [m]
+RELAX_M = 0.02
+
+
+def _scope(xi_w: tuple[float, float], moving: dict[tuple[int, int], float], *,
+           shift_w: tuple[float, float] = (0.0, 0.0), relax_m: float = RELAX_M) -> tuple[int, np.ndarray]:
+    """(number switched off, the test's 4 relaxations [m]) of the XCoM ``xi_w`` against knot 1's pair whose
+    CoP i moves with slot s by weight ``moving[(i, s)]``; ``shift_w``: slot 0 at f_lin moved from its
+    nominal place by this, the support polygon moving with slot 0 (weight 1) if it is nonzero."""
+    xi_lin = np.array([[0.0, 0.0], xi_w])
+    cop_w = np.zeros((2, 2, 2))
+    for (i, s), w in moving.items():
+        cop_w[1, i, s] = w
+    normals = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    sup_a = np.repeat(normals[None], 2, axis=0)
+    sup_b = np.repeat(np.array([[HALF_LENGTH_M, HALF_LENGTH_M, HALF_WIDTH_M, HALF_WIDTH_M]]), 2, axis=0)
+    support_w = np.zeros((2, 2))
+    f_nominal = np.zeros((2, 2))
+    f_lin = f_nominal.copy()
+    if shift_w != (0.0, 0.0):
+        support_w[1, 0] = 1.0
+        f_lin[0] = shift_w
+    relax = np.full((1, 1, 4), relax_m)
+    bound = MARGIN_M - relax
+    n = capture_scope_into(xi_lin, cop_w, sup_a, sup_b, support_w, f_lin, f_nominal, MARGIN_M, relax, bound)
+    np.testing.assert_array_equal(bound, MARGIN_M - relax)  # the bounds follow the relaxation
+    return int(n), relax[0, 0].copy()
+
+
+def test_an_xcom_over_the_heel_is_captured_by_the_stance_foot() -> None:
+    """XCoM 9 cm behind the stance sole's centre (1.5 cm inside its heel, beyond the diamond's tip at
+    e - margin = 4.25 cm): capturable without a step, the test is switched off; 10 cm behind (0.5 cm
+    inside, within the margin) and 20 cm behind (outside) it is a capture test and keeps its rows."""
+    touchdown = {(1, 0): 1.0}  # (fixed stance CoP, touchdown of slot 0): eq. 9's pair
+    n, relax = _scope((-0.09, 0.0), touchdown)
+    assert n == 1
+    np.testing.assert_allclose(relax, RELAX_M + INACTIVE_ROW_M, rtol=0, atol=1e-12)
+    for xi in ((-0.10, 0.0), (-0.20, 0.0), (0.0, 0.06)):
+        n, relax = _scope(xi, touchdown)
+        assert n == 0, xi
+        np.testing.assert_array_equal(relax, RELAX_M)
+
+
+def test_pairs_on_a_stance_not_yet_landed_are_switched_off() -> None:
+    """XCoM outside the support (20 cm behind): the pair (slot 0 as stance, slot 1's touchdown), a pair with
+    only slot 1 (the footsteps after the last variable move with it) and a pair whose two CoPs move with
+    slot 0 are not capture tests; a pair with no variable keeps its rows (the ZMPs' to meet)."""
+    xi = (-0.20, 0.0)
+    for moving in ({(0, 0): 1.0, (1, 1): 1.0}, {(1, 1): 1.0}, {(0, 0): 1.0, (1, 0): 1.0}):
+        assert _scope(xi, moving)[0] == 1, moving
+    assert _scope(xi, {})[0] == 0
+
+
+def test_the_support_moves_with_its_footstep_and_an_off_test_is_left_alone() -> None:
+    """The support of a variable foot moved 0.3 m forward at the expansion point: an XCoM at x = 0.25 m is
+    inside it (switched off) but outside the nominal one (kept); a test already off (relaxed by
+    INACTIVE_ROW_M, e.g. by mos_feasibility = "drop") is not counted again."""
+    touchdown = {(1, 0): 1.0}
+    assert _scope((0.25, 0.0), touchdown, shift_w=(0.3, 0.0))[0] == 1
+    assert _scope((0.25, 0.0), touchdown)[0] == 0
+    n, relax = _scope((-0.09, 0.0), touchdown, relax_m=INACTIVE_ROW_M + RELAX_M)
+    assert n == 0
+    np.testing.assert_array_equal(relax, INACTIVE_ROW_M + RELAX_M)
+
+
+def test_the_scope_is_checked() -> None:
+    limits = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
+    assert StepAdaptation(limits=limits).mos_tests == "all"
+    with pytest.raises(InvalidParameterError, match="mos_tests"):
+        StepAdaptation(limits=limits, mos_tests="near")
