@@ -136,6 +136,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--recovery-in-place", action=argparse.BooleanOptionalAction, default=None,
                    help="with --step-adaptation: the added recovery steps step in place at the goal, the CoM "
                         "reference at rest there (StepAdaptationConfig.recovery_in_place; default: on)")
+    w.add_argument("--travel-clearance", type=float, default=None, metavar="M",
+                   help="with --step-adaptation: lift a retargeted swing by up to M metres while it still "
+                        "has far to travel sideways (StepAdaptationConfig.travel_clearance_m; default: 0, "
+                        "off)")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
@@ -258,7 +262,11 @@ def _config_from_args(args: argparse.Namespace):
     if args.recovery_in_place is not None and not adapt:
         raise InvalidParameterError("--recovery-in-place", args.recovery_in_place,
                                     "used with --step-adaptation")
-    given = {"max_recovery_steps": args.recovery_steps, "recovery_in_place": args.recovery_in_place}
+    if args.travel_clearance is not None and not adapt:
+        raise InvalidParameterError("--travel-clearance", args.travel_clearance,
+                                    "used with --step-adaptation")
+    given = {"max_recovery_steps": args.recovery_steps, "recovery_in_place": args.recovery_in_place,
+             "travel_clearance_m": args.travel_clearance}
     recovery = {k: v for k, v in given.items() if v is not None}  # the rest: StepAdaptationConfig's defaults
     adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing), **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,

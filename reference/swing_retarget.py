@@ -12,7 +12,12 @@ in the air, :func:`retarget_swing` plans the remaining motion from the foot's st
   takes the start error (z_s - z_td - z_c(t_s), and its rates) to (0, 0, 0) at t_td. Started from the
   plan's own swing state with unchanged timing, e = 0 and the height profile, hence the clearance, is the
   plan's exactly; otherwise the correction fades out by touchdown, where z = z_td with zero velocity and
-  acceleration.
+  acceleration;
+- optionally (``travel_clearance_m`` h_t > 0; off by default) a travel clearance on top,
+  z_t = r(sigma) h_t (1 - exp(-|d|^2 / s_t^2)), d the horizontal distance still to travel and r the quintic
+  smoothstep from the switch (r = r' = r'' = 0: C2 there) to the touchdown: a footstep moved late in the
+  swing, where the plan's profile is below 1.3 cm (its last 20 %), is not swept sideways along the floor.
+  z_t >= 0, and z_t and its rates vanish as the foot arrives at rest over the target (|d|^2 ~ (t_td - t)^6).
 
 Times are absolute [s]; positions in any fixed frame (the walk uses the world frame of the sole origins).
 """
@@ -25,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from reference.errors import InvalidParameterError
-from reference.polynomials import quintic_coefficients, quintic_eval
+from reference.polynomials import quintic_coefficients, quintic_eval, smoothstep5
 from reference.swing import clearance_profile
 from reference.validation import check_finite, check_positive
 
@@ -75,6 +80,10 @@ class RetargetedSwing:
         swing_height_m: peak of the clearance profile over [t_liftoff_s, t_touchdown_s] [m].
         coeffs: quintic coefficients (4, 6) in the time since the switch [s]: x, y, yaw, and the height
             correction e.
+        travel_clearance_m: the height h_t [m] added for the horizontal distance still to travel,
+            z_t = r h_t (1 - exp(-|d|^2 / s_t^2)) with d = p_xy(t) - target_xy and r a quintic smoothstep
+            0 -> 1 from the switch to the touchdown (:meth:`_travel`; 0: none, the swing as before).
+        travel_scale_m: that distance scale s_t [m] (> 0).
     """
 
     t_switch_s: float
@@ -84,6 +93,27 @@ class RetargetedSwing:
     target_yaw_rad: float
     swing_height_m: float
     coeffs: np.ndarray
+    travel_clearance_m: float = 0.0
+    travel_scale_m: float = 0.1
+
+    def _travel(self, t: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The travel clearance z_t [m] and its first two time derivatives at times ``t`` (N,) [s] with the
+        horizontal states ``pos``, ``vel``, ``acc`` (N, 2): z_t = r(sigma) h (1 - exp(-q / s^2)), q = |d|^2,
+        d = p_xy - target_xy, r the quintic smoothstep of sigma = (t - t_switch) / (t_td - t_switch)
+        (r, r', r'' = 0 at the switch: the swing there is unchanged, C2; z_t >= 0; z_t and its rates -> 0
+        as the foot arrives at rest over the target)."""
+        d = pos - self.target_w[:2]
+        s2 = self.travel_scale_m**2
+        q = np.einsum("ij,ij->i", d, d)
+        dq = 2.0 * np.einsum("ij,ij->i", d, vel)
+        ddq = 2.0 * (np.einsum("ij,ij->i", vel, vel) + np.einsum("ij,ij->i", d, acc))
+        g = self.travel_clearance_m * np.exp(-q / s2)
+        lift, dlift, ddlift = self.travel_clearance_m - g, g * dq / s2, g * (ddq / s2 - dq * dq / (s2 * s2))
+        span = self.t_touchdown_s - self.t_switch_s
+        r, dr, ddr = smoothstep5((t - self.t_switch_s) / span)
+        dr, ddr = dr / span, ddr / span**2
+        return r * lift, dr * lift + r * dlift, ddr * lift + 2.0 * dr * dlift + r * ddlift
 
     def _clearance(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Clearance z_c(t) [m] and its first two time derivatives over [t_lo, t_td]."""
@@ -105,6 +135,11 @@ class RetargetedSwing:
         pos[:, 2] = self.target_w[2] + zc + e
         vel[:, 2] = dzc + de
         acc[:, 2] = ddzc + dde
+        if self.travel_clearance_m > 0.0:
+            zt, dzt, ddzt = self._travel(t, pos[:, :2], vel[:, :2], acc[:, :2])
+            pos[:, 2] += zt
+            vel[:, 2] += dzt
+            acc[:, 2] += ddzt
         yaw, yaw_rate, yaw_acc = quintic_eval(self.coeffs[2], h)
         return pos, vel, acc, yaw, yaw_rate, yaw_acc
 
@@ -118,6 +153,8 @@ def retarget_swing(
     target_w: np.ndarray,
     target_yaw_rad: float,
     swing_height_m: float,
+    travel_clearance_m: float = 0.0,
+    travel_scale_m: float = 0.1,
 ) -> RetargetedSwing:
     """Re-plan the rest of a swing from ``state`` at ``t_switch_s`` to the touchdown ``target_w``.
 
@@ -129,6 +166,8 @@ def retarget_swing(
         target_w: touchdown sole position (3,) [m], on the ground (its z is the ground height).
         target_yaw_rad: touchdown yaw [rad].
         swing_height_m: the clearance profile's peak [m] (the plan's ``GaitRequest.swing_height_m``).
+        travel_clearance_m, travel_scale_m: the height added for the horizontal distance still to travel
+            and its distance scale [m] (:class:`RetargetedSwing`; 0: none).
 
     Raises:
         InvalidParameterError: non-finite input, or a switch outside the swing or too close to touchdown.
@@ -139,6 +178,8 @@ def retarget_swing(
                         ("t_touchdown_s", t_touchdown_s), ("target_yaw_rad", target_yaw_rad)):
         check_finite(name, value)
     check_positive("swing_height_m", swing_height_m, allow_zero=True)
+    check_positive("travel_clearance_m", travel_clearance_m, allow_zero=True)
+    check_positive("travel_scale_m", travel_scale_m)
     target = _vec("target_w", target_w, 3)
     if not t_liftoff_s <= t_switch_s:
         raise InvalidParameterError("t_switch_s", t_switch_s, f">= the lift-off time {t_liftoff_s} s")
@@ -153,7 +194,8 @@ def retarget_swing(
     swing = RetargetedSwing(
         t_switch_s=float(t_switch_s), t_liftoff_s=float(t_liftoff_s), t_touchdown_s=float(t_touchdown_s),
         target_w=target, target_yaw_rad=yaw_td, swing_height_m=float(swing_height_m),
-        coeffs=np.zeros((4, 6)),
+        coeffs=np.zeros((4, 6)), travel_clearance_m=float(travel_clearance_m),
+        travel_scale_m=float(travel_scale_m),
     )
     zc, dzc, ddzc = swing._clearance(np.array([float(t_switch_s)]))
     p, v, a = state.pos_w, state.vel_w, state.acc_w

@@ -82,6 +82,35 @@ def test_an_adapted_swing_is_retargeted_and_spliced(walk):
     np.testing.assert_allclose(getattr(again, f"{fs.side}_foot_pos_w")[later], pos[later], atol=1e-12)
 
 
+def test_the_travel_clearance_switch_lifts_the_retargeted_swing(walk):
+    """``travel_clearance_m`` (off by default, CLI ``--travel-clearance``) reaches the retargeted swing: a
+    late 0.2 m sideways move at 75 % of the swing is lifted (at most by the 2 cm asked), the same
+    horizontal path, and lands on the target; off, the swing is the plain retarget to the bit."""
+    assert StepAdaptationConfig().travel_clearance_m == 0.0
+    parser = build_parser()
+    on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--travel-clearance", "0.02"]))
+    assert on.adaptation.travel_clearance_m == 0.02
+    with pytest.raises(InvalidParameterError, match="--travel-clearance"):
+        config_from_args(parser.parse_args(["walk", "--travel-clearance", "0.02"]))
+    with pytest.raises(InvalidParameterError, match="travel_clearance_m"):
+        StepAdaptationConfig(travel_clearance_m=-0.01)
+    with pytest.raises(InvalidParameterError, match="travel_scale_m"):
+        StepAdaptationConfig(travel_scale_m=0.0)
+    fs = walk.footsteps[2]
+    t = _mid(fs, 0.75)
+    target = fs.position_w[:2] + np.array([0.0, 0.2])
+    swings = {}
+    for h in (0.0, 0.02):
+        adapter = StepAdapter(walk, StepAdaptationConfig(travel_clearance_m=h))
+        swings[h] = adapter.update(t, {2: target}).swing
+    grid = np.linspace(t, fs.t_touchdown_s, 501)
+    plain, lifted = swings[0.0].sample(grid)[0], swings[0.02].sample(grid)[0]
+    np.testing.assert_array_equal(lifted[:, :2], plain[:, :2])
+    lift = lifted[:, 2] - plain[:, 2]
+    assert lift.min() >= 0.0 and 0.005 < lift.max() <= 0.02
+    np.testing.assert_allclose(lifted[-1], [*target, fs.position_w[2]], atol=1e-12)
+
+
 def test_what_is_not_applied(walk):
     cfg = StepAdaptationConfig(min_change_m=0.005, min_time_to_touchdown_s=0.08, max_lead_s=0.2)
     adapter = StepAdapter(walk, cfg)

@@ -33,7 +33,8 @@ def _switched(the_plan, swing, side: str, t: np.ndarray) -> np.ndarray:
     return np.where((t < swing.t_switch_s)[:, None], before, after)
 
 
-def _retarget(the_plan, step_index: int, shift_w, *, fraction=0.4, t_touchdown_s=None, state=None):
+def _retarget(the_plan, step_index: int, shift_w, *, fraction=0.4, t_touchdown_s=None, state=None,
+              travel_clearance_m=0.0):
     fs = the_plan.footsteps[step_index]
     t_s = fs.t_liftoff_s + fraction * (fs.t_touchdown_s - fs.t_liftoff_s)
     return retarget_swing(
@@ -41,14 +42,16 @@ def _retarget(the_plan, step_index: int, shift_w, *, fraction=0.4, t_touchdown_s
         t_switch_s=t_s, t_liftoff_s=fs.t_liftoff_s,
         t_touchdown_s=fs.t_touchdown_s if t_touchdown_s is None else t_touchdown_s,
         target_w=fs.position_w + np.asarray(shift_w, float), target_yaw_rad=fs.yaw_rad,
-        swing_height_m=the_plan.request.swing_height_m,
+        swing_height_m=the_plan.request.swing_height_m, travel_clearance_m=travel_clearance_m,
     )
 
 
-@pytest.mark.parametrize("t_touchdown_shift_s", [0.0, -0.08, 0.1])
-def test_switch_is_c2_by_finite_differences(walk, t_touchdown_shift_s):
+@pytest.mark.parametrize(("t_touchdown_shift_s", "travel_clearance_m"),
+                         [(0.0, 0.0), (-0.08, 0.0), (0.1, 0.0), (0.0, 0.05), (0.1, 0.05)])
+def test_switch_is_c2_by_finite_differences(walk, t_touchdown_shift_s, travel_clearance_m):
     fs = walk.footsteps[2]
-    swing = _retarget(walk, 2, (0.04, 0.06, 0.0), t_touchdown_s=fs.t_touchdown_s + t_touchdown_shift_s)
+    swing = _retarget(walk, 2, (0.04, 0.06, 0.0), t_touchdown_s=fs.t_touchdown_s + t_touchdown_shift_s,
+                      travel_clearance_m=travel_clearance_m)
     t_s = swing.t_switch_s
     p_minus, p_0, p_plus = _switched(walk, swing, fs.side, np.array([t_s - H_S, t_s, t_s + H_S]))
     state = _state(walk, fs.side, t_s)
@@ -75,10 +78,12 @@ def test_an_acceleration_jump_at_the_switch_is_detected(walk):
     assert error > 0.25 * np.abs(ref.acc_w).max()  # half the jump, seen by the central difference
 
 
-def test_touchdown_boundary_conditions(walk):
+@pytest.mark.parametrize("travel_clearance_m", [0.0, 0.05])
+def test_touchdown_boundary_conditions(walk, travel_clearance_m):
     fs = walk.footsteps[3]
     t_td = fs.t_touchdown_s + 0.05
-    swing = _retarget(walk, 3, (-0.03, 0.08, 0.0), t_touchdown_s=t_td, fraction=0.6)
+    swing = _retarget(walk, 3, (-0.03, 0.08, 0.0), t_touchdown_s=t_td, fraction=0.6,
+                      travel_clearance_m=travel_clearance_m)
     pos, vel, acc, yaw, yaw_rate, yaw_acc = swing.sample(t_td)
     np.testing.assert_allclose(pos[0], fs.position_w + np.array([-0.03, 0.08, 0.0]), atol=1e-12)
     np.testing.assert_allclose(vel[0], 0.0, atol=1e-10)
@@ -122,6 +127,32 @@ def test_measured_start_is_met_exactly_and_the_height_error_fades(walk):
     assert abs(z_err[-1]) < 1e-12
 
 
+def test_travel_clearance_lifts_a_late_sideways_retarget(walk):
+    """The README's late outward push (issue 12, ss70): at 75 % of the swing, the footstep moved 0.27 m
+    out and the touchdown 75 ms later. The plan's clearance there is 64 h tau^3 (1 - tau)^3 <= 1.3 cm
+    (tau >= 0.8 over the move), which let the sole scuff the floor at 2-3 m/s sideways (the walk fell);
+    with travel_clearance_m = h_t the foot is lifted by h_t (1 - exp(-|d|^2 / s^2)) less the start
+    error's fading quintic (it starts at -h_t: the lift grows from 0 at the switch): at the sideways
+    midpoint (|d| = 0.135 m, 1 - exp(-1.82) = 0.84) it is 1.5 cm higher (computed 1.69 cm), and it still
+    lands on the target at rest."""
+    fs = walk.footsteps[2]
+    t_td = fs.t_touchdown_s + 0.075
+    shift = (0.0, 0.27, 0.0)
+    plain = _retarget(walk, 2, shift, fraction=0.75, t_touchdown_s=t_td)
+    lifted = _retarget(walk, 2, shift, fraction=0.75, t_touchdown_s=t_td, travel_clearance_m=0.05)
+    t = np.linspace(plain.t_switch_s, t_td, 2001)
+    (p_plain, *_), (p_lifted, *_) = plain.sample(t), lifted.sample(t)
+    np.testing.assert_array_equal(p_lifted[:, :2], p_plain[:, :2])  # the same horizontal path
+    mid = np.argmin(np.abs(p_plain[:, 1] - (p_plain[0, 1] + 0.5 * (fs.position_w[1] + 0.27 - p_plain[0, 1]))))
+    assert p_plain[mid:, 2].max() - fs.position_w[2] < 0.013  # the plan's profile: low from here on
+    assert p_lifted[mid, 2] - p_plain[mid, 2] > 0.015
+    assert (p_lifted[:, 2] >= p_plain[:, 2] - 1e-6).all()  # never lower than without it (to 1 um)
+    end = lifted.sample(t_td)
+    np.testing.assert_allclose(end[0][0], fs.position_w + np.array(shift), atol=1e-12)
+    np.testing.assert_allclose(end[1][0], 0.0, atol=1e-10)
+    np.testing.assert_allclose(end[2][0], 0.0, atol=1e-8)
+
+
 def test_yaw_turns_the_short_way(walk):
     fs = walk.footsteps[1]
     t_s = fs.t_liftoff_s + 0.1
@@ -147,3 +178,7 @@ def test_bad_input_raises(walk):
         SwingState([0.0, 0.0], np.zeros(3), np.zeros(3))
     with pytest.raises(InvalidParameterError, match="state"):
         retarget_swing("foot", t_switch_s=fs.t_liftoff_s + 0.1, **kw)
+    with pytest.raises(InvalidParameterError, match="travel_clearance_m"):
+        retarget_swing(st, t_switch_s=fs.t_liftoff_s + 0.1, **kw, travel_clearance_m=-0.01)
+    with pytest.raises(InvalidParameterError, match="travel_scale_m"):
+        retarget_swing(st, t_switch_s=fs.t_liftoff_s + 0.1, **kw, travel_clearance_m=0.05, travel_scale_m=0.0)

@@ -120,6 +120,11 @@ class StepAdaptationConfig:
             (:func:`reference.replan.extend_walk` ``in_place``): the lengthened walk's CoM reference comes
             to rest at the goal with its added steps, instead of following the longer request on and
             being pulled back by the CoM offset (README, push section, failure (b)). On by default.
+        travel_clearance_m: a retargeted swing's extra height for the horizontal distance it still has
+            to travel [m] (:func:`reference.retarget_swing` ``travel_clearance_m``: h (1 - exp(-|d|^2 /
+            s^2)), s = ``travel_scale_m``); 0 (default): none, the retargeted swing keeps only the plan's
+            clearance profile, which is below 1.3 cm over the last 20 % of the swing.
+        travel_scale_m: its distance scale s [m] (> 0).
     """
 
     min_change_m: float = 0.005
@@ -132,6 +137,8 @@ class StepAdaptationConfig:
     max_recovery_steps: int = 4
     max_return_per_step_m: float = 0.1
     recovery_in_place: bool = True
+    travel_clearance_m: float = 0.0
+    travel_scale_m: float = 0.1
 
     def __post_init__(self) -> None:
         if (isinstance(self.max_recovery_steps, bool) or not isinstance(self.max_recovery_steps, int)
@@ -141,6 +148,8 @@ class StepAdaptationConfig:
         check_positive("min_change_m", self.min_change_m, allow_zero=True)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s)
         check_positive("max_lead_s", self.max_lead_s, allow_zero=True)
+        check_positive("travel_clearance_m", self.travel_clearance_m, allow_zero=True)
+        check_positive("travel_scale_m", self.travel_scale_m)
         check_positive("follow_deadband_m", self.follow_deadband_m, allow_zero=True)
         check_positive("closing_deadband_m", self.closing_deadband_m, allow_zero=True)
         if not isinstance(self.timing, StepTimingConfig):
@@ -394,6 +403,8 @@ class StepAdapter:
                     self.foot_state(fs.side, float(t_s)), t_switch_s=float(t_s), t_liftoff_s=fs.t_liftoff_s,
                     t_touchdown_s=fs.t_touchdown_s, target_w=fs.position_w, target_yaw_rad=fs.yaw_rad,
                     swing_height_m=new.request.swing_height_m,
+                    travel_clearance_m=self.config.travel_clearance_m,
+                    travel_scale_m=self.config.travel_scale_m,
                 )
                 self._swings[fs.side] = swing
         self.plan = new
