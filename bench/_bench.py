@@ -2,8 +2,11 @@
 
 ``python bench/<script>.py`` puts bench/ first on ``sys.path``, where ``bench/reference.py`` would shadow the
 ``reference`` package: importing this module imports the package first, with bench/ moved to the end of the
-path (where the children of a process pool, which re-import the script, still find this module). It also
-holds the helpers every script prints with: the CPU model and median / p99 of a sample of timings.
+path (where the children of a process pool, which re-import the script, still find this module). The
+checkout the script is in comes first on the path: the virtual environment's editable install points at
+one checkout (``/work/main``), and a script run from another (a git worktree) would otherwise import that
+one's packages, not its own. It also holds the helpers every script prints with: the CPU model and
+median / p99 of a sample of timings.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+sys.path.insert(0, str(_HERE.parent))  # this checkout's packages, whatever the editable install points at
 import reference  # noqa: E402, F401  (the package, imported before bench/ is on the path again)
 
 # bench/ back at the end: a process pool's child re-imports the script (spawn), which imports this module

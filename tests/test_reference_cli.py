@@ -33,3 +33,15 @@ def test_bench_json_last_line_has_the_keys():
                 "step_trajectory_median_us", "step_trajectory_p99_us", "cpu"):
         assert key in last
     assert all(last[k] > 0 for k in last if k.endswith("_us"))
+
+
+def test_bench_scripts_import_their_own_checkout(tmp_path):
+    """A bench script imports the packages of the checkout it is in, not those the virtual environment's
+    editable install points at (in a git worktree they differ: every bench number measured in one would
+    otherwise be the other checkout's code). Run as a script is: its folder first on the path, the
+    current directory elsewhere."""
+    code = (f"import sys; sys.path.insert(0, {str(ROOT / 'bench')!r}); import _bench, controller, reference; "
+            "print(controller.__file__); print(reference.__file__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=tmp_path, timeout=120).stdout.split()
+    assert [pathlib.Path(p).resolve().parents[1] for p in out] == [ROOT, ROOT]
