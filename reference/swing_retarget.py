@@ -14,9 +14,10 @@ in the air, :func:`retarget_swing` plans the remaining motion from the foot's st
   plan's exactly; otherwise the correction fades out by touchdown, where z = z_td with zero velocity and
   acceleration;
 - optionally (``travel_clearance_m`` h_t > 0; off by default) a travel clearance on top,
-  z_t = r(sigma) h_t (1 - exp(-|d|^2 / s_t^2)), d the horizontal distance still to travel and r the quintic
-  smoothstep from the switch (r = r' = r'' = 0: C2 there) to the touchdown: a footstep moved late in the
-  swing, where the plan's profile is below 1.3 cm (its last 20 %), is not swept sideways along the floor.
+  z_t = r(sigma) (1 - z_c / H) h_t (1 - exp(-|d|^2 / s_t^2)), d the horizontal distance still to travel,
+  r the quintic smoothstep from the switch (r = r' = r'' = 0: C2 there) to the touchdown and 1 - z_c / H
+  the part of the profile's peak H it is below: a footstep moved late in the swing, where the plan's
+  profile is below 1.3 cm (its last 20 %), is not swept sideways along the floor, and mid-swing is kept.
   z_t >= 0, and z_t and its rates vanish as the foot arrives at rest over the target (|d|^2 ~ (t_td - t)^6).
 
 Times are absolute [s]; positions in any fixed frame (the walk uses the world frame of the sole origins).
@@ -81,8 +82,9 @@ class RetargetedSwing:
         coeffs: quintic coefficients (4, 6) in the time since the switch [s]: x, y, yaw, and the height
             correction e.
         travel_clearance_m: the height h_t [m] added for the horizontal distance still to travel,
-            z_t = r h_t (1 - exp(-|d|^2 / s_t^2)) with d = p_xy(t) - target_xy and r a quintic smoothstep
-            0 -> 1 from the switch to the touchdown (:meth:`_travel`; 0: none, the swing as before).
+            z_t = r (1 - z_c / H) h_t (1 - exp(-|d|^2 / s_t^2)) with d = p_xy(t) - target_xy, r a quintic
+            smoothstep 0 -> 1 from the switch to the touchdown, z_c the plan's clearance profile and H its
+            peak (:meth:`_travel`; 0: none, the swing as before).
         travel_scale_m: that distance scale s_t [m] (> 0).
     """
 
@@ -96,13 +98,16 @@ class RetargetedSwing:
     travel_clearance_m: float = 0.0
     travel_scale_m: float = 0.1
 
-    def _travel(self, t: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray
+    def _travel(self, t: np.ndarray, pos: np.ndarray, vel: np.ndarray, acc: np.ndarray,
+                clearance: tuple[np.ndarray, np.ndarray, np.ndarray]
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The travel clearance z_t [m] and its first two time derivatives at times ``t`` (N,) [s] with the
-        horizontal states ``pos``, ``vel``, ``acc`` (N, 2): z_t = r(sigma) h (1 - exp(-q / s^2)), q = |d|^2,
-        d = p_xy - target_xy, r the quintic smoothstep of sigma = (t - t_switch) / (t_td - t_switch)
-        (r, r', r'' = 0 at the switch: the swing there is unchanged, C2; z_t >= 0; z_t and its rates -> 0
-        as the foot arrives at rest over the target)."""
+        horizontal states ``pos``, ``vel``, ``acc`` (N, 2) and the plan's clearance profile z_c and its
+        rates there (``clearance``): z_t = r(sigma) (1 - z_c / H) h (1 - exp(-q / s^2)), q = |d|^2,
+        d = p_xy - target_xy, H the profile's peak, r the quintic smoothstep of sigma = (t - t_switch) /
+        (t_td - t_switch) (r, r', r'' = 0 at the switch: the swing there is unchanged, C2). The factor
+        1 - z_c / H in [0, 1] leaves mid-swing (z_c = H) as planned and lifts where the profile is low;
+        z_t >= 0, and z_t and its rates -> 0 as the foot arrives at rest over the target."""
         d = pos - self.target_w[:2]
         s2 = self.travel_scale_m**2
         q = np.einsum("ij,ij->i", d, d)
@@ -113,6 +118,10 @@ class RetargetedSwing:
         span = self.t_touchdown_s - self.t_switch_s
         r, dr, ddr = smoothstep5((t - self.t_switch_s) / span)
         dr, ddr = dr / span, ddr / span**2
+        if self.swing_height_m > 0.0:  # w = r (1 - z_c / H)
+            zc, dzc, ddzc = (c / self.swing_height_m for c in clearance)
+            u = 1.0 - zc
+            r, dr, ddr = r * u, dr * u - r * dzc, ddr * u - 2.0 * dr * dzc - r * ddzc
         return r * lift, dr * lift + r * dlift, ddr * lift + 2.0 * dr * dlift + r * ddlift
 
     def _clearance(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -136,7 +145,7 @@ class RetargetedSwing:
         vel[:, 2] = dzc + de
         acc[:, 2] = ddzc + dde
         if self.travel_clearance_m > 0.0:
-            zt, dzt, ddzt = self._travel(t, pos[:, :2], vel[:, :2], acc[:, :2])
+            zt, dzt, ddzt = self._travel(t, pos[:, :2], vel[:, :2], acc[:, :2], (zc, dzc, ddzc))
             pos[:, 2] += zt
             vel[:, 2] += dzt
             acc[:, 2] += ddzt

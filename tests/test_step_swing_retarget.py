@@ -131,10 +131,10 @@ def test_travel_clearance_lifts_a_late_sideways_retarget(walk):
     """The README's late outward push (issue 12, ss70): at 75 % of the swing, the footstep moved 0.27 m
     out and the touchdown 75 ms later. The plan's clearance there is 64 h tau^3 (1 - tau)^3 <= 1.3 cm
     (tau >= 0.8 over the move), which let the sole scuff the floor at 2-3 m/s sideways (the walk fell);
-    with travel_clearance_m = h_t the foot is lifted by h_t (1 - exp(-|d|^2 / s^2)) less the start
-    error's fading quintic (it starts at -h_t: the lift grows from 0 at the switch): at the sideways
-    midpoint (|d| = 0.135 m, 1 - exp(-1.82) = 0.84) it is 1.5 cm higher (computed 1.69 cm), and it still
-    lands on the target at rest."""
+    with travel_clearance_m = h_t the foot is lifted by r (1 - z_c / H) h_t (1 - exp(-|d|^2 / s^2)) (r
+    from 0 at the switch): at the sideways midpoint (|d| = 0.135 m, 1 - exp(-1.82) = 0.84) it is 1.5 cm
+    higher (computed 1.70 cm), and it still lands on the target at rest. Retargeted early (30 % of the
+    swing), the peak stays the plan's (z_c = H there: no lift)."""
     fs = walk.footsteps[2]
     t_td = fs.t_touchdown_s + 0.075
     shift = (0.0, 0.27, 0.0)
@@ -151,6 +151,10 @@ def test_travel_clearance_lifts_a_late_sideways_retarget(walk):
     np.testing.assert_allclose(end[0][0], fs.position_w + np.array(shift), atol=1e-12)
     np.testing.assert_allclose(end[1][0], 0.0, atol=1e-10)
     np.testing.assert_allclose(end[2][0], 0.0, atol=1e-8)
+    early = _retarget(walk, 2, (0.0, 0.1, 0.0), fraction=0.3, travel_clearance_m=0.05)
+    t = np.linspace(early.t_switch_s, fs.t_touchdown_s, 2001)
+    assert early.sample(t)[0][:, 2].max() - fs.position_w[2] == pytest.approx(walk.request.swing_height_m,
+                                                                              abs=1e-4)
 
 
 def test_yaw_turns_the_short_way(walk):
