@@ -125,9 +125,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
                    help="move footsteps as the MPC adapts them: re-planned walk, retargeted swing (default: "
                         "the robot's at that speed, robots.gait.default_step_adaptation; fixed for Talos and "
                         "the G1, adapted for iCub from Froude number 0.03)")
-    w.add_argument("--step-timing", action=argparse.BooleanOptionalAction, default=False,
+    w.add_argument("--step-timing", action=argparse.BooleanOptionalAction, default=None,
                    help="with --step-adaptation: also move the touchdown of the swing in progress after a "
-                        "push (controller.walk.timing)")
+                        "push (controller.walk.timing; default: StepTimingConfig's, on, earlier touchdowns "
+                        "only; --no-step-timing: off)")
     w.add_argument("--recovery-steps", type=int, default=None, metavar="N",
                    help="with --step-adaptation: add at most N steps to the walk after a large recovery "
                         "step, "
@@ -251,8 +252,8 @@ def _config_from_args(args: argparse.Namespace):
     mpc = replace(mpc, problem=replace(mpc.problem, **mpc_kw))
     adapt = (args.step_adaptation if args.step_adaptation is not None
              else default_step_adaptation(robot, gait.speed_mps))
-    if args.step_timing and not adapt:
-        raise InvalidParameterError("--step-timing", True, "used with --step-adaptation")
+    if args.step_timing is not None and not adapt:
+        raise InvalidParameterError("--step-timing", args.step_timing, "used with --step-adaptation")
     if args.recovery_steps is not None and not adapt:
         raise InvalidParameterError("--recovery-steps", args.recovery_steps, "used with --step-adaptation")
     if args.recovery_in_place is not None and not adapt:
@@ -260,7 +261,8 @@ def _config_from_args(args: argparse.Namespace):
                                     "used with --step-adaptation")
     given = {"max_recovery_steps": args.recovery_steps, "recovery_in_place": args.recovery_in_place}
     recovery = {k: v for k, v in given.items() if v is not None}  # the rest: StepAdaptationConfig's defaults
-    adaptation = StepAdaptationConfig(timing=StepTimingConfig(enabled=args.step_timing), **recovery)
+    timing = StepTimingConfig() if args.step_timing is None else StepTimingConfig(enabled=args.step_timing)
+    adaptation = StepAdaptationConfig(timing=timing, **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
                      step_adaptation=adapt, adaptation=adaptation)

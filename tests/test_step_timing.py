@@ -3,6 +3,7 @@ schedule and the retimed swing, without physics."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from types import SimpleNamespace
@@ -21,7 +22,9 @@ from reference.errors import InvalidParameterError
 GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_length_m=0.21,
                           sole_width_m=0.13, d_h_m=0.105, mass_kg=90.0, com_height_m=0.88)
 LIMITS = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.14, max_width_m=0.7)
-CONFIG = StepTimingConfig(enabled=True)
+#: Both ways (the earlier default, before session 11): the capture-point criterion's unit tests use it.
+CONFIG = StepTimingConfig(enabled=True, dcm_reference="plan", candidates_s=(-0.1, 0.0, 0.1),
+                          min_time_to_touchdown_s=0.0)
 OMEGA = math.sqrt(9.81 / 0.88)
 
 
@@ -113,7 +116,7 @@ def test_no_retime_is_decided_within_min_time_to_touchdown(walk):
                                measured_com=lambda _state: (s.com_w[0], vel))
 
     for before, bound, retimed in ((0.09, 0.0, True), (0.09, 0.08, True), (0.09, 0.1, False)):
-        timing = StepTiming(StepTimingConfig(enabled=True, min_time_to_touchdown_s=bound), LIMITS,
+        timing = StepTiming(dataclasses.replace(CONFIG, min_time_to_touchdown_s=bound), LIMITS,
                             freeze_s=0.1, max_change_per_solve_m=0.05)
         t = fs.t_touchdown_s - before
         out = timing.touchdowns(stub(t), t, walk, None)
@@ -196,12 +199,16 @@ def test_the_retimed_swing_is_c2_and_lands_at_rest_at_the_new_touchdown(walk):
     assert b is not None and b.plan.footsteps[i].t_touchdown_s == td
 
 
-def test_switch_defaults_off_and_parses():
-    assert StepAdaptationConfig().timing.enabled is False
+def test_switch_defaults_on_earlier_only_and_parses():
+    default = StepAdaptationConfig().timing
+    assert default.enabled is True and default.candidates_s == (-0.1, 0.0)
+    assert default.dcm_reference == "gait_offset" and default.min_time_to_touchdown_s == 0.1
     parser = build_parser()
     on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--step-timing"]))
-    default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
-    assert on.adaptation.timing.enabled and not default.adaptation.timing.enabled
+    off, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--no-step-timing"]))
+    cli_default, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation"]))
+    assert on.adaptation.timing.enabled and not off.adaptation.timing.enabled
+    assert cli_default.adaptation.timing == StepTimingConfig()
     with pytest.raises(InvalidParameterError, match="--step-timing"):
         config_from_args(parser.parse_args(["walk", "--step-timing"]))
     with pytest.raises(InvalidParameterError, match="candidates_s"):
@@ -242,3 +249,31 @@ def test_in_the_lip_the_later_touchdown_captures_a_push_the_frozen_step_does_not
     planned = stance + (xi_r - stance) * math.exp(OMEGA * (t0 - t))
     wanted = foot + stance + (xi_m - stance) * math.exp(OMEGA * (t_new - t)) - planned
     assert _lip_captured(xi_m, t, t_new, stance, wanted, OMEGA, half_sole)
+
+
+def test_in_the_lip_the_earlier_touchdown_captures_a_forward_push_at_the_reach_limit():
+    # left swing from a right stance at the origin, planned footstep (0.5, 0.2) at T0 = 1 s, at the 0.5 m
+    # forward reach (it cannot go further), the planned DCM 3 cm behind it at T0 (Talos at 0.4 m/s: 3.1
+    # cm); 0.2 s before T0 the DCM is 10 cm ahead of the plan's (a forward push)
+    stance, foot = np.zeros(2), np.array([0.5, 0.2])
+    half_sole = np.array([0.105, 0.065])
+    t, t0 = 0.8, 1.0
+    xi_r = stance + (foot + np.array([-0.03, 0.0]) - stance) * math.exp(-OMEGA * (t0 - t))
+    xi_m = xi_r + np.array([0.10, 0.0])
+    default = StepTimingConfig()
+    choice = choose_touchdown(
+        default, t_s=t, omega_rps=OMEGA, xcom_measured_xy=xi_m, xcom_plan_xy=xi_r, stance_xy=stance,
+        stance_yaw_rad=0.0, swing_left=True, footstep_xy=foot, t_touchdown_s=t0,
+        t_earliest_s=t + default.min_remaining_s, t_latest_s=1.075, freeze_s=0.1, mpc_period_s=0.01,
+        max_change_per_solve_m=0.05, limits=LIMITS)
+    # the default tries no later touchdown; it takes the earliest, 0.1 s before the plan's
+    np.testing.assert_allclose(choice.candidates_s, [0.9, 1.0])
+    assert choice.retimed and choice.t_touchdown_s == pytest.approx(0.9)
+    # at the planned touchdown the DCM is 6.0 cm beyond the sole's toe and diverges; 0.1 s earlier it is
+    # 2.4 cm behind the sole centre (5.7 cm inside it, the half-width 6.5) and the LIP is captured on the
+    # same footstep
+    assert not _lip_captured(xi_m, t, t0, stance, foot, OMEGA, half_sole)
+    assert _lip_captured(xi_m, t, choice.t_touchdown_s, stance, foot, OMEGA, half_sole)
+    # the default never lengthens a swing: the late outward push that "both ways" lengthens is not retimed
+    late = _choose(0.09, [0.0, 0.06], default)
+    assert not late.retimed and _choose(0.09, [0.0, 0.06]).retimed

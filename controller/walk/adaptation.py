@@ -100,7 +100,7 @@ class StepAdaptationConfig:
             (``controller.mpc.from_plan.MIN_SUPPORTED_WEIGHT_SHARE``) and the whole-body QP tracks the
             height as its unilateral contacts allow.
         timing: step timing (:mod:`controller.walk.timing`): the touchdown of the swing in progress moved
-            after a push (off by default).
+            after a push (on by default since session 11, earlier touchdowns only; README, push protocol).
         max_recovery_steps: at most this many footsteps are added to the walk after large recovery steps
             (0: none, the walk keeps its planned number of steps). When a footstep lands so far from the
             footstep the walk aimed for that returning to the goal in the steps left would move the later

@@ -70,19 +70,27 @@ class StepTimingConfig:
     """Step timing in the walk (``StepAdaptationConfig.timing``; SI units; module docstring).
 
     Attributes:
-        enabled: retime the swing in progress after a push (needs ``WalkConfig.step_adaptation``). Off:
-            the walk is bit-identical to one without step timing.
-        dcm_reference: the DCM offset the capture step keeps at touchdown. "plan" (default): the current
-            plan's DCM at T0 less its footstep. After a re-plan that DCM is not a walk's, its CoM offset
-            being a C2 blend toward the moved feet (measured: 0.48 m behind the stance foot after the
-            MPC stepped 0.76 m back from a backward 0.6 m/s push, which asked the foot 0.27 m forward of
-            the MPC's and lengthened the step). "gait_offset": the commanded gait's, b = xi_ref(T0) -
+        enabled: retime the swing in progress after a push (needs ``WalkConfig.step_adaptation``). On by
+            default since session 11 (with the three defaults below); off, the walk is bit-identical to
+            one without step timing. An undisturbed walk is never retimed (the same walk either way).
+        dcm_reference: the DCM offset the capture step keeps at touchdown. "plan": the current plan's DCM
+            at T0 less its footstep. After a re-plan that DCM is not a walk's, its CoM offset being a C2
+            blend toward the moved feet (measured: 0.48 m behind the stance foot after the MPC stepped
+            0.76 m back from a backward 0.6 m/s push, which asked the foot 0.27 m forward of the MPC's
+            and lengthened the step). "gait_offset" (default): the commanded gait's, b = xi_ref(T0) -
             f_ref of the same footstep in the plan before any adaptation (in the footstep's yaw frame),
             so f*(T) = xi_m(T) - b (the DCM-offset form of the capture step, Khadiv et al. 2016, with
-            tau = e^{omega T}; :func:`gait_offset_xcom`). Not the default: at issue 12's 32 target cells
-            it survives 12 / 16 with ``zmp`` (against 11; 13 / 16 with ``min_time_to_touchdown_s`` = 0.1
-            s) but 8 / 16 with ``zmp+mos`` (against 11; README, push protocol (a)).
+            tau = e^{omega T}; :func:`gait_offset_xcom`).
         candidates_s: touchdown shifts tried [s], relative to the plan's touchdown (0 is always tried).
+            Default (-0.1, 0): earlier only. A forward push leaves the DCM ahead of a pushed footstep
+            already at the reach limit; landing it earlier (by what ``min_remaining_s`` leaves, 25 ms at
+            20 % of single support) lengthens the double support after it, where the CoP may stay at the
+            front sole's toe with no swing: on Talos after a forward 0.6 m/s push at 20 % of single
+            support the CoM left that double support at 0.59 m/s (DCM 1.045 m) instead of 0.73 m/s (1.102
+            m), and the next footstep at the reach limit landed 10 cm ahead of the DCM instead of 8 cm
+            behind it (README, push protocol, session 11). At issue 12's 32 target cells: ``zmp`` 12 -> 14
+            / 16, ``zmp+mos`` 12 -> 13, no cell lost; with (-0.1, 0, 0.1) (the later touchdown frees a
+            footstep frozen by a late push) ``zmp`` 14, ``zmp+mos`` 11 (README, push protocol, Defaults).
         min_double_support_s: the double support left after a later touchdown [s].
         min_remaining_s: the swing left before an earlier touchdown [s].
         min_free_s: a candidate lets the MPC move the footstep only if it leaves at least this long before
@@ -94,21 +102,21 @@ class StepTimingConfig:
             37 cm in the 275 ms before the touchdown was followed (README, push protocol), one of 27 cm in
             190 ms after a retime was not (the foot landed 200 ms late and the walk fell).
         min_time_to_touchdown_s: no retime is decided later than this before the planned touchdown [s]
-            (0: up to the touchdown). Measured with ``dcm_reference="gait_offset"`` after an outward 0.45 m/s
-            push at 20 % of single support: the pushed step, moved 53 cm out, was retimed +75 ms 15 ms
-            before its touchdown (the LIP criterion waiting for the DCM to come to a foot already too far
-            out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
+            (0: up to the touchdown; default 0.1). Measured with ``dcm_reference="gait_offset"`` after an
+            outward 0.45 m/s push at 20 % of single support: the pushed step, moved 53 cm out, was retimed
+            +75 ms 15 ms before its touchdown (the LIP criterion waiting for the DCM to come to a foot
+            already too far out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
     """
 
-    enabled: bool = False
-    dcm_reference: str = "plan"
-    candidates_s: tuple[float, ...] = (-0.1, 0.0, 0.1)
+    enabled: bool = True
+    dcm_reference: str = "gait_offset"
+    candidates_s: tuple[float, ...] = (-0.1, 0.0)
     min_double_support_s: float = 0.05
     min_remaining_s: float = 0.1
     min_free_s: float = 0.02
     min_gain_m: float = 0.05
     max_extra_foot_speed_mps: float = 1.0
-    min_time_to_touchdown_s: float = 0.0
+    min_time_to_touchdown_s: float = 0.1
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
