@@ -2,7 +2,8 @@
 
 ``python bench/<script>.py`` puts bench/ first on ``sys.path``, where ``bench/reference.py`` would shadow the
 ``reference`` package: importing this module imports the package first, with bench/ moved to the end of the
-path (where the children of a process pool, which re-import the script, still find this module). It also
+path (where the children of a process pool, which re-import the script, still find this module) and this
+checkout's root first. It also
 holds the helpers every script prints with: the CPU model and median / p99 of a sample of timings.
 """
 
@@ -13,6 +14,10 @@ from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+# this checkout's packages first: an editable install of another checkout (its finder is on sys.meta_path
+# after the path finder) would otherwise give the script that checkout's code, while it reads this one's
+# bench/ and tests/ (measured: bench/push.py run from a git worktree walked the main tree's defaults)
+sys.path.insert(0, str(_HERE.parent))
 import reference  # noqa: E402, F401  (the package, imported before bench/ is on the path again)
 
 # bench/ back at the end: a process pool's child re-imports the script (spawn), which imports this module
