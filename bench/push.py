@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--no-fixed", action="store_true", help="skip the fixed-footstep variants")
     parser.add_argument("--no-adapted", action="store_true", help="skip the step-adaptation variants")
     parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                        help="config override of every walk, e.g. adaptation.timing.enabled=true "
+                        help="config override of every walk, e.g. adaptation.timing.enabled=false "
                              "(repeatable)")
     parser.add_argument("--targets", action="store_true",
                         help="one walk per cell at issue 12's target dv of its direction (no bisection)")
