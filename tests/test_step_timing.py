@@ -24,7 +24,7 @@ GEOMETRY = WalkerGeometry(leg_length_left_m=0.88, leg_length_right_m=0.88, sole_
 LIMITS = StepLimits(max_forward_m=0.5, max_backward_m=0.5, min_width_m=0.14, max_width_m=0.7)
 #: Both ways (the earlier default, before session 11): the capture-point criterion's unit tests use it.
 CONFIG = StepTimingConfig(enabled=True, dcm_reference="plan", candidates_s=(-0.1, 0.0, 0.1),
-                          min_time_to_touchdown_s=0.0)
+                          min_time_to_touchdown_s=0.0, later_within_m=None)
 OMEGA = math.sqrt(9.81 / 0.88)
 
 
@@ -199,9 +199,10 @@ def test_the_retimed_swing_is_c2_and_lands_at_rest_at_the_new_touchdown(walk):
     assert b is not None and b.plan.footsteps[i].t_touchdown_s == td
 
 
-def test_switch_defaults_on_earlier_only_and_parses():
+def test_switch_defaults_on_and_parses():
     default = StepAdaptationConfig().timing
-    assert default.enabled is True and default.candidates_s == (-0.1, 0.0)
+    assert default.enabled is True and default.candidates_s == (-0.1, 0.0, 0.1)
+    assert default.later_within_m == 0.05 and default.earlier_only().candidates_s == (-0.1, 0.0)
     assert default.dcm_reference == "gait_offset" and default.min_time_to_touchdown_s == 0.1
     parser = build_parser()
     on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--step-timing"]))
@@ -266,14 +267,43 @@ def test_in_the_lip_the_earlier_touchdown_captures_a_forward_push_at_the_reach_l
         stance_yaw_rad=0.0, swing_left=True, footstep_xy=foot, t_touchdown_s=t0,
         t_earliest_s=t + default.min_remaining_s, t_latest_s=1.075, freeze_s=0.1, mpc_period_s=0.01,
         max_change_per_solve_m=0.05, limits=LIMITS)
-    # the default tries no later touchdown; it takes the earliest, 0.1 s before the plan's
-    np.testing.assert_allclose(choice.candidates_s, [0.9, 1.0])
+    # the later one would not reach the capture step either: the default takes the earliest, 0.1 s before
+    np.testing.assert_allclose(choice.candidates_s, [0.9, 1.0, 1.075])
     assert choice.retimed and choice.t_touchdown_s == pytest.approx(0.9)
     # at the planned touchdown the DCM is 6.0 cm beyond the sole's toe and diverges; 0.1 s earlier it is
     # 2.4 cm behind the sole centre (5.7 cm inside it, the half-width 6.5) and the LIP is captured on the
     # same footstep
     assert not _lip_captured(xi_m, t, t0, stance, foot, OMEGA, half_sole)
     assert _lip_captured(xi_m, t, choice.t_touchdown_s, stance, foot, OMEGA, half_sole)
-    # the default never lengthens a swing: the late outward push that "both ways" lengthens is not retimed
-    late = _choose(0.09, [0.0, 0.06], default)
-    assert not late.retimed and _choose(0.09, [0.0, 0.06]).retimed
+    # earlier only (another step-target source than the MPC): the late outward push is not retimed
+    assert not _choose(0.09, [0.0, 0.06], default.earlier_only()).retimed
+    assert _choose(0.09, [0.0, 0.06]).retimed
+
+
+def test_a_later_touchdown_only_for_a_footstep_the_mpc_has_not_moved(walk):
+    # the scene of test_no_retime_is_decided_within_min_time_to_touchdown (the DCM 10 cm outward, 90 ms
+    # before the left footstep's touchdown: lengthened to the latest candidate); with later_within_m =
+    # 0.05 m it is lengthened as before while the footstep is where the commanded plan has it, and not
+    # once the walk has it 8 cm ahead (the MPC answered the push with the footstep, elsewhere than the
+    # capture step)
+    i = 2
+    fs = walk.footsteps[i]
+    t = fs.t_touchdown_s - 0.09
+    s = walk.sample(np.array([t]))
+    vel = s.com_vel_w[0] + np.array([0.0, 0.1 * float(s.omega0_rps[0]), 0.0])
+    stub = SimpleNamespace(parts=SimpleNamespace(config=SimpleNamespace(mpc_period_s=0.01), plan=walk),
+                           measured_com=lambda _state: (s.com_w[0], vel))
+    moved = replan_steps(walk, {i: fs.position_w[:2] + np.array([0.08, 0.0])}, t_s=fs.t_liftoff_s + 0.1)
+    config = dataclasses.replace(CONFIG, later_within_m=0.05)
+    latest = walk.footsteps[i + 1].t_liftoff_s - CONFIG.min_double_support_s
+    for the_plan, lengthened in ((walk, True), (moved, False)):
+        out = StepTiming(config, LIMITS, freeze_s=0.1, max_change_per_solve_m=0.05).touchdowns(
+            stub, t, the_plan, None, commanded=walk)
+        assert (out.get(i) == pytest.approx(latest)) is lengthened
+        assert out.get(i, fs.t_touchdown_s) <= (latest if lengthened else fs.t_touchdown_s)
+    # without the bound the moved footstep is lengthened too
+    out = StepTiming(CONFIG, LIMITS, freeze_s=0.1, max_change_per_solve_m=0.05).touchdowns(
+        stub, t, moved, None, commanded=walk)
+    assert out[i] == pytest.approx(latest)
+    with pytest.raises(InvalidParameterError, match="later_within_m"):
+        StepTimingConfig(later_within_m=-0.01)

@@ -107,15 +107,18 @@ def build_walk(config: WalkConfig, robot: RobotModel | None = None, *,
     if config.step_adaptation:
         source = step_targets if step_targets is not None else mpc_step_targets
         adaptation = StepAdaptationHook(StepAdapter(planned.plan, config.adaptation), source,
-                                        _step_timing(config))
+                                        _step_timing(config, mpc_places=step_targets is None))
         hooks, reference_hooks = (*hooks, adaptation), (*reference_hooks, adaptation.anchor_footsteps)
     return Walk(parts, hooks, reference_hooks)
 
 
-def _step_timing(config: WalkConfig) -> StepTiming | None:
+def _step_timing(config: WalkConfig, *, mpc_places: bool = True) -> StepTiming | None:
     """The walk's :class:`~controller.walk.timing.StepTiming` (``config.adaptation.timing.enabled``), with the
-    MPC's reach, trust region and the later of the MPC's and the walk's freezes; None when off."""
-    timing = config.adaptation.timing
+    MPC's reach, trust region and the later of the MPC's and the walk's freezes; None when off. A later
+    touchdown frees a footstep for the MPC to place: with another step-target source (``mpc_places``
+    False) only the earlier candidates are kept (measured: the forced move of ``tests/test_step_walk.py``
+    with the next two swings lengthened 75 ms fell; README, push protocol, session 11)."""
+    timing = config.adaptation.timing if mpc_places else config.adaptation.timing.earlier_only()
     steps = config.mpc.problem.step_adaptation
     if not timing.enabled or steps is None:
         return None

@@ -37,6 +37,7 @@ touchdown, that made the walk fall a step earlier).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Mapping
@@ -106,17 +107,25 @@ class StepTimingConfig:
             outward 0.45 m/s push at 20 % of single support: the pushed step, moved 53 cm out, was retimed
             +75 ms 15 ms before its touchdown (the LIP criterion waiting for the DCM to come to a foot
             already too far out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
+        later_within_m: the later candidates (> 0) are tried only for a footstep still within this distance
+            [m] of its place in the commanded plan (the walk's own ``follow_deadband_m``, 0.05 m, is where a
+            move counts as a push); None: always. A later touchdown frees a footstep the MPC has not yet
+            answered a late push with (forward 0.6 m/s at 70 % of single support: lengthened 75 ms, the
+            MPC then moved it 26 cm forward); once the MPC has moved it, a later touchdown only argues with
+            that placement (``zmp+mos``, forward 0.6 m/s at 20 %: the next footstep, moved, lengthened 75 ms
+            and the walk fell after 4.67 s; not lengthened, it completes; README, push protocol, session 11).
     """
 
     enabled: bool = True
     dcm_reference: str = "gait_offset"
-    candidates_s: tuple[float, ...] = (-0.1, 0.0)
+    candidates_s: tuple[float, ...] = (-0.1, 0.0, 0.1)
     min_double_support_s: float = 0.05
     min_remaining_s: float = 0.1
     min_free_s: float = 0.02
     min_gain_m: float = 0.05
     max_extra_foot_speed_mps: float = 1.0
     min_time_to_touchdown_s: float = 0.1
+    later_within_m: float | None = 0.05
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -134,6 +143,13 @@ class StepTimingConfig:
         check_positive("min_gain_m", self.min_gain_m, allow_zero=True)
         check_positive("max_extra_foot_speed_mps", self.max_extra_foot_speed_mps)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
+        if self.later_within_m is not None:
+            check_positive("later_within_m", self.later_within_m, allow_zero=True)
+
+    def earlier_only(self) -> StepTimingConfig:
+        """This config without its later candidates (> 0 s)."""
+        earlier = tuple(c for c in self.candidates_s if c <= 0.0) or (0.0,)
+        return dataclasses.replace(self, candidates_s=earlier)
 
 
 @dataclass(frozen=True)
@@ -249,6 +265,12 @@ class StepTiming:
         omega = float(sample.omega0_rps[0])
         com, com_vel = walk.measured_com(state)
         xcom_plan = sample.xcom_w[0]
+        ref_steps = (commanded if commanded is not None else walk.parts.plan).footsteps
+        if cfg.later_within_m is not None and (
+                i >= len(ref_steps)
+                or np.linalg.norm(fs.position_w[:2] - ref_steps[i].position_w[:2]) > cfg.later_within_m):
+            # the MPC has answered the push with this footstep: a later touchdown would only argue with it
+            cfg = cfg.earlier_only()
         if cfg.dcm_reference == "gait_offset":
             xcom_plan = gait_offset_xcom(commanded if commanded is not None else walk.parts.plan, i, fs,
                                          stance.position_w[:2], omega, t_s, n_steps=len(steps))
