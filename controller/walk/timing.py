@@ -72,7 +72,7 @@ class StepTimingConfig:
 
     Attributes:
         enabled: retime the swing in progress after a push (needs ``WalkConfig.step_adaptation``). On by
-            default since session 11 (with the three defaults below); off, the walk is bit-identical to
+            default since session 11 (with the defaults below); off, the walk is bit-identical to
             one without step timing. An undisturbed walk is never retimed (the same walk either way).
         dcm_reference: the DCM offset the capture step keeps at touchdown. "plan": the current plan's DCM
             at T0 less its footstep. After a re-plan that DCM is not a walk's, its CoM offset being a C2
@@ -83,15 +83,15 @@ class StepTimingConfig:
             so f*(T) = xi_m(T) - b (the DCM-offset form of the capture step, Khadiv et al. 2016, with
             tau = e^{omega T}; :func:`gait_offset_xcom`).
         candidates_s: touchdown shifts tried [s], relative to the plan's touchdown (0 is always tried).
-            Default (-0.1, 0): earlier only. A forward push leaves the DCM ahead of a pushed footstep
-            already at the reach limit; landing it earlier (by what ``min_remaining_s`` leaves, 25 ms at
-            20 % of single support) lengthens the double support after it, where the CoP may stay at the
-            front sole's toe with no swing: on Talos after a forward 0.6 m/s push at 20 % of single
-            support the CoM left that double support at 0.59 m/s (DCM 1.045 m) instead of 0.73 m/s (1.102
-            m), and the next footstep at the reach limit landed 10 cm ahead of the DCM instead of 8 cm
-            behind it (README, push protocol, session 11). At issue 12's 32 target cells: ``zmp`` 12 -> 14
-            / 16, ``zmp+mos`` 12 -> 13, no cell lost; with (-0.1, 0, 0.1) (the later touchdown frees a
-            footstep frozen by a late push) ``zmp`` 14, ``zmp+mos`` 11 (README, push protocol, Defaults).
+            Default (-0.1, 0, 0.1), the later one only as ``later_within_m`` allows. A forward push leaves
+            the DCM ahead of a pushed footstep already at the reach limit; landing it earlier (by what
+            ``min_remaining_s`` leaves, 25 ms at 20 % of single support) lengthens the double support after
+            it, where the CoP may stay at the front sole's toe with no swing: on Talos after a forward 0.6
+            m/s push at 20 % of single support the CoM left that double support at 0.59 m/s (DCM 1.045 m)
+            instead of 0.73 m/s (1.102 m), and the next footstep at the reach limit landed 10 cm ahead of
+            the DCM instead of 8 cm behind it. At issue 12's 32 target cells (README, push protocol,
+            session 11): timing off ``zmp`` 12 / 16, ``zmp+mos`` 11; earlier only 14 / 12; the default 15 /
+            13, no cell lost.
         min_double_support_s: the double support left after a later touchdown [s].
         min_remaining_s: the swing left before an earlier touchdown [s].
         min_free_s: a candidate lets the MPC move the footstep only if it leaves at least this long before
@@ -109,8 +109,8 @@ class StepTimingConfig:
             already too far out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
         later_within_m: the later candidates (> 0) are tried only for a footstep still within this distance
             [m] of its place in the commanded plan (the walk's own ``follow_deadband_m``, 0.05 m, is where a
-            move counts as a push); None: always. A later touchdown frees a footstep the MPC has not yet
-            answered a late push with (forward 0.6 m/s at 70 % of single support: lengthened 75 ms, the
+            move counts as a push; default); None: always. A later touchdown frees a footstep the MPC has not
+            yet answered a late push with (forward 0.6 m/s at 70 % of single support: lengthened 75 ms, the
             MPC then moved it 26 cm forward); once the MPC has moved it, a later touchdown only argues with
             that placement (``zmp+mos``, forward 0.6 m/s at 20 %: the next footstep, moved, lengthened 75 ms
             and the walk fell after 4.67 s; not lengthened, it completes; README, push protocol, session 11).
