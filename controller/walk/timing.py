@@ -37,6 +37,7 @@ touchdown, that made the walk fall a step earlier).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Mapping
@@ -70,19 +71,27 @@ class StepTimingConfig:
     """Step timing in the walk (``StepAdaptationConfig.timing``; SI units; module docstring).
 
     Attributes:
-        enabled: retime the swing in progress after a push (needs ``WalkConfig.step_adaptation``). Off:
-            the walk is bit-identical to one without step timing.
-        dcm_reference: the DCM offset the capture step keeps at touchdown. "plan" (default): the current
-            plan's DCM at T0 less its footstep. After a re-plan that DCM is not a walk's, its CoM offset
-            being a C2 blend toward the moved feet (measured: 0.48 m behind the stance foot after the
-            MPC stepped 0.76 m back from a backward 0.6 m/s push, which asked the foot 0.27 m forward of
-            the MPC's and lengthened the step). "gait_offset": the commanded gait's, b = xi_ref(T0) -
+        enabled: retime the swing in progress after a push (needs ``WalkConfig.step_adaptation``). On by
+            default since session 11 (with the defaults below); off, the walk is bit-identical to
+            one without step timing. An undisturbed walk is never retimed (the same walk either way).
+        dcm_reference: the DCM offset the capture step keeps at touchdown. "plan": the current plan's DCM
+            at T0 less its footstep. After a re-plan that DCM is not a walk's, its CoM offset being a C2
+            blend toward the moved feet (measured: 0.48 m behind the stance foot after the MPC stepped
+            0.76 m back from a backward 0.6 m/s push, which asked the foot 0.27 m forward of the MPC's
+            and lengthened the step). "gait_offset" (default): the commanded gait's, b = xi_ref(T0) -
             f_ref of the same footstep in the plan before any adaptation (in the footstep's yaw frame),
             so f*(T) = xi_m(T) - b (the DCM-offset form of the capture step, Khadiv et al. 2016, with
-            tau = e^{omega T}; :func:`gait_offset_xcom`). Not the default: at issue 12's 32 target cells
-            it survives 12 / 16 with ``zmp`` (against 11; 13 / 16 with ``min_time_to_touchdown_s`` = 0.1
-            s) but 8 / 16 with ``zmp+mos`` (against 11; README, push protocol (a)).
+            tau = e^{omega T}; :func:`gait_offset_xcom`).
         candidates_s: touchdown shifts tried [s], relative to the plan's touchdown (0 is always tried).
+            Default (-0.1, 0, 0.1), the later one only as ``later_within_m`` allows. A forward push leaves
+            the DCM ahead of a pushed footstep already at the reach limit; landing it earlier (by what
+            ``min_remaining_s`` leaves, 25 ms at 20 % of single support) lengthens the double support after
+            it, where the CoP may stay at the front sole's toe with no swing: on Talos after a forward 0.6
+            m/s push at 20 % of single support the CoM left that double support at 0.59 m/s (DCM 1.045 m)
+            instead of 0.73 m/s (1.102 m), and the next footstep at the reach limit landed 10 cm ahead of
+            the DCM instead of 8 cm behind it. At issue 12's 32 target cells (README, push protocol,
+            session 11): timing off ``zmp`` 12 / 16, ``zmp+mos`` 11; earlier only 14 / 12; the default 15 /
+            13, no cell lost.
         min_double_support_s: the double support left after a later touchdown [s].
         min_remaining_s: the swing left before an earlier touchdown [s].
         min_free_s: a candidate lets the MPC move the footstep only if it leaves at least this long before
@@ -94,21 +103,29 @@ class StepTimingConfig:
             37 cm in the 275 ms before the touchdown was followed (README, push protocol), one of 27 cm in
             190 ms after a retime was not (the foot landed 200 ms late and the walk fell).
         min_time_to_touchdown_s: no retime is decided later than this before the planned touchdown [s]
-            (0: up to the touchdown). Measured with ``dcm_reference="gait_offset"`` after an outward 0.45 m/s
-            push at 20 % of single support: the pushed step, moved 53 cm out, was retimed +75 ms 15 ms
-            before its touchdown (the LIP criterion waiting for the DCM to come to a foot already too far
-            out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
+            (0: up to the touchdown; default 0.1). Measured with ``dcm_reference="gait_offset"`` after an
+            outward 0.45 m/s push at 20 % of single support: the pushed step, moved 53 cm out, was retimed
+            +75 ms 15 ms before its touchdown (the LIP criterion waiting for the DCM to come to a foot
+            already too far out), and the walk fell after 5 steps instead of 7 (README, push protocol (a)).
+        later_within_m: the later candidates (> 0) are tried only for a footstep still within this distance
+            [m] of its place in the commanded plan (the walk's own ``follow_deadband_m``, 0.05 m, is where a
+            move counts as a push; default); None: always. A later touchdown frees a footstep the MPC has not
+            yet answered a late push with (forward 0.6 m/s at 70 % of single support: lengthened 75 ms, the
+            MPC then moved it 26 cm forward); once the MPC has moved it, a later touchdown only argues with
+            that placement (``zmp+mos``, forward 0.6 m/s at 20 %: the next footstep, moved, lengthened 75 ms
+            and the walk fell after 4.67 s; not lengthened, it completes; README, push protocol, session 11).
     """
 
-    enabled: bool = False
-    dcm_reference: str = "plan"
+    enabled: bool = True
+    dcm_reference: str = "gait_offset"
     candidates_s: tuple[float, ...] = (-0.1, 0.0, 0.1)
     min_double_support_s: float = 0.05
     min_remaining_s: float = 0.1
     min_free_s: float = 0.02
     min_gain_m: float = 0.05
     max_extra_foot_speed_mps: float = 1.0
-    min_time_to_touchdown_s: float = 0.0
+    min_time_to_touchdown_s: float = 0.1
+    later_within_m: float | None = 0.05
 
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
@@ -126,6 +143,13 @@ class StepTimingConfig:
         check_positive("min_gain_m", self.min_gain_m, allow_zero=True)
         check_positive("max_extra_foot_speed_mps", self.max_extra_foot_speed_mps)
         check_positive("min_time_to_touchdown_s", self.min_time_to_touchdown_s, allow_zero=True)
+        if self.later_within_m is not None:
+            check_positive("later_within_m", self.later_within_m, allow_zero=True)
+
+    def earlier_only(self) -> StepTimingConfig:
+        """This config without its later candidates (> 0 s)."""
+        earlier = tuple(c for c in self.candidates_s if c <= 0.0) or (0.0,)
+        return dataclasses.replace(self, candidates_s=earlier)
 
 
 @dataclass(frozen=True)
@@ -241,6 +265,12 @@ class StepTiming:
         omega = float(sample.omega0_rps[0])
         com, com_vel = walk.measured_com(state)
         xcom_plan = sample.xcom_w[0]
+        ref_steps = (commanded if commanded is not None else walk.parts.plan).footsteps
+        if cfg.later_within_m is not None and (
+                i >= len(ref_steps)
+                or np.linalg.norm(fs.position_w[:2] - ref_steps[i].position_w[:2]) > cfg.later_within_m):
+            # the MPC has answered the push with this footstep: a later touchdown would only argue with it
+            cfg = cfg.earlier_only()
         if cfg.dcm_reference == "gait_offset":
             xcom_plan = gait_offset_xcom(commanded if commanded is not None else walk.parts.plan, i, fs,
                                          stance.position_w[:2], omega, t_s, n_steps=len(steps))
