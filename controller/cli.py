@@ -139,8 +139,8 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
                         "reference at rest there (StepAdaptationConfig.recovery_in_place; default: on)")
     w.add_argument("--travel-clearance", type=float, default=None, metavar="M",
                    help="with --step-adaptation: lift a retargeted swing by up to M metres while it still "
-                        "has far to travel sideways (StepAdaptationConfig.travel_clearance_m; default: 0, "
-                        "off)")
+                        "has far to travel sideways (StepAdaptationConfig.travel_clearance_m; default: 0.02; "
+                        "0: off)")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")

@@ -9,10 +9,14 @@ outside the support shrunk by the margin.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
+from lip_gait import LipGait
 
-from controller.mpc import StepAdaptation
+from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
+from controller.mpc.model import lip_flow
 from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into
 from reference import StepLimits
 from reference.errors import InvalidParameterError
@@ -20,6 +24,11 @@ from reference.errors import InvalidParameterError
 HALF_LENGTH_M, HALF_WIDTH_M, MARGIN_M = 0.105, 0.065, 0.01
 #: the relaxation a row has before the scope (from the reference, mos_from_reference) [m]
 RELAX_M = 0.02
+#: the closed-loop LIP of the push detector's test (as ``tests/test_mpc_step_numbers.py``'s)
+GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
+ADAPT = StepAdaptation(limits=StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
+                                         max_width_m=0.45), w_footstep=100.0)
+PERIOD_S = 0.01
 
 
 def _scope(xi_w: tuple[float, float], moving: dict[tuple[int, int], float], *,
@@ -85,6 +94,59 @@ def test_the_support_moves_with_its_footstep_and_an_off_test_is_left_alone() -> 
 
 def test_the_scope_is_checked() -> None:
     limits = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
-    assert StepAdaptation(limits=limits).mos_tests == "all"
+    assert StepAdaptation(limits=limits).mos_tests == "capture_when_pushed"
     with pytest.raises(InvalidParameterError, match="mos_tests"):
         StepAdaptation(limits=limits, mos_tests="near")
+
+
+def _closed_loop_lip(adapt: StepAdaptation, kick_mps: tuple[float, float], kick_at_s: float = 2.2,
+                     n_solves: int = 80) -> tuple[Mpc, list[tuple[float, float, bool]]]:
+    """A step-adapting MPC closing the loop on its own LIP (``tests/lip_gait.LipGait``, 10 ms periods, the
+    first ZMP of each solve held), the CoM velocity kicked by ``kick_mps`` at ``kick_at_s``: per solve
+    (t [s], ``StepNumbers.xcom_rate_mps`` [m/s], ``StepNumbers.pushed``)."""
+    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
+    s0 = GAIT.sample(1.7)
+    pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
+    moved: dict[int, np.ndarray] = {}
+    out = []
+    for j in range(n_solves):
+        t = 1.7 + j * PERIOD_S
+        if abs(t - kick_at_s) < 1e-9:
+            vel = vel + np.asarray(kick_mps)
+        ref = GAIT.mpc_reference(t, mpc.config.problem, moved)
+        sol = mpc.solve(pos, vel, ref)
+        assert not sol.fallback, sol.status
+        out.append((t, mpc._steps.xcom_rate_mps, mpc._steps.pushed))
+        moved.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+    return mpc, out
+
+
+def test_the_push_detector_sees_a_kick_and_not_its_own_lip() -> None:
+    """``mos_tests = "capture_when_pushed"`` on the MPC's own LIP: without a kick the measured XCoM is the
+    previous solve's exact prediction, the departure rate is 0 to round-off (< 1e-9 m/s) and the gate never
+    opens; a 0.3 m/s sideways kick at 2.2 s moves the XCoM by dv / omega off the prediction in one 10 ms
+    period, which the 50 ms window averages to (dv / omega) / 0.05 s [m/s] at the kick's solve (to 1e-9: the
+    window holds the kick's period and four exact ones), above the 0.6 m/s threshold: the gate opens
+    there and stays open (latched: the detector stops); ``Mpc.reset`` re-arms it."""
+    adapt = dataclasses.replace(ADAPT, mos_tests="capture_when_pushed")
+    _, quiet = _closed_loop_lip(adapt, (0.0, 0.0), n_solves=60)
+    assert max(r for _, r, _ in quiet) < 1e-9
+    assert not any(p for *_, p in quiet)
+    kick = 0.3
+    mpc, kicked = _closed_loop_lip(adapt, (0.0, kick))
+    omega = np.sqrt(GAIT.gravity_mps2 / GAIT.com_height_m)
+    i = next(j for j, (t, *_) in enumerate(kicked) if abs(t - 2.2) < 1e-9)
+    assert kicked[i][1] == pytest.approx(kick / omega / adapt.push_window_s, abs=1e-9)
+    assert not any(p for *_, p in kicked[:i]) and all(p for *_, p in kicked[i:])
+    assert kicked[-1][1] == kicked[i][1]  # latched: the detector no longer runs
+    mpc.reset()
+    assert not mpc._steps.pushed
+
+
+def test_the_push_detector_is_checked() -> None:
+    limits = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
+    for name in ("push_xcom_rate_mps", "push_window_s"):
+        for bad in (0.0, -1.0, float("nan")):
+            with pytest.raises(InvalidParameterError, match=name):
+                StepAdaptation(limits=limits, **{name: bad})

@@ -29,7 +29,8 @@ from reference import StepLimits
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 ADAPT = StepAdaptation(limits=StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
-                                         max_width_m=0.45), w_footstep=100.0)
+                                         max_width_m=0.45), w_footstep=100.0,
+                       mos_tests="all")  # the formulas below are every test's (no capture scope)
 PERIOD_S = 0.01
 TOL_M = 1e-12
 ROWS = diamond_distances().map(2 * 16 + 1)

@@ -83,10 +83,10 @@ def test_an_adapted_swing_is_retargeted_and_spliced(walk):
 
 
 def test_the_travel_clearance_switch_lifts_the_retargeted_swing(walk):
-    """``travel_clearance_m`` (off by default, CLI ``--travel-clearance``) reaches the retargeted swing: a
+    """``travel_clearance_m`` (0.02 m by default, CLI ``--travel-clearance``) reaches the retargeted swing: a
     late 0.2 m sideways move at 75 % of the swing is lifted (at most by the 2 cm asked), the same
     horizontal path, and lands on the target; off, the swing is the plain retarget to the bit."""
-    assert StepAdaptationConfig().travel_clearance_m == 0.0
+    assert StepAdaptationConfig().travel_clearance_m == 0.02
     parser = build_parser()
     on, _ = config_from_args(parser.parse_args(["walk", "--step-adaptation", "--travel-clearance", "0.02"]))
     assert on.adaptation.travel_clearance_m == 0.02

@@ -59,7 +59,7 @@ __all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "MOS_TEST_SCOPES",
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
 
 #: ``StepAdaptation.mos_tests``' values.
-MOS_TEST_SCOPES = ("all", "capture")
+MOS_TEST_SCOPES = ("all", "capture", "capture_when_pushed")
 
 #: ``StepAdaptation.double_support_region``'s values.
 DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
@@ -160,10 +160,10 @@ class StepAdaptation:
             re-planner's move of a later footstep out to the 1 cm gap (``MIN_STANCE_CLEARANCE_M``) and the
             lengthening of a walk by recovery steps (both after the re-plan). False (default): no such rows
             (the QP as before, to the bit).
-        mos_tests: which eq. 9 tests (a knot's XCoM against its CoP pair) keep their rows. "all" (default):
-            every one (``mos_feasibility`` aside). "capture": only the tests that describe the capture
-            decision of this solve, the others switched off like "drop" (``step_kernels.capture_scope_into``,
-            counted in ``StepNumbers.mos_scoped_tests``): (1) the pair must be the stance CoP (fixed) and the
+        mos_tests: which eq. 9 tests (a knot's XCoM against its CoP pair) keep their rows. "all": every
+            one (``mos_feasibility`` aside). "capture": only the tests that describe the capture decision
+            of this solve, the others switched off like "drop" (``step_kernels.capture_scope_into``, counted
+            in ``StepNumbers.mos_scoped_tests``): (1) the pair must be the stance CoP (fixed) and the
             touchdown of the first free footstep, eq. 9's own pair, or a pair with no variable at all; a
             pair whose stance is itself a footstep not yet landed (the single support on the step being
             placed, its double support, and the footsteps that move rigidly with the last variable) is
@@ -175,9 +175,24 @@ class StepAdaptation:
             push protocol, "eq. 9 tests that describe a capture"): after a 0.6 m/s backward push at ss45,
             with "all", 399 of the 599 active eq. 9 tests on moving pairs in 2.6-3.3 s are pairs with a
             variable stance, and they move the step being placed 51 cm behind the stance (5 cm per solve),
-            the XCoM rolled back with it, and the robot falls walking backward; at issue 12's 16 target
-            cells ``zmp+mos`` adapted survives 13 against 12 and backward ss45 and ds (``zmp`` survives
-            them), but it lowers the undisturbed walks' single-support MoS by 0.4-2.3 cm, so it is off.
+            the XCoM rolled back with it, and the robot falls walking backward; "capture" saves backward
+            ss45 and ds, but in undisturbed walks, where every test is a margin of the planned gait, it
+            lowers the single-support MoS by 0.4-2.3 cm. "capture_when_pushed" (default, session 11): "all"
+            until the first solve at which the measured XCoM (c + c_dot / omega) left the previous solves'
+            predictions faster than ``push_xcom_rate_mps`` over the last ``push_window_s`` (an external
+            force: ``step_numbers._xcom_innovation``), "capture" from then on for the rest of the MPC's
+            life (``Mpc.reset`` re-arms it): after a push the planned pairs beyond the next touchdown are no
+            longer where the walk goes and the solve is the capture decision, while an undisturbed walk
+            keeps every eq. 9 test as "all" does. Measured on Talos (README, push protocol, "eq. 9 tests
+            once pushed"): ``zmp+mos`` adapted survives all 16 of issue 12's target cells, the undisturbed
+            walk matrix keeps its single-support MoS.
+        push_xcom_rate_mps: the XCoM departure rate that "capture_when_pushed" takes for a push [m/s],
+            |sum of (measured - predicted XCoM) over the window| / window. An external force F gives F / (m
+            omega): a 0.1 s push of 0.3 m/s on Talos (omega 3.3 1/s) 0.9 m/s. Default 0.6: undisturbed
+            Talos walks with adaptation stay below it (max 0.21 / 0.44 / 0.74 / 0.61 / 0.42 m/s at 0.2 /
+            0.4 / 0.6 m/s, turning, side-stepping, 20 steps; the maxima at the final stop or, at 0.6 m/s,
+            once; the walk matrix's numbers are unchanged).
+        push_window_s: the window of that rate [s] (the innovations of the solves within it summed).
     """
 
     limits: StepLimits
@@ -191,7 +206,9 @@ class StepAdaptation:
     double_support_region: str = "midpoint"
     x_row_floor: str = "sole"
     fade_reach: bool = False
-    mos_tests: str = "all"
+    mos_tests: str = "capture_when_pushed"
+    push_xcom_rate_mps: float = 0.6
+    push_window_s: float = 0.05
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -207,6 +224,8 @@ class StepAdaptation:
         if self.mos_feasibility not in MOS_FEASIBILITY_MODES:
             raise InvalidParameterError("mos_feasibility", self.mos_feasibility,
                                         f"one of {MOS_FEASIBILITY_MODES}")
+        check_positive("push_xcom_rate_mps", self.push_xcom_rate_mps)
+        check_positive("push_window_s", self.push_window_s)
         if self.mos_tests not in MOS_TEST_SCOPES:
             raise InvalidParameterError("mos_tests", self.mos_tests, f"one of {MOS_TEST_SCOPES}")
         if self.x_row_floor not in X_ROW_FLOORS:

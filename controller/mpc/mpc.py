@@ -101,6 +101,8 @@ class Mpc:
         self._prev = None
         self._prev_solution = None
         self.backend.reset()
+        if self._steps is not None:
+            self._steps.reset()
 
     # ------------------------------------------------------------------ parameters
     def _pack(self, pos: np.ndarray, vel: np.ndarray, ref: MpcReference, omega: np.ndarray,

@@ -11,6 +11,7 @@ re-linearised every control period.
 from __future__ import annotations
 
 import dataclasses
+from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -54,6 +55,20 @@ FADE_CLIP_ROUNDS = 8
 
 #: ``StepAdaptation.mos_feasibility`` as ``step_kernels.expansion_into``'s mode (-1: no search).
 _FEASIBILITY_MODE = {"off": -1, "report": 0, "relax": 1, "drop": 2}
+
+
+def _xcom_innovation(x0: np.ndarray, omega_rps: float, t_s: float,
+                     prev: MpcSolution | None) -> tuple[float, np.ndarray]:
+    """(t - t_prev [s], xi_m - xi_p (2,) [m]): the measured XCoM xi_m = c + c_dot / omega (``x0`` = (c_x,
+    c_y, v_x, v_y) at ``t_s``) less the XCoM the previous solve predicted for now (its exact LIP flow from its
+    own measurement, ``MpcSolution.com_reference_at``); (0, 0) without one. An external force F moves the
+    XCoM away from the prediction at F / (m omega) (the XCoM's velocity is the CoM's acceleration / omega
+    plus its velocity)."""
+    if prev is None or t_s <= float(prev.t_s[0]):
+        return 0.0, np.zeros(2)
+    pred = prev.com_reference_at(t_s)
+    xi_p = pred.pos_w[:2] + pred.vel_w[:2] / omega_rps
+    return t_s - float(prev.t_s[0]), np.array([x0[0] + x0[2] / omega_rps, x0[1] + x0[3] / omega_rps]) - xi_p
 
 
 class StepNumbers:
@@ -103,6 +118,27 @@ class StepNumbers:
         #: the number of eq. 9 tests of the last packed QP that ``StepAdaptation.mos_tests = "capture"``
         #: switched off (not capture tests; ``step_kernels.capture_scope_into``), 0 with "all"
         self.mos_scoped_tests = 0
+        #: how fast the measured XCoM left the previous solves' predictions [m/s] (the last packed
+        #: measurement's :func:`_xcom_innovation` summed over ``push_window_s``), and whether
+        #: ``StepAdaptation.mos_tests = "capture_when_pushed"`` has seen it above ``push_xcom_rate_mps``
+        self.xcom_rate_mps, self.pushed = 0.0, False
+        self._innovations: deque[tuple[float, np.ndarray]] = deque()
+
+    def reset(self) -> None:
+        """Re-arm ``StepAdaptation.mos_tests = "capture_when_pushed"`` (a new walk)."""
+        self.pushed = False
+        self._innovations.clear()
+
+    def _push_rate(self, x0: np.ndarray, omega_rps: float, t_s: float, prev: MpcSolution | None) -> float:
+        """``xcom_rate_mps`` of this measurement: its :func:`_xcom_innovation` and those of the solves
+        before it within ``push_window_s``, summed, over the time they span [m/s]."""
+        self._innovations.append(_xcom_innovation(x0, omega_rps, t_s, prev))
+        window_s = sum(dt for dt, _ in self._innovations)
+        while window_s > self.adaptation.push_window_s + 1e-9:
+            window_s -= self._innovations.popleft()[0]
+        d_xi = sum((d for _, d in self._innovations), np.zeros(2))
+        self.xcom_rate_mps = float(np.hypot(*d_xi)) / window_s if window_s > 0.0 else 0.0
+        return self.xcom_rate_mps
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -152,9 +188,13 @@ class StepNumbers:
         # footsteps about the expansion point, the rows of the infeasible ones relaxed by it / switched off);
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
         # about it, the double-support regions about its trust region and the nominal support polygons
+        ad = self.adaptation
+        if ad.mos_tests == "capture_when_pushed" and not self.pushed:  # the push detector (latched)
+            self.pushed = self._push_rate(p[slices["x0"]], float(omega[0]), float(ref.t_s[0]),
+                                          prev) > ad.push_xcom_rate_mps
+        capture = ad.mos_tests == "capture" or (ad.mos_tests == "capture_when_pushed" and self.pushed)
         sup_a, sup_b = self._nominal_support
         feasibility = _FEASIBILITY_MODE[self.adaptation.mos_feasibility] if cfg.has_mos else -1
-        ad = self.adaptation
         if ad.fade_reach:  # f_lin toward the fade rows too, which are relaxed to it where it cannot meet them
             fade_clip_into(lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, lay.fade_a, lay.fade_b,
                            lay.fade_fixed, lay.fade_w, f_lin, FADE_CLIP_ROUNDS)
@@ -167,7 +207,7 @@ class StepNumbers:
             self._bound, self.least_violation, self.steer, f_lin, bos_lin, sup_a, sup_b,
             ad.double_support_region == "midpoint", lay.double_support,
             np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m, 0.5 * fs.sole_length_m,
-            0.5 * fs.sole_width_m, lay.support_w, ad.mos_tests == "capture" and cfg.has_mos)
+            0.5 * fs.sole_width_m, lay.support_w, capture and cfg.has_mos)
         self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:

@@ -122,8 +122,10 @@ class StepAdaptationConfig:
             being pulled back by the CoM offset (README, push section, failure (b)). On by default.
         travel_clearance_m: a retargeted swing's extra height for the horizontal distance it still has
             to travel [m] (:func:`reference.retarget_swing` ``travel_clearance_m``: h (1 - exp(-|d|^2 /
-            s^2)), s = ``travel_scale_m``); 0 (default): none, the retargeted swing keeps only the plan's
-            clearance profile, which is below 1.3 cm over the last 20 % of the swing.
+            s^2)), s = ``travel_scale_m``); 0: none, the retargeted swing keeps only the plan's clearance
+            profile, which is below 1.3 cm over the last 20 % of the swing. Default 0.02 (session 11):
+            with it the late outward push (ss70) lands its pushed step instead of sweeping the floor, and
+            undisturbed walks keep their numbers (README, push protocol).
         travel_scale_m: its distance scale s [m] (> 0).
     """
 
@@ -137,7 +139,7 @@ class StepAdaptationConfig:
     max_recovery_steps: int = 4
     max_return_per_step_m: float = 0.1
     recovery_in_place: bool = True
-    travel_clearance_m: float = 0.0
+    travel_clearance_m: float = 0.02
     travel_scale_m: float = 0.1
 
     def __post_init__(self) -> None:
