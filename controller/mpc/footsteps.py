@@ -189,9 +189,10 @@ class StepAdaptation:
         push_xcom_rate_mps: the XCoM departure rate that "capture_when_pushed" takes for a push [m/s],
             |sum of (measured - predicted XCoM) over the window| / window. An external force F gives F / (m
             omega): a 0.1 s push of 0.3 m/s on Talos (omega 3.3 1/s) 0.9 m/s. Default 0.6: undisturbed
-            Talos walks with adaptation stay below it (max 0.21 / 0.44 / 0.74 / 0.61 / 0.42 m/s at 0.2 /
-            0.4 / 0.6 m/s, turning, side-stepping, 20 steps; the maxima at the final stop or, at 0.6 m/s,
-            once; the walk matrix's numbers are unchanged).
+            Talos walks with adaptation (20 steps) peak at 0.21 / 0.44 / 0.51 m/s at 0.2 / 0.4 m/s and
+            side-stepping; the 0.6 m/s walk reaches 0.63 m/s once, late in the walk (9.96 s), and the turning
+            walk 0.61 m/s in its final stop, so those two switch to "capture" there (their walk-matrix
+            numbers are those of "all" to the printed 0.1 cm / 0.1 mm; README, push protocol).
         push_window_s: the window of that rate [s] (the innovations of the solves within it summed).
     """
 

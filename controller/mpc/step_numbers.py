@@ -11,6 +11,7 @@ re-linearised every control period.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections import deque
 from collections.abc import Callable
 
@@ -57,18 +58,22 @@ FADE_CLIP_ROUNDS = 8
 _FEASIBILITY_MODE = {"off": -1, "report": 0, "relax": 1, "drop": 2}
 
 
-def _xcom_innovation(x0: np.ndarray, omega_rps: float, t_s: float,
-                     prev: MpcSolution | None) -> tuple[float, np.ndarray]:
-    """(t - t_prev [s], xi_m - xi_p (2,) [m]): the measured XCoM xi_m = c + c_dot / omega (``x0`` = (c_x,
-    c_y, v_x, v_y) at ``t_s``) less the XCoM the previous solve predicted for now (its exact LIP flow from its
-    own measurement, ``MpcSolution.com_reference_at``); (0, 0) without one. An external force F moves the
-    XCoM away from the prediction at F / (m omega) (the XCoM's velocity is the CoM's acceleration / omega
-    plus its velocity)."""
+def _xcom_innovation(x0: np.ndarray, t_s: float, prev: MpcSolution | None) -> tuple[float, float, float]:
+    """(t - t_prev [s], xi_m - xi_p (x, y) [m]): the measured XCoM xi_m = c + c_dot / omega (``x0`` = (c_x,
+    c_y, v_x, v_y) at ``t_s``) less the XCoM the previous solve predicted for now: its exact LIP flow from its
+    knot k at or before ``t_s``, xi_p = z_k + (xi_k - z_k) e^{omega_k (t - t_k)} (the XCoM's own first-order
+    flow under the knot's ZMP z_k; ``omega_k`` for both); (0, 0, 0) without one. An external force F moves
+    the XCoM away from the prediction at F / (m omega) (the XCoM's velocity is the CoM's acceleration /
+    omega plus its velocity)."""
     if prev is None or t_s <= float(prev.t_s[0]):
-        return 0.0, np.zeros(2)
-    pred = prev.com_reference_at(t_s)
-    xi_p = pred.pos_w[:2] + pred.vel_w[:2] / omega_rps
-    return t_s - float(prev.t_s[0]), np.array([x0[0] + x0[2] / omega_rps, x0[1] + x0[3] / omega_rps]) - xi_p
+        return 0.0, 0.0, 0.0
+    k = min(int(np.searchsorted(prev.t_s, t_s, side="right")) - 1, prev.zmp.shape[0] - 1)
+    w = float(prev.omega_rps[k])
+    grow = math.exp(w * (t_s - float(prev.t_s[k])))
+    c, v, z = prev.com_pos[k], prev.com_vel[k], prev.zmp[k]
+    d_x = x0[0] + x0[2] / w - (z[0] + (c[0] + v[0] / w - z[0]) * grow)
+    d_y = x0[1] + x0[3] / w - (z[1] + (c[1] + v[1] / w - z[1]) * grow)
+    return t_s - float(prev.t_s[0]), float(d_x), float(d_y)
 
 
 class StepNumbers:
@@ -122,22 +127,22 @@ class StepNumbers:
         #: measurement's :func:`_xcom_innovation` summed over ``push_window_s``), and whether
         #: ``StepAdaptation.mos_tests = "capture_when_pushed"`` has seen it above ``push_xcom_rate_mps``
         self.xcom_rate_mps, self.pushed = 0.0, False
-        self._innovations: deque[tuple[float, np.ndarray]] = deque()
+        self._innovations: deque[tuple[float, float, float]] = deque()
 
     def reset(self) -> None:
         """Re-arm ``StepAdaptation.mos_tests = "capture_when_pushed"`` (a new walk)."""
         self.pushed = False
         self._innovations.clear()
 
-    def _push_rate(self, x0: np.ndarray, omega_rps: float, t_s: float, prev: MpcSolution | None) -> float:
+    def _push_rate(self, x0: np.ndarray, t_s: float, prev: MpcSolution | None) -> float:
         """``xcom_rate_mps`` of this measurement: its :func:`_xcom_innovation` and those of the solves
         before it within ``push_window_s``, summed, over the time they span [m/s]."""
-        self._innovations.append(_xcom_innovation(x0, omega_rps, t_s, prev))
-        window_s = sum(dt for dt, _ in self._innovations)
+        self._innovations.append(_xcom_innovation(x0, t_s, prev))
+        window_s = sum(e[0] for e in self._innovations)
         while window_s > self.adaptation.push_window_s + 1e-9:
             window_s -= self._innovations.popleft()[0]
-        d_xi = sum((d for _, d in self._innovations), np.zeros(2))
-        self.xcom_rate_mps = float(np.hypot(*d_xi)) / window_s if window_s > 0.0 else 0.0
+        d_x, d_y = sum(e[1] for e in self._innovations), sum(e[2] for e in self._innovations)
+        self.xcom_rate_mps = math.hypot(d_x, d_y) / window_s if window_s > 0.0 else 0.0
         return self.xcom_rate_mps
 
     def check(self, ref: MpcReference) -> None:
@@ -190,8 +195,7 @@ class StepNumbers:
         # about it, the double-support regions about its trust region and the nominal support polygons
         ad = self.adaptation
         if ad.mos_tests == "capture_when_pushed" and not self.pushed:  # the push detector (latched)
-            self.pushed = self._push_rate(p[slices["x0"]], float(omega[0]), float(ref.t_s[0]),
-                                          prev) > ad.push_xcom_rate_mps
+            self.pushed = self._push_rate(p[slices["x0"]], float(ref.t_s[0]), prev) > ad.push_xcom_rate_mps
         capture = ad.mos_tests == "capture" or (ad.mos_tests == "capture_when_pushed" and self.pushed)
         sup_a, sup_b = self._nominal_support
         feasibility = _FEASIBILITY_MODE[self.adaptation.mos_feasibility] if cfg.has_mos else -1
