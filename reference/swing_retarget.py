@@ -13,7 +13,8 @@ in the air, :func:`retarget_swing` plans the remaining motion from the foot's st
   plan's own swing state with unchanged timing, e = 0 and the height profile, hence the clearance, is the
   plan's exactly; otherwise the correction fades out by touchdown, where z = z_td with zero velocity and
   acceleration;
-- optionally (``travel_clearance_m`` h_t > 0; off by default) a travel clearance on top,
+- optionally (``travel_clearance_m`` h_t > 0; 0 here, 0.02 m in the walk's
+  ``StepAdaptationConfig.travel_clearance_m``) a travel clearance on top,
   z_t = r(sigma) (1 - z_c / H) h_t (1 - exp(-|d|^2 / s_t^2)), d the horizontal distance still to travel,
   r the quintic smoothstep from the switch (r = r' = r'' = 0: C2 there) to the touchdown and 1 - z_c / H
   the part of the profile's peak H it is below: a footstep moved late in the swing, where the plan's
