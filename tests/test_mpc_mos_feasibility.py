@@ -13,7 +13,12 @@ import pytest
 
 from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
-from controller.mpc.step_kernels import diamond_rows_into, least_violations_into
+from controller.mpc.step_kernels import (
+    INACTIVE_ROW_M,
+    diamond_rows_into,
+    feasibility_into,
+    least_violations_into,
+)
 from controller.mpc.step_numbers import FEASIBILITY_GRID, FEASIBILITY_REFINE
 from reference import StepLimits
 from reference.errors import InvalidParameterError
@@ -75,6 +80,28 @@ def test_an_xcom_beyond_the_stance_foot_needs_a_crossing_step_and_is_relaxed() -
     assert v_star >= hand - 1e-12  # an upper bound of the minimum: a reachable touchdown's violation
     for touchdown in [(x, y) for x in np.linspace(-0.2, 0.4, 13) for y in np.linspace(0.1, 0.45, 8)]:
         assert _violation(xi, touchdown) >= hand - 1e-12  # no reachable touchdown does better
+
+
+@pytest.mark.parametrize("mode", [1, 2])  # "relax", "drop"
+def test_a_least_violation_within_the_tolerance_keeps_the_rows(mode: int) -> None:
+    """``StepAdaptation.mos_feasibility_tolerance_m``: the crossing-step case above (v* = 1.79 cm) against
+    a tolerance of 2 cm keeps its rows as they are (the ZMP is left to correct it); against 1 cm (and 0)
+    "relax" relaxes every row by v*, "drop" switches them off; v* is reported either way."""
+    xi_lin = np.array([[0.0, 0.0], [0.0, -0.15]])
+    cop_fixed, cop_w = np.zeros((2, 2, 2)), np.zeros((2, 2, 1))
+    cop_w[1, 1, 0] = 1.0
+    limit_a = np.array([[[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]])
+    limit_b = np.array([[FORWARD_M, BACKWARD_M, MAX_WIDTH_M, -MIN_WIDTH_M]])
+    hand = 0.1 / np.sqrt(31.25)
+    for tol, kept in ((0.02, True), (0.01, False), (0.0, False)):
+        relax, bound, least = np.zeros((1, 1, 4)), np.zeros((1, 1, 4)), np.zeros((1, 1))
+        n, worst = feasibility_into(xi_lin, cop_fixed, cop_w, np.array([[0.3, 0.2]]), np.zeros((1, 2)),
+                                    np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, MIN_COP_DISTANCE_M, 0.0,
+                                    mode, FEASIBILITY_GRID, FEASIBILITY_REFINE, relax, bound, least, tol)
+        assert (n, worst) == (1, pytest.approx(hand, abs=2e-5))
+        want = 0.0 if kept else (worst if mode == 1 else INACTIVE_ROW_M)
+        np.testing.assert_allclose(relax[0, 0], want, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(bound[0, 0], -want, rtol=0, atol=1e-15)
 
 
 def test_a_pair_that_moves_with_no_footstep_keeps_its_rows() -> None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 
 import casadi as ca
 import numpy as np
@@ -24,8 +25,9 @@ from controller.mpc.diagnosis import halfplane_margin
 from controller.mpc.footsteps import clip_to_limits
 from controller.mpc.model import lip_flow, lip_rollout, project_into_polygons
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M, diamond_distances, diamond_linearisation
-from controller.mpc.step_kernels import INACTIVE_ROW_M, diamond_linearisations_into
+from controller.mpc.step_kernels import INACTIVE_ROW_M, diamond_linearisations_into, relaxation_into
 from reference import StepLimits
+from reference.errors import InvalidParameterError
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
 ADAPT = StepAdaptation(limits=StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
@@ -234,8 +236,13 @@ def _check_solve(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, prev: MpcSolut
     g_ref = np.asarray(ROWS(np.vstack([xi_ref, xi_ref[1:]]).T, cops_nom[knots, 0].T, cops_nom[knots, 1].T,
                             GAIT.bos_a_m, GAIT.bos_e_m)).T
     relax = np.maximum(np.stack((g_ref[1 : k + 1], g_ref[k + 1 :]), axis=1) + p[sl["margin"]][0], 0.0)
+    # a test against a single-support BoS (knot k - jj) relaxed by at most the cap (no push detection here)
+    adapt = cfg.step_adaptation
+    single = ~np.stack((lay.double_support[1 : k + 1], lay.double_support[:k]), axis=1)
+    cap = math.inf if adapt.single_support_relax_max_m is None else adapt.single_support_relax_max_m
+    relax = np.where(single[:, :, None], np.minimum(relax, cap), relax)
     least = mpc._steps.least_violation
-    relax += np.where(least > 0.0, INACTIVE_ROW_M, 0.0)[:, :, None]
+    relax += np.where(least > adapt.mos_feasibility_tolerance_m, INACTIVE_ROW_M, 0.0)[:, :, None]
     np.testing.assert_allclose(p[sl["mos_relax"]].reshape(k, 2, 4), relax, rtol=0, atol=TOL_M)
     assert sol.mos_infeasible_tests == np.count_nonzero(least)
     assert sol.mos_least_violation_m == least.max(initial=0.0)
@@ -246,9 +253,14 @@ def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps:
     """150 closed-loop solves each (the kick at 2.2 s mid stance moves the footsteps by decimetres and
     projects ZMPs): every packed and reported number equals its formula to 1e-12 m. The kicked run holds
     the axis of the pairs whose XCoM is outside (``StepAdaptation.steer_depth_m`` = 1 cm), so that both
-    expansions are checked; it exercises the held axis (some weights below 1)."""
-    depth = None if kick_mps == (0.0, 0.0) else 0.01
-    adapt = dataclasses.replace(ADAPT, steer_depth_m=depth)
+    expansions are checked; it exercises the held axis (some weights below 1). It also caps the single-support
+    tests' relaxation at 0 and takes v* <= 5 mm as feasible (``single_support_relax_max_m``,
+    ``mos_feasibility_tolerance_m``)."""
+    kicked = kick_mps != (0.0, 0.0)
+    depth = 0.01 if kicked else None
+    adapt = dataclasses.replace(ADAPT, steer_depth_m=depth,
+                                mos_feasibility_tolerance_m=0.005 if kicked else 0.0,
+                                single_support_relax_max_m=0.0 if kicked else None)
     mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
     held = 0
     s0 = GAIT.sample(1.7)
@@ -270,7 +282,7 @@ def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps:
         moved.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
         prev = sol
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
-    if kick_mps != (0.0, 0.0):  # the recorded solves did exercise the projection and the moving footsteps
+    if kicked:  # the recorded solves did exercise the projection and the moving footsteps
         assert projected > 0 and max_move > 0.1 and held > 0
     else:
         assert held == 0
@@ -298,3 +310,52 @@ def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
         sol = mpc.solve(ref.com_pos_w[0] + 0.002, ref.com_vel_w[0], ref)
         assert not sol.fallback, sol.status  # solved: every kernel of a solve ran
     assert [list(kernel.signatures) for kernel in kernels] == built
+
+
+def test_single_support_rows_are_relaxed_by_at_most_the_cap() -> None:
+    """``StepAdaptation.single_support_relax_max_m``: with ``mos_from_reference`` each eq. 9 row is relaxed
+    by what the reference's XCoM misses the BoS shrunk by the margin, max(g + margin, 0) with g CasADi's
+    exact rows (``step_bos.diamond_distances``); a test against a single-support BoS (its knot not in
+    ``double_support``) is relaxed by at most the cap, so its rows still ask MoS >= margin - cap, while
+    a double-support test keeps the full relaxation. Two knots: a Talos-sized single-support pair (stance
+    CoP, touchdown 0.25 m ahead) and a double-support one, the reference's XCoM 4 cm beyond the touchdown's
+    tip (the worst row g = 1.0 cm, its closed form; relaxed 2.0 cm uncapped), tested against both
+    (intersample)."""
+    a_m, e_m, margin = 0.0525, 0.0525, 0.01
+    c1, c2 = np.array([0.0, 0.085]), np.array([0.25, -0.085])
+    u = (c2 - c1) / np.linalg.norm(c2 - c1)
+    xi = c2 + (e_m + 0.04) * u
+    omega = np.full(3, 3.3)
+    com_pos, com_vel = np.tile(xi, (3, 1)), np.zeros((3, 2))  # at rest: the XCoM is the CoM
+    cop_fixed = np.array([[c1, c2]] * 3)
+    g = np.asarray(diamond_distances()(xi, c1, c2, a_m, e_m)).ravel()
+    uncapped = np.maximum(g + margin, 0.0)
+    half_length = 0.5 * np.linalg.norm(c2 - c1) + e_m  # the edge's distance: 4 cm times sin(half tip angle)
+    assert g.max() == pytest.approx(0.04 * a_m / math.hypot(a_m, half_length), abs=1e-12)
+    for ds_knots in ([True, False, True], [False, True, False]):
+        double_support = np.array(ds_knots)
+        for cap in (math.inf, 0.005, 0.0):
+            assert cap == math.inf or uncapped.max() > cap + 0.01  # the XCoM is well outside: the cap binds
+            relax, bound = np.empty((2, 2, 4)), np.empty((2, 2, 4))
+            relaxation_into(com_pos, com_vel, omega, cop_fixed, np.zeros((3, 2, 1)), np.zeros((1, 2)), a_m,
+                            e_m, MIN_COP_DISTANCE_M, margin, True, relax, bound, double_support, cap)
+            for k in range(2):
+                for jj in range(2):
+                    want = uncapped if double_support[k + 1 - jj] else np.minimum(uncapped, cap)
+                    np.testing.assert_allclose(relax[k, jj], want, rtol=0, atol=1e-12)
+                    np.testing.assert_allclose(bound[k, jj], margin - want, rtol=0, atol=1e-12)
+                    if not double_support[k + 1 - jj] and cap < math.inf:
+                        assert (g + bound[k, jj]).max() > 0.0  # the reference violates the capped rows
+                        assert bound[k, jj].min() >= margin - cap - 1e-12  # the rows ask MoS >= margin - cap
+
+
+@pytest.mark.parametrize("cap", [math.nan, math.inf, -0.01, "0", True])
+def test_single_support_relax_cap_must_be_a_finite_distance(cap: object) -> None:
+    with pytest.raises(InvalidParameterError, match="single_support_relax_max_m"):
+        dataclasses.replace(ADAPT, single_support_relax_max_m=cap)
+
+
+@pytest.mark.parametrize("tol", [math.nan, -0.001])
+def test_feasibility_tolerance_must_be_a_distance(tol: float) -> None:
+    with pytest.raises(InvalidParameterError, match="mos_feasibility_tolerance_m"):
+        dataclasses.replace(ADAPT, mos_feasibility_tolerance_m=tol)

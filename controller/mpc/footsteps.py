@@ -194,6 +194,29 @@ class StepAdaptation:
             walk 0.61 m/s in its final stop, so those two switch to "capture" there (their walk-matrix
             numbers are those of "all" to the printed 0.1 cm / 0.1 mm; README, push protocol).
         push_window_s: the window of that rate [s] (the innovations of the solves within it summed).
+        single_support_relax_max_m: with ``mos_from_reference``, the most [m] that the rows of an eq. 9
+            test against a single-support BoS (stance CoP and swing touchdown: eq. 9's own pair) are
+            relaxed by, until a push is detected (``mos_tests="capture_when_pushed"``; with "all": always,
+            with "capture": never); the double-support diamond's rows keep the full relaxation that
+            ``mos_from_reference`` is for. None (default): no cap. 0: in an undisturbed walk the XCoM is
+            kept inside the single-support BoS shrunk by the margin even where the reference's own XCoM is
+            not (side-stepping it leaves it by 0.8-1.3 cm at every other lift-off). Measured on Talos
+            (README, "Measured results", session 12): with 0 and ``mos_feasibility_tolerance_m`` 5 mm the
+            undisturbed single-support MoS is +0.5 / +0.3 / -0.9 / +0.1 / +0.1 cm (0.2 / 0.4 / 0.6 m/s,
+            turning, side-stepping; without: +0.5 / -0.0 / -1.2 / -0.1 / -1.3) and the 16 ``zmp+mos``
+            target cells hold, but the bisection's worst inward push drops from 0.30 to 0.27 m/s (below
+            issue 12's target; the pre-push XCoM moved by millimetres, 0.02 m/s is 6 mm of XCoM); a cap of
+            1 cm kept after the push as well lost two target cells (inward ds, forward ss45). Off for that.
+        mos_feasibility_tolerance_m: ``mos_feasibility`` "relax" / "drop" act only on a test whose least
+            violation v* (the XCoM held at its expansion point, only the footsteps moving) exceeds this
+            [m]; 0 (default): every test with v* > 0. A v* of a few mm is the expansion point's own error,
+            which the ZMP can still correct before the knot (an XCoM moves by (e^(omega t) - 1) times a
+            ZMP change: 0.5 cm for a 5 cm change 30 ms ahead). Measured on Talos side-stepping (README):
+            30 ms before a lift-off the lift-off test's v* was 1 mm, the test was dropped, the MPC let
+            the XCoM go and the measured MoS at the lift-off was -1.3 cm (+0.2 cm with 5 mm); over the
+            walk the single-support minimum goes from -1.3 to -1.1 cm, the other walks unchanged, the 16
+            ``zmp+mos`` target cells hold, and the bisection moves within one to two steps (inward 0.30,
+            backward 0.66 -> 0.64 m/s). Not on by default for that.
     """
 
     limits: StepLimits
@@ -210,6 +233,8 @@ class StepAdaptation:
     mos_tests: str = "capture_when_pushed"
     push_xcom_rate_mps: float = 0.6
     push_window_s: float = 0.05
+    single_support_relax_max_m: float | None = None
+    mos_feasibility_tolerance_m: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.limits, StepLimits):
@@ -227,6 +252,11 @@ class StepAdaptation:
                                         f"one of {MOS_FEASIBILITY_MODES}")
         check_positive("push_xcom_rate_mps", self.push_xcom_rate_mps)
         check_positive("push_window_s", self.push_window_s)
+        check_positive("mos_feasibility_tolerance_m", self.mos_feasibility_tolerance_m, allow_zero=True)
+        cap = self.single_support_relax_max_m
+        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, float))
+                                or not math.isfinite(cap) or cap < 0.0):
+            raise InvalidParameterError("single_support_relax_max_m", cap, "a finite number >= 0 [m] or None")
         if self.mos_tests not in MOS_TEST_SCOPES:
             raise InvalidParameterError("mos_tests", self.mos_tests, f"one of {MOS_TEST_SCOPES}")
         if self.x_row_floor not in X_ROW_FLOORS:

@@ -630,15 +630,19 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
                    f_lin: np.ndarray, bos_lin: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray,
                    midpoint: bool, double_support: np.ndarray, zmp_ref_w: np.ndarray, max_change_m: float,
                    half_length_m: float, half_width_m: float,
-                   support_w: np.ndarray, capture_scope: bool) -> tuple[int, float, int, int]:
+                   support_w: np.ndarray, capture_scope: bool,
+                   single_support_relax_max_m: float,
+                   feasibility_tolerance_m: float) -> tuple[int, float, int, int]:
     """The packing's per-solve numbers after the layout and the expansion point, in one call
     (``StepNumbers.pack``): the eq. 9 rows' relaxation relative to the reference and their bounds into
     ``relax``, ``bound`` (:func:`relaxation_into`, with ``from_reference``: the reference's
-    ``com_pos_w``, ``com_vel_w``, ``omega_rps``, footsteps at ``f_nominal``); with ``feasibility_mode`` >= 0
+    ``com_pos_w``, ``com_vel_w``, ``omega_rps``, footsteps at ``f_nominal``; a single-support test's
+    relaxation capped at ``single_support_relax_max_m``); with ``feasibility_mode`` >= 0
     (``StepAdaptation.mos_feasibility``: 0 "report", 1 "relax", 2 "drop"; -1 "off") the feasibility search
     about (``xi_lin``, ``f_lin``) and its row update (:func:`feasibility_into`, into ``least``, ``relax``,
-    ``bound``); ``f_lin`` (n_f, 2) moved into the reach limits in place (:func:`clip_into_limits`), the
-    eq. 9 expansion about (``xi_lin``, ``f_lin``) at the bounds into ``bos_lin`` and its steering weights
+    ``bound``; the tests with v* above ``feasibility_tolerance_m``); ``f_lin`` (n_f, 2) moved into the reach
+    limits in place (:func:`clip_into_limits`), the eq. 9 expansion about (``xi_lin``, ``f_lin``) at the
+    bounds into ``bos_lin`` and its steering weights
     into ``steer`` (:func:`diamond_linearisations_into`; with ``with_bos``), with ``midpoint`` the
     double-support knots' midpoint rectangles about the trust region of ``f_lin`` into the layout's
     ``sole_a``, ``sole_b``, ``support_w`` (:func:`midpoint_regions_into`) and the nominal support polygons
@@ -649,12 +653,14 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     a midpoint rectangle (0 without ``midpoint``) and how many tests ``capture_scope`` switched off (0
     without it)."""
     relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m,
-                    min_cop_distance_m, margin_m, from_reference, relax, bound)
+                    min_cop_distance_m, margin_m, from_reference, relax, bound, double_support,
+                    single_support_relax_max_m)
     n_infeasible, worst = 0, 0.0
     if feasibility_mode >= 0:
         n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,
                                                limit_a, limit_b, a_m, e_m, min_cop_distance_m, margin_m,
-                                               feasibility_mode, n_grid, n_refine, relax, bound, least)
+                                               feasibility_mode, n_grid, n_refine, relax, bound, least,
+                                               feasibility_tolerance_m)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     taken = 0
     if midpoint:
@@ -830,14 +836,16 @@ def xcom_into(states: np.ndarray, omega_rps: np.ndarray, out: np.ndarray) -> Non
 def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray,
                     cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float, e_m: float,
                     min_cop_distance_m: float, margin_m: float, from_reference: bool, relax: np.ndarray,
-                    bound: np.ndarray) -> None:
+                    bound: np.ndarray, double_support: np.ndarray, single_support_relax_max_m: float) -> None:
     """The eq. 9 rows' relaxation relative to the reference (``StepAdaptation.mos_from_reference``) into
     ``relax`` (K, n_per, 4) [m], and the rows' bounds ``bound`` = margin - relax (g_lin <= -bound):
     relax[k - 1, jj] = max(g(xi_k) + margin, 0) for knots k = 1..K against the BoS of knot k - jj, with
     xi = c + c_dot / omega the reference's own XCoM (``com_pos_w``, ``com_vel_w`` (K+1, 2), ``omega_rps``
     (K+1,)) and g the exact rows (:func:`_diamond`) of the knot's CoP pair with the footsteps at ``f_xy_w``
     (the reference's places; the pair as :func:`bos_rows_into` sums it); 0 everywhere without
-    ``from_reference``."""
+    ``from_reference``. A test against a single-support BoS (knot k - jj not in ``double_support``
+    (K+1,)) is relaxed by at most ``single_support_relax_max_m`` (the ``StepAdaptation`` field of that
+    name; inf: no cap)."""
     c1, c2, g, no_jac = np.empty(2), np.empty(2), np.empty(4), np.empty((0, 6))
     for k in range(relax.shape[0]):
         xi_x = com_pos_w[k + 1, 0] + com_vel_w[k + 1, 0] / omega_rps[k + 1]
@@ -846,8 +854,9 @@ def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.
             if from_reference:
                 _pair_cops(cop_fixed, cop_w, k + 1 - jj, f_xy_w, c1, c2)
                 _diamond(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, min_cop_distance_m, 1.0, g, no_jac)
+            cap = math.inf if double_support[k + 1 - jj] else single_support_relax_max_m
             for r in range(4):
-                relax[k, jj, r] = max(g[r] + margin_m, 0.0) if from_reference else 0.0
+                relax[k, jj, r] = min(max(g[r] + margin_m, 0.0), cap) if from_reference else 0.0
                 bound[k, jj, r] = margin_m - relax[k, jj, r]
 
 
@@ -856,12 +865,13 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
                      limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                      a_m: float, e_m: float, min_cop_distance_m: float, margin_m: float, mode: int,
                      n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
-                     least: np.ndarray) -> tuple[int, float]:
+                     least: np.ndarray, tolerance_m: float) -> tuple[int, float]:
     """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
     (:func:`clip_into_limits`), each eq. 9 test's least violation v* at the rows' bounds ``bound`` (K, n_per,
     4) into ``least`` (K, n_per) (:func:`least_violations_into`), and with ``mode`` 1 ("relax") / 2 ("drop")
-    the rows of each test with v* > 0 relaxed by v* / :data:`INACTIVE_ROW_M` in ``relax`` (K, n_per, 4),
-    their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged). Returns the number of tests
+    the rows of each test with v* > ``tolerance_m`` relaxed by v* / :data:`INACTIVE_ROW_M` in ``relax`` (K,
+    n_per, 4), their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged; a test within the
+    tolerance keeps its rows: ``StepAdaptation.mos_feasibility_tolerance_m``). Returns the number of tests
     with v* != 0 and the largest v* (0 if none)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
@@ -872,7 +882,7 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
             v = least[k, jj]
             n_infeasible += v != 0.0
             worst = max(worst, v)
-            if mode == 0:
+            if mode == 0 or v <= tolerance_m:
                 continue
             extra = v if mode == 1 else (INACTIVE_ROW_M if v > 0.0 else 0.0)
             for r in range(4):

@@ -198,6 +198,11 @@ class StepNumbers:
         if gated and not self.pushed:  # the push detector (latched; nothing to gate without eq. 9)
             self.pushed = self._push_rate(p[slices["x0"]], float(ref.t_s[0]), prev) > ad.push_xcom_rate_mps
         capture = cfg.has_mos and (ad.mos_tests == "capture" or (gated and self.pushed))
+        margin = float(p[slices["margin"]][0])
+        # the most a single-support eq. 9 test is relaxed by (StepAdaptation.single_support_relax_max_m):
+        # before a push only (after it the capture scope's rows are relaxed as the reference's miss says)
+        cap = ad.single_support_relax_max_m
+        ss_cap = math.inf if cap is None or capture else float(cap)
         sup_a, sup_b = self._nominal_support
         feasibility = _FEASIBILITY_MODE[ad.mos_feasibility] if cfg.has_mos else -1
         if ad.fade_reach:  # f_lin toward the fade rows too, which are relaxed to it where it cannot meet them
@@ -206,13 +211,14 @@ class StepNumbers:
         n_infeasible, worst, self.midpoint_knots, self.mos_scoped_tests = expansion_into(
             lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, ref.com_pos_w, ref.com_vel_w, omega,
             lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, MIN_COP_DISTANCE_M,
-            float(p[slices["margin"]][0]), cfg.has_mos, ad.mos_from_reference and cfg.has_mos,
+            margin, cfg.has_mos, ad.mos_from_reference and cfg.has_mos,
             feasibility, FEASIBILITY_GRID, FEASIBILITY_REFINE, ref.support_a, ref.support_b,
             lay.support_variable, lay.support_a, lay.support_b, self._steer_depth_m, self.mos_relax,
             self._bound, self.least_violation, self.steer, f_lin, bos_lin, sup_a, sup_b,
             ad.double_support_region == "midpoint", lay.double_support,
             np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m, 0.5 * fs.sole_length_m,
-            0.5 * fs.sole_width_m, lay.support_w, capture)
+            0.5 * fs.sole_width_m, lay.support_w, capture, ss_cap,
+            ad.mos_feasibility_tolerance_m)
         self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:
