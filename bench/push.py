@@ -181,7 +181,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
         "figures": [str(p) for p in figures],
         "cpu": cpu_model(),
     }
-    print(f"run time {run_time_s:.0f} s ({report.n_run} walks run, {report.n_skipped} reused from {out_dir})")
+    print(f"run time {run_time_s:.0f} s ({report.n_run} walks run, {report.n_skipped} reused from {out_dir}"
+          + (f"; {report.n_stale} rows of other code not reused)" if report.n_stale else ")"))
     if out["note"]:
         print(f"note: {out['note']}")
     if args.json:
@@ -211,7 +212,8 @@ def _run_targets(args: argparse.Namespace, base: WalkConfig, protocol: PushProto
         "walks_run": report.n_run, "walks_reused": report.n_skipped, "errors": report.n_errors,
         "run_time_s": round(run_time_s, 1), "cpu": cpu_model(),
     }
-    print(f"run time {run_time_s:.0f} s ({report.n_run} walks run, {report.n_skipped} reused from {out_dir})")
+    print(f"run time {run_time_s:.0f} s ({report.n_run} walks run, {report.n_skipped} reused from {out_dir}"
+          + (f"; {report.n_stale} rows of other code not reused)" if report.n_stale else ")"))
     if args.json:
         print(json.dumps(out))
     return out

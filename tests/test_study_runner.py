@@ -57,6 +57,56 @@ def test_failures_are_retried_once_then_recorded_and_a_rerun_skips_finished_case
     assert [len(fakes.runs(i)) for i in ids] == [1, 1, 2, 4]
 
 
+def test_a_rerun_under_other_code_runs_its_cases_again(fake_dir: Path, tmp_path: Path) -> None:
+    """Rows carry the fingerprint of the code that ran them (``RunOptions.code_version``; default: this
+    process', ``controller.study.version.code_version``); a rerun reuses only its own code's rows, runs the
+    others again (replacing them: one row per case) and reports how many it did not reuse."""
+    cells = [_cell(**{"gait.speed_mps": 0.3}), _cell(**{"gait.speed_mps": 0.5})]
+    ids = [c.cell_id for c in cells]
+    results = tmp_path / "results"
+    with open_engine(workers=1) as engine:
+        first = run_cells(cells, results, engine, _options(code_version="a"), progress=False)
+        same = run_cells(cells, results, engine, _options(code_version="a"), progress=False)
+        other = run_cells(cells, results, engine, _options(code_version="b"), progress=False)
+    assert (first.n_run, first.n_skipped, first.n_stale) == (2, 0, 0)
+    assert (same.n_run, same.n_skipped, same.n_stale) == (0, 2, 0)
+    assert (other.n_run, other.n_skipped, other.n_stale) == (2, 0, 2)
+    assert [len(fakes.runs(i)) for i in ids] == [2, 2]
+    rows = load_cases(results).to_pylist()
+    assert sorted(r["case_id"] for r in rows) == sorted(ids) and {r["code_version"] for r in rows} == {"b"}
+
+
+def test_the_code_fingerprint_follows_the_source(tmp_path: Path) -> None:
+    """``code_version`` hashes the packages' ``.py`` bytes: a copy of the packages gives the same 16 hex
+    digits, and one changed byte in one file (a default in the MPC's footstep config) another."""
+    import shutil
+    import subprocess
+    import sys
+
+    import controller
+
+    src = Path(controller.__file__).parent.parent
+    for package in ("controller", "reference", "robots"):
+        shutil.copytree(src / package, tmp_path / package, ignore=shutil.ignore_patterns("__pycache__"))
+    probe = "from controller.study.version import code_version; print(code_version())"
+
+    def fingerprint(root: Path) -> str:
+        env = {**os.environ, "PYTHONPATH": str(root)}
+        return subprocess.run([sys.executable, "-c", probe], env=env, cwd=root, check=True, text=True,
+                              capture_output=True).stdout.strip()
+
+    from controller.study.version import code_version
+
+    here = code_version()
+    assert len(here) == 16 and int(here, 16) >= 0
+    assert fingerprint(tmp_path) == here
+    footsteps = tmp_path / "controller" / "mpc" / "footsteps.py"
+    text = footsteps.read_text()
+    assert "w_footstep: float = 10.0" in text
+    footsteps.write_text(text.replace("w_footstep: float = 10.0", "w_footstep: float = 10.5"))
+    assert fingerprint(tmp_path) != here
+
+
 def test_a_hung_case_is_killed_at_its_time_limit(fake_dir: Path, tmp_path: Path) -> None:
     cells = [_cell(**{"sim.noise_seed": fakes.HANG_SEED}), _cell()]
     with open_engine(workers=2) as engine:

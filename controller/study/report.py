@@ -42,7 +42,8 @@ def _outcome(cell: dict[str, Any]) -> str:
 def format_report(report: SweepReport) -> str:
     """Counts, then one line per cell with its labels and outcome (or fall rates by axis value)."""
     head = (f"{len(report.cells)} cells, {report.n_run} walks run, {report.n_skipped} already done, "
-            f"{report.n_fell} fell, {report.n_errors} errors, {report.wall_s:.1f} s on {report.engine}")
+            f"{report.n_fell} fell, {report.n_errors} errors, {report.wall_s:.1f} s on {report.engine}"
+            + (f" ({report.n_stale} finished rows of other code not reused)" if report.n_stale else ""))
     label_keys = sorted({k for c in report.cells for k in c if k.startswith("cell.")})
     if len(report.cells) <= MAX_CELL_LINES:
         rows = [[*(c.get(k) for k in label_keys), c["n_walks"], _outcome(c)] for c in report.cells]

@@ -1,7 +1,8 @@
 """A study's results folder: one Parquet file per finished case, written atomically as the case finishes.
 
 Layout: ``RESULTS/cases/<case_id>.parquet`` (one row each: every config field by dotted path, every summary
-key, and the run's ``status``, ``error``, ``attempts``, ``case_wall_s``, ``host``, ``outputs``, plus the
+key, and the run's ``status``, ``error``, ``attempts``, ``case_wall_s``, ``host``, ``outputs``,
+``code_version`` (the fingerprint of the code that ran it, ``controller.study.version``), plus the
 cell's columns ``cell_id``, ``cell.*`` and ``bisect_*``), ``RESULTS/cells.parquet`` (one row per cell, with
 the bisection's result), ``RESULTS/logs/<case_id>/`` with ``--keep-logs``. Rows are read back with
 :func:`load_cases` (a :class:`pyarrow.Table`; ``.to_pandas()`` for a DataFrame).
@@ -65,9 +66,13 @@ def load_cells(results_dir: Path) -> pa.Table:
     return pq.read_table(path) if path.exists() else pa.table({})
 
 
-def finished_rows(results_dir: Path) -> dict[str, dict[str, Any]]:
-    """Rows of the cases a rerun skips, by case id."""
+def finished_rows(results_dir: Path, code_version: str) -> tuple[dict[str, dict[str, Any]], int]:
+    """Rows of the cases a rerun skips, by case id: finished, and written by ``code_version``
+    (``controller.study.version``); second, how many finished rows were written by other code (or before
+    rows carried a version) and so are not reused."""
     table = load_cases(results_dir)
     if table.num_rows == 0:
-        return {}
-    return {r["case_id"]: r for r in table.to_pylist() if r["status"] in FINISHED}
+        return {}, 0
+    done = [r for r in table.to_pylist() if r["status"] in FINISHED]
+    same = {r["case_id"]: r for r in done if r.get("code_version") == code_version}
+    return same, len(done) - len(same)

@@ -4,7 +4,8 @@ writes each finished case's row at once.
 A cell is one case (a point of the cartesian product or of the explicit list) or a bisection: the largest
 value of one quantity in ``[lo, hi]`` at which the walk survives, to ``tol``, probed one walk after another
 (the cells run in parallel). A case whose configuration hash already has a finished row in the results
-folder is not run again; a rerun so resumes where an interruption left off.
+folder, written by the same code (``version.code_version``), is not run again; a rerun so resumes where an
+interruption left off, and after a code change runs the cases again instead of mixing two programs' rows.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from controller.study.engines import Engine
 from controller.study.fields import config_hash, flatten_config, stable_hash
 from controller.study.isolate import execute
 from controller.study.results import finished_rows, write_case_row, write_cells
+from controller.study.version import code_version
 from reference.errors import InvalidParameterError
 
 __all__ = ["Bisection", "Cell", "RunOptions", "SweepReport", "run_cells", "survived"]
@@ -83,13 +85,16 @@ class Cell:
 class RunOptions:
     """How cases run: ``timeout_s`` [s] per case (checked by the walk at every footstep; its process is
     killed ``kill_grace_s`` [s] later), ``retries`` after a failure (crash, timeout, lost worker),
-    ``keep_logs`` (each run's log and plot under ``RESULTS/logs/<case_id>``), the case function."""
+    ``keep_logs`` (each run's log and plot under ``RESULTS/logs/<case_id>``), the case function, and the
+    ``code_version`` stamped on each row and required of a row to reuse it (None: the fingerprint of this
+    process' code, :func:`controller.study.version.code_version`)."""
 
     timeout_s: float = 900.0
     retries: int = 1
     keep_logs: bool = False
     case_fn: CaseFunction = run_walk_case
     kill_grace_s: float = 5.0
+    code_version: str | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.timeout_s, (int, float)) and self.timeout_s > 0):
@@ -100,7 +105,8 @@ class RunOptions:
 
 @dataclass(frozen=True)
 class SweepReport:
-    """What a run did: cases run, skipped (finished before), fallen, errors; one dict per cell; wall time."""
+    """What a run did: cases run, skipped (finished before), fallen, errors; one dict per cell; wall time;
+    ``n_stale``: the folder's finished rows written by other code (run again where a cell needed them)."""
 
     results_dir: Path
     n_run: int
@@ -110,6 +116,7 @@ class SweepReport:
     cells: list[dict[str, Any]]
     wall_s: float
     engine: str
+    n_stale: int = 0
 
 
 @dataclass
@@ -182,7 +189,7 @@ class _Job:
     generation: int = 0  # of the engine's executor it was submitted to
 
 
-def _row(job: _Job, outcome: CaseOutcome) -> dict[str, Any]:
+def _row(job: _Job, outcome: CaseOutcome, version: str) -> dict[str, Any]:
     cell = job.state.cell
     row: dict[str, Any] = {"case_id": job.task.case_id, "cell_id": job.state.cell_id}
     row.update({f"cell.{k}": v for k, v in cell.labels.items()})
@@ -193,7 +200,7 @@ def _row(job: _Job, outcome: CaseOutcome) -> dict[str, Any]:
     row.update(outcome.summary or {})
     row["walk_status"] = (outcome.summary or {}).get("status")  # the walk's; "status" is the case's below
     row.update(status=outcome.status, error=outcome.error, attempts=job.attempt, case_wall_s=outcome.wall_s,
-               host=outcome.host, outputs=outcome.outputs)
+               host=outcome.host, outputs=outcome.outputs, code_version=version)
     row["survived"] = survived(row)
     return row
 
@@ -226,7 +233,8 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
     options = options or RunOptions()
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
-    finished = finished_rows(results_dir)
+    version = options.code_version if options.code_version is not None else code_version()
+    finished, n_stale = finished_rows(results_dir, version)
     states = [_CellState(c, c.cell_id) for c in cells]
     total = sum(c.bisection.iterations if c.bisection else 1 for c in cells)
     counts = {"run": 0, "skipped": 0, "fell": 0, "errors": 0}
@@ -276,7 +284,7 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
                 if outcome.status != "done" and job.attempt <= options.retries:
                     submit(_Job(job.state, job.task, job.value, job.attempt + 1))
                     continue
-                row = _row(job, outcome)
+                row = _row(job, outcome, version)
                 write_case_row(results_dir, row)
                 counts["run"] += 1
                 counts["fell"] += bool(row.get("fell"))
@@ -293,4 +301,4 @@ def run_cells(cells: Sequence[Cell], results_dir: Path, engine: Engine, options:
     cell_rows = [s.summary() for s in states]
     write_cells(results_dir, cell_rows)
     return SweepReport(results_dir, counts["run"], counts["skipped"], counts["fell"], counts["errors"],
-                       cell_rows, time.monotonic() - t0, engine.kind)
+                       cell_rows, time.monotonic() - t0, engine.kind, n_stale)
