@@ -17,7 +17,8 @@ from lip_gait import LipGait
 
 from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
 from controller.mpc.model import lip_flow
-from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into
+from controller.mpc.step_bos import MIN_COP_DISTANCE_M
+from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into, diamond_rows_into
 from reference import StepLimits
 from reference.errors import InvalidParameterError
 
@@ -57,9 +58,10 @@ def _scope(xi_w: tuple[float, float], moving: dict[tuple[int, int], float], *,
 
 
 def test_an_xcom_over_the_heel_is_captured_by_the_stance_foot() -> None:
-    """XCoM 9 cm behind the stance sole's centre (1.5 cm inside its heel, beyond the diamond's tip at
-    e - margin = 4.25 cm): capturable without a step, the test is switched off; 10 cm behind (0.5 cm
-    inside, within the margin) and 20 cm behind (outside) it is a capture test and keeps its rows."""
+    """XCoM 9 cm behind the stance sole's centre (1.5 cm inside its heel, beyond the shrunk diamond's tip, at
+    most 3.8 cm beyond a CoP: ``test_the_shrunk_diamond_of_a_long_pair_leaves_out_its_cops``): capturable
+    without a step, the test is switched off; 10 cm behind (0.5 cm inside, within the margin) and 20 cm behind
+    (outside) it is a capture test and keeps its rows."""
     touchdown = {(1, 0): 1.0}  # (fixed stance CoP, touchdown of slot 0): eq. 9's pair
     n, relax = _scope((-0.09, 0.0), touchdown)
     assert n == 1
@@ -150,3 +152,36 @@ def test_the_push_detector_is_checked() -> None:
         for bad in (0.0, -1.0, float("nan")):
             with pytest.raises(InvalidParameterError, match=name):
                 StepAdaptation(limits=limits, **{name: bad})
+
+
+def test_the_shrunk_diamond_of_a_long_pair_leaves_out_its_cops() -> None:
+    """Talos' eq. 9 diamond (p = 1, a = e = d_h / 2 = 0.0525 m) shrunk by the 1 cm margin: its rows at a CoP
+    are -S e / b (b = L/2 + e, S = (1/a^2 + 1/b^2)^(-1/2)), so the shrunk BoS holds its CoPs only for pairs
+    shorter than L* = 2 (sqrt((a e / m)^2 - a^2) - e) = 0.436 m: a 0.30 m pair keeps 3.2 mm, its tip 1.27 cm
+    beyond the CoP (not e - m = 4.25 cm: the normal shrink moves the 9.6 deg tip back by m b / S), and a
+    0.52 m pair (a backward step at the 0.511 m reach) leaves its CoPs 1.3 mm outside (README, push
+    protocol, backward pushes)."""
+    a = e = 0.0525
+    m = MpcProblemConfig().mos_margin_m
+    assert m == MARGIN_M
+
+    def rows_at(length_m: float, beyond_m: float = 0.0) -> np.ndarray:
+        c1, c2 = np.array([[0.0, 0.0]]), np.array([[length_m, 0.0]])
+        out = np.empty((1, 4))
+        diamond_rows_into(np.array([[length_m + beyond_m, 0.0]]), c1, c2, a, e, MIN_COP_DISTANCE_M, out)
+        return out[0]
+
+    def scale(length_m: float) -> float:
+        b = 0.5 * length_m + e
+        return 1.0 / np.sqrt(1.0 / a**2 + 1.0 / b**2)
+
+    critical = 2.0 * (np.sqrt((a * e / m) ** 2 - a**2) - e)
+    assert critical == pytest.approx(0.436, abs=5e-4)
+    assert rows_at(critical).max() + m == pytest.approx(0.0, abs=1e-12)
+    for length, spare in ((0.30, -0.0032), (0.52, 0.0013)):
+        b = 0.5 * length + e
+        assert rows_at(length).max() == pytest.approx(-scale(length) * e / b, abs=1e-12)
+        assert rows_at(length).max() + m == pytest.approx(spare, abs=1e-4)
+    tip = (0.5 * 0.30 + e) * (1.0 - m / scale(0.30)) - 0.15
+    assert tip == pytest.approx(0.0127, abs=1e-4)
+    assert rows_at(0.30, tip).max() + m == pytest.approx(0.0, abs=1e-12)

@@ -170,8 +170,9 @@ class StepAdaptation:
             planned on a landing the next solves will see measured, about an XCoM rolled out under the
             previous ZMPs; (2) the expansion XCoM must be outside the knot's support polygon shrunk by the
             MoS margin: inside it, it is capturable without a step (Koolen et al. 2012: the ZMP can be put
-            on it), while the diamond (2a = 0.105 m across its pair on Talos, its tip e - margin = 4.25 cm
-            beyond a CoP, the heel 10.5 cm) would move the footsteps to cover it. Measured on Talos (README,
+            on it), while the diamond (2a = 0.105 m across its pair on Talos, its tip shrunk by the margin
+            at most 3.8 cm beyond a CoP and inside it for pairs over 0.436 m; the heel 10.5 cm) would move
+            the footsteps to cover it. Measured on Talos (README,
             push protocol, "eq. 9 tests that describe a capture"): after a 0.6 m/s backward push at ss45,
             with "all", 399 of the 599 active eq. 9 tests on moving pairs in 2.6-3.3 s are pairs with a
             variable stance, and they move the step being placed 51 cm behind the stance (5 cm per solve),
