@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 
@@ -59,9 +60,30 @@ def _csv(text: str) -> tuple[str, ...]:
     return tuple(part.strip() for part in text.split(",") if part.strip())
 
 
-def _target_cells(base: WalkConfig, protocol: PushProtocol,
-                  variants: dict[str, dict[str, object]]) -> list[Cell]:
-    """One walk per variant x direction x phase, pushed at the direction's target dv."""
+def scan_grid(text: str) -> tuple[float, ...]:
+    """``--scan LO:HI:STEP`` [m/s] as the dv values LO, LO + STEP, ... <= HI (rounded to 1e-9)."""
+    try:
+        lo, hi, step = (float(part) for part in text.split(":"))
+    except ValueError:
+        raise InvalidParameterError("--scan", text, "LO:HI:STEP in m/s, e.g. 0.26:0.36:0.01") from None
+    if not (all(map(math.isfinite, (lo, hi, step))) and 0.0 < lo <= hi and step > 0.0):
+        raise InvalidParameterError("--scan", text, "0 < LO <= HI and STEP > 0 [m/s]")
+    n = math.floor((hi - lo) / step + 1e-9) + 1
+    if n > 1000:
+        raise InvalidParameterError("--scan", text, "at most 1000 dv values")
+    return tuple(round(lo + i * step, 9) for i in range(n))
+
+
+def _scan_arg(text: str) -> tuple[float, ...]:
+    try:
+        return scan_grid(text)
+    except InvalidParameterError as err:  # argparse shows an ArgumentTypeError's own message
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def _grid_cells(base: WalkConfig, protocol: PushProtocol, variants: dict[str, dict[str, object]],
+                dvs: dict[str, tuple[float, ...]]) -> list[Cell]:
+    """One walk per variant x direction x phase x dv in ``dvs[direction]`` (no bisection)."""
     from robots import load_robot
 
     base = with_field(base, "gait.n_steps", protocol.n_steps)
@@ -70,15 +92,38 @@ def _target_cells(base: WalkConfig, protocol: PushProtocol,
     for variant, overrides in variants.items():
         config = apply_overrides(base, overrides)
         for direction in protocol.directions:
-            if direction not in TARGETS_DV_MPS:
-                raise InvalidParameterError("--directions", direction,
-                                            f"one of {tuple(TARGETS_DV_MPS)} with --targets")
-            dv = TARGETS_DV_MPS[direction]
             for phase in protocol.phases:
-                pushed = push_config(config, protocol, direction, phase, dv, mass_kg=mass_kg)
-                labels = {"variant": variant, "direction": direction, "phase": phase, "dv_mps": dv}
-                cells.append(Cell(labels, config=pushed))
+                for dv in dvs[direction]:
+                    pushed = push_config(config, protocol, direction, phase, dv, mass_kg=mass_kg)
+                    labels = {"variant": variant, "direction": direction, "phase": phase, "dv_mps": dv}
+                    cells.append(Cell(labels, config=pushed))
     return cells
+
+
+def _target_dvs(directions: tuple[str, ...]) -> dict[str, tuple[float, ...]]:
+    for direction in directions:
+        if direction not in TARGETS_DV_MPS:
+            raise InvalidParameterError("--directions", direction,
+                                        f"one of {tuple(TARGETS_DV_MPS)} with --targets")
+    return {d: (TARGETS_DV_MPS[d],) for d in directions}
+
+
+def scan_tally(report_cells: list[dict[str, object]]) -> dict[str, dict[str, object]]:
+    """variant -> direction -> {"dv_mps": grid, "completed": {phase: [survived per dv]}, "n_completed",
+    "n_walks"}: the ``--scan`` table (a survival count over a dv grid, steadier than one bisection where
+    survival is not monotonic in dv)."""
+    out: dict[str, dict[str, object]] = {}
+    for c in sorted(report_cells, key=lambda c: float(c["cell.dv_mps"])):  # type: ignore[arg-type]
+        entry = out.setdefault(str(c["cell.variant"]), {}).setdefault(
+            str(c["cell.direction"]), {"dv_mps": [], "completed": {}, "n_completed": 0, "n_walks": 0})
+        dv = float(c["cell.dv_mps"])  # type: ignore[arg-type]
+        if dv not in entry["dv_mps"]:  # type: ignore[operator]
+            entry["dv_mps"].append(dv)  # type: ignore[union-attr]
+        by_phase = entry["completed"]
+        by_phase.setdefault(str(c["cell.phase"]), []).append(bool(c.get("survived")))  # type: ignore[union-attr]
+        entry["n_completed"] += bool(c.get("survived"))  # type: ignore[operator]
+        entry["n_walks"] += 1  # type: ignore[operator]
+    return out
 
 
 def _targets_met(report_cells: list[dict[str, object]]) -> dict[str, dict[str, object]]:
@@ -124,7 +169,12 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
                              "(repeatable)")
     parser.add_argument("--targets", action="store_true",
                         help="one walk per cell at issue 12's target dv of its direction (no bisection)")
+    parser.add_argument("--scan", type=_scan_arg, default=None, metavar="LO:HI:STEP",
+                        help="one walk per cell and dv of this grid [m/s] (no bisection): completed walks "
+                             "per direction, a steadier comparison than one bisection")
     args = parser.parse_args(argv)
+    if args.targets and args.scan:
+        parser.error("--targets and --scan: one or the other")
     t0 = time.perf_counter()
     if args.quick:
         protocol = PushProtocol(directions=("outward", "inward", "forward", "backward"), phases=("ss45",),
@@ -150,9 +200,10 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
             variants[f"{cs} adapted"] = {"mpc.problem.constraint_set": cs, ADAPTATION_FIELD: True}
     if not variants:
         raise InvalidParameterError("--no-fixed / --no-adapted", "both", "at least one kind of footsteps")
-    out_dir = args.out / ("quick" if args.quick else "targets" if args.targets else "full")
-    if args.targets:
-        return _run_targets(args, base, protocol, variants, out_dir, t0)
+    out_dir = args.out / ("quick" if args.quick else "targets" if args.targets else "scan" if args.scan
+                          else "full")
+    if args.targets or args.scan:
+        return _run_grid(args, base, protocol, variants, out_dir, t0)
     with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:
         print(f"push study on {cpu_model()}: {len(variants)} variants x {len(protocol.directions)} "
               f"directions x {len(protocol.phases)} phases, {engine.workers} workers ({engine.kind}) -> "
@@ -190,23 +241,38 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     return out
 
 
-def _run_targets(args: argparse.Namespace, base: WalkConfig, protocol: PushProtocol,
-                 variants: dict[str, dict[str, object]], out_dir: Path, t0: float) -> dict[str, object]:
-    """``--targets``: one walk per cell at its direction's target dv; prints and returns what survived."""
-    cells = _target_cells(base, protocol, variants)
+def _run_grid(args: argparse.Namespace, base: WalkConfig, protocol: PushProtocol,
+              variants: dict[str, dict[str, object]], out_dir: Path, t0: float) -> dict[str, object]:
+    """``--targets`` (one walk per cell at its direction's target dv) or ``--scan`` (one per cell and dv of
+    the grid): prints and returns what survived."""
+    dvs = _target_dvs(protocol.directions) if args.targets else {d: args.scan for d in protocol.directions}
+    cells = _grid_cells(base, protocol, variants, dvs)
+    what = ("targets" if args.targets
+            else f"scan of {len(args.scan)} dv from {args.scan[0]} to {args.scan[-1]} m/s")
     with open_engine(workers=args.workers, scheduler=args.scheduler) as engine:
-        print(f"push targets on {cpu_model()}: {len(cells)} walks ({len(variants)} variants x "
+        print(f"push {what} on {cpu_model()}: {len(cells)} walks ({len(variants)} variants x "
               f"{len(protocol.directions)} directions x {len(protocol.phases)} phases), {engine.workers} "
               f"workers ({engine.kind}) -> {out_dir}", flush=True)
         report = run_cells(cells, out_dir, engine)
-    met = _targets_met(report.cells)
-    for variant, by_dir in met.items():
-        for direction, entry in by_dir.items():
-            print(f"{variant:16s} {direction:9s} dv {entry['dv_mps']:.2f} m/s: "
-                  f"{'met' if entry['met'] else 'NOT met'} (fell at {entry['failed_phases'] or 'none'})")
+    out: dict[str, object]
+    if args.targets:
+        met = _targets_met(report.cells)
+        for variant, by_dir in met.items():
+            for direction, entry in by_dir.items():
+                print(f"{variant:16s} {direction:9s} dv {entry['dv_mps']:.2f} m/s: "
+                      f"{'met' if entry['met'] else 'NOT met'} (fell at {entry['failed_phases'] or 'none'})")
+        out = {"push_targets_met": met, "targets_dv_mps": TARGETS_DV_MPS}
+    else:
+        tally = scan_tally(report.cells)
+        for variant, by_dir in tally.items():
+            for direction, entry in by_dir.items():
+                marks = "  ".join(f"{ph} {''.join('o' if ok else 'x' for ok in oks)}"
+                                  for ph, oks in entry["completed"].items())  # type: ignore[union-attr]
+                print(f"{variant:16s} {direction:9s} completed {entry['n_completed']:3d} / "
+                      f"{entry['n_walks']:3d}   {marks}   (o completed, x fell; dv ascending)")
+        out = {"push_scan": tally}
     run_time_s = time.perf_counter() - t0
-    out: dict[str, object] = {
-        "push_targets_met": met, "targets_dv_mps": TARGETS_DV_MPS,
+    out |= {
         "protocol": {"speed_mps": 0.4, "duration_s": protocol.duration_s, "phases": list(protocol.phases),
                      "directions": list(protocol.directions), "variants": list(variants)},
         "walks_run": report.n_run, "walks_reused": report.n_skipped, "errors": report.n_errors,
