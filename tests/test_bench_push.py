@@ -2,26 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import pytest
+from bench_scripts import load_bench
 
 from reference.errors import InvalidParameterError
-
-BENCH = Path(__file__).resolve().parents[1] / "bench"
 
 
 @pytest.fixture(scope="module")
 def push() -> ModuleType:
-    if str(BENCH) not in sys.path:  # for its ``import _bench``, at the end (bench/reference.py shadows)
-        sys.path.append(str(BENCH))
-    spec = importlib.util.spec_from_file_location("bench_push", BENCH / "push.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench("push")
 
 
 def test_the_scan_grid_holds_both_ends_without_float_drift(push: ModuleType) -> None:

@@ -5,24 +5,15 @@ eq. 9 rows), so the check can fail."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
 from types import ModuleType
 
 import pytest
-
-BENCH = Path(__file__).resolve().parents[1] / "bench"
+from bench_scripts import load_bench
 
 
 @pytest.fixture(scope="module")
 def lip_walk() -> ModuleType:
-    if str(BENCH) not in sys.path:  # for its ``import _bench``, at the end (bench/reference.py shadows)
-        sys.path.append(str(BENCH))
-    spec = importlib.util.spec_from_file_location("bench_lip_walk", BENCH / "lip_walk.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_bench("lip_walk")
 
 
 def test_icubs_mpc_tracks_its_brisk_plan_on_the_exact_lip(lip_walk: ModuleType) -> None:

@@ -884,7 +884,7 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
             worst = max(worst, v)
             if mode == 0 or v <= tolerance_m:
                 continue
-            extra = v if mode == 1 else (INACTIVE_ROW_M if v > 0.0 else 0.0)
+            extra = v if mode == 1 else INACTIVE_ROW_M  # v > tolerance >= 0 here
             for r in range(4):
                 relax[k, jj, r] = relax[k, jj, r] + extra
                 bound[k, jj, r] = margin_m - relax[k, jj, r]

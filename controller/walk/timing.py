@@ -265,14 +265,15 @@ class StepTiming:
         omega = float(sample.omega0_rps[0])
         com, com_vel = walk.measured_com(state)
         xcom_plan = sample.xcom_w[0]
-        ref_steps = (commanded if commanded is not None else walk.parts.plan).footsteps
+        gait = commanded if commanded is not None else walk.parts.plan  # the plan before any adaptation
+        ref_steps = gait.footsteps
         if cfg.later_within_m is not None and (
                 i >= len(ref_steps)
                 or np.linalg.norm(fs.position_w[:2] - ref_steps[i].position_w[:2]) > cfg.later_within_m):
             # the MPC has answered the push with this footstep: a later touchdown would only argue with it
             cfg = cfg.earlier_only()
         if cfg.dcm_reference == "gait_offset":
-            xcom_plan = gait_offset_xcom(commanded if commanded is not None else walk.parts.plan, i, fs,
+            xcom_plan = gait_offset_xcom(gait, i, fs,
                                          stance.position_w[:2], omega, t_s, n_steps=len(steps))
         choice = choose_touchdown(
             cfg, t_s=t_s, omega_rps=omega, xcom_measured_xy=com[:2] + com_vel[:2] / omega,
