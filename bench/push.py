@@ -19,11 +19,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from pathlib import Path
 
 import _bench  # noqa: F401  (must come first: fixes sys.path)
 
+from controller.cli import EXIT_BAD_ARGS
 from controller.study.engines import open_engine
 from controller.study.fields import apply_overrides, with_field
 from controller.study.plots import plot_results
@@ -46,6 +48,8 @@ from reference.errors import InvalidParameterError
 CONSTRAINT_SETS = ("zmp", "zmp+mos")
 DEFAULT_SET = "zmp+mos"
 ADAPTATION_FIELD = "step_adaptation"
+#: ``--set`` paths under this are the adapted variants' (the step-adjusting MPC's ``StepAdaptation``)
+STEP_ADAPTATION_PREFIX = "mpc.problem.step_adaptation."
 NO_ADAPTATION_NOTE = (f"WalkConfig has no boolean field {ADAPTATION_FIELD!r}: push_dv_mps (adapted steps) "
                       "is null; push_dv_fixed_mps is the walk as it is. The MPC's StepAdaptation "
                       "(mpc.problem.step_adaptation) can be passed as a variant override to "
@@ -140,6 +144,40 @@ def _targets_met(report_cells: list[dict[str, object]]) -> dict[str, dict[str, o
     return out
 
 
+Variants = dict[str, dict[str, object]]
+
+
+def study_variants(overrides: dict[str, object], sets_asked: tuple[str, ...], *, no_fixed: bool,
+                   no_adapted: bool) -> tuple[WalkConfig, Variants, bool, tuple[str, ...]]:
+    """The study's base walk (0.4 m/s, ``--set`` ``overrides`` applied), its variants (name -> overrides:
+    each constraint set with fixed and/or adapted footsteps), whether the walk adapts, and the sets. The
+    ``mpc.problem.step_adaptation.NAME`` overrides (the step-adjusting MPC's ``StepAdaptation``) go to the
+    adapted variants only, checked here (a bad value fails before any walk, named by its path)."""
+    adapted_only = {k: v for k, v in overrides.items() if k.startswith(STEP_ADAPTATION_PREFIX)}
+    base = apply_overrides(WalkConfig(gait=GaitRequest(speed_mps=0.4)),
+                           {k: v for k, v in overrides.items() if k not in adapted_only})
+    adaptation = _has_adaptation(base)
+    if adapted_only:
+        if not adaptation or no_adapted:
+            raise InvalidParameterError("--set", next(iter(adapted_only)), "a field of a walk without step "
+                                        "adaptation (the StepAdaptation fields set the adapted variants)")
+        apply_overrides(base, {ADAPTATION_FIELD: True, **adapted_only})
+    sets = tuple(cs for cs in CONSTRAINT_SETS if cs in sets_asked)
+    if not sets or len(sets) != len(sets_asked):
+        raise InvalidParameterError("--sets", sets_asked, f"some of {CONSTRAINT_SETS}")
+    variants: Variants = {}
+    for cs in sets:
+        fixed = {"mpc.problem.constraint_set": cs, **({ADAPTATION_FIELD: False} if adaptation else {})}
+        if not no_fixed:
+            variants[f"{cs} fixed"] = fixed
+        if adaptation and not no_adapted:
+            variants[f"{cs} adapted"] = {"mpc.problem.constraint_set": cs, ADAPTATION_FIELD: True,
+                                         **adapted_only}
+    if not variants:
+        raise InvalidParameterError("--no-fixed / --no-adapted", "both", "at least one kind of footsteps")
+    return base, variants, adaptation, sets
+
+
 def _has_adaptation(base: WalkConfig) -> bool:
     try:
         with_field(base, ADAPTATION_FIELD, True)
@@ -166,7 +204,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
     parser.add_argument("--no-adapted", action="store_true", help="skip the step-adaptation variants")
     parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                         help="config override of every walk, e.g. adaptation.timing.enabled=false "
-                             "(repeatable)")
+                             "(repeatable); mpc.problem.step_adaptation.NAME=VALUE sets the adapted "
+                             "variants' StepAdaptation, e.g. ...mos_liftoff_test=once_pushed")
     parser.add_argument("--targets", action="store_true",
                         help="one walk per cell at issue 12's target dv of its direction (no bisection)")
     parser.add_argument("--scan", type=_scan_arg, default=None, metavar="LO:HI:STEP",
@@ -185,21 +224,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
                               ("tol_dv_mps", args.tol_dv), ("max_dv_mps", args.max_dv)) if v is not None}
     if part:
         protocol = PushProtocol(**{**protocol.__dict__, **part})
-    overrides = parse_overrides(args.set, option="--set")
-    base = apply_overrides(WalkConfig(gait=GaitRequest(speed_mps=0.4)), overrides)
-    adaptation = _has_adaptation(base)
-    sets = tuple(cs for cs in CONSTRAINT_SETS if cs in args.sets)
-    if not sets or len(sets) != len(args.sets):
-        raise InvalidParameterError("--sets", args.sets, f"some of {CONSTRAINT_SETS}")
-    variants: dict[str, dict[str, object]] = {}
-    for cs in sets:
-        fixed = {"mpc.problem.constraint_set": cs, **({ADAPTATION_FIELD: False} if adaptation else {})}
-        if not args.no_fixed:
-            variants[f"{cs} fixed"] = fixed
-        if adaptation and not args.no_adapted:
-            variants[f"{cs} adapted"] = {"mpc.problem.constraint_set": cs, ADAPTATION_FIELD: True}
-    if not variants:
-        raise InvalidParameterError("--no-fixed / --no-adapted", "both", "at least one kind of footsteps")
+    base, variants, adaptation, sets = study_variants(parse_overrides(args.set, option="--set"), args.sets,
+                                                      no_fixed=args.no_fixed, no_adapted=args.no_adapted)
     out_dir = args.out / ("quick" if args.quick else "targets" if args.targets else "scan" if args.scan
                           else "full")
     if args.targets or args.scan:
@@ -286,4 +312,8 @@ def _run_grid(args: argparse.Namespace, base: WalkConfig, protocol: PushProtocol
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except InvalidParameterError as err:  # a bad flag or value: its message and the CLI's exit code for it
+        print(f"push.py: {err}", file=sys.stderr)
+        raise SystemExit(EXIT_BAD_ARGS) from None

@@ -53,3 +53,20 @@ def test_targets_name_a_direction_without_a_target(push: ModuleType) -> None:
     with pytest.raises(InvalidParameterError, match="--directions"):
         push._target_dvs(("inward", "forward-outward"))
     assert push._target_dvs(("inward",)) == {"inward": (0.30,)}
+
+
+def test_step_adaptation_fields_set_the_adapted_variants_only(push: ModuleType) -> None:
+    """``--set mpc.problem.step_adaptation.NAME=VALUE`` (the step-adjusting MPC's ``StepAdaptation``) goes to
+    the adapted variants; the base walk and the fixed-footstep variants do not get it (a fixed-footstep walk
+    refuses footstep variables); a bad value, or such a field with no adapted variant, names its flag
+    before any walk runs."""
+    key = "mpc.problem.step_adaptation.mos_liftoff_test"
+    base, variants, adaptation, sets = push.study_variants({key: "never", "gait.n_steps": 7}, ("zmp+mos",),
+                                                           no_fixed=False, no_adapted=False)
+    assert adaptation and sets == ("zmp+mos",) and base.gait.n_steps == 7
+    assert base.mpc.problem.step_adaptation is None
+    assert variants["zmp+mos adapted"][key] == "never" and key not in variants["zmp+mos fixed"]
+    with pytest.raises(InvalidParameterError, match=key):
+        push.study_variants({key: "sometimes"}, ("zmp+mos",), no_fixed=False, no_adapted=False)
+    with pytest.raises(InvalidParameterError, match="--set"):
+        push.study_variants({key: "never"}, ("zmp+mos",), no_fixed=False, no_adapted=True)

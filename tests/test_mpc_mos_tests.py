@@ -16,10 +16,11 @@ import pytest
 from lip_gait import LipGait
 
 from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
+from controller.mpc.from_plan import mpc_reference_from_plan
 from controller.mpc.model import lip_flow
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
 from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into, diamond_rows_into
-from reference import StepLimits
+from reference import GaitRequest, StepLimits, WalkerGeometry, plan
 from reference.errors import InvalidParameterError
 
 HALF_LENGTH_M, HALF_WIDTH_M, MARGIN_M = 0.105, 0.065, 0.01
@@ -144,6 +145,45 @@ def test_the_push_detector_sees_a_kick_and_not_its_own_lip() -> None:
     assert kicked[-1][1] == kicked[i][1]  # latched: the detector no longer runs
     mpc.reset()
     assert not mpc._steps.pushed
+
+
+@pytest.mark.parametrize("mode", ["always", "never", "once_pushed", "until_pushed"])
+def test_the_liftoff_test_is_on_when_its_mode_says(mode: str) -> None:
+    """``StepAdaptation.mos_liftoff_test``: the lift-off tests (the XCoM of a single-support knot against the
+    double-support BoS of the knot before it: intersample row [k - 1, 1] where knot k - 1 is in double
+    support and knot k is not) keep their rows ("on": relaxed by less than :data:`INACTIVE_ROW_M`) in
+    every solve with "always", in none with "never", from the push detector's solve on with "once_pushed"
+    and until it with "until_pushed"; the detector runs for the last two although ``mos_tests`` is "all"
+    (a 0.3 m/s sideways kick, 0.3 s into an MPC closing the loop on its own LIP along the default plan,
+    10 ms periods). The feasibility search only reports, so that nothing else switches a test off; every
+    other test keeps its rows."""
+    adapt = dataclasses.replace(ADAPT, mos_tests="all", mos_feasibility="report", mos_liftoff_test=mode)
+    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
+    the_plan = plan(GaitRequest(), WalkerGeometry())  # with double supports (the LIP gait above has none)
+    t0 = the_plan.footsteps[0].t_touchdown_s - 0.2
+    s0 = the_plan.sample(t0)
+    pos, vel = s0.com_w[0, :2], s0.com_vel_w[0, :2]
+    seen: list[tuple[bool, np.ndarray, np.ndarray]] = []
+    for j in range(80):
+        t = t0 + j * PERIOD_S
+        if j == 30:
+            vel = vel + np.array([0.0, 0.3])
+        sol = mpc.solve(pos, vel, mpc_reference_from_plan(the_plan, t, mpc.config.problem))
+        assert not sol.fallback, sol.status
+        ds = mpc._steps.layout.double_support
+        seen.append((mpc._steps.pushed, ds[:-1] & ~ds[1:], mpc._steps.mos_relax < 0.5 * INACTIVE_ROW_M))
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+    gated = mode in ("once_pushed", "until_pushed")
+    assert any(p for p, *_ in seen) == gated  # the detector fired, and only where the mode needs it
+    for pushed in (False, True) if gated else (False,):
+        solves = [(lo, on) for p, lo, on in seen if p == pushed]
+        assert sum(int(lo.sum()) for lo, _ in solves) > 0  # lift-off tests in the horizons, before and after
+        want = {"always": True, "never": False, "once_pushed": pushed, "until_pushed": not pushed}[mode]
+        for lo, on in solves:
+            assert (on[lo, 1] == want).all()
+            assert on[:, 0].all() and on[~lo, 1].all()  # every other test keeps its rows
+    with pytest.raises(InvalidParameterError, match="mos_liftoff_test"):
+        dataclasses.replace(ADAPT, mos_liftoff_test="sometimes")
 
 
 def test_the_push_detector_is_checked() -> None:

@@ -114,3 +114,24 @@ def test_icub_reach_holds_its_own_gait() -> None:
     raised = step_limits(icub, base_follows_pendulum=True, step_from_both_reaches=True)
     assert lim.min_width_m < inner - 0.03 and raised.min_width_m > inner + 0.03
     assert raised.max_forward_m == lim.max_forward_m and raised.max_width_m == lim.max_width_m
+
+
+def test_a_walk_fills_in_the_reach_of_a_step_adaptation_set_by_path(talos) -> None:
+    """``StepAdaptation.limits`` None (what ``--set mpc.problem.step_adaptation.NAME=VALUE`` builds): the
+    walk's MPC gets the robot's reach (the box ``step_limits`` derives, equal to the field) and keeps the
+    fields that were set; an MPC built without a reach raises, naming the field."""
+    from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
+    from controller.study.fields import apply_overrides
+    from controller.walk import WalkConfig
+    from controller.walk.build import plan_walk
+    from reference.errors import InvalidParameterError
+
+    config = apply_overrides(WalkConfig(), {"step_adaptation": True,
+                                            "mpc.problem.step_adaptation.mos_liftoff_test": "once_pushed",
+                                            "mpc.problem.step_adaptation.w_footstep": 20.0})
+    assert config.mpc.problem.step_adaptation.limits is None
+    adapted = plan_walk(config, talos).config.mpc.problem.step_adaptation
+    assert adapted.limits == step_limits(talos)
+    assert (adapted.mos_liftoff_test, adapted.w_footstep) == ("once_pushed", 20.0)
+    with pytest.raises(InvalidParameterError, match=r"step_adaptation\.limits"):
+        Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=StepAdaptation())))

@@ -51,15 +51,18 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "MOS_TEST_SCOPES", "X_ROW_FLOORS",
-           "FootstepReference", "KnotLayout", "PlacementTable", "StepAdaptation", "clip_to_limits",
-           "fill_knot_layout", "knot_layout"]
+__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "MOS_LIFTOFF_TESTS", "MOS_TEST_SCOPES",
+           "X_ROW_FLOORS", "FootstepReference", "KnotLayout", "PlacementTable", "StepAdaptation",
+           "clip_to_limits", "fill_knot_layout", "knot_layout"]
 
 #: ``StepAdaptation.mos_feasibility``'s values.
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
 
 #: ``StepAdaptation.mos_tests``' values.
 MOS_TEST_SCOPES = ("all", "capture", "capture_when_pushed")
+
+#: ``StepAdaptation.mos_liftoff_test``'s values.
+MOS_LIFTOFF_TESTS = ("always", "never", "once_pushed", "until_pushed")
 
 #: ``StepAdaptation.double_support_region``'s values.
 DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
@@ -87,7 +90,10 @@ class StepAdaptation:
     """Switch and tuning of the footstep variables (``MpcProblemConfig.step_adaptation``; None: fixed).
 
     Attributes:
-        limits: the reach of one step (numbers, e.g. ``robots.step_limits(robot)``).
+        limits: the reach of one step (numbers, e.g. ``robots.step_limits(robot)``); None: the walk fills in
+            its robot's (``controller.walk.build.plan_walk``), so that a study can set the other fields by
+            path (``--set mpc.problem.step_adaptation.NAME=VALUE``, with ``step_adaptation = true``); an
+            MPC built with None raises.
         n_footsteps: number of footstep variables (the next free footsteps; at least 1).
         w_footstep: weight on |F - target|^2 [1/m^2].
         min_time_to_touchdown_s: a footstep that lands sooner than this after the measurement is fixed at
@@ -208,6 +214,21 @@ class StepAdaptation:
             target cells hold, but the bisection's worst inward push drops from 0.30 to 0.27 m/s (below
             issue 12's target; the pre-push XCoM moved by millimetres, 0.02 m/s is 6 mm of XCoM); a cap of
             1 cm kept after the push as well lost two target cells (inward ds, forward ss45). Off for that.
+        mos_liftoff_test: when the lift-off test (with ``MpcProblemConfig.mos_intersample``: the XCoM of the
+            first single-support knot against the double-support BoS of the knot before it) keeps its rows.
+            "always" (default): every solve. "never": switched off like "drop" (the touchdown tests, the
+            XCoM of the first double-support knot against the single-support BoS, keep theirs).
+            "once_pushed": only from the first solve at which the push detector of
+            ``mos_tests = "capture_when_pushed"`` fired (``push_xcom_rate_mps``; the detector runs for
+            this whatever ``mos_tests`` is). "until_pushed": only before it. Undisturbed, the lift-off
+            test is what lengthens the stance step of the ``zmp+mos`` gait (README, "Backward pushes with
+            ``zmp+mos``"); once pushed it asks the capture step to be long enough that the XCoM is
+            inside the next double support when the rear foot lifts. Measured on Talos (README,
+            "eq. 9 lift-off test", session 13; ``bench/push.py --scan``, 44 walks per direction,
+            walks completed outward / inward / forward / backward): "always" 36 / 31 / 26 / 29, "never"
+            35 / 43 / 16 / 32, "once_pushed" 37 / 36 / 19 / 34, "until_pushed" 36 / 34 / 20 / 26
+            (``zmp``: 34 / 34 / 18 / 39): before a push the test costs inward pushes, after it it buys
+            forward ones. Every setting loses at least one target cell, so the default stays.
         mos_feasibility_tolerance_m: ``mos_feasibility`` "relax" / "drop" act only on a test whose least
             violation v* (the XCoM held at its expansion point, only the footsteps moving) exceeds this
             [m]; 0 (default): every test with v* > 0. A v* of a few mm is the expansion point's own error,
@@ -220,7 +241,7 @@ class StepAdaptation:
             backward 0.66 -> 0.64 m/s). Not on by default for that.
     """
 
-    limits: StepLimits
+    limits: StepLimits | None = None
     n_footsteps: int = 2
     w_footstep: float = 10.0
     min_time_to_touchdown_s: float = 0.1
@@ -236,10 +257,11 @@ class StepAdaptation:
     push_window_s: float = 0.05
     single_support_relax_max_m: float | None = None
     mos_feasibility_tolerance_m: float = 0.0
+    mos_liftoff_test: str = "always"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.limits, StepLimits):
-            raise InvalidParameterError("limits", self.limits, "a reference.StepLimits")
+        if self.limits is not None and not isinstance(self.limits, StepLimits):
+            raise InvalidParameterError("limits", self.limits, "a reference.StepLimits or None")
         n = self.n_footsteps
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise InvalidParameterError("n_footsteps", n, "an integer >= 1")
@@ -258,6 +280,9 @@ class StepAdaptation:
         if cap is not None and (isinstance(cap, bool) or not isinstance(cap, (int, float))
                                 or not math.isfinite(cap) or cap < 0.0):
             raise InvalidParameterError("single_support_relax_max_m", cap, "a finite number >= 0 [m] or None")
+        if self.mos_liftoff_test not in MOS_LIFTOFF_TESTS:
+            raise InvalidParameterError("mos_liftoff_test", self.mos_liftoff_test,
+                                        f"one of {MOS_LIFTOFF_TESTS}")
         if self.mos_tests not in MOS_TEST_SCOPES:
             raise InvalidParameterError("mos_tests", self.mos_tests, f"one of {MOS_TEST_SCOPES}")
         if self.x_row_floor not in X_ROW_FLOORS:

@@ -45,6 +45,7 @@ from controller.mpc.step_problem import (
     support_shift,
     trust_rows,
 )
+from reference.errors import InvalidParameterError
 
 __all__ = ["MpcProblem", "ParamLayout", "build_problem"]
 
@@ -183,7 +184,15 @@ def build_problem(mpc_config: MpcConfig) -> MpcProblem:
     """The parametric QP for ``mpc_config`` (CasADi SX): the problem part's horizon, weights and constraints
     in the solver part's formulation (condensed or sparse, slack bounds as rows or as variable bounds).
     Built once per configuration and process (equal configurations share it: its arrays are read-only, and
-    every Mpc evaluates its functions into buffers of its own)."""
+    every Mpc evaluates its functions into buffers of its own).
+
+    Raises:
+        InvalidParameterError: footstep variables without their reach (``StepAdaptation.limits`` None,
+            which only a walk fills in from its robot)."""
+    adaptation = mpc_config.problem.step_adaptation
+    if adaptation is not None and adaptation.limits is None:
+        raise InvalidParameterError("step_adaptation.limits", None, "a reference.StepLimits (a walk fills in "
+                                    "its robot's reach, robots.step_limits)")
     problem = _build_problem(mpc_config)
     for f in fields(problem):
         value = getattr(problem, f.name)

@@ -18,7 +18,8 @@ from numba import njit
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
            "capture_scope_into", "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into",
            "expansion_into", "fade_clip_into", "fade_rows_into", "feasibility_into", "footstep_table",
-           "held_zmps_into", "knot_rows", "layout_into", "least_violations_into", "midpoint_regions_into",
+           "held_zmps_into", "knot_rows", "layout_into", "least_violations_into", "liftoff_off_into",
+           "midpoint_regions_into",
            "nominal_polygons_into", "relaxation_into", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
@@ -620,6 +621,25 @@ def capture_scope_into(xi_lin: np.ndarray, cop_w: np.ndarray, sup_a: np.ndarray,
 
 
 @njit(cache=True)
+def liftoff_off_into(double_support: np.ndarray, margin_m: float, relax: np.ndarray,
+                     bound: np.ndarray) -> int:
+    """``StepAdaptation.mos_liftoff_test``: the rows of every lift-off test, the XCoM of a single-support
+    knot k against the BoS of the double-support knot k - 1 before it (``double_support`` (K+1,);
+    ``relax``, ``bound`` (K, 2, 4) at [k - 1, 1], the intersample tests), switched off like "drop"
+    (``relax`` += :data:`INACTIVE_ROW_M`, ``bound`` = margin - relax). Returns how many."""
+    count = 0
+    if relax.shape[1] < 2:
+        return count
+    for k in range(1, relax.shape[0] + 1):
+        if double_support[k - 1] and not double_support[k]:
+            count += 1
+            for r in range(4):
+                relax[k - 1, 1, r] += INACTIVE_ROW_M
+                bound[k - 1, 1, r] = margin_m - relax[k - 1, 1, r]
+    return count
+
+
+@njit(cache=True)
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                    com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray, f_nominal: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
@@ -632,12 +652,13 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
                    half_length_m: float, half_width_m: float,
                    support_w: np.ndarray, capture_scope: bool,
                    single_support_relax_max_m: float,
-                   feasibility_tolerance_m: float) -> tuple[int, float, int, int]:
+                   feasibility_tolerance_m: float, liftoff_off: bool) -> tuple[int, float, int, int]:
     """The packing's per-solve numbers after the layout and the expansion point, in one call
     (``StepNumbers.pack``): the eq. 9 rows' relaxation relative to the reference and their bounds into
     ``relax``, ``bound`` (:func:`relaxation_into`, with ``from_reference``: the reference's
     ``com_pos_w``, ``com_vel_w``, ``omega_rps``, footsteps at ``f_nominal``; a single-support test's
-    relaxation capped at ``single_support_relax_max_m``); with ``feasibility_mode`` >= 0
+    relaxation capped at ``single_support_relax_max_m``), with ``liftoff_off`` the lift-off tests switched
+    off (:func:`liftoff_off_into`); with ``feasibility_mode`` >= 0
     (``StepAdaptation.mos_feasibility``: 0 "report", 1 "relax", 2 "drop"; -1 "off") the feasibility search
     about (``xi_lin``, ``f_lin``) and its row update (:func:`feasibility_into`, into ``least``, ``relax``,
     ``bound``; the tests with v* above ``feasibility_tolerance_m``); ``f_lin`` (n_f, 2) moved into the reach
@@ -655,6 +676,8 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m,
                     min_cop_distance_m, margin_m, from_reference, relax, bound, double_support,
                     single_support_relax_max_m)
+    if with_bos and liftoff_off:
+        liftoff_off_into(double_support, margin_m, relax, bound)
     n_infeasible, worst = 0, 0.0
     if feasibility_mode >= 0:
         n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,

@@ -194,10 +194,14 @@ class StepNumbers:
         # f_lin into the reach limits (so that the trust region around it meets them), the eq. 9 expansion
         # about it, the double-support regions about its trust region and the nominal support polygons
         ad = self.adaptation
-        gated = cfg.has_mos and ad.mos_tests == "capture_when_pushed"
+        gated_tests = ad.mos_tests == "capture_when_pushed"
+        gated = cfg.has_mos and (gated_tests or ad.mos_liftoff_test in ("once_pushed", "until_pushed"))
         if gated and not self.pushed:  # the push detector (latched; nothing to gate without eq. 9)
             self.pushed = self._push_rate(p[slices["x0"]], float(ref.t_s[0]), prev) > ad.push_xcom_rate_mps
-        capture = cfg.has_mos and (ad.mos_tests == "capture" or (gated and self.pushed))
+        capture = cfg.has_mos and (ad.mos_tests == "capture" or (gated_tests and self.pushed))
+        # StepAdaptation.mos_liftoff_test: whether this solve's lift-off tests are switched off
+        liftoff_off = cfg.mos_intersample and {"always": False, "never": True, "once_pushed": not self.pushed,
+                                               "until_pushed": self.pushed}[ad.mos_liftoff_test]
         margin = float(p[slices["margin"]][0])
         # the most a single-support eq. 9 test is relaxed by (StepAdaptation.single_support_relax_max_m):
         # before a push only (after it the capture scope's rows are relaxed as the reference's miss says)
@@ -218,7 +222,7 @@ class StepNumbers:
             ad.double_support_region == "midpoint", lay.double_support,
             np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m, 0.5 * fs.sole_length_m,
             0.5 * fs.sole_width_m, lay.support_w, capture, ss_cap,
-            ad.mos_feasibility_tolerance_m)
+            ad.mos_feasibility_tolerance_m, liftoff_off)
         self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:

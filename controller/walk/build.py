@@ -61,7 +61,7 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
     the MPC margin against its BoS, the plan's feasibility, the log's memory budget. Cheap: no physics, no
     controllers (``saddlewalk walk --check`` stops here). With ``config.step_adaptation`` and an MPC config
     without footstep variables, the planned config gives the MPC them, with the robot's reach
-    (:func:`robots.step_limits`)."""
+    (:func:`robots.step_limits`; also where its ``StepAdaptation`` was given without ``limits``)."""
     if not isinstance(config, WalkConfig):
         raise InvalidParameterError("config", type(config).__name__, "a WalkConfig")
     if robot is None:
@@ -70,8 +70,10 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
         raise InvalidParameterError("robot", getattr(robot, "name", robot),
                                     f"the RobotModel of config.robot = {config.robot!r}")
     config = for_robot(config, robot.config)  # the robot's gains, weights and fall height
-    if config.step_adaptation and config.mpc.problem.step_adaptation is None:  # the MPC moves the footsteps
-        problem = replace(config.mpc.problem, step_adaptation=StepAdaptation(limits=_step_limits(robot)))
+    adaptation = config.mpc.problem.step_adaptation
+    if config.step_adaptation and (adaptation is None or adaptation.limits is None):  # the MPC moves them
+        adaptation = StepAdaptation() if adaptation is None else adaptation
+        problem = replace(config.mpc.problem, step_adaptation=replace(adaptation, limits=_step_limits(robot)))
         config = replace(config, mpc=replace(config.mpc, problem=problem))
     start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
