@@ -228,7 +228,8 @@ class StepAdaptation:
             walks completed outward / inward / forward / backward): "always" 36 / 31 / 26 / 29, "never"
             35 / 43 / 16 / 32, "once_pushed" 37 / 36 / 19 / 34, "until_pushed" 36 / 34 / 20 / 26
             (``zmp``: 34 / 34 / 18 / 39): before a push the test costs inward pushes, after it it buys
-            forward ones. Every setting loses at least one target cell, so the default stays.
+            forward ones; no setting reaches ``zmp`` backward. Every setting but "always" loses at least one
+            target cell (forward ss20 / inward ss20 and backward ss45 / inward ds), so the default stays.
         mos_feasibility_tolerance_m: ``mos_feasibility`` "relax" / "drop" act only on a test whose least
             violation v* (the XCoM held at its expansion point, only the footsteps moving) exceeds this
             [m]; 0 (default): every test with v* > 0. A v* of a few mm is the expansion point's own error,
