@@ -575,6 +575,16 @@ def midpoint_regions_into(double_support: np.ndarray, variable: np.ndarray, cop_
 
 
 @njit(cache=True)
+def _relax_test(relax: np.ndarray, bound: np.ndarray, i: int, jj: int, extra_m: float,
+                margin_m: float) -> None:
+    """Relax the 4 rows of eq. 9 test [i, jj] by ``extra_m`` (:data:`INACTIVE_ROW_M`: switched off), their
+    bounds following (``bound`` = margin - relax)."""
+    for r in range(4):
+        relax[i, jj, r] += extra_m
+        bound[i, jj, r] = margin_m - relax[i, jj, r]
+
+
+@njit(cache=True)
 def capture_scope_into(xi_lin: np.ndarray, cop_w: np.ndarray, sup_a: np.ndarray, sup_b: np.ndarray,
                        support_w: np.ndarray, f_lin: np.ndarray, f_nominal: np.ndarray, margin_m: float,
                        relax: np.ndarray, bound: np.ndarray) -> int:
@@ -614,29 +624,21 @@ def capture_scope_into(xi_lin: np.ndarray, cop_w: np.ndarray, sup_a: np.ndarray,
                 off = worst <= -margin_m
             if off:
                 count += 1
-                for r in range(4):
-                    relax[k - 1, jj, r] += INACTIVE_ROW_M
-                    bound[k - 1, jj, r] = margin_m - relax[k - 1, jj, r]
+                _relax_test(relax, bound, k - 1, jj, INACTIVE_ROW_M, margin_m)
     return count
 
 
 @njit(cache=True)
 def liftoff_off_into(double_support: np.ndarray, margin_m: float, relax: np.ndarray,
-                     bound: np.ndarray) -> int:
+                     bound: np.ndarray) -> None:
     """``StepAdaptation.mos_liftoff_test``: the rows of every lift-off test, the XCoM of a single-support
     knot k against the BoS of the double-support knot k - 1 before it (``double_support`` (K+1,);
-    ``relax``, ``bound`` (K, 2, 4) at [k - 1, 1], the intersample tests), switched off like "drop"
-    (``relax`` += :data:`INACTIVE_ROW_M`, ``bound`` = margin - relax). Returns how many."""
-    count = 0
+    ``relax``, ``bound`` (K, 2, 4) at [k - 1, 1], the intersample tests), switched off like "drop"."""
     if relax.shape[1] < 2:
-        return count
+        return
     for k in range(1, relax.shape[0] + 1):
         if double_support[k - 1] and not double_support[k]:
-            count += 1
-            for r in range(4):
-                relax[k - 1, 1, r] += INACTIVE_ROW_M
-                bound[k - 1, 1, r] = margin_m - relax[k - 1, 1, r]
-    return count
+            _relax_test(relax, bound, k - 1, 1, INACTIVE_ROW_M, margin_m)
 
 
 @njit(cache=True)
@@ -907,8 +909,5 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
             worst = max(worst, v)
             if mode == 0 or v <= tolerance_m:
                 continue
-            extra = v if mode == 1 else INACTIVE_ROW_M  # v > tolerance >= 0 here
-            for r in range(4):
-                relax[k, jj, r] = relax[k, jj, r] + extra
-                bound[k, jj, r] = margin_m - relax[k, jj, r]
+            _relax_test(relax, bound, k, jj, v if mode == 1 else INACTIVE_ROW_M, margin_m)  # v > tol >= 0
     return n_infeasible, worst

@@ -200,8 +200,9 @@ class StepNumbers:
             self.pushed = self._push_rate(p[slices["x0"]], float(ref.t_s[0]), prev) > ad.push_xcom_rate_mps
         capture = cfg.has_mos and (ad.mos_tests == "capture" or (gated_tests and self.pushed))
         # StepAdaptation.mos_liftoff_test: whether this solve's lift-off tests are switched off
-        liftoff_off = cfg.mos_intersample and {"always": False, "never": True, "once_pushed": not self.pushed,
-                                               "until_pushed": self.pushed}[ad.mos_liftoff_test]
+        mode = ad.mos_liftoff_test
+        liftoff_off = cfg.mos_intersample and (mode == "never" or (mode == "once_pushed" and not self.pushed)
+                                               or (mode == "until_pushed" and self.pushed))
         margin = float(p[slices["margin"]][0])
         # the most a single-support eq. 9 test is relaxed by (StepAdaptation.single_support_relax_max_m):
         # before a push only (after it the capture scope's rows are relaxed as the reference's miss says)
