@@ -51,9 +51,9 @@ from reference.request import SIDES
 from reference.step_limits import StepLimits
 from reference.validation import check_finite, check_positive
 
-__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "MOS_LIFTOFF_TESTS", "MOS_TEST_SCOPES",
-           "X_ROW_FLOORS", "FootstepReference", "KnotLayout", "PlacementTable", "StepAdaptation",
-           "clip_to_limits", "fill_knot_layout", "knot_layout"]
+__all__ = ["DOUBLE_SUPPORT_REGIONS", "MOS_FEASIBILITY_MODES", "MOS_FOOTSTEP_MODES", "MOS_LIFTOFF_TESTS",
+           "MOS_TEST_SCOPES", "X_ROW_FLOORS", "FootstepReference", "KnotLayout", "PlacementTable",
+           "StepAdaptation", "clip_to_limits", "fill_knot_layout", "knot_layout"]
 
 #: ``StepAdaptation.mos_feasibility``'s values.
 MOS_FEASIBILITY_MODES = ("off", "report", "relax", "drop")
@@ -63,6 +63,9 @@ MOS_TEST_SCOPES = ("all", "capture", "capture_when_pushed")
 
 #: ``StepAdaptation.mos_liftoff_test``'s values.
 MOS_LIFTOFF_TESTS = ("always", "never", "once_pushed", "until_pushed")
+
+#: ``StepAdaptation.mos_moves_footsteps``' values.
+MOS_FOOTSTEP_MODES = ("always", "once_pushed")
 
 #: ``StepAdaptation.double_support_region``'s values.
 DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
@@ -230,6 +233,23 @@ class StepAdaptation:
             (``zmp``: 34 / 34 / 18 / 39): before a push the test costs inward pushes, after it it buys
             forward ones; no setting reaches ``zmp`` backward. Every setting but "always" loses at least one
             target cell (forward ss20 / inward ss20 and backward ss45 / inward ds), so the default stays.
+        mos_moves_footsteps: whether the eq. 9 rows move the footsteps. "always" (default): every solve's
+            rows are expanded in the XCoM and in the CoPs of the variable footsteps (``bos_lin``, dg/dc1 and
+            dg/dc2). "once_pushed": before the push detector of ``mos_tests = "capture_when_pushed"`` fires
+            (``push_xcom_rate_mps``; it runs for this whatever ``mos_tests`` is) the CoP part of the
+            expansion is zero, so the tests act on the XCoM through the ZMPs alone, at the footsteps of the
+            expansion point, as with fixed footsteps (the footsteps still move for the ZMP polygons, the reach
+            and their cost, and the feasibility search still judges a test over the reachable footsteps);
+            from that solve on, the full expansion: the tests decide the capture step. It separates the
+            two roles of eq. 9, shaping the undisturbed gait and deciding where a pushed robot steps.
+            Measured on Talos (README, "Which role of eq. 9 costs which push", session 14): the undisturbed
+            ``zmp+mos`` walk keeps the plan's footsteps (0.4 m/s, 7 steps: within 1 mm; "always" narrows
+            the stance by 2.4 cm and moves it 1.2-1.6 cm forward), the undisturbed single-support MoS is
+            +0.80 / +0.18 / -1.38 / -0.19 / +0.02 cm at 0.2 / 0.4 / 0.6 m/s, turning, side-stepping
+            ("always": +0.50 / -0.01 / -1.17 / -0.13 / -1.32), and ``bench/push.py --scan`` (44 walks per
+            direction) completes outward / inward / forward / backward 35 / 37 / 15 / 34 ("always" 36 / 31 /
+            26 / 29, ``zmp`` 34 / 34 / 18 / 39): better inward and backward, worse forward, and the forward
+            ss70 and backward ss45 target cells fall, so not the default.
         mos_feasibility_tolerance_m: ``mos_feasibility`` "relax" / "drop" act only on a test whose least
             violation v* (the XCoM held at its expansion point, only the footsteps moving) exceeds this
             [m]; 0 (default): every test with v* > 0. A v* of a few mm is the expansion point's own error,
@@ -259,6 +279,7 @@ class StepAdaptation:
     single_support_relax_max_m: float | None = None
     mos_feasibility_tolerance_m: float = 0.0
     mos_liftoff_test: str = "always"
+    mos_moves_footsteps: str = "always"
 
     def __post_init__(self) -> None:
         if self.limits is not None and not isinstance(self.limits, StepLimits):
@@ -284,6 +305,9 @@ class StepAdaptation:
         if self.mos_liftoff_test not in MOS_LIFTOFF_TESTS:
             raise InvalidParameterError("mos_liftoff_test", self.mos_liftoff_test,
                                         f"one of {MOS_LIFTOFF_TESTS}")
+        if self.mos_moves_footsteps not in MOS_FOOTSTEP_MODES:
+            raise InvalidParameterError("mos_moves_footsteps", self.mos_moves_footsteps,
+                                        f"one of {MOS_FOOTSTEP_MODES}")
         if self.mos_tests not in MOS_TEST_SCOPES:
             raise InvalidParameterError("mos_tests", self.mos_tests, f"one of {MOS_TEST_SCOPES}")
         if self.x_row_floor not in X_ROW_FLOORS:

@@ -195,7 +195,8 @@ class StepNumbers:
         # about it, the double-support regions about its trust region and the nominal support polygons
         ad = self.adaptation
         gated_tests = ad.mos_tests == "capture_when_pushed"
-        gated = cfg.has_mos and (gated_tests or ad.mos_liftoff_test in ("once_pushed", "until_pushed"))
+        gated = cfg.has_mos and (gated_tests or ad.mos_liftoff_test in ("once_pushed", "until_pushed")
+                                 or ad.mos_moves_footsteps == "once_pushed")
         if gated and not self.pushed:  # the push detector (latched; nothing to gate without eq. 9)
             self.pushed = self._push_rate(p[slices["x0"]], float(ref.t_s[0]), prev) > ad.push_xcom_rate_mps
         capture = cfg.has_mos and (ad.mos_tests == "capture" or (gated_tests and self.pushed))
@@ -224,6 +225,8 @@ class StepNumbers:
             np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m, 0.5 * fs.sole_length_m,
             0.5 * fs.sole_width_m, lay.support_w, capture, ss_cap,
             ad.mos_feasibility_tolerance_m, liftoff_off)
+        if cfg.has_mos and ad.mos_moves_footsteps == "once_pushed" and not self.pushed:
+            bos_lin[..., 3:] = 0.0  # StepAdaptation.mos_moves_footsteps: no CoP part before a push
         self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:
