@@ -141,6 +141,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
                    help="with --step-adaptation: lift a retargeted swing by up to M metres while it still "
                         "has far to travel sideways (StepAdaptationConfig.travel_clearance_m; default: 0.02; "
                         "0: off)")
+    w.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="any WalkConfig field by its dotted path, as in 'saddlewalk sweep', applied after "
+                        "the other flags, e.g. mpc.problem.step_adaptation.mos_moves_footsteps=once_pushed "
+                        "(repeatable; the robot is --robot's)")
     w.add_argument("--check", action="store_true",
                    help="check the arguments, the plan and --out, then exit (0, 2 or 5) without simulating")
     w.add_argument("--debug", action="store_true", help="show the traceback of a failure")
@@ -274,7 +278,22 @@ def _config_from_args(args: argparse.Namespace):
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
                      step_adaptation=adapt, adaptation=adaptation)
-    return cfg, robot
+    return _with_set(cfg, args.set), robot
+
+
+def _with_set(cfg, items: list[str]):
+    """``cfg`` with the ``--set PATH=VALUE`` overrides (``controller.study.fields.apply_overrides``); an
+    error names ``--set`` and the path."""
+    from controller.study.fields import apply_overrides
+    from controller.study.spec import parse_overrides
+
+    overrides = parse_overrides(items, option="--set")
+    if "robot" in overrides:
+        raise InvalidParameterError("--set", f"robot={overrides['robot']}", "--robot to choose the robot")
+    try:
+        return apply_overrides(cfg, overrides)
+    except InvalidParameterError as err:
+        raise InvalidParameterError(f"--set {err.name}", err.value, err.expected) from err
 
 
 @contextlib.contextmanager
@@ -366,6 +385,8 @@ _FIELD_WORD = re.compile(r"\b(" + "|".join(sorted(FIELD_FLAGS, key=len, reverse=
 def _flag_message(err: InvalidParameterError) -> str:
     """The error in the user's words: the flag they typed (and the field, for the API); the fields named
     in the explanation become their flags too."""
+    if err.name.startswith("--set"):  # a dotted path the user typed: their words already
+        return f"invalid {err.name} {err.value!r}: expected {err.expected}"
     flag = FIELD_FLAGS.get(err.name, err.name)
     field = "" if flag == err.name else f" ({err.name})"
     expected = _FIELD_WORD.sub(lambda m: FIELD_FLAGS[m.group(1)], str(err.expected))

@@ -117,6 +117,11 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--steps", "20000"], "--steps"),  # over the log's memory budget
         (["walk", "--ramp-steps", "0"], "invalid --ramp-steps 0"),
         (["walk", "--swing-law", "spline"], "invalid --swing-law 'spline'"),
+        (["walk", "--set", "mpc.problem.bogus=1"], "invalid --set field 'mpc.problem.bogus'"),
+        (["walk", "--set", "gait.speed_mps=-0.4"], "invalid --set gait.speed_mps -0.4: expected a number"),
+        (["walk", "--set", "robot=g1"], "expected --robot to choose the robot"),
+        (["walk", "--step-adaptation", "--set", "mpc.problem.step_adaptation.mos_moves_footsteps=sometimes"],
+         "invalid --set mpc.problem.step_adaptation.mos_moves_footsteps 'sometimes'"),
     ],
 )
 def test_bad_arguments_exit_2_naming_the_flag(argv, needle, capsys, tmp_path):
@@ -150,3 +155,19 @@ def test_push_force_parsing():
     np.testing.assert_allclose(push_force_from_args("50", "0,3,4"), (0.0, 30.0, 40.0))
     with pytest.raises(InvalidParameterError, match="push-direction"):
         push_force_from_args("50", "0,0,0")
+
+
+def test_set_overrides_any_field_after_the_flags():
+    """``saddlewalk walk --set PATH=VALUE``: the dotted field is set on the config the flags built (a field
+    the flags also set takes the --set value; fields derived from it, the step length from the speed,
+    follow)."""
+    from controller.cli import _config_from_args, build_parser
+
+    args = build_parser().parse_args(["walk", "--speed", "0.4", "--step-adaptation",
+                                      "--set", "gait.speed_mps=0.6",
+                                      "--set", "mpc.problem.step_adaptation.mos_moves_footsteps=once_pushed"])
+    cfg, _ = _config_from_args(args)
+    assert cfg.gait.speed_mps == 0.6
+    assert cfg.gait.step_length_m == pytest.approx(0.6 / cfg.gait.cadence_sps, rel=1e-12)
+    assert cfg.mpc.problem.step_adaptation.mos_moves_footsteps == "once_pushed"
+    assert cfg.step_adaptation
