@@ -227,14 +227,16 @@ def test_the_shrunk_diamond_of_a_long_pair_leaves_out_its_cops() -> None:
     assert rows_at(0.30, tip).max() + m == pytest.approx(0.0, abs=1e-12)
 
 
-@pytest.mark.parametrize("mode", ["always", "once_pushed"])
+@pytest.mark.parametrize("mode", ["always", "once_pushed", "liftoff_once_pushed"])
 def test_the_eq9_rows_move_the_footsteps_when_their_mode_says(mode: str) -> None:
     """``StepAdaptation.mos_moves_footsteps``: the QP's eq. 9 rows have a nonzero block in the footstep
-    variables in every solve with "always", and with "once_pushed" none before the push detector fires
+    variables in every solve with "always"; with "once_pushed" none before the push detector fires
     (A[mos rows, F] is exactly zero: the tests act on the XCoM through the ZMPs alone) and one from its solve
-    on; the detector runs although ``mos_tests`` is "all" (the MPC closing the loop on its own LIP along the
-    default plan, a 0.3 m/s sideways kick at 0.3 s, 10 ms periods, as above). Every test keeps its rows
-    (the feasibility search only reports), so the switch changes the expansion, not which tests there are."""
+    on; with "liftoff_once_pushed" the lift-off tests' CoP part of the expansion (``bos_lin``) is zero before
+    the push and nonzero from it, while the other tests keep theirs (the block nonzero throughout). The
+    detector runs although ``mos_tests`` is "all" (the MPC closing the loop on its own LIP along the default
+    plan, a 0.3 m/s sideways kick at 0.3 s, 10 ms periods, as above). Every test keeps its rows (the
+    feasibility search only reports), so the switch changes the expansion, not which tests there are."""
     adapt = dataclasses.replace(ADAPT, mos_tests="all", mos_feasibility="report", mos_moves_footsteps=mode)
     mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
     the_plan = plan(GaitRequest(), WalkerGeometry())
@@ -242,7 +244,7 @@ def test_the_eq9_rows_move_the_footsteps_when_their_mode_says(mode: str) -> None
     s0 = the_plan.sample(t0)
     pos, vel = s0.com_w[0, :2], s0.com_vel_w[0, :2]
     rows, cols = mpc.problem.rows["mos"], mpc.problem.var["F"]
-    seen: list[tuple[bool, float]] = []
+    seen: list[tuple[bool, float, float, int]] = []
     for j in range(60):
         if j == 30:
             vel = vel + np.array([0.0, 0.3])
@@ -250,15 +252,27 @@ def test_the_eq9_rows_move_the_footsteps_when_their_mode_says(mode: str) -> None
         assert not sol.fallback, sol.status
         assert (mpc._steps.mos_relax < 0.5 * INACTIVE_ROW_M).all()
         a = mpc.problem.matrices(mpc._p)[2]
-        seen.append((mpc._steps.pushed, float(np.abs(a[rows, cols].toarray()).max())))
+        bos_lin = mpc._steps._views[2]  # (K, 2, 4, 7): g0, dg/dxi, dg/dc1, dg/dc2 per row of each test
+        ds = mpc._steps.layout.double_support
+        lo = ds[:-1] & ~ds[1:]
+        liftoff_cop = float(np.abs(bos_lin[lo, 1, :, 3:]).max()) if lo.any() else -1.0
+        seen.append((mpc._steps.pushed, float(np.abs(a[rows, cols].toarray()).max()), liftoff_cop,
+                     int(lo.sum())))
         pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
-    before = [m for p, m in seen if not p]
-    after = [m for p, m in seen if p]
-    assert any(p for p, _ in seen) == (mode == "once_pushed")  # the detector runs only where it is needed
+    before = [(m, c) for p, m, c, _ in seen if not p]
+    after = [(m, c) for p, m, c, _ in seen if p]
+    assert any(p for p, *_ in seen) == (mode != "always")  # the detector runs only where it is needed
+    assert sum(n for p, *_, n in seen if not p) > 0  # lift-off tests in the horizons before the push,
+    assert mode == "always" or sum(n for p, *_, n in seen if p) > 0  # and after it
     if mode == "always":
-        assert min(before) > 1e-3  # a unit CoP move changes some row by more than 1 mm per m
+        assert min(m for m, _ in before) > 1e-3  # a unit CoP move changes some row by more than 1 mm per m
+        return
+    assert 20 <= len(before) <= 40 and after  # the kick is detected within the 50 ms window
+    assert min(m for m, _ in after) > 1e-3
+    assert all(c > 1e-3 for _, c in after if c >= 0.0)  # lift-off tests in the horizon move the feet again
+    if mode == "once_pushed":
+        assert max(m for m, _ in before) == 0.0
     else:
-        assert 20 <= len(before) <= 40 and after  # the kick is detected within the 50 ms window
-        assert max(before) == 0.0 and min(after) > 1e-3
+        assert all(c == 0.0 for _, c in before if c >= 0.0) and min(m for m, _ in before) > 1e-3
     with pytest.raises(InvalidParameterError, match="mos_moves_footsteps"):
         dataclasses.replace(ADAPT, mos_moves_footsteps="sometimes")

@@ -65,7 +65,7 @@ MOS_TEST_SCOPES = ("all", "capture", "capture_when_pushed")
 MOS_LIFTOFF_TESTS = ("always", "never", "once_pushed", "until_pushed")
 
 #: ``StepAdaptation.mos_moves_footsteps``' values.
-MOS_FOOTSTEP_MODES = ("always", "once_pushed")
+MOS_FOOTSTEP_MODES = ("always", "once_pushed", "liftoff_once_pushed")
 
 #: ``StepAdaptation.double_support_region``'s values.
 DOUBLE_SUPPORT_REGIONS = ("sliding_sole", "midpoint")
@@ -242,14 +242,23 @@ class StepAdaptation:
             and their cost, and the feasibility search still judges a test over the reachable footsteps);
             from that solve on, the full expansion: the tests decide the capture step. It separates the
             two roles of eq. 9, shaping the undisturbed gait and deciding where a pushed robot steps.
+            "liftoff_once_pushed": the same for the lift-off tests only (``mos_liftoff_test``; the XCoM of
+            the first single-support knot against the double-support BoS before it), the test that moves
+            the undisturbed footsteps most; the other tests move the footsteps in every solve.
             Measured on Talos (README, "Which role of eq. 9 costs which push", session 14): the undisturbed
             ``zmp+mos`` walk keeps the plan's footsteps (0.4 m/s, 7 steps: within 1 mm; "always" narrows
             the stance by 2.4 cm and moves it 1.2-1.6 cm forward), the undisturbed single-support MoS is
             +0.80 / +0.18 / -1.38 / -0.19 / +0.02 cm at 0.2 / 0.4 / 0.6 m/s, turning, side-stepping
             ("always": +0.50 / -0.01 / -1.17 / -0.13 / -1.32), and ``bench/push.py --scan`` (44 walks per
             direction) completes outward / inward / forward / backward 35 / 37 / 15 / 34 ("always" 36 / 31 /
-            26 / 29, ``zmp`` 34 / 34 / 18 / 39): better inward and backward, worse forward, and the forward
-            ss70 and backward ss45 target cells fall, so not the default.
+            26 / 29, ``zmp`` 34 / 34 / 18 / 39): better inward and backward, worse forward, and the inward
+            ss20, forward ss70 and backward ss45 target cells fall, so not the default.
+            "liftoff_once_pushed": scans 35 / 39 / 18 / 32 (at least ``zmp``'s count but backward; the inward
+            ss20 target walk falls), the issue-12 bisection 0.53 / 0.34 / 0.64 / 0.73 m/s against ``zmp``'s
+            0.49 / 0.32 / 0.61 / 0.74 in the same session (backward one 0.012 m/s bisection step lower), the
+            undisturbed single-support MoS +0.39 / +0.02 / -1.08 / -0.85 / -1.19 cm: the best balance found,
+            not the default (a target cell and the turning walk's MoS for a backward bisection result that
+            the scan does not confirm).
         mos_feasibility_tolerance_m: ``mos_feasibility`` "relax" / "drop" act only on a test whose least
             violation v* (the XCoM held at its expansion point, only the footsteps moving) exceeds this
             [m]; 0 (default): every test with v* > 0. A v* of a few mm is the expansion point's own error,

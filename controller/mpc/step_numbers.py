@@ -196,7 +196,7 @@ class StepNumbers:
         ad = self.adaptation
         gated_tests = ad.mos_tests == "capture_when_pushed"
         gated = cfg.has_mos and (gated_tests or ad.mos_liftoff_test in ("once_pushed", "until_pushed")
-                                 or ad.mos_moves_footsteps == "once_pushed")
+                                 or ad.mos_moves_footsteps != "always")
         if gated and not self.pushed:  # the push detector (latched; nothing to gate without eq. 9)
             self.pushed = self._push_rate(p[slices["x0"]], float(ref.t_s[0]), prev) > ad.push_xcom_rate_mps
         capture = cfg.has_mos and (ad.mos_tests == "capture" or (gated_tests and self.pushed))
@@ -225,8 +225,14 @@ class StepNumbers:
             np.ascontiguousarray(ref.zmp_w, dtype=float), ad.max_change_per_solve_m, 0.5 * fs.sole_length_m,
             0.5 * fs.sole_width_m, lay.support_w, capture, ss_cap,
             ad.mos_feasibility_tolerance_m, liftoff_off)
-        if cfg.has_mos and ad.mos_moves_footsteps == "once_pushed" and not self.pushed:
-            bos_lin[..., 3:] = 0.0  # StepAdaptation.mos_moves_footsteps: no CoP part before a push
+        if cfg.has_mos and ad.mos_moves_footsteps != "always" and not self.pushed:
+            # StepAdaptation.mos_moves_footsteps: no CoP part before a push (of every test, or of the
+            # lift-off tests: row [k - 1, 1] where knot k - 1 is in double support and knot k is not)
+            if ad.mos_moves_footsteps == "once_pushed":
+                bos_lin[..., 3:] = 0.0
+            elif bos_lin.shape[1] > 1:
+                ds = lay.double_support
+                bos_lin[ds[:-1] & ~ds[1:], 1, :, 3:] = 0.0
         self.mos_infeasible_tests, self.mos_least_violation_m = int(n_infeasible), float(worst)
         self.f_lin, self.xi_lin = f_lin.copy(), xi_lin.copy()
         if cfg.has_zmp or cfg.has_terminal:
