@@ -289,7 +289,7 @@ def _with_set(cfg, items: list[str]):
 
     overrides = parse_overrides(items, option="--set")
     if "robot" in overrides:
-        raise InvalidParameterError("--set", f"robot={overrides['robot']}", "--robot to choose the robot")
+        raise InvalidParameterError("--set", f"robot={overrides['robot']}", "--robot to choose it")
     try:
         return apply_overrides(cfg, overrides)
     except InvalidParameterError as err:
@@ -379,14 +379,14 @@ def _flushed_print(line: str) -> None:
     print(line, flush=True)
 
 
-_FIELD_WORD = re.compile(r"\b(" + "|".join(sorted(FIELD_FLAGS, key=len, reverse=True)) + r")\b")
+#: a field name standing alone: not inside a dotted path (mpc.problem.constraint_set) or a flag (--robot)
+_FIELD_WORD = re.compile(r"(?<![\w.-])(" + "|".join(sorted(FIELD_FLAGS, key=len, reverse=True))
+                         + r")(?!\w|\.\w)")
 
 
 def _flag_message(err: InvalidParameterError) -> str:
     """The error in the user's words: the flag they typed (and the field, for the API); the fields named
     in the explanation become their flags too."""
-    if err.name.startswith("--set"):  # a dotted path the user typed: their words already
-        return f"invalid {err.name} {err.value!r}: expected {err.expected}"
     flag = FIELD_FLAGS.get(err.name, err.name)
     field = "" if flag == err.name else f" ({err.name})"
     expected = _FIELD_WORD.sub(lambda m: FIELD_FLAGS[m.group(1)], str(err.expected))

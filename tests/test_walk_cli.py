@@ -117,9 +117,9 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--steps", "20000"], "--steps"),  # over the log's memory budget
         (["walk", "--ramp-steps", "0"], "invalid --ramp-steps 0"),
         (["walk", "--swing-law", "spline"], "invalid --swing-law 'spline'"),
-        (["walk", "--set", "mpc.problem.bogus=1"], "invalid --set field 'mpc.problem.bogus'"),
+        (["walk", "--set", "mpc.problem.bogus=1"], "mpc.problem.constraint_set, mpc.problem.dt_s"),
         (["walk", "--set", "gait.speed_mps=-0.4"], "invalid --set gait.speed_mps -0.4: expected a number"),
-        (["walk", "--set", "robot=g1"], "expected --robot to choose the robot"),
+        (["walk", "--set", "robot=g1"], "expected --robot to choose it"),
         (["walk", "--step-adaptation", "--set", "mpc.problem.step_adaptation.mos_moves_footsteps=sometimes"],
          "invalid --set mpc.problem.step_adaptation.mos_moves_footsteps 'sometimes'"),
     ],
