@@ -10,6 +10,7 @@ outside the support shrunk by the margin.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -125,6 +126,25 @@ def _closed_loop_lip(adapt: StepAdaptation, kick_mps: tuple[float, float], kick_
     return mpc, out
 
 
+def _plan_closed_loop(adapt: StepAdaptation, n_solves: int) -> Iterator[Mpc]:
+    """A step-adapting MPC closing the loop on its own LIP along the default plan (which has double
+    supports, unlike :data:`GAIT`), from 0.2 s before the first touchdown, 10 ms periods, the first ZMP of
+    each solve held, the CoM velocity kicked 0.3 m/s sideways before the 31st solve: the MPC after each
+    solve (none falls back)."""
+    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
+    the_plan = plan(GaitRequest(), WalkerGeometry())
+    t0 = the_plan.footsteps[0].t_touchdown_s - 0.2
+    s0 = the_plan.sample(t0)
+    pos, vel = s0.com_w[0, :2], s0.com_vel_w[0, :2]
+    for j in range(n_solves):
+        if j == 30:
+            vel = vel + np.array([0.0, 0.3])
+        sol = mpc.solve(pos, vel, mpc_reference_from_plan(the_plan, t0 + j * PERIOD_S, mpc.config.problem))
+        assert not sol.fallback, sol.status
+        yield mpc
+        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
+
+
 def test_the_push_detector_sees_a_kick_and_not_its_own_lip() -> None:
     """``mos_tests = "capture_when_pushed"`` on the MPC's own LIP: without a kick the measured XCoM is the
     previous solve's exact prediction, the departure rate is 0 to round-off (< 1e-9 m/s) and the gate never
@@ -158,21 +178,10 @@ def test_the_liftoff_test_is_on_when_its_mode_says(mode: str) -> None:
     10 ms periods). The feasibility search only reports, so that nothing else switches a test off; every
     other test keeps its rows."""
     adapt = dataclasses.replace(ADAPT, mos_tests="all", mos_feasibility="report", mos_liftoff_test=mode)
-    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
-    the_plan = plan(GaitRequest(), WalkerGeometry())  # with double supports (the LIP gait above has none)
-    t0 = the_plan.footsteps[0].t_touchdown_s - 0.2
-    s0 = the_plan.sample(t0)
-    pos, vel = s0.com_w[0, :2], s0.com_vel_w[0, :2]
     seen: list[tuple[bool, np.ndarray, np.ndarray]] = []
-    for j in range(80):
-        t = t0 + j * PERIOD_S
-        if j == 30:
-            vel = vel + np.array([0.0, 0.3])
-        sol = mpc.solve(pos, vel, mpc_reference_from_plan(the_plan, t, mpc.config.problem))
-        assert not sol.fallback, sol.status
+    for mpc in _plan_closed_loop(adapt, 80):
         ds = mpc._steps.layout.double_support
         seen.append((mpc._steps.pushed, ds[:-1] & ~ds[1:], mpc._steps.mos_relax < 0.5 * INACTIVE_ROW_M))
-        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
     gated = mode in ("once_pushed", "until_pushed")
     assert any(p for p, *_ in seen) == gated  # the detector fired, and only where the mode needs it
     for pushed in (False, True) if gated else (False,):
@@ -238,19 +247,10 @@ def test_the_eq9_rows_move_the_footsteps_when_their_mode_says(mode: str) -> None
     plan, a 0.3 m/s sideways kick at 0.3 s, 10 ms periods, as above). Every test keeps its rows (the
     feasibility search only reports), so the switch changes the expansion, not which tests there are."""
     adapt = dataclasses.replace(ADAPT, mos_tests="all", mos_feasibility="report", mos_moves_footsteps=mode)
-    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt)))
-    the_plan = plan(GaitRequest(), WalkerGeometry())
-    t0 = the_plan.footsteps[0].t_touchdown_s - 0.2
-    s0 = the_plan.sample(t0)
-    pos, vel = s0.com_w[0, :2], s0.com_vel_w[0, :2]
-    rows, cols = mpc.problem.rows["mos"], mpc.problem.var["F"]
     seen: list[tuple[bool, float, float, int]] = []
-    for j in range(60):
-        if j == 30:
-            vel = vel + np.array([0.0, 0.3])
-        sol = mpc.solve(pos, vel, mpc_reference_from_plan(the_plan, t0 + j * PERIOD_S, mpc.config.problem))
-        assert not sol.fallback, sol.status
+    for mpc in _plan_closed_loop(adapt, 60):
         assert (mpc._steps.mos_relax < 0.5 * INACTIVE_ROW_M).all()
+        rows, cols = mpc.problem.rows["mos"], mpc.problem.var["F"]
         a = mpc.problem.matrices(mpc._p)[2]
         bos_lin = mpc._steps._views[2]  # (K, 2, 4, 7): g0, dg/dxi, dg/dc1, dg/dc2 per row of each test
         ds = mpc._steps.layout.double_support
@@ -258,7 +258,6 @@ def test_the_eq9_rows_move_the_footsteps_when_their_mode_says(mode: str) -> None
         liftoff_cop = float(np.abs(bos_lin[lo, 1, :, 3:]).max()) if lo.any() else -1.0
         seen.append((mpc._steps.pushed, float(np.abs(a[rows, cols].toarray()).max()), liftoff_cop,
                      int(lo.sum())))
-        pos, vel, _ = lip_flow(pos, vel, sol.zmp[0], sol.omega_rps[0], PERIOD_S)
     before = [(m, c) for p, m, c, _ in seen if not p]
     after = [(m, c) for p, m, c, _ in seen if p]
     assert any(p for p, *_ in seen) == (mode != "always")  # the detector runs only where it is needed
