@@ -1,6 +1,14 @@
 """Saddle-space reference planner (pure numpy): Tiseo, Veluvolu, Ang (2019)."""
 
-from reference.bos import BosParams, bos_halfplanes_from_cops, bos_polygon_vertices, mos, xcom
+from reference.bos import (
+    DIAMOND_EDGES,
+    BosParams,
+    bos_edges,
+    bos_halfplanes_from_cops,
+    bos_polygon_vertices,
+    mos,
+    xcom,
+)
 from reference.com_trajectory import ComTrajectory, WalkingPath
 from reference.constants import GRAVITY_MPS2
 from reference.errors import (
@@ -33,6 +41,7 @@ from reference.swing_retarget import RetargetedSwing, SwingState, retarget_swing
 
 __all__ = [
     "AMPLITUDE_LAWS",
+    "DIAMOND_EDGES",
     "GRAVITY_MPS2",
     "BosParams",
     "ComTrajectory",
@@ -54,6 +63,7 @@ __all__ = [
     "WalkerGeometry",
     "WalkingPath",
     "amplitude_m",
+    "bos_edges",
     "bos_halfplanes_from_cops",
     "bos_polygon_vertices",
     "cadence_sps",

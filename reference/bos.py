@@ -20,7 +20,8 @@ import numpy as np
 from reference.errors import GeometryError, InvalidParameterError
 from reference.validation import as_points, check_finite, check_positive
 
-__all__ = ["BosParams", "bos_halfplanes_from_cops", "bos_polygon_vertices", "mos", "xcom"]
+__all__ = ["DIAMOND_EDGES", "BosParams", "bos_edges", "bos_halfplanes_from_cops", "bos_polygon_vertices",
+           "mos", "xcom"]
 
 _POLYLINE_SEGMENTS_PER_QUADRANT = 128
 _CHUNK_POINTS = 8192
@@ -176,6 +177,37 @@ def bos_polygon_vertices(params: BosParams, half_length_m: float, n_vertices: in
     c, s = np.cos(th), np.sin(th)
     ex = 2.0 / params.p
     return np.stack([params.a_m * np.sign(c) * np.abs(c) ** ex, b * np.sign(s) * np.abs(s) ** ex], axis=1)
+
+
+#: :func:`bos_edges` of the diamond (p = 1): its 4 edges as (alpha, beta, gamma) = (s_x, s_y, 1), in the
+#: order (s_x, s_y) = (+, +), (+, -), (-, +), (-, -).
+DIAMOND_EDGES = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 1.0], [-1.0, 1.0, 1.0], [-1.0, -1.0, 1.0]])
+DIAMOND_EDGES.setflags(write=False)
+
+
+def bos_edges(params: BosParams, n_rows: int) -> np.ndarray:
+    """The edges (R, 3) of the polygon :func:`bos_polygon_vertices` inscribes in the BoS, as constants
+    (alpha, beta, gamma) that do not depend on a or b: with the vertices at (a P_k, b Q_k) (P, Q the unit
+    superellipse at equally spaced angles), edge k from vertex k to k + 1 is
+
+        alpha = Q_{k+1} - Q_k,  beta = -(P_{k+1} - P_k),  gamma = alpha P_k + beta Q_k,
+
+    and the point (x_S, y_S - y_c) = (across, along) lies at the signed distance
+
+        g_k = (alpha across / a + beta along / b - gamma) / sqrt(alpha^2 / a^2 + beta^2 / b^2)
+
+    beyond that edge's line (unit normal, outward; max_k g_k = -MoS inside the polygon). The diamond
+    (p = 1: R = 4 whatever ``n_rows``) is :data:`DIAMOND_EDGES`, exact; for p > 1 R = ``n_rows`` (>= 4) edges
+    of an inscribed, conservative polygon, the same one as :func:`bos_halfplanes_from_cops`'. This is how the
+    step-adjusting MPC writes its eq. 9 rows (``controller.mpc.step_bos``), for any p."""
+    if isinstance(n_rows, bool) or not isinstance(n_rows, (int, np.integer)) or n_rows < 4:
+        raise InvalidParameterError("n_rows", n_rows, "an integer >= 4")
+    if params.p == 1.0:
+        return DIAMOND_EDGES.copy()
+    unit = bos_polygon_vertices(BosParams(p=params.p, a_m=1.0, e_m=1.0), 0.0, int(n_rows))
+    nxt = np.roll(unit, -1, axis=0)
+    alpha, beta = nxt[:, 1] - unit[:, 1], -(nxt[:, 0] - unit[:, 0])
+    return np.stack([alpha, beta, alpha * unit[:, 0] + beta * unit[:, 1]], axis=1)
 
 
 def bos_halfplanes_from_cops(

@@ -25,6 +25,7 @@ from controller.mpc.config import MpcProblemConfig
 from controller.mpc.footsteps import FootstepReference
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
+from reference.bos import BosParams, bos_halfplanes_from_cops
 from reference.constants import GRAVITY_MPS2
 from reference.errors import InvalidParameterError
 from reference.validation import check_positive
@@ -86,7 +87,9 @@ class LipGait:
         n_steps: single-support steps N; step_length_m, step_width_m (CoP to CoP), step_duration_s;
         com_height_m: constant CoM height (omega = sqrt(g / z)); gravity_mps2;
         sole_length_m, sole_width_m: sole rectangle centred on the CoP;
-        bos_a_m, bos_e_m: eq. 9 diamond half-width across and extension beyond the CoPs;
+        bos_a_m, bos_e_m: eq. 9 BoS half-width across and extension beyond the CoPs;
+        bos_p: its exponent (1: the diamond, exact in 4 rows; > 1: the polygon of the reference's
+            ``n_bos_rows`` edges that ``reference.bos.bos_halfplanes_from_cops`` inscribes);
         closing_step_m: length of the last step (p_N ahead of p_{N-1}; 0: the closing foot alongside, as a
             walk stops); None: ``step_length_m``.
     """
@@ -102,6 +105,7 @@ class LipGait:
     bos_a_m: float = 0.05
     bos_e_m: float = 0.05
     closing_step_m: float | None = None
+    bos_p: float = 1.0
 
     def __post_init__(self) -> None:
         if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
@@ -189,8 +193,13 @@ class LipGait:
         feet = np.array([stance, nxt])
         corners = self._sole_corners(feet[0]) if single else np.vstack([self._sole_corners(f) for f in feet])
         right, left = sorted(feet, key=lambda f: f[1])
-        rows = (*polygon_halfplanes(corners, ns),
-                *diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb))
+        if self.bos_p == 1.0:
+            bos = diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb)
+        else:
+            a, b = bos_halfplanes_from_cops(left, right, BosParams(p=self.bos_p, a_m=self.bos_a_m,
+                                                                   e_m=self.bos_e_m), nb)
+            bos = (a[0], b[0])
+        rows = (*polygon_halfplanes(corners, ns), *bos)
         return tuple(_read_only(r) for r in rows)
 
     def _sole_corners(self, cop: np.ndarray) -> np.ndarray:
@@ -245,5 +254,5 @@ class LipGait:
             feet_xy_w=placed, feet_yaw_rad=np.zeros(2), xy_w=feet[nxt + 1], yaw_rad=np.zeros(nxt.size),
             sides=tuple("left" if i % 2 == 0 else "right" for i in nxt), t_liftoff_s=(nxt - 1) * t_step,
             t_touchdown_s=nxt * t_step, indices=tuple(int(i) for i in nxt), sole_length_m=self.sole_length_m,
-            sole_width_m=self.sole_width_m, bos_a_m=self.bos_a_m, bos_e_m=self.bos_e_m,
+            sole_width_m=self.sole_width_m, bos_a_m=self.bos_a_m, bos_e_m=self.bos_e_m, bos_p=self.bos_p,
         )

@@ -27,7 +27,7 @@ from controller.mpc import (
 )
 from controller.mpc.footsteps import PlacementTable, fill_knot_layout, knot_layout
 from controller.mpc.model import lip_flow
-from controller.mpc.step_bos import diamond_distances, diamond_linearisation, diamond_rows
+from controller.mpc.step_bos import edge_distances, edge_linearisation, edge_rows
 from controller.mpc.step_kernels import midpoint_regions_into
 from reference import StepLimits, bos_halfplanes_from_cops, convex_hull, halfplanes_to_polygon
 from reference import sole_corners as rotated_sole
@@ -58,11 +58,11 @@ class Run:
 
 
 def closed_loop(cfg: MpcConfig, push_vel_mps: tuple[float, float], t_start_s: float = 1.7,
-                t_end_s: float = 4.5, stop_err_m: float = np.inf) -> Run:
+                t_end_s: float = 4.5, stop_err_m: float = np.inf, gait: LipGait = GAIT) -> Run:
     """The exact LIP under the MPC from ``t_start_s`` to ``t_end_s``, or until the CoM is ``stop_err_m``
     off the plan (a diverged LIP only diverges further: no need to simulate it to the end)."""
     mpc = Mpc(cfg)
-    s0 = GAIT.sample(t_start_s)
+    s0 = gait.sample(t_start_s)
     pos, vel = s0["com_pos_w"][0], s0["com_vel_w"][0]
     moved: dict[int, np.ndarray] = {}
     ts, err, sols = [], [], []
@@ -70,7 +70,7 @@ def closed_loop(cfg: MpcConfig, push_vel_mps: tuple[float, float], t_start_s: fl
         t = t_start_s + j * PERIOD_S
         if abs(t - PUSH_T_S) < 1e-9:
             vel = vel + np.asarray(push_vel_mps)
-        ref = GAIT.mpc_reference(t, cfg.problem, moved)
+        ref = gait.mpc_reference(t, cfg.problem, moved)
         sol = mpc.solve(pos, vel, ref)
         moved.update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
         ts.append(t)
@@ -86,7 +86,7 @@ def closed_loop(cfg: MpcConfig, push_vel_mps: tuple[float, float], t_start_s: fl
 def test_diamond_rows_are_the_reference_bos_halfplanes() -> None:
     """The symbolic eq. 9 rows equal reference.bos's half-planes: max_i g_i = max_i (A_i xi - b_i)."""
     rng = np.random.default_rng(3)
-    rows = diamond_distances()
+    rows = edge_distances()
     params = BosParams(a_m=0.0525, e_m=0.07)
     for _ in range(200):
         c1, c2 = rng.uniform(-0.4, 0.4, 2), rng.uniform(-0.4, 0.4, 2)
@@ -103,10 +103,10 @@ def test_bos_linearisation_meets_its_taylor_bound_and_is_second_order() -> None:
     (xi, c1, c2)), and halving the step quarters the error (to 10 %)."""
     xi, c1, c2, a, e = (ca.SX.sym(n, s) for n, s in (("xi", 2), ("c1", 2), ("c2", 2), ("a", 1), ("e", 1)))
     x = ca.vertcat(xi, c1, c2)
-    g = diamond_rows(xi, c1, c2, a, e)
+    g = edge_rows(xi, c1, c2, a, e)
     hess = ca.Function("h", [x, a, e], [ca.vertcat(*[ca.hessian(g[i], x)[0].reshape((1, 36))
                                                      for i in range(4)])])
-    exact, lin = diamond_distances(), diamond_linearisation()
+    exact, lin = edge_distances(), edge_linearisation()
     rng = np.random.default_rng(7)
     a_m, e_m = 0.1, 0.15
     for _ in range(100):
@@ -428,13 +428,40 @@ def test_bos_linearisation_error_in_closed_loop() -> None:
         assert err[late & entered].max(initial=0.0) < 0.02
 
 
-def test_adaptation_needs_footsteps_and_the_diamond() -> None:
+def test_ellipse_rows_step_out_of_a_kick_with_a_second_order_linearisation_error() -> None:
+    """Eq. 9 with p = 2 (the README's choice for Talos): the footstep MPC's rows are the 8 edges of the
+    ellipse's inscribed octagon (``reference.bos.bos_edges``), their CoPs moving with the footsteps. A
+    0.5 m/s kick toward the swing side is recovered as with the diamond (back within 2 cm, every applied
+    ZMP in its moved polygon, the swing foot stepping out); the linearisation error at the solution stays
+    below 1 mm undisturbed and from 70 ms after the kick on, as the diamond's
+    (``test_bos_linearisation_error_in_closed_loop``), and the undisturbed walk keeps its footsteps."""
+    gait = dataclasses.replace(GAIT, bos_p=2.0)
+    cfg = config(step_adaptation=ADAPT, n_bos_rows=8)
+    nominal = closed_loop(cfg, (0.0, 0.0), t_end_s=3.0, gait=gait)
+    assert max(s.bos_linearisation_error_m for s in nominal.solutions) < 1e-3
+    assert max(np.abs(xy - gait.footsteps_w[i]).max() for i, xy in nominal.moved.items()) < 1e-3
+    run = closed_loop(cfg, (0.0, -0.5), gait=gait)
+    assert run.com_err_m.max() < 0.3
+    assert run.com_err_m[-1] < 0.02
+    for sol in run.solutions:
+        assert not sol.fallback
+        assert sol.zmp_margin_m.min() >= -1e-9
+    assert run.moved[5][1] - gait.footsteps_w[5][1] < -0.05  # the right foot stepped out
+    err = np.array([s.bos_linearisation_error_m for s in run.solutions])
+    entered = np.array([False] + [not set(s.footstep_indices) <= set(p.footstep_indices)
+                                  for p, s in zip(run.solutions[:-1], run.solutions[1:], strict=True)])
+    assert err[(run.t_s >= PUSH_T_S + 0.065) & ~entered].max() < 0.001
+
+
+def test_adaptation_needs_footsteps_and_the_diamonds_four_rows() -> None:
     cfg = config(step_adaptation=ADAPT)
     ref = GAIT.mpc_reference(1.0, MpcProblemConfig())
     with pytest.raises(InvalidParameterError, match="footsteps"):
         Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
-    with pytest.raises(InvalidParameterError, match="n_bos_rows"):
-        MpcProblemConfig(step_adaptation=ADAPT, n_bos_rows=8)
+    eight = config(step_adaptation=ADAPT, n_bos_rows=8)  # fine for p > 1; the diamond (p = 1) has 4 edges
+    ref = GAIT.mpc_reference(1.0, eight.problem)
+    with pytest.raises(InvalidParameterError, match=r"n_bos_rows=8.*4 with step_adaptation.*p=1"):
+        Mpc(eight).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     with pytest.raises(InvalidParameterError, match="n_footsteps"):
         StepAdaptation(limits=LIMITS, n_footsteps=0)
     for depth in (0.0, -0.01, float("nan")):

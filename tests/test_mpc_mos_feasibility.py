@@ -15,12 +15,13 @@ from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
 from controller.mpc.step_kernels import (
     INACTIVE_ROW_M,
-    diamond_rows_into,
+    edge_rows_into,
     feasibility_into,
     least_violations_into,
 )
 from controller.mpc.step_numbers import FEASIBILITY_GRID, FEASIBILITY_REFINE
 from reference import StepLimits
+from reference.bos import DIAMOND_EDGES
 from reference.errors import InvalidParameterError
 
 A_M = E_M = 0.05
@@ -43,7 +44,7 @@ def _least_violation(xi_w: tuple[float, float], f_lin_w: tuple[float, float], *,
     limit_b = np.array([[FORWARD_M, BACKWARD_M, MAX_WIDTH_M, -MIN_WIDTH_M]])
     out = np.full((n_knots, 1), np.nan)
     least_violations_into(xi_lin, cop_fixed, cop_w, np.array([f_lin_w], dtype=float), np.zeros((1, 2)),
-                          np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, MIN_COP_DISTANCE_M,
+                          np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, DIAMOND_EDGES, MIN_COP_DISTANCE_M,
                           np.zeros((n_knots, 1, 4)), FEASIBILITY_GRID, FEASIBILITY_REFINE, out)
     return float(out[0, 0])
 
@@ -51,8 +52,8 @@ def _least_violation(xi_w: tuple[float, float], f_lin_w: tuple[float, float], *,
 def _violation(xi_w: tuple[float, float], touchdown_w: tuple[float, float]) -> float:
     """max of the exact eq. 9 rows of ``xi_w`` against (0, ``touchdown_w``) [m] (> 0: outside)."""
     rows = np.empty((1, 4))
-    diamond_rows_into(np.array([xi_w], dtype=float), np.zeros((1, 2)), np.array([touchdown_w], dtype=float),
-                      A_M, E_M, MIN_COP_DISTANCE_M, rows)
+    edge_rows_into(np.array([xi_w], dtype=float), np.zeros((1, 2)), np.array([touchdown_w], dtype=float),
+                   A_M, E_M, DIAMOND_EDGES, MIN_COP_DISTANCE_M, rows)
     return float(rows.max())
 
 
@@ -96,7 +97,8 @@ def test_a_least_violation_within_the_tolerance_keeps_the_rows(mode: int) -> Non
     for tol, kept in ((0.02, True), (0.01, False), (0.0, False)):
         relax, bound, least = np.zeros((1, 1, 4)), np.zeros((1, 1, 4)), np.zeros((1, 1))
         n, worst = feasibility_into(xi_lin, cop_fixed, cop_w, np.array([[0.3, 0.2]]), np.zeros((1, 2)),
-                                    np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, MIN_COP_DISTANCE_M, 0.0,
+                                    np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, DIAMOND_EDGES,
+                                    MIN_COP_DISTANCE_M, 0.0,
                                     mode, FEASIBILITY_GRID, FEASIBILITY_REFINE, relax, bound, least, tol)
         assert (n, worst) == (1, pytest.approx(hand, abs=2e-5))
         want = 0.0 if kept else (worst if mode == 1 else INACTIVE_ROW_M)

@@ -20,8 +20,9 @@ from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, StepAdaptation
 from controller.mpc.from_plan import mpc_reference_from_plan
 from controller.mpc.model import lip_flow
 from controller.mpc.step_bos import MIN_COP_DISTANCE_M
-from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into, diamond_rows_into
+from controller.mpc.step_kernels import INACTIVE_ROW_M, capture_scope_into, edge_rows_into
 from reference import GaitRequest, StepLimits, WalkerGeometry, plan
+from reference.bos import DIAMOND_EDGES
 from reference.errors import InvalidParameterError
 
 HALF_LENGTH_M, HALF_WIDTH_M, MARGIN_M = 0.105, 0.065, 0.01
@@ -217,7 +218,8 @@ def test_the_shrunk_diamond_of_a_long_pair_leaves_out_its_cops() -> None:
     def rows_at(length_m: float, beyond_m: float = 0.0) -> np.ndarray:
         c1, c2 = np.array([[0.0, 0.0]]), np.array([[length_m, 0.0]])
         out = np.empty((1, 4))
-        diamond_rows_into(np.array([[length_m + beyond_m, 0.0]]), c1, c2, a, e, MIN_COP_DISTANCE_M, out)
+        edge_rows_into(np.array([[length_m + beyond_m, 0.0]]), c1, c2, a, e, DIAMOND_EDGES,
+                       MIN_COP_DISTANCE_M, out)
         return out[0]
 
     def scale(length_m: float) -> float:

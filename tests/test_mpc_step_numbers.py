@@ -24,9 +24,10 @@ from controller.mpc import Mpc, MpcConfig, MpcProblemConfig, MpcSolution, StepAd
 from controller.mpc.diagnosis import halfplane_margin
 from controller.mpc.footsteps import clip_to_limits
 from controller.mpc.model import lip_flow, lip_rollout, project_into_polygons
-from controller.mpc.step_bos import MIN_COP_DISTANCE_M, diamond_distances, diamond_linearisation
-from controller.mpc.step_kernels import INACTIVE_ROW_M, diamond_linearisations_into, relaxation_into
+from controller.mpc.step_bos import MIN_COP_DISTANCE_M, edge_distances, edge_linearisation
+from controller.mpc.step_kernels import INACTIVE_ROW_M, edge_linearisations_into, relaxation_into
 from reference import StepLimits
+from reference.bos import DIAMOND_EDGES, BosParams, bos_edges, bos_halfplanes_from_cops
 from reference.errors import InvalidParameterError
 
 GAIT = LipGait(step_width_m=0.16, sole_width_m=0.13, bos_a_m=0.1, bos_e_m=0.15)
@@ -35,8 +36,8 @@ ADAPT = StepAdaptation(limits=StepLimits(max_forward_m=0.4, max_backward_m=0.2, 
                        mos_tests="all")  # the formulas below are every test's (no capture scope)
 PERIOD_S = 0.01
 TOL_M = 1e-12
-ROWS = diamond_distances().map(2 * 16 + 1)
-LIN = diamond_linearisation()
+ROWS = edge_distances().map(2 * 16 + 1)
+LIN = edge_linearisation()
 
 
 @functools.cache
@@ -45,12 +46,12 @@ def _mapped(f: ca.Function, n: int) -> ca.Function:
 
 
 def _side_by_side(f: ca.Function, points: tuple[np.ndarray, ...], scalars: tuple[float, ...]) -> np.ndarray:
-    """The (4, m_i) outputs of ``f`` side by side, (4, 7), at one point ((2,) arrays), or (n, 4, 7) at n
+    """The (R, m_i) outputs of ``f`` side by side, (R, 7), at one point ((2,) arrays), or (n, R, 7) at n
     stacked points ((n, 2) arrays; one mapped CasADi call evaluating ``f`` at each)."""
     stacked = [np.atleast_2d(p) for p in points]
-    n = stacked[0].shape[0]
+    n, n_rows = stacked[0].shape[0], f.size1_out(0)
     outs = _mapped(f, n)(*[p.T for p in stacked], *scalars)
-    rows = np.concatenate([np.asarray(o).reshape(4, n, -1).transpose(1, 0, 2) for o in outs], axis=2)
+    rows = np.concatenate([np.asarray(o).reshape(n_rows, n, -1).transpose(1, 0, 2) for o in outs], axis=2)
     return rows if np.ndim(points[0]) == 2 else rows[0]
 
 
@@ -121,8 +122,9 @@ def test_outside_rows_do_not_turn_the_pair() -> None:
         else:
             bound[:] = 0.0
         out, steer = np.empty((1, 1, 4, 7)), np.empty((1, 1))
-        diamond_linearisations_into(np.array([xi, xi]), np.array([[c1, c2]] * 2), np.zeros((2, 2, 1)),
-                                    np.zeros((1, 2)), a_m, e_m, MIN_COP_DISTANCE_M, bound, depth, steer, out)
+        edge_linearisations_into(np.array([xi, xi]), np.array([[c1, c2]] * 2), np.zeros((2, 2, 1)),
+                                 np.zeros((1, 2)), a_m, e_m, DIAMOND_EDGES, MIN_COP_DISTANCE_M, bound, depth,
+                                 steer, out)
         want_w = {"inside": 1.0, "edge": 0.5, "across": 0.0}[name]
         assert steer[0, 0] == pytest.approx(want_w, abs=1e-12)
         np.testing.assert_allclose(out[0, 0], _steered_linearisation(xi, c1, c2, a_m, e_m, want_w), rtol=0,
@@ -136,7 +138,7 @@ def test_outside_rows_do_not_turn_the_pair() -> None:
 
 
 def test_compiled_bos_linearisation_is_casadis() -> None:
-    """The QP's expansion of the eq. 9 rows (``step_kernels.diamond_linearisations_into``, derivatives by
+    """The QP's expansion of the eq. 9 rows (``step_kernels.edge_linearisations_into``, derivatives by
     hand) equals CasADi's derivatives of the symbolic rows to 1e-12 at random points and CoP pairs, also
     with the CoPs closer than ``MIN_COP_DISTANCE_M`` (the held distance; measured: 2.3e-13 there, where
     the derivatives scale with 1 / 1 mm)."""
@@ -147,11 +149,41 @@ def test_compiled_bos_linearisation_is_casadis() -> None:
         cops = np.array([[c1, c1 + step]] * 2)  # knots 0, 1 (fixed CoPs): xi_lin[1] against knot 1's BoS
         a_m, e_m = rng.uniform(0.03, 0.15), rng.uniform(0.0, 0.2)
         out, steer = np.empty((1, 1, 4, 7)), np.empty((1, 1))
-        diamond_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
-                                    MIN_COP_DISTANCE_M, np.zeros((1, 1, 4)), 0.0, steer, out)
+        edge_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
+                                 DIAMOND_EDGES, MIN_COP_DISTANCE_M, np.zeros((1, 1, 4)), 0.0, steer, out)
         assert steer[0, 0] == 1.0
         want = _casadi_linearisation(xi, *cops[1], a_m, e_m)
         np.testing.assert_allclose(out[0, 0], want, rtol=0, atol=TOL_M)
+
+
+@pytest.mark.parametrize("p, n_rows", [(2.0, 8), (3.5, 12)])
+def test_compiled_polygon_rows_are_casadis_and_the_reference_halfplanes(p: float, n_rows: int) -> None:
+    """For p > 1 the footstep MPC's eq. 9 rows are the ``n_rows`` edges of the polygon ``reference.bos``
+    inscribes (``bos_edges``): their compiled expansion (``step_kernels.edge_linearisations_into``,
+    derivatives by hand) equals CasADi's derivatives of the symbolic rows to 1e-12, and the rows are
+    ``bos_halfplanes_from_cops``' A xi - b (1e-12 m) whichever CoP of the pair comes first (the polygon is
+    point-symmetric). For p = 3.5 the two normalise edges between vertices that nearly coincide near the
+    tips (differences of nearly equal numbers), each rounding its own way: 9e-11 measured, 1e-9 allowed."""
+    edges = bos_edges(BosParams(p=p), n_rows)
+    lin = edge_linearisation(edges)
+    rng = np.random.default_rng(12)
+    for _ in range(200):
+        xi, c1 = rng.uniform(-0.5, 0.5, (2, 2))
+        step = rng.uniform(-0.4, 0.4, 2)
+        if np.linalg.norm(step) < 0.02:
+            continue
+        cops = np.array([[c1, c1 + step]] * 2)
+        a_m, e_m = rng.uniform(0.03, 0.15), rng.uniform(0.01, 0.2)
+        out, steer = np.empty((1, 1, n_rows, 7)), np.empty((1, 1))
+        edge_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
+                                 edges, MIN_COP_DISTANCE_M, np.zeros((1, 1, n_rows)), 0.0, steer, out)
+        np.testing.assert_allclose(out[0, 0], _side_by_side(lin, (xi, c1, c1 + step), (a_m, e_m)), rtol=0,
+                                   atol=TOL_M)
+        params = BosParams(p=p, a_m=a_m, e_m=e_m)
+        for left, right in ((c1 + step, c1), (c1, c1 + step)):
+            a, b = bos_halfplanes_from_cops(left, right, params, n_rows)
+            np.testing.assert_allclose(np.sort(out[0, 0, :, 0]), np.sort(a[0] @ xi - b[0]), rtol=0,
+                                       atol=1e-12 if p == 2.0 else 1e-9)
 
 
 def _expected_expansion_point(mpc: Mpc, ref, pos: np.ndarray, vel: np.ndarray, omega: np.ndarray,
@@ -315,7 +347,7 @@ def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
 def test_single_support_rows_are_relaxed_by_at_most_the_cap() -> None:
     """``StepAdaptation.single_support_relax_max_m``: with ``mos_from_reference`` each eq. 9 row is relaxed
     by what the reference's XCoM misses the BoS shrunk by the margin, max(g + margin, 0) with g CasADi's
-    exact rows (``step_bos.diamond_distances``); a test against a single-support BoS (its knot not in
+    exact rows (``step_bos.edge_distances``); a test against a single-support BoS (its knot not in
     ``double_support``) is relaxed by at most the cap, so its rows still ask MoS >= margin - cap, while
     a double-support test keeps the full relaxation. Two knots: a Talos-sized single-support pair (stance
     CoP, touchdown 0.25 m ahead) and a double-support one, the reference's XCoM 4 cm beyond the touchdown's
@@ -328,7 +360,7 @@ def test_single_support_rows_are_relaxed_by_at_most_the_cap() -> None:
     omega = np.full(3, 3.3)
     com_pos, com_vel = np.tile(xi, (3, 1)), np.zeros((3, 2))  # at rest: the XCoM is the CoM
     cop_fixed = np.array([[c1, c2]] * 3)
-    g = np.asarray(diamond_distances()(xi, c1, c2, a_m, e_m)).ravel()
+    g = np.asarray(edge_distances()(xi, c1, c2, a_m, e_m)).ravel()
     uncapped = np.maximum(g + margin, 0.0)
     half_length = 0.5 * np.linalg.norm(c2 - c1) + e_m  # the edge's distance: 4 cm times sin(half tip angle)
     assert g.max() == pytest.approx(0.04 * a_m / math.hypot(a_m, half_length), abs=1e-12)
@@ -338,7 +370,8 @@ def test_single_support_rows_are_relaxed_by_at_most_the_cap() -> None:
             assert cap == math.inf or uncapped.max() > cap + 0.01  # the XCoM is well outside: the cap binds
             relax, bound = np.empty((2, 2, 4)), np.empty((2, 2, 4))
             relaxation_into(com_pos, com_vel, omega, cop_fixed, np.zeros((3, 2, 1)), np.zeros((1, 2)), a_m,
-                            e_m, MIN_COP_DISTANCE_M, margin, True, relax, bound, double_support, cap)
+                            e_m, DIAMOND_EDGES, MIN_COP_DISTANCE_M, margin, True, relax, bound,
+                            double_support, cap)
             for k in range(2):
                 for jj in range(2):
                     want = uncapped if double_support[k + 1 - jj] else np.minimum(uncapped, cap)

@@ -8,9 +8,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reference import (
+    DIAMOND_EDGES,
     BosParams,
     GeometryError,
     InvalidParameterError,
+    bos_edges,
     bos_halfplanes_from_cops,
     bos_polygon_vertices,
     mos,
@@ -195,3 +197,68 @@ def test_mos_same_in_ss_and_ts(legs):
         m_ts = mos(pts, LEFT, RIGHT, BosParams(p=p))
         m_ss = mos(ts_to_ss(pts, frame), frame.cop_left_ss, frame.cop_right_ss, BosParams(p=p))
         np.testing.assert_allclose(m_ss, m_ts, atol=1e-12)
+
+
+def _edge_distances(edges, params, left, right, points):
+    """(n, R) signed distances of ``points`` beyond each edge, the formula of ``reference.bos.bos_edges``."""
+    centre, u_x, u_y, half = _frame(left, right)
+    b = half + params.e_m
+    r = points - centre
+    across, along = r @ u_x, r @ u_y
+    al, be, ga = edges.T
+    return (al * across[:, None] / params.a_m + be * along[:, None] / b - ga) / np.sqrt(
+        al**2 / params.a_m**2 + be**2 / b**2)
+
+
+@settings(max_examples=60, deadline=None)
+@given(p=st.floats(1.0, 4.0), n_rows=st.sampled_from([4, 8, 12, 16, 32]),
+       a=st.floats(0.02, 0.1), e=st.floats(0.02, 0.1),
+       lx=st.floats(-0.4, 0.4), ly=st.floats(0.05, 0.4), seed=st.integers(0, 2**16))
+def test_bos_edges_are_the_inscribed_polygons_halfplanes(p, n_rows, a, e, lx, ly, seed):
+    """The a- and b-free edge constants (alpha, beta, gamma) of ``bos_edges`` give the same signed edge
+    distances as ``bos_halfplanes_from_cops``' unit rows (to 1e-12 m; the diamond: 4 edges whatever
+    n_rows, DIAMOND_EDGES); the polygon is inscribed, so inside it its MoS -max g never exceeds the
+    exact MoS (to the 1e-5 m of the exact MoS' polyline for p > 1)."""
+    params = BosParams(p=p, a_m=a, e_m=e)
+    left, right = np.array([lx, ly]), np.array([0.0, -0.05])
+    edges = bos_edges(params, n_rows)
+    if p == 1.0:
+        np.testing.assert_array_equal(edges, DIAMOND_EDGES)
+    assert edges.shape == (4 if p == 1.0 else n_rows, 3)
+    rng = np.random.default_rng(seed)  # points far out, and near the centre (mostly inside)
+    pts = 0.5 * (left + right) + np.vstack([rng.uniform(-0.5, 0.5, (25, 2)),
+                                            rng.uniform(-0.08, 0.08, (25, 2))])
+    g = _edge_distances(edges, params, left, right, pts)
+    a_w, b_w = bos_halfplanes_from_cops(left, right, params, max(n_rows, 4))
+    want = pts @ a_w[0].T - b_w[0]
+    # the diamond's rows are padded by repetition (the first 4 are its edges)
+    np.testing.assert_allclose(np.sort(g, axis=1), np.sort(want[:, : g.shape[1]], axis=1), rtol=0, atol=1e-12)
+    inside = g.max(axis=1) <= 0.0  # there -max g is the distance to the polygon's border
+    assert np.all(-g.max(axis=1)[inside] <= mos(pts[inside], left, right, params) + 2e-5)
+
+
+def test_octagon_of_the_ellipse_is_fatter_than_the_diamond_at_the_cops():
+    """Why p = 2 (README, eq. 9): side by side (SS = TS, Talos: a = e = 5.25 cm, feet 0.17 m apart), the
+    paper builds the BoS from the AP range of the XCoM over each foot (d_h), but the diamond is only
+    a e / b = 2.0 cm wide (AP, each way) over a CoP; the ellipse is a sqrt(1 - ((b - e) / b)^2) = 4.1 cm
+    and its inscribed octagon (the MPC's 8 rows) 3.9 cm; none exceeds a = d_h / 2."""
+    a = e = 0.0525
+    left, right = np.array([0.0, 0.085]), np.array([0.0, -0.085])
+    b = 0.085 + e
+    probe = np.array([[x, 0.085] for x in np.linspace(0.0, 0.06, 6001)])  # forward of the left CoP
+
+    def half_width(params, n_rows):
+        g = _edge_distances(bos_edges(params, n_rows), params, left, right, probe).max(axis=1)
+        return probe[np.flatnonzero(g <= 0.0)[-1], 0]
+
+    diamond = half_width(BosParams(p=1.0, a_m=a, e_m=e), 4)
+    assert diamond == pytest.approx(a * e / b, abs=2e-5)
+    assert diamond == pytest.approx(0.0200, abs=1e-4)
+    ellipse = a * math.sqrt(1.0 - ((b - e) / b) ** 2)
+    assert ellipse == pytest.approx(0.0413, abs=1e-4)
+    assert half_width(BosParams(p=2.0, a_m=a, e_m=e), 64) == pytest.approx(ellipse, abs=2e-4)
+    octagon = half_width(BosParams(p=2.0, a_m=a, e_m=e), 8)
+    assert diamond < octagon < ellipse < a
+    # on the edge from the tip (a, 0) to the vertex (a, b) / sqrt(2), at y_SS = b - e
+    assert octagon == pytest.approx(a - (a - a / math.sqrt(2.0)) * (b - e) / (b / math.sqrt(2.0)), abs=2e-5)
+    assert octagon == pytest.approx(0.0391, abs=1e-4)

@@ -87,8 +87,9 @@ class MpcProblemConfig:
         n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity); 4
             BoS rows are exact for the p = 1 diamond (more for p > 1, an inscribed polygon).
         step_adaptation: the next footsteps' (x, y) as decision variables (``controller.mpc.footsteps``;
-            needs ``MpcReference.footsteps``, 8+ support rows, 4 BoS rows); None (default): fixed
-            footsteps. Works with every constraint set.
+            needs ``MpcReference.footsteps``, 8+ support rows, and 4 BoS rows for the p = 1 diamond or any
+            number for p > 1: the rows of the polygon ``reference.bos.bos_edges`` inscribes, whose CoPs
+            move with the footsteps); None (default): fixed footsteps. Works with every constraint set.
     """
 
     horizon_knots: int = 16
@@ -141,9 +142,6 @@ class MpcProblemConfig:
             if self.n_support_rows < 8:
                 raise InvalidParameterError("n_support_rows", self.n_support_rows,
                                             ">= 8 with step_adaptation (the sliding sole has 8 edges)")
-            if self.n_bos_rows != 4:
-                raise InvalidParameterError("n_bos_rows", self.n_bos_rows,
-                                            "4 with step_adaptation (the eq. 9 diamond)")
         _check_bools(self, ("mos_intersample",))
 
     @property

@@ -345,10 +345,12 @@ class FootstepReference:
         frozen: (n,) bool, footsteps that are not variables whatever their time (they stay at ``xy_w``):
             those the walk will not move, e.g. after a refused re-plan (default: none).
         sole_length_m, sole_width_m: the sole rectangle, centred on the footstep [m].
-        bos_a_m, bos_e_m: eq. 9 diamond (p = 1) half-width and extension beyond the CoPs [m]
+        bos_a_m, bos_e_m: eq. 9 BoS half-width and extension beyond the CoPs [m]
             (``reference.BosParams.a_m``, ``e_m``), the same as the reference's BoS.
         n_plan_footsteps: the plan's number of footsteps (its closing stance: the last two), which
             ``StepAdaptation.fade_reach`` needs (default None: unknown).
+        bos_p: the BoS exponent (``reference.BosParams.p``; default 1, the diamond): the MPC's eq. 9 rows
+            are the edges of the polygon ``reference.bos.bos_edges`` inscribes in it.
     """
 
     feet_xy_w: np.ndarray
@@ -366,6 +368,7 @@ class FootstepReference:
     target_xy_w: np.ndarray | None = field(default=None)
     frozen: np.ndarray | None = field(default=None)
     n_plan_footsteps: int | None = None
+    bos_p: float = 1.0
     side_index: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -402,6 +405,9 @@ class FootstepReference:
                                         "swings in order: t_liftoff[j] < t_touchdown[j] <= t_liftoff[j+1]")
         for name in ("sole_length_m", "sole_width_m", "bos_a_m", "bos_e_m"):
             check_positive(name, getattr(self, name))
+        check_finite("bos_p", self.bos_p)
+        if self.bos_p < 1.0:
+            raise InvalidParameterError("bos_p", self.bos_p, "an exponent >= 1 (a convex BoS)")
 
     @property
     def n_footsteps(self) -> int:

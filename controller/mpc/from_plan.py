@@ -23,7 +23,6 @@ from controller.mpc.config import MpcProblemConfig, check_problem_config
 from controller.mpc.footsteps import FootstepReference
 from controller.mpc.knots import knot_times
 from controller.mpc.reference import MpcReference
-from reference.errors import InvalidParameterError
 
 __all__ = ["mpc_reference_from_plan"]
 
@@ -152,8 +151,6 @@ class _PlanFootsteps:
 
     def __init__(self, plan: Any, bos_params: Any) -> None:
         bos = bos_params if bos_params is not None else plan.bos_params
-        if bos.p != 1.0:
-            raise InvalidParameterError("bos_params.p", bos.p, "1 (the diamond) with step adaptation")
         steps = plan.footsteps
         self.xy = np.array([f.position_w[:2] for f in steps], dtype=float).reshape(-1, 2)
         self.yaw = np.array([f.yaw_rad for f in steps], dtype=float)
@@ -164,7 +161,7 @@ class _PlanFootsteps:
         self.initial = {f.side: f for f in plan.initial_stance}
         geo = plan.geometry
         self.fixed = {"sole_length_m": geo.sole_length_m, "sole_width_m": geo.sole_width_m,
-                      "bos_a_m": bos.a_m, "bos_e_m": bos.e_m}
+                      "bos_a_m": bos.a_m, "bos_e_m": bos.e_m, "bos_p": bos.p}
         self._cut: dict[tuple[int, int], FootstepReference] = {}  # (landed, last) -> its reference
 
     def at(self, t: np.ndarray) -> FootstepReference:

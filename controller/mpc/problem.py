@@ -302,9 +302,9 @@ def _build_problem(mpc_config: MpcConfig) -> MpcProblem:
             n_per = 2 if config.mos_intersample else 1
             for jj, j in enumerate((k, k - 1)[:n_per]):
                 if n_f:  # the moving eq. 9 BoS, linearised (step_problem.bos_rows): g_lin <= -margin + relax
-                    at = 4 * ((k - 1) * n_per + jj)
-                    rows.append((bos_rows(par, f_var, xi, k, j, n_f, n_per) - slack("s_mos", k - 1),
-                                 ca.SX.ones(nb) * minus_inf, par["mos_relax"][at : at + 4] - par["margin"]))
+                    at = nb * ((k - 1) * n_per + jj)
+                    rows.append((bos_rows(par, f_var, xi, k, j, n_f, n_per, nb) - slack("s_mos", k - 1),
+                                 ca.SX.ones(nb) * minus_inf, par["mos_relax"][at : at + nb] - par["margin"]))
                     continue
                 a, b = halfplanes("bos_a", "bos_b", j, nb)
                 rows.append((a @ xi - slack("s_mos", k - 1), ca.SX.ones(nb) * minus_inf, b - par["margin"]))

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error", "bos_rows_into",
-           "capture_scope_into", "clip_into_limits", "diamond_linearisations_into", "diamond_rows_into",
+           "capture_scope_into", "clip_into_limits", "edge_linearisations_into", "edge_rows_into",
            "expansion_into", "fade_clip_into", "fade_rows_into", "feasibility_into", "footstep_table",
            "held_zmps_into", "knot_rows", "layout_into", "least_violations_into", "liftoff_off_into",
            "midpoint_regions_into",
@@ -276,17 +276,20 @@ def layout_into(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarra
 
 
 @njit(cache=True)
-def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, a_m: float,
-             e_m: float, min_cop_distance_m: float, turn: float, g: np.ndarray, jac: np.ndarray) -> None:
-    """The 4 eq. 9 rows g of one point against the diamond of one CoP pair (the formula of
-    ``controller.mpc.step_bos.diamond_rows``, same operations) and, unless ``jac`` is empty, their
-    Jacobian (4, 6) in (xi, c1, c2) (by hand; ``step_bos.diamond_linearisation`` is CasADi's of the same
-    rows). With d = c2 - c1, L = max(|d|, min), u = d / L, v = (u_y, -u_x), r = xi - (c1 + c2) / 2,
-    b = L / 2 + e, S = (1/a^2 + 1/b^2)^(-1/2) and N = s_x (r.v)/a + s_y (r.u)/b - 1, g = N S:
-    dg/dxi = S (s_x v/a + s_y u/b); dg/dd = S dN/dd + N (S^3/b^3) db/dd with du/dd = (I - u dL/dd')/L,
-    dL/dd = u (0 where L is held at the minimum), db/dd = dL/dd / 2; dg/dc1 = -dg/dxi/2 - dg/dd and
-    dg/dc2 = -dg/dxi/2 + dg/dd. ``turn`` scales the part of dg/dd that turns the axis u (the du/dd terms;
-    1: the exact Jacobian, 0: the axis held, the CoPs moving the diamond's centre and length only)."""
+def _edges(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, a_m: float,
+           e_m: float, edges: np.ndarray, min_cop_distance_m: float, turn: float, g: np.ndarray,
+           jac: np.ndarray) -> None:
+    """The R eq. 9 rows g of one point against the BoS polygon of one CoP pair, ``edges`` (R, 3) its
+    (alpha, beta, gamma) (``reference.bos.bos_edges``; the formula of ``controller.mpc.step_bos.edge_rows``,
+    same operations) and, unless ``jac`` is empty, their Jacobian (R, 6) in (xi, c1, c2) (by hand;
+    ``step_bos.edge_linearisation`` is CasADi's of the same rows). With d = c2 - c1, L = max(|d|, min),
+    u = d / L, v = (u_y, -u_x), r = xi - (c1 + c2) / 2, b = L / 2 + e, per edge
+    S = (alpha^2/a^2 + beta^2/b^2)^(-1/2) and N = alpha (r.v)/a + beta (r.u)/b - gamma, g = N S:
+    dg/dxi = S (alpha v/a + beta u/b); dg/dd = S dN/dd + N (S^3 beta^2/b^3) db/dd with
+    du/dd = (I - u dL/dd')/L, dL/dd = u (0 where L is held at the minimum), db/dd = dL/dd / 2;
+    dg/dc1 = -dg/dxi/2 - dg/dd and dg/dc2 = -dg/dxi/2 + dg/dd. ``turn`` scales the part of dg/dd that turns
+    the axis u (the du/dd terms; 1: the exact Jacobian, 0: the axis held, the CoPs moving the BoS' centre and
+    length only)."""
     dx, dy = c2_x - c1_x, c2_y - c1_y
     raw = math.sqrt(dx * dx + dy * dy)
     length = max(raw, min_cop_distance_m)
@@ -295,21 +298,20 @@ def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2
     ry = xi_y - 0.5 * (c1_y + c2_y)
     b = 0.5 * length + e_m
     along, across = rx * ux + ry * uy, rx * uy + ry * -ux
-    scale = 1.0 / math.sqrt(1.0 / a_m**2 + 1.0 / b**2)
     lx, ly = (ux, uy) if raw > min_cop_distance_m else (0.0, 0.0)  # dL/dd
     # du/dd (rows: u_x, u_y; columns: d_x, d_y)
     uxx, uxy = (1.0 - ux * lx) / length, -ux * ly / length
     uyx, uyy = -uy * lx / length, (1.0 - uy * ly) / length
     along_x, along_y = turn * (rx * uxx + ry * uyx), turn * (rx * uxy + ry * uyy)  # d(r.u)/dd at fixed r
     across_x, across_y = turn * (rx * uyx - ry * uxx), turn * (rx * uyy - ry * uxy)  # d(r.v)/dd
-    ds_db = scale**3 / b**3
-    for r in range(4):
-        sx = 1.0 if r < 2 else -1.0
-        sy = 1.0 if r % 2 == 0 else -1.0
-        n_r = sx * across / a_m + sy * along / b - 1.0
+    for r in range(edges.shape[0]):
+        sx, sy, gamma = edges[r, 0], edges[r, 1], edges[r, 2]
+        scale = 1.0 / math.sqrt(sx * sx / a_m**2 + sy * sy / b**2)
+        n_r = sx * across / a_m + sy * along / b - gamma
         g[r] = n_r * scale
         if jac.size == 0:
             continue
+        ds_db = scale**3 * sy * sy / b**3
         gx, gy = scale * (sx * uy / a_m + sy * ux / b), scale * (-sx * ux / a_m + sy * uy / b)
         dn_x = sx * across_x / a_m + sy * (along_x / b - along / b**2 * 0.5 * lx)
         dn_y = sx * across_y / a_m + sy * (along_y / b - along / b**2 * 0.5 * ly)
@@ -321,36 +323,37 @@ def _diamond(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2
 
 
 @njit(cache=True)
-def diamond_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m: float, e_m: float,
-                      min_cop_distance_m: float, out: np.ndarray) -> None:
-    """The exact eq. 9 rows g (N, 4) [m] of the points ``xi`` (N, 2) against the diamonds of the CoP pairs
-    ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of ``controller.mpc.step_bos.diamond_rows``
-    (its single numeric twin, same operations), rows (s_x, s_y) = (+, +), (+, -), (-, +), (-, -)."""
+def edge_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m: float, e_m: float,
+                   edges: np.ndarray, min_cop_distance_m: float, out: np.ndarray) -> None:
+    """The exact eq. 9 rows g (N, R) [m] of the points ``xi`` (N, 2) against the BoS polygons (``edges``
+    (R, 3)) of the CoP pairs ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of
+    ``controller.mpc.step_bos.edge_rows`` (its single numeric twin, same operations)."""
     no_jac = np.empty((0, 6))
     for n in range(xi.shape[0]):
-        _diamond(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], a_m, e_m,
-                 min_cop_distance_m, 1.0, out[n], no_jac)
+        _edges(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], a_m, e_m, edges,
+               min_cop_distance_m, 1.0, out[n], no_jac)
 
 
 @njit(cache=True)
-def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray,
-                                f_lin: np.ndarray, a_m: float, e_m: float, min_cop_distance_m: float,
-                                bound_m: np.ndarray, steer_depth_m: float, steer: np.ndarray,
-                                out: np.ndarray) -> None:
+def edge_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray,
+                             f_lin: np.ndarray, a_m: float, e_m: float, edges: np.ndarray,
+                             min_cop_distance_m: float, bound_m: np.ndarray, steer_depth_m: float,
+                             steer: np.ndarray, out: np.ndarray) -> None:
     """The QP's expansion of its eq. 9 rows (``controller.mpc.step_problem.bos_rows``): for each knot
     k = 1..K and each BoS it is tested against (j = k, then k - 1 with ``out.shape[1]`` == 2), the rows g0
     and their Jacobians at xi_lin[k] (K+1, 2) and knot j's CoP pair with the footsteps at ``f_lin``
-    (n_f, 2) (c_i = cop_fixed[j, i] + sum_s cop_w[j, i, s] F_s), into ``out`` (K, n_per, 4, 7): per row
-    g0, dg/dxi (2), dg/dc1 (2), dg/dc2 (2) (:func:`_diamond`; the turn scaled by w).
+    (n_f, 2) (c_i = cop_fixed[j, i] + sum_s cop_w[j, i, s] F_s), into ``out`` (K, n_per, R, 7): per row
+    g0, dg/dxi (2), dg/dc1 (2), dg/dc2 (2) (:func:`_edges`; the turn scaled by w).
 
     w = clip(-v / ``steer_depth_m``, 0, 1) (into ``steer`` (K, n_per); 1 with a depth <= 0) with
-    v = max_r (g0_r + bound_r) the test's violation at the expansion point (``bound_m`` (K, n_per, 4): the
+    v = max_r (g0_r + bound_r) the test's violation at the expansion point (``bound_m`` (K, n_per, R): the
     margin less the row's relaxation, so that g_lin <= -bound is the QP's row) scales the part of the CoP
-    Jacobian that turns the pair's axis (:func:`_diamond`'s ``turn``): the exact expansion from the depth
-    inside on, the axis held (the CoPs moving the diamond's centre and length only) from the edge out
+    Jacobian that turns the pair's axis (:func:`_edges`' ``turn``): the exact expansion from the depth
+    inside on, the axis held (the CoPs moving the BoS' centre and length only) from the edge out
     (``StepAdaptation.steer_depth_m``)."""
-    jac = np.empty((4, 6))
-    g = np.empty(4)
+    n_rows = edges.shape[0]
+    jac = np.empty((n_rows, 6))
+    g = np.empty(n_rows)
     cop = np.empty((2, 2))
     for k in range(out.shape[0]):
         for jj in range(out.shape[1]):
@@ -361,17 +364,17 @@ def diamond_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w
                     cx += cop_w[j, i, s] * f_lin[s, 0]
                     cy += cop_w[j, i, s] * f_lin[s, 1]
                 cop[i, 0], cop[i, 1] = cop_fixed[j, i, 0] + cx, cop_fixed[j, i, 1] + cy
-            _diamond(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m, e_m,
-                     min_cop_distance_m, 1.0, g, jac)
+            _edges(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m, e_m,
+                   edges, min_cop_distance_m, 1.0, g, jac)
             violation = -math.inf
-            for r in range(4):
+            for r in range(n_rows):
                 violation = max(violation, g[r] + bound_m[k, jj, r])
             w = min(max(-violation / steer_depth_m, 0.0), 1.0) if steer_depth_m > 0.0 else 1.0
             steer[k, jj] = w
             if w < 1.0:  # the same rows, the axis' turn scaled by w
-                _diamond(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m,
-                         e_m, min_cop_distance_m, w, g, jac)
-            for r in range(4):
+                _edges(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m,
+                       e_m, edges, min_cop_distance_m, w, g, jac)
+            for r in range(n_rows):
                 out[k, jj, r, 0] = g[r]
                 for c in range(6):
                     out[k, jj, r, 1 + c] = jac[r, c]
@@ -383,27 +386,30 @@ def bos_linearisation_error(nz_index: np.ndarray, nz_row: np.ndarray, nz_col: np
                             margin_m: float, relax_m: np.ndarray, s_mos: np.ndarray, exact: np.ndarray,
                             depth_m: float, steer: np.ndarray, work: np.ndarray) -> float:
     """Largest |g - g_lin| [m] of the QP's linearised eq. 9 rows at its solution ``z`` against the exact
-    rows ``exact`` (2K+1, 4) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``, over the
+    rows ``exact`` (2K+1, R) (``StepNumbers.exact_rows``), at points with MoS >= -``depth_m``, over the
     tests whose rows are the full first-order expansion (``steer`` (K, n_per_knot) == 1: the others are
-    deliberately not, :func:`diamond_linearisations_into`).
+    deliberately not, :func:`edge_linearisations_into`).
 
-    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot 4 MoS rows from ``row_start``, bound the
-    margin ``margin_m`` less each row's relaxation ``relax_m`` (K, n_per_knot, 4), ``StepNumbers.mos_relax``
+    g_lin = (A z)_r - u_r - bound + s_mos_k over the K n_per_knot R MoS rows from ``row_start``, bound the
+    margin ``margin_m`` less each row's relaxation ``relax_m`` (K, n_per_knot, R), ``StepNumbers.mos_relax``
     (knot k + 1's XCoM against the BoS of knot k + 1, then of knot k). A's nonzeros ``a_nz`` in CSC order;
     those of the MoS rows (a fixed pattern) at ``nz_index``, in CSC order, their rows from ``row_start``
-    ``nz_row`` and columns ``nz_col``; ``work`` holds (A z) for those rows (K n_per_knot 4,)."""
+    ``nz_row`` and columns ``nz_col``; ``work`` holds (A z) for those rows (K n_per_knot R,)."""
     work[:] = 0.0
     for t in range(nz_index.size):
         work[nz_row[t]] += a_nz[nz_index[t]] * z[nz_col[t]]
     err = 0.0
+    n_rows = exact.shape[1]
     for k in range(n_knots):
         for j in range(n_per_knot):
             e_row = 1 + k if j == 0 else n_knots + 1 + k
-            worst = max(max(exact[e_row, 0], exact[e_row, 1]), max(exact[e_row, 2], exact[e_row, 3]))
+            worst = -math.inf
+            for i in range(n_rows):
+                worst = max(worst, exact[e_row, i])
             if -worst < -depth_m or steer[k, j] < 1.0:
                 continue
-            for i in range(4):
-                r = (k * n_per_knot + j) * 4 + i
+            for i in range(n_rows):
+                r = (k * n_per_knot + j) * n_rows + i
                 g_lin = work[r] - upper[row_start + r] - (margin_m - relax_m[k, j, i]) + s_mos[k]
                 err = max(err, abs(exact[e_row, i] - g_lin))
     return err
@@ -483,21 +489,25 @@ def _pair_cops(cop_fixed: np.ndarray, cop_w: np.ndarray, knot: int, f_xy_w: np.n
 
 @njit(cache=True)
 def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float,
-                  e_m: float, min_cop_distance_m: float, xi_pts: np.ndarray, cop_1: np.ndarray,
-                  cop_2: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
-    """Exact eq. 9 rows (2K+1, 4) and MoS (2K+1,) [m] of the XCoM ``xi`` (K+1, 2) with the footsteps at
+                  e_m: float, edges: np.ndarray, min_cop_distance_m: float, xi_pts: np.ndarray,
+                  cop_1: np.ndarray, cop_2: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
+    """Exact eq. 9 rows (2K+1, R) and MoS (2K+1,) [m] of the XCoM ``xi`` (K+1, 2) with the footsteps at
     ``f_xy_w`` (n_f, 2): points xi_0..xi_K against their knots' BoS, then xi_1..xi_K against the BoS of
     knots 0..K-1; each knot's CoP pair c_i = cop_fixed[k, i] + sum_s cop_w[k, i, s] F_s. ``xi_pts``,
-    ``cop_1``, ``cop_2`` (2K+1, 2) receive the points and pairs; the rows are :func:`diamond_rows_into`'s,
-    MoS = -max of the 4 rows."""
+    ``cop_1``, ``cop_2`` (2K+1, 2) receive the points and pairs; the rows are :func:`edge_rows_into`'s
+    (``edges`` (R, 3)), MoS = -max of the R rows (exact for the diamond; of the inscribed polygon for
+    p > 1)."""
     k_last = xi.shape[0] - 1
     for n in range(rows.shape[0]):
         knot, point = (n, n) if n <= k_last else (n - k_last - 1, n - k_last)
         xi_pts[n, 0], xi_pts[n, 1] = xi[point, 0], xi[point, 1]
         _pair_cops(cop_fixed, cop_w, knot, f_xy_w, cop_1[n], cop_2[n])
-    diamond_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, min_cop_distance_m, rows)
+    edge_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, edges, min_cop_distance_m, rows)
     for n in range(rows.shape[0]):
-        mos[n] = -max(max(rows[n, 0], rows[n, 1]), max(rows[n, 2], rows[n, 3]))
+        worst = -math.inf
+        for r in range(rows.shape[1]):
+            worst = max(worst, rows[n, r])
+        mos[n] = -worst
 
 
 @njit(cache=True)
@@ -577,9 +587,9 @@ def midpoint_regions_into(double_support: np.ndarray, variable: np.ndarray, cop_
 @njit(cache=True)
 def _relax_test(relax: np.ndarray, bound: np.ndarray, i: int, jj: int, extra_m: float,
                 margin_m: float) -> None:
-    """Relax the 4 rows of eq. 9 test [i, jj] by ``extra_m`` (:data:`INACTIVE_ROW_M`: switched off), their
+    """Relax the R rows of eq. 9 test [i, jj] by ``extra_m`` (:data:`INACTIVE_ROW_M`: switched off), their
     bounds following (``bound`` = margin - relax)."""
-    for r in range(4):
+    for r in range(relax.shape[2]):
         relax[i, jj, r] += extra_m
         bound[i, jj, r] = margin_m - relax[i, jj, r]
 
@@ -589,7 +599,7 @@ def capture_scope_into(xi_lin: np.ndarray, cop_w: np.ndarray, sup_a: np.ndarray,
                        support_w: np.ndarray, f_lin: np.ndarray, f_nominal: np.ndarray, margin_m: float,
                        relax: np.ndarray, bound: np.ndarray) -> int:
     """``StepAdaptation.mos_tests = "capture"``: the rows of every eq. 9 test (the XCoM ``xi_lin`` (K+1, 2)
-    of knot k against knot j's CoP pair, j = k, k - 1: ``relax``, ``bound`` (K, n_per, 4) at [k - 1, k - j])
+    of knot k against knot j's CoP pair, j = k, k - 1: ``relax``, ``bound`` (K, n_per, R) at [k - 1, k - j])
     that is not a capture test switched off (``relax`` += :data:`INACTIVE_ROW_M`, ``bound`` = margin -
     relax): (1) a pair whose two CoPs move with the footstep variables, or one with a variable after the
     first (``cop_w`` (K+1, 2, n_f): the stance is a footstep that has not landed), or (2) an XCoM inside
@@ -633,7 +643,7 @@ def liftoff_off_into(double_support: np.ndarray, margin_m: float, relax: np.ndar
                      bound: np.ndarray) -> None:
     """``StepAdaptation.mos_liftoff_test``: the rows of every lift-off test, the XCoM of a single-support
     knot k against the BoS of the double-support knot k - 1 before it (``double_support`` (K+1,);
-    ``relax``, ``bound`` (K, 2, 4) at [k - 1, 1], the intersample tests), switched off like "drop"."""
+    ``relax``, ``bound`` (K, 2, R) at [k - 1, 1], the intersample tests), switched off like "drop"."""
     if relax.shape[1] < 2:
         return
     for k in range(1, relax.shape[0] + 1):
@@ -645,6 +655,7 @@ def liftoff_off_into(double_support: np.ndarray, margin_m: float, relax: np.ndar
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                    com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray, f_nominal: np.ndarray,
                    xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
+                   edges: np.ndarray,
                    min_cop_distance_m: float, margin_m: float, with_bos: bool, from_reference: bool,
                    feasibility_mode: int, n_grid: int, n_refine: int, ref_a: np.ndarray, ref_b: np.ndarray,
                    variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, steer_depth_m: float,
@@ -666,7 +677,7 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     ``bound``; the tests with v* above ``feasibility_tolerance_m``); ``f_lin`` (n_f, 2) moved into the reach
     limits in place (:func:`clip_into_limits`), the eq. 9 expansion about (``xi_lin``, ``f_lin``) at the
     bounds into ``bos_lin`` and its steering weights
-    into ``steer`` (:func:`diamond_linearisations_into`; with ``with_bos``), with ``midpoint`` the
+    into ``steer`` (:func:`edge_linearisations_into`; with ``with_bos``), with ``midpoint`` the
     double-support knots' midpoint rectangles about the trust region of ``f_lin`` into the layout's
     ``sole_a``, ``sole_b``, ``support_w`` (:func:`midpoint_regions_into`) and the nominal support polygons
     into ``sup_a``, ``sup_b`` (:func:`nominal_polygons_into`), and with ``capture_scope``
@@ -675,7 +686,7 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     search's number of infeasible tests and largest least violation (0, 0.0 without it), how many knots took
     a midpoint rectangle (0 without ``midpoint``) and how many tests ``capture_scope`` switched off (0
     without it)."""
-    relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m,
+    relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m, edges,
                     min_cop_distance_m, margin_m, from_reference, relax, bound, double_support,
                     single_support_relax_max_m)
     if with_bos and liftoff_off:
@@ -683,7 +694,8 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     n_infeasible, worst = 0, 0.0
     if feasibility_mode >= 0:
         n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,
-                                               limit_a, limit_b, a_m, e_m, min_cop_distance_m, margin_m,
+                                               limit_a, limit_b, a_m, e_m, edges, min_cop_distance_m,
+                                               margin_m,
                                                feasibility_mode, n_grid, n_refine, relax, bound, least,
                                                feasibility_tolerance_m)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
@@ -697,7 +709,7 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
         n_scoped = capture_scope_into(xi_lin, cop_w, sup_a, sup_b, support_w, f_lin, f_nominal, margin_m,
                                       relax, bound)
     if with_bos:  # after the polygons and the scope (the steering weights read the bounds)
-        diamond_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, min_cop_distance_m, bound,
+        edge_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, edges, min_cop_distance_m, bound,
                                     steer_depth_m, steer, bos_lin)
     return n_infeasible, worst, taken, n_scoped
 
@@ -724,19 +736,20 @@ def _place(theta: np.ndarray, involved: np.ndarray, f_lin: np.ndarray, limit_fix
 
 @njit(cache=True)
 def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.ndarray, j: int,
-                    f_xy: np.ndarray, a_m: float, e_m: float, min_cop_distance_m: float, bound: np.ndarray,
+                    f_xy: np.ndarray, a_m: float, e_m: float, edges: np.ndarray, min_cop_distance_m: float,
+                    bound: np.ndarray,
                     g: np.ndarray, c: np.ndarray, no_jac: np.ndarray) -> float:
     """max_r (g_r + bound_r) of the point xi against knot j's CoP pair with the footsteps at ``f_xy``
-    (``g`` (4,), ``c`` (4,), ``no_jac`` (0, 6): work arrays)."""
+    (``g`` (R,), ``c`` (4,), ``no_jac`` (0, 6): work arrays)."""
     for i in range(2):
         cx, cy = cop_fixed[j, i, 0], cop_fixed[j, i, 1]
         for s in range(f_xy.shape[0]):
             cx += cop_w[j, i, s] * f_xy[s, 0]
             cy += cop_w[j, i, s] * f_xy[s, 1]
         c[2 * i], c[2 * i + 1] = cx, cy
-    _diamond(xi_x, xi_y, c[0], c[1], c[2], c[3], a_m, e_m, min_cop_distance_m, 1.0, g, no_jac)
+    _edges(xi_x, xi_y, c[0], c[1], c[2], c[3], a_m, e_m, edges, min_cop_distance_m, 1.0, g, no_jac)
     worst = -math.inf
-    for r in range(4):
+    for r in range(g.shape[0]):
         worst = max(worst, g[r] + bound[r])
     return worst
 
@@ -744,13 +757,13 @@ def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.n
 @njit(cache=True)
 def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
                           limit_fixed: np.ndarray, limit_w: np.ndarray,
-                          limit_a: np.ndarray, limit_b: np.ndarray, a_m: float, e_m: float,
+                          limit_a: np.ndarray, limit_b: np.ndarray, a_m: float, e_m: float, edges: np.ndarray,
                           min_cop_distance_m: float, bound_m: np.ndarray, n_grid: int, n_refine: int,
                           out: np.ndarray) -> None:
     """The least violation v* (K, n_per) [m] of each eq. 9 test over the reachable footsteps, into ``out``
     (``StepAdaptation.mos_feasibility``): v* = max(0, min_F max_r (g_r(xi_lin[k + 1], c(F)) + bound_r)),
-    the exact rows (:func:`_diamond`) of knot k + 1's expansion XCoM against the BoS of knot j = k + 1 - jj
-    (as :func:`diamond_linearisations_into`), ``bound_m`` (K, n_per, 4) the margin less each row's
+    the exact rows (:func:`_edges`) of knot k + 1's expansion XCoM against the BoS of knot j = k + 1 - jj
+    (as :func:`edge_linearisations_into`), ``bound_m`` (K, n_per, R) the margin less each row's
     relaxation, F over the reach box of every slot the pair depends on (``limit_a``, ``limit_b`` in the
     frame of the foot it is placed from, as :func:`clip_into_limits`; a slot placed from another slot of
     the pair is placed from that slot's candidate), the other slots at ``f_lin``.
@@ -766,14 +779,15 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
     involved = np.empty(n_f, dtype=np.int64)
     lo, hi = np.empty(2 * n_f), np.empty(2 * n_f)
     theta, best, trial = np.empty(2 * n_f), np.empty(2 * n_f), np.empty(2 * n_f)
-    f_try, g, c, no_jac = np.empty((n_f, 2)), np.empty(4), np.empty(4), np.empty((0, 6))
+    f_try, g, c, no_jac = np.empty((n_f, 2)), np.empty(edges.shape[0]), np.empty(4), np.empty((0, 6))
     for k in range(out.shape[0]):
         for jj in range(out.shape[1]):
             j = k + 1 - jj
             out[k, jj] = 0.0
             xi_x, xi_y = xi_lin[k + 1, 0], xi_lin[k + 1, 1]
             bound = bound_m[k, jj]
-            worst = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_lin, a_m, e_m, min_cop_distance_m,
+            worst = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_lin, a_m, e_m, edges,
+            min_cop_distance_m,
                                     bound, g, c, no_jac)
             if worst <= 0.0:
                 continue
@@ -807,7 +821,8 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                     rest //= n_grid
                     theta[d] = lo[d] + (hi[d] - lo[d]) * step / (n_grid - 1)
                 _place(theta, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
-                v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, min_cop_distance_m,
+                v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, edges,
+                min_cop_distance_m,
                                     bound, g, c, no_jac)
                 if v < v_best:
                     v_best = v
@@ -826,7 +841,7 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                             trial[:n_dim] = best[:n_dim]
                             trial[d] = min(max(best[d] + sign * h * (hi[d] - lo[d]), lo[d]), hi[d])
                             _place(trial, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
-                            v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m,
+                            v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, edges,
                                                 min_cop_distance_m, bound, g, c, no_jac)
                             if v < v_best - 1e-12:
                                 v_best = v
@@ -860,27 +875,29 @@ def xcom_into(states: np.ndarray, omega_rps: np.ndarray, out: np.ndarray) -> Non
 @njit(cache=True)
 def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray,
                     cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float, e_m: float,
+                    edges: np.ndarray,
                     min_cop_distance_m: float, margin_m: float, from_reference: bool, relax: np.ndarray,
                     bound: np.ndarray, double_support: np.ndarray, single_support_relax_max_m: float) -> None:
     """The eq. 9 rows' relaxation relative to the reference (``StepAdaptation.mos_from_reference``) into
-    ``relax`` (K, n_per, 4) [m], and the rows' bounds ``bound`` = margin - relax (g_lin <= -bound):
+    ``relax`` (K, n_per, R) [m], and the rows' bounds ``bound`` = margin - relax (g_lin <= -bound):
     relax[k - 1, jj] = max(g(xi_k) + margin, 0) for knots k = 1..K against the BoS of knot k - jj, with
     xi = c + c_dot / omega the reference's own XCoM (``com_pos_w``, ``com_vel_w`` (K+1, 2), ``omega_rps``
-    (K+1,)) and g the exact rows (:func:`_diamond`) of the knot's CoP pair with the footsteps at ``f_xy_w``
+    (K+1,)) and g the exact rows (:func:`_edges`) of the knot's CoP pair with the footsteps at ``f_xy_w``
     (the reference's places; the pair as :func:`bos_rows_into` sums it); 0 everywhere without
     ``from_reference``. A test against a single-support BoS (knot k - jj not in ``double_support``
     (K+1,)) is relaxed by at most ``single_support_relax_max_m`` (the ``StepAdaptation`` field of that
     name; inf: no cap)."""
-    c1, c2, g, no_jac = np.empty(2), np.empty(2), np.empty(4), np.empty((0, 6))
+    c1, c2, g, no_jac = np.empty(2), np.empty(2), np.empty(edges.shape[0]), np.empty((0, 6))
     for k in range(relax.shape[0]):
         xi_x = com_pos_w[k + 1, 0] + com_vel_w[k + 1, 0] / omega_rps[k + 1]
         xi_y = com_pos_w[k + 1, 1] + com_vel_w[k + 1, 1] / omega_rps[k + 1]
         for jj in range(relax.shape[1]):
             if from_reference:
                 _pair_cops(cop_fixed, cop_w, k + 1 - jj, f_xy_w, c1, c2)
-                _diamond(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, min_cop_distance_m, 1.0, g, no_jac)
+                _edges(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, edges, min_cop_distance_m, 1.0, g,
+                no_jac)
             cap = math.inf if double_support[k + 1 - jj] else single_support_relax_max_m
-            for r in range(4):
+            for r in range(relax.shape[2]):
                 relax[k, jj, r] = min(max(g[r] + margin_m, 0.0), cap) if from_reference else 0.0
                 bound[k, jj, r] = margin_m - relax[k, jj, r]
 
@@ -888,18 +905,20 @@ def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.
 @njit(cache=True)
 def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
                      limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
-                     a_m: float, e_m: float, min_cop_distance_m: float, margin_m: float, mode: int,
+                     a_m: float, e_m: float, edges: np.ndarray, min_cop_distance_m: float, margin_m: float,
+                     mode: int,
                      n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
                      least: np.ndarray, tolerance_m: float) -> tuple[int, float]:
     """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
     (:func:`clip_into_limits`), each eq. 9 test's least violation v* at the rows' bounds ``bound`` (K, n_per,
-    4) into ``least`` (K, n_per) (:func:`least_violations_into`), and with ``mode`` 1 ("relax") / 2 ("drop")
+    R) into ``least`` (K, n_per) (:func:`least_violations_into`), and with ``mode`` 1 ("relax") / 2 ("drop")
     the rows of each test with v* > ``tolerance_m`` relaxed by v* / :data:`INACTIVE_ROW_M` in ``relax`` (K,
-    n_per, 4), their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged; a test within the
+    n_per, R), their bounds margin - relax in ``bound`` (mode 0, "report": both unchanged; a test within the
     tolerance keeps its rows: ``StepAdaptation.mos_feasibility_tolerance_m``). Returns the number of tests
     with v* != 0 and the largest v* (0 if none)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
+    edges,
                           min_cop_distance_m, bound, n_grid, n_refine, least)
     n_infeasible, worst = 0, 0.0
     for k in range(relax.shape[0]):

@@ -34,6 +34,7 @@ from controller.mpc.step_kernels import (
     xcom_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
+from reference.bos import DIAMOND_EDGES, BosParams, bos_edges
 from reference.errors import InvalidParameterError
 
 __all__ = ["FADE_CLIP_ROUNDS", "FEASIBILITY_GRID", "FEASIBILITY_REFINE", "LINEARISATION_CHECK_DEPTH_M",
@@ -86,8 +87,9 @@ class StepNumbers:
         k = config.horizon_knots
         n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
         self._xi_pts, self._cop_1, self._cop_2 = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
-        self._rows = np.zeros((n, 4))
-        self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * 4)
+        n_rows = config.n_bos_rows  # the eq. 9 polygon's edges (reference.bos.bos_edges)
+        self._rows = np.zeros((n, n_rows))
+        self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * n_rows)
         #: (problem, the nonzeros of its MoS rows: _block_nonzeros), for the linearisation error
         self._mos_nonzeros: tuple[MpcProblem, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.layout: KnotLayout | None = None
@@ -102,10 +104,12 @@ class StepNumbers:
         self._nominal_support = np.zeros((k + 1, n_s, 2)), np.zeros((k + 1, n_s))  # refilled by pack
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
-        self._shape = (0.0, 0.0)  # the eq. 9 diamond's (a, e) [m] of the last packed reference
-        #: (K, n_per, 4) [m] the eq. 9 rows' relaxation packed into the QP (a view into its parameters once
+        #: the eq. 9 BoS' (a, e) [m] and edges (R, 3) (``reference.bos.bos_edges``), last packed reference
+        self._shape: tuple[float, float, np.ndarray] = (0.0, 0.0, DIAMOND_EDGES)
+        self._edges_of: dict[float, np.ndarray] = {}  # p -> its edges (n_bos_rows of them)
+        #: (K, n_per, R) [m] the eq. 9 rows' relaxation packed into the QP (a view into its parameters once
         #: packed): from the reference (``StepAdaptation.mos_from_reference``) and the feasibility search
-        self.mos_relax = np.zeros((k, 2 if config.mos_intersample else 1, 4))
+        self.mos_relax = np.zeros((k, 2 if config.mos_intersample else 1, n_rows))
         self._bound = np.zeros_like(self.mos_relax)  # the rows' bounds, margin - mos_relax
         #: (K, n_per) weight of the turn of each eq. 9 test's CoP pair in the last packed QP's rows
         #: (``StepAdaptation.steer_depth_m``; 1: the exact expansion; 1 everywhere without MoS rows).
@@ -144,6 +148,21 @@ class StepNumbers:
         d_x, d_y = sum(e[1] for e in self._innovations), sum(e[2] for e in self._innovations)
         self.xcom_rate_mps = math.hypot(d_x, d_y) / window_s if window_s > 0.0 else 0.0
         return self.xcom_rate_mps
+
+    def _edges(self, p: float) -> np.ndarray:
+        """The eq. 9 polygon's edges (R, 3) of the exponent ``p`` (``reference.bos.bos_edges``), R =
+        ``n_bos_rows``: the diamond (p = 1) has exactly 4."""
+        edges = self._edges_of.get(p)
+        if edges is None:
+            n_rows = self.config.n_bos_rows
+            edges = np.ascontiguousarray(bos_edges(BosParams(p=p), n_rows))
+            if edges.shape[0] != n_rows:
+                raise InvalidParameterError(
+                    "n_bos_rows", n_rows,
+                    f"{edges.shape[0]} with step_adaptation and the BoS exponent p={p:g} (the diamond's "
+                    "edges)")
+            self._edges_of[p] = edges
+        return edges
 
     def check(self, ref: MpcReference) -> None:
         """Raise if ``ref`` cannot drive the footstep variables."""
@@ -185,7 +204,7 @@ class StepNumbers:
                     f_lin[s] = prev.footsteps_xy_w[prev.footstep_indices.index(i)]
             held_zmps_into(prev.t_s, ref.t_s, prev.zmp, self._zmp_held)
             xcom_into(rollout(self._zmp_held), omega, xi_lin)
-        a_m, e_m = self._shape = (float(fs.bos_a_m), float(fs.bos_e_m))
+        a_m, e_m, edges = self._shape = (float(fs.bos_a_m), float(fs.bos_e_m), self._edges(fs.bos_p))
         # in one compiled call: the eq. 9 rows' relaxation relative to the reference (by how much the
         # reference's own XCoM c + c_dot / omega is beyond each edge of the BoS shrunk by the margin,
         # footsteps at the reference's places: StepAdaptation.mos_from_reference) and their bounds; the
@@ -216,7 +235,7 @@ class StepNumbers:
                            lay.fade_fixed, lay.fade_w, f_lin, FADE_CLIP_ROUNDS)
         n_infeasible, worst, self.midpoint_knots, self.mos_scoped_tests = expansion_into(
             lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, ref.com_pos_w, ref.com_vel_w, omega,
-            lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, MIN_COP_DISTANCE_M,
+            lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, edges, MIN_COP_DISTANCE_M,
             margin, cfg.has_mos, ad.mos_from_reference and cfg.has_mos,
             feasibility, FEASIBILITY_GRID, FEASIBILITY_REFINE, ref.support_a, ref.support_b,
             lay.support_variable, lay.support_a, lay.support_b, self._steer_depth_m, self.mos_relax,
@@ -276,21 +295,21 @@ class StepNumbers:
         return a, b_moved, interior
 
     def exact_rows(self, xi: np.ndarray, f_xy_w: np.ndarray) -> np.ndarray:
-        """Exact eq. 9 rows g (2K+1, 4) [m]: xi_0..xi_K against their knots' BoS, then xi_1..xi_K against
+        """Exact eq. 9 rows g (2K+1, R) [m]: xi_0..xi_K against their knots' BoS, then xi_1..xi_K against
         the BoS of knots 0..K-1, with the footsteps at ``f_xy_w`` (:meth:`bos_margins`)."""
         return self.bos_margins(xi, f_xy_w)[2]
 
     def bos_margins(self, xi: np.ndarray, f_xy_w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact eq. 9 margins of the XCoM ``xi`` (K+1, 2) with the footsteps at ``f_xy_w``: MoS at each knot
-        (K+1,), of xi_{k+1} against knot k's BoS (K,) [m], and the rows (2K+1, 4) (:meth:`exact_rows`;
+        (K+1,), of xi_{k+1} against knot k's BoS (K,) [m], and the rows (2K+1, R) (:meth:`exact_rows`;
         the knots' CoP pairs affine in the footsteps, compiled:
         :func:`controller.mpc.step_kernels.bos_rows_into`)."""
         k, lay = self.config.horizon_knots, self.layout
         mos_all = np.empty(2 * k + 1)
-        a_m, e_m = self._shape
+        a_m, e_m, edges = self._shape
         bos_rows_into(np.ascontiguousarray(xi, dtype=float), lay.cop_fixed, lay.cop_w,
-                      np.ascontiguousarray(f_xy_w, dtype=float), a_m, e_m, MIN_COP_DISTANCE_M, self._xi_pts,
-                      self._cop_1, self._cop_2, self._rows, mos_all)
+                      np.ascontiguousarray(f_xy_w, dtype=float), a_m, e_m, edges, MIN_COP_DISTANCE_M,
+                      self._xi_pts, self._cop_1, self._cop_2, self._rows, mos_all)
         return mos_all[: k + 1], mos_all[k + 1 :], self._rows.copy()
 
     def linearisation_error(self, rows: np.ndarray, problem: MpcProblem, numbers: QpNumbers, z: np.ndarray,
@@ -335,7 +354,9 @@ def warm_up(config: MpcProblemConfig, problem: MpcProblem, numbers: QpNumbers) -
     from reference import GaitRequest, WalkerGeometry, plan
 
     the_plan = plan(GaitRequest(), WalkerGeometry())
-    ref = mpc_reference_from_plan(the_plan, the_plan.footsteps[0].t_liftoff_s, config)
+    # a BoS with config.n_bos_rows edges: the diamond's 4, else an inscribed ellipse's (the kernels are the same)
+    bos = dataclasses.replace(the_plan.bos_params, p=1.0 if config.n_bos_rows == 4 else 2.0)
+    ref = mpc_reference_from_plan(the_plan, the_plan.footsteps[0].t_liftoff_s, config, bos_params=bos)
     steps = StepNumbers(config)
     p, slices = np.zeros(problem.params.size), problem.params.slices
     p[slices["margin"]] = config.mos_margin_m

@@ -8,8 +8,8 @@ F (n_f slots x (x, y)) follows the ZMPs in the decision vector. Parameters (per 
 - eq. 9 BoS of knot j tested at xi_k: CoPs c_i = c_i^fixed + sum_s w_is F_s, linearised about
   (xi_k^lin, c_i(F^lin)) (``step_bos``): g0 + G_xi (xi_k - xi_k^lin) + G_1 (c1 - c1^lin) + G_2 (c2 - c2^lin),
   with g0 and the G's numbers of the expansion point (parameter ``bos_lin``, packed by ``step_numbers``:
-  ``step_kernels.diamond_linearisations_into``, equal to CasADi's ``step_bos.diamond_linearisation``
-  to rounding), so that the QP's graph does not differentiate the diamond at every evaluation. The part
+  ``step_kernels.edge_linearisations_into``, equal to CasADi's ``step_bos.edge_linearisation``
+  to rounding), so that the QP's graph does not differentiate the BoS at every evaluation. The part
   of G_1, G_2 that turns the pair's axis is scaled down where the XCoM is not inside the BoS, with
   ``StepAdaptation.steer_depth_m`` (off by default).
 - reach rows of slot s (hard; F alone is always feasible for them): L_s (F_s - base_s) <= l_s with
@@ -39,13 +39,13 @@ def footstep_param_shapes(config: MpcProblemConfig) -> dict[str, tuple[int, ...]
     """Names and shapes of the footstep parameters (empty without ``config.step_adaptation``)."""
     if config.step_adaptation is None:
         return {}
-    k, n_f = config.horizon_knots, config.step_adaptation.n_footsteps
-    n_per = 2 if config.mos_intersample else 1  # eq. 9 tests per knot
+    k, n_f, n_rows = config.horizon_knots, config.step_adaptation.n_footsteps, config.n_bos_rows
+    n_per = 2 if config.mos_intersample else 1  # eq. 9 tests per knot (of n_rows rows each)
     return {
         "f_nominal": (n_f, 2), "f_target": (n_f, 2), "support_w": (k + 1, n_f),
         "cop_fixed": (k + 1, 2, 2), "cop_w": (k + 1, 2, n_f), "f_lin": (n_f, 2), "xi_lin": (k + 1, 2),
-        "bos_lin": (k, n_per, 4, 7), "limit_a": (n_f, 4, 2), "limit_b": (n_f, 4), "limit_fixed": (n_f, 2),
-        "limit_w": (n_f, n_f), "mos_relax": (k, n_per, 4),
+        "bos_lin": (k, n_per, n_rows, 7), "limit_a": (n_f, 4, 2), "limit_b": (n_f, 4),
+        "limit_fixed": (n_f, 2), "limit_w": (n_f, n_f), "mos_relax": (k, n_per, n_rows),
         **({"fade_a": (4, 2), "fade_b": (4,), "fade_fixed": (2,), "fade_w": (n_f,)}
            if config.step_adaptation.fade_reach else {}),
     }
@@ -67,16 +67,17 @@ def _cop(par: dict[str, ca.SX], f: ca.SX, j: int, i: int, n_f: int) -> ca.SX:
     return fixed + sum((w[s] * _slot(f, s) for s in range(n_f)), ca.SX.zeros(2))
 
 
-def bos_rows(par: dict[str, ca.SX], f: ca.SX, xi: ca.SX, k: int, j: int, n_f: int, n_per: int) -> ca.SX:
-    """The 4 linearised eq. 9 rows g_lin (4,) of knot j's BoS (j = k, or k - 1 with ``n_per`` == 2 tests
-    per knot) at the XCoM ``xi`` of knot k >= 1 (g_lin <= -margin keeps xi inside the shrunk diamond, to
-    first order in the CoP motion)."""
+def bos_rows(par: dict[str, ca.SX], f: ca.SX, xi: ca.SX, k: int, j: int, n_f: int, n_per: int,
+             n_rows: int) -> ca.SX:
+    """The ``n_rows`` linearised eq. 9 rows g_lin (n_rows,) of knot j's BoS (j = k, or k - 1 with ``n_per``
+    == 2 tests per knot) at the XCoM ``xi`` of knot k >= 1 (g_lin <= -margin keeps xi inside the shrunk BoS
+    polygon, to first order in the CoP motion)."""
     f_lin = par["f_lin"]
     c1, c2 = _cop(par, f, j, 0, n_f), _cop(par, f, j, 1, n_f)
     c1_lin, c2_lin = _cop(par, f_lin, j, 0, n_f), _cop(par, f_lin, j, 1, n_f)
     xi_lin = par["xi_lin"][2 * k : 2 * k + 2]
-    at = 28 * ((k - 1) * n_per + k - j)  # (4 rows x (g0, G_xi, G_1, G_2)) per test
-    lin = ca.reshape(par["bos_lin"][at : at + 28], 7, 4).T
+    at = 7 * n_rows * ((k - 1) * n_per + k - j)  # (n_rows rows x (g0, G_xi, G_1, G_2)) per test
+    lin = ca.reshape(par["bos_lin"][at : at + 7 * n_rows], 7, n_rows).T
     g0, g_xi, g_1, g_2 = lin[:, 0], lin[:, 1:3], lin[:, 3:5], lin[:, 5:7]
     return g0 + g_xi @ (xi - xi_lin) + g_1 @ (c1 - c1_lin) + g_2 @ (c2 - c2_lin)
 
