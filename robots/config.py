@@ -175,6 +175,10 @@ class RobotConfig:
             this gain times the planned swing foot's horizontal acceleration
             (``controller.walk.swing_zmp``); 0 = the plain LIP. Fitted on walk logs (the ZMP the CoM's
             acceleration implies minus the measured one, against the swing foot's acceleration).
+        bos_p: the exponent p of the robot's eq. 9 BoS (``reference.BosParams.p``; a = e = d_h / 2 from its
+            sole): 1 the diamond, 2 the ellipse (README, eq. 9). The walk's MPC then has 4 BoS rows for
+            p = 1 and :data:`controller.walk.config.BOS_ROWS_ABOVE_DIAMOND` for p > 1 (its inscribed
+            polygon), where ``MpcProblemConfig.n_bos_rows`` is left at its default.
     """
 
     name: str
@@ -204,9 +208,13 @@ class RobotConfig:
     adapted_mpc_overrides: tuple[tuple[str, float | str], ...] = ()
     step_limits_options: tuple[tuple[str, bool | float], ...] = ()
     swing_zmp_gain_s2: float = 0.0
+    bos_p: float = 1.0
 
     def __post_init__(self) -> None:
         check_finite("swing_zmp_gain_s2", self.swing_zmp_gain_s2)
+        check_finite("bos_p", self.bos_p)
+        if self.bos_p < 1.0:
+            raise InvalidParameterError("bos_p", self.bos_p, "an exponent >= 1 (a convex BoS)")
         if self.box_urdf_file is None and self.sole is None:
             raise InvalidParameterError(
                 "sole", None, f"a SoleRectangle for robot {self.name!r}: it names no box_urdf_file")
@@ -240,6 +248,11 @@ _TALOS_COMMON = {
     # the plan's XCoM 1 cm inside the first single support's eq. 9 BoS at its lift-off (the MPC's margin,
     # GaitRequest's default): the start from rest has -1.7 cm there at 0.4 m/s (reference.planner.start_lean)
     "gait": GaitDefaults(speed_mps=0.4, start_liftoff_mos_m=0.01),
+    # Eq. 9's ellipse (session 15, README "eq. 9"): the diamond is 2.0 cm wide (AP) over a CoP of the
+    # side-by-side stance, where the paper builds the BoS from the XCoM's AP range over the foot (d_h / 2 =
+    # 5.25 cm); the ellipse keeps 4.1 cm of it. With the diamond no setting kept the undisturbed walks'
+    # single-support MoS >= 0 (0.6 m/s: -1.2 cm adapted); with the ellipse (8 MPC rows) all five do
+    "bos_p": 2.0,
 }
 
 # iCub (example-robot-data's icub_description: the reduced URDF has the neck fixed, 29 joints left).

@@ -272,3 +272,40 @@ def test_the_plan_starts_from_the_true_stance_whatever_the_sensor_noise():
     noisy = plan_walk(WalkConfig(sim=SimConfig(q_noise_std=0.5, v_noise_std=0.5, noise_seed=3))).plan
     for a, b in zip(quiet.footsteps, noisy.footsteps, strict=True):
         np.testing.assert_array_equal(a.position_w, b.position_w)
+
+
+def test_the_walks_bos_is_the_robots_ellipse_with_the_octagons_rows():
+    """Talos' eq. 9 BoS is the ellipse (``RobotConfig.bos_p`` = 2, a = e = d_h / 2 from its sole): its walk
+    MPC gets the inscribed octagon's 8 rows where ``n_bos_rows`` is at its default, keeps a number the
+    user set, and a diamond (p = 1) keeps 4; the footstep MPC refuses rows that are not the polygon's:
+    not 4 for the diamond, an odd number for p > 1 (the error names n_bos_rows)."""
+    from dataclasses import replace
+
+    from controller.mpc import MpcConfig, MpcProblemConfig
+    from controller.walk import WalkConfig
+    from controller.walk.build import plan_walk
+    from controller.walk.config import BOS_ROWS_ABOVE_DIAMOND, for_robot
+    from reference import BosParams, InvalidParameterError
+    from robots import ROBOT_CONFIGS, load_robot
+
+    talos = ROBOT_CONFIGS["talos"]
+    assert talos.bos_p == 2.0 and BOS_ROWS_ABOVE_DIAMOND == 8
+    robot = load_robot("talos")
+    planned = plan_walk(WalkConfig(), robot)
+    assert planned.bos == BosParams(p=2.0, a_m=0.5 * planned.geometry.d_h_m, e_m=0.5 * planned.geometry.d_h_m)
+    assert planned.bos.a_m == pytest.approx(0.0525, abs=1e-4)  # half of d_h, half the 0.21 m sole
+    assert planned.config.mpc.problem.n_bos_rows == 8
+    twelve = MpcConfig(problem=MpcProblemConfig(n_bos_rows=12))
+    assert for_robot(WalkConfig(mpc=twelve), talos).mpc.problem.n_bos_rows == 12
+    diamond = BosParams.from_d_h(planned.geometry.d_h_m)
+    assert for_robot(WalkConfig(bos=diamond), talos).mpc.problem.n_bos_rows == 4
+    assert for_robot(WalkConfig(), replace(talos, bos_p=1.0)).mpc.problem.n_bos_rows == 4
+    with pytest.raises(InvalidParameterError, match="n_bos_rows") as err:
+        plan_walk(WalkConfig(bos=diamond, step_adaptation=True,
+                             mpc=MpcConfig(problem=MpcProblemConfig(n_bos_rows=8))), robot)
+    assert "diamond" in str(err.value)
+    with pytest.raises(InvalidParameterError, match="n_bos_rows") as err:
+        plan_walk(WalkConfig(step_adaptation=True, mpc=MpcConfig(problem=MpcProblemConfig(n_bos_rows=9))),
+                  robot)
+    assert "even" in str(err.value)
+    plan_walk(WalkConfig(step_adaptation=True), robot)  # the defaults: the ellipse's octagon

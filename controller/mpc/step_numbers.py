@@ -151,10 +151,14 @@ class StepNumbers:
 
     def _edges(self, p: float) -> np.ndarray:
         """The eq. 9 polygon's edges (R, 3) of the exponent ``p`` (``reference.bos.bos_edges``), R =
-        ``n_bos_rows``: the diamond (p = 1) has exactly 4."""
+        ``n_bos_rows``: the diamond (p = 1) has exactly 4; for p > 1 an even number (a point-symmetric
+        polygon: the same whichever CoP of a pair comes first)."""
         edges = self._edges_of.get(p)
         if edges is None:
             n_rows = self.config.n_bos_rows
+            if p != 1.0 and n_rows % 2:
+                raise InvalidParameterError(
+                    "n_bos_rows", n_rows, f"an even number with step_adaptation and the BoS exponent p={p:g}")
             edges = np.ascontiguousarray(bos_edges(BosParams(p=p), n_rows))
             if edges.shape[0] != n_rows:
                 raise InvalidParameterError(
@@ -354,7 +358,7 @@ def warm_up(config: MpcProblemConfig, problem: MpcProblem, numbers: QpNumbers) -
     from reference import GaitRequest, WalkerGeometry, plan
 
     the_plan = plan(GaitRequest(), WalkerGeometry())
-    # a BoS with config.n_bos_rows edges: the diamond's 4, else an inscribed ellipse's (the kernels are the same)
+    # a BoS with config.n_bos_rows edges: the diamond's 4, else an inscribed ellipse's (the same kernels)
     bos = dataclasses.replace(the_plan.bos_params, p=1.0 if config.n_bos_rows == 4 else 2.0)
     ref = mpc_reference_from_plan(the_plan, the_plan.footsteps[0].t_liftoff_s, config, bos_params=bos)
     steps = StepNumbers(config)

@@ -16,7 +16,14 @@ import numpy as np
 
 from controller.mpc import Mpc, StepAdaptation
 from controller.walk.adaptation import StepAdaptationHook, StepAdapter, StepTargets, mpc_step_targets
-from controller.walk.config import WalkConfig, check_log_budget, check_margin_inside_bos, for_robot
+from controller.walk.config import (
+    WalkConfig,
+    bos_of,
+    check_bos_rows,
+    check_log_budget,
+    check_margin_inside_bos,
+    for_robot,
+)
 from controller.walk.frames import PlanStart, plan_start_from_q
 from controller.walk.loop import MpcPeriodHook, Walk, WalkParts
 from controller.walk.measure import geometry_from_robot
@@ -77,8 +84,9 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
         config = replace(config, mpc=replace(config.mpc, problem=problem))
     start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
-    bos = config.bos if config.bos is not None else BosParams.from_d_h(geometry.d_h_m)
+    bos = bos_of(config, robot.config, geometry.d_h_m)
     check_margin_inside_bos(config.mpc.problem.mos_margin_m, bos, config.gait.step_width_m)
+    check_bos_rows(config.mpc.problem.n_bos_rows, bos, config.mpc.problem.step_adaptation is not None)
     the_plan = plan(config.gait, geometry, left_foot_w=start.left_foot_w, right_foot_w=start.right_foot_w,
                     com_w=start.com_plan, t0_s=config.settle_s)
     n_ticks = math.ceil((the_plan.t_end_s + config.tail_s) / config.sim.timestep_s)

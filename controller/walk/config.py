@@ -24,9 +24,14 @@ from reference.planner import planned_duration_s
 from reference.validation import check_finite, check_positive
 from robots import ROBOT_CONFIGS, RobotConfig, SimConfig
 
-__all__ = ["MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", "PERIOD_RATIO_TOL", "PushConfig", "WalkConfig",
-           "check_log_budget", "check_margin_inside_bos", "for_robot",
-           "with_robot_defaults"]
+__all__ = ["BOS_ROWS_ABOVE_DIAMOND", "MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", "PERIOD_RATIO_TOL",
+           "PushConfig", "WalkConfig", "bos_of", "check_bos_rows", "check_log_budget",
+           "check_margin_inside_bos", "for_robot", "with_robot_defaults"]
+
+#: The MPC's eq. 9 rows for a BoS with p > 1 where ``MpcProblemConfig.n_bos_rows`` is left at its default
+#: (4, the diamond's): the inscribed octagon (``reference.bos.bos_edges``; for the ellipse 0.4 cm narrower
+#: than it over a CoP, README eq. 9; 16 rows cost the footstep QP twice as many eq. 9 rows for 0.3 cm).
+BOS_ROWS_ABOVE_DIAMOND = 8
 
 _Config = TypeVar("_Config")
 
@@ -75,6 +80,26 @@ def check_margin_inside_bos(margin_m: float, bos: BosParams, step_width_m: float
                                     f"(a = {a:.4g} m, b = {b:.4g} m): a larger one leaves no BoS")
 
 
+def check_bos_rows(n_bos_rows: int, bos: BosParams, step_adaptation: bool) -> None:
+    """The footstep MPC's eq. 9 rows are the edges of the polygon ``reference.bos.bos_edges`` inscribes:
+    exactly the diamond's 4 for p = 1, and an even number for p > 1 (a point-symmetric polygon, the same
+    whichever CoP of a pair comes first). The fixed-footstep MPC takes any number >= 4 (padded rows)."""
+    if not step_adaptation:
+        return
+    if bos.p == 1.0 and n_bos_rows != 4:
+        raise InvalidParameterError("n_bos_rows", n_bos_rows,
+                                    "4 with step adaptation and the diamond BoS (p = 1: its 4 edges)")
+    if bos.p != 1.0 and n_bos_rows % 2:
+        raise InvalidParameterError("n_bos_rows", n_bos_rows,
+                                    f"an even number with step adaptation and the BoS exponent p = {bos.p:g}")
+
+
+def bos_of(config: WalkConfig, robot_config: RobotConfig, d_h_m: float) -> BosParams:
+    """The walk's eq. 9 BoS: ``config.bos``, or ``BosParams.from_d_h`` of the robot's d_h with its
+    ``RobotConfig.bos_p``."""
+    return config.bos if config.bos is not None else BosParams.from_d_h(d_h_m, p=robot_config.bos_p)
+
+
 def check_log_budget(n_steps: int, n_ticks: int, nq: int, nv: int, nu: int, budget_mib: float) -> None:
     """The log of a walk of ``n_steps`` over ``n_ticks`` ticks (and its plan on the tick grid) must fit in
     ``budget_mib`` [MiB]."""
@@ -92,7 +117,8 @@ class WalkConfig:
 
     Attributes:
         robot: robot name (``robots.ROBOT_CONFIGS``). gait, mpc, wbc, sim, push: the parts' configurations.
-        bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length).
+        bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length)
+            with its exponent ``RobotConfig.bos_p`` (Talos: 2, the ellipse).
         mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``, WBC <= MPC.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
         min_base_height_m: fall threshold on the base height above the world origin [m]; None = the
@@ -204,14 +230,18 @@ def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     """``config`` with the robot's defaults filled in: its ``wbc_overrides`` on ``config.wbc``, its
     ``mpc_overrides`` (with ``config.step_adaptation``, updated by its ``adapted_mpc_overrides``) on
     ``config.mpc.problem`` or ``config.mpc.solver`` (whichever has the field), each where the user left the
-    class default (:func:`with_robot_defaults`), and its fall height when ``config.min_base_height_m`` is
-    None."""
+    class default (:func:`with_robot_defaults`), ``n_bos_rows`` = :data:`BOS_ROWS_ABOVE_DIAMOND` where
+    the walk's BoS has p > 1 (``config.bos``, else ``RobotConfig.bos_p``) and it is at its default, and its
+    fall height when ``config.min_base_height_m`` is None."""
     mpc_overrides = dict(robot_config.mpc_overrides)
     if config.step_adaptation:
         mpc_overrides.update(robot_config.adapted_mpc_overrides)
     problem_fields = {f.name for f in fields(config.mpc.problem)}
     problem_overrides = tuple(o for o in mpc_overrides.items() if o[0] in problem_fields)
     solver_overrides = tuple(o for o in mpc_overrides.items() if o[0] not in problem_fields)
+    p = config.bos.p if config.bos is not None else robot_config.bos_p
+    if p != 1.0:  # the inscribed polygon's rows, unless the user or the robot set a number
+        problem_overrides = (("n_bos_rows", BOS_ROWS_ABOVE_DIAMOND), *problem_overrides)
     mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
                   solver=with_robot_defaults(config.mpc.solver, solver_overrides))
     min_base_height_m = (config.min_base_height_m if config.min_base_height_m is not None
