@@ -22,7 +22,9 @@ variables) against fixed footsteps at 16 knots, in the same run with the solves 
 ``steps_solve_warm_median_us``, ``steps_solve_warm_p99_us``, ``fixed_solve_warm_median_us``,
 ``fixed_solve_warm_p99_us``, ``steps_over_fixed_median``, ``steps_over_fixed_p99``), and the walk with a
 0.4 m/s lateral kick mid stance (the same keys with ``kick_``: ``steps_kick_solve_warm_median_us``, ...;
-the fixed MPC does not recover from it). The walker puts each footstep where the MPC last adapted it.
+the fixed MPC does not recover from it). The walker puts each footstep where the MPC last adapted it. Both
+with the walk's eq. 9 BoS (Talos: the ellipse p = 2 as its inscribed octagon, 8 rows per test), then with the
+diamond (4 rows; the same keys prefixed ``diamond_``).
 """
 
 from __future__ import annotations
@@ -108,14 +110,23 @@ def cold_times(cfg: MpcConfig, n: int) -> np.ndarray:
 STEP_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
 
 
-def steps_vs_fixed(n: int, kick_mps: tuple[float, float] | None) -> dict[str, np.ndarray]:
+#: the eq. 9 BoS of the step-adaptation comparison: (label, p, MPC rows); the first is the walk's (Talos: the
+#: ellipse, its inscribed octagon), keys unprefixed; the diamond's keys are prefixed ``diamond_``
+BOS_SHAPES = (("", 2.0, 8), ("diamond_", 1.0, 4))
+
+
+def steps_vs_fixed(n: int, kick_mps: tuple[float, float] | None, bos_p: float = 2.0,
+                   n_bos_rows: int = 8) -> dict[str, np.ndarray]:
     """Warm solve times [us] of the fixed-footstep and the footstep-adapting MPC, interleaved per tick,
-    each in its own closed loop on the exact LIP (optionally kicked at 2.2 s)."""
+    each in its own closed loop on the exact LIP (optionally kicked at 2.2 s), with the eq. 9 BoS of
+    exponent ``bos_p`` as ``n_bos_rows`` rows in both."""
     adapt = StepAdaptation(limits=STEP_LIMITS, w_footstep=100.0)
-    cfgs = {"fixed": MpcConfig(), "steps": MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt))}
+    gait = dataclasses.replace(GAIT, bos_p=bos_p)
+    cfgs = {"fixed": MpcConfig(problem=MpcProblemConfig(n_bos_rows=n_bos_rows)),
+            "steps": MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt, n_bos_rows=n_bos_rows))}
     mpcs = {name: Mpc(cfg) for name, cfg in cfgs.items()}
     t0 = 1.5 if kick_mps else 0.0
-    s0 = GAIT.sample(t0)
+    s0 = gait.sample(t0)
     state = {name: (s0["com_pos_w"][0], s0["com_vel_w"][0]) for name in cfgs}
     moved: dict[str, dict] = {name: {} for name in cfgs}
     times: dict[str, list[float]] = {name: [] for name in cfgs}
@@ -125,7 +136,7 @@ def steps_vs_fixed(n: int, kick_mps: tuple[float, float] | None) -> dict[str, np
             pos, vel = state[name]
             if kick_mps and abs(t - 2.2) < 1e-9:
                 vel = vel + np.asarray(kick_mps)
-            sol = mpcs[name].solve(pos, vel, GAIT.mpc_reference(t, cfg.problem, moved[name]))
+            sol = mpcs[name].solve(pos, vel, gait.mpc_reference(t, cfg.problem, moved[name]))
             moved[name].update(zip(sol.footstep_indices, sol.footsteps_xy_w, strict=True))
             if j:  # the first solve sets the solver up
                 times[name].append(sol.solve_time_us)
@@ -177,19 +188,22 @@ def main() -> None:
                 result[f"{prefix}_cold_p99_us"] = float(np.percentile(cold, 99))
         prefix = "solve" if name == "default" else f"{name}_solve"
         result[f"{prefix}_warm_median_us_by_knots"] = by_knots
-    print("\n== step adaptation (2 footstep variables) vs fixed footsteps, interleaved, 16 knots")
-    for label, kick in (("", None), ("kick_", (0.0, -0.4))):
-        times = steps_vs_fixed(args.warm, kick)
-        for name in ("fixed", "steps"):
-            med, p99 = float(np.median(times[name])), float(np.percentile(times[name], 99))
-            result[f"{name}_{label}solve_warm_median_us"] = med
-            result[f"{name}_{label}solve_warm_p99_us"] = p99
-            print(f"{label or 'walk_'}{name:>6}: median {med:7.0f} us, p99 {p99:7.0f} us")
-        for stat in ("median", "p99"):
-            key = f"{label}solve_warm_{stat}_us"
-            ratio = result[f"steps_{key}"] / result[f"fixed_{key}"]
-            result[f"steps_over_fixed_{label}{stat}"] = ratio
-            print(f"  steps / fixed {stat}: {ratio:.2f}x (target median <= 1.5x, p99 <= 4x)")
+    for shape, bos_p, n_bos_rows in BOS_SHAPES:
+        print(f"\n== step adaptation (2 footstep variables) vs fixed footsteps, interleaved, 16 knots, eq. 9 "
+              f"BoS p = {bos_p:g} in {n_bos_rows} rows")
+        for kicked, kick in (("", None), ("kick_", (0.0, -0.4))):
+            label = f"{shape}{kicked}"
+            times = steps_vs_fixed(args.warm, kick, bos_p, n_bos_rows)
+            for name in ("fixed", "steps"):
+                med, p99 = float(np.median(times[name])), float(np.percentile(times[name], 99))
+                result[f"{name}_{label}solve_warm_median_us"] = med
+                result[f"{name}_{label}solve_warm_p99_us"] = p99
+                print(f"{label or 'walk_'}{name:>6}: median {med:7.0f} us, p99 {p99:7.0f} us")
+            for stat in ("median", "p99"):
+                key = f"{label}solve_warm_{stat}_us"
+                ratio = result[f"steps_{key}"] / result[f"fixed_{key}"]
+                result[f"steps_over_fixed_{label}{stat}"] = ratio
+                print(f"  steps / fixed {stat}: {ratio:.2f}x (target median <= 1.5x, p99 <= 4x)")
     print("\n(us per MpcSolution.solve_time_us; the machine is shared, so expect noise)")
     if args.json:
         print(json.dumps(result))

@@ -29,8 +29,8 @@ __all__ = ["BOS_ROWS_ABOVE_DIAMOND", "MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", 
            "check_margin_inside_bos", "for_robot", "with_robot_defaults"]
 
 #: The MPC's eq. 9 rows for a BoS with p > 1 where ``MpcProblemConfig.n_bos_rows`` is left at its default
-#: (4, the diamond's): the inscribed octagon (``reference.bos.bos_edges``; for the ellipse 0.4 cm narrower
-#: than it over a CoP, README eq. 9; 16 rows cost the footstep QP twice as many eq. 9 rows for 0.3 cm).
+#: (4, the diamond's): the inscribed octagon (``reference.bos.bos_edges``; for Talos' ellipse 0.2 cm inside
+#: it over a CoP of the side-by-side stance and at most 0.8-0.9 cm between its vertices, README eq. 9).
 BOS_ROWS_ABOVE_DIAMOND = 8
 
 _Config = TypeVar("_Config")
