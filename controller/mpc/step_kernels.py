@@ -695,9 +695,8 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     if feasibility_mode >= 0:
         n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,
                                                limit_a, limit_b, a_m, e_m, edges, min_cop_distance_m,
-                                               margin_m,
-                                               feasibility_mode, n_grid, n_refine, relax, bound, least,
-                                               feasibility_tolerance_m)
+                                               margin_m, feasibility_mode, n_grid, n_refine, relax, bound,
+                                               least, feasibility_tolerance_m)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     taken = 0
     if midpoint:
@@ -710,7 +709,7 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
                                       relax, bound)
     if with_bos:  # after the polygons and the scope (the steering weights read the bounds)
         edge_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, edges, min_cop_distance_m, bound,
-                                    steer_depth_m, steer, bos_lin)
+                                 steer_depth_m, steer, bos_lin)
     return n_infeasible, worst, taken, n_scoped
 
 
@@ -737,8 +736,7 @@ def _place(theta: np.ndarray, involved: np.ndarray, f_lin: np.ndarray, limit_fix
 @njit(cache=True)
 def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.ndarray, j: int,
                     f_xy: np.ndarray, a_m: float, e_m: float, edges: np.ndarray, min_cop_distance_m: float,
-                    bound: np.ndarray,
-                    g: np.ndarray, c: np.ndarray, no_jac: np.ndarray) -> float:
+                    bound: np.ndarray, g: np.ndarray, c: np.ndarray, no_jac: np.ndarray) -> float:
     """max_r (g_r + bound_r) of the point xi against knot j's CoP pair with the footsteps at ``f_xy``
     (``g`` (R,), ``c`` (4,), ``no_jac`` (0, 6): work arrays)."""
     for i in range(2):
@@ -787,8 +785,7 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
             xi_x, xi_y = xi_lin[k + 1, 0], xi_lin[k + 1, 1]
             bound = bound_m[k, jj]
             worst = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_lin, a_m, e_m, edges,
-            min_cop_distance_m,
-                                    bound, g, c, no_jac)
+                                    min_cop_distance_m, bound, g, c, no_jac)
             if worst <= 0.0:
                 continue
             n_inv = 0
@@ -822,8 +819,7 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                     theta[d] = lo[d] + (hi[d] - lo[d]) * step / (n_grid - 1)
                 _place(theta, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
                 v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, edges,
-                min_cop_distance_m,
-                                    bound, g, c, no_jac)
+                                    min_cop_distance_m, bound, g, c, no_jac)
                 if v < v_best:
                     v_best = v
                     best[:n_dim] = theta[:n_dim]
@@ -895,7 +891,7 @@ def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.
             if from_reference:
                 _pair_cops(cop_fixed, cop_w, k + 1 - jj, f_xy_w, c1, c2)
                 _edges(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, edges, min_cop_distance_m, 1.0, g,
-                no_jac)
+                       no_jac)
             cap = math.inf if double_support[k + 1 - jj] else single_support_relax_max_m
             for r in range(relax.shape[2]):
                 relax[k, jj, r] = min(max(g[r] + margin_m, 0.0), cap) if from_reference else 0.0
@@ -906,8 +902,7 @@ def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.
 def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
                      limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                      a_m: float, e_m: float, edges: np.ndarray, min_cop_distance_m: float, margin_m: float,
-                     mode: int,
-                     n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
+                     mode: int, n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
                      least: np.ndarray, tolerance_m: float) -> tuple[int, float]:
     """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
     (:func:`clip_into_limits`), each eq. 9 test's least violation v* at the rows' bounds ``bound`` (K, n_per,
@@ -918,8 +913,7 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
     with v* != 0 and the largest v* (0 if none)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
-    edges,
-                          min_cop_distance_m, bound, n_grid, n_refine, least)
+                          edges, min_cop_distance_m, bound, n_grid, n_refine, least)
     n_infeasible, worst = 0, 0.0
     for k in range(relax.shape[0]):
         for jj in range(relax.shape[1]):
