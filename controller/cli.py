@@ -141,6 +141,10 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
                    help="with --step-adaptation: lift a retargeted swing by up to M metres while it still "
                         "has far to travel sideways (StepAdaptationConfig.travel_clearance_m; default: 0.02; "
                         "0: off)")
+    w.add_argument("--bos-p", type=float, default=None, metavar="P",
+                   help="exponent of the eq. 9 BoS, a = e = d_h / 2 of the robot's sole: 1 the diamond, "
+                        "2 the ellipse (default: the robot's RobotConfig.bos_p: 2 for Talos, 1 for the G1 "
+                        "and iCub)")
     w.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="any WalkConfig field by its dotted path, as in 'saddlewalk sweep', applied after "
                         "the other flags, e.g. mpc.problem.step_adaptation.mos_moves_footsteps=once_pushed "
@@ -277,8 +281,21 @@ def _config_from_args(args: argparse.Namespace):
     adaptation = StepAdaptationConfig(timing=timing, **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
-                     step_adaptation=adapt, adaptation=adaptation)
+                     step_adaptation=adapt, adaptation=adaptation, bos=_bos_from_args(args.bos_p, robot))
     return _with_set(cfg, args.set), robot
+
+
+def _bos_from_args(bos_p: float | None, robot):
+    """``--bos-p``: the robot's eq. 9 BoS (a = e = d_h / 2) with that exponent; None: the robot's own."""
+    if bos_p is None:
+        return None
+    from controller.walk import geometry_from_robot
+    from reference.bos import BosParams
+
+    try:
+        return BosParams.from_d_h(geometry_from_robot(robot).d_h_m, p=bos_p)
+    except InvalidParameterError as err:
+        raise InvalidParameterError("--bos-p", bos_p, err.expected) from err
 
 
 def _with_set(cfg, items: list[str]):

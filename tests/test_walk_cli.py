@@ -120,6 +120,9 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--set", "mpc.problem.bogus=1"], "mpc.problem.constraint_set, mpc.problem.dt_s"),
         (["walk", "--set", "gait.speed_mps=-0.4"], "invalid --set gait.speed_mps -0.4: expected a number"),
         (["walk", "--set", "robot=g1"], "expected --robot to choose it"),
+        (["walk", "--bos-p", "0.5"], "invalid --bos-p 0.5: expected an exponent >= 1"),
+        (["walk", "--bos-p", "nan"], "invalid --bos-p nan"),
+        (["walk", "--bos-p", "1", "--step-adaptation", "--set", "mpc.problem.n_bos_rows=8"], "n_bos_rows"),
         (["walk", "--step-adaptation", "--set", "mpc.problem.step_adaptation.mos_moves_footsteps=sometimes"],
          "invalid --set mpc.problem.step_adaptation.mos_moves_footsteps 'sometimes'"),
     ],
@@ -171,3 +174,19 @@ def test_set_overrides_any_field_after_the_flags():
     assert cfg.gait.step_length_m == pytest.approx(0.6 / cfg.gait.cadence_sps, rel=1e-12)
     assert cfg.mpc.problem.step_adaptation.mos_moves_footsteps == "once_pushed"
     assert cfg.step_adaptation
+
+
+def test_bos_p_gives_the_robots_bos_with_that_exponent():
+    """``--bos-p``: the robot's eq. 9 BoS (a = e = d_h / 2 of its sole, 5.25 cm for Talos) with that exponent;
+    without it the walk takes the robot's (``RobotConfig.bos_p``), and a diamond keeps 4 MPC rows."""
+    from controller.cli import _config_from_args, build_parser
+    from controller.walk.build import plan_walk
+    from reference import BosParams
+
+    parser = build_parser()
+    cfg, robot = _config_from_args(parser.parse_args(["walk", "--bos-p", "1"]))
+    assert cfg.bos == BosParams(p=1.0, a_m=0.0525, e_m=0.0525)
+    assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 4
+    cfg, _ = _config_from_args(parser.parse_args(["walk"]))
+    assert cfg.bos is None
+    assert plan_walk(cfg, robot).bos.p == 2.0
