@@ -24,7 +24,8 @@ variables) against fixed footsteps at 16 knots, in the same run with the solves 
 0.4 m/s lateral kick mid stance (the same keys with ``kick_``: ``steps_kick_solve_warm_median_us``, ...;
 the fixed MPC does not recover from it). The walker puts each footstep where the MPC last adapted it. Both
 with the walk's eq. 9 BoS (Talos: the ellipse p = 2 as its inscribed octagon, 8 rows per test), then with the
-diamond (4 rows; the same keys prefixed ``diamond_``).
+diamond (4 rows; the same keys with ``diamond_`` after the MPC's name: ``fixed_diamond_solve_warm_median_us``,
+``steps_over_fixed_diamond_median``, ...).
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ STEP_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
 
 
 #: the eq. 9 BoS of the step-adaptation comparison: (label, p, MPC rows); the first is the walk's (Talos: the
-#: ellipse, its inscribed octagon), keys unprefixed; the diamond's keys are prefixed ``diamond_``
+#: ellipse, its inscribed octagon), keys as before; the diamond's label goes after the MPC's name in its keys
 BOS_SHAPES = (("", 2.0, 8), ("diamond_", 1.0, 4))
 
 
