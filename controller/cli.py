@@ -292,8 +292,9 @@ def _bos_from_args(bos_p: float | None, robot):
     from controller.walk import geometry_from_robot
     from reference.bos import BosParams
 
+    d_h_m = geometry_from_robot(robot).d_h_m
     try:
-        return BosParams.from_d_h(geometry_from_robot(robot).d_h_m, p=bos_p)
+        return BosParams.from_d_h(d_h_m, p=bos_p)
     except InvalidParameterError as err:
         raise InvalidParameterError("--bos-p", bos_p, err.expected) from err
 

@@ -162,8 +162,9 @@ def test_compiled_polygon_rows_are_casadis_and_the_reference_halfplanes(p: float
     inscribes (``bos_edges``): their compiled expansion (``step_kernels.edge_linearisations_into``,
     derivatives by hand) equals CasADi's derivatives of the symbolic rows to 1e-12, and the rows are
     ``bos_halfplanes_from_cops``' A xi - b (1e-12 m) whichever CoP of the pair comes first (the polygon is
-    point-symmetric). For p = 3.5 the two normalise edges between vertices that nearly coincide near the
-    tips (differences of nearly equal numbers), each rounding its own way: 9e-11 measured, 1e-9 allowed."""
+    point-symmetric). For p = 3.5 ``bos_polygon_vertices``' polygon is point-symmetric only to about 1e-9
+    (cos(pi/2) = 6e-17 raised to 2/p = 0.57 is 5e-10, at 3 pi/2 -1e-9), and swapping the CoPs compares it with
+    its mirror image: 9e-11 m measured, 1e-9 m allowed."""
     edges = bos_edges(BosParams(p=p), n_rows)
     lin = edge_linearisation(edges)
     rng = np.random.default_rng(12)

@@ -211,7 +211,7 @@ def _edge_distances(edges, params, left, right, points):
 
 
 @settings(max_examples=60, deadline=None)
-@given(p=st.floats(1.0, 4.0), n_rows=st.sampled_from([4, 8, 12, 16, 32]),
+@given(p=st.floats(1.0, 4.0), n_rows=st.sampled_from([4, 6, 8, 10, 12, 16, 32]),
        a=st.floats(0.02, 0.1), e=st.floats(0.02, 0.1),
        lx=st.floats(-0.4, 0.4), ly=st.floats(0.05, 0.4), seed=st.integers(0, 2**16))
 def test_bos_edges_are_the_inscribed_polygons_halfplanes(p, n_rows, a, e, lx, ly, seed):
@@ -225,15 +225,17 @@ def test_bos_edges_are_the_inscribed_polygons_halfplanes(p, n_rows, a, e, lx, ly
     if p == 1.0:
         np.testing.assert_array_equal(edges, DIAMOND_EDGES)
     assert edges.shape == (4 if p == 1.0 else n_rows, 3)
-    rng = np.random.default_rng(seed)  # points far out, and near the centre (mostly inside)
+    rng = np.random.default_rng(seed)  # points far out, and within the inradius of the diamond, inside
     pts = 0.5 * (left + right) + np.vstack([rng.uniform(-0.5, 0.5, (25, 2)),
-                                            rng.uniform(-0.08, 0.08, (25, 2))])
+                                            rng.uniform(-0.35, 0.35, (25, 2)) * min(a, e)])
     g = _edge_distances(edges, params, left, right, pts)
     a_w, b_w = bos_halfplanes_from_cops(left, right, params, max(n_rows, 4))
     want = pts @ a_w[0].T - b_w[0]
     # the diamond's rows are padded by repetition (the first 4 are its edges)
     np.testing.assert_allclose(np.sort(g, axis=1), np.sort(want[:, : g.shape[1]], axis=1), rtol=0, atol=1e-12)
     inside = g.max(axis=1) <= 0.0  # there -max g is the distance to the polygon's border
+    assert inside[25:].all()  # the diamond, inside every polygon here (4 | n_rows: its tips; else 2 tips
+    # and a, b over the axes), holds the disc of radius min(a, b) / sqrt(2) > 0.35 sqrt(2) min(a, e)
     assert np.all(-g.max(axis=1)[inside] <= mos(pts[inside], left, right, params) + 2e-5)
 
 

@@ -181,12 +181,13 @@ def test_bos_p_gives_the_robots_bos_with_that_exponent():
     without it the walk takes the robot's (``RobotConfig.bos_p``), and a diamond keeps 4 MPC rows."""
     from controller.cli import _config_from_args, build_parser
     from controller.walk.build import plan_walk
-    from reference import BosParams
 
     parser = build_parser()
     cfg, robot = _config_from_args(parser.parse_args(["walk", "--bos-p", "1"]))
-    assert cfg.bos == BosParams(p=1.0, a_m=0.0525, e_m=0.0525)
+    assert cfg.bos.p == 1.0
+    assert (cfg.bos.a_m, cfg.bos.e_m) == (pytest.approx(0.0525, abs=1e-9), pytest.approx(0.0525, abs=1e-9))
     assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 4
     cfg, _ = _config_from_args(parser.parse_args(["walk"]))
     assert cfg.bos is None
-    assert plan_walk(cfg, robot).bos.p == 2.0
+    planned = plan_walk(cfg, robot)
+    assert planned.bos.p == 2.0 and planned.config.mpc.problem.n_bos_rows == 8

@@ -13,7 +13,7 @@ Data flow: ``MpcReference`` (``reference``, or ``from_plan`` from a saddle-space
 - ``warm_start``: the previous solution moved to the new knots; ``diagnosis``: margins, violations, status;
 - step adaptation (``MpcProblemConfig.step_adaptation``): ``footsteps`` (:class:`FootstepReference`,
   :class:`StepAdaptation`, the per-knot layout), ``step_kernels`` (the layout compiled), ``step_bos`` (the
-  moving eq. 9 diamond and its linearisation), ``step_problem`` (the footstep terms of the QP),
+  moving eq. 9 BoS polygon and its linearisation), ``step_problem`` (the footstep terms of the QP),
   ``step_numbers`` (their per-solve numbers and the report against the adapted polygons).
 """
 

@@ -87,8 +87,8 @@ class MpcProblemConfig:
         n_support_rows, n_bos_rows: half-plane rows of each support polygon / BoS (fixed sparsity); 4
             BoS rows are exact for the p = 1 diamond (more for p > 1, an inscribed polygon).
         step_adaptation: the next footsteps' (x, y) as decision variables (``controller.mpc.footsteps``;
-            needs ``MpcReference.footsteps``, 8+ support rows, and 4 BoS rows for the p = 1 diamond or any
-            number for p > 1: the rows of the polygon ``reference.bos.bos_edges`` inscribes, whose CoPs
+            needs ``MpcReference.footsteps``, 8+ support rows, and 4 BoS rows for the p = 1 diamond or an
+            even number for p > 1: the rows of the polygon ``reference.bos.bos_edges`` inscribes, whose CoPs
             move with the footsteps); None (default): fixed footsteps. Works with every constraint set.
     """
 
@@ -142,6 +142,10 @@ class MpcProblemConfig:
             if self.n_support_rows < 8:
                 raise InvalidParameterError("n_support_rows", self.n_support_rows,
                                             ">= 8 with step_adaptation (the sliding sole has 8 edges)")
+            if isinstance(self.n_bos_rows, int) and self.n_bos_rows % 2:
+                raise InvalidParameterError("n_bos_rows", self.n_bos_rows,
+                                            "an even number with step_adaptation (4 for the diamond; the "
+                                            "point-symmetric polygon of p > 1)")
         _check_bools(self, ("mos_intersample",))
 
     @property

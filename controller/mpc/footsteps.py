@@ -19,8 +19,8 @@ are fixed:
   the QP may return (``step_kernels.midpoint_regions_into``, packed per solve about the expansion point).
   Knots whose feet are all fixed keep the reference's polygon (the hull in double support).
 - eq. 9 BoS of the knot's CoP pair (c1, c2), each affine in F (single support: stance CoP and the swing
-  foot's touchdown; double support: both feet): the diamond is nonlinear in (c1, c2) and is linearised in
-  ``controller.mpc.step_bos`` about the previous solution.
+  foot's touchdown; double support: both feet): its polygon's rows are nonlinear in (c1, c2) and are
+  linearised in ``controller.mpc.step_bos`` about the previous solution.
 - reach: each free footstep against the foot it is placed from (:class:`reference.StepLimits`, linear
   with the yaw fixed). Where the planned step's soles are apart only along the base foot's x (the short
   inner steps of side-stepping, a stance the re-plan widened to the 1 cm gap), d_x is kept at least the

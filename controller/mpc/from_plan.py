@@ -272,7 +272,7 @@ def mpc_reference_from_plan(plan: Any, t_s: float, config: MpcProblemConfig, *, 
     acceleration (omega^2 = (g + z_ddot) / z), the support polygon of each knot's contact phase and the
     eq. 9 BoS (reconstruction, ``plan.bos_halfplanes``) of its CoP pair. Times after the plan's end are
     clamped by the plan (standing). With ``config.step_adaptation``, also the plan's footsteps around the
-    horizon (:class:`FootstepReference`; the BoS must be the p = 1 diamond). With the ``"contacts"`` knot
+    horizon (:class:`FootstepReference`, with the BoS's a, e and p). With the ``"contacts"`` knot
     alignment (default) the plan's lift-offs and touchdowns are knots (``knot_times``), each on the first
     time the plan reports the phase after it. Grid knots already sampled
     by an earlier call with the same plan and setup are reused (see the module docstring); the first call

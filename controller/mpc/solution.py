@@ -65,8 +65,8 @@ class MpcSolution:
         footstep_indices: their indices in the plan's footstep list (``FootstepReference.indices``), same
             order; () when adaptation is off.
         bos_linearisation_error_m: with adaptation, the largest |g - g_lin| over the BoS rows at the
-            solution: the exact eq. 9 diamond of the adapted CoPs against its linearisation in the QP
-            (``controller.mpc.step_bos``), at XCoM points inside or at most 5 cm outside their BoS
+            solution: the exact eq. 9 rows (the BoS polygon) of the adapted CoPs against their linearisation
+            in the QP (``controller.mpc.step_bos``), at XCoM points inside or at most 5 cm outside their BoS
             (``step_numbers.LINEARISATION_CHECK_DEPTH_M``) [m]; 0 without adaptation (exact BoS).
         mos_infeasible_tests: with ``StepAdaptation.mos_feasibility`` not "off", the number of eq. 9 tests
             (a knot's XCoM against one CoP pair) of this solve whose pair moves with the footsteps and
