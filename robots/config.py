@@ -245,7 +245,8 @@ _TALOS_COMMON = {
     "left_hand_frame": "gripper_left_base_link",
     "right_hand_frame": "gripper_right_base_link",
     "torso_frame": "torso_2_link",
-    # the plan's XCoM 1 cm inside the first single support's eq. 9 BoS at its lift-off (the MPC's margin,
+    # the plan's XCoM 1 cm inside the first single support's eq. 9 BoS at its lift-off (the plan's BoS, the
+    # diamond, which lies inside the walk's ellipse below: conservative) (the MPC's margin,
     # GaitRequest's default): the start from rest has -1.7 cm there at 0.4 m/s (reference.planner.start_lean)
     "gait": GaitDefaults(speed_mps=0.4, start_liftoff_mos_m=0.01),
     # Eq. 9's ellipse (session 15, README "eq. 9"): the diamond is 2.0 cm wide (AP) over a CoP of the
