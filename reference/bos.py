@@ -21,10 +21,17 @@ from reference.errors import GeometryError, InvalidParameterError
 from reference.validation import as_points, check_finite, check_positive
 
 __all__ = ["DIAMOND_EDGES", "BosParams", "bos_edges", "bos_halfplanes_from_cops", "bos_polygon_vertices",
-           "mos", "xcom"]
+           "check_bos_exponent", "mos", "xcom"]
 
 _POLYLINE_SEGMENTS_PER_QUADRANT = 128
 _CHUNK_POINTS = 8192
+
+
+def check_bos_exponent(name: str, p: float) -> None:
+    """Raise unless ``p`` is a finite superellipse exponent >= 1 (a convex BoS), naming ``name``."""
+    check_finite(name, p)
+    if p < 1.0:
+        raise InvalidParameterError(name, p, "an exponent >= 1 (a convex BoS)")
 
 
 @dataclass(frozen=True)
@@ -42,9 +49,7 @@ class BosParams:
     e_m: float = 0.05
 
     def __post_init__(self) -> None:
-        check_finite("p", self.p)
-        if self.p < 1.0:
-            raise InvalidParameterError("p", self.p, "an exponent >= 1 (a convex BoS)")
+        check_bos_exponent("p", self.p)
         check_positive("a_m", self.a_m)
         check_positive("e_m", self.e_m)
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from reference.bos import check_bos_exponent
 from reference.errors import InvalidParameterError
 from reference.request import SWING_LAWS
 from reference.validation import check_finite, check_positive, check_real
@@ -212,9 +213,7 @@ class RobotConfig:
 
     def __post_init__(self) -> None:
         check_finite("swing_zmp_gain_s2", self.swing_zmp_gain_s2)
-        check_finite("bos_p", self.bos_p)
-        if self.bos_p < 1.0:
-            raise InvalidParameterError("bos_p", self.bos_p, "an exponent >= 1 (a convex BoS)")
+        check_bos_exponent("bos_p", self.bos_p)
         if self.box_urdf_file is None and self.sole is None:
             raise InvalidParameterError(
                 "sole", None, f"a SoleRectangle for robot {self.name!r}: it names no box_urdf_file")

@@ -460,7 +460,7 @@ def test_adaptation_needs_footsteps_and_the_diamonds_four_rows() -> None:
         Mpc(cfg).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     eight = config(step_adaptation=ADAPT, n_bos_rows=8)  # fine for p > 1; the diamond (p = 1) has 4 edges
     ref = GAIT.mpc_reference(1.0, eight.problem)
-    with pytest.raises(InvalidParameterError, match=r"n_bos_rows=8.*4 with step_adaptation.*p=1"):
+    with pytest.raises(InvalidParameterError, match=r"n_bos_rows=8.*4 with step adaptation.*p = 1"):
         Mpc(eight).solve(ref.com_pos_w[0], ref.com_vel_w[0], ref)
     with pytest.raises(InvalidParameterError, match=r"n_bos_rows=9.*even number with step_adaptation"):
         MpcProblemConfig(step_adaptation=ADAPT, n_bos_rows=9)  # no polygon of ours has an odd count

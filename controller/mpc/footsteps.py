@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from controller.mpc.step_kernels import clip_into_limits, fade_rows_into, layout_into
+from reference.bos import check_bos_exponent
 from reference.errors import InvalidParameterError
 from reference.request import SIDES
 from reference.step_limits import StepLimits
@@ -405,9 +406,7 @@ class FootstepReference:
                                         "swings in order: t_liftoff[j] < t_touchdown[j] <= t_liftoff[j+1]")
         for name in ("sole_length_m", "sole_width_m", "bos_a_m", "bos_e_m"):
             check_positive(name, getattr(self, name))
-        check_finite("bos_p", self.bos_p)
-        if self.bos_p < 1.0:
-            raise InvalidParameterError("bos_p", self.bos_p, "an exponent >= 1 (a convex BoS)")
+        check_bos_exponent("bos_p", self.bos_p)
 
     @property
     def n_footsteps(self) -> int:

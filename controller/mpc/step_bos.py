@@ -27,13 +27,26 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from reference.bos import DIAMOND_EDGES
+from reference.bos import DIAMOND_EDGES, BosParams, bos_edges
+from reference.errors import InvalidParameterError
 
-__all__ = ["MIN_COP_DISTANCE_M", "edge_distances", "edge_linearisation", "edge_rows"]
+__all__ = ["MIN_COP_DISTANCE_M", "edge_distances", "edge_linearisation", "edge_rows", "edges_for_rows"]
 
 #: CoPs closer than this [m] are held apart in the formula (the BoS is undefined for coincident CoPs;
 #: feet never come this close; ``step_kernels.edge_rows_into`` holds them apart alike).
 MIN_COP_DISTANCE_M = 1e-3
+
+
+def edges_for_rows(p: float, n_bos_rows: int) -> np.ndarray:
+    """The edges (R, 3) of the BoS polygon of exponent ``p`` as ``n_bos_rows`` footstep-MPC rows
+    (``reference.bos.bos_edges``, C-contiguous), or an error naming ``n_bos_rows`` where that polygon has
+    another count: the diamond (p = 1) has exactly 4 (an odd count is refused by ``MpcProblemConfig``)."""
+    edges = np.ascontiguousarray(bos_edges(BosParams(p=p), n_bos_rows))
+    if edges.shape[0] != n_bos_rows:
+        raise InvalidParameterError("n_bos_rows", n_bos_rows,
+                                    f"{edges.shape[0]} with step adaptation and the BoS exponent p = {p:g} "
+                                    "(the diamond's edges)")
+    return edges
 
 
 def edge_rows(xi: ca.SX, c1: ca.SX, c2: ca.SX, a: ca.SX, e: ca.SX,

@@ -23,7 +23,7 @@ from controller.mpc.footsteps import KnotLayout, PlacementTable, fill_knot_layou
 from controller.mpc.problem import MpcProblem
 from controller.mpc.reference import MpcReference
 from controller.mpc.solution import MpcSolution
-from controller.mpc.step_bos import MIN_COP_DISTANCE_M
+from controller.mpc.step_bos import MIN_COP_DISTANCE_M, edges_for_rows
 from controller.mpc.step_kernels import (
     adapted_supports_into,
     bos_linearisation_error,
@@ -34,7 +34,7 @@ from controller.mpc.step_kernels import (
     xcom_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
-from reference.bos import DIAMOND_EDGES, BosParams, bos_edges
+from reference.bos import DIAMOND_EDGES
 from reference.errors import InvalidParameterError
 
 __all__ = ["FADE_CLIP_ROUNDS", "FEASIBILITY_GRID", "FEASIBILITY_REFINE", "LINEARISATION_CHECK_DEPTH_M",
@@ -150,22 +150,11 @@ class StepNumbers:
         return self.xcom_rate_mps
 
     def _edges(self, p: float) -> np.ndarray:
-        """The eq. 9 polygon's edges (R, 3) of the exponent ``p`` (``reference.bos.bos_edges``), R =
-        ``n_bos_rows``: the diamond (p = 1) has exactly 4; for p > 1 an even number (a point-symmetric
-        polygon: the same whichever CoP of a pair comes first)."""
+        """The eq. 9 polygon's edges (R, 3) of the exponent ``p``, R = ``n_bos_rows``
+        (``step_bos.edges_for_rows``), computed once per exponent."""
         edges = self._edges_of.get(p)
         if edges is None:
-            n_rows = self.config.n_bos_rows
-            if p != 1.0 and n_rows % 2:
-                raise InvalidParameterError(
-                    "n_bos_rows", n_rows, f"an even number with step_adaptation and the BoS exponent p={p:g}")
-            edges = np.ascontiguousarray(bos_edges(BosParams(p=p), n_rows))
-            if edges.shape[0] != n_rows:
-                raise InvalidParameterError(
-                    "n_bos_rows", n_rows,
-                    f"{edges.shape[0]} with step_adaptation and the BoS exponent p={p:g} (the diamond's "
-                    "edges)")
-            self._edges_of[p] = edges
+            edges = self._edges_of[p] = edges_for_rows(p, self.config.n_bos_rows)
         return edges
 
     def check(self, ref: MpcReference) -> None:

@@ -14,6 +14,7 @@ from typing import TypeVar
 import numpy as np
 
 from controller.mpc import MpcConfig
+from controller.mpc.step_bos import edges_for_rows
 from controller.walk.adaptation import StepAdaptationConfig
 from controller.walk.log import log_bytes_per_tick
 from controller.wbc import WbcConfig
@@ -81,17 +82,12 @@ def check_margin_inside_bos(margin_m: float, bos: BosParams, step_width_m: float
 
 
 def check_bos_rows(n_bos_rows: int, bos: BosParams, step_adaptation: bool) -> None:
-    """The footstep MPC's eq. 9 rows are the edges of the polygon ``reference.bos.bos_edges`` inscribes:
-    exactly the diamond's 4 for p = 1, and an even number for p > 1 (a point-symmetric polygon, the same
-    whichever CoP of a pair comes first). The fixed-footstep MPC takes any number >= 4 (padded rows)."""
-    if not step_adaptation:
-        return
-    if bos.p == 1.0 and n_bos_rows != 4:
-        raise InvalidParameterError("n_bos_rows", n_bos_rows,
-                                    "4 with step adaptation and the diamond BoS (p = 1: its 4 edges)")
-    if bos.p != 1.0 and n_bos_rows % 2:
-        raise InvalidParameterError("n_bos_rows", n_bos_rows,
-                                    f"an even number with step adaptation and the BoS exponent p = {bos.p:g}")
+    """Fail fast where the footstep MPC would refuse its eq. 9 rows at the first solve: they are the edges of
+    the polygon ``reference.bos.bos_edges`` inscribes (``controller.mpc.step_bos.edges_for_rows``: exactly
+    the diamond's 4 for p = 1; ``MpcProblemConfig`` refuses an odd count). The fixed-footstep MPC takes any
+    number >= 4 (padded rows)."""
+    if step_adaptation:
+        edges_for_rows(bos.p, n_bos_rows)
 
 
 def bos_of(config: WalkConfig, robot_config: RobotConfig, d_h_m: float) -> BosParams:
