@@ -23,8 +23,9 @@ variables) against fixed footsteps at 16 knots, in the same run with the solves 
 ``fixed_solve_warm_p99_us``, ``steps_over_fixed_median``, ``steps_over_fixed_p99``), and the walk with a
 0.4 m/s lateral kick mid stance (the same keys with ``kick_``: ``steps_kick_solve_warm_median_us``, ...;
 the fixed MPC does not recover from it). The walker puts each footstep where the MPC last adapted it. Both
-with the walk's eq. 9 BoS (Talos: the ellipse p = 2 as its inscribed octagon, 8 rows per test), then with the
-diamond (4 rows; the same keys with ``diamond_`` after the MPC's name: ``fixed_diamond_solve_warm_median_us``,
+with the walk's BoS (Talos: the hull of the ellipse p = 2 and the soles less 1 cm, 8 rows per test), then
+with the diamond alone (4 rows; the same keys with ``diamond_`` after the MPC's name:
+``fixed_diamond_solve_warm_median_us``,
 ``steps_over_fixed_diamond_median``, ...).
 """
 
@@ -113,16 +114,16 @@ STEP_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
 
 #: the eq. 9 BoS of the step-adaptation comparison: (label, p, MPC rows); the first is the walk's (Talos: the
 #: ellipse, its inscribed octagon), keys as before; the diamond's label goes after the MPC's name in its keys
-BOS_SHAPES = (("", 2.0, 8), ("diamond_", 1.0, 4))
+BOS_SHAPES = (("", 2.0, 8, 0.01), ("diamond_", 1.0, 4, None))
 
 
 def steps_vs_fixed(n: int, kick_mps: tuple[float, float] | None, bos_p: float = 2.0,
-                   n_bos_rows: int = 8) -> dict[str, np.ndarray]:
+                   n_bos_rows: int = 8, sole_inset_m: float | None = 0.01) -> dict[str, np.ndarray]:
     """Warm solve times [us] of the fixed-footstep and the footstep-adapting MPC, interleaved per tick,
     each in its own closed loop on the exact LIP (optionally kicked at 2.2 s), with the eq. 9 BoS of
-    exponent ``bos_p`` as ``n_bos_rows`` rows in both."""
+    exponent ``bos_p`` as ``n_bos_rows`` rows in both, holding the soles less ``sole_inset_m`` where set."""
     adapt = StepAdaptation(limits=STEP_LIMITS, w_footstep=100.0)
-    gait = dataclasses.replace(GAIT, bos_p=bos_p)
+    gait = dataclasses.replace(GAIT, bos_p=bos_p, bos_sole_inset_m=sole_inset_m)
     cfgs = {"fixed": MpcConfig(problem=MpcProblemConfig(n_bos_rows=n_bos_rows)),
             "steps": MpcConfig(problem=MpcProblemConfig(step_adaptation=adapt, n_bos_rows=n_bos_rows))}
     mpcs = {name: Mpc(cfg) for name, cfg in cfgs.items()}
@@ -189,12 +190,13 @@ def main() -> None:
                 result[f"{prefix}_cold_p99_us"] = float(np.percentile(cold, 99))
         prefix = "solve" if name == "default" else f"{name}_solve"
         result[f"{prefix}_warm_median_us_by_knots"] = by_knots
-    for shape, bos_p, n_bos_rows in BOS_SHAPES:
+    for shape, bos_p, n_bos_rows, inset in BOS_SHAPES:
+        soles = "" if inset is None else f", with the soles' hull (inset {inset:g} m)"
         print(f"\n== step adaptation (2 footstep variables) vs fixed footsteps, interleaved, 16 knots, eq. 9 "
-              f"BoS p = {bos_p:g} in {n_bos_rows} rows")
+              f"BoS p = {bos_p:g} in {n_bos_rows} rows{soles}")
         for kicked, kick in (("", None), ("kick_", (0.0, -0.4))):
             label = f"{shape}{kicked}"
-            times = steps_vs_fixed(args.warm, kick, bos_p, n_bos_rows)
+            times = steps_vs_fixed(args.warm, kick, bos_p, n_bos_rows, inset)
             for name in ("fixed", "steps"):
                 med, p99 = float(np.median(times[name])), float(np.percentile(times[name], 99))
                 result[f"{name}_{label}solve_warm_median_us"] = med

@@ -290,11 +290,11 @@ def _bos_from_args(bos_p: float | None, robot):
     if bos_p is None:
         return None
     from controller.walk import geometry_from_robot
-    from reference.bos import BosParams
+    from controller.walk.config import robot_bos
 
-    d_h_m = geometry_from_robot(robot).d_h_m
+    geometry = geometry_from_robot(robot)
     try:
-        return BosParams.from_d_h(d_h_m, p=bos_p)
+        return robot_bos(robot.config, geometry, p=bos_p)
     except InvalidParameterError as err:
         raise InvalidParameterError("--bos-p", bos_p, err.expected) from err
 

@@ -9,6 +9,12 @@ p = 1 (default) is a diamond with its diagonals on the SS axes, p = 2 an ellipse
 (a = e = d_h/2 = 5 cm reproduces the paper's claims). y_c is measured from the CoP midpoint, so the shape
 does not depend on the leg lengths, which only move the SS origin along y_SS. MoS is the signed distance
 from a point (the XCoM) to the border, positive inside.
+
+With ``BosParams.sole_length_m`` / ``sole_width_m`` > 0 the BoS is the convex hull of that superellipse and
+a rectangle of those sizes centred on each CoP along its foot's yaw (the soles, less an inset): the
+paper's eq. 9 joined to Hof's support polygon (README, "the soles' hull"). Eq. 9 alone is thin at its two
+CoPs (its width there is a e / b, 4 cm for Talos' ellipse against a 13 x 21 cm sole), so an XCoM over the
+sole's heel or toe, which the ZMP can still hold, would count as outside. The hull needs each CoP's yaw.
 """
 
 from __future__ import annotations
@@ -18,10 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from reference.errors import GeometryError, InvalidParameterError
+from reference.support import convex_hull, sole_corners
 from reference.validation import as_points, check_finite, check_positive
 
-__all__ = ["DIAMOND_EDGES", "BosParams", "bos_edges", "bos_halfplanes_from_cops", "bos_polygon_vertices",
-           "check_bos_exponent", "mos", "xcom"]
+__all__ = ["DIAMOND_EDGES", "HULL_EDGES", "HULL_POLYGON_VERTICES", "HULL_ROWS", "BosParams", "bos_edges",
+           "bos_halfplanes_from_cops", "bos_hull_vertices", "bos_polygon_vertices", "check_bos_exponent",
+           "hull_candidates", "hull_row_normals", "mean_yaw_rad", "mos", "unit_polygon", "xcom"]
 
 _POLYLINE_SEGMENTS_PER_QUADRANT = 128
 _CHUNK_POINTS = 8192
@@ -42,16 +50,30 @@ class BosParams:
         p: exponent of the superellipse, >= 1 (convex); 1 = diamond, 2 = ellipse.
         a_m: half-width along x_SS [m].
         e_m: extension of the half-length along y_SS beyond each CoP [m].
+        sole_length_m, sole_width_m: a rectangle centred on each CoP, its length along the foot's yaw [m],
+            that the BoS holds too (the convex hull; module docstring); 0 and 0 (default): eq. 9 alone.
     """
 
     p: float = 1.0
     a_m: float = 0.05
     e_m: float = 0.05
+    sole_length_m: float = 0.0
+    sole_width_m: float = 0.0
 
     def __post_init__(self) -> None:
         check_bos_exponent("p", self.p)
         check_positive("a_m", self.a_m)
         check_positive("e_m", self.e_m)
+        check_positive("sole_length_m", self.sole_length_m, allow_zero=True)
+        check_positive("sole_width_m", self.sole_width_m, allow_zero=True)
+        if (self.sole_length_m > 0.0) != (self.sole_width_m > 0.0):
+            raise InvalidParameterError("sole_width_m", self.sole_width_m,
+                                        "a width > 0 with sole_length_m > 0 (and 0 with 0: eq. 9 alone)")
+
+    @property
+    def has_soles(self) -> bool:
+        """Whether the BoS is the hull of eq. 9's superellipse and the soles (module docstring)."""
+        return self.sole_length_m > 0.0
 
     @classmethod
     def from_d_h(cls, d_h_m: float, p: float = 1.0) -> BosParams:
@@ -119,6 +141,8 @@ def mos(
     cop_left_w: np.ndarray,
     cop_right_w: np.ndarray,
     params: BosParams | None = None,
+    yaw_left_rad: float | np.ndarray | None = None,
+    yaw_right_rad: float | np.ndarray | None = None,
 ) -> np.ndarray:
     """Margin of stability [m]: signed distance of each point to the eq. (9) BoS border, positive inside.
 
@@ -131,15 +155,145 @@ def mos(
         points_w: test points (N, 2) in TS [m], usually the XCoM (:func:`xcom`).
         cop_left_w, cop_right_w: extrapolated CoPs, (2,) or (N, 2) in TS [m].
         params: BoS shape; default :class:`BosParams` ().
+        yaw_left_rad, yaw_right_rad: the yaw of each CoP's foot, a scalar or (N,) [rad]; needed (and only
+            used) where ``params.has_soles``: the distance to the hull of the superellipse's polyline and
+            the sole rectangles, exact for that polygon (:func:`bos_hull_vertices`).
 
     Returns:
         MoS (N,) [m].
     """
     params = params or BosParams()
+    if params.has_soles:
+        return _hull_sd(points_w, cop_left_w, cop_right_w, params, yaw_left_rad, yaw_right_rad)
     xs, ys, b = _to_local(points_w, cop_left_w, cop_right_w, params)
     if params.p == 1.0:
         return _diamond_sd(xs, ys, params.a_m, b)
     return _superellipse_sd(xs, ys, params.a_m, np.ascontiguousarray(b, dtype=float), params.p)
+
+
+def _sole_yaws(params: BosParams, n: int, yaw_left_rad, yaw_right_rad) -> np.ndarray:
+    """The (n, 2) yaws [rad] of the CoPs' soles (left, right), checked: needed where the BoS holds them."""
+    out = np.empty((n, 2))
+    for i, (name, yaw) in enumerate((("yaw_left_rad", yaw_left_rad), ("yaw_right_rad", yaw_right_rad))):
+        if yaw is None:
+            raise InvalidParameterError(name, None, "the CoPs' sole yaws [rad]: the BoS holds the soles "
+                                        f"({params.sole_length_m:g} x {params.sole_width_m:g} m)")
+        check_finite(name, yaw)
+        arr = np.asarray(yaw, dtype=float).reshape(-1)
+        if arr.size not in (1, n):
+            raise InvalidParameterError(name, arr.shape, f"a scalar or {n} yaws")
+        out[:, i] = arr
+    return out
+
+
+def bos_hull_vertices(cop_left_w: np.ndarray, cop_right_w: np.ndarray, params: BosParams,
+                      yaw_left_rad: float, yaw_right_rad: float) -> np.ndarray:
+    """Vertices (M, 2), counter-clockwise, in TS [m], of one CoP pair's BoS where ``params.has_soles``: the
+    convex hull of the superellipse (its 4 tips for p = 1, else the 512-vertex polyline :func:`mos` uses)
+    and the two sole rectangles (module docstring)."""
+    left, right = np.asarray(cop_left_w, dtype=float)[:2], np.asarray(cop_right_w, dtype=float)[:2]
+    centre, u_x, u_y, half = _bos_frames(left, right)
+    local = bos_polygon_vertices(params, float(half[0]), 4 * _POLYLINE_SEGMENTS_PER_QUADRANT)
+    pts = [centre[0] + local @ np.stack([u_x[0], u_y[0]])]
+    for cop, yaw in ((left, yaw_left_rad), (right, yaw_right_rad)):
+        pts.append(sole_corners(cop, float(yaw), params.sole_length_m, params.sole_width_m))
+    return convex_hull(np.vstack(pts))
+
+
+#: Rows of the BoS where it holds the soles (:func:`bos_halfplanes_from_cops`), and the vertices of the
+#: eq. 9 polygon among its candidate points (:func:`hull_candidates`).
+HULL_ROWS = 8
+HULL_POLYGON_VERTICES = 8
+#: The rows of :func:`hull_row_normals` as (kind, sign, 0): kind 0 across the CoP pair (v), 1 along it (u),
+#: 2 along the feet's mean yaw (t), 3 across it (s); what the footstep MPC takes as its "edges" for the
+#: count and order of its rows (``controller.mpc.step_kernels._hull_rows`` computes them in this order).
+HULL_EDGES = np.array([[kind, sign, 0.0] for kind in range(4) for sign in (1.0, -1.0)])
+HULL_EDGES.setflags(write=False)
+
+
+def hull_row_normals(u_pair: np.ndarray, mean_yaw_rad: np.ndarray) -> np.ndarray:
+    """The :data:`HULL_ROWS` unit normals (N, 8, 2) of the soles' BoS rows, in this order: +v, -v, +u, -u,
+    +t, -t, +s, -s, with u (N, 2) the unit CoP pair axis (y_SS, right -> left CoP), v = (u_y, -u_x)
+    (x_SS), t = (cos, sin) of the feet's mean yaw (N,) and s = t turned by +90 degrees."""
+    u = np.asarray(u_pair, dtype=float).reshape(-1, 2)
+    v = np.stack([u[:, 1], -u[:, 0]], axis=1)
+    yaw = np.asarray(mean_yaw_rad, dtype=float).reshape(-1)
+    t = np.stack([np.cos(yaw), np.sin(yaw)], axis=1)
+    s_ax = np.stack([-t[:, 1], t[:, 0]], axis=1)
+    return np.stack([v, -v, u, -u, t, -t, s_ax, -s_ax], axis=1)
+
+
+def mean_yaw_rad(yaw_a_rad: np.ndarray, yaw_b_rad: np.ndarray) -> np.ndarray:
+    """Circular mean of two yaws [rad] (the soles' rows' axes)."""
+    return np.arctan2(np.sin(yaw_a_rad) + np.sin(yaw_b_rad), np.cos(yaw_a_rad) + np.cos(yaw_b_rad))
+
+
+def hull_candidates(cop_left_w: np.ndarray, cop_right_w: np.ndarray, params: BosParams,
+                    yaw_left_rad: float, yaw_right_rad: float) -> np.ndarray:
+    """The 16 candidate points (16, 2) [m] of one pair's soles' BoS rows: the eq. 9 polygon's
+    :data:`HULL_POLYGON_VERTICES` vertices (:func:`bos_polygon_vertices` at equally spaced angles from the
+    +x_SS tip; for p = 1 the 4 tips and the 4 edge midpoints), then the left sole's 4 corners and the
+    right's (:func:`reference.support.sole_corners`)."""
+    left, right = np.asarray(cop_left_w, dtype=float)[:2], np.asarray(cop_right_w, dtype=float)[:2]
+    centre, u_x, u_y, half = _bos_frames(left, right)
+    unit = unit_polygon(params.p, HULL_POLYGON_VERTICES)
+    local = unit * [params.a_m, float(half[0]) + params.e_m]
+    return np.vstack([centre[0] + local @ np.stack([u_x[0], u_y[0]]),
+                      sole_corners(left, float(yaw_left_rad), params.sole_length_m, params.sole_width_m),
+                      sole_corners(right, float(yaw_right_rad), params.sole_length_m, params.sole_width_m)])
+
+
+def unit_polygon(p: float, n: int) -> np.ndarray:
+    """(cos, sin) of n equally spaced angles from 0, each raised to 2 / p keeping its sign (n, 2): the unit
+    superellipse's points (the compiled rows, ``controller.mpc.step_kernels``, compute the same)."""
+    th = 2.0 * np.pi * np.arange(n) / n
+    c, s = np.cos(th), np.sin(th)
+    return np.stack([np.sign(c) * np.abs(c) ** (2.0 / p), np.sign(s) * np.abs(s) ** (2.0 / p)], axis=1)
+
+
+def _hull_halfplanes(cop_left_w, cop_right_w, params: BosParams, n_rows: int, yaw_left_rad, yaw_right_rad):
+    if n_rows != HULL_ROWS:
+        raise InvalidParameterError("n_rows", n_rows, f"{HULL_ROWS}: the rows of a BoS that holds the soles")
+    centre, _, u_y, _ = _bos_frames(cop_left_w, cop_right_w)
+    n = len(centre)
+    yaws = _sole_yaws(params, n, yaw_left_rad, yaw_right_rad)
+    left = np.broadcast_to(as_points("cop_left_w", cop_left_w), (n, 2))
+    right = np.broadcast_to(as_points("cop_right_w", cop_right_w), (n, 2))
+    a_out = hull_row_normals(u_y, mean_yaw_rad(yaws[:, 0], yaws[:, 1]))
+    b_out = np.empty((n, HULL_ROWS))
+    for i in range(n):
+        pts = hull_candidates(left[i], right[i], params, yaws[i, 0], yaws[i, 1])
+        b_out[i] = (pts @ a_out[i].T).max(axis=0)
+    return a_out, b_out
+
+
+def _hull_sd(points_w, cop_left_w, cop_right_w, params: BosParams, yaw_left_rad, yaw_right_rad):
+    """:func:`mos` where the BoS holds the soles: the signed distance to each pair's hull polygon
+    (:func:`bos_hull_vertices`; built once per distinct pair and yaws), positive inside."""
+    pts = as_points("points_w", points_w)
+    n = len(pts)
+    left, right = as_points("cop_left_w", cop_left_w), as_points("cop_right_w", cop_right_w)
+    for name, arr in (("cop_left_w", left), ("cop_right_w", right)):
+        if len(arr) not in (1, n):
+            raise InvalidParameterError(name, arr.shape, f"1 or {n} rows like points_w")
+    yaws = _sole_yaws(params, n, yaw_left_rad, yaw_right_rad)
+    keys = np.hstack([np.broadcast_to(left, (n, 2)), np.broadcast_to(right, (n, 2)), yaws])
+    out = np.empty(n)
+    if n == 0:
+        return out
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    for g, key in enumerate(uniq):
+        sel = np.flatnonzero(inverse.reshape(-1) == g)
+        verts = bos_hull_vertices(key[0:2], key[2:4], params, key[4], key[5])
+        nxt = np.roll(verts, -1, axis=0)
+        edge = nxt - verts
+        normal = np.stack([edge[:, 1], -edge[:, 0]], axis=1) / np.hypot(edge[:, 0], edge[:, 1])[:, None]
+        q = pts[sel]
+        inner = (np.sum(normal * verts, axis=1)[None, :] - q @ normal.T).min(axis=1)
+        dist = _segment_distance(q[:, 0, None], q[:, 1, None], verts[None, :, 0], verts[None, :, 1],
+                                 nxt[None, :, 0], nxt[None, :, 1]).min(axis=1)
+        out[sel] = np.where(inner >= 0.0, inner, -dist)
+    return out
 
 
 def xcom(com_w: np.ndarray, com_vel_w: np.ndarray, omega0_rps: float | np.ndarray, *,
@@ -220,6 +374,8 @@ def bos_halfplanes_from_cops(
     cop_right_w: np.ndarray,
     params: BosParams | None = None,
     n_rows: int = 8,
+    yaw_left_rad: float | np.ndarray | None = None,
+    yaw_right_rad: float | np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The eq. (9) BoS of each CoP pair as ``A x <= b`` in TS, with unit-norm rows.
 
@@ -227,12 +383,23 @@ def bos_halfplanes_from_cops(
     diamond exactly; for p > 1 the polygon is inscribed (conservative) with n_rows edges. Diamonds have 4
     edges and are padded with repeated rows, so every pair gives exactly n_rows rows.
 
+    Where ``params.has_soles`` (the yaws of each CoP's foot, scalars or (N,) [rad], are then needed) the
+    rows are the :data:`HULL_ROWS` = 8 half-planes :func:`hull_row_normals` names (across and along the CoP
+    pair, along and across the feet's mean yaw), each at the largest reach along its normal of the
+    candidate points (:func:`hull_candidates`: the eq. 9 polygon of :data:`HULL_POLYGON_VERTICES`
+    vertices and the 8 sole corners): the hull of those points exactly where its edges have these normals,
+    i.e. whenever the two soles have the same yaw and eq. 9's polygon lies inside the soles' hull (Talos:
+    a = e = 5.25 cm < the soles' inset half-width 5.5 cm); otherwise a polygon around it (tested). n_rows
+    must then be 8. The footstep MPC's rows are the same (``controller.mpc.step_bos.hull_rows``).
+
     Returns:
         A (N, n_rows, 2), b (N, n_rows).
     """
     params = params or BosParams()
     if isinstance(n_rows, bool) or not isinstance(n_rows, (int, np.integer)) or n_rows < 4:
         raise InvalidParameterError("n_rows", n_rows, "an integer >= 4")
+    if params.has_soles:
+        return _hull_halfplanes(cop_left_w, cop_right_w, params, n_rows, yaw_left_rad, yaw_right_rad)
     centre, u_x, u_y, half = _bos_frames(cop_left_w, cop_right_w)
     n = len(centre)
     a_out = np.empty((n, n_rows, 2))

@@ -31,14 +31,15 @@ def _check_n_rows(n_rows) -> None:
 class _Tables:
     """Per-phase and per-segment constants of the compiled kernels (reference._kernels), built once per
     plan: phase (P, 15) and seg (S_l + S_r, 16) as laid out there; zmp (P, 4): zmp_a, zmp_b - zmp_a;
-    contact (P, 2); cops (P, 4) left, right; track_bounds of each foot's segments, its rows at
-    seg[track_offset[k]:]."""
+    contact (P, 2); cops (P, 4) left, right; cop_yaw (P, 2) their feet's yaws; track_bounds of each foot's
+    segments, its rows at seg[track_offset[k]:]."""
 
     bounds: np.ndarray
     phase: np.ndarray
     zmp: np.ndarray
     contact: np.ndarray
     cops: np.ndarray
+    cop_yaw: np.ndarray
     track_bounds: tuple[np.ndarray, np.ndarray]
     track_offset: tuple[int, int]
     seg: np.ndarray
@@ -63,6 +64,7 @@ class _Tables:
             zmp=np.hstack([pt.zmp_a, pt.zmp_b - pt.zmp_a]),
             contact=pt.contact,
             cops=np.hstack([pt.cop_left, pt.cop_right]),
+            cop_yaw=np.asarray(pt.cop_yaw, dtype=float),
             track_bounds=tuple(np.ascontiguousarray(tr.bounds_s, dtype=np.float64) for tr in tracks),
             track_offset=(0, len(segs[0])),
             seg=np.ascontiguousarray(np.vstack(segs), dtype=np.float64),
@@ -262,7 +264,7 @@ class Plan:
             t, com[0], com[1], com[2], *left, *right,
             contact[:, 0], contact[:, 1], cops[:, :2], cops[:, 2:], zmp_ref, zmp_vel, omega0,
             xcom(com[0], com[1], omega0, validate=False),  # the plan's own heights (> 0)
-            p,
+            p, tb.cop_yaw[p],
         )
 
     def _sample_core(self, t_s) -> tuple:
@@ -398,11 +400,13 @@ class Plan:
         pt = self.phase_table
         params = params or self.bos_params
         memo = self.memo
-        keys = [("bos", params, n_rows, pt.cop_left[p].tobytes(), pt.cop_right[p].tobytes()) for p in phases]
+        keys = [("bos", params, n_rows, pt.cop_left[p].tobytes(), pt.cop_right[p].tobytes(),
+                 pt.cop_yaw[p].tobytes()) for p in phases]
         new = [j for j, k in enumerate(keys) if k not in memo]
         if new:
             sel = [phases[j] for j in new]
-            a_new, b_new = bos_halfplanes_from_cops(pt.cop_left[sel], pt.cop_right[sel], params, n_rows)
+            a_new, b_new = bos_halfplanes_from_cops(pt.cop_left[sel], pt.cop_right[sel], params, n_rows,
+                                                    pt.cop_yaw[sel, 0], pt.cop_yaw[sel, 1])
             for i, j in enumerate(new):
                 memo[keys[j]] = a_new[i], b_new[i]
         return (np.array([memo[k][0] for k in keys]).reshape(-1, n_rows, 2),
@@ -414,7 +418,8 @@ class Plan:
         fs = self.footsteps[step]
         at_lo = self.sample(fs.t_liftoff_s)
         in_ss = self.sample(0.5 * (fs.t_liftoff_s + fs.t_touchdown_s))
-        return float(mos(at_lo.xcom_w, in_ss.cop_left_w, in_ss.cop_right_w, self.bos_params)[0])
+        return float(mos(at_lo.xcom_w, in_ss.cop_left_w, in_ss.cop_right_w, self.bos_params,
+                         in_ss.cop_yaw_rad[:, 0], in_ss.cop_yaw_rad[:, 1])[0])
 
     def summary(self) -> str:
         """Human-readable table of the plan."""

@@ -55,6 +55,8 @@ class PlanSample:
     the swing side's CoP is its planned touchdown point). zmp_ref_w, zmp_ref_vel_w: (N, 2) a ZMP reference
     at the stance foot in single support, moving smoothly across double support. omega0_rps: (N,)
     sqrt(g / z_CoM). xcom_w: (N, 2) com + com_vel / omega0. phase_index: (N,) index into Plan.phases.
+    cop_yaw_rad: (N, 2) the yaws of the feet of the CoP pair (left, right) [rad] (a BoS that holds the
+    soles needs them: ``reference.bos``).
     """
 
     t_s: np.ndarray
@@ -82,6 +84,7 @@ class PlanSample:
     omega0_rps: np.ndarray
     xcom_w: np.ndarray
     phase_index: np.ndarray
+    cop_yaw_rad: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,6 +108,7 @@ class PhaseTable:
     zmp_b: np.ndarray  # (P, 2)
     cop_left: np.ndarray  # (P, 2)
     cop_right: np.ndarray  # (P, 2)
+    cop_yaw: np.ndarray  # (P, 2) [rad] the yaws of the CoPs' feet (left, right)
     contact: np.ndarray  # (P, 2) bool
 
     def index(self, t_rel: np.ndarray) -> np.ndarray:

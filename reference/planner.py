@@ -288,6 +288,7 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     at_lo = first.sample(first.t0_s + t_lo)
     in_ss = first.sample(first.t0_s + 0.5 * (t_lo + fs.t_touchdown_s - first.t0_s))  # the first SS's pair
     cop_l, cop_r, omega0 = in_ss.cop_left_w, in_ss.cop_right_w, float(at_lo.omega0_rps[0])
+    yaw_l, yaw_r = in_ss.cop_yaw_rad[:, 0], in_ss.cop_yaw_rad[:, 1]
     t_eval = np.array([t_lo])
     window = np.linspace(t_a, knot_s, _LEAN_CHECK_SAMPLES)
 
@@ -310,7 +311,7 @@ def start_lean(first: Plan, margin_m: float) -> ComTrajectory:
     shift = at_lo.xcom_w[0] - traj_xcoms(np.zeros(1))[0]  # what the plan adds (offsets): constant in A
 
     def margins_of(leans: np.ndarray) -> np.ndarray:
-        return mos(traj_xcoms(leans) + shift, cop_l, cop_r, first.bos_params)
+        return mos(traj_xcoms(leans) + shift, cop_l, cop_r, first.bos_params, yaw_l, yaw_r)
 
     def forward(lean_m: float) -> bool:
         return bool(leaned(lean_m).progress(window)[1].min() >= 0.0)
@@ -551,6 +552,7 @@ def _phase_table(r, geo, poses, side_of, lo, td, end, legs):
         zmp_b=np.array([row[8] for row in rows]),
         cop_left=np.array([row[9]["left"][:2] for row in rows]),
         cop_right=np.array([row[9]["right"][:2] for row in rows]),
+        cop_yaw=np.array([[row[9][s][2] for s in sides] for row in rows]),
         contact=np.array([[row[2] in ("double", s) for s in sides] for row in rows]),
     )
     # In single support the swing side's pendulum is unused (weight 0); give it the stance leg's length

@@ -92,6 +92,8 @@ class LipGait:
             ``n_bos_rows`` edges that ``reference.bos.bos_halfplanes_from_cops`` inscribes);
         closing_step_m: length of the last step (p_N ahead of p_{N-1}; 0: the closing foot alongside, as a
             walk stops); None: ``step_length_m``.
+        bos_sole_inset_m: where set, the BoS also holds the soles less this inset on every side (the hull
+            of ``reference.bos``, 8 rows, as Talos'); None: eq. 9 alone.
     """
 
     n_steps: int = 10
@@ -106,6 +108,7 @@ class LipGait:
     bos_e_m: float = 0.05
     closing_step_m: float | None = None
     bos_p: float = 1.0
+    bos_sole_inset_m: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
@@ -193,14 +196,22 @@ class LipGait:
         feet = np.array([stance, nxt])
         corners = self._sole_corners(feet[0]) if single else np.vstack([self._sole_corners(f) for f in feet])
         right, left = sorted(feet, key=lambda f: f[1])
-        if self.bos_p == 1.0:
+        if self.bos_p == 1.0 and self.bos_sole_inset_m is None:
             bos = diamond_bos_halfplanes(right, left, self.bos_a_m, self.bos_e_m, nb)
         else:
-            a, b = bos_halfplanes_from_cops(left, right, BosParams(p=self.bos_p, a_m=self.bos_a_m,
-                                                                   e_m=self.bos_e_m), nb)
+            a, b = bos_halfplanes_from_cops(left, right, self.bos_params, nb, 0.0, 0.0)
             bos = (a[0], b[0])
         rows = (*polygon_halfplanes(corners, ns), *bos)
         return tuple(_read_only(r) for r in rows)
+
+    @property
+    def bos_params(self) -> BosParams:
+        """The gait's BoS (``bos_p``, ``bos_a_m``, ``bos_e_m``, the soles less ``bos_sole_inset_m``)."""
+        inset = self.bos_sole_inset_m
+        soles = ((0.0, 0.0) if inset is None
+                 else (self.sole_length_m - 2.0 * inset, self.sole_width_m - 2.0 * inset))
+        return BosParams(p=self.bos_p, a_m=self.bos_a_m, e_m=self.bos_e_m, sole_length_m=soles[0],
+                         sole_width_m=soles[1])
 
     def _sole_corners(self, cop: np.ndarray) -> np.ndarray:
         hl, hw = 0.5 * self.sole_length_m, 0.5 * self.sole_width_m
@@ -255,4 +266,5 @@ class LipGait:
             sides=tuple("left" if i % 2 == 0 else "right" for i in nxt), t_liftoff_s=(nxt - 1) * t_step,
             t_touchdown_s=nxt * t_step, indices=tuple(int(i) for i in nxt), sole_length_m=self.sole_length_m,
             sole_width_m=self.sole_width_m, bos_a_m=self.bos_a_m, bos_e_m=self.bos_e_m, bos_p=self.bos_p,
+            bos_sole_length_m=self.bos_params.sole_length_m, bos_sole_width_m=self.bos_params.sole_width_m,
         )

@@ -43,8 +43,9 @@ def _least_violation(xi_w: tuple[float, float], f_lin_w: tuple[float, float], *,
     limit_a = np.array([[[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]])
     limit_b = np.array([[FORWARD_M, BACKWARD_M, MAX_WIDTH_M, -MIN_WIDTH_M]])
     out = np.full((n_knots, 1), np.nan)
-    least_violations_into(xi_lin, cop_fixed, cop_w, np.array([f_lin_w], dtype=float), np.zeros((1, 2)),
-                          np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, DIAMOND_EDGES, MIN_COP_DISTANCE_M,
+    least_violations_into(xi_lin, cop_fixed, cop_w, np.zeros((n_knots + 1, 6)),
+                          np.array([f_lin_w], dtype=float), np.zeros((1, 2)), np.zeros((1, 1)), limit_a,
+                          limit_b, A_M, E_M, DIAMOND_EDGES, np.zeros(3), MIN_COP_DISTANCE_M,
                           np.zeros((n_knots, 1, 4)), FEASIBILITY_GRID, FEASIBILITY_REFINE, out)
     return float(out[0, 0])
 
@@ -53,7 +54,7 @@ def _violation(xi_w: tuple[float, float], touchdown_w: tuple[float, float]) -> f
     """max of the exact eq. 9 rows of ``xi_w`` against (0, ``touchdown_w``) [m] (> 0: outside)."""
     rows = np.empty((1, 4))
     edge_rows_into(np.array([xi_w], dtype=float), np.zeros((1, 2)), np.array([touchdown_w], dtype=float),
-                   A_M, E_M, DIAMOND_EDGES, MIN_COP_DISTANCE_M, rows)
+                   np.zeros((1, 6)), A_M, E_M, DIAMOND_EDGES, np.zeros(3), MIN_COP_DISTANCE_M, rows)
     return float(rows.max())
 
 
@@ -96,9 +97,9 @@ def test_a_least_violation_within_the_tolerance_keeps_the_rows(mode: int) -> Non
     hand = 0.1 / np.sqrt(31.25)
     for tol, kept in ((0.02, True), (0.01, False), (0.0, False)):
         relax, bound, least = np.zeros((1, 1, 4)), np.zeros((1, 1, 4)), np.zeros((1, 1))
-        n, worst = feasibility_into(xi_lin, cop_fixed, cop_w, np.array([[0.3, 0.2]]), np.zeros((1, 2)),
-                                    np.zeros((1, 1)), limit_a, limit_b, A_M, E_M, DIAMOND_EDGES,
-                                    MIN_COP_DISTANCE_M, 0.0,
+        n, worst = feasibility_into(xi_lin, cop_fixed, cop_w, np.zeros((len(cop_fixed), 6)),
+                                    np.array([[0.3, 0.2]]), np.zeros((1, 2)), np.zeros((1, 1)), limit_a,
+                                    limit_b, A_M, E_M, DIAMOND_EDGES, np.zeros(3), MIN_COP_DISTANCE_M, 0.0,
                                     mode, FEASIBILITY_GRID, FEASIBILITY_REFINE, relax, bound, least, tol)
         assert (n, worst) == (1, pytest.approx(hand, abs=2e-5))
         want = 0.0 if kept else (worst if mode == 1 else INACTIVE_ROW_M)

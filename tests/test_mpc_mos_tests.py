@@ -218,8 +218,8 @@ def test_the_shrunk_diamond_of_a_long_pair_leaves_out_its_cops() -> None:
     def rows_at(length_m: float, beyond_m: float = 0.0) -> np.ndarray:
         c1, c2 = np.array([[0.0, 0.0]]), np.array([[length_m, 0.0]])
         out = np.empty((1, 4))
-        edge_rows_into(np.array([[length_m + beyond_m, 0.0]]), c1, c2, a, e, DIAMOND_EDGES,
-                       MIN_COP_DISTANCE_M, out)
+        edge_rows_into(np.array([[length_m + beyond_m, 0.0]]), c1, c2, np.zeros((1, 6)), a, e,
+                       DIAMOND_EDGES, np.zeros(3), MIN_COP_DISTANCE_M, out)
         return out[0]
 
     def scale(length_m: float) -> float:

@@ -123,7 +123,8 @@ def test_outside_rows_do_not_turn_the_pair() -> None:
             bound[:] = 0.0
         out, steer = np.empty((1, 1, 4, 7)), np.empty((1, 1))
         edge_linearisations_into(np.array([xi, xi]), np.array([[c1, c2]] * 2), np.zeros((2, 2, 1)),
-                                 np.zeros((1, 2)), a_m, e_m, DIAMOND_EDGES, MIN_COP_DISTANCE_M, bound, depth,
+                                 np.zeros((2, 6)), np.zeros((1, 2)), a_m, e_m, DIAMOND_EDGES, np.zeros(3),
+                                 MIN_COP_DISTANCE_M, bound, depth,
                                  steer, out)
         want_w = {"inside": 1.0, "edge": 0.5, "across": 0.0}[name]
         assert steer[0, 0] == pytest.approx(want_w, abs=1e-12)
@@ -149,8 +150,9 @@ def test_compiled_bos_linearisation_is_casadis() -> None:
         cops = np.array([[c1, c1 + step]] * 2)  # knots 0, 1 (fixed CoPs): xi_lin[1] against knot 1's BoS
         a_m, e_m = rng.uniform(0.03, 0.15), rng.uniform(0.0, 0.2)
         out, steer = np.empty((1, 1, 4, 7)), np.empty((1, 1))
-        edge_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
-                                 DIAMOND_EDGES, MIN_COP_DISTANCE_M, np.zeros((1, 1, 4)), 0.0, steer, out)
+        edge_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((2, 6)),
+                                 np.zeros((1, 2)), a_m, e_m, DIAMOND_EDGES, np.zeros(3), MIN_COP_DISTANCE_M,
+                                 np.zeros((1, 1, 4)), 0.0, steer, out)
         assert steer[0, 0] == 1.0
         want = _casadi_linearisation(xi, *cops[1], a_m, e_m)
         np.testing.assert_allclose(out[0, 0], want, rtol=0, atol=TOL_M)
@@ -176,8 +178,9 @@ def test_compiled_polygon_rows_are_casadis_and_the_reference_halfplanes(p: float
         cops = np.array([[c1, c1 + step]] * 2)
         a_m, e_m = rng.uniform(0.03, 0.15), rng.uniform(0.01, 0.2)
         out, steer = np.empty((1, 1, n_rows, 7)), np.empty((1, 1))
-        edge_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((1, 2)), a_m, e_m,
-                                 edges, MIN_COP_DISTANCE_M, np.zeros((1, 1, n_rows)), 0.0, steer, out)
+        edge_linearisations_into(np.array([xi, xi]), cops, np.zeros((2, 2, 1)), np.zeros((2, 6)),
+                                 np.zeros((1, 2)), a_m, e_m, edges, np.zeros(3), MIN_COP_DISTANCE_M,
+                                 np.zeros((1, 1, n_rows)), 0.0, steer, out)
         np.testing.assert_allclose(out[0, 0], _side_by_side(lin, (xi, c1, c1 + step), (a_m, e_m)), rtol=0,
                                    atol=TOL_M)
         params = BosParams(p=p, a_m=a_m, e_m=e_m)
@@ -330,7 +333,7 @@ def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
     from reference import GaitRequest, WalkerGeometry, plan
 
     kernels = (sk.layout_into, sk.expansion_into, sk.adapted_supports_into, sk.bos_rows_into,
-               sk.bos_linearisation_error, sk.held_zmps_into, sk.xcom_into)
+               sk.bos_linearisation_error, sk.held_zmps_into, sk.xcom_into, sk.xcom_innovation)
     mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT)))
     built = [list(kernel.signatures) for kernel in kernels]
     assert all(built)
@@ -370,8 +373,9 @@ def test_single_support_rows_are_relaxed_by_at_most_the_cap() -> None:
         for cap in (math.inf, 0.005, 0.0):
             assert cap == math.inf or uncapped.max() > cap + 0.01  # the XCoM is well outside: the cap binds
             relax, bound = np.empty((2, 2, 4)), np.empty((2, 2, 4))
-            relaxation_into(com_pos, com_vel, omega, cop_fixed, np.zeros((3, 2, 1)), np.zeros((1, 2)), a_m,
-                            e_m, DIAMOND_EDGES, MIN_COP_DISTANCE_M, margin, True, relax, bound,
+            relaxation_into(com_pos, com_vel, omega, cop_fixed, np.zeros((3, 2, 1)), np.zeros((3, 6)),
+                            np.zeros((1, 2)), a_m, e_m, DIAMOND_EDGES, np.zeros(3), MIN_COP_DISTANCE_M,
+                            margin, True, relax, bound,
                             double_support, cap)
             for k in range(2):
                 for jj in range(2):

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from controller.walk import WalkConfig, run_walk, summarize
+from controller.walk.adaptation import mpc_step_targets
 from reference import GaitRequest
 
 #: The moved footstep (0-based; index 2 is the third step, a left foot) and its move [m], plan frame:
@@ -18,18 +19,21 @@ AT_SWING_FRACTION = 0.4
 
 class ForcedMove:
     """A step-target source: from AT_SWING_FRACTION of the moved footstep's swing on, it asks for that
-    footstep at its original position + MOVE_XY_M. Keeps the first plan it is shown (the original)."""
+    footstep at its original position + MOVE_XY_M; the other footsteps where the MPC puts them (the walk's
+    default source, ``mpc_step_targets``: the BoS holds the soles, so the MPC keeps its balance by where the
+    next feet go, README "the soles' hull"). Keeps the first plan it is shown (the original)."""
 
     def __init__(self) -> None:
         self.original = None
 
-    def __call__(self, t_s: float, the_plan, _sol) -> dict[int, np.ndarray]:
+    def __call__(self, t_s: float, the_plan, sol) -> dict[int, np.ndarray]:
         if self.original is None:
             self.original = the_plan
         fs = self.original.footsteps[MOVED_STEP]
-        if t_s < fs.t_liftoff_s + AT_SWING_FRACTION * (fs.t_touchdown_s - fs.t_liftoff_s):
-            return {}
-        return {MOVED_STEP: fs.position_w[:2] + MOVE_XY_M}
+        targets = {i: xy for i, xy in mpc_step_targets(t_s, the_plan, sol).items() if i != MOVED_STEP}
+        if t_s >= fs.t_liftoff_s + AT_SWING_FRACTION * (fs.t_touchdown_s - fs.t_liftoff_s):
+            targets[MOVED_STEP] = fs.position_w[:2] + MOVE_XY_M
+        return targets
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +62,8 @@ def test_moved_touchdown_is_tracked_without_a_fall(walks):
     original, result = walks[True]
     summary = summarize(result)
     assert not result.fell, result.fall_reason
-    assert [a.moved for a in result.adaptations] == [(MOVED_STEP,)]
+    forced = [a for a in result.adaptations if MOVED_STEP in a.moved]
+    assert [a.moved for a in forced] == [(MOVED_STEP,)]  # once, alone; the MPC's own moves are of others
     assert result.goal_plan is original and result.plan is result.adaptations[-1].plan
     target = original.footsteps[MOVED_STEP].position_w[:2] + MOVE_XY_M
     np.testing.assert_allclose(result.plan.footsteps[MOVED_STEP].position_w[:2], target, atol=1e-12)
@@ -74,7 +79,7 @@ def test_moved_touchdown_is_tracked_without_a_fall(walks):
     t = result.log["t_s"]
     dt = t[1] - t[0]
     side = original.footsteps[MOVED_STEP].side
-    k = int(np.searchsorted(t, result.adaptations[0].t_s))
+    k = int(np.searchsorted(t, forced[0].t_s))
     p = result.log[f"{side}_foot_plan_w"][k - 20:k + 21]
     acc = (p[2:] - 2.0 * p[1:-1] + p[:-2]) / dt**2
     assert np.abs(np.diff(acc, axis=0)).max() < 1.0

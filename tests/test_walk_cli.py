@@ -122,7 +122,7 @@ def test_walk_plot_and_replay_exist(walk4):
         (["walk", "--set", "robot=g1"], "expected --robot to choose it"),
         (["walk", "--bos-p", "0.5"], "invalid --bos-p 0.5: expected an exponent >= 1"),
         (["walk", "--bos-p", "nan"], "invalid --bos-p nan"),
-        (["walk", "--bos-p", "1", "--step-adaptation", "--set", "mpc.problem.n_bos_rows=8"], "n_bos_rows"),
+        (["walk", "--bos-p", "1", "--step-adaptation", "--set", "mpc.problem.n_bos_rows=12"], "n_bos_rows"),
         (["walk", "--step-adaptation", "--set", "mpc.problem.step_adaptation.mos_moves_footsteps=sometimes"],
          "invalid --set mpc.problem.step_adaptation.mos_moves_footsteps 'sometimes'"),
     ],
@@ -177,8 +177,9 @@ def test_set_overrides_any_field_after_the_flags():
 
 
 def test_bos_p_gives_the_robots_bos_with_that_exponent():
-    """``--bos-p``: the robot's eq. 9 BoS (a = e = d_h / 2 of its sole, 5.25 cm for Talos) with that exponent;
-    without it the walk takes the robot's (``RobotConfig.bos_p``), and a diamond keeps 4 MPC rows."""
+    """``--bos-p``: the robot's BoS (a = e = d_h / 2 of its sole, 5.25 cm for Talos; its soles less 1 cm, the
+    hull) with that exponent; without it the walk takes the robot's (``RobotConfig.bos_p``); the hull has
+    8 MPC rows whatever p."""
     from controller.cli import _config_from_args, build_parser
     from controller.walk.build import plan_walk
 
@@ -186,7 +187,9 @@ def test_bos_p_gives_the_robots_bos_with_that_exponent():
     cfg, robot = _config_from_args(parser.parse_args(["walk", "--bos-p", "1"]))
     assert cfg.bos.p == 1.0
     assert (cfg.bos.a_m, cfg.bos.e_m) == (pytest.approx(0.0525, abs=1e-9), pytest.approx(0.0525, abs=1e-9))
-    assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 4
+    assert (cfg.bos.sole_length_m, cfg.bos.sole_width_m) == (pytest.approx(0.19, abs=1e-9),
+                                                             pytest.approx(0.11, abs=1e-9))
+    assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 8
     cfg, _ = _config_from_args(parser.parse_args(["walk"]))
     assert cfg.bos is None
     planned = plan_walk(cfg, robot)

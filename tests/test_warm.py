@@ -20,7 +20,8 @@ def test_each_group_compiles_its_kernels() -> None:
     # the footstep MPC's, called per solve (the eq. 9 feasibility search: StepAdaptation.mos_feasibility;
     # the expansion rollout from a previous solution: held ZMPs, XCoM)
     for kernel in (sk.layout_into, sk.expansion_into, sk.adapted_supports_into,
-                   sk.bos_rows_into, sk.bos_linearisation_error, sk.held_zmps_into, sk.xcom_into):
+                   sk.bos_rows_into, sk.bos_linearisation_error, sk.held_zmps_into, sk.xcom_into,
+                   sk.xcom_innovation):
         assert kernel.signatures, kernel.__name__
     planner = [getattr(rk, name) for name in dir(rk) if hasattr(getattr(rk, name), "signatures")]
     assert any(kernel.signatures for kernel in planner)

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from controller.mpc.step_bos import hull_numbers
 from controller.mpc.step_kernels import clip_into_limits, fade_rows_into, layout_into
 from reference.bos import check_bos_exponent
 from reference.errors import InvalidParameterError
@@ -352,6 +353,10 @@ class FootstepReference:
             ``StepAdaptation.fade_reach`` needs (default None: unknown).
         bos_p: the BoS exponent (``reference.BosParams.p``; default 1, the diamond): the MPC's eq. 9 rows
             are the edges of the polygon ``reference.bos.bos_edges`` inscribes in it.
+        bos_sole_length_m, bos_sole_width_m: the soles the BoS holds too (``reference.BosParams``
+            ``sole_length_m``, ``sole_width_m``; default 0, 0: eq. 9 alone); > 0: the 8 rows of the hull
+            (``controller.mpc.step_bos.hull_rows``). ``bos_hull`` (derived): the compiled rows' numbers
+            (``step_bos.hull_numbers``).
     """
 
     feet_xy_w: np.ndarray
@@ -370,7 +375,10 @@ class FootstepReference:
     frozen: np.ndarray | None = field(default=None)
     n_plan_footsteps: int | None = None
     bos_p: float = 1.0
+    bos_sole_length_m: float = 0.0
+    bos_sole_width_m: float = 0.0
     side_index: np.ndarray = field(init=False, repr=False, compare=False)
+    bos_hull: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         n = len(self.sides)
@@ -407,6 +415,16 @@ class FootstepReference:
         for name in ("sole_length_m", "sole_width_m", "bos_a_m", "bos_e_m"):
             check_positive(name, getattr(self, name))
         check_bos_exponent("bos_p", self.bos_p)
+        check_positive("bos_sole_length_m", self.bos_sole_length_m, allow_zero=True)
+        check_positive("bos_sole_width_m", self.bos_sole_width_m, allow_zero=True)
+        if (self.bos_sole_length_m > 0.0) != (self.bos_sole_width_m > 0.0):
+            raise InvalidParameterError("bos_sole_width_m", self.bos_sole_width_m,
+                                        "a width > 0 with bos_sole_length_m > 0 (and 0 with 0: eq. 9 alone)")
+        # the BoS' soles and exponent as the compiled rows take them (``step_bos.hull_numbers``; a zero
+        # length: eq. 9's rows alone), built once
+        hull = hull_numbers(self.bos_sole_length_m, self.bos_sole_width_m, self.bos_p)
+        hull.setflags(write=False)
+        _set(self, "bos_hull", hull)
 
     @property
     def n_footsteps(self) -> int:
@@ -444,7 +462,9 @@ class KnotLayout:
             meaningful where support_variable (``StepNumbers.pack`` turns double-support ones into the
             midpoint rectangle where ``StepAdaptation.double_support_region`` says so).
         support_w: (K+1, n_f) weight of each slot in the knot's support centre (0 where not variable).
-        cop_fixed: (K+1, 2, 2) fixed part of the knot's two CoPs [m]; cop_w: (K+1, 2, n_f) their weights.
+        cop_fixed: (K+1, 2, 2) fixed part of the knot's two CoPs [m]; cop_w: (K+1, 2, n_f) their weights;
+            cop_axes: (K+1, 6) their feet's sole axes and those of their mean yaw, (cos, sin) each
+            (``step_kernels.knot_rows``; the BoS that holds the soles needs them).
         limit_a: (n_f, 4, 2) reach rows of each slot (stance frame axes); limit_b: (n_f, 4) [m];
             limit_fixed: (n_f, 2) the fixed part of the foot each slot is placed from [m];
             limit_w: (n_f, n_f) weight of slot s' in that foot of slot s.
@@ -463,6 +483,7 @@ class KnotLayout:
     support_w: np.ndarray
     cop_fixed: np.ndarray
     cop_w: np.ndarray
+    cop_axes: np.ndarray
     limit_a: np.ndarray
     limit_b: np.ndarray
     limit_fixed: np.ndarray
@@ -522,6 +543,7 @@ def knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndarray, 
                          double_support=np.empty(n_k, dtype=np.bool_), support_a=np.empty((n_k, 8, 2)),
                          support_b=np.empty((n_k, 8)), support_w=np.empty((n_k, n_f)),
                          cop_fixed=np.empty((n_k, 2, 2)), cop_w=np.empty((n_k, 2, n_f)),
+                         cop_axes=np.empty((n_k, 6)),
                          limit_a=np.empty((n_f, 4, 2)), limit_b=np.empty((n_f, 4)),
                          limit_fixed=np.empty((n_f, 2)), limit_w=np.empty((n_f, n_f)))
         if adaptation.fade_reach:
@@ -559,7 +581,7 @@ def fill_knot_layout(ref: FootstepReference, t_s: np.ndarray, zmp_ref_w: np.ndar
                     np.ascontiguousarray(zmp_ref_w, dtype=float), tab.xy, tab.yaw, tab.offset, tab.slot,
                     tab.side_of, tab.latest, tab.free, out.f_nominal, out.f_target, out.limit_a, out.limit_b,
                     out.limit_fixed, out.limit_w, out.support_a, out.support_b, out.support_w,
-                    out.support_variable, out.double_support, out.cop_fixed, out.cop_w)
+                    out.support_variable, out.double_support, out.cop_fixed, out.cop_w, out.cop_axes)
     if adaptation.fade_reach:
         if ref.n_plan_footsteps is None:
             raise InvalidParameterError("footsteps.n_plan_footsteps", None,

@@ -161,7 +161,8 @@ class _PlanFootsteps:
         self.initial = {f.side: f for f in plan.initial_stance}
         geo = plan.geometry
         self.fixed = {"sole_length_m": geo.sole_length_m, "sole_width_m": geo.sole_width_m,
-                      "bos_a_m": bos.a_m, "bos_e_m": bos.e_m, "bos_p": bos.p}
+                      "bos_a_m": bos.a_m, "bos_e_m": bos.e_m, "bos_p": bos.p,
+                      "bos_sole_length_m": bos.sole_length_m, "bos_sole_width_m": bos.sole_width_m}
         self._cut: dict[tuple[int, int], FootstepReference] = {}  # (landed, last) -> its reference
 
     def at(self, t: np.ndarray) -> FootstepReference:

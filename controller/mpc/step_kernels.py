@@ -20,7 +20,7 @@ __all__ = ["INACTIVE_ROW_M", "adapted_supports_into", "bos_linearisation_error",
            "expansion_into", "fade_clip_into", "fade_rows_into", "feasibility_into", "footstep_table",
            "held_zmps_into", "knot_rows", "layout_into", "least_violations_into", "liftoff_off_into",
            "midpoint_regions_into",
-           "nominal_polygons_into", "relaxation_into", "xcom_into"]
+           "nominal_polygons_into", "relaxation_into", "xcom_innovation", "xcom_into"]
 
 #: Offset of a never-active reach row (slots without a free footstep) [m].
 INACTIVE_ROW_M = 1.0e3
@@ -190,12 +190,13 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
               slot: np.ndarray, side_of: np.ndarray, latest: np.ndarray, t_liftoff: np.ndarray,
               t_touchdown: np.ndarray, half_length_m: float, half_width_m: float, support_a: np.ndarray,
               support_b: np.ndarray, support_w: np.ndarray, variable: np.ndarray, double_support: np.ndarray,
-              cop_fixed: np.ndarray, cop_w: np.ndarray) -> None:
+              cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray) -> None:
     """Fill the per-knot arrays of a :class:`~controller.mpc.footsteps.KnotLayout` (every output is
     overwritten): the contact schedule from the footstep times, the sliding sole (8 rows) at the nominal
     positions with its slot weights, whether the knot is in double support on two distinct feet
     (``double_support``; its BoS CoP pair is then the two feet) and the BoS CoP pair (fixed part, slot
-    weights).
+    weights; ``cop_axes`` (K+1, 6) the axes of its two feet's soles and of their mean yaw, cos and sin:
+    (cos psi_1, sin psi_1, cos psi_2, sin psi_2, cos psi_m, sin psi_m), psi_m the circular mean).
 
     Table rows: 0, 1 the current left / right foot, 2 + j footstep j; ``xy`` nominal positions, ``yaw``,
     ``offset`` / ``slot`` (position = offset + F_slot, slot -1: fixed), ``side_of`` (0 left, 1 right),
@@ -249,8 +250,11 @@ def knot_rows(t_s: np.ndarray, zmp_ref_w: np.ndarray, xy: np.ndarray, yaw: np.nd
         for i in range(2):
             row = c1 if i == 0 else c2
             cop_fixed[k, i, 0], cop_fixed[k, i, 1] = offset[row, 0], offset[row, 1]
+            cop_axes[k, 2 * i], cop_axes[k, 2 * i + 1] = math.cos(yaw[row]), math.sin(yaw[row])
             if slot[row] >= 0:
                 cop_w[k, i, slot[row]] = 1.0
+        mean = math.atan2(cop_axes[k, 1] + cop_axes[k, 3], cop_axes[k, 0] + cop_axes[k, 2])
+        cop_axes[k, 4], cop_axes[k, 5] = math.cos(mean), math.sin(mean)
 
 
 @njit(cache=True)
@@ -262,7 +266,7 @@ def layout_into(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarra
                 f_target: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray, limit_fixed: np.ndarray,
                 limit_w: np.ndarray, support_a: np.ndarray, support_b: np.ndarray, support_w: np.ndarray,
                 variable: np.ndarray, double_support: np.ndarray, cop_fixed: np.ndarray,
-                cop_w: np.ndarray) -> int:
+                cop_w: np.ndarray, cop_axes: np.ndarray) -> int:
     """A :class:`~controller.mpc.footsteps.KnotLayout` in one call (``footsteps.fill_knot_layout``): the
     placement table and the slots' reach rows (:func:`footstep_table`, at the first knot's time t_s[0]),
     then the per-knot rows (:func:`knot_rows`, with the sole's half length and width ``limits[5:7] / 2``);
@@ -271,17 +275,114 @@ def layout_into(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarra
                        t_s[0], min_time_to_touchdown_s, limits, xy, yaw, offset, slot, side_of, latest, free,
                        f_nominal, f_target, limit_a, limit_b, limit_fixed, limit_w)
     knot_rows(t_s, zmp_ref_w, xy, yaw, offset, slot, side_of, latest, t_liftoff, t_touchdown, 0.5 * limits[5],
-              0.5 * limits[6], support_a, support_b, support_w, variable, double_support, cop_fixed, cop_w)
+              0.5 * limits[6], support_a, support_b, support_w, variable, double_support, cop_fixed, cop_w,
+              cop_axes)
     return m
 
 
 @njit(cache=True)
-def _edges(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, a_m: float,
-           e_m: float, edges: np.ndarray, min_cop_distance_m: float, turn: float, g: np.ndarray,
-           jac: np.ndarray) -> None:
+def _hull_rows(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float,
+               axes: np.ndarray, a_m: float, e_m: float, hull: np.ndarray, min_cop_distance_m: float,
+               turn: float, g: np.ndarray, jac: np.ndarray) -> None:
+    """The 8 rows g of one point against the BoS that holds the soles (``reference.bos``: the hull of eq. 9's
+    polygon and the soles; ``hull`` = (length, width, p, P_0, Q_0, ..., P_7, Q_7) [m, m, -, -]: the soles and
+    the unit superellipse's 8 vertices, ``FootstepReference.bos_hull``; the rows of
+    ``reference.bos.bos_halfplanes_from_cops``: g_r = n_r . xi - max_q n_r . q over the 16 candidate points
+    q of ``reference.bos.hull_candidates``, the normals of ``reference.bos.hull_row_normals``) and, unless
+    ``jac`` is empty, their Jacobian (8, 6) in (xi, c1, c2) (``controller.mpc.step_bos.hull_rows`` is
+    CasADi's of the same rows; ``axes`` (6,): the soles' axes, as ``knot_rows``' ``cop_axes``). A sole's
+    best corner along n is its support point, reach n . c + l/2 |n . t| + w/2 |n . s|. With q* the winning
+    point, g = n . (xi - q*) (the envelope theorem: the support's derivative in n is q*): dg/dxi = n,
+    dg/dc = -n' dq*/dc + (xi - q*)' dn/dc; n turns with the pair axis u for the rows across and along it
+    (the part ``turn`` scales, as :func:`_edges`), not for the feet's axes (their yaws are the plan's)."""
+    dx, dy = c2_x - c1_x, c2_y - c1_y
+    raw = math.sqrt(dx * dx + dy * dy)
+    length = max(raw, min_cop_distance_m)
+    ux, uy = dx / length, dy / length
+    vx, vy = uy, -ux
+    mx, my = 0.5 * (c1_x + c2_x), 0.5 * (c1_y + c2_y)
+    b = 0.5 * length + e_m
+    lx, ly = (ux, uy) if raw > min_cop_distance_m else (0.0, 0.0)  # dL/dd
+    # du/dd (rows u_x, u_y; columns d_x, d_y), scaled by turn; dv/dd = (du_y/dd, -du_x/dd)
+    uxx, uxy = turn * (1.0 - ux * lx) / length, turn * -ux * ly / length
+    uyx, uyy = turn * -uy * lx / length, turn * (1.0 - uy * ly) / length
+    f1c, f1s, f2c, f2s, tx, ty = axes[0], axes[1], axes[2], axes[3], axes[4], axes[5]
+    hl, hw = 0.5 * hull[0], 0.5 * hull[1]
+    for r in range(8):
+        kind, sign = r // 2, 1.0 if r % 2 == 0 else -1.0
+        # the normal and dn/dd (rows n_x, n_y; columns d_x, d_y)
+        if kind == 0:
+            nx, ny = sign * vx, sign * vy
+            n00, n01, n10, n11 = sign * uyx, sign * uyy, -sign * uxx, -sign * uxy
+        elif kind == 1:
+            nx, ny = sign * ux, sign * uy
+            n00, n01, n10, n11 = sign * uxx, sign * uxy, sign * uyx, sign * uyy
+        elif kind == 2:
+            nx, ny = sign * tx, sign * ty
+            n00, n01, n10, n11 = 0.0, 0.0, 0.0, 0.0
+        else:
+            nx, ny = -sign * ty, sign * tx
+            n00, n01, n10, n11 = 0.0, 0.0, 0.0, 0.0
+        nm = nx * mx + ny * my
+        # the eq. 9 polygon's vertices m + a P_k v + b Q_k u: along +-v its tips (P = +-1, k = 0, 4) reach
+        # n . m + a, along +-u (Q = +-1, k = 2, 6) n . m + b; along the feet's axes, the best of the 8
+        if kind == 0:
+            best, w = nm + a_m, 0 if sign > 0.0 else 4
+        elif kind == 1:
+            best, w = nm + b, 2 if sign > 0.0 else 6
+        else:
+            nv, nu = nx * vx + ny * vy, nx * ux + ny * uy
+            best, w = -math.inf, 0
+            for k in range(8):
+                reach = nm + a_m * hull[3 + 2 * k] * nv + b * hull[4 + 2 * k] * nu
+                if reach > best:
+                    best, w = reach, k
+        q1t, q1s = nx * f1c + ny * f1s, ny * f1c - nx * f1s  # n . t_1, n . s_1
+        reach = nx * c1_x + ny * c1_y + hl * abs(q1t) + hw * abs(q1s)
+        if reach > best:
+            best, w = reach, 8
+        q2t, q2s = nx * f2c + ny * f2s, ny * f2c - nx * f2s
+        reach = nx * c2_x + ny * c2_y + hl * abs(q2t) + hw * abs(q2s)
+        if reach > best:
+            best, w = reach, 9
+        g[r] = nx * xi_x + ny * xi_y - best
+        if jac.size == 0:
+            continue
+        # q* and n' dq*/dc1, n' dq*/dc2: for a polygon vertex dq/dd = D (dq/dc1 = I/2 - D, dq/dc2 = I/2 + D);
+        # I in its own CoP for a corner
+        if w < 8:
+            pk, qk = hull[3 + 2 * w], hull[4 + 2 * w]
+            px, py = mx + a_m * pk * vx + b * qk * ux, my + a_m * pk * vy + b * qk * uy
+            # D = a P dv/dd + Q (u db/dd' + b du/dd), db/dd = (lx, ly) / 2
+            d00 = a_m * pk * uyx + qk * (ux * 0.5 * lx + b * uxx)
+            d01 = a_m * pk * uyy + qk * (ux * 0.5 * ly + b * uxy)
+            d10 = -a_m * pk * uxx + qk * (uy * 0.5 * lx + b * uyx)
+            d11 = -a_m * pk * uxy + qk * (uy * 0.5 * ly + b * uyy)
+            nd_x, nd_y = nx * d00 + ny * d10, nx * d01 + ny * d11  # n' D
+            p1_x, p1_y = 0.5 * nx - nd_x, 0.5 * ny - nd_y
+            p2_x, p2_y = 0.5 * nx + nd_x, 0.5 * ny + nd_y
+        else:
+            cx, cy, fc, fs, qt, qs = ((c1_x, c1_y, f1c, f1s, q1t, q1s) if w == 8
+                                      else (c2_x, c2_y, f2c, f2s, q2t, q2s))
+            sl, sw = (1.0 if qt >= 0.0 else -1.0) * hl, (1.0 if qs >= 0.0 else -1.0) * hw
+            px, py = cx + sl * fc - sw * fs, cy + sl * fs + sw * fc
+            p1_x, p1_y, p2_x, p2_y = (nx, ny, 0.0, 0.0) if w == 8 else (0.0, 0.0, nx, ny)
+        qx, qy = xi_x - px, xi_y - py
+        rot_x, rot_y = qx * n00 + qy * n10, qx * n01 + qy * n11  # (xi - q*)' dn/dd
+        jac[r, 0], jac[r, 1] = nx, ny
+        jac[r, 2], jac[r, 3] = -p1_x - rot_x, -p1_y - rot_y
+        jac[r, 4], jac[r, 5] = -p2_x + rot_x, -p2_y + rot_y
+
+
+@njit(cache=True)
+def _edges(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float, axes: np.ndarray,
+           a_m: float, e_m: float, edges: np.ndarray, hull: np.ndarray,
+           min_cop_distance_m: float, turn: float, g: np.ndarray, jac: np.ndarray) -> None:
     """The R eq. 9 rows g of one point against the BoS polygon of one CoP pair, ``edges`` (R, 3) its
     (alpha, beta, gamma) (``reference.bos.bos_edges``; the formula of ``controller.mpc.step_bos.edge_rows``,
     same operations) and, unless ``jac`` is empty, their Jacobian (R, 6) in (xi, c1, c2) (by hand;
+    where the BoS holds the soles, ``hull[0]`` > 0, the 8 rows of :func:`_hull_rows` instead, with the
+    CoPs' sole axes ``axes`` (6,) (``knot_rows``' ``cop_axes``), unused otherwise;
     ``step_bos.edge_linearisation`` is CasADi's of the same rows). With d = c2 - c1, L = max(|d|, min),
     u = d / L, v = (u_y, -u_x), r = xi - (c1 + c2) / 2, b = L / 2 + e, per edge
     S = (alpha^2/a^2 + beta^2/b^2)^(-1/2) and N = alpha (r.v)/a + beta (r.u)/b - gamma, g = N S:
@@ -290,6 +391,10 @@ def _edges(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y
     dg/dc1 = -dg/dxi/2 - dg/dd and dg/dc2 = -dg/dxi/2 + dg/dd. ``turn`` scales the part of dg/dd that turns
     the axis u (the du/dd terms; 1: the exact Jacobian, 0: the axis held, the CoPs moving the BoS' centre and
     length only)."""
+    if hull[0] > 0.0:
+        _hull_rows(xi_x, xi_y, c1_x, c1_y, c2_x, c2_y, axes, a_m, e_m, hull, min_cop_distance_m, turn,
+                   g, jac)
+        return
     dx, dy = c2_x - c1_x, c2_y - c1_y
     raw = math.sqrt(dx * dx + dy * dy)
     length = max(raw, min_cop_distance_m)
@@ -323,20 +428,23 @@ def _edges(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y
 
 
 @njit(cache=True)
-def edge_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, a_m: float, e_m: float,
-                   edges: np.ndarray, min_cop_distance_m: float, out: np.ndarray) -> None:
+def edge_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, axes: np.ndarray, a_m: float,
+                   e_m: float, edges: np.ndarray, hull: np.ndarray, min_cop_distance_m: float,
+                   out: np.ndarray) -> None:
     """The exact eq. 9 rows g (N, R) [m] of the points ``xi`` (N, 2) against the BoS polygons (``edges``
     (R, 3)) of the CoP pairs ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of
     ``controller.mpc.step_bos.edge_rows`` (its single numeric twin, same operations)."""
     no_jac = np.empty((0, 6))
     for n in range(xi.shape[0]):
-        _edges(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], a_m, e_m, edges,
+        _edges(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], axes[n], a_m, e_m,
+               edges, hull,
                min_cop_distance_m, 1.0, out[n], no_jac)
 
 
 @njit(cache=True)
 def edge_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray,
-                             f_lin: np.ndarray, a_m: float, e_m: float, edges: np.ndarray,
+                             cop_axes: np.ndarray, f_lin: np.ndarray, a_m: float, e_m: float,
+                             edges: np.ndarray, hull: np.ndarray,
                              min_cop_distance_m: float, bound_m: np.ndarray, steer_depth_m: float,
                              steer: np.ndarray, out: np.ndarray) -> None:
     """The QP's expansion of its eq. 9 rows (``controller.mpc.step_problem.bos_rows``): for each knot
@@ -364,16 +472,16 @@ def edge_linearisations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: n
                     cx += cop_w[j, i, s] * f_lin[s, 0]
                     cy += cop_w[j, i, s] * f_lin[s, 1]
                 cop[i, 0], cop[i, 1] = cop_fixed[j, i, 0] + cx, cop_fixed[j, i, 1] + cy
-            _edges(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m, e_m,
-                   edges, min_cop_distance_m, 1.0, g, jac)
+            _edges(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1],
+                   cop_axes[j], a_m, e_m, edges, hull, min_cop_distance_m, 1.0, g, jac)
             violation = -math.inf
             for r in range(n_rows):
                 violation = max(violation, g[r] + bound_m[k, jj, r])
             w = min(max(-violation / steer_depth_m, 0.0), 1.0) if steer_depth_m > 0.0 else 1.0
             steer[k, jj] = w
             if w < 1.0:  # the same rows, the axis' turn scaled by w
-                _edges(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1], a_m,
-                       e_m, edges, min_cop_distance_m, w, g, jac)
+                _edges(xi_lin[k + 1, 0], xi_lin[k + 1, 1], cop[0, 0], cop[0, 1], cop[1, 0], cop[1, 1],
+                       cop_axes[j], a_m, e_m, edges, hull, min_cop_distance_m, w, g, jac)
             for r in range(n_rows):
                 out[k, jj, r, 0] = g[r]
                 for c in range(6):
@@ -488,9 +596,10 @@ def _pair_cops(cop_fixed: np.ndarray, cop_w: np.ndarray, knot: int, f_xy_w: np.n
 
 
 @njit(cache=True)
-def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float,
-                  e_m: float, edges: np.ndarray, min_cop_distance_m: float, xi_pts: np.ndarray,
-                  cop_1: np.ndarray, cop_2: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
+def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray,
+                  f_xy_w: np.ndarray, a_m: float, e_m: float, edges: np.ndarray, hull: np.ndarray,
+                  min_cop_distance_m: float, xi_pts: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray,
+                  axes: np.ndarray, rows: np.ndarray, mos: np.ndarray) -> None:
     """Exact eq. 9 rows (2K+1, R) and MoS (2K+1,) [m] of the XCoM ``xi`` (K+1, 2) with the footsteps at
     ``f_xy_w`` (n_f, 2): points xi_0..xi_K against their knots' BoS, then xi_1..xi_K against the BoS of
     knots 0..K-1; each knot's CoP pair c_i = cop_fixed[k, i] + sum_s cop_w[k, i, s] F_s. ``xi_pts``,
@@ -502,7 +611,8 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy
         knot, point = (n, n) if n <= k_last else (n - k_last - 1, n - k_last)
         xi_pts[n, 0], xi_pts[n, 1] = xi[point, 0], xi[point, 1]
         _pair_cops(cop_fixed, cop_w, knot, f_xy_w, cop_1[n], cop_2[n])
-    edge_rows_into(xi_pts, cop_1, cop_2, a_m, e_m, edges, min_cop_distance_m, rows)
+        axes[n] = cop_axes[knot]
+    edge_rows_into(xi_pts, cop_1, cop_2, axes, a_m, e_m, edges, hull, min_cop_distance_m, rows)
     for n in range(rows.shape[0]):
         worst = -math.inf
         for r in range(rows.shape[1]):
@@ -654,8 +764,8 @@ def liftoff_off_into(double_support: np.ndarray, margin_m: float, relax: np.ndar
 @njit(cache=True)
 def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
                    com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray, f_nominal: np.ndarray,
-                   xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, a_m: float, e_m: float,
-                   edges: np.ndarray,
+                   xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray,
+                   a_m: float, e_m: float, edges: np.ndarray, hull: np.ndarray,
                    min_cop_distance_m: float, margin_m: float, with_bos: bool, from_reference: bool,
                    feasibility_mode: int, n_grid: int, n_refine: int, ref_a: np.ndarray, ref_b: np.ndarray,
                    variable: np.ndarray, sole_a: np.ndarray, sole_b: np.ndarray, steer_depth_m: float,
@@ -686,17 +796,17 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
     search's number of infeasible tests and largest least violation (0, 0.0 without it), how many knots took
     a midpoint rectangle (0 without ``midpoint``) and how many tests ``capture_scope`` switched off (0
     without it)."""
-    relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, f_nominal, a_m, e_m, edges,
-                    min_cop_distance_m, margin_m, from_reference, relax, bound, double_support,
+    relaxation_into(com_pos_w, com_vel_w, omega_rps, cop_fixed, cop_w, cop_axes, f_nominal, a_m, e_m, edges,
+                    hull, min_cop_distance_m, margin_m, from_reference, relax, bound, double_support,
                     single_support_relax_max_m)
     if with_bos and liftoff_off:
         liftoff_off_into(double_support, margin_m, relax, bound)
     n_infeasible, worst = 0, 0.0
     if feasibility_mode >= 0:
-        n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w,
-                                               limit_a, limit_b, a_m, e_m, edges, min_cop_distance_m,
-                                               margin_m, feasibility_mode, n_grid, n_refine, relax, bound,
-                                               least, feasibility_tolerance_m)
+        n_infeasible, worst = feasibility_into(xi_lin, cop_fixed, cop_w, cop_axes, f_lin, limit_fixed,
+                                               limit_w, limit_a, limit_b, a_m, e_m, edges, hull,
+                                               min_cop_distance_m, margin_m, feasibility_mode, n_grid,
+                                               n_refine, relax, bound, least, feasibility_tolerance_m)
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
     taken = 0
     if midpoint:
@@ -708,8 +818,8 @@ def expansion_into(limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.nda
         n_scoped = capture_scope_into(xi_lin, cop_w, sup_a, sup_b, support_w, f_lin, f_nominal, margin_m,
                                       relax, bound)
     if with_bos:  # after the polygons and the scope (the steering weights read the bounds)
-        edge_linearisations_into(xi_lin, cop_fixed, cop_w, f_lin, a_m, e_m, edges, min_cop_distance_m, bound,
-                                 steer_depth_m, steer, bos_lin)
+        edge_linearisations_into(xi_lin, cop_fixed, cop_w, cop_axes, f_lin, a_m, e_m, edges, hull,
+                                 min_cop_distance_m, bound, steer_depth_m, steer, bos_lin)
     return n_infeasible, worst, taken, n_scoped
 
 
@@ -734,8 +844,9 @@ def _place(theta: np.ndarray, involved: np.ndarray, f_lin: np.ndarray, limit_fix
 
 
 @njit(cache=True)
-def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.ndarray, j: int,
-                    f_xy: np.ndarray, a_m: float, e_m: float, edges: np.ndarray, min_cop_distance_m: float,
+def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray,
+                    j: int, f_xy: np.ndarray, a_m: float, e_m: float, edges: np.ndarray, hull: np.ndarray,
+                    min_cop_distance_m: float,
                     bound: np.ndarray, g: np.ndarray, c: np.ndarray, no_jac: np.ndarray) -> float:
     """max_r (g_r + bound_r) of the point xi against knot j's CoP pair with the footsteps at ``f_xy``
     (``g`` (R,), ``c`` (4,), ``no_jac`` (0, 6): work arrays)."""
@@ -745,7 +856,8 @@ def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.n
             cx += cop_w[j, i, s] * f_xy[s, 0]
             cy += cop_w[j, i, s] * f_xy[s, 1]
         c[2 * i], c[2 * i + 1] = cx, cy
-    _edges(xi_x, xi_y, c[0], c[1], c[2], c[3], a_m, e_m, edges, min_cop_distance_m, 1.0, g, no_jac)
+    _edges(xi_x, xi_y, c[0], c[1], c[2], c[3], cop_axes[j], a_m, e_m, edges, hull,
+           min_cop_distance_m, 1.0, g, no_jac)
     worst = -math.inf
     for r in range(g.shape[0]):
         worst = max(worst, g[r] + bound[r])
@@ -753,9 +865,10 @@ def _pair_violation(xi_x: float, xi_y: float, cop_fixed: np.ndarray, cop_w: np.n
 
 
 @njit(cache=True)
-def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
-                          limit_fixed: np.ndarray, limit_w: np.ndarray,
+def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray,
+                          f_lin: np.ndarray, limit_fixed: np.ndarray, limit_w: np.ndarray,
                           limit_a: np.ndarray, limit_b: np.ndarray, a_m: float, e_m: float, edges: np.ndarray,
+                          hull: np.ndarray,
                           min_cop_distance_m: float, bound_m: np.ndarray, n_grid: int, n_refine: int,
                           out: np.ndarray) -> None:
     """The least violation v* (K, n_per) [m] of each eq. 9 test over the reachable footsteps, into ``out``
@@ -784,7 +897,7 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
             out[k, jj] = 0.0
             xi_x, xi_y = xi_lin[k + 1, 0], xi_lin[k + 1, 1]
             bound = bound_m[k, jj]
-            worst = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_lin, a_m, e_m, edges,
+            worst = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, cop_axes, j, f_lin, a_m, e_m, edges, hull,
                                     min_cop_distance_m, bound, g, c, no_jac)
             if worst <= 0.0:
                 continue
@@ -818,7 +931,7 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                     rest //= n_grid
                     theta[d] = lo[d] + (hi[d] - lo[d]) * step / (n_grid - 1)
                 _place(theta, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
-                v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, edges,
+                v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, cop_axes, j, f_try, a_m, e_m, edges, hull,
                                     min_cop_distance_m, bound, g, c, no_jac)
                 if v < v_best:
                     v_best = v
@@ -837,8 +950,8 @@ def least_violations_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.n
                             trial[:n_dim] = best[:n_dim]
                             trial[d] = min(max(best[d] + sign * h * (hi[d] - lo[d]), lo[d]), hi[d])
                             _place(trial, involved, f_lin, limit_fixed, limit_w, limit_a, f_try)
-                            v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, j, f_try, a_m, e_m, edges,
-                                                min_cop_distance_m, bound, g, c, no_jac)
+                            v = _pair_violation(xi_x, xi_y, cop_fixed, cop_w, cop_axes, j, f_try, a_m, e_m,
+                                                edges, hull, min_cop_distance_m, bound, g, c, no_jac)
                             if v < v_best - 1e-12:
                                 v_best = v
                                 best[:n_dim] = trial[:n_dim]
@@ -859,6 +972,20 @@ def held_zmps_into(t_old_s: np.ndarray, t_new_s: np.ndarray, zmp_old_w: np.ndarr
 
 
 @njit(cache=True)
+def xcom_innovation(x0: np.ndarray, t_s: float, knot_t_s: np.ndarray, omega_rps: np.ndarray,
+                    com_pos: np.ndarray, com_vel: np.ndarray, zmp: np.ndarray) -> tuple[float, float, float]:
+    """(t - t_0 [s], xi_m - xi_p (x, y) [m]) of ``step_numbers._xcom_innovation`` (its formula) for the
+    previous solution's knots ``knot_t_s`` (K+1,), ``omega_rps``, ``com_pos``, ``com_vel`` (K+1, 2) and
+    ``zmp`` (K, 2); the caller handles "no previous solution" and t_s <= t_0."""
+    k = min(np.searchsorted(knot_t_s, t_s, side="right") - 1, zmp.shape[0] - 1)
+    w = omega_rps[k]
+    grow = math.exp(w * (t_s - knot_t_s[k]))
+    d_x = x0[0] + x0[2] / w - (zmp[k, 0] + (com_pos[k, 0] + com_vel[k, 0] / w - zmp[k, 0]) * grow)
+    d_y = x0[1] + x0[3] / w - (zmp[k, 1] + (com_pos[k, 1] + com_vel[k, 1] / w - zmp[k, 1]) * grow)
+    return t_s - knot_t_s[0], d_x, d_y
+
+
+@njit(cache=True)
 def xcom_into(states: np.ndarray, omega_rps: np.ndarray, out: np.ndarray) -> None:
     """The XCoM xi = c + c_dot / omega (``reference.bos.xcom``, Hof's extrapolated CoM) of the LIP states
     ``states`` (K+1, 4) = (c_x, c_y, v_x, v_y) at the frequencies ``omega_rps`` (K+1,), into ``out``
@@ -870,8 +997,8 @@ def xcom_into(states: np.ndarray, omega_rps: np.ndarray, out: np.ndarray) -> Non
 
 @njit(cache=True)
 def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.ndarray,
-                    cop_fixed: np.ndarray, cop_w: np.ndarray, f_xy_w: np.ndarray, a_m: float, e_m: float,
-                    edges: np.ndarray,
+                    cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray, f_xy_w: np.ndarray,
+                    a_m: float, e_m: float, edges: np.ndarray, hull: np.ndarray,
                     min_cop_distance_m: float, margin_m: float, from_reference: bool, relax: np.ndarray,
                     bound: np.ndarray, double_support: np.ndarray, single_support_relax_max_m: float) -> None:
     """The eq. 9 rows' relaxation relative to the reference (``StepAdaptation.mos_from_reference``) into
@@ -890,8 +1017,9 @@ def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.
         for jj in range(relax.shape[1]):
             if from_reference:
                 _pair_cops(cop_fixed, cop_w, k + 1 - jj, f_xy_w, c1, c2)
-                _edges(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], a_m, e_m, edges, min_cop_distance_m, 1.0, g,
-                       no_jac)
+                j = k + 1 - jj
+                _edges(xi_x, xi_y, c1[0], c1[1], c2[0], c2[1], cop_axes[j], a_m, e_m, edges,
+                       hull, min_cop_distance_m, 1.0, g, no_jac)
             cap = math.inf if double_support[k + 1 - jj] else single_support_relax_max_m
             for r in range(relax.shape[2]):
                 relax[k, jj, r] = min(max(g[r] + margin_m, 0.0), cap) if from_reference else 0.0
@@ -899,9 +1027,11 @@ def relaxation_into(com_pos_w: np.ndarray, com_vel_w: np.ndarray, omega_rps: np.
 
 
 @njit(cache=True)
-def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, f_lin: np.ndarray,
+def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, cop_axes: np.ndarray,
+                     f_lin: np.ndarray,
                      limit_fixed: np.ndarray, limit_w: np.ndarray, limit_a: np.ndarray, limit_b: np.ndarray,
-                     a_m: float, e_m: float, edges: np.ndarray, min_cop_distance_m: float, margin_m: float,
+                     a_m: float, e_m: float, edges: np.ndarray, hull: np.ndarray, min_cop_distance_m: float,
+                     margin_m: float,
                      mode: int, n_grid: int, n_refine: int, relax: np.ndarray, bound: np.ndarray,
                      least: np.ndarray, tolerance_m: float) -> tuple[int, float]:
     """``StepAdaptation.mos_feasibility`` in one call: ``f_lin`` (n_f, 2) moved into the reach limits in place
@@ -912,8 +1042,8 @@ def feasibility_into(xi_lin: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarra
     tolerance keeps its rows: ``StepAdaptation.mos_feasibility_tolerance_m``). Returns the number of tests
     with v* != 0 and the largest v* (0 if none)."""
     clip_into_limits(limit_fixed, limit_w, limit_a, limit_b, f_lin)
-    least_violations_into(xi_lin, cop_fixed, cop_w, f_lin, limit_fixed, limit_w, limit_a, limit_b, a_m, e_m,
-                          edges, min_cop_distance_m, bound, n_grid, n_refine, least)
+    least_violations_into(xi_lin, cop_fixed, cop_w, cop_axes, f_lin, limit_fixed, limit_w, limit_a, limit_b,
+                          a_m, e_m, edges, hull, min_cop_distance_m, bound, n_grid, n_refine, least)
     n_infeasible, worst = 0, 0.0
     for k in range(relax.shape[0]):
         for jj in range(relax.shape[1]):

@@ -31,6 +31,7 @@ from controller.mpc.step_kernels import (
     expansion_into,
     fade_clip_into,
     held_zmps_into,
+    xcom_innovation,
     xcom_into,
 )
 from controller.mpc.step_problem import footstep_param_shapes
@@ -68,13 +69,8 @@ def _xcom_innovation(x0: np.ndarray, t_s: float, prev: MpcSolution | None) -> tu
     omega plus its velocity)."""
     if prev is None or t_s <= float(prev.t_s[0]):
         return 0.0, 0.0, 0.0
-    k = min(int(np.searchsorted(prev.t_s, t_s, side="right")) - 1, prev.zmp.shape[0] - 1)
-    w = float(prev.omega_rps[k])
-    grow = math.exp(w * (t_s - float(prev.t_s[k])))
-    c, v, z = prev.com_pos[k], prev.com_vel[k], prev.zmp[k]
-    d_x = x0[0] + x0[2] / w - (z[0] + (c[0] + v[0] / w - z[0]) * grow)
-    d_y = x0[1] + x0[3] / w - (z[1] + (c[1] + v[1] / w - z[1]) * grow)
-    return t_s - float(prev.t_s[0]), float(d_x), float(d_y)
+    return xcom_innovation(np.ascontiguousarray(x0, dtype=float), t_s, prev.t_s, prev.omega_rps, prev.com_pos,
+                           prev.com_vel, prev.zmp)  # compiled: the formula above, one call
 
 
 class StepNumbers:
@@ -87,6 +83,7 @@ class StepNumbers:
         k = config.horizon_knots
         n = 2 * k + 1  # the knots' XCoM against their own BoS, and xi_{k+1} against knot k's
         self._xi_pts, self._cop_1, self._cop_2 = np.zeros((n, 2)), np.zeros((n, 2)), np.zeros((n, 2))
+        self._pair_axes = np.zeros((n, 6))
         n_rows = config.n_bos_rows  # the eq. 9 polygon's edges (reference.bos.bos_edges)
         self._rows = np.zeros((n, n_rows))
         self._lin_work = np.zeros(k * (2 if config.mos_intersample else 1) * n_rows)
@@ -104,9 +101,10 @@ class StepNumbers:
         self._nominal_support = np.zeros((k + 1, n_s, 2)), np.zeros((k + 1, n_s))  # refilled by pack
         self.f_lin = np.zeros((self.adaptation.n_footsteps, 2))
         self.xi_lin = np.zeros((k + 1, 2))
-        #: the eq. 9 BoS' (a, e) [m] and edges (R, 3) (``reference.bos.bos_edges``), last packed reference
-        self._shape: tuple[float, float, np.ndarray] = (0.0, 0.0, DIAMOND_EDGES)
-        self._edges_of: dict[float, np.ndarray] = {}  # p -> its edges (n_bos_rows of them)
+        #: the eq. 9 BoS' (a, e) [m], edges (R, 3) (``reference.bos.bos_edges``) and soles (length, width,
+        #: p) (``FootstepReference.bos_hull``) of the last packed reference
+        self._shape: tuple[float, float, np.ndarray, np.ndarray] = (0.0, 0.0, DIAMOND_EDGES, np.zeros(3))
+        self._edges_of: dict[tuple[float, bool], np.ndarray] = {}  # (p, soles) -> its n_bos_rows edges
         #: (K, n_per, R) [m] the eq. 9 rows' relaxation packed into the QP (a view into its parameters once
         #: packed): from the reference (``StepAdaptation.mos_from_reference``) and the feasibility search
         self.mos_relax = np.zeros((k, 2 if config.mos_intersample else 1, n_rows))
@@ -149,12 +147,12 @@ class StepNumbers:
         self.xcom_rate_mps = math.hypot(d_x, d_y) / window_s if window_s > 0.0 else 0.0
         return self.xcom_rate_mps
 
-    def _edges(self, p: float) -> np.ndarray:
-        """The eq. 9 polygon's edges (R, 3) of the exponent ``p``, R = ``n_bos_rows``
-        (``step_bos.edges_for_rows``), computed once per exponent."""
-        edges = self._edges_of.get(p)
+    def _edges(self, p: float, holds_soles: bool) -> np.ndarray:
+        """The eq. 9 polygon's edges (R, 3) of the exponent ``p``, R = ``n_bos_rows``, or the rows of the BoS
+        that holds the soles (``step_bos.edges_for_rows``), computed once per exponent."""
+        edges = self._edges_of.get((p, holds_soles))
         if edges is None:
-            edges = self._edges_of[p] = edges_for_rows(p, self.config.n_bos_rows)
+            edges = self._edges_of[p, holds_soles] = edges_for_rows(p, self.config.n_bos_rows, holds_soles)
         return edges
 
     def check(self, ref: MpcReference) -> None:
@@ -197,7 +195,9 @@ class StepNumbers:
                     f_lin[s] = prev.footsteps_xy_w[prev.footstep_indices.index(i)]
             held_zmps_into(prev.t_s, ref.t_s, prev.zmp, self._zmp_held)
             xcom_into(rollout(self._zmp_held), omega, xi_lin)
-        a_m, e_m, edges = self._shape = (float(fs.bos_a_m), float(fs.bos_e_m), self._edges(fs.bos_p))
+        hull = fs.bos_hull
+        a_m, e_m, edges, hull = self._shape = (float(fs.bos_a_m), float(fs.bos_e_m),
+                                               self._edges(fs.bos_p, bool(hull[0] > 0.0)), hull)
         # in one compiled call: the eq. 9 rows' relaxation relative to the reference (by how much the
         # reference's own XCoM c + c_dot / omega is beyond each edge of the BoS shrunk by the margin,
         # footsteps at the reference's places: StepAdaptation.mos_from_reference) and their bounds; the
@@ -228,7 +228,8 @@ class StepNumbers:
                            lay.fade_fixed, lay.fade_w, f_lin, FADE_CLIP_ROUNDS)
         n_infeasible, worst, self.midpoint_knots, self.mos_scoped_tests = expansion_into(
             lay.limit_fixed, lay.limit_w, lay.limit_a, lay.limit_b, ref.com_pos_w, ref.com_vel_w, omega,
-            lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, a_m, e_m, edges, MIN_COP_DISTANCE_M,
+            lay.f_nominal, xi_lin, lay.cop_fixed, lay.cop_w, lay.cop_axes, a_m, e_m, edges, hull,
+            MIN_COP_DISTANCE_M,
             margin, cfg.has_mos, ad.mos_from_reference and cfg.has_mos,
             feasibility, FEASIBILITY_GRID, FEASIBILITY_REFINE, ref.support_a, ref.support_b,
             lay.support_variable, lay.support_a, lay.support_b, self._steer_depth_m, self.mos_relax,
@@ -264,6 +265,7 @@ class StepNumbers:
         view = {name: p[slices[name]].reshape(shapes[name]) for name in in_p}
         n_k = self.config.horizon_knots + 1
         return KnotLayout(free=np.zeros(0, dtype=np.int64), support_variable=np.zeros(n_k, dtype=np.bool_),
+                          cop_axes=np.zeros((n_k, 6)),
                           double_support=np.zeros(n_k, dtype=np.bool_),
                           support_a=np.zeros((n_k, 8, 2)), support_b=np.zeros((n_k, 8)), **view)
 
@@ -299,10 +301,10 @@ class StepNumbers:
         :func:`controller.mpc.step_kernels.bos_rows_into`)."""
         k, lay = self.config.horizon_knots, self.layout
         mos_all = np.empty(2 * k + 1)
-        a_m, e_m, edges = self._shape
-        bos_rows_into(np.ascontiguousarray(xi, dtype=float), lay.cop_fixed, lay.cop_w,
-                      np.ascontiguousarray(f_xy_w, dtype=float), a_m, e_m, edges, MIN_COP_DISTANCE_M,
-                      self._xi_pts, self._cop_1, self._cop_2, self._rows, mos_all)
+        a_m, e_m, edges, hull = self._shape
+        bos_rows_into(np.ascontiguousarray(xi, dtype=float), lay.cop_fixed, lay.cop_w, lay.cop_axes,
+                      np.ascontiguousarray(f_xy_w, dtype=float), a_m, e_m, edges, hull, MIN_COP_DISTANCE_M,
+                      self._xi_pts, self._cop_1, self._cop_2, self._pair_axes, self._rows, mos_all)
         return mos_all[: k + 1], mos_all[k + 1 :], self._rows.copy()
 
     def linearisation_error(self, rows: np.ndarray, problem: MpcProblem, numbers: QpNumbers, z: np.ndarray,
@@ -358,6 +360,9 @@ def warm_up(config: MpcProblemConfig, problem: MpcProblem, numbers: QpNumbers) -
     k = config.horizon_knots
     # pack's expansion rollout from a previous solution (whose knot times and ZMPs are copies, writeable)
     held_zmps_into(ref.t_s.copy(), ref.t_s, ref.zmp_w[:k].copy(), steps._zmp_held)
+    # the push detector's innovation against a previous solution (writeable copies, as MpcSolution's)
+    xcom_innovation(np.zeros(4), float(ref.t_s[1]), ref.t_s.copy(), omega.copy(), ref.com_pos_w.copy(),
+                    ref.com_vel_w.copy(), ref.zmp_w[:k].copy())
     xcom_into(np.zeros((k + 1, 4)), omega, steps._views[1])
     f_xy = steps.layout.f_nominal.copy()
     steps.moved_support_polygons(f_xy, ref.zmp_w)

@@ -84,7 +84,7 @@ def plan_walk(config: WalkConfig, robot: RobotModel | None = None) -> PlannedWal
         config = replace(config, mpc=replace(config.mpc, problem=problem))
     start = plan_start_from_q(robot, robot.q_nominal)
     geometry = geometry_from_robot(robot)
-    bos = bos_of(config, robot.config, geometry.d_h_m)
+    bos = bos_of(config, robot.config, geometry)
     check_margin_inside_bos(config.mpc.problem.mos_margin_m, bos, config.gait.step_width_m)
     check_bos_rows(config.mpc.problem.n_bos_rows, bos, config.mpc.problem.step_adaptation is not None)
     the_plan = plan(config.gait, geometry, left_foot_w=start.left_foot_w, right_foot_w=start.right_foot_w,

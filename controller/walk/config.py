@@ -18,8 +18,8 @@ from controller.mpc.step_bos import edges_for_rows
 from controller.walk.adaptation import StepAdaptationConfig
 from controller.walk.log import log_bytes_per_tick
 from controller.wbc import WbcConfig
-from reference import GaitRequest
-from reference.bos import BosParams
+from reference import GaitRequest, WalkerGeometry
+from reference.bos import HULL_ROWS, BosParams
 from reference.errors import InvalidParameterError
 from reference.planner import planned_duration_s
 from reference.validation import check_finite, check_positive
@@ -27,7 +27,7 @@ from robots import ROBOT_CONFIGS, RobotConfig, SimConfig
 
 __all__ = ["BOS_ROWS_ABOVE_DIAMOND", "MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", "PERIOD_RATIO_TOL",
            "PushConfig", "WalkConfig", "bos_of", "check_bos_rows", "check_log_budget",
-           "check_margin_inside_bos", "for_robot", "with_robot_defaults"]
+           "check_margin_inside_bos", "for_robot", "robot_bos", "with_robot_defaults"]
 
 #: The MPC's eq. 9 rows for a BoS with p > 1 where ``MpcProblemConfig.n_bos_rows`` is left at its default
 #: (4, the diamond's): the inscribed octagon (``reference.bos.bos_edges``; for Talos' ellipse 0.2 cm inside
@@ -85,15 +85,30 @@ def check_bos_rows(n_bos_rows: int, bos: BosParams, step_adaptation: bool) -> No
     """Fail fast where the footstep MPC would refuse its eq. 9 rows at the first solve: they are the edges of
     the polygon ``reference.bos.bos_edges`` inscribes (``controller.mpc.step_bos.edges_for_rows``: exactly
     the diamond's 4 for p = 1; ``MpcProblemConfig`` refuses an odd count). The fixed-footstep MPC takes any
-    number >= 4 (padded rows)."""
+    number >= 4 (padded rows). A BoS that holds the soles has exactly ``reference.bos.HULL_ROWS`` = 8, in
+    both."""
+    if bos.has_soles and n_bos_rows != HULL_ROWS:
+        raise InvalidParameterError("n_bos_rows", n_bos_rows, f"{HULL_ROWS}: the rows of a BoS that holds "
+                                    f"the soles ({bos.sole_length_m:g} x {bos.sole_width_m:g} m)")
     if step_adaptation:
-        edges_for_rows(bos.p, n_bos_rows)
+        edges_for_rows(bos.p, n_bos_rows, bos.has_soles)
 
 
-def bos_of(config: WalkConfig, robot_config: RobotConfig, d_h_m: float) -> BosParams:
-    """The walk's eq. 9 BoS: ``config.bos``, or ``BosParams.from_d_h`` of the robot's d_h with its
-    ``RobotConfig.bos_p``."""
-    return config.bos if config.bos is not None else BosParams.from_d_h(d_h_m, p=robot_config.bos_p)
+def robot_bos(robot_config: RobotConfig, geometry: WalkerGeometry, p: float | None = None) -> BosParams:
+    """The robot's BoS: ``BosParams.from_d_h`` of its d_h with the exponent ``p`` (None: its
+    ``RobotConfig.bos_p``), holding its soles less ``RobotConfig.bos_sole_inset_m`` on every side where
+    that is set (the hull, ``reference.bos``)."""
+    bos = BosParams.from_d_h(geometry.d_h_m, p=robot_config.bos_p if p is None else p)
+    inset = robot_config.bos_sole_inset_m
+    if inset is None:
+        return bos
+    return replace(bos, sole_length_m=geometry.sole_length_m - 2.0 * inset,
+                   sole_width_m=geometry.sole_width_m - 2.0 * inset)
+
+
+def bos_of(config: WalkConfig, robot_config: RobotConfig, geometry: WalkerGeometry) -> BosParams:
+    """The walk's eq. 9 BoS: ``config.bos``, or the robot's (:func:`robot_bos`)."""
+    return config.bos if config.bos is not None else robot_bos(robot_config, geometry)
 
 
 def check_log_budget(n_steps: int, n_ticks: int, nq: int, nv: int, nu: int, budget_mib: float) -> None:
@@ -114,7 +129,8 @@ class WalkConfig:
     Attributes:
         robot: robot name (``robots.ROBOT_CONFIGS``). gait, mpc, wbc, sim, push: the parts' configurations.
         bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length)
-            with its exponent ``RobotConfig.bos_p`` (Talos: 2, the ellipse).
+            with its exponent ``RobotConfig.bos_p`` (Talos: 2, the ellipse), holding its soles where
+            ``RobotConfig.bos_sole_inset_m`` is set (Talos; :func:`robot_bos`).
         mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``, WBC <= MPC.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
         min_base_height_m: fall threshold on the base height above the world origin [m]; None = the
@@ -236,7 +252,8 @@ def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     problem_overrides = tuple(o for o in mpc_overrides.items() if o[0] in problem_fields)
     solver_overrides = tuple(o for o in mpc_overrides.items() if o[0] not in problem_fields)
     p = config.bos.p if config.bos is not None else robot_config.bos_p
-    if p != 1.0:  # the inscribed polygon's rows, unless the user or the robot set a number
+    soles = config.bos.has_soles if config.bos is not None else robot_config.bos_sole_inset_m is not None
+    if p != 1.0 or soles:  # the inscribed polygon's or the hull's rows, unless the user or the robot set them
         problem_overrides = (("n_bos_rows", BOS_ROWS_ABOVE_DIAMOND), *problem_overrides)
     mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
                   solver=with_robot_defaults(config.mpc.solver, solver_overrides))

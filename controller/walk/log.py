@@ -35,6 +35,7 @@ LOG_FIELDS: dict[str, tuple[str, str]] = {
     "right_foot_plan_w": ("3", "planned right sole frame origin, world [m]"),
     "cop_left_plan_w": ("2", "left CoP of the planned pair whose eq. 9 BoS applies, world [m]"),
     "cop_right_plan_w": ("2", "right CoP of the planned pair whose eq. 9 BoS applies, world [m]"),
+    "cop_yaw_plan_rad": ("2", "yaws of the planned pair's feet (left, right), world [rad] (the soles' BoS)"),
     "omega0_plan_rps": ("scalar", "planned LIP frequency sqrt(g / z_CoM) [rad/s] (of the measured XCoM)"),
     "tau": ("nu", "commanded actuated torques [N m]"),
     "wbc_solve_us": ("scalar", "whole-body QP time for this tick, Pinocchio + assembly + solve [us]"),

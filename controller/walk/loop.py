@@ -386,7 +386,7 @@ class _StepReporter:
         com, com_vel = walk.measured_com(state)
         xcom_w = xcom(com, com_vel, L["omega0_plan_rps"][k])
         mos_now = float(mos(xcom_w[None, :], L["cop_left_plan_w"][k], L["cop_right_plan_w"][k],
-                            walk.parts.bos)[0])
+                            walk.parts.bos, *L["cop_yaw_plan_rad"][k])[0])
         mpc_us = walk._sol.solve_time_us if walk._sol is not None else math.nan
         self.progress(
             f"step {self.reported:3d}/{len(steps)}  t={t:6.2f} s  com_x={com[0]:+.3f} m  "

@@ -68,4 +68,5 @@ def fill_measured_fields(log: WalkLog, robot: RobotModel, ground_z_w_m: float, b
     L["zmp_w"][:n] = measured_zmp(L["wrench_left_w"][:n], L["wrench_right_w"][:n], L["left_foot_w"][:n],
                                   L["right_foot_w"][:n], ground_z_w_m)
     L["xcom_w"][:n] = xcom(L["com_w"][:n], L["com_vel_w"][:n], L["omega0_plan_rps"][:n])
-    L["mos_m"][:n] = mos(L["xcom_w"][:n], L["cop_left_plan_w"][:n], L["cop_right_plan_w"][:n], bos)
+    L["mos_m"][:n] = mos(L["xcom_w"][:n], L["cop_left_plan_w"][:n], L["cop_right_plan_w"][:n], bos,
+                         L["cop_yaw_plan_rad"][:n, 0], L["cop_yaw_plan_rad"][:n, 1])

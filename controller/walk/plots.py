@@ -40,7 +40,9 @@ def plot_walk(result: WalkResult, path: Path) -> Path:
         corners = sole_corners(np.asarray(fs.position_w), fs.yaw_rad, 2 * hl, 2 * hw)
         ax_top.add_patch(Polygon(corners, closed=True, fill=False, ec=SIDE_COLOURS[fs.side], lw=1.2,
                                  label=f"{fs.side} footstep" if i < 2 else None))
-    # BoS of the CoP pair at the middle of each single-support phase (eq. 9, reconstructed).
+    # BoS of the CoP pair at the middle of each single-support phase (eq. 9, reconstructed; the hull with
+    # the pair's soles where the BoS holds them: the 8 rows the MPC constrains).
+    bos_label = "BoS (eq. 9 + soles' hull)" if result.bos.has_soles else "BoS (eq. 9)"
     mids = [0.5 * (ph.t_start_s + ph.t_end_s) for ph in the_plan.phases if ph.support != "double"]
     if mids:
         A, b = the_plan.bos_halfplanes(np.asarray(mids), result.bos)
@@ -48,7 +50,7 @@ def plot_walk(result: WalkResult, path: Path) -> Path:
             poly = halfplanes_to_polygon(A[k], b[k])
             if len(poly):
                 ax_top.add_patch(Polygon(poly, closed=True, fill=True, fc="tab:green", alpha=0.08,
-                                         ec="tab:green", lw=0.6, label="BoS (eq. 9)" if k == 0 else None))
+                                         ec="tab:green", lw=0.6, label=bos_label if k == 0 else None))
     ax_top.plot(log["com_plan_w"][:, 0], log["com_plan_w"][:, 1], "k--", lw=1,
                 label="CoM plan (eq. 5)")
     ax_top.plot(log["com_w"][:, 0], log["com_w"][:, 1], "k-", lw=1.5, label="CoM measured")

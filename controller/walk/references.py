@@ -118,6 +118,7 @@ class PlanTrack:
             L["contact_planned"][rows, 1] = S.right_in_contact
             L["cop_left_plan_w"][rows] = S.cop_left_w
             L["cop_right_plan_w"][rows] = S.cop_right_w
+            L["cop_yaw_plan_rad"][rows] = S.cop_yaw_rad
             L["omega0_plan_rps"][rows] = S.omega0_rps
         self._sampled = hi
 
