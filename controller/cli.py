@@ -281,20 +281,22 @@ def _config_from_args(args: argparse.Namespace):
     adaptation = StepAdaptationConfig(timing=timing, **recovery)
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
-                     step_adaptation=adapt, adaptation=adaptation, bos=_bos_from_args(args.bos_p, robot))
-    return _with_set(cfg, args.set), robot
+                     step_adaptation=adapt, adaptation=adaptation)
+    cfg = _with_set(cfg, args.set)
+    if args.bos_p is not None:
+        cfg = replace(cfg, bos=_bos_from_args(args.bos_p, robot, cfg.step_adaptation))
+    return cfg, robot
 
 
-def _bos_from_args(bos_p: float | None, robot):
-    """``--bos-p``: the robot's eq. 9 BoS (a = e = d_h / 2) with that exponent; None: the robot's own."""
-    if bos_p is None:
-        return None
+def _bos_from_args(bos_p: float, robot, step_adaptation: bool):
+    """``--bos-p``: the robot's BoS (a = e = d_h / 2; with step adaptation its soles too, where its
+    ``RobotConfig.bos_sole_inset_m`` says so) with that exponent."""
     from controller.walk import geometry_from_robot
     from controller.walk.config import robot_bos
 
     geometry = geometry_from_robot(robot)
     try:
-        return robot_bos(robot.config, geometry, p=bos_p)
+        return robot_bos(robot.config, geometry, p=bos_p, holds_soles=step_adaptation)
     except InvalidParameterError as err:
         raise InvalidParameterError("--bos-p", bos_p, err.expected) from err
 

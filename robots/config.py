@@ -180,9 +180,10 @@ class RobotConfig:
             sole): 1 the diamond, 2 the ellipse (README, eq. 9). The walk's MPC then has 4 BoS rows for
             p = 1 and :data:`controller.walk.config.BOS_ROWS_ABOVE_DIAMOND` for p > 1 (its inscribed
             polygon), where ``MpcProblemConfig.n_bos_rows`` is left at its default.
-        bos_sole_inset_m: where set, the BoS also holds the robot's soles less this inset on every side [m]
-            (``reference.BosParams.sole_length_m``: the hull of eq. 9's shape and the soles of its CoP
-            pair; README "the soles' hull"; 8 MPC rows); None (default): eq. 9 alone.
+        bos_sole_inset_m: where set, the BoS of a walk with step adaptation also holds the robot's soles
+            less this inset on every side [m] (``reference.BosParams.sole_length_m``: the hull of eq. 9's
+            shape and the soles of its CoP pair; README "the soles' hull"; 8 MPC rows); None (default), and
+            with fixed footsteps: eq. 9 alone.
     """
 
     name: str
@@ -259,9 +260,9 @@ _TALOS_COMMON = {
     # 5.25 cm); the ellipse keeps 4.1 cm of it. With the diamond no setting kept the undisturbed walks'
     # single-support MoS >= 0 (0.6 m/s: -1.2 cm adapted); with the ellipse (8 MPC rows) all five do
     "bos_p": 2.0,
-    # The soles' hull (session 16, README "the soles' hull"): the BoS holds both soles of its CoP pair less
-    # 1 cm, where eq. 9 alone is 4 cm wide over a CoP against a 13 x 21 cm sole (its ellipse lies inside
-    # the soles' hull: a = e = 5.25 cm < 5.5 cm)
+    # The soles' hull (session 16, README "the soles' hull"): with step adaptation the BoS holds both soles
+    # of its CoP pair less 1 cm, where eq. 9 alone is 4 cm wide over a CoP against a 13 x 21 cm sole (its
+    # ellipse lies inside the soles' hull: a = e = 5.25 cm < 5.5 cm)
     "bos_sole_inset_m": 0.01,
 }
 

@@ -94,21 +94,26 @@ def check_bos_rows(n_bos_rows: int, bos: BosParams, step_adaptation: bool) -> No
         edges_for_rows(bos.p, n_bos_rows, bos.has_soles)
 
 
-def robot_bos(robot_config: RobotConfig, geometry: WalkerGeometry, p: float | None = None) -> BosParams:
+def robot_bos(robot_config: RobotConfig, geometry: WalkerGeometry, p: float | None = None,
+              holds_soles: bool = True) -> BosParams:
     """The robot's BoS: ``BosParams.from_d_h`` of its d_h with the exponent ``p`` (None: its
-    ``RobotConfig.bos_p``), holding its soles less ``RobotConfig.bos_sole_inset_m`` on every side where
-    that is set (the hull, ``reference.bos``)."""
+    ``RobotConfig.bos_p``), with ``holds_soles`` holding its soles less ``RobotConfig.bos_sole_inset_m`` on
+    every side where that is set (the hull, ``reference.bos``)."""
     bos = BosParams.from_d_h(geometry.d_h_m, p=robot_config.bos_p if p is None else p)
     inset = robot_config.bos_sole_inset_m
-    if inset is None:
+    if inset is None or not holds_soles:
         return bos
     return replace(bos, sole_length_m=geometry.sole_length_m - 2.0 * inset,
                    sole_width_m=geometry.sole_width_m - 2.0 * inset)
 
 
 def bos_of(config: WalkConfig, robot_config: RobotConfig, geometry: WalkerGeometry) -> BosParams:
-    """The walk's eq. 9 BoS: ``config.bos``, or the robot's (:func:`robot_bos`)."""
-    return config.bos if config.bos is not None else robot_bos(robot_config, geometry)
+    """The walk's eq. 9 BoS: ``config.bos``, or the robot's (:func:`robot_bos`), holding the soles only with
+    ``config.step_adaptation``: where the MPC moves the feet (README "the soles' hull": with fixed footsteps
+    the hull lets the 0.6 m/s walk fall as ``zmp`` alone does, eq. 9's ellipse keeps it)."""
+    if config.bos is not None:
+        return config.bos
+    return robot_bos(robot_config, geometry, holds_soles=config.step_adaptation)
 
 
 def check_log_budget(n_steps: int, n_ticks: int, nq: int, nv: int, nu: int, budget_mib: float) -> None:
@@ -129,8 +134,8 @@ class WalkConfig:
     Attributes:
         robot: robot name (``robots.ROBOT_CONFIGS``). gait, mpc, wbc, sim, push: the parts' configurations.
         bos: eq. 9 BoS shape; None = ``BosParams.from_d_h`` of the robot (d_h = half the sole length)
-            with its exponent ``RobotConfig.bos_p`` (Talos: 2, the ellipse), holding its soles where
-            ``RobotConfig.bos_sole_inset_m`` is set (Talos; :func:`robot_bos`).
+            with its exponent ``RobotConfig.bos_p`` (Talos: 2, the ellipse), holding its soles with
+            ``step_adaptation`` where ``RobotConfig.bos_sole_inset_m`` is set (Talos; :func:`bos_of`).
         mpc_period_s, wbc_period_s: controller periods [s], multiples of ``sim.timestep_s``, WBC <= MPC.
         settle_s: standing time before the plan starts [s]. tail_s: standing time after it ends [s].
         min_base_height_m: fall threshold on the base height above the world origin [m]; None = the
@@ -252,7 +257,8 @@ def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     problem_overrides = tuple(o for o in mpc_overrides.items() if o[0] in problem_fields)
     solver_overrides = tuple(o for o in mpc_overrides.items() if o[0] not in problem_fields)
     p = config.bos.p if config.bos is not None else robot_config.bos_p
-    soles = config.bos.has_soles if config.bos is not None else robot_config.bos_sole_inset_m is not None
+    soles = (config.bos.has_soles if config.bos is not None
+             else robot_config.bos_sole_inset_m is not None and config.step_adaptation)
     if p != 1.0 or soles:  # the inscribed polygon's or the hull's rows, unless the user or the robot set them
         problem_overrides = (("n_bos_rows", BOS_ROWS_ABOVE_DIAMOND), *problem_overrides)
     mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
