@@ -112,8 +112,9 @@ def cold_times(cfg: MpcConfig, n: int) -> np.ndarray:
 STEP_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1, max_width_m=0.45)
 
 
-#: the eq. 9 BoS of the step-adaptation comparison: (label, p, MPC rows); the first is the walk's (Talos: the
-#: ellipse, its inscribed octagon), keys as before; the diamond's label goes after the MPC's name in its keys
+#: the BoS of the step-adaptation comparison: (label, p, MPC rows, sole inset [m] or None); the first is the
+#: adapted walk's shape (Talos: the ellipse with the soles' hull, 8 rows; here in both MPCs, on the LIP gait's
+#: own soles and BoS sizes), keys as before; the diamond's label goes after the MPC's name in its keys
 BOS_SHAPES = (("", 2.0, 8, 0.01), ("diamond_", 1.0, 4, None))
 
 

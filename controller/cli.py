@@ -144,7 +144,8 @@ def _add_walk_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser
     w.add_argument("--bos-p", type=float, default=None, metavar="P",
                    help="exponent of the eq. 9 BoS, a = e = d_h / 2 of the robot's sole: 1 the diamond, "
                         "2 the ellipse (default: the robot's RobotConfig.bos_p: 2 for Talos, 1 for the G1 "
-                        "and iCub)")
+                        "and iCub); with step adaptation the BoS also holds the robot's soles where its "
+                        "RobotConfig.bos_sole_inset_m is set (Talos)")
     w.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="any WalkConfig field by its dotted path, as in 'saddlewalk sweep', applied after "
                         "the other flags, e.g. mpc.problem.step_adaptation.mos_moves_footsteps=once_pushed "
@@ -282,10 +283,9 @@ def _config_from_args(args: argparse.Namespace):
     cfg = WalkConfig(robot=args.robot, gait=gait, mpc=mpc, sim=sim, push=push,
                      wbc_period_s=args.wbc_period, max_held_wbc_ticks=args.max_held_wbc_ticks,
                      step_adaptation=adapt, adaptation=adaptation)
-    cfg = _with_set(cfg, args.set)
-    if args.bos_p is not None:
-        cfg = replace(cfg, bos=_bos_from_args(args.bos_p, robot, cfg.step_adaptation))
-    return cfg, robot
+    if args.bos_p is not None:  # with the step adaptation the --set items give; they still come last
+        cfg = replace(cfg, bos=_bos_from_args(args.bos_p, robot, _with_set(cfg, args.set).step_adaptation))
+    return _with_set(cfg, args.set), robot
 
 
 def _bos_from_args(bos_p: float, robot, step_adaptation: bool):

@@ -327,20 +327,27 @@ def test_compiled_step_numbers_equal_their_formulas_on_recorded_solves(kick_mps:
 def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
     """``Mpc`` with step adaptation compiles (or loads) every footstep kernel at construction
     (``step_numbers.warm_up``), with the argument types of the walk's solves: 30 solves on a plan's
-    references, their footstep targets set as the walk's hook sets them, add no compiled signature."""
+    references, their footstep targets set as the walk's hook sets them, add no compiled signature, nor do
+    30 more with 8 rows and the BoS that holds the soles (Talos' adapted walk)."""
     from controller.mpc import mpc_reference_from_plan
     from controller.mpc import step_kernels as sk
     from reference import GaitRequest, WalkerGeometry, plan
 
     kernels = (sk.layout_into, sk.expansion_into, sk.adapted_supports_into, sk.bos_rows_into,
                sk.bos_linearisation_error, sk.held_zmps_into, sk.xcom_into, sk.xcom_innovation)
-    mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT)))
-    built = [list(kernel.signatures) for kernel in kernels]
-    assert all(built)
     the_plan = plan(GaitRequest(), WalkerGeometry())
     t0 = the_plan.footsteps[1].t_liftoff_s
+    soles = dataclasses.replace(the_plan.bos_params, p=2.0, sole_length_m=0.19, sole_width_m=0.11)
+    for n_rows, bos in ((4, None), (8, soles)):
+        mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT, n_bos_rows=n_rows)))
+        _solves_compile_nothing(mpc, kernels, the_plan, t0, bos, mpc_reference_from_plan)
+
+
+def _solves_compile_nothing(mpc, kernels, the_plan, t0, bos, mpc_reference_from_plan) -> None:
+    built = [list(kernel.signatures) for kernel in kernels]
+    assert all(built)
     for j in range(30):
-        ref = mpc_reference_from_plan(the_plan, t0 + j * PERIOD_S, mpc.config.problem)
+        ref = mpc_reference_from_plan(the_plan, t0 + j * PERIOD_S, mpc.config.problem, bos_params=bos)
         fs = ref.footsteps
         ref = ref.with_footsteps(fs.with_targets(fs.xy_w + 0.01, np.zeros(fs.n_footsteps, dtype=bool)))
         sol = mpc.solve(ref.com_pos_w[0] + 0.002, ref.com_vel_w[0], ref)

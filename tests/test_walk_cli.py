@@ -194,6 +194,8 @@ def test_bos_p_gives_the_robots_bos_with_that_exponent():
         assert (cfg.bos.sole_length_m, cfg.bos.sole_width_m) == (pytest.approx(0.19, abs=1e-9),
                                                                  pytest.approx(0.11, abs=1e-9))
         assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 8
+    cfg, _ = _config_from_args(parser.parse_args(["walk", "--bos-p", "2", "--set", "bos.e_m=0.03"]))
+    assert (cfg.bos.p, cfg.bos.e_m) == (2.0, 0.03)  # --set comes after the other flags
     cfg, _ = _config_from_args(parser.parse_args(["walk"]))
     assert cfg.bos is None
     planned = plan_walk(cfg, robot)

@@ -58,7 +58,7 @@ def edges_for_rows(p: float, n_bos_rows: int, holds_soles: bool = False) -> np.n
         if n_bos_rows != HULL_ROWS:
             raise InvalidParameterError("n_bos_rows", n_bos_rows,
                                         f"{HULL_ROWS} with step adaptation and a BoS that holds the soles")
-        return np.ascontiguousarray(HULL_EDGES)
+        return HULL_EDGES.copy()  # writeable, as bos_edges' (numba compiles read-only arrays apart)
     edges = np.ascontiguousarray(bos_edges(BosParams(p=p), n_bos_rows))
     if edges.shape[0] != n_bos_rows:
         raise InvalidParameterError("n_bos_rows", n_bos_rows,

@@ -433,7 +433,9 @@ def edge_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, axes: n
                    out: np.ndarray) -> None:
     """The exact eq. 9 rows g (N, R) [m] of the points ``xi`` (N, 2) against the BoS polygons (``edges``
     (R, 3)) of the CoP pairs ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of
-    ``controller.mpc.step_bos.edge_rows`` (its single numeric twin, same operations)."""
+    ``controller.mpc.step_bos.edge_rows`` (its single numeric twin, same operations); where ``hull[0]`` > 0
+    the 8 rows of the BoS that holds the soles (:func:`_hull_rows`, ``axes`` (N, 6) each pair's sole axes
+    as ``knot_rows``' ``cop_axes``; unused otherwise)."""
     no_jac = np.empty((0, 6))
     for n in range(xi.shape[0]):
         _edges(xi[n, 0], xi[n, 1], cop_1[n, 0], cop_1[n, 1], cop_2[n, 0], cop_2[n, 1], axes[n], a_m, e_m,
@@ -603,9 +605,10 @@ def bos_rows_into(xi: np.ndarray, cop_fixed: np.ndarray, cop_w: np.ndarray, cop_
     """Exact eq. 9 rows (2K+1, R) and MoS (2K+1,) [m] of the XCoM ``xi`` (K+1, 2) with the footsteps at
     ``f_xy_w`` (n_f, 2): points xi_0..xi_K against their knots' BoS, then xi_1..xi_K against the BoS of
     knots 0..K-1; each knot's CoP pair c_i = cop_fixed[k, i] + sum_s cop_w[k, i, s] F_s. ``xi_pts``,
-    ``cop_1``, ``cop_2`` (2K+1, 2) receive the points and pairs; the rows are :func:`edge_rows_into`'s
-    (``edges`` (R, 3)), MoS = -max of the R rows (exact for the diamond; of the inscribed polygon for
-    p > 1)."""
+    ``cop_1``, ``cop_2`` (2K+1, 2) receive the points and pairs and ``axes`` (2K+1, 6) their sole axes
+    (``cop_axes`` (K+1, 6) by knot); the rows are :func:`edge_rows_into`'s (``edges`` (R, 3), ``hull``),
+    MoS = -max of the R rows (exact for the diamond; of the inscribed polygon for p > 1; of the soles' hull
+    where the BoS holds them and the soles share a yaw)."""
     k_last = xi.shape[0] - 1
     for n in range(rows.shape[0]):
         knot, point = (n, n) if n <= k_last else (n - k_last - 1, n - k_last)

@@ -103,6 +103,9 @@ def robot_bos(robot_config: RobotConfig, geometry: WalkerGeometry, p: float | No
     inset = robot_config.bos_sole_inset_m
     if inset is None or not holds_soles:
         return bos
+    if 2.0 * inset >= min(geometry.sole_length_m, geometry.sole_width_m):
+        raise InvalidParameterError("bos_sole_inset_m", inset, f"an inset below half the sole's width "
+                                    f"({geometry.sole_length_m:g} x {geometry.sole_width_m:g} m)")
     return replace(bos, sole_length_m=geometry.sole_length_m - 2.0 * inset,
                    sole_width_m=geometry.sole_width_m - 2.0 * inset)
 
@@ -110,7 +113,8 @@ def robot_bos(robot_config: RobotConfig, geometry: WalkerGeometry, p: float | No
 def bos_of(config: WalkConfig, robot_config: RobotConfig, geometry: WalkerGeometry) -> BosParams:
     """The walk's eq. 9 BoS: ``config.bos``, or the robot's (:func:`robot_bos`), holding the soles only with
     ``config.step_adaptation``: where the MPC moves the feet (README "the soles' hull": with fixed footsteps
-    the hull lets the 0.6 m/s walk fall as ``zmp`` alone does, eq. 9's ellipse keeps it)."""
+    the hull lets the 0.6 m/s walk stop after 15 of 20 steps, as ``zmp`` alone falls; eq. 9's ellipse
+    completes it)."""
     if config.bos is not None:
         return config.bos
     return robot_bos(robot_config, geometry, holds_soles=config.step_adaptation)
@@ -247,8 +251,10 @@ def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     """``config`` with the robot's defaults filled in: its ``wbc_overrides`` on ``config.wbc``, its
     ``mpc_overrides`` (with ``config.step_adaptation``, updated by its ``adapted_mpc_overrides``) on
     ``config.mpc.problem`` or ``config.mpc.solver`` (whichever has the field), each where the user left the
-    class default (:func:`with_robot_defaults`), ``n_bos_rows`` = :data:`BOS_ROWS_ABOVE_DIAMOND` where
-    the walk's BoS has p > 1 (``config.bos``, else ``RobotConfig.bos_p``) and it is at its default, and its
+    class default (:func:`with_robot_defaults`), ``n_bos_rows`` (where it is at its default) =
+    ``reference.bos.HULL_ROWS`` where the walk's BoS holds the soles (``config.bos``, else
+    ``RobotConfig.bos_sole_inset_m`` with step adaptation: :func:`bos_of`), else
+    :data:`BOS_ROWS_ABOVE_DIAMOND` where it has p > 1 (``config.bos``, else ``RobotConfig.bos_p``), and its
     fall height when ``config.min_base_height_m`` is None."""
     mpc_overrides = dict(robot_config.mpc_overrides)
     if config.step_adaptation:
@@ -259,7 +265,9 @@ def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     p = config.bos.p if config.bos is not None else robot_config.bos_p
     soles = (config.bos.has_soles if config.bos is not None
              else robot_config.bos_sole_inset_m is not None and config.step_adaptation)
-    if p != 1.0 or soles:  # the inscribed polygon's or the hull's rows, unless the user or the robot set them
+    if soles:  # the hull's rows, or the inscribed polygon's, unless the user or the robot set a number
+        problem_overrides = (("n_bos_rows", HULL_ROWS), *problem_overrides)
+    elif p != 1.0:
         problem_overrides = (("n_bos_rows", BOS_ROWS_ABOVE_DIAMOND), *problem_overrides)
     mpc = replace(config.mpc, problem=with_robot_defaults(config.mpc.problem, problem_overrides),
                   solver=with_robot_defaults(config.mpc.solver, solver_overrides))
