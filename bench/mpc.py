@@ -23,7 +23,7 @@ variables) against fixed footsteps at 16 knots, in the same run with the solves 
 ``fixed_solve_warm_p99_us``, ``steps_over_fixed_median``, ``steps_over_fixed_p99``), and the walk with a
 0.4 m/s lateral kick mid stance (the same keys with ``kick_``: ``steps_kick_solve_warm_median_us``, ...;
 the fixed MPC does not recover from it). The walker puts each footstep where the MPC last adapted it. Both
-with the walk's BoS (Talos: the hull of the ellipse p = 2 and the soles less 1 cm, 8 rows per test), then
+with the walk's BoS (Talos: the hull of the ellipse p = 2 and the soles less 1 cm, 6 rows per test), then
 with the diamond alone (4 rows; the same keys with ``diamond_`` after the MPC's name:
 ``fixed_diamond_solve_warm_median_us``,
 ``steps_over_fixed_diamond_median``, ...).
@@ -113,13 +113,13 @@ STEP_LIMITS = StepLimits(max_forward_m=0.4, max_backward_m=0.2, min_width_m=0.1,
 
 
 #: the BoS of the step-adaptation comparison: (label, p, MPC rows, sole inset [m] or None); the first is the
-#: adapted walk's shape (Talos: the ellipse with the soles' hull, 8 rows; here in both MPCs, on the LIP gait's
+#: adapted walk's shape (Talos: the ellipse with the soles' hull, 6 rows; here in both MPCs, on the LIP gait's
 #: own soles and BoS sizes), keys as before; the diamond's label goes after the MPC's name in its keys
-BOS_SHAPES = (("", 2.0, 8, 0.01), ("diamond_", 1.0, 4, None))
+BOS_SHAPES = (("", 2.0, 6, 0.01), ("diamond_", 1.0, 4, None))
 
 
 def steps_vs_fixed(n: int, kick_mps: tuple[float, float] | None, bos_p: float = 2.0,
-                   n_bos_rows: int = 8, sole_inset_m: float | None = 0.01) -> dict[str, np.ndarray]:
+                   n_bos_rows: int = 6, sole_inset_m: float | None = 0.01) -> dict[str, np.ndarray]:
     """Warm solve times [us] of the fixed-footstep and the footstep-adapting MPC, interleaved per tick,
     each in its own closed loop on the exact LIP (optionally kicked at 2.2 s), with the eq. 9 BoS of
     exponent ``bos_p`` as ``n_bos_rows`` rows in both, holding the soles less ``sole_inset_m`` where set."""

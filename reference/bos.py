@@ -202,25 +202,27 @@ def bos_hull_vertices(cop_left_w: np.ndarray, cop_right_w: np.ndarray, params: B
 
 #: Rows of the BoS where it holds the soles (:func:`bos_halfplanes_from_cops`), and the vertices of the
 #: eq. 9 polygon among its candidate points (:func:`hull_candidates`).
-HULL_ROWS = 8
+HULL_ROWS = 6
 HULL_POLYGON_VERTICES = 8
-#: The rows of :func:`hull_row_normals` as (kind, sign, 0): kind 0 across the CoP pair (v), 1 along it (u),
-#: 2 along the feet's mean yaw (t), 3 across it (s); what the footstep MPC takes as its "edges" for the
-#: count and order of its rows (``controller.mpc.step_kernels._hull_rows`` computes them in this order).
-HULL_EDGES = np.array([[kind, sign, 0.0] for kind in range(4) for sign in (1.0, -1.0)])
+#: The rows of :func:`hull_row_normals` as (kind, sign, 0): kind 0 across the CoP pair (v), 1 along the feet's
+#: mean yaw (t), 2 across it (s); what the footstep MPC takes as its "edges" for the count and order of its
+#: rows (``controller.mpc.step_kernels._hull_rows`` computes them in this order).
+HULL_EDGES = np.array([[kind, sign, 0.0] for kind in range(3) for sign in (1.0, -1.0)])
 HULL_EDGES.setflags(write=False)
 
 
 def hull_row_normals(u_pair: np.ndarray, mean_yaw_rad: np.ndarray) -> np.ndarray:
-    """The :data:`HULL_ROWS` unit normals (N, 8, 2) of the soles' BoS rows, in this order: +v, -v, +u, -u,
-    +t, -t, +s, -s, with u (N, 2) the unit CoP pair axis (y_SS, right -> left CoP), v = (u_y, -u_x)
-    (x_SS), t = (cos, sin) of the feet's mean yaw (N,) and s = t turned by +90 degrees."""
+    """The :data:`HULL_ROWS` unit normals (N, 6, 2) of the soles' BoS rows, in this order: +v, -v, +t, -t,
+    +s, -s, with u (N, 2) the unit CoP pair axis (y_SS, right -> left CoP), v = (u_y, -u_x) (x_SS),
+    t = (cos, sin) of the feet's mean yaw (N,) and s = t turned by +90 degrees. The hull of a sole and its
+    translate has exactly these edges (the sole's four, two along the pair); a row along the pair would
+    only touch it at a corner."""
     u = np.asarray(u_pair, dtype=float).reshape(-1, 2)
     v = np.stack([u[:, 1], -u[:, 0]], axis=1)
     yaw = np.asarray(mean_yaw_rad, dtype=float).reshape(-1)
     t = np.stack([np.cos(yaw), np.sin(yaw)], axis=1)
     s_ax = np.stack([-t[:, 1], t[:, 0]], axis=1)
-    return np.stack([v, -v, u, -u, t, -t, s_ax, -s_ax], axis=1)
+    return np.stack([v, -v, t, -t, s_ax, -s_ax], axis=1)
 
 
 def mean_yaw_rad(yaw_a_rad: np.ndarray, yaw_b_rad: np.ndarray) -> np.ndarray:
@@ -252,8 +254,8 @@ def unit_polygon(p: float, n: int) -> np.ndarray:
 
 
 def _hull_halfplanes(cop_left_w, cop_right_w, params: BosParams, n_rows: int, yaw_left_rad, yaw_right_rad):
-    if n_rows != HULL_ROWS:
-        raise InvalidParameterError("n_rows", n_rows, f"{HULL_ROWS}: the rows of a BoS that holds the soles")
+    if n_rows < HULL_ROWS:
+        raise InvalidParameterError("n_rows", n_rows, f">= {HULL_ROWS}: the rows of a BoS holding the soles")
     centre, _, u_y, _ = _bos_frames(cop_left_w, cop_right_w)
     n = len(centre)
     yaws = _sole_yaws(params, n, yaw_left_rad, yaw_right_rad)
@@ -264,7 +266,8 @@ def _hull_halfplanes(cop_left_w, cop_right_w, params: BosParams, n_rows: int, ya
     for i in range(n):
         pts = hull_candidates(left[i], right[i], params, yaws[i, 0], yaws[i, 1])
         b_out[i] = (pts @ a_out[i].T).max(axis=0)
-    return a_out, b_out
+    idx = np.arange(n_rows) % HULL_ROWS  # padded with repeated rows, as the diamond's
+    return a_out[:, idx], b_out[:, idx]
 
 
 def _hull_sd(points_w, cop_left_w, cop_right_w, params: BosParams, yaw_left_rad, yaw_right_rad):
@@ -384,13 +387,14 @@ def bos_halfplanes_from_cops(
     edges and are padded with repeated rows, so every pair gives exactly n_rows rows.
 
     Where ``params.has_soles`` (the yaws of each CoP's foot, scalars or (N,) [rad], are then needed) the
-    rows are the :data:`HULL_ROWS` = 8 half-planes :func:`hull_row_normals` names (across and along the CoP
-    pair, along and across the feet's mean yaw), each at the largest reach along its normal of the
-    candidate points (:func:`hull_candidates`: the eq. 9 polygon of :data:`HULL_POLYGON_VERTICES`
-    vertices and the 8 sole corners): the hull of those points exactly where its edges have these normals,
-    i.e. whenever the two soles have the same yaw and eq. 9's polygon lies inside the soles' hull (Talos:
-    a = e = 5.25 cm < the soles' inset half-width 5.5 cm); otherwise a polygon around it (tested). n_rows
-    must then be 8. The footstep MPC's rows are the same (``controller.mpc.step_bos.hull_rows``).
+    rows are the :data:`HULL_ROWS` = 6 half-planes :func:`hull_row_normals` names (across the CoP pair,
+    along and across the feet's mean yaw; padded with repeated rows to n_rows >= 6), each at the largest
+    reach along its normal of the candidate points (:func:`hull_candidates`: the eq. 9 polygon of
+    :data:`HULL_POLYGON_VERTICES` vertices and the 8 sole corners): the hull of those points exactly where
+    its edges have these normals, i.e. whenever the two soles have the same yaw and eq. 9's polygon lies
+    inside the soles' hull (Talos: a = e = 5.25 cm < the soles' inset half-width 5.5 cm); otherwise a
+    polygon around it (tested). The footstep MPC's rows are the same (``controller.mpc.step_bos.hull_rows``,
+    exactly 6).
 
     Returns:
         A (N, n_rows, 2), b (N, n_rows).

@@ -180,10 +180,10 @@ class RobotConfig:
             sole): 1 the diamond, 2 the ellipse (README, eq. 9). The walk's MPC then has 4 BoS rows for
             p = 1 and :data:`controller.walk.config.BOS_ROWS_ABOVE_DIAMOND` for p > 1 (its inscribed
             polygon), where ``MpcProblemConfig.n_bos_rows`` is left at its default; where the BoS holds
-            the soles (``bos_sole_inset_m``, with step adaptation), the hull's 8 whatever p.
+            the soles (``bos_sole_inset_m``, with step adaptation), the hull's 6 whatever p.
         bos_sole_inset_m: where set, the BoS of a walk with step adaptation also holds the robot's soles
             less this inset on every side [m] (``reference.BosParams.sole_length_m``: the hull of eq. 9's
-            shape and the soles of its CoP pair; README "the soles' hull"; 8 MPC rows); None (default), and
+            shape and the soles of its CoP pair; README "the soles' hull"; 6 MPC rows); None (default), and
             with fixed footsteps: eq. 9 alone.
     """
 

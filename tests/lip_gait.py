@@ -93,7 +93,7 @@ class LipGait:
         closing_step_m: length of the last step (p_N ahead of p_{N-1}; 0: the closing foot alongside, as a
             walk stops); None: ``step_length_m``.
         bos_sole_inset_m: where set, the BoS also holds the soles less this inset on every side (the hull
-            of ``reference.bos``, 8 rows, as Talos'); None: eq. 9 alone.
+            of ``reference.bos``, 6 rows, as Talos'); None: eq. 9 alone.
     """
 
     n_steps: int = 10

@@ -24,17 +24,17 @@ LENGTH_M, WIDTH_M = 0.19, 0.11
 
 
 def _compiled(xi, c1, c2, yaw_1, yaw_2, a_m, e_m, p, steer_depth_m=0.0):
-    """(8, 7) g0, dg/dxi, dg/dc1, dg/dc2 of knot 1's fixed pair (c1, c2) at xi, and the turn weight."""
-    out, steer = np.empty((1, 1, 8, 7)), np.empty((1, 1))
+    """(6, 7) g0, dg/dxi, dg/dc1, dg/dc2 of knot 1's fixed pair (c1, c2) at xi, and the turn weight."""
+    out, steer = np.empty((1, 1, 6, 7)), np.empty((1, 1))
     edge_linearisations_into(np.array([xi, xi]), np.array([[c1, c2]] * 2), np.zeros((2, 2, 1)),
                              np.array([sole_axes(yaw_1, yaw_2)] * 2), np.zeros((1, 2)), a_m, e_m,
                              np.ascontiguousarray(HULL_EDGES), hull_numbers(LENGTH_M, WIDTH_M, p),
-                             MIN_COP_DISTANCE_M, np.zeros((1, 1, 8)), steer_depth_m, steer, out)
+                             MIN_COP_DISTANCE_M, np.zeros((1, 1, 6)), steer_depth_m, steer, out)
     return out[0, 0], steer[0, 0]
 
 
 def _rows(xi, c1, c2, yaw_1, yaw_2, a_m, e_m, p):
-    out = np.empty((1, 8))
+    out = np.empty((1, 6))
     edge_rows_into(np.array([xi]), np.array([c1]), np.array([c2]), np.array([sole_axes(yaw_1, yaw_2)]), a_m,
                    e_m, np.ascontiguousarray(HULL_EDGES), hull_numbers(LENGTH_M, WIDTH_M, p),
                    MIN_COP_DISTANCE_M, out)
@@ -60,10 +60,10 @@ def test_compiled_hull_rows_are_casadis_and_the_reference_halfplanes() -> None:
         got, steer = _compiled(xi, c1, c2, y1, y2, a_m, e_m, p)
         assert steer == 1.0
         want = hull_linearisation(LENGTH_M, WIDTH_M, p)(xi, c1, c2, y1, y2, a_m, e_m)
-        want = np.hstack([np.asarray(w).reshape(8, -1) for w in want])
+        want = np.hstack([np.asarray(w).reshape(6, -1) for w in want])
         np.testing.assert_allclose(got, want, rtol=0, atol=TOL_M)
         params = BosParams(p=p, a_m=a_m, e_m=e_m, sole_length_m=LENGTH_M, sole_width_m=WIDTH_M)
-        a, b = bos_halfplanes_from_cops(c2, c1, params, 8, y2, y1)
+        a, b = bos_halfplanes_from_cops(c2, c1, params, 6, y2, y1)
         np.testing.assert_allclose(np.sort(got[:, 0]), np.sort(a[0] @ xi - b[0]), rtol=0, atol=TOL_M)
         np.testing.assert_allclose(_rows(xi, c1, c2, y1, y2, a_m, e_m, p), got[:, 0], rtol=0, atol=TOL_M)
 
@@ -94,19 +94,19 @@ def test_hull_jacobian_is_the_rows_finite_differences() -> None:
 def test_turn_weight_holds_the_pair_axis_of_the_hull_rows() -> None:
     """``StepAdaptation.steer_depth_m`` on the soles' rows: an expansion point beyond the BoS gets w = 0,
     whose Jacobian is the exact one less the pair axis' turn (the rows along the feet do not turn: their
-    columns are the exact ones; the rows across and along the pair differ from them)."""
+    columns are the exact ones; the rows across the pair differ from them)."""
     xi, c1, c2 = np.array([0.2, 0.6]), np.array([0.0, -0.1]), np.array([0.3, 0.1])
     exact, w1 = _compiled(xi, c1, c2, 0.0, 0.0, 0.0525, 0.0525, 2.0)
     held, w0 = _compiled(xi, c1, c2, 0.0, 0.0, 0.0525, 0.0525, 2.0, steer_depth_m=0.01)
     assert (w1, w0) == (1.0, 0.0)
     np.testing.assert_allclose(held[:, :3], exact[:, :3], atol=TOL_M)  # g0 and dg/dxi
-    np.testing.assert_allclose(held[4:], exact[4:], atol=TOL_M)
-    assert np.abs(held[:4, 3:] - exact[:4, 3:]).max() > 0.1
+    np.testing.assert_allclose(held[2:], exact[2:], atol=TOL_M)
+    assert np.abs(held[:2, 3:] - exact[:2, 3:]).max() > 0.1
 
 
 def test_footstep_mpc_takes_the_soles_rows_by_count() -> None:
-    """The soles' BoS has 8 rows in the footstep MPC (``edges_for_rows``), and another count is refused by
+    """The soles' BoS has 6 rows in the footstep MPC (``edges_for_rows``), and another count is refused by
     name."""
-    np.testing.assert_array_equal(edges_for_rows(2.0, 8, holds_soles=True), HULL_EDGES)
+    np.testing.assert_array_equal(edges_for_rows(2.0, 6, holds_soles=True), HULL_EDGES)
     with pytest.raises(InvalidParameterError, match="n_bos_rows"):
-        edges_for_rows(2.0, 12, holds_soles=True)
+        edges_for_rows(2.0, 8, holds_soles=True)

@@ -328,7 +328,7 @@ def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
     """``Mpc`` with step adaptation compiles (or loads) every footstep kernel at construction
     (``step_numbers.warm_up``), with the argument types of the walk's solves: 30 solves on a plan's
     references, their footstep targets set as the walk's hook sets them, add no compiled signature, nor do
-    30 more with 8 rows and the BoS that holds the soles (Talos' adapted walk)."""
+    30 more with 6 rows and the BoS that holds the soles (Talos' adapted walk)."""
     from controller.mpc import mpc_reference_from_plan
     from controller.mpc import step_kernels as sk
     from reference import GaitRequest, WalkerGeometry, plan
@@ -338,7 +338,7 @@ def test_a_step_adapting_mpc_compiles_its_kernels_when_built() -> None:
     the_plan = plan(GaitRequest(), WalkerGeometry())
     t0 = the_plan.footsteps[1].t_liftoff_s
     soles = dataclasses.replace(the_plan.bos_params, p=2.0, sole_length_m=0.19, sole_width_m=0.11)
-    for n_rows, bos in ((4, None), (8, soles)):
+    for n_rows, bos in ((4, None), (6, soles)):
         mpc = Mpc(MpcConfig(problem=MpcProblemConfig(step_adaptation=ADAPT, n_bos_rows=n_rows)))
         _solves_compile_nothing(mpc, kernels, the_plan, t0, bos, mpc_reference_from_plan)
 

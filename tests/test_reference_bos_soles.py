@@ -1,6 +1,6 @@
 """The BoS that holds the soles (``reference.bos``, README "the soles' hull"): the convex hull of eq. 9's
 superellipse and a sole rectangle about each CoP. Closed forms, the superset and Lipschitz properties of its
-MoS, and its 8 rows (``bos_halfplanes_from_cops``): the hull exactly where the soles share a yaw and eq. 9
+MoS, and its 6 rows (``bos_halfplanes_from_cops``): the hull exactly where the soles share a yaw and eq. 9
 lies inside them, around it otherwise."""
 
 import math
@@ -59,7 +59,7 @@ def test_stride_hull_is_the_hexagon_of_two_translated_soles():
 def test_hull_mos_contains_eq9_and_the_soles_and_is_one_lipschitz(x, y, lx, ly, yaw_l, yaw_r, p):
     """For any pair and yaws: the hull's MoS is >= eq. 9's alone (a superset) and >= 0 at every sole
     corner and within 1e-12 of 0 on the hull's own vertices; it is 1-Lipschitz (a signed distance), and
-    the 8 rows hold the hull (every vertex inside them to 1e-12, the rows' MoS >= the hull's)."""
+    the 6 rows hold the hull (every vertex inside them to 1e-12, the rows' MoS >= the hull's)."""
     params = BosParams(p=p, a_m=0.0525, e_m=0.0525, sole_length_m=0.19, sole_width_m=0.11)
     eq9 = BosParams(p=p, a_m=0.0525, e_m=0.0525)
     left, right = np.array([lx, ly]), np.array([0.0, -0.1])
@@ -79,9 +79,9 @@ def test_hull_mos_contains_eq9_and_the_soles_and_is_one_lipschitz(x, y, lx, ly, 
 
 
 def test_rows_are_the_hull_with_equal_yaws_and_a_bounded_superset_when_turning():
-    """With the two feet at one yaw the 8 rows are the hull itself (the rows' MoS equals the hull's inside
-    it, 1e-12, over a grid); turning 0.3 rad between the feet they hold it with an excess (the rows'
-    vertices' distance outside the hull) of at most 3 cm (measured 2.6 cm)."""
+    """With the two feet at one yaw the 6 rows (padded to 8) are the hull itself (the rows' MoS equals the
+    hull's inside it, 1e-12, over a grid); turning 0.3 rad between the feet they hold it with an excess (the
+    rows' vertices' distance outside the hull) of at most 3 cm (measured 2.8 cm)."""
     rng = np.random.default_rng(3)
     for yaw in (0.0, 0.4, -1.2):
         rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
@@ -123,5 +123,5 @@ def test_soles_bos_bad_inputs_name_the_value():
     with pytest.raises(InvalidParameterError, match="yaw_right_rad"):
         mos(np.zeros((1, 2)), [0.0, 0.1], [0.0, -0.1], TALOS, 0.0, np.nan)
     with pytest.raises(InvalidParameterError, match="n_rows"):
-        bos_halfplanes_from_cops([0.0, 0.1], [0.0, -0.1], TALOS, 12, 0.0, 0.0)
+        bos_halfplanes_from_cops([0.0, 0.1], [0.0, -0.1], TALOS, 4, 0.0, 0.0)  # fewer than its 6
     assert not EQ9.has_soles and TALOS.has_soles

@@ -179,7 +179,7 @@ def test_set_overrides_any_field_after_the_flags():
 def test_bos_p_gives_the_robots_bos_with_that_exponent():
     """``--bos-p``: the robot's BoS (a = e = d_h / 2 of its sole, 5.25 cm for Talos; with step adaptation its
     soles less 1 cm too, the hull) with that exponent; without it the walk takes the robot's
-    (``RobotConfig.bos_p``); a diamond keeps 4 MPC rows, the hull has 8 whatever p."""
+    (``RobotConfig.bos_p``); a diamond keeps 4 MPC rows, the hull has 6 whatever p."""
     from controller.cli import _config_from_args, build_parser
     from controller.walk.build import plan_walk
 
@@ -193,7 +193,7 @@ def test_bos_p_gives_the_robots_bos_with_that_exponent():
         cfg, _ = _config_from_args(parser.parse_args(argv))
         assert (cfg.bos.sole_length_m, cfg.bos.sole_width_m) == (pytest.approx(0.19, abs=1e-9),
                                                                  pytest.approx(0.11, abs=1e-9))
-        assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 8
+        assert plan_walk(cfg, robot).config.mpc.problem.n_bos_rows == 6
     cfg, _ = _config_from_args(parser.parse_args(["walk", "--bos-p", "2", "--set", "bos.e_m=0.03"]))
     assert (cfg.bos.p, cfg.bos.e_m) == (2.0, 0.03)  # --set comes after the other flags
     cfg, _ = _config_from_args(parser.parse_args(["walk"]))

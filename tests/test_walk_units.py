@@ -274,13 +274,14 @@ def test_the_plan_starts_from_the_true_stance_whatever_the_sensor_noise():
         np.testing.assert_array_equal(a.position_w, b.position_w)
 
 
-def test_the_walks_bos_is_the_robots_ellipse_and_soles_in_eight_rows():
+def test_the_walks_bos_is_the_robots_ellipse_and_soles_in_six_rows():
     """Talos' BoS is eq. 9's ellipse (``RobotConfig.bos_p`` = 2, a = e = d_h / 2 from its sole), and with step
     adaptation its soles less 1 cm a side too (``RobotConfig.bos_sole_inset_m``: the hull, 0.19 x 0.11 m of
-    the 0.21 x 0.13 m sole): the adapted walk's MPC gets the hull's 8 rows where ``n_bos_rows`` is at its
-    default and refuses another number by name; the fixed-footstep walk gets the ellipse's octagon, 8 rows,
-    keeps a user's number, a diamond keeps 4, and the footstep MPC refuses rows that are not the polygon's:
-    not 4 for the diamond, an odd number for p > 1 (the errors name n_bos_rows)."""
+    the 0.21 x 0.13 m sole): the adapted walk's MPC gets the hull's 6 rows where ``n_bos_rows`` is at its
+    default and refuses another number by name (the fixed MPC takes more, padded, not fewer); the
+    fixed-footstep walk gets the ellipse's octagon, 8 rows, keeps a user's number, a diamond keeps 4, and
+    the footstep MPC refuses rows that are not the polygon's: not 4 for the diamond, an odd number for
+    p > 1 (the errors name n_bos_rows)."""
     from dataclasses import replace
 
     from controller.mpc import MpcConfig, MpcProblemConfig
@@ -297,7 +298,7 @@ def test_the_walks_bos_is_the_robots_ellipse_and_soles_in_eight_rows():
     half_d_h = 0.5 * planned.geometry.d_h_m
     assert planned.bos == BosParams(p=2.0, a_m=half_d_h, e_m=half_d_h, sole_length_m=0.19, sole_width_m=0.11)
     assert planned.bos.a_m == pytest.approx(0.0525, abs=1e-4)  # half of d_h, half the 0.21 m sole
-    assert planned.config.mpc.problem.n_bos_rows == 8
+    assert planned.config.mpc.problem.n_bos_rows == 6
     fixed = plan_walk(WalkConfig(), robot)
     assert fixed.bos == BosParams(p=2.0, a_m=half_d_h, e_m=half_d_h)
     assert fixed.config.mpc.problem.n_bos_rows == 8
@@ -306,13 +307,14 @@ def test_the_walks_bos_is_the_robots_ellipse_and_soles_in_eight_rows():
     with pytest.raises(InvalidParameterError, match="n_bos_rows") as err:
         plan_walk(WalkConfig(mpc=twelve, step_adaptation=True), robot)
     assert "soles" in str(err.value)
-    with pytest.raises(InvalidParameterError, match="n_bos_rows") as err:  # the fixed MPC too: 8 rows
-        plan_walk(WalkConfig(mpc=twelve, bos=planned.bos), robot)
+    plan_walk(WalkConfig(mpc=twelve, bos=planned.bos), robot)  # the fixed MPC: 6 rows padded to 12
+    with pytest.raises(InvalidParameterError, match="n_bos_rows") as err:
+        plan_walk(WalkConfig(mpc=MpcConfig(problem=MpcProblemConfig(n_bos_rows=5)), bos=planned.bos), robot)
     assert "soles" in str(err.value)
     diamond = BosParams.from_d_h(planned.geometry.d_h_m)
     assert for_robot(WalkConfig(bos=diamond), talos).mpc.problem.n_bos_rows == 4
     assert for_robot(WalkConfig(), replace(talos, bos_p=1.0)).mpc.problem.n_bos_rows == 4
-    assert for_robot(WalkConfig(step_adaptation=True), replace(talos, bos_p=1.0)).mpc.problem.n_bos_rows == 8
+    assert for_robot(WalkConfig(step_adaptation=True), replace(talos, bos_p=1.0)).mpc.problem.n_bos_rows == 6
     with pytest.raises(InvalidParameterError, match="n_bos_rows") as err:
         plan_walk(WalkConfig(bos=diamond, step_adaptation=True,
                              mpc=MpcConfig(problem=MpcProblemConfig(n_bos_rows=8))), robot)
@@ -321,4 +323,4 @@ def test_the_walks_bos_is_the_robots_ellipse_and_soles_in_eight_rows():
         plan_walk(WalkConfig(bos=fixed.bos, step_adaptation=True,
                              mpc=MpcConfig(problem=MpcProblemConfig(n_bos_rows=9))), robot)
     assert "even" in str(err.value)
-    plan_walk(WalkConfig(step_adaptation=True), robot)  # the defaults: the hull's 8 rows
+    plan_walk(WalkConfig(step_adaptation=True), robot)  # the defaults: the hull's 6 rows

@@ -354,7 +354,7 @@ class FootstepReference:
         bos_p: the BoS exponent (``reference.BosParams.p``; default 1, the diamond): the MPC's eq. 9 rows
             are the edges of the polygon ``reference.bos.bos_edges`` inscribes in it.
         bos_sole_length_m, bos_sole_width_m: the soles the BoS holds too (``reference.BosParams``
-            ``sole_length_m``, ``sole_width_m``; default 0, 0: eq. 9 alone); > 0: the 8 rows of the hull
+            ``sole_length_m``, ``sole_width_m``; default 0, 0: eq. 9 alone); > 0: the 6 rows of the hull
             (``controller.mpc.step_bos.hull_rows``). ``bos_hull`` (derived): the compiled rows' numbers
             (``step_bos.hull_numbers``).
     """

@@ -53,7 +53,7 @@ def edges_for_rows(p: float, n_bos_rows: int, holds_soles: bool = False) -> np.n
     """The edges (R, 3) of the BoS polygon of exponent ``p`` as ``n_bos_rows`` footstep-MPC rows
     (``reference.bos.bos_edges``, C-contiguous), or an error naming ``n_bos_rows`` where that polygon has
     another count: the diamond (p = 1) has exactly 4 (an odd count is refused by ``MpcProblemConfig``).
-    With ``holds_soles`` the BoS' 8 rows :data:`reference.bos.HULL_EDGES` (:func:`hull_rows`)."""
+    With ``holds_soles`` the BoS' 6 rows :data:`reference.bos.HULL_EDGES` (:func:`hull_rows`)."""
     if holds_soles:
         if n_bos_rows != HULL_ROWS:
             raise InvalidParameterError("n_bos_rows", n_bos_rows,
@@ -117,7 +117,7 @@ def sole_axes(yaw_1_rad: float, yaw_2_rad: float) -> np.ndarray:
 
 def hull_rows(xi: ca.SX, c1: ca.SX, c2: ca.SX, yaw_1: ca.SX, yaw_2: ca.SX, a: ca.SX, e: ca.SX,
               sole_length_m: float, sole_width_m: float, p: float) -> ca.SX:
-    """The 8 rows g (8,) [m] of ``xi`` (2,) against the BoS of (c1, c2) that holds the soles
+    """The 6 rows g (6,) [m] of ``xi`` (2,) against the BoS of (c1, c2) that holds the soles
     (``reference.bos.bos_halfplanes_from_cops``' rows: g_r = n_r . xi - max over the 16 candidate points of
     n_r . p, the normals of ``reference.bos.hull_row_normals``, the points of
     ``reference.bos.hull_candidates``), in CasADi: the reference formula of the compiled
@@ -139,7 +139,7 @@ def hull_rows(xi: ca.SX, c1: ca.SX, c2: ca.SX, yaw_1: ca.SX, yaw_2: ca.SX, a: ca
         for sl, sw in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
             pts.append(cop + sl * 0.5 * sole_length_m * f_t + sw * 0.5 * sole_width_m * f_s)
     rows = []
-    for n in (v, -v, u, -u, t, -t, s, -s):
+    for n in (v, -v, t, -t, s, -s):
         reach = ca.dot(n, pts[0])
         for q in pts[1:]:
             reach = ca.fmax(reach, ca.dot(n, q))
@@ -148,8 +148,8 @@ def hull_rows(xi: ca.SX, c1: ca.SX, c2: ca.SX, yaw_1: ca.SX, yaw_2: ca.SX, a: ca
 
 
 def hull_linearisation(sole_length_m: float, sole_width_m: float, p: float) -> ca.Function:
-    """CasADi function (xi0, c1_0, c2_0, yaw_1, yaw_2, a, e) -> (g0 (8,), G_xi (8, 2), G_1 (8, 2),
-    G_2 (8, 2)) of :func:`hull_rows`."""
+    """CasADi function (xi0, c1_0, c2_0, yaw_1, yaw_2, a, e) -> (g0 (6,), G_xi (6, 2), G_1 (6, 2),
+    G_2 (6, 2)) of :func:`hull_rows`."""
     xi, c1, c2, a, e = _symbols()
     yaw_1, yaw_2 = ca.SX.sym("yaw_1"), ca.SX.sym("yaw_2")
     g = hull_rows(xi, c1, c2, yaw_1, yaw_2, a, e, sole_length_m, sole_width_m, p)

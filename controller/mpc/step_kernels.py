@@ -284,17 +284,17 @@ def layout_into(feet_xy_w: np.ndarray, feet_yaw_rad: np.ndarray, xy_w: np.ndarra
 def _hull_rows(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y: float,
                axes: np.ndarray, a_m: float, e_m: float, hull: np.ndarray, min_cop_distance_m: float,
                turn: float, g: np.ndarray, jac: np.ndarray) -> None:
-    """The 8 rows g of one point against the BoS that holds the soles (``reference.bos``: the hull of eq. 9's
+    """The 6 rows g of one point against the BoS that holds the soles (``reference.bos``: the hull of eq. 9's
     polygon and the soles; ``hull`` = (length, width, p, P_0, Q_0, ..., P_7, Q_7) [m, m, -, -]: the soles and
     the unit superellipse's 8 vertices, ``FootstepReference.bos_hull``; the rows of
     ``reference.bos.bos_halfplanes_from_cops``: g_r = n_r . xi - max_q n_r . q over the 16 candidate points
     q of ``reference.bos.hull_candidates``, the normals of ``reference.bos.hull_row_normals``) and, unless
-    ``jac`` is empty, their Jacobian (8, 6) in (xi, c1, c2) (``controller.mpc.step_bos.hull_rows`` is
+    ``jac`` is empty, their Jacobian (6, 6) in (xi, c1, c2) (``controller.mpc.step_bos.hull_rows`` is
     CasADi's of the same rows; ``axes`` (6,): the soles' axes, as ``knot_rows``' ``cop_axes``). A sole's
     best corner along n is its support point, reach n . c + l/2 |n . t| + w/2 |n . s|. With q* the winning
     point, g = n . (xi - q*) (the envelope theorem: the support's derivative in n is q*): dg/dxi = n,
-    dg/dc = -n' dq*/dc + (xi - q*)' dn/dc; n turns with the pair axis u for the rows across and along it
-    (the part ``turn`` scales, as :func:`_edges`), not for the feet's axes (their yaws are the plan's)."""
+    dg/dc = -n' dq*/dc + (xi - q*)' dn/dc; n turns with the pair axis u for the rows across it (the part
+    ``turn`` scales, as :func:`_edges`), not for the feet's axes (their yaws are the plan's)."""
     dx, dy = c2_x - c1_x, c2_y - c1_y
     raw = math.sqrt(dx * dx + dy * dy)
     length = max(raw, min_cop_distance_m)
@@ -308,16 +308,13 @@ def _hull_rows(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, 
     uyx, uyy = turn * -uy * lx / length, turn * (1.0 - uy * ly) / length
     f1c, f1s, f2c, f2s, tx, ty = axes[0], axes[1], axes[2], axes[3], axes[4], axes[5]
     hl, hw = 0.5 * hull[0], 0.5 * hull[1]
-    for r in range(8):
+    for r in range(6):
         kind, sign = r // 2, 1.0 if r % 2 == 0 else -1.0
         # the normal and dn/dd (rows n_x, n_y; columns d_x, d_y)
         if kind == 0:
             nx, ny = sign * vx, sign * vy
             n00, n01, n10, n11 = sign * uyx, sign * uyy, -sign * uxx, -sign * uxy
         elif kind == 1:
-            nx, ny = sign * ux, sign * uy
-            n00, n01, n10, n11 = sign * uxx, sign * uxy, sign * uyx, sign * uyy
-        elif kind == 2:
             nx, ny = sign * tx, sign * ty
             n00, n01, n10, n11 = 0.0, 0.0, 0.0, 0.0
         else:
@@ -325,11 +322,9 @@ def _hull_rows(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, 
             n00, n01, n10, n11 = 0.0, 0.0, 0.0, 0.0
         nm = nx * mx + ny * my
         # the eq. 9 polygon's vertices m + a P_k v + b Q_k u: along +-v its tips (P = +-1, k = 0, 4) reach
-        # n . m + a, along +-u (Q = +-1, k = 2, 6) n . m + b; along the feet's axes, the best of the 8
+        # n . m + a; along the feet's axes, the best of the 8
         if kind == 0:
             best, w = nm + a_m, 0 if sign > 0.0 else 4
-        elif kind == 1:
-            best, w = nm + b, 2 if sign > 0.0 else 6
         else:
             nv, nu = nx * vx + ny * vy, nx * ux + ny * uy
             best, w = -math.inf, 0
@@ -381,7 +376,7 @@ def _edges(xi_x: float, xi_y: float, c1_x: float, c1_y: float, c2_x: float, c2_y
     """The R eq. 9 rows g of one point against the BoS polygon of one CoP pair, ``edges`` (R, 3) its
     (alpha, beta, gamma) (``reference.bos.bos_edges``; the formula of ``controller.mpc.step_bos.edge_rows``,
     same operations) and, unless ``jac`` is empty, their Jacobian (R, 6) in (xi, c1, c2) (by hand;
-    where the BoS holds the soles, ``hull[0]`` > 0, the 8 rows of :func:`_hull_rows` instead, with the
+    where the BoS holds the soles, ``hull[0]`` > 0, the 6 rows of :func:`_hull_rows` instead, with the
     CoPs' sole axes ``axes`` (6,) (``knot_rows``' ``cop_axes``), unused otherwise;
     ``step_bos.edge_linearisation`` is CasADi's of the same rows). With d = c2 - c1, L = max(|d|, min),
     u = d / L, v = (u_y, -u_x), r = xi - (c1 + c2) / 2, b = L / 2 + e, per edge
@@ -434,7 +429,7 @@ def edge_rows_into(xi: np.ndarray, cop_1: np.ndarray, cop_2: np.ndarray, axes: n
     """The exact eq. 9 rows g (N, R) [m] of the points ``xi`` (N, 2) against the BoS polygons (``edges``
     (R, 3)) of the CoP pairs ``cop_1``, ``cop_2`` (N, 2) each, into ``out``: the formula of
     ``controller.mpc.step_bos.edge_rows`` (its single numeric twin, same operations); where ``hull[0]`` > 0
-    the 8 rows of the BoS that holds the soles (:func:`_hull_rows`, ``axes`` (N, 6) each pair's sole axes
+    the 6 rows of the BoS that holds the soles (:func:`_hull_rows`, ``axes`` (N, 6) each pair's sole axes
     as ``knot_rows``' ``cop_axes``; unused otherwise)."""
     no_jac = np.empty((0, 6))
     for n in range(xi.shape[0]):

@@ -85,10 +85,10 @@ def check_bos_rows(n_bos_rows: int, bos: BosParams, step_adaptation: bool) -> No
     """Fail fast where the footstep MPC would refuse its eq. 9 rows at the first solve: they are the edges of
     the polygon ``reference.bos.bos_edges`` inscribes (``controller.mpc.step_bos.edges_for_rows``: exactly
     the diamond's 4 for p = 1; ``MpcProblemConfig`` refuses an odd count). The fixed-footstep MPC takes any
-    number >= 4 (padded rows). A BoS that holds the soles has exactly ``reference.bos.HULL_ROWS`` = 8, in
-    both."""
-    if bos.has_soles and n_bos_rows != HULL_ROWS:
-        raise InvalidParameterError("n_bos_rows", n_bos_rows, f"{HULL_ROWS}: the rows of a BoS that holds "
+    number >= 4 (padded rows). A BoS that holds the soles has ``reference.bos.HULL_ROWS`` = 6: exactly in
+    the footstep MPC, at least in the fixed one."""
+    if bos.has_soles and n_bos_rows < HULL_ROWS:
+        raise InvalidParameterError("n_bos_rows", n_bos_rows, f">= {HULL_ROWS}: the rows of a BoS that holds "
                                     f"the soles ({bos.sole_length_m:g} x {bos.sole_width_m:g} m)")
     if step_adaptation:
         edges_for_rows(bos.p, n_bos_rows, bos.has_soles)
