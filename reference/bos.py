@@ -29,6 +29,7 @@ from reference.validation import as_points, check_finite, check_positive
 
 __all__ = ["DIAMOND_EDGES", "HULL_EDGES", "HULL_POLYGON_VERTICES", "HULL_ROWS", "BosParams", "bos_edges",
            "bos_halfplanes_from_cops", "bos_hull_vertices", "bos_polygon_vertices", "check_bos_exponent",
+           "check_bos_soles",
            "hull_candidates", "hull_row_normals", "mean_yaw_rad", "mos", "unit_polygon", "xcom"]
 
 _POLYLINE_SEGMENTS_PER_QUADRANT = 128
@@ -40,6 +41,16 @@ def check_bos_exponent(name: str, p: float) -> None:
     check_finite(name, p)
     if p < 1.0:
         raise InvalidParameterError(name, p, "an exponent >= 1 (a convex BoS)")
+
+
+def check_bos_soles(length_name: str, length_m: float, width_name: str, width_m: float) -> None:
+    """Raise unless the BoS' sole rectangle is none (0 x 0: eq. 9 alone) or a real one (both > 0), naming the
+    field at fault."""
+    check_positive(length_name, length_m, allow_zero=True)
+    check_positive(width_name, width_m, allow_zero=True)
+    if (length_m > 0.0) != (width_m > 0.0):
+        raise InvalidParameterError(width_name, width_m,
+                                    f"a width > 0 with {length_name} > 0 (and 0 with 0: eq. 9 alone)")
 
 
 @dataclass(frozen=True)
@@ -64,11 +75,7 @@ class BosParams:
         check_bos_exponent("p", self.p)
         check_positive("a_m", self.a_m)
         check_positive("e_m", self.e_m)
-        check_positive("sole_length_m", self.sole_length_m, allow_zero=True)
-        check_positive("sole_width_m", self.sole_width_m, allow_zero=True)
-        if (self.sole_length_m > 0.0) != (self.sole_width_m > 0.0):
-            raise InvalidParameterError("sole_width_m", self.sole_width_m,
-                                        "a width > 0 with sole_length_m > 0 (and 0 with 0: eq. 9 alone)")
+        check_bos_soles("sole_length_m", self.sole_length_m, "sole_width_m", self.sole_width_m)
 
     @property
     def has_soles(self) -> bool:
@@ -189,15 +196,10 @@ def _sole_yaws(params: BosParams, n: int, yaw_left_rad, yaw_right_rad) -> np.nda
 def bos_hull_vertices(cop_left_w: np.ndarray, cop_right_w: np.ndarray, params: BosParams,
                       yaw_left_rad: float, yaw_right_rad: float) -> np.ndarray:
     """Vertices (M, 2), counter-clockwise, in TS [m], of one CoP pair's BoS where ``params.has_soles``: the
-    convex hull of the superellipse (its 4 tips for p = 1, else the 512-vertex polyline :func:`mos` uses)
-    and the two sole rectangles (module docstring)."""
-    left, right = np.asarray(cop_left_w, dtype=float)[:2], np.asarray(cop_right_w, dtype=float)[:2]
-    centre, u_x, u_y, half = _bos_frames(left, right)
-    local = bos_polygon_vertices(params, float(half[0]), 4 * _POLYLINE_SEGMENTS_PER_QUADRANT)
-    pts = [centre[0] + local @ np.stack([u_x[0], u_y[0]])]
-    for cop, yaw in ((left, yaw_left_rad), (right, yaw_right_rad)):
-        pts.append(sole_corners(cop, float(yaw), params.sole_length_m, params.sole_width_m))
-    return convex_hull(np.vstack(pts))
+    convex hull of the superellipse (the 512-vertex polyline :func:`mos` uses) and the two sole rectangles
+    (module docstring; :func:`hull_candidates` with 512 vertices)."""
+    return convex_hull(hull_candidates(cop_left_w, cop_right_w, params, yaw_left_rad, yaw_right_rad,
+                                       4 * _POLYLINE_SEGMENTS_PER_QUADRANT))
 
 
 #: Rows of the BoS where it holds the soles (:func:`bos_halfplanes_from_cops`), and the vertices of the
@@ -231,14 +233,16 @@ def mean_yaw_rad(yaw_a_rad: np.ndarray, yaw_b_rad: np.ndarray) -> np.ndarray:
 
 
 def hull_candidates(cop_left_w: np.ndarray, cop_right_w: np.ndarray, params: BosParams,
-                    yaw_left_rad: float, yaw_right_rad: float) -> np.ndarray:
-    """The 16 candidate points (16, 2) [m] of one pair's soles' BoS rows: the eq. 9 polygon's
-    :data:`HULL_POLYGON_VERTICES` vertices (:func:`bos_polygon_vertices` at equally spaced angles from the
-    +x_SS tip; for p = 1 the 4 tips and the 4 edge midpoints), then the left sole's 4 corners and the
-    right's (:func:`reference.support.sole_corners`)."""
+                    yaw_left_rad: float, yaw_right_rad: float,
+                    n_vertices: int = HULL_POLYGON_VERTICES) -> np.ndarray:
+    """The candidate points (n_vertices + 8, 2) [m] of one pair's BoS that holds the soles: the eq. 9
+    polygon's ``n_vertices`` vertices (:func:`unit_polygon` at equally spaced angles from the +x_SS tip; for
+    p = 1 with the 8 of the rows, the 4 tips and the 4 edge midpoints), then the left sole's 4 corners and
+    the right's (:func:`reference.support.sole_corners`). With the default 8 vertices: the rows'
+    (:func:`bos_halfplanes_from_cops`); with 512: the hull :func:`mos` measures."""
     left, right = np.asarray(cop_left_w, dtype=float)[:2], np.asarray(cop_right_w, dtype=float)[:2]
     centre, u_x, u_y, half = _bos_frames(left, right)
-    unit = unit_polygon(params.p, HULL_POLYGON_VERTICES)
+    unit = unit_polygon(params.p, n_vertices)
     local = unit * [params.a_m, float(half[0]) + params.e_m]
     return np.vstack([centre[0] + local @ np.stack([u_x[0], u_y[0]]),
                       sole_corners(left, float(yaw_left_rad), params.sole_length_m, params.sole_width_m),
@@ -335,10 +339,7 @@ def bos_polygon_vertices(params: BosParams, half_length_m: float, n_vertices: in
     b = half_length_m + params.e_m
     if params.p == 1.0:
         return np.array([[params.a_m, 0.0], [0.0, b], [-params.a_m, 0.0], [0.0, -b]])
-    th = 2.0 * np.pi * np.arange(n_vertices) / n_vertices
-    c, s = np.cos(th), np.sin(th)
-    ex = 2.0 / params.p
-    return np.stack([params.a_m * np.sign(c) * np.abs(c) ** ex, b * np.sign(s) * np.abs(s) ** ex], axis=1)
+    return unit_polygon(params.p, n_vertices) * [params.a_m, b]
 
 
 #: :func:`bos_edges` of the diamond (p = 1): its 4 edges as (alpha, beta, gamma) = (s_x, s_y, 1), in the

@@ -261,10 +261,11 @@ class LipGait:
         for i in (m - 1, m):  # the latest left (even index) and right (odd) placements
             placed[0 if i % 2 == 0 else 1] = feet[i + 1]
         nxt = np.arange(m + 1, n + 1)
+        bos = self.bos_params
         return FootstepReference(
             feet_xy_w=placed, feet_yaw_rad=np.zeros(2), xy_w=feet[nxt + 1], yaw_rad=np.zeros(nxt.size),
             sides=tuple("left" if i % 2 == 0 else "right" for i in nxt), t_liftoff_s=(nxt - 1) * t_step,
             t_touchdown_s=nxt * t_step, indices=tuple(int(i) for i in nxt), sole_length_m=self.sole_length_m,
             sole_width_m=self.sole_width_m, bos_a_m=self.bos_a_m, bos_e_m=self.bos_e_m, bos_p=self.bos_p,
-            bos_sole_length_m=self.bos_params.sole_length_m, bos_sole_width_m=self.bos_params.sole_width_m,
+            bos_sole_length_m=bos.sole_length_m, bos_sole_width_m=bos.sole_width_m,
         )

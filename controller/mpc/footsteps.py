@@ -47,7 +47,7 @@ import numpy as np
 
 from controller.mpc.step_bos import hull_numbers
 from controller.mpc.step_kernels import clip_into_limits, fade_rows_into, layout_into
-from reference.bos import check_bos_exponent
+from reference.bos import check_bos_exponent, check_bos_soles
 from reference.errors import InvalidParameterError
 from reference.request import SIDES
 from reference.step_limits import StepLimits
@@ -415,11 +415,8 @@ class FootstepReference:
         for name in ("sole_length_m", "sole_width_m", "bos_a_m", "bos_e_m"):
             check_positive(name, getattr(self, name))
         check_bos_exponent("bos_p", self.bos_p)
-        check_positive("bos_sole_length_m", self.bos_sole_length_m, allow_zero=True)
-        check_positive("bos_sole_width_m", self.bos_sole_width_m, allow_zero=True)
-        if (self.bos_sole_length_m > 0.0) != (self.bos_sole_width_m > 0.0):
-            raise InvalidParameterError("bos_sole_width_m", self.bos_sole_width_m,
-                                        "a width > 0 with bos_sole_length_m > 0 (and 0 with 0: eq. 9 alone)")
+        check_bos_soles("bos_sole_length_m", self.bos_sole_length_m, "bos_sole_width_m",
+                        self.bos_sole_width_m)
         # the BoS' soles and exponent as the compiled rows take them (``step_bos.hull_numbers``; a zero
         # length: eq. 9's rows alone), built once
         hull = hull_numbers(self.bos_sole_length_m, self.bos_sole_width_m, self.bos_p)

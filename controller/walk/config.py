@@ -26,7 +26,7 @@ from reference.validation import check_finite, check_positive
 from robots import ROBOT_CONFIGS, RobotConfig, SimConfig
 
 __all__ = ["BOS_ROWS_ABOVE_DIAMOND", "MAX_DOF_FOR_BUDGET", "MAX_STEP_PERIOD_S", "PERIOD_RATIO_TOL",
-           "PushConfig", "WalkConfig", "bos_of", "check_bos_rows", "check_log_budget",
+           "PushConfig", "WalkConfig", "bos_holds_soles", "bos_of", "check_bos_rows", "check_log_budget",
            "check_margin_inside_bos", "for_robot", "robot_bos", "with_robot_defaults"]
 
 #: The MPC's eq. 9 rows for a BoS with p > 1 where ``MpcProblemConfig.n_bos_rows`` is left at its default
@@ -110,6 +110,14 @@ def robot_bos(robot_config: RobotConfig, geometry: WalkerGeometry, p: float | No
                    sole_width_m=geometry.sole_width_m - 2.0 * inset)
 
 
+def bos_holds_soles(config: WalkConfig, robot_config: RobotConfig) -> bool:
+    """Whether the walk's BoS holds the soles: ``config.bos``'s, else the robot's where its
+    ``RobotConfig.bos_sole_inset_m`` is set and the walk has ``step_adaptation`` (:func:`bos_of`)."""
+    if config.bos is not None:
+        return config.bos.has_soles
+    return robot_config.bos_sole_inset_m is not None and config.step_adaptation
+
+
 def bos_of(config: WalkConfig, robot_config: RobotConfig, geometry: WalkerGeometry) -> BosParams:
     """The walk's eq. 9 BoS: ``config.bos``, or the robot's (:func:`robot_bos`), holding the soles only with
     ``config.step_adaptation``: where the MPC moves the feet (README "the soles' hull": with fixed footsteps
@@ -117,7 +125,7 @@ def bos_of(config: WalkConfig, robot_config: RobotConfig, geometry: WalkerGeomet
     completes it)."""
     if config.bos is not None:
         return config.bos
-    return robot_bos(robot_config, geometry, holds_soles=config.step_adaptation)
+    return robot_bos(robot_config, geometry, holds_soles=bos_holds_soles(config, robot_config))
 
 
 def check_log_budget(n_steps: int, n_ticks: int, nq: int, nv: int, nu: int, budget_mib: float) -> None:
@@ -263,9 +271,8 @@ def for_robot(config: WalkConfig, robot_config: RobotConfig) -> WalkConfig:
     problem_overrides = tuple(o for o in mpc_overrides.items() if o[0] in problem_fields)
     solver_overrides = tuple(o for o in mpc_overrides.items() if o[0] not in problem_fields)
     p = config.bos.p if config.bos is not None else robot_config.bos_p
-    soles = (config.bos.has_soles if config.bos is not None
-             else robot_config.bos_sole_inset_m is not None and config.step_adaptation)
-    if soles:  # the hull's rows, or the inscribed polygon's, unless the user or the robot set a number
+    # the hull's rows, or the inscribed polygon's, unless the user or the robot set a number
+    if bos_holds_soles(config, robot_config):
         problem_overrides = (("n_bos_rows", HULL_ROWS), *problem_overrides)
     elif p != 1.0:
         problem_overrides = (("n_bos_rows", BOS_ROWS_ABOVE_DIAMOND), *problem_overrides)
